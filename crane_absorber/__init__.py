@@ -1,0 +1,3 @@
+"""Passive sway mitigation of crane payloads with pendulum absorbers."""
+
+__version__ = '0.1.0'
