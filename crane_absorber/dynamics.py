@@ -1,0 +1,233 @@
+"""Equations of motion M(q) q'' = f of the two-body crane model.
+
+Coordinates and signs (see :mod:`crane_absorber.model` for the sketch)::
+
+    q = (th1, th2): absolute angles of the cable and of body 2 from the downward vertical,
+    positive towards +x; y points down; c = cos(th1 - th2), s = sin(th1 - th2).
+
+    T = 1/2 m_t (l'^2 + l^2 th1'^2) + S th2' (l' s + l th1' c) + 1/2 J th2'^2
+    V = -m_t g l cos th1 - S g cos th2
+
+    m_t l^2 th1'' + S l c th2'' = -S l s th2'^2 - 2 m_t l l' th1' - m_t (g + a_up) l sin th1
+                                  - m_t a_x l cos th1 - dR/dth1' + Q1
+    S l c th1'' + J th2''       =  S l s th1'^2 - 2 S l' c th1' - S l'' s - S (g + a_up) sin th2
+                                  - S a_x cos th2 - dR/dth2' + Q2
+
+l(t) is the hoisted cable length, (a_x, a_up) the suspension point's horizontal and upward
+acceleration. Damping by a Rayleigh function, absolute (c1 th1'^2 + c2 th2'^2)/2 or relative
+(c1 th1'^2 + c2 (th2' - th1')^2)/2. A force (Fx, Fy) (y down) on the payload at lever r along
+body 2 does the virtual work Q1 = l (Fx cos th1 - Fy sin th1), Q2 = r (Fx cos th2 - Fy sin th2).
+
+With the absorber *locked* the relative angle th2 - th1 is frozen and the two equations add up
+to one for the rigid body.
+
+One implementation, :func:`_accelerations`, serves a single state (Python floats and the
+``math`` module, fast for the live loop) and a batch (numpy arrays broadcast over parameter
+sets): see :func:`dynamics` and :func:`dynamics_batch`.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Params(NamedTuple):
+    """Flat numeric parameters of the two-body model; floats or broadcastable arrays.
+
+    Flags are 0.0 / 1.0 so that one arithmetic expression serves scalars and arrays.
+    """
+
+    hub_mass: float
+    first_moment: float
+    inertia: float          # J; 1.0 stands in when there is no body 2 (th2'' is then 0)
+    c1: float
+    c2: float
+    relative: float         # 1.0: relative absorber damping
+    gravity: float
+    payload_lever: float
+    payload_on_body2: float
+    force_amplitude: float  # harmonic side force, N
+    force_frequency: float  # rad/s
+    force_phase: float      # rad
+    follower: float         # 1.0: follower force, 0.0: horizontal
+    ext_fx: float           # additional force on the payload, +x, N
+    ext_fy: float           # additional force on the payload, +y (down), N
+    accel_x: float          # suspension point acceleration, +x, m/s^2
+    accel_up: float         # suspension point acceleration, up, m/s^2
+    length: float           # cable length at t_ref, m
+    length_rate: float      # m/s at t_ref
+    length_accel: float     # m/s^2, constant over the step
+    t_ref: float            # s
+    locked: float           # 1.0: absorber locked rigid to the cable
+
+
+def make_params(two_body, force=None, *, ext_force=(0.0, 0.0), suspension_accel=(0.0, 0.0),
+                length=None, length_rate=0.0, length_accel=0.0, t_ref=0.0, locked=False):
+    """Flat :class:`Params` from a :class:`~crane_absorber.model.TwoBody` and its inputs.
+
+    Parameters
+    ----------
+    two_body : TwoBody
+    force : SideForce, optional
+    ext_force : (float, float)
+        Extra force on the payload (Fx, Fy), N, y pointing down.
+    suspension_accel : (float, float)
+        (a_x, a_up) of the suspension point, m/s^2.
+    length, length_rate, length_accel : float
+        Hoist state at ``t_ref``; ``length`` defaults to the model's cable length.
+    locked : bool
+        Absorber locked rigid to the cable.
+    """
+    tb = two_body
+    amp, freq, phase, follower = 0.0, 0.0, 0.0, 0.0
+    if force is not None:
+        amp, freq, phase = force.amplitude, force.frequency, force.phase
+        follower = 1.0 if force.direction == 'follower' else 0.0
+    return Params(
+        hub_mass=tb.hub_mass, first_moment=tb.first_moment,
+        inertia=tb.inertia if tb.has_body2 else 1.0, c1=tb.suspension_damping,
+        c2=tb.joint_damping if tb.has_body2 else 0.0,
+        relative=1.0 if tb.relative_damping else 0.0, gravity=tb.gravity,
+        payload_lever=tb.payload_lever, payload_on_body2=1.0 if tb.payload_on_body2 else 0.0,
+        force_amplitude=amp, force_frequency=freq, force_phase=phase, follower=follower,
+        ext_fx=float(ext_force[0]), ext_fy=float(ext_force[1]),
+        accel_x=float(suspension_accel[0]), accel_up=float(suspension_accel[1]),
+        length=tb.cable_length if length is None else float(length),
+        length_rate=float(length_rate), length_accel=float(length_accel), t_ref=float(t_ref),
+        locked=1.0 if (locked and tb.has_body2) else 0.0)
+
+
+def stack_params(params_list):
+    """Stack several :class:`Params` into one whose fields are 1-D arrays (a batch)."""
+    return Params(*(np.array([getattr(p, f) for p in params_list], dtype=float)
+                    for f in Params._fields))
+
+
+def hoist_state(t, p):
+    """Cable length, rate and acceleration (m, m/s, m/s^2) at time ``t``."""
+    tau = t - p.t_ref
+    return (p.length + p.length_rate * tau + 0.5 * p.length_accel * tau * tau,
+            p.length_rate + p.length_accel * tau, p.length_accel)
+
+
+def side_force(t, th1, th2, p, sin, cos):
+    """Total force (Fx, Fy) on the payload, N, y down."""
+    f = p.force_amplitude * sin(p.force_frequency * t + p.force_phase)
+    link = th1 + p.payload_on_body2 * (th2 - th1)
+    fol = p.follower
+    fx = p.ext_fx + f * (fol * cos(link) + (1.0 - fol))
+    fy = p.ext_fy - f * fol * sin(link)
+    return fx, fy
+
+
+def _accelerations(t, th1, th2, w1, w2, p, sin, cos):
+    l, dl, ddl = hoist_state(t, p)
+    m, S, J = p.hub_mass, p.first_moment, p.inertia
+    s1, c1_, s2, c2_ = sin(th1), cos(th1), sin(th2), cos(th2)
+    c = c1_ * c2_ + s1 * s2          # cos(th1 - th2)
+    s = s1 * c2_ - c1_ * s2          # sin(th1 - th2)
+    ge = p.gravity + p.accel_up
+    ax = p.accel_x
+    fx, fy = side_force(t, th1, th2, p, sin, cos)
+    rel = p.relative
+    damp1 = p.c1 * w1 - rel * p.c2 * (w2 - w1)
+    damp2 = p.c2 * (w2 - rel * w1)
+    f1 = (-S * l * s * w2 * w2 - 2.0 * m * l * dl * w1 - m * l * (ge * s1 + ax * c1_)
+          - damp1 + l * (fx * c1_ - fy * s1))
+    f2 = (S * l * s * w1 * w1 - 2.0 * S * dl * c * w1 - S * ddl * s - S * (ge * s2 + ax * c2_)
+          - damp2 + p.payload_lever * (fx * c2_ - fy * s2))
+    m11 = m * l * l
+    m12 = S * l * c
+    det = m11 * J - m12 * m12
+    a1 = (J * f1 - m12 * f2) / det
+    a2 = (m11 * f2 - m12 * f1) / det
+    lock = p.locked
+    a_rigid = (f1 + f2) / (m11 + 2.0 * m12 + J)
+    return a1 + lock * (a_rigid - a1), a2 + lock * (a_rigid - a2)
+
+
+def dynamics(t, x, p):
+    """State derivative of one crane, dx/dt for x = (th1, th2, th1', th2').
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+    x : sequence of 4 floats
+        rad, rad, rad/s, rad/s.
+    p : Params
+        Scalar parameters (see :func:`make_params`).
+
+    Returns
+    -------
+    tuple of 4 floats
+    """
+    th1, th2, w1, w2 = x
+    a1, a2 = _accelerations(t, th1, th2, w1, w2, p, math.sin, math.cos)
+    return (w1, w2, a1, a2)
+
+
+def dynamics_batch(t, x, p):
+    """State derivative of many cranes at once.
+
+    Parameters
+    ----------
+    t : float or ndarray
+    x : ndarray, shape (..., 4)
+    p : Params
+        Fields broadcastable against ``x[..., 0]`` (see :func:`stack_params`).
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+    """
+    x = np.asarray(x, dtype=float)
+    a1, a2 = _accelerations(t, x[..., 0], x[..., 1], x[..., 2], x[..., 3], p, np.sin, np.cos)
+    return np.stack(np.broadcast_arrays(x[..., 2], x[..., 3], a1, a2), axis=-1)
+
+
+def mass_matrix(x, p, t=0.0):
+    """M(q), 2x2 ndarray, for a scalar state."""
+    l = hoist_state(t, p)[0]
+    c = math.cos(x[0] - x[1])
+    return np.array([[p.hub_mass * l * l, p.first_moment * l * c],
+                     [p.first_moment * l * c, p.inertia]])
+
+
+def energy(x, p, t=0.0):
+    """Kinetic plus potential energy, J, at fixed cable length and a still suspension.
+
+    Works for a scalar state or a batch (``x`` of shape (..., 4)).
+    """
+    x = np.asarray(x, dtype=float)
+    th1, th2, w1, w2 = x[..., 0], x[..., 1], x[..., 2], x[..., 3]
+    l = hoist_state(t, p)[0]
+    inertia = np.where(np.asarray(p.first_moment) > 0, p.inertia, 0.0)
+    kinetic = (0.5 * p.hub_mass * l * l * w1 * w1 + p.first_moment * l * np.cos(th1 - th2)
+               * w1 * w2 + 0.5 * inertia * w2 * w2)
+    potential = -p.hub_mass * p.gravity * l * np.cos(th1) - p.first_moment * p.gravity * np.cos(th2)
+    return kinetic + potential
+
+
+def payload_position(x, two_body, length=None):
+    """Payload (x, y) relative to the suspension point, m, y down."""
+    l = two_body.cable_length if length is None else length
+    th1, th2 = x[0], x[1]
+    px, py = l * math.sin(th1), l * math.cos(th1)
+    if two_body.payload_on_body2:
+        px += two_body.payload_lever * math.sin(th2)
+        py += two_body.payload_lever * math.cos(th2)
+    return px, py
+
+
+def payload_angle(x, two_body):
+    """Angle of the payload's own cable from the vertical, rad."""
+    return x[1] if two_body.payload_on_body2 else x[0]
+
+
+def absorber_angle(x, two_body):
+    """Swing angle of the absorber, rad: the cable angle in Case I, body 2 otherwise."""
+    if not two_body.has_body2:
+        return 0.0
+    return x[0] if two_body.payload_on_body2 else x[1]

@@ -1,0 +1,145 @@
+"""Linear analysis of the two-body crane model, linearised from :mod:`dynamics` itself.
+
+Nothing here is a retyped formula: the stiffness, damping and input matrices are the
+Jacobians of the nonlinear generalised forces at the hanging equilibrium, by central
+differences of :func:`crane_absorber.dynamics._accelerations` multiplied back by the mass
+matrix, so the linear model is the tangent of exactly the model that is integrated.
+
+With x = (th1, th2) and a side force F e^{i omega t} on the payload::
+
+    M x'' + C x' + K x = B F
+
+The complex FRF H(omega) = (K - omega^2 M + i omega C)^-1 B is in rad per N.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+import scipy.linalg
+
+from crane_absorber import dynamics
+
+_STEP = 1e-6
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """M x'' + C x' + K x = B F of a crane at rest (SI: kg m^2, N m s/rad, N m/rad, m)."""
+
+    mass: np.ndarray
+    damping: np.ndarray
+    stiffness: np.ndarray
+    force_input: np.ndarray
+    has_body2: bool
+    payload_on_body2: bool
+
+    @property
+    def dof(self):
+        """1 for the payload alone, 2 with an absorber."""
+        return 2 if self.has_body2 else 1
+
+    def _reduced(self):
+        n = self.dof
+        return (self.mass[:n, :n], self.damping[:n, :n], self.stiffness[:n, :n],
+                self.force_input[:n])
+
+    def frf(self, omega):
+        """Complex receptance of (th1, th2) to the side force, rad/N.
+
+        Parameters
+        ----------
+        omega : float or array_like
+            Forcing frequency, rad/s.
+
+        Returns
+        -------
+        ndarray, shape (len(omega), 2), complex
+            Column 1 is zero without an absorber.
+        """
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        m, c, k, b = self._reduced()
+        dyn = (k[None] - (w ** 2)[:, None, None] * m[None]
+               + 1j * w[:, None, None] * c[None])
+        sol = np.linalg.solve(dyn, np.broadcast_to(b, (len(w), len(b)))[..., None])[..., 0]
+        out = np.zeros((len(w), 2), dtype=complex)
+        out[:, :sol.shape[1]] = sol
+        return out
+
+    def payload_frf(self, omega):
+        """Receptance of the payload's swing angle, rad/N."""
+        return self.frf(omega)[:, 1 if self.payload_on_body2 else 0]
+
+    def absorber_frf(self, omega):
+        """Receptance of the absorber's swing angle, rad/N (zero without an absorber)."""
+        if not self.has_body2:
+            return np.zeros(np.atleast_1d(omega).shape, dtype=complex)
+        return self.frf(omega)[:, 0 if self.payload_on_body2 else 1]
+
+    def modes(self):
+        """Undamped natural frequencies (rad/s, ascending) and mode shapes (columns).
+
+        Mode shapes are scaled so that their largest component is 1.
+        """
+        m, _, k, _ = self._reduced()
+        eigval, eigvec = scipy.linalg.eigh(k, m)
+        freqs = np.sqrt(np.clip(eigval, 0.0, None))
+        shapes = eigvec / eigvec[np.argmax(np.abs(eigvec), axis=0), range(eigvec.shape[1])]
+        return freqs, shapes
+
+    def damped_modes(self):
+        """Complex eigenvalues of the damped system (rad/s), sorted by |imag|."""
+        m, c, k, _ = self._reduced()
+        n = len(m)
+        minv = np.linalg.inv(m)
+        a = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ k, -minv @ c]])
+        eig = np.linalg.eigvals(a)
+        eig = eig[eig.imag >= 0]
+        return eig[np.argsort(np.abs(eig.imag))]
+
+
+def linearize(two_body, force_direction='horizontal', length=None):
+    """Linearise the two-body model about the hanging equilibrium.
+
+    Parameters
+    ----------
+    two_body : TwoBody
+    force_direction : {'horizontal', 'follower'}
+        Both give the same B; kept so that the choice is explicit.
+    length : float, optional
+        Cable length, m (defaults to the model's).
+
+    Returns
+    -------
+    LinearModel
+    """
+    base = dynamics.make_params(two_body, length=length)
+    base = base._replace(follower=1.0 if force_direction == 'follower' else 0.0)
+    m = dynamics.mass_matrix((0.0, 0.0, 0.0, 0.0), base)
+
+    def forces(state, p):
+        a1, a2 = dynamics._accelerations(0.0, state[0], state[1], state[2], state[3], p,
+                                         math.sin, math.cos)
+        return m @ np.array([a1, a2])
+
+    zero = np.zeros(4)
+    jac = np.zeros((2, 4))
+    for j in range(4):
+        dx = np.zeros(4)
+        dx[j] = _STEP
+        jac[:, j] = (forces(zero + dx, base) - forces(zero - dx, base)) / (2 * _STEP)
+    # Force input: a constant force of 1 N (phase pi/2 gives sin = 1 at t = 0).
+    unit = base._replace(force_amplitude=_STEP, force_frequency=0.0, force_phase=math.pi / 2)
+    b = (forces(zero, unit) - forces(zero, base)) / _STEP
+    stiffness, damping = -jac[:, :2], -jac[:, 2:]
+    if not two_body.has_body2:
+        # th2 is a placeholder without body 2: keep its row out of the analysis.
+        stiffness[1, :] = stiffness[:, 1] = 0.0
+        damping[1, :] = damping[:, 1] = 0.0
+    return LinearModel(m, damping, stiffness, b, two_body.has_body2, two_body.payload_on_body2)
+
+
+def linearize_crane(crane, force=None, length=None):
+    """:func:`linearize` for a :class:`~crane_absorber.model.Crane`."""
+    direction = force.direction if force is not None else 'horizontal'
+    return linearize(crane.reduce(), direction, length)
