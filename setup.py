@@ -1,0 +1,84 @@
+"""Build script of the ament_python package crane_absorber.
+
+The same file serves both install paths:
+
+* ``colcon build`` (ROS-native): setuptools installs the console scripts into
+  ``<prefix>/lib/crane_absorber`` (see ``setup.cfg``), where ``ros2 run`` looks for them.
+* ``pip install .`` (plain venv, ``.ci/setup``): pip puts them into ``<venv>/bin``;
+  ``.ci/setup`` then mirrors them into ``<venv>/lib/crane_absorber``.
+"""
+
+from glob import glob
+import os
+
+from setuptools import find_packages
+from setuptools import setup
+
+PACKAGE_NAME = 'crane_absorber'
+
+# Every command-line tool of the package: crane_absorber/tools/<name>.py with main(argv=None).
+# A name whose module does not exist yet is skipped, so tools can be added one by one.
+TOOL_NAMES = [
+    'sim',
+    'replay',
+    'analyze',
+    'salvage',
+    'tune',
+    'sweep',
+    'map',
+    'descent',
+]
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def existing_tools():
+    """Return the names in TOOL_NAMES whose module file exists in this source tree."""
+    return [
+        name for name in TOOL_NAMES
+        if os.path.exists(os.path.join(HERE, PACKAGE_NAME, 'tools', name + '.py'))
+    ]
+
+
+def files_matching(pattern):
+    """Return the regular files matching a glob pattern, relative to this directory, sorted."""
+    matches = glob(os.path.join(HERE, pattern))
+    return sorted(os.path.relpath(path, HERE) for path in matches if os.path.isfile(path))
+
+
+def data_files():
+    """Return the data_files mapping; optional directories that are empty are left out."""
+    entries = [
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE_NAME]),
+        ('share/' + PACKAGE_NAME, ['package.xml']),
+    ]
+    optional = [
+        ('share/' + PACKAGE_NAME + '/config', 'config/*.yaml'),
+        ('share/' + PACKAGE_NAME + '/layouts', 'docs/layouts/*'),
+        ('share/' + PACKAGE_NAME + '/launch', 'launch/*.launch.py'),
+    ]
+    for destination, pattern in optional:
+        files = files_matching(pattern)
+        if files:
+            entries.append((destination, files))
+    return entries
+
+
+setup(
+    name=PACKAGE_NAME,
+    version='0.1.0',
+    packages=find_packages(where=HERE, exclude=['test', 'test.*']),
+    data_files=data_files(),
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='crane_absorber developers',
+    maintainer_email='dev@crane-absorber.invalid',
+    description='Real-time simulation, recording and design of pendulum absorbers for crane '
+                'payload sway.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            '{0} = {1}.tools.{0}:main'.format(name, PACKAGE_NAME) for name in existing_tools()
+        ],
+    },
+)
