@@ -110,6 +110,9 @@ def test_every_tool_module_is_registered():
     ) if tools_dir.is_dir() else []
     missing = [name for name in modules if name not in declared_tool_names()]
     assert not missing, 'tool modules not in setup.py TOOL_NAMES: {}'.format(missing)
+    if modules:
+        assert (tools_dir / '__init__.py').is_file(), (
+            'crane_absorber/tools/__init__.py is missing: find_packages() skips the tools')
 
 
 def test_versions_agree():
