@@ -1,0 +1,64 @@
+"""Repair recordings that were killed before they were closed.
+
+A crashed or killed recorder leaves an MCAP file without its summary and footer and no
+``metadata.yaml``; ``ros2 bag play`` and most viewers refuse it.  This tool keeps the damaged
+file as ``<file>.mcap.corrupt`` and writes a finished MCAP with every message of its complete
+chunks under the original name, plus ``metadata.yaml``.  Bags that are already complete are
+left alone; a finished MCAP that only lacks ``metadata.yaml`` gets one.
+
+Usage::
+
+    python3 -m crane_absorber.tools.salvage bags/crane_absorber_20260101_120000 [...]
+"""
+
+import argparse
+import sys
+
+from crane_absorber.bag import BagError, salvage
+
+
+def command(paths, keep_original=True, out=None, err=None):
+    """Salvage each path; print one line per bag; return 0 if all succeeded, else 1."""
+    out = sys.stdout if out is None else out
+    err = sys.stderr if err is None else err
+    if not paths:
+        print('ERROR: give at least one bag directory or .mcap file', file=err)
+        return 1
+    status = 0
+    for path in paths:
+        try:
+            report = salvage(path, keep_original=keep_original)
+        except BagError as exc:
+            print(f'ERROR: {exc}', file=err)
+            status = 1
+            continue
+        counts = ', '.join(f'{topic} {n}' for topic, n in sorted(report.topics.items()))
+        if report.action == 'rewritten':
+            kept = (f'; damaged original kept as {report.original_path}'
+                    if report.original_path else '')
+            print(f'{report.mcap_path}: recovered {report.messages} messages from '
+                  f'{report.chunks} complete chunks ({report.skipped_chunks} damaged chunks '
+                  f'skipped; {report.note}){kept}', file=out)
+        else:
+            print(f'{report.mcap_path}: {report.action} ({report.note}), '
+                  f'{report.messages} messages', file=out)
+        if counts:
+            print(f'  {counts}', file=out)
+    return status
+
+
+def main(argv=None):
+    """Entry point: ``salvage [--delete-original] PATH [PATH ...]``."""
+    parser = argparse.ArgumentParser(
+        prog='salvage', description=__doc__.split('\n\n')[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('paths', nargs='+', metavar='PATH',
+                        help='bag directory or .mcap file')
+    parser.add_argument('--delete-original', action='store_true',
+                        help='delete the damaged file after a successful repair')
+    args = parser.parse_args(argv)
+    return command(args.paths, keep_original=not args.delete_original)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
