@@ -6,6 +6,10 @@
 - :func:`integrate_batch`: the same scheme over numpy arrays of states and parameter sets.
 - :func:`integrate_reference`: scipy's adaptive DOP853 at tight tolerances, the oracle.
 
+One RK4 body, :func:`_rk4`, serves both the stepper (``math`` on floats) and the batch
+(numpy on arrays), so the two take the same arithmetic path and agree to rounding of the
+trigonometric functions.
+
 A non-finite or runaway state raises :class:`DivergenceError`.
 """
 
@@ -20,6 +24,9 @@ DEFAULT_STEP = 0.005
 
 MAX_ANGLE_RATE = 50.0
 """Angular rate above which a state counts as runaway, rad/s."""
+
+BATCH_CHECK_EVERY = 64
+"""The batch integrator checks for divergence every this many steps (and at the end)."""
 
 
 class IntegrationError(RuntimeError):
@@ -36,6 +43,16 @@ class DivergenceError(IntegrationError):
                          f'state = {tuple(float(v) for v in state)}')
 
 
+def _check_step(step):
+    try:
+        value = float(step)
+    except (TypeError, ValueError):
+        value = math.nan
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f'step = {step!r} is not allowed: expected a finite number > 0 s')
+    return value
+
+
 def _check_state(t, x):
     for v in x:
         if not math.isfinite(v):
@@ -44,18 +61,34 @@ def _check_state(t, x):
         raise DivergenceError(t, x, f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
 
 
+def _rk4(t, th1, th2, w1, w2, h, p, sin, cos):
+    """One RK4 step on the components of the state; floats (math) or arrays (numpy)."""
+    acc = dynamics._accelerations
+    hh = 0.5 * h
+    a1, a2 = acc(t, th1, th2, w1, w2, p, sin, cos)
+    u1b, u2b = w1 + hh * a1, w2 + hh * a2
+    b1, b2 = acc(t + hh, th1 + hh * w1, th2 + hh * w2, u1b, u2b, p, sin, cos)
+    u1c, u2c = w1 + hh * b1, w2 + hh * b2
+    c1, c2 = acc(t + hh, th1 + hh * u1b, th2 + hh * u2b, u1c, u2c, p, sin, cos)
+    u1d, u2d = w1 + h * c1, w2 + h * c2
+    d1, d2 = acc(t + h, th1 + h * u1c, th2 + h * u2c, u1d, u2d, p, sin, cos)
+    sixth = h / 6.0
+    return (th1 + sixth * (w1 + 2.0 * (u1b + u1c) + u1d),
+            th2 + sixth * (w2 + 2.0 * (u2b + u2c) + u2d),
+            w1 + sixth * (a1 + 2.0 * (b1 + c1) + d1),
+            w2 + sixth * (a2 + 2.0 * (b2 + c2) + d2))
+
+
 def rk4_step(t, x, h, p):
-    """One classical RK4 step of size ``h`` (s) from state ``x`` (4 floats)."""
-    f = dynamics.dynamics
-    k1 = f(t, x, p)
-    x2 = tuple(xi + 0.5 * h * ki for xi, ki in zip(x, k1))
-    k2 = f(t + 0.5 * h, x2, p)
-    x3 = tuple(xi + 0.5 * h * ki for xi, ki in zip(x, k2))
-    k3 = f(t + 0.5 * h, x3, p)
-    x4 = tuple(xi + h * ki for xi, ki in zip(x, k3))
-    k4 = f(t + h, x4, p)
-    return tuple(xi + h / 6.0 * (a + 2.0 * b + 2.0 * c + d)
-                 for xi, a, b, c, d in zip(x, k1, k2, k3, k4))
+    """One classical RK4 step of size ``h`` (s) from state ``x`` (4 floats).
+
+    Returns
+    -------
+    tuple of 4 floats
+        The state at ``t + h``.
+    """
+    th1, th2, w1, w2 = x
+    return _rk4(t, th1, th2, w1, w2, h, p, math.sin, math.cos)
 
 
 class Stepper:
@@ -74,10 +107,8 @@ class Stepper:
     """
 
     def __init__(self, params, state=(0.0, 0.0, 0.0, 0.0), step=DEFAULT_STEP, t0=0.0):
-        if not (math.isfinite(step) and step > 0.0):
-            raise ValueError(f'step = {step!r} is not allowed: expected a finite number > 0 s')
         self.params = params
-        self.step = float(step)
+        self.step = _check_step(step)
         self.reset(state, t0)
 
     @property
@@ -89,11 +120,35 @@ class Stepper:
         """Replace the parameters (applied from the next step on)."""
         self.params = params
 
+    def steps_in(self, duration):
+        """Number of whole sub-steps in ``duration`` seconds (a remainder is not taken).
+
+        A duration within a relative 1e-9 of a whole number of steps counts as that number,
+        so that ``advance(k * step)`` takes ``k`` steps despite rounding.
+        """
+        duration = float(duration)
+        if not (math.isfinite(duration) and duration >= 0.0):
+            raise ValueError(f'duration = {duration!r} is not allowed: expected a finite '
+                             'number >= 0 s')
+        ratio = duration / self.step
+        return int(math.floor(ratio + 1e-9 * max(1.0, ratio)))
+
     def advance(self, duration):
-        """Integrate ``duration`` seconds in whole sub-steps; return the number taken."""
-        n = int(math.floor((duration + 1e-12) / self.step))
+        """Integrate ``duration`` seconds in whole sub-steps; return the number taken.
+
+        The remainder ``duration - n * step`` is not integrated: the caller carries it over
+        to its next call (the live loop does). On a :class:`DivergenceError` the state is
+        the last good one and :attr:`steps` counts the steps taken before it.
+        """
+        n = self.steps_in(duration)
+        p, h, sin, cos = self.params, self.step, math.sin, math.cos
+        th1, th2, w1, w2 = self.state
         for _ in range(n):
-            self.step_once()
+            t = self._t0 + self.steps * h
+            new = _rk4(t, th1, th2, w1, w2, h, p, sin, cos)
+            _check_state(t + h, new)
+            th1, th2, w1, w2 = self.state = new
+            self.steps += 1
         return n
 
     def step_once(self):
@@ -108,10 +163,53 @@ class Stepper:
         """Restart from ``state`` at time ``t0`` (default: the current time)."""
         t0 = self.t if t0 is None else float(t0)
         state = tuple(float(v) for v in state)
+        if len(state) != 4:
+            raise ValueError(f'state = {state!r} is not allowed: expected 4 numbers '
+                             '(th1, th2, th1\', th2\')')
         _check_state(t0, state)
         self._t0 = t0
         self.steps = 0
         self.state = state
+
+
+def compact_params(params):
+    """The same :class:`~crane_absorber.dynamics.Params` with uniform fields as floats.
+
+    A field whose values are all equal over the batch becomes one Python float, so that the
+    batch integrator does scalar work for it (notably one ``sin`` of the forcing phase per
+    stage instead of one per crane when every crane has the same forcing frequency). The
+    arithmetic, and so the result, is unchanged.
+    """
+    fields = []
+    for value in params:
+        arr = np.asarray(value, dtype=float)
+        if arr.ndim == 0:
+            fields.append(float(arr))
+        elif arr.size and np.all(arr == arr.flat[0]):
+            fields.append(float(arr.flat[0]))
+        else:
+            fields.append(arr)
+    return dynamics.Params(*fields)
+
+
+def _batch_divergence(t, comps, every_point=False):
+    """Raise :class:`DivergenceError` if any crane of the batch is non-finite or runaway."""
+    th1, th2, w1, w2 = comps
+    worst = max(float(np.max(np.abs(w1))), float(np.max(np.abs(w2))))
+    if worst <= MAX_ANGLE_RATE and not every_point:
+        return
+    state = np.stack(np.broadcast_arrays(th1, th2, w1, w2), axis=-1)
+    finite = np.isfinite(state).all(axis=-1)
+    bad = ~finite | (np.abs(state[..., 2]) > MAX_ANGLE_RATE) | (
+        np.abs(state[..., 3]) > MAX_ANGLE_RATE)
+    if not np.any(bad):
+        return
+    where = np.argwhere(bad)
+    first = tuple(int(i) for i in where[0])
+    reason = ('non-finite state' if not finite[first] else
+              f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
+    raise DivergenceError(t, state[first], f'{reason} for crane {first} '
+                          f'({len(where)} of {bad.size} in the batch diverged)')
 
 
 def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback=None):
@@ -122,50 +220,81 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
     params : dynamics.Params
         Fields broadcastable against ``x0[..., 0]`` (see :func:`dynamics.stack_params`).
     x0 : array_like, shape (..., 4)
+        Initial states (th1, th2, th1', th2'), rad and rad/s; broadcast against the fields
+        of ``params`` (one state of shape (4,) starts every crane from the same state).
     t_end, step, t0 : float
-        s. The final time is reached in ``ceil((t_end - t0) / step)`` equal steps.
+        s. The final time is reached in ``ceil((t_end - t0) / step)`` equal steps of at
+        most ``step`` (no step when ``t_end == t0``).
     record_every : int, optional
         Record the state every this many steps.
     callback : callable, optional
-        ``callback(t, x)`` after every step (e.g. to accumulate amplitudes), on the array.
+        ``callback(t, x)`` after every step (e.g. to accumulate amplitudes), with a fresh
+        array ``x`` of shape (..., 4) each call.
 
     Returns
     -------
     t : ndarray
         Recorded times (only the final one without ``record_every``).
     x : ndarray, shape (len(t), ..., 4)
+
+    Raises
+    ------
+    DivergenceError
+        If any crane's state becomes non-finite or its angular rate exceeds
+        :data:`MAX_ANGLE_RATE`; checked every :data:`BATCH_CHECK_EVERY` steps and at the end.
     """
-    x = np.array(x0, dtype=float)
-    n = max(1, int(math.ceil((t_end - t0) / step - 1e-9)))
-    h = (t_end - t0) / n
-    f = dynamics.dynamics_batch
+    step = _check_step(step)
+    t0, t_end = float(t0), float(t_end)
+    if not (math.isfinite(t0) and math.isfinite(t_end) and t_end >= t0):
+        raise ValueError(f't_end = {t_end!r} is not allowed: expected a finite time >= '
+                         f't0 = {t0!r} s')
+    if record_every is not None and (int(record_every) != record_every or record_every < 1):
+        raise ValueError(f'record_every = {record_every!r} is not allowed: expected an '
+                         'integer >= 1 or None')
+    x0 = np.asarray(x0, dtype=float)
+    if x0.ndim == 0 or x0.shape[-1] != 4:
+        raise ValueError(f'x0 has shape {x0.shape}: expected (..., 4)')
+    p = compact_params(params)
+    shape = np.broadcast_shapes(x0.shape[:-1], *(np.shape(v) for v in p))
+    comps = tuple(np.array(np.broadcast_to(x0[..., i], shape)) for i in range(4))
+    n = int(math.ceil((t_end - t0) / step - 1e-9)) if t_end > t0 else 0
+    h = (t_end - t0) / n if n else 0.0
     times, states = [], []
     if record_every:
         times.append(t0)
-        states.append(x.copy())
-    for i in range(n):
-        t = t0 + i * h
-        k1 = f(t, x, params)
-        k2 = f(t + 0.5 * h, x + (0.5 * h) * k1, params)
-        k3 = f(t + 0.5 * h, x + (0.5 * h) * k2, params)
-        k4 = f(t + h, x + h * k3, params)
-        x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-        if callback is not None:
-            callback(t + h, x)
-        if record_every and (i + 1) % record_every == 0:
-            times.append(t + h)
-            states.append(x.copy())
-    if not np.all(np.isfinite(x)):
-        bad = np.argwhere(~np.isfinite(x).all(axis=-1))
-        raise DivergenceError(t_end, np.ravel(x[tuple(bad[0])]),
-                              f'{len(bad)} of the batch became non-finite')
+        states.append(np.stack(comps, axis=-1))
+    with np.errstate(over='ignore', invalid='ignore'):
+        for i in range(n):
+            t = t0 + i * h
+            comps = _rk4(t, *comps, h, p, np.sin, np.cos)
+            if callback is not None:
+                callback(t + h, np.stack(comps, axis=-1))
+            if record_every and (i + 1) % record_every == 0:
+                times.append(t + h)
+                states.append(np.stack(comps, axis=-1))
+            if (i + 1) % BATCH_CHECK_EVERY == 0:
+                _batch_divergence(t + h, comps)
+    _batch_divergence(t0 + n * h, comps, every_point=True)
     if not record_every:
-        times, states = [t0 + n * h], [x]
+        times, states = [t0 + n * h], [np.stack(comps, axis=-1)]
     return np.array(times), np.array(states)
 
 
 def integrate_reference(params, x0, t_eval, rtol=1e-10, atol=1e-12, method='DOP853'):
     """Adaptive reference solution with scipy's ``solve_ivp`` (scalar parameters).
+
+    Parameters
+    ----------
+    params : dynamics.Params
+        Scalar parameters.
+    x0 : sequence of 4 floats
+        State at ``t_eval[0]``.
+    t_eval : array_like
+        Increasing output times, s.
+    rtol, atol : float
+        Tolerances of ``solve_ivp``.
+    method : str
+        A ``solve_ivp`` method.
 
     Returns
     -------

@@ -1,0 +1,331 @@
+"""Parameter studies over batches of cranes: steady-state amplitudes and parameter grids.
+
+Everything here runs many cranes at once through :func:`crane_absorber.integrate.
+integrate_batch` (one numpy RK4 over the whole batch), never one ``solve_ivp`` per point.
+
+- :func:`linear_steady_state`: the steady harmonic response of the linearised model, used as
+  the initial state so that lightly damped systems need not ring down a start-up transient.
+- :func:`steady_amplitudes`: steady-state swing amplitudes of the payload and the absorber,
+  max |angle| over the last forcing periods, measured on the fly (no stored history).
+- :func:`groups_grid` / :func:`case3_grid`: a batch of parameter sets over a grid of two of
+  the paper's nondimensional groups.
+
+Angles are absolute swing angles from the downward vertical (rad); the payload is the hub
+(th1) in Cases II and III and the baseline, body 2 (th2) in Case I.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from crane_absorber import dynamics, integrate, model
+
+DEFAULT_PERIODS_SETTLE = 30
+"""Forcing periods integrated before the measurement by default (see steady_amplitudes)."""
+
+DEFAULT_PERIODS_MEASURE = 3
+"""Forcing periods over which the steady amplitude is measured by default."""
+
+DEFAULT_STEPS_PER_PERIOD = 40
+"""Steps per (shortest) forcing period when :func:`steady_amplitudes` chooses the step."""
+
+_JACOBIAN_STEP = 1e-6
+
+
+def _batch_shape(params):
+    return np.broadcast_shapes(*(np.shape(v) for v in params))
+
+
+def _field(params, name, shape):
+    return np.broadcast_to(np.asarray(getattr(params, name), dtype=float), shape)
+
+
+def _check_steady_inputs(params, shape):
+    """Reject parameter sets that have no periodic steady state to start from or measure."""
+    freq = _field(params, 'force_frequency', shape)
+    if not np.all(np.isfinite(freq) & (freq > 0.0)):
+        bad = freq[~(np.isfinite(freq) & (freq > 0.0))].flat[0]
+        raise model.ParameterError('force_frequency', float(bad),
+                                   'a finite number > 0 rad/s for every crane (a steady '
+                                   'amplitude needs harmonic forcing)')
+    for name in ('length_rate', 'length_accel'):
+        value = _field(params, name, shape)
+        if np.any(value != 0.0):
+            raise model.ParameterError(name, float(value[value != 0.0].flat[0]),
+                                       '0 for every crane (no hoisting in a steady state)')
+    return freq
+
+
+def _roles(params, shape):
+    """Index (0 or 1) of the payload's and the absorber's angle, and a has-absorber mask."""
+    on_body2 = _field(params, 'payload_on_body2', shape) != 0.0
+    has_body2 = _field(params, 'first_moment', shape) > 0.0
+    payload = np.where(on_body2, 1, 0)
+    return payload, 1 - payload, has_body2
+
+
+def linear_steady_state(params, t=0.0):
+    """State of the linearised model's steady harmonic response at time ``t``.
+
+    The model is linearised about the hanging equilibrium by central differences of the
+    very accelerations that are integrated (as :mod:`crane_absorber.linear` does), so
+    ``x' = A x + b F(t)`` with ``F(t) = amplitude sin(frequency t + phase)``. The steady
+    response is ``x(t) = Im(X exp(i (frequency t + phase)))`` with
+    ``(i frequency - A) X = b amplitude``; horizontal and follower forcing agree here.
+
+    Parameters
+    ----------
+    params : dynamics.Params
+        Fields of any broadcastable shapes (a batch); harmonic forcing with
+        ``force_frequency > 0``, no hoisting. Constant extra forces and suspension
+        accelerations are ignored (the start is then off the steady state by a constant
+        offset that only lengthens settling).
+    t : float
+        Time, s.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        (th1, th2, th1', th2'), rad and rad/s, over the batch shape of ``params``.
+    """
+    shape = _batch_shape(params)
+    freq = _check_steady_inputs(params, shape)
+    still = params._replace(force_amplitude=0.0, ext_fx=0.0, ext_fy=0.0, accel_x=0.0,
+                            accel_up=0.0, locked=params.locked)
+    zero = np.zeros(shape)
+    h = _JACOBIAN_STEP
+
+    def acc(state, p):
+        a1, a2 = dynamics._accelerations(0.0, *state, p, np.sin, np.cos)
+        return np.stack(np.broadcast_arrays(a1, a2, zero), axis=-1)[..., :2]
+
+    system = np.zeros(shape + (4, 4))
+    system[..., 0, 2] = system[..., 1, 3] = 1.0
+    for j in range(4):
+        plus = [zero] * 4
+        minus = [zero] * 4
+        plus[j], minus[j] = zero + h, zero - h
+        system[..., 2:, j] = (acc(plus, still) - acc(minus, still)) / (2.0 * h)
+    unit = still._replace(force_amplitude=h, force_frequency=0.0, force_phase=0.5 * math.pi)
+    rhs = np.zeros(shape + (4,), dtype=complex)
+    rhs[..., 2:] = (acc([zero] * 4, unit) - acc([zero] * 4, still)) / h
+    rhs *= _field(params, 'force_amplitude', shape)[..., None]
+    # Without body 2, th2 is a placeholder: keep it at rest, out of the solve.
+    lone = _field(params, 'first_moment', shape) <= 0.0
+    system[lone, 1, :] = system[lone, 3, :] = 0.0
+    system[lone, 1, 1] = system[lone, 3, 3] = 1.0
+    rhs[lone, 1] = rhs[lone, 3] = 0.0
+    dyn = 1j * freq[..., None, None] * np.eye(4) - system
+    dyn[lone, 1, :] = dyn[lone, 3, :] = 0.0
+    dyn[lone, 1, 1] = dyn[lone, 3, 3] = 1.0
+    amp = np.linalg.solve(dyn, rhs[..., None])[..., 0]
+    phase = freq * t + _field(params, 'force_phase', shape)
+    return np.imag(amp * np.exp(1j * phase)[..., None])
+
+
+@dataclass(frozen=True)
+class SteadyAmplitudes:
+    """Steady-state swing amplitudes of a batch of cranes.
+
+    Attributes
+    ----------
+    payload, absorber : ndarray
+        max |angle| of the payload's and of the absorber's swing over the measurement, rad,
+        over the batch shape (absorber 0 for a payload without absorber).
+    period : ndarray
+        Forcing period of each crane, s.
+    step : float
+        Integration step used, s.
+    t_end : float
+        Simulated time at the end, s.
+    """
+
+    payload: np.ndarray
+    absorber: np.ndarray
+    period: np.ndarray
+    step: float
+    t_end: float
+
+
+def _hermite_peak(theta_a, rate_a, theta_b, rate_b, h):
+    """Largest |angle| of the cubic Hermite interpolant inside a step where the rate turns.
+
+    The interpolant on ``s`` in [0, 1] matches the angles and rates at both ends of the
+    step; its derivative (a quadratic) has exactly one root in [0, 1] when the end rates
+    have opposite signs. Exact for cubics; for a sampled sine of ``N`` steps per period the
+    relative error is of order ``(2 pi / N)**4 / 384``.
+    """
+    delta = theta_b - theta_a
+    va, vb = h * rate_a, h * rate_b
+    c2 = 3.0 * delta - 2.0 * va - vb
+    c3 = -2.0 * delta + va + vb
+    qa, qb, qc = 3.0 * c3, 2.0 * c2, va           # p'(s) = qa s^2 + qb s + qc
+    disc = np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
+    q = -0.5 * (qb + np.copysign(disc, qb))
+    with np.errstate(divide='ignore', invalid='ignore'):
+        r1 = np.where(qa != 0.0, q / qa, np.inf)
+        r2 = np.where(q != 0.0, qc / q, -qc / np.where(qb != 0.0, qb, 1.0))
+    s = np.where((r1 >= 0.0) & (r1 <= 1.0), r1, r2)
+    s = np.clip(np.nan_to_num(s, nan=0.5), 0.0, 1.0)
+    return np.abs(theta_a + s * (va + s * (c2 + s * c3)))
+
+
+class _PeakTracker:
+    """Callback for :func:`integrate.integrate_batch`: running max |angle| per crane.
+
+    Each crane is measured from its own start time on; between two steps the peak of the
+    cubic Hermite interpolant is taken wherever the angular rate changes sign.
+    """
+
+    def __init__(self, start, index, shape, h):
+        self.start = start
+        self.index = index                      # 0: th1, 1: th2 (per crane)
+        self.peak = np.zeros(shape)
+        self.h = h
+        self.prev = None
+
+    def __call__(self, t, x):
+        theta = np.where(self.index == 0, x[..., 0], x[..., 1])
+        rate = np.where(self.index == 0, x[..., 2], x[..., 3])
+        active = t >= self.start - 1e-9 * max(1.0, abs(t))
+        np.maximum(self.peak, np.where(active, np.abs(theta), 0.0), out=self.peak)
+        if self.prev is not None:
+            theta_a, rate_a, active_a = self.prev
+            turn = active_a & (rate_a * rate <= 0.0)
+            if np.any(turn):
+                inner = _hermite_peak(theta_a[turn], rate_a[turn], theta[turn], rate[turn],
+                                      self.h)
+                self.peak[turn] = np.maximum(self.peak[turn], inner)
+        self.prev = theta, rate, active
+
+
+def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETTLE,
+                      periods_measure=DEFAULT_PERIODS_MEASURE, step=None):
+    """Steady-state swing amplitudes of the payload and the absorber for a batch of cranes.
+
+    Every crane is integrated with :func:`integrate.integrate_batch` for
+    ``periods_settle + periods_measure`` of the *longest* forcing period of the batch; the
+    amplitude of each crane is max |angle| over its own last ``periods_measure`` forcing
+    periods, tracked on the fly (between steps, the peak of the cubic Hermite interpolant
+    of angle and rate), so no history is stored.
+
+    Parameters
+    ----------
+    params_batch : dynamics.Params
+        Fields of broadcastable shapes (e.g. from :func:`groups_grid` or
+        :func:`dynamics.stack_params`), each crane with harmonic forcing
+        (``force_frequency > 0``) and no hoisting.
+    x0 : array_like, shape (..., 4), optional
+        Initial states. Default: the steady state of the linearised model
+        (:func:`linear_steady_state`). That start changes nothing but the settling time:
+        the steady state of the nonlinear model does not depend on where it started (for
+        the weakly nonlinear, damped swings studied here; a system with coexisting
+        solutions may pick another branch), but in a lightly damped crane a start from rest
+        rings for hundreds of periods, from the linear solution only the small nonlinear
+        difference rings down.
+    periods_settle, periods_measure : int or float
+        Forcing periods before and during the measurement, > 0.
+    step : float, optional
+        Integration step, s. Default: the shortest forcing period of the batch divided by
+        :data:`DEFAULT_STEPS_PER_PERIOD`.
+
+    Returns
+    -------
+    SteadyAmplitudes
+        Amplitudes in rad over the batch shape.
+
+    Raises
+    ------
+    crane_absorber.model.ParameterError
+        For a crane without harmonic forcing, with hoisting, or bad period counts.
+    crane_absorber.integrate.DivergenceError
+        If any crane's integration diverges.
+    """
+    periods_settle = model.check_non_negative('periods_settle', periods_settle)
+    periods_measure = model.check_positive('periods_measure', periods_measure)
+    shape = _batch_shape(params_batch)
+    if x0 is not None:
+        shape = np.broadcast_shapes(shape, np.shape(x0)[:-1])
+    freq = np.broadcast_to(_check_steady_inputs(params_batch, shape), shape)
+    period = 2.0 * math.pi / freq
+    if step is None:
+        step = float(np.min(period)) / DEFAULT_STEPS_PER_PERIOD
+    step = model.check_positive('step', step)
+    t_end = (periods_settle + periods_measure) * float(np.max(period))
+    if x0 is None:
+        x0 = linear_steady_state(params_batch, 0.0)
+    x0 = np.broadcast_to(np.asarray(x0, dtype=float), shape + (4,))
+    n = int(math.ceil(t_end / step - 1e-9))
+    h = t_end / n
+    payload_index, absorber_index, has_body2 = _roles(params_batch, shape)
+    start = t_end - periods_measure * period
+    # Begin tracking one step early so that the first measured step has a predecessor.
+    first = int(math.floor(float(np.min(start)) / h)) - 1
+    payload = _PeakTracker(start, payload_index, shape, h)
+    absorber = _PeakTracker(start, absorber_index, shape, h)
+
+    def track(t, x):
+        payload(t, x)
+        absorber(t, x)
+
+    t_first = max(0, first) * h
+    if t_first > 0.0:
+        _, x_first = integrate.integrate_batch(params_batch, x0, t_first, h)
+        x0 = x_first[-1]
+    integrate.integrate_batch(params_batch, x0, t_end, h, t0=t_first, callback=track)
+    return SteadyAmplitudes(payload=payload.peak,
+                            absorber=np.where(has_body2, absorber.peak, 0.0),
+                            period=period, step=h, t_end=t_end)
+
+
+def groups_grid(builder, x, y, **groups):
+    """Parameter sets over a grid of two nondimensional groups of a paper case.
+
+    Parameters
+    ----------
+    builder : callable
+        One of :func:`model.case1_from_groups`, :func:`model.case2_from_groups`,
+        :func:`model.case3_from_groups`, :func:`model.baseline_from_groups` (or any callable
+        of keyword groups returning ``(crane, force)``).
+    x, y : (str, array_like)
+        Name and values of the group along the grid's columns (``x``) and rows (``y``).
+    **groups
+        The other groups, fixed; a callable value is called with the dict of the point's
+        ``x`` and ``y`` groups and returns the value (e.g. a tuning rule
+        ``gamma=lambda g: rule(g['mu'], g['eta'])``).
+
+    Returns
+    -------
+    params : dynamics.Params
+        Fields of shape (len(y values), len(x values)).
+    x_values, y_values : ndarray
+    """
+    (x_name, x_values), (y_name, y_values) = x, y
+    x_values = np.asarray(x_values, dtype=float).ravel()
+    y_values = np.asarray(y_values, dtype=float).ravel()
+    if x_name == y_name:
+        raise ValueError(f'x and y are both {x_name!r}: expected two different groups')
+    if x_values.size == 0 or y_values.size == 0:
+        raise ValueError('x and y need at least one value each')
+    sets = []
+    for yv in y_values:
+        for xv in x_values:
+            point = {x_name: float(xv), y_name: float(yv)}
+            kwargs = {k: (v(dict(point)) if callable(v) else v) for k, v in groups.items()}
+            kwargs.update(point)
+            crane, force = builder(**kwargs)
+            sets.append(dynamics.make_params(crane.reduce(), force))
+    stacked = dynamics.stack_params(sets)
+    grid_shape = (y_values.size, x_values.size)
+    params = dynamics.Params(*(field.reshape(grid_shape) for field in stacked))
+    return params, x_values, y_values
+
+
+def case3_grid(x, y, **groups):
+    """:func:`groups_grid` for the tri-pendulum (:func:`model.case3_from_groups`).
+
+    Example: ``case3_grid(('eta', etas), ('mu', mus), gamma=1.39, f1=0.002, d1=0.05,
+    d2=0.04)`` gives parameter sets of shape (len(mus), len(etas)).
+    """
+    return groups_grid(model.case3_from_groups, x, y, **groups)
