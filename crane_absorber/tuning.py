@@ -524,9 +524,10 @@ class _Spectrum:
         return self._num[key]
 
     def value(self, key, x):
-        """|H|^2 at x = (omega/w0)^2, (rad/N)^2."""
+        """|H|^2 at x = (omega/w0)^2, (rad/N)^2 (inf on an undamped resonance)."""
         x = np.asarray(x, dtype=float)
-        return _horner(self.num(key), x) / _horner(self.den, x)
+        with np.errstate(divide='ignore'):
+            return _horner(self.num(key), x) / _horner(self.den, x)
 
     def peak(self, key, x_low, x_high):
         """(x at the largest |H|^2 in [x_low, x_high], that |H|^2, number of interior maxima)."""
@@ -783,7 +784,7 @@ def hinf_optimum(crane, band=None, *, force=None):
     Works for both damping conventions and any d1 (numerical on the linear model). Nelder-Mead
     with bounds on (geometry, log c2), started from the corrected Den Hartog tuning and
     restarted once from its result; the peak of each trial is exact (roots of the FRF's
-    derivative), not sampled. About 0.1-0.3 s.
+    derivative), not sampled. About 0.3 s on an idle core, 1 s on a loaded one.
 
     Parameters
     ----------
@@ -891,7 +892,7 @@ def retune(crane, mode, cable_length=None, *, band=None):
         arm mass h1 moves along its arm, h2 is kept).
     mode : {'den_hartog', 'optimal', 'paper_den_hartog'}
         'den_hartog': corrected rule, geometry and damping, closed form (microseconds).
-        'optimal': :func:`hinf_optimum` over ``band`` (0.1-0.3 s; cached on the exact crane,
+        'optimal': :func:`hinf_optimum` over ``band`` (0.3-1 s; cached on the exact crane,
         length and band, so repeated calls with the same inputs are free).
         'paper_den_hartog': Eq 27 geometry, damping c2 kept.
     cable_length : float, optional
