@@ -51,11 +51,11 @@ kept here (:func:`paper_den_hartog`) for reproduction only.
 
 The paper's Fig 11 (mu = 0.05, eta = 10): Eq 27 gives gamma = 1.3456; the "numerical"
 gamma = 1.3944 that minimises the payload amplitude at omega = Omega1 is b = 1 exactly
-(gamma = 5 - sqrt 13 = 1.39445): the absorber's antiresonance put on the forcing frequency,
-which is what :func:`numerical_optimum` returns for d2 -> 0 and any d1 (it reads 1.3944 to
-four decimals for d2 < 0.003; 1.3958 for d2 = 0.04 with d1 = 0.05). The corrected rule gives
-1.3934: the numerical tuning beats the paper's Den Hartog only because the latter used the
-wrong mass ratio.
+(gamma = 5 - sqrt 13 = 1.394449): the absorber's antiresonance put on the forcing frequency,
+which is what :func:`numerical_optimum` returns for d2 -> 0 and any d1 (1.394449 up to
+d2 = 5e-4, 1.3946 at d2 = 0.01, 1.3958 at d2 = 0.04, 1.3995 at d2 = 0.08, with d1 = 0.05 and
+d2 held). The corrected rule gives 1.3934: the numerical tuning beats the paper's Den Hartog
+only because the latter used the wrong mass ratio.
 
 Results are frozen dataclasses; every one carries the absorber's stroke at the design force
 (:class:`Performance`), because the absorber swings an order of magnitude more than the payload.
@@ -513,21 +513,29 @@ class _Spectrum:
         else:
             det = np.convolve(z[0][0], z[1][1]) - np.convolve(z[0][1], z[1][0])
             self._nums = [z[1][1] * b[0] - z[0][1] * b[1], z[0][0] * b[1] - z[1][0] * b[0]]
+        self._det = det
         self.den = _abs2(det)
         self._num = {}
+
+    def _numerator(self, key):
+        return (self._nums[1] - self._nums[0]) if key == 'relative' else self._nums[key]
 
     def num(self, key):
         """|numerator|^2 of output ``key``: 0 (th1), 1 (th2) or 'relative' (th2 - th1)."""
         if key not in self._num:
-            p = (self._nums[1] - self._nums[0]) if key == 'relative' else self._nums[key]
-            self._num[key] = _abs2(p)
+            self._num[key] = _abs2(self._numerator(key))
         return self._num[key]
 
     def value(self, key, x):
-        """|H|^2 at x = (omega/w0)^2, (rad/N)^2 (inf on an undamped resonance)."""
-        x = np.asarray(x, dtype=float)
+        """|H|^2 at x = (omega/w0)^2, (rad/N)^2 (inf on an undamped resonance).
+
+        Evaluated from the complex numerator and determinant, never negative (the squared
+        polynomials can cancel badly where the determinant is small).
+        """
+        w = np.sqrt(np.asarray(x, dtype=float))
+        numerator = np.abs(_horner(self._numerator(key), w)) ** 2
         with np.errstate(divide='ignore'):
-            return _horner(self.num(key), x) / _horner(self.den, x)
+            return numerator / np.abs(_horner(self._det, w)) ** 2
 
     def peak(self, key, x_low, x_high):
         """(x at the largest |H|^2 in [x_low, x_high], that |H|^2, number of interior maxima)."""
@@ -555,7 +563,7 @@ class _Spectrum:
 
 
 def _horner(coefficients, x):
-    out = np.zeros_like(x, dtype=float) if np.ndim(x) else 0.0
+    out = np.zeros(np.shape(x), dtype=np.result_type(coefficients, x))
     for coefficient in coefficients[::-1]:
         out = out * x + coefficient
     return out
@@ -954,7 +962,7 @@ def schedule(crane, mode, lengths, *, force=None):
         try:
             tuned = retune(crane, mode, length)
         except TuningError:
-            rows.append((math.nan,) * 10 + (False,))
+            rows.append((math.nan,) * 9 + (False,))
             cranes.append(None)
             continue
         name, value = _geometry(tuned)
@@ -963,14 +971,14 @@ def schedule(crane, mode, lengths, *, force=None):
         group = groups['gamma'] if name == 'arm_length' else groups['eta']
         rows.append((value, group, groups['eta'], tuned.absorber.damping, groups['d2'],
                      coupling(tuned)[2], perf.payload_peak, perf.absorber_peak,
-                     perf.baseline_peak, length, True))
+                     perf.baseline_peak, True))
         cranes.append(tuned)
-    cols = list(zip(*rows)) if rows else [()] * 11
+    cols = list(zip(*rows)) if rows else [()] * 10
     return Schedule(mode=mode, cable_length=_frozen(lengths), value=_frozen(cols[0]),
                     group=_frozen(cols[1]), eta=_frozen(cols[2]), damping=_frozen(cols[3]),
                     d2=_frozen(cols[4]), effective_mass_ratio=_frozen(cols[5]),
                     payload_peak=_frozen(cols[6]), absorber_peak=_frozen(cols[7]),
-                    baseline_peak=_frozen(cols[8]), feasible=_frozen(cols[10], bool),
+                    baseline_peak=_frozen(cols[8]), feasible=_frozen(cols[9], bool),
                     cranes=tuple(cranes))
 
 
