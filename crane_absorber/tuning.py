@@ -435,15 +435,17 @@ def coupling(crane):
             r.first_moment ** 2 / (r.hub_mass * r.inertia))
 
 
+_GEOMETRY_FIELDS = {'tri_pendulum': 'arm_length', 'below': 'length'}
+
+
 def _geometry(crane):
-    kind = crane.kind
-    if kind == 'tri_pendulum':
-        return 'arm_length', crane.absorber.arm_length
-    if kind == 'below':
-        return 'length', crane.absorber.length
-    raise TuningError('absorber.kind', kind,
-                      "'tri_pendulum' (Case III) or 'below' (Case II): only they have a "
-                      'geometry to tune')
+    """(name, value m) of the absorber field that tuning moves."""
+    if crane.kind not in TUNABLE_KINDS:
+        raise TuningError('absorber.kind', crane.kind,
+                          "'tri_pendulum' (Case III) or 'below' (Case II): only they have a "
+                          'geometry to tune')
+    name = _GEOMETRY_FIELDS[crane.kind]
+    return name, getattr(crane.absorber, name)
 
 
 def _reference_frequency(crane):

@@ -411,6 +411,20 @@ def test_schedule_follows_retune_and_marks_infeasible_lengths():
         table.value[2] = 0.0
 
 
+def test_replace_groups_keeps_the_physical_scale():
+    crane = _tri_pendulum(mode='relative')
+    changed = tuning.replace_groups(crane, gamma=1.25, d2=0.07)
+    groups, before = changed.groups(), crane.groups()
+    assert groups['gamma'] == pytest.approx(1.25) and groups['d2'] == pytest.approx(0.07)
+    for name in ('mu', 'eta', 'd1'):
+        assert groups[name] == pytest.approx(before[name], rel=1e-12)
+    assert changed.payload.cable_length == crane.payload.cable_length
+    assert changed.reduce().hub_mass == pytest.approx(crane.reduce().hub_mass)
+    assert changed.absorber.damping_mode == 'relative'
+    with pytest.raises(model.ParameterError):
+        tuning.replace_groups(crane, zeta=0.1)
+
+
 # --------------------------------------------------------------------------------------------
 # Error paths
 
