@@ -55,7 +55,7 @@ import zlib
 
 import mcap
 from mcap.exceptions import McapError
-from mcap.reader import make_reader
+from mcap.reader import SeekingReader
 from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
 from mcap.stream_reader import breakup_chunk, StreamReader
 from mcap.writer import CompressionType, Writer
@@ -155,8 +155,10 @@ class BagWriteError(BagError):
 
 
 # Exceptions the mcap, zstandard and lz4 libraries raise on damaged input.
+# A corrupted length field can also ask for absurd allocations or seek before the start.
 _DAMAGED_INPUT_ERRORS = (McapError, struct.error, ValueError, EOFError, KeyError, IndexError,
-                         RuntimeError, OverflowError, UnicodeDecodeError, zlib.error)
+                         RuntimeError, OverflowError, UnicodeDecodeError, zlib.error,
+                         MemoryError, OSError)
 if zstandard is not None:
     _DAMAGED_INPUT_ERRORS += (zstandard.ZstdError,)
 
@@ -978,16 +980,19 @@ class BagMessage(NamedTuple):
 
 
 def _file_has_footer(path):
-    size = path.stat().st_size
-    if size < len(_MAGIC):
-        raise CorruptBagError(f'{path} is not an MCAP file: only {size} bytes')
-    with open(path, 'rb') as stream:
-        if stream.read(len(_MAGIC)) != _MAGIC:
-            raise CorruptBagError(f'{path} is not an MCAP file: bad magic')
-        if size < 2 * len(_MAGIC) + _FOOTER_RECORD_SIZE:
-            return False
-        stream.seek(-(len(_MAGIC) + _FOOTER_RECORD_SIZE), os.SEEK_END)
-        tail = stream.read()
+    try:
+        size = path.stat().st_size
+        if size < len(_MAGIC):
+            raise CorruptBagError(f'{path} is not an MCAP file: only {size} bytes')
+        with open(path, 'rb') as stream:
+            if stream.read(len(_MAGIC)) != _MAGIC:
+                raise CorruptBagError(f'{path} is not an MCAP file: bad magic')
+            if size < 2 * len(_MAGIC) + _FOOTER_RECORD_SIZE:
+                return False
+            stream.seek(-(len(_MAGIC) + _FOOTER_RECORD_SIZE), os.SEEK_END)
+            tail = stream.read()
+    except OSError as exc:
+        raise BagError(f'cannot read {path}: {exc.strerror or exc}') from None
     return tail[-len(_MAGIC):] == _MAGIC and tail[0] == 0x02
 
 
@@ -1063,7 +1068,9 @@ class BagReader:
                 f'before it was closed; run salvage on it')
         self._stream = open(self.mcap_path, 'rb')
         try:
-            self._reader = make_reader(self._stream, validate_crcs=True)
+            # No record can be longer than the file: a damaged length fails early.
+            self._reader = SeekingReader(self._stream, validate_crcs=True,
+                                         record_size_limit=self.mcap_path.stat().st_size)
             header = self._reader.get_header()
             self._summary = self._reader.get_summary()
         except _DAMAGED_INPUT_ERRORS as exc:
@@ -1187,7 +1194,7 @@ class BagReader:
                     cls = classes[type_name] = message_class(type_name)
                 try:
                     payload = deserialize(record.data, cls)
-                except Exception as exc:  # rclpy raises bare exceptions on bad CDR
+                except (RuntimeError, ValueError, TypeError, MemoryError) as exc:  # rmw's error
                     raise CorruptBagError(
                         f'{self.mcap_path}: a {type_name} message on {channel.topic} at '
                         f'{record.log_time} ns does not deserialise: {exc}') from None
@@ -1239,7 +1246,8 @@ def _scan_records(path):
     chunks = skipped = 0
     note = 'read to the end of the data section'
     with open(path, 'rb') as stream:
-        records = StreamReader(stream, emit_chunks=True, record_size_limit=1 << 30).records
+        records = StreamReader(stream, emit_chunks=True,
+                               record_size_limit=os.fstat(stream.fileno()).st_size).records
         while True:
             try:
                 record = next(records)

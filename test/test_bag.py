@@ -592,3 +592,42 @@ def test_transient_write_failure_still_closes_properly(tmp_path, monkeypatch):
         assert reader.message_count == metadata_of(tmp_path / 'blip')['message_count']
     # Every message handed over, including the one whose chunk write failed, is there.
     assert got == [joint_state(i) for i in range(sent)]
+
+
+def test_undeserialisable_payload_is_corrupt_bag_error(tmp_path):
+    with bag.BagWriter(tmp_path / 'cdr') as writer:
+        writer.add_topic('/js', JointState)
+        writer.write('/js', b'\x00\x01\x00\x00' + b'\xff' * 12, T0)
+    with bag.open_bag(tmp_path / 'cdr') as reader:
+        assert len(list(reader.messages(raw=True))) == 1
+        with pytest.raises(bag.CorruptBagError, match='does not deserialise'):
+            list(reader.messages())
+
+
+def test_random_damage_gives_only_typed_errors(tmp_path):
+    import random
+    path = write_sample(tmp_path / 'src', ticks=40, chunk_size=2048)
+    data = (path / 'src_0.mcap').read_bytes()
+    generator = random.Random(7)
+    outcomes = set()
+    for trial in range(40):
+        damaged = bytearray(data)
+        start = generator.randrange(len(damaged))
+        for k in range(start, min(len(damaged), start + generator.choice([1, 8, 64]))):
+            damaged[k] = generator.randrange(256)
+        target = tmp_path / f'd{trial}'
+        target.mkdir()
+        (target / 'd.mcap').write_bytes(bytes(damaged[:generator.randrange(9, len(data))]
+                                              if trial % 2 else damaged))
+        for action in ('read', 'salvage'):
+            try:
+                if action == 'read':
+                    with bag.open_bag(target) as reader:
+                        for _ in reader.messages():
+                            pass
+                else:
+                    bag.salvage(target)
+                outcomes.add('ok')
+            except bag.BagError:
+                outcomes.add('typed error')
+    assert 'typed error' in outcomes  # the damage was noticed at least sometimes
