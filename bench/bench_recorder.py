@@ -77,6 +77,23 @@ def write_ours(directory, messages, chunk_size=bag.DEFAULT_CHUNK_SIZE):
     return path
 
 
+def write_recorder(directory, messages):
+    """Through the Recorder (queue + writer thread), as the node records; until stop()."""
+    from crane_absorber.recorder import Recorder
+    recorder = Recorder(queue_size=len(messages) + 1)
+    for topic, type_name in TYPES.items():
+        recorder.add_topic(topic, type_name)
+    path = recorder.start(directory, name='recorder')
+    start = time.perf_counter()
+    for topic, stamp, msg in messages:
+        recorder.record(topic, msg, stamp)
+    write_recorder.caller_seconds = time.perf_counter() - start
+    stats = recorder.stop()
+    if stats.written != len(messages):
+        raise RuntimeError(f'recorder wrote {stats.written} of {len(messages)}: {stats}')
+    return path
+
+
 def mcap_ros2_messages(messages):
     """The same messages as mcap-ros2-support's own objects (it decodes our bag)."""
     from mcap_ros2.reader import read_ros2_messages
@@ -162,17 +179,22 @@ def main(argv=None):
         ('crane_absorber BagWriter (64 KiB chunks)', write_ours, messages),
         ('crane_absorber BagWriter (1 MiB chunks)',
          lambda d, m: write_ours(d, m, chunk_size=1 << 20), messages),
+        ('crane_absorber Recorder (queue + thread)', write_recorder, messages),
         ('mcap-ros2-support Writer (1 MiB chunks)', write_mcap_ros2, dynamic),
         ('rosbags rosbag2 Writer, MCAP storage', write_rosbags, prepared),
     ]
     # Round robin, best of the rounds: load from other processes hits every writer alike.
     best = {}
+    caller = None
     for round_index in range(args.repeats):
         shift = round_index % len(writers)  # rotate the order: no writer always goes first
         for name, function, argument in writers[shift:] + writers[:shift]:
             elapsed, size = timed(function, argument)
             if name not in best or elapsed < best[name][0]:
                 best[name] = (elapsed, size)
+            if function is write_recorder:
+                seconds = write_recorder.caller_seconds
+                caller = seconds if caller is None else min(caller, seconds)
     rows = [(name, best[name]) for name, _, _ in writers]
     ours = rows[0][1][0]
     print(f'{len(messages)} messages, {payload / 1e6:.2f} MB of CDR payload '
@@ -182,6 +204,10 @@ def main(argv=None):
     for name, (elapsed, size) in rows:
         print(f'{name:44s} {len(messages) / elapsed:10.0f} {payload / elapsed / 1e6:7.2f} '
               f'{size / 1e3:8.1f} {elapsed / ours:12.2f}x')
+    per_message = caller / len(messages)
+    per_step = caller / args.steps
+    print(f'Recorder.record() on the caller thread: {per_message * 1e6:.1f} us per message, '
+          f'{per_step * 1e6:.0f} us per 10 ms step ({per_step / 0.01:.1%} of the step)')
     return 0
 
 

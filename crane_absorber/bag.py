@@ -72,7 +72,7 @@ __all__ = [
     'DEFAULT_FLUSH_PERIOD', 'DEFAULT_QOS', 'MessageTypeError', 'MissingMetadataError',
     'SalvageReport', 'TopicError', 'TopicInfo', 'UnfinishedBagError', 'UnsupportedBagError',
     'BagMessage', 'message_definition', 'normalize_type_name', 'open_bag', 'qos_profile_dict',
-    'salvage', 'type_description_hash', 'type_name_of',
+    'salvage', 'serialize', 'type_description_hash', 'type_name_of',
 ]
 
 METADATA_VERSION = 9
@@ -434,6 +434,11 @@ def _serializer():
     return serialize_message
 
 
+def serialize(message):
+    """Return the CDR bytes of an rclpy message (rclpy's own serializer)."""
+    return _serializer()(message)
+
+
 class _DurableFile:
     """Unbuffered output for the MCAP writer that knows the last complete record.
 
@@ -626,6 +631,10 @@ class BagWriter:
     def topics(self):
         """``{topic: message count}`` written so far."""
         return {t.name: t.count for t in self._topics.values()}
+
+    def has_topic(self, name):
+        """True if ``name`` is registered."""
+        return name in self._topics
 
     # -- topics ------------------------------------------------------------------------------
 

@@ -1,8 +1,11 @@
 """Non-blocking recording of the simulator's messages into a crash-safe bag.
 
-The node hands messages to :meth:`Recorder.record` from its timer; a bounded queue feeds a
-writer thread that owns the :class:`~crane_absorber.bag.BagWriter`.  ``record`` never blocks
-and never raises: when the queue is full the message is dropped and counted.  A write error
+The node hands messages to :meth:`Recorder.record` from its timer.  ``record`` serialises the
+message at once (CDR, about 10 us each; the caller may reuse or change the message object
+afterwards) and puts the bytes in a bounded queue that feeds a writer thread owning the
+:class:`~crane_absorber.bag.BagWriter`.  ``record`` never blocks and never raises: when the
+queue is full the message is dropped and counted; a message that cannot be serialised or has
+the wrong type for its topic is rejected and counted.  A write error
 (disk full, I/O error) stops the recording with state ``'error'`` and its message kept; the
 bag written so far stays readable (closed properly where possible, else repaired by
 ``salvage``).
@@ -10,9 +13,9 @@ bag written so far stays readable (closed properly where possible, else repaired
 Typical use from a node::
 
     recorder = Recorder()
-    recorder.add_topic('joint_states', 'sensor_msgs/msg/JointState', publisher.qos_profile)
+    recorder.add_topic(publisher.topic_name, 'sensor_msgs/msg/JointState', publisher.qos_profile)
     path = recorder.start('bags')           # raises BagError with a message on failure
-    recorder.record('joint_states', msg, stamp_ns)  # from the timer, every step
+    recorder.record(publisher.topic_name, msg, stamp_ns)  # from the timer, every step
     recorder.stats()                        # for diagnostics
     recorder.stop()                         # finishes the MCAP and metadata.yaml
 
@@ -29,7 +32,7 @@ from typing import NamedTuple, Optional
 
 from crane_absorber.bag import (
     BagError, BagWriteError, BagWriter, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD,
-    normalize_type_name, qos_profile_dict, type_name_of,
+    normalize_type_name, qos_profile_dict, serialize, TopicError, type_name_of,
 )
 
 __all__ = ['Recorder', 'RecorderError', 'RecorderStats', 'IDLE', 'RECORDING', 'ERROR']
@@ -50,14 +53,16 @@ class RecorderStats(NamedTuple):
     """A snapshot of the recorder, for diagnostics.
 
     ``written`` counts messages handed to the MCAP writer, ``dropped`` messages lost
-    because the queue was full or recording had failed, ``bytes`` the bytes of complete
-    records in the MCAP file, ``queued`` messages waiting for the writer thread.
+    because the queue was full or recording had failed, ``rejected`` messages that could not
+    be serialised or had the wrong type (``last_error`` says why), ``bytes`` the bytes of
+    complete records in the MCAP file, ``queued`` messages waiting for the writer thread.
     """
 
     state: str
     path: Optional[str]
     written: int
     dropped: int
+    rejected: int
     bytes: int
     queued: int
     last_error: str
@@ -73,6 +78,8 @@ class _Session:
         self.stopped = False
         self.error = ''
         self.dropped = 0
+        self.rejected = 0
+        self.rejection = ''
         self.thread = None
 
 
@@ -103,6 +110,8 @@ class Recorder:
                          'compression': compression}
         self._writer_factory = writer_factory
         self._topics = {}
+        self._classes = {}  # topic -> message class seen and checked by record()
+        self._recorded_types = {}  # topic -> type name of undeclared topics
         self._lock = threading.Lock()  # start/stop/add_topic; never held during I/O
         self._count_lock = threading.Lock()  # counters shared by producers
         self._session: Optional[_Session] = None
@@ -128,6 +137,7 @@ class Recorder:
             profiles = [qos_profile_dict(qos_profiles)]
         with self._lock:
             self._topics[name] = (type_name, profiles, type_hash)
+            self._classes.pop(name, None)
 
     # -- recording ---------------------------------------------------------------------------
 
@@ -173,17 +183,37 @@ class Recorder:
             return path
 
     def record(self, topic, msg, stamp_ns):
-        """Queue one message for the bag; never blocks, never raises.
+        """Serialise one message and queue it for the bag; never blocks, never raises.
 
-        Returns True if queued, False if not recording or dropped (counted in ``dropped``
-        while a recording is active or failed).
+        Parameters
+        ----------
+        topic : str
+            Topic name as it should appear in the bag (fully qualified, e.g.
+            ``publisher.topic_name``).
+        msg : rclpy message or bytes
+            The message (serialised here, so the caller may reuse it), or CDR bytes of a
+            topic declared with :meth:`add_topic`.
+        stamp_ns : int
+            Log time, ns (sim or wall clock, as the node publishes it), >= 0.
+
+        Returns
+        -------
+        bool
+            True if queued; False if not recording, dropped or rejected (both counted).
         """
         session = self._session
         if session is None or session.stopped:
             return False
         if session.accepting:
             try:
-                session.queue.put_nowait((topic, msg, stamp_ns))
+                data = self._serialize(topic, msg, stamp_ns)
+            except (BagError, TypeError, ValueError, RuntimeError) as exc:
+                with self._count_lock:
+                    session.rejected += 1
+                    session.rejection = f'rejected a message on {topic!r}: {exc}'
+                return False
+            try:
+                session.queue.put_nowait((topic, data, stamp_ns))
                 return True
             except queue.Full:
                 pass
@@ -191,10 +221,32 @@ class Recorder:
             session.dropped += 1
         return False
 
+    def _serialize(self, topic, msg, stamp_ns):
+        if not isinstance(stamp_ns, int) or stamp_ns < 0:
+            raise ValueError(f'stamp_ns {stamp_ns!r} must be an integer >= 0 ns')
+        declared = self._topics.get(topic)
+        if isinstance(msg, (bytes, bytearray)):
+            if declared is None:
+                raise TopicError(f'CDR bytes for {topic!r}, which was not declared with '
+                                 f'add_topic')
+            return bytes(msg)
+        cls = type(msg)
+        if self._classes.get(topic) is not cls:
+            type_name = type_name_of(msg)
+            expected = declared[0] if declared else self._recorded_types.get(topic)
+            if expected is not None and expected != type_name:
+                raise TopicError(f'topic {topic!r} carries {expected}, not {type_name}')
+            if declared is None:
+                self._recorded_types[topic] = type_name
+            self._classes[topic] = cls
+        return serialize(msg)
+
     def stop(self, timeout=10.0):
         """Finish the bag (MCAP summary and ``metadata.yaml``); return the final stats.
 
         Idempotent.  Waits up to ``timeout`` s for the writer thread to drain the queue.
+        After an error the state returns to ``'idle'``; ``last_error`` keeps the message
+        until the next :meth:`start`.
         """
         with self._lock:
             session = self._session
@@ -229,11 +281,11 @@ class Recorder:
         """Return a :class:`RecorderStats` snapshot; cheap, any thread."""
         session = self._session
         if session is None:
-            return RecorderStats(self._state, None, 0, 0, 0, 0, self._last_error)
+            return RecorderStats(self._state, None, 0, 0, 0, 0, 0, self._last_error)
         return RecorderStats(
             self._state, str(self._last_path), session.writer.message_count, session.dropped,
-            session.writer.bytes_written, session.queue.qsize(),
-            session.error or self._last_error)
+            session.rejected, session.writer.bytes_written, session.queue.qsize(),
+            session.error or self._last_error or session.rejection)
 
     @property
     def state(self):
@@ -277,22 +329,22 @@ class Recorder:
                     continue
                 if item is _STOP:
                     break
-                topic, msg, stamp_ns = item
-                if topic not in writer.topics:
-                    self._register_on_first_record(writer, topic, msg)
-                writer.write(topic, msg, stamp_ns)
+                topic, data, stamp_ns = item
+                if not writer.has_topic(topic):
+                    self._register_on_first_record(writer, topic)
+                writer.write(topic, data, stamp_ns)
             writer.close()
         except (BagError, OSError, ValueError, TypeError) as exc:
             self._fail(session, exc)
         except Exception as exc:  # last resort: a dead thread must not look like recording
             self._fail(session, RecorderError(f'{type(exc).__name__}: {exc}'))
 
-    def _register_on_first_record(self, writer, topic, msg):
+    def _register_on_first_record(self, writer, topic):
         declared = self._topics.get(topic)
         if declared is not None:
             writer.add_topic(topic, *declared)
         else:
-            writer.add_topic(topic, type_name_of(msg))
+            writer.add_topic(topic, self._recorded_types[topic])
 
     def _fail(self, session, exc):
         """Stop accepting, keep the message, close what was written as well as possible."""

@@ -339,3 +339,22 @@ def test_transient_write_error_closes_the_bag_properly(tmp_path, monkeypatch):
     got = [m for _, _, m in read_all(path)]
     assert len(got) == stats.written
     assert got == sent[:stats.written]
+
+
+def test_messages_are_copied_and_bad_ones_rejected(tmp_path):
+    recorder = Recorder()
+    recorder.add_topic('/f', Float64)
+    path = recorder.start(tmp_path, name='copies')
+    reused = Float64()
+    for i in range(5):
+        reused.data = float(i)  # one object, changed after every record()
+        assert recorder.record('/f', reused, T0 + i * DT)
+    assert recorder.record('/f', JointState(), T0) is False  # wrong type for the topic
+    assert 'carries std_msgs/msg/Float64' in recorder.stats().last_error
+    assert recorder.record('/g', object(), T0) is False  # not a message
+    assert recorder.record('/h', b'\x00\x01\x00\x00', T0) is False  # bytes, undeclared
+    assert recorder.record('/f', Float64(), -5) is False  # negative stamp
+    assert recorder.record('/f', bag.serialize(Float64(data=9.0)), T0 + 5 * DT)  # declared
+    stats = recorder.stop()
+    assert stats.rejected == 4 and stats.dropped == 0 and stats.written == 6
+    assert [m.data for _, _, m in read_all(path)] == [0.0, 1.0, 2.0, 3.0, 4.0, 9.0]
