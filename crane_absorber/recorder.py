@@ -24,6 +24,7 @@ seconds and ``chunk_size`` bytes of messages) plus the messages still queued, wh
 writer thread drains within milliseconds at telemetry rates.
 """
 
+import atexit
 import datetime
 from pathlib import Path
 import queue
@@ -180,6 +181,8 @@ class Recorder:
             self._state = RECORDING
             self._session = session
             session.thread.start()
+            # Safety net: a normal interpreter exit finishes the bag even without stop().
+            atexit.register(self.stop)
             return path
 
     def record(self, topic, msg, stamp_ns):
@@ -252,6 +255,7 @@ class Recorder:
             session = self._session
             if session is None:
                 return self.stats()
+            atexit.unregister(self.stop)
             session.accepting = False
             if session.thread.is_alive():
                 try:

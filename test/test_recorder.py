@@ -358,3 +358,20 @@ def test_messages_are_copied_and_bad_ones_rejected(tmp_path):
     stats = recorder.stop()
     assert stats.rejected == 4 and stats.dropped == 0 and stats.written == 6
     assert [m.data for _, _, m in read_all(path)] == [0.0, 1.0, 2.0, 3.0, 4.0, 9.0]
+
+
+def test_interpreter_exit_without_stop_finishes_the_bag(tmp_path):
+    script = textwrap.dedent(f'''
+        from std_msgs.msg import Float64
+        from crane_absorber.recorder import Recorder
+        recorder = Recorder()
+        recorder.start({str(tmp_path)!r}, name='forgotten')
+        for i in range(50):
+            recorder.record('/f', Float64(data=float(i)), {T0} + i * {DT})
+    ''')
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(REPO)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p]))
+    subprocess.run([sys.executable, '-c', script], check=True, env=env, timeout=60)
+    path = tmp_path / 'forgotten'
+    with bag.open_bag(path, require_metadata=True) as reader:
+        assert [m.message.data for m in reader.messages()] == [float(i) for i in range(50)]
