@@ -1,0 +1,237 @@
+"""Analyse a recorded run: swing metrics per body, hoist profile, commands.
+
+Reads a bag of the crane_absorber node, or any rosbag2 MCAP that holds a
+sensor_msgs/msg/JointState topic, without a running ROS graph, and prints per body (every
+joint but the hoist, plus the baseline channel) the peak and RMS swing, the envelope, the
+dominant frequencies, the reduction of the payload swing against the baseline, the hoist
+profile, the amplitude against the cable length and the commands received and rejected.
+
+Usage::
+
+    analyze bags/sample                          # table on stdout
+    analyze bags/sample --json result.json       # also the summary as JSON ('-': stdout only)
+    analyze bags/sample --csv out/csv --plots out/plots [--force]
+
+Existing output files are not overwritten without --force. A recording that was killed
+before it was closed must be repaired first: ``salvage BAG``.
+"""
+
+import argparse
+import json
+import math
+from pathlib import Path
+import sys
+
+from crane_absorber import analysis
+from crane_absorber import bag
+
+_TABLE_COMMANDS = 20
+
+
+def _positive_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f'{text!r} must be a finite number > 0')
+    return value
+
+
+def _number(value, digits=4):
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return '-'
+    return f'{value:.{digits}g}'
+
+
+def _percent(value):
+    if value is None or not math.isfinite(value):
+        return '-'
+    return f'{100.0 * value:.1f} %'
+
+
+def _db(value):
+    return '-' if not math.isfinite(value) else f'{value:+.1f} dB'
+
+
+def format_table(result):
+    """The human-readable report of an :class:`~crane_absorber.analysis.Analysis`."""
+    lines = [f'Bag {result.path}: JointState {result.joint_topic}, {result.duration:.2f} s '
+             f'({result.time_base} time)', '']
+    header = (f'{"body":<26} {"role":<9} {"samples":>8} {"peak":>9} {"rms":>9} '
+              f'{"env max":>9} {"env mean":>9} {"env final":>9}  dominant Hz (amplitude)')
+    lines += ['Swing (rad; envelope = sliding peak of |angle|)', header, '-' * len(header)]
+    for body in result.bodies:
+        dominant = ', '.join(f'{p.frequency:.4g} ({p.amplitude:.3g})' for p in body.dominant)
+        lines.append(
+            f'{body.name[:26]:<26} {body.role:<9} {body.samples:>8} {_number(body.peak):>9} '
+            f'{_number(body.rms):>9} {_number(body.envelope_max):>9} '
+            f'{_number(body.envelope_mean):>9} {_number(body.envelope_final):>9}  '
+            f'{dominant or "-"}')
+        recorded = body.recorded_amplitude
+        if recorded and body.angle is not None:
+            lines.append(f'{"":<26} recorded {recorded["topic"]}: max '
+                         f'{_number(recorded["max"])}, mean {_number(recorded["mean"])}, '
+                         f'final {_number(recorded["final"])}')
+    payload = result.body('payload')
+    lines.append('')
+    if payload is not None and payload.reduction is not None:
+        r = payload.reduction
+        lines.append(f'Reduction of the payload swing against the baseline ({r.compared} vs '
+                     f'{r.reference}):')
+        lines.append(f'  peak {_percent(r.peak)} ({_db(r.peak_db)}), mean {_percent(r.mean)} '
+                     f'({_db(r.mean_db)}), final {_percent(r.final)}')
+    else:
+        lines.append('Reduction: no baseline channel (or no payload joint) in this bag')
+    hoist = result.hoist
+    lines.append('')
+    if hoist is not None:
+        lines.append(
+            f'Hoist ({hoist.joint}): {hoist.length_start:.3f} m -> {hoist.length_end:.3f} m '
+            f'(min {hoist.length_min:.3f}, max {hoist.length_max:.3f}), travel '
+            f'{hoist.travel:.3f} m, max speed {hoist.max_speed:.3f} m/s, moving '
+            f'{hoist.moving_time:.1f} s in {hoist.moves_total} move(s)')
+        for t0, t1, l0, l1 in hoist.moves[:10]:
+            lines.append(f'  {t0:9.2f} s - {t1:9.2f} s: {l0:.3f} m -> {l1:.3f} m')
+        if result.amplitude_vs_length and len(result.amplitude_vs_length) > 1:
+            names = [b.name for b in result.bodies]
+            lines += ['', 'Mean envelope against cable length (rad)',
+                      f'{"length (m)":<17} {"samples":>8} ' +
+                      ' '.join(f'{n[:16]:>16}' for n in names)]
+            for item in result.amplitude_vs_length:
+                lines.append(f'{item.length_low:7.3f}-{item.length_high:<9.3f} '
+                             f'{item.samples:>8} ' + ' '.join(
+                                 f'{_number(item.amplitude.get(n)):>16}' for n in names))
+    else:
+        lines.append('Hoist: no hoist joint in this bag')
+    lines.append('')
+    counts = result.command_counts()
+    if counts:
+        lines.append(f'Commands received: {len(result.commands)} (' + ', '.join(
+            f'{topic} {n}' for topic, n in sorted(counts.items())) + ')')
+        for c in result.commands[:_TABLE_COMMANDS]:
+            lines.append(f'  {c.t:9.3f} s  {c.topic}: {c.value}')
+        if len(result.commands) > _TABLE_COMMANDS:
+            lines.append(f'  ... {len(result.commands) - _TABLE_COMMANDS} more (see --json '
+                         f'or --csv)')
+    else:
+        lines.append('Commands received: none recorded')
+    if result.rejections:
+        lines.append(f'Commands rejected: {result.rejected_total}')
+        for r in result.rejections[:_TABLE_COMMANDS]:
+            sources = ', '.join(f'{k} {v}' for k, v in sorted(r.sources.items()))
+            lines.append(f'  {r.t:9.3f} s  {r.count} rejected ({sources or "?"}); last: '
+                         f'{r.last}')
+    else:
+        lines.append('Commands rejected: none reported')
+    for note in result.notes:
+        lines.append(f'Note: {note}')
+    return '\n'.join(lines)
+
+
+def _taken(directory, names):
+    """The files among ``names`` that already exist in ``directory``."""
+    directory = Path(directory)
+    if directory.exists() and not directory.is_dir():
+        return [str(directory)]
+    return [str(directory / n) for n in names if (directory / n).exists()]
+
+
+def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, force=False,
+            window=None, peaks=3, length_bins=20, time_base='log', hoist_joint='hoist',
+            out=None, err=None):
+    """Analyse one bag and write the requested outputs; return 0, or 1 after ``ERROR:``."""
+    out = sys.stdout if out is None else out
+    err = sys.stderr if err is None else err
+
+    def fail(message):
+        print(f'ERROR: {message}', file=err)
+        return 1
+
+    if not Path(path).exists():
+        return fail(f'no bag at {path}')
+    if not force:
+        taken = []
+        if json_path not in (None, '-') and Path(json_path).exists():
+            taken.append(str(json_path))
+        if csv_dir is not None:
+            taken += _taken(csv_dir, analysis.CSV_FILES)
+        if plots_dir is not None:
+            from crane_absorber.plots import PLOT_FILES
+            taken += _taken(plots_dir, PLOT_FILES)
+        if taken:
+            return fail(f'{", ".join(taken)} already exist(s); use --force to overwrite')
+    try:
+        result = analysis.analyze_bag(path, joint_topic=topic, time_base=time_base,
+                                      window=window, peaks=peaks, length_bins=length_bins,
+                                      hoist_joint=hoist_joint)
+    except (bag.UnfinishedBagError, bag.MissingMetadataError) as exc:
+        return fail(f'{exc} (e.g. `salvage {path}`, then analyze again)')
+    except (bag.BagError, analysis.AnalysisError) as exc:
+        return fail(str(exc))
+    except (ValueError, OSError) as exc:
+        return fail(f'cannot analyse {path}: {exc}')
+    try:
+        if json_path == '-':
+            json.dump(result.to_dict(), out, indent=2, allow_nan=False)
+            out.write('\n')
+        else:
+            print(format_table(result), file=out)
+        if json_path not in (None, '-'):
+            Path(json_path).parent.mkdir(parents=True, exist_ok=True)
+            with open(json_path, 'w', encoding='utf-8') as stream:
+                json.dump(result.to_dict(), stream, indent=2, allow_nan=False)
+                stream.write('\n')
+            print(f'wrote {json_path}', file=err)
+        if csv_dir is not None:
+            written = analysis.write_csv(result, csv_dir)
+            print(f'wrote {len(written)} CSV files to {csv_dir}', file=err)
+        if plots_dir is not None:
+            from crane_absorber import plots
+            written = plots.save_all(result, plots_dir)
+            print(f'wrote {len(written)} plots to {plots_dir}: ' +
+                  ', '.join(p.name for p in written), file=err)
+    except OSError as exc:
+        return fail(f'cannot write the output: {exc}')
+    return 0
+
+
+def main(argv=None):
+    """Entry point of ``analyze``."""
+    parser = argparse.ArgumentParser(
+        prog='analyze', description=__doc__.split('\n\n')[0],
+        epilog='Angles are in rad, lengths in m, frequencies in Hz, times in s since the '
+               'first message of the bag.',
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('bag', help='bag directory or .mcap file')
+    parser.add_argument('--topic', help='JointState topic (default: found automatically)')
+    parser.add_argument('--json', nargs='?', const='-', metavar='FILE', dest='json_path',
+                        help="write the summary as JSON to FILE; without FILE (or '-') print "
+                             'it instead of the table')
+    parser.add_argument('--csv', metavar='DIR', dest='csv_dir',
+                        help='write CSV files (summary, time series, spectrum, amplitude '
+                             'against cable length, commands) to DIR')
+    parser.add_argument('--plots', metavar='DIR', dest='plots_dir',
+                        help='write PNG plots (time series with envelope, spectrum, amplitude '
+                             'against cable length) to DIR')
+    parser.add_argument('--force', action='store_true', help='overwrite existing outputs')
+    parser.add_argument('--window', type=_positive_float, metavar='S',
+                        help='envelope window, s (default: the longest dominant period)')
+    parser.add_argument('--peaks', type=int, default=3, metavar='N',
+                        help='dominant frequencies per body (default 3)')
+    parser.add_argument('--length-bins', type=int, default=20, metavar='N',
+                        help='cable-length intervals of the amplitude table (default 20)')
+    parser.add_argument('--time', choices=('log', 'header'), default='log', dest='time_base',
+                        help='time of the JointState samples: log time (default) or header '
+                             'stamps')
+    parser.add_argument('--hoist-joint', default='hoist', metavar='NAME',
+                        help="joint whose position is the cable length (default 'hoist')")
+    args = parser.parse_args(argv)
+    return command(args.bag, topic=args.topic, json_path=args.json_path,
+                   csv_dir=args.csv_dir, plots_dir=args.plots_dir, force=args.force,
+                   window=args.window, peaks=args.peaks, length_bins=args.length_bins,
+                   time_base=args.time_base, hoist_joint=args.hoist_joint)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
