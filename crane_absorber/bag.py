@@ -908,14 +908,6 @@ def _close_chunk(writer):
                        'bound then is chunk_size bytes only')
 
 
-def _resync_statistics(writer):
-    """After a failed chunk write, count only the chunks that are on disk (private state)."""
-    statistics = getattr(writer, '_Writer__statistics', None)
-    chunk_indices = getattr(writer, '_Writer__chunk_indices', None)
-    if statistics is not None and chunk_indices is not None:
-        statistics.chunk_count = len(chunk_indices)
-
-
 def _bag_metadata(files, start_ns, duration_ns, topics, custom_data=None):
     """Build the ``rosbag2_bagfile_information`` mapping (version 9).
 
