@@ -172,7 +172,7 @@ def study(duration, quick=False, log=print):
         rows.append(row)
         log(f'{name:28s} floor {floor:.1e}  ' + '  '.join(
             f'{s:g}: {e[0]:.2e}' for s, e in row['errors'].items()))
-        if name.startswith('Case III, n = 1') or 'stiff' in name:
+        if name == 'Case III, n = 1' or 'stiff' in name:
             for step in steps:
                 if step not in (0.05, 0.01, 0.005):
                     continue
@@ -278,7 +278,7 @@ def report(result, command):
               f'and the largest payload amplitude error {worst_amp:.1e} (relative).', '',
               f'Selection rule: the largest studied step that keeps every system\'s max '
               f'angle error below {SELECTION_TOLERANCE:g} rad (0.00006 deg, far below any '
-              f'amplitude of interest and below the estimators\' resolution) is {chosen:g} s.']
+              f'swing amplitude of interest) is {chosen:g} s.']
     hoisted = next((r for r in rows if 'hoisted' in r['name']), None)
     if chosen >= default and hoisted is not None:
         e_chosen, e_default = hoisted['errors'][chosen][0], hoisted['errors'][default][0]
@@ -312,16 +312,19 @@ def report(result, command):
     if result['leapfrog']:
         lines += ['', '## A cheaper scheme at the same cost', '',
                   'A kick-drift-kick leapfrog with one evaluation of the accelerations per '
-                  'step (second order; the rates in the damping and Coriolis terms lag by '
-                  'half a step) run at h/4 costs the same as RK4 at h (four evaluations). Max '
-                  'angle error, rad:', '',
+                  'step (the closing kick reuses the accelerations evaluated with the '
+                  'half-step rates) run at h/4 costs the same as RK4 at h (four '
+                  'evaluations). Max angle error, rad:', '',
                   '| system | RK4 step h, s | leapfrog at h/4 | RK4 at h |', '|---|---|---|---|']
         for name, step, lf, rk in result['leapfrog']:
             lines.append(f'| {name} | {step:g} | {lf[0]:.1e} | {rk[0]:.1e} |')
-        lines += ['', 'At equal cost RK4 is orders of magnitude more accurate here: the '
-                  'leapfrog\'s advantage (no energy drift over very long runs) does not '
-                  'matter for a damped, forced crane, and its error is dominated by the '
-                  'velocity-dependent terms.']
+        orders = [math.log10(lf[0] / rk[0]) for _, _, lf, rk in result['leapfrog']]
+        lines += ['', 'The leapfrog\'s error only halves with the step: the lagged rates in '
+                  'the damping and Coriolis terms make it first order on this model. At '
+                  f'equal cost RK4 is {math.floor(min(orders)):d} to '
+                  f'{math.floor(max(orders)):d} orders of magnitude more accurate; the '
+                  'leapfrog\'s one advantage, no energy drift in very long undamped runs, '
+                  'does not matter for a damped, forced crane.']
     steady = result['steady']
     lines += ['', '## Step of the batch steady-state amplitudes', '',
               '`studies.steady_amplitudes` measures max |angle| over the last forcing '

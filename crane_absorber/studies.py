@@ -92,7 +92,7 @@ def linear_steady_state(params, t=0.0):
     shape = _batch_shape(params)
     freq = _check_steady_inputs(params, shape)
     still = params._replace(force_amplitude=0.0, ext_fx=0.0, ext_fy=0.0, accel_x=0.0,
-                            accel_up=0.0, locked=params.locked)
+                            accel_up=0.0)
     zero = np.zeros(shape)
     h = _JACOBIAN_STEP
 
