@@ -1169,8 +1169,8 @@ def _envelope_window(dominant, t, requested):
         return float(requested)
     duration = float(t[-1] - t[0]) if t.size > 1 else 0.0
     step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
-    if dominant:
-        window = max(p.period for p in dominant if p.frequency > 0)
+    if dominant and dominant[0].frequency > 0:
+        window = dominant[0].period
     else:
         window = duration / 4.0 if duration > 0 else step
     return float(min(max(window, 5.0 * step), max(duration, step)))
@@ -1295,8 +1295,8 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
     ----------
     telemetry : Telemetry
     window : float, optional
-        Envelope window, s; by default the longest period among a body's dominant
-        frequencies (at least 5 samples, at most the record).
+        Envelope window, s; by default the period of a body's strongest spectral line (at
+        least 5 samples, at most the record).
     peaks : int
         Dominant frequencies reported per body.
     length_bins : int
@@ -1348,6 +1348,14 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
     if not bodies:
         raise AnalysisError(f'{joints.topic}: no joint besides {hoist_joint!r} has two '
                             f'finite samples')
+    notes = list(telemetry.notes)
+    for body in bodies:
+        if body.spectrum is not None and body.dominant and \
+                body.duration * body.dominant[0].frequency < 2.0:
+            resolution = body.spectrum.frequency[1] - body.spectrum.frequency[0]
+            notes.append(f'{body.name}: the record holds fewer than two periods of its '
+                         f'strongest line; its frequencies are coarse (resolution '
+                         f'{resolution:.3g} Hz)')
     payload = next((b for b in bodies if b.role == 'payload'), None)
     if payload is not None and baseline is not None:
         payload.reduction = _reduction(payload, baseline, telemetry, payload.envelope_window)
@@ -1360,7 +1368,7 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
         time_base=telemetry.time_base, bodies=bodies, hoist=hoist,
         amplitude_vs_length=_amplitude_vs_length(hoist, bodies, length_bins),
         commands=list(telemetry.commands), rejections=list(telemetry.rejections),
-        diagnostics=dict(telemetry.diagnostics), notes=list(telemetry.notes))
+        diagnostics=dict(telemetry.diagnostics), notes=notes)
 
 
 def analyze_bag(path, joint_topic=None, time_base='log', **options):

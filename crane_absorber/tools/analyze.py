@@ -216,7 +216,7 @@ def main(argv=None):
                              'against cable length) to DIR')
     parser.add_argument('--force', action='store_true', help='overwrite existing outputs')
     parser.add_argument('--window', type=_positive_float, metavar='S',
-                        help='envelope window, s (default: the longest dominant period)')
+                        help='envelope window, s (default: the period of the strongest line)')
     parser.add_argument('--peaks', type=int, default=3, metavar='N',
                         help='dominant frequencies per body (default 3)')
     parser.add_argument('--length-bins', type=int, default=20, metavar='N',
