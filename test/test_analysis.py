@@ -445,3 +445,12 @@ def test_analysis_does_not_import_matplotlib_or_rclpy():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True, cwd=Path(__file__).resolve().parents[1]).stdout
     assert out.strip() == '[]'
+
+
+def test_short_record_is_noted(tmp_path):
+    path = tmp_path / 'short'
+    syn.write_bag(path, duration=6.0, commands=False, diagnostics=False, markers=False)
+    result = analysis.analyze_bag(path)
+    assert any('payload_swing: the record holds fewer than two periods' in note
+               for note in result.notes)  # 6 s of a 4 s period
+    assert not any(note.startswith('absorber_swing') for note in result.notes)  # 2.4 periods

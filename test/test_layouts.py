@@ -148,3 +148,25 @@ def test_sample_bag_is_small_complete_and_analysable():
     # The Foxglove layout filters the diagnostics by this status name and key.
     inputs = result.diagnostics['/crane_absorber: inputs']
     assert int(inputs['rejected_commands']) == result.rejected_total
+
+
+def test_make_sample_checks_inputs_and_renames_the_bag(tmp_path):
+    import io
+    from crane_absorber.tools import make_sample
+    existing = tmp_path / 'exists'
+    existing.mkdir()
+    err = io.StringIO()
+    assert make_sample.command(existing, err=err) == 1
+    assert err.getvalue().startswith('ERROR:') and '--force' in err.getvalue()
+    err = io.StringIO()
+    assert make_sample.command(tmp_path / 'new', duration=5.0, err=err) == 1
+    assert 'duration' in err.getvalue()
+    recorded = tmp_path / 'scratch' / 'crane_absorber_20260101_000000'
+    syn.write_bag(recorded, duration=1.0)
+    output = tmp_path / 'bags' / 'sample'
+    mcap_file = make_sample._finish(recorded, output)
+    assert mcap_file == output / 'sample_0.mcap'
+    assert sorted(p.name for p in output.iterdir()) == ['metadata.yaml', 'sample_0.mcap']
+    with bag.open_bag(output, require_metadata=True) as reader:
+        assert reader.metadata['relative_file_paths'] == ['sample_0.mcap']
+        assert reader.message_count > 0
