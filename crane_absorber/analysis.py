@@ -1349,6 +1349,10 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
         raise AnalysisError(f'{joints.topic}: no joint besides {hoist_joint!r} has two '
                             f'finite samples')
     notes = list(telemetry.notes)
+    for name, values in telemetry.diagnostics.items():
+        if name.endswith('recording') and values.get('dropped', '0') not in ('', '0'):
+            notes.append(f'the recorder reported {values["dropped"]} dropped message(s) '
+                         f'({name}): the record has gaps')
     for body in bodies:
         if body.spectrum is not None and body.dominant and \
                 body.duration * body.dominant[0].frequency < 2.0:

@@ -454,3 +454,11 @@ def test_short_record_is_noted(tmp_path):
     assert any('payload_swing: the record holds fewer than two periods' in note
                for note in result.notes)  # 6 s of a 4 s period
     assert not any(note.startswith('absorber_swing') for note in result.notes)  # 2.4 periods
+
+
+def test_recorder_drops_are_noted(crane_bag):
+    tel = analysis.load(crane_bag)
+    assert not any('dropped' in note for note in analysis.analyze(tel).notes)
+    tel.diagnostics['/crane_absorber: recording'] = {'state': 'recording', 'dropped': '7'}
+    notes = analysis.analyze(tel).notes
+    assert any('7 dropped message(s)' in note for note in notes)
