@@ -199,6 +199,14 @@ class Replay:
         return sum(self.published.values())
 
 
+def _clock_note(player, clock):
+    if player.clock_publisher is not None:
+        return ', /clock from the log times'
+    if clock and '/clock' in player.topics:
+        return ', /clock as recorded'
+    return ', no /clock'
+
+
 def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=None,
             clock=True, delay=0.0, wait_for_subscribers=0.0, ros_args=None, stop=None,
             out=None, err=None):
@@ -255,7 +263,7 @@ def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=
                   f'{(player.end_ns - player.begin_ns) / 1e9:.3f} s of bag time from '
                   f'{start_offset:g} s at rate {rate:g}'
                   f'{", looping" if loop else ""}'
-                  f'{"" if player.clock_publisher is not None else ", no /clock"}', file=out)
+                  f'{_clock_note(player, clock)}', file=out)
             if wait_for_subscribers > 0 and not player.wait_for_subscribers(
                     wait_for_subscribers):
                 if not player.stop.is_set():
