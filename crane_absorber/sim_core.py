@@ -149,13 +149,13 @@ SETTINGS = (
        0.01, 500.0, kinds=('below',)),
     _s('absorber.arm_mass', 300.0, 'kg', 'Case III: mass on each of the three arms (M).',
        1e-3, 1e6, kinds=_TRI),
-    _s('absorber.arm_length', 2.79, 'm',
+    _s('absorber.arm_length', 2.787, 'm',
        'Case III: distance h1 of the lower mass from the bearing; must exceed '
        'side_arm_length. Retuning moves this mass.', 0.01, 100.0, kinds=_TRI),
     _s('absorber.side_arm_length', 2.0, 'm',
        'Case III: distance h2 of the two upper masses from the bearing.', 0.01, 100.0,
        kinds=_TRI),
-    _s('absorber.damping', 180.0, 'N m s/rad', 'Absorber damping c2.', 0.0, 1e9, kinds=_WITH),
+    _s('absorber.damping', 181.0, 'N m s/rad', 'Absorber damping c2.', 0.0, 1e9, kinds=_WITH),
     _s('absorber.damping_mode', 'relative', '',
        "'relative': a damper in the hub bearing (on the angle between absorber and hub); "
        "'absolute': on the absorber's absolute angle (the paper's convention).",
@@ -176,8 +176,8 @@ SETTINGS = (
     _s('hoist.target_length', 20.0, 'm',
        'Target cable length; the hoist_length topic sets it too. Default: '
        'payload.cable_length.', 0.5, 500.0),
-    _s('hoist.min_length', 2.0, 'm', 'Shortest cable length the hoist accepts.', 0.5, 500.0),
-    _s('hoist.max_length', 60.0, 'm', 'Longest cable length the hoist accepts.', 0.5, 500.0),
+    _s('hoist.min_length', 5.0, 'm', 'Shortest cable length the hoist accepts.', 0.5, 500.0),
+    _s('hoist.max_length', 40.0, 'm', 'Longest cable length the hoist accepts.', 0.5, 500.0),
     _s('hoist.max_speed', 0.5, 'm/s', 'Hoist speed limit.', 0.001, 10.0),
     _s('hoist.max_acceleration', 0.3, 'm/s^2', 'Hoist acceleration limit.', 0.001, 10.0),
     # -- tuning ------------------------------------------------------------------------------
@@ -195,10 +195,10 @@ SETTINGS = (
     _s('amplitude.estimator', 'peak', '',
        "'peak': largest |angle| in the window; 'rms': sqrt(2) times the RMS over the window.",
        choices=ESTIMATORS),
-    _s('amplitude.window', 10.0, 's',
+    _s('amplitude.window', 12.0, 's',
        'Window of the amplitude estimators, simulated time (about one swing period or more).',
        0.1, 600.0),
-    _s('limits.payload_amplitude', 0.1, 'rad',
+    _s('limits.payload_amplitude', 0.05, 'rad',
        'Payload swing amplitude above which diagnostics warn.', 1e-4, math.pi),
     _s('limits.absorber_amplitude', 0.6, 'rad',
        'Absorber swing amplitude above which diagnostics warn (its clearance).', 1e-4,
@@ -598,10 +598,12 @@ class LiveSim:
         settings = complete_settings(settings)
         check_consistency(settings)
         self.settings = settings
+        self.pending = dict(settings)
         self.kind = settings['absorber.kind']
         self._retune_fn = retune if retune is not None else _import_retune()
         self._clock = clock
         self.rejected = Counter()
+        self.last_reasons = {}
         self.last_rejection = ''
         self.divergences = 0
         self.baseline_divergences = 0
@@ -624,7 +626,8 @@ class LiveSim:
     # -- validation --------------------------------------------------------------------------
 
     def check(self, changes):
-        """Validate a dict of setting changes against the current settings.
+        """Validate a dict of setting changes against the settings as they will be once
+        every queued change has been applied (:attr:`pending`).
 
         Returns the changes with values converted to their types; raises
         :class:`ParameterError` naming the first offending value. Nothing changes.
@@ -632,22 +635,29 @@ class LiveSim:
         out = {}
         for name, value in changes.items():
             spec = SETTINGS_BY_NAME.get(name)
-            if spec is None or name not in self.settings:
+            if spec is None or name not in self.pending:
                 raise ParameterError(name, value,
                                      f'a setting of absorber.kind {self.kind!r} '
                                      '(this name is not one)')
             value = check_value(name, value)
-            if spec.read_only and value != self.settings[name]:
+            if spec.read_only and value != self.pending[name]:
                 raise ParameterError(name, value,
-                                     f'{self.settings[name]!r}: it is read-only (set it in '
+                                     f'{self.pending[name]!r}: it is read-only (set it in '
                                      'the parameters file and restart)')
             out[name] = value
-        merged = dict(self.settings, **out)
-        check_consistency(merged)
+        merged = dict(self.pending, **out)
+        try:
+            check_consistency(merged)
+        except ParameterError as exc:
+            if exc.name in out or not out:
+                raise
+            name = next(iter(out))
+            raise ParameterError(name, out[name], f'a value that fits the other settings, '
+                                                  f'but then {exc}') from None
         mode = merged['tuning.mode']
         if mode != 'manual':
             for name in out:
-                if name in self._controlled(mode) and out[name] != self.settings[name]:
+                if name in self._controlled(mode) and out[name] != self.pending[name]:
                     raise ParameterError(name, out[name],
                                          f'no change while tuning.mode is {mode!r}, which '
                                          'sets it; set tuning.mode to manual first')
@@ -673,6 +683,7 @@ class LiveSim:
     def note_rejection(self, source, reason):
         """Count a rejected command or parameter from ``source`` (a topic or parameter)."""
         self.rejected[source] += 1
+        self.last_reasons[source] = reason
         self.last_rejection = f'{source}: {reason}'
 
     # -- commands ----------------------------------------------------------------------------
@@ -692,6 +703,7 @@ class LiveSim:
         checked = self.check(changes)
         if checked:
             self._push(at, 'settings', checked)
+            self.pending.update(checked)
         return checked
 
     def submit_input(self, name, vector, at=None):
@@ -1019,6 +1031,7 @@ class LiveSim:
                                    'stopped'))
         self._hoist.stop()
         self.settings = dict(self.settings, **{'hoist.target_length': self._hoist.length})
+        self.pending['hoist.target_length'] = self._hoist.length
         self.changed_by_sim['hoist.target_length'] = self._hoist.length
         self._ext_force = (0.0, 0.0)
         self._susp_accel = (0.0, 0.0)

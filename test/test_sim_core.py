@@ -423,6 +423,19 @@ def test_retune_failure_holds_the_absorber_and_warns():
     assert any('no root here' in message for _, message in sim.events)
 
 
+def test_commands_are_checked_against_the_queued_settings():
+    sim = LiveSim({'tuning.mode': 'den_hartog'}, retune=FakeRetune())
+    sim.submit({'tuning.mode': 'manual'})
+    sim.submit({'absorber.arm_length': 3.1})         # valid once the mode change applies
+    sim.submit({'absorber.side_arm_length': 2.8})    # valid with the queued arm length
+    with pytest.raises(ParameterError, match='side_arm_length'):
+        sim.submit({'absorber.arm_length': 2.5})     # not with the queued side arm length
+    assert sim.settings['tuning.mode'] == 'den_hartog'
+    sim.run(1)
+    assert sim.settings['tuning.mode'] == 'manual'
+    assert sim.settings['absorber.arm_length'] == 3.1
+
+
 def test_mode_that_cannot_tune_is_rejected_with_the_reason():
     def failing(crane, mode, cable_length):
         raise tuning.TuningError('payload.cable_length', cable_length, 'needs l >= 30 m')
@@ -475,7 +488,7 @@ def test_geometry_points():
     assert g.hub == pytest.approx((20 * math.sin(0.1), -20 * math.cos(0.1)))
     assert len(g.absorber_masses) == 3
     lengths = sorted(math.dist(g.hub, m) for m in g.absorber_masses)
-    assert lengths == pytest.approx([2.0, 2.0, 2.79])
+    assert lengths == pytest.approx([2.0, 2.0, 2.787])
     cable = LiveSim({'absorber.kind': 'cable', 'payload.cable_length': 15.0,
                      'hoist.target_length': 15.0})
     g = cable.geometry()

@@ -1,0 +1,62 @@
+# Paper Case II: a pendulum absorber hung below the payload. mu = M2/(M1+M2) = 0.05,
+# eta = L1/L2 = 1 (the linear optimum), L1 = 20 m, d1 = 0.05, d2 = 0.1 (the paper's Fig 6 left;
+# units of Omega = sqrt(g/L1)), absolute damping, follower force lambda = 0.02 at n = 1
+# (F1 = lambda M2 L Omega^2, normalised by the *absorber* mass as in the paper); from
+# crane_absorber.model.case2_from_groups(0.05, 1.0, lam=0.02, n=1.0, d1=0.05, d2=0.1,
+# length=20.0, total_mass=5263.16). Retuning ('den_hartog', 'optimal') changes L2.
+crane_absorber:
+  ros__parameters:
+    gravity: 9.81                     # m/s^2
+    payload:
+      mass: 5000.0                    # kg, M1
+      cable_length: 20.0              # m, L1
+      damping: 73721.79               # N m s/rad, c1 = d1 Omega (M1+M2) L1^2
+      initial_angle: 0.0              # rad
+    absorber:
+      kind: below                     # Case II
+      mass: 263.16                    # kg, M2 (mu = 0.05)
+      length: 20.0                    # m, L2 (eta = 1)
+      damping: 7372.18                # N m s/rad, c2 = d2 Omega M2 L2^2
+      damping_mode: absolute          # the paper's convention
+      locked: false                   # true: absorber rigid to the payload (compare)
+    force:
+      amplitude: 51.63                # N, F1 = lambda Omega^2 M2 L1
+      frequency: 0.70036              # rad/s, Omega = sqrt(g/L1), n = 1
+      phase: 0.0                      # rad
+      direction: follower             # as in the paper
+    hoist:
+      target_length: 20.0                # m, the hoist_length topic sets it at run time
+      min_length: 5.0                 # m
+      max_length: 40.0                # m
+      max_speed: 0.5                  # m/s
+      max_acceleration: 0.3           # m/s^2
+    tuning:
+      mode: manual                    # manual | den_hartog | optimal | paper_den_hartog (move L2)
+      mass_speed: 0.05                # m/s, how fast the arm mass moves when retuning
+      length_step: 0.25               # m, retune whenever the cable crosses a 0.25 m bin
+    amplitude:
+      estimator: peak                 # peak | rms, over the window below
+      window: 12.0                    # s of simulated time, above one swing period (9 s)
+    limits:
+      payload_amplitude: 0.05         # rad, diagnostics warn above (2.9 deg, 1 m at 20 m)
+      absorber_amplitude: 0.6         # rad, the absorber's clearance (34 deg)
+      max_swing_angle: 1.4            # rad, beyond this the run counts as diverged
+      external_force: 1.0e+6          # N, largest accepted on external_force
+      suspension_acceleration: 20.0   # m/s^2, largest accepted on suspension/acceleration
+      future_stamp: 0.5               # s, how far a command stamp may lie in the future
+    step: 0.005                       # s, RK4 sub-step (integrate.DEFAULT_STEP)
+    loop_rate: 50.0                   # Hz, timer that advances the simulation
+    real_time_factor: 1.0             # 1.0: live
+    as_fast_as_possible: false        # true: batch runs, ignores real_time_factor
+    max_catch_up: 0.25                # s of wall time one tick makes up for at most
+    afap_budget: 0.7                  # fraction of a tick spent integrating when as fast as possible
+    publish_clock: false              # true: publish /clock, stamps in simulated time
+    publish:
+      rate: 50.0                      # Hz, joint_states, payload/position, amplitudes
+      marker_rate: 10.0               # Hz, markers (0: off)
+      diagnostics_rate: 1.0           # Hz
+      status_period: 5.0              # s, console status line (0: off)
+      frame_id: ''                    # '' gives <namespace>/suspension
+    record:
+      enabled: false                  # true: record a bag from the start
+      directory: ''                   # '' gives ./bags

@@ -1,0 +1,63 @@
+# Paper Case III: the tri-pendulum on the payload cage at the design point of the paper's
+# section 5 (Figs 11-13): mu = M/(m+3M) = 0.05, gamma = h1/h2 = 1.3944 (the paper's
+# "numerical" optimum), eta = l1/h2 = 10, f1 = F1/((m+3M) l1) = 0.002 (units of Omega1^2),
+# d1 = 0.05, d2 = c2/J = 0.04 (Fig 13b; units of Omega1 = sqrt(g/l1)), absolute damping,
+# follower force at n = 1; from crane_absorber.model.case3_from_groups(0.05, 1.3944, 10.0,
+# f1=0.002, n=1.0, d1=0.05, d2=0.04, length=20.0, total_mass=6000.0).
+crane_absorber:
+  ros__parameters:
+    gravity: 9.81                     # m/s^2
+    payload:
+      mass: 5100.0                    # kg, m (payload and cage)
+      cable_length: 20.0              # m, l1
+      damping: 84042.85               # N m s/rad, c1 = d1 Omega1 (m+3M) l1^2
+      initial_angle: 0.0              # rad
+    absorber:
+      kind: tri_pendulum              # Case III
+      arm_mass: 300.0                 # kg, M (mu = 0.05)
+      side_arm_length: 2.0            # m, h2 (eta = 10)
+      arm_length: 2.7888              # m, h1 (gamma = 1.3944)
+      damping: 132.60                 # N m s/rad, c2 = d2 Omega1 J, J = M (h1^2 + 2 h2^2)
+      damping_mode: absolute          # the paper's convention
+      locked: false                   # true: absorber rigid to the cage (compare)
+    force:
+      amplitude: 117.72               # N, F1 = f1 Omega1^2 (m+3M) l1
+      frequency: 0.70036              # rad/s, Omega1, n = 1
+      phase: 0.0                      # rad
+      direction: follower             # as in the paper
+    hoist:
+      target_length: 20.0                # m, the hoist_length topic sets it at run time
+      min_length: 5.0                 # m
+      max_length: 40.0                # m
+      max_speed: 0.5                  # m/s
+      max_acceleration: 0.3           # m/s^2
+    tuning:
+      mode: manual                    # manual | den_hartog | optimal | paper_den_hartog
+      mass_speed: 0.05                # m/s, how fast the arm mass moves when retuning
+      length_step: 0.25               # m, retune whenever the cable crosses a 0.25 m bin
+    amplitude:
+      estimator: peak                 # peak | rms, over the window below
+      window: 12.0                    # s of simulated time, above one swing period (9 s)
+    limits:
+      payload_amplitude: 0.05         # rad, diagnostics warn above (2.9 deg, 1 m at 20 m)
+      absorber_amplitude: 0.6         # rad, the absorber's clearance (34 deg)
+      max_swing_angle: 1.4            # rad, beyond this the run counts as diverged
+      external_force: 1.0e+6          # N, largest accepted on external_force
+      suspension_acceleration: 20.0   # m/s^2, largest accepted on suspension/acceleration
+      future_stamp: 0.5               # s, how far a command stamp may lie in the future
+    step: 0.005                       # s, RK4 sub-step (integrate.DEFAULT_STEP)
+    loop_rate: 50.0                   # Hz, timer that advances the simulation
+    real_time_factor: 1.0             # 1.0: live
+    as_fast_as_possible: false        # true: batch runs, ignores real_time_factor
+    max_catch_up: 0.25                # s of wall time one tick makes up for at most
+    afap_budget: 0.7                  # fraction of a tick spent integrating when as fast as possible
+    publish_clock: false              # true: publish /clock, stamps in simulated time
+    publish:
+      rate: 50.0                      # Hz, joint_states, payload/position, amplitudes
+      marker_rate: 10.0               # Hz, markers (0: off)
+      diagnostics_rate: 1.0           # Hz
+      status_period: 5.0              # s, console status line (0: off)
+      frame_id: ''                    # '' gives <namespace>/suspension
+    record:
+      enabled: false                  # true: record a bag from the start
+      directory: ''                   # '' gives ./bags

@@ -1,0 +1,53 @@
+# The payload of config/default.yaml alone: no absorber, the same cable, damping and side
+# force (what the default's baseline/swing_amplitude shows).
+crane_absorber:
+  ros__parameters:
+    gravity: 9.81                     # m/s^2
+    payload:
+      mass: 5000.0                    # kg, payload + hook + cage
+      cable_length: 20.0              # m
+      damping: 33000.0                # N m s/rad, c1: about 1 % of critical
+      initial_angle: 0.0              # rad
+    absorber:
+      kind: none                      # the payload alone
+    force:
+      amplitude: 80.0                 # N, wind-like side force
+      frequency: 0.70                 # rad/s, at the swing resonance
+      phase: 0.0                      # rad
+      direction: horizontal           # wind
+    hoist:
+      target_length: 20.0                # m, the hoist_length topic sets it at run time
+      min_length: 5.0                 # m
+      max_length: 40.0                # m
+      max_speed: 0.5                  # m/s
+      max_acceleration: 0.3           # m/s^2
+    tuning:
+      mode: manual                    # manual (no absorber to tune)
+      mass_speed: 0.05                # m/s, how fast the arm mass moves when retuning
+      length_step: 0.25               # m, retune whenever the cable crosses a 0.25 m bin
+    amplitude:
+      estimator: peak                 # peak | rms, over the window below
+      window: 12.0                    # s of simulated time, above one swing period (9 s)
+    limits:
+      payload_amplitude: 0.05         # rad, diagnostics warn above (2.9 deg, 1 m at 20 m)
+      absorber_amplitude: 0.6         # rad, the absorber's clearance (34 deg)
+      max_swing_angle: 1.4            # rad, beyond this the run counts as diverged
+      external_force: 1.0e+6          # N, largest accepted on external_force
+      suspension_acceleration: 20.0   # m/s^2, largest accepted on suspension/acceleration
+      future_stamp: 0.5               # s, how far a command stamp may lie in the future
+    step: 0.005                       # s, RK4 sub-step (integrate.DEFAULT_STEP)
+    loop_rate: 50.0                   # Hz, timer that advances the simulation
+    real_time_factor: 1.0             # 1.0: live
+    as_fast_as_possible: false        # true: batch runs, ignores real_time_factor
+    max_catch_up: 0.25                # s of wall time one tick makes up for at most
+    afap_budget: 0.7                  # fraction of a tick spent integrating when as fast as possible
+    publish_clock: false              # true: publish /clock, stamps in simulated time
+    publish:
+      rate: 50.0                      # Hz, joint_states, payload/position, amplitudes
+      marker_rate: 10.0               # Hz, markers (0: off)
+      diagnostics_rate: 1.0           # Hz
+      status_period: 5.0              # s, console status line (0: off)
+      frame_id: ''                    # '' gives <namespace>/suspension
+    record:
+      enabled: false                  # true: record a bag from the start
+      directory: ''                   # '' gives ./bags

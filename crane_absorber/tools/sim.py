@@ -1,0 +1,199 @@
+"""Run the live crane simulator: the ROS 2 node ``crane_absorber``.
+
+Usage::
+
+    ros2 run crane_absorber sim                       # config/default.yaml
+    sim --config case3                                # config/case3.yaml (paper Case III)
+    sim --config ./my_crane.yaml --ros-args -r __ns:=/crane1 -p real_time_factor:=5.0
+
+``--config NAME`` selects ``config/NAME.yaml`` from the installed package (its share
+directory, found through the ament index) or, when running from a source tree, the repository's
+``config/``; a value with a ``/`` or ending in ``.yaml`` is a path. Everything after
+``--ros-args`` goes to ROS: remappings, ``-p name:=value`` and ``--params-file`` override the
+config file. The config file is keyed by the node name (``crane_absorber: ros__parameters:``)
+and applies in any namespace.
+
+Exit status: 0 after SIGINT or SIGTERM, 1 for an invalid configuration (the message names the
+parameter), 2 for invalid command-line options.
+"""
+
+import argparse
+import os
+from pathlib import Path
+import sys
+import tempfile
+
+import yaml
+
+from crane_absorber import sim_core
+
+PACKAGE = 'crane_absorber'
+DEFAULT_CONFIG = 'default'
+_NODE_KEYS = ('crane_absorber', '/crane_absorber', '/**', '/**/crane_absorber')
+
+
+class ConfigFileError(ValueError):
+    """A config file that cannot be used; the message says why."""
+
+
+def config_dirs():
+    """Directories searched for ``<name>.yaml``: the installed share dir, then the repo."""
+    dirs = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        from ament_index_python.packages import PackageNotFoundError
+        try:
+            dirs.append(Path(get_package_share_directory(PACKAGE)) / 'config')
+        except (PackageNotFoundError, OSError):   # OSError: no AMENT_PREFIX_PATH at all
+            pass
+    except ImportError:
+        pass
+    dirs.append(Path(__file__).resolve().parents[2] / 'config')
+    return [d for d in dirs if d.is_dir()]
+
+
+def available_configs():
+    """Names of the config files found in :func:`config_dirs`, sorted, without duplicates."""
+    return sorted({p.stem for d in config_dirs() for p in d.glob('*.yaml')})
+
+
+def find_config(name):
+    """The path of a config given by name (``config/<name>.yaml``) or by path."""
+    if os.sep in name or '/' in name or name.endswith(('.yaml', '.yml')):
+        path = Path(name).expanduser()
+        if not path.is_file():
+            raise ConfigFileError(f'config file {str(path)!r} does not exist')
+        return path
+    for directory in config_dirs():
+        path = directory / (name + '.yaml')
+        if path.is_file():
+            return path
+    known = ', '.join(available_configs()) or 'none found'
+    raise ConfigFileError(f'no config named {name!r} (available: {known})')
+
+
+def load_config(path):
+    """The parameters of a config file, checked for known names; a dict."""
+    try:
+        with open(path) as stream:
+            document = yaml.safe_load(stream)
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigFileError(f'cannot read config {str(path)!r}: {exc}') from None
+    if not isinstance(document, dict):
+        raise ConfigFileError(f'config {str(path)!r}: expected a mapping '
+                              "'crane_absorber: ros__parameters: {...}'")
+    sections = [document[k] for k in _NODE_KEYS if k in document]
+    if len(sections) != 1 or not isinstance(sections[0], dict) or \
+            not isinstance(sections[0].get('ros__parameters'), dict):
+        raise ConfigFileError(f'config {str(path)!r}: expected exactly one section '
+                              "'crane_absorber: ros__parameters: {...}'")
+    params = _flatten(sections[0]['ros__parameters'])
+    kind = params.get('absorber.kind', sim_core.SETTINGS_BY_NAME['absorber.kind'].default)
+    if kind not in sim_core.ABSORBER_KINDS:
+        raise ConfigFileError(f"config {str(path)!r}: absorber.kind = {kind!r} is not allowed: "
+                              f'expected one of {", ".join(sim_core.ABSORBER_KINDS)}')
+    known = {s.name for s in sim_core.settings_for_kind(kind)} | {'use_sim_time'}
+    unknown = sorted(set(params) - known)
+    if unknown:
+        raise ConfigFileError(f'config {str(path)!r}: unknown parameter(s) for absorber.kind '
+                              f'{kind!r}: {", ".join(unknown)}')
+    return params
+
+
+def _flatten(tree, prefix=''):
+    flat = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            flat.update(_flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def write_params_file(params, directory=None):
+    """Write ``params`` as a ROS parameters file that matches the node in any namespace."""
+    handle, path = tempfile.mkstemp(prefix='crane_absorber_', suffix='.yaml', dir=directory)
+    with os.fdopen(handle, 'w') as stream:
+        yaml.safe_dump({'/**/crane_absorber': {'ros__parameters': params}}, stream)
+    return path
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog='sim', description='Live crane payload simulator with a pendulum absorber '
+        '(ROS 2 node crane_absorber).', epilog='ROS arguments follow --ros-args, e.g. '
+        '--ros-args -r __ns:=/crane1 -p real_time_factor:=5.0')
+    parser.add_argument('--config', default=DEFAULT_CONFIG, metavar='NAME|PATH',
+                        help='config/NAME.yaml of the package, or a parameters file '
+                        '(default: %(default)s)')
+    parser.add_argument('--executor', choices=('events', 'single'), default='events',
+                        help="rclpy executor: 'events' (EventsExecutor, less CPU) or "
+                        "'single' (SingleThreadedExecutor) (default: %(default)s)")
+    parser.add_argument('--list-configs', action='store_true',
+                        help='print the available config names and exit')
+    return parser
+
+
+def command(config, ros_argv=(), executor='events', out=None, err=None):
+    """Run the node with a config until SIGINT/SIGTERM; return the exit status."""
+    out = sys.stdout if out is None else out
+    err = sys.stderr if err is None else err
+    try:
+        path = find_config(config)
+        params = load_config(path)
+    except ConfigFileError as exc:
+        print(f'ERROR: {exc}', file=err)
+        return 1
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    from crane_absorber.node import ConfigError, CraneAbsorberNode, spin
+
+    params_file = write_params_file(params)
+    try:
+        rclpy.init(args=['sim', '--ros-args', '--params-file', params_file, '--']
+                   + list(ros_argv))
+    finally:
+        os.unlink(params_file)
+    node = None
+    try:
+        try:
+            node = CraneAbsorberNode()
+        except ConfigError as exc:
+            print(f'ERROR: {exc} (config {path})', file=err)
+            return 1
+        node.get_logger().info(f'config {path}')
+        if executor == 'events':
+            from rclpy.experimental import EventsExecutor
+            spinner = EventsExecutor()
+        else:
+            spinner = SingleThreadedExecutor()
+        spinner.add_node(node)
+        spin(node, spinner)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def main(argv=None):
+    """Entry point of ``ros2 run crane_absorber sim``."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_argv, own = [], argv
+    if '--ros-args' in argv:
+        index = argv.index('--ros-args')
+        own, ros_argv = argv[:index], argv[index:]
+    args = build_parser().parse_args(own)
+    if args.list_configs:
+        for name in available_configs():
+            print(name)
+        return 0
+    return command(args.config, ros_argv, args.executor)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
