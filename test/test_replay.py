@@ -239,3 +239,27 @@ def test_replay_qos_follows_the_recorded_profiles():
     mixed = replay_tool.replay_qos([reliable, best])
     assert mixed.reliability == ReliabilityPolicy.BEST_EFFORT and mixed.depth == 50
     assert replay_tool.replay_qos([]).reliability == ReliabilityPolicy.RELIABLE
+
+
+SAMPLE = ROOT / 'bags' / 'sample'
+
+
+@pytest.mark.skipif(not SAMPLE.is_dir(), reason='bags/sample not generated yet')
+def test_sample_with_recorded_clock_replays_that_clock(localhost):
+    with bag.open_bag(SAMPLE) as reader:
+        assert '/clock' in reader.topics
+        start = reader.start_time_ns
+        recorded = [clock_ns(m.message) for m in reader.messages(['/clock'])
+                    if m.log_time_ns <= start + 2 * 10**9]
+    probe = Probe(55, {'/joint_states': JointState, '/clock': Clock})
+    try:
+        process = start_replay(SAMPLE, 55, '--rate', 4, '--duration', 2.0, '--topics',
+                               '/joint_states', '/clock', '--wait-for-subscribers', 20)
+        out, err = process.communicate(timeout=60)
+        assert process.returncode == 0, err
+        assert probe.wait_for({'/clock': len(recorded)}, 10), err
+        clocks = [clock_ns(m) for _, m in probe.received['/clock']]
+    finally:
+        probe.close()
+    assert '/clock as recorded' in out
+    assert clocks == recorded  # the bag's own /clock, not a second one
