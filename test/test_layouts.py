@@ -152,7 +152,7 @@ def test_sample_bag_is_small_complete_and_analysable():
 
 def test_make_sample_checks_inputs_and_renames_the_bag(tmp_path):
     import io
-    from crane_absorber.tools import make_sample
+    from crane_absorber.tools import _make_sample as make_sample
     existing = tmp_path / 'exists'
     existing.mkdir()
     err = io.StringIO()

@@ -7,10 +7,11 @@ given simulated times (some accepted, some rejected on purpose) and stops it aft
 moved to the output directory as ``<output>/<output name>_0.mcap`` plus ``metadata.yaml``
 and checked by analysing it.
 
-Usage (from the repository root; about ``--duration`` seconds of wall-clock time)::
+A maintainer's tool, so not an installed command (hence the underscore). Usage (from the
+repository root; about ``--duration`` seconds of wall-clock time)::
 
-    python3 -m crane_absorber.tools.make_sample            # writes bags/sample
-    python3 -m crane_absorber.tools.make_sample --output /tmp/sample --force
+    python3 -m crane_absorber.tools._make_sample            # writes bags/sample
+    python3 -m crane_absorber.tools._make_sample --output /tmp/sample --force
 
 The scenario: default crane (``config/default.yaml``) on a 10 m cable with the absorber tuned
 for it, released from 0.06 rad without the harmonic side force; see :data:`SCRIPT`.
@@ -223,7 +224,7 @@ def command(output=DEFAULT_OUTPUT, duration=DEFAULT_DURATION, domain_id=DEFAULT_
 
 
 def main(argv=None):
-    """Entry point: ``python3 -m crane_absorber.tools.make_sample [--output DIR]``."""
+    """Entry point: ``python3 -m crane_absorber.tools._make_sample [--output DIR]``."""
     parser = argparse.ArgumentParser(prog='make_sample', description=__doc__.split('\n\n')[0])
     parser.add_argument('--output', default=DEFAULT_OUTPUT,
                         help=f'bag directory to write (default {DEFAULT_OUTPUT})')
