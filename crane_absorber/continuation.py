@@ -482,33 +482,37 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
 
     f0 = frequencies_at(0)
     phase = np.zeros(branches)
-    x = studies.linear_steady_state(both._replace(force_frequency=f0, force_phase=phase))
+    x = np.array(studies.linear_steady_state(both._replace(force_frequency=f0,
+                                                          force_phase=phase)))
     amp = np.full((2, branches, points), np.nan)       # [payload | absorber, branch, point]
     spread = np.full((branches, points), np.nan)
     h_batch = float(np.min(2.0 * math.pi / freq)) / steps_per_period
     for k in range(points):
         f = frequencies_at(k)
-        p = both._replace(force_frequency=f, force_phase=phase)
+        p = both._replace(force_frequency=f)
+        peaks = np.zeros((2, periods_measure, branches))
+        todo = np.arange(branches)          # branches still to be measured at this step
         settle = periods_settle
         for attempt in range(max_extra + 1):
+            sub = dynamics.Params(*(v[todo] for v in p._replace(force_phase=phase)))
             if backend == 'batch':
-                peaks, x, t_end = _period_peaks_batch(p, x, f, h_batch, settle, periods_measure)
-                phase = np.mod(phase + f * t_end, 2.0 * math.pi)
+                pk, x_sub, t_end = _period_peaks_batch(sub, x[todo], f[todo], h_batch, settle,
+                                                       periods_measure)
+                x[todo] = x_sub
+                phase[todo] = np.mod(phase[todo] + f[todo] * t_end, 2.0 * math.pi)
+                peaks[:, :, todo] = pk
             else:
-                peaks = np.zeros((2, periods_measure, branches))
-                x_new = np.empty((branches, 4))
-                for b in range(branches):
-                    pb = dynamics.Params(*(float(v[b]) for v in p))
+                for j, b in enumerate(todo):
+                    pb = dynamics.Params(*(float(v[j]) for v in sub))
                     pk, xb, t_end = _period_peaks_scalar(pb, x[b], 2.0 * math.pi / f[b],
                                                          steps_per_period, settle,
                                                          periods_measure)
                     peaks[:, :, b] = pk
-                    x_new[b] = xb
+                    x[b] = xb
                     phase[b] = math.fmod(phase[b] + f[b] * t_end, 2.0 * math.pi)
-                x = x_new
-            p = p._replace(force_phase=phase)
             s = np.maximum(_spread(peaks[0]), _spread(peaks[1]))
-            if np.all(s <= settle_tol):
+            todo = np.flatnonzero(s > settle_tol)
+            if todo.size == 0:
                 break
             settle = 0.0
         top = np.max(peaks, axis=1)

@@ -1,0 +1,214 @@
+"""The payload swing while the cable pays out from one length to another: the absorber's
+tuning frozen at the start against the retuning schedule the live node uses.
+
+Three cranes run under the same hoist profile and side force: the payload alone, the
+absorber tuned at the start length and left there, and the absorber retuned as the cable
+length crosses each bin, its masses moving at a bounded speed
+(:func:`crane_absorber.descent.descent`, the live engine's sequence step by step).
+
+Usage::
+
+    descent                                    # Case III, 20 -> 40 m at 0.5 m/s, resonant
+    descent --to-eta 20 --mode optimal
+    descent --case 2 --mu 0.05 --eta 1 --to-length 30 --forcing fixed --n 1.0
+    descent --payload-mass 850 --cable-length 20 --arm-mass 50 --side-arm-length 2 \\
+            --payload-damping 14000 --to-length 45 --speed 1.0 --mass-speed 0.1
+
+Writes ``descent.csv`` (time histories, angles in rad), ``descent_quasi_static.csv`` (linear
+steady amplitudes along the cable length) and ``descent.png`` into ``--out`` (default
+out/descent/); ``--json`` prints peak and final amplitudes per crane.
+"""
+
+import argparse
+import math
+import sys
+
+from crane_absorber import descent, integrate, model, tuning
+from crane_absorber.tools import _common
+
+NAME = 'descent'
+
+
+def _end_length(spec, to_length, to_eta):
+    if (to_length is None) == (to_eta is None):
+        if to_length is None:
+            return 2.0 * spec.crane.payload.cable_length
+        raise _common.InputError('give --to-length or --to-eta, not both')
+    if to_length is not None:
+        return model.check_positive('to_length', to_length)
+    to_eta = model.check_positive('to_eta', to_eta)
+    a = spec.crane.absorber
+    unit = a.side_arm_length if spec.case == '3' else a.length
+    return to_eta * unit
+
+
+def run(spec, *, to_length=None, to_eta=None, mode='den_hartog', forcing='resonant',
+        speed=descent.DEFAULT_SPEED, acceleration=descent.DEFAULT_ACCELERATION,
+        mass_speed=descent.DEFAULT_MASS_SPEED, length_step=descent.DEFAULT_LENGTH_STEP,
+        hold_before=0.0, hold_after=None, step=integrate.DEFAULT_STEP, start=None,
+        initial_angle=0.05, tune_start=True, window=None, progress=None):
+    """The :class:`~crane_absorber.descent.DescentResult` of a command's crane."""
+    if spec.case not in ('2', '3'):
+        raise _common.InputError(f'--case {spec.case}: a descent retunes Case II (absorber '
+                                 'below the payload) or Case III (tri-pendulum)')
+    end = _end_length(spec, to_length, to_eta)
+    if start is None:
+        start = 'rest' if forcing == 'free' else 'steady'
+    return descent.descent(
+        spec.crane, spec.force, spec.crane.payload.cable_length, end, mode=mode,
+        forcing=forcing, speed=speed, acceleration=acceleration, mass_speed=mass_speed,
+        length_step=length_step, hold_before=hold_before, hold_after=hold_after, step=step,
+        start=start, initial_angle=initial_angle, tune_start=tune_start, window=window,
+        progress=progress)
+
+
+def columns(result):
+    """CSV columns of the time histories."""
+    cols = {'t_s': result.t, 'cable_length_m': result.cable_length,
+            'hoist_speed_m_s': result.hoist_speed, 'force_frequency_rad_s': result.frequency}
+    for i, name in enumerate(descent.VARIANTS):
+        cols[f'payload_{name}_rad'] = result.payload[i]
+        cols[f'payload_envelope_{name}_rad'] = result.payload_envelope[i]
+    for i, name in enumerate(descent.VARIANTS[1:], start=1):
+        cols[f'absorber_{name}_rad'] = result.absorber[i]
+        cols[f'absorber_envelope_{name}_rad'] = result.absorber_envelope[i]
+    cols[f'retuned_{result.geometry_name}_m'] = result.geometry
+    cols[f'target_{result.geometry_name}_m'] = result.geometry_target
+    cols['retuned_damping_N_m_s'] = result.damping
+    return cols
+
+
+def quasi_static_columns(qs):
+    """CSV columns of the quasi-static reference."""
+    return {'cable_length_m': qs.cable_length, 'force_frequency_rad_s': qs.frequency,
+            'baseline_payload_rad': qs.baseline, 'frozen_payload_rad': qs.frozen,
+            'retuned_payload_rad': qs.retuned, 'retuned_absorber_rad': qs.retuned_absorber}
+
+
+def command(out_dir=None, force=False, json_output=False, progress=False, to_length=None,
+            to_eta=None, mode='den_hartog', forcing='resonant', speed=descent.DEFAULT_SPEED,
+            acceleration=descent.DEFAULT_ACCELERATION, mass_speed=descent.DEFAULT_MASS_SPEED,
+            length_step=descent.DEFAULT_LENGTH_STEP, hold_before=0.0, hold_after=None,
+            step=integrate.DEFAULT_STEP, start=None, initial_angle=0.05, tune_start=True,
+            window=None, name=NAME, plot=True, out=None, err=None, **case_options):
+    """Check the inputs, run the descent, write CSV/PNG, print a summary (or JSON); 0 or 1."""
+    out = sys.stdout if out is None else out
+    err = sys.stderr if err is None else err
+    try:
+        spec = _common.build_case(case_options)
+        files = [f'{name}.csv', f'{name}_quasi_static.csv'] + ([f'{name}.png'] if plot else [])
+        paths = _common.output_paths(out_dir, NAME, files, force)
+        with _common.progress_bar(NAME, progress, err) as bar:
+            result = run(spec, to_length=to_length, to_eta=to_eta, mode=mode, forcing=forcing,
+                         speed=speed, acceleration=acceleration, mass_speed=mass_speed,
+                         length_step=length_step, hold_before=hold_before,
+                         hold_after=hold_after, step=step, start=start,
+                         initial_angle=initial_angle, tune_start=tune_start, window=window,
+                         progress=bar)
+        _common.make_directory(paths[files[0]].parent)
+        _common.write_csv(paths[f'{name}.csv'], columns(result))
+        if result.quasi_static is not None:
+            _common.write_csv(paths[f'{name}_quasi_static.csv'],
+                              quasi_static_columns(result.quasi_static))
+        else:
+            paths.pop(f'{name}_quasi_static.csv')
+        if plot:
+            from crane_absorber import study_plots
+
+            study_plots.descent_figure(result, paths[f'{name}.png'])
+    except (_common.InputError, model.ModelError) as exc:
+        print(f'ERROR: {exc}', file=err)
+        return 1
+    except integrate.DivergenceError as exc:
+        print(f'ERROR: {exc}', file=err)
+        return 1
+    doc = result.summary()
+    doc.update(case=spec.case, crane=spec.describe(), notes=spec.notes + list(result.notes),
+               elapsed_s=result.elapsed, files={k: str(v) for k, v in paths.items()})
+    if json_output:
+        _common.print_json(doc, out)
+        return 0
+    lines = [spec.describe()] + [f'note: {n}' for n in doc['notes']]
+    lines.append(f'cable {result.start_length:g} -> {result.end_length:g} m at '
+                 f'{result.speed:g} m/s (reached at t = {result.t_hoist_end:.1f} s), retune '
+                 f'mode {result.mode}, forcing {result.forcing}, {result.retunes} retunes, '
+                 f'{result.elapsed:.1f} s')
+    lines.append(f'{result.geometry_name}: frozen {result.frozen_geometry:.4g} m; retuned '
+                 f'{result.geometry[0]:.4g} -> {result.geometry[-1]:.4g} m (largest lag '
+                 f'{doc["geometry_lag_max"]:.3g} m)')
+    for name_, v in doc['variants'].items():
+        extra = ''
+        if 'reduction_during_descent' in v and v['reduction_during_descent']:
+            extra = f', reduction x{v["reduction_during_descent"]:.3g}'
+        lines.append(f'  {name_:8s}: payload peak during the descent '
+                     f'{math.degrees(v["payload_peak_during_descent"]):.3f} deg, at the end '
+                     f'{math.degrees(v["payload_final"]):.3f} deg, absorber peak '
+                     f'{math.degrees(v["absorber_peak"]):.2f} deg{extra}')
+    qs = result.quasi_static
+    if qs is not None:
+        lines.append(f'linear steady state at {qs.cable_length[-1]:g} m: baseline '
+                     f'{math.degrees(qs.baseline[-1]):.3f}, frozen '
+                     f'{math.degrees(qs.frozen[-1]):.3f}, retuned '
+                     f'{math.degrees(qs.retuned[-1]):.3f} deg')
+    lines += [f'wrote {p}' for p in paths.values()]
+    print('\n'.join(lines), file=out)
+    return 0
+
+
+def build_parser():
+    """The argparse parser of ``descent``."""
+    parser = argparse.ArgumentParser(prog=NAME, description=__doc__.split('\n\n')[0],
+                                     epilog=__doc__.split('\n\n', 1)[1],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    _common.add_case_options(parser, cases=('2', '3'))
+    d = parser.add_argument_group('descent (the start length is --cable-length or --length)')
+    d.add_argument('--to-length', type=_common.finite_float,
+                   help='end cable length, m (default twice the start)')
+    d.add_argument('--to-eta', type=_common.finite_float,
+                   help='end length as eta: l/h2 (Case III) or l/L2 (Case II) of the start '
+                        'absorber')
+    d.add_argument('--mode', default='den_hartog', choices=tuning.RETUNE_MODES,
+                   help='retune mode of the live node (default %(default)s)')
+    d.add_argument('--forcing', default='resonant', choices=descent.FORCINGS,
+                   help='resonant: the force follows sqrt(g/l); fixed: --n / '
+                        '--force-frequency; free: an initial swing (default %(default)s)')
+    d.add_argument('--speed', type=_common.finite_float, default=descent.DEFAULT_SPEED,
+                   help='hoist speed, m/s (default %(default)s)')
+    d.add_argument('--acceleration', type=_common.finite_float,
+                   default=descent.DEFAULT_ACCELERATION,
+                   help='hoist acceleration, m/s^2 (default %(default)s)')
+    d.add_argument('--mass-speed', type=_common.finite_float,
+                   default=descent.DEFAULT_MASS_SPEED,
+                   help='speed of the moving absorber mass, m/s (default %(default)s)')
+    d.add_argument('--length-step', type=_common.finite_float,
+                   default=descent.DEFAULT_LENGTH_STEP,
+                   help='cable-length bin of retuning, m (default %(default)s)')
+    d.add_argument('--hold-before', type=_common.finite_float, default=0.0,
+                   help='seconds at the start length first (default 0)')
+    d.add_argument('--hold-after', type=_common.finite_float,
+                   help='seconds at the end length (default three swing periods)')
+    d.add_argument('--step', type=_common.finite_float, default=integrate.DEFAULT_STEP,
+                   help='RK4 sub-step, s (default %(default)s, the live node)')
+    d.add_argument('--start', choices=descent.STARTS,
+                   help='steady (linear steady state; default when forced) or rest')
+    d.add_argument('--initial-angle', type=_common.finite_float, default=0.05,
+                   help='rest start tilt, rad (default %(default)s)')
+    d.add_argument('--no-tune-start', dest='tune_start', action='store_false',
+                   help='start both absorbers as given instead of tuned by --mode')
+    d.add_argument('--window', type=_common.finite_float,
+                   help='envelope window, s (default the longest swing period)')
+    _common.add_output_options(parser, NAME)
+    parser.add_argument('--no-plot', dest='plot', action='store_false',
+                        help='write the CSV only')
+    return parser
+
+
+def main(argv=None):
+    """Entry point of ``descent``."""
+    args = vars(build_parser().parse_args(argv))
+    args['out_dir'] = args.pop('out')
+    return command(**args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,215 @@
+"""2-D maps of the steady swing amplitude of the payload and the absorber over two inputs,
+linear and nonlinear (every point of the grid integrated at once by the batch RK4).
+
+Axes are paper groups (mu, eta, gamma, n, d1, d2, f1, lam: those of the case) or, for a
+crane given in physical units, its physical inputs (cable_length, arm_length, ...,
+force_frequency, n); a physical crane mapped over group axes keeps its scale (cable length
+and suspended mass).
+
+Usage::
+
+    map                                                   # Case III: eta x mu at n = 1
+    map --case 3 --x eta 6 30 40 --y mu 0.005 0.3 30 --gamma-rule corrected
+    map --case 2 --x eta 0.5 2 40 --y mu 0.01 0.3 30 --d2 0.1 --f1 0.002    # Fig 8a/b
+    map --case 1 --x eta 0.5 5 30 --y n 0.5 1.5 40 --mu 0.75 --method linear # Fig 5c/d
+    map --case 3 --payload-mass 850 --cable-length 20 --arm-mass 50 --side-arm-length 2 \\
+        --x cable_length 15 40 26 --y arm_length 2.2 3.2 21
+
+Writes ``map.csv`` (one row per grid point, amplitudes in rad) and ``map.png`` into
+``--out`` (default out/map/); ``--json`` prints ranges, the best point and timings.
+"""
+
+import argparse
+import sys
+
+import numpy as np
+
+from crane_absorber import maps, model, studies
+from crane_absorber.tools import _common
+
+NAME = 'map'
+
+
+def _axis(spec_text, label):
+    try:
+        name, low, high, count = spec_text
+        low, high, count = float(low), float(high), int(count)
+    except (TypeError, ValueError):
+        raise _common.InputError(f'--{label} {" ".join(map(str, spec_text))}: expected NAME LO '
+                                 'HI COUNT') from None
+    if count < 1 or not (np.isfinite(low) and np.isfinite(high)):
+        raise _common.InputError(f'--{label}: COUNT >= 1 and finite LO, HI')
+    if count > 1 and not low < high:
+        raise _common.InputError(f'--{label} {name}: expected LO < HI, got {low:g} {high:g}')
+    return name.replace('-', '_'), np.linspace(low, high, count)
+
+
+def _spec_for_axes(spec, names):
+    """The spec whose inputs include both axes (a physical crane over groups: as groups)."""
+    if all(n in spec.names() for n in names):
+        return spec
+    if spec.mode == 'physical':
+        groups = spec.as_groups()
+        if all(n in groups.names() for n in names):
+            return groups
+        raise _common.InputError(f'axes {names[0]} and {names[1]}: give two physical inputs '
+                                 f'({", ".join(spec.names())}) or two groups '
+                                 f'({", ".join(groups.names())}) of case {spec.case}')
+    bad = [n for n in names if n not in spec.names()]
+    raise _common.InputError(f'axis {", ".join(bad)}: not an input of case {spec.case} '
+                             f'(axes: {", ".join(spec.names())})')
+
+
+def run(spec, x, y, *, method='both', gamma_rule=None, settle=studies.DEFAULT_PERIODS_SETTLE,
+        measure=studies.DEFAULT_PERIODS_MEASURE,
+        steps_per_period=studies.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
+        progress=None):
+    """The :class:`~crane_absorber.maps.MapResult` of a command's crane over two axes."""
+    spec = _spec_for_axes(spec, (x[0], y[0]))
+    fixed = {k: spec.inputs[k] for k in spec.names()
+             if k not in (x[0], y[0]) and spec.inputs.get(k) is not None}
+    if gamma_rule is not None:
+        if spec.case != '3' or spec.mode != 'groups':
+            raise _common.InputError('--gamma-rule applies to Case III in paper groups')
+        if 'gamma' in (x[0], y[0]):
+            raise _common.InputError('--gamma-rule sets gamma: it cannot be a map axis too')
+        held = {k: v for k, v in spec.inputs.items() if k in ('mu', 'eta')}
+        fixed.pop('gamma', None)
+        fixed['gamma'] = maps.with_fixed(dict(held, gamma=maps.gamma_rule(gamma_rule)))['gamma']
+    builder = spec.builder()
+    return spec, maps.steady_map(builder, x, y, fixed, method=method, periods_settle=settle,
+                                 periods_measure=measure, steps_per_period=steps_per_period,
+                                 chunk=chunk, progress=progress)
+
+
+def _title(spec, result):
+    held = ', '.join(f'{k} = {v:.4g}' if isinstance(v, float) else f'{k}: {v}'
+                     for k, v in result.fixed.items())
+    return (f'steady amplitudes, case {spec.case} ({spec.mode}, force '
+            f'{spec.inputs["direction"]}, damping {spec.inputs["damping_mode"]}); {held}')
+
+
+def summary(result):
+    """JSON-ready ranges, best points, counts and timings of a map."""
+    doc = {'x': {'name': result.x_name, 'values': result.x},
+           'y': {'name': result.y_name, 'values': result.y},
+           'fixed': {k: v for k, v in result.fixed.items()}, 'points': int(result.valid.size),
+           'invalid': int(np.sum(~result.valid)),
+           'diverged': int(np.sum(result.valid & ~result.settled)),
+           'rejections': result.reasons, 'step_s': result.step, 't_end_s': result.t_end,
+           'elapsed_s': result.elapsed, 'ranges': {}}
+    for name in ('linear_payload', 'linear_absorber', 'payload', 'absorber', 'baseline'):
+        value = getattr(result, name)
+        if value is not None and np.any(np.isfinite(value)):
+            doc['ranges'][name] = {'min': float(np.nanmin(value)), 'max': float(np.nanmax(value))}
+    for label, nonlinear in (('best_linear', False), ('best_nonlinear', True)):
+        if (result.payload if nonlinear else result.linear_payload) is not None:
+            bx, by, amp = result.best(nonlinear)
+            doc[label] = {result.x_name: bx, result.y_name: by, 'payload': amp}
+    if result.payload is not None and result.linear_payload is not None:
+        with np.errstate(invalid='ignore', divide='ignore'):
+            ratio = result.payload / result.linear_payload
+        if np.any(np.isfinite(ratio)):
+            doc['nonlinear_over_linear'] = {'min': float(np.nanmin(ratio)),
+                                            'max': float(np.nanmax(ratio))}
+    return doc
+
+
+def command(out_dir=None, force=False, json_output=False, progress=False, x=None, y=None,
+            method='both', gamma_rule=None, settle=studies.DEFAULT_PERIODS_SETTLE,
+            measure=studies.DEFAULT_PERIODS_MEASURE,
+            steps_per_period=studies.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
+            name=NAME, plot=True, out=None, err=None, **case_options):
+    """Check the inputs, compute the map, write CSV/PNG, print a summary (or JSON); 0 or 1."""
+    out = sys.stdout if out is None else out
+    err = sys.stderr if err is None else err
+    try:
+        spec = _common.build_case(case_options)
+        if x is None:
+            x = ('eta', 6.0, 30.0, 25) if spec.case == '3' else ('eta', 0.5, 2.0, 25)
+            if spec.case == 'none':
+                x = ('n', 0.5, 1.5, 41)
+        if y is None:
+            y = ('mu', 0.01, 0.3, 20) if spec.case != 'none' else ('d1', 0.01, 0.1, 10)
+        x_axis, y_axis = _axis(x, 'x'), _axis(y, 'y')
+        if x_axis[0] == y_axis[0]:
+            raise _common.InputError(f'--x and --y are both {x_axis[0]}')
+        model.check_choice('method', method, maps.METHODS)
+        files = [f'{name}.csv'] + ([f'{name}.png'] if plot else [])
+        paths = _common.output_paths(out_dir, NAME, files, force)
+        given = spec.mode
+        with _common.progress_bar(NAME, progress, err) as bar:
+            spec, result = run(spec, x_axis, y_axis, method=method, gamma_rule=gamma_rule,
+                               settle=settle, measure=measure,
+                               steps_per_period=steps_per_period, chunk=chunk, progress=bar)
+        _common.make_directory(paths[files[0]].parent)
+        _common.write_csv(paths[f'{name}.csv'], result.columns())
+        if plot:
+            from crane_absorber import study_plots
+
+            study_plots.map_figure(result, paths[f'{name}.png'], _title(spec, result))
+    except (_common.InputError, model.ModelError) as exc:
+        print(f'ERROR: {exc}', file=err)
+        return 1
+    doc = summary(result)
+    doc.update(case=spec.case, mode=spec.mode, input_mode=given, crane=spec.describe(),
+               notes=spec.notes,
+               method=method, files={k: str(v) for k, v in paths.items()})
+    if json_output:
+        _common.print_json(doc, out)
+        return 0
+    lines = [spec.describe()] + [f'note: {n}' for n in spec.notes]
+    lines.append(f'{result.x_name} ({result.x.size}) x {result.y_name} ({result.y.size}) = '
+                 f'{result.valid.size} points, {doc["invalid"]} rejected, {doc["diverged"]} '
+                 'diverged; ' + ', '.join(f'{k} {v:.2f} s' for k, v in result.elapsed.items()))
+    for key, label in (('best_linear', 'linear'), ('best_nonlinear', 'nonlinear')):
+        if key in doc and doc[key]['payload'] == doc[key]['payload']:
+            best = doc[key]
+            lines.append(f'smallest payload amplitude ({label}): '
+                         f'{np.degrees(best["payload"]):.4g} deg at {result.x_name} = '
+                         f'{best[result.x_name]:.4g}, {result.y_name} = {best[result.y_name]:.4g}')
+    if 'nonlinear_over_linear' in doc:
+        r = doc['nonlinear_over_linear']
+        lines.append(f'nonlinear / linear payload amplitude: {r["min"]:.4f} .. {r["max"]:.4f}')
+    for text, count in list(result.reasons.items())[:3]:
+        lines.append(f'rejected {count} points: {text}')
+    lines += [f'wrote {p}' for p in paths.values()]
+    print('\n'.join(lines), file=out)
+    return 0
+
+
+def build_parser():
+    """The argparse parser of ``map``."""
+    parser = argparse.ArgumentParser(prog=NAME, description=__doc__.split('\n\n')[0],
+                                     epilog=__doc__.split('\n\n', 1)[1],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    _common.add_case_options(parser)
+    m = parser.add_argument_group('map')
+    m.add_argument('--x', nargs=4, metavar=('NAME', 'LO', 'HI', 'COUNT'),
+                   help='column axis (default: eta; the payload alone: n)')
+    m.add_argument('--y', nargs=4, metavar=('NAME', 'LO', 'HI', 'COUNT'),
+                   help='row axis (default: mu; the payload alone: d1)')
+    m.add_argument('--method', default='both', choices=maps.METHODS,
+                   help='linear, nonlinear or both (default)')
+    m.add_argument('--gamma-rule', choices=('paper', 'corrected'),
+                   help='Case III: gamma from this Den Hartog rule at every point')
+    _common.add_integration_options(m, studies.DEFAULT_PERIODS_SETTLE,
+                                    studies.DEFAULT_PERIODS_MEASURE,
+                                    studies.DEFAULT_STEPS_PER_PERIOD)
+    m.add_argument('--chunk', type=_common.positive_int, default=maps.DEFAULT_CHUNK,
+                   help='points per batch (default %(default)s)')
+    _common.add_output_options(parser, NAME)
+    parser.add_argument('--no-plot', dest='plot', action='store_false',
+                        help='write the CSV only')
+    return parser
+
+
+def main(argv=None):
+    """Entry point of ``map``."""
+    args = vars(build_parser().parse_args(argv))
+    args['out_dir'] = args.pop('out')
+    return command(**args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,233 @@
+"""Frequency-response curves: the linear FRF and the nonlinear quasi-static continuation,
+swept up and down, with the jumps and the hysteresis band.
+
+For each curve the forcing frequency steps through the grid; each step starts from the state
+the previous one ended in, settles and measures the steady swing of the payload and of the
+absorber (:func:`crane_absorber.continuation.sweep`). Both directions run together.
+
+Usage::
+
+    sweep                                         # Case III, the paper's section 5 point
+    sweep --case none --d1 0.05 --f1 0.06 --n-range 0.8 1.05 --points 26   # softening jump
+    sweep --case 3 --vary d2 0.01 0.04 0.08 --baseline                       # Fig 13a
+    sweep --case 2 --mu 0.05 --eta 1 --d2 0.1 --f1 0.002
+    sweep --case 3 --payload-mass 850 --cable-length 20 --arm-mass 50 --side-arm-length 2 \\
+          --payload-damping 14000 --omega-range 0.4 1.0
+
+Writes ``sweep.csv`` (one row per curve and frequency; amplitudes in rad) and ``sweep.png``
+into ``--out`` (default out/sweep/); ``--json`` prints the bands, jumps and peaks.
+"""
+
+import argparse
+import sys
+
+import numpy as np
+
+from crane_absorber import continuation, dynamics, model
+from crane_absorber.tools import _common
+
+NAME = 'sweep'
+
+
+def _curves(spec, vary, baseline):
+    """[(label, crane, force)] of the curves."""
+    out = []
+    if vary:
+        name, values = vary[0], vary[1:]
+        dest = name.replace('-', '_').lstrip('_')
+        if dest not in spec.names():
+            raise _common.InputError(f'--vary {name}: not an input of this crane (inputs: '
+                                     f'{", ".join(spec.names())})')
+        for value in _common.parse_values(values, dest):
+            crane, force = spec.build(**{dest: value})
+            out.append((f'{dest} = {value:g}', crane, force))
+    else:
+        out.append(('with absorber' if spec.case != 'none' else 'payload alone', spec.crane,
+                    spec.force))
+    if baseline and spec.case != 'none':
+        out.append(('payload alone', spec.crane.baseline(), spec.force))
+    return out
+
+
+def _frequency_rows(curves, n_range, omega_range, points):
+    if omega_range is not None:
+        low, high = omega_range
+        if not 0.0 < low < high:
+            raise _common.InputError(f'--omega-range {low:g} {high:g}: expected 0 < LO < HI '
+                                     'rad/s')
+        grid = np.linspace(low, high, points)
+        return np.array([grid for _ in curves])
+    low, high = n_range
+    if not 0.0 < low < high:
+        raise _common.InputError(f'--n-range {low:g} {high:g}: expected 0 < LO < HI')
+    n = np.linspace(low, high, points)
+    rows = []
+    for _, crane, _ in curves:
+        omega = crane.groups()['omega']
+        rows.append(n * omega)
+    return np.array(rows)
+
+
+def run(spec, *, vary=None, baseline=False, n_range=(0.5, 1.5), omega_range=None, points=51,
+        settle=continuation.DEFAULT_PERIODS_SETTLE, measure=continuation.DEFAULT_PERIODS_MEASURE,
+        steps_per_period=continuation.DEFAULT_STEPS_PER_PERIOD,
+        settle_tol=continuation.DEFAULT_SETTLE_TOL, band_tol=continuation.DEFAULT_BAND_TOL,
+        backend='auto', progress=None):
+    """The :class:`~crane_absorber.continuation.Continuation` of a command's curves."""
+    if points < 2:
+        raise _common.InputError(f'--points {points}: at least 2')
+    curves = _curves(spec, vary, baseline)
+    rows = _frequency_rows(curves, n_range, omega_range, points)
+    params = [c[1:] for c in curves]
+    stacked = dynamics.stack_params([dynamics.make_params(c.reduce(), f) for c, f in params])
+    return continuation.continuation(
+        stacked, rows, periods_settle=settle, periods_measure=measure,
+        steps_per_period=steps_per_period, settle_tol=settle_tol, band_tol=band_tol,
+        backend=backend, labels=[c[0] for c in curves], progress=progress)
+
+
+def columns(result):
+    """CSV columns of a Continuation (one row per curve and frequency)."""
+    curves, points = result.frequency.shape
+    cols = {'curve': np.repeat(np.arange(curves), points).tolist(),
+            'label': [result.labels[c] for c in range(curves) for _ in range(points)],
+            'n': result.n.ravel(), 'omega_rad_s': result.frequency.ravel()}
+    for name in ('linear_payload', 'up_payload', 'down_payload', 'linear_absorber',
+                 'up_absorber', 'down_absorber'):
+        cols[name + '_rad'] = getattr(result, name).ravel()
+    cols['up_spread'] = result.up_spread.ravel()
+    cols['down_spread'] = result.down_spread.ravel()
+    cols['hysteresis'] = result.band.ravel().astype(int)
+    return cols
+
+
+def summary(result):
+    """JSON-ready description: per curve peaks, bands, jumps; totals."""
+    doc = {'backend': result.backend, 'elapsed_s': result.elapsed,
+           'periods_settle': result.periods_settle, 'periods_measure': result.periods_measure,
+           'steps_per_period': result.steps_per_period, 'unsteady_steps': result.unsteady(),
+           'curves': []}
+    for c in range(result.curves):
+        ref = float(result.reference_frequency[c])
+        doc['curves'].append({
+            'label': result.labels[c], 'reference_frequency': ref,
+            'peak': {name: float(np.nanmax(getattr(result, name)[c])) for name in
+                     ('linear_payload', 'up_payload', 'down_payload', 'linear_absorber',
+                      'up_absorber', 'down_absorber')},
+            'hysteresis_bands': [{'low': lo, 'high': hi, 'n_low': lo / ref, 'n_high': hi / ref}
+                                 for lo, hi in result.bands(c)],
+            'jumps': [dict(j.to_dict(), n_from=j.frequency_from / ref,
+                           n_to=j.frequency_to / ref) for j in result.jumps if j.curve == c]})
+    return doc
+
+
+def command(out_dir=None, force=False, json_output=False, progress=False, vary=None,
+            baseline=False, n_range=(0.5, 1.5), omega_range=None, points=51,
+            settle=continuation.DEFAULT_PERIODS_SETTLE,
+            measure=continuation.DEFAULT_PERIODS_MEASURE,
+            steps_per_period=continuation.DEFAULT_STEPS_PER_PERIOD,
+            settle_tol=continuation.DEFAULT_SETTLE_TOL, band_tol=continuation.DEFAULT_BAND_TOL,
+            backend='auto', name=NAME, plot=True, out=None, err=None, **case_options):
+    """Check the inputs, sweep, write CSV/PNG, print a summary (or JSON); 0 or 1."""
+    out = sys.stdout if out is None else out
+    err = sys.stderr if err is None else err
+    try:
+        spec = _common.build_case(case_options)
+        files = [f'{name}.csv'] + ([f'{name}.png'] if plot else [])
+        paths = _common.output_paths(out_dir, NAME, files, force)
+        bar = _common.progress_bar(NAME, progress, err)
+        with bar:
+            result = run(spec, vary=vary, baseline=baseline, n_range=n_range,
+                         omega_range=omega_range, points=points, settle=settle,
+                         measure=measure, steps_per_period=steps_per_period,
+                         settle_tol=settle_tol, band_tol=band_tol, backend=backend,
+                         progress=bar)
+        _common.make_directory(paths[files[0]].parent)
+        _common.write_csv(paths[f'{name}.csv'], columns(result))
+        if plot:
+            from crane_absorber import study_plots
+
+            study_plots.sweep_figure(result, paths[f'{name}.png'], spec.describe())
+    except (_common.InputError, model.ModelError) as exc:
+        print(f'ERROR: {exc}', file=err)
+        return 1
+    except ArithmeticError as exc:
+        print(f'ERROR: integration failed: {exc}', file=err)
+        return 1
+    doc = summary(result)
+    doc.update(case=spec.case, mode=spec.mode, crane=spec.describe(), groups=spec.groups(),
+               notes=spec.notes, files={k: str(v) for k, v in paths.items()})
+    if json_output:
+        _common.print_json(doc, out)
+        return 0
+    lines = [spec.describe()] + [f'note: {n}' for n in spec.notes]
+    lines.append(f'{result.curves} curves x {result.frequency.shape[1]} frequencies, '
+                 f'{result.backend} backend, {result.elapsed:.1f} s; unsteady steps: '
+                 f'{result.unsteady()}')
+    for curve in doc['curves']:
+        peak = curve['peak']
+        lines.append(f"  {curve['label']}: payload peak linear "
+                     f"{np.degrees(peak['linear_payload']):.3f} deg, up "
+                     f"{np.degrees(peak['up_payload']):.3f}, down "
+                     f"{np.degrees(peak['down_payload']):.3f} deg")
+        for band in curve['hysteresis_bands']:
+            lines.append(f"    hysteresis n = {band['n_low']:.4g} .. {band['n_high']:.4g}")
+        for jump in curve['jumps']:
+            lines.append(f"    jump ({jump['direction']}) n {jump['n_from']:.4g} -> "
+                         f"{jump['n_to']:.4g}: {np.degrees(jump['payload_from']):.3f} -> "
+                         f"{np.degrees(jump['payload_to']):.3f} deg")
+    lines += [f'wrote {p}' for p in paths.values()]
+    print('\n'.join(lines), file=out)
+    return 0
+
+
+def build_parser():
+    """The argparse parser of ``sweep``."""
+    parser = argparse.ArgumentParser(prog=NAME, description=__doc__.split('\n\n')[0],
+                                     epilog=__doc__.split('\n\n', 1)[1],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    _common.add_case_options(parser)
+    s = parser.add_argument_group('sweep')
+    grid = s.add_mutually_exclusive_group()
+    grid.add_argument('--n-range', type=_common.finite_float, nargs=2, metavar=('LO', 'HI'),
+                      default=(0.5, 1.5), help='omega/Omega range (default 0.5 1.5)')
+    grid.add_argument('--omega-range', type=_common.finite_float, nargs=2,
+                      metavar=('LO', 'HI'), help='frequency range in rad/s instead')
+    s.add_argument('--points', type=_common.positive_int, default=51,
+                   help='frequencies per curve (default %(default)s)')
+    s.add_argument('--vary', nargs='+', metavar=('NAME', 'VALUE'),
+                   help='one curve per value of an input, e.g. --vary eta 5 10 20 or '
+                        '--vary cable-length 20 30 40')
+    s.add_argument('--baseline', action='store_true',
+                   help='add the payload alone under the same force')
+    _common.add_integration_options(s, continuation.DEFAULT_PERIODS_SETTLE,
+                                    continuation.DEFAULT_PERIODS_MEASURE,
+                                    continuation.DEFAULT_STEPS_PER_PERIOD)
+    s.add_argument('--settle-tol', type=_common.finite_float,
+                   default=continuation.DEFAULT_SETTLE_TOL,
+                   help='per-period peak spread that counts as steady (default %(default)s)')
+    s.add_argument('--band-tol', type=_common.finite_float,
+                   default=continuation.DEFAULT_BAND_TOL,
+                   help='relative up/down difference that counts as hysteresis '
+                        '(default %(default)s)')
+    s.add_argument('--backend', default='auto', choices=continuation.BACKENDS,
+                   help='batch integrator or Python floats (auto: batch from '
+                        f'{continuation.BATCH_MIN_BRANCHES} branches)')
+    _common.add_output_options(parser, NAME)
+    parser.add_argument('--no-plot', dest='plot', action='store_false',
+                        help='write the CSV only')
+    return parser
+
+
+def main(argv=None):
+    """Entry point of ``sweep``."""
+    args = vars(build_parser().parse_args(argv))
+    args['out_dir'] = args.pop('out')
+    if args['vary'] is not None and len(args['vary']) < 2:
+        print('ERROR: --vary NAME VALUE [VALUE ...]: give at least one value', file=sys.stderr)
+        return 1
+    return command(**args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
