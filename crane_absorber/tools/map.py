@@ -96,6 +96,8 @@ def summary(result):
            'fixed': {k: v for k, v in result.fixed.items()}, 'points': int(result.valid.size),
            'invalid': int(np.sum(~result.valid)),
            'diverged': int(np.sum(result.valid & ~result.settled)),
+           'over_the_top': int(sum(np.sum(getattr(result, name) > np.pi) for name in
+                                   ('payload', 'absorber') if getattr(result, name) is not None)),
            'rejections': result.reasons, 'step_s': result.step, 't_end_s': result.t_end,
            'elapsed_s': result.elapsed, 'ranges': {}}
     for name in ('linear_payload', 'linear_absorber', 'payload', 'absorber', 'baseline'):
@@ -171,6 +173,9 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
     if 'nonlinear_over_linear' in doc:
         r = doc['nonlinear_over_linear']
         lines.append(f'nonlinear / linear payload amplitude: {r["min"]:.4f} .. {r["max"]:.4f}')
+    if doc['over_the_top']:
+        lines.append(f"WARNING: {doc['over_the_top']} amplitudes over the top (|angle| > pi): "
+                     'those bodies rotate')
     for text, count in list(result.reasons.items())[:3]:
         lines.append(f'rejected {count} points: {text}')
     lines += [f'wrote {p}' for p in paths.values()]

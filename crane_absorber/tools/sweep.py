@@ -23,7 +23,7 @@ import sys
 
 import numpy as np
 
-from crane_absorber import continuation, dynamics, model
+from crane_absorber import continuation, dynamics, integrate, model
 from crane_absorber.tools import _common
 
 NAME = 'sweep'
@@ -106,6 +106,9 @@ def summary(result):
     doc = {'backend': result.backend, 'elapsed_s': result.elapsed,
            'periods_settle': result.periods_settle, 'periods_measure': result.periods_measure,
            'steps_per_period': result.steps_per_period, 'unsteady_steps': result.unsteady(),
+           'over_the_top_steps': int(sum(np.sum(getattr(result, name) > np.pi) for name in
+                                         ('up_payload', 'down_payload', 'up_absorber',
+                                          'down_absorber'))),
            'curves': []}
     for c in range(result.curves):
         ref = float(result.reference_frequency[c])
@@ -151,8 +154,8 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
     except (_common.InputError, model.ModelError) as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
-    except ArithmeticError as exc:
-        print(f'ERROR: integration failed: {exc}', file=err)
+    except integrate.DivergenceError as exc:
+        print(f'ERROR: a swing ran away (reduce the force or the range): {exc}', file=err)
         return 1
     doc = summary(result)
     doc.update(case=spec.case, mode=spec.mode, crane=spec.describe(), groups=spec.groups(),
@@ -164,6 +167,9 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
     lines.append(f'{result.curves} curves x {result.frequency.shape[1]} frequencies, '
                  f'{result.backend} backend, {result.elapsed:.1f} s; unsteady steps: '
                  f'{result.unsteady()}')
+    if doc['over_the_top_steps']:
+        lines.append(f"WARNING: {doc['over_the_top_steps']} steps swing over the top (|angle| > "
+                     'pi): their amplitudes only say that the body rotates')
     for curve in doc['curves']:
         peak = curve['peak']
         lines.append(f"  {curve['label']}: payload peak linear "

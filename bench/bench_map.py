@@ -1,0 +1,148 @@
+"""Nonlinear steady-amplitude map (the ``map`` command's library) against per-point solve_ivp.
+
+The paper's Case III map at resonance: eta x mu (n = 1, d1 = 0.05, d2 = 0.04, f1 = 0.002,
+gamma from the corrected Den Hartog rule at every point), computed by
+:func:`crane_absorber.maps.steady_map` (all points in one batch RK4 run, in chunks, linear
+steady state as the start). A random subset is redone point by point with scipy's
+``solve_ivp`` (DOP853): same start, same simulated time, max |angle| over the same window
+sampled densely from the dense output. The amplitudes must agree to 0.5 % (payload and
+absorber). The loop's full-grid time is **extrapolated** from the subset (labelled so); the
+batch time is measured. Then the batch cost is measured at about 10^2, 10^3 and 10^4 points.
+
+Run::
+
+    PYTHONPATH=. python3 bench/bench_map.py            # 100 x 100 map, 30 loop points
+    PYTHONPATH=. python3 bench/bench_map.py --quick    # 20 x 20 map, 8 loop points, 10^2..
+"""
+
+import argparse
+import math
+import sys
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from crane_absorber import dynamics, maps, studies
+
+ETA_RANGE = (6.0, 30.0)     # above the corrected eta_lim (<= 5.47) for every mu below
+MU_RANGE = (0.005, 0.3)
+FIXED = {'n': 1.0, 'd1': 0.05, 'd2': 0.04, 'f1': 0.002}
+LIMIT = 5e-3
+
+
+def grid(side):
+    """(x axis, y axis, fixed) of a side x side map."""
+    fixed = dict(FIXED, gamma=maps.gamma_rule('corrected'))
+    return (('eta', np.linspace(*ETA_RANGE, side)), ('mu', np.linspace(*MU_RANGE, side)),
+            fixed)
+
+
+def loop_point(p, x0, t_end, period, measure, rtol, atol):
+    """One point with solve_ivp: payload and absorber max |angle| over the last periods."""
+    sol = solve_ivp(lambda t, x: dynamics.dynamics(t, x, p), (0.0, t_end), x0,
+                    method='DOP853', rtol=rtol, atol=atol, dense_output=True)
+    if not sol.success:
+        raise RuntimeError(sol.message)
+    window = np.linspace(t_end - measure * period, t_end, int(2000 * measure) + 1)
+    angles = sol.sol(window)
+    return float(np.max(np.abs(angles[0]))), float(np.max(np.abs(angles[1]))), sol.nfev
+
+
+def batch_time(side, settle, measure):
+    x, y, fixed = grid(side)
+    begin = time.perf_counter()
+    maps.steady_map('3', x, y, fixed, method='nonlinear', baseline=False,
+                    periods_settle=settle, periods_measure=measure)
+    return time.perf_counter() - begin
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--size', type=int, default=100, help='map side (size x size)')
+    parser.add_argument('--subset', type=int, default=30, help='points redone with solve_ivp')
+    parser.add_argument('--settle', type=float, default=studies.DEFAULT_PERIODS_SETTLE)
+    parser.add_argument('--measure', type=float, default=studies.DEFAULT_PERIODS_MEASURE)
+    parser.add_argument('--rtol', type=float, default=1e-8, help='solve_ivp rtol')
+    parser.add_argument('--atol', type=float, default=1e-11, help='solve_ivp atol')
+    parser.add_argument('--seed', type=int, default=2)
+    parser.add_argument('--quick', action='store_true',
+                        help='20 x 20 map, 8 loop points, cost growth to 10^3 points')
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.size, args.subset = 20, 8
+    if args.size < 2 or not 1 <= args.subset <= args.size ** 2:
+        print(f'ERROR: --size {args.size} must be >= 2 and --subset {args.subset} in '
+              '[1, size^2]', file=sys.stderr)
+        return 1
+    log = print
+    total = args.size ** 2
+    log(f'Case III map at n = 1: eta {ETA_RANGE} x mu {MU_RANGE}, {args.size} x {args.size} = '
+        f'{total} points; gamma: corrected Den Hartog; {args.settle:g} settling + '
+        f'{args.measure:g} measured periods, {studies.DEFAULT_STEPS_PER_PERIOD} RK4 steps per '
+        'period')
+    x, y, fixed = grid(args.size)
+    begin = time.perf_counter()
+    result = maps.steady_map('3', x, y, fixed, method='both', periods_settle=args.settle,
+                             periods_measure=args.measure)
+    wall = time.perf_counter() - begin
+    nonlinear = result.elapsed['nonlinear']
+    log(f'batch map (measured): {wall:.2f} s in all (build {result.elapsed["build"]:.2f} s, '
+        f'linear {result.elapsed["linear"]:.3f} s, nonlinear {nonlinear:.2f} s = '
+        f'{nonlinear / total * 1e3:.3f} ms per point); step {result.step:.4f} s, '
+        f'{result.t_end:.1f} s simulated; {int(np.sum(~result.settled))} points diverged')
+
+    params, _, _, _ = maps.build_grid(maps.groups_builder('3'), x, y, fixed, baseline=False)
+    x0 = studies.linear_steady_state(params)
+    shape = result.shape
+    rng = np.random.default_rng(args.seed)
+    picks = rng.choice(total, size=args.subset, replace=False)
+    diffs, nfev = [], []
+    begin = time.perf_counter()
+    for flat in picks:
+        index = np.unravel_index(flat, shape)
+        p = dynamics.Params(*(float(np.broadcast_to(v, shape)[index]) for v in params))
+        period = 2.0 * math.pi / p.force_frequency
+        payload, absorber, calls = loop_point(p, x0[index], result.t_end, period,
+                                              args.measure, args.rtol, args.atol)
+        diffs.append((abs(result.payload[index] - payload) / payload,
+                      abs(result.absorber[index] - absorber) / absorber))
+        nfev.append(calls)
+    loop = time.perf_counter() - begin
+    diffs = np.array(diffs)
+    worst = float(diffs.max())
+    per_loop = loop / args.subset
+    log(f'solve_ivp loop (DOP853, rtol {args.rtol:g}, atol {args.atol:g}) on {args.subset} '
+        f'random points (measured): {loop:.2f} s = {per_loop * 1e3:.1f} ms per point, median '
+        f'{int(np.median(nfev))} evaluations')
+    log(f'amplitude check, batch vs loop: payload max relative difference '
+        f'{diffs[:, 0].max():.2e}, absorber {diffs[:, 1].max():.2e}; limit {LIMIT:.1e}: '
+        + ('PASS' if worst < LIMIT else 'FAIL'))
+    extrapolated = per_loop * total
+    log(f'full map with the loop: {extrapolated:.0f} s EXTRAPOLATED from {args.subset} points '
+        f'(not run); batch {nonlinear:.1f} s measured; per-point ratio loop / batch '
+        f'{per_loop / (nonlinear / total):.0f}x')
+    log(f'nonlinear / linear payload amplitude over the map: '
+        f'{np.nanmin(result.payload / result.linear_payload):.4f} .. '
+        f'{np.nanmax(result.payload / result.linear_payload):.4f}; absorber '
+        f'{np.nanmin(result.absorber / result.linear_absorber):.4f} .. '
+        f'{np.nanmax(result.absorber / result.linear_absorber):.4f}')
+
+    sides = (10, 32) if args.quick else (10, 32, 100)
+    log('batch cost growth (nonlinear map only, measured):')
+    rows = []
+    for side in sides:
+        wall = nonlinear if side == args.size else batch_time(side, args.settle, args.measure)
+        rows.append((side * side, wall))
+        log(f'  {side * side:6d} points: {wall:8.2f} s   {wall / side / side * 1e3:8.3f} ms per '
+            'point')
+    if len(rows) >= 2:
+        (n0, t0), (n1, t1) = rows[0], rows[-1]
+        log(f'  growth exponent from {n0} to {n1} points: '
+            f'{math.log(t1 / t0) / math.log(n1 / n0):.2f} (1 = linear in the points; below 1 '
+            'while the fixed per-step cost of numpy still dominates)')
+    return 0 if worst < LIMIT else 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())
