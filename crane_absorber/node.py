@@ -325,6 +325,8 @@ class CraneAbsorberNode(Node):
         return time.monotonic()
 
     def _tick(self):
+        if not self.context.ok():       # a signal shut ROS down: nothing more to publish
+            return
         start = time.perf_counter()
         sim, s = self.sim, self.sim.settings
         now = self._loop_now()
@@ -338,8 +340,13 @@ class CraneAbsorberNode(Node):
             steps = sim.run(pacer.steps_due(now))
         self._meter.add(time.monotonic(), sim.t)
         self._steps_last_tick = steps
-        self._publish_due(now)
-        self._drain_sim()
+        try:
+            self._publish_due(now)
+            self._drain_sim()
+        except Exception:
+            if self.context.ok():
+                raise
+            return          # SIGINT/SIGTERM invalidated the context during this tick
         work = time.perf_counter() - start
         self._work_sum += work
         self._work_ticks += 1
@@ -613,7 +620,13 @@ def spin(node, executor):
     """
     context = node.context
     while context.ok():
-        executor.spin_once(timeout_sec=0.2)
+        try:
+            executor.spin_once(timeout_sec=0.2)
+        except Exception:
+            if context.ok():
+                raise
+            # The signal handler shut the context down while a callback was running: the
+            # callback's publish or the executor's next take fails; that is the normal end.
 
 
 __all__ = ['ConfigError', 'CraneAbsorberNode', 'JOINT_NAMES', 'NODE_NAME', 'spin']

@@ -552,12 +552,10 @@ class Geometry(NamedTuple):
 # The engine
 
 
-def _import_retune():
-    try:
-        from crane_absorber import tuning
-    except ImportError:  # pragma: no cover - tuning is part of the package
-        return None
-    return tuning.retune
+def _default_retune(crane, mode, cable_length):
+    """:func:`crane_absorber.tuning.retune`, imported on first use (it pulls in scipy)."""
+    from crane_absorber import tuning
+    return tuning.retune(crane, mode, cable_length)
 
 
 def _estimator(kind, window):
@@ -600,7 +598,7 @@ class LiveSim:
         self.settings = settings
         self.pending = dict(settings)
         self.kind = settings['absorber.kind']
-        self._retune_fn = retune if retune is not None else _import_retune()
+        self._retune_fn = retune if retune is not None else _default_retune
         self._clock = clock
         self.rejected = Counter()
         self.last_reasons = {}
@@ -813,9 +811,6 @@ class LiveSim:
         cached = self._retune_cache.get(key)
         if cached is not None:
             return cached
-        if self._retune_fn is None:
-            raise ParameterError('tuning.mode', mode,
-                                 "'manual': crane_absorber.tuning is not available")
         tuned = self._retune_fn(crane, mode, binned).absorber
         fields = {RETUNED_FIELDS[self.kind]: getattr(tuned, RETUNED_FIELDS[self.kind])}
         if mode in ('den_hartog', 'optimal'):

@@ -489,10 +489,16 @@ def test_sim_time_is_deterministic_and_namespaces_do_not_interfere(ros):
         ros.start(namespace=ns, use_sim_time=True, **{'payload.initial_angle': 0.02})
     clock = ros.publisher(ClockMsg, '/clock')
     assert ros.spin_until(lambda: clock.get_subscription_count() >= 3)
-    base = 100.0
+    now = [100.0]
+
+    def tick():       # a clock source repeats its time until it moves on
+        clock.publish(ClockMsg(clock=Time(sec=int(now[0]),
+                                          nanosec=int(round((now[0] % 1) * 1e9)))))
+
+    ros.probe.create_timer(0.05, tick)
     for k in range(40):
-        t = base + 0.1 * k
-        clock.publish(ClockMsg(clock=Time(sec=int(t), nanosec=int(round((t % 1) * 1e9)))))
+        t = now[0] = 100.0 + 0.1 * k
+        tick()
         assert ros.spin_until(lambda: all(
             m and abs(stamp_s(m[-1].header.stamp) - t) < 1e-6 for m in joints.values())), k
         if k == 10:

@@ -20,6 +20,7 @@ parameter), 2 for invalid command-line options.
 import argparse
 import os
 from pathlib import Path
+import signal
 import sys
 import tempfile
 
@@ -119,6 +120,24 @@ def write_params_file(params, directory=None):
     return path
 
 
+def _defer_interrupt():
+    """Let SIGINT end the node like SIGTERM does, between callbacks, without a traceback.
+
+    rclpy's signal handler (installed by ``rclpy.init``) shuts ROS down and then calls the
+    previous handler; Python's default one would raise KeyboardInterrupt inside whatever
+    callback is running. This one does nothing the first time (the spin loop then ends on
+    the shutdown) and raises KeyboardInterrupt on a second SIGINT, to force the exit.
+    """
+    interrupts = []
+
+    def handler(signum, frame):
+        interrupts.append(signum)
+        if len(interrupts) > 1:
+            raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, handler)
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog='sim', description='Live crane payload simulator with a pendulum absorber '
@@ -151,6 +170,7 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
     from crane_absorber.node import ConfigError, CraneAbsorberNode, spin
 
     params_file = write_params_file(params)
+    _defer_interrupt()
     try:
         rclpy.init(args=['sim', '--ros-args', '--params-file', params_file, '--']
                    + list(ros_argv))
