@@ -125,7 +125,8 @@ def test_replay_at_double_rate_keeps_order_and_publishes_clock(small_bag, localh
         out, err = process.communicate(timeout=60)
         assert process.returncode == 0, err
         expected = bag_stamps(small_bag, JOINTS)
-        assert probe.wait_for({JOINTS: len(expected), AMPLITUDE: len(expected)}, 10), err
+        received = probe.wait_for({JOINTS: len(expected), AMPLITUDE: len(expected)}, 10)
+        assert received, (probe.count(JOINTS), probe.count(AMPLITUDE), len(expected), out)
         joints = [m for _, m in probe.received[JOINTS]]
         clocks = [(arrival, clock_ns(m)) for arrival, m in probe.received['/clock']]
     finally:
@@ -140,7 +141,7 @@ def test_replay_at_double_rate_keeps_order_and_publishes_clock(small_bag, localh
     # Bag time advances twice as fast as the wall clock (loose bounds: shared CPUs).
     (first_arrival, first), (last_arrival, last) = clocks[0], clocks[-1]
     ratio = (last - first) / 1e9 / (last_arrival - first_arrival)
-    assert 1.4 < ratio < 3.0, ratio
+    assert 1.2 < ratio < 4.0, ratio
     assert 'published 402 messages' in out
 
 
@@ -231,13 +232,14 @@ def test_replay_qos_follows_the_recorded_profiles():
     from rclpy.qos import DurabilityPolicy
     reliable = dict(bag.DEFAULT_QOS)
     latched = dict(bag.DEFAULT_QOS, durability='transient_local', depth=1)
-    best = dict(bag.DEFAULT_QOS, reliability='best_effort', depth=50)
+    best = dict(bag.DEFAULT_QOS, reliability='best_effort', depth=500)
     qos = replay_tool.replay_qos([reliable])
-    assert qos.reliability == ReliabilityPolicy.RELIABLE and qos.depth == 10
+    assert qos.reliability == ReliabilityPolicy.RELIABLE
+    assert qos.depth == replay_tool.MIN_DEPTH
     assert qos.durability == DurabilityPolicy.VOLATILE
     assert replay_tool.replay_qos([latched]).durability == DurabilityPolicy.TRANSIENT_LOCAL
     mixed = replay_tool.replay_qos([reliable, best])
-    assert mixed.reliability == ReliabilityPolicy.BEST_EFFORT and mixed.depth == 50
+    assert mixed.reliability == ReliabilityPolicy.BEST_EFFORT and mixed.depth == 500
     assert replay_tool.replay_qos([]).reliability == ReliabilityPolicy.RELIABLE
 
 

@@ -29,6 +29,9 @@ from crane_absorber import bag
 #: QoS of the /clock publisher: reliable (a best-effort subscriber, like rclpy's time source,
 #: receives it too), keep last 10.
 CLOCK_DEPTH = 10
+#: Smallest history depth of a replayed topic: at a high --rate a reliable publisher keeps
+#: this many messages for subscribers that fall behind (depth is not part of QoS matching).
+MIN_DEPTH = 100
 NODE_NAME = 'crane_absorber_replay'
 
 
@@ -53,14 +56,15 @@ def replay_qos(profiles):
     """An rclpy QoSProfile for republishing a topic recorded with these offered profiles.
 
     Like ``ros2 bag play``: reliable only if every recorded publisher was, transient local
-    only if every one was; keep last with the largest recorded depth (at least 10).
+    only if every one was; keep last with the largest recorded depth, at least
+    :data:`MIN_DEPTH`.
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     profiles = [p for p in profiles or [] if isinstance(p, dict)]
     reliable = all(p.get('reliability') == 'reliable' for p in profiles)
     transient = bool(profiles) and all(p.get('durability') == 'transient_local'
                                        for p in profiles)
-    depth = max([10] + [int(p.get('depth') or 0) for p in profiles
+    depth = max([MIN_DEPTH] + [int(p.get('depth') or 0) for p in profiles
                         if isinstance(p.get('depth'), int)])
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=depth,
