@@ -20,21 +20,27 @@ frequency grid::
        +------------------------------------ frequency
                     [ hysteresis band ]
 
-*Hysteresis band*: the frequencies where the two branches differ by more than ``band_tol``
-(relative). *Jumps*: where a branch leaves a band, its swing has lost its solution and jumps
-to the other one; for the softening pendulum the up branch jumps up at the band's upper edge
-and the down branch jumps down at its lower edge.
+*Hysteresis band*: the frequencies where the two branches, both steady, differ by more
+than ``band_tol`` (relative; a difference at a step that did not settle is a transient).
+*Jumps*: where a branch leaves a band, its swing has lost its solution and jumps to the
+other one; for the softening pendulum the up branch jumps up at the band's upper edge and
+the down branch jumps down at its lower edge.
 
-Backends: many branches (a family of curves) run through the batch RK4
-(:func:`crane_absorber.integrate.integrate_batch`), one shared step for all; a few branches
-run one by one on Python floats (:func:`crane_absorber.integrate.rk4_step`), which is about
-ten times faster per branch for a batch of two. Both measure the same quantity (max |angle|
-per forcing period, refined between steps with the cubic Hermite interpolant), so the
-backends agree to the integration error.
+Every branch steps with its own RK4 step, its forcing period over ``steps_per_period``, so
+that each period boundary falls on a step. Backends: many branches (a family of curves)
+run together as arrays through the batch integrator's RK4 body
+(:func:`crane_absorber.integrate._rk4`, with one step per branch); a few branches run one
+by one on Python floats (:func:`crane_absorber.integrate.rk4_step`), which is about ten
+times faster per branch for a batch of two. Both take the same steps and measure the same
+quantity (max |angle| per forcing period, refined between steps with the cubic Hermite
+interpolant), so they agree to rounding.
 
-If a measurement is not steady (the per-period peaks spread by more than ``settle_tol``,
-e.g. just after a jump) another ``periods_measure`` periods are measured, up to
-``max_extra`` times; what remains unsteady is reported in ``spread``.
+A step is *steady* when its *unsteadiness* is below ``settle_tol``: the larger of the
+relative spread of the per-period peaks and the relative change of the state over the last
+period (the Poincare-map residual, which also sees a transient in quadrature with the swing
+that leaves the amplitude almost unchanged). An unsteady step (e.g. just after a jump, or
+a lightly damped resonance) is measured again over ``periods_measure`` more periods, up to
+``max_extra`` times; what remains is reported in ``up_spread``/``down_spread``.
 
 Angles are absolute swing angles from the downward vertical (rad); the payload is the hub
 (th1) in Cases II and III and the baseline, body 2 (th2) in Case I. No matplotlib, no rclpy.
@@ -55,10 +61,10 @@ DEFAULT_PERIODS_MEASURE = 3
 """Forcing periods measured at each step (one peak per period)."""
 
 DEFAULT_STEPS_PER_PERIOD = 40
-"""RK4 steps per forcing period (the shortest one of the batch on the batch backend)."""
+"""RK4 steps per forcing period (each branch its own step)."""
 
 DEFAULT_SETTLE_TOL = 2e-3
-"""Relative spread of the per-period peaks below which a measurement counts as steady."""
+"""Unsteadiness (peak spread or Poincare residual, relative) below which a step is steady."""
 
 DEFAULT_MAX_EXTRA = 10
 """Extra measurements (of periods_measure periods each) for a step that is not steady."""
@@ -117,12 +123,13 @@ class Continuation:
         Steady amplitudes of the up and the down branch at each frequency, rad (the down
         branch is stored in ascending frequency order too).
     up_spread, down_spread : ndarray
-        Relative spread of the per-period peaks of the last measurement (payload or
-        absorber, the larger): below ``settle_tol`` the step was steady.
+        Unsteadiness of the last measurement: the larger of the relative spread of the
+        per-period peaks (payload, absorber) and the relative change of the state over the
+        last period; below ``settle_tol`` the step was steady.
     linear_payload, linear_absorber : ndarray
         Linear steady amplitudes at the same frequencies and force, rad.
     band : ndarray of bool
-        Frequencies where the branches differ by more than ``band_tol``.
+        Frequencies where both branches were steady and differ by more than ``band_tol``.
     jumps : tuple of Jump
     labels : tuple of str
         One name per curve.
@@ -200,56 +207,86 @@ def _runs(mask):
 # Measuring one step
 
 
-def _period_peaks_batch(params, x0, freq, h, periods_settle, periods_measure):
-    """Batch backend: settle and measure every branch; per-period peaks and the end state.
+def _residual(before, after, omega, scale):
+    """Relative change of the state over one forcing period (the Poincare-map residual).
 
-    All branches run for ``periods_settle + periods_measure`` of the longest forcing period
-    with the shared step ``h``; each is measured over its own last ``periods_measure``
-    periods, one peak per period.
+    Angles as they are, rates divided by the forcing frequency, over the amplitude scale:
+    0 on a periodic steady state. Unlike the spread of the amplitude it also sees a
+    transient in quadrature with the steady swing (a phase drift), which changes the
+    amplitude only to second order.
+    """
+    before, after = np.asarray(before, dtype=float), np.asarray(after, dtype=float)
+    delta = np.abs(after - before)
+    omega = np.asarray(omega, dtype=float)
+    worst = np.maximum(np.maximum(delta[..., 0], delta[..., 1]),
+                       np.maximum(delta[..., 2], delta[..., 3]) / omega)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return np.where(scale > 0.0, worst / scale, 0.0)
+
+
+def _period_peaks_batch(params, x0, freq, spp, periods_settle, periods_measure):
+    """Batch backend: every branch with its own step, an exact number of steps per period.
+
+    One RK4 body (:func:`crane_absorber.integrate._rk4`, the batch integrator's) on arrays,
+    with a step array h_b = T_b / spp, so that all branches take the same number of steps
+    and every period boundary falls on a step. Returns the per-period peaks (2, periods,
+    branches), the end state, the end time of each branch and the Poincare residual of the
+    last period.
     """
     period = 2.0 * math.pi / freq
-    t_end = (periods_settle + periods_measure) * float(np.max(period))
-    n = int(math.ceil(t_end / h - 1e-9))
-    h = t_end / n
-    start = t_end - periods_measure * period
+    h = period / spp
+    settle_steps = int(round(periods_settle * spp))
     count = int(math.ceil(periods_measure - 1e-9))
-    on_body2 = np.asarray(params.payload_on_body2, dtype=float) != 0.0
-    on_body2 = np.broadcast_to(on_body2, freq.shape)
-    peaks = np.zeros((2, count) + freq.shape)
-    state = {'prev': None}
-    index = np.arange(freq.size)
+    p = integrate.compact_params(params)
+    on_body2 = np.broadcast_to(np.asarray(params.payload_on_body2, dtype=float) != 0.0,
+                               freq.shape)
+    comps = tuple(np.array(x0[..., i], dtype=float) for i in range(4))
+    rk4 = integrate._rk4
+    with np.errstate(over='ignore', invalid='ignore'):
+        for i in range(settle_steps):
+            comps = rk4(i * h, *comps, h, p, np.sin, np.cos)
+            if (i + 1) % integrate.BATCH_CHECK_EVERY == 0:
+                _check_batch((i + 1) * h, comps)
+        _check_batch(settle_steps * h, comps)
+        peaks = np.zeros((2, count) + freq.shape)
+        index = (np.where(on_body2, 1, 0), np.where(on_body2, 0, 1))
+        rows = np.arange(freq.size)
+        state = np.stack(comps, axis=-1)
+        before = state
+        for k in range(count):
+            before = state
+            for j in range(spp):
+                i = settle_steps + k * spp + j
+                new = rk4(i * h, *comps, h, p, np.sin, np.cos)
+                new_state = np.stack(new, axis=-1)
+                for body in (0, 1):
+                    col = index[body]
+                    theta_a, rate_a = state[rows, col], state[rows, 2 + col]
+                    theta_b, rate_b = new_state[rows, col], new_state[rows, 2 + col]
+                    value = np.abs(theta_b)
+                    turn = rate_a * rate_b <= 0.0
+                    if np.any(turn):
+                        value[turn] = np.maximum(value[turn], studies._hermite_peak(
+                            theta_a[turn], rate_a[turn], theta_b[turn], rate_b[turn],
+                            h[turn]))
+                    np.maximum(peaks[body, k], value, out=peaks[body, k])
+                comps, state = new, new_state
+            _check_batch((settle_steps + (k + 1) * spp) * h, comps)
+    scale = np.maximum(peaks[0, -1], peaks[1, -1])
+    residual = _residual(before, state, freq, scale)
+    return peaks, state, (settle_steps + count * spp) * h, residual
 
-    def track(t, x):
-        payload = np.where(on_body2, x[..., 1], x[..., 0])
-        absorber = np.where(on_body2, x[..., 0], x[..., 1])
-        rates = (np.where(on_body2, x[..., 3], x[..., 2]),
-                 np.where(on_body2, x[..., 2], x[..., 3]))
-        k = np.floor((t - start) / period + 1e-9).astype(int)
-        active = (t >= start - 1e-9 * max(1.0, t)) & (k < count)
-        k = np.clip(k, 0, count - 1)
-        prev = state['prev']
-        for body, (theta, rate) in enumerate(((payload, rates[0]), (absorber, rates[1]))):
-            value = np.abs(theta)
-            if prev is not None:
-                theta_a, rate_a, active_a = prev[body]
-                turn = active_a & active & (rate_a * rate <= 0.0)
-                if np.any(turn):
-                    inner = np.zeros_like(value)
-                    inner[turn] = studies._hermite_peak(theta_a[turn], rate_a[turn],
-                                                        theta[turn], rate[turn], h)
-                    value = np.maximum(value, inner)
-            cell = peaks[body, k, index]
-            peaks[body, k, index] = np.where(active, np.maximum(cell, value), cell)
-        state['prev'] = [(payload, rates[0], active), (absorber, rates[1], active)]
 
-    first = int(math.floor(float(np.min(start)) / h)) - 1
-    x = x0
-    t_first = max(0, first) * h
-    if t_first > 0.0:
-        _, xs = integrate.integrate_batch(params, x, t_first, h)
-        x = xs[-1]
-    _, xs = integrate.integrate_batch(params, x, t_end, h, t0=t_first, callback=track)
-    return peaks, xs[-1], t_end
+def _check_batch(t, comps):
+    """Raise :class:`~crane_absorber.integrate.DivergenceError` for a runaway branch."""
+    state = np.stack(comps, axis=-1)
+    bad = ~np.isfinite(state).all(axis=-1) | (np.abs(state[..., 2]) > integrate.MAX_ANGLE_RATE) \
+        | (np.abs(state[..., 3]) > integrate.MAX_ANGLE_RATE)
+    if np.any(bad):
+        b = int(np.flatnonzero(bad)[0])
+        when = float(np.broadcast_to(t, bad.shape)[b])
+        raise integrate.DivergenceError(when, state[b], f'branch {b} ran away '
+                                        f'({int(bad.sum())} of {bad.size})')
 
 
 def _hermite_peak_scalar(theta_a, rate_a, theta_b, rate_b, h):
@@ -302,7 +339,9 @@ def _period_peaks_scalar(p, x, period, spp, periods_settle, periods_measure):
     peaks = [[0.0] * count, [0.0] * count]
     base = settle_steps
     prev = x
+    before = x
     for k in range(count):
+        before = prev
         top_p = top_a = 0.0
         for j in range(spp):
             i = base + k * spp + j
@@ -327,7 +366,9 @@ def _period_peaks_scalar(p, x, period, spp, periods_settle, periods_measure):
                 integrate.MAX_ANGLE_RATE:
             raise integrate.DivergenceError(t + h, x, 'during the measurement')
     t_end = (settle_steps + count * spp) * h
-    return peaks, x, t_end
+    scale = max(peaks[0][-1], peaks[1][-1])
+    residual = float(_residual(before, x, 2.0 * math.pi / period, scale))
+    return peaks, x, t_end, residual
 
 
 def _spread(peaks):
@@ -380,12 +421,18 @@ def _reference_frequency(params):
     return np.sqrt(params.gravity / distance)
 
 
-def _jumps_and_band(freq, up_p, down_p, up_a, down_a, band_tol):
-    """Hysteresis band mask and the jumps at its edges (see the module docstring)."""
+def _jumps_and_band(freq, up_p, down_p, up_a, down_a, band_tol, steady=None):
+    """Hysteresis band mask and the jumps at its edges (see the module docstring).
+
+    ``steady`` (boolean, same shape): steps where both branches were steady; a difference
+    at an unsteady step is a transient, not hysteresis, and does not count.
+    """
     scale = np.maximum(up_p, down_p)
     with np.errstate(divide='ignore', invalid='ignore'):
         band = np.abs(up_p - down_p) > band_tol * scale
     band &= np.isfinite(up_p) & np.isfinite(down_p)
+    if steady is not None:
+        band &= steady
     jumps = []
     last = freq.shape[1] - 1
     for c in range(freq.shape[0]):
@@ -429,9 +476,9 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
     periods_measure : int
         Forcing periods measured at each step, >= 1 (one peak per period).
     steps_per_period : int
-        RK4 steps per forcing period, >= 8.
+        RK4 steps per forcing period of each branch, >= 8 (enough for the fastest mode).
     settle_tol : float
-        Relative spread of the per-period peaks that counts as steady.
+        Unsteadiness below which a step counts as steady (see the module docstring).
     max_extra : int
         Extra measurements at a step that is not steady.
     band_tol : float
@@ -486,31 +533,34 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
                                                           force_phase=phase)))
     amp = np.full((2, branches, points), np.nan)       # [payload | absorber, branch, point]
     spread = np.full((branches, points), np.nan)
-    h_batch = float(np.min(2.0 * math.pi / freq)) / steps_per_period
     for k in range(points):
         f = frequencies_at(k)
         p = both._replace(force_frequency=f)
         peaks = np.zeros((2, periods_measure, branches))
+        residual = np.zeros(branches)
         todo = np.arange(branches)          # branches still to be measured at this step
         settle = periods_settle
         for attempt in range(max_extra + 1):
             sub = dynamics.Params(*(v[todo] for v in p._replace(force_phase=phase)))
             if backend == 'batch':
-                pk, x_sub, t_end = _period_peaks_batch(sub, x[todo], f[todo], h_batch, settle,
-                                                       periods_measure)
+                pk, x_sub, t_end, res = _period_peaks_batch(sub, x[todo], f[todo],
+                                                            steps_per_period, settle,
+                                                            periods_measure)
                 x[todo] = x_sub
                 phase[todo] = np.mod(phase[todo] + f[todo] * t_end, 2.0 * math.pi)
                 peaks[:, :, todo] = pk
+                residual[todo] = res
             else:
                 for j, b in enumerate(todo):
                     pb = dynamics.Params(*(float(v[j]) for v in sub))
-                    pk, xb, t_end = _period_peaks_scalar(pb, x[b], 2.0 * math.pi / f[b],
-                                                         steps_per_period, settle,
-                                                         periods_measure)
+                    pk, xb, t_end, res = _period_peaks_scalar(pb, x[b], 2.0 * math.pi / f[b],
+                                                              steps_per_period, settle,
+                                                              periods_measure)
                     peaks[:, :, b] = pk
                     x[b] = xb
+                    residual[b] = res
                     phase[b] = math.fmod(phase[b] + f[b] * t_end, 2.0 * math.pi)
-            s = np.maximum(_spread(peaks[0]), _spread(peaks[1]))
+            s = np.maximum(np.maximum(_spread(peaks[0]), _spread(peaks[1])), residual)
             todo = np.flatnonzero(s > settle_tol)
             if todo.size == 0:
                 break
@@ -527,7 +577,9 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
     grid = dynamics.Params(*(np.broadcast_to(v[:, None], freq.shape) for v in flat))
     lin_p, lin_a = maps.linear_amplitudes(grid._replace(force_frequency=freq,
                                                         force_phase=np.zeros(freq.shape)))
-    band, jumps = _jumps_and_band(freq, up_p, down_p, up_a, down_a, band_tol)
+    up_s, down_s = spread[:curves], spread[curves:]
+    steady = (up_s <= settle_tol) & (down_s <= settle_tol)
+    band, jumps = _jumps_and_band(freq, up_p, down_p, up_a, down_a, band_tol, steady)
     return Continuation(
         frequency=freq, reference_frequency=_reference_frequency(flat), up_payload=up_p,
         up_absorber=up_a, down_payload=down_p, down_absorber=down_a,

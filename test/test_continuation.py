@@ -138,14 +138,15 @@ def test_linear_limit_is_independent_of_the_amplitude_only_when_small():
     assert np.max(np.abs(amps[0.06] / amps[0.03] - 2.0)) > 0.05
 
 
-def test_backends_agree_on_a_well_damped_family():
+def test_backends_agree_on_a_family_of_curves():
     cranes = [model.case3_from_groups(0.05, g, 10.0, f1=0.002, d1=0.2, d2=0.15)
-              for g in (1.35, 1.45)]
+              for g in (1.35, 1.45)] + [model.case1_from_groups(0.5, 1.0, lam=0.004, d1=0.1)]
     n = np.linspace(0.7, 1.3, 4)
     a = continuation.sweep(cranes, n, backend='scalar', periods_settle=15, steps_per_period=24)
     b = continuation.sweep(cranes, n, backend='batch', periods_settle=15, steps_per_period=24)
-    for name in ('up_payload', 'down_payload', 'up_absorber', 'down_absorber'):
-        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=3e-3)
+    # Same steps, same arithmetic (math vs numpy trigonometry aside).
+    for name in ('up_payload', 'down_payload', 'up_absorber', 'down_absorber', 'up_spread'):
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-9, atol=1e-12)
 
 
 def test_jump_detection_on_synthetic_branches():
@@ -192,3 +193,19 @@ def test_unsteady_steps_are_counted():
                            periods_settle=1, steps_per_period=24, settle_tol=1e-4, max_extra=0)
     assert r.unsteady() > 0
     assert np.all(np.isfinite(r.up_spread)) and math.isfinite(r.elapsed)
+
+
+def test_residual_sees_a_phase_drift_that_the_amplitude_spread_misses():
+    """A swing whose phase drifts by 0.01 rad per period keeps its amplitude exactly."""
+    amplitude, omega, drift = 0.2, 0.7, 0.01
+
+    def state(phase):
+        return np.array([amplitude * math.sin(phase), 0.0,
+                         amplitude * omega * math.cos(phase), 0.0])
+
+    peaks = np.full((3, 1), amplitude)
+    assert continuation._spread(peaks)[0] == 0.0
+    residual = continuation._residual(state(0.3), state(0.3 + drift), omega, amplitude)
+    assert residual == pytest.approx(drift, rel=0.05)
+    assert continuation._residual(state(0.3), state(0.3 + 2 * math.pi), omega,
+                                  amplitude) < 1e-12
