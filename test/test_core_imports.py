@@ -10,8 +10,18 @@ import sys
 import pytest
 
 CORE = ('model', 'dynamics', 'integrate', 'linear', 'tuning', 'amplitude', 'studies')
+"""The named core (ARCHITECTURE.md): checked whenever the module exists."""
+GLUE = ('node', 'bag')
+"""Modules allowed to import rclpy; modules named ``*plots`` may import matplotlib."""
 FORBIDDEN = ('rclpy', 'matplotlib')
 PACKAGE_ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def other_library_modules():
+    """Every other module of the package that is neither glue nor plotting: pure too."""
+    names = sorted(p.stem for p in (PACKAGE_ROOT / 'crane_absorber').glob('*.py'))
+    return tuple(n for n in names if n != '__init__' and n not in CORE and n not in GLUE
+                 and not n.endswith('plots'))
 
 PROBE = '''
 import importlib, json, sys
@@ -60,10 +70,12 @@ def test_core_module_imports_neither_ros_nor_matplotlib(name):
     assert not loaded & set(FORBIDDEN), sorted(loaded & set(FORBIDDEN))
 
 
-def test_whole_core_together_imports_neither_ros_nor_matplotlib():
+def test_whole_library_together_imports_neither_ros_nor_matplotlib():
+    """The named core and every other non-glue, non-plotting module, in one interpreter."""
     present, _ = present_core()
-    loaded = top_level_modules_after_import(present)
-    assert not loaded & set(FORBIDDEN), sorted(loaded & set(FORBIDDEN))
+    others = list(other_library_modules())
+    loaded = top_level_modules_after_import(present + others)
+    assert not loaded & set(FORBIDDEN), (sorted(loaded & set(FORBIDDEN)), others)
 
 
 def test_probe_sees_a_forbidden_import():
