@@ -264,3 +264,19 @@ def test_library_functions_are_importable_for_figures():
     curves = tune_tool.gamma_curves([0.05], [10.0], rules=('paper', 'corrected'))
     assert curves.gamma['paper'][0, 0] == pytest.approx(1.3456, abs=1e-4)
     assert np.isfinite(curves.absorber_peak['corrected'][0, 0])
+
+
+def test_study_modules_and_commands_do_not_import_matplotlib_or_rclpy():
+    """Only drawing a figure loads matplotlib (crane_absorber.study_plots, on demand)."""
+    import subprocess
+    import sys
+
+    code = ('import sys\n'
+            'import crane_absorber.maps, crane_absorber.continuation, crane_absorber.descent\n'
+            'import crane_absorber.progress, crane_absorber.tools.sweep\n'
+            'import crane_absorber.tools.map, crane_absorber.tools.descent\n'
+            'import crane_absorber.tools.tune\n'
+            'print(sorted(m for m in ("matplotlib", "rclpy") if m in sys.modules))')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True, timeout=60)
+    assert out.stdout.strip() == '[]'
