@@ -417,9 +417,11 @@ def test_locked_absorber_swings_as_a_rigid_compound_pendulum(case):
     assert closed == pytest.approx(rigid_frequency(crane), rel=1e-12)
     period = 2.0 * math.pi / closed
     t = np.linspace(0.0, 12.0 * period, 4801)
-    states = integrate.integrate_reference(p, (0.01, 0.01, 0.0, 0.0), t)
+    amp = 0.01
+    states = integrate.integrate_reference(p, (amp, amp, 0.0, 0.0), t)
+    # A pendulum's frequency at amplitude A is omega (1 - A^2 / 16 + ...).
     assert 2.0 * math.pi / zero_crossing_period(t, states[:, 0]) == pytest.approx(
-        closed, rel=2e-5)
+        closed * (1.0 - amp * amp / 16.0), rel=1e-7)
     assert np.max(np.abs(states[:, 1] - states[:, 0])) < 1e-12
     # Unlocked, the same crane has other frequencies: the lock really is what is measured.
     free = linear.linearize(tb).modes()[0]
@@ -719,3 +721,16 @@ def test_case3_linearisation_is_corrected_eq22_and_frf_is_eq24_to_26():
         w = n * omega1
         assert abs(lin.payload_frf(w)[0]) * force.amplitude == pytest.approx(amp1, rel=1e-6)
         assert abs(lin.absorber_frf(w)[0]) * force.amplitude == pytest.approx(amp2, rel=1e-6)
+
+
+def test_baseline_peak_is_f1_over_d1_not_eleven_degrees():
+    """Erratum 9: with f1 = 0.002 and d1 = 0.05 the bare payload peaks at about 2.3 deg."""
+    f1, d1 = 0.002, 0.05
+    crane, force = model.baseline_from_groups(d1=d1, f1=f1, cable_length=20.0)
+    omega = math.sqrt(G / 20.0)
+    lin = linear.linearize_crane(crane, force)
+    n = np.linspace(0.9, 1.1, 20001)
+    peak = np.max(np.abs(lin.payload_frf(n * omega))) * force.amplitude
+    # |f1 / (1 - n^2 + i n d1)| peaks at f1 / (d1 sqrt(1 - d1^2 / 4)).
+    assert peak == pytest.approx(f1 / (d1 * math.sqrt(1.0 - d1 * d1 / 4.0)), rel=1e-6)
+    assert 2.2 < math.degrees(peak) < 2.4
