@@ -70,19 +70,19 @@ class ParameterError(ModelError):
         super().__init__(f'{name} = {value!r} is not allowed: expected {allowed}')
 
 
-def _finite(name, value):
+def _finite(name, value, allowed='a finite number'):
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise ParameterError(name, value, 'a real number') from None
+        raise ParameterError(name, value, allowed) from None
     if not math.isfinite(number):
-        raise ParameterError(name, value, 'a finite number')
+        raise ParameterError(name, value, allowed)
     return number
 
 
 def check_positive(name, value):
     """Return ``value`` as float if finite and > 0, else raise :class:`ParameterError`."""
-    number = _finite(name, value)
+    number = _finite(name, value, 'a finite number > 0')
     if number <= 0.0:
         raise ParameterError(name, value, 'a finite number > 0')
     return number
@@ -90,7 +90,7 @@ def check_positive(name, value):
 
 def check_non_negative(name, value):
     """Return ``value`` as float if finite and >= 0, else raise :class:`ParameterError`."""
-    number = _finite(name, value)
+    number = _finite(name, value, 'a finite number >= 0')
     if number < 0.0:
         raise ParameterError(name, value, 'a finite number >= 0')
     return number
@@ -98,12 +98,12 @@ def check_non_negative(name, value):
 
 def check_range(name, value, low, high, low_open=False, high_open=False):
     """Return ``value`` as float if inside the interval, else raise :class:`ParameterError`."""
-    number = _finite(name, value)
+    interval = '{}{}, {}{}'.format('(' if low_open else '[', low, high,
+                                   ')' if high_open else ']')
+    number = _finite(name, value, f'a finite number in {interval}')
     below = number <= low if low_open else number < low
     above = number >= high if high_open else number > high
     if below or above:
-        interval = '{}{}, {}{}'.format('(' if low_open else '[', low, high,
-                                       ')' if high_open else ']')
         raise ParameterError(name, value, f'a number in {interval}')
     return number
 
@@ -175,6 +175,9 @@ class NoAbsorber:
     kind = 'none'
     damping: float = 0.0
     damping_mode: str = 'relative'
+
+    def __post_init__(self):
+        _check_damping(self)
 
     @property
     def mass(self):

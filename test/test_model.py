@@ -24,7 +24,7 @@ BAD = [
      ['nan', 'finite']),
     ('infinite cable length', lambda: Payload(1000.0, INF), 'payload.cable_length',
      ['inf', 'finite']),
-    ('text mass', lambda: Payload('heavy', 20.0), 'payload.mass', ['heavy', 'real number']),
+    ('text mass', lambda: Payload('heavy', 20.0), 'payload.mass', ['heavy', 'finite number > 0']),
     ('negative suspension damping', lambda: Payload(1000.0, 20.0, -1.0), 'payload.damping',
      ['-1.0', '>= 0']),
     ('zero absorber mass', lambda: CableAbsorber(0.0, 5.0), 'absorber.mass', ['> 0']),
