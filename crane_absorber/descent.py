@@ -73,6 +73,8 @@ DEFAULT_LENGTH_STEP = sim_core.SETTINGS_BY_NAME['tuning.length_step'].default
 DEFAULT_LENGTH_ORIGIN = sim_core.SETTINGS_BY_NAME['hoist.min_length'].default
 """Where the retuning bins start (the live node's hoist.min_length), m."""
 
+_STUCK_LENGTH = 1e-4   # m: a hoist this close to its target that no longer moves has arrived
+
 QUASI_STATIC_POINTS = 41
 """Lengths of the quasi-static reference."""
 
@@ -513,7 +515,14 @@ def descent(crane, force, start_length, end_length, *, mode='den_hartog', forcin
         states = new_states
         psi = math.fmod(psi + omega * h, 2.0 * math.pi)
         if hoisting:
+            before = hoist.length
             hoist.advance(h)
+            if (abs(hoist.target - hoist.length) < _STUCK_LENGTH
+                    and abs(hoist.length - before) < 1e-9 * max(1.0, before)):
+                # The live hoist controller can end in a limit cycle a few micrometres short
+                # of its target (speed flipping sign every step, for steps >= 0.01 s): it
+                # has arrived, stop it there.
+                hoist.length, hoist.speed, hoist.acceleration = hoist.target, 0.0, 0.0
             if retuner.bin(hoist.length) != key:
                 key = retuner.bin(hoist.length)
                 wanted = retuner.target(hoist.length)

@@ -81,7 +81,10 @@ def test_the_masses_move_at_the_bounded_speed_towards_the_schedule():
     assert r.damping[-1] == pytest.approx(final.damping)
     assert r.geometry[-1] == pytest.approx(final.arm_length, abs=1e-9)   # caught up
     assert np.all(np.diff(r.cable_length) >= -1e-12)
-    assert r.cable_length[-1] == pytest.approx(30.0, abs=1e-4)
+    assert r.cable_length[-1] == 30.0
+    # The hoist arrived (the run ended hold_after seconds later, not at a time-out).
+    assert r.t[-1] == pytest.approx(r.t_hoist_end + 20.0, abs=0.2)
+    assert r.t_hoist_end < 15.0
     assert np.max(np.abs(r.hoist_speed)) <= 1.0 + 1e-12
 
 
