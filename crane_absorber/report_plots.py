@@ -76,6 +76,9 @@ def _draw_lines(axis, panel):
         axis.fill_between(x, low, high, color=colour, alpha=0.2, label=label)
     if panel.get('logx'):
         axis.set_xscale('log')
+        axis.xaxis.set_major_formatter(ticker.FormatStrFormatter('%g'))
+        axis.xaxis.set_minor_formatter(ticker.FormatStrFormatter('%g')
+                                       if panel.get('minor_labels') else ticker.NullFormatter())
     if panel.get('logy'):
         axis.set_yscale('log')
     if panel.get('ylim'):

@@ -794,14 +794,17 @@ def fig12(settings, figures):
         crane, _ = _case3(gamma, eta, 0.04)
         critical[eta] = tuning.critical_damping(crane).groups['d2']
         if res.payload is None:
-            diffs[eta] = strokes[eta] = math.nan
+            diffs[eta], strokes[eta] = math.nan, (math.nan, 0, 0)
             continue
         nonlinear_panels.append(dict(common, title=f'nonlinear: eta = {eta:g}',
                                      z=res.payload * DEG))
         ok = res.settled & np.isfinite(res.payload)
         diffs[eta] = float(np.max(np.abs(res.payload[ok] - res.linear_payload[ok]))
                            / np.max(res.linear_payload[ok]))
-        strokes[eta] = float(np.max(res.absorber[ok])) * DEG
+        over = res.absorber[ok] > math.pi
+        kept = res.absorber[ok][~over]
+        strokes[eta] = (float(np.max(kept)) * DEG if kept.size else math.nan,
+                        int(np.sum(over)), int(over.size))
     from crane_absorber import report_plots
     path = report_plots.surface_figure(linear_panels + nonlinear_panels,
                                        figures / 'paper_fig12.png',
@@ -817,8 +820,9 @@ def fig12(settings, figures):
         Row('Fig 12', 'nonlinear against linear payload amplitude (f1 = 0.002)', '-',
             'largest |nonlinear - linear| over the surface, in units of its linear maximum: '
             + ', '.join(f'eta = {e:g}: {100 * d:.0f} %' for e, d in diffs.items())
-            + '; largest absorber swing: ' + ', '.join(f'{v:.0f} deg' for v in
-                                                      strokes.values()), 'new',
+            + '; largest absorber swing: ' + ', '.join(
+                f'{v[0]:.0f} deg' + (f' (over the top at {v[1]} of {v[2]} points)' if v[1]
+                                     else '') for v in strokes.values()), 'new',
             'at light absorber damping the absorber swings tens of degrees at this force: '
             'the tuned absorber is nonlinear (softening) where the linear surface has its '
             'notch'),
@@ -967,8 +971,8 @@ def conventions(settings, figures):
                           'gust_rms_deg': r.rms_optimal.payload_rms * DEG,
                           'baseline_peak_deg': comp.baseline_peak * DEG,
                           'baseline_rms_deg': comp.baseline_rms * DEG})
-        panels.append({'title': name, 'curves': curves, 'logx': True, 'xlabel': 'd2 = c2/(J Omega)',
-                       'ylabel': 'band peak, deg (f1 = 0.002)',
+        panels.append({'title': name, 'curves': curves, 'logx': True,
+                       'xlabel': 'd2 = c2/(J Omega)', 'ylabel': 'band peak, deg (f1 = 0.002)',
                        'hlines': [(comp.baseline_peak * DEG, 'payload alone', 'k')]})
     from crane_absorber import report_plots
     path = report_plots.line_figure(panels, figures / 'beyond_damping_conventions.png',
@@ -1039,8 +1043,10 @@ def broadband_section(settings, figures):
                        'color': 'tab:orange', 'style': '--'})
         title = ('Davenport gust, U10 = 15 m/s, Cd A = 10 m^2' if label == 'gust' else
                  'JONSWAP Hs = 2 m, Tp = 8 s, boom tip 0.1 m/m')
+        top = max(float(np.nanmax(c['y'])) for c in curves)
         psd_panels.append({'title': title, 'curves': curves, 'logx': True, 'logy': True,
-                           'xlabel': 'omega, rad/s', 'ylabel': 'response PSD, deg^2 s/rad'})
+                           'xlabel': 'omega, rad/s', 'ylabel': 'response PSD, deg^2 s/rad',
+                           'ylim': (top * 1e-7, top * 3.0)})
         t = mc.history_t
         keep = t <= min(t[-1], 600.0)
         psd_panels.append({'title': f'{label}: one realisation (Monte Carlo, nonlinear)',
@@ -1121,12 +1127,13 @@ def design_section(settings, figures):
     size = chart.sizes[j]
     panels = [{'title': f'harmonic peak reduction, size h1 <= {size:g} m', 'curves': curves_peak,
                'xlabel': 'cable length, m', 'ylabel': 'payload alone / with absorber',
-               'logx': True},
+               'logx': True, 'minor_labels': True},
               {'title': 'gust RMS reduction (Davenport 15 m/s)', 'curves': curves_rms,
                'xlabel': 'cable length, m', 'ylabel': 'payload alone / with absorber',
-               'logx': True},
+               'logx': True, 'minor_labels': True},
               {'title': 'retuned arm length h1', 'curves': curves_geom,
-               'xlabel': 'cable length, m', 'ylabel': 'h1, m', 'logx': True}]
+               'xlabel': 'cable length, m', 'ylabel': 'h1, m', 'logx': True,
+               'minor_labels': True}]
     worst_r = chart.worst('retuned', 'peak')
     worst_f = chart.worst('frozen', 'peak')
     from crane_absorber import report_plots
@@ -1377,9 +1384,13 @@ def write_beyond_report(out, sections, total, settings):
                   '| factor | payload MC/linear | stroke MC/linear |', '|---|---|---|']
         for s, a, b in zip(inten['scales'], inten['payload'], inten['stroke']):
             parts.append(f'| {s:g} | {a:.3f} | {b:.3f} |')
+        flips = [(sc, b) for sc, b in zip(inten['scales'], inten['stroke']) if b > 1.5]
         parts += ['', 'The absorber stroke, an order of magnitude larger than the payload '
-                  'swing, becomes nonlinear first; its clearance, not the payload, limits '
-                  'the linear design.', '']
+                  'swing, becomes nonlinear first (softening: below the linear prediction); '
+                  'its clearance, not the payload, limits the linear design.'
+                  + (f' At x{flips[0][0]:g} the absorber goes over the top in some '
+                     f'realisations (stroke RMS x{flips[0][1]:.1f} the linear value).'
+                     if flips else ''), '']
         parts += [f'![broadband](figures/{Path(p).name})' for p in sec.figures] + ['']
     if 'design' in by:
         sec = by['design']

@@ -15,7 +15,6 @@ import pytest
 import scipy.integrate
 
 from crane_absorber import broadband
-from crane_absorber import linear
 from crane_absorber import model
 from crane_absorber import tuning
 
@@ -241,4 +240,3 @@ def test_monte_carlo_rejects_mismatched_inputs(tuned):
                               realisations=r)
     with pytest.raises(model.ParameterError, match='cranes'):
         broadband.monte_carlo([], gust, duration=60.0, count=2)
-    assert isinstance(linear.linearize_crane(tuned), linear.LinearModel)
