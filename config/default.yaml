@@ -46,14 +46,16 @@ crane_absorber:
       suspension_acceleration: 20.0   # m/s^2, largest accepted on suspension/acceleration
       future_stamp: 0.5               # s, how far a command stamp may lie in the future
     step: 0.005                       # s, RK4 sub-step (integrate.DEFAULT_STEP)
-    loop_rate: 50.0                   # Hz, timer that advances the simulation
+    loop_rate: 100.0                  # Hz, timer that advances the simulation (2 sub-steps a tick)
     real_time_factor: 1.0             # 1.0: live
     as_fast_as_possible: false        # true: batch runs, ignores real_time_factor
     max_catch_up: 0.25                # s of wall time one tick makes up for at most
-    afap_budget: 0.7                  # fraction of a tick spent integrating when as fast as possible
+    afap_budget: 0.85                 # fraction of a tick spent integrating when as fast as possible
     publish_clock: false              # true: publish /clock, stamps in simulated time
     publish:
-      rate: 50.0                      # Hz, joint_states, payload/position, amplitudes
+      rate: 100.0                     # Hz, joint_states
+      position_rate: 20.0             # Hz, payload/position
+      amplitude_rate: 10.0            # Hz, the three swing_amplitude topics
       marker_rate: 10.0               # Hz, markers (0: off)
       diagnostics_rate: 1.0           # Hz
       status_period: 5.0              # s, console status line (0: off)

@@ -34,6 +34,7 @@ from crane_absorber.model import ModelError, ParameterError
 
 NODE_NAME = 'crane_absorber'
 JOINT_NAMES = ('payload_swing', 'absorber_swing', 'hoist')
+ZERO_EFFORT = (0.0, 0.0, 0.0)     # the joints are not driven: no effort is modelled
 
 # Telemetry and commands from tools like `ros2 topic pub` are reliable; a best-effort
 # subscriber also receives from reliable publishers, so streamed inputs (IMU-like) use it.
@@ -120,6 +121,7 @@ class CraneAbsorberNode(Node):
         except ModelError as exc:
             raise ConfigError(f'invalid parameters: {exc}') from None
         self._external_clock = self.get_parameter('use_sim_time').value
+        self._publish_clock = values['publish_clock']
         if self._external_clock and values['publish_clock']:
             raise ConfigError('publish_clock = true is not allowed with use_sim_time = true: '
                               'the simulator would follow its own clock')
@@ -206,6 +208,7 @@ class CraneAbsorberNode(Node):
         changes = self._changes(parameters)
         if changes:
             self.sim.submit(changes)
+            self._configure_loop(self.sim.pending)
         if any(name.startswith('publish.') for name in changes):
             self._make_schedules()
 
@@ -255,7 +258,9 @@ class CraneAbsorberNode(Node):
             self._pubs[key] = self.create_publisher(msg_type, topic, qos)
         if self.sim.settings['publish_clock']:
             self._pubs['clock'] = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
-        self._joint_state = JointState(name=list(JOINT_NAMES), effort=[0.0, 0.0, 0.0])
+        self._joints_msg = JointState(name=JOINT_NAMES, effort=ZERO_EFFORT)
+        self._position_msg = PointStamped()
+        self._marker_msgs = None
 
     def _make_subscriptions(self):
         self._subs = {}
@@ -294,23 +299,27 @@ class CraneAbsorberNode(Node):
             self._time_mode = 'simulator /clock' if s['publish_clock'] else 'wall clock'
             clock = Clock(clock_type=ClockType.STEADY_TIME)
         self._pacer = sim_core.Pacer(self.sim.step, s['real_time_factor'], s['max_catch_up'])
+        self._configure_loop(s)
         self._meter = sim_core.RateMeter()
         self._work_sum = self._work_max = 0.0
         self._work_ticks = 0
         self._last_overruns = 0
+        self._steps_last_tick = 0
         self._make_schedules()
         self._timer = self.create_timer(self._tick_period, self._tick, clock=clock)
 
     def _make_schedules(self):
         s = {name: self.get_parameter(name).value for name in (
-            'publish.rate', 'publish.marker_rate', 'publish.diagnostics_rate',
-            'publish.status_period')}
+            'publish.rate', 'publish.position_rate', 'publish.amplitude_rate',
+            'publish.marker_rate', 'publish.diagnostics_rate', 'publish.status_period')}
         tolerance = 0.5 * self._tick_period
 
         def every(rate):
             return _Every(1.0 / rate if rate > 0.0 else 0.0, tolerance)
 
         self._telemetry_due = every(s['publish.rate'])
+        self._position_due = every(s['publish.position_rate'])
+        self._amplitude_due = every(s['publish.amplitude_rate'])
         self._marker_due = every(s['publish.marker_rate'])
         self._diagnostics_due = every(s['publish.diagnostics_rate'])
         period = s['publish.status_period']
@@ -325,24 +334,20 @@ class CraneAbsorberNode(Node):
         return time.monotonic()
 
     def _tick(self):
-        if not self.context.ok():       # a signal shut ROS down: nothing more to publish
-            return
         start = time.perf_counter()
-        sim, s = self.sim, self.sim.settings
+        sim = self.sim
         now = self._loop_now()
-        if s['as_fast_as_possible'] and not self._external_clock:
-            steps = sim.run_budget(s['afap_budget'] * self._tick_period)
+        if self._afap:
+            steps = sim.run_budget(self._afap_budget)
             self._pacer.restart(now)
         else:
-            pacer = self._pacer
-            pacer.real_time_factor = 1.0 if self._external_clock else s['real_time_factor']
-            pacer.max_catch_up = s['max_catch_up']
-            steps = sim.run(pacer.steps_due(now))
+            steps = sim.run(self._pacer.steps_due(now))
         self._meter.add(time.monotonic(), sim.t)
         self._steps_last_tick = steps
         try:
             self._publish_due(now)
-            self._drain_sim()
+            if sim.events or sim.changed_by_sim:
+                self._drain_sim()
         except Exception:
             if self.context.ok():
                 raise
@@ -350,7 +355,16 @@ class CraneAbsorberNode(Node):
         work = time.perf_counter() - start
         self._work_sum += work
         self._work_ticks += 1
-        self._work_max = max(self._work_max, work)
+        if work > self._work_max:
+            self._work_max = work
+
+    def _configure_loop(self, settings):
+        """Loop settings take effect at the next tick (the pacer is the node's, not the sim's)."""
+        self._afap = settings['as_fast_as_possible'] and not self._external_clock
+        self._afap_budget = settings['afap_budget'] * self._tick_period
+        self._pacer.real_time_factor = 1.0 if self._external_clock else \
+            settings['real_time_factor']
+        self._pacer.max_catch_up = settings['max_catch_up']
 
     def _drain_sim(self):
         logger = self.get_logger()
@@ -362,11 +376,14 @@ class CraneAbsorberNode(Node):
             self._set('simulation', name, value)
 
     def _stamp(self):
-        if self.sim.settings['publish_clock']:
+        """(builtin_interfaces/Time, ns) of the messages published now."""
+        if self._publish_clock:
             ns = int(round(self.sim.t * 1e9))
-            return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), ns
-        now = self.get_clock().now()
-        return now.to_msg(), now.nanoseconds
+        elif self._external_clock:
+            ns = self.get_clock().now().nanoseconds
+        else:
+            ns = time.time_ns()       # the node's ROS clock without sim time: system time
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), ns
 
     def _publish(self, key, msg, stamp_ns):
         publisher = self._pubs[key]
@@ -376,17 +393,38 @@ class CraneAbsorberNode(Node):
             recorder.record(publisher.topic_name, msg, stamp_ns)
 
     def _publish_due(self, now):
-        telemetry = self._telemetry_due.due(now)
+        joints = self._telemetry_due.due(now)
+        position = self._position_due.due(now)
+        amplitudes = self._amplitude_due.due(now)
         markers = self._marker_due.due(now)
         diagnostics = self._diagnostics_due.due(now)
-        clock = 'clock' in self._pubs
-        if not (telemetry or markers or diagnostics or clock):
+        clock = self._publish_clock
+        if not (joints or position or amplitudes or markers or diagnostics or clock):
             return
         stamp, stamp_ns = self._stamp()
+        fresh = self._recorder is not None   # the recorder serialises later, on its thread
         if clock:
             self._publish('clock', ClockMsg(clock=stamp), stamp_ns)
-        if telemetry:
-            self._publish_telemetry(stamp, stamp_ns)
+        if joints or position or amplitudes:
+            tel = self.sim.telemetry()
+            if joints:
+                msg = JointState(name=JOINT_NAMES, effort=ZERO_EFFORT) if fresh \
+                    else self._joints_msg
+                msg.header.stamp = stamp
+                msg.position = [tel.payload_angle, tel.absorber_angle, tel.cable_length]
+                msg.velocity = [tel.payload_rate, tel.absorber_rate, tel.hoist_speed]
+                self._publish('joint_states', msg, stamp_ns)
+            if position:
+                msg = PointStamped() if fresh else self._position_msg
+                msg.header.stamp = stamp
+                msg.header.frame_id = self._frame_id
+                msg.point.x, msg.point.z = tel.payload_position
+                self._publish('position', msg, stamp_ns)
+            if amplitudes:
+                for key, value in (('payload_amplitude', tel.payload_amplitude),
+                                   ('absorber_amplitude', tel.absorber_amplitude),
+                                   ('baseline_amplitude', tel.baseline_amplitude)):
+                    self._publish(key, Float64(data=value), stamp_ns)
         if markers:
             self._publish('markers', self._markers(stamp), stamp_ns)
         if diagnostics:
@@ -394,46 +432,39 @@ class CraneAbsorberNode(Node):
         if self._status_due.due(time.monotonic()):
             self.get_logger().info(self.sim.status_line(self._meter.value))
 
-    def _publish_telemetry(self, stamp, stamp_ns):
-        tel = self.sim.telemetry()
-        joints = self._joint_state
-        joints.header.stamp = stamp
-        joints.position = [tel.payload_angle, tel.absorber_angle, tel.cable_length]
-        joints.velocity = [tel.payload_rate, tel.absorber_rate, tel.hoist_speed]
-        self._publish('joint_states', joints, stamp_ns)
-        self._publish('payload_amplitude', Float64(data=tel.payload_amplitude), stamp_ns)
-        self._publish('absorber_amplitude', Float64(data=tel.absorber_amplitude), stamp_ns)
-        self._publish('baseline_amplitude', Float64(data=tel.baseline_amplitude), stamp_ns)
-        position = PointStamped()
-        position.header.stamp = stamp
-        position.header.frame_id = self._frame_id
-        position.point.x, position.point.z = tel.payload_position
-        self._publish('position', position, stamp_ns)
-
     def _markers(self, stamp):
+        """The MarkerArray of the current geometry: cable, payload, absorber masses, arms."""
         geometry = self.sim.geometry()
-        array = MarkerArray()
-
-        def marker(marker_id, kind, color, scale, points=(), pose=None):
-            m = Marker(id=marker_id, type=kind, action=Marker.ADD, ns='crane_absorber')
+        if self._marker_msgs is None or self._recorder is not None:
+            self._marker_msgs = self._new_markers(geometry)
+        cable, payload, masses, links = self._marker_msgs
+        for m in (cable, payload, masses, links):
             m.header.stamp = stamp
+        cable.points = [Point(x=x, z=z) for x, z in geometry.cable]
+        payload.pose.position.x, payload.pose.position.z = geometry.payload
+        array = MarkerArray(markers=[cable, payload])
+        if geometry.absorber_masses:
+            masses.points = [Point(x=x, z=z) for x, z in geometry.absorber_masses]
+            array.markers.append(masses)
+        if geometry.absorber_links:
+            links.points = [Point(x=x, z=z) for link in geometry.absorber_links
+                            for x, z in link]
+            array.markers.append(links)
+        return array
+
+    def _new_markers(self, geometry):
+        def marker(marker_id, kind, color, scale):
+            m = Marker(id=marker_id, type=kind, action=Marker.ADD, ns='crane_absorber')
             m.header.frame_id = self._frame_id
             m.pose.orientation.w = 1.0
-            if pose is not None:
-                m.pose.position.x, m.pose.position.z = pose
             m.scale.x = m.scale.y = m.scale.z = scale
             m.color = ColorRGBA(r=color[0], g=color[1], b=color[2], a=1.0)
-            m.points = [Point(x=x, z=z) for x, z in points]
-            array.markers.append(m)
+            return m
 
-        marker(0, Marker.LINE_STRIP, (0.8, 0.8, 0.8), 0.05, geometry.cable)
-        marker(1, Marker.CUBE, (0.95, 0.6, 0.1), 1.2, pose=geometry.payload)
-        if geometry.absorber_masses:
-            marker(2, Marker.SPHERE_LIST, (0.2, 0.5, 0.95), 0.4, geometry.absorber_masses)
-        if geometry.absorber_links:
-            links = [p for link in geometry.absorber_links for p in link]
-            marker(3, Marker.LINE_LIST, (0.3, 0.3, 0.9), 0.06, links)
-        return array
+        return (marker(0, Marker.LINE_STRIP, (0.8, 0.8, 0.8), 0.05),
+                marker(1, Marker.CUBE, (0.95, 0.6, 0.1), 1.2),
+                marker(2, Marker.SPHERE_LIST, (0.2, 0.5, 0.95), 0.4),
+                marker(3, Marker.LINE_LIST, (0.3, 0.3, 0.9), 0.06))
 
     def _loop_figures(self):
         s = self.sim.settings
@@ -461,8 +492,8 @@ class CraneAbsorberNode(Node):
             figures['level'] = sim_core.WARN
             figures['message'] = f'{fresh} overrun(s) since the last report: the loop could ' \
                                  'not keep up and dropped simulated time'
-        elif (not s['as_fast_as_possible'] and not self._external_clock and
-              achieved < 0.9 * s['real_time_factor']):
+        elif not self._afap and not self._external_clock and \
+                achieved < 0.9 * s['real_time_factor']:
             figures['level'] = sim_core.WARN
             figures['message'] = f"real-time factor {achieved:.3g} below the requested " \
                                  f"{s['real_time_factor']:g}"

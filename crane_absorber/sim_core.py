@@ -73,6 +73,10 @@ GEOMETRY_EVERY = 10
 """Sub-steps between two updates of a moving absorber geometry (the masses move in jumps of
 at most GEOMETRY_EVERY * step * tuning.mass_speed)."""
 
+AMPLITUDE_SAMPLE_PERIOD = 0.01
+"""The amplitude estimators sample the swing about this often, s (whole sub-steps): 100 Hz
+keeps a peak within cos(pi f / 100 Hz) of the true one, 0.2 % for a 2 Hz absorber."""
+
 _EPS_T = 1e-9
 _CRANE_PREFIXES = ('payload.', 'absorber.', 'tuning.', 'gravity', 'hoist.min_length')
 
@@ -215,7 +219,7 @@ SETTINGS = (
     # -- numerics and loop -------------------------------------------------------------------
     _s('step', integrate.DEFAULT_STEP, 's', 'Fixed integration sub-step (RK4).', 1e-4, 0.05,
        read_only=True),
-    _s('loop_rate', 50.0, 'Hz', 'Rate of the steady-clock timer that advances the '
+    _s('loop_rate', 100.0, 'Hz', 'Rate of the steady-clock timer that advances the '
        'simulation (sub-stepping inside each tick).', 1.0, 1000.0, read_only=True),
     _s('real_time_factor', 1.0, '',
        'Simulated seconds per wall-clock second (1.0: live).', 0.01, 1000.0),
@@ -224,15 +228,19 @@ SETTINGS = (
     _s('max_catch_up', 0.25, 's',
        'Largest wall-clock interval one tick makes up for; a longer gap (a stall) drops the '
        'excess and counts an overrun.', 0.001, 10.0),
-    _s('afap_budget', 0.7, '',
+    _s('afap_budget', 0.85, '',
        'as_fast_as_possible: fraction of each tick period spent integrating.', 0.05, 0.95),
     _s('publish_clock', False, '',
        'Publish the simulated time on /clock and stamp messages with it (the sim is the time '
        'source). Not together with use_sim_time.', read_only=True),
     # -- outputs -----------------------------------------------------------------------------
-    _s('publish.rate', 50.0, 'Hz',
-       'Rate of joint_states, payload/position and the amplitude topics (wall clock; ROS '
-       'time with use_sim_time).', 0.1, 1000.0),
+    _s('publish.rate', 100.0, 'Hz',
+       'Rate of joint_states (wall clock; ROS time with use_sim_time). Topics are published '
+       'from the loop, so rates above loop_rate are capped at it.', 0.1, 1000.0),
+    _s('publish.position_rate', 20.0, 'Hz', 'Rate of payload/position.', 0.1, 1000.0),
+    _s('publish.amplitude_rate', 10.0, 'Hz',
+       'Rate of payload/, absorber/ and baseline/swing_amplitude (slow envelopes).',
+       0.1, 1000.0),
     _s('publish.marker_rate', 10.0, 'Hz', 'Rate of the markers topic (0: off).', 0.0, 100.0),
     _s('publish.diagnostics_rate', 1.0, 'Hz', 'Rate of the diagnostics topic.', 1.0, 100.0),
     _s('publish.status_period', 5.0, 's', 'Period of the console status line (0: off).',
@@ -786,6 +794,8 @@ class LiveSim:
         self._main = integrate.Stepper(self._p_main, x0, s['step'], 0.0)
         self._base = integrate.Stepper(self._p_base, x0, s['step'], 0.0)
         self._h = self._main.step
+        self._sample_every = max(1, int(round(AMPLITUDE_SAMPLE_PERIOD / self._h)))
+        self._until_sample = self._sample_every
         self._new_estimators()
         self._max_rate = 0.0
         # Commands queued before the restart act at once in the new timeline.
@@ -871,6 +881,7 @@ class LiveSim:
         self._base_two_body = self._crane.baseline().reduce()
         self._lever = self._two_body.payload_lever if self._two_body.payload_on_body2 else 0.0
         self._locked = bool(s.get('absorber.locked', False))
+        self._max_swing = s['limits.max_swing_angle']
         self._dirty = True
         self._params(0.0 if self._main is None else self._main.t)
 
@@ -986,20 +997,26 @@ class LiveSim:
             base.reset(_rest_state(0.0))
             self._est_baseline.reset()
         self.steps += 1
-        if self._queue and self._queue[0][0] <= main.t + _EPS_T:
-            self._apply_due()
         if hoisting:
             hoist.advance(self._h)
             if self.settings['tuning.mode'] != 'manual' and \
                     self._length_bin(hoist.length) != self._retune_key:
                 self._update_model()
+        if self._queue and self._queue[0][0] <= main.t + _EPS_T:
+            self._apply_due()
         x = main.state
         th1 = x[0]
-        if abs(th1) > self.settings['limits.max_swing_angle']:
+        if abs(th1) > self._max_swing:
             self._diverged(f'cable angle {th1:.4g} rad beyond limits.max_swing_angle = '
-                           f"{self.settings['limits.max_swing_angle']} rad at t = "
-                           f'{main.t:.6g} s')
+                           f'{self._max_swing} rad at t = {main.t:.6g} s')
             return
+        rate = abs(x[2]) if abs(x[2]) > abs(x[3]) else abs(x[3])
+        if rate > self._max_rate:
+            self._max_rate = rate
+        self._until_sample -= 1
+        if self._until_sample > 0:
+            return
+        self._until_sample = self._sample_every
         t = main.t
         tb = self._two_body
         if tb.payload_on_body2:
@@ -1010,9 +1027,6 @@ class LiveSim:
             if tb.has_body2:
                 self._est_absorber.update(t, x[1])
         self._est_baseline.update(t, base.state[0])
-        rate = abs(x[2]) if abs(x[2]) > abs(x[3]) else abs(x[3])
-        if rate > self._max_rate:
-            self._max_rate = rate
 
     def _diverged(self, reason):
         """Back to a safe state: at rest, hoist stopped, inputs cleared, ERROR reported."""

@@ -172,17 +172,18 @@ def test_every_topic_at_its_rate_with_its_content(ros):
     node = ros.start(**{'payload.initial_angle': 0.05})
     assert ros.spin_until(lambda: len(diagnostics) >= 3, timeout=15.0)
 
-    # Rates, from the stamps: 50 Hz telemetry, 10 Hz markers, 1 Hz diagnostics.
+    # Rates, from the stamps: joint_states 100 Hz, position 20 Hz, amplitudes and markers
+    # 10 Hz, diagnostics 1 Hz.
     def median_period(messages):
         stamps = [stamp_s(m.header.stamp) for m in messages]
         return statistics.median(b - a for a, b in zip(stamps, stamps[1:]))
 
-    assert median_period(joints) == pytest.approx(0.02, rel=0.25)
-    assert median_period(position) == pytest.approx(0.02, rel=0.25)
+    assert median_period(joints) == pytest.approx(0.01, rel=0.25)
+    assert median_period(position) == pytest.approx(0.05, rel=0.25)
     assert median_period([m.markers[0] for m in markers]) == pytest.approx(0.1, rel=0.25)
     assert median_period(diagnostics) == pytest.approx(1.0, rel=0.25)
-    for name, received in amplitudes.items():
-        assert len(received) == pytest.approx(len(joints), abs=3), name
+    for name, received in amplitudes.items():          # 10 Hz: a tenth of joint_states
+        assert len(received) == pytest.approx(len(joints) / 10, abs=3), name
 
     # Content.
     last = joints[-1]
@@ -400,8 +401,8 @@ def test_divergence_resets_to_a_safe_state_with_an_error(ros):
     msg = Vector3Stamped()
     msg.vector.x = 9e5                      # accepted (below limits.external_force) but wild
     force.publish(msg)
-    assert wait_for_diagnostics(ros, diagnostics,
-                                lambda a: status_values(a, 'numerics')[0].level == DiagnosticStatus.ERROR)
+    assert wait_for_diagnostics(
+        ros, diagnostics, lambda a: status_values(a, 'numerics')[0].level == DiagnosticStatus.ERROR)
     status, values = status_values(diagnostics[-1], 'numerics')
     assert values['divergences'] == '1'
     assert 'diverged' in status.message
@@ -563,3 +564,14 @@ def test_config_files_are_valid(name):
     assert all(math.isfinite(v) for v in live.state)
     assert set(params) == {s.name for s in sim_core.settings_for_kind(
         settings['absorber.kind'])}, 'config files document every setting'
+
+
+def test_interface_doc_lists_every_parameter_topic_and_service():
+    text = (REPO / 'docs' / 'ros_interface.md').read_text()
+    for spec in sim_core.SETTINGS:
+        assert f'| `{spec.name}` |' in text, spec.name
+    for name in ('joint_states', 'payload/swing_amplitude', 'absorber/swing_amplitude',
+                 'baseline/swing_amplitude', 'payload/position', 'diagnostics', 'markers',
+                 'hoist_length', 'tuning/mode', 'external_force', 'suspension/acceleration',
+                 'reset', 'absorber/lock', 'record'):
+        assert f'| `{name}` |' in text, name

@@ -1,0 +1,282 @@
+"""Benchmark of the live node, ratios measured in one run on this machine.
+
+Three figures, each against its goal:
+
+1. CPU of the node at the defaults (config/default.yaml, real time) against a bare rclpy node
+   that publishes one stamped message at the node's telemetry rate with the same executor
+   and spin loop. Both run at the same time, as separate processes, so they see the same
+   machine load; CPU is read from /proc/<pid>/stat. Goal: ratio <= 2.
+2. Publish-period error of joint_states, p50 and p99 of |stamp interval - period| (the stamps
+   are taken at publication), and the same for the bare publisher. Goal: p99 <= 3 ms.
+3. The highest real-time factor the node sustains with every publisher on and a subscriber
+   on every topic: the real_time_factor parameter is raised through the SetParameters
+   service (what ``ros2 param set`` uses) and a level counts as sustained when the simulated
+   time advances at >= 97 % of it with no overrun over a measurement window. Also reported:
+   the as-fast-as-possible rate. Goal: >= 50x.
+
+Usage::
+
+    PYTHONPATH=. python3 bench/bench_node.py [--duration 15] [--executor events|single]
+
+Domains 25 (node) and 26 (bare publisher), localhost only.
+"""
+
+import argparse
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+REPO = Path(__file__).resolve().parents[1]
+NODE_DOMAIN, BARE_DOMAIN = 25, 26
+TELEMETRY_RATE = 100.0         # Hz, the default publish.rate (joint_states) and loop_rate
+
+
+def bare_publisher(rate, executor_kind):
+    """Child mode: a node that only publishes a std_msgs/Header at ``rate`` Hz."""
+    import rclpy
+    from rclpy.clock import Clock, ClockType
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Header
+
+    sys.path.insert(0, str(REPO))
+    from crane_absorber.node import spin
+
+    rclpy.init()
+    node = rclpy.create_node('bare_publisher')
+    publisher = node.create_publisher(
+        Header, 'joint_states', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+
+    def tick():
+        publisher.publish(Header(stamp=node.get_clock().now().to_msg()))
+
+    node.create_timer(1.0 / rate, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    if executor_kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()
+    else:
+        executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        spin(node, executor)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def cpu_seconds(pid):
+    """utime + stime of a process, s."""
+    with open(f'/proc/{pid}/stat') as stream:
+        fields = stream.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def percentile(values, q):
+    ordered = sorted(values)
+    index = min(len(ordered) - 1, max(0, int(round(q / 100.0 * (len(ordered) - 1)))))
+    return ordered[index]
+
+
+def period_errors(stamps, period):
+    intervals = [b - a for a, b in zip(stamps, stamps[1:])]
+    return [abs(d - period) for d in intervals]
+
+
+class Probe:
+    """Subscribers in one domain, spun by the benchmark."""
+
+    def __init__(self, rclpy, domain):
+        from rclpy.executors import SingleThreadedExecutor
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = rclpy.create_node(f'bench_probe_{domain}', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def subscribe(self, msg_type, topic, callback):
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        self.node.create_subscription(
+            msg_type, topic, callback,
+            QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.shutdown(context=self.context)
+
+
+def spin_both(probes, duration):
+    end = time.monotonic() + duration
+    while time.monotonic() < end:
+        for probe in probes:
+            probe.executor.spin_once(timeout_sec=0.002)
+
+
+def stamp(msg_stamp):
+    return msg_stamp.sec + msg_stamp.nanosec * 1e-9
+
+
+def run(duration, executor_kind):
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PointStamped
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64, Header
+    from visualization_msgs.msg import MarkerArray
+
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               PYTHONPATH=os.pathsep.join(p for p in (str(REPO), os.environ.get('PYTHONPATH'))
+                                          if p))
+    node_cmd = [sys.executable, '-m', 'crane_absorber.tools.sim', '--executor', executor_kind,
+                '--ros-args', '-p', 'publish.status_period:=0.0', '--log-level', 'warn']
+    bare_cmd = [sys.executable, __file__, '--bare-publisher', '--executor', executor_kind]
+    node_proc = subprocess.Popen(node_cmd, env=dict(env, ROS_DOMAIN_ID=str(NODE_DOMAIN)),
+                                 stdin=subprocess.DEVNULL)
+    bare_proc = subprocess.Popen(bare_cmd, env=dict(env, ROS_DOMAIN_ID=str(BARE_DOMAIN)),
+                                 stdin=subprocess.DEVNULL)
+    node_probe = Probe(rclpy, NODE_DOMAIN)
+    bare_probe = Probe(rclpy, BARE_DOMAIN)
+    try:
+        joint_stamps, bare_stamps, diagnostics = [], [], []
+        node_probe.subscribe(JointState, '/joint_states',
+                             lambda m: joint_stamps.append(stamp(m.header.stamp)))
+        node_probe.subscribe(DiagnosticArray, '/diagnostics', diagnostics.append)
+        for msg_type, topic in ((Float64, '/payload/swing_amplitude'),
+                                (Float64, '/absorber/swing_amplitude'),
+                                (Float64, '/baseline/swing_amplitude'),
+                                (PointStamped, '/payload/position'),
+                                (MarkerArray, '/markers')):
+            node_probe.subscribe(msg_type, topic, lambda m: None)
+        bare_probe.subscribe(Header, '/joint_states',
+                             lambda m: bare_stamps.append(stamp(m.stamp)))
+        start = time.monotonic()
+        while (not joint_stamps or not bare_stamps) and time.monotonic() - start < 60.0:
+            spin_both([node_probe, bare_probe], 0.1)
+        if not joint_stamps or not bare_stamps:
+            raise RuntimeError('the node or the bare publisher did not start within 60 s')
+        spin_both([node_probe, bare_probe], 3.0)          # warm-up
+
+        # 1 + 2: CPU and publish period, both processes at the same time.
+        joint_stamps.clear()
+        bare_stamps.clear()
+        cpu0 = cpu_seconds(node_proc.pid), cpu_seconds(bare_proc.pid)
+        wall0 = time.monotonic()
+        spin_both([node_probe, bare_probe], duration)
+        wall = time.monotonic() - wall0
+        cpu1 = cpu_seconds(node_proc.pid), cpu_seconds(bare_proc.pid)
+        node_cpu = (cpu1[0] - cpu0[0]) / wall
+        bare_cpu = (cpu1[1] - cpu0[1]) / wall
+        period = 1.0 / TELEMETRY_RATE
+        node_err = period_errors(joint_stamps, period)
+        bare_err = period_errors(bare_stamps, period)
+        counts = len(joint_stamps), len(bare_stamps)
+        bare_proc.terminate()
+
+        # 3: highest sustained real-time factor.
+        client = node_probe.node.create_client(SetParameters, '/crane_absorber/set_parameters')
+        client.wait_for_service(timeout_sec=10.0)
+
+        def set_parameter(name, value):
+            request = SetParameters.Request(
+                parameters=[Parameter(name, value=value).to_parameter_msg()])
+            future = client.call_async(request)
+            node_probe.executor.spin_until_future_complete(future, timeout_sec=10.0)
+            return future.result().results[0].successful
+
+        def sim_figures():
+            status = next(s for s in diagnostics[-1].status if s.name.endswith('simulation'))
+            values = {kv.key: kv.value for kv in status.values}
+            return (stamp(diagnostics[-1].header.stamp), float(values['sim_time']),
+                    int(values['overruns']))
+
+        def measure(window):
+            set_parameter('publish.diagnostics_rate', 2.0)
+            spin_both([node_probe], 1.5)                    # settle
+            first = sim_figures()
+            spin_both([node_probe], window)
+            last = sim_figures()
+            return (last[1] - first[1]) / (last[0] - first[0]), last[2] - first[2]
+
+        results = {}
+
+        def sustained(factor):
+            assert set_parameter('real_time_factor', float(factor))
+            achieved, overruns = measure(3.0)
+            ok = achieved >= 0.97 * factor and overruns == 0
+            results[factor] = (achieved, overruns, ok)
+            print(f'  real_time_factor {factor:7.1f}: achieved {achieved:7.1f}, '
+                  f'overruns {overruns}  {"sustained" if ok else "NOT sustained"}', flush=True)
+            return ok
+
+        print('real-time factor sweep (all publishers on):', flush=True)
+        passed, failed = 1.0, None
+        for factor in (25.0, 50.0, 100.0, 200.0, 400.0, 800.0):
+            if sustained(factor):
+                passed = factor
+            else:
+                failed = factor
+                break
+        if failed is not None:
+            for _ in range(3):
+                middle = round(0.5 * (passed + failed))
+                if middle in (passed, failed):
+                    break
+                if sustained(middle):
+                    passed = middle
+                else:
+                    failed = middle
+        assert set_parameter('as_fast_as_possible', True)
+        afap, _ = measure(3.0)
+        node_proc.terminate()
+    finally:
+        for proc in (node_proc, bare_proc):
+            if proc.poll() is None:
+                proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+        node_probe.close()
+        bare_probe.close()
+
+    ratio = node_cpu / bare_cpu if bare_cpu > 0 else float('inf')
+    p50, p99 = percentile(node_err, 50) * 1e3, percentile(node_err, 99) * 1e3
+    b50, b99 = percentile(bare_err, 50) * 1e3, percentile(bare_err, 99) * 1e3
+    print()
+    print(f'executor: {executor_kind}; measurement window {wall:.1f} s; '
+          f'{counts[0]} joint_states, {counts[1]} bare messages')
+    print(f'CPU: node {node_cpu * 100:.2f} %, bare publisher {bare_cpu * 100:.2f} % of one '
+          f'core at {TELEMETRY_RATE:g} Hz -> ratio {ratio:.2f} (goal <= 2)  '
+          f'{"PASS" if ratio <= 2.0 else "FAIL"}')
+    print(f'publish-period error of joint_states: p50 {p50:.3f} ms, p99 {p99:.3f} ms '
+          f'(goal p99 <= 3 ms)  {"PASS" if p99 <= 3.0 else "FAIL"};  '
+          f'bare publisher p50 {b50:.3f} ms, p99 {b99:.3f} ms')
+    print(f'highest sustained real-time factor with telemetry on: {passed:g}x '
+          f'(goal >= 50x)  {"PASS" if passed >= 50 else "FAIL"};  as fast as possible: '
+          f'{afap:.1f}x')
+    return 0 if ratio <= 2.0 and p99 <= 3.0 and passed >= 50 else 1
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--duration', type=float, default=15.0,
+                        help='CPU/period measurement window, s (default %(default)s)')
+    parser.add_argument('--executor', choices=('events', 'single'), default='events')
+    parser.add_argument('--bare-publisher', action='store_true', help=argparse.SUPPRESS)
+    parser.add_argument('--rate', type=float, default=TELEMETRY_RATE, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.bare_publisher:
+        return bare_publisher(args.rate, args.executor)
+    return run(args.duration, args.executor)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
