@@ -34,7 +34,7 @@ crane_absorber:
     tuning:
       mode: manual                    # manual only: Case I has no geometry to retune
       mass_speed: 0.05                # m/s, how fast the arm mass moves when retuning
-      length_step: 0.25               # m, retune whenever the cable crosses a 0.25 m bin
+      length_step: 0.5                # m, retune grid: evaluated every 0.5 m, interpolated between
     amplitude:
       estimator: peak                 # peak | rms, over the window below
       window: 12.0                    # s of simulated time, above one swing period (9 s)

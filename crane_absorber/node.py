@@ -211,6 +211,9 @@ class CraneAbsorberNode(Node):
             self._configure_loop(self.sim.pending)
         if any(name.startswith('publish.') for name in changes):
             self._make_schedules()
+        if 'publish.frame_id' in changes:
+            self._frame_id = self._resolve_frame_id(changes['publish.frame_id'])
+            self._marker_msgs = None
 
     def _set(self, source, name, value):
         """Set one parameter on behalf of a topic or service; return (ok, reason)."""
@@ -238,8 +241,8 @@ class CraneAbsorberNode(Node):
 
     # -- interface ---------------------------------------------------------------------------
 
-    def _resolve_frame_id(self):
-        frame = self.sim.settings['publish.frame_id']
+    def _resolve_frame_id(self, frame=None):
+        frame = self.sim.settings['publish.frame_id'] if frame is None else frame
         if frame:
             return frame
         namespace = self.get_namespace().strip('/')

@@ -192,9 +192,9 @@ SETTINGS = (
     _s('tuning.mass_speed', 0.05, 'm/s',
        'Speed at which absorber masses move along their arms (or the absorber length '
        'changes) towards a new geometry.', 1e-4, 10.0),
-    _s('tuning.length_step', 0.25, 'm',
-       'Cable-length resolution of retuning: the absorber is retuned when the cable length '
-       'crosses into another bin of this width.', 0.01, 10.0),
+    _s('tuning.length_step', 0.5, 'm',
+       'Grid of retuning: the mode is evaluated at cable lengths hoist.min_length + k '
+       'length_step and interpolated linearly in between.', 0.01, 10.0),
     # -- amplitude, limits, inputs -----------------------------------------------------------
     _s('amplitude.estimator', 'peak', '',
        "'peak': largest |angle| in the window; 'rms': sqrt(2) times the RMS over the window.",
@@ -787,7 +787,6 @@ class LiveSim:
         self._main = self._base = None
         self._geometry = {}
         self._target_geometry = {}
-        self._retune_key = None
         self._until_geometry = 0
         self._update_model(snap=True)
         x0 = _rest_state(s['payload.initial_angle'])
@@ -811,25 +810,39 @@ class LiveSim:
     def _manual_geometry(self):
         return {f: self.settings['absorber.' + f] for f in GEOMETRY_FIELDS.get(self.kind, ())}
 
-    def _tuned_geometry(self, crane, mode, length):
-        """Target absorber fields of a retune mode at a cable length (cached per bin)."""
-        step = self.settings['tuning.length_step']
-        low = self.settings['hoist.min_length']
-        binned = low + round((length - low) / step) * step
-        binned = max(binned, low)
-        key = (mode, binned, crane)
+    def _tuned_at(self, crane, mode, length):
+        """Absorber fields that a retune mode sets at one grid length (cached)."""
+        key = (mode, length, crane)
         cached = self._retune_cache.get(key)
         if cached is not None:
             return cached
-        tuned = self._retune_fn(crane, mode, binned).absorber
-        fields = {RETUNED_FIELDS[self.kind]: getattr(tuned, RETUNED_FIELDS[self.kind])}
+        tuned = self._retune_fn(crane, mode, length).absorber
+        fields = {RETUNED_FIELDS[self.kind]: float(getattr(tuned, RETUNED_FIELDS[self.kind]))}
         if mode in ('den_hartog', 'optimal'):
-            fields['damping'] = tuned.damping
+            fields['damping'] = float(tuned.damping)
         if len(self._retune_cache) > 1000:
             self._retune_cache.clear()
         self._retune_cache[key] = fields
         self.retunes += 1
         return fields
+
+    def _tuned_geometry(self, crane, mode, length):
+        """Target absorber fields of a retune mode at a cable length.
+
+        The mode is evaluated on a grid of ``tuning.length_step`` from ``hoist.min_length``
+        (each grid length once: 'optimal' costs a fraction of a second) and interpolated
+        linearly in between, so the target moves continuously with the cable.
+        """
+        step = self.settings['tuning.length_step']
+        low = self.settings['hoist.min_length']
+        position = max(0.0, (length - low) / step)
+        index = math.floor(position + 1e-9)
+        weight = position - index
+        below = self._tuned_at(crane, mode, low + index * step)
+        if weight < 1e-9:
+            return dict(below)
+        above = self._tuned_at(crane, mode, low + (index + 1) * step)
+        return {k: below[k] + weight * (above[k] - below[k]) for k in below}
 
     def _update_model(self, snap=False):
         """Rebuild the crane from the settings and the current geometry; set the targets."""
@@ -851,16 +864,11 @@ class LiveSim:
                 tuned = dict(self._target_geometry, **self._extra)
             extra = {k: v for k, v in tuned.items() if k not in target}
             target.update({k: v for k, v in tuned.items() if k in target})
-            self._retune_key = self._length_bin(self._hoist.length)
         self._target_geometry = target
         if snap or not self._geometry:
             self._geometry = dict(target)
         self._extra = extra
         self._rebuild()
-
-    def _length_bin(self, length):
-        step = self.settings['tuning.length_step']
-        return round((length - self.settings['hoist.min_length']) / step)
 
     def _rebuild(self):
         """Build the crane and its baseline from the settings and the current geometry."""
@@ -999,9 +1007,8 @@ class LiveSim:
         self.steps += 1
         if hoisting:
             hoist.advance(self._h)
-            if self.settings['tuning.mode'] != 'manual' and \
-                    self._length_bin(hoist.length) != self._retune_key:
-                self._update_model()
+            if self._until_geometry == 0 and self.settings['tuning.mode'] != 'manual':
+                self._update_model()         # the retune target follows the cable
         if self._queue and self._queue[0][0] <= main.t + _EPS_T:
             self._apply_due()
         x = main.state

@@ -364,13 +364,14 @@ def test_every_rejection_path_leaves_the_state_unchanged(ros):
     cases = {
         'payload.mass': math.nan, 'force.frequency': -2.0, 'hoist.max_speed': 5,
         'step': 0.01, 'absorber.kind': 'none', 'absorber.damping_mode': 'sideways',
-        'absorber.side_arm_length': 3.0, 'real_time_factor': math.inf,
+        'absorber.side_arm_length': 3.0, 'real_time_factor': math.inf, 'use_sim_time': True,
     }
     for name, value in cases.items():
         (result,) = ros.set_parameters('/crane_absorber', **{name: value})
         assert not result.successful, name
         # rclpy's own checks (range, type, read-only) come first; they name the value or type.
         assert name in result.reason or 'type' in result.reason, (name, result.reason)
+        assert 'restart' in result.reason or name != 'use_sim_time', result.reason
         assert node.sim.rejected[name] == 1, name
     results = ros.set_parameters('/crane_absorber', **{'payload.mas': 1.0})
     assert not results[0].successful

@@ -398,6 +398,28 @@ def test_retune_follows_the_cable_length_in_bins_at_bounded_speed():
     sim.submit({'absorber.arm_mass': 250.0})
 
 
+def test_retune_target_is_interpolated_between_grid_lengths():
+    def curved(crane, mode, cable_length):
+        return crane.with_absorber(arm_length=2.1 + 0.002 * cable_length ** 2)
+    sim = LiveSim({'tuning.mode': 'den_hartog', 'tuning.length_step': 0.5,
+                   'hoist.min_length': 5.0, 'payload.cable_length': 20.2,
+                   'hoist.target_length': 20.2}, retune=curved)
+    low, high = 2.1 + 0.002 * 20.0 ** 2, 2.1 + 0.002 * 20.5 ** 2
+    assert sim.absorber_state['arm_length'] == pytest.approx(low + 0.4 * (high - low))
+
+
+def test_den_hartog_follows_the_hoist_to_the_tuning_of_the_new_length():
+    sim = LiveSim({'tuning.mode': 'den_hartog', 'tuning.mass_speed': 1.0,
+                   'hoist.max_speed': 2.0, 'hoist.max_acceleration': 1.0})
+    sim.submit({'hoist.target_length': 30.0})
+    sim.run(int(12.0 / sim.step))
+    crane = sim_core.build_crane(sim.settings)[0]
+    expected = tuning.retune(crane, 'den_hartog', 30.0).absorber
+    assert sim.hoist.length == 30.0
+    assert sim.absorber_state['arm_length'] == pytest.approx(expected.arm_length)
+    assert sim.absorber_state['damping'] == pytest.approx(expected.damping)
+
+
 def test_den_hartog_mode_uses_the_tuning_module():
     sim = LiveSim({'tuning.mode': 'den_hartog', 'tuning.mass_speed': 10.0})
     crane = sim_core.build_crane(sim.settings)[0]

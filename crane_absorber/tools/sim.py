@@ -113,10 +113,14 @@ def _flatten(tree, prefix=''):
 
 
 def write_params_file(params, directory=None):
-    """Write ``params`` as a ROS parameters file that matches the node in any namespace."""
+    """Write ``params`` as a ROS parameters file for the process's one node.
+
+    Keyed ``/**``: it applies in any namespace and under any node name (``-r __node:=...``);
+    a key ``crane_absorber`` would only match the node in the root namespace.
+    """
     handle, path = tempfile.mkstemp(prefix='crane_absorber_', suffix='.yaml', dir=directory)
     with os.fdopen(handle, 'w') as stream:
-        yaml.safe_dump({'/**/crane_absorber': {'ros__parameters': params}}, stream)
+        yaml.safe_dump({'/**': {'ros__parameters': params}}, stream)
     return path
 
 
