@@ -40,11 +40,11 @@ from crane_absorber import (broadband, continuation, descent, design, integrate,
 COMMAND = '.venv/bin/python -m crane_absorber.reproduce --out docs'
 """The documented command that regenerates the reports."""
 
-VERDICTS = ('reproduced', 'differs', 'new', 'not reproduced')
+VERDICTS = ('reproduced', 'differs', 'new', 'used as stated', 'not reproduced')
 """Verdicts of the numbers table."""
 
-SECTIONS = ('fig03', 'fig04', 'fig05', 'fig06', 'fig07', 'fig08', 'fig10', 'fig11', 'fig12',
-            'fig13', 'conventions', 'broadband', 'design')
+SECTIONS = ('parameters', 'fig03', 'fig04', 'fig05', 'fig06', 'fig07', 'fig08', 'fig10',
+            'fig11', 'fig12', 'fig13', 'conventions', 'broadband', 'design')
 """Sections of the reports, in order."""
 
 DEG = 180.0 / math.pi
@@ -261,6 +261,42 @@ def _map_panel(result, which, title, log=True, nonlinear=True):
     return {'title': title, 'x': result.x, 'y': result.y, 'z': z * DEG, 'log': log,
             'xlabel': names.get(result.x_name, result.x_name),
             'ylabel': names.get(result.y_name, result.y_name), 'zlabel': f'{which} amplitude, deg'}
+
+
+# --------------------------------------------------------------------------------------------
+# The parameters the paper states
+
+
+def parameters(settings, figures):
+    """Rows for every parameter value the paper states, and how the report uses it."""
+    sec = Section('parameters')
+    omega = math.sqrt(model.GRAVITY / 20.0)
+    used = 'used as stated'
+    sec.rows += [
+        Row('Sec 3.2', 'cable length of the primary system', 'L = 20 m',
+            f'L = 20 m, Omega = sqrt(g/L) = {omega:.4f} rad/s (period {2 * math.pi / omega:.2f} '
+            's)', used),
+        Row('Fig 3', 'normalisation', 'Omega^2 = 1', 'maps of the ratio amplitude / lam: the '
+            'scale drops out', used),
+        Row('Fig 4', 'mass ratios', 'mu = 0.95 (left); mu = 0.5, eta = 1 (right)',
+            'the same (mu = M2/(M1+M2), the payload share)', used),
+        Row('Fig 5', 'mass ratios and frequency', 'n = 1; mu = 0.75; mu = 0.95', 'the same',
+            used),
+        Row('Figs 6, 7', 'Case II absorber', 'mu = 0.05, d2 = 0.1, eta = 1', 'the same', used),
+        Row('Fig 8', 'Case II mass ratios', 'n = 1; mu = 0.05; mu = 0.25', 'the same', used),
+        Row('Figs 10-13', 'Case III design point', 'mu = 0.05, eta = 10', 'the same', used),
+        Row('Figs 12, 13', 'force and payload damping', 'F1 = 0.002, d1 = 0.05',
+            'f1 = 0.002 (fraction of the suspended weight), d1 = 0.05 (units of Omega1)', used),
+        Row('Figs 12, 13', 'descent lengths and absorber damping',
+            'eta = 10, 15, 20; d2 = 0.04 (Fig 13b)', 'the same', used),
+        Row('Fig 7a', 'transients of the forward sweep', '"around eta = 0.9 and eta = 1.1"',
+            'Fig 7 is not drawn here', 'not reproduced', 'not in the list of reproduced '
+            'figures; the sweep artefacts of the paper are not a property of the crane'),
+        Row('Figs 4-8', 'forcing amplitude lam', 'not stated', 'assumed per figure (see the '
+            'parameters of each)', 'not reproduced', 'erratum 10: the curves are reproducible '
+            'in shape, not in value'),
+    ]
+    return sec
 
 
 # --------------------------------------------------------------------------------------------
@@ -1162,7 +1198,7 @@ def design_section(settings, figures):
 # Writing
 
 
-BUILDERS = {'fig03': fig03, 'fig04': fig04, 'fig05': fig05, 'fig06': fig06, 'fig07': fig07,
+BUILDERS = {'parameters': parameters, 'fig03': fig03, 'fig04': fig04, 'fig05': fig05, 'fig06': fig06, 'fig07': fig07,
             'fig08': fig08, 'fig10': fig10, 'fig11': fig11, 'fig12': fig12, 'fig13': fig13,
             'conventions': conventions, 'broadband': broadband_section,
             'design': design_section}
@@ -1210,7 +1246,8 @@ FIGURE_TEXT = {
               'surfaces A1(omega, d2) for eta = 10, 15, 20 at optimal gamma: two peaks at '
               'light damping, one at heavy, a flat response at the transition, which moves '
               'to smaller d2 as eta grows.',
-              'nonlinear steady amplitudes over (n, d2) on the batch integrator.'),
+              "linear (top row: the paper's smooth surfaces) and nonlinear (bottom row, "
+              'batch integrator) steady amplitudes over (n, d2).'),
     'fig13': ('Fig 13 — frequency responses over d2 and over the descent',
               '(a) eta = 10 and varying d2, nearly flat at d2 = 0.08; (b) d2 = 0.04 and '
               'eta from 10 to 20.',
@@ -1263,7 +1300,8 @@ def write_paper_report(out, sections, total, settings):
         'parameters and claims. Where the paper omits a parameter we state the value we '
         'assumed. Verdicts: **reproduced** (within the stated tolerance or criterion), '
         '**differs** (with the reason: erratum, unstated parameter, ambiguous units), '
-        '**new** (a number the paper does not give, from the corrected analysis).',
+        '**new** (a number the paper does not give, from the corrected analysis), **used as '
+        'stated** (a parameter the paper gives and we use), **not reproduced** (with why).',
         '',
         'Model: one planar two-body Lagrangian (physics notes), integrated by RK4; amplitudes '
         'are steady max |angle| of the payload (deg). Figures of Cases I and II use L = 20 m, '
