@@ -12,6 +12,7 @@ the simulation applies them between sub-steps.
 
 import math
 import os
+import sys
 import time
 
 from builtin_interfaces.msg import Time
@@ -112,6 +113,7 @@ class CraneAbsorberNode(Node):
         self._source = None
         self._warned = {}
         self._recorder = None
+        self._stopped_recorder = None
         self._record_path = None
         self.add_pre_set_parameters_callback(self._observe_parameters)
         self.add_on_set_parameters_callback(self._check_parameters)
@@ -621,11 +623,15 @@ class CraneAbsorberNode(Node):
             return
         stats = recorder.stop()
         self._stopped_recorder = recorder
-        self.get_logger().info(f'recording finished: {stats.path} ({stats.written} messages, '
-                               f'{stats.dropped} dropped)')
+        message = f'recording finished: {stats.path} ({stats.written} messages, ' \
+                  f'{stats.dropped} dropped)'
+        if self.context.ok():
+            self.get_logger().info(message)
+        else:                       # after shutdown the ROS logger cannot reach /rosout
+            print(f'[{self.get_name()}] {message}', file=sys.stderr)
 
     def _recording_status(self):
-        recorder = self._recorder or getattr(self, '_stopped_recorder', None)
+        recorder = self._recorder or self._stopped_recorder
         if recorder is None:
             return ('recording', sim_core.OK, 'not recording',
                     [('state', 'idle'), ('written', '0'), ('dropped', '0')])

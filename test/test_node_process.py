@@ -181,14 +181,17 @@ def test_installed_sim_found_like_ros2_run_ends_on_sigint(sims):
         probe.close()
 
 
-def test_two_sims_in_two_namespaces_do_not_interfere_and_end_on_sigterm(sims):
+def test_two_sims_in_two_namespaces_do_not_interfere_and_end_on_sigterm(sims, tmp_path):
     domain = 21
     probe = Probe(domain)
+    bags = tmp_path / 'bags'
     try:
         joints = {ns: probe.collect(JointState, f'/{ns}/joint_states')
                   for ns in ('crane1', 'crane2')}
+        recording = {'crane1': [], 'crane2': ['-p', 'record.enabled:=true',
+                                              '-p', f'record.directory:={bags}']}
         processes = {ns: sims(source_sim(), ['--ros-args', '-r', f'__ns:=/{ns}', '-p',
-                                             'real_time_factor:=10.0'],
+                                             'real_time_factor:=10.0'] + recording[ns],
                               child_env(domain), ns) for ns in ('crane1', 'crane2')}
         assert probe.spin_until(lambda: all(joints.values())), \
             [p.stderr() for p in processes.values()]
@@ -207,6 +210,13 @@ def test_two_sims_in_two_namespaces_do_not_interfere_and_end_on_sigterm(sims):
         assert_clean_exit(processes['crane2'], processes['crane2'].stop(signal.SIGINT))
     finally:
         probe.close()
+    # The recording of crane2 was finished on SIGINT: a complete bag with its commands.
+    from crane_absorber.bag import open_bag
+    (bag_dir,) = bags.iterdir()
+    with open_bag(bag_dir, require_metadata=True) as bag:
+        topics = bag.topics
+    assert topics['/crane2/joint_states'].message_count > 10
+    assert topics['/crane2/hoist_length'].message_count == 1
 
 
 def test_sim_time_follows_an_external_clock_with_the_events_executor(sims):
