@@ -73,7 +73,6 @@ DEFAULT_LENGTH_STEP = sim_core.SETTINGS_BY_NAME['tuning.length_step'].default
 DEFAULT_LENGTH_ORIGIN = sim_core.SETTINGS_BY_NAME['hoist.min_length'].default
 """Where the retuning bins start (the live node's hoist.min_length), m."""
 
-_STUCK_LENGTH = 1e-4   # m: a hoist this close to its target that no longer moves has arrived
 
 QUASI_STATIC_POINTS = 41
 """Lengths of the quasi-static reference."""
@@ -227,29 +226,39 @@ class _Retuner:
         self.failures = 0
         self.errors = []
 
-    def bin(self, length):
-        return round((length - self.origin) / self.step)
-
-    def target(self, length):
-        """Tuned fields at the bin of ``length`` (None when the mode has no solution)."""
-        binned = max(self.origin + round((length - self.origin) / self.step) * self.step,
-                     self.origin)
-        if binned in self.cache:
-            return self.cache[binned]
+    def _at(self, length):
+        """Tuned fields at one grid length (None when the mode has no solution there)."""
+        if length in self.cache:
+            return self.cache[length]
         try:
-            tuned = self.retune(self.crane, self.mode, binned).absorber
+            tuned = self.retune(self.crane, self.mode, length).absorber
         except (model.ModelError, ValueError, ArithmeticError) as exc:
             self.failures += 1
             if len(self.errors) < 5:
-                self.errors.append(f'retune ({self.mode}) at l = {binned:.3f} m failed: {exc}')
-            self.cache[binned] = None
+                self.errors.append(f'retune ({self.mode}) at l = {length:.3f} m failed: {exc}')
+            self.cache[length] = None
             return None
-        fields = {self.field: getattr(tuned, self.field)}
+        fields = {self.field: float(getattr(tuned, self.field))}
         if self.mode in ('den_hartog', 'optimal'):
-            fields['damping'] = tuned.damping
+            fields['damping'] = float(tuned.damping)
         self.retunes += 1
-        self.cache[binned] = fields
+        self.cache[length] = fields
         return fields
+
+    def target(self, length):
+        """Tuned fields at ``length``: the grid values interpolated linearly, as the live
+        engine does (:meth:`crane_absorber.sim_core.LiveSim._tuned_geometry`); None when
+        the mode has no solution at a neighbouring grid length."""
+        position = max(0.0, (length - self.origin) / self.step)
+        index = math.floor(position + 1e-9)
+        weight = position - index
+        below = self._at(self.origin + index * self.step)
+        if below is None or weight < 1e-9:
+            return None if below is None else dict(below)
+        above = self._at(self.origin + (index + 1) * self.step)
+        if above is None:
+            return None
+        return {k: below[k] + weight * (above[k] - below[k]) for k in below}
 
 
 def _steady_state(params, frequency):
@@ -425,7 +434,6 @@ def descent(crane, force, start_length, end_length, *, mode='den_hartog', forcin
             target = {field_name: wanted[field_name]}
             extra = {k: v for k, v in wanted.items() if k != field_name}
     retuned = crane.with_absorber(**dict(geometry, **extra))
-    key = retuner.bin(l0)
 
     def omega_at(length):
         if forcing == 'resonant':
@@ -515,16 +523,10 @@ def descent(crane, force, start_length, end_length, *, mode='den_hartog', forcin
         states = new_states
         psi = math.fmod(psi + omega * h, 2.0 * math.pi)
         if hoisting:
-            before = hoist.length
             hoist.advance(h)
-            if (abs(hoist.target - hoist.length) < _STUCK_LENGTH
-                    and abs(hoist.length - before) < 1e-9 * max(1.0, before)):
-                # The live hoist controller can end in a limit cycle a few micrometres short
-                # of its target (speed flipping sign every step, for steps >= 0.01 s): it
-                # has arrived, stop it there.
-                hoist.length, hoist.speed, hoist.acceleration = hoist.target, 0.0, 0.0
-            if retuner.bin(hoist.length) != key:
-                key = retuner.bin(hoist.length)
+            # The live engine's order: the retune target follows the cable every
+            # GEOMETRY_EVERY steps and once more when the hoist arrives.
+            if until_geometry == 0 or not hoist.moving:
                 wanted = retuner.target(hoist.length)
                 if wanted is not None:
                     target = {field_name: wanted[field_name]}

@@ -402,8 +402,8 @@ class HoistController:
     """
 
     SNAP_LENGTH = 1e-6
-    """Within this distance (m), at a speed one step of max_acceleration can take away, the
-    hoist stops on the target."""
+    """Smallest snap distance, m: within max(SNAP_LENGTH, a_max h^2 / 2) of the target, at a
+    speed one step of max_acceleration can take away, the hoist stops on the target."""
 
     def __init__(self, length, max_speed, max_acceleration):
         self.length = float(length)
@@ -427,7 +427,11 @@ class HoistController:
     def plan(self, h):
         """Choose the acceleration for the next step of ``h`` s; return it, m/s^2."""
         error = self.target - self.length
-        if abs(error) <= self.SNAP_LENGTH and abs(self.speed) <= self.max_acceleration * h:
+        # Within what one step of full braking covers, at a speed one step can take away,
+        # stop on the target. A tighter tolerance leaves the discrete controller in a limit
+        # cycle micrometres short of the target for steps >= 0.01 s.
+        snap = max(self.SNAP_LENGTH, 0.5 * self.max_acceleration * h * h)
+        if abs(error) <= snap and abs(self.speed) <= self.max_acceleration * h:
             self.length, self.speed, self.acceleration = self.target, 0.0, 0.0
             return 0.0
         a_max = self.max_acceleration
@@ -1007,7 +1011,9 @@ class LiveSim:
         self.steps += 1
         if hoisting:
             hoist.advance(self._h)
-            if self._until_geometry == 0 and self.settings['tuning.mode'] != 'manual':
+            arrived = not hoist.moving
+            if ((self._until_geometry == 0 or arrived)
+                    and self.settings['tuning.mode'] != 'manual'):
                 self._update_model()         # the retune target follows the cable
         if self._queue and self._queue[0][0] <= main.t + _EPS_T:
             self._apply_due()

@@ -93,10 +93,13 @@ def test_retuning_beats_the_frozen_absorber_on_a_long_cable():
     r = descent.descent(crane, force, 20.0, 35.0, speed=1.0, forcing='resonant', step=0.02,
                         hold_after=60.0)
     s = r.summary()['variants']
-    # Same absorber until the cable leaves the first retuning bin: identical swings.
+    # The same tuned absorber at the start; the retune target then follows the cable
+    # continuously (grid values interpolated, as in the live engine), so the two swings part
+    # only slowly while the cable is still near its starting length.
+    assert r.payload[1][0] == r.payload[2][0]
     early = r.cable_length < 20.0 + 0.5 * descent.DEFAULT_LENGTH_STEP
     assert early.sum() >= 3
-    np.testing.assert_allclose(r.payload[1][early], r.payload[2][early], atol=1e-12)
+    np.testing.assert_allclose(r.payload[1][early], r.payload[2][early], rtol=1e-3)
     assert s['retuned']['payload_final'] < 0.95 * s['frozen']['payload_final']
     assert s['frozen']['payload_final'] < s['baseline']['payload_final']
     qs = r.quasi_static

@@ -530,3 +530,23 @@ def test_core_imports_no_ros():
             'bad = [m for m in ("rclpy", "matplotlib") if m in sys.modules]; '
             'sys.exit(1 if bad else 0)')
     assert subprocess.run([sys.executable, '-c', code]).returncode == 0
+
+
+@pytest.mark.parametrize('step', [0.001, 0.005, 0.01, 0.02, 0.05])
+@pytest.mark.parametrize('a_max, v_max', [(0.2, 0.3), (1.0, 2.0), (0.05, 0.1)])
+@pytest.mark.parametrize('target', [15.3, 25.7, 20.001])
+def test_hoist_arrives_and_stops_for_every_allowed_step(step, a_max, v_max, target):
+    # Regression: with a 1e-6 m snap only, steps >= 0.01 s left the controller in a limit
+    # cycle micrometres short of the target, so `moving` never became False.
+    hoist = sim_core.HoistController(20.0, v_max, a_max)
+    hoist.target = target
+    top_speed = 0.0
+    for _ in range(int(60.0 / step) + 10):
+        if not hoist.moving:
+            break
+        hoist.plan(step)
+        hoist.advance(step)
+        top_speed = max(top_speed, abs(hoist.speed))
+    assert not hoist.moving
+    assert hoist.length == target and hoist.speed == 0.0
+    assert top_speed <= v_max + 1e-12
