@@ -2,8 +2,9 @@
 
 An absorber tuned at one cable length detunes as the cable pays out (for the tri-pendulum
 eta = l / h2 grows; for the absorber below the payload eta = l / L2). The live node can retune
-it: at every cable-length bin it asks :func:`crane_absorber.tuning.retune` for the geometry
-(and, for the Den Hartog and H-infinity modes, the damping) at the current length, and moves
+it: on a grid of cable lengths it asks :func:`crane_absorber.tuning.retune` for the geometry
+(and, for the Den Hartog and H-infinity modes, the damping), interpolates linearly to the
+current length, and moves
 the masses towards it at a bounded speed. This module runs that operation offline, for three
 cranes under exactly the same hoist profile and side force:
 
@@ -15,8 +16,10 @@ It reproduces the live engine's sequence (:class:`crane_absorber.sim_core.LiveSi
 same :class:`~crane_absorber.sim_core.HoistController` plans a bounded-speed, bounded-
 acceleration hoist one sub-step at a time and the dynamics get (l, l', l'') of that step
 (:func:`crane_absorber.dynamics.make_params` ``length``/``length_rate``/``length_accel``, the
-2 l l' th1' Coriolis term included); the retune target changes when the length crosses into
-another bin of ``length_step`` metres counted from ``length_origin``; the absorber geometry
+2 l l' th1' Coriolis term included); the retune target, interpolated on a grid of
+``length_step`` metres counted from ``length_origin``, follows the cable every
+:data:`~crane_absorber.sim_core.GEOMETRY_EVERY` sub-steps and when the hoist arrives; the
+absorber geometry
 moves towards its target every :data:`~crane_absorber.sim_core.GEOMETRY_EVERY` sub-steps by at
 most ``mass_speed`` times the elapsed time (the tri-pendulum's lower mass along its arm, h1;
 the hanging absorber's length, L2), and a retuned damping applies at once. The state
@@ -68,10 +71,10 @@ DEFAULT_MASS_SPEED = sim_core.SETTINGS_BY_NAME['tuning.mass_speed'].default
 """Speed of the absorber masses along their arms, m/s."""
 
 DEFAULT_LENGTH_STEP = sim_core.SETTINGS_BY_NAME['tuning.length_step'].default
-"""Cable-length bin of retuning, m."""
+"""Spacing of the retuning grid of cable lengths, m."""
 
 DEFAULT_LENGTH_ORIGIN = sim_core.SETTINGS_BY_NAME['hoist.min_length'].default
-"""Where the retuning bins start (the live node's hoist.min_length), m."""
+"""Where the retuning grid starts (the live node's hoist.min_length), m."""
 
 
 QUASI_STATIC_POINTS = 41
@@ -215,7 +218,7 @@ def _check_crane(crane):
 
 
 class _Retuner:
-    """Targets of the retune mode per cable-length bin, cached, as the live node bins them."""
+    """Targets of the retune mode on a cable-length grid, cached, interpolated as live."""
 
     def __init__(self, crane, mode, step, origin, retune):
         self.crane, self.mode, self.step, self.origin = crane, mode, step, origin
@@ -336,7 +339,7 @@ def descent(crane, force, start_length, end_length, *, mode='den_hartog', forcin
     mass_speed : float
         Speed of the absorber's moving field, m/s.
     length_step, length_origin : float
-        Retuning bins, m.
+        Spacing of the retuning grid, m.
     hold_before, hold_after : float
         Seconds at the start length before the hoist starts and at the end length after
         it stops; ``hold_after`` defaults to three swing periods at the end length.
