@@ -530,6 +530,17 @@ def _omega(length, gravity):
     return math.sqrt(gravity / length)
 
 
+def _check_groups(mu, mu_max, eta, length, total_mass, gravity, **non_negative):
+    """Validate the groups shared by the case constructors; return them with Omega."""
+    mu = check_range('mu', mu, 0.0, mu_max, True, True)
+    eta = check_positive('eta', eta)
+    for name, value in non_negative.items():
+        check_non_negative(name, value)
+    length = check_positive('length', length)
+    total_mass = check_positive('total_mass', total_mass)
+    return mu, eta, length, total_mass, _omega(length, gravity)
+
+
 def baseline_from_groups(d1=0.0, f1=0.0, n=1.0, cable_length=20.0, mass=1000.0,
                          gravity=GRAVITY, direction='follower'):
     """The payload alone, with the groups of Case III (f1 = F/(m l), d1 = c1/(m l^2)).
@@ -577,13 +588,8 @@ def case1_from_groups(mu, eta, lam=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0,
     crane : Crane
     force : SideForce
     """
-    mu = check_range('mu', mu, 0.0, 1.0, True, True)
-    eta = check_positive('eta', eta)
-    for name, value in (('lam', lam), ('n', n), ('d1', d1), ('d2', d2)):
-        check_non_negative(name, value)
-    length = check_positive('length', length)
-    total_mass = check_positive('total_mass', total_mass)
-    omega = _omega(length, gravity)
+    mu, eta, length, total_mass, omega = _check_groups(
+        mu, 1.0, eta, length, total_mass, gravity, lam=lam, n=n, d1=d1, d2=d2)
     drop = length / (1.0 + eta)
     payload_mass, absorber_mass = mu * total_mass, (1.0 - mu) * total_mass
     upper = eta * drop
@@ -610,13 +616,8 @@ def case2_from_groups(mu, eta, lam=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0,
         in units of Omega^2 = g/L.
     n, d1, d2, length, total_mass : see :func:`case1_from_groups`.
     """
-    mu = check_range('mu', mu, 0.0, 1.0, True, True)
-    eta = check_positive('eta', eta)
-    for name, value in (('lam', lam), ('n', n), ('d1', d1), ('d2', d2)):
-        check_non_negative(name, value)
-    length = check_positive('length', length)
-    total_mass = check_positive('total_mass', total_mass)
-    omega = _omega(length, gravity)
+    mu, eta, length, total_mass, omega = _check_groups(
+        mu, 1.0, eta, length, total_mass, gravity, lam=lam, n=n, d1=d1, d2=d2)
     absorber_mass, payload_mass = mu * total_mass, (1.0 - mu) * total_mass
     drop = length / eta
     crane = Crane(Payload(payload_mass, length, d1 * omega * total_mass * length ** 2),
@@ -649,14 +650,9 @@ def case3_from_groups(mu, gamma, eta, f1=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0
     length : float
         l1, m. total_mass: m + 3M, kg.
     """
-    mu = check_range('mu', mu, 0.0, 1.0 / 3.0, True, True)
     gamma = check_range('gamma', gamma, 1.0, math.inf, True, True)
-    eta = check_positive('eta', eta)
-    for name, value in (('f1', f1), ('n', n), ('d1', d1), ('d2', d2)):
-        check_non_negative(name, value)
-    length = check_positive('length', length)
-    total_mass = check_positive('total_mass', total_mass)
-    omega = _omega(length, gravity)
+    mu, eta, length, total_mass, omega = _check_groups(
+        mu, 1.0 / 3.0, eta, length, total_mass, gravity, f1=f1, n=n, d1=d1, d2=d2)
     arm_mass = mu * total_mass
     h2 = length / eta
     h1 = gamma * h2

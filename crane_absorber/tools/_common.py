@@ -98,6 +98,20 @@ def option_name(dest):
 # Options
 
 
+def new_parser(name, doc):
+    """An argparse parser for command ``name`` whose help is the module docstring ``doc``."""
+    return argparse.ArgumentParser(prog=name, description=doc.split('\n\n')[0],
+                                   epilog=doc.split('\n\n', 1)[1],
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def parse_command_args(parser, argv):
+    """Parse ``argv`` into the keyword arguments of a study command (``--out`` → out_dir)."""
+    args = vars(parser.parse_args(argv))
+    args['out_dir'] = args.pop('out')
+    return args
+
+
 def add_case_options(parser, default_case='3', cases=maps.CASES):
     """Add --case, the paper-group, scale and physical options and the force options."""
     parser.add_argument('--case', default=default_case, choices=cases,

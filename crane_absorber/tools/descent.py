@@ -19,7 +19,6 @@ steady amplitudes along the cable length) and ``descent.png`` into ``--out`` (de
 out/descent/); ``--json`` prints peak and final amplitudes per crane.
 """
 
-import argparse
 import math
 import sys
 
@@ -157,9 +156,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, to_len
 
 def build_parser():
     """The argparse parser of ``descent``."""
-    parser = argparse.ArgumentParser(prog=NAME, description=__doc__.split('\n\n')[0],
-                                     epilog=__doc__.split('\n\n', 1)[1],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _common.new_parser(NAME, __doc__)
     _common.add_case_options(parser, cases=('2', '3'))
     d = parser.add_argument_group('descent (the start length is --cable-length or --length)')
     d.add_argument('--to-length', type=_common.finite_float,
@@ -205,8 +202,7 @@ def build_parser():
 
 def main(argv=None):
     """Entry point of ``descent``."""
-    args = vars(build_parser().parse_args(argv))
-    args['out_dir'] = args.pop('out')
+    args = _common.parse_command_args(build_parser(), argv)
     return command(**args)
 
 

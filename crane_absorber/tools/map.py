@@ -19,7 +19,6 @@ Writes ``map.csv`` (one row per grid point, amplitudes in rad) and ``map.png`` i
 ``--out`` (default out/map/); ``--json`` prints ranges, the best point and timings.
 """
 
-import argparse
 import sys
 
 import numpy as np
@@ -185,9 +184,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
 
 def build_parser():
     """The argparse parser of ``map``."""
-    parser = argparse.ArgumentParser(prog=NAME, description=__doc__.split('\n\n')[0],
-                                     epilog=__doc__.split('\n\n', 1)[1],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _common.new_parser(NAME, __doc__)
     _common.add_case_options(parser)
     m = parser.add_argument_group('map')
     m.add_argument('--x', nargs=4, metavar=('NAME', 'LO', 'HI', 'COUNT'),
@@ -211,8 +208,7 @@ def build_parser():
 
 def main(argv=None):
     """Entry point of ``map``."""
-    args = vars(build_parser().parse_args(argv))
-    args['out_dir'] = args.pop('out')
+    args = _common.parse_command_args(build_parser(), argv)
     return command(**args)
 
 

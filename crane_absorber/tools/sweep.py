@@ -18,7 +18,6 @@ Writes ``sweep.csv`` (one row per curve and frequency; amplitudes in rad) and ``
 into ``--out`` (default out/sweep/); ``--json`` prints the bands, jumps and peaks.
 """
 
-import argparse
 import sys
 
 import numpy as np
@@ -189,9 +188,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
 
 def build_parser():
     """The argparse parser of ``sweep``."""
-    parser = argparse.ArgumentParser(prog=NAME, description=__doc__.split('\n\n')[0],
-                                     epilog=__doc__.split('\n\n', 1)[1],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _common.new_parser(NAME, __doc__)
     _common.add_case_options(parser)
     s = parser.add_argument_group('sweep')
     grid = s.add_mutually_exclusive_group()
@@ -227,8 +224,7 @@ def build_parser():
 
 def main(argv=None):
     """Entry point of ``sweep``."""
-    args = vars(build_parser().parse_args(argv))
-    args['out_dir'] = args.pop('out')
+    args = _common.parse_command_args(build_parser(), argv)
     if args['vary'] is not None and len(args['vary']) < 2:
         print('ERROR: --vary NAME VALUE [VALUE ...]: give at least one value', file=sys.stderr)
         return 1
