@@ -115,6 +115,8 @@ class CraneAbsorberNode(Node):
         self._recorder = None
         self._stopped_recorder = None
         self._record_path = None
+        self._record_error = ''       # why the last recording stopped by itself, until acted on
+        self._record_failures = 0
         self.add_pre_set_parameters_callback(self._observe_parameters)
         self.add_on_set_parameters_callback(self._check_parameters)
         values = self._declare_settings()
@@ -350,6 +352,9 @@ class CraneAbsorberNode(Node):
         self._meter.add(time.monotonic(), sim.t)
         self._steps_last_tick = steps
         try:
+            recorder = self._recorder
+            if recorder is not None and recorder.state == 'error':
+                self._recording_failed(recorder)
             self._publish_due(now)
             if sim.events or sim.changed_by_sim:
                 self._drain_sim()
@@ -570,9 +575,12 @@ class CraneAbsorberNode(Node):
         return response
 
     def _on_record(self, request, response):
+        failure = self._record_error
         ok, reason = self._set('record', 'record.enabled', bool(request.data))
         response.success = ok
-        if ok:
+        if ok and not request.data and failure:
+            response.message = f'recording had already stopped after a write error: {failure}'
+        elif ok:
             response.message = (f'recording into {self._record_path}' if request.data
                                 else f'recording stopped: {self._record_path}')
         else:
@@ -591,8 +599,10 @@ class CraneAbsorberNode(Node):
             directory = changes.get('record.directory',
                                     self.get_parameter('record.directory').value)
             return self._start_recording(directory)
-        if not wanted and self._recorder is not None:
-            self._stop_recording()
+        if not wanted:
+            self._record_error = ''     # an explicit stop acknowledges a failed recording
+            if self._recorder is not None:
+                self._stop_recording()
         return None
 
     def _start_recording(self, directory):
@@ -614,6 +624,7 @@ class CraneAbsorberNode(Node):
             return f'cannot record into {directory!r}: {exc}'
         self._recorder = recorder
         self._stopped_recorder = None
+        self._record_error = ''
         self.get_logger().info(f'recording into {self._record_path}')
         return None
 
@@ -621,25 +632,54 @@ class CraneAbsorberNode(Node):
         recorder, self._recorder = self._recorder, None
         if recorder is None:
             return
+        failed = recorder.state == 'error'
         stats = recorder.stop()
         self._stopped_recorder = recorder
-        message = f'recording finished: {stats.path} ({stats.written} messages, ' \
-                  f'{stats.dropped} dropped)'
+        if failed:                  # the writer failed before a tick noticed it
+            self._record_failures += 1
+            message = f'recording into {stats.path} had stopped after a write error: ' \
+                      f'{stats.last_error}'
+        else:
+            message = f'recording finished: {stats.path} ({stats.written} messages, ' \
+                      f'{stats.dropped} dropped)'
         if self.context.ok():
-            self.get_logger().info(message)
+            (self.get_logger().error if failed else self.get_logger().info)(message)
         else:                       # after shutdown the ROS logger cannot reach /rosout
             print(f'[{self.get_name()}] {message}', file=sys.stderr)
 
+    def _recording_failed(self, recorder):
+        """The writer failed (disk full, I/O error): stop, log once, clear record.enabled.
+
+        The recorder has already closed what it could (a finished bag, or complete chunks for
+        ``salvage``); the simulation goes on. The ``recording`` diagnostic stays ERROR until
+        recording is started again or stopped explicitly.
+        """
+        self._recorder = None
+        stats = recorder.stop()
+        self._stopped_recorder = recorder
+        self._record_failures += 1
+        reason = stats.last_error or f'the bag writer of {stats.path} stopped'
+        where = '' if str(stats.path) in reason else f' into {stats.path}'
+        self.get_logger().error(
+            f'recording{where} failed ({stats.written} messages written, {stats.dropped} '
+            f'dropped); record.enabled is now false: {reason}')
+        self._set('recording', 'record.enabled', False)
+        self._record_error = reason     # after the change, which clears it for user stops
+
     def _recording_status(self):
         recorder = self._recorder or self._stopped_recorder
+        failures = ('failures', str(self._record_failures))
         if recorder is None:
             return ('recording', sim_core.OK, 'not recording',
-                    [('state', 'idle'), ('written', '0'), ('dropped', '0')])
+                    [('state', 'idle'), ('written', '0'), ('dropped', '0'), failures])
         stats = recorder.stats()
-        values = [('state', stats.state), ('path', stats.path or ''),
+        failure = self._record_error if self._recorder is None else ''
+        values = [('state', 'error' if failure else stats.state), ('path', stats.path or ''),
                   ('written', str(stats.written)), ('dropped', str(stats.dropped)),
                   ('bytes', str(stats.bytes)), ('queued', str(stats.queued)),
-                  ('last_error', stats.last_error)]
+                  ('last_error', stats.last_error), failures]
+        if failure:
+            return ('recording', sim_core.ERROR, failure, values)
         if stats.state == 'error':
             return ('recording', sim_core.ERROR, stats.last_error, values)
         if stats.dropped:
