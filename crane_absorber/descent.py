@@ -229,12 +229,28 @@ class _Retuner:
         self.failures = 0
         self.errors = []
 
-    def _at(self, length):
-        """Tuned fields at one grid length (None when the mode has no solution there)."""
+    def _at(self, index):
+        """Tuned fields at grid length ``index`` (None when the mode has no solution there).
+
+        'optimal' with the default retune starts from the optimum at index - 1, else
+        index + 1, when known, as the live engine does
+        (:meth:`crane_absorber.sim_core.LiveSim._tuned_at`)."""
+        length = self.origin + index * self.step
         if length in self.cache:
             return self.cache[length]
+        start = None
+        if self.mode == 'optimal' and self.retune is tuning.retune:
+            for near in (index - 1, index + 1):
+                known = self.cache.get(self.origin + near * self.step)
+                if known is not None:
+                    start = self.crane.with_payload(cable_length=self.origin + near * self.step)
+                    start = start.with_absorber(**known)
+                    break
         try:
-            tuned = self.retune(self.crane, self.mode, length).absorber
+            if start is not None:
+                tuned = self.retune(self.crane, self.mode, length, start=start).absorber
+            else:
+                tuned = self.retune(self.crane, self.mode, length).absorber
         except (model.ModelError, ValueError, ArithmeticError) as exc:
             self.failures += 1
             if len(self.errors) < 5:
@@ -255,10 +271,10 @@ class _Retuner:
         position = max(0.0, (length - self.origin) / self.step)
         index = math.floor(position + 1e-9)
         weight = position - index
-        below = self._at(self.origin + index * self.step)
+        below = self._at(index)
         if below is None or weight < 1e-9:
             return None if below is None else dict(below)
-        above = self._at(self.origin + (index + 1) * self.step)
+        above = self._at(index + 1)
         if above is None:
             return None
         return {k: below[k] + weight * (above[k] - below[k]) for k in below}

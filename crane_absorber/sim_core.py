@@ -814,13 +814,33 @@ class LiveSim:
     def _manual_geometry(self):
         return {f: self.settings['absorber.' + f] for f in GEOMETRY_FIELDS.get(self.kind, ())}
 
-    def _tuned_at(self, crane, mode, length):
-        """Absorber fields that a retune mode sets at one grid length (cached)."""
+    def _tuned_at(self, crane, mode, index):
+        """Absorber fields that a retune mode sets at grid length ``index`` (cached).
+
+        'optimal' with the default retune starts its local search from the cached optimum
+        at grid index - 1, else index + 1 (the global search when neither is cached): what
+        the start is depends only on which grid lengths were computed before, never on time.
+        """
+        step = self.settings['tuning.length_step']
+        low = self.settings['hoist.min_length']
+        length = low + index * step
         key = (mode, length, crane)
         cached = self._retune_cache.get(key)
         if cached is not None:
             return cached
-        tuned = self._retune_fn(crane, mode, length).absorber
+        start = None
+        if mode == 'optimal' and self._retune_fn is _default_retune:
+            for near in (index - 1, index + 1):
+                known = self._retune_cache.get((mode, low + near * step, crane))
+                if known is not None:
+                    start = crane.with_payload(cable_length=low + near * step)
+                    start = start.with_absorber(**known)
+                    break
+        if start is not None:
+            from crane_absorber import tuning
+            tuned = tuning.retune(crane, mode, length, start=start).absorber
+        else:
+            tuned = self._retune_fn(crane, mode, length).absorber
         fields = {RETUNED_FIELDS[self.kind]: float(getattr(tuned, RETUNED_FIELDS[self.kind]))}
         if mode in ('den_hartog', 'optimal'):
             fields['damping'] = float(tuned.damping)
@@ -834,18 +854,19 @@ class LiveSim:
         """Target absorber fields of a retune mode at a cable length.
 
         The mode is evaluated on a grid of ``tuning.length_step`` from ``hoist.min_length``
-        (each grid length once: 'optimal' costs a fraction of a second) and interpolated
-        linearly in between, so the target moves continuously with the cable.
+        (each grid length once: 'optimal' costs a fraction of a second for the first length,
+        a few milliseconds for each next one, warm-started from its neighbour) and
+        interpolated linearly in between, so the target moves continuously with the cable.
         """
         step = self.settings['tuning.length_step']
         low = self.settings['hoist.min_length']
         position = max(0.0, (length - low) / step)
         index = math.floor(position + 1e-9)
         weight = position - index
-        below = self._tuned_at(crane, mode, low + index * step)
+        below = self._tuned_at(crane, mode, index)
         if weight < 1e-9:
             return dict(below)
-        above = self._tuned_at(crane, mode, low + (index + 1) * step)
+        above = self._tuned_at(crane, mode, index + 1)
         return {k: below[k] + weight * (above[k] - below[k]) for k in below}
 
     def _update_model(self, snap=False):

@@ -197,6 +197,12 @@ class Tuning:
         the band peak ('optimal'), rad; NaN for the rules.
     performance : Performance
         Response at the design force over the band.
+    search : str
+        How 'optimal' was found: 'global' (the Nelder-Mead search from Den Hartog) or
+        'local' (the equal-peak Newton search from a start, :func:`hinf_optimum`); '' for
+        the others.
+    evaluations : int
+        Payload FRFs (linear models) the search built; 0 for the closed-form rules.
     """
 
     rule: str
@@ -208,6 +214,8 @@ class Tuning:
     effective_mass_ratio: float
     objective: float
     performance: Performance
+    search: str = ''
+    evaluations: int = 0
 
     @property
     def groups(self):
@@ -480,8 +488,10 @@ def _damping_unit(crane):
 
 def _sub(p, q):
     """p - q for ascending coefficient arrays of any lengths."""
-    n = max(len(p), len(q))
-    return np.pad(p, (0, n - len(p))) - np.pad(q, (0, n - len(q)))
+    out = np.zeros(max(len(p), len(q)), dtype=np.result_type(p, q))
+    out[:len(p)] += p
+    out[:len(q)] -= q
+    return out
 
 
 def _der(p):
@@ -518,6 +528,8 @@ class _Spectrum:
         self._det = det
         self.den = _abs2(det)
         self._num = {}
+        self._slope = {}
+        self._lists = {}
 
     def _numerator(self, key):
         return (self._nums[1] - self._nums[0]) if key == 'relative' else self._nums[key]
@@ -562,6 +574,64 @@ class _Spectrum:
         values = self.value(key, candidates)
         best = int(np.argmax(values))
         return candidates[best], float(values[best]), maxima
+
+
+    def slope(self, key):
+        """(r, r') with r = p' q - p q' (same sign as d|H|^2/dx) for output ``key``, cached."""
+        if key not in self._slope:
+            p, q = self.num(key), self.den
+            r = _sub(np.convolve(_der(p), q), np.convolve(p, _der(q)))
+            nonzero = np.flatnonzero(r)
+            r = r[:nonzero[-1] + 1] if len(nonzero) else r[:1]
+            self._slope[key] = (r, _der(r), r.tolist(), _der(r).tolist())
+        return self._slope[key][:2]
+
+    def maxima(self, key, x_low, x_high):
+        """Ascending x of the interior local maxima of |H|^2 in (x_low, x_high)."""
+        r, dr = self.slope(key)
+        if len(r) < 2:
+            return []
+        out = []
+        for root in np.roots(r[::-1]):
+            x = root.real
+            if (abs(root.imag) <= _REAL_TOL * max(1.0, abs(x)) and x_low < x < x_high
+                    and _horner(dr, x) < 0.0):
+                out.append(float(x))
+        return sorted(out)
+
+    def refine(self, key, x, x_low, x_high):
+        """The local maximum of |H|^2 next to ``x`` (Newton on r), or None if there is none."""
+        self.slope(key)
+        r, dr = self._slope[key][2:]
+        x = float(x)
+        for _ in range(4):
+            curvature = _horner_scalar(dr, x)
+            if not curvature < 0.0:
+                return None
+            move = _horner_scalar(r, x) / curvature
+            x -= move
+            if not x_low < x < x_high:
+                return None
+            if abs(move) <= 1e-15 * max(1.0, abs(x)):
+                break
+        return x
+
+    def value_at(self, key, x):
+        """:meth:`value` at one x, in plain floats (the local search's inner loop)."""
+        if key not in self._lists:
+            self._lists[key] = (self._numerator(key).tolist(), self._det.tolist())
+        numerator, det = self._lists[key]
+        w = math.sqrt(x)
+        bottom = abs(_horner_scalar(det, w)) ** 2
+        return abs(_horner_scalar(numerator, w)) ** 2 / bottom if bottom > 0.0 else math.inf
+
+
+def _horner_scalar(coefficients, x):
+    """Ascending ``coefficients`` (a list) at one number ``x``."""
+    out = 0.0
+    for coefficient in reversed(coefficients):
+        out = out * x + coefficient
+    return out
 
 
 def _horner(coefficients, x):
@@ -625,12 +695,13 @@ def performance(crane, band=None, force=None):
         payload_maxima=maxima)
 
 
-def _result(rule, crane, roots, band, force, objective=math.nan):
+def _result(rule, crane, roots, band, force, objective=math.nan, search='', evaluations=0):
     name, value = _geometry(crane)
     return Tuning(rule=rule, crane=crane, geometry=name, value=value,
                   damping=crane.absorber.damping, roots=tuple(roots),
                   effective_mass_ratio=coupling(crane)[2], objective=objective,
-                  performance=performance(crane, band, force))
+                  performance=performance(crane, band, force), search=search,
+                  evaluations=evaluations)
 
 
 def evaluate(crane, *, band=None, force=None, rule='given'):
@@ -787,14 +858,330 @@ def _start(crane):
     return value, damping
 
 
-def hinf_optimum(crane, band=None, *, force=None):
+_LOCAL_STEP = 1e-4       # finite-difference step of the local search, in its coordinates
+_LOCAL_RADIUS = 0.25     # longest step of one local iteration, in the same coordinates
+_LOCAL_ITERATIONS = 15   # from a neighbour 3 or 4 are typical
+_LOCAL_HALVINGS = 6
+_LOCAL_TOL = 1e-7        # converged after an accepted step this short
+_LOCAL_NOISE = 1e-13     # increase of the log peak that counts as none (rounding)
+_LOCAL_MARGIN = 2.0      # candidates this far (in log |H|^2) below the peak stay out of a step
+
+
+class _LocalFailure(Exception):
+    """The local H-infinity search cannot go on; the global search takes over."""
+
+
+class _PeakSearch:
+    """The payload's band peak of log |H|^2 as a function of a point (q, s) of the local
+    search: q = h1 / h2 (Case III) or log L2 (Case II), s = log c2.
+
+    Counts the linear models it builds (:attr:`spectra`).
+    """
+
+    def __init__(self, crane, band):
+        self.crane = crane
+        self.name, _ = _geometry(crane)
+        self.key = _payload_key(crane)
+        self.w0 = _reference_frequency(crane)
+        self.x_low, self.x_high = ((b / self.w0) ** 2 for b in band)
+        self.side = crane.absorber.side_arm_length if self.name == 'arm_length' else None
+        self.spectra = 0
+
+    def point(self, value, damping):
+        q = value / self.side if self.side else math.log(value)
+        return np.array([q, math.log(damping)])
+
+    def value(self, point):
+        """Geometry value of a point, m."""
+        return point[0] * self.side if self.side else math.exp(point[0])
+
+    def crane_at(self, point):
+        return self.crane.with_absorber(**{self.name: self.value(point),
+                                           'damping': math.exp(point[1])})
+
+    def bounds(self, unit):
+        """(low, high) corners of the points the global search may reach, too."""
+        g_low, g_high = _geometry_bounds(self.crane)
+        if self.side:
+            g_low, g_high = g_low / self.side, g_high / self.side
+        else:
+            g_low, g_high = math.log(g_low), math.log(g_high)
+        c_low, c_high = (math.log(f * unit) for f in _DAMPING_SPAN)
+        return np.array([g_low, c_low]), np.array([g_high, c_high])
+
+    def spectrum(self, point):
+        self.spectra += 1
+        try:
+            return _Spectrum(linear.linearize_crane(self.crane_at(point)), self.w0)
+        except (model.ModelError, ValueError, ArithmeticError) as exc:
+            raise _LocalFailure(str(exc)) from None
+
+    def candidates(self, spec):
+        """Where the band's maximum can be: (x, interior) of the band ends and the maxima."""
+        ends = [(self.x_low, False)]
+        if self.x_high > self.x_low:
+            ends.append((self.x_high, False))
+        return ends + [(x, True) for x in spec.maxima(self.key, self.x_low, self.x_high)]
+
+    def level(self, spec, x, interior):
+        """log |H|^2 of a candidate (an interior maximum is followed to its new place)."""
+        if interior:
+            x = spec.refine(self.key, x, self.x_low, self.x_high)
+            if x is None:
+                raise _LocalFailure('a payload peak vanished within a finite-difference step')
+        value = spec.value_at(self.key, x)
+        if not (value > 0.0 and math.isfinite(value)):
+            raise _LocalFailure(f'payload |H|^2 = {value!r}')
+        return math.log(value)
+
+    def levels(self, spec):
+        found = self.candidates(spec)
+        return found, np.array([self.level(spec, x, interior) for x, interior in found])
+
+    def local_model(self, point, found, levels):
+        """Gradients and Hessians of every candidate's log |H|^2 at ``point`` (differences
+        over a stencil of five more linear models)."""
+        h = _LOCAL_STEP
+        stencil = ((h, 0.0), (-h, 0.0), (0.0, h), (0.0, -h), (h, h))
+        rows = []
+        for move in stencil:
+            spec = self.spectrum(point + move)
+            rows.append([self.level(spec, x, interior) for x, interior in found])
+        f = np.array(rows)
+        grads = np.stack([(f[0] - f[1]) / (2 * h), (f[2] - f[3]) / (2 * h)], axis=1)
+        hessians = np.empty((len(levels), 2, 2))
+        hessians[:, 0, 0] = (f[0] - 2 * levels + f[1]) / (h * h)
+        hessians[:, 1, 1] = (f[2] - 2 * levels + f[3]) / (h * h)
+        hessians[:, 0, 1] = hessians[:, 1, 0] = (f[4] - f[0] - f[2] + levels) / (h * h)
+        return grads, hessians
+
+
+def _positive(matrix):
+    """A symmetric matrix with its eigenvalues made positive (absolute values, floored)."""
+    values, vectors = np.linalg.eigh(0.5 * (matrix + matrix.T))
+    values = np.abs(values)
+    values = np.maximum(values, 1e-8 * max(1.0, float(np.max(values))))
+    return (vectors * values) @ vectors.T
+
+
+def _minimax_qp(levels, grads, weight, low, high, weights):
+    """Step of min t + step W step / 2 subject to levels + grads step <= t, low <= step <=
+    high (by enumeration of the active sets; W need only be positive along them). A variable
+    at its bound stays there while the gradient weighted by ``weights`` pushes outwards.
+    Returns (step, multipliers), or None without a minimum."""
+    n = len(levels)
+    push = weights @ grads
+    fixed = {k: 0.0 for k in range(2)
+             if (low[k] >= -1e-12 and push[k] > 0.0) or (high[k] <= 1e-12 and push[k] < 0.0)}
+    for _ in range(3):
+        free = [k for k in range(2) if k not in fixed]
+        best = None
+        for size in range(1, min(n, len(free) + 1) + 1):
+            for active in _subsets(n, size):
+                found = _kkt(levels, grads, weight, free, fixed, active)
+                if found is None:
+                    continue
+                step, t, lam, convex = found
+                if (not convex or np.any(lam < -1e-10)
+                        or np.any(levels + grads @ step > t + 1e-10)):
+                    continue
+                cost = t + 0.5 * step @ weight @ step
+                if best is None or cost < best[0]:
+                    multipliers = np.zeros(n)
+                    multipliers[list(active)] = lam
+                    best = (cost, step, multipliers)
+        if best is None:
+            return None
+        _, step, multipliers = best
+        over = {k: (low[k] if step[k] < low[k] else high[k]) for k in free
+                if not low[k] <= step[k] <= high[k]}
+        if not over:
+            return step, multipliers
+        fixed.update(over)
+    raise _LocalFailure('the local minimax step leaves the search bounds')
+
+
+def _subsets(n, size):
+    if size == 0:
+        yield ()
+        return
+    for first in range(n):
+        for rest in _subsets(n - first - 1, size - 1):
+            yield (first,) + tuple(first + 1 + r for r in rest)
+
+
+def _kkt(levels, grads, weight, free, fixed, active):
+    """Solve the QP's optimality conditions for one active set (None if singular)."""
+    step = np.zeros(2)
+    for k, v in fixed.items():
+        step[k] = v
+    nf, na = len(free), len(active)
+    size = nf + 1 + na
+    a = np.zeros((size, size))
+    rhs = np.zeros(size)
+    w_ff = weight[np.ix_(free, free)]
+    a[:nf, :nf] = w_ff
+    rhs[:nf] = -weight[free] @ step
+    g = grads[list(active)]
+    a[:nf, nf + 1:] = g[:, free].T
+    a[nf, nf + 1:] = 1.0
+    rhs[nf] = 1.0
+    a[nf + 1:, :nf] = g[:, free]
+    a[nf + 1:, nf] = -1.0
+    rhs[nf + 1:] = -levels[list(active)] - g @ step
+    try:
+        out = np.linalg.solve(a, rhs)
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(out)):
+        return None
+    step[free] = out[:nf]
+    return step, out[nf], out[nf + 1:], _convex(w_ff, g[1:, free] - g[0, free])
+
+
+def _convex(weight, normals):
+    """True if ``weight`` (1x1 or 2x2) is positive on the null space of ``normals``."""
+    n = len(weight)
+    rank = np.linalg.matrix_rank(normals, 1e-12 * max(1.0, float(np.max(np.abs(normals)))))\
+        if normals.size else 0
+    if rank >= n:
+        return True
+    if n == 1:
+        return bool(weight[0, 0] > 0.0)
+    if rank == 0:
+        return bool(weight[0, 0] > 0.0 and np.linalg.det(weight) > 0.0)
+    normal = normals[int(np.argmax(np.abs(normals).sum(axis=1)))]
+    tangent = np.array([-normal[1], normal[0]])
+    return bool(tangent @ weight @ tangent > 0.0)
+
+
+def _local_hinf(search, start, low, high):
+    """Minimise the band peak from ``start`` (a point, see :class:`_PeakSearch`): Newton steps
+    of the minimax conditions (equal peaks with a stationary weighted sum, a bound, or a
+    smooth single peak), each from a quadratic model of every candidate peak, with a
+    backtracking line search on the peak. Returns (point, log |H|^2 peak)."""
+    point = np.clip(np.asarray(start, dtype=float), low, high)
+    spec = search.spectrum(point)
+    found, levels = search.levels(spec)
+    radius = _LOCAL_RADIUS
+    last_kinds, weights = None, None
+    for _ in range(_LOCAL_ITERATIONS):
+        top = float(np.max(levels))
+        keep = np.flatnonzero(levels >= top - _LOCAL_MARGIN)
+        grads, hessians = search.local_model(point, [found[i] for i in keep], levels[keep])
+        # Lagrangian Hessian: with the multipliers of the last step while the candidates are
+        # the same kinds, else first with equal weights on the near-active candidates, then
+        # with the multipliers that step finds.
+        kinds = [found[i][1] for i in keep]
+        if kinds == last_kinds:
+            passes = 1
+        else:
+            near = levels[keep] >= top - 0.1
+            weights, passes = near / np.sum(near), 2
+        last_kinds = kinds
+        for _ in range(passes):
+            weight = np.tensordot(weights, hessians, axes=1)
+            weight = 0.5 * (weight + weight.T)
+            found_step = _minimax_qp(levels[keep], grads, weight, low - point, high - point,
+                                     weights)
+            if found_step is None:
+                found_step = _minimax_qp(levels[keep], grads, _positive(weight),
+                                         low - point, high - point, weights)
+            if found_step is None:
+                raise _LocalFailure('no solution of the local minimax step')
+            step, weights = found_step
+        length = float(np.max(np.abs(step)))
+        cut = length > radius
+        if cut:
+            step *= radius / length
+            length = radius
+        if length < _LOCAL_TOL:
+            return point, top
+        for attempt in range(_LOCAL_HALVINGS):
+            trial = np.clip(point + step, low, high)
+            trial_spec = search.spectrum(trial)
+            trial_found, trial_levels = search.levels(trial_spec)
+            if np.max(trial_levels) <= top + _LOCAL_NOISE:
+                break
+            step *= 0.5
+            length *= 0.5
+        else:
+            raise _LocalFailure('no descent along the local minimax step')
+        # Trust radius: doubled after a cut step that held, else the step that held.
+        radius = min(2.0 * radius, 16.0) if cut and attempt == 0 else max(length, _LOCAL_RADIUS)
+        point, found, levels = trial, trial_found, trial_levels
+        if length < _LOCAL_TOL:
+            return point, float(np.max(levels))
+    raise _LocalFailure(f'no convergence in {_LOCAL_ITERATIONS} local iterations')
+
+
+def _carried(crane, tuned):
+    """(geometry m, damping N m s/rad) for ``crane``'s length with the tuning of ``tuned`` (the
+    same kind at another cable length) carried over in the groups that the optimum keeps
+    best: the frequency ratio b / (1 - eps) of the corrected rule and d2 relative to Den
+    Hartog's d2. An arm at the end of its branch stays there."""
+    name, value = _geometry(tuned)
+    _, b, eps = coupling(tuned)
+    ratio = b / (1.0 - eps)
+    scale = tuned.absorber.damping / _damping_unit(tuned) / den_hartog_d2(eps)
+    groups = crane.groups()
+    mu, eta = groups['mu'], groups['eta']
+    if name == 'length':
+        value = crane.payload.cable_length / (ratio * (1.0 - mu))
+    else:
+        h2 = crane.absorber.side_arm_length
+        end = _GAMMA_BRANCH_END
+        if value < h2 * end * (1.0 - 1e-9):
+            roots = _quadratic_roots(ratio * (1.0 - mu), 2.0 * ratio * mu - eta,
+                                     ratio * (2.0 - mu) + eta)
+            value = h2 * (min(roots[0], end) if roots else end)
+        else:
+            value = h2 * end
+    low, high = _geometry_bounds(crane)
+    moved = crane.with_absorber(**{name: min(max(value, low), high)})
+    return (getattr(moved.absorber, name),
+            scale * den_hartog_d2(coupling(moved)[2]) * _damping_unit(moved))
+
+
+def _start_pair(crane, start):
+    """(geometry value m, damping N m s/rad) of a ``start`` given as a pair or a tuning."""
+    if isinstance(start, Tuning):
+        start = start.crane
+    if isinstance(start, model.Crane):
+        if start.kind != crane.kind:
+            raise model.ParameterError('start', start.kind, f'a {crane.kind!r} crane')
+        if start.payload.cable_length != crane.payload.cable_length:
+            start = _carried(crane, start)
+        else:
+            name, _ = _geometry(start)
+            start = (getattr(start.absorber, name), start.absorber.damping)
+    try:
+        value, damping = (float(v) for v in start)
+    except (TypeError, ValueError):
+        raise model.ParameterError('start', start, '(geometry m, damping N m s/rad), a Crane '
+                                   'or a Tuning') from None
+    return (model.check_positive('start geometry', value),
+            model.check_positive('start damping', damping))
+
+
+def hinf_optimum(crane, band=None, *, force=None, start=None):
     """H-infinity optimum: minimise the payload's peak amplitude over a band, jointly in the
     geometry (Case III h1 with h2 kept, Case II L2) and the absorber damping c2.
 
-    Works for both damping conventions and any d1 (numerical on the linear model). Nelder-Mead
-    with bounds on (geometry, log c2), started from the corrected Den Hartog tuning and
-    restarted once from its result; the peak of each trial is exact (roots of the FRF's
-    derivative), not sampled. About 0.3 s on an idle core, 1 s on a loaded one.
+    Works for both damping conventions and any d1 (numerical on the linear model); the peak
+    of each trial is exact (roots of the FRF's derivative), not sampled.
+
+    Without ``start`` (the global search): Nelder-Mead with bounds on (geometry, log c2),
+    started from the corrected Den Hartog tuning and restarted once from its result; about
+    300 payload FRFs, 0.1-0.3 s on an idle core, up to 1 s on a loaded one.
+
+    With ``start`` (the local search, for retuning as the cable pays out: start from the
+    optimum at a neighbouring length): Newton steps on the minimax conditions (two equal
+    peaks whose weighted gradients cancel, or a peak against a bound), each from quadratic
+    models of every candidate peak by finite differences, with a line search on the peak;
+    about 20 payload FRFs and a few milliseconds from a neighbour 0.5 m away. It converges
+    to the local optimum next to the start (the peak agrees with the global search to about
+    1e-9); if it fails (a peak vanishing, no descent, no convergence) the global search runs.
 
     Parameters
     ----------
@@ -802,24 +1189,61 @@ def hinf_optimum(crane, band=None, *, force=None):
     band : (float, float), optional
         rad/s; default :data:`DEFAULT_BAND` times Omega.
     force : see :func:`performance`.
+    start : (float, float), Crane or Tuning, optional
+        Start of the local search: (geometry value m, damping c2 N m s/rad), or the absorber
+        of a tuned crane (its geometry field and damping). Default: the global search.
 
     Returns
     -------
     Tuning
-        ``objective`` is the minimised peak payload amplitude at the design force, rad; never
-        above the corrected Den Hartog peak (the start).
+        ``objective`` is the minimised peak payload amplitude at the design force, rad (from
+        the global search never above the corrected Den Hartog peak, its start); ``search``
+        is 'global' or 'local', ``evaluations`` the payload FRFs built.
+
+    Raises
+    ------
+    TuningError
+        Not a tunable kind.
+    ParameterError
+        Invalid band, force or start.
     """
     band = _band(crane, band)
+    amplitude = _force_amplitude(crane, force)
+    if start is not None:
+        start = _start_pair(crane, start)
+    tuned, peak, search, evaluations = _hinf_search(crane, band, start)
+    return _result('optimal', tuned, (), band, force, peak * amplitude, search, evaluations)
+
+
+def _hinf_search(crane, band, start):
+    """(tuned crane, peak |H_payload| rad/N, 'global' or 'local', FRFs built) of
+    :func:`hinf_optimum` over a checked band, ``start`` a checked pair or None."""
     name, _ = _geometry(crane)
     value0, damping0 = _start(crane)
     unit = _damping_unit(crane.with_absorber(**{name: value0}))
+    if start is not None:
+        search = _PeakSearch(crane, band)
+        try:
+            point, level = _local_hinf(search, search.point(*start), *search.bounds(unit))
+            # A local optimum worse than Den Hartog is on the wrong branch (e.g. an arm held
+            # at the end of its branch after the rule has found a root again).
+            search.spectra += 1
+            rule = crane.with_absorber(**{name: value0, 'damping': damping0})
+            if level > 2.0 * math.log(_payload_peak(rule, band)[0]) + 1e-9:
+                raise _LocalFailure('a local optimum above the Den Hartog peak')
+        except _LocalFailure:
+            tuned, peak, _, evaluations = _hinf_search(crane, band, None)
+            return tuned, peak, 'global', evaluations + search.spectra
+        return search.crane_at(point), math.exp(0.5 * level), 'local', search.spectra
     g_low, g_high = (_to_search(name, v) for v in _geometry_bounds(crane))
     c_low, c_high = (math.log(s * unit) for s in _DAMPING_SPAN)
+    count = [0]
 
     def trial(v):
         return crane.with_absorber(**{name: _from_search(name, v[0]), 'damping': math.exp(v[1])})
 
     def objective(v):
+        count[0] += 1
         return math.log(_payload_peak(trial(v), band)[0])
 
     v = np.array([_to_search(name, value0), math.log(damping0)])
@@ -836,9 +1260,7 @@ def hinf_optimum(crane, band=None, *, force=None):
                      'maxiter': 400})
         if found.fun < best_f:
             best_v, best_f = found.x, found.fun
-    tuned = trial(best_v)
-    amplitude = _force_amplitude(crane, force)
-    return _result('optimal', tuned, (), band, force, math.exp(best_f) * amplitude)
+    return trial(best_v), math.exp(best_f), 'global', count[0]
 
 
 def critical_damping(crane, band=None, *, force=None):
@@ -888,11 +1310,13 @@ def critical_damping(crane, band=None, *, force=None):
 
 
 @functools.lru_cache(maxsize=256)
-def _optimal_cached(crane, band):
-    return hinf_optimum(crane, band).crane
+def _optimal_cached(crane, band, start=None):
+    if isinstance(start, model.Crane):
+        start = _start_pair(crane, start)
+    return _hinf_search(crane, band, start)[0]
 
 
-def retune(crane, mode, cable_length=None, *, band=None):
+def retune(crane, mode, cable_length=None, *, band=None, start=None):
     """The crane with its absorber retuned for a cable length.
 
     Parameters
@@ -902,13 +1326,19 @@ def retune(crane, mode, cable_length=None, *, band=None):
         arm mass h1 moves along its arm, h2 is kept).
     mode : {'den_hartog', 'optimal', 'paper_den_hartog'}
         'den_hartog': corrected rule, geometry and damping, closed form (microseconds).
-        'optimal': :func:`hinf_optimum` over ``band`` (0.3-1 s; cached on the exact crane,
-        length and band, so repeated calls with the same inputs are free).
+        'optimal': :func:`hinf_optimum` over ``band``: the global search (0.1-1 s) or,
+        with ``start``, the local one (a few ms); cached on the exact crane, length, band
+        and start, so repeated calls with the same inputs are free.
         'paper_den_hartog': Eq 27 geometry, damping c2 kept.
     cable_length : float, optional
         New cable length l, m; default the crane's.
     band : (float, float), optional
         For 'optimal', rad/s; default :data:`DEFAULT_BAND` times Omega at the new length.
+    start : Crane, Tuning or (float, float), optional
+        For 'optimal': start of the local search (:func:`hinf_optimum`), best the optimum at
+        a neighbouring cable length as a crane (its tuning is carried over to the new length
+        in the groups); a pair (geometry m, c2 N m s/rad) is taken as it is. Ignored by the
+        other modes.
 
     Returns
     -------
@@ -926,7 +1356,11 @@ def retune(crane, mode, cable_length=None, *, band=None):
     if cable_length is not None:
         crane = crane.with_payload(cable_length=cable_length)
     if mode == 'optimal':
-        return _optimal_cached(crane, _band(crane, band))
+        if isinstance(start, Tuning):
+            start = start.crane
+        elif start is not None and not isinstance(start, model.Crane):
+            start = _start_pair(crane, start)
+        return _optimal_cached(crane, _band(crane, band), start)
     rule = 'paper' if mode == 'paper_den_hartog' else 'corrected'
     value, _, damping = _rule_geometry(crane, rule)
     changes = {_geometry(crane)[0]: value}

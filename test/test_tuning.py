@@ -390,6 +390,200 @@ def test_retune_optimal_is_the_hinf_optimum_and_cached():
     assert first == best.crane
 
 
+# --------------------------------------------------------------------------------------------
+# The warm-started (local) H-infinity search
+
+
+def _hinf_crane(case, mode):
+    """A Case III or Case II crane at 20 m, d1 = 0.05 (the paper's scale), to be tuned."""
+    if case == 3:
+        return tuning.corrected_den_hartog(0.05, 10.0, damping_mode=mode).crane
+    crane, _ = model.case2_from_groups(0.05, 1.0, d1=0.05, d2=0.1, damping_mode=mode)
+    return crane
+
+
+@pytest.mark.parametrize('case', [3, 2])
+@pytest.mark.parametrize('mode', ['absolute', 'relative'])
+def test_warm_started_optimum_is_the_global_one(case, mode):
+    # Seeded with the global optimum half a grid step away (0.5 m, hoisting down or up), the
+    # local search must land on the global search's optimum at the new length.
+    crane = _hinf_crane(case, mode)
+    for length, neighbour in ((12.0, 11.5), (20.0, 20.5), (31.0, 30.5)):
+        here = crane.with_payload(cable_length=length)
+        cold = tuning.hinf_optimum(here)
+        seed = tuning.hinf_optimum(crane.with_payload(cable_length=neighbour))
+        warm = tuning.hinf_optimum(here, start=seed.crane)
+        assert cold.search == 'global' and warm.search == 'local'
+        assert warm.crane.payload == here.payload
+        assert warm.crane.absorber.damping_mode == mode
+        assert warm.objective == pytest.approx(cold.objective, rel=1e-4)
+        assert warm.performance.payload_peak == pytest.approx(cold.performance.payload_peak,
+                                                              rel=1e-4)
+        assert warm.value == pytest.approx(cold.value, rel=1e-4)
+        assert warm.damping == pytest.approx(cold.damping, rel=1e-3)
+        assert warm.objective == pytest.approx(warm.performance.payload_peak, rel=1e-9)
+    # The minimax of the last one on the sampled FRF: two equal peaks, no better neighbour.
+    peaks = _sampled_maxima(warm.crane)
+    assert len(peaks) == 2
+    assert peaks[0][1] == pytest.approx(peaks[1][1], rel=1e-3)
+    best = _local_peak(warm.crane)
+    for change in ({warm.geometry: warm.value * 1.002}, {warm.geometry: warm.value / 1.002},
+                   {'damping': warm.damping * 1.03}, {'damping': warm.damping / 1.03}):
+        assert _local_peak(warm.crane.with_absorber(**change)) >= best * (1 - 1e-7)
+
+
+@pytest.mark.parametrize('case', [3, 2])
+def test_warm_path_builds_far_fewer_frfs(case, monkeypatch):
+    # Counted at the linear model, below tuning: every FRF the searches build passes here.
+    crane = _hinf_crane(case, 'relative')
+    seed = tuning.hinf_optimum(crane.with_payload(cable_length=19.5)).crane
+    built = []
+    linearize = linear.linearize_crane
+
+    def counting(*args, **kwargs):
+        built.append(1)
+        return linearize(*args, **kwargs)
+
+    monkeypatch.setattr(linear, 'linearize_crane', counting)
+    here = crane.with_payload(cable_length=20.0)
+    cold = tuning.hinf_optimum(here)
+    cold_built = len(built)
+    warm = tuning.hinf_optimum(here, start=seed)
+    warm_built = len(built) - cold_built
+    # The reported count is the search's; performance() adds the payload and its baseline.
+    assert cold_built == cold.evaluations + 2
+    assert warm_built == warm.evaluations + 2
+    assert warm.search == 'local'
+    assert warm_built * 5 <= cold_built
+    assert warm.evaluations <= 40
+
+
+def test_warm_start_from_the_wrong_branch_falls_back_to_the_global_search():
+    # The live defaults' tri-pendulum: at 10.5 m the corrected rule has no root and the
+    # optimum holds the arm at the end of its branch; at 11 m the optimum is inside again,
+    # while holding the arm at its end is only a local optimum, worse than Den Hartog.
+    crane = _tri_pendulum_live()
+    seed = tuning.hinf_optimum(crane.with_payload(cable_length=10.5))
+    end = crane.absorber.side_arm_length * (1 + math.sqrt(3))
+    assert seed.value == pytest.approx(end, rel=1e-9)
+    here = crane.with_payload(cable_length=11.0)
+    warm = tuning.hinf_optimum(here, start=seed.crane)
+    cold = tuning.hinf_optimum(here)
+    assert warm.search == 'global'
+    assert warm.crane == cold.crane
+    assert warm.value < 0.9 * end
+    assert warm.evaluations > cold.evaluations
+    rule = tuning.den_hartog_tuning(here, 'corrected')
+    assert warm.performance.payload_peak <= rule.performance.payload_peak
+
+
+def _tri_pendulum_live():
+    return model.Crane(model.Payload(5000.0, 20.0, 33000.0),
+                       model.TriPendulum(300.0, 2.787, 2.0, 181.0, 'relative'))
+
+
+def test_warm_start_forms_and_retune():
+    crane = _hinf_crane(3, 'absolute')
+    seed = tuning.hinf_optimum(crane.with_payload(cable_length=20.5))
+    here = crane.with_payload(cable_length=20.0)
+    cold = tuning.hinf_optimum(here)
+    # A pair is taken as it is, a crane at another length is carried over in the groups.
+    pair = tuning.hinf_optimum(here, start=(seed.value, seed.damping))
+    from_tuning = tuning.hinf_optimum(here, start=seed)
+    assert pair.search == from_tuning.search == 'local'
+    for warm in (pair, from_tuning):
+        assert warm.objective == pytest.approx(cold.objective, rel=1e-4)
+    # Starting on the optimum itself: the search stays there.
+    again = tuning.hinf_optimum(here, start=cold.crane)
+    assert again.value == pytest.approx(cold.value, rel=1e-6)
+    assert again.objective <= cold.objective * (1 + 1e-9)
+    # retune: the local search with a start, cached on it, the global one without.
+    tuned = tuning.retune(crane, 'optimal', 20.0, start=seed.crane)
+    assert tuning.retune(crane, 'optimal', 20.0, start=seed.crane) is tuned
+    assert tuned == from_tuning.crane
+    assert tuning.retune(crane, 'optimal', 20.0, start=(seed.value, seed.damping)) == pair.crane
+    # The closed-form modes ignore it.
+    assert (tuning.retune(crane, 'den_hartog', 20.0, start=seed.crane)
+            == tuning.retune(crane, 'den_hartog', 20.0))
+
+
+def test_warm_start_errors_name_the_value():
+    crane = _hinf_crane(3, 'absolute')
+    for start in ((1.0,), 'far', (2.5, -1.0), (math.nan, 10.0)):
+        with pytest.raises(model.ParameterError) as info:
+            tuning.hinf_optimum(crane, start=start)
+        assert 'start' in info.value.name
+    below, _ = model.case2_from_groups(0.05, 1.0, d1=0.05, d2=0.1, length=25.0)
+    with pytest.raises(model.ParameterError) as info:
+        tuning.hinf_optimum(crane, start=below)
+    assert info.value.name == 'start'
+    with pytest.raises(model.ParameterError):
+        tuning.retune(crane, 'optimal', start=(1.0, 2.0, 3.0))
+
+
+def test_live_engine_retunes_optimal_warm_while_hoisting(monkeypatch):
+    # The live engine in 'optimal' mode: one global search at the first grid length, then
+    # local ones seeded from the neighbour; each grid value is the global optimum there.
+    from crane_absorber import sim_core
+    calls = []
+    search = tuning._hinf_search
+
+    def recording(crane, band, start):
+        calls.append(start is not None)
+        depth = len(calls)
+        out = search(crane, band, start)
+        del calls[depth:]                  # a fallback's own global search is not a call
+        calls[depth - 1] = (crane, out[0], out[2])
+        return out
+
+    monkeypatch.setattr(tuning, '_hinf_search', recording)
+    tuning._optimal_cached.cache_clear()        # every retune below searches
+    sim = sim_core.LiveSim({'tuning.mode': 'optimal', 'hoist.target_length': 21.6,
+                            'hoist.max_speed': 2.0, 'hoist.max_acceleration': 2.0})
+    sim.run(500)
+    assert sim.hoist.length == pytest.approx(21.6, abs=1e-6)
+    assert sim.retunes == len(calls) == 5            # grid lengths 20, 20.5, ..., 22 m
+    assert [kind for _, _, kind in calls] == ['global'] + ['local'] * 4
+    for crane, tuned, _ in calls[1:]:
+        cold = tuning.hinf_optimum(crane)
+        assert tuning.evaluate(tuned).performance.payload_peak == pytest.approx(
+            cold.performance.payload_peak, rel=1e-4)
+        assert tuned.absorber.arm_length == pytest.approx(cold.value, rel=1e-4)
+
+
+def test_descent_retunes_optimal_as_the_live_engine_step_by_step():
+    # descent's retuner seeds the local search from the same neighbours as the live engine,
+    # so the two runs stay identical in 'optimal' mode too.
+    from crane_absorber import descent, sim_core
+    settings = {'absorber.kind': 'tri_pendulum', 'payload.mass': 850.0,
+                'payload.cable_length': 20.0, 'payload.damping': 14000.0,
+                'absorber.arm_mass': 50.0, 'absorber.arm_length': 2.8,
+                'absorber.side_arm_length': 2.0, 'absorber.damping': 30.0,
+                'absorber.damping_mode': 'relative', 'force.amplitude': 20.0,
+                'force.frequency': 0.6, 'hoist.target_length': 22.0, 'hoist.max_speed': 1.0,
+                'payload.initial_angle': 0.02, 'tuning.mass_speed': 1.0,
+                'tuning.mode': 'optimal'}
+    steps = 1000
+    sim = sim_core.LiveSim(settings)
+    live = []
+    for _ in range(steps):
+        sim.run(1)
+        live.append(sim.state[:2] + (sim.absorber_state['arm_length'],
+                                     sim.absorber_state['damping']))
+    live = np.array(live)
+    crane, force = sim_core.build_crane(sim_core.complete_settings(settings))
+    result = descent.descent(crane, force, 20.0, 22.0, mode='optimal', forcing='fixed',
+                             speed=1.0, mass_speed=1.0, start='rest', initial_angle=0.02,
+                             record_every=1, hold_after=steps * 0.005, reference=False)
+    np.testing.assert_allclose(result.payload[2][1:steps + 1], live[:, 0], atol=1e-9)
+    np.testing.assert_allclose(result.absorber[2][1:steps + 1], live[:, 1], atol=1e-9)
+    # The masses follow the target closely (1 m/s): the tuned values themselves agree.
+    np.testing.assert_allclose(result.geometry[1:steps + 1], live[:, 2], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(result.damping[1:steps + 1], live[:, 3], rtol=1e-13)
+    assert result.retunes == sim.retunes >= 4
+    assert result.geometry[steps] != result.geometry[1]
+
+
 def test_schedule_follows_retune_and_marks_infeasible_lengths():
     crane = _tri_pendulum()
     lengths = [3.0, 10.0, 20.0, 40.0]     # eta = 1.5 and 5 are below the corrected limit 5.38
