@@ -19,7 +19,8 @@ Conventions
   largest h2 for which the corrected Den Hartog rule has a root within the size at every
   length of the range (the effective mass ratio grows as (h2 / l)^2, so the largest h2 wins).
 - Retuned: :func:`crane_absorber.tuning.retune` at each length (corrected Den Hartog by
-  default, closed form; 'optimal' is the H-infinity optimum, about 0.5 s a length).
+  default, closed form; 'optimal' is the H-infinity optimum, a global search of about 0.1-0.3 s a
+  length).
 - Frozen: the retuned absorber of one design length, moved unchanged to every length; the
   design length is the one of the range (up to :data:`FROZEN_CANDIDATES` tried) that
   maximises the worst peak reduction over the range, unless given.

@@ -206,7 +206,8 @@ def energy(x, p, t=0.0):
     inertia = np.where(np.asarray(p.first_moment) > 0, p.inertia, 0.0)
     kinetic = (0.5 * p.hub_mass * l * l * w1 * w1 + p.first_moment * l * np.cos(th1 - th2)
                * w1 * w2 + 0.5 * inertia * w2 * w2)
-    potential = -p.hub_mass * p.gravity * l * np.cos(th1) - p.first_moment * p.gravity * np.cos(th2)
+    potential = (-p.hub_mass * p.gravity * l * np.cos(th1)
+                 - p.first_moment * p.gravity * np.cos(th2))
     return kinetic + potential
 
 

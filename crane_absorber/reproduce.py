@@ -1198,7 +1198,8 @@ def design_section(settings, figures):
 # Writing
 
 
-BUILDERS = {'parameters': parameters, 'fig03': fig03, 'fig04': fig04, 'fig05': fig05, 'fig06': fig06, 'fig07': fig07,
+BUILDERS = {'parameters': parameters, 'fig03': fig03, 'fig04': fig04, 'fig05': fig05,
+            'fig06': fig06, 'fig07': fig07,
             'fig08': fig08, 'fig10': fig10, 'fig11': fig11, 'fig12': fig12, 'fig13': fig13,
             'conventions': conventions, 'broadband': broadband_section,
             'design': design_section}

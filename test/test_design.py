@@ -8,7 +8,6 @@ any point of a sweep over the same variables.
 """
 
 import json
-import math
 
 import numpy as np
 import pytest

@@ -403,7 +403,8 @@ def test_divergence_resets_to_a_safe_state_with_an_error(ros):
     msg.vector.x = 9e5                      # accepted (below limits.external_force) but wild
     force.publish(msg)
     assert wait_for_diagnostics(
-        ros, diagnostics, lambda a: status_values(a, 'numerics')[0].level == DiagnosticStatus.ERROR)
+        ros, diagnostics,
+        lambda a: status_values(a, 'numerics')[0].level == DiagnosticStatus.ERROR)
     status, values = status_values(diagnostics[-1], 'numerics')
     assert values['divergences'] == '1'
     assert 'diverged' in status.message

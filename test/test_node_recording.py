@@ -226,7 +226,8 @@ def test_kill_9_then_salvage_then_analysis(tmp_path):
                     '/payload/position': probe.collect(PointStamped, '/payload/position'),
                     '/markers': probe.collect(MarkerArray, '/markers'),
                     '/diagnostics': probe.collect(DiagnosticArray, '/diagnostics')}
-        amplitudes = {topic: probe.collect(Float64, topic) for topic in AMPLITUDE_TOPICS}
+        # Subscribed so that the amplitude topics have a listener, as in a real graph.
+        _amplitude_subscriptions = [probe.collect(Float64, topic) for topic in AMPLITUDE_TOPICS]
         sim = Sim(domain, tmp_path, ['-p', 'payload.initial_angle:=0.05',
                                      '-p', 'real_time_factor:=2.0',
                                      '-p', 'publish.diagnostics_rate:=10.0'])

@@ -277,7 +277,8 @@ def gamma_curves(mus=(0.01, 0.05, 0.1), etas=None, *, d1=tuning.PAPER_SECTION5['
     band : (float, float)
         Band of the peaks, units of Omega.
     rules : sequence of str
-        Of :data:`CURVE_RULES`; 'optimal' costs about 0.3-1 s per point.
+        Of :data:`CURVE_RULES`; 'optimal' (a global H-infinity search) costs about 0.1-0.3 s per
+        point.
     damping_mode : {'absolute', 'relative'}
     progress : callable, optional
         ``progress(done, total)`` in points.
