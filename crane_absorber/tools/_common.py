@@ -172,8 +172,11 @@ def add_case_options(parser, default_case='3', cases=maps.CASES):
                              'units)')
 
 
-def add_output_options(parser, command):
-    """Add --out, --force, --json and --progress."""
+def add_output_options(parser, command, plot_option=False):
+    """Add --out, --force, --json and --progress (and --no-plot with ``plot_option``)."""
+    if plot_option:
+        parser.add_argument('--no-plot', dest='plot', action='store_false',
+                            help='write the CSV only')
     parser.add_argument('--out', default=None, metavar='DIR',
                         help=f'output directory (default out/{command}/)')
     parser.add_argument('--force', action='store_true', help='replace existing outputs')

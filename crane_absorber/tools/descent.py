@@ -194,9 +194,7 @@ def build_parser():
                    help='start both absorbers as given instead of tuned by --mode')
     d.add_argument('--window', type=_common.finite_float,
                    help='envelope window, s (default the longest swing period)')
-    _common.add_output_options(parser, NAME)
-    parser.add_argument('--no-plot', dest='plot', action='store_false',
-                        help='write the CSV only')
+    _common.add_output_options(parser, NAME, plot_option=True)
     return parser
 
 

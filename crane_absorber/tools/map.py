@@ -200,9 +200,7 @@ def build_parser():
                                     studies.DEFAULT_STEPS_PER_PERIOD)
     m.add_argument('--chunk', type=_common.positive_int, default=maps.DEFAULT_CHUNK,
                    help='points per batch (default %(default)s)')
-    _common.add_output_options(parser, NAME)
-    parser.add_argument('--no-plot', dest='plot', action='store_false',
-                        help='write the CSV only')
+    _common.add_output_options(parser, NAME, plot_option=True)
     return parser
 
 

@@ -216,9 +216,7 @@ def build_parser():
     s.add_argument('--backend', default='auto', choices=continuation.BACKENDS,
                    help='batch integrator or Python floats (auto: batch from '
                         f'{continuation.BATCH_MIN_BRANCHES} branches)')
-    _common.add_output_options(parser, NAME)
-    parser.add_argument('--no-plot', dest='plot', action='store_false',
-                        help='write the CSV only')
+    _common.add_output_options(parser, NAME, plot_option=True)
     return parser
 
 

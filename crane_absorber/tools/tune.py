@@ -525,14 +525,7 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
     return 0
 
 
-def _float(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f'{text!r} is not finite')
-    return value
+_float = _common.finite_float
 
 
 def main(argv=None):
