@@ -412,20 +412,18 @@ class CraneAbsorberNode(Node):
         if not (joints or position or amplitudes or markers or diagnostics or clock):
             return
         stamp, stamp_ns = self._stamp()
-        fresh = self._recorder is not None   # the recorder serialises later, on its thread
         if clock:
             self._publish('clock', ClockMsg(clock=stamp), stamp_ns)
         if joints or position or amplitudes:
             tel = self.sim.telemetry()
             if joints:
-                msg = JointState(name=JOINT_NAMES, effort=ZERO_EFFORT) if fresh \
-                    else self._joints_msg
+                msg = self._joints_msg     # reused: publish and record() serialise at once
                 msg.header.stamp = stamp
                 msg.position = [tel.payload_angle, tel.absorber_angle, tel.cable_length]
                 msg.velocity = [tel.payload_rate, tel.absorber_rate, tel.hoist_speed]
                 self._publish('joint_states', msg, stamp_ns)
             if position:
-                msg = PointStamped() if fresh else self._position_msg
+                msg = self._position_msg
                 msg.header.stamp = stamp
                 msg.header.frame_id = self._frame_id
                 msg.point.x, msg.point.z = tel.payload_position
@@ -445,7 +443,7 @@ class CraneAbsorberNode(Node):
     def _markers(self, stamp):
         """The MarkerArray of the current geometry: cable, payload, absorber masses, arms."""
         geometry = self.sim.geometry()
-        if self._marker_msgs is None or self._recorder is not None:
+        if self._marker_msgs is None:
             self._marker_msgs = self._new_markers(geometry)
         cable, payload, masses, links = self._marker_msgs
         for m in (cable, payload, masses, links):
