@@ -22,10 +22,9 @@ import pytest  # noqa: E402
 
 rclpy = pytest.importorskip('rclpy')
 
+from dds_probe import Probe  # noqa: E402
 from builtin_interfaces.msg import Time  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
-from rclpy.task import Future  # noqa: E402
 from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
@@ -102,41 +101,6 @@ class Sim:
         if self.process.poll() is None:
             self.process.kill()
             self.process.wait()
-
-
-class Probe:
-    """A test-side node on the children's domain."""
-
-    def __init__(self, domain):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain)
-        self.node = rclpy.create_node('probe', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def collect(self, msg_type, topic):
-        received = []
-        self.node.create_subscription(msg_type, topic, received.append, RELIABLE)
-        return received
-
-    def spin_until(self, predicate, timeout=START_TIMEOUT):
-        future = Future()
-
-        def check():
-            if not future.done() and predicate():
-                future.set_result(True)
-
-        timer = self.node.create_timer(0.02, check)
-        try:
-            self.executor.spin_until_future_complete(future, timeout_sec=timeout)
-        finally:
-            self.node.destroy_timer(timer)
-        return future.done()
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.context)
 
 
 @pytest.fixture

@@ -37,14 +37,13 @@ import pytest  # noqa: E402
 rclpy = pytest.importorskip('rclpy')
 pytest.importorskip('mcap')
 
+from dds_probe import Probe  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from geometry_msgs.msg import PointStamped  # noqa: E402
 from rcl_interfaces.msg import Log  # noqa: E402
 from rcl_interfaces.srv import GetParameters  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
-from rclpy.task import Future  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
@@ -133,59 +132,6 @@ class Sim:
         if self.process.poll() is None:
             self.process.kill()
             self.process.wait()
-
-
-class Probe:
-    """A test-side node on one domain."""
-
-    def __init__(self, domain):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain)
-        self.node = rclpy.create_node('probe', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def collect(self, msg_type, topic, qos=RELIABLE):
-        received = []
-        self.node.create_subscription(msg_type, topic, received.append, qos)
-        return received
-
-    def spin_until(self, predicate, timeout=TIMEOUT):
-        future = Future()
-
-        def check():
-            if not future.done() and predicate():
-                future.set_result(True)
-
-        timer = self.node.create_timer(0.01, check)
-        try:
-            self.executor.spin_until_future_complete(future, timeout_sec=timeout)
-        finally:
-            self.node.destroy_timer(timer)
-        return future.done()
-
-    def spin_for(self, duration):
-        future = Future()
-        timer = self.node.create_timer(duration, lambda: future.done() or
-                                       future.set_result(True))
-        try:
-            self.executor.spin_until_future_complete(future, timeout_sec=duration + TIMEOUT)
-        finally:
-            self.node.destroy_timer(timer)
-
-    def call(self, srv_type, name, request):
-        client = self.node.create_client(srv_type, name)
-        assert client.wait_for_service(timeout_sec=TIMEOUT), name
-        future = client.call_async(request)
-        self.executor.spin_until_future_complete(future, timeout_sec=TIMEOUT)
-        assert future.done(), name
-        self.node.destroy_client(client)
-        return future.result()
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.context)
 
 
 def recording_status(array):
