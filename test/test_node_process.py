@@ -23,6 +23,7 @@ import pytest  # noqa: E402
 rclpy = pytest.importorskip('rclpy')
 
 from dds_probe import Probe  # noqa: E402
+from ros2_run import installed_executable, marker_path  # noqa: E402
 from builtin_interfaces.msg import Time  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
@@ -38,22 +39,11 @@ RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
 
 def installed_sim():
     """The sim executable of the package installed in this interpreter's prefix."""
-    marker = Path(sys.prefix, 'share', 'ament_index', 'resource_index', 'packages', PACKAGE)
-    if not marker.is_file():
-        pytest.skip(f'{PACKAGE} is not installed in {sys.prefix} (no {marker}); the project '
-                    'venv gets it from bash .ci/setup, a ROS workspace from colcon build')
-    from ament_index_python.packages import get_package_prefix
-    search = os.environ.get('AMENT_PREFIX_PATH', '')
-    os.environ['AMENT_PREFIX_PATH'] = os.pathsep.join(p for p in (sys.prefix, search) if p)
-    try:
-        prefix = Path(get_package_prefix(PACKAGE))
-    finally:
-        if search:
-            os.environ['AMENT_PREFIX_PATH'] = search
-        else:
-            del os.environ['AMENT_PREFIX_PATH']
-    executable = prefix / 'lib' / PACKAGE / 'sim'
-    assert executable.is_file() and os.access(executable, os.X_OK), executable
+    found = installed_executable('sim')
+    if found is None:
+        pytest.skip(f'{PACKAGE} is not installed in {sys.prefix} (no {marker_path()}); the '
+                    'project venv gets it from bash .ci/setup, a ROS workspace from colcon build')
+    executable, prefix = found
     return [str(executable)], prefix
 
 

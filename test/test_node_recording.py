@@ -38,6 +38,7 @@ rclpy = pytest.importorskip('rclpy')
 pytest.importorskip('mcap')
 
 from dds_probe import Probe  # noqa: E402
+from ros2_run import installed_executable, marker_path  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from geometry_msgs.msg import PointStamped  # noqa: E402
 from rcl_interfaces.msg import Log  # noqa: E402
@@ -73,24 +74,13 @@ def tool(name):
     The installed one when the package is installed in this interpreter's prefix, found like
     ``ros2 run`` finds it; else the source tree's module.
     """
-    marker = Path(sys.prefix, 'share', 'ament_index', 'resource_index', 'packages', PACKAGE)
-    if not marker.is_file():
+    found = installed_executable(name)
+    if found is None:
         return ([sys.executable, '-m', f'crane_absorber.tools.{name}'],
                 {'PYTHONPATH': os.pathsep.join(
                     p for p in (str(REPO), os.environ.get('PYTHONPATH', '')) if p)},
-                f'source tree (no {marker})')
-    from ament_index_python.packages import get_package_prefix
-    search = os.environ.get('AMENT_PREFIX_PATH', '')
-    os.environ['AMENT_PREFIX_PATH'] = os.pathsep.join(p for p in (sys.prefix, search) if p)
-    try:
-        prefix = Path(get_package_prefix(PACKAGE))
-    finally:
-        if search:
-            os.environ['AMENT_PREFIX_PATH'] = search
-        else:
-            del os.environ['AMENT_PREFIX_PATH']
-    executable = prefix / 'lib' / PACKAGE / name
-    assert executable.is_file() and os.access(executable, os.X_OK), executable
+                f'source tree (no {marker_path()})')
+    executable, prefix = found
     return [str(executable)], {'AMENT_PREFIX_PATH': str(prefix), 'PYTHONPATH': None}, \
         f'installed {executable}'
 
