@@ -27,6 +27,7 @@ TOOL_NAMES = [
     'sweep',
     'map',
     'descent',
+    'make_sample_bag',
 ]
 
 HERE = os.path.dirname(os.path.abspath(__file__))

@@ -6,7 +6,7 @@ stiff short-absorber Case II and a realistic 5 t crane with a tri-pendulum) the 
 seconds and compared with :func:`~crane_absorber.integrate.integrate_reference` (DOP853,
 rtol 1e-11) every 0.1 s. A cheaper scheme (a one-evaluation leapfrog at a quarter of the
 step, the same work as RK4) is compared on two systems, and the step of
-:func:`~crane_absorber.studies.steady_amplitudes` on the paper's Case III.
+:func:`~crane_absorber.studies.steady.steady_amplitudes` on the paper's Case III.
 
 Run::
 
@@ -22,7 +22,8 @@ import time
 
 import numpy as np
 
-from crane_absorber import dynamics, integrate, model, studies
+from crane_absorber import dynamics, integrate, model
+from crane_absorber.studies import steady as studies
 
 STEPS = (0.05, 0.02, 0.01, 0.005, 0.002, 0.001)
 SAMPLE = 0.1            # s between comparisons (a multiple of every step above)

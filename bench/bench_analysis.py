@@ -1,17 +1,17 @@
 """Analysis time for one hour of telemetry against a plain read of the same bag.
 
 Writes one bag of ``--hours`` of the node's telemetry at its default rates (from
-``crane_absorber.sim_core.SETTINGS``: joint_states, the three swing-amplitude topics and
+``crane_absorber.live.engine.SETTINGS``: joint_states, the three swing-amplitude topics and
 payload/position at ``publish.rate``, markers at ``publish.marker_rate``, diagnostics at
 ``publish.diagnostics_rate``; commands now and then), then times, round-robin, best of
 ``--rounds``:
 
-* ``analyze``: :func:`crane_absorber.analysis.analyze_bag` (reading, decoding, envelopes,
+* ``analyze``: :func:`crane_absorber.bags.analysis.analyze_bag` (reading, decoding, envelopes,
   spectra, reduction, hoist profile, commands; no plots), the work behind ``analyze BAG``;
 * ``AnyReader raw``: rosbags' ``AnyReader`` iterating every message of the bag (bytes only);
 * ``AnyReader JointState``: rosbags reading and deserialising only the JointState topic,
   the least a rosbags-based analysis must do;
-* ``BagReader raw``: this package's :class:`crane_absorber.bag.BagReader` iterating every
+* ``BagReader raw``: this package's :class:`crane_absorber.bags.rosbag2.BagReader` iterating every
   message (the mcap library's reader).
 
 Ratios are to ``analyze`` in this one run. Goal: one hour analysed in under 20 s.
@@ -28,9 +28,9 @@ import sys
 import tempfile
 import time
 
-from crane_absorber import analysis
-from crane_absorber import bag
-from crane_absorber import sim_core
+from crane_absorber.bags import analysis
+from crane_absorber.bags import rosbag2 as bag
+from crane_absorber.live import engine as sim_core
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped
 from rclpy.serialization import serialize_message

@@ -3,7 +3,7 @@
 The paper's Case III map at resonance: a grid of eta x mu (n = 1, d1 = 0.05, d2 = 0.04,
 f1 = 0.002, gamma from the corrected Den Hartog rule when crane_absorber.tuning provides it,
 else gamma = 1.39), steady payload and absorber amplitudes by
-:func:`crane_absorber.studies.steady_amplitudes` (linear steady state as the start,
+:func:`crane_absorber.studies.steady.steady_amplitudes` (linear steady state as the start,
 ``--settle`` + ``--measure`` forcing periods). The loop does the same job point by point
 with scipy's ``solve_ivp`` (same start, same simulated time, max |angle| over the same
 window from the dense output) on a random subset; its full-grid time is *extrapolated* from
@@ -23,7 +23,8 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from crane_absorber import dynamics, studies
+from crane_absorber import dynamics
+from crane_absorber.studies import steady as studies
 
 ETA_RANGE = (6.0, 30.0)     # above the corrected rule's limit 2 (1 + sqrt(3 (1 - mu))) <= 5.47
 MU_RANGE = (0.005, 0.3)

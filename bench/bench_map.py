@@ -2,7 +2,7 @@
 
 The paper's Case III map at resonance: eta x mu (n = 1, d1 = 0.05, d2 = 0.04, f1 = 0.002,
 gamma from the corrected Den Hartog rule at every point), computed by
-:func:`crane_absorber.maps.steady_map` (all points in one batch RK4 run, in chunks, linear
+:func:`crane_absorber.studies.maps.steady_map` (all points in one batch RK4 run, in chunks, linear
 steady state as the start). A random subset is redone point by point with scipy's
 ``solve_ivp`` (DOP853): same start, same simulated time, max |angle| over the same window
 sampled densely from the dense output. The amplitudes must agree to 0.5 % (payload and
@@ -23,7 +23,9 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from crane_absorber import dynamics, maps, studies
+from crane_absorber import dynamics
+from crane_absorber.studies import maps
+from crane_absorber.studies import steady as studies
 
 ETA_RANGE = (6.0, 30.0)     # above the corrected eta_lim (<= 5.47) for every mu below
 MU_RANGE = (0.005, 0.3)

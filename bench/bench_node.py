@@ -42,7 +42,7 @@ def bare_publisher(rate, executor_kind):
     from std_msgs.msg import Header
 
     sys.path.insert(0, str(REPO))
-    from crane_absorber.node import spin
+    from crane_absorber.ros.node import spin
 
     rclpy.init()
     node = rclpy.create_node('bare_publisher')

@@ -19,7 +19,7 @@ import sys
 import tempfile
 import time
 
-from crane_absorber import bag
+from crane_absorber.bags import rosbag2 as bag
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped
 from rclpy.serialization import serialize_message
@@ -79,7 +79,7 @@ def write_ours(directory, messages, chunk_size=bag.DEFAULT_CHUNK_SIZE):
 
 def write_recorder(directory, messages):
     """Through the Recorder (queue + writer thread), as the node records; until stop()."""
-    from crane_absorber.recorder import Recorder
+    from crane_absorber.bags.recorder import Recorder
     recorder = Recorder(queue_size=len(messages) + 1)
     for topic, type_name in TYPES.items():
         recorder.add_topic(topic, type_name)

@@ -4,7 +4,7 @@ The live engine retunes on a grid of cable lengths (``tuning.length_step``, defa
 while the cable pays out; in 'optimal' mode each grid length is an H-infinity optimum
 (:func:`crane_absorber.tuning.hinf_optimum`). Cold: the global search at every length.
 Warm: the first length cold, then each one started from the previous length's optimum, as
-the live engine does (:meth:`crane_absorber.sim_core.LiveSim._tuned_at`). Printed per call:
+the live engine does (:meth:`crane_absorber.live.engine.LiveSim._tuned_at`). Printed per call:
 median and worst wall time, payload FRFs built (the structural cost, independent of the
 machine's load), how many warm calls stayed local, and the largest relative difference of
 the warm peak from the cold one. The ratio cold / warm of the median times and of the mean
@@ -26,7 +26,8 @@ import time
 
 import numpy as np
 
-from crane_absorber import model, sim_core, tuning
+from crane_absorber import model, tuning
+from crane_absorber.live import engine as sim_core
 
 
 def cranes():

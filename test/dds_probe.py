@@ -5,6 +5,7 @@ SingleThreadedExecutor on it; waiting is always ``spin_until_future_complete`` w
 timeout, never ``time.sleep``.
 """
 
+import domains  # noqa: I100 (test helper module)
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -20,7 +21,7 @@ class Probe:
     def __init__(self, domain, timeout=TIMEOUT):
         self.timeout = timeout
         self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain)
+        rclpy.init(context=self.context, domain_id=domains.shifted(domain))
         self.node = rclpy.create_node('probe', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)

@@ -1,5 +1,5 @@
 """Synthetic crane recordings with analytically known content, for the analysis and replay
-tests (written with :class:`crane_absorber.bag.BagWriter`, the node's topic layout).
+tests (written with :class:`crane_absorber.bags.rosbag2.BagWriter`, the node's topic layout).
 
 The payload swings as ``PAYLOAD_AMPLITUDE * sin(2 pi PAYLOAD_FREQUENCY t)``, the absorber as
 ``ABSORBER_AMPLITUDE * sin(2 pi ABSORBER_FREQUENCY t + 0.3)``; the amplitude topics carry the
@@ -11,7 +11,7 @@ exact amplitudes and the baseline a constant ``BASELINE_AMPLITUDE``, so the redu
 import math
 
 from builtin_interfaces.msg import Time
-from crane_absorber import bag
+from crane_absorber.bags import rosbag2 as bag
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, Vector3Stamped
 from sensor_msgs.msg import JointState

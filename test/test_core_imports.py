@@ -9,19 +9,35 @@ import sys
 
 import pytest
 
-CORE = ('model', 'dynamics', 'integrate', 'linear', 'tuning', 'amplitude', 'studies')
-"""The named core (ARCHITECTURE.md): checked whenever the module exists."""
-GLUE = ('node', 'bag')
-"""Modules allowed to import rclpy; modules named ``*plots`` may import matplotlib."""
+CORE = ('model', 'dynamics', 'integrate', 'linear', 'tuning', 'amplitude', 'studies.steady')
+"""The named core (docs/architecture.md): every one of them must exist."""
+GLUE_PACKAGES = ('ros', 'bags', 'tools')
+"""Sub-packages allowed to import rclpy (the node, the bag layer, the commands)."""
+PLOTTING_PACKAGES = ('plotting', 'report')
+"""Sub-packages allowed to import matplotlib (the report imports it through plotting)."""
 FORBIDDEN = ('rclpy', 'matplotlib')
 PACKAGE_ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
+def library_modules():
+    """Every module of the package as a dotted name relative to ``crane_absorber``."""
+    base = PACKAGE_ROOT / 'crane_absorber'
+    names = []
+    for path in sorted(base.rglob('*.py')):
+        parts = list(path.relative_to(base).with_suffix('').parts)
+        if parts[-1] == '__init__':
+            parts = parts[:-1]
+        if parts and parts[-1] != '__main__':
+            names.append('.'.join(parts))
+    return names
+
+
 def other_library_modules():
     """Every other module of the package that is neither glue nor plotting: pure too."""
-    names = sorted(p.stem for p in (PACKAGE_ROOT / 'crane_absorber').glob('*.py'))
-    return tuple(n for n in names if n != '__init__' and n not in CORE and n not in GLUE
-                 and not n.endswith('plots'))
+    return tuple(n for n in library_modules() if n not in CORE
+                 and n.split('.')[0] not in GLUE_PACKAGES + PLOTTING_PACKAGES
+                 and n != 'reproduce')
+
 
 PROBE = '''
 import importlib, json, sys
@@ -33,9 +49,15 @@ print(json.dumps(loaded))
 '''
 
 
+def module_path(name):
+    """The file of dotted module ``name`` (a module file or a package's __init__)."""
+    base = PACKAGE_ROOT / 'crane_absorber' / pathlib.Path(*name.split('.'))
+    return base.with_suffix('.py') if base.with_suffix('.py').exists() else base / '__init__.py'
+
+
 def present_core():
     """(present, missing) core module names of this checkout."""
-    present = [n for n in CORE if (PACKAGE_ROOT / 'crane_absorber' / f'{n}.py').exists()]
+    present = [n for n in CORE if module_path(n).exists()]
     return present, [n for n in CORE if n not in present]
 
 
@@ -55,16 +77,12 @@ def top_level_modules_after_import(names):
 def test_core_is_present():
     present, missing = present_core()
     assert 'model' in present and 'dynamics' in present, present
-    if missing:
-        # Not a failure: the core grows module by module. Say which ones were not checked.
-        print('core modules not present (not checked): ' + ', '.join(missing))
+    assert not missing, missing
 
 
 @pytest.mark.parametrize('name', CORE)
 def test_core_module_imports_neither_ros_nor_matplotlib(name):
-    if not (PACKAGE_ROOT / 'crane_absorber' / f'{name}.py').exists():
-        pytest.skip(f'crane_absorber/{name}.py is not present; missing core modules: '
-                    + ', '.join(present_core()[1]))
+    assert module_path(name).exists(), name
     loaded = top_level_modules_after_import([name])
     assert 'crane_absorber' in loaded
     assert not loaded & set(FORBIDDEN), sorted(loaded & set(FORBIDDEN))

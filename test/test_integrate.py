@@ -11,7 +11,8 @@ import random
 import numpy as np
 import pytest
 
-from crane_absorber import dynamics, integrate, linear, model, studies
+from crane_absorber import dynamics, integrate, linear, model
+from crane_absorber.studies import steady as studies
 
 
 def _case3(n=1.0, f1=0.002, **kw):

@@ -4,7 +4,7 @@ Every command describes a crane in one of two ways:
 
 - **paper groups** (``--mu --eta --gamma --d1 --d2 --f1/--lam --n``, rates in units of the
   reference frequency Omega, with the scale ``--length`` m and ``--total-mass`` kg), built
-  by :func:`crane_absorber.maps.groups_builder` for ``--case none|1|2|3``;
+  by :func:`crane_absorber.studies.maps.groups_builder` for ``--case none|1|2|3``;
 - **physical units** (``--payload-mass --cable-length --absorber-mass --arm-mass ...``, SI),
   built directly.
 
@@ -20,7 +20,8 @@ import json
 import math
 from pathlib import Path
 
-from crane_absorber import maps, model
+from crane_absorber import model
+from crane_absorber.studies import maps
 
 GROUPS = ('mu', 'eta', 'gamma', 'd1', 'd2', 'f1', 'lam', 'n')
 """Paper group options (dest names)."""
@@ -251,7 +252,7 @@ class CaseSpec:
         return PHYSICAL_ALLOWED[self.case] + ('n',)
 
     def builder(self):
-        """``builder(**inputs) -> (crane, force)`` for :func:`crane_absorber.maps.steady_map`."""
+        """``builder(**inputs) -> (crane, force)`` for :func:`crane_absorber.studies.maps.steady_map`."""
         def build(**changes):
             return self.build(**changes)
         build.case = self.case

@@ -22,8 +22,8 @@ import math
 from pathlib import Path
 import sys
 
-from crane_absorber import analysis
-from crane_absorber import bag
+from crane_absorber.bags import analysis
+from crane_absorber.bags import rosbag2 as bag
 
 _TABLE_COMMANDS = 20
 
@@ -55,7 +55,7 @@ def _db(value):
 
 
 def format_table(result):
-    """The human-readable report of an :class:`~crane_absorber.analysis.Analysis`."""
+    """The human-readable report of an :class:`~crane_absorber.bags.analysis.Analysis`."""
     lines = [f'Bag {result.path}: JointState {result.joint_topic}, {result.duration:.2f} s '
              f'({result.time_base} time)', '']
     header = (f'{"body":<26} {"role":<9} {"samples":>8} {"peak":>9} {"rms":>9} '
@@ -157,7 +157,7 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
         if csv_dir is not None:
             taken += _taken(csv_dir, analysis.CSV_FILES)
         if plots_dir is not None:
-            from crane_absorber.plots import PLOT_FILES
+            from crane_absorber.plotting.telemetry import PLOT_FILES
             taken += _taken(plots_dir, PLOT_FILES)
         if taken:
             return fail(f'{", ".join(taken)} already exist(s); use --force to overwrite')
@@ -187,7 +187,7 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
             written = analysis.write_csv(result, csv_dir)
             print(f'wrote {len(written)} CSV files to {csv_dir}', file=err)
         if plots_dir is not None:
-            from crane_absorber import plots
+            from crane_absorber.plotting import telemetry as plots
             written = plots.save_all(result, plots_dir)
             print(f'wrote {len(written)} plots to {plots_dir}: ' +
                   ', '.join(p.name for p in written), file=err)

@@ -4,7 +4,7 @@ tuning frozen at the start against the retuning schedule the live node uses.
 Three cranes run under the same hoist profile and side force: the payload alone, the
 absorber tuned at the start length and left there, and the absorber retuned as the cable
 length crosses each bin, its masses moving at a bounded speed
-(:func:`crane_absorber.descent.descent`, the live engine's sequence step by step).
+(:func:`crane_absorber.studies.descent.descent`, the live engine's sequence step by step).
 
 Usage::
 
@@ -22,7 +22,8 @@ out/descent/); ``--json`` prints peak and final amplitudes per crane.
 import math
 import sys
 
-from crane_absorber import descent, integrate, model, tuning
+from crane_absorber import integrate, model, tuning
+from crane_absorber.studies import descent
 from crane_absorber.tools import _common
 
 NAME = 'descent'
@@ -46,7 +47,7 @@ def run(spec, *, to_length=None, to_eta=None, mode='den_hartog', forcing='resona
         mass_speed=descent.DEFAULT_MASS_SPEED, length_step=descent.DEFAULT_LENGTH_STEP,
         hold_before=0.0, hold_after=None, step=integrate.DEFAULT_STEP, start=None,
         initial_angle=0.05, tune_start=True, window=None, progress=None):
-    """The :class:`~crane_absorber.descent.DescentResult` of a command's crane."""
+    """The :class:`~crane_absorber.studies.descent.DescentResult` of a command's crane."""
     if spec.case not in ('2', '3'):
         raise _common.InputError(f'--case {spec.case}: a descent retunes Case II (absorber '
                                  'below the payload) or Case III (tri-pendulum)')
@@ -112,7 +113,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, to_len
         else:
             paths.pop(f'{name}_quasi_static.csv')
         if plot:
-            from crane_absorber import study_plots
+            from crane_absorber.plotting import studies as study_plots
 
             study_plots.descent_figure(result, paths[f'{name}.png'])
     except (_common.InputError, model.ModelError) as exc:

@@ -23,7 +23,9 @@ import sys
 
 import numpy as np
 
-from crane_absorber import maps, model, studies
+from crane_absorber import model
+from crane_absorber.studies import maps
+from crane_absorber.studies import steady as studies
 from crane_absorber.tools import _common
 
 NAME = 'map'
@@ -63,7 +65,7 @@ def run(spec, x, y, *, method='both', gamma_rule=None, settle=studies.DEFAULT_PE
         measure=studies.DEFAULT_PERIODS_MEASURE,
         steps_per_period=studies.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
         progress=None):
-    """The :class:`~crane_absorber.maps.MapResult` of a command's crane over two axes."""
+    """The :class:`~crane_absorber.studies.maps.MapResult` of a command's crane over two axes."""
     spec = _spec_for_axes(spec, (x[0], y[0]))
     fixed = {k: spec.inputs[k] for k in spec.names()
              if k not in (x[0], y[0]) and spec.inputs.get(k) is not None}
@@ -146,7 +148,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
         _common.make_directory(paths[files[0]].parent)
         _common.write_csv(paths[f'{name}.csv'], result.columns())
         if plot:
-            from crane_absorber import study_plots
+            from crane_absorber.plotting import studies as study_plots
 
             study_plots.map_figure(result, paths[f'{name}.png'], _title(spec, result))
     except (_common.InputError, model.ModelError) as exc:

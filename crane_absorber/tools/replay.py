@@ -24,7 +24,7 @@ import sys
 import threading
 import time
 
-from crane_absorber import bag
+from crane_absorber.bags import rosbag2 as bag
 
 #: QoS of the /clock publisher: reliable (a best-effort subscriber, like rclpy's time source,
 #: receives it too), keep last 10.
@@ -79,7 +79,7 @@ class Replay:
     Parameters
     ----------
     node : rclpy.node.Node
-    reader : crane_absorber.bag.BagReader
+    reader : crane_absorber.bags.rosbag2.BagReader
     topics : list of str or None
         Topics to publish; None is all.
     rate : float

@@ -26,7 +26,7 @@ import tempfile
 
 import yaml
 
-from crane_absorber import sim_core
+from crane_absorber.live import engine as sim_core
 
 PACKAGE = 'crane_absorber'
 DEFAULT_CONFIG = 'default'
@@ -171,7 +171,7 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-    from crane_absorber.node import ConfigError, CraneAbsorberNode, spin
+    from crane_absorber.ros.node import ConfigError, CraneAbsorberNode, spin
 
     params_file = write_params_file(params)
     _defer_interrupt()

@@ -3,7 +3,7 @@ swept up and down, with the jumps and the hysteresis band.
 
 For each curve the forcing frequency steps through the grid; each step starts from the state
 the previous one ended in, settles and measures the steady swing of the payload and of the
-absorber (:func:`crane_absorber.continuation.sweep`). Both directions run together.
+absorber (:func:`crane_absorber.studies.continuation.sweep`). Both directions run together.
 
 Usage::
 
@@ -22,7 +22,8 @@ import sys
 
 import numpy as np
 
-from crane_absorber import continuation, dynamics, integrate, model
+from crane_absorber import dynamics, integrate, model
+from crane_absorber.studies import continuation
 from crane_absorber.tools import _common
 
 NAME = 'sweep'
@@ -72,7 +73,7 @@ def run(spec, *, vary=None, baseline=False, n_range=(0.5, 1.5), omega_range=None
         steps_per_period=continuation.DEFAULT_STEPS_PER_PERIOD,
         settle_tol=continuation.DEFAULT_SETTLE_TOL, band_tol=continuation.DEFAULT_BAND_TOL,
         backend='auto', progress=None):
-    """The :class:`~crane_absorber.continuation.Continuation` of a command's curves."""
+    """The :class:`~crane_absorber.studies.continuation.Continuation` of a command's curves."""
     if points < 2:
         raise _common.InputError(f'--points {points}: at least 2')
     curves = _curves(spec, vary, baseline)
@@ -147,7 +148,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
         _common.make_directory(paths[files[0]].parent)
         _common.write_csv(paths[f'{name}.csv'], columns(result))
         if plot:
-            from crane_absorber import study_plots
+            from crane_absorber.plotting import studies as study_plots
 
             study_plots.sweep_figure(result, paths[f'{name}.png'], spec.describe())
     except (_common.InputError, model.ModelError) as exc:

@@ -412,7 +412,7 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
                                   damping_mode=damping_mode, progress=bar)
         _common.make_directory(paths['tune_curves.csv'].parent)
         _common.write_csv(paths['tune_curves.csv'], curves.columns())
-        from crane_absorber import study_plots
+        from crane_absorber.plotting import studies as study_plots
 
         study_plots.tune_curves_figure(curves, paths['tune_curves.png'],
                                        f'Case III: d1 = {d1:g}, d2 = {d2:g} (paper rule, '
@@ -491,7 +491,7 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
         if paths is not None:
             _common.make_directory(out_dir)
             _common.write_csv(paths['tune.csv'], _table_columns(rows, case))
-            from crane_absorber import study_plots
+            from crane_absorber.plotting import studies as study_plots
 
             n, responses = _responses(rows, crane, band_rad, design)
             study_plots.tunings_figure(n, responses, paths['tune.png'],

@@ -1,0 +1,1 @@
+"""rosbag2 MCAP bags: schema, writer, reader, salvage, recorder, analysis."""

@@ -1,0 +1,366 @@
+"""Non-blocking recording of the simulator's messages into a crash-safe bag.
+
+The node hands messages to :meth:`Recorder.record` from its timer.  ``record`` serialises the
+message at once (CDR, about 10 us each; the caller may reuse or change the message object
+afterwards) and puts the bytes in a bounded queue that feeds a writer thread owning the
+:class:`~crane_absorber.bags.rosbag2.BagWriter`.  ``record`` never blocks and never raises: when the
+queue is full the message is dropped and counted; a message that cannot be serialised or has
+the wrong type for its topic is rejected and counted.  A write error
+(disk full, I/O error) stops the recording with state ``'error'`` and its message kept; the
+bag written so far stays readable (closed properly where possible, else repaired by
+``salvage``).
+
+Typical use from a node::
+
+    recorder = Recorder()
+    recorder.add_topic(publisher.topic_name, 'sensor_msgs/msg/JointState', publisher.qos_profile)
+    path = recorder.start('bags')           # raises BagError with a message on failure
+    recorder.record(publisher.topic_name, msg, stamp_ns)  # from the timer, every step
+    recorder.stats()                        # for diagnostics
+    recorder.stop()                         # finishes the MCAP and metadata.yaml
+
+Crash bound: what :class:`~crane_absorber.bags.rosbag2.BagWriter` states (at most ``flush_period``
+seconds and ``chunk_size`` bytes of messages) plus the messages still queued, which the
+writer thread drains within milliseconds at telemetry rates.
+"""
+
+import atexit
+import datetime
+from pathlib import Path
+import queue
+import threading
+from typing import NamedTuple, Optional
+
+from crane_absorber.bags.rosbag2 import (
+    BagError, BagWriteError, BagWriter, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD,
+    normalize_type_name, qos_profile_dict, serialize, TopicError, type_name_of,
+)
+
+__all__ = ['Recorder', 'RecorderError', 'RecorderStats', 'IDLE', 'RECORDING', 'ERROR']
+
+IDLE = 'idle'
+RECORDING = 'recording'
+ERROR = 'error'
+
+DEFAULT_QUEUE_SIZE = 2000
+_STOP = object()
+
+
+class RecorderError(BagError):
+    """A recorder request is not possible in its current state."""
+
+
+class RecorderStats(NamedTuple):
+    """A snapshot of the recorder, for diagnostics.
+
+    ``written`` counts messages handed to the MCAP writer, ``dropped`` messages lost
+    because the queue was full or recording had failed, ``rejected`` messages that could not
+    be serialised or had the wrong type (``last_error`` says why), ``bytes`` the bytes of
+    complete records in the MCAP file, ``queued`` messages waiting for the writer thread.
+    """
+
+    state: str
+    path: Optional[str]
+    written: int
+    dropped: int
+    rejected: int
+    bytes: int
+    queued: int
+    last_error: str
+
+
+class _Session:
+    """One recording: its queue, writer thread and counters."""
+
+    def __init__(self, writer, queue_size):
+        self.writer = writer
+        self.queue = queue.Queue(maxsize=queue_size)
+        self.accepting = True
+        self.stopped = False
+        self.error = ''
+        self.dropped = 0
+        self.rejected = 0
+        self.rejection = ''
+        self.thread = None
+
+
+class Recorder:
+    """Record messages into a bag on a writer thread behind a bounded queue.
+
+    Parameters
+    ----------
+    queue_size : int
+        Messages the queue holds before ``record`` drops, >= 1 (default 2000, 10 s of the
+        default telemetry).
+    name_prefix : str
+        Bags are named ``<name_prefix>_YYYYmmdd_HHMMSS`` from the local start time.
+    chunk_size, flush_period, compression :
+        Passed to :class:`~crane_absorber.bags.rosbag2.BagWriter`; they set the crash bound.
+    writer_factory : callable
+        ``writer_factory(path, **options)`` returning a BagWriter (tests inject faults).
+    """
+
+    def __init__(self, queue_size=DEFAULT_QUEUE_SIZE, name_prefix='crane_absorber', *,
+                 chunk_size=DEFAULT_CHUNK_SIZE, flush_period=DEFAULT_FLUSH_PERIOD,
+                 compression=None, writer_factory=BagWriter):
+        if not isinstance(queue_size, int) or queue_size < 1:
+            raise ValueError(f'queue_size {queue_size!r} must be an integer >= 1')
+        self._queue_size = queue_size
+        self._name_prefix = name_prefix
+        self._options = {'chunk_size': chunk_size, 'flush_period': flush_period,
+                         'compression': compression}
+        self._writer_factory = writer_factory
+        self._topics = {}
+        self._classes = {}  # topic -> message class seen and checked by record()
+        self._recorded_types = {}  # topic -> type name of undeclared topics
+        self._lock = threading.Lock()  # start/stop/add_topic; never held during I/O
+        self._count_lock = threading.Lock()  # counters shared by producers
+        self._session: Optional[_Session] = None
+        self._last_path: Optional[Path] = None
+        self._last_error = ''
+        self._state = IDLE
+
+    # -- topics ------------------------------------------------------------------------------
+
+    def add_topic(self, name, msg_type, qos_profiles=None, type_hash=None):
+        """Declare a topic's type and offered QoS; call before its first :meth:`record`.
+
+        Topics persist across recordings.  A topic recorded without being declared is
+        registered with its message's type and :data:`~crane_absorber.bags.rosbag2.DEFAULT_QOS`.
+        While recording, a declaration counts if the topic has not been recorded yet.
+        """
+        type_name = normalize_type_name(msg_type)
+        if qos_profiles is None:
+            profiles = None
+        elif isinstance(qos_profiles, (list, tuple)):
+            profiles = [qos_profile_dict(p) for p in qos_profiles]
+        else:
+            profiles = [qos_profile_dict(qos_profiles)]
+        with self._lock:
+            self._topics[name] = (type_name, profiles, type_hash)
+            self._classes.pop(name, None)
+
+    # -- recording ---------------------------------------------------------------------------
+
+    def start(self, directory, name=None):
+        """Start recording into a new bag ``<directory>/<name>``; return its path.
+
+        Raises
+        ------
+        RecorderError
+            Already recording.
+        BagError
+            The bag cannot be created (the state becomes ``'error'`` with the message).
+        """
+        with self._lock:
+            if self._session is not None and self._state == RECORDING:
+                raise RecorderError(f'already recording into {self._last_path}')
+            self._join_session_locked()
+            if name is None:
+                stamp = datetime.datetime.now().strftime('%Y%m%d_%H%M%S')
+                name = f'{self._name_prefix}_{stamp}'
+            path = Path(directory) / name
+            suffix = 1
+            while path.exists():
+                path = Path(directory) / f'{name}_{suffix}'
+                suffix += 1
+            try:
+                writer = self._writer_factory(path, **self._options)
+                for topic, (type_name, profiles, type_hash) in self._topics.items():
+                    writer.add_topic(topic, type_name, profiles, type_hash)
+            except (BagError, OSError, ValueError) as exc:
+                self._state = ERROR
+                self._last_error = f'cannot start recording in {path}: {exc}'
+                raise BagWriteError(self._last_error,
+                                    errno=getattr(exc, 'errno', None)) from exc
+            session = _Session(writer, self._queue_size)
+            session.thread = threading.Thread(
+                target=self._run, args=(session,), name='crane_absorber_recorder', daemon=True)
+            self._last_path = path
+            self._last_error = ''
+            self._state = RECORDING
+            self._session = session
+            session.thread.start()
+            # Safety net: a normal interpreter exit finishes the bag even without stop().
+            atexit.register(self.stop)
+            return path
+
+    def record(self, topic, msg, stamp_ns):
+        """Serialise one message and queue it for the bag; never blocks, never raises.
+
+        Parameters
+        ----------
+        topic : str
+            Topic name as it should appear in the bag (fully qualified, e.g.
+            ``publisher.topic_name``).
+        msg : rclpy message or bytes
+            The message (serialised here, so the caller may reuse it), or CDR bytes of a
+            topic declared with :meth:`add_topic`.
+        stamp_ns : int
+            Log time, ns (sim or wall clock, as the node publishes it), >= 0.
+
+        Returns
+        -------
+        bool
+            True if queued; False if not recording, dropped or rejected (both counted).
+        """
+        session = self._session
+        if session is None or session.stopped:
+            return False
+        if session.accepting:
+            try:
+                data = self._serialize(topic, msg, stamp_ns)
+            except (BagError, TypeError, ValueError, RuntimeError) as exc:
+                with self._count_lock:
+                    session.rejected += 1
+                    session.rejection = f'rejected a message on {topic!r}: {exc}'
+                return False
+            try:
+                session.queue.put_nowait((topic, data, stamp_ns))
+                return True
+            except queue.Full:
+                pass
+        with self._count_lock:
+            session.dropped += 1
+        return False
+
+    def _serialize(self, topic, msg, stamp_ns):
+        if not isinstance(stamp_ns, int) or stamp_ns < 0:
+            raise ValueError(f'stamp_ns {stamp_ns!r} must be an integer >= 0 ns')
+        declared = self._topics.get(topic)
+        if isinstance(msg, (bytes, bytearray)):
+            if declared is None:
+                raise TopicError(f'CDR bytes for {topic!r}, which was not declared with '
+                                 f'add_topic')
+            return bytes(msg)
+        cls = type(msg)
+        if self._classes.get(topic) is not cls:
+            type_name = type_name_of(msg)
+            expected = declared[0] if declared else self._recorded_types.get(topic)
+            if expected is not None and expected != type_name:
+                raise TopicError(f'topic {topic!r} carries {expected}, not {type_name}')
+            if declared is None:
+                self._recorded_types[topic] = type_name
+            self._classes[topic] = cls
+        return serialize(msg)
+
+    def stop(self, timeout=10.0):
+        """Finish the bag (MCAP summary and ``metadata.yaml``); return the final stats.
+
+        Idempotent.  Waits up to ``timeout`` s for the writer thread to drain the queue.
+        After an error the state returns to ``'idle'``; ``last_error`` keeps the message
+        until the next :meth:`start`.
+        """
+        with self._lock:
+            session = self._session
+            if session is None:
+                return self.stats()
+            atexit.unregister(self.stop)
+            session.accepting = False
+            if session.thread.is_alive():
+                try:
+                    session.queue.put(_STOP, timeout=timeout)
+                except queue.Full:
+                    pass
+                session.thread.join(timeout)
+            if session.thread.is_alive():
+                self._last_error = (f'writer thread did not finish within {timeout} s; '
+                                    f'{self._last_path} may need salvage')
+                self._state = ERROR
+                return self.stats()
+            session.stopped = True
+            self._count_leftovers(session)
+            self._state = IDLE
+            return self.stats()
+
+    close = stop
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, traceback):
+        self.stop()
+
+    def stats(self):
+        """Return a :class:`RecorderStats` snapshot; cheap, any thread."""
+        session = self._session
+        if session is None:
+            return RecorderStats(self._state, None, 0, 0, 0, 0, 0, self._last_error)
+        return RecorderStats(
+            self._state, str(self._last_path), session.writer.message_count, session.dropped,
+            session.rejected, session.writer.bytes_written, session.queue.qsize(),
+            session.error or self._last_error or session.rejection)
+
+    @property
+    def state(self):
+        """``'idle'``, ``'recording'`` or ``'error'``."""
+        return self._state
+
+    # -- writer thread -----------------------------------------------------------------------
+
+    def _join_session_locked(self):
+        session = self._session
+        if session is not None:
+            session.accepting = False
+            if session.thread.is_alive():
+                try:
+                    session.queue.put(_STOP, timeout=5.0)
+                except queue.Full:
+                    pass
+                session.thread.join(5.0)
+            session.stopped = True
+
+    def _count_leftovers(self, session):
+        """Count messages still queued when the writer thread ended as dropped."""
+        with self._count_lock:
+            while True:
+                try:
+                    item = session.queue.get_nowait()
+                except queue.Empty:
+                    break
+                if item is not _STOP:
+                    session.dropped += 1
+
+    def _run(self, session):
+        writer = session.writer
+        wait = min(0.1, writer.flush_period / 4.0)
+        try:
+            while True:
+                try:
+                    item = session.queue.get(timeout=wait)
+                except queue.Empty:
+                    writer.flush_if_due()
+                    continue
+                if item is _STOP:
+                    break
+                topic, data, stamp_ns = item
+                if not writer.has_topic(topic):
+                    self._register_on_first_record(writer, topic)
+                writer.write(topic, data, stamp_ns)
+            writer.close()
+        except (BagError, OSError, ValueError, TypeError) as exc:
+            self._fail(session, exc)
+        except Exception as exc:  # last resort: a dead thread must not look like recording
+            self._fail(session, RecorderError(f'{type(exc).__name__}: {exc}'))
+
+    def _register_on_first_record(self, writer, topic):
+        declared = self._topics.get(topic)
+        if declared is not None:
+            writer.add_topic(topic, *declared)
+        else:
+            writer.add_topic(topic, self._recorded_types[topic])
+
+    def _fail(self, session, exc):
+        """Stop accepting, keep the message, close what was written as well as possible."""
+        session.accepting = False
+        message = f'recording stopped: {exc}'
+        try:
+            session.writer.close()
+            message += (f'; the {session.writer.message_count} messages before it are in '
+                        f'{self._last_path}')
+        except BagError as close_exc:
+            message += f'; {close_exc}'
+        self._count_leftovers(session)
+        session.error = message
+        self._last_error = message
+        self._state = ERROR

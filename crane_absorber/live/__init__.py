@@ -1,0 +1,1 @@
+"""The live engine: settings table, hoist controller, pacing, stepping (no ROS)."""

@@ -1,0 +1,172 @@
+"""Figures of the paper-reproduction and beyond-the-paper reports (matplotlib, Agg).
+
+Imported only by :mod:`crane_absorber.report.reproduce`; nothing in the core imports it. Every
+function takes plain data (dicts of numpy arrays and labels, built by the report) and a path,
+draws with the non-interactive Agg backend and returns the path written.
+
+Panel dictionaries
+------------------
+Line panel: ``{'title', 'xlabel', 'ylabel', 'curves': [...], 'logx', 'logy', 'vlines',
+'hlines', 'legend', 'ylim', 'fill'}``; each curve ``{'x', 'y', 'label', 'style', 'color',
+'marker', 'width'}`` (``style`` a matplotlib line style; ``marker`` alone draws points).
+
+Map panel: ``{'title', 'x', 'y', 'z', 'xlabel', 'ylabel', 'zlabel', 'log', 'levels',
+'contours', 'points'}``; ``z`` of shape (len(y), len(x)); ``contours`` a list of
+``(z, levels, color)`` line contours drawn on top; ``points`` a list of ``(x, y, marker,
+label)``.
+
+Surface panel: ``{'title', 'x', 'y', 'z', 'xlabel', 'ylabel', 'zlabel'}``.
+"""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib import colors as mcolors  # noqa: E402
+from matplotlib import ticker  # noqa: E402
+import numpy as np  # noqa: E402
+
+DPI = 110
+
+__all__ = ['line_figure', 'map_figure', 'surface_figure']
+
+
+def _save(figure, path):
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.tight_layout()
+    figure.savefig(path, dpi=DPI)
+    plt.close(figure)
+    return path
+
+
+def _grid(count, ncols, width, height, **kw):
+    ncols = max(1, min(ncols, count))
+    nrows = int(np.ceil(count / ncols))
+    figure, axes = plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows),
+                                squeeze=False, **kw)
+    flat = axes.ravel()
+    for axis in flat[count:]:
+        axis.set_visible(False)
+    return figure, flat[:count]
+
+
+def _draw_lines(axis, panel):
+    for curve in panel.get('curves', ()):
+        x = np.asarray(curve['x'], dtype=float)
+        y = np.asarray(curve['y'], dtype=float)
+        kwargs = {'label': curve.get('label'), 'color': curve.get('color'),
+                  'lw': curve.get('width', 1.4)}
+        if curve.get('marker') and not curve.get('style'):
+            axis.plot(x, y, ls='none', marker=curve['marker'], ms=curve.get('size', 4),
+                      **kwargs)
+        else:
+            axis.plot(x, y, ls=curve.get('style', '-'), marker=curve.get('marker'),
+                      ms=curve.get('size', 4), **kwargs)
+        if curve.get('error') is not None:
+            axis.errorbar(x, y, yerr=np.asarray(curve['error'], dtype=float), ls='none',
+                          color=curve.get('color'), capsize=2)
+    for value, label, colour in panel.get('vlines', ()):
+        axis.axvline(value, color=colour or 'k', ls=':', lw=1.0, label=label)
+    for value, label, colour in panel.get('hlines', ()):
+        axis.axhline(value, color=colour or 'k', ls=':', lw=1.0, label=label)
+    for x, low, high, colour, label in panel.get('fill', ()):
+        axis.fill_between(x, low, high, color=colour, alpha=0.2, label=label)
+    if panel.get('logx'):
+        axis.set_xscale('log')
+        axis.xaxis.set_major_formatter(ticker.FormatStrFormatter('%g'))
+        axis.xaxis.set_minor_formatter(ticker.FormatStrFormatter('%g')
+                                       if panel.get('minor_labels') else ticker.NullFormatter())
+    if panel.get('logy'):
+        axis.set_yscale('log')
+    if panel.get('ylim'):
+        axis.set_ylim(*panel['ylim'])
+    if panel.get('xlim'):
+        axis.set_xlim(*panel['xlim'])
+    axis.set_title(panel.get('title', ''), fontsize=10)
+    axis.set_xlabel(panel.get('xlabel', ''))
+    axis.set_ylabel(panel.get('ylabel', ''))
+    axis.grid(True, alpha=0.3)
+    if panel.get('legend', True) and axis.get_legend_handles_labels()[0]:
+        axis.legend(fontsize=7, loc=panel.get('legend_loc', 'best'))
+
+
+def line_figure(panels, path, ncols=2, width=5.2, height=3.8, title=None):
+    """One or more line panels (see the module docstring)."""
+    figure, axes = _grid(len(panels), ncols, width, height)
+    for axis, panel in zip(axes, panels):
+        _draw_lines(axis, panel)
+    if title:
+        figure.suptitle(title, fontsize=11)
+    return _save(figure, path)
+
+
+def map_figure(panels, path, ncols=2, width=4.8, height=3.8, title=None):
+    """Filled contour maps (see the module docstring)."""
+    figure, axes = _grid(len(panels), ncols, width, height)
+    for axis, panel in zip(axes, panels):
+        x = np.asarray(panel['x'], dtype=float)
+        y = np.asarray(panel['y'], dtype=float)
+        z = np.ma.masked_invalid(np.asarray(panel['z'], dtype=float))
+        levels = panel.get('levels', 20)
+        if panel.get('log'):
+            positive = z[z > 0]
+            if positive.size:
+                low = float(panel.get('zmin', positive.min()))
+                high = float(panel.get('zmax', positive.max()))
+                z = np.ma.masked_less_equal(np.clip(z, low, high), 0.0)
+                levels = np.geomspace(low, high * 1.0001, 21)
+                mesh = axis.contourf(x, y, z, levels=levels, norm=mcolors.LogNorm(low, high),
+                                     cmap=panel.get('cmap', 'viridis'))
+            else:
+                mesh = axis.contourf(x, y, z, levels=levels, cmap=panel.get('cmap', 'viridis'))
+        else:
+            mesh = axis.contourf(x, y, z, levels=levels, cmap=panel.get('cmap', 'viridis'))
+        bar = figure.colorbar(mesh, ax=axis)
+        bar.set_label(panel.get('zlabel', ''))
+        if panel.get('log') and isinstance(mesh.norm, mcolors.LogNorm):
+            ticks = [float(f'{v:.2g}') for v in np.geomspace(mesh.norm.vmin, mesh.norm.vmax, 6)]
+            bar.set_ticks(ticks)
+            bar.ax.yaxis.set_major_formatter(ticker.FormatStrFormatter('%.3g'))
+            bar.ax.yaxis.set_minor_formatter(ticker.NullFormatter())
+        for zz, lev, colour in panel.get('contours', ()):
+            zz = np.ma.masked_invalid(np.asarray(zz, dtype=float))
+            if np.ma.count(zz) and np.nanmin(zz) < max(lev) and np.nanmax(zz) > min(lev):
+                axis.contour(x, y, zz, levels=sorted(lev), colors=colour, linewidths=0.9)
+        for px, py, marker, label in panel.get('points', ()):
+            axis.plot(px, py, marker, color='w', mec='k', ms=7, label=label)
+        if panel.get('points'):
+            axis.legend(fontsize=7, loc='upper right')
+        if panel.get('logy'):
+            axis.set_yscale('log')
+        if panel.get('logx'):
+            axis.set_xscale('log')
+        axis.set_title(panel.get('title', ''), fontsize=10)
+        axis.set_xlabel(panel.get('xlabel', ''))
+        axis.set_ylabel(panel.get('ylabel', ''))
+    if title:
+        figure.suptitle(title, fontsize=11)
+    return _save(figure, path)
+
+
+def surface_figure(panels, path, ncols=3, width=4.6, height=4.0, title=None):
+    """3-D surfaces z(x, y), one per panel (the paper's Fig 12)."""
+    figure = plt.figure(figsize=(width * min(ncols, len(panels)),
+                                 height * int(np.ceil(len(panels) / ncols))))
+    for index, panel in enumerate(panels):
+        axis = figure.add_subplot(int(np.ceil(len(panels) / ncols)), min(ncols, len(panels)),
+                                  index + 1, projection='3d')
+        xx, yy = np.meshgrid(np.asarray(panel['x'], float), np.asarray(panel['y'], float))
+        z = np.asarray(panel['z'], dtype=float)
+        axis.plot_surface(xx, yy, np.where(np.isfinite(z), z, np.nan), cmap='viridis',
+                          linewidth=0, antialiased=True, rstride=1, cstride=1)
+        axis.set_title(panel.get('title', ''), fontsize=10)
+        axis.set_xlabel(panel.get('xlabel', ''), fontsize=8)
+        axis.set_ylabel(panel.get('ylabel', ''), fontsize=8)
+        axis.set_zlabel(panel.get('zlabel', ''), fontsize=8)
+        axis.view_init(elev=28, azim=-125)
+    if title:
+        figure.suptitle(title, fontsize=11)
+    return _save(figure, path)

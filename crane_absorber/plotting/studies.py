@@ -1,0 +1,342 @@
+"""Figures of the parameter studies: sweeps, maps, descents and tuning curves.
+
+Each function takes the result data of :mod:`crane_absorber.studies.continuation`,
+:mod:`crane_absorber.studies.maps`, :mod:`crane_absorber.studies.descent` or the tune command and a file
+path, draws with the non-interactive Agg backend, writes a PNG and returns its path.
+Angles are drawn in degrees. Besides :mod:`crane_absorber.plotting.telemetry` this is the only module of
+the package that imports matplotlib; nothing in the core imports it.
+"""
+
+import math
+from pathlib import Path
+import textwrap
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ['descent_figure', 'map_figure', 'sweep_figure', 'tune_curves_figure',
+           'tunings_figure']
+
+_DPI = 110
+_VARIANT_COLOURS = {'baseline': 'tab:gray', 'frozen': 'tab:red', 'retuned': 'tab:blue'}
+
+
+def _save(figure, path):
+    path = Path(path)
+    figure.tight_layout()
+    figure.savefig(path, dpi=_DPI)
+    plt.close(figure)
+    return path
+
+
+def _title(text):
+    return textwrap.fill(text, 95)
+
+
+def _deg(values):
+    return np.degrees(np.asarray(values, dtype=float))
+
+
+# --------------------------------------------------------------------------------------------
+# Sweeps
+
+
+def sweep_figure(result, path, title=''):
+    """Payload and absorber amplitude against omega/Omega: linear FRF (dashed), up sweep
+    (triangles up), down sweep (triangles down), hysteresis bands shaded, jumps as arrows.
+
+    Parameters
+    ----------
+    result : crane_absorber.studies.continuation.Continuation
+    path : str or Path
+    title : str
+    """
+    with_absorber = bool(np.any(result.up_absorber > 0.0))
+    panels = 2 if with_absorber else 1
+    figure, axes = plt.subplots(panels, 1, figsize=(8, 3.4 * panels + 0.4), sharex=True,
+                                squeeze=False)
+    axes = axes[:, 0]
+    n = result.n
+    colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    for c in range(result.curves):
+        colour = colours[c % len(colours)]
+        label = result.labels[c] if result.labels else f'curve {c}'
+        ref = result.reference_frequency[c]
+        series = [(axes[0], result.linear_payload[c], result.up_payload[c],
+                   result.down_payload[c], 'payload')]
+        if with_absorber:
+            series.append((axes[1], result.linear_absorber[c], result.up_absorber[c],
+                           result.down_absorber[c], 'absorber'))
+        for ax, lin, up, down, body in series:
+            ax.plot(n[c], _deg(lin), '--', color=colour, lw=1.0, alpha=0.8)
+            ax.plot(n[c], _deg(up), '-^', color=colour, ms=3.5, lw=1.3,
+                    label=f'{label}' if body == 'payload' else None)
+            ax.plot(n[c], _deg(down), ':v', color=colour, ms=3.5, lw=1.3)
+            for low, high in result.bands(c):
+                ax.axvspan(low / ref, high / ref, color=colour, alpha=0.12, lw=0)
+        for jump in result.jumps:
+            if jump.curve != c:
+                continue
+            axes[0].annotate('', xy=(jump.frequency_to / ref, math.degrees(jump.payload_to)),
+                             xytext=(jump.frequency_from / ref,
+                                     math.degrees(jump.payload_from)),
+                             arrowprops=dict(arrowstyle='->', color=colour, lw=1.2))
+    axes[0].set_ylabel('payload amplitude [deg]')
+    if with_absorber:
+        axes[1].set_ylabel('absorber amplitude [deg]')
+    axes[-1].set_xlabel(r'$n = \omega / \Omega$')
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.set_ylim(bottom=0.0)
+    handles = [plt.Line2D([], [], color='k', ls='--', lw=1.0, label='linear FRF'),
+               plt.Line2D([], [], color='k', ls='-', marker='^', ms=3.5, label='sweep up'),
+               plt.Line2D([], [], color='k', ls=':', marker='v', ms=3.5, label='sweep down')]
+    first = axes[0].legend(handles=handles, loc='upper left', fontsize=8)
+    axes[0].add_artist(first)
+    if result.curves > 1:
+        axes[0].legend(loc='upper right', fontsize=8)
+    axes[0].set_title(_title(title or 'frequency response: linear and quasi-static '
+                             'continuation'), fontsize=9)
+    return _save(figure, path)
+
+
+# --------------------------------------------------------------------------------------------
+# Maps
+
+
+_AXIS_LABELS = {'mu': r'$\mu$', 'eta': r'$\eta$', 'gamma': r'$\gamma$',
+                'n': r'$n = \omega/\Omega$', 'd1': r'$d_1$', 'd2': r'$d_2$', 'f1': r'$f_1$',
+                'lam': r'$\lambda$'}
+
+
+def _edges(values):
+    values = np.asarray(values, dtype=float)
+    if values.size == 1:
+        return np.array([values[0] - 0.5, values[0] + 0.5])
+    mid = 0.5 * (values[1:] + values[:-1])
+    return np.concatenate([[2 * values[0] - mid[0]], mid, [2 * values[-1] - mid[-1]]])
+
+
+def map_figure(result, path, title=''):
+    """Colour maps of the steady amplitudes (degrees) over the two axes of a map.
+
+    Panels: payload and absorber, linear and nonlinear (those computed); invalid points
+    blank; the smallest payload amplitude marked with a cross.
+
+    Parameters
+    ----------
+    result : crane_absorber.studies.maps.MapResult
+    path : str or Path
+    title : str
+    """
+    fields = [(name, label) for name, label in
+              (('linear_payload', 'payload, linear'), ('payload', 'payload, nonlinear'),
+               ('linear_absorber', 'absorber, linear'), ('absorber', 'absorber, nonlinear'))
+              if getattr(result, name) is not None]
+    if result.case == 'none':
+        fields = [f for f in fields if 'absorber' not in f[0]]
+    cols = 2 if len(fields) > 1 else 1
+    rows = int(math.ceil(len(fields) / cols))
+    figure, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 4.2 * rows), squeeze=False)
+    xe, ye = _edges(result.x), _edges(result.y)
+    for ax, (name, label) in zip(axes.ravel(), fields):
+        data = np.ma.masked_invalid(_deg(getattr(result, name)))
+        mesh = ax.pcolormesh(xe, ye, data, shading='flat', cmap='viridis')
+        figure.colorbar(mesh, ax=ax, label='amplitude [deg]')
+        if result.x.size > 2 and result.y.size > 2 and data.count() > 4:
+            try:
+                ax.contour(result.x, result.y, data, colors='w', linewidths=0.5, alpha=0.6)
+            except (ValueError, TypeError):
+                pass
+        if 'payload' in name:
+            bx, by, _ = result.best(nonlinear=(name == 'payload'))
+            if math.isfinite(bx):
+                ax.plot([bx], [by], 'rx', ms=8, mew=2)
+        ax.set_title(label, fontsize=10)
+        ax.set_xlabel(_AXIS_LABELS.get(result.x_name, result.x_name))
+        ax.set_ylabel(_AXIS_LABELS.get(result.y_name, result.y_name))
+    for ax in axes.ravel()[len(fields):]:
+        ax.set_visible(False)
+    held = ', '.join(f'{k} = {v:.4g}' if isinstance(v, float) else f'{k}: {v}'
+                     for k, v in result.fixed.items()
+                     if k not in ('damping_mode', 'direction'))
+    figure.suptitle(_title(title or f'steady amplitudes, case {result.case}' + (
+        f' ({held})' if held else '')), fontsize=9)
+    return _save(figure, path)
+
+
+# --------------------------------------------------------------------------------------------
+# Descent
+
+
+def descent_figure(result, path, title=''):
+    """Hoist and geometry, payload envelopes over time, and amplitude against cable length.
+
+    Parameters
+    ----------
+    result : crane_absorber.studies.descent.DescentResult
+    path : str or Path
+    title : str
+    """
+    from crane_absorber.studies.descent import VARIANTS
+
+    figure, axes = plt.subplots(3, 1, figsize=(8, 10))
+    ax = axes[0]
+    ax.plot(result.t, result.cable_length, 'k-', lw=1.2, label='cable length')
+    ax.set_ylabel('cable length [m]')
+    ax.set_xlabel('time [s]')
+    twin = ax.twinx()
+    twin.plot(result.t, result.geometry, '-', color='tab:blue', lw=1.2,
+              label=f'retuned {result.geometry_name}')
+    twin.plot(result.t, result.geometry_target, ':', color='tab:blue', lw=1.0,
+              label='target')
+    twin.axhline(result.frozen_geometry, color='tab:red', lw=1.0, ls='--',
+                 label=f'frozen {result.geometry_name}')
+    twin.set_ylabel(f'{result.geometry_name} [m]')
+    lines = ax.get_legend_handles_labels()
+    more = twin.get_legend_handles_labels()
+    ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=8, loc='best')
+    ax.grid(True, alpha=0.3)
+    ax = axes[1]
+    for i, name in enumerate(VARIANTS):
+        colour = _VARIANT_COLOURS[name]
+        ax.plot(result.t, _deg(result.payload[i]), '-', color=colour, lw=0.4, alpha=0.35)
+        ax.plot(result.t, _deg(result.payload_envelope[i]), '-', color=colour, lw=1.6,
+                label=name)
+    ax.axvline(result.t_hoist_end, color='k', lw=0.8, ls=':')
+    ax.set_xlabel('time [s]')
+    ax.set_ylabel('payload swing [deg]')
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    ax = axes[2]
+    moving = result.t <= result.t_hoist_end
+    for i, name in enumerate(VARIANTS):
+        colour = _VARIANT_COLOURS[name]
+        ax.plot(result.cable_length[moving], _deg(result.payload_envelope[i][moving]), '-',
+                color=colour, lw=1.6, label=f'{name} (during the descent)')
+    qs = result.quasi_static
+    if qs is not None:
+        for name, values in (('baseline', qs.baseline), ('frozen', qs.frozen),
+                             ('retuned', qs.retuned)):
+            ax.plot(qs.cable_length, _deg(values), '--', color=_VARIANT_COLOURS[name], lw=1.0,
+                    label=f'{name}, linear steady state')
+    ax.set_xlabel('cable length [m]')
+    ax.set_ylabel('payload amplitude [deg]')
+    ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    axes[0].set_title(_title(title or f'descent {result.start_length:g} -> '
+                             f'{result.end_length:g} m at {result.speed:g} m/s, retune mode '
+                             f'{result.mode}, forcing {result.forcing}'), fontsize=9)
+    return _save(figure, path)
+
+
+# --------------------------------------------------------------------------------------------
+# Tuning
+
+
+def _rule_legend(ax, styles, mus, colours):
+    handles = [plt.Line2D([], [], color='k', ls=ls or 'none', marker=marker, ms=4, label=rule)
+               for rule, (ls, marker) in styles.items()]
+    handles += [plt.Line2D([], [], color=colours[i % len(colours)], lw=4,
+                           label=f'mu = {mu:g}') for i, mu in enumerate(mus)]
+    ax.legend(handles=handles, fontsize=7, ncol=2)
+
+
+def tune_curves_figure(curves, path, title=''):
+    """gamma(eta) of the rules and optima for several mu, the eta_lim region, and strokes.
+
+    Left: the compact (smaller) gamma of each rule against eta, with each mu's paper
+    eta_lim dotted (the larger roots are in the CSV). Middle: the paper's eta_lim(mu) region
+    (Fig 10 right) and the corrected limit. Right: the absorber's peak swing over the band at
+    the design force for each tuning (linear).
+
+    Parameters
+    ----------
+    curves : crane_absorber.tools.tune.GammaCurves
+    path : str or Path
+    title : str
+    """
+    figure, axes = plt.subplots(1, 3, figsize=(15, 4.8))
+    colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    styles = {rule: style for rule, style in (('paper', ('--', None)),
+                                             ('corrected', ('-', None)),
+                                             ('numerical', ('', 'o')), ('optimal', ('', 'x')))
+              if rule in curves.gamma}
+    ax = axes[0]
+    for i, mu in enumerate(curves.mu):
+        colour = colours[i % len(colours)]
+        for rule, (ls, marker) in styles.items():
+            ax.plot(curves.eta, curves.gamma[rule][i], ls=ls or 'none', marker=marker, ms=4,
+                    color=colour)
+        ax.axvline(curves.eta_limit['paper'][i], color=colour, lw=0.8, ls=':')
+    ax.set_ylim(1.0, 1.0 + math.sqrt(3.0) + 0.2)
+    ax.set_xlabel(r'$\eta = l_1 / h_2$')
+    ax.set_ylabel(r'$\gamma = h_1 / h_2$')
+    ax.set_title('tuned arm ratio (dotted: paper eta_lim)', fontsize=9)
+    _rule_legend(ax, styles, curves.mu, colours)
+    ax.grid(True, alpha=0.3)
+    ax = axes[1]
+    mus = np.linspace(1e-3, 0.33, 200)
+    paper = 2.0 * (1.0 + math.sqrt(3.0)) / (1.0 + mus) ** 2
+    corrected = 2.0 * (1.0 + np.sqrt(3.0 * (1.0 - mus)))
+    top = max(float(np.max(curves.eta)), float(np.max(paper))) * 1.1
+    ax.fill_between(mus, paper, top, color='tab:green', alpha=0.2,
+                    label='paper: Eq 27 has real gamma')
+    ax.plot(mus, paper, 'g-', lw=1.2, label=r'paper $\eta_{lim} = 2(1+\sqrt{3})/(1+\mu)^2$')
+    ax.plot(mus, corrected, 'k--', lw=1.2,
+            label=r'corrected $\eta_{lim} = 2(1+\sqrt{3(1-\mu)})$')
+    ax.set_xlabel(r'$\mu$')
+    ax.set_ylabel(r'$\eta$')
+    ax.set_ylim(0.0, top)
+    ax.set_title(r'$\eta_{lim}$: the shortest cable an absorber of arm h2 can be tuned for',
+                 fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    ax = axes[2]
+    for i, mu in enumerate(curves.mu):
+        colour = colours[i % len(colours)]
+        for rule, (ls, marker) in styles.items():
+            ax.plot(curves.eta, _deg(curves.absorber_peak[rule][i]), ls=ls or 'none',
+                    marker=marker, ms=4, color=colour)
+    ax.set_xlabel(r'$\eta$')
+    ax.set_ylabel('absorber peak swing [deg] (linear)')
+    ax.set_title(f'absorber stroke over the band at f1 = {curves.f1:g}', fontsize=9)
+    _rule_legend(ax, styles, curves.mu, colours)
+    ax.grid(True, alpha=0.3)
+    if title:
+        figure.suptitle(_title(title), fontsize=10)
+    return _save(figure, path)
+
+
+def tunings_figure(frequency_ratio, responses, path, title=''):
+    """Payload and absorber FRF amplitude of several tunings of one crane.
+
+    Parameters
+    ----------
+    frequency_ratio : array_like
+        omega / Omega.
+    responses : dict
+        name -> (payload amplitude rad, absorber amplitude rad) arrays; a name 'baseline'
+        has no absorber curve.
+    path : str or Path
+    title : str
+    """
+    figure, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for name, (payload, absorber) in responses.items():
+        style = {'color': 'tab:gray', 'ls': '--'} if name == 'baseline' else {}
+        axes[0].plot(frequency_ratio, _deg(payload), label=name, lw=1.3, **style)
+        if absorber is not None and name != 'baseline':
+            axes[1].plot(frequency_ratio, _deg(absorber), label=name, lw=1.3, **style)
+    axes[0].set_ylabel('payload amplitude [deg]')
+    axes[1].set_ylabel('absorber amplitude [deg]')
+    axes[1].set_xlabel(r'$n = \omega / \Omega$')
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_ylim(bottom=0.0)
+    axes[0].set_title(_title(title or 'linear response of each tuning at the design force'),
+                      fontsize=9)
+    return _save(figure, path)

@@ -1,0 +1,1 @@
+"""The paper-reproduction report: figures, numbers and verdicts."""

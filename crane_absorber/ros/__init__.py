@@ -1,0 +1,1 @@
+"""The ROS 2 node: conversion of messages and parameters, delegation to the engine."""

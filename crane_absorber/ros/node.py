@@ -1,0 +1,710 @@
+"""The rclpy node ``crane_absorber``: ROS glue around :class:`crane_absorber.live.engine.LiveSim`.
+
+Parameters come from :data:`crane_absorber.live.engine.SETTINGS` (one descriptor each, with unit
+and range); topics, services and diagnostics are described in ``docs/ros_interface.md``.
+Every name is relative, so ``-r __ns:=/crane1`` gives one simulator per crane.
+
+All changes, whether from ``ros2 param set`` (the SetParameters service), a ``tuning/`` or
+``hoist_length`` topic, or a service, go through the same path: :meth:`Node.set_parameters`,
+whose callbacks validate with :meth:`LiveSim.check` and queue with :meth:`LiveSim.submit`;
+the simulation applies them between sub-steps.
+"""
+
+import math
+import os
+import sys
+import time
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point, PointStamped, Vector3Stamped
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import ColorRGBA, Float64, String
+from std_srvs.srv import SetBool, Trigger
+from visualization_msgs.msg import Marker, MarkerArray
+
+from crane_absorber.live import engine as sim_core
+from crane_absorber.model import ModelError, ParameterError
+
+NODE_NAME = 'crane_absorber'
+JOINT_NAMES = ('payload_swing', 'absorber_swing', 'hoist')
+ZERO_EFFORT = (0.0, 0.0, 0.0)     # the joints are not driven: no effort is modelled
+
+# Telemetry and commands from tools like `ros2 topic pub` are reliable; a best-effort
+# subscriber also receives from reliable publishers, so streamed inputs (IMU-like) use it.
+TELEMETRY_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+MARKER_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
+CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+STREAM_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
+                        history=HistoryPolicy.KEEP_LAST)
+
+TUNABLE_FIELDS = ('mass', 'payload_drop', 'length', 'arm_mass', 'arm_length',
+                  'side_arm_length', 'damping')
+"""Absorber fields with a ``tuning/<field>`` topic (when the kind has them)."""
+
+_LEVELS = {sim_core.OK: DiagnosticStatus.OK, sim_core.WARN: DiagnosticStatus.WARN,
+           sim_core.ERROR: DiagnosticStatus.ERROR}
+
+
+class ConfigError(RuntimeError):
+    """The node cannot start with these parameters; the message names the parameter."""
+
+
+def _descriptor(spec):
+    """A ParameterDescriptor for a :class:`sim_core.Setting`."""
+    unit = f' [{spec.unit}]' if spec.unit else ''
+    descriptor = ParameterDescriptor(
+        name=spec.name, description=spec.description + unit,
+        additional_constraints=spec.allowed(), read_only=spec.read_only)
+    if spec.type is float:
+        descriptor.floating_point_range = [
+            FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    return descriptor
+
+
+_ROS_TYPES = {float: Parameter.Type.DOUBLE, bool: Parameter.Type.BOOL,
+              str: Parameter.Type.STRING}
+_ROS_TYPE_NAMES = {float: 'DOUBLE, e.g. 5.0 not 5', bool: 'BOOL', str: 'STRING'}
+
+
+def _ros_type_matches(spec, parameter):
+    return parameter.type_ == _ROS_TYPES[spec.type]
+
+
+class _Every:
+    """Deadline schedule: due() is True once per period (never in bursts after a stall)."""
+
+    def __init__(self, period, tolerance):
+        self.period = period
+        self.tolerance = tolerance
+        self._next = None
+
+    def due(self, now):
+        if self.period <= 0.0:
+            return False
+        if self._next is None:
+            self._next = now
+        if now + self.tolerance < self._next:
+            return False
+        self._next += self.period
+        if self._next < now:
+            self._next = now + self.period
+        return True
+
+
+class CraneAbsorberNode(Node):
+    """Live crane payload simulator with a pendulum absorber and a no-absorber baseline.
+
+    Keyword arguments go to :class:`rclpy.node.Node` (``context``, ``cli_args``,
+    ``parameter_overrides``, ...). Raises :class:`ConfigError` for invalid parameters.
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self._declaring = True
+        self._source = None
+        self._warned = {}
+        self._recorder = None
+        self._stopped_recorder = None
+        self._record_path = None
+        self._record_error = ''       # why the last recording stopped by itself, until acted on
+        self._record_failures = 0
+        self.add_pre_set_parameters_callback(self._observe_parameters)
+        self.add_on_set_parameters_callback(self._check_parameters)
+        values = self._declare_settings()
+        try:
+            self.sim = sim_core.LiveSim(values)
+        except ModelError as exc:
+            raise ConfigError(f'invalid parameters: {exc}') from None
+        self._external_clock = self.get_parameter('use_sim_time').value
+        self._publish_clock = values['publish_clock']
+        if self._external_clock and values['publish_clock']:
+            raise ConfigError('publish_clock = true is not allowed with use_sim_time = true: '
+                              'the simulator would follow its own clock')
+        self._declaring = False
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._frame_id = self._resolve_frame_id()
+        self._make_publishers()
+        self._make_subscriptions()
+        self._make_services()
+        self._start_loop()
+        if values['record.enabled']:
+            reason = self._start_recording(values['record.directory'])
+            if reason:
+                raise ConfigError(f'record.enabled = true: {reason}')
+        self.get_logger().info(
+            f"simulating {self.sim.kind} absorber, cable {values['payload.cable_length']} m, "
+            f"loop {values['loop_rate']} Hz, step {self.sim.step} s, "
+            f'time source: {self._time_mode}')
+
+    # -- parameters --------------------------------------------------------------------------
+
+    def _declare_settings(self):
+        kind_spec = sim_core.SETTINGS_BY_NAME['absorber.kind']
+        kind = self._declare(kind_spec, kind_spec.default)
+        values = {}
+        for spec in sim_core.settings_for_kind(kind):
+            default = spec.default
+            if spec.name == 'hoist.target_length':
+                default = values['payload.cable_length']
+            values[spec.name] = kind if spec is kind_spec else self._declare(spec, default)
+        return values
+
+    def _declare(self, spec, default):
+        try:
+            return self.declare_parameter(spec.name, default, _descriptor(spec)).value
+        except InvalidParameterValueException as exc:
+            raise ConfigError(f'parameter {spec.name}: {exc}') from None
+        except InvalidParameterTypeException as exc:
+            raise ConfigError(f'parameter {spec.name}: {exc}; expected {spec.allowed()} '
+                              f'({spec.type.__name__})') from None
+
+    def _changes(self, parameters):
+        return {p.name: p.value for p in parameters if p.name in sim_core.SETTINGS_BY_NAME}
+
+    def _validate(self, parameters):
+        """Return None if the parameters may be set, else the reason."""
+        for p in parameters:
+            spec = sim_core.SETTINGS_BY_NAME.get(p.name)
+            if spec is not None and not _ros_type_matches(spec, p):
+                return (f'{p.name} = {p.value!r} ({p.type_.name}) is not allowed: expected '
+                        f'{spec.allowed()} ({_ROS_TYPE_NAMES[spec.type]})')
+            if p.name == 'use_sim_time' and not self._declaring and \
+                    p.value != self._external_clock:
+                return 'use_sim_time cannot change while running: restart the node'
+        try:
+            if self._declaring:
+                for name, value in self._changes(parameters).items():
+                    sim_core.check_value(name, value)
+            else:
+                self.sim.check(self._changes(parameters))
+        except ModelError as exc:
+            return str(exc)
+        return None
+
+    def _observe_parameters(self, parameters):
+        """Pre-set hook: count and report every rejected value (whoever rejects it)."""
+        if not self._declaring:
+            reason = self._validate(parameters)
+            if reason is not None:
+                self._reject(self._source or ', '.join(p.name for p in parameters), reason)
+        return parameters
+
+    def _check_parameters(self, parameters):
+        reason = self._validate(parameters)
+        if reason is None and not self._declaring:
+            reason = self._recording_change(parameters)
+            if reason is not None:
+                self._reject(self._source or 'record.enabled', reason)
+        if reason is not None:
+            return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters):
+        changes = self._changes(parameters)
+        if changes:
+            self.sim.submit(changes)
+            self._configure_loop(self.sim.pending)
+        if any(name.startswith('publish.') for name in changes):
+            self._make_schedules()
+        if 'publish.frame_id' in changes:
+            self._frame_id = self._resolve_frame_id(changes['publish.frame_id'])
+            self._marker_msgs = None
+
+    def _set(self, source, name, value):
+        """Set one parameter on behalf of a topic or service; return (ok, reason)."""
+        self._source = source
+        try:
+            result = self.set_parameters([Parameter(name, value=value)])[0]
+        finally:
+            self._source = None
+        return result.successful, result.reason
+
+    def _reject(self, source, reason):
+        """Count a rejection and warn; the same rejection repeated warns once a second."""
+        self.sim.note_rejection(source, reason)
+        now = time.monotonic()
+        key = (source, reason)
+        last, suppressed = self._warned.get(key, (-math.inf, 0))
+        if now - last >= 1.0:
+            more = f' (and {suppressed} times more since the last warning)' if suppressed else ''
+            self.get_logger().warning(f'rejected {source}: {reason}{more}')
+            if len(self._warned) > 1000:
+                self._warned.clear()
+            self._warned[key] = (now, 0)
+        else:
+            self._warned[key] = (last, suppressed + 1)
+
+    # -- interface ---------------------------------------------------------------------------
+
+    def _resolve_frame_id(self, frame=None):
+        frame = self.sim.settings['publish.frame_id'] if frame is None else frame
+        if frame:
+            return frame
+        namespace = self.get_namespace().strip('/')
+        return f'{namespace}/suspension' if namespace else 'suspension'
+
+    def _make_publishers(self):
+        self._pubs = {}
+        for key, msg_type, topic, qos in (
+                ('joint_states', JointState, 'joint_states', TELEMETRY_QOS),
+                ('payload_amplitude', Float64, 'payload/swing_amplitude', TELEMETRY_QOS),
+                ('absorber_amplitude', Float64, 'absorber/swing_amplitude', TELEMETRY_QOS),
+                ('baseline_amplitude', Float64, 'baseline/swing_amplitude', TELEMETRY_QOS),
+                ('position', PointStamped, 'payload/position', TELEMETRY_QOS),
+                ('diagnostics', DiagnosticArray, 'diagnostics', TELEMETRY_QOS),
+                ('markers', MarkerArray, 'markers', MARKER_QOS)):
+            self._pubs[key] = self.create_publisher(msg_type, topic, qos)
+        if self.sim.settings['publish_clock']:
+            self._pubs['clock'] = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
+        self._joints_msg = JointState(name=JOINT_NAMES, effort=ZERO_EFFORT)
+        self._position_msg = PointStamped()
+        self._marker_msgs = None
+
+    def _make_subscriptions(self):
+        self._subs = {}
+
+        def subscribe(msg_type, topic, callback, qos=COMMAND_QOS):
+            self._subs[topic] = self.create_subscription(msg_type, topic, callback, qos)
+
+        subscribe(Float64, 'hoist_length', self._on_hoist_length)
+        subscribe(String, 'tuning/mode', self._on_tuning_mode)
+        for field in TUNABLE_FIELDS:
+            name = 'absorber.' + field
+            if name in self.sim.settings:
+                subscribe(Float64, 'tuning/' + field,
+                          lambda msg, name=name, field=field: self._on_tunable(msg, field, name))
+        subscribe(Vector3Stamped, 'external_force',
+                  lambda msg: self._on_vector(msg, 'external_force', 'external_force'),
+                  STREAM_QOS)
+        subscribe(Vector3Stamped, 'suspension/acceleration',
+                  lambda msg: self._on_vector(msg, 'suspension/acceleration',
+                                              'suspension_acceleration'), STREAM_QOS)
+
+    def _make_services(self):
+        self._service_handles = [
+            self.create_service(Trigger, 'reset', self._on_reset),
+            self.create_service(SetBool, 'absorber/lock', self._on_lock),
+            self.create_service(SetBool, 'record', self._on_record),
+        ]
+
+    def _start_loop(self):
+        s = self.sim.settings
+        self._tick_period = 1.0 / s['loop_rate']
+        if self._external_clock:
+            self._time_mode = 'external /clock (use_sim_time)'
+            clock = self.get_clock()
+        else:
+            self._time_mode = 'simulator /clock' if s['publish_clock'] else 'wall clock'
+            clock = Clock(clock_type=ClockType.STEADY_TIME)
+        self._pacer = sim_core.Pacer(self.sim.step, s['real_time_factor'], s['max_catch_up'])
+        self._configure_loop(s)
+        self._meter = sim_core.RateMeter()
+        self._work_sum = self._work_max = 0.0
+        self._work_ticks = 0
+        self._last_overruns = 0
+        self._steps_last_tick = 0
+        self._make_schedules()
+        self._timer = self.create_timer(self._tick_period, self._tick, clock=clock)
+
+    def _make_schedules(self):
+        s = {name: self.get_parameter(name).value for name in (
+            'publish.rate', 'publish.position_rate', 'publish.amplitude_rate',
+            'publish.marker_rate', 'publish.diagnostics_rate', 'publish.status_period')}
+        tolerance = 0.5 * self._tick_period
+
+        def every(rate):
+            return _Every(1.0 / rate if rate > 0.0 else 0.0, tolerance)
+
+        self._telemetry_due = every(s['publish.rate'])
+        self._position_due = every(s['publish.position_rate'])
+        self._amplitude_due = every(s['publish.amplitude_rate'])
+        self._marker_due = every(s['publish.marker_rate'])
+        self._diagnostics_due = every(s['publish.diagnostics_rate'])
+        period = s['publish.status_period']
+        self._status_due = _Every(period, 0.0)
+        self._status_due.due(time.monotonic())        # the first line after one period
+
+    # -- loop --------------------------------------------------------------------------------
+
+    def _loop_now(self):
+        if self._external_clock:
+            return self.get_clock().now().nanoseconds * 1e-9
+        return time.monotonic()
+
+    def _tick(self):
+        start = time.perf_counter()
+        sim = self.sim
+        now = self._loop_now()
+        if self._afap:
+            steps = sim.run_budget(self._afap_budget)
+            self._pacer.restart(now)
+        else:
+            steps = sim.run(self._pacer.steps_due(now))
+        self._meter.add(time.monotonic(), sim.t)
+        self._steps_last_tick = steps
+        try:
+            recorder = self._recorder
+            if recorder is not None and recorder.state == 'error':
+                self._recording_failed(recorder)
+            self._publish_due(now)
+            if sim.events or sim.changed_by_sim:
+                self._drain_sim()
+        except Exception:
+            if self.context.ok():
+                raise
+            return          # SIGINT/SIGTERM invalidated the context during this tick
+        work = time.perf_counter() - start
+        self._work_sum += work
+        self._work_ticks += 1
+        if work > self._work_max:
+            self._work_max = work
+
+    def _configure_loop(self, settings):
+        """Loop settings take effect at the next tick (the pacer is the node's, not the sim's)."""
+        self._afap = settings['as_fast_as_possible'] and not self._external_clock
+        self._afap_budget = settings['afap_budget'] * self._tick_period
+        self._pacer.real_time_factor = 1.0 if self._external_clock else \
+            settings['real_time_factor']
+        self._pacer.max_catch_up = settings['max_catch_up']
+
+    def _drain_sim(self):
+        logger = self.get_logger()
+        while self.sim.events:
+            level, message = self.sim.events.popleft()
+            (logger.error if level == sim_core.ERROR else logger.warning)(message)
+        while self.sim.changed_by_sim:
+            name, value = self.sim.changed_by_sim.popitem()
+            self._set('simulation', name, value)
+
+    def _stamp(self):
+        """(builtin_interfaces/Time, ns) of the messages published now."""
+        if self._publish_clock:
+            ns = int(round(self.sim.t * 1e9))
+        elif self._external_clock:
+            ns = self.get_clock().now().nanoseconds
+        else:
+            ns = time.time_ns()       # the node's ROS clock without sim time: system time
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), ns
+
+    def _publish(self, key, msg, stamp_ns):
+        publisher = self._pubs[key]
+        publisher.publish(msg)
+        recorder = self._recorder
+        if recorder is not None:
+            recorder.record(publisher.topic_name, msg, stamp_ns)
+
+    def _publish_due(self, now):
+        joints = self._telemetry_due.due(now)
+        position = self._position_due.due(now)
+        amplitudes = self._amplitude_due.due(now)
+        markers = self._marker_due.due(now)
+        diagnostics = self._diagnostics_due.due(now)
+        clock = self._publish_clock
+        if not (joints or position or amplitudes or markers or diagnostics or clock):
+            return
+        stamp, stamp_ns = self._stamp()
+        if clock:
+            self._publish('clock', ClockMsg(clock=stamp), stamp_ns)
+        if joints or position or amplitudes:
+            tel = self.sim.telemetry()
+            if joints:
+                msg = self._joints_msg     # reused: publish and record() serialise at once
+                msg.header.stamp = stamp
+                msg.position = [tel.payload_angle, tel.absorber_angle, tel.cable_length]
+                msg.velocity = [tel.payload_rate, tel.absorber_rate, tel.hoist_speed]
+                self._publish('joint_states', msg, stamp_ns)
+            if position:
+                msg = self._position_msg
+                msg.header.stamp = stamp
+                msg.header.frame_id = self._frame_id
+                msg.point.x, msg.point.z = tel.payload_position
+                self._publish('position', msg, stamp_ns)
+            if amplitudes:
+                for key, value in (('payload_amplitude', tel.payload_amplitude),
+                                   ('absorber_amplitude', tel.absorber_amplitude),
+                                   ('baseline_amplitude', tel.baseline_amplitude)):
+                    self._publish(key, Float64(data=value), stamp_ns)
+        if markers:
+            self._publish('markers', self._markers(stamp), stamp_ns)
+        if diagnostics:
+            self._publish('diagnostics', self._diagnostics(stamp), stamp_ns)
+        if self._status_due.due(time.monotonic()):
+            self.get_logger().info(self.sim.status_line(self._meter.value))
+
+    def _markers(self, stamp):
+        """The MarkerArray of the current geometry: cable, payload, absorber masses, arms."""
+        geometry = self.sim.geometry()
+        if self._marker_msgs is None:
+            self._marker_msgs = self._new_markers(geometry)
+        cable, payload, masses, links = self._marker_msgs
+        for m in (cable, payload, masses, links):
+            m.header.stamp = stamp
+        cable.points = [Point(x=x, z=z) for x, z in geometry.cable]
+        payload.pose.position.x, payload.pose.position.z = geometry.payload
+        array = MarkerArray(markers=[cable, payload])
+        if geometry.absorber_masses:
+            masses.points = [Point(x=x, z=z) for x, z in geometry.absorber_masses]
+            array.markers.append(masses)
+        if geometry.absorber_links:
+            links.points = [Point(x=x, z=z) for link in geometry.absorber_links
+                            for x, z in link]
+            array.markers.append(links)
+        return array
+
+    def _new_markers(self, geometry):
+        def marker(marker_id, kind, color, scale):
+            m = Marker(id=marker_id, type=kind, action=Marker.ADD, ns='crane_absorber')
+            m.header.frame_id = self._frame_id
+            m.pose.orientation.w = 1.0
+            m.scale.x = m.scale.y = m.scale.z = scale
+            m.color = ColorRGBA(r=color[0], g=color[1], b=color[2], a=1.0)
+            return m
+
+        return (marker(0, Marker.LINE_STRIP, (0.8, 0.8, 0.8), 0.05),
+                marker(1, Marker.CUBE, (0.95, 0.6, 0.1), 1.2),
+                marker(2, Marker.SPHERE_LIST, (0.2, 0.5, 0.95), 0.4),
+                marker(3, Marker.LINE_LIST, (0.3, 0.3, 0.9), 0.06))
+
+    def _loop_figures(self):
+        s = self.sim.settings
+        pacer = self._pacer
+        achieved = self._meter.value
+        mean = self._work_sum / self._work_ticks if self._work_ticks else 0.0
+        figures = {
+            'time_source': self._time_mode,
+            'real_time_factor': 'as fast as possible' if s['as_fast_as_possible']
+            else f"{s['real_time_factor']:g}",
+            'real_time_factor_achieved': f'{achieved:.4g}',
+            'overruns': str(pacer.overruns),
+            'dropped_time': f'{pacer.dropped_time:.6g}',
+            'clock_jumps_back': str(pacer.clock_jumps),
+            'loop_rate': f"{s['loop_rate']:g}",
+            'steps_last_tick': str(self._steps_last_tick),
+            'tick_work_mean_ms': f'{mean * 1e3:.4g}',
+            'tick_work_max_ms': f'{self._work_max * 1e3:.4g}',
+        }
+        self._work_sum = self._work_max = 0.0
+        self._work_ticks = 0
+        fresh = pacer.overruns - self._last_overruns
+        self._last_overruns = pacer.overruns
+        if fresh:
+            figures['level'] = sim_core.WARN
+            figures['message'] = f'{fresh} overrun(s) since the last report: the loop could ' \
+                                 'not keep up and dropped simulated time'
+        elif not self._afap and not self._external_clock and \
+                achieved < 0.9 * s['real_time_factor']:
+            figures['level'] = sim_core.WARN
+            figures['message'] = f"real-time factor {achieved:.3g} below the requested " \
+                                 f"{s['real_time_factor']:g}"
+        return figures
+
+    def _diagnostics(self, stamp):
+        hardware = self.get_fully_qualified_name()
+        array = DiagnosticArray()
+        array.header.stamp = stamp
+        statuses = self.sim.diagnostics(self._loop_figures())
+        statuses.append(self._recording_status())
+        for name, level, message, values in statuses:
+            array.status.append(DiagnosticStatus(
+                level=_LEVELS[level], name=f'{hardware}: {name}', message=message,
+                hardware_id=hardware,
+                values=[KeyValue(key=k, value=v) for k, v in values]))
+        return array
+
+    # -- commands ----------------------------------------------------------------------------
+
+    def _record_input(self, topic, msg):
+        recorder = self._recorder
+        if recorder is not None:
+            recorder.record(self._subs[topic].topic_name, msg, self._stamp()[1])
+
+    def _on_hoist_length(self, msg):
+        self._record_input('hoist_length', msg)
+        self._set('hoist_length', 'hoist.target_length', float(msg.data))
+
+    def _on_tuning_mode(self, msg):
+        self._record_input('tuning/mode', msg)
+        self._set('tuning/mode', 'tuning.mode', msg.data)
+
+    def _on_tunable(self, msg, field, name):
+        self._record_input('tuning/' + field, msg)
+        self._set('tuning/' + field, name, float(msg.data))
+
+    def _on_vector(self, msg, topic, name):
+        self._record_input(topic, msg)
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        now = self._stamp()[1] * 1e-9
+        vector = (msg.vector.x, msg.vector.y, msg.vector.z)
+        try:
+            sim_core.check_stamp(f'{topic}.header.stamp', stamp, now,
+                                 self.sim.settings['limits.future_stamp'])
+            self.sim.submit_input(name, vector)
+        except ParameterError as exc:
+            self._reject(topic, str(exc))
+
+    def _on_reset(self, request, response):
+        self.sim.reset()
+        self._pacer.restart(self._loop_now())
+        self._meter.reset()
+        response.success = True
+        response.message = 'reset to the initial state; simulated time restarts at 0'
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_lock(self, request, response):
+        if 'absorber.locked' not in self.sim.settings:
+            response.success = False
+            response.message = 'absorber.kind is none: there is no absorber to lock'
+            self._reject('absorber/lock', response.message)
+            return response
+        ok, reason = self._set('absorber/lock', 'absorber.locked', bool(request.data))
+        response.success = ok
+        response.message = reason or ('absorber locked rigid' if request.data
+                                      else 'absorber free')
+        return response
+
+    def _on_record(self, request, response):
+        failure = self._record_error
+        ok, reason = self._set('record', 'record.enabled', bool(request.data))
+        response.success = ok
+        if ok and not request.data and failure:
+            response.message = f'recording had already stopped after a write error: {failure}'
+        elif ok:
+            response.message = (f'recording into {self._record_path}' if request.data
+                                else f'recording stopped: {self._record_path}')
+        else:
+            response.message = reason
+        return response
+
+    # -- recording ---------------------------------------------------------------------------
+
+    def _recording_change(self, parameters):
+        """Start or stop recording for a record.enabled change; return None or the reason."""
+        changes = self._changes(parameters)
+        if 'record.enabled' not in changes:
+            return None
+        wanted = changes['record.enabled']
+        if wanted and self._recorder is None:
+            directory = changes.get('record.directory',
+                                    self.get_parameter('record.directory').value)
+            return self._start_recording(directory)
+        if not wanted:
+            self._record_error = ''     # an explicit stop acknowledges a failed recording
+            if self._recorder is not None:
+                self._stop_recording()
+        return None
+
+    def _start_recording(self, directory):
+        try:
+            from crane_absorber.bags import recorder as recorder_module
+        except ImportError as exc:
+            return f'recording is not available: {exc}'
+        directory = directory or os.path.join(os.getcwd(), 'bags')
+        recorder = recorder_module.Recorder()
+        for publisher in self._pubs.values():
+            recorder.add_topic(publisher.topic_name, publisher.msg_type, publisher.qos_profile)
+        for subscription in self._subs.values():
+            recorder.add_topic(subscription.topic_name, subscription.msg_type,
+                               subscription.qos_profile)
+        try:
+            os.makedirs(directory, exist_ok=True)
+            self._record_path = str(recorder.start(directory))
+        except (OSError, recorder_module.BagError) as exc:
+            return f'cannot record into {directory!r}: {exc}'
+        self._recorder = recorder
+        self._stopped_recorder = None
+        self._record_error = ''
+        self.get_logger().info(f'recording into {self._record_path}')
+        return None
+
+    def _stop_recording(self):
+        recorder, self._recorder = self._recorder, None
+        if recorder is None:
+            return
+        failed = recorder.state == 'error'
+        stats = recorder.stop()
+        self._stopped_recorder = recorder
+        if failed:                  # the writer failed before a tick noticed it
+            self._record_failures += 1
+            message = f'recording into {stats.path} had stopped after a write error: ' \
+                      f'{stats.last_error}'
+        else:
+            message = f'recording finished: {stats.path} ({stats.written} messages, ' \
+                      f'{stats.dropped} dropped)'
+        if self.context.ok():
+            (self.get_logger().error if failed else self.get_logger().info)(message)
+        else:                       # after shutdown the ROS logger cannot reach /rosout
+            print(f'[{self.get_name()}] {message}', file=sys.stderr)
+
+    def _recording_failed(self, recorder):
+        """The writer failed (disk full, I/O error): stop, log once, clear record.enabled.
+
+        The recorder has already closed what it could (a finished bag, or complete chunks for
+        ``salvage``); the simulation goes on. The ``recording`` diagnostic stays ERROR until
+        recording is started again or stopped explicitly.
+        """
+        self._recorder = None
+        stats = recorder.stop()
+        self._stopped_recorder = recorder
+        self._record_failures += 1
+        reason = stats.last_error or f'the bag writer of {stats.path} stopped'
+        where = '' if str(stats.path) in reason else f' into {stats.path}'
+        self.get_logger().error(
+            f'recording{where} failed ({stats.written} messages written, {stats.dropped} '
+            f'dropped); record.enabled is now false: {reason}')
+        self._set('recording', 'record.enabled', False)
+        self._record_error = reason     # after the change, which clears it for user stops
+
+    def _recording_status(self):
+        recorder = self._recorder or self._stopped_recorder
+        failures = ('failures', str(self._record_failures))
+        if recorder is None:
+            return ('recording', sim_core.OK, 'not recording',
+                    [('state', 'idle'), ('written', '0'), ('dropped', '0'), failures])
+        stats = recorder.stats()
+        failure = self._record_error if self._recorder is None else ''
+        values = [('state', 'error' if failure else stats.state), ('path', stats.path or ''),
+                  ('written', str(stats.written)), ('dropped', str(stats.dropped)),
+                  ('bytes', str(stats.bytes)), ('queued', str(stats.queued)),
+                  ('last_error', stats.last_error), failures]
+        if failure:
+            return ('recording', sim_core.ERROR, failure, values)
+        if stats.state == 'error':
+            return ('recording', sim_core.ERROR, stats.last_error, values)
+        if stats.dropped:
+            return ('recording', sim_core.WARN, f'{stats.dropped} message(s) dropped', values)
+        return ('recording', sim_core.OK, stats.state, values)
+
+    def destroy_node(self):
+        """Finish any recording (a complete bag), then destroy the node."""
+        self._stop_recording()
+        return super().destroy_node()
+
+
+def spin(node, executor):
+    """Spin until shutdown: SIGINT and SIGTERM end it (see :func:`crane_absorber.tools.sim`).
+
+    ``spin_once`` in a loop rather than ``spin``: the EventsExecutor's ``spin`` does not
+    return on a signal, its ``spin_once`` does.
+    """
+    context = node.context
+    while context.ok():
+        try:
+            executor.spin_once(timeout_sec=0.2)
+        except Exception:
+            if context.ok():
+                raise
+            # The signal handler shut the context down while a callback was running: the
+            # callback's publish or the executor's next take fails; that is the normal end.
+
+
+__all__ = ['ConfigError', 'CraneAbsorberNode', 'JOINT_NAMES', 'NODE_NAME', 'spin']

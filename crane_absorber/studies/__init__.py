@@ -1,0 +1,1 @@
+"""Studies: steady state, maps, continuation, broadband, design, descent."""

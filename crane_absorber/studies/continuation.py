@@ -1,0 +1,627 @@
+"""Quasi-static continuation of the steady swing in the forcing frequency: up and down sweeps,
+jumps and hysteresis.
+
+A nonlinear crane can have several steady swings at one forcing frequency; which one it
+shows depends on where it came from. The continuation here does what a slow frequency sweep
+does: the forcing frequency is stepped through a grid, each step starts from the state (and
+forcing phase) where the previous one ended, the swing settles for ``periods_settle``
+forcing periods and its amplitude is measured, period by period, over ``periods_measure``
+more. The *up* branch starts at the lowest frequency, the *down* branch at the highest, each
+from the linear steady state there (far from resonance the swing is unique and nearly
+linear); both branches of every curve run together, so one call costs one pass over the
+frequency grid::
+
+    amplitude
+       |            down  _
+       |              .-'' |  <- jump (down branch)
+       |   up ____..-'     |
+       |  ___---'   ^      '--..___
+       |            |jump (up)     '''---___
+       +------------------------------------ frequency
+                    [ hysteresis band ]
+
+*Hysteresis band*: the frequencies where the two branches, both steady, differ by more
+than ``band_tol`` (relative; a difference at a step that did not settle is a transient).
+*Jumps*: where a branch leaves a band, its swing has lost its solution and jumps to the
+other one; for the softening pendulum the up branch jumps up at the band's upper edge and
+the down branch jumps down at its lower edge.
+
+Every branch steps with its own RK4 step, its forcing period over ``steps_per_period``, so
+that each period boundary falls on a step. Backends: many branches (a family of curves)
+run together as arrays through the batch integrator's RK4 body
+(:func:`crane_absorber.integrate._rk4`, with one step per branch); a few branches run one
+by one on Python floats (:func:`crane_absorber.integrate.rk4_step`), which is about ten
+times faster per branch for a batch of two. Both take the same steps and measure the same
+quantity (max |angle| per forcing period, refined between steps with the cubic Hermite
+interpolant), so they agree to rounding.
+
+A step is *steady* when its *unsteadiness* is below ``settle_tol``: the larger of the
+relative spread of the per-period peaks and the relative change of the state over the last
+period (the Poincare-map residual, which also sees a transient in quadrature with the swing
+that leaves the amplitude almost unchanged). An unsteady step (e.g. just after a jump, or
+a lightly damped resonance) is measured again over ``periods_measure`` more periods, up to
+``max_extra`` times; what remains is reported in ``up_spread``/``down_spread``.
+
+Angles are absolute swing angles from the downward vertical (rad); the payload is the hub
+(th1) in Cases II and III and the baseline, body 2 (th2) in Case I. No matplotlib, no rclpy.
+"""
+
+from dataclasses import dataclass, field
+import math
+import time
+
+import numpy as np
+
+from crane_absorber import dynamics, integrate, model, progress as progress_mod
+from crane_absorber.studies import maps
+from crane_absorber.studies import steady as studies
+
+DEFAULT_PERIODS_SETTLE = 20
+"""Forcing periods of settling at each frequency step."""
+
+DEFAULT_PERIODS_MEASURE = 3
+"""Forcing periods measured at each step (one peak per period)."""
+
+DEFAULT_STEPS_PER_PERIOD = 40
+"""RK4 steps per forcing period (each branch its own step)."""
+
+DEFAULT_SETTLE_TOL = 2e-3
+"""Unsteadiness (peak spread or Poincare residual, relative) below which a step is steady."""
+
+DEFAULT_MAX_EXTRA = 10
+"""Extra measurements (of periods_measure periods each) for a step that is not steady."""
+
+DEFAULT_BAND_TOL = 0.05
+"""Relative difference of the up and down amplitudes that counts as hysteresis."""
+
+BATCH_MIN_BRANCHES = 16
+"""The 'auto' backend uses the batch integrator from this many branches on."""
+
+BACKENDS = ('auto', 'batch', 'scalar')
+DIRECTIONS = ('up', 'down')
+
+
+@dataclass(frozen=True)
+class Jump:
+    """A jump of one branch between two neighbouring frequencies of the grid.
+
+    Attributes
+    ----------
+    curve : int
+        Index of the curve.
+    direction : {'up', 'down'}
+        The branch (sweep direction) that jumps.
+    frequency_from, frequency_to : float
+        The last frequency on the old solution and the first on the new one, rad/s.
+    payload_from, payload_to, absorber_from, absorber_to : float
+        Amplitudes before and after, rad.
+    """
+
+    curve: int
+    direction: str
+    frequency_from: float
+    frequency_to: float
+    payload_from: float
+    payload_to: float
+    absorber_from: float
+    absorber_to: float
+
+    def to_dict(self):
+        """Plain numbers for JSON."""
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class Continuation:
+    """Up and down sweeps of a set of curves (arrays of shape (curves, frequencies)).
+
+    Attributes
+    ----------
+    frequency : ndarray
+        Forcing frequencies, rad/s, ascending along each curve.
+    reference_frequency : ndarray, shape (curves,)
+        Omega = sqrt(g / payload distance), rad/s.
+    up_payload, up_absorber, down_payload, down_absorber : ndarray
+        Steady amplitudes of the up and the down branch at each frequency, rad (the down
+        branch is stored in ascending frequency order too).
+    up_spread, down_spread : ndarray
+        Unsteadiness of the last measurement: the larger of the relative spread of the
+        per-period peaks (payload, absorber) and the relative change of the state over the
+        last period; below ``settle_tol`` the step was steady.
+    linear_payload, linear_absorber : ndarray
+        Linear steady amplitudes at the same frequencies and force, rad.
+    band : ndarray of bool
+        Frequencies where both branches were steady and differ by more than ``band_tol``.
+    jumps : tuple of Jump
+    labels : tuple of str
+        One name per curve.
+    periods_settle, periods_measure, steps_per_period, settle_tol, band_tol : float
+    backend : str
+        'batch' or 'scalar'.
+    elapsed : float
+        Wall time, s.
+    """
+
+    frequency: np.ndarray
+    reference_frequency: np.ndarray
+    up_payload: np.ndarray
+    up_absorber: np.ndarray
+    down_payload: np.ndarray
+    down_absorber: np.ndarray
+    up_spread: np.ndarray
+    down_spread: np.ndarray
+    linear_payload: np.ndarray
+    linear_absorber: np.ndarray
+    band: np.ndarray
+    jumps: tuple
+    labels: tuple = ()
+    periods_settle: float = DEFAULT_PERIODS_SETTLE
+    periods_measure: float = DEFAULT_PERIODS_MEASURE
+    steps_per_period: int = DEFAULT_STEPS_PER_PERIOD
+    settle_tol: float = DEFAULT_SETTLE_TOL
+    band_tol: float = DEFAULT_BAND_TOL
+    backend: str = 'scalar'
+    elapsed: float = math.nan
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def n(self):
+        """Frequency ratio omega / Omega, same shape as ``frequency``."""
+        return self.frequency / self.reference_frequency[:, None]
+
+    @property
+    def curves(self):
+        """Number of curves."""
+        return self.frequency.shape[0]
+
+    def bands(self, curve=0):
+        """Hysteresis bands of a curve as a list of (low, high) frequencies, rad/s."""
+        mask = self.band[curve]
+        freq = self.frequency[curve]
+        out = []
+        for i, j in _runs(mask):
+            out.append((float(freq[i]), float(freq[j])))
+        return out
+
+    def unsteady(self):
+        """Number of steps (both branches) whose last measurement was not steady."""
+        return int(np.sum(self.up_spread > self.settle_tol)
+                   + np.sum(self.down_spread > self.settle_tol))
+
+
+def _runs(mask):
+    """(first, last) index of every run of True in a 1-D boolean array."""
+    out = []
+    i, n = 0, len(mask)
+    while i < n:
+        if mask[i]:
+            j = i
+            while j + 1 < n and mask[j + 1]:
+                j += 1
+            out.append((i, j))
+            i = j + 1
+        else:
+            i += 1
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Measuring one step
+
+
+def _residual(before, after, omega, scale):
+    """Relative change of the state over one forcing period (the Poincare-map residual).
+
+    Angles as they are, rates divided by the forcing frequency, over the amplitude scale:
+    0 on a periodic steady state. Unlike the spread of the amplitude it also sees a
+    transient in quadrature with the steady swing (a phase drift), which changes the
+    amplitude only to second order.
+    """
+    before, after = np.asarray(before, dtype=float), np.asarray(after, dtype=float)
+    delta = np.abs(after - before)
+    omega = np.asarray(omega, dtype=float)
+    worst = np.maximum(np.maximum(delta[..., 0], delta[..., 1]),
+                       np.maximum(delta[..., 2], delta[..., 3]) / omega)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return np.where(scale > 0.0, worst / scale, 0.0)
+
+
+def _period_peaks_batch(params, x0, freq, spp, periods_settle, periods_measure):
+    """Batch backend: every branch with its own step, an exact number of steps per period.
+
+    One RK4 body (:func:`crane_absorber.integrate._rk4`, the batch integrator's) on arrays,
+    with a step array h_b = T_b / spp, so that all branches take the same number of steps
+    and every period boundary falls on a step. Returns the per-period peaks (2, periods,
+    branches), the end state, the end time of each branch and the Poincare residual of the
+    last period.
+    """
+    period = 2.0 * math.pi / freq
+    h = period / spp
+    settle_steps = int(round(periods_settle * spp))
+    count = int(math.ceil(periods_measure - 1e-9))
+    p = integrate.compact_params(params)
+    on_body2 = np.broadcast_to(np.asarray(params.payload_on_body2, dtype=float) != 0.0,
+                               freq.shape)
+    comps = tuple(np.array(x0[..., i], dtype=float) for i in range(4))
+    rk4 = integrate._rk4
+    with np.errstate(over='ignore', invalid='ignore'):
+        for i in range(settle_steps):
+            comps = rk4(i * h, *comps, h, p, np.sin, np.cos)
+            if (i + 1) % integrate.BATCH_CHECK_EVERY == 0:
+                _check_batch((i + 1) * h, comps)
+        _check_batch(settle_steps * h, comps)
+        peaks = np.zeros((2, count) + freq.shape)
+        index = (np.where(on_body2, 1, 0), np.where(on_body2, 0, 1))
+        rows = np.arange(freq.size)
+        state = np.stack(comps, axis=-1)
+        before = state
+        for k in range(count):
+            before = state
+            for j in range(spp):
+                i = settle_steps + k * spp + j
+                new = rk4(i * h, *comps, h, p, np.sin, np.cos)
+                new_state = np.stack(new, axis=-1)
+                for body in (0, 1):
+                    col = index[body]
+                    theta_a, rate_a = state[rows, col], state[rows, 2 + col]
+                    theta_b, rate_b = new_state[rows, col], new_state[rows, 2 + col]
+                    value = np.abs(theta_b)
+                    turn = rate_a * rate_b <= 0.0
+                    if np.any(turn):
+                        value[turn] = np.maximum(value[turn], studies._hermite_peak(
+                            theta_a[turn], rate_a[turn], theta_b[turn], rate_b[turn],
+                            h[turn]))
+                    np.maximum(peaks[body, k], value, out=peaks[body, k])
+                comps, state = new, new_state
+            _check_batch((settle_steps + (k + 1) * spp) * h, comps)
+    scale = np.maximum(peaks[0, -1], peaks[1, -1])
+    residual = _residual(before, state, freq, scale)
+    return peaks, state, (settle_steps + count * spp) * h, residual
+
+
+def _check_batch(t, comps):
+    """Raise :class:`~crane_absorber.integrate.DivergenceError` for a runaway branch."""
+    state = np.stack(comps, axis=-1)
+    bad = ~np.isfinite(state).all(axis=-1) | (np.abs(state[..., 2]) > integrate.MAX_ANGLE_RATE) \
+        | (np.abs(state[..., 3]) > integrate.MAX_ANGLE_RATE)
+    if np.any(bad):
+        b = int(np.flatnonzero(bad)[0])
+        when = float(np.broadcast_to(t, bad.shape)[b])
+        raise integrate.DivergenceError(when, state[b], f'branch {b} ran away '
+                                        f'({int(bad.sum())} of {bad.size})')
+
+
+def _hermite_peak_scalar(theta_a, rate_a, theta_b, rate_b, h):
+    """Largest |angle| of the cubic Hermite interpolant over a step where the rate turns.
+
+    Floats only (the batch backend uses :func:`crane_absorber.studies.steady._hermite_peak`, the
+    same interpolant on arrays). With s in [0, 1], p(s) = theta_a + s (va + s (c2 + s c3))
+    matches both angles and both rates; p'(s) = 3 c3 s^2 + 2 c2 s + va has one root in
+    [0, 1] when the end rates have opposite signs.
+    """
+    delta = theta_b - theta_a
+    va, vb = h * rate_a, h * rate_b
+    c2 = 3.0 * delta - 2.0 * va - vb
+    c3 = -2.0 * delta + va + vb
+    qa, qb, qc = 3.0 * c3, 2.0 * c2, va
+    best = max(abs(theta_a), abs(theta_b))
+    if qa == 0.0:
+        roots = (-qc / qb,) if qb != 0.0 else ()
+    else:
+        disc = qb * qb - 4.0 * qa * qc
+        if disc < 0.0:
+            return best
+        root = math.sqrt(disc)
+        q = -0.5 * (qb + math.copysign(root, qb))
+        roots = (q / qa, qc / q) if q != 0.0 else (-qb / (2.0 * qa),)
+    for s in roots:
+        if 0.0 <= s <= 1.0:
+            value = abs(theta_a + s * (va + s * (c2 + s * c3)))
+            if value > best:
+                best = value
+    return best
+
+
+def _period_peaks_scalar(p, x, period, spp, periods_settle, periods_measure):
+    """Scalar backend: one branch on Python floats, an exact number of steps per period."""
+    h = period / spp
+    settle_steps = int(round(periods_settle * spp))
+    count = int(math.ceil(periods_measure - 1e-9))
+    step = integrate.rk4_step
+    t = 0.0
+    x = tuple(x)
+    for i in range(settle_steps):
+        x = step(i * h, x, h, p)
+    if not all(math.isfinite(v) for v in x) or max(abs(x[2]), abs(x[3])) > \
+            integrate.MAX_ANGLE_RATE:
+        raise integrate.DivergenceError(settle_steps * h, x, 'during settling')
+    payload_i = 1 if p.payload_on_body2 else 0
+    absorber_i = 1 - payload_i
+    with_absorber = p.first_moment > 0.0
+    peaks = [[0.0] * count, [0.0] * count]
+    base = settle_steps
+    prev = x
+    before = x
+    for k in range(count):
+        before = prev
+        top_p = top_a = 0.0
+        for j in range(spp):
+            i = base + k * spp + j
+            t = i * h
+            x = step(t, prev, h, p)
+            vp, va = abs(x[payload_i]), abs(x[absorber_i])
+            rp_a, rp_b = prev[2 + payload_i], x[2 + payload_i]
+            if rp_a * rp_b <= 0.0:
+                vp = max(vp, _hermite_peak_scalar(prev[payload_i], rp_a, x[payload_i], rp_b,
+                                                  h))
+            ra_a, ra_b = prev[2 + absorber_i], x[2 + absorber_i]
+            if with_absorber and ra_a * ra_b <= 0.0:
+                va = max(va, _hermite_peak_scalar(prev[absorber_i], ra_a, x[absorber_i],
+                                                  ra_b, h))
+            if vp > top_p:
+                top_p = vp
+            if va > top_a:
+                top_a = va
+            prev = x
+        peaks[0][k], peaks[1][k] = top_p, top_a
+        if not all(math.isfinite(v) for v in x) or max(abs(x[2]), abs(x[3])) > \
+                integrate.MAX_ANGLE_RATE:
+            raise integrate.DivergenceError(t + h, x, 'during the measurement')
+    t_end = (settle_steps + count * spp) * h
+    scale = max(peaks[0][-1], peaks[1][-1])
+    residual = float(_residual(before, x, 2.0 * math.pi / period, scale))
+    return peaks, x, t_end, residual
+
+
+def _spread(peaks):
+    """Relative spread (max - min) / max of per-period peaks along axis 0 (0 where max is 0)."""
+    top = np.max(peaks, axis=0)
+    low = np.min(peaks, axis=0)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return np.where(top > 0.0, (top - low) / top, 0.0)
+
+
+# --------------------------------------------------------------------------------------------
+# Continuation
+
+
+def _check_inputs(params, frequencies):
+    shape = np.broadcast_shapes(*(np.shape(v) for v in params))
+    if len(shape) > 1:
+        raise model.ParameterError('params', shape, 'scalar fields or 1-D fields (one per '
+                                   'curve)')
+    freq = np.asarray(frequencies, dtype=float)
+    if freq.ndim == 1:
+        freq = freq[None, :]
+    if freq.ndim != 2:
+        raise model.ParameterError('frequencies', freq.shape, '(points,) or (curves, points)')
+    curves = max(shape[0] if shape else 1, freq.shape[0])
+    if freq.shape[0] not in (1, curves) or (shape and shape[0] not in (1, curves)):
+        raise model.ParameterError('frequencies', freq.shape,
+                                   f'one row or one row per curve ({curves} curves)')
+    freq = np.broadcast_to(freq, (curves, freq.shape[1])).copy()
+    if freq.shape[1] < 2:
+        raise model.ParameterError('frequencies', freq.shape[1], 'at least 2 points')
+    if not np.all(np.isfinite(freq) & (freq > 0.0)):
+        raise model.ParameterError('frequencies', freq[~(freq > 0)].tolist()[:3],
+                                   'finite values > 0 rad/s')
+    if np.any(np.diff(freq, axis=1) <= 0.0):
+        raise model.ParameterError('frequencies', freq[0].tolist()[:5],
+                                   'strictly ascending values along each curve')
+    flat = dynamics.Params(*(np.broadcast_to(np.asarray(v, dtype=float), (curves,)).copy()
+                             for v in params))
+    for name in ('length_rate', 'length_accel'):
+        value = getattr(flat, name)
+        if np.any(value != 0.0):
+            raise model.ParameterError(name, float(value[value != 0.0][0]),
+                                       '0 (no hoisting in a frequency sweep)')
+    return flat, freq
+
+
+def _reference_frequency(params):
+    distance = params.length + params.payload_on_body2 * params.payload_lever
+    return np.sqrt(params.gravity / distance)
+
+
+def _jumps_and_band(freq, up_p, down_p, up_a, down_a, band_tol, steady=None):
+    """Hysteresis band mask and the jumps at its edges (see the module docstring).
+
+    ``steady`` (boolean, same shape): steps where both branches were steady; a difference
+    at an unsteady step is a transient, not hysteresis, and does not count.
+    """
+    scale = np.maximum(up_p, down_p)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        band = np.abs(up_p - down_p) > band_tol * scale
+    band &= np.isfinite(up_p) & np.isfinite(down_p)
+    if steady is not None:
+        band &= steady
+    jumps = []
+    last = freq.shape[1] - 1
+    for c in range(freq.shape[0]):
+        for i, j in _runs(band[c]):
+            # A branch leaves the band with a jump: the up branch near its top, the down
+            # branch near its bottom. The jump is the largest change between neighbours over
+            # the band and one point beyond it (a swing still settling after the jump can
+            # widen the band by a point).
+            lo, hi = max(i - 1, 0), min(j + 1, last)
+            for name, amp, absorber in (('up', up_p[c], up_a[c]), ('down', down_p[c],
+                                                                     down_a[c])):
+                change = np.abs(np.diff(amp[lo:hi + 1]))
+                if change.size == 0:
+                    continue
+                k = lo + int(np.argmax(change))
+                if change[k - lo] <= band_tol * max(amp[k], amp[k + 1]):
+                    continue
+                a, b = (k, k + 1) if name == 'up' else (k + 1, k)
+                jumps.append(Jump(c, name, float(freq[c, a]), float(freq[c, b]),
+                                  float(amp[a]), float(amp[b]), float(absorber[a]),
+                                  float(absorber[b])))
+    return band, tuple(jumps)
+
+
+def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
+                 periods_measure=DEFAULT_PERIODS_MEASURE,
+                 steps_per_period=DEFAULT_STEPS_PER_PERIOD, settle_tol=DEFAULT_SETTLE_TOL,
+                 max_extra=DEFAULT_MAX_EXTRA, band_tol=DEFAULT_BAND_TOL, backend='auto',
+                 labels=None, progress=None):
+    """Up and down quasi-static continuation of the steady swing over forcing frequencies.
+
+    Parameters
+    ----------
+    params : dynamics.Params
+        One crane (scalar fields) or one per curve (1-D fields), with the side force's
+        amplitude, direction and phase; its frequency is replaced by the grid. No hoisting.
+    frequencies : array_like, shape (points,) or (curves, points)
+        Forcing frequencies, rad/s, strictly ascending.
+    periods_settle : float
+        Forcing periods of settling at each step, >= 0.
+    periods_measure : int
+        Forcing periods measured at each step, >= 1 (one peak per period).
+    steps_per_period : int
+        RK4 steps per forcing period of each branch, >= 8 (enough for the fastest mode).
+    settle_tol : float
+        Unsteadiness below which a step counts as steady (see the module docstring).
+    max_extra : int
+        Extra measurements at a step that is not steady.
+    band_tol : float
+        Relative up/down difference that counts as hysteresis (and the smallest jump).
+    backend : {'auto', 'batch', 'scalar'}
+        'auto': the batch integrator from :data:`BATCH_MIN_BRANCHES` branches on.
+    labels : sequence of str, optional
+        One name per curve.
+    progress : callable, optional
+        ``progress(done, total)`` in frequency steps.
+
+    Returns
+    -------
+    Continuation
+
+    Raises
+    ------
+    crane_absorber.model.ParameterError
+        Bad grid, counts or tolerances, or hoisting in ``params``.
+    crane_absorber.integrate.DivergenceError
+        A branch ran away (e.g. an absorber flipping over under a strong force).
+    """
+    begin = time.perf_counter()
+    flat, freq = _check_inputs(params, frequencies)
+    curves, points = freq.shape
+    periods_settle = model.check_non_negative('periods_settle', periods_settle)
+    periods_measure = int(model.check_range('periods_measure', periods_measure, 1, 1000))
+    steps_per_period = int(model.check_range('steps_per_period', steps_per_period, 8, 10000))
+    settle_tol = model.check_positive('settle_tol', settle_tol)
+    band_tol = model.check_positive('band_tol', band_tol)
+    max_extra = int(model.check_range('max_extra', max_extra, 0, 1000))
+    model.check_choice('backend', backend, BACKENDS)
+    if labels is None:
+        labels = tuple(f'curve {c}' for c in range(curves))
+    labels = tuple(str(v) for v in labels)
+    if len(labels) != curves:
+        raise model.ParameterError('labels', labels, f'{curves} names (one per curve)')
+    branches = 2 * curves
+    if backend == 'auto':
+        backend = 'batch' if branches >= BATCH_MIN_BRANCHES else 'scalar'
+
+    # Branch b < curves: up branch of curve b; b >= curves: down branch of curve b - curves.
+    both = dynamics.Params(*(np.concatenate([v, v]) for v in flat))
+    order = np.arange(points)
+
+    def frequencies_at(k):
+        return np.concatenate([freq[:, order[k]], freq[:, order[points - 1 - k]]])
+
+    f0 = frequencies_at(0)
+    phase = np.zeros(branches)
+    x = np.array(studies.linear_steady_state(both._replace(force_frequency=f0,
+                                                          force_phase=phase)))
+    amp = np.full((2, branches, points), np.nan)       # [payload | absorber, branch, point]
+    spread = np.full((branches, points), np.nan)
+    for k in range(points):
+        f = frequencies_at(k)
+        p = both._replace(force_frequency=f)
+        peaks = np.zeros((2, periods_measure, branches))
+        residual = np.zeros(branches)
+        todo = np.arange(branches)          # branches still to be measured at this step
+        settle = periods_settle
+        for attempt in range(max_extra + 1):
+            sub = dynamics.Params(*(v[todo] for v in p._replace(force_phase=phase)))
+            if backend == 'batch':
+                pk, x_sub, t_end, res = _period_peaks_batch(sub, x[todo], f[todo],
+                                                            steps_per_period, settle,
+                                                            periods_measure)
+                x[todo] = x_sub
+                phase[todo] = np.mod(phase[todo] + f[todo] * t_end, 2.0 * math.pi)
+                peaks[:, :, todo] = pk
+                residual[todo] = res
+            else:
+                for j, b in enumerate(todo):
+                    pb = dynamics.Params(*(float(v[j]) for v in sub))
+                    pk, xb, t_end, res = _period_peaks_scalar(pb, x[b], 2.0 * math.pi / f[b],
+                                                              steps_per_period, settle,
+                                                              periods_measure)
+                    peaks[:, :, b] = pk
+                    x[b] = xb
+                    residual[b] = res
+                    phase[b] = math.fmod(phase[b] + f[b] * t_end, 2.0 * math.pi)
+            s = np.maximum(np.maximum(_spread(peaks[0]), _spread(peaks[1])), residual)
+            todo = np.flatnonzero(s > settle_tol)
+            if todo.size == 0:
+                break
+            settle = 0.0
+        top = np.max(peaks, axis=1)
+        idx = np.concatenate([np.full(curves, order[k]), np.full(curves, order[points - 1 - k])])
+        amp[:, np.arange(branches), idx] = top
+        spread[np.arange(branches), idx] = s
+        progress_mod.report(progress, k + 1, points)
+    has_body2 = flat.first_moment > 0.0
+    amp[1, :, :] = np.where(np.concatenate([has_body2, has_body2])[:, None], amp[1], 0.0)
+    up_p, down_p = amp[0, :curves], amp[0, curves:]
+    up_a, down_a = amp[1, :curves], amp[1, curves:]
+    grid = dynamics.Params(*(np.broadcast_to(v[:, None], freq.shape) for v in flat))
+    lin_p, lin_a = maps.linear_amplitudes(grid._replace(force_frequency=freq,
+                                                        force_phase=np.zeros(freq.shape)))
+    up_s, down_s = spread[:curves], spread[curves:]
+    steady = (up_s <= settle_tol) & (down_s <= settle_tol)
+    band, jumps = _jumps_and_band(freq, up_p, down_p, up_a, down_a, band_tol, steady)
+    return Continuation(
+        frequency=freq, reference_frequency=_reference_frequency(flat), up_payload=up_p,
+        up_absorber=up_a, down_payload=down_p, down_absorber=down_a,
+        up_spread=spread[:curves], down_spread=spread[curves:], linear_payload=lin_p,
+        linear_absorber=lin_a, band=band, jumps=jumps, labels=labels,
+        periods_settle=periods_settle, periods_measure=periods_measure,
+        steps_per_period=steps_per_period, settle_tol=settle_tol, band_tol=band_tol,
+        backend=backend, elapsed=time.perf_counter() - begin)
+
+
+def sweep(cranes, n, *, labels=None, **options):
+    """:func:`continuation` of several cranes over one grid of frequency ratios.
+
+    Parameters
+    ----------
+    cranes : sequence of (Crane, SideForce)
+        Each crane with the force that drives it (amplitude, direction, phase; the
+        frequency is replaced). A single (crane, force) pair is accepted too.
+    n : array_like
+        omega / Omega, ascending, with Omega = ``crane.groups()['omega']`` of each crane
+        (sqrt(g / l1) for Case III, sqrt(g / L) for Cases I and II): the paper's n.
+    labels : sequence of str, optional
+    **options
+        Passed to :func:`continuation`.
+
+    Returns
+    -------
+    Continuation
+    """
+    if len(cranes) == 2 and isinstance(cranes[0], model.Crane):
+        cranes = [cranes]
+    n = np.asarray(n, dtype=float).ravel()
+    sets, rows = [], []
+    for crane, force in cranes:
+        sets.append(dynamics.make_params(crane.reduce(), force))
+        rows.append(n * crane.groups()['omega'])
+    params = dynamics.stack_params(sets)
+    return continuation(params, np.array(rows), labels=labels, **options)
+
+
+__all__ = ['BACKENDS', 'BATCH_MIN_BRANCHES', 'Continuation', 'DEFAULT_BAND_TOL',
+           'DEFAULT_MAX_EXTRA', 'DEFAULT_PERIODS_MEASURE', 'DEFAULT_PERIODS_SETTLE',
+           'DEFAULT_SETTLE_TOL', 'DEFAULT_STEPS_PER_PERIOD', 'Jump', 'continuation', 'sweep']

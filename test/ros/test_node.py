@@ -1,0 +1,580 @@
+"""The crane_absorber node in-process, over real DDS (localhost only, one domain per test).
+
+Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19), a probe node that
+subscribes, publishes and calls services the way ``ros2 topic`` / ``ros2 param set`` do, and
+waits with ``spin_until_future_complete(timeout_sec=...)``. Rates are checked on the message
+stamps (median interval), not on the test's own timing.
+"""
+
+import domains  # noqa: I100 (test helper module)
+import math
+import os
+from pathlib import Path
+import statistics
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+import pytest  # noqa: E402
+
+rclpy = pytest.importorskip('rclpy')
+
+from builtin_interfaces.msg import Time  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+from geometry_msgs.msg import PointStamped, Vector3Stamped  # noqa: E402
+from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.task import Future  # noqa: E402
+from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64, String  # noqa: E402
+from std_srvs.srv import SetBool, Trigger  # noqa: E402
+from visualization_msgs.msg import MarkerArray  # noqa: E402
+
+from crane_absorber.live import engine as sim_core  # noqa: E402
+from crane_absorber.ros.node import ConfigError, CraneAbsorberNode, JOINT_NAMES  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
+TIMEOUT = 10.0
+RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+BEST_EFFORT = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def stamp_s(stamp):
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class Ros:
+    """A fresh context on one domain with a probe node and an executor."""
+
+    def __init__(self, domain):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domains.shifted(domain))
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.probe = rclpy.create_node('probe', context=self.context)
+        self.executor.add_node(self.probe)
+        self.nodes = []
+
+    def start(self, namespace=None, **parameters):
+        """Start a crane_absorber node with parameter overrides (dots in names allowed)."""
+        overrides = [Parameter(name, value=value) for name, value in parameters.items()]
+        kwargs = {'context': self.context, 'parameter_overrides': overrides}
+        if namespace:
+            kwargs['namespace'] = namespace
+        node = CraneAbsorberNode(**kwargs)
+        self.executor.add_node(node)
+        self.nodes.append(node)
+        return node
+
+    def spin_until(self, predicate, timeout=TIMEOUT):
+        """Spin until predicate() is true; return whether it became true in time."""
+        future = Future()
+
+        def check():
+            if not future.done() and predicate():
+                future.set_result(True)
+
+        timer = self.probe.create_timer(0.01, check)
+        try:
+            self.executor.spin_until_future_complete(future, timeout_sec=timeout)
+        finally:
+            self.probe.destroy_timer(timer)
+        return future.done()
+
+    def spin_for(self, duration):
+        """Spin for ``duration`` s of wall time (messages flow meanwhile)."""
+        future = Future()
+        timer = self.probe.create_timer(duration, lambda: future.set_result(True))
+        try:
+            self.executor.spin_until_future_complete(future, timeout_sec=duration + TIMEOUT)
+        finally:
+            self.probe.destroy_timer(timer)
+
+    def collect(self, msg_type, topic, qos=RELIABLE):
+        """Subscribe and return the list that fills with received messages."""
+        received = []
+        self.probe.create_subscription(msg_type, topic, received.append, qos)
+        return received
+
+    def publisher(self, msg_type, topic, qos=RELIABLE):
+        return self.probe.create_publisher(msg_type, topic, qos)
+
+    def call(self, srv_type, name, request):
+        client = self.probe.create_client(srv_type, name)
+        assert client.wait_for_service(timeout_sec=TIMEOUT), name
+        future = client.call_async(request)
+        self.executor.spin_until_future_complete(future, timeout_sec=TIMEOUT)
+        assert future.done(), name
+        self.probe.destroy_client(client)
+        return future.result()
+
+    def set_parameters(self, node_name, **values):
+        """Call <node>/set_parameters exactly as ``ros2 param set`` does."""
+        request = SetParameters.Request(parameters=[
+            Parameter(name, value=value).to_parameter_msg() for name, value in values.items()])
+        return self.call(SetParameters, f'{node_name}/set_parameters', request).results
+
+    def get_parameter(self, node_name, name):
+        response = self.call(GetParameters, f'{node_name}/get_parameters',
+                             GetParameters.Request(names=[name]))
+        return parameter_value_to_python(response.values[0])
+
+    def close(self):
+        for node in self.nodes:
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.executor.shutdown()
+        self.probe.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
+@pytest.fixture
+def ros(request):
+    harness = Ros(request.param)
+    yield harness
+    harness.close()
+
+
+def domain(number):
+    """Run the test on its own ROS_DOMAIN_ID."""
+    return pytest.mark.parametrize('ros', [number], indirect=True, ids=[f'domain{number}'])
+
+
+def latest_status(diagnostics, section):
+    for status in diagnostics[-1].status:
+        if status.name.endswith(': ' + section):
+            return status, {kv.key: kv.value for kv in status.values}
+    raise KeyError(section)
+
+
+def wait_for_diagnostics(ros, diagnostics, predicate):
+    """Wait for a diagnostics message that satisfies predicate(array)."""
+    return ros.spin_until(lambda: diagnostics and predicate(diagnostics[-1]))
+
+
+def status_values(array, section):
+    for status in array.status:
+        if status.name.endswith(': ' + section):
+            return status, {kv.key: kv.value for kv in status.values}
+    raise KeyError(section)
+
+
+# --- topics ------------------------------------------------------------------------------------
+
+@domain(10)
+def test_every_topic_at_its_rate_with_its_content(ros):
+    joints = ros.collect(JointState, '/joint_states')
+    amplitudes = {name: ros.collect(Float64, f'/{name}/swing_amplitude')
+                  for name in ('payload', 'absorber', 'baseline')}
+    position = ros.collect(PointStamped, '/payload/position')
+    diagnostics = ros.collect(DiagnosticArray, '/diagnostics')
+    markers = ros.collect(MarkerArray, '/markers')
+    node = ros.start(**{'payload.initial_angle': 0.05})
+    assert ros.spin_until(lambda: len(diagnostics) >= 3, timeout=15.0)
+
+    # Rates, from the stamps: joint_states 100 Hz, position 20 Hz, amplitudes and markers
+    # 10 Hz, diagnostics 1 Hz.
+    def median_period(messages):
+        stamps = [stamp_s(m.header.stamp) for m in messages]
+        return statistics.median(b - a for a, b in zip(stamps, stamps[1:]))
+
+    assert median_period(joints) == pytest.approx(0.01, rel=0.25)
+    assert median_period(position) == pytest.approx(0.05, rel=0.25)
+    assert median_period([m.markers[0] for m in markers]) == pytest.approx(0.1, rel=0.25)
+    assert median_period(diagnostics) == pytest.approx(1.0, rel=0.25)
+    for name, received in amplitudes.items():          # 10 Hz: a tenth of joint_states
+        assert len(received) == pytest.approx(len(joints) / 10, abs=3), name
+
+    # Content.
+    last = joints[-1]
+    assert tuple(last.name) == JOINT_NAMES
+    assert len(last.position) == len(last.velocity) == len(last.effort) == 3
+    assert last.position[2] == pytest.approx(20.0)
+    assert last.velocity[2] == 0.0
+    assert all(math.isfinite(v) for v in list(last.position) + list(last.velocity))
+    assert abs(last.position[0]) <= 0.05 + 1e-6
+    assert amplitudes['payload'][-1].data == pytest.approx(0.05, rel=0.02)
+    assert amplitudes['baseline'][-1].data == pytest.approx(0.05, rel=0.02)
+    assert amplitudes['absorber'][-1].data > 0.0
+    point = position[-1]
+    assert point.header.frame_id == 'suspension'
+    assert math.hypot(point.point.x, point.point.z) == pytest.approx(20.0)
+    assert point.point.z < 0.0 and point.point.y == 0.0
+    array = markers[-1]
+    assert {m.id for m in array.markers} == {0, 1, 2, 3}
+    assert all(m.header.frame_id == 'suspension' for m in array.markers)
+    spheres = next(m for m in array.markers if m.id == 2)
+    assert len(spheres.points) == 3
+    keys = {}
+    for status in diagnostics[-1].status:
+        assert status.hardware_id == '/crane_absorber'
+        keys[status.name.split(': ')[1]] = {kv.key for kv in status.values}
+    assert {'simulation', 'inputs', 'amplitude', 'numerics', 'tuning', 'recording'} <= set(keys)
+    assert {'real_time_factor_achieved', 'overruns', 'sim_time'} <= keys['simulation']
+    assert {'rejected_commands'} <= keys['inputs']
+    assert {'limit.payload_amplitude', 'limit.absorber_amplitude'} <= keys['amplitude']
+    assert {'divergences', 'state_finite'} <= keys['numerics']
+    assert {'state', 'written', 'dropped'} <= keys['recording']
+    status, values = latest_status(diagnostics, 'numerics')
+    assert status.level == DiagnosticStatus.OK and values['state_finite'] == 'True'
+    _, values = latest_status(diagnostics, 'simulation')
+    assert float(values['real_time_factor_achieved']) == pytest.approx(1.0, rel=0.3)
+
+    # QoS as documented: telemetry reliable, streamed inputs best effort.
+    for topic in ('/joint_states', '/diagnostics', '/markers', '/payload/position'):
+        infos = [i for i in ros.probe.get_publishers_info_by_topic(topic)
+                 if i.node_name == 'crane_absorber']
+        assert infos and infos[0].qos_profile.reliability == ReliabilityPolicy.RELIABLE, topic
+    for topic, reliability in (('/external_force', ReliabilityPolicy.BEST_EFFORT),
+                               ('/suspension/acceleration', ReliabilityPolicy.BEST_EFFORT),
+                               ('/hoist_length', ReliabilityPolicy.RELIABLE),
+                               ('/tuning/arm_length', ReliabilityPolicy.RELIABLE),
+                               ('/tuning/mode', ReliabilityPolicy.RELIABLE)):
+        infos = ros.probe.get_subscriptions_info_by_topic(topic)
+        assert infos and infos[0].qos_profile.reliability == reliability, topic
+    assert node.sim.rejected == {}
+
+
+@domain(11)
+def test_parameters_are_declared_with_descriptors(ros):
+    node = ros.start()
+    names = [s.name for s in sim_core.settings_for_kind('tri_pendulum')]
+    response = ros.call(DescribeParameters, '/crane_absorber/describe_parameters',
+                        DescribeParameters.Request(names=names))
+    assert len(response.descriptors) == len(names)
+    for spec, descriptor in zip(sim_core.settings_for_kind('tri_pendulum'),
+                                response.descriptors):
+        assert descriptor.name == spec.name
+        assert descriptor.description.startswith(spec.description[:20])
+        assert descriptor.read_only == spec.read_only
+        if spec.type is float:
+            (span,) = descriptor.floating_point_range
+            assert (span.from_value, span.to_value) == (spec.low, spec.high)
+            if spec.unit:
+                assert f'[{spec.unit}]' in descriptor.description
+    assert node.get_parameter('hoist.target_length').value == 20.0
+
+
+# --- commands ----------------------------------------------------------------------------------
+
+@domain(12)
+def test_hoist_by_topic_and_by_the_set_parameters_service(ros):
+    joints = ros.collect(JointState, '/joint_states')
+    node = ros.start(real_time_factor=10.0, **{'hoist.max_speed': 1.0,
+                                               'hoist.max_acceleration': 0.5})
+    hoist = ros.publisher(Float64, '/hoist_length')
+    assert ros.spin_until(lambda: joints)
+    assert ros.spin_until(lambda: hoist.get_subscription_count() > 0)
+    hoist.publish(Float64(data=23.0))
+    assert ros.spin_until(lambda: joints[-1].position[2] == 23.0 and
+                          joints[-1].velocity[2] == 0.0, timeout=15.0)
+    speeds = [abs(m.velocity[2]) for m in joints]
+    assert 0.5 < max(speeds) <= 1.0 + 1e-9
+    assert node.get_parameter('hoist.target_length').value == 23.0
+    lengths = [m.position[2] for m in joints]
+    assert all(b >= a - 1e-12 for a, b in zip(lengths, lengths[1:]))   # no overshoot
+
+    (result,) = ros.set_parameters('/crane_absorber', **{'hoist.target_length': 21.5})
+    assert result.successful
+    assert ros.spin_until(lambda: joints[-1].position[2] == 21.5 and
+                          joints[-1].velocity[2] == 0.0, timeout=15.0)
+    assert ros.get_parameter('/crane_absorber', 'hoist.target_length') == 21.5
+
+
+@domain(13)
+def test_tuning_by_topic_and_by_the_set_parameters_service(ros):
+    node = ros.start(**{'tuning.mass_speed': 10.0})
+    mode = ros.publisher(String, '/tuning/mode')
+    arm = ros.publisher(Float64, '/tuning/arm_length')
+    assert ros.spin_until(lambda: mode.get_subscription_count() and arm.get_subscription_count())
+    mode.publish(String(data='den_hartog'))
+    assert ros.spin_until(lambda: node.sim.settings['tuning.mode'] == 'den_hartog')
+    assert node.get_parameter('tuning.mode').value == 'den_hartog'
+    # The retuned arm length differs from the manual one and is reached (fast mass speed).
+    assert ros.spin_until(lambda: not node.sim.geometry_moving)
+    tuned = node.sim.absorber_state['arm_length']
+    from crane_absorber import tuning
+    crane = sim_core.build_crane(node.sim.settings)[0]
+    assert tuned == pytest.approx(tuning.retune(crane, 'den_hartog', 20.0).absorber.arm_length)
+
+    # In a retune mode the arm length is not set by hand: the topic is rejected with a reason.
+    arm.publish(Float64(data=2.9))
+    assert ros.spin_until(lambda: node.sim.rejected['tuning/arm_length'] == 1)
+    assert 'tuning.mode' in node.sim.last_rejection
+    (result,) = ros.set_parameters('/crane_absorber', **{'absorber.arm_length': 2.9})
+    assert not result.successful and 'manual' in result.reason
+
+    (result,) = ros.set_parameters('/crane_absorber', **{'tuning.mode': 'manual'})
+    assert result.successful
+    arm.publish(Float64(data=2.9))
+    assert ros.spin_until(lambda: node.get_parameter('absorber.arm_length').value == 2.9)
+    assert ros.spin_until(lambda: node.sim.absorber_state['arm_length'] == 2.9)
+    (result,) = ros.set_parameters('/crane_absorber', **{'absorber.damping': 250.0})
+    assert result.successful
+    assert ros.spin_until(lambda: node.sim.absorber_state['damping'] == 250.0)
+
+
+@domain(14)
+def test_every_rejection_path_leaves_the_state_unchanged(ros):
+    diagnostics = ros.collect(DiagnosticArray, '/diagnostics')
+    node = ros.start(**{'publish.diagnostics_rate': 10.0})
+    pubs = {topic: ros.publisher(Float64, topic) for topic in
+            ('/hoist_length', '/tuning/arm_length', '/tuning/damping', '/tuning/arm_mass',
+             '/tuning/side_arm_length')}
+    mode = ros.publisher(String, '/tuning/mode')
+    vectors = {topic: ros.publisher(Vector3Stamped, topic, BEST_EFFORT) for topic in
+               ('/external_force', '/suspension/acceleration')}
+    everything = list(pubs.values()) + list(vectors.values()) + [mode]
+    assert ros.spin_until(lambda: all(p.get_subscription_count() for p in everything))
+    assert ros.spin_until(lambda: diagnostics)
+    before = dict(node.sim.settings)
+    params_before = {n: node.get_parameter(n).value for n in before}
+
+    bad_floats = [math.nan, math.inf, -math.inf, -1.0, 1e12]
+    expected = {}
+    for topic, publisher in pubs.items():
+        for value in bad_floats:
+            publisher.publish(Float64(data=value))
+        expected[topic.lstrip('/')] = len(bad_floats)
+    pubs['/hoist_length'].publish(Float64(data=45.0))           # beyond hoist.max_length
+    pubs['/tuning/arm_length'].publish(Float64(data=1.5))       # below side_arm_length
+    expected['hoist_length'] += 1
+    expected['tuning/arm_length'] += 1
+    mode.publish(String(data='turbo'))
+    expected['tuning/mode'] = 1
+
+    now = node.get_clock().now()
+    future = Time(sec=now.seconds_nanoseconds()[0] + 60)
+    for topic, publisher in vectors.items():
+        for vector in [(math.nan, 0.0, 0.0), (0.0, math.inf, 0.0), (1e12, 0.0, 0.0)]:
+            msg = Vector3Stamped()
+            msg.vector.x, msg.vector.y, msg.vector.z = vector
+            publisher.publish(msg)
+        msg = Vector3Stamped()
+        msg.header.stamp = future
+        msg.vector.x = 1.0
+        publisher.publish(msg)
+        expected[topic.lstrip('/')] = 4
+    assert ros.spin_until(lambda: all(node.sim.rejected[k] == v for k, v in expected.items())), \
+        dict(node.sim.rejected)
+    for topic in ('external_force', 'suspension/acceleration'):
+        assert 'future' in node.sim.last_reasons[topic]
+
+    # Parameters through the service: NaN, wrong type, read-only, unknown, cross-field.
+    cases = {
+        'payload.mass': math.nan, 'force.frequency': -2.0, 'hoist.max_speed': 5,
+        'step': 0.01, 'absorber.kind': 'none', 'absorber.damping_mode': 'sideways',
+        'absorber.side_arm_length': 3.0, 'real_time_factor': math.inf, 'use_sim_time': True,
+    }
+    for name, value in cases.items():
+        (result,) = ros.set_parameters('/crane_absorber', **{name: value})
+        assert not result.successful, name
+        # rclpy's own checks (range, type, read-only) come first; they name the value or type.
+        assert name in result.reason or 'type' in result.reason, (name, result.reason)
+        assert 'restart' in result.reason or name != 'use_sim_time', result.reason
+        assert node.sim.rejected[name] == 1, name
+    results = ros.set_parameters('/crane_absorber', **{'payload.mas': 1.0})
+    assert not results[0].successful
+
+    # Everything is as before, and the diagnostics say what happened.
+    ros.spin_for(0.3)
+    assert node.sim.settings == before
+    assert {n: node.get_parameter(n).value for n in before} == params_before
+    assert node.sim.inputs == {'external_force': (0.0, 0.0),
+                               'suspension_acceleration': (0.0, 0.0)}
+    total = sum(expected.values()) + len(cases)
+    assert wait_for_diagnostics(ros, diagnostics, lambda a: int(
+        status_values(a, 'inputs')[1]['rejected_commands']) == total)
+    _, values = status_values(diagnostics[-1], 'inputs')
+    for source, count in expected.items():
+        assert values[f'rejected.{source}'] == str(count)
+    _, values = status_values(diagnostics[-1], 'numerics')
+    assert values['state_finite'] == 'True' and values['divergences'] == '0'
+
+
+@domain(15)
+def test_divergence_resets_to_a_safe_state_with_an_error(ros):
+    diagnostics = ros.collect(DiagnosticArray, '/diagnostics')
+    joints = ros.collect(JointState, '/joint_states')
+    node = ros.start(**{'publish.diagnostics_rate': 10.0, 'hoist.target_length': 24.0})
+    force = ros.publisher(Vector3Stamped, '/external_force', BEST_EFFORT)
+    assert ros.spin_until(lambda: force.get_subscription_count() and joints)
+    msg = Vector3Stamped()
+    msg.vector.x = 9e5                      # accepted (below limits.external_force) but wild
+    force.publish(msg)
+    assert wait_for_diagnostics(
+        ros, diagnostics,
+        lambda a: status_values(a, 'numerics')[0].level == DiagnosticStatus.ERROR)
+    status, values = status_values(diagnostics[-1], 'numerics')
+    assert values['divergences'] == '1'
+    assert 'diverged' in status.message
+    assert node.sim.inputs['external_force'] == (0.0, 0.0)
+    length = node.sim.hoist.length
+    assert ros.spin_until(lambda: node.get_parameter('hoist.target_length').value == length)
+    assert 20.0 < length < 24.0
+    count = len(joints)
+    assert ros.spin_until(lambda: len(joints) > count + 5)
+    assert all(abs(v) < 0.05 for v in joints[-1].position[:2])
+    assert joints[-1].position[2] == length
+
+
+# --- services ----------------------------------------------------------------------------------
+
+@domain(16)
+def test_reset_lock_and_record_services(ros, tmp_path):
+    joints = ros.collect(JointState, '/joint_states')
+    node = ros.start(real_time_factor=5.0, **{'force.amplitude': 3000.0,
+                                              'record.directory': str(tmp_path)})
+    assert ros.spin_until(lambda: node.sim.t > 5.0)
+
+    response = ros.call(SetBool, '/absorber/lock', SetBool.Request(data=True))
+    assert response.success, response.message
+    assert node.get_parameter('absorber.locked').value is True
+    assert ros.spin_until(lambda: node.sim.settings['absorber.locked'])
+    relative = node.sim.state[1] - node.sim.state[0]
+    t = node.sim.t
+    assert ros.spin_until(lambda: node.sim.t > t + 2.0)
+    assert node.sim.state[1] - node.sim.state[0] == pytest.approx(relative, abs=1e-9)
+    assert ros.call(SetBool, '/absorber/lock', SetBool.Request(data=False)).success
+
+    response = ros.call(SetBool, '/record', SetBool.Request(data=True))
+    assert response.success, response.message
+    assert node.get_parameter('record.enabled').value is True
+    hoist = ros.publisher(Float64, '/hoist_length')
+    assert ros.spin_until(lambda: hoist.get_subscription_count())
+    hoist.publish(Float64(data=21.0))
+    count = len(joints)
+    assert ros.spin_until(lambda: len(joints) > count + 20)
+    again = ros.call(SetBool, '/record', SetBool.Request(data=True))
+    assert again.success                     # already recording: nothing changes
+    response = ros.call(SetBool, '/record', SetBool.Request(data=False))
+    assert response.success, response.message
+    bags = list(tmp_path.iterdir())
+    assert len(bags) == 1 and (bags[0] / 'metadata.yaml').is_file()
+    from crane_absorber.bags.rosbag2 import open_bag
+    with open_bag(bags[0]) as bag:
+        topics = bag.topics
+        assert {'/joint_states', '/payload/swing_amplitude', '/absorber/swing_amplitude',
+                '/baseline/swing_amplitude', '/payload/position', '/markers',
+                '/hoist_length'} <= set(topics)
+        assert topics['/joint_states'].message_count >= 20
+        assert topics['/hoist_length'].message_count == 1
+        assert topics['/joint_states'].offered_qos_profiles[0]['reliability'] == 'reliable'
+
+    response = ros.call(Trigger, '/reset', Trigger.Request())
+    assert response.success
+    count = len(joints)
+    assert ros.spin_until(lambda: len(joints) > count)
+    assert node.sim.t < 5.0
+    assert joints[-1].position[2] < 20.5          # back at the initial cable length
+    assert node.sim.settings['hoist.target_length'] == 21.0   # settings are kept
+
+    # A directory that cannot be made refuses the recording, with the reason.
+    blocker = tmp_path / 'file'
+    blocker.write_text('not a directory')
+    (result,) = ros.set_parameters('/crane_absorber',
+                                   **{'record.directory': str(blocker / 'bags')})
+    assert result.successful
+    response = ros.call(SetBool, '/record', SetBool.Request(data=True))
+    assert not response.success
+    assert str(blocker) in response.message
+    assert node.get_parameter('record.enabled').value is False
+    assert node.sim.rejected['record'] == 1
+
+
+# --- time ----------------------------------------------------------------------------------
+
+@domain(18)
+def test_sim_time_is_deterministic_and_namespaces_do_not_interfere(ros):
+    names = ('/a', '/b', '/c')
+    joints = {ns: ros.collect(JointState, f'{ns}/joint_states') for ns in names}
+    for ns in names:
+        ros.start(namespace=ns, use_sim_time=True, **{'payload.initial_angle': 0.02})
+    clock = ros.publisher(ClockMsg, '/clock')
+    assert ros.spin_until(lambda: clock.get_subscription_count() >= 3)
+    now = [100.0]
+
+    def tick():       # a clock source repeats its time until it moves on
+        clock.publish(ClockMsg(clock=Time(sec=int(now[0]),
+                                          nanosec=int(round((now[0] % 1) * 1e9)))))
+
+    ros.probe.create_timer(0.05, tick)
+    for k in range(40):
+        t = now[0] = 100.0 + 0.1 * k
+        tick()
+        assert ros.spin_until(lambda: all(
+            m and abs(stamp_s(m[-1].header.stamp) - t) < 1e-6 for m in joints.values())), k
+        if k == 10:
+            for ns in names:
+                target = 21.0 if ns != '/c' else 22.0
+                results = ros.set_parameters(f'{ns}/crane_absorber', **{
+                    'hoist.target_length': target, 'force.amplitude': 2000.0})
+                assert all(r.successful for r in results)
+
+    def trajectory(ns):
+        return [(stamp_s(m.header.stamp), tuple(m.position), tuple(m.velocity))
+                for m in joints[ns]]
+
+    a, b, c = (trajectory(ns) for ns in names)
+    assert a == b
+    assert a != c
+    assert a[-1][1][2] > 20.0 and c[-1][1][2] > a[-1][1][2]
+    # The simulated time follows the external clock: 0.1 s per clock step.
+    node = ros.nodes[0]
+    assert node.sim.t == pytest.approx(3.9, abs=node.sim.step)
+
+
+@domain(17)
+def test_publish_clock_makes_the_sim_the_time_source(ros):
+    clocks = ros.collect(ClockMsg, '/clock')
+    joints = ros.collect(JointState, '/joint_states')
+    node = ros.start(publish_clock=True, as_fast_as_possible=True)
+    assert ros.spin_until(lambda: len(clocks) > 20 and len(joints) > 20)
+    times = [stamp_s(m.clock) for m in clocks]
+    assert all(b > a for a, b in zip(times, times[1:]))
+    stamps = {stamp_s(m.header.stamp) for m in joints}
+    assert stamps <= set(times)
+    # As fast as possible: simulated time runs ahead of wall time.
+    assert ros.spin_until(lambda: node.sim.t > 30.0, timeout=20.0)
+    span = node.sim.t
+    assert times[-1] <= span
+
+
+# --- configuration --------------------------------------------------------------------------
+
+@domain(19)
+def test_invalid_parameters_fail_at_declaration_with_the_name(ros, tmp_path):
+    with pytest.raises(ConfigError, match='payload.mass'):
+        ros.start(**{'payload.mass': -3.0})
+    with pytest.raises(ConfigError, match='absorber.arm_length'):
+        ros.start(**{'absorber.arm_length': 1.0})
+    with pytest.raises(ConfigError, match='hoist.max_speed'):
+        ros.start(**{'hoist.max_speed': 1})
+    with pytest.raises(ConfigError, match='publish_clock'):
+        ros.start(publish_clock=True, use_sim_time=True)
+    with pytest.raises(ConfigError, match='tuning.mode'):
+        ros.start(**{'absorber.kind': 'cable', 'tuning.mode': 'optimal'})
+
+
+@pytest.mark.parametrize('name', ['default', 'case1', 'case2', 'case3', 'payload_only'])
+def test_config_files_are_valid(name):
+    from crane_absorber.tools import sim
+    params = sim.load_config(REPO / 'config' / f'{name}.yaml')
+    settings = sim_core.complete_settings(params)
+    live = sim_core.LiveSim(settings)
+    live.run(400)
+    assert all(math.isfinite(v) for v in live.state)
+    assert set(params) == {s.name for s in sim_core.settings_for_kind(
+        settings['absorber.kind'])}, 'config files document every setting'
+
+
+def test_interface_doc_lists_every_parameter_topic_and_service():
+    text = (REPO / 'docs' / 'ros_interface.md').read_text()
+    for spec in sim_core.SETTINGS:
+        assert f'| `{spec.name}` |' in text, spec.name
+    for name in ('joint_states', 'payload/swing_amplitude', 'absorber/swing_amplitude',
+                 'baseline/swing_amplitude', 'payload/position', 'diagnostics', 'markers',
+                 'hoist_length', 'tuning/mode', 'external_force', 'suspension/acceleration',
+                 'reset', 'absorber/lock', 'record'):
+        assert f'| `{name}` |' in text, name

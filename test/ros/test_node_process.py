@@ -1,0 +1,234 @@
+"""The ``sim`` executable as a process over real DDS (localhost only, domains 20-24).
+
+* The installed executable is found the way ``ros2 run crane_absorber sim`` finds it:
+  ``ament_index_python.get_package_prefix('crane_absorber')`` then
+  ``<prefix>/lib/crane_absorber/sim``. The test skips (saying why) only when the package is not
+  installed in the running interpreter's prefix (``bash .ci/setup`` installs it in .venv).
+* The same tool from the source tree (``python -m crane_absorber.tools.sim``) runs everywhere:
+  namespaces, sim time with the EventsExecutor, warnings on stderr, exit codes.
+* SIGINT and SIGTERM end the process cleanly (status 0, no traceback) within a second.
+"""
+
+import domains  # noqa: I100 (test helper module)
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+import pytest  # noqa: E402
+
+rclpy = pytest.importorskip('rclpy')
+
+from dds_probe import Probe  # noqa: E402
+from ros2_run import installed_executable, marker_path  # noqa: E402
+from builtin_interfaces.msg import Time  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
+PACKAGE = 'crane_absorber'
+START_TIMEOUT = 30.0
+EXIT_TIMEOUT = 1.0          # the requirement: SIGINT / SIGTERM end the process within a second
+RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def installed_sim():
+    """The sim executable of the package installed in this interpreter's prefix."""
+    found = installed_executable('sim')
+    if found is None:
+        pytest.skip(f'{PACKAGE} is not installed in {sys.prefix} (no {marker_path()}); the '
+                    'project venv gets it from bash .ci/setup, a ROS workspace from colcon build')
+    executable, prefix = found
+    return [str(executable)], prefix
+
+
+def source_sim():
+    return [sys.executable, '-m', 'crane_absorber.tools.sim']
+
+
+def child_env(domain, python_path=True, ament_prefix=None):
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domains.shifted(domain))
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONUNBUFFERED'] = '1'
+    if python_path:
+        env['PYTHONPATH'] = os.pathsep.join(
+            p for p in (str(REPO), env.get('PYTHONPATH', '')) if p)
+    else:
+        env.pop('PYTHONPATH', None)
+    if ament_prefix is not None:
+        env['AMENT_PREFIX_PATH'] = str(ament_prefix)
+    return env
+
+
+class Sim:
+    """A sim process with its output in files (a full pipe can never block it)."""
+
+    def __init__(self, command, env, tmp_path, name):
+        self.out = tmp_path / f'{name}.out'
+        self.err = tmp_path / f'{name}.err'
+        with open(self.out, 'w') as out, open(self.err, 'w') as err:
+            self.process = subprocess.Popen(command, env=env, stdout=out, stderr=err,
+                                            stdin=subprocess.DEVNULL, cwd=str(tmp_path))
+
+    def stderr(self):
+        return self.err.read_text()
+
+    def stop(self, signum):
+        """Send a signal; return the exit status (None if still running after 1 s)."""
+        self.process.send_signal(signum)
+        try:
+            return self.process.wait(timeout=EXIT_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def kill(self):
+        if self.process.poll() is None:
+            self.process.kill()
+            self.process.wait()
+
+
+@pytest.fixture
+def sims(tmp_path):
+    started = []
+
+    def start(command, args, env, name='sim'):
+        sim = Sim(command + list(args), env, tmp_path, name)
+        started.append(sim)
+        return sim
+
+    yield start
+    for sim in started:
+        sim.kill()
+
+
+def assert_clean_exit(sim, status):
+    assert status == 0, f'exit status {status}\n{sim.stderr()[-3000:]}'
+    for sign in ('Traceback', 'FATAL', 'Error occurred', 'context is invalid'):
+        assert sign not in sim.stderr(), sim.stderr()[-3000:]
+
+
+def test_installed_sim_found_like_ros2_run_ends_on_sigint(sims):
+    command, prefix = installed_sim()
+    domain = 20
+    probe = Probe(domain)
+    try:
+        joints = probe.collect(JointState, '/crane1/joint_states')
+        sim = sims(command, ['--ros-args', '-r', '__ns:=/crane1',
+                            '-p', 'publish.status_period:=0.5'],
+                   child_env(domain, python_path=False, ament_prefix=prefix))
+        assert probe.spin_until(lambda: len(joints) >= 10 or sim.process.poll() is not None), \
+            sim.stderr()
+        assert len(joints) >= 10, sim.stderr()
+        assert joints[-1].position[2] == 20.0
+        # The newcomer's status line.
+        assert probe.spin_until(lambda: 'payload swing' in sim.stderr(), timeout=10.0)
+        assert 'config' in sim.stderr() and 'default.yaml' in sim.stderr()
+        assert str(prefix) in sim.stderr()          # the installed config, not the repo's
+        assert_clean_exit(sim, sim.stop(signal.SIGINT))
+    finally:
+        probe.close()
+
+
+def test_two_sims_in_two_namespaces_do_not_interfere_and_end_on_sigterm(sims, tmp_path):
+    domain = 21
+    probe = Probe(domain)
+    bags = tmp_path / 'bags'
+    try:
+        joints = {ns: probe.collect(JointState, f'/{ns}/joint_states')
+                  for ns in ('crane1', 'crane2')}
+        recording = {'crane1': [], 'crane2': ['-p', 'record.enabled:=true',
+                                              '-p', f'record.directory:={bags}']}
+        processes = {ns: sims(source_sim(), ['--ros-args', '-r', f'__ns:=/{ns}', '-p',
+                                             'real_time_factor:=10.0'] + recording[ns],
+                              child_env(domain), ns) for ns in ('crane1', 'crane2')}
+        assert probe.spin_until(lambda: all(joints.values())), \
+            [p.stderr() for p in processes.values()]
+        hoist = {ns: probe.node.create_publisher(Float64, f'/{ns}/hoist_length', RELIABLE)
+                 for ns in ('crane1', 'crane2')}
+        assert probe.spin_until(lambda: all(p.get_subscription_count() for p in hoist.values()))
+        hoist['crane1'].publish(Float64(data=21.0))
+        hoist['crane2'].publish(Float64(data=math.nan))
+        assert probe.spin_until(lambda: joints['crane1'][-1].position[2] == 21.0)
+        assert all(m.position[2] == 20.0 for m in joints['crane2'])
+        # The rejection is a warning that names the value.
+        assert probe.spin_until(
+            lambda: 'rejected hoist_length: hoist.target_length = nan' in
+            processes['crane2'].stderr(), timeout=5.0), processes['crane2'].stderr()
+        assert_clean_exit(processes['crane1'], processes['crane1'].stop(signal.SIGTERM))
+        assert_clean_exit(processes['crane2'], processes['crane2'].stop(signal.SIGINT))
+    finally:
+        probe.close()
+    # The recording of crane2 was finished on SIGINT: a complete bag with its commands.
+    from crane_absorber.bags.rosbag2 import open_bag
+    (bag_dir,) = bags.iterdir()
+    with open_bag(bag_dir, require_metadata=True) as bag:
+        topics = bag.topics
+    assert topics['/crane2/joint_states'].message_count > 10
+    assert topics['/crane2/hoist_length'].message_count == 1
+
+
+def test_sim_time_follows_an_external_clock_with_the_events_executor(sims):
+    domain = 22
+    probe = Probe(domain)
+    try:
+        joints = probe.collect(JointState, '/joint_states')
+        sim = sims(source_sim(), ['--executor', 'events', '--ros-args', '-p',
+                                  'use_sim_time:=true'], child_env(domain))
+        clock = probe.node.create_publisher(ClockMsg, '/clock', RELIABLE)
+        now = [50.0]
+
+        def tick():   # a clock source repeats its time, as ros2 bag play --clock does
+            t = now[0]
+            clock.publish(ClockMsg(clock=Time(sec=int(t), nanosec=int(round((t % 1) * 1e9)))))
+
+        probe.node.create_timer(0.05, tick)
+        for k in range(10):
+            t = now[0] = 50.0 + 0.5 * k
+            assert probe.spin_until(lambda: joints and abs(
+                joints[-1].header.stamp.sec + joints[-1].header.stamp.nanosec * 1e-9 - t)
+                < 1e-6, timeout=10.0), (k, sim.stderr())
+        assert 'external /clock' in sim.stderr()
+        assert_clean_exit(sim, sim.stop(signal.SIGINT))
+    finally:
+        probe.close()
+
+
+def run_sim(args, domain=23):
+    return subprocess.run(source_sim() + list(args), env=child_env(domain),
+                          capture_output=True, text=True, timeout=START_TIMEOUT,
+                          stdin=subprocess.DEVNULL)
+
+
+def test_bad_configuration_exits_1_with_the_parameter_named(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('crane_absorber:\n  ros__parameters:\n    payload:\n      mass: -5.0\n')
+    typo = tmp_path / 'typo.yaml'
+    typo.write_text('crane_absorber:\n  ros__parameters:\n    payload:\n      mas: 5.0\n')
+    cross = tmp_path / 'cross.yaml'
+    cross.write_text('crane_absorber:\n  ros__parameters:\n    absorber:\n'
+                     '      arm_length: 1.0\n      side_arm_length: 2.0\n')
+    for path, name in ((bad, 'payload.mass'), (typo, 'payload.mas'),
+                       (cross, 'absorber.arm_length')):
+        result = run_sim(['--config', str(path)])
+        assert result.returncode == 1, result.stderr
+        assert 'ERROR' in result.stderr and name in result.stderr, result.stderr
+        assert 'Traceback' not in result.stderr
+    result = run_sim(['--config', 'default', '--ros-args', '-p', 'hoist.max_speed:=20.0'])
+    assert result.returncode == 1 and 'hoist.max_speed' in result.stderr, result.stderr
+    result = run_sim(['--config', 'no_such_crane'])
+    assert result.returncode == 1 and 'case3' in result.stderr, result.stderr
+
+
+def test_options_errors_exit_2_and_configs_are_listed():
+    result = run_sim(['--bogus'])
+    assert result.returncode == 2 and 'usage' in result.stderr
+    result = run_sim(['--list-configs'])
+    assert result.returncode == 0
+    assert result.stdout.split() == ['case1', 'case2', 'case3', 'default', 'payload_only']
