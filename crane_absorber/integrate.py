@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from crane_absorber import dynamics
+from crane_absorber.errors import DivergenceError, IntegrationError  # noqa: F401 (re-exported)
 
 DEFAULT_STEP = 0.005
 """Live sub-step, s (see docs/integration_accuracy.md)."""
@@ -27,20 +28,6 @@ MAX_ANGLE_RATE = 50.0
 
 BATCH_CHECK_EVERY = 64
 """The batch integrator checks for divergence every this many steps (and at the end)."""
-
-
-class IntegrationError(RuntimeError):
-    """Base class of integration failures."""
-
-
-class DivergenceError(IntegrationError):
-    """The state became non-finite or ran away (|rate| > :data:`MAX_ANGLE_RATE`)."""
-
-    def __init__(self, t, state, reason):
-        self.t = t
-        self.state = tuple(state)
-        super().__init__(f'integration diverged at t = {t:.6g} s: {reason}; '
-                         f'state = {tuple(float(v) for v in state)}')
 
 
 def _check_step(step):

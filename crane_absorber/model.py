@@ -36,6 +36,11 @@ and II, Omega1^2 = g / l1 for Case III), so the paper's figures with Omega = 1 m
 from dataclasses import dataclass, field, replace
 import math
 
+from crane_absorber.errors import (  # noqa: F401 (re-exported: model.check_* and the errors)
+    check_choice, check_finite, check_non_negative, check_positive, check_range, ModelError,
+    ParameterError,
+)
+
 GRAVITY = 9.81
 """Standard gravity used by default, m/s^2."""
 
@@ -44,75 +49,6 @@ DAMPING_MODES = ('relative', 'absolute')
 
 FORCE_DIRECTIONS = ('horizontal', 'follower')
 """Side force directions: horizontal (wind) or perpendicular to the payload's cable."""
-
-
-class ModelError(ValueError):
-    """Base class of invalid-model errors."""
-
-
-class ParameterError(ModelError):
-    """A parameter outside its allowed range.
-
-    Attributes
-    ----------
-    name : str
-        Name of the parameter.
-    value : object
-        The rejected value.
-    allowed : str
-        Human-readable description of the allowed values.
-    """
-
-    def __init__(self, name, value, allowed):
-        self.name = name
-        self.value = value
-        self.allowed = allowed
-        super().__init__(f'{name} = {value!r} is not allowed: expected {allowed}')
-
-
-def _finite(name, value, allowed='a finite number'):
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, allowed) from None
-    if not math.isfinite(number):
-        raise ParameterError(name, value, allowed)
-    return number
-
-
-def check_positive(name, value):
-    """Return ``value`` as float if finite and > 0, else raise :class:`ParameterError`."""
-    number = _finite(name, value, 'a finite number > 0')
-    if number <= 0.0:
-        raise ParameterError(name, value, 'a finite number > 0')
-    return number
-
-
-def check_non_negative(name, value):
-    """Return ``value`` as float if finite and >= 0, else raise :class:`ParameterError`."""
-    number = _finite(name, value, 'a finite number >= 0')
-    if number < 0.0:
-        raise ParameterError(name, value, 'a finite number >= 0')
-    return number
-
-
-def check_range(name, value, low, high, low_open=False, high_open=False):
-    """Return ``value`` as float if inside the interval, else raise :class:`ParameterError`."""
-    interval = '{}{}, {}{}'.format('(' if low_open else '[', low, high,
-                                   ')' if high_open else ']')
-    number = _finite(name, value, f'a finite number in {interval}')
-    below = number <= low if low_open else number < low
-    above = number >= high if high_open else number > high
-    if below or above:
-        raise ParameterError(name, value, f'a number in {interval}')
-    return number
-
-
-def check_choice(name, value, choices):
-    """Return ``value`` if it is one of ``choices``, else raise :class:`ParameterError`."""
-    if value not in choices:
-        raise ParameterError(name, value, 'one of ' + ', '.join(repr(c) for c in choices))
-    return value
 
 
 # --------------------------------------------------------------------------------------------
@@ -160,7 +96,7 @@ class Arm:
     def __post_init__(self):
         check_positive('arm.mass', self.mass)
         check_non_negative('arm.distance', self.distance)
-        _finite('arm.angle', self.angle)
+        check_finite('arm.angle', self.angle)
 
 
 def _check_damping(absorber):
@@ -361,7 +297,7 @@ class SideForce:
     def __post_init__(self):
         check_non_negative('force.amplitude', self.amplitude)
         check_non_negative('force.frequency', self.frequency)
-        _finite('force.phase', self.phase)
+        check_finite('force.phase', self.phase)
         check_choice('force.direction', self.direction, FORCE_DIRECTIONS)
 
 

@@ -38,6 +38,7 @@ import zlib
 from crane_absorber import amplitude
 from crane_absorber.bags import rosbag2 as bag
 import numpy as np
+from crane_absorber.errors import AnalysisError, NoJointStateError  # noqa: F401 (re-exported)
 
 __all__ = [
     'AmplitudeBin', 'Analysis', 'AnalysisError', 'BodyMetrics', 'Command', 'FrequencyPeak',
@@ -79,14 +80,6 @@ _MESSAGE_INDEX_OPCODE = 0x07
 # Bytes of a message record before its data: opcode 1, length 8, channel 2, sequence 4,
 # log time 8, publish time 8.
 _MESSAGE_HEADER = 1 + 8 + 2 + 4 + 8 + 8
-
-
-class AnalysisError(Exception):
-    """The bag cannot be analysed (no suitable topic, too few samples, bad options)."""
-
-
-class NoJointStateError(AnalysisError):
-    """The bag holds no ``sensor_msgs/msg/JointState`` topic (or not the one asked for)."""
 
 
 # --------------------------------------------------------------------------------------------

@@ -35,6 +35,7 @@ from crane_absorber.bags.rosbag2 import (
     BagError, BagWriteError, BagWriter, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD,
     normalize_type_name, qos_profile_dict, serialize, TopicError, type_name_of,
 )
+from crane_absorber.errors import RecorderError  # noqa: F401 (re-exported)
 
 __all__ = ['Recorder', 'RecorderError', 'RecorderStats', 'IDLE', 'RECORDING', 'ERROR']
 
@@ -44,10 +45,6 @@ ERROR = 'error'
 
 DEFAULT_QUEUE_SIZE = 2000
 _STOP = object()
-
-
-class RecorderError(BagError):
-    """A recorder request is not possible in its current state."""
 
 
 class RecorderStats(NamedTuple):

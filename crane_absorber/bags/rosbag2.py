@@ -60,6 +60,11 @@ from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
 from mcap.stream_reader import breakup_chunk, StreamReader
 from mcap.writer import CompressionType, Writer
 import yaml
+from crane_absorber.errors import (  # noqa: F401 (re-exported: the bag layer's errors)
+    BagError, BagExistsError, BagNotFoundError, BagWriteError, CorruptBagError,
+    CorruptMetadataError, MessageTypeError, MissingMetadataError, TopicError,
+    UnfinishedBagError, UnsupportedBagError,
+)
 
 try:  # the mcap package depends on zstandard; keep working without it.
     import zstandard
@@ -98,60 +103,6 @@ _FOOTER_RECORD_SIZE = 1 + 8 + 8 + 8 + 4
 
 # --------------------------------------------------------------------------------------------
 # Errors
-
-
-class BagError(Exception):
-    """Base class of every error raised by the bag layer."""
-
-
-class BagNotFoundError(BagError):
-    """The path does not exist or holds no MCAP file."""
-
-
-class BagExistsError(BagError):
-    """The bag directory to create already exists and is not empty."""
-
-
-class MissingMetadataError(BagError):
-    """A bag directory has no ``metadata.yaml`` where one is required."""
-
-
-class CorruptMetadataError(BagError):
-    """``metadata.yaml`` cannot be parsed or contradicts the MCAP file."""
-
-
-class CorruptBagError(BagError):
-    """The MCAP file is not valid: bad magic, broken records, failed checksum."""
-
-
-class UnfinishedBagError(CorruptBagError):
-    """The MCAP file has no footer: the recorder was killed; :func:`salvage` repairs it."""
-
-
-class UnsupportedBagError(BagError):
-    """The file is valid MCAP but not a rosbag2 recording this module can read."""
-
-
-class MessageTypeError(BagError):
-    """A message type name is malformed, not installed, or its definition is missing."""
-
-
-class TopicError(BagError):
-    """A topic is unknown, or registered again with a different type."""
-
-
-class BagWriteError(BagError):
-    """Writing the bag failed (disk full, I/O error, unwritable directory).
-
-    Attributes
-    ----------
-    errno : int or None
-        The ``errno`` of the underlying :class:`OSError`, e.g. ``errno.ENOSPC``.
-    """
-
-    def __init__(self, message, errno=None):
-        super().__init__(message)
-        self.errno = errno
 
 
 # Exceptions the mcap, zstandard and lz4 libraries raise on damaged input.

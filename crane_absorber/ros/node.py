@@ -31,6 +31,7 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 from crane_absorber.live import engine as sim_core
+from crane_absorber.errors import ConfigError  # noqa: F401 (re-exported for tools.sim)
 from crane_absorber.model import ModelError, ParameterError
 
 NODE_NAME = 'crane_absorber'
@@ -52,10 +53,6 @@ TUNABLE_FIELDS = ('mass', 'payload_drop', 'length', 'arm_mass', 'arm_length',
 
 _LEVELS = {sim_core.OK: DiagnosticStatus.OK, sim_core.WARN: DiagnosticStatus.WARN,
            sim_core.ERROR: DiagnosticStatus.ERROR}
-
-
-class ConfigError(RuntimeError):
-    """The node cannot start with these parameters; the message names the parameter."""
 
 
 def _descriptor(spec):

@@ -21,6 +21,7 @@ import math
 from pathlib import Path
 
 from crane_absorber import model
+from crane_absorber.errors import InputError  # noqa: F401 (re-exported for the tools)
 from crane_absorber.studies import maps
 
 GROUPS = ('mu', 'eta', 'gamma', 'd1', 'd2', 'f1', 'lam', 'n')
@@ -62,10 +63,6 @@ PHYSICAL_ALLOWED = {
 
 DESIGN_FRACTION = 0.002
 """Default side force of a physical crane, as a fraction of the suspended weight m_t g."""
-
-
-class InputError(Exception):
-    """A command-line input that cannot be used (printed as ``ERROR: ...``, exit 1)."""
 
 
 def finite_float(text):

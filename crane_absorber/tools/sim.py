@@ -26,6 +26,7 @@ import tempfile
 
 import yaml
 
+from crane_absorber.errors import ConfigError
 from crane_absorber.live import engine as sim_core
 
 PACKAGE = 'crane_absorber'
@@ -33,7 +34,7 @@ DEFAULT_CONFIG = 'default'
 _NODE_KEYS = ('crane_absorber', '/crane_absorber', '/**', '/**/crane_absorber')
 
 
-class ConfigFileError(ValueError):
+class ConfigFileError(ConfigError, ValueError):
     """A config file that cannot be used; the message says why."""
 
 

@@ -50,16 +50,12 @@ GROUP_DEFAULTS = {'mu': tuning.PAPER_SECTION5['mu'], 'eta': tuning.PAPER_SECTION
                   'd1': tuning.PAPER_SECTION5['d1'], 'd2': tuning.PAPER_D2}
 
 
-class _InputError(Exception):
-    """A command-line input that cannot be used."""
-
-
 def _crane_from_groups(case, options, damping_mode):
     values = dict(GROUP_DEFAULTS)
     values.update({k: options[k] for k in GROUP_OPTIONS if options.get(k) is not None})
     if case == 2:
         if options.get('gamma') is not None:
-            raise _InputError('--gamma is a Case III group; Case II is tuned by --eta')
+            raise _common.InputError('--gamma is a Case III group; Case II is tuned by --eta')
         crane, _ = model.case2_from_groups(values['mu'], values['eta'], d1=values['d1'],
                                            d2=values['d2'], damping_mode=damping_mode)
         return crane, options.get('eta') is not None
@@ -75,7 +71,7 @@ def _crane_from_groups(case, options, damping_mode):
 def _require(options, names):
     missing = [n for n in names if options.get(n) is None]
     if missing:
-        raise _InputError('missing ' + ', '.join('--' + n.replace('_', '-') for n in missing))
+        raise _common.InputError('missing ' + ', '.join('--' + n.replace('_', '-') for n in missing))
 
 
 def _crane_from_physics(case, options, damping_mode):
@@ -103,7 +99,7 @@ def _build(case, options, damping_mode):
     physical = [n for n in PHYSICAL_OPTIONS if options.get(n) is not None]
     groups = [n for n in GROUP_OPTIONS if options.get(n) is not None]
     if physical and groups:
-        raise _InputError('give either paper groups (--' + ', --'.join(groups) + ') or '
+        raise _common.InputError('give either paper groups (--' + ', --'.join(groups) + ') or '
                           'physical units (--' + ', --'.join(physical).replace('_', '-')
                           + '), not both')
     if physical:
@@ -394,9 +390,9 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
             model.check_range('mu', value, 0.0, 1.0 / 3.0, True, True)
         low, high = (float(v) for v in eta_range)
         if not 0.0 < low < high:
-            raise _InputError(f'--eta-range {low:g} {high:g}: expected 0 < LO < HI')
+            raise _common.InputError(f'--eta-range {low:g} {high:g}: expected 0 < LO < HI')
         if points < 2:
-            raise _InputError(f'--points {points}: at least 2')
+            raise _common.InputError(f'--points {points}: at least 2')
         n_low, n_high = (float(v) for v in band)
         if not 0.0 <= n_low < n_high:
             raise model.ParameterError('band', band, 'LOW HIGH with 0 <= LOW < HIGH')
@@ -418,7 +414,7 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
                                        f'Case III: d1 = {d1:g}, d2 = {d2:g} (paper rule, '
                                        f'numerical), f1 = {f1:g}, band {n_low:g}-{n_high:g} '
                                        f'Omega, damping {damping_mode}')
-    except (model.ModelError, _InputError, _common.InputError) as exc:
+    except (model.ModelError, _common.InputError) as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
     if json_output:
@@ -470,7 +466,7 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
                                damping_mode, out_dir, force, progress, json_output, out, err)
     try:
         if case not in (2, 3):
-            raise _InputError(f'--case {case!r}: expected 2 (absorber below the payload) or 3 '
+            raise _common.InputError(f'--case {case!r}: expected 2 (absorber below the payload) or 3 '
                               '(tri-pendulum)')
         model.check_choice('damping_mode', damping_mode, model.DAMPING_MODES)
         fraction = tuning.DESIGN_FORCE_FRACTION if f1 is None else model.check_positive(
@@ -496,7 +492,7 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
             n, responses = _responses(rows, crane, band_rad, design)
             study_plots.tunings_figure(n, responses, paths['tune.png'],
                                        ' '.join(_header(crane, band_rad, design, case)[:1]))
-    except (model.ModelError, _InputError, _common.InputError) as exc:
+    except (model.ModelError, _common.InputError) as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
     if json_output:

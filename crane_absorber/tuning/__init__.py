@@ -73,6 +73,7 @@ import scipy.optimize
 
 from crane_absorber import linear
 from crane_absorber import model
+from crane_absorber.errors import TuningError  # noqa: F401 (re-exported)
 
 DESIGN_FORCE_FRACTION = 0.002
 """Default design side force as a fraction of the suspended weight m_t g (the paper's f1)."""
@@ -102,26 +103,6 @@ _GAMMA_BRANCH_END = 1.0 + math.sqrt(3.0)
 _CASE2_SPAN = 100.0    # Case II absorber length searched within [l / span, l span]
 _DAMPING_SPAN = (1e-4, 1e2)  # c2 searched within these multiples of Omega J
 _REAL_TOL = 1e-7       # a root of the FRF's derivative polynomial counts as real below this
-
-
-class TuningError(model.ModelError):
-    """An absorber that cannot be tuned as asked.
-
-    Attributes
-    ----------
-    name : str
-        The quantity that makes it impossible.
-    value : object
-        Its value.
-    reason : str
-        Why, with the allowed range where there is one.
-    """
-
-    def __init__(self, name, value, reason):
-        self.name = name
-        self.value = value
-        self.reason = reason
-        super().__init__(f'{name} = {value!r}: {reason}')
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,0 +1,285 @@
+"""The one error tree of the package and the one set of value validators.
+
+Everything the package raises on purpose derives from :class:`CraneAbsorberError`; a caller
+that wants "any refusal of crane_absorber" catches that one class. The tree::
+
+    CraneAbsorberError
+    ├── ModelError (ValueError)              an invalid crane, absorber or study input
+    │   ├── ParameterError                   one named value outside what is allowed
+    │   └── TuningError                      a tuning rule that has no answer here
+    ├── IntegrationError (RuntimeError)
+    │   └── DivergenceError                  non-finite or runaway state
+    ├── BagError                             the bag layer (reading, writing, salvage)
+    │   ├── BagNotFoundError, BagExistsError, MissingMetadataError, CorruptMetadataError
+    │   ├── CorruptBagError
+    │   │   └── UnfinishedBagError           no footer: the recorder was killed; salvage it
+    │   ├── UnsupportedBagError, MessageTypeError, TopicError
+    │   ├── BagWriteError                    disk full, I/O error (``errno`` kept)
+    │   └── RecorderError                    the recorder cannot start or go on
+    ├── AnalysisError                        a bag that holds nothing to analyse
+    │   └── NoJointStateError
+    ├── ConfigError                          the node or a command cannot start with its settings
+    └── InputError                           a command-line input that cannot be used
+
+The command-line tools print every one of them as one ``ERROR: <message>`` line and exit
+with status 1 (2 for argument syntax, from argparse); see ``crane_absorber.tools``.
+
+Messages echo the rejected value through :func:`shown`, bounded to :data:`ECHO_LIMIT`
+characters, so that a hostile 1 MB string never turns into a 1 MB log line.
+"""
+
+import math
+
+ECHO_LIMIT = 80
+"""Longest echo of a rejected value in a message, in characters (then ``...``)."""
+
+
+def shown(value, limit=ECHO_LIMIT):
+    """``repr(value)`` for a message, cut to ``limit`` characters with a trailing ``...``."""
+    try:
+        text = repr(value)
+    except Exception:  # noqa: BLE001 - a broken __repr__ must not hide the real error
+        text = '<{} without a usable repr>'.format(type(value).__name__)
+    if len(text) > limit:
+        text = text[:max(limit - 3, 0)] + '...'
+    return text
+
+
+class CraneAbsorberError(Exception):
+    """Base class of everything crane_absorber raises on purpose."""
+
+
+# --- model and inputs ---------------------------------------------------------------------
+
+
+class ModelError(CraneAbsorberError, ValueError):
+    """Base class of invalid-model and invalid-input errors."""
+
+
+class ParameterError(ModelError):
+    """A parameter outside its allowed range.
+
+    Attributes
+    ----------
+    name : str
+        Name of the parameter.
+    value : object
+        The rejected value (kept whole; the message shows at most :data:`ECHO_LIMIT`
+        characters of it).
+    allowed : str
+        Human-readable description of the allowed values.
+    """
+
+    def __init__(self, name, value, allowed):
+        self.name = name
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f'{name} = {shown(value)} is not allowed: expected {allowed}')
+
+
+class TuningError(ModelError):
+    """An absorber that cannot be tuned as asked.
+
+    Attributes
+    ----------
+    name : str
+        The quantity that makes it impossible.
+    value : object
+        Its value.
+    reason : str
+        Why, with the allowed range where there is one.
+    """
+
+    def __init__(self, name, value, reason):
+        self.name = name
+        self.value = value
+        self.reason = reason
+        super().__init__(f'{name} = {shown(value)}: {reason}')
+
+
+# --- integration --------------------------------------------------------------------------
+
+
+class IntegrationError(CraneAbsorberError, RuntimeError):
+    """Base class of integration failures."""
+
+
+class DivergenceError(IntegrationError):
+    """The state became non-finite or ran away (|rate| beyond the integrator's guard).
+
+    Attributes: ``t`` (time of the last good step), ``state`` (the offending state, a tuple)
+    and ``reason``.
+    """
+
+    def __init__(self, t, state, reason):
+        self.t = t
+        self.state = tuple(state)
+        self.reason = reason
+        super().__init__(f'integration diverged at t = {t:.6g} s: {reason}; '
+                         f'state = {tuple(float(v) for v in state)}')
+
+
+# --- bags ---------------------------------------------------------------------------------
+
+
+class BagError(CraneAbsorberError):
+    """Base class of every error raised by the bag layer."""
+
+
+class BagNotFoundError(BagError):
+    """The path does not exist or holds no MCAP file."""
+
+
+class BagExistsError(BagError):
+    """The bag directory to create already exists and is not empty."""
+
+
+class MissingMetadataError(BagError):
+    """A bag directory has no ``metadata.yaml`` where one is required."""
+
+
+class CorruptMetadataError(BagError):
+    """``metadata.yaml`` cannot be parsed or contradicts the MCAP file."""
+
+
+class CorruptBagError(BagError):
+    """The MCAP file is not valid: bad magic, broken records, failed checksum."""
+
+
+class UnfinishedBagError(CorruptBagError):
+    """The MCAP file has no footer: the recorder was killed; ``salvage`` repairs it."""
+
+
+class UnsupportedBagError(BagError):
+    """The file is valid MCAP but not a rosbag2 recording this package can read."""
+
+
+class MessageTypeError(BagError):
+    """A message type name is malformed, not installed, or its definition is missing."""
+
+
+class TopicError(BagError):
+    """A topic is unknown, or registered again with a different type."""
+
+
+class BagWriteError(BagError):
+    """Writing the bag failed (disk full, I/O error, unwritable directory).
+
+    ``errno`` holds the operating system's error number when there is one.
+    """
+
+    def __init__(self, message, errno=None):
+        super().__init__(message)
+        self.errno = errno
+
+
+class RecorderError(BagError):
+    """A recorder request is not possible in its current state."""
+
+
+# --- analysis, configuration, command line -----------------------------------------------
+
+
+class AnalysisError(CraneAbsorberError):
+    """The bag cannot be analysed (no suitable topic, too few samples, bad options)."""
+
+
+class NoJointStateError(AnalysisError):
+    """The bag holds no ``sensor_msgs/msg/JointState`` topic (or not the one asked for)."""
+
+
+class ConfigError(CraneAbsorberError):
+    """The node (or a command) cannot start with these settings; the message names them."""
+
+
+class InputError(CraneAbsorberError):
+    """A command-line input that cannot be used (printed as ``ERROR: ...``, exit 1)."""
+
+
+# --- validators ---------------------------------------------------------------------------
+
+
+def check_finite(name, value, allowed='a finite number'):
+    """Return ``value`` as float if it is a finite number, else raise :class:`ParameterError`."""
+    if isinstance(value, bool):
+        raise ParameterError(name, value, allowed)
+    try:
+        number = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise ParameterError(name, value, allowed) from None
+    if not math.isfinite(number):
+        raise ParameterError(name, value, allowed)
+    return number
+
+
+def check_positive(name, value):
+    """Return ``value`` as float if finite and > 0, else raise :class:`ParameterError`."""
+    number = check_finite(name, value, 'a finite number > 0')
+    if number <= 0.0:
+        raise ParameterError(name, value, 'a finite number > 0')
+    return number
+
+
+def check_non_negative(name, value):
+    """Return ``value`` as float if finite and >= 0, else raise :class:`ParameterError`."""
+    number = check_finite(name, value, 'a finite number >= 0')
+    if number < 0.0:
+        raise ParameterError(name, value, 'a finite number >= 0')
+    return number
+
+
+def check_range(name, value, low, high, low_open=False, high_open=False):
+    """Return ``value`` as float if inside the interval, else raise :class:`ParameterError`."""
+    interval = '{}{}, {}{}'.format('(' if low_open else '[', low, high,
+                                   ')' if high_open else ']')
+    number = check_finite(name, value, f'a finite number in {interval}')
+    below = number <= low if low_open else number < low
+    above = number >= high if high_open else number > high
+    if below or above:
+        raise ParameterError(name, value, f'a number in {interval}')
+    return number
+
+
+def check_choice(name, value, choices):
+    """Return ``value`` if it is one of ``choices``, else raise :class:`ParameterError`."""
+    try:
+        known = value in choices
+    except TypeError:
+        known = False
+    if not known:
+        raise ParameterError(name, value, 'one of ' + ', '.join(repr(c) for c in choices))
+    return value
+
+
+def check_positive_int(name, value, minimum=1):
+    """Return ``value`` as int if it is an integer >= ``minimum``, else raise."""
+    allowed = f'an integer >= {minimum}'
+    if isinstance(value, bool):
+        raise ParameterError(name, value, allowed)
+    try:
+        number = int(value)
+    except (TypeError, ValueError, OverflowError):
+        raise ParameterError(name, value, allowed) from None
+    if number != value and not (isinstance(value, str) and str(number) == value.strip()):
+        raise ParameterError(name, value, allowed)
+    if number < minimum:
+        raise ParameterError(name, value, allowed)
+    return number
+
+
+def check_band(name, band, positive=True):
+    """Return ``(low, high)`` as floats for a frequency (or any) band with ``low < high``.
+
+    The one band rule of the package: both ends finite (and > 0 when ``positive``), the
+    lower end strictly below the upper one.
+    """
+    try:
+        low, high = band
+    except (TypeError, ValueError):
+        raise ParameterError(name, band, 'a pair (low, high)') from None
+    check = check_positive if positive else check_finite
+    low = check(name + ' low', low)
+    high = check(name + ' high', high)
+    if not low < high:
+        raise ParameterError(name, band, 'a pair (low, high) with low < high')
+    return low, high

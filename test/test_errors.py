@@ -1,0 +1,90 @@
+"""The one error tree and the one set of validators (crane_absorber.errors)."""
+
+import importlib
+import inspect
+import math
+import pkgutil
+
+import pytest
+
+import crane_absorber
+from crane_absorber import errors
+
+
+def package_modules():
+    """Every ROS-free module of the package (the ROS glue is checked where rclpy exists)."""
+    names = []
+    for info in pkgutil.walk_packages(crane_absorber.__path__, 'crane_absorber.'):
+        names.append(info.name)
+    return names
+
+
+def test_every_exception_class_of_the_package_is_under_the_base():
+    offenders = []
+    for name in package_modules():
+        try:
+            module = importlib.import_module(name)
+        except ImportError:          # rclpy or matplotlib missing: nothing to check here
+            continue
+        for attr, value in vars(module).items():
+            if (inspect.isclass(value) and issubclass(value, BaseException)
+                    and value.__module__.startswith('crane_absorber')
+                    and not issubclass(value, errors.CraneAbsorberError)
+                    and not attr.startswith('_')):
+                offenders.append(f'{name}.{attr}')
+    assert not offenders, offenders
+
+
+def test_errors_keep_their_builtin_bases_for_old_callers():
+    assert issubclass(errors.ParameterError, ValueError)
+    assert issubclass(errors.DivergenceError, RuntimeError)
+    assert issubclass(errors.UnfinishedBagError, errors.CorruptBagError)
+    assert issubclass(errors.RecorderError, errors.BagError)
+
+
+def test_parameter_error_names_value_and_allowed():
+    exc = errors.ParameterError('payload.mass', -5.0, 'a finite number > 0')
+    assert str(exc) == 'payload.mass = -5.0 is not allowed: expected a finite number > 0'
+    assert (exc.name, exc.value, exc.allowed) == ('payload.mass', -5.0, 'a finite number > 0')
+
+
+def test_echo_of_a_huge_value_is_bounded():
+    huge = 'x' * 1_000_000
+    exc = errors.ParameterError('tuning.mode', huge, 'one of a, b')
+    assert len(str(exc)) < 200
+    assert exc.value is huge                      # the value itself is kept whole
+    assert errors.shown(huge).endswith("...") and len(errors.shown(huge)) == errors.ECHO_LIMIT
+    assert errors.shown('short') == "'short'"
+
+
+@pytest.mark.parametrize('value', [math.nan, math.inf, -math.inf, 'abc', None, [1.0], True])
+def test_check_finite_refuses(value):
+    with pytest.raises(errors.ParameterError):
+        errors.check_finite('x', value)
+
+
+def test_validators_accept_and_refuse_at_their_bounds():
+    assert errors.check_positive('x', '2.5') == 2.5
+    with pytest.raises(errors.ParameterError, match='> 0'):
+        errors.check_positive('x', 0.0)
+    assert errors.check_non_negative('x', 0) == 0.0
+    with pytest.raises(errors.ParameterError, match='>= 0'):
+        errors.check_non_negative('x', -1e-300)
+    assert errors.check_range('x', 1.0, 0.0, 1.0) == 1.0
+    with pytest.raises(errors.ParameterError, match=r'\(0.0, 1.0\)'):
+        errors.check_range('x', 1.0, 0.0, 1.0, low_open=True, high_open=True)
+    assert errors.check_choice('kind', 'a', ('a', 'b')) == 'a'
+    with pytest.raises(errors.ParameterError, match="one of 'a', 'b'"):
+        errors.check_choice('kind', ['unhashable'], ('a', 'b'))
+    assert errors.check_positive_int('n', 3) == 3
+    for bad in (0, 2.5, True, 'x'):
+        with pytest.raises(errors.ParameterError):
+            errors.check_positive_int('n', bad)
+
+
+def test_one_band_rule():
+    assert errors.check_band('band', (0.5, 2.0)) == (0.5, 2.0)
+    for bad in ((2.0, 2.0), (2.0, 1.0), (0.0, 1.0), (1.0,), 'ab', (math.nan, 1.0)):
+        with pytest.raises(errors.ParameterError):
+            errors.check_band('band', bad)
+    assert errors.check_band('offsets', (-1.0, 1.0), positive=False) == (-1.0, 1.0)
