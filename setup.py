@@ -1,4 +1,5 @@
-"""Build script of the ament_python package crane_absorber.
+"""
+Build script of the ament_python package crane_absorber.
 
 The same file serves both install paths:
 

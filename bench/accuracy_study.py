@@ -1,4 +1,5 @@
-"""Accuracy of the fixed-step RK4 against the DOP853 reference; writes the accuracy report.
+"""
+Accuracy of the fixed-step RK4 against the DOP853 reference; writes the accuracy report.
 
 For each system (the paper's Case III at n = 0.9, 1, 1.1, Case II, Case I, the baseline, a
 stiff short-absorber Case II and a realistic 5 t crane with a tri-pendulum) the live
@@ -42,7 +43,8 @@ def _tuned_gamma(mu, eta, fallback=1.39):
 
 
 def realistic_crane():
-    """A 5 t payload in its cage on 20 m of cable, tri-pendulum of 3 x 100 kg, h2 = 1.5 m.
+    """
+    A 5 t payload in its cage on 20 m of cable, tri-pendulum of 3 x 100 kg, h2 = 1.5 m.
 
     Relative (hub bearing) damping from Den Hartog's rule, light air damping on the cable
     swing (d1 = 0.02), a horizontal wind force of 0.1 % of the weight at the swing frequency.
@@ -113,7 +115,8 @@ def run_stepper(params, x0, step, duration):
 
 
 def run_leapfrog(params, x0, step, duration):
-    """Kick-drift-kick leapfrog, one evaluation per step (the end kick's acceleration is
+    """
+    Kick-drift-kick leapfrog, one evaluation per step (the end kick's acceleration is
     evaluated with the half-step rate and reused), states every SAMPLE seconds."""
     acc = dynamics._accelerations
     th1, th2, w1, w2 = x0
@@ -342,7 +345,7 @@ def report(result, command):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
     parser.add_argument('--duration', type=float, default=200.0, help='simulated s')
     parser.add_argument('--quick', action='store_true', help='fewer systems and steps')
     parser.add_argument('--output', default=os.path.join(os.path.dirname(__file__), '..',

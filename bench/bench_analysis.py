@@ -1,4 +1,5 @@
-"""Analysis time for one hour of telemetry against a plain read of the same bag.
+"""
+Analysis time for one hour of telemetry against a plain read of the same bag.
 
 Writes one bag of ``--hours`` of the node's telemetry at its default rates (from
 ``crane_absorber.live.engine.SETTINGS``: joint_states, the three swing-amplitude topics and
@@ -148,7 +149,7 @@ def run_bagreader_raw(path):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--hours', type=float, default=1.0)
     parser.add_argument('--rounds', type=int, default=3)
     parser.add_argument('--keep', metavar='DIR',

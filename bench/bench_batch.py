@@ -1,4 +1,5 @@
-"""Steady-state amplitude map: one batch RK4 over the grid vs a loop of solve_ivp calls.
+"""
+Steady-state amplitude map: one batch RK4 over the grid vs a loop of solve_ivp calls.
 
 The paper's Case III map at resonance: a grid of eta x mu (n = 1, d1 = 0.05, d2 = 0.04,
 f1 = 0.002, gamma from the corrected Den Hartog rule when crane_absorber.tuning provides it,
@@ -91,7 +92,7 @@ def scaling(sizes, gamma, settle, measure, log, known=None):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
     parser.add_argument('--size', type=int, default=100, help='grid side (size x size)')
     parser.add_argument('--subset', type=int, default=30, help='points run with solve_ivp')
     parser.add_argument('--settle', type=float, default=studies.DEFAULT_PERIODS_SETTLE)

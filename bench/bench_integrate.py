@@ -1,4 +1,5 @@
-"""Live stepper throughput vs scipy's solve_ivp over the same simulated time, same accuracy.
+"""
+Live stepper throughput vs scipy's solve_ivp over the same simulated time, same accuracy.
 
 The paper's Case III at resonance (mu 0.05, gamma 1.39, eta 10, f1 0.002, d1 0.05, d2 0.04,
 l1 20 m), started displaced, over ``--duration`` simulated seconds. The stepper's max angle
@@ -75,7 +76,7 @@ def max_error(states, reference):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
     parser.add_argument('--duration', type=float, default=200.0, help='simulated s')
     parser.add_argument('--coarse', type=float, default=0.05, help='coarse stepper step, s')
     parser.add_argument('--tick', type=float, default=0.02, help='live tick, s')

@@ -1,4 +1,5 @@
-"""Nonlinear steady-amplitude map (the ``map`` command's library) against per-point solve_ivp.
+"""
+Nonlinear steady-amplitude map (the ``map`` command's library) against per-point solve_ivp.
 
 The paper's Case III map at resonance: eta x mu (n = 1, d1 = 0.05, d2 = 0.04, f1 = 0.002,
 gamma from the corrected Den Hartog rule at every point), computed by
@@ -60,7 +61,7 @@ def batch_time(side, settle, measure):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
     parser.add_argument('--size', type=int, default=100, help='map side (size x size)')
     parser.add_argument('--subset', type=int, default=30, help='points redone with solve_ivp')
     parser.add_argument('--settle', type=float, default=studies.DEFAULT_PERIODS_SETTLE)

@@ -1,4 +1,5 @@
-"""Benchmark of the live node, ratios measured in one run on this machine.
+"""
+Benchmark of the live node, ratios measured in one run on this machine.
 
 Three figures, each against its goal:
 
@@ -266,7 +267,7 @@ def run(duration, executor_kind):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--duration', type=float, default=15.0,
                         help='CPU/period measurement window, s (default %(default)s)')
     parser.add_argument('--executor', choices=('events', 'single'), default='events')

@@ -1,4 +1,5 @@
-"""Recording throughput: crane_absorber's BagWriter vs mcap-ros2-support vs rosbags.
+"""
+Recording throughput: crane_absorber's BagWriter vs mcap-ros2-support vs rosbags.
 
 All three write the same messages (the simulator's default telemetry: JointState, four
 Float64 and a PointStamped per 10 ms step, a MarkerArray every 10 steps, a DiagnosticArray
@@ -162,7 +163,7 @@ def timed(function, argument):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--steps', type=int, default=3000,
                         help='10 ms telemetry steps to record (default 3000 = 30 s)')
     parser.add_argument('--repeats', type=int, default=5,

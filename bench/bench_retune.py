@@ -1,4 +1,5 @@
-"""Cost of the 'optimal' retune per grid length: the global search vs the warm-started one.
+"""
+Cost of the 'optimal' retune per grid length: the global search vs the warm-started one.
 
 The live engine retunes on a grid of cable lengths (``tuning.length_step``, default 0.5 m)
 while the cable pays out; in 'optimal' mode each grid length is an H-infinity optimum
@@ -67,7 +68,8 @@ def compare(crane, lengths):
 
 
 def live_stall(crane, lengths, step):
-    """Worst wall time of one LiveSim sub-step hoisting over ``lengths`` in 'optimal' mode,
+    """
+    Worst wall time of one LiveSim sub-step hoisting over ``lengths`` in 'optimal' mode,
     leaving out the sub-steps up to the first retune."""
     settings = {'tuning.mode': 'optimal', 'tuning.length_step': step,
                 'hoist.min_length': float(min(lengths)) - step,
@@ -94,7 +96,7 @@ def live_stall(crane, lengths, step):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='fewer lengths')
     parser.add_argument('--step', type=float, default=0.5, help='grid step, m (0.5)')
     args = parser.parse_args(argv)

@@ -1,4 +1,5 @@
-"""Swing-amplitude estimators, shared by the live node and the offline analysis.
+"""
+Swing-amplitude estimators, shared by the live node and the offline analysis.
 
 A swing angle ``angle(t)`` (rad) of the payload or of an absorber is reduced to one slowly
 varying number, its amplitude (rad). Three streaming estimators fed one sample at a time
@@ -58,7 +59,8 @@ def _model(model):
 
 
 def energy_amplitude(angle, rate, omega0, model='pendulum'):
-    """Amplitude of a free oscillation with the energy of the state (angle, rate).
+    """
+    Amplitude of a free oscillation with the energy of the state (angle, rate).
 
     For the free undamped pendulum ``angle'' = -omega0**2 sin(angle)`` the energy
     ``rate**2 / 2 - omega0**2 cos(angle)`` equals ``-omega0**2 cos(A)`` at the turning
@@ -89,6 +91,7 @@ def energy_amplitude(angle, rate, omega0, model='pendulum'):
     -------
     float or numpy.ndarray
         Amplitude, rad, in ``[0, pi]`` for the pendulum form.
+
     """
     omega0 = _positive('omega0', omega0, ' rad/s')
     linear = _model(model) == 'linear'
@@ -178,7 +181,8 @@ class _WindowEstimator(_Estimator):
 
 
 class PeakEnvelope(_WindowEstimator):
-    """Sliding-window maximum of ``|angle|``: the peak amplitude of the last window.
+    """
+    Sliding-window maximum of ``|angle|``: the peak amplitude of the last window.
 
     A monotonic deque keeps only the samples that can still become the maximum, with
     decreasing ``|angle|``: each sample is appended once and removed at most once, so the
@@ -199,6 +203,7 @@ class PeakEnvelope(_WindowEstimator):
         Window length, s; samples of age below ``window`` take part.
     max_samples : int
         Bound on the samples kept.
+
     """
 
     def update(self, t, angle, rate=None):
@@ -221,7 +226,8 @@ class PeakEnvelope(_WindowEstimator):
 
 
 class RmsEnvelope(_WindowEstimator):
-    """Running RMS of the angle over a sliding window, times ``sqrt(2)``.
+    """
+    Running RMS of the angle over a sliding window, times ``sqrt(2)``.
 
     A ring buffer keeps the squares of the samples of the window and a running sum; the
     sum is recomputed from the buffer once per buffer length of updates, so rounding cannot
@@ -243,6 +249,7 @@ class RmsEnvelope(_WindowEstimator):
         Window length, s; samples of age below ``window`` take part.
     max_samples : int
         Bound on the samples kept.
+
     """
 
     def reset(self):
@@ -280,7 +287,8 @@ class RmsEnvelope(_WindowEstimator):
 
 
 class EnergyEnvelope(_Estimator):
-    """Instantaneous amplitude from the energy of the swing state (see `energy_amplitude`).
+    """
+    Instantaneous amplitude from the energy of the swing state (see `energy_amplitude`).
 
     Lag: none. Accuracy: the pendulum form is exact for a free undamped pendulum at any
     amplitude below pi, the linear form for a sine of angular frequency ``omega0``; a swing
@@ -293,6 +301,7 @@ class EnergyEnvelope(_Estimator):
         Natural angular frequency, rad/s.
     model : {'pendulum', 'linear'}
         Energy of the free pendulum or of the linear oscillator.
+
     """
 
     def __init__(self, omega0, model='pendulum'):
@@ -368,7 +377,8 @@ def _record(t, x, min_samples=1):
 
 
 def peak_envelope(t, x, window):
-    """Trailing sliding-window maximum of ``|x|`` at every sample.
+    """
+    Trailing sliding-window maximum of ``|x|`` at every sample.
 
     Element ``i`` is the maximum of ``|x[j]|`` over the samples of age ``t[i] - t[j]``
     below ``window``: the same window and values as `PeakEnvelope` (without its
@@ -388,6 +398,7 @@ def peak_envelope(t, x, window):
     -------
     numpy.ndarray
         Peak amplitude, rad, one per sample.
+
     """
     t, x = _record(t, x)
     window = _positive('window', window, ' s')
@@ -415,7 +426,8 @@ def _select(t, x, t_start):
 
 
 def rms(t, x, t_start=None):
-    """Time-weighted RMS of ``x`` (trapezoidal rule) over the record or from ``t_start``.
+    """
+    Time-weighted RMS of ``x`` (trapezoidal rule) over the record or from ``t_start``.
 
     On a uniformly sampled sine of whole periods the trapezoidal mean is exact to rounding,
     so ``sqrt(2) * rms`` is then its amplitude.
@@ -433,6 +445,7 @@ def rms(t, x, t_start=None):
     -------
     float
         RMS, in the unit of ``x``.
+
     """
     t, x = _record(t, x, min_samples=2)
     t, x = _select(t, x, t[0] if t_start is None else float(t_start))
@@ -442,7 +455,8 @@ def rms(t, x, t_start=None):
 
 
 def steady_amplitude(t, x, period=None, periods=3, t_start=None, method='max_abs'):
-    """Amplitude of the settled end of a record: the last ``periods`` periods, or from
+    """
+    Amplitude of the settled end of a record: the last ``periods`` periods, or from
     ``t_start``.
 
     Parameters
@@ -472,6 +486,7 @@ def steady_amplitude(t, x, period=None, periods=3, t_start=None, method='max_abs
     On a pure sine ``A sin(2 pi f t)`` sampled at ``fs`` with at least one period selected,
     'max_abs' and 'half_range' give ``A cos(pi f / fs) <= value <= A``; 'rms' is exact for
     whole periods.
+
     """
     methods = ('max_abs', 'half_range', 'rms')
     if method not in methods:
@@ -495,7 +510,8 @@ def steady_amplitude(t, x, period=None, periods=3, t_start=None, method='max_abs
 
 
 def hilbert_envelope(x):
-    """Envelope ``|x + i H[x]|`` from the FFT-based analytic signal (numpy only).
+    """
+    Envelope ``|x + i H[x]|`` from the FFT-based analytic signal (numpy only).
 
     The spectrum is kept at zero and Nyquist frequency, doubled at positive and cleared at
     negative frequencies; the record is taken as one period of a periodic signal. Remove
@@ -514,6 +530,7 @@ def hilbert_envelope(x):
     -------
     numpy.ndarray
         Envelope, in the unit of ``x``.
+
     """
     x = np.asarray(x, dtype=float)
     if x.ndim != 1 or x.size == 0:

@@ -1,4 +1,5 @@
-"""Equations of motion M(q) q'' = f of the two-body crane model.
+"""
+Equations of motion M(q) q'' = f of the two-body crane model.
 
 Coordinates and signs (see :mod:`crane_absorber.model` for the sketch)::
 
@@ -33,7 +34,8 @@ import numpy as np
 
 
 class Params(NamedTuple):
-    """Flat numeric parameters of the two-body model; floats or broadcastable arrays.
+    """
+    Flat numeric parameters of the two-body model; floats or broadcastable arrays.
 
     Flags are 0.0 / 1.0 so that one arithmetic expression serves scalars and arrays.
     """
@@ -64,7 +66,8 @@ class Params(NamedTuple):
 
 def make_params(two_body, force=None, *, ext_force=(0.0, 0.0), suspension_accel=(0.0, 0.0),
                 length=None, length_rate=0.0, length_accel=0.0, t_ref=0.0, locked=False):
-    """Flat :class:`Params` from a :class:`~crane_absorber.model.TwoBody` and its inputs.
+    """
+    Flat :class:`Params` from a :class:`~crane_absorber.model.TwoBody` and its inputs.
 
     Parameters
     ----------
@@ -78,6 +81,7 @@ def make_params(two_body, force=None, *, ext_force=(0.0, 0.0), suspension_accel=
         Hoist state at ``t_ref``; ``length`` defaults to the model's cable length.
     locked : bool
         Absorber locked rigid to the cable.
+
     """
     tb = two_body
     amp, freq, phase, follower = 0.0, 0.0, 0.0, 0.0
@@ -148,7 +152,8 @@ def _accelerations(t, th1, th2, w1, w2, p, sin, cos):
 
 
 def dynamics(t, x, p):
-    """State derivative of one crane, dx/dt for x = (th1, th2, th1', th2').
+    """
+    State derivative of one crane, dx/dt for x = (th1, th2, th1', th2').
 
     Parameters
     ----------
@@ -162,6 +167,7 @@ def dynamics(t, x, p):
     Returns
     -------
     tuple of 4 floats
+
     """
     th1, th2, w1, w2 = x
     a1, a2 = _accelerations(t, th1, th2, w1, w2, p, math.sin, math.cos)
@@ -169,7 +175,8 @@ def dynamics(t, x, p):
 
 
 def dynamics_batch(t, x, p):
-    """State derivative of many cranes at once.
+    """
+    State derivative of many cranes at once.
 
     Parameters
     ----------
@@ -181,6 +188,7 @@ def dynamics_batch(t, x, p):
     Returns
     -------
     ndarray, shape (..., 4)
+
     """
     x = np.asarray(x, dtype=float)
     a1, a2 = _accelerations(t, x[..., 0], x[..., 1], x[..., 2], x[..., 3], p, np.sin, np.cos)
@@ -196,7 +204,8 @@ def mass_matrix(x, p, t=0.0):
 
 
 def energy(x, p, t=0.0):
-    """Kinetic plus potential energy, J, at fixed cable length and a still suspension.
+    """
+    Kinetic plus potential energy, J, at fixed cable length and a still suspension.
 
     Works for a scalar state or a batch (``x`` of shape (..., 4)).
     """

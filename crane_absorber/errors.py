@@ -1,4 +1,5 @@
-"""The one error tree of the package and the one set of value validators.
+"""
+The one error tree of the package and the one set of value validators.
 
 Everything the package raises on purpose derives from :class:`CraneAbsorberError`; a caller
 that wants "any refusal of crane_absorber" catches that one class. The tree::
@@ -57,7 +58,8 @@ class ModelError(CraneAbsorberError, ValueError):
 
 
 class ParameterError(ModelError):
-    """A parameter outside its allowed range.
+    """
+    A parameter outside its allowed range.
 
     Attributes
     ----------
@@ -68,6 +70,7 @@ class ParameterError(ModelError):
         characters of it).
     allowed : str
         Human-readable description of the allowed values.
+
     """
 
     def __init__(self, name, value, allowed):
@@ -78,7 +81,8 @@ class ParameterError(ModelError):
 
 
 class TuningError(ModelError):
-    """An absorber that cannot be tuned as asked.
+    """
+    An absorber that cannot be tuned as asked.
 
     Attributes
     ----------
@@ -88,6 +92,7 @@ class TuningError(ModelError):
         Its value.
     reason : str
         Why, with the allowed range where there is one.
+
     """
 
     def __init__(self, name, value, reason):
@@ -105,7 +110,8 @@ class IntegrationError(CraneAbsorberError, RuntimeError):
 
 
 class DivergenceError(IntegrationError):
-    """The state became non-finite or ran away (|rate| beyond the integrator's guard).
+    """
+    The state became non-finite or ran away (|rate| beyond the integrator's guard).
 
     Attributes: ``t`` (time of the last good step), ``state`` (the offending state, a tuple)
     and ``reason``.
@@ -163,7 +169,8 @@ class TopicError(BagError):
 
 
 class BagWriteError(BagError):
-    """Writing the bag failed (disk full, I/O error, unwritable directory).
+    """
+    Writing the bag failed (disk full, I/O error, unwritable directory).
 
     ``errno`` holds the operating system's error number when there is one.
     """
@@ -268,7 +275,8 @@ def check_positive_int(name, value, minimum=1):
 
 
 def check_band(name, band, positive=True):
-    """Return ``(low, high)`` as floats for a frequency (or any) band with ``low < high``.
+    """
+    Return ``(low, high)`` as floats for a frequency (or any) band with ``low < high``.
 
     The one band rule of the package: both ends finite (and > 0 when ``positive``), the
     lower end strictly below the upper one.

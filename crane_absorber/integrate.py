@@ -1,4 +1,5 @@
-"""Time integration of the crane model: live fixed-step stepper, batch integrator, reference.
+"""
+Time integration of the crane model: live fixed-step stepper, batch integrator, reference.
 
 - :class:`Stepper`: classical fourth-order Runge-Kutta with a fixed step on Python floats, for
   the live loop (no allocation per step). Its default step comes from the accuracy study in
@@ -67,19 +68,22 @@ def _rk4(t, th1, th2, w1, w2, h, p, sin, cos):
 
 
 def rk4_step(t, x, h, p):
-    """One classical RK4 step of size ``h`` (s) from state ``x`` (4 floats).
+    """
+    One classical RK4 step of size ``h`` (s) from state ``x`` (4 floats).
 
     Returns
     -------
     tuple of 4 floats
         The state at ``t + h``.
+
     """
     th1, th2, w1, w2 = x
     return _rk4(t, th1, th2, w1, w2, h, p, math.sin, math.cos)
 
 
 class Stepper:
-    """Fixed-step RK4 integrator for one crane, driven by the live loop.
+    """
+    Fixed-step RK4 integrator for one crane, driven by the live loop.
 
     Parameters
     ----------
@@ -91,6 +95,7 @@ class Stepper:
         Sub-step, s.
     t0 : float
         Initial time, s.
+
     """
 
     def __init__(self, params, state=(0.0, 0.0, 0.0, 0.0), step=DEFAULT_STEP, t0=0.0):
@@ -108,7 +113,8 @@ class Stepper:
         self.params = params
 
     def steps_in(self, duration):
-        """Number of whole sub-steps in ``duration`` seconds (a remainder is not taken).
+        """
+        Number of whole sub-steps in ``duration`` seconds (a remainder is not taken).
 
         A duration within a relative 1e-9 of a whole number of steps counts as that number,
         so that ``advance(k * step)`` takes ``k`` steps despite rounding.
@@ -121,7 +127,8 @@ class Stepper:
         return int(math.floor(ratio + 1e-9 * max(1.0, ratio)))
 
     def advance(self, duration):
-        """Integrate ``duration`` seconds in whole sub-steps; return the number taken.
+        """
+        Integrate ``duration`` seconds in whole sub-steps; return the number taken.
 
         The remainder ``duration - n * step`` is not integrated: the caller carries it over
         to its next call (the live loop does). On a :class:`DivergenceError` the state is
@@ -160,7 +167,8 @@ class Stepper:
 
 
 def compact_params(params):
-    """The same :class:`~crane_absorber.dynamics.Params` with uniform fields as floats.
+    """
+    The same :class:`~crane_absorber.dynamics.Params` with uniform fields as floats.
 
     A field whose values are all equal over the batch becomes one Python float, so that the
     batch integrator does scalar work for it (notably one ``sin`` of the forcing phase per
@@ -200,7 +208,8 @@ def _batch_divergence(t, comps, every_point=False):
 
 
 def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback=None):
-    """RK4 with a fixed step over a batch of cranes.
+    """
+    RK4 with a fixed step over a batch of cranes.
 
     Parameters
     ----------
@@ -229,6 +238,7 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
     DivergenceError
         If any crane's state becomes non-finite or its angular rate exceeds
         :data:`MAX_ANGLE_RATE`; checked every :data:`BATCH_CHECK_EVERY` steps and at the end.
+
     """
     step = _check_step(step)
     t0, t_end = float(t0), float(t_end)
@@ -268,7 +278,8 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
 
 
 def integrate_reference(params, x0, t_eval, rtol=1e-10, atol=1e-12, method='DOP853'):
-    """Adaptive reference solution with scipy's ``solve_ivp`` (scalar parameters).
+    """
+    Adaptive reference solution with scipy's ``solve_ivp`` (scalar parameters).
 
     Parameters
     ----------
@@ -286,6 +297,7 @@ def integrate_reference(params, x0, t_eval, rtol=1e-10, atol=1e-12, method='DOP8
     Returns
     -------
     ndarray, shape (len(t_eval), 4)
+
     """
     from scipy.integrate import solve_ivp
 

@@ -1,4 +1,5 @@
-"""Linear analysis of the two-body crane model, linearised from :mod:`dynamics` itself.
+"""
+Linear analysis of the two-body crane model, linearised from :mod:`dynamics` itself.
 
 Nothing here is a retyped formula: the stiffness, damping and input matrices are the
 Jacobians of the nonlinear generalised forces at the hanging equilibrium, by central
@@ -45,7 +46,8 @@ class LinearModel:
                 self.force_input[:n])
 
     def frf(self, omega):
-        """Complex receptance of (th1, th2) to the side force, rad/N.
+        """
+        Complex receptance of (th1, th2) to the side force, rad/N.
 
         Parameters
         ----------
@@ -56,6 +58,7 @@ class LinearModel:
         -------
         ndarray, shape (len(omega), 2), complex
             Column 1 is zero without an absorber.
+
         """
         w = np.atleast_1d(np.asarray(omega, dtype=float))
         m, c, k, b = self._reduced()
@@ -77,7 +80,8 @@ class LinearModel:
         return self.frf(omega)[:, 0 if self.payload_on_body2 else 1]
 
     def modes(self):
-        """Undamped natural frequencies (rad/s, ascending) and mode shapes (columns).
+        """
+        Undamped natural frequencies (rad/s, ascending) and mode shapes (columns).
 
         Mode shapes are scaled so that their largest component is 1.
         """
@@ -99,7 +103,8 @@ class LinearModel:
 
 
 def linearize(two_body, force_direction='horizontal', length=None):
-    """Linearise the two-body model about the hanging equilibrium.
+    """
+    Linearise the two-body model about the hanging equilibrium.
 
     Parameters
     ----------
@@ -112,6 +117,7 @@ def linearize(two_body, force_direction='horizontal', length=None):
     Returns
     -------
     LinearModel
+
     """
     base = dynamics.make_params(two_body, length=length)
     base = base._replace(follower=1.0 if force_direction == 'follower' else 0.0)

@@ -1,4 +1,5 @@
-"""Physical description of a crane payload and its pendulum absorber.
+"""
+Physical description of a crane payload and its pendulum absorber.
 
 Every system of the paper (payload alone, absorber on the cable, absorber below the payload,
 tri-pendulum on the cage) and any rigid set of absorber arms reduces to one planar two-body
@@ -57,7 +58,8 @@ FORCE_DIRECTIONS = ('horizontal', 'follower')
 
 @dataclass(frozen=True)
 class Payload:
-    """The suspended payload with its hook (and cage, for the tri-pendulum).
+    """
+    The suspended payload with its hook (and cage, for the tri-pendulum).
 
     Parameters
     ----------
@@ -69,6 +71,7 @@ class Payload:
         cable above the payload (Case I).
     damping : float
         Viscous damping of the swing at the suspension point, N m s/rad (c1).
+
     """
 
     mass: float
@@ -83,7 +86,8 @@ class Payload:
 
 @dataclass(frozen=True)
 class Arm:
-    """One point mass of a rigid absorber, at ``distance`` from the hub bearing.
+    """
+    One point mass of a rigid absorber, at ``distance`` from the hub bearing.
 
     ``angle`` is measured from the absorber's reference axis (rad), positive towards +x when
     the reference axis points down.
@@ -122,7 +126,8 @@ class NoAbsorber:
 
 @dataclass(frozen=True)
 class CableAbsorber:
-    """Case I: an absorber mass clamped on the cable, ``payload_drop`` above the payload.
+    """
+    Case I: an absorber mass clamped on the cable, ``payload_drop`` above the payload.
 
     Parameters
     ----------
@@ -133,6 +138,7 @@ class CableAbsorber:
     damping : float
         Damping in the joint at the absorber between the two cable segments, N m s/rad.
     damping_mode : {'relative', 'absolute'}
+
     """
 
     kind = 'cable'
@@ -165,7 +171,8 @@ class HangingAbsorber:
 
 @dataclass(frozen=True)
 class TriPendulum:
-    """Case III: three equal masses on rigid arms 120 deg apart, pivoting on the cage.
+    """
+    Case III: three equal masses on rigid arms 120 deg apart, pivoting on the cage.
 
     Parameters
     ----------
@@ -176,6 +183,7 @@ class TriPendulum:
     side_arm_length : float
         Distance h2 of the two upper masses from the bearing, m. Must be < ``arm_length``
         (gamma = h1/h2 > 1) for the absorber to hang stably.
+
     """
 
     kind = 'tri_pendulum'
@@ -245,7 +253,8 @@ ABSORBER_KINDS = {cls.kind: cls for cls in
 
 
 def reduce_arms(arms):
-    """Reduce point masses on rigid arms to (first moment S, inertia J, offset).
+    """
+    Reduce point masses on rigid arms to (first moment S, inertia J, offset).
 
     Parameters
     ----------
@@ -260,6 +269,7 @@ def reduce_arms(arms):
     offset : float
         Angle of the first-moment axis from the reference axis, rad. At rest the
         first-moment axis hangs vertically.
+
     """
     sx = sum(a.mass * a.distance * math.sin(a.angle) for a in arms)
     sy = sum(a.mass * a.distance * math.cos(a.angle) for a in arms)
@@ -273,7 +283,8 @@ def reduce_arms(arms):
 
 @dataclass(frozen=True)
 class SideForce:
-    """Harmonic side force on the payload, F(t) = amplitude sin(frequency t + phase).
+    """
+    Harmonic side force on the payload, F(t) = amplitude sin(frequency t + phase).
 
     Parameters
     ----------
@@ -287,6 +298,7 @@ class SideForce:
     direction : {'horizontal', 'follower'}
         'horizontal' is wind-like; 'follower' stays perpendicular to the payload's cable, as
         in the paper. The two agree in the linear limit.
+
     """
 
     amplitude: float = 0.0
@@ -307,7 +319,8 @@ class SideForce:
 
 @dataclass(frozen=True)
 class TwoBody:
-    """The reduced planar two-body model that the dynamics integrates.
+    """
+    The reduced planar two-body model that the dynamics integrates.
 
     Attributes
     ----------
@@ -335,6 +348,7 @@ class TwoBody:
         False for the payload alone.
     offset : float
         Angle of the first-moment axis from the absorber's reference arm, rad.
+
     """
 
     hub_mass: float
@@ -360,7 +374,8 @@ class TwoBody:
 
 @dataclass(frozen=True)
 class Crane:
-    """A crane payload on its cable with an optional absorber.
+    """
+    A crane payload on its cable with an optional absorber.
 
     Parameters
     ----------
@@ -368,6 +383,7 @@ class Crane:
     absorber : NoAbsorber, CableAbsorber, HangingAbsorber, TriPendulum or ArmAbsorber
     gravity : float
         m/s^2.
+
     """
 
     payload: Payload
@@ -426,7 +442,8 @@ class Crane:
                        offset=offset, **common)
 
     def groups(self):
-        """The paper's nondimensional groups of this crane (the inverse view).
+        """
+        The paper's nondimensional groups of this crane (the inverse view).
 
         Returns
         -------
@@ -434,6 +451,7 @@ class Crane:
             Always ``omega`` (reference frequency, rad/s), ``d1`` and ``d2`` (damping rates
             divided by ``omega``: d1 = c1/(m_t l^2)/omega, d2 = c2/J/omega). Case I and II:
             ``mu``, ``eta``; Case III: ``mu``, ``gamma``, ``eta``.
+
         """
         p, a, r = self.payload, self.absorber, self.reduce()
         out = {'kind': a.kind}
@@ -479,7 +497,8 @@ def _check_groups(mu, mu_max, eta, length, total_mass, gravity, **non_negative):
 
 def baseline_from_groups(d1=0.0, f1=0.0, n=1.0, cable_length=20.0, mass=1000.0,
                          gravity=GRAVITY, direction='follower'):
-    """The payload alone, with the groups of Case III (f1 = F/(m l), d1 = c1/(m l^2)).
+    """
+    The payload alone, with the groups of Case III (f1 = F/(m l), d1 = c1/(m l^2)).
 
     ``d1`` is in units of Omega, ``f1`` in units of Omega^2, ``n`` = omega/Omega.
 
@@ -487,6 +506,7 @@ def baseline_from_groups(d1=0.0, f1=0.0, n=1.0, cable_length=20.0, mass=1000.0,
     -------
     crane : Crane
     force : SideForce
+
     """
     check_non_negative('d1', d1)
     check_non_negative('f1', f1)
@@ -502,7 +522,8 @@ def baseline_from_groups(d1=0.0, f1=0.0, n=1.0, cable_length=20.0, mass=1000.0,
 def case1_from_groups(mu, eta, lam=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0,
                       total_mass=1000.0, gravity=GRAVITY, damping_mode='absolute',
                       direction='follower'):
-    """Case I: absorber M1 on the cable, payload M2 at L2 below it, L = L1 + L2.
+    """
+    Case I: absorber M1 on the cable, payload M2 at L2 below it, L = L1 + L2.
 
     Parameters
     ----------
@@ -523,6 +544,7 @@ def case1_from_groups(mu, eta, lam=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0,
     -------
     crane : Crane
     force : SideForce
+
     """
     mu, eta, length, total_mass, omega = _check_groups(
         mu, 1.0, eta, length, total_mass, gravity, lam=lam, n=n, d1=d1, d2=d2)
@@ -539,7 +561,8 @@ def case1_from_groups(mu, eta, lam=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0,
 def case2_from_groups(mu, eta, lam=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0,
                       total_mass=1000.0, gravity=GRAVITY, damping_mode='absolute',
                       direction='follower'):
-    """Case II: payload M1 on the cable L = L1, absorber M2 hung L2 below it.
+    """
+    Case II: payload M1 on the cable L = L1, absorber M2 hung L2 below it.
 
     Parameters
     ----------
@@ -551,6 +574,7 @@ def case2_from_groups(mu, eta, lam=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0,
         F1 = lam M2 L sin(omega t) -- normalised by the *absorber* mass, as in the paper; lam
         in units of Omega^2 = g/L.
     n, d1, d2, length, total_mass : see :func:`case1_from_groups`.
+
     """
     mu, eta, length, total_mass, omega = _check_groups(
         mu, 1.0, eta, length, total_mass, gravity, lam=lam, n=n, d1=d1, d2=d2)
@@ -566,7 +590,8 @@ def case2_from_groups(mu, eta, lam=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0,
 def case3_from_groups(mu, gamma, eta, f1=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0,
                       total_mass=1000.0, gravity=GRAVITY, damping_mode='absolute',
                       direction='follower'):
-    """Case III: tri-pendulum (three masses M at h1, h2, h2) on the payload cage.
+    """
+    Case III: tri-pendulum (three masses M at h1, h2, h2) on the payload cage.
 
     Parameters
     ----------
@@ -585,6 +610,7 @@ def case3_from_groups(mu, gamma, eta, f1=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0
         c1 / ((m+3M) l1^2) and c2 / J (Eq 21; not Eq 20, erratum 6), in units of Omega1.
     length : float
         l1, m. total_mass: m + 3M, kg.
+
     """
     gamma = check_range('gamma', gamma, 1.0, math.inf, True, True)
     mu, eta, length, total_mass, omega = _check_groups(
@@ -601,7 +627,8 @@ def case3_from_groups(mu, gamma, eta, f1=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0
 
 
 def absorber_from_fields(kind, **fields):
-    """Build an absorber of ``kind`` from flat fields (as ROS parameters hold them).
+    """
+    Build an absorber of ``kind`` from flat fields (as ROS parameters hold them).
 
     Unknown fields for the kind are ignored; missing ones take the class default.
     """

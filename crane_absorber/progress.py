@@ -1,4 +1,5 @@
-"""A tiny progress bar on stderr for long studies; silent when stderr is not a terminal.
+"""
+A tiny progress bar on stderr for long studies; silent when stderr is not a terminal.
 
 The library functions of the studies (:mod:`crane_absorber.studies.continuation`,
 :mod:`crane_absorber.studies.maps`, :mod:`crane_absorber.studies.descent`) take an optional ``progress``
@@ -23,7 +24,8 @@ MIN_INTERVAL = 0.2
 
 
 class ProgressBar:
-    """``label [#######.......]  42/100  12.3 s`` redrawn in place on a stream.
+    """
+    ``label [#######.......]  42/100  12.3 s`` redrawn in place on a stream.
 
     Parameters
     ----------
@@ -35,6 +37,7 @@ class ProgressBar:
         True: always draw; False: never; None: only when ``stream`` is a terminal.
     clock : callable
         Seconds, monotonic (tests inject their own).
+
     """
 
     def __init__(self, label='', stream=None, enabled=None, clock=time.monotonic):

@@ -1,4 +1,5 @@
-"""``python -m crane_absorber.reproduce``: the documented entry of the reproduction report.
+"""
+``python -m crane_absorber.reproduce``: the documented entry of the reproduction report.
 
 The report itself lives in :mod:`crane_absorber.report`; this module only keeps the
 documented command working.

@@ -1,4 +1,5 @@
-"""Shared test set-up: the helper modules of test/ on sys.path, and DDS domain isolation.
+"""
+Shared test set-up: the helper modules of test/ on sys.path, and DDS domain isolation.
 
 Tests live in sub-folders that mirror the package layout; their helpers (``dds_probe``,
 ``ros2_run``, ``synthetic_bag``, ``domains``) stay in ``test/`` and are imported by name.

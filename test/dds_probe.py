@@ -1,4 +1,5 @@
-"""A test-side rclpy node on its own Context and DDS domain, shared by the process tests.
+"""
+A test-side rclpy node on its own Context and DDS domain, shared by the process tests.
 
 Each probe owns a fresh Context (``rclpy.init(context=..., domain_id=...)``) and a
 SingleThreadedExecutor on it; waiting is always ``spin_until_future_complete`` with a

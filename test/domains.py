@@ -1,4 +1,5 @@
-"""ROS domain IDs of the DDS tests, shifted so that concurrent suites on one host do not meet.
+"""
+ROS domain IDs of the DDS tests, shifted so that concurrent suites on one host do not meet.
 
 Every test that touches DDS names a fixed domain number (documented per file); the number
 actually used is ``(number + CRANE_TEST_DOMAIN_SHIFT) % 233``. With the variable unset the

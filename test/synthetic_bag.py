@@ -1,4 +1,5 @@
-"""Synthetic crane recordings with analytically known content, for the analysis and replay
+"""
+Synthetic crane recordings with analytically known content, for the analysis and replay
 tests (written with :class:`crane_absorber.bags.rosbag2.BagWriter`, the node's topic layout).
 
 The payload swings as ``PAYLOAD_AMPLITUDE * sin(2 pi PAYLOAD_FREQUENCY t)``, the absorber as
@@ -112,7 +113,8 @@ def _markers(ns, x, length):
 def write_bag(path, namespace='/', duration=DURATION, rate=RATE, commands=True,
               diagnostics=True, baseline=True, amplitude_topics=True, markers=True,
               joint_topic='joint_states', **writer_options):
-    """Write the synthetic recording; return the number of JointState messages.
+    """
+    Write the synthetic recording; return the number of JointState messages.
 
     Samples are at ``i / rate`` for ``i = 0 .. duration * rate`` (both ends included, so a
     whole number of swing periods).

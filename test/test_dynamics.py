@@ -1,4 +1,5 @@
-"""Oracles for the equations of motion: energy, an independent Lagrangian, closed forms.
+"""
+Oracles for the equations of motion: energy, an independent Lagrangian, closed forms.
 
 Nothing here re-derives the code's own formulas. The reference is the *point-mass* model:
 every mass of the crane sits at its geometric position (hub on the cable, arm masses on their
@@ -63,7 +64,8 @@ def group_cranes(direction='follower', mode='absolute'):
 
 
 class PointMasses:
-    """The crane as point masses, with hoisting and suspension motion as functions of time.
+    """
+    The crane as point masses, with hoisting and suspension motion as functions of time.
 
     Built from the physical description (payload, absorber masses and distances), not from
     :class:`~crane_absorber.model.TwoBody`. ``th2`` is the angle of the absorber's first-moment
@@ -480,7 +482,8 @@ def test_dynamics_batch_equals_dynamics():
 
 
 def eq21_accelerations(x, tau, g, printed_eq19=False):
-    """Paper Eq 21 (time in 1/Omega1, Omega1 = 1), solved for (th1'', th2'').
+    """
+    Paper Eq 21 (time in 1/Omega1, Omega1 = 1), solved for (th1'', th2'').
 
     The paper's f1 is ``-f1 sin(n tau)`` for our force ``+F sin(omega t)``.
     """
@@ -586,7 +589,8 @@ def test_printed_a34_does_not_conserve_energy():
 
 
 def eq8_accelerations(x, mu, eta, omega2_sq, f_hub=0.0, f_payload=0.0, printed_eq10=False):
-    """Paper Eq 8 (Cases I and II, time in s), solved for (th1'', th2'').
+    """
+    Paper Eq 8 (Cases I and II, time in s), solved for (th1'', th2'').
 
     ``f_hub`` = F1/(M2 L2) and ``f_payload`` = F2/(M2 L2) with the paper's sign (-F).
     ``printed_eq10`` puts th1' where Eq 10 prints it in place of th1'' (erratum 1).
@@ -637,7 +641,8 @@ def test_printed_eq10_does_not_conserve_energy():
 
 
 def test_printed_eq18_damping_pumps_energy_in():
-    """Erratum 3: Eq 18 adds +d1 th1' and +d2 th2' on the right-hand side (negative damping).
+    """
+    Erratum 3: Eq 18 adds +d1 th1' and +d2 th2' on the right-hand side (negative damping).
 
     Erratum 1 (th1' for th1'') is corrected here, so only the printed damping is tested.
     """

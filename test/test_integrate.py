@@ -1,4 +1,5 @@
-"""Tests of the fixed-step integrators and the batch steady-state amplitudes.
+"""
+Tests of the fixed-step integrators and the batch steady-state amplitudes.
 
 Oracles: scipy's DOP853 at tight tolerances (integrate_reference), RK4's fourth order, the
 stepper itself for the batch (same scheme), the linear FRF in the small-forcing limit, and

@@ -1,4 +1,5 @@
-"""Closed-form oracles for the linear model (crane_absorber.linear).
+"""
+Closed-form oracles for the linear model (crane_absorber.linear).
 
 The general linear model, linearised numerically from the nonlinear dynamics of the physical
 cranes that ``model.case*_from_groups`` build, is compared with the paper's closed forms.

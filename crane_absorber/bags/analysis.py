@@ -1,4 +1,5 @@
-"""Offline analysis of recorded crane runs: bag -> numpy arrays -> swing metrics.
+"""
+Offline analysis of recorded crane runs: bag -> numpy arrays -> swing metrics.
 
 Works on the bags of the ``crane_absorber`` node and on any rosbag2 MCAP that holds a
 ``sensor_msgs/msg/JointState`` topic, without a running ROS graph:
@@ -87,7 +88,8 @@ _MESSAGE_HEADER = 1 + 8 + 2 + 4 + 8 + 8
 
 
 class _RawSeries:
-    """The messages of one topic: ``log_time`` (int64 ns) and their CDR bytes.
+    """
+    The messages of one topic: ``log_time`` (int64 ns) and their CDR bytes.
 
     ``rows`` is a 2-D uint8 array when every message has the same length, else None and
     ``items`` holds one ``bytes`` per message.
@@ -162,7 +164,8 @@ class _IndexUnusable(Exception):
 
 
 def _read_indexed(mcap_path, channel_topics):
-    """Read the wanted channels through the chunk and message indexes.
+    """
+    Read the wanted channels through the chunk and message indexes.
 
     ``channel_topics`` maps channel id to topic. Returns ``{topic: _RawSeries}``.
     """
@@ -338,7 +341,8 @@ class _Cdr:
 
 
 def parse_joint_state(data):
-    """Decode a CDR ``sensor_msgs/msg/JointState`` without ROS.
+    """
+    Decode a CDR ``sensor_msgs/msg/JointState`` without ROS.
 
     Returns
     -------
@@ -350,6 +354,7 @@ def parse_joint_state(data):
     ------
     ValueError
         The bytes are not a JointState in plain CDR.
+
     """
     try:
         cursor = _Cdr(data)
@@ -366,7 +371,8 @@ def parse_joint_state(data):
 
 
 def _joint_layout(row):
-    """Byte layout of one JointState.
+    """
+    Byte layout of one JointState.
 
     Returns ``(names, arrays, end, byte order, fixed)``: ``arrays`` holds ``(field, data
     offset, count)`` of position, velocity and effort, ``fixed`` the byte ranges that
@@ -402,7 +408,8 @@ def _joint_layout(row):
 
 
 def _decode_joint_rows(raw):
-    """Decode a JointState topic: (stamp ns, names, {field: (n, joints) array}) or None.
+    """
+    Decode a JointState topic: (stamp ns, names, {field: (n, joints) array}) or None.
 
     Vectorised when every message has the byte layout of the first one (same frame id, same
     names, same array sizes), which is the case for any fixed set of joints; otherwise None.
@@ -489,7 +496,8 @@ def _decode_float64(raw):
 
 @dataclass
 class JointSeries:
-    """One JointState topic as arrays: one entry per joint name, NaN where a sample lacks it.
+    """
+    One JointState topic as arrays: one entry per joint name, NaN where a sample lacks it.
 
     Attributes
     ----------
@@ -500,6 +508,7 @@ class JointSeries:
     position, velocity, effort : dict of str to numpy.ndarray
         Per joint, rad or m (position), rad/s or m/s (velocity); a field the messages leave
         empty is absent from its dict.
+
     """
 
     topic: str
@@ -615,7 +624,8 @@ def _seconds(log_time, start_ns):
 
 
 def load(path, joint_topic=None, time_base='log'):
-    """Read a bag into :class:`Telemetry`.
+    """
+    Read a bag into :class:`Telemetry`.
 
     Parameters
     ----------
@@ -636,6 +646,7 @@ def load(path, joint_topic=None, time_base='log'):
         No JointState topic, or ``joint_topic`` is not one.
     AnalysisError
         The JointState topic holds no decodable message.
+
     """
     if time_base not in ('log', 'header'):
         raise AnalysisError(f"time_base must be 'log' or 'header', got {time_base!r}")
@@ -792,7 +803,8 @@ def _diagnostics(times, messages):
 
 @dataclass
 class Spectrum:
-    """Single-sided amplitude spectrum of a swing (Hann window, mean removed).
+    """
+    Single-sided amplitude spectrum of a swing (Hann window, mean removed).
 
     ``amplitude`` is scaled so that a sine of amplitude ``A`` on a bin shows ``A``.
     """
@@ -830,7 +842,8 @@ def _uniform(t, x):
 
 
 def spectrum(t, x):
-    """Amplitude spectrum of a sampled swing.
+    """
+    Amplitude spectrum of a sampled swing.
 
     Irregular samples are first interpolated linearly onto a grid of the median step.
 
@@ -845,6 +858,7 @@ def spectrum(t, x):
     -------
     Spectrum
         Frequencies, Hz, from 0 to the Nyquist frequency, and amplitudes.
+
     """
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
@@ -861,7 +875,8 @@ def spectrum(t, x):
 
 
 def dominant_frequencies(spec, count=3, min_ratio=0.05):
-    """The strongest local maxima of a spectrum, refined by Gaussian interpolation.
+    """
+    The strongest local maxima of a spectrum, refined by Gaussian interpolation.
 
     Parameters
     ----------
@@ -876,6 +891,7 @@ def dominant_frequencies(spec, count=3, min_ratio=0.05):
     -------
     list of FrequencyPeak
         Strongest first.
+
     """
     a = spec.amplitude
     if a.size < 3:
@@ -913,7 +929,8 @@ def dominant_frequencies(spec, count=3, min_ratio=0.05):
 
 @dataclass
 class Reduction:
-    """Reduction of the payload swing amplitude against the baseline (no absorber).
+    """
+    Reduction of the payload swing amplitude against the baseline (no absorber).
 
     ``peak``, ``mean`` and ``final`` are ``1 - payload / baseline`` of the largest, the
     time-averaged and the final (last :data:`FINAL_SHARE` of the record) amplitude; 0.6 means
@@ -944,7 +961,8 @@ def _db(ratio):
 
 @dataclass
 class BodyMetrics:
-    """Swing metrics of one body.
+    """
+    Swing metrics of one body.
 
     Angles in rad (or the joint's unit for joints of other bags). For the baseline channel
     (an amplitude topic without angle) only the amplitude fields are filled and the angle
@@ -975,6 +993,7 @@ class BodyMetrics:
     t, angle, envelope : numpy.ndarray
         The samples and the envelope, for plots and CSV (not in ``to_dict``).
     spectrum : Spectrum or None
+
     """
 
     name: str
@@ -1000,7 +1019,8 @@ class BodyMetrics:
 
 @dataclass
 class HoistProfile:
-    """Cable length over the run (the ``hoist`` joint), m and m/s.
+    """
+    Cable length over the run (the ``hoist`` joint), m and m/s.
 
     ``moves`` lists the hoisting phases as ``(t_start, t_end, length_start, length_end)``
     (at most ``MAX_MOVES``; ``moves_total`` counts them all).
@@ -1282,7 +1302,8 @@ def _amplitude_vs_length(hoist, bodies, bins):
 
 
 def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_JOINT):
-    """Swing metrics of every body of a :class:`Telemetry`.
+    """
+    Swing metrics of every body of a :class:`Telemetry`.
 
     Parameters
     ----------
@@ -1305,6 +1326,7 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
     ------
     AnalysisError
         Bad options, or fewer than two samples of every joint.
+
     """
     if window is not None and not (math.isfinite(window) and window > 0):
         raise AnalysisError(f'window must be a finite number > 0 s, got {window!r}')
@@ -1406,7 +1428,8 @@ def _write_table(path, header, columns):
 
 
 def write_csv(result, directory):
-    """Write the analysis as CSV files (see :data:`CSV_FILES`) into ``directory``.
+    """
+    Write the analysis as CSV files (see :data:`CSV_FILES`) into ``directory``.
 
     ``summary.csv``: one row per body; ``timeseries.csv``: time, every angle, envelope and
     amplitude channel and the cable length on the JointState time axis (NaN empty);

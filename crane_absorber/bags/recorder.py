@@ -1,4 +1,5 @@
-"""Non-blocking recording of the simulator's messages into a crash-safe bag.
+"""
+Non-blocking recording of the simulator's messages into a crash-safe bag.
 
 The node hands messages to :meth:`Recorder.record` from its timer.  ``record`` serialises the
 message at once (CDR, about 10 us each; the caller may reuse or change the message object
@@ -48,7 +49,8 @@ _STOP = object()
 
 
 class RecorderStats(NamedTuple):
-    """A snapshot of the recorder, for diagnostics.
+    """
+    A snapshot of the recorder, for diagnostics.
 
     ``written`` counts messages handed to the MCAP writer, ``dropped`` messages lost
     because the queue was full or recording had failed, ``rejected`` messages that could not
@@ -82,7 +84,8 @@ class _Session:
 
 
 class Recorder:
-    """Record messages into a bag on a writer thread behind a bounded queue.
+    """
+    Record messages into a bag on a writer thread behind a bounded queue.
 
     Parameters
     ----------
@@ -95,6 +98,7 @@ class Recorder:
         Passed to :class:`~crane_absorber.bags.rosbag2.BagWriter`; they set the crash bound.
     writer_factory : callable
         ``writer_factory(path, **options)`` returning a BagWriter (tests inject faults).
+
     """
 
     def __init__(self, queue_size=DEFAULT_QUEUE_SIZE, name_prefix='crane_absorber', *,
@@ -120,7 +124,8 @@ class Recorder:
     # -- topics ------------------------------------------------------------------------------
 
     def add_topic(self, name, msg_type, qos_profiles=None, type_hash=None):
-        """Declare a topic's type and offered QoS; call before its first :meth:`record`.
+        """
+        Declare a topic's type and offered QoS; call before its first :meth:`record`.
 
         Topics persist across recordings.  A topic recorded without being declared is
         registered with its message's type and :data:`~crane_absorber.bags.rosbag2.DEFAULT_QOS`.
@@ -140,7 +145,8 @@ class Recorder:
     # -- recording ---------------------------------------------------------------------------
 
     def start(self, directory, name=None):
-        """Start recording into a new bag ``<directory>/<name>``; return its path.
+        """
+        Start recording into a new bag ``<directory>/<name>``; return its path.
 
         Raises
         ------
@@ -148,6 +154,7 @@ class Recorder:
             Already recording.
         BagError
             The bag cannot be created (the state becomes ``'error'`` with the message).
+
         """
         with self._lock:
             if self._session is not None and self._state == RECORDING:
@@ -183,7 +190,8 @@ class Recorder:
             return path
 
     def record(self, topic, msg, stamp_ns):
-        """Serialise one message and queue it for the bag; never blocks, never raises.
+        """
+        Serialise one message and queue it for the bag; never blocks, never raises.
 
         Parameters
         ----------
@@ -200,6 +208,7 @@ class Recorder:
         -------
         bool
             True if queued; False if not recording, dropped or rejected (both counted).
+
         """
         session = self._session
         if session is None or session.stopped:
@@ -242,7 +251,8 @@ class Recorder:
         return serialize(msg)
 
     def stop(self, timeout=10.0):
-        """Finish the bag (MCAP summary and ``metadata.yaml``); return the final stats.
+        """
+        Finish the bag (MCAP summary and ``metadata.yaml``); return the final stats.
 
         Idempotent.  Waits up to ``timeout`` s for the writer thread to drain the queue.
         After an error the state returns to ``'idle'``; ``last_error`` keeps the message

@@ -1,4 +1,5 @@
-"""Crash-safe rosbag2 (Jazzy, metadata version 9) recordings in MCAP.
+"""
+Crash-safe rosbag2 (Jazzy, metadata version 9) recordings in MCAP.
 
 A bag is a directory ``<name>/`` holding ``metadata.yaml`` and ``<name>_0.mcap``, the layout
 ``ros2 bag record -s mcap`` produces, so ``ros2 bag info/play``, Foxglove, PlotJuggler and the
@@ -39,6 +40,7 @@ closed.  It needs free space for the rewritten copy.
 Reading: :func:`open_bag` accepts a bag directory (with or without ``metadata.yaml``) or a
 bare ``.mcap``; unreadable input raises a :class:`BagError` subclass, never a library
 traceback.
+
 """
 
 import functools
@@ -222,7 +224,8 @@ def _msg_dependencies(text, package):
 
 @functools.lru_cache(maxsize=None)
 def message_definition(type_name):
-    """Return the ``ros2msg`` schema text of a type, as rosbag2 writes it.
+    """
+    Return the ``ros2msg`` schema text of a type, as rosbag2 writes it.
 
     The root ``.msg`` comes first; every nested type follows once, depth first, as a line of
     80 ``=``, a line ``MSG: pkg/Type`` and its ``.msg`` text.
@@ -247,7 +250,8 @@ def message_definition(type_name):
 
 @functools.lru_cache(maxsize=None)
 def type_description_hash(type_name):
-    """Return the ``RIHS01_...`` hash of a type, or ``''`` where it is not installed.
+    """
+    Return the ``RIHS01_...`` hash of a type, or ``''`` where it is not installed.
 
     rosidl installs the type description with its hash next to the ``.msg`` file
     (``share/<pkg>/msg/<Type>.json``); it is the hash a publisher reports in
@@ -319,7 +323,8 @@ def _duration_dict(value, policy):
 
 
 def qos_profile_dict(profile=None):
-    """Return an offered QoS profile as the dict rosbag2 version 9 writes.
+    """
+    Return an offered QoS profile as the dict rosbag2 version 9 writes.
 
     Parameters
     ----------
@@ -327,6 +332,7 @@ def qos_profile_dict(profile=None):
         A publisher's profile (``publisher.qos_profile`` or
         ``TopicEndpointInfo.qos_profile``), or a dict with the keys of :data:`DEFAULT_QOS`
         (missing keys take its values), or None for :data:`DEFAULT_QOS`.
+
     """
     if profile is None:
         return {k: (dict(v) if isinstance(v, dict) else v) for k, v in DEFAULT_QOS.items()}
@@ -391,7 +397,8 @@ def serialize(message):
 
 
 class _DurableFile:
-    """Unbuffered output for the MCAP writer that knows the last complete record.
+    """
+    Unbuffered output for the MCAP writer that knows the last complete record.
 
     Every ``write`` call of the MCAP writer carries whole records, so ``offset`` (the end of
     the last fully written call) is always a record boundary.  After a failed write nothing
@@ -477,7 +484,8 @@ def _compression(name):
 
 
 class BagWriter:
-    """Write a rosbag2 (Jazzy, metadata version 9) bag directory with one MCAP file.
+    """
+    Write a rosbag2 (Jazzy, metadata version 9) bag directory with one MCAP file.
 
     Parameters
     ----------
@@ -504,6 +512,7 @@ class BagWriter:
     >>> with BagWriter('bags/run1') as bag:  # doctest: +SKIP
     ...     bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
     ...     bag.write('/joint_states', msg, time.time_ns())
+
     """
 
     def __init__(self, path, *, chunk_size=DEFAULT_CHUNK_SIZE,
@@ -590,7 +599,8 @@ class BagWriter:
     # -- topics ------------------------------------------------------------------------------
 
     def add_topic(self, name, msg_type, qos_profiles=None, type_hash=None):
-        """Register a topic; registering it again with the same type is a no-op.
+        """
+        Register a topic; registering it again with the same type is a no-op.
 
         Parameters
         ----------
@@ -602,6 +612,7 @@ class BagWriter:
             The offered profiles (one per publisher); None is :data:`DEFAULT_QOS`.
         type_hash : str or None
             ``RIHS01_...``; None looks it up in the installed type description.
+
         """
         self._check_writable()
         type_name = normalize_type_name(msg_type)
@@ -665,7 +676,8 @@ class BagWriter:
     # -- messages ----------------------------------------------------------------------------
 
     def write(self, topic, message, log_time_ns, publish_time_ns=None, sequence=None):
-        """Append one message.
+        """
+        Append one message.
 
         Parameters
         ----------
@@ -686,6 +698,7 @@ class BagWriter:
             The topic is not registered.
         BagWriteError
             The file cannot be written; nothing more will be, see :meth:`close`.
+
         """
         self._check_writable()
         entry = self._topics.get(topic)
@@ -757,7 +770,8 @@ class BagWriter:
     # -- closing -----------------------------------------------------------------------------
 
     def close(self):
-        """Finish the MCAP (summary, footer) and write ``metadata.yaml``; idempotent.
+        """
+        Finish the MCAP (summary, footer) and write ``metadata.yaml``; idempotent.
 
         After a write failure the file is cut back to its last complete chunk and rewritten
         with the messages handed over since (a renamed copy is written, then replaces it).
@@ -845,7 +859,8 @@ class BagWriter:
 
 
 def _close_chunk(writer):
-    """Write the MCAP writer's open chunk, if it holds messages.
+    """
+    Write the MCAP writer's open chunk, if it holds messages.
 
     ``mcap`` >= 1.2 has the public ``Writer.flush``; older versions only have the private
     ``Writer.__finalize_chunk`` (name-mangled), which is used where ``flush`` is missing.
@@ -860,7 +875,8 @@ def _close_chunk(writer):
 
 
 def _bag_metadata(files, start_ns, duration_ns, topics, custom_data=None):
-    """Build the ``rosbag2_bagfile_information`` mapping (version 9).
+    """
+    Build the ``rosbag2_bagfile_information`` mapping (version 9).
 
     ``topics`` holds ``(name, type, qos profile list, type hash, message count)``.
     """
@@ -997,7 +1013,8 @@ def _load_metadata(path):
 
 
 class BagReader:
-    """Read a bag written by :class:`BagWriter`, ``ros2 bag record`` or any ros2 MCAP.
+    """
+    Read a bag written by :class:`BagWriter`, ``ros2 bag record`` or any ros2 MCAP.
 
     Use :func:`open_bag`.  Attributes: ``path`` (the argument), ``mcap_path``,
     ``metadata_path`` (None when reading without ``metadata.yaml``), ``metadata`` (the
@@ -1107,7 +1124,8 @@ class BagReader:
         return statistics.message_end_time if statistics else 0
 
     def messages(self, topics=None, raw=False):
-        """Iterate :class:`BagMessage` in log-time order.
+        """
+        Iterate :class:`BagMessage` in log-time order.
 
         Parameters
         ----------
@@ -1115,6 +1133,7 @@ class BagReader:
             Only these topics; None is all.
         raw : bool
             Yield the serialised CDR bytes instead of rclpy messages (needs no ROS types).
+
         """
         if self._stream is None:
             raise BagError(f'bag {self.path} is closed')
@@ -1157,13 +1176,15 @@ class BagReader:
 
 
 def open_bag(path, require_metadata=False):
-    """Open a bag directory (with or without ``metadata.yaml``) or a bare ``.mcap``.
+    """
+    Open a bag directory (with or without ``metadata.yaml``) or a bare ``.mcap``.
 
     Raises
     ------
     BagNotFoundError, MissingMetadataError, CorruptMetadataError, UnfinishedBagError,
     CorruptBagError, UnsupportedBagError
         With a message naming the file and, for killed recordings, the remedy.
+
     """
     return BagReader(path, require_metadata=require_metadata)
 
@@ -1186,7 +1207,8 @@ class SalvageReport(NamedTuple):
 
 
 def _scan_records(path):
-    """Read the complete records of a possibly truncated MCAP.
+    """
+    Read the complete records of a possibly truncated MCAP.
 
     Returns ``(schemas, channels, messages, metadata, chunks, skipped, note)``; messages are
     in file order.  Reading stops at the first incomplete or invalid record.
@@ -1232,7 +1254,8 @@ def _scan_records(path):
 
 
 def _rewrite(mcap_path, topics, messages, metadata_file, custom_data=None):
-    """Write a finished MCAP at ``mcap_path`` (must not exist); return topic counts.
+    """
+    Write a finished MCAP at ``mcap_path`` (must not exist); return topic counts.
 
     ``topics`` holds ``(name, type, schema encoding, schema data, QoS YAML, type hash,
     message encoding)``; ``messages`` ``(topic, data, log time, publish time, sequence)``.
@@ -1279,7 +1302,8 @@ def _replace_with_rewrite(mcap_path, topics, messages, metadata_file, keep_origi
 
 
 def salvage(path, keep_original=True):
-    """Turn a killed recording back into a finished bag; see the module docstring.
+    """
+    Turn a killed recording back into a finished bag; see the module docstring.
 
     ``path`` is a bag directory or an ``.mcap`` file.  A file without a footer is renamed
     ``<file>.corrupt`` and a new, finished MCAP with every message of its complete chunks is
@@ -1296,6 +1320,7 @@ def salvage(path, keep_original=True):
     ------
     BagError
         Nothing could be recovered, or the input is not an MCAP recording.
+
     """
     path = Path(path)
     if not path.exists():

@@ -1,4 +1,5 @@
-"""The live simulation engine that the ROS node drives; no ROS in here.
+"""
+The live simulation engine that the ROS node drives; no ROS in here.
 
 One :class:`LiveSim` holds a crane with its absorber, a shadow crane without absorber under
 exactly the same inputs (the baseline), a hoist controller, amplitude estimators, retuning of
@@ -83,7 +84,8 @@ _CRANE_PREFIXES = ('payload.', 'absorber.', 'tuning.', 'gravity', 'hoist.min_len
 
 @dataclass(frozen=True)
 class Setting:
-    """One setting of the live simulation (a ROS parameter of the node).
+    """
+    One setting of the live simulation (a ROS parameter of the node).
 
     ``default`` fixes the type (float, bool or str). Numbers must lie in the closed range
     [``low``, ``high``]; strings with ``choices`` must be one of them. ``read_only`` settings
@@ -267,7 +269,8 @@ def settings_for_kind(kind):
 
 
 def check_value(name, value):
-    """Return ``value`` converted to the setting's type, or raise :class:`ParameterError`.
+    """
+    Return ``value`` converted to the setting's type, or raise :class:`ParameterError`.
 
     Checks the type, finiteness, the range and the choices of one setting; cross-setting
     rules are checked by :func:`build_crane` and :meth:`LiveSim.check`.
@@ -299,7 +302,8 @@ def default_settings(kind='tri_pendulum'):
 
 
 def complete_settings(settings=None):
-    """Settings with defaults filled in for the kind, each value checked.
+    """
+    Settings with defaults filled in for the kind, each value checked.
 
     ``hoist.target_length`` defaults to ``payload.cable_length``. Settings of another
     absorber kind raise :class:`ParameterError`.
@@ -327,7 +331,8 @@ def complete_settings(settings=None):
 
 
 def build_crane(settings, geometry=None):
-    """The :class:`~crane_absorber.model.Crane` and :class:`~crane_absorber.model.SideForce`
+    """
+    The :class:`~crane_absorber.model.Crane` and :class:`~crane_absorber.model.SideForce`
     of complete settings.
 
     Parameters
@@ -341,6 +346,7 @@ def build_crane(settings, geometry=None):
     ------
     ParameterError
         Inconsistent settings (e.g. a tri-pendulum with arm_length <= side_arm_length).
+
     """
     kind = settings['absorber.kind']
     payload = model.Payload(settings['payload.mass'], settings['payload.cable_length'],
@@ -373,7 +379,8 @@ def check_consistency(settings):
 
 
 def check_stamp(name, stamp, now, tolerance):
-    """Raise :class:`ParameterError` if a command stamp (s) lies more than ``tolerance`` (s)
+    """
+    Raise :class:`ParameterError` if a command stamp (s) lies more than ``tolerance`` (s)
     after ``now`` (s). A zero stamp means 'unstamped' and passes."""
     if stamp == 0.0:
         return
@@ -387,7 +394,8 @@ def check_stamp(name, stamp, now, tolerance):
 
 
 class HoistController:
-    """Moves the cable length to a target at bounded speed and acceleration.
+    """
+    Moves the cable length to a target at bounded speed and acceleration.
 
     The acceleration is constant over each sub-step, so the length is exactly quadratic in
     time within a step: the dynamics get consistent (l, l', l'') through
@@ -399,6 +407,7 @@ class HoistController:
         Initial cable length, m.
     max_speed, max_acceleration : float
         m/s, m/s^2.
+
     """
 
     SNAP_LENGTH = 1e-6
@@ -456,7 +465,8 @@ class HoistController:
 
 
 class Pacer:
-    """Converts elapsed time into whole sub-steps: the real-time loop's bookkeeping.
+    """
+    Converts elapsed time into whole sub-steps: the real-time loop's bookkeeping.
 
     Each call of :meth:`steps_due` with the current time (s, a monotonic clock or the ROS
     clock) integrates the elapsed interval times the real-time factor into a debt of
@@ -532,7 +542,8 @@ class RateMeter:
 
 
 class Telemetry(NamedTuple):
-    """A snapshot of the live simulation (SI units, REP 103 coordinates: x forward, z up).
+    """
+    A snapshot of the live simulation (SI units, REP 103 coordinates: x forward, z up).
 
     Angles are absolute, from the downward vertical.
     """
@@ -581,7 +592,8 @@ def _rest_state(angle):
 
 
 class LiveSim:
-    """A crane with absorber, its baseline and their inputs, advanced in fixed sub-steps.
+    """
+    A crane with absorber, its baseline and their inputs, advanced in fixed sub-steps.
 
     Parameters
     ----------
@@ -598,6 +610,7 @@ class LiveSim:
     ------
     ParameterError
         Invalid or inconsistent settings.
+
     """
 
     DIVERGENCE_HOLD = 10.0
@@ -636,7 +649,8 @@ class LiveSim:
     # -- validation --------------------------------------------------------------------------
 
     def check(self, changes):
-        """Validate a dict of setting changes against the settings as they will be once
+        """
+        Validate a dict of setting changes against the settings as they will be once
         every queued change has been applied (:attr:`pending`).
 
         Returns the changes with values converted to their types; raises
@@ -704,7 +718,8 @@ class LiveSim:
         self._seq += 1
 
     def submit(self, changes, at=None):
-        """Validate setting changes and queue them for the step boundary at ``at`` (s).
+        """
+        Validate setting changes and queue them for the step boundary at ``at`` (s).
 
         Returns the converted changes; raises :class:`ParameterError` (nothing queued).
         Setting changes take effect at the first sub-step boundary at or after ``at``
@@ -717,7 +732,8 @@ class LiveSim:
         return checked
 
     def submit_input(self, name, vector, at=None):
-        """Queue an input: ``'external_force'`` (Fx, Fy, Fz) N on the payload or
+        """
+        Queue an input: ``'external_force'`` (Fx, Fy, Fz) N on the payload or
         ``'suspension_acceleration'`` (ax, ay, az) m/s^2 of the suspension point.
 
         REP 103 axes (z up); y is out of the swing plane and ignored. Raises
@@ -815,7 +831,8 @@ class LiveSim:
         return {f: self.settings['absorber.' + f] for f in GEOMETRY_FIELDS.get(self.kind, ())}
 
     def _tuned_at(self, crane, mode, index):
-        """Absorber fields that a retune mode sets at grid length ``index`` (cached).
+        """
+        Absorber fields that a retune mode sets at grid length ``index`` (cached).
 
         'optimal' with the default retune starts its local search from the cached optimum
         at grid index - 1, else index + 1 (the global search when neither is cached): what
@@ -851,7 +868,8 @@ class LiveSim:
         return fields
 
     def _tuned_geometry(self, crane, mode, length):
-        """Target absorber fields of a retune mode at a cable length.
+        """
+        Target absorber fields of a retune mode at a cable length.
 
         The mode is evaluated on a grid of ``tuning.length_step`` from ``hoist.min_length``
         (each grid length once: 'optimal' costs a fraction of a second for the first length,
@@ -1173,7 +1191,8 @@ class LiveSim:
                 f'deg | cable {tel.cable_length:6.2f} m | RTF {achieved_rtf:6.2f}')
 
     def diagnostics(self, loop=None):
-        """Diagnostic statuses as (name, level, message, [(key, value), ...]) tuples.
+        """
+        Diagnostic statuses as (name, level, message, [(key, value), ...]) tuples.
 
         Parameters
         ----------
@@ -1181,6 +1200,7 @@ class LiveSim:
             Loop figures the driver measures (real-time factor achieved, overruns, tick
             times...), reported in the 'simulation' status; the keys 'level' and 'message',
             if present, set that status's level and message.
+
         """
         s = self.settings
         tel = self.telemetry()

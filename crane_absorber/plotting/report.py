@@ -1,4 +1,5 @@
-"""Figures of the paper-reproduction and beyond-the-paper reports (matplotlib, Agg).
+"""
+Figures of the paper-reproduction and beyond-the-paper reports (matplotlib, Agg).
 
 Imported only by :mod:`crane_absorber.report.reproduce`; nothing in the core imports it. Every
 function takes plain data (dicts of numpy arrays and labels, built by the report) and a path,
@@ -16,6 +17,7 @@ Map panel: ``{'title', 'x', 'y', 'z', 'xlabel', 'ylabel', 'zlabel', 'log', 'leve
 label)``.
 
 Surface panel: ``{'title', 'x', 'y', 'z', 'xlabel', 'ylabel', 'zlabel'}``.
+
 """
 
 from pathlib import Path

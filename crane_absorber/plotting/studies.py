@@ -1,4 +1,5 @@
-"""Figures of the parameter studies: sweeps, maps, descents and tuning curves.
+"""
+Figures of the parameter studies: sweeps, maps, descents and tuning curves.
 
 Each function takes the result data of :mod:`crane_absorber.studies.continuation`,
 :mod:`crane_absorber.studies.maps`, :mod:`crane_absorber.studies.descent` or the tune command and a file
@@ -45,7 +46,8 @@ def _deg(values):
 
 
 def sweep_figure(result, path, title=''):
-    """Payload and absorber amplitude against omega/Omega: linear FRF (dashed), up sweep
+    """
+    Payload and absorber amplitude against omega/Omega: linear FRF (dashed), up sweep
     (triangles up), down sweep (triangles down), hysteresis bands shaded, jumps as arrows.
 
     Parameters
@@ -53,6 +55,7 @@ def sweep_figure(result, path, title=''):
     result : crane_absorber.studies.continuation.Continuation
     path : str or Path
     title : str
+
     """
     with_absorber = bool(np.any(result.up_absorber > 0.0))
     panels = 2 if with_absorber else 1
@@ -121,7 +124,8 @@ def _edges(values):
 
 
 def map_figure(result, path, title=''):
-    """Colour maps of the steady amplitudes (degrees) over the two axes of a map.
+    """
+    Colour maps of the steady amplitudes (degrees) over the two axes of a map.
 
     Panels: payload and absorber, linear and nonlinear (those computed); invalid points
     blank; the smallest payload amplitude marked with a cross.
@@ -131,6 +135,7 @@ def map_figure(result, path, title=''):
     result : crane_absorber.studies.maps.MapResult
     path : str or Path
     title : str
+
     """
     fields = [(name, label) for name, label in
               (('linear_payload', 'payload, linear'), ('payload', 'payload, nonlinear'),
@@ -173,13 +178,15 @@ def map_figure(result, path, title=''):
 
 
 def descent_figure(result, path, title=''):
-    """Hoist and geometry, payload envelopes over time, and amplitude against cable length.
+    """
+    Hoist and geometry, payload envelopes over time, and amplitude against cable length.
 
     Parameters
     ----------
     result : crane_absorber.studies.descent.DescentResult
     path : str or Path
     title : str
+
     """
     from crane_absorber.studies.descent import VARIANTS
 
@@ -246,7 +253,8 @@ def _rule_legend(ax, styles, mus, colours):
 
 
 def tune_curves_figure(curves, path, title=''):
-    """gamma(eta) of the rules and optima for several mu, the eta_lim region, and strokes.
+    """
+    gamma(eta) of the rules and optima for several mu, the eta_lim region, and strokes.
 
     Left: the compact (smaller) gamma of each rule against eta, with each mu's paper
     eta_lim dotted (the larger roots are in the CSV). Middle: the paper's eta_lim(mu) region
@@ -258,6 +266,7 @@ def tune_curves_figure(curves, path, title=''):
     curves : crane_absorber.tools.tune.GammaCurves
     path : str or Path
     title : str
+
     """
     figure, axes = plt.subplots(1, 3, figsize=(15, 4.8))
     colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
@@ -312,7 +321,8 @@ def tune_curves_figure(curves, path, title=''):
 
 
 def tunings_figure(frequency_ratio, responses, path, title=''):
-    """Payload and absorber FRF amplitude of several tunings of one crane.
+    """
+    Payload and absorber FRF amplitude of several tunings of one crane.
 
     Parameters
     ----------
@@ -323,6 +333,7 @@ def tunings_figure(frequency_ratio, responses, path, title=''):
         has no absorber curve.
     path : str or Path
     title : str
+
     """
     figure, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     for name, (payload, absorber) in responses.items():

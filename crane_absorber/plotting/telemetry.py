@@ -1,4 +1,5 @@
-"""Figures of an analysed recording; the only module of the package that imports matplotlib.
+"""
+Figures of an analysed recording; the only module of the package that imports matplotlib.
 
 Every function takes the result data of :mod:`crane_absorber.bags.analysis` (an
 :class:`~crane_absorber.bags.analysis.Analysis`) and a file path, draws with the non-interactive
@@ -58,7 +59,8 @@ def _save(figure, path):
 
 
 def time_series(result, path):
-    """Swing angle with its envelope for every body, and the cable length below.
+    """
+    Swing angle with its envelope for every body, and the cable length below.
 
     The payload panel also shows the baseline amplitude (the crane without absorber).
     """

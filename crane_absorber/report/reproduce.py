@@ -1,4 +1,5 @@
-"""Regenerate the paper-reproduction and beyond-the-paper reports, figures and numbers.
+"""
+Regenerate the paper-reproduction and beyond-the-paper reports, figures and numbers.
 
 One command rebuilds everything from the code (no number is typed in by hand)::
 
@@ -137,7 +138,8 @@ mode, barely excited by forcing near Omega, keeps 94 % of its amplitude per step
 
 
 def _steps_per_period(cranes, n_low, minimum=40):
-    """RK4 steps per forcing period that keep omega_max h <= STABLE_STEP at the lowest
+    """
+    RK4 steps per forcing period that keep omega_max h <= STABLE_STEP at the lowest
     forcing."""
     top = 0.0
     for crane in cranes:
@@ -168,7 +170,8 @@ def _sweep(pairs, n, settings, labels, spp=None):
 
 
 class _Joined:
-    """Several one-curve :class:`~crane_absorber.studies.continuation.Continuation` results seen as
+    """
+    Several one-curve :class:`~crane_absorber.studies.continuation.Continuation` results seen as
     one (each crane swept with its own step)."""
 
     def __init__(self, results):
@@ -201,7 +204,8 @@ def _frc_curves(result, index, label, color, style='-', linear_too=True):
 
 
 def _case1(mu, eta, lam, n=1.0, damping=0.05):
-    """Case I with the suspension damper of the payload alone at d = ``damping``.
+    """
+    Case I with the suspension damper of the payload alone at d = ``damping``.
 
     The paper's Case I damps theta1 (the cable above the absorber) by an unstated c. Here c1
     is the damper that gives the payload alone (mass M2 on the whole cable L) a rate
@@ -221,7 +225,8 @@ _case1_d1.description = 'd1 = 0.05 mu ((1 + eta)/eta)^2 (one suspension damper)'
 
 
 def _nonlinear_spp(builder, fixed, axes, n_high):
-    """Steps per shortest forcing period of a map: omega_max h <= STABLE_STEP (grid corners
+    """
+    Steps per shortest forcing period of a map: omega_max h <= STABLE_STEP (grid corners
     and middles)."""
     (xn, xv), (yn, yv) = axes
     top = 0.0
@@ -1028,7 +1033,8 @@ def conventions(settings, figures):
 
 
 def realistic_crane():
-    """The live node's default crane (5000 kg payload, 20 m, tri-pendulum 3 x 300 kg, h2 = 2 m,
+    """
+    The live node's default crane (5000 kg payload, 20 m, tri-pendulum 3 x 300 kg, h2 = 2 m,
     relative damping), H-infinity tuned, with the payload alone damped at zeta = 0.025."""
     payload = model.Payload(5000.0, 20.0, design.payload_damping(5000.0, 20.0, 0.025))
     crane = model.Crane(payload, model.TriPendulum(300.0, 2.79, 2.0, 180.0, 'relative'))
@@ -1506,12 +1512,14 @@ def _jsonable(value):
 
 
 def build(out, settings=Settings(), sections=SECTIONS, stream=sys.stdout):
-    """Compute every section, draw the figures and write the reports into ``out``.
+    """
+    Compute every section, draw the figures and write the reports into ``out``.
 
     Returns
     -------
     dict
         'sections' (list of Section), 'total' (s), 'files' (paths written).
+
     """
     out = Path(out)
     figures = out / 'figures'

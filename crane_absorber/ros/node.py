@@ -1,4 +1,5 @@
-"""The rclpy node ``crane_absorber``: ROS glue around :class:`crane_absorber.live.engine.LiveSim`.
+"""
+The rclpy node ``crane_absorber``: ROS glue around :class:`crane_absorber.live.engine.LiveSim`.
 
 Parameters come from :data:`crane_absorber.live.engine.SETTINGS` (one descriptor each, with unit
 and range); topics, services and diagnostics are described in ``docs/ros_interface.md``.
@@ -98,7 +99,8 @@ class _Every:
 
 
 class CraneAbsorberNode(Node):
-    """Live crane payload simulator with a pendulum absorber and a no-absorber baseline.
+    """
+    Live crane payload simulator with a pendulum absorber and a no-absorber baseline.
 
     Keyword arguments go to :class:`rclpy.node.Node` (``context``, ``cli_args``,
     ``parameter_overrides``, ...). Raises :class:`ConfigError` for invalid parameters.
@@ -643,7 +645,8 @@ class CraneAbsorberNode(Node):
             print(f'[{self.get_name()}] {message}', file=sys.stderr)
 
     def _recording_failed(self, recorder):
-        """The writer failed (disk full, I/O error): stop, log once, clear record.enabled.
+        """
+        The writer failed (disk full, I/O error): stop, log once, clear record.enabled.
 
         The recorder has already closed what it could (a finished bag, or complete chunks for
         ``salvage``); the simulation goes on. The ``recording`` diagnostic stays ERROR until
@@ -688,7 +691,8 @@ class CraneAbsorberNode(Node):
 
 
 def spin(node, executor):
-    """Spin until shutdown: SIGINT and SIGTERM end it (see :func:`crane_absorber.tools.sim`).
+    """
+    Spin until shutdown: SIGINT and SIGTERM end it (see :func:`crane_absorber.tools.sim`).
 
     ``spin_once`` in a loop rather than ``spin``: the EventsExecutor's ``spin`` does not
     return on a signal, its ``spin_once`` does.

@@ -1,4 +1,5 @@
-"""Broadband excitation of the crane: wind gusts and sea states, by Monte Carlo on the batch
+"""
+Broadband excitation of the crane: wind gusts and sea states, by Monte Carlo on the batch
 integrator and by the linear spectral integral.
 
 The paper forces its cranes with one sine. Real payloads swing under wind gusts and, on a
@@ -45,6 +46,7 @@ Monte Carlo RMS must agree with the linear prediction within the statistical err
 test oracle), at large forcing the difference measures the nonlinearity.
 
 Everything is in SI; angles in rad. No rclpy, no matplotlib.
+
 """
 
 from dataclasses import dataclass, replace
@@ -90,7 +92,8 @@ def _omega_array(omega):
 
 @dataclass(frozen=True)
 class WhiteNoise:
-    """Band-limited white noise: S(omega) = level on [low, high], 0 outside.
+    """
+    Band-limited white noise: S(omega) = level on [low, high], 0 outside.
 
     Parameters
     ----------
@@ -100,6 +103,7 @@ class WhiteNoise:
     low, high : float
         Band edges, rad/s, 0 <= low < high (high may be inf).
     input : {'force', 'suspension'}
+
     """
 
     level: float
@@ -133,7 +137,8 @@ class WhiteNoise:
 
 @dataclass(frozen=True)
 class DavenportGust:
-    """Davenport's along-wind gust spectrum, acting as a horizontal drag force on the payload.
+    """
+    Davenport's along-wind gust spectrum, acting as a horizontal drag force on the payload.
 
     Gust velocity, one-sided in cyclic frequency f (Hz)::
 
@@ -155,6 +160,7 @@ class DavenportGust:
         L_u, m (Davenport: 1200 m).
     air_density : float
         kg/m^3.
+
     """
 
     mean_wind_speed: float
@@ -236,7 +242,8 @@ def _jonswap_scale(enhancement):
 
 @dataclass(frozen=True)
 class JonswapSea:
-    """A JONSWAP sea state moving the suspension point (boom tip) horizontally.
+    """
+    A JONSWAP sea state moving the suspension point (boom tip) horizontally.
 
     Wave elevation, one-sided per rad/s, normalised so that 4 sqrt(m0) = Hs::
 
@@ -259,6 +266,7 @@ class JonswapSea:
         JONSWAP gamma >= 1 (3.3 typical; 1 gives Pierson-Moskowitz).
     motion_gain : float
         Horizontal boom-tip motion per wave elevation, m/m.
+
     """
 
     significant_height: float
@@ -342,7 +350,8 @@ def _check_band(band):
 
 
 def input_model(crane, input='force'):
-    """The crane's :class:`~crane_absorber.linear.LinearModel` with the input vector of one
+    """
+    The crane's :class:`~crane_absorber.linear.LinearModel` with the input vector of one
     input.
 
     ``'force'``: a horizontal force on the payload (B in m: generalised force per N);
@@ -414,7 +423,8 @@ def _quadrature(band, modes, features):
 
 @dataclass(frozen=True)
 class SpectralResult:
-    """Linear stationary response of a crane to a broadband input.
+    """
+    Linear stationary response of a crane to a broadband input.
 
     Attributes
     ----------
@@ -424,6 +434,7 @@ class SpectralResult:
         Variance of the input inside the band, input units^2.
     payload_variance, absorber_variance, relative_variance : float
         rad^2 (0 for the absorber and relative outputs of the payload alone).
+
     """
 
     band: tuple
@@ -451,7 +462,8 @@ class SpectralResult:
 
 
 def spectral_response(crane, spectrum, band=None):
-    """sigma^2 = integral |H(omega)|^2 S(omega) d omega of the linearised crane, per output.
+    """
+    sigma^2 = integral |H(omega)|^2 S(omega) d omega of the linearised crane, per output.
 
     Parameters
     ----------
@@ -465,6 +477,7 @@ def spectral_response(crane, spectrum, band=None):
     Returns
     -------
     SpectralResult
+
     """
     _check_spectrum(spectrum)
     band = _check_band(default_band(crane) if band is None else band)
@@ -485,7 +498,8 @@ def spectral_response(crane, spectrum, band=None):
 
 @dataclass(frozen=True)
 class Realisations:
-    """Input histories by harmonic superposition, periodic with period ``duration``.
+    """
+    Input histories by harmonic superposition, periodic with period ``duration``.
 
     u_r(t) = Re sum_k coefficients[r, k] exp(i omega[k] t).
 
@@ -504,6 +518,7 @@ class Realisations:
     values : ndarray, shape (count, n)
         u at the step midpoints (j + 1/2) step, j = 0 .. n - 1.
     amplitudes : str
+
     """
 
     spectrum: object
@@ -541,7 +556,8 @@ def _generator(seed):
 
 
 def realise(spectrum, band, duration, step, count, seed=None, amplitudes='deterministic'):
-    """Draw ``count`` input histories of a spectrum (random-phase harmonic superposition).
+    """
+    Draw ``count`` input histories of a spectrum (random-phase harmonic superposition).
 
     Parameters
     ----------
@@ -566,6 +582,7 @@ def realise(spectrum, band, duration, step, count, seed=None, amplitudes='determ
     ------
     ParameterError
         Bad inputs, a band with no harmonic, or a band above the Nyquist frequency pi / step.
+
     """
     _check_spectrum(spectrum)
     band = _check_band(band)
@@ -607,7 +624,8 @@ def realise(spectrum, band, duration, step, count, seed=None, amplitudes='determ
 
 
 def discrete_response(crane, realisations):
-    """Linear mean squares of each realisation over one period, sum |c_k H_k|^2 / 2.
+    """
+    Linear mean squares of each realisation over one period, sum |c_k H_k|^2 / 2.
 
     The exact linear-limit target of :func:`monte_carlo` for those realisations.
 
@@ -615,6 +633,7 @@ def discrete_response(crane, realisations):
     -------
     dict
         output name -> ndarray, shape (count,), rad^2.
+
     """
     lm = input_model(crane, realisations.spectrum.input)
     h = receptances(lm, realisations.omega)
@@ -628,7 +647,8 @@ def discrete_response(crane, realisations):
 
 @dataclass(frozen=True)
 class MonteCarloResult:
-    """Time statistics of every crane x intensity x realisation of a Monte Carlo run.
+    """
+    Time statistics of every crane x intensity x realisation of a Monte Carlo run.
 
     Arrays have shape ``batch + (count,)``, ``batch`` being the shape of the cranes (``()``
     for one crane) followed by that of the intensity scales (``()`` without scales). Mean
@@ -646,6 +666,7 @@ class MonteCarloResult:
     history : ndarray or None
         Payload and absorber angles of the first realisations, shape
         ``batch + (kept, 2, len(history_t))``, rad.
+
     """
 
     payload_mean_square: np.ndarray
@@ -698,7 +719,8 @@ def _as_batch(cranes):
 def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band=None,
                 amplitudes='deterministic', scales=None, settle=0.0, keep_history=0,
                 realisations=None):
-    """Monte Carlo swing statistics of cranes under a broadband input, on the batch integrator.
+    """
+    Monte Carlo swing statistics of cranes under a broadband input, on the batch integrator.
 
     Every crane sees the same realisations (common random numbers: differences between the
     cranes are measured with less scatter than the cranes themselves).
@@ -743,6 +765,7 @@ def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band
         Bad inputs.
     crane_absorber.integrate.DivergenceError
         A realisation ran away (forcing far too strong).
+
     """
     _check_spectrum(spectrum)
     crane_list, crane_shape = _as_batch(cranes)

@@ -1,4 +1,5 @@
-"""Quasi-static continuation of the steady swing in the forcing frequency: up and down sweeps,
+"""
+Quasi-static continuation of the steady swing in the forcing frequency: up and down sweeps,
 jumps and hysteresis.
 
 A nonlinear crane can have several steady swings at one forcing frequency; which one it
@@ -83,7 +84,8 @@ DIRECTIONS = ('up', 'down')
 
 @dataclass(frozen=True)
 class Jump:
-    """A jump of one branch between two neighbouring frequencies of the grid.
+    """
+    A jump of one branch between two neighbouring frequencies of the grid.
 
     Attributes
     ----------
@@ -95,6 +97,7 @@ class Jump:
         The last frequency on the old solution and the first on the new one, rad/s.
     payload_from, payload_to, absorber_from, absorber_to : float
         Amplitudes before and after, rad.
+
     """
 
     curve: int
@@ -113,7 +116,8 @@ class Jump:
 
 @dataclass(frozen=True)
 class Continuation:
-    """Up and down sweeps of a set of curves (arrays of shape (curves, frequencies)).
+    """
+    Up and down sweeps of a set of curves (arrays of shape (curves, frequencies)).
 
     Attributes
     ----------
@@ -140,6 +144,7 @@ class Continuation:
         'batch' or 'scalar'.
     elapsed : float
         Wall time, s.
+
     """
 
     frequency: np.ndarray
@@ -210,7 +215,8 @@ def _runs(mask):
 
 
 def _residual(before, after, omega, scale):
-    """Relative change of the state over one forcing period (the Poincare-map residual).
+    """
+    Relative change of the state over one forcing period (the Poincare-map residual).
 
     Angles as they are, rates divided by the forcing frequency, over the amplitude scale:
     0 on a periodic steady state. Unlike the spread of the amplitude it also sees a
@@ -227,7 +233,8 @@ def _residual(before, after, omega, scale):
 
 
 def _period_peaks_batch(params, x0, freq, spp, periods_settle, periods_measure):
-    """Batch backend: every branch with its own step, an exact number of steps per period.
+    """
+    Batch backend: every branch with its own step, an exact number of steps per period.
 
     One RK4 body (:func:`crane_absorber.integrate._rk4`, the batch integrator's) on arrays,
     with a step array h_b = T_b / spp, so that all branches take the same number of steps
@@ -292,7 +299,8 @@ def _check_batch(t, comps):
 
 
 def _hermite_peak_scalar(theta_a, rate_a, theta_b, rate_b, h):
-    """Largest |angle| of the cubic Hermite interpolant over a step where the rate turns.
+    """
+    Largest |angle| of the cubic Hermite interpolant over a step where the rate turns.
 
     Floats only (the batch backend uses :func:`crane_absorber.studies.steady._hermite_peak`, the
     same interpolant on arrays). With s in [0, 1], p(s) = theta_a + s (va + s (c2 + s c3))
@@ -424,7 +432,8 @@ def _reference_frequency(params):
 
 
 def _jumps_and_band(freq, up_p, down_p, up_a, down_a, band_tol, steady=None):
-    """Hysteresis band mask and the jumps at its edges (see the module docstring).
+    """
+    Hysteresis band mask and the jumps at its edges (see the module docstring).
 
     ``steady`` (boolean, same shape): steps where both branches were steady; a difference
     at an unsteady step is a transient, not hysteresis, and does not count.
@@ -464,7 +473,8 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
                  steps_per_period=DEFAULT_STEPS_PER_PERIOD, settle_tol=DEFAULT_SETTLE_TOL,
                  max_extra=DEFAULT_MAX_EXTRA, band_tol=DEFAULT_BAND_TOL, backend='auto',
                  labels=None, progress=None):
-    """Up and down quasi-static continuation of the steady swing over forcing frequencies.
+    """
+    Up and down quasi-static continuation of the steady swing over forcing frequencies.
 
     Parameters
     ----------
@@ -502,6 +512,7 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
         Bad grid, counts or tolerances, or hoisting in ``params``.
     crane_absorber.integrate.DivergenceError
         A branch ran away (e.g. an absorber flipping over under a strong force).
+
     """
     begin = time.perf_counter()
     flat, freq = _check_inputs(params, frequencies)
@@ -593,7 +604,8 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
 
 
 def sweep(cranes, n, *, labels=None, **options):
-    """:func:`continuation` of several cranes over one grid of frequency ratios.
+    """
+    :func:`continuation` of several cranes over one grid of frequency ratios.
 
     Parameters
     ----------
@@ -610,6 +622,7 @@ def sweep(cranes, n, *, labels=None, **options):
     Returns
     -------
     Continuation
+
     """
     if len(cranes) == 2 and isinstance(cranes[0], model.Crane):
         cranes = [cranes]

@@ -1,4 +1,5 @@
-"""The payload swing while the cable pays out: frozen tuning against online retuning.
+"""
+The payload swing while the cable pays out: frozen tuning against online retuning.
 
 An absorber tuned at one cable length detunes as the cable pays out (for the tri-pendulum
 eta = l / h2 grows; for the absorber below the payload eta = l / L2). The live node can retune
@@ -84,7 +85,8 @@ QUASI_STATIC_POINTS = 41
 
 @dataclass(frozen=True)
 class QuasiStatic:
-    """Linear steady payload amplitudes along the cable length (no hoisting dynamics).
+    """
+    Linear steady payload amplitudes along the cable length (no hoisting dynamics).
 
     Attributes
     ----------
@@ -97,6 +99,7 @@ class QuasiStatic:
         retuned at that very length (NaN where the mode has no solution).
     retuned_absorber : ndarray
         The retuned absorber's own amplitude, rad.
+
     """
 
     cable_length: np.ndarray
@@ -109,7 +112,8 @@ class QuasiStatic:
 
 @dataclass(frozen=True)
 class DescentResult:
-    """Time histories of a descent (arrays over the recorded samples).
+    """
+    Time histories of a descent (arrays over the recorded samples).
 
     Attributes
     ----------
@@ -147,6 +151,7 @@ class DescentResult:
     quasi_static : QuasiStatic or None
     elapsed : float
         Wall time, s.
+
     """
 
     t: np.ndarray
@@ -231,7 +236,8 @@ class _Retuner:
         self.errors = []
 
     def _at(self, index):
-        """Tuned fields at grid length ``index`` (None when the mode has no solution there).
+        """
+        Tuned fields at grid length ``index`` (None when the mode has no solution there).
 
         'optimal' with the default retune starts from the optimum at index - 1, else
         index + 1, when known, as the live engine does
@@ -266,7 +272,8 @@ class _Retuner:
         return fields
 
     def target(self, length):
-        """Tuned fields at ``length``: the grid values interpolated linearly, as the live
+        """
+        Tuned fields at ``length``: the grid values interpolated linearly, as the live
         engine does (:meth:`crane_absorber.live.engine.LiveSim._tuned_geometry`); None when
         the mode has no solution at a neighbouring grid length."""
         position = max(0.0, (length - self.origin) / self.step)
@@ -288,7 +295,8 @@ def _steady_state(params, frequency):
 
 
 def quasi_static(crane, frozen, mode, force, lengths, forcing, frequency=None):
-    """Linear steady payload amplitudes along the cable length (see :class:`QuasiStatic`).
+    """
+    Linear steady payload amplitudes along the cable length (see :class:`QuasiStatic`).
 
     Parameters
     ----------
@@ -305,6 +313,7 @@ def quasi_static(crane, frozen, mode, force, lengths, forcing, frequency=None):
     forcing : {'resonant', 'fixed'}
     frequency : float, optional
         rad/s, for 'fixed'.
+
     """
     lengths = np.asarray(lengths, dtype=float)
     sched = tuning.schedule(crane, mode, lengths)
@@ -336,7 +345,8 @@ def descent(crane, force, start_length, end_length, *, mode='den_hartog', forcin
             step=integrate.DEFAULT_STEP, start='steady', initial_angle=0.05,
             tune_start=True, record_every=sim_core.GEOMETRY_EVERY, window=None,
             reference=True, retune=None, progress=None):
-    """Run a descent (or a lift) with the baseline, a frozen and a retuned absorber.
+    """
+    Run a descent (or a lift) with the baseline, a frozen and a retuned absorber.
 
     Parameters
     ----------
@@ -394,6 +404,7 @@ def descent(crane, force, start_length, end_length, *, mode='den_hartog', forcin
         ``tune_start`` and no solution of the mode at the start length.
     crane_absorber.integrate.DivergenceError
         A swing ran away.
+
     """
     began = time.perf_counter()
     field_name = _check_crane(crane)

@@ -1,4 +1,5 @@
-"""Design-chart data for pendulum absorbers, and the relative-vs-absolute damping comparison.
+"""
+Design-chart data for pendulum absorbers, and the relative-vs-absolute damping comparison.
 
 The question an engineer brings: *for my payload, my range of cable lengths and the absorber
 mass and size I can afford, how much less will the payload swing — with the absorber frozen
@@ -30,6 +31,7 @@ Conventions
   broadband.spectral_response`), plus the absorber's stroke in its bearing.
 
 All in SI; no rclpy, no matplotlib.
+
 """
 
 from dataclasses import dataclass
@@ -88,7 +90,8 @@ def _geometry_name(kind):
 
 
 def side_arm_for_size(payload_mass, arm_mass, size, shortest_length):
-    """The largest h2 whose corrected Den Hartog tuning fits within h1 <= ``size`` at the
+    """
+    The largest h2 whose corrected Den Hartog tuning fits within h1 <= ``size`` at the
     shortest cable length (and so at every longer one), m.
 
     Parameters
@@ -99,6 +102,7 @@ def side_arm_for_size(payload_mass, arm_mass, size, shortest_length):
         Largest allowed h1, m.
     shortest_length : float
         m.
+
     """
     mu = arm_mass / (payload_mass + 3.0 * arm_mass)
     limit = tuning.corrected_eta_limit(mu)
@@ -123,7 +127,8 @@ def side_arm_for_size(payload_mass, arm_mass, size, shortest_length):
 def absorber_crane(kind, payload_mass, length, absorber_mass, size, *, side_arm_length=None,
                    damping_ratio=DEFAULT_DAMPING_RATIO, damping_mode='relative',
                    gravity=model.GRAVITY, shortest_length=None):
-    """An untuned crane of the design problem at one cable length (geometry at the size).
+    """
+    An untuned crane of the design problem at one cable length (geometry at the size).
 
     Parameters
     ----------
@@ -141,6 +146,7 @@ def absorber_crane(kind, payload_mass, length, absorber_mass, size, *, side_arm_
     damping_ratio : float
         zeta1 of the payload alone.
     damping_mode : {'relative', 'absolute'}
+
     """
     model.check_choice('kind', kind, DESIGN_KINDS)
     payload_mass = model.check_positive('payload_mass', payload_mass)
@@ -170,7 +176,8 @@ def absorber_crane(kind, payload_mass, length, absorber_mass, size, *, side_arm_
 
 
 def tuned_within_size(crane, size, mode='den_hartog'):
-    """``crane`` retuned at its cable length with its geometry kept <= ``size``.
+    """
+    ``crane`` retuned at its cable length with its geometry kept <= ``size``.
 
     Returns
     -------
@@ -178,6 +185,7 @@ def tuned_within_size(crane, size, mode='den_hartog'):
     size_limited : bool
         True when the tuning wanted a larger absorber (or had no solution): the geometry is
         then the size and the damping Den Hartog's for it.
+
     """
     name = _geometry_name(crane.kind)
     try:
@@ -198,7 +206,8 @@ def tuned_within_size(crane, size, mode='den_hartog'):
 
 @dataclass(frozen=True)
 class DesignCurve:
-    """How one absorber strategy performs over the cable-length range (arrays per length).
+    """
+    How one absorber strategy performs over the cable-length range (arrays per length).
 
     Attributes
     ----------
@@ -224,6 +233,7 @@ class DesignCurve:
         and RMS under the gust, rad.
     design_length : float
         Frozen: the length it was tuned at, m; retuned: NaN.
+
     """
 
     strategy: str
@@ -297,7 +307,8 @@ def _frozen_peaks(tuned, lengths, ratio):
 
 @dataclass(frozen=True)
 class DesignPoint:
-    """One allowed absorber (mass, size) over the cable-length range.
+    """
+    One allowed absorber (mass, size) over the cable-length range.
 
     Attributes
     ----------
@@ -309,6 +320,7 @@ class DesignPoint:
     mass_ratio : float
         Absorber mass over payload mass.
     retuned, frozen : DesignCurve
+
     """
 
     kind: str
@@ -342,7 +354,8 @@ def design_point(payload_mass, lengths, absorber_mass, size, *, kind='tri_pendul
                  side_arm_length=None, damping_ratio=DEFAULT_DAMPING_RATIO,
                  damping_mode='relative', mode='den_hartog', spectrum=DEFAULT_GUST,
                  design_length=None, gravity=model.GRAVITY):
-    """Frozen and retuned performance of one absorber over a cable-length range.
+    """
+    Frozen and retuned performance of one absorber over a cable-length range.
 
     Parameters
     ----------
@@ -370,6 +383,7 @@ def design_point(payload_mass, lengths, absorber_mass, size, *, kind='tri_pendul
     Returns
     -------
     DesignPoint
+
     """
     lengths = _check_lengths(lengths)
     model.check_choice('damping_mode', damping_mode, DAMPING_MODES)
@@ -407,7 +421,8 @@ def design_point(payload_mass, lengths, absorber_mass, size, *, kind='tri_pendul
 
 @dataclass(frozen=True)
 class DesignChart:
-    """:func:`design_point` over a grid of allowed absorber masses and sizes.
+    """
+    :func:`design_point` over a grid of allowed absorber masses and sizes.
 
     Attributes
     ----------
@@ -422,6 +437,7 @@ class DesignChart:
         ``points[i][j]`` for ``absorber_masses[i]`` and ``sizes[j]``.
     settings : dict
         damping ratio, damping mode, tuning mode, spectrum.
+
     """
 
     kind: str
@@ -450,7 +466,8 @@ class DesignChart:
 def design_chart(payload_mass, lengths, absorber_masses, sizes, *, kind='tri_pendulum',
                  damping_ratio=DEFAULT_DAMPING_RATIO, damping_mode='relative',
                  mode='den_hartog', spectrum=DEFAULT_GUST, gravity=model.GRAVITY):
-    """Design-chart data: :func:`design_point` for every allowed (mass, size).
+    """
+    Design-chart data: :func:`design_point` for every allowed (mass, size).
 
     Parameters as :func:`design_point`; ``absorber_masses`` (kg) and ``sizes`` (m) are 1-D.
     The side arm of each tri-pendulum is the default of :func:`side_arm_for_size`.
@@ -458,6 +475,7 @@ def design_chart(payload_mass, lengths, absorber_masses, sizes, *, kind='tri_pen
     Returns
     -------
     DesignChart
+
     """
     lengths = _check_lengths(lengths)
     masses = np.atleast_1d(np.asarray(absorber_masses, dtype=float))
@@ -478,7 +496,8 @@ def design_chart(payload_mass, lengths, absorber_masses, sizes, *, kind='tri_pen
 
 @dataclass(frozen=True)
 class ConventionResult:
-    """One damping convention of :func:`damping_conventions` (rates in units of Omega).
+    """
+    One damping convention of :func:`damping_conventions` (rates in units of Omega).
 
     Attributes
     ----------
@@ -499,6 +518,7 @@ class ConventionResult:
         Band-peak absorber stroke relative to the cage at each swept d2, rad.
     rms_optimal : broadband.SpectralResult
         Gust response at the H-infinity optimum.
+
     """
 
     mode: str
@@ -513,7 +533,8 @@ class ConventionResult:
 
 @dataclass(frozen=True)
 class ConventionComparison:
-    """Relative against absolute absorber damping for one crane.
+    """
+    Relative against absolute absorber damping for one crane.
 
     Attributes
     ----------
@@ -525,6 +546,7 @@ class ConventionComparison:
         RMS of the payload alone under the gust spectrum, rad.
     results : dict
         mode -> :class:`ConventionResult`.
+
     """
 
     crane: object
@@ -534,7 +556,8 @@ class ConventionComparison:
 
 
 def damping_conventions(crane, *, d2_values=None, spectrum=DEFAULT_GUST, band=None):
-    """Compare the paper's absolute absorber damping with a damper in the hub bearing.
+    """
+    Compare the paper's absolute absorber damping with a damper in the hub bearing.
 
     For each convention: corrected Den Hartog and H-infinity tunings, the critical damping,
     and the band-peak payload amplitude and absorber stroke as d2 is swept at the Den Hartog
@@ -554,6 +577,7 @@ def damping_conventions(crane, *, d2_values=None, spectrum=DEFAULT_GUST, band=No
     Returns
     -------
     ConventionComparison
+
     """
     if crane.kind not in tuning.TUNABLE_KINDS:
         raise model.ParameterError('crane.kind', crane.kind, ', '.join(tuning.TUNABLE_KINDS))

@@ -1,4 +1,5 @@
-"""2-D maps of the steady swing amplitudes of the payload and the absorber over two groups.
+"""
+2-D maps of the steady swing amplitudes of the payload and the absorber over two groups.
 
 A map varies two of the paper's nondimensional groups (:data:`AXES`: mu, eta, gamma, n, d1,
 d2 and the forcing f1 or lam) of one case (:data:`CASES`: the payload alone, Case I, II or III)
@@ -65,7 +66,8 @@ def check_case(case):
 
 
 def groups_builder(case):
-    """A builder ``builder(**groups) -> (crane, force)`` of a paper case.
+    """
+    A builder ``builder(**groups) -> (crane, force)`` of a paper case.
 
     Parameters
     ----------
@@ -81,6 +83,7 @@ def groups_builder(case):
         accept ``f1`` in place of ``lam``; the payload alone takes ``length``/``total_mass``
         as its cable length and mass and ignores mu, eta, gamma and d2 (so that a map of a
         case and of its baseline can share one set of groups).
+
     """
     case = check_case(case)
 
@@ -119,7 +122,8 @@ def _roles(params, shape):
 
 
 def linear_amplitudes(params):
-    """Linear steady swing amplitudes of the payload and the absorber, vectorised.
+    """
+    Linear steady swing amplitudes of the payload and the absorber, vectorised.
 
     The moduli |X| of the linearised model's steady harmonic response
     (:func:`crane_absorber.studies.steady.linear_steady_state` at two forcing phases a quarter
@@ -134,6 +138,7 @@ def linear_amplitudes(params):
     -------
     payload, absorber : ndarray
         rad, over the batch shape (absorber 0 without an absorber).
+
     """
     shape = np.broadcast_shapes(*(np.shape(v) for v in params))
     a = studies.linear_steady_state(params, 0.0)
@@ -161,7 +166,8 @@ def _axis(name, values):
 
 
 def build_grid(builder, x, y, fixed=None, baseline=True):
-    """Parameter sets over a grid of two inputs of a builder, tolerating invalid points.
+    """
+    Parameter sets over a grid of two inputs of a builder, tolerating invalid points.
 
     Parameters
     ----------
@@ -188,6 +194,7 @@ def build_grid(builder, x, y, fixed=None, baseline=True):
     ------
     crane_absorber.model.ParameterError
         Same name on both axes, empty axes, or no valid point at all.
+
     """
     (x_name, x_values), (y_name, y_values) = x, y
     if x_name == y_name:
@@ -241,7 +248,8 @@ def build_grid(builder, x, y, fixed=None, baseline=True):
 
 @dataclass(frozen=True)
 class MapResult:
-    """Steady amplitudes over a grid of two inputs (arrays of shape (len(y), len(x))).
+    """
+    Steady amplitudes over a grid of two inputs (arrays of shape (len(y), len(x))).
 
     Attributes
     ----------
@@ -272,6 +280,7 @@ class MapResult:
     periods_settle, periods_measure : float
     elapsed : dict
         Wall time, s, of 'build', 'linear' and 'nonlinear'.
+
     """
 
     case: str
@@ -365,7 +374,8 @@ def nonlinear_amplitudes(params, periods_settle=studies.DEFAULT_PERIODS_SETTLE,
                          periods_measure=studies.DEFAULT_PERIODS_MEASURE,
                          steps_per_period=studies.DEFAULT_STEPS_PER_PERIOD,
                          chunk=DEFAULT_CHUNK, progress=None):
-    """Nonlinear steady amplitudes of any batch, in chunks through the batch integrator.
+    """
+    Nonlinear steady amplitudes of any batch, in chunks through the batch integrator.
 
     Parameters
     ----------
@@ -389,6 +399,7 @@ def nonlinear_amplitudes(params, periods_settle=studies.DEFAULT_PERIODS_SETTLE,
         False where it diverged.
     step, t_end : float
         s (t_end: the longest simulated time of a chunk).
+
     """
     steps_per_period = int(model.check_positive('steps_per_period', steps_per_period))
     chunk = int(model.check_positive('chunk', chunk))
@@ -426,7 +437,8 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
                periods_measure=studies.DEFAULT_PERIODS_MEASURE,
                steps_per_period=studies.DEFAULT_STEPS_PER_PERIOD, chunk=DEFAULT_CHUNK,
                progress=None):
-    """Steady swing amplitudes of the payload and the absorber over a grid of two inputs.
+    """
+    Steady swing amplitudes of the payload and the absorber over a grid of two inputs.
 
     Parameters
     ----------
@@ -459,6 +471,7 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
 
         steady_map('2', ('eta', np.linspace(0.5, 2, 40)), ('mu', np.linspace(0.01, 0.3, 30)),
                    {'n': 1.0, 'd1': 0.0, 'd2': 0.1, 'lam': 0.05})
+
     """
     model.check_choice('method', method, METHODS)
     if isinstance(builder, (str, int)):
@@ -501,7 +514,8 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
 
 
 def gamma_rule(rule):
-    """A ``fixed`` value for gamma that follows a Den Hartog rule at each point (Case III).
+    """
+    A ``fixed`` value for gamma that follows a Den Hartog rule at each point (Case III).
 
     Parameters
     ----------
@@ -514,6 +528,7 @@ def gamma_rule(rule):
     callable
         ``rule(point) -> gamma``; the point's mu and eta come from the point or, when the map
         does not vary them, from ``fixed`` (pass them with :func:`with_fixed`).
+
     """
     from crane_absorber import tuning   # scipy: only when a rule is asked for
 
@@ -533,7 +548,8 @@ def gamma_rule(rule):
 
 
 def with_fixed(fixed):
-    """``fixed`` with callables that need held inputs (``needs``) given them too.
+    """
+    ``fixed`` with callables that need held inputs (``needs``) given them too.
 
     A rule such as :func:`gamma_rule` reads mu and eta from the point; when the map holds one
     of them, this wraps the rule so that the held value is passed along.

@@ -1,4 +1,5 @@
-"""Parameter studies over batches of cranes: steady-state amplitudes and parameter grids.
+"""
+Parameter studies over batches of cranes: steady-state amplitudes and parameter grids.
 
 Everything here runs many cranes at once through :func:`crane_absorber.integrate.
 integrate_batch` (one numpy RK4 over the whole batch), never one ``solve_ivp`` per point.
@@ -66,7 +67,8 @@ def _roles(params, shape):
 
 
 def linear_steady_state(params, t=0.0):
-    """State of the linearised model's steady harmonic response at time ``t``.
+    """
+    State of the linearised model's steady harmonic response at time ``t``.
 
     The model is linearised about the hanging equilibrium by central differences of the
     very accelerations that are integrated (as :mod:`crane_absorber.linear` does), so
@@ -88,6 +90,7 @@ def linear_steady_state(params, t=0.0):
     -------
     ndarray, shape (..., 4)
         (th1, th2, th1', th2'), rad and rad/s, over the batch shape of ``params``.
+
     """
     shape = _batch_shape(params)
     freq = _check_steady_inputs(params, shape)
@@ -126,7 +129,8 @@ def linear_steady_state(params, t=0.0):
 
 @dataclass(frozen=True)
 class SteadyAmplitudes:
-    """Steady-state swing amplitudes of a batch of cranes.
+    """
+    Steady-state swing amplitudes of a batch of cranes.
 
     Attributes
     ----------
@@ -139,6 +143,7 @@ class SteadyAmplitudes:
         Integration step used, s.
     t_end : float
         Simulated time at the end, s.
+
     """
 
     payload: np.ndarray
@@ -149,7 +154,8 @@ class SteadyAmplitudes:
 
 
 def _hermite_peak(theta_a, rate_a, theta_b, rate_b, h):
-    """Largest |angle| of the cubic Hermite interpolant inside a step where the rate turns.
+    """
+    Largest |angle| of the cubic Hermite interpolant inside a step where the rate turns.
 
     The interpolant on ``s`` in [0, 1] matches the angles and rates at both ends of the
     step; its derivative (a quadratic) has exactly one root in [0, 1] when the end rates
@@ -172,7 +178,8 @@ def _hermite_peak(theta_a, rate_a, theta_b, rate_b, h):
 
 
 class _PeakTracker:
-    """Callback for :func:`integrate.integrate_batch`: running max |angle| per crane.
+    """
+    Callback for :func:`integrate.integrate_batch`: running max |angle| per crane.
 
     Each crane is measured from its own start time on; between two steps the peak of the
     cubic Hermite interpolant is taken wherever the angular rate changes sign.
@@ -202,7 +209,8 @@ class _PeakTracker:
 
 def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETTLE,
                       periods_measure=DEFAULT_PERIODS_MEASURE, step=None):
-    """Steady-state swing amplitudes of the payload and the absorber for a batch of cranes.
+    """
+    Steady-state swing amplitudes of the payload and the absorber for a batch of cranes.
 
     Every crane is integrated with :func:`integrate.integrate_batch` for
     ``periods_settle + periods_measure`` of the *longest* forcing period of the batch; the
@@ -241,6 +249,7 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
         For a crane without harmonic forcing, with hoisting, or bad period counts.
     crane_absorber.integrate.DivergenceError
         If any crane's integration diverges.
+
     """
     periods_settle = model.check_non_negative('periods_settle', periods_settle)
     periods_measure = model.check_positive('periods_measure', periods_measure)
@@ -280,7 +289,8 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
 
 
 def groups_grid(builder, x, y, **groups):
-    """Parameter sets over a grid of two nondimensional groups of a paper case.
+    """
+    Parameter sets over a grid of two nondimensional groups of a paper case.
 
     Parameters
     ----------
@@ -300,6 +310,7 @@ def groups_grid(builder, x, y, **groups):
     params : dynamics.Params
         Fields of shape (len(y values), len(x values)).
     x_values, y_values : ndarray
+
     """
     (x_name, x_values), (y_name, y_values) = x, y
     x_values = np.asarray(x_values, dtype=float).ravel()
@@ -323,7 +334,8 @@ def groups_grid(builder, x, y, **groups):
 
 
 def case3_grid(x, y, **groups):
-    """:func:`groups_grid` for the tri-pendulum (:func:`model.case3_from_groups`).
+    """
+    :func:`groups_grid` for the tri-pendulum (:func:`model.case3_from_groups`).
 
     Example: ``case3_grid(('eta', etas), ('mu', mus), gamma=1.39, f1=0.002, d1=0.05,
     d2=0.04)`` gives parameter sets of shape (len(mus), len(etas)).

@@ -1,4 +1,5 @@
-"""Option parsing and output handling shared by the study commands (sweep, map, descent, tune).
+"""
+Option parsing and output handling shared by the study commands (sweep, map, descent, tune).
 
 Every command describes a crane in one of two ways:
 
@@ -98,6 +99,7 @@ def option_name(dest):
 
 def new_parser(name, doc):
     """An argparse parser for command ``name`` whose help is the module docstring ``doc``."""
+    doc = doc.strip()
     return argparse.ArgumentParser(prog=name, description=doc.split('\n\n')[0],
                                    epilog=doc.split('\n\n', 1)[1],
                                    formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -200,7 +202,8 @@ def add_integration_options(parser, settle, measure, steps):
 
 @dataclass
 class CaseSpec:
-    """A crane as given on the command line.
+    """
+    A crane as given on the command line.
 
     Attributes
     ----------
@@ -215,6 +218,7 @@ class CaseSpec:
     force : SideForce
     notes : list of str
         What was chosen for the user (e.g. gamma from the corrected rule).
+
     """
 
     case: str
@@ -366,7 +370,8 @@ def _physical_crane(case, v):
 
 
 def build_case(options, allow_physical=True):
-    """A :class:`CaseSpec` from parsed options (a dict of dest names).
+    """
+    A :class:`CaseSpec` from parsed options (a dict of dest names).
 
     Raises
     ------
@@ -374,6 +379,7 @@ def build_case(options, allow_physical=True):
         Groups mixed with physical options, options of another case, missing inputs.
     crane_absorber.model.ModelError
         Values out of range (the model's own checks).
+
     """
     case = maps.check_case(options.get('case', '3'))
     physical = [n for n in PHYSICAL if options.get(n) is not None]
@@ -458,12 +464,14 @@ def parse_values(text_values, name):
 
 
 def output_paths(directory, command, names, force):
-    """Paths of the outputs ``names`` (file names) in ``directory``; refuse to overwrite.
+    """
+    Paths of the outputs ``names`` (file names) in ``directory``; refuse to overwrite.
 
     Raises
     ------
     InputError
         An output exists and ``force`` is False, or the directory cannot be created.
+
     """
     directory = Path(directory if directory is not None else Path('out') / command)
     paths = {name: directory / name for name in names}

@@ -1,4 +1,5 @@
-"""Analyse a recorded run: swing metrics per body, hoist profile, commands.
+"""
+Analyse a recorded run: swing metrics per body, hoist profile, commands.
 
 Reads a bag of the crane_absorber node, or any rosbag2 MCAP that holds a
 sensor_msgs/msg/JointState topic, without a running ROS graph, and prints per body (every
@@ -199,7 +200,7 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
 def main(argv=None):
     """Entry point of ``analyze``."""
     parser = argparse.ArgumentParser(
-        prog='analyze', description=__doc__.split('\n\n')[0],
+        prog='analyze', description=__doc__.strip().split('\n\n')[0],
         epilog='Angles are in rad, lengths in m, frequencies in Hz, times in s since the '
                'first message of the bag.',
         formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -1,4 +1,5 @@
-"""The payload swing while the cable pays out from one length to another: the absorber's
+"""
+The payload swing while the cable pays out from one length to another: the absorber's
 tuning frozen at the start against the retuning schedule the live node uses.
 
 Three cranes run under the same hoist profile and side force: the payload alone, the

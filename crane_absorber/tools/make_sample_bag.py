@@ -1,4 +1,5 @@
-"""Regenerate the sample bag ``bags/sample``: a short run of the simulator, recorded by itself.
+"""
+Regenerate the sample bag ``bags/sample``: a short run of the simulator, recorded by itself.
 
 Starts the ``sim`` node in a subprocess (its own ROS domain, localhost discovery only) with
 recording on and the simulated time on /clock, sends it a scripted sequence of commands at
@@ -226,7 +227,7 @@ def command(output=DEFAULT_OUTPUT, duration=DEFAULT_DURATION, domain_id=DEFAULT_
 
 def main(argv=None):
     """Entry point: ``python3 -m crane_absorber.tools.make_sample_bag [--output DIR]``."""
-    parser = argparse.ArgumentParser(prog='make_sample', description=__doc__.split('\n\n')[0])
+    parser = argparse.ArgumentParser(prog='make_sample', description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--output', default=DEFAULT_OUTPUT,
                         help=f'bag directory to write (default {DEFAULT_OUTPUT})')
     parser.add_argument('--duration', type=float, default=DEFAULT_DURATION,

@@ -1,4 +1,5 @@
-"""2-D maps of the steady swing amplitude of the payload and the absorber over two inputs,
+"""
+2-D maps of the steady swing amplitude of the payload and the absorber over two inputs,
 linear and nonlinear (every point of the grid integrated at once by the batch RK4).
 
 Axes are paper groups (mu, eta, gamma, n, d1, d2, f1, lam: those of the case) or, for a

@@ -1,4 +1,5 @@
-"""Replay a recorded run: republish a bag's topics with their original timing, and /clock.
+"""
+Replay a recorded run: republish a bag's topics with their original timing, and /clock.
 
 Every recorded topic (or those given with --topics) is published under its recorded name and
 type, with the QoS it was recorded with, at the spacing of the recorded log times divided by
@@ -53,7 +54,8 @@ def _positive_float(text):
 
 
 def replay_qos(profiles):
-    """An rclpy QoSProfile for republishing a topic recorded with these offered profiles.
+    """
+    An rclpy QoSProfile for republishing a topic recorded with these offered profiles.
 
     Like ``ros2 bag play``: reliable only if every recorded publisher was, transient local
     only if every one was; keep last with the largest recorded depth, at least
@@ -74,7 +76,8 @@ def replay_qos(profiles):
 
 
 class Replay:
-    """Publishes one bag on a node; :meth:`run` blocks until done or ``stop`` is set.
+    """
+    Publishes one bag on a node; :meth:`run` blocks until done or ``stop`` is set.
 
     Parameters
     ----------
@@ -92,6 +95,7 @@ class Replay:
     clock_period : float
         Largest wall-clock gap, s, between two /clock messages while waiting.
     stop : threading.Event
+
     """
 
     def __init__(self, node, reader, topics=None, rate=1.0, loop=False, start_offset=0.0,
@@ -298,7 +302,7 @@ def main(argv=None):
     from rclpy.utilities import remove_ros_args
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(
-        prog='replay', description=__doc__.split('\n\n')[0],
+        prog='replay', description=__doc__.strip().split('\n\n')[0],
         epilog='ROS arguments (remapping, namespace) follow --ros-args.',
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('bag', help='bag directory or .mcap file')

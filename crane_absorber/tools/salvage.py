@@ -1,4 +1,5 @@
-"""Repair recordings that were killed before they were closed.
+"""
+Repair recordings that were killed before they were closed.
 
 A crashed or killed recorder leaves an MCAP file without its summary and footer and no
 ``metadata.yaml``; ``ros2 bag play`` and most viewers refuse it.  This tool keeps the damaged
@@ -50,7 +51,7 @@ def command(paths, keep_original=True, out=None, err=None):
 def main(argv=None):
     """Entry point: ``salvage [--delete-original] PATH [PATH ...]``."""
     parser = argparse.ArgumentParser(
-        prog='salvage', description=__doc__.split('\n\n')[0],
+        prog='salvage', description=__doc__.strip().split('\n\n')[0],
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('paths', nargs='+', metavar='PATH',
                         help='bag directory or .mcap file')

@@ -1,4 +1,5 @@
-"""Run the live crane simulator: the ROS 2 node ``crane_absorber``.
+"""
+Run the live crane simulator: the ROS 2 node ``crane_absorber``.
 
 Usage::
 
@@ -114,7 +115,8 @@ def _flatten(tree, prefix=''):
 
 
 def write_params_file(params, directory=None):
-    """Write ``params`` as a ROS parameters file for the process's one node.
+    """
+    Write ``params`` as a ROS parameters file for the process's one node.
 
     Keyed ``/**``: it applies in any namespace and under any node name (``-r __node:=...``);
     a key ``crane_absorber`` would only match the node in the root namespace.
@@ -126,7 +128,8 @@ def write_params_file(params, directory=None):
 
 
 def _defer_interrupt():
-    """Let SIGINT end the node like SIGTERM does, between callbacks, without a traceback.
+    """
+    Let SIGINT end the node like SIGTERM does, between callbacks, without a traceback.
 
     rclpy's signal handler (installed by ``rclpy.init``) shuts ROS down and then calls the
     previous handler; Python's default one would raise KeyboardInterrupt inside whatever

@@ -1,4 +1,5 @@
-"""Frequency-response curves: the linear FRF and the nonlinear quasi-static continuation,
+"""
+Frequency-response curves: the linear FRF and the nonlinear quasi-static continuation,
 swept up and down, with the jumps and the hysteresis band.
 
 For each curve the forcing frequency steps through the grid; each step starts from the state

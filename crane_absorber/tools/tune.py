@@ -1,4 +1,5 @@
-"""Compare absorber tunings: the paper's Den Hartog rule, the corrected rule, the numerical
+"""
+Compare absorber tunings: the paper's Den Hartog rule, the corrected rule, the numerical
 optimum at one frequency and the H-infinity optimum over a band.
 
 For each tuning the table gives the geometry (gamma and h1 for the tri-pendulum, eta and L2 for
@@ -192,7 +193,8 @@ def _table(rows, case):
 
 @dataclass(frozen=True)
 class GammaCurves:
-    """gamma(eta) of the tuning rules and optima for several mu (Case III), with strokes.
+    """
+    gamma(eta) of the tuning rules and optima for several mu (Case III), with strokes.
 
     Arrays of shape (len(mu), len(eta)); NaN where a rule has no real root (eta below its
     eta_lim) or an optimum was not computed.
@@ -218,6 +220,7 @@ class GammaCurves:
         suspended weight).
     band : (float, float)
         Units of Omega.
+
     """
 
     mu: np.ndarray
@@ -259,7 +262,8 @@ CURVE_RULES = ('paper', 'corrected', 'numerical', 'optimal')
 def gamma_curves(mus=(0.01, 0.05, 0.1), etas=None, *, d1=tuning.PAPER_SECTION5['d1'],
                  d2=tuning.PAPER_D2, f1=tuning.PAPER_SECTION5['f1'], band=tuning.DEFAULT_BAND,
                  rules=CURVE_RULES, damping_mode='absolute', progress=None):
-    """gamma(eta) of each rule for several mu, with the stroke of each tuning (Case III).
+    """
+    gamma(eta) of each rule for several mu, with the stroke of each tuning (Case III).
 
     Parameters
     ----------
@@ -282,6 +286,7 @@ def gamma_curves(mus=(0.01, 0.05, 0.1), etas=None, *, d1=tuning.PAPER_SECTION5['
     Returns
     -------
     GammaCurves
+
     """
     mus = np.atleast_1d(np.asarray(mus, dtype=float))
     etas = np.linspace(4.0, 30.0, 30) if etas is None else np.atleast_1d(
@@ -445,7 +450,8 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
             band=tuning.DEFAULT_BAND, frequency=1.0, json_output=False, out_dir=None,
             force=False, progress=False, curves=False, mus=None, eta_range=(4.0, 30.0),
             points=27, optimal=True, out=None, err=None):
-    """Check the inputs, tune, print the table (or JSON), write files with ``out_dir``.
+    """
+    Check the inputs, tune, print the table (or JSON), write files with ``out_dir``.
 
     With ``curves`` compute :func:`gamma_curves` instead (Case III groups: mus, eta_range,
     points, d1, d2, f1, band) and write tune_curves.csv/png (default out/tune/). Returns 0 on
@@ -526,7 +532,7 @@ _float = _common.finite_float
 
 def main(argv=None):
     """Entry point: ``tune [--case 2|3] [groups | physical units] [--band LO HI] [--json]``."""
-    parser = argparse.ArgumentParser(prog='tune', description=__doc__.split('\n\n')[0],
+    parser = argparse.ArgumentParser(prog='tune', description=__doc__.strip().split('\n\n')[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--case', type=int, default=3, choices=(2, 3),
                         help='3: tri-pendulum on the cage (default); 2: absorber below')

@@ -1,4 +1,5 @@
-"""Tuning of pendulum absorbers: Den Hartog (the paper's and the corrected rule), numerical
+"""
+Tuning of pendulum absorbers: Den Hartog (the paper's and the corrected rule), numerical
 optimum at one frequency, H-infinity optimum over a band, critical damping, and retuning as
 the cable pays out.
 
@@ -111,7 +112,8 @@ _REAL_TOL = 1e-7       # a root of the FRF's derivative polynomial counts as rea
 
 @dataclass(frozen=True)
 class Performance:
-    """Linear response of a crane to a side force over a frequency band.
+    """
+    Linear response of a crane to a side force over a frequency band.
 
     Attributes
     ----------
@@ -137,6 +139,7 @@ class Performance:
         baseline_peak / payload_peak (> 1: the absorber helps).
     payload_maxima : int
         Number of local maxima of the payload amplitude inside the band.
+
     """
 
     band: tuple
@@ -153,7 +156,8 @@ class Performance:
 
 @dataclass(frozen=True)
 class Tuning:
-    """A tuned crane and how it performs.
+    """
+    A tuned crane and how it performs.
 
     Attributes
     ----------
@@ -184,6 +188,7 @@ class Tuning:
         the others.
     evaluations : int
         Payload FRFs (linear models) the search built; 0 for the closed-form rules.
+
     """
 
     rule: str
@@ -219,7 +224,8 @@ class Tuning:
 
 @dataclass(frozen=True)
 class Schedule:
-    """A tuning as a function of the cable length (read-only arrays, one entry per length).
+    """
+    A tuning as a function of the cable length (read-only arrays, one entry per length).
 
     Entries where the mode has no solution are NaN and ``feasible`` is False there.
 
@@ -244,6 +250,7 @@ class Schedule:
     feasible : ndarray of bool
     cranes : tuple
         The tuned cranes (None where infeasible).
+
     """
 
     mode: str
@@ -266,7 +273,8 @@ class Schedule:
 
 
 def eta_limit(mu):
-    """Smallest eta for which the paper's Eq 27 has real roots, 2 (1 + sqrt 3) / (1 + mu)^2.
+    """
+    Smallest eta for which the paper's Eq 27 has real roots, 2 (1 + sqrt 3) / (1 + mu)^2.
 
     This is the paper's limit, derived from its rule with the raw mu (kept for reproduction;
     see :func:`corrected_eta_limit`).
@@ -292,7 +300,8 @@ def _quadratic_roots(a2, a1, a0):
 
 
 def gamma_roots(rule, mu, eta):
-    """Both gamma = h1/h2 of a Den Hartog rule for Case III (empty when none is real).
+    """
+    Both gamma = h1/h2 of a Den Hartog rule for Case III (empty when none is real).
 
     Parameters
     ----------
@@ -308,6 +317,7 @@ def gamma_roots(rule, mu, eta):
     -------
     tuple of float
         Ascending; both roots are > 1 when real.
+
     """
     model.check_choice('rule', rule, RULES)
     mu = model.check_range('mu', mu, 0.0, 1.0 / 3.0, True, True)
@@ -326,7 +336,8 @@ def case3_coupling(mu, gamma, eta):
 
 
 def den_hartog_d2(eps):
-    """Den Hartog's optimal absorber damping d2 = c2 / (J Omega) = sqrt(3 eps (1 - eps) / 2).
+    """
+    Den Hartog's optimal absorber damping d2 = c2 / (J Omega) = sqrt(3 eps (1 - eps) / 2).
 
     From (c/c_c)^2 = 3 mu_eff / (8 (1 + mu_eff)^3) with mu_eff = eps / (1 - eps),
     c_c = 2 m_absorber omega_n and omega_n = Omega / sqrt(1 - eps) (see the module docstring).
@@ -355,7 +366,8 @@ def _group_rule(rule, mu, eta, d1, d2, f1, n_band, damping_mode, length, total_m
 def paper_den_hartog(mu, eta, *, d1=PAPER_SECTION5['d1'], d2=PAPER_D2,
                      f1=PAPER_SECTION5['f1'], n_band=DEFAULT_BAND, damping_mode='absolute',
                      length=20.0, total_mass=1000.0):
-    """The paper's Den Hartog tuning of Case III (Eq 27, raw mu): wrong, kept to reproduce it.
+    """
+    The paper's Den Hartog tuning of Case III (Eq 27, raw mu): wrong, kept to reproduce it.
 
     Parameters
     ----------
@@ -381,6 +393,7 @@ def paper_den_hartog(mu, eta, *, d1=PAPER_SECTION5['d1'], d2=PAPER_D2,
     ------
     TuningError
         eta < :func:`eta_limit` (no real root).
+
     """
     return _group_rule('paper', mu, eta, d1, d2, f1, n_band, damping_mode, length, total_mass)
 
@@ -388,7 +401,8 @@ def paper_den_hartog(mu, eta, *, d1=PAPER_SECTION5['d1'], d2=PAPER_D2,
 def corrected_den_hartog(mu, eta, *, d1=PAPER_SECTION5['d1'], f1=PAPER_SECTION5['f1'],
                          n_band=DEFAULT_BAND, damping_mode='absolute', length=20.0,
                          total_mass=1000.0):
-    """Den Hartog correctly applied to Case III: b = 1 - eps and d2 = :func:`den_hartog_d2`.
+    """
+    Den Hartog correctly applied to Case III: b = 1 - eps and d2 = :func:`den_hartog_d2`.
 
     Parameters as :func:`paper_den_hartog` (without d2, which the rule sets).
 
@@ -396,6 +410,7 @@ def corrected_den_hartog(mu, eta, *, d1=PAPER_SECTION5['d1'], f1=PAPER_SECTION5[
     ------
     TuningError
         eta < :func:`corrected_eta_limit`.
+
     """
     return _group_rule('corrected', mu, eta, d1, 0.0, f1, n_band, damping_mode, length,
                        total_mass)
@@ -406,7 +421,8 @@ def corrected_den_hartog(mu, eta, *, d1=PAPER_SECTION5['d1'], f1=PAPER_SECTION5[
 
 
 def coupling(crane):
-    """(a, b, eps) of a crane whose absorber hangs from the payload's hub.
+    """
+    (a, b, eps) of a crane whose absorber hangs from the payload's hub.
 
     a = S / (m_t l), b = S l / J, eps = a b = S^2 / (m_t J) (dimensionless).
 
@@ -414,6 +430,7 @@ def coupling(crane):
     ------
     TuningError
         The payload is not the hub (Case I) or there is no absorber.
+
     """
     r = crane.reduce()
     if not r.has_body2 or r.payload_on_body2:
@@ -487,7 +504,8 @@ def _abs2(coefficients):
 
 
 class _Spectrum:
-    """|H(omega)|^2 of a linear model's outputs as rational functions of x = (omega/w0)^2.
+    """
+    |H(omega)|^2 of a linear model's outputs as rational functions of x = (omega/w0)^2.
 
     Rows of K - omega^2 M + i omega C are scaled by the diagonal of K (H is unchanged), so the
     coefficients are O(1) and the stationary points are roots of a low-degree polynomial: the
@@ -522,7 +540,8 @@ class _Spectrum:
         return self._num[key]
 
     def value(self, key, x):
-        """|H|^2 at x = (omega/w0)^2, (rad/N)^2 (inf on an undamped resonance).
+        """
+        |H|^2 at x = (omega/w0)^2, (rad/N)^2 (inf on an undamped resonance).
 
         Evaluated from the complex numerator and determinant, never negative (the squared
         polynomials can cancel badly where the determinant is small).
@@ -640,7 +659,8 @@ def _payload_peak(crane, band):
 
 
 def performance(crane, band=None, force=None):
-    """Linear response of ``crane`` over a band, at the design force.
+    """
+    Linear response of ``crane`` over a band, at the design force.
 
     Parameters
     ----------
@@ -654,6 +674,7 @@ def performance(crane, band=None, force=None):
     Returns
     -------
     Performance
+
     """
     band = _band(crane, band)
     amplitude = _force_amplitude(crane, force)
@@ -734,7 +755,8 @@ def _mover(crane, hold):
 
 
 def den_hartog_tuning(crane, rule='corrected', *, band=None, force=None, hold='c2'):
-    """Den Hartog tuning of a physical crane (Case III: h1 with h2 kept; Case II: L2).
+    """
+    Den Hartog tuning of a physical crane (Case III: h1 with h2 kept; Case II: L2).
 
     Parameters
     ----------
@@ -755,6 +777,7 @@ def den_hartog_tuning(crane, rule='corrected', *, band=None, force=None, hold='c
     ------
     TuningError
         Another absorber kind, or no real root at this cable length.
+
     """
     model.check_choice('rule', rule, RULES)
     moved = _mover(crane, hold)
@@ -783,7 +806,8 @@ def _from_search(name, u):
 
 
 def numerical_optimum(crane, frequency, *, band=None, force=None, hold='c2'):
-    """The geometry that minimises the payload amplitude at one forcing frequency.
+    """
+    The geometry that minimises the payload amplitude at one forcing frequency.
 
     The damping is kept (``hold``). Case III moves h1 with h2 fixed over the compact branch
     1 < gamma <= 1 + sqrt 3 (an optimum at its end means the arms cannot reach the target);
@@ -802,6 +826,7 @@ def numerical_optimum(crane, frequency, *, band=None, force=None, hold='c2'):
     -------
     Tuning
         ``objective`` is the payload amplitude at ``frequency`` and the design force, rad.
+
     """
     frequency = model.check_positive('frequency', frequency)
     name, _ = _geometry(crane)
@@ -853,7 +878,8 @@ class _LocalFailure(Exception):
 
 
 class _PeakSearch:
-    """The payload's band peak of log |H|^2 as a function of a point (q, s) of the local
+    """
+    The payload's band peak of log |H|^2 as a function of a point (q, s) of the local
     search: q = h1 / h2 (Case III) or log L2 (Case II), s = log c2.
 
     Counts the linear models it builds (:attr:`spectra`).
@@ -920,7 +946,8 @@ class _PeakSearch:
         return found, np.array([self.level(spec, x, interior) for x, interior in found])
 
     def local_model(self, point, found, levels):
-        """Gradients and Hessians of every candidate's log |H|^2 at ``point`` (differences
+        """
+        Gradients and Hessians of every candidate's log |H|^2 at ``point`` (differences
         over a stencil of five more linear models)."""
         h = _LOCAL_STEP
         stencil = ((h, 0.0), (-h, 0.0), (0.0, h), (0.0, -h), (h, h))
@@ -946,7 +973,8 @@ def _positive(matrix):
 
 
 def _minimax_qp(levels, grads, weight, low, high, weights):
-    """Step of min t + step W step / 2 subject to levels + grads step <= t, low <= step <=
+    """
+    Step of min t + step W step / 2 subject to levels + grads step <= t, low <= step <=
     high (by enumeration of the active sets; W need only be positive along them). A variable
     at its bound stays there while the gradient weighted by ``weights`` pushes outwards.
     Returns (step, multipliers), or None without a minimum."""
@@ -1037,7 +1065,8 @@ def _convex(weight, normals):
 
 
 def _local_hinf(search, start, low, high):
-    """Minimise the band peak from ``start`` (a point, see :class:`_PeakSearch`): Newton steps
+    """
+    Minimise the band peak from ``start`` (a point, see :class:`_PeakSearch`): Newton steps
     of the minimax conditions (equal peaks with a stationary weighted sum, a bound, or a
     smooth single peak), each from a quadratic model of every candidate peak, with a
     backtracking line search on the peak. Returns (point, log |H|^2 peak)."""
@@ -1097,7 +1126,8 @@ def _local_hinf(search, start, low, high):
 
 
 def _carried(crane, tuned):
-    """(geometry m, damping N m s/rad) for ``crane``'s length with the tuning of ``tuned`` (the
+    """
+    (geometry m, damping N m s/rad) for ``crane``'s length with the tuning of ``tuned`` (the
     same kind at another cable length) carried over in the groups that the optimum keeps
     best: the frequency ratio b / (1 - eps) of the corrected rule and d2 relative to Den
     Hartog's d2. An arm at the end of its branch stays there."""
@@ -1146,7 +1176,8 @@ def _start_pair(crane, start):
 
 
 def hinf_optimum(crane, band=None, *, force=None, start=None):
-    """H-infinity optimum: minimise the payload's peak amplitude over a band, jointly in the
+    """
+    H-infinity optimum: minimise the payload's peak amplitude over a band, jointly in the
     geometry (Case III h1 with h2 kept, Case II L2) and the absorber damping c2.
 
     Works for both damping conventions and any d1 (numerical on the linear model); the peak
@@ -1187,6 +1218,7 @@ def hinf_optimum(crane, band=None, *, force=None, start=None):
         Not a tunable kind.
     ParameterError
         Invalid band, force or start.
+
     """
     band = _band(crane, band)
     amplitude = _force_amplitude(crane, force)
@@ -1197,7 +1229,8 @@ def hinf_optimum(crane, band=None, *, force=None, start=None):
 
 
 def _hinf_search(crane, band, start):
-    """(tuned crane, peak |H_payload| rad/N, 'global' or 'local', FRFs built) of
+    """
+    (tuned crane, peak |H_payload| rad/N, 'global' or 'local', FRFs built) of
     :func:`hinf_optimum` over a checked band, ``start`` a checked pair or None."""
     name, _ = _geometry(crane)
     value0, damping0 = _start(crane)
@@ -1245,7 +1278,8 @@ def _hinf_search(crane, band, start):
 
 
 def critical_damping(crane, band=None, *, force=None):
-    """The absorber damping at which the payload FRF over the band turns from two peaks to one.
+    """
+    The absorber damping at which the payload FRF over the band turns from two peaks to one.
 
     The geometry is kept; c2 is bisected (on log c2) between 1e-4 and 1e2 times Omega J on
     the number of interior maxima of the payload amplitude, located exactly (paper Figs 12,
@@ -1260,6 +1294,7 @@ def critical_damping(crane, band=None, *, force=None):
     ------
     TuningError
         The band does not hold two peaks at light damping, or still two at heavy damping.
+
     """
     band = _band(crane, band)
     name, _ = _geometry(crane)
@@ -1298,7 +1333,8 @@ def _optimal_cached(crane, band, start=None):
 
 
 def retune(crane, mode, cable_length=None, *, band=None, start=None):
-    """The crane with its absorber retuned for a cable length.
+    """
+    The crane with its absorber retuned for a cable length.
 
     Parameters
     ----------
@@ -1332,6 +1368,7 @@ def retune(crane, mode, cable_length=None, *, band=None, start=None):
         shortest workable one).
     ParameterError
         Invalid mode or length.
+
     """
     model.check_choice('mode', mode, RETUNE_MODES)
     if cable_length is not None:
@@ -1357,7 +1394,8 @@ def _frozen(values, dtype=float):
 
 
 def schedule(crane, mode, lengths, *, force=None):
-    """The tuning of :func:`retune` as a function of the cable length.
+    """
+    The tuning of :func:`retune` as a function of the cable length.
 
     Parameters
     ----------
@@ -1371,6 +1409,7 @@ def schedule(crane, mode, lengths, *, force=None):
     -------
     Schedule
         NaN (and ``feasible`` False) where the mode has no solution.
+
     """
     model.check_choice('mode', mode, RETUNE_MODES)
     lengths = [model.check_positive('lengths', v) for v in np.atleast_1d(lengths)]
@@ -1400,7 +1439,8 @@ def schedule(crane, mode, lengths, *, force=None):
 
 
 def replace_groups(crane, **groups):
-    """A Case III crane with some paper groups changed, the physical scale kept.
+    """
+    A Case III crane with some paper groups changed, the physical scale kept.
 
     Accepted keys: ``mu``, ``gamma``, ``eta``, ``d1``, ``d2`` (rates in units of Omega1);
     cable length and m + 3M are kept, via :func:`~crane_absorber.model.case3_from_groups`.

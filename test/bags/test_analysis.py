@@ -1,4 +1,5 @@
-"""Tests of the offline analysis (crane_absorber.bags.analysis, plots and the analyze tool).
+"""
+Tests of the offline analysis (crane_absorber.bags.analysis, plots and the analyze tool).
 
 The bags are synthetic (test/synthetic_bag.py): sines of known amplitude and frequency, a
 hoist ramp and a constant baseline, so every metric has an analytic value.

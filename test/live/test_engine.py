@@ -1,4 +1,5 @@
-"""The live simulation engine without ROS: settings, hoist, pacing, commands, retuning,
+"""
+The live simulation engine without ROS: settings, hoist, pacing, commands, retuning,
 divergence, determinism, and physics oracles run through the live path."""
 
 import math

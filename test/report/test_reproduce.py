@@ -1,4 +1,5 @@
-"""Tests of crane_absorber.report.reproduce in its --quick mode (tiny grids).
+"""
+Tests of crane_absorber.report.reproduce in its --quick mode (tiny grids).
 
 The quick run must produce every file of the full one: both reports, the numbers as JSON and
 every figure; the numbers table must carry a verdict on every row, and the rows that the

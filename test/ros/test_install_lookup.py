@@ -1,4 +1,5 @@
-"""The package installs so that ``ros2 run crane_absorber <tool>`` finds every tool.
+"""
+The package installs so that ``ros2 run crane_absorber <tool>`` finds every tool.
 
 Two install paths are checked:
 

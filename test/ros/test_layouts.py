@@ -1,4 +1,5 @@
-"""The shipped Foxglove and PlotJuggler layouts and the sample bag fit the node's topics.
+"""
+The shipped Foxglove and PlotJuggler layouts and the sample bag fit the node's topics.
 
 Every series a layout plots must name a topic the node publishes or records (with the type it
 has in a recording) and a field that exists in that type; JointState series must name the

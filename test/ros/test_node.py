@@ -1,4 +1,5 @@
-"""The crane_absorber node in-process, over real DDS (localhost only, one domain per test).
+"""
+The crane_absorber node in-process, over real DDS (localhost only, one domain per test).
 
 Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19), a probe node that
 subscribes, publishes and calls services the way ``ros2 topic`` / ``ros2 param set`` do, and

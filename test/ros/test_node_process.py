@@ -1,4 +1,5 @@
-"""The ``sim`` executable as a process over real DDS (localhost only, domains 20-24).
+"""
+The ``sim`` executable as a process over real DDS (localhost only, domains 20-24).
 
 * The installed executable is found the way ``ros2 run crane_absorber sim`` finds it:
   ``ament_index_python.get_package_prefix('crane_absorber')`` then

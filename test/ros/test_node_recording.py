@@ -1,4 +1,5 @@
-"""Crash safety of the node's recording: SIGKILL and salvage, SIGTERM, a full disk.
+"""
+Crash safety of the node's recording: SIGKILL and salvage, SIGTERM, a full disk.
 
 Domains 60-62, localhost discovery only.
 
@@ -71,7 +72,8 @@ def stamp_ns(stamp):
 # --- processes -------------------------------------------------------------------------------
 
 def tool(name):
-    """(command, environment additions, how) of a package executable.
+    """
+    (command, environment additions, how) of a package executable.
 
     The installed one when the package is installed in this interpreter's prefix, found like
     ``ros2 run`` finds it; else the source tree's module.

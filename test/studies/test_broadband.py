@@ -1,4 +1,5 @@
-"""Tests of crane_absorber.studies.broadband: spectra, realisations, linear spectral RMS, Monte Carlo.
+"""
+Tests of crane_absorber.studies.broadband: spectra, realisations, linear spectral RMS, Monte Carlo.
 
 Oracles: Davenport's closed-form gust variance 6 kappa U10^2; the Pierson-Moskowitz closed
 form and 4 sqrt(m0) = Hs; the direct harmonic sum behind the FFT; scipy's adaptive quad for

@@ -1,4 +1,5 @@
-"""Tests of crane_absorber.studies.continuation: quasi-static up/down sweeps, jumps, hysteresis.
+"""
+Tests of crane_absorber.studies.continuation: quasi-static up/down sweeps, jumps, hysteresis.
 
 Oracles: the harmonic balance of the forced pendulum (independent of the integrator) for the
 softening jump band and both coexisting amplitudes; the linear FRF (crane_absorber.linear)
@@ -26,7 +27,8 @@ _A = np.linspace(1e-3, 2.8, 28001)
 
 
 def harmonic_balance(n, d=D1, f=F1):
-    """All amplitudes A of th = A sin(n t + phi) with sin th ~ 2 J1(A) sin(n t + phi).
+    """
+    All amplitudes A of th = A sin(n t + phi) with sin th ~ 2 J1(A) sin(n t + phi).
 
     Single-harmonic balance: ((2 J1(A)/A - n^2)^2 + (d n)^2) A^2 = f^2, solved by sign
     changes on a fine grid of A (to 1e-4 rad).

@@ -1,4 +1,5 @@
-"""Tests of crane_absorber.studies.descent: the swing while the cable pays out, frozen vs retuned.
+"""
+Tests of crane_absorber.studies.descent: the swing while the cable pays out, frozen vs retuned.
 
 Oracles: the live engine itself (crane_absorber.live.engine.LiveSim, step by step, for the
 retuned absorber, the frozen one and the baseline); the adiabatic invariant of a slowly

@@ -1,4 +1,5 @@
-"""Tests of crane_absorber.studies.design: design-chart data and the damping-convention comparison.
+"""
+Tests of crane_absorber.studies.design: design-chart data and the damping-convention comparison.
 
 Oracles: the damping ratio read from the linear model's complex eigenvalues; the corrected
 Den Hartog roots of :mod:`crane_absorber.tuning` for the side-arm sizing; the retune rule

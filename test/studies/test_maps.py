@@ -1,4 +1,5 @@
-"""Tests of crane_absorber.studies.maps: linear and nonlinear steady-amplitude maps over two groups.
+"""
+Tests of crane_absorber.studies.maps: linear and nonlinear steady-amplitude maps over two groups.
 
 Oracles: the FRF of crane_absorber.linear for every case; the nonlinear map in the
 small-forcing limit; per-point adaptive DOP853 (integrate_reference) for the nonlinear map.

@@ -1,4 +1,5 @@
-"""Tests of crane_absorber.tuning and the tune command.
+"""
+Tests of crane_absorber.tuning and the tune command.
 
 Oracles: the linear model's matrices and its FRF sampled densely (independent of the exact
 polynomial peak finder in tuning), the classical tuned-mass-damper equations, Den Hartog's
@@ -139,7 +140,8 @@ def test_paper_rule_is_the_raw_mu_frequency_ratio(mu, eta):
 
 
 def _tmd(eps, b, d1, d2, n):
-    """Classical TMD, per unit force: primary mass 1 - eps, stiffness 1, dashpot d1;
+    """
+    Classical TMD, per unit force: primary mass 1 - eps, stiffness 1, dashpot d1;
     absorber mass eps at absolute u, spring eps b and dashpot eps d2 on z = u - x1."""
     iw = 1j * n
     k2, c2 = eps * b, eps * d2
