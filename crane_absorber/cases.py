@@ -1,0 +1,320 @@
+"""
+The one vocabulary of absorber kinds and the one builder of a crane from loose inputs.
+
+Every part of the package names an absorber arrangement by its **kind** (:data:`KINDS`):
+
+============== ============ ==================================================
+kind           paper        arrangement
+============== ============ ==================================================
+``none``       baseline     the payload alone
+``cable``      Case I       an absorber mass clamped on the cable above the payload
+``below``      Case II      a pendulum absorber hung below the payload
+``tri_pendulum`` Case III   the tri-pendulum on its bearing in the payload cage
+============== ============ ==================================================
+
+The kind is what the YAML (``absorber.kind``), the ROS parameters, the library API, the
+command line (``--case``) and the docs use. The paper's case numbers are accepted as
+aliases on input (``1``/``2``/``3``, ``I``/``II``/``III``, ``0``/``baseline`` for the payload
+alone) and turned into the kind by :func:`kind_of`; nothing downstream sees a number.
+
+A crane is built from loose inputs in exactly one of three ways, all here:
+
+* :func:`from_groups` -- the paper's nondimensional groups (mu, eta, gamma, n, d1, d2, f1 or
+  lam) plus the scale (``length``, ``total_mass``);
+* :func:`from_fields` -- flat SI fields as the live settings hold them (``payload.mass``,
+  ``absorber.arm_length`` ...);
+* :func:`from_physical` -- SI values as the study commands take them, with the absorber's
+  free geometry chosen by the corrected Den Hartog rule where it is not given.
+
+Each returns ``(crane, force)`` (and :func:`from_physical` also the notes of what it chose);
+every value is validated once, by the model's own dataclasses.
+"""
+
+import math
+
+from crane_absorber import model
+from crane_absorber.errors import InputError, ParameterError
+
+KINDS = ('none', 'cable', 'below', 'tri_pendulum')
+"""Absorber kinds, in the paper's order (payload alone, Case I, II, III)."""
+
+WITH_ABSORBER = KINDS[1:]
+"""The kinds that have an absorber."""
+
+PAPER_CASE = {'none': 'baseline', 'cable': 'I', 'below': 'II', 'tri_pendulum': 'III'}
+"""The paper's name of each kind."""
+
+TITLES = {'none': 'payload alone', 'cable': 'Case I (absorber on the cable)',
+          'below': 'Case II (absorber below the payload)',
+          'tri_pendulum': 'Case III (tri-pendulum)'}
+"""One-line description of each kind, for reports and summaries."""
+
+ALIASES = {'0': 'none', 'baseline': 'none', 'payload': 'none',
+           '1': 'cable', 'i': 'cable',
+           '2': 'below', 'ii': 'below',
+           '3': 'tri_pendulum', 'iii': 'tri_pendulum'}
+"""Input aliases (case-insensitive): the paper's case numbers, in digits or roman."""
+
+ABSORBER_FIELDS = {
+    'none': (),
+    'cable': ('mass', 'payload_drop', 'damping', 'damping_mode'),
+    'below': ('mass', 'length', 'damping', 'damping_mode'),
+    'tri_pendulum': ('arm_mass', 'arm_length', 'side_arm_length', 'damping', 'damping_mode'),
+}
+"""The absorber fields (settings ``absorber.<field>``) of each kind."""
+
+GEOMETRY_FIELDS = {'cable': ('payload_drop',), 'below': ('length',),
+                   'tri_pendulum': ('arm_length', 'side_arm_length')}
+"""Absorber lengths, m: what moves when the absorber is re-set or retuned."""
+
+RETUNED_FIELDS = {'below': 'length', 'tri_pendulum': 'arm_length'}
+"""The geometry field a retuning rule moves (Case II: L2; Case III: h1, with h2 kept)."""
+
+GROUPS = {
+    'none': ('n', 'd1', 'f1'),
+    'cable': ('mu', 'eta', 'n', 'd1', 'd2', 'f1', 'lam'),
+    'below': ('mu', 'eta', 'n', 'd1', 'd2', 'f1', 'lam'),
+    'tri_pendulum': ('mu', 'gamma', 'eta', 'n', 'd1', 'd2', 'f1'),
+}
+"""The paper groups of each kind. Cases I and II take the force either as the paper's lam
+(F = lam M2 L Omega^2) or as f1 = F / (m_t g), the side force as a fraction of the suspended
+weight (lam = f1 / mu)."""
+
+SCALE = ('length', 'total_mass')
+"""The scale of a crane given in groups: l (m) and m_t (kg)."""
+
+PHYSICAL_REQUIRED = {
+    'none': ('payload_mass', 'cable_length'),
+    'cable': ('payload_mass', 'cable_length', 'absorber_mass', 'payload_drop'),
+    'below': ('payload_mass', 'cable_length', 'absorber_mass'),
+    'tri_pendulum': ('payload_mass', 'cable_length', 'arm_mass', 'side_arm_length'),
+}
+"""SI inputs :func:`from_physical` needs for each kind."""
+
+PHYSICAL_ALLOWED = {
+    'none': ('payload_mass', 'cable_length', 'payload_damping', 'force_amplitude',
+             'force_frequency'),
+    'cable': ('payload_mass', 'cable_length', 'payload_damping', 'absorber_mass',
+              'payload_drop', 'absorber_damping', 'force_amplitude', 'force_frequency'),
+    'below': ('payload_mass', 'cable_length', 'payload_damping', 'absorber_mass',
+              'absorber_length', 'absorber_damping', 'force_amplitude', 'force_frequency'),
+    'tri_pendulum': ('payload_mass', 'cable_length', 'payload_damping', 'arm_mass',
+                     'arm_length', 'side_arm_length', 'absorber_damping', 'force_amplitude',
+                     'force_frequency'),
+}
+"""SI inputs :func:`from_physical` accepts for each kind."""
+
+DESIGN_FORCE_FRACTION = 0.002
+"""Default design side force as a fraction of the suspended weight m_t g (the paper's f1)."""
+
+
+def kind_of(value, name='absorber.kind'):
+    """
+    Return the kind named by ``value``: a kind, or one of the paper's aliases.
+
+    Raises
+    ------
+    ParameterError
+        Anything else, naming ``name``, the value and the allowed names.
+
+    """
+    if isinstance(value, bool):
+        raise ParameterError(name, value, _allowed_kinds())
+    text = str(value).strip()
+    if text in KINDS:
+        return text
+    kind = ALIASES.get(text.lower())
+    if kind is None:
+        raise ParameterError(name, value, _allowed_kinds())
+    return kind
+
+
+def _allowed_kinds():
+    return ('one of ' + ', '.join(repr(k) for k in KINDS)
+            + " (or the paper's case 0-3 / I-III)")
+
+
+def absorber_of(kind, **fields):
+    """
+    Build the absorber of ``kind`` from flat fields (as ROS parameters hold them).
+
+    Unknown fields for the kind are ignored; missing ones take the class default.
+    """
+    cls = model.ABSORBER_KINDS[kind_of(kind)]
+    names = list(cls.__dataclass_fields__)
+    return cls(**{k: v for k, v in fields.items() if k in names})
+
+
+# --------------------------------------------------------------------------------------------
+# From the paper's groups
+
+
+def from_groups(kind, **groups):
+    """
+    ``(crane, force)`` of ``kind`` from the paper's groups and the scale.
+
+    Parameters
+    ----------
+    kind : str
+        A kind or an alias (:func:`kind_of`).
+    **groups
+        The kind's groups (:data:`GROUPS`) and the scale ``length`` (m) and ``total_mass``
+        (kg, m_t), plus ``damping_mode``, ``direction`` and ``gravity``. Cases I and II accept
+        ``f1`` in place of ``lam``; the payload alone takes ``length``/``total_mass`` as its
+        cable length and mass and ignores mu, eta, gamma and d2 (so that a map of a case and
+        of its baseline can share one set of groups).
+
+    """
+    kind = kind_of(kind, 'case')
+    g = dict(groups)
+    if kind == 'none':
+        return model.baseline_from_groups(
+            d1=g.get('d1', 0.0), f1=g.get('f1', 0.0), n=g.get('n', 1.0),
+            cable_length=g.get('length', 20.0), mass=g.get('total_mass', 1000.0),
+            gravity=g.get('gravity', model.GRAVITY),
+            direction=g.get('direction', 'follower'))
+    if kind in ('cable', 'below'):
+        if g.get('f1') is not None:
+            if g.get('lam') is not None:
+                raise ParameterError('f1', g['f1'], 'either f1 or lam, not both')
+            mu = model.check_range('mu', g.get('mu'), 0.0, 1.0, True, True)
+            g['lam'] = model.check_non_negative('f1', g['f1']) / mu
+        g.pop('f1', None)
+        g.pop('gamma', None)
+        maker = model.case1_from_groups if kind == 'cable' else model.case2_from_groups
+        return maker(**g)
+    g.pop('lam', None)
+    return model.case3_from_groups(**g)
+
+
+def groups_builder(kind):
+    """
+    Return ``build(**groups) -> (crane, force)`` of ``kind`` (:func:`from_groups`).
+
+    The builder carries its kind as ``build.case``.
+    """
+    kind = kind_of(kind, 'case')
+
+    def build(**groups):
+        return from_groups(kind, **groups)
+    build.case = kind
+    return build
+
+
+# --------------------------------------------------------------------------------------------
+# From flat SI fields (the live settings)
+
+
+def from_fields(kind, payload_mass, cable_length, payload_damping=0.0, *, gravity=model.GRAVITY,
+                force_amplitude=0.0, force_frequency=1.0, force_phase=0.0,
+                force_direction='horizontal', **absorber_fields):
+    """
+    ``(crane, force)`` from flat SI fields: the payload, the absorber fields, the force.
+
+    ``absorber_fields`` are the kind's :data:`ABSORBER_FIELDS`; other names are ignored.
+    """
+    payload = model.Payload(payload_mass, cable_length, payload_damping)
+    crane = model.Crane(payload, absorber_of(kind, **absorber_fields), gravity)
+    force = model.SideForce(force_amplitude, force_frequency, force_phase, force_direction)
+    return crane, force
+
+
+# --------------------------------------------------------------------------------------------
+# From SI values with tuned defaults (the study commands)
+
+
+def _tuned_default(crane, name):
+    """Corrected Den Hartog value of the absorber's geometry field, and its damping."""
+    from crane_absorber import tuning   # scipy: only when a default is needed
+
+    tuned = tuning.den_hartog_tuning(crane, 'corrected').crane
+    return getattr(tuned.absorber, name), tuned.absorber.damping
+
+
+def _option(name):
+    return '--' + name.replace('_', '-')
+
+
+def from_physical(kind, values):
+    """
+    ``(crane, force, notes)`` from SI values, with the free geometry chosen where missing.
+
+    Parameters
+    ----------
+    kind : str
+        A kind or an alias.
+    values : dict
+        SI inputs by name (:data:`PHYSICAL_ALLOWED`), ``damping_mode``, ``direction`` and
+        optionally ``n`` (forcing frequency in units of Omega, instead of
+        ``force_frequency``). A missing absorber length of Case II or arm length of Case III
+        comes from the corrected Den Hartog rule (and its damping with it, when that is
+        missing too); a missing force amplitude is :data:`DESIGN_FORCE_FRACTION` of the
+        suspended weight; a missing frequency is the payload's Omega.
+
+    Returns
+    -------
+    crane : Crane
+    force : SideForce
+    notes : list of str
+        What was chosen for the user.
+
+    Raises
+    ------
+    InputError
+        A required input is missing, or both ``n`` and ``force_frequency`` are given.
+
+    """
+    kind = kind_of(kind, 'case')
+    v = values
+    notes = []
+    for name in PHYSICAL_REQUIRED[kind]:
+        if v.get(name) is None:
+            raise InputError(f'missing {_option(name)} (physical units for {TITLES[kind]} '
+                             f'need {", ".join(_option(n) for n in PHYSICAL_REQUIRED[kind])})')
+    payload = model.Payload(v['payload_mass'], v['cable_length'], v.get('payload_damping') or 0.0)
+    mode = v.get('damping_mode') or 'absolute'
+    c2 = v.get('absorber_damping')
+    if kind == 'none':
+        crane = model.Crane(payload)
+    elif kind == 'cable':
+        crane = model.Crane(payload, model.CableAbsorber(v['absorber_mass'], v['payload_drop'],
+                                                         c2 or 0.0, mode))
+    elif kind == 'below':
+        length = v.get('absorber_length')
+        crane = model.Crane(payload, model.HangingAbsorber(v['absorber_mass'],
+                                                           length or v['cable_length'],
+                                                           c2 or 0.0, mode))
+        if length is None:
+            length, tuned_c2 = _tuned_default(crane, 'length')
+            notes.append(f'absorber length L2 = {length:.4g} m from the corrected Den Hartog '
+                         'rule')
+            if c2 is None:
+                c2 = tuned_c2
+                notes.append(f'absorber damping c2 = {c2:.4g} N m s/rad from Den Hartog')
+            crane = crane.with_absorber(length=length, damping=c2)
+    else:
+        h2 = v['side_arm_length']
+        h1 = v.get('arm_length')
+        crane = model.Crane(payload, model.TriPendulum(v['arm_mass'],
+                                                       h1 or h2 * (1.0 + math.sqrt(3.0)),
+                                                       h2, c2 or 0.0, mode))
+        if h1 is None:
+            h1, tuned_c2 = _tuned_default(crane, 'arm_length')
+            notes.append(f'arm length h1 = {h1:.4g} m from the corrected Den Hartog rule')
+            if c2 is None:
+                c2 = tuned_c2
+                notes.append(f'absorber damping c2 = {c2:.4g} N m s/rad from Den Hartog')
+            crane = crane.with_absorber(arm_length=h1, damping=c2)
+    omega = crane.groups()['omega']
+    amplitude = v.get('force_amplitude')
+    if amplitude is None:
+        amplitude = DESIGN_FORCE_FRACTION * crane.reduce().hub_mass * crane.gravity
+    frequency = v.get('force_frequency')
+    if v.get('n') is not None:
+        if frequency is not None:
+            raise InputError('give --n or --force-frequency, not both')
+        frequency = v['n'] * omega
+    if frequency is None:
+        frequency = omega
+    force = model.SideForce(amplitude, frequency, 0.0, v.get('direction') or 'horizontal')
+    return crane, force, notes
