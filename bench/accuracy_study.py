@@ -118,7 +118,7 @@ def run_leapfrog(params, x0, step, duration):
     """
     Kick-drift-kick leapfrog, one evaluation per step (the end kick's acceleration is
     evaluated with the half-step rate and reused), states every SAMPLE seconds."""
-    acc = dynamics._accelerations
+    acc = dynamics.accelerations
     th1, th2, w1, w2 = x0
     a1, a2 = acc(0.0, th1, th2, w1, w2, params, math.sin, math.cos)
     per_sample = int(round(SAMPLE / step))

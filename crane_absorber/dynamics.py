@@ -22,7 +22,7 @@ body 2 does the virtual work Q1 = l (Fx cos th1 - Fy sin th1), Q2 = r (Fx cos th
 With the absorber *locked* the relative angle th2 - th1 is frozen and the two equations add up
 to one for the rigid body.
 
-One implementation, :func:`_accelerations`, serves a single state (Python floats and the
+One implementation, :func:`accelerations`, serves a single state (Python floats and the
 ``math`` module, fast for the live loop) and a batch (numpy arrays broadcast over parameter
 sets): see :func:`dynamics` and :func:`dynamics_batch`.
 """
@@ -125,22 +125,28 @@ def side_force(t, th1, th2, p, sin, cos):
     return fx, fy
 
 
-def _accelerations(t, th1, th2, w1, w2, p, sin, cos):
+def accelerations(t, th1, th2, w1, w2, p, sin, cos):
+    """
+    Angular accelerations ``(th1'', th2'')`` of the crane: the one equation of motion.
+
+    Floats with ``math.sin``/``math.cos`` or arrays with ``np.sin``/``np.cos``: the same
+    expression serves the live stepper, the batch integrator and the linearisation.
+    """
     l, dl, ddl = hoist_state(t, p)
     m, S, J = p.hub_mass, p.first_moment, p.inertia
-    s1, c1_, s2, c2_ = sin(th1), cos(th1), sin(th2), cos(th2)
-    c = c1_ * c2_ + s1 * s2          # cos(th1 - th2)
-    s = s1 * c2_ - c1_ * s2          # sin(th1 - th2)
+    sin1, cos1, sin2, cos2 = sin(th1), cos(th1), sin(th2), cos(th2)
+    c = cos1 * cos2 + sin1 * sin2    # cos(th1 - th2)
+    s = sin1 * cos2 - cos1 * sin2    # sin(th1 - th2)
     ge = p.gravity + p.accel_up
     ax = p.accel_x
     fx, fy = side_force(t, th1, th2, p, sin, cos)
     rel = p.relative
     damp1 = p.c1 * w1 - rel * p.c2 * (w2 - w1)
     damp2 = p.c2 * (w2 - rel * w1)
-    f1 = (-S * l * s * w2 * w2 - 2.0 * m * l * dl * w1 - m * l * (ge * s1 + ax * c1_)
-          - damp1 + l * (fx * c1_ - fy * s1))
-    f2 = (S * l * s * w1 * w1 - 2.0 * S * dl * c * w1 - S * ddl * s - S * (ge * s2 + ax * c2_)
-          - damp2 + p.payload_lever * (fx * c2_ - fy * s2))
+    f1 = (-S * l * s * w2 * w2 - 2.0 * m * l * dl * w1 - m * l * (ge * sin1 + ax * cos1)
+          - damp1 + l * (fx * cos1 - fy * sin1))
+    f2 = (S * l * s * w1 * w1 - 2.0 * S * dl * c * w1 - S * ddl * s - S * (ge * sin2 + ax * cos2)
+          - damp2 + p.payload_lever * (fx * cos2 - fy * sin2))
     m11 = m * l * l
     m12 = S * l * c
     det = m11 * J - m12 * m12
@@ -170,7 +176,7 @@ def dynamics(t, x, p):
 
     """
     th1, th2, w1, w2 = x
-    a1, a2 = _accelerations(t, th1, th2, w1, w2, p, math.sin, math.cos)
+    a1, a2 = accelerations(t, th1, th2, w1, w2, p, math.sin, math.cos)
     return (w1, w2, a1, a2)
 
 
@@ -191,7 +197,7 @@ def dynamics_batch(t, x, p):
 
     """
     x = np.asarray(x, dtype=float)
-    a1, a2 = _accelerations(t, x[..., 0], x[..., 1], x[..., 2], x[..., 3], p, np.sin, np.cos)
+    a1, a2 = accelerations(t, x[..., 0], x[..., 1], x[..., 2], x[..., 3], p, np.sin, np.cos)
     return np.stack(np.broadcast_arrays(x[..., 2], x[..., 3], a1, a2), axis=-1)
 
 

@@ -7,7 +7,7 @@ Time integration of the crane model: live fixed-step stepper, batch integrator, 
 - :func:`integrate_batch`: the same scheme over numpy arrays of states and parameter sets.
 - :func:`integrate_reference`: scipy's adaptive DOP853 at tight tolerances, the oracle.
 
-One RK4 body, :func:`_rk4`, serves both the stepper (``math`` on floats) and the batch
+One RK4 body, :func:`rk4_components`, serves both the stepper (``math`` on floats) and the batch
 (numpy on arrays), so the two take the same arithmetic path and agree to rounding of the
 trigonometric functions.
 
@@ -49,22 +49,27 @@ def _check_state(t, x):
         raise DivergenceError(t, x, f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
 
 
-def _rk4(t, th1, th2, w1, w2, h, p, sin, cos):
-    """One RK4 step on the components of the state; floats (math) or arrays (numpy)."""
-    acc = dynamics._accelerations
+def rk4_components(t, th1, th2, w1, w2, h, p, sin, cos):
+    """
+    One RK4 step on the components of the state; floats (math) or arrays (numpy).
+
+    The stages are ``k1``-``k4`` (angular accelerations) and ``u*`` (rates); the names
+    ``c1, c2, d1, d2`` are kept for the paper's damping symbols.
+    """
+    acc = dynamics.accelerations
     hh = 0.5 * h
-    a1, a2 = acc(t, th1, th2, w1, w2, p, sin, cos)
-    u1b, u2b = w1 + hh * a1, w2 + hh * a2
-    b1, b2 = acc(t + hh, th1 + hh * w1, th2 + hh * w2, u1b, u2b, p, sin, cos)
-    u1c, u2c = w1 + hh * b1, w2 + hh * b2
-    c1, c2 = acc(t + hh, th1 + hh * u1b, th2 + hh * u2b, u1c, u2c, p, sin, cos)
-    u1d, u2d = w1 + h * c1, w2 + h * c2
-    d1, d2 = acc(t + h, th1 + h * u1c, th2 + h * u2c, u1d, u2d, p, sin, cos)
+    k1a, k1b = acc(t, th1, th2, w1, w2, p, sin, cos)
+    u1b, u2b = w1 + hh * k1a, w2 + hh * k1b
+    k2a, k2b = acc(t + hh, th1 + hh * w1, th2 + hh * w2, u1b, u2b, p, sin, cos)
+    u1c, u2c = w1 + hh * k2a, w2 + hh * k2b
+    k3a, k3b = acc(t + hh, th1 + hh * u1b, th2 + hh * u2b, u1c, u2c, p, sin, cos)
+    u1d, u2d = w1 + h * k3a, w2 + h * k3b
+    k4a, k4b = acc(t + h, th1 + h * u1c, th2 + h * u2c, u1d, u2d, p, sin, cos)
     sixth = h / 6.0
     return (th1 + sixth * (w1 + 2.0 * (u1b + u1c) + u1d),
             th2 + sixth * (w2 + 2.0 * (u2b + u2c) + u2d),
-            w1 + sixth * (a1 + 2.0 * (b1 + c1) + d1),
-            w2 + sixth * (a2 + 2.0 * (b2 + c2) + d2))
+            w1 + sixth * (k1a + 2.0 * (k2a + k3a) + k4a),
+            w2 + sixth * (k1b + 2.0 * (k2b + k3b) + k4b))
 
 
 def rk4_step(t, x, h, p):
@@ -78,7 +83,7 @@ def rk4_step(t, x, h, p):
 
     """
     th1, th2, w1, w2 = x
-    return _rk4(t, th1, th2, w1, w2, h, p, math.sin, math.cos)
+    return rk4_components(t, th1, th2, w1, w2, h, p, math.sin, math.cos)
 
 
 class Stepper:
@@ -139,7 +144,7 @@ class Stepper:
         th1, th2, w1, w2 = self.state
         for _ in range(n):
             t = self._t0 + self.steps * h
-            new = _rk4(t, th1, th2, w1, w2, h, p, sin, cos)
+            new = rk4_components(t, th1, th2, w1, w2, h, p, sin, cos)
             _check_state(t + h, new)
             th1, th2, w1, w2 = self.state = new
             self.steps += 1
@@ -263,7 +268,7 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
     with np.errstate(over='ignore', invalid='ignore'):
         for i in range(n):
             t = t0 + i * h
-            comps = _rk4(t, *comps, h, p, np.sin, np.cos)
+            comps = rk4_components(t, *comps, h, p, np.sin, np.cos)
             if callback is not None:
                 callback(t + h, np.stack(comps, axis=-1))
             if record_every and (i + 1) % record_every == 0:

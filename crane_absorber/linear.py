@@ -3,7 +3,7 @@ Linear analysis of the two-body crane model, linearised from :mod:`dynamics` its
 
 Nothing here is a retyped formula: the stiffness, damping and input matrices are the
 Jacobians of the nonlinear generalised forces at the hanging equilibrium, by central
-differences of :func:`crane_absorber.dynamics._accelerations` multiplied back by the mass
+differences of :func:`crane_absorber.dynamics.accelerations` multiplied back by the mass
 matrix, so the linear model is the tangent of exactly the model that is integrated.
 
 With x = (th1, th2) and a side force F e^{i omega t} on the payload::
@@ -124,7 +124,7 @@ def linearize(two_body, force_direction='horizontal', length=None):
     m = dynamics.mass_matrix((0.0, 0.0, 0.0, 0.0), base)
 
     def forces(state, p):
-        a1, a2 = dynamics._accelerations(0.0, state[0], state[1], state[2], state[3], p,
+        a1, a2 = dynamics.accelerations(0.0, state[0], state[1], state[2], state[3], p,
                                          math.sin, math.cos)
         return m @ np.array([a1, a2])
 

@@ -30,7 +30,7 @@ the down branch jumps down at its lower edge.
 Every branch steps with its own RK4 step, its forcing period over ``steps_per_period``, so
 that each period boundary falls on a step. Backends: many branches (a family of curves)
 run together as arrays through the batch integrator's RK4 body
-(:func:`crane_absorber.integrate._rk4`, with one step per branch); a few branches run one
+(:func:`crane_absorber.integrate.rk4_components`, with one step per branch); a few branches run one
 by one on Python floats (:func:`crane_absorber.integrate.rk4_step`), which is about ten
 times faster per branch for a batch of two. Both take the same steps and measure the same
 quantity (max |angle| per forcing period, refined between steps with the cubic Hermite
@@ -236,7 +236,7 @@ def _period_peaks_batch(params, x0, freq, spp, periods_settle, periods_measure):
     """
     Batch backend: every branch with its own step, an exact number of steps per period.
 
-    One RK4 body (:func:`crane_absorber.integrate._rk4`, the batch integrator's) on arrays,
+    One RK4 body (:func:`crane_absorber.integrate.rk4_components`, the batch integrator's) on arrays,
     with a step array h_b = T_b / spp, so that all branches take the same number of steps
     and every period boundary falls on a step. Returns the per-period peaks (2, periods,
     branches), the end state, the end time of each branch and the Poincare residual of the
@@ -250,7 +250,7 @@ def _period_peaks_batch(params, x0, freq, spp, periods_settle, periods_measure):
     on_body2 = np.broadcast_to(np.asarray(params.payload_on_body2, dtype=float) != 0.0,
                                freq.shape)
     comps = tuple(np.array(x0[..., i], dtype=float) for i in range(4))
-    rk4 = integrate._rk4
+    rk4 = integrate.rk4_components
     with np.errstate(over='ignore', invalid='ignore'):
         for i in range(settle_steps):
             comps = rk4(i * h, *comps, h, p, np.sin, np.cos)

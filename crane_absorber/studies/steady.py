@@ -100,7 +100,7 @@ def linear_steady_state(params, t=0.0):
     h = _JACOBIAN_STEP
 
     def acc(state, p):
-        a1, a2 = dynamics._accelerations(0.0, *state, p, np.sin, np.cos)
+        a1, a2 = dynamics.accelerations(0.0, *state, p, np.sin, np.cos)
         return np.stack(np.broadcast_arrays(a1, a2, zero), axis=-1)[..., :2]
 
     system = np.zeros(shape + (4, 4))
