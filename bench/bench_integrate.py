@@ -19,10 +19,9 @@ import argparse
 import sys
 import time
 
+from crane_absorber import dynamics, integrate, model
 import numpy as np
 from scipy.integrate import solve_ivp
-
-from crane_absorber import dynamics, integrate, model
 
 SAMPLE = 0.1        # s between error samples
 X0 = (0.02, 0.05, 0.0, 0.0)

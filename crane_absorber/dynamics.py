@@ -72,13 +72,17 @@ def make_params(two_body, force=None, *, ext_force=(0.0, 0.0), suspension_accel=
     Parameters
     ----------
     two_body : TwoBody
+        The reduced model of the crane.
     force : SideForce, optional
+        The harmonic side force (none when omitted).
     ext_force : (float, float)
         Extra force on the payload (Fx, Fy), N, y pointing down.
     suspension_accel : (float, float)
         (a_x, a_up) of the suspension point, m/s^2.
     length, length_rate, length_accel : float
         Hoist state at ``t_ref``; ``length`` defaults to the model's cable length.
+    t_ref : float
+        Time of the hoist state, s.
     locked : bool
         Absorber locked rigid to the cable.
 
@@ -187,7 +191,9 @@ def dynamics_batch(t, x, p):
     Parameters
     ----------
     t : float or ndarray
+        Time, s.
     x : ndarray, shape (..., 4)
+        States (th1, th2, th1', th2').
     p : Params
         Fields broadcastable against ``x[..., 0]`` (see :func:`stack_params`).
 
@@ -203,7 +209,7 @@ def dynamics_batch(t, x, p):
 
 def mass_matrix(x, p, t=0.0):
     """M(q), 2x2 ndarray, for a scalar state."""
-    l = hoist_state(t, p)[0]
+    l = hoist_state(t, p)[0]  # noqa: E741 (the paper's cable length l)
     c = math.cos(x[0] - x[1])
     return np.array([[p.hub_mass * l * l, p.first_moment * l * c],
                      [p.first_moment * l * c, p.inertia]])
@@ -217,7 +223,7 @@ def energy(x, p, t=0.0):
     """
     x = np.asarray(x, dtype=float)
     th1, th2, w1, w2 = x[..., 0], x[..., 1], x[..., 2], x[..., 3]
-    l = hoist_state(t, p)[0]
+    l = hoist_state(t, p)[0]  # noqa: E741 (the paper's cable length l)
     inertia = np.where(np.asarray(p.first_moment) > 0, p.inertia, 0.0)
     kinetic = (0.5 * p.hub_mass * l * l * w1 * w1 + p.first_moment * l * np.cos(th1 - th2)
                * w1 * w2 + 0.5 * inertia * w2 * w2)
@@ -228,7 +234,7 @@ def energy(x, p, t=0.0):
 
 def payload_position(x, two_body, length=None):
     """Payload (x, y) relative to the suspension point, m, y down."""
-    l = two_body.cable_length if length is None else length
+    l = two_body.cable_length if length is None else length  # noqa: E741
     th1, th2 = x[0], x[1]
     px, py = l * math.sin(th1), l * math.cos(th1)
     if two_body.payload_on_body2:

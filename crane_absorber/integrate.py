@@ -16,10 +16,9 @@ A non-finite or runaway state raises :class:`DivergenceError`.
 
 import math
 
-import numpy as np
-
 from crane_absorber import dynamics
 from crane_absorber.errors import DivergenceError, IntegrationError  # noqa: F401 (re-exported)
+import numpy as np
 
 DEFAULT_STEP = 0.005
 """Live sub-step, s (see docs/integration_accuracy.md)."""
@@ -93,7 +92,9 @@ class Stepper:
     Parameters
     ----------
     params : dynamics.Params
-        Scalar parameters; replace them between steps with :meth:`set_params`.
+        Scalar parameters. The attribute :attr:`params` is public: the live engine assigns a
+        new :class:`~crane_absorber.dynamics.Params` between two steps (hoisting, retuning),
+        and the next step uses it.
     state : sequence of 4 floats, optional
         Initial (th1, th2, th1', th2'), rad and rad/s.
     step : float
@@ -110,16 +111,12 @@ class Stepper:
 
     @property
     def t(self):
-        """Simulated time, s: t0 + steps * step (no accumulated rounding)."""
+        """Return the simulated time, s: t0 + steps * step (no accumulated rounding)."""
         return self._t0 + self.steps * self.step
-
-    def set_params(self, params):
-        """Replace the parameters (applied from the next step on)."""
-        self.params = params
 
     def steps_in(self, duration):
         """
-        Number of whole sub-steps in ``duration`` seconds (a remainder is not taken).
+        Count the whole sub-steps in ``duration`` seconds (a remainder is not taken).
 
         A duration within a relative 1e-9 of a whole number of steps counts as that number,
         so that ``advance(k * step)`` takes ``k`` steps despite rounding.
@@ -164,7 +161,7 @@ class Stepper:
         state = tuple(float(v) for v in state)
         if len(state) != 4:
             raise ValueError(f'state = {state!r} is not allowed: expected 4 numbers '
-                             '(th1, th2, th1\', th2\')')
+                             "(th1, th2, th1', th2')")
         _check_state(t0, state)
         self._t0 = t0
         self.steps = 0
@@ -173,7 +170,7 @@ class Stepper:
 
 def compact_params(params):
     """
-    The same :class:`~crane_absorber.dynamics.Params` with uniform fields as floats.
+    Return the same :class:`~crane_absorber.dynamics.Params` with uniform fields as floats.
 
     A field whose values are all equal over the batch becomes one Python float, so that the
     batch integrator does scalar work for it (notably one ``sin`` of the forcing phase per

@@ -16,10 +16,9 @@ The complex FRF H(omega) = (K - omega^2 M + i omega C)^-1 B is in rad per N.
 from dataclasses import dataclass
 import math
 
+from crane_absorber import dynamics
 import numpy as np
 import scipy.linalg
-
-from crane_absorber import dynamics
 
 _STEP = 1e-6
 
@@ -109,6 +108,7 @@ def linearize(two_body, force_direction='horizontal', length=None):
     Parameters
     ----------
     two_body : TwoBody
+        The reduced model of the crane.
     force_direction : {'horizontal', 'follower'}
         Both give the same B; kept so that the choice is explicit.
     length : float, optional
@@ -125,7 +125,7 @@ def linearize(two_body, force_direction='horizontal', length=None):
 
     def forces(state, p):
         a1, a2 = dynamics.accelerations(0.0, state[0], state[1], state[2], state[3], p,
-                                         math.sin, math.cos)
+                                        math.sin, math.cos)
         return m @ np.array([a1, a2])
 
     zero = np.zeros(4)

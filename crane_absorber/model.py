@@ -1,4 +1,4 @@
-"""
+r"""
 Physical description of a crane payload and its pendulum absorber.
 
 Every system of the paper (payload alone, absorber on the cable, absorber below the payload,
@@ -38,6 +38,7 @@ from dataclasses import dataclass, field, replace
 import math
 
 from crane_absorber.errors import (  # noqa: F401 (re-exported: model.check_* and the errors)
+
     check_choice, check_finite, check_non_negative, check_positive, check_range, ModelError,
     ParameterError,
 )
@@ -214,7 +215,7 @@ class TriPendulum:
         return self.arm_length / self.side_arm_length
 
     def arms(self):
-        """The three arms as :class:`Arm` objects (arm 1 along the reference axis)."""
+        """Return the three arms as :class:`Arm` objects (arm 1 along the reference axis)."""
         third = 2.0 * math.pi / 3.0
         return (Arm(self.arm_mass, self.arm_length, 0.0),
                 Arm(self.arm_mass, self.side_arm_length, third),
@@ -259,6 +260,7 @@ def reduce_arms(arms):
     Parameters
     ----------
     arms : sequence of Arm
+        The point masses on their arms.
 
     Returns
     -------
@@ -368,7 +370,7 @@ class TwoBody:
 
     @property
     def payload_distance(self):
-        """Static distance from the suspension point to the payload, m."""
+        """Return the static distance from the suspension point to the payload, m."""
         return self.cable_length + (self.payload_lever if self.payload_on_body2 else 0.0)
 
 
@@ -400,27 +402,27 @@ class Crane:
 
     @property
     def kind(self):
-        """The absorber kind: 'none', 'cable', 'below', 'tri_pendulum' or 'arms'."""
+        """Return the absorber kind: 'none', 'cable', 'below', 'tri_pendulum' or 'arms'."""
         return self.absorber.kind
 
     def with_absorber(self, **changes):
-        """A copy with some absorber fields changed (validated)."""
+        """Return a copy with some absorber fields changed (validated)."""
         return replace(self, absorber=replace(self.absorber, **changes))
 
     def with_payload(self, **changes):
-        """A copy with some payload fields changed (validated)."""
+        """Return a copy with some payload fields changed (validated)."""
         return replace(self, payload=replace(self.payload, **changes))
 
     def baseline(self):
-        """The same payload alone, hanging at the same distance below the suspension point."""
+        """Return the same payload alone, at the same distance below the suspension point."""
         reduced = self.reduce()
         return Crane(Payload(self.payload.mass, reduced.payload_distance, self.payload.damping),
                      NoAbsorber(), self.gravity)
 
     def reduce(self):
-        """The :class:`TwoBody` model of this crane."""
+        """Return the :class:`TwoBody` model of this crane."""
         p, a = self.payload, self.absorber
-        common = dict(cable_length=p.cable_length, suspension_damping=p.damping,
+        common = dict(cable_length=p.cable_length, suspension_damping=p.damping,  # noqa: C408
                       joint_damping=a.damping, relative_damping=a.damping_mode == 'relative',
                       gravity=self.gravity, payload_mass=p.mass, absorber_mass=a.mass)
         if a.kind == 'none':
@@ -443,7 +445,7 @@ class Crane:
 
     def groups(self):
         """
-        The paper's nondimensional groups of this crane (the inverse view).
+        Return the paper's nondimensional groups of this crane (the inverse view).
 
         Returns
         -------
@@ -498,7 +500,7 @@ def _check_groups(mu, mu_max, eta, length, total_mass, gravity, **non_negative):
 def baseline_from_groups(d1=0.0, f1=0.0, n=1.0, cable_length=20.0, mass=1000.0,
                          gravity=GRAVITY, direction='follower'):
     """
-    The payload alone, with the groups of Case III (f1 = F/(m l), d1 = c1/(m l^2)).
+    Build the payload alone, with the groups of Case III (f1 = F/(m l), d1 = c1/(m l^2)).
 
     ``d1`` is in units of Omega, ``f1`` in units of Omega^2, ``n`` = omega/Omega.
 
@@ -538,7 +540,15 @@ def case1_from_groups(mu, eta, lam=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0,
     d1, d2 : float
         c1/(m_t L1^2) and c2/J in units of Omega.
     length : float
-        L, m. total_mass: M1 + M2, kg.
+        L, m.
+    total_mass : float
+        M1 + M2, kg.
+    gravity : float
+        g, m/s^2.
+    damping_mode : {'absolute', 'relative'}
+        Absorber damping on its absolute angle or in the hub bearing.
+    direction : {'follower', 'horizontal'}
+        Side force perpendicular to the payload's cable or horizontal.
 
     Returns
     -------
@@ -573,7 +583,20 @@ def case2_from_groups(mu, eta, lam=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0,
     lam : float
         F1 = lam M2 L sin(omega t) -- normalised by the *absorber* mass, as in the paper; lam
         in units of Omega^2 = g/L.
-    n, d1, d2, length, total_mass : see :func:`case1_from_groups`.
+    n : float
+        omega / Omega.
+    d1, d2 : float
+        c1/(m_t L^2) and c2/J in units of Omega (as :func:`case1_from_groups`).
+    length : float
+        L, m.
+    total_mass : float
+        M1 + M2, kg.
+    gravity : float
+        g, m/s^2.
+    damping_mode : {'absolute', 'relative'}
+        Absorber damping on its absolute angle or in the hub bearing.
+    direction : {'follower', 'horizontal'}
+        Side force perpendicular to the payload's cable or horizontal.
 
     """
     mu, eta, length, total_mass, omega = _check_groups(
@@ -609,7 +632,15 @@ def case3_from_groups(mu, gamma, eta, f1=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0
     d1, d2 : float
         c1 / ((m+3M) l1^2) and c2 / J (Eq 21; not Eq 20, erratum 6), in units of Omega1.
     length : float
-        l1, m. total_mass: m + 3M, kg.
+        l1, m.
+    total_mass : float
+        m + 3M, kg.
+    gravity : float
+        g, m/s^2.
+    damping_mode : {'absolute', 'relative'}
+        Absorber damping on its absolute angle or in the hub bearing.
+    direction : {'follower', 'horizontal'}
+        Side force perpendicular to the payload's cable or horizontal.
 
     """
     gamma = check_range('gamma', gamma, 1.0, math.inf, True, True)
@@ -634,5 +665,5 @@ def absorber_from_fields(kind, **fields):
     """
     check_choice('absorber.kind', kind, tuple(ABSORBER_KINDS))
     cls = ABSORBER_KINDS[kind]
-    names = [f for f in cls.__dataclass_fields__]
+    names = list(cls.__dataclass_fields__)
     return cls(**{k: v for k, v in fields.items() if k in names})

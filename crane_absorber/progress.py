@@ -2,9 +2,9 @@
 A tiny progress bar on stderr for long studies; silent when stderr is not a terminal.
 
 The library functions of the studies (:mod:`crane_absorber.studies.continuation`,
-:mod:`crane_absorber.studies.maps`, :mod:`crane_absorber.studies.descent`) take an optional ``progress``
-callable ``progress(done, total)``; a :class:`ProgressBar` is such a callable. Commands pass
-one that draws only on a terminal, or always with ``--progress``::
+:mod:`crane_absorber.studies.maps`, :mod:`crane_absorber.studies.descent`) take an optional
+``progress`` callable ``progress(done, total)``; a :class:`ProgressBar` is such a callable.
+Commands pass one that draws only on a terminal, or always with ``--progress``::
 
     bar = ProgressBar('map', enabled=None)          # None: draw only on a TTY
     result = maps.steady_map(..., progress=bar)

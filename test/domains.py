@@ -13,6 +13,6 @@ MAX_DOMAIN_ID = 232
 
 
 def shifted(number):
-    """The ROS_DOMAIN_ID to use for the test domain ``number``."""
+    """Return the ROS_DOMAIN_ID to use for the test domain ``number``."""
     shift = int(os.environ.get('CRANE_TEST_DOMAIN_SHIFT', '0') or 0)
     return (int(number) + shift) % (MAX_DOMAIN_ID + 1)

@@ -1,11 +1,8 @@
-"""
-The one case vocabulary and builder (crane_absorber.cases).
-"""
-
-import pytest
+"""The one case vocabulary and builder (crane_absorber.cases)."""
 
 from crane_absorber import cases, model
 from crane_absorber.errors import InputError, ParameterError
+import pytest
 
 
 @pytest.mark.parametrize('alias, kind', [
@@ -28,7 +25,8 @@ def test_every_kind_has_one_entry_in_every_table():
                   cases.PHYSICAL_REQUIRED, cases.PHYSICAL_ALLOWED):
         assert set(table) == set(cases.KINDS)
     assert set(cases.ALIASES.values()) == set(cases.KINDS)
-    assert set(cases.KINDS) <= set(model.ABSORBER_KINDS)   # plus 'arms', the API's general rigid arms
+    # model also has 'arms', the library's general rigid arms
+    assert set(cases.KINDS) <= set(model.ABSORBER_KINDS)
     assert set(cases.RETUNED_FIELDS) <= set(cases.GEOMETRY_FIELDS) <= set(cases.WITH_ABSORBER)
 
 

@@ -39,18 +39,18 @@ def other_library_modules():
                  and n != 'reproduce')
 
 
-PROBE = '''
+PROBE = """
 import importlib, json, sys
 names = sys.argv[1:]
 for name in names:
     importlib.import_module('crane_absorber.' + name)
 loaded = sorted({m.split('.')[0] for m in sys.modules})
 print(json.dumps(loaded))
-'''
+"""
 
 
 def module_path(name):
-    """The file of dotted module ``name`` (a module file or a package's __init__)."""
+    """Return the file of dotted module ``name`` (a module file or a package's __init__)."""
     base = PACKAGE_ROOT / 'crane_absorber' / pathlib.Path(*name.split('.'))
     return base.with_suffix('.py') if base.with_suffix('.py').exists() else base / '__init__.py'
 

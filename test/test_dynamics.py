@@ -11,10 +11,9 @@ evaluated as printed, to show which are right and which are errata.
 import math
 import zlib
 
+from crane_absorber import dynamics, integrate, linear, model
 import numpy as np
 import pytest
-
-from crane_absorber import dynamics, integrate, linear, model
 
 G = model.GRAVITY
 THIRD = 2.0 * math.pi / 3.0
@@ -45,7 +44,7 @@ CASES = tuple(si_cranes())
 
 def group_cranes(direction='follower', mode='absolute'):
     """One damped crane of every kind built from the paper's groups, l = 8 m."""
-    kw = dict(length=8.0, damping_mode=mode, direction=direction)
+    kw = {'length': 8.0, 'damping_mode': mode, 'direction': direction}
     out = {
         'baseline': model.baseline_from_groups(d1=0.08, f1=1e-4, cable_length=8.0,
                                                direction=direction),
@@ -120,7 +119,7 @@ class PointMasses:
         """(n, 2) positions, y down; complex-safe for complex-step derivatives."""
         th1, th2 = q
         ox, oy = self.suspension(t)
-        l = self.length(t)
+        l = self.length(t)  # noqa: E741 (the paper's symbol)
         hx, hy = ox + l * np.sin(th1), oy + l * np.cos(th1)
         return [(hx + r * np.sin(th2 + b), hy + r * np.cos(th2 + b))
                 for _, r, b in self.points]
@@ -180,7 +179,7 @@ class PointMasses:
         return np.array(out)
 
     def accelerations(self, x, t):
-        """q'' from d/dt dL/dq' - dL/dq = Q - dR/dq', all by numerical differentiation."""
+        """Return q'' from d/dt dL/dq' - dL/dq = Q - dR/dq', by numerical differentiation."""
         q, qd = np.array(x[:2], float), np.array(x[2:], float)
         n = 2 if self.has_body2 else 1
         eye = np.eye(2)
@@ -206,12 +205,12 @@ class PointMasses:
 
 
 def derivative(fun, h):
-    """d fun / dh at 0, fourth-order central differences."""
+    """Return d fun / dh at 0 by fourth-order central differences."""
     return (8.0 * (fun(h) - fun(-h)) - (fun(2.0 * h) - fun(-2.0 * h))) / (12.0 * h)
 
 
 def params_for(crane, force=None, **inputs):
-    """Matching (Params, PointMasses) for the same crane and inputs."""
+    """Return matching (Params, PointMasses) for the same crane and inputs."""
     velocity = inputs.pop('suspension_velocity', (0.0, 0.0))
     p = dynamics.make_params(crane.reduce(), force, **inputs)
     return p, PointMasses(crane, force, suspension_velocity=velocity, **inputs)
@@ -238,12 +237,12 @@ def test_equations_match_point_mass_lagrangian(case, mode, direction):
     for _ in range(6):
         force = model.SideForce(rng.uniform(100.0, 3000.0), rng.uniform(0.2, 2.0),
                                 rng.uniform(-3.0, 3.0), direction)
-        inputs = dict(ext_force=tuple(rng.uniform(-800.0, 800.0, 2)),
-                      suspension_accel=tuple(rng.uniform(-2.0, 2.0, 2)),
-                      suspension_velocity=tuple(rng.uniform(-1.0, 1.0, 2)),
-                      length=crane.payload.cable_length * rng.uniform(0.6, 1.2),
-                      length_rate=rng.uniform(-1.0, 1.0), length_accel=rng.uniform(-0.3, 0.3),
-                      t_ref=rng.uniform(-2.0, 2.0))
+        inputs = {'ext_force': tuple(rng.uniform(-800.0, 800.0, 2)),
+                  'suspension_accel': tuple(rng.uniform(-2.0, 2.0, 2)),
+                  'suspension_velocity': tuple(rng.uniform(-1.0, 1.0, 2)),
+                  'length': crane.payload.cable_length * rng.uniform(0.6, 1.2),
+                  'length_rate': rng.uniform(-1.0, 1.0), 'length_accel': rng.uniform(-0.3, 0.3),
+                  't_ref': rng.uniform(-2.0, 2.0)}
         p, ref = params_for(crane, force, **inputs)
         x = (rng.uniform(-1.3, 1.3), rng.uniform(-1.3, 1.3), rng.uniform(-1.0, 1.0),
              rng.uniform(-1.5, 1.5))
@@ -326,7 +325,7 @@ def test_constant_suspension_acceleration_settles_at_tilt(case, accel):
 
 def pendulum_amplitude(x, p):
     """Swing amplitude of a single pendulum at fixed length, from its energy, rad."""
-    l = p.length
+    l = p.length  # noqa: E741 (the paper's symbol)
     e = 0.5 * l * l * x[2] ** 2 + G * l * (1.0 - math.cos(x[0]))
     return math.acos(1.0 - e / (G * l))
 
@@ -393,7 +392,7 @@ def test_tiny_forcing_reproduces_linear_frf(case, n):
 def rigid_frequency(crane):
     """sqrt(g (m_t l + S) / (m_t l^2 + 2 S l + J)) from the physical masses, rad/s."""
     ref = PointMasses(crane)
-    l = crane.payload.cable_length
+    l = crane.payload.cable_length  # noqa: E741 (the paper's symbol)
     # Static moment and inertia of every point about the suspension point, first-moment
     # axis along the cable.
     first = sum(m * (l + r * math.cos(b)) for m, r, b in ref.points)
@@ -414,7 +413,7 @@ def test_locked_absorber_swings_as_a_rigid_compound_pendulum(case):
     tb = crane.reduce()
     p = dynamics.make_params(tb, locked=True)
     # The closed form written with the reduced quantities agrees with the point masses.
-    m, s, j, l = tb.hub_mass, tb.first_moment, tb.inertia, tb.cable_length
+    m, s, j, l = tb.hub_mass, tb.first_moment, tb.inertia, tb.cable_length  # noqa: E741
     closed = math.sqrt(G * (m * l + s) / (m * l * l + 2 * s * l + j))
     assert closed == pytest.approx(rigid_frequency(crane), rel=1e-12)
     period = 2.0 * math.pi / closed
@@ -502,9 +501,9 @@ def eq21_accelerations(x, tau, g, printed_eq19=False):
 def test_case3_dynamics_is_paper_eq21():
     rng = np.random.default_rng(21)
     for _ in range(20):
-        g = dict(mu=rng.uniform(0.01, 0.3), gamma=rng.uniform(1.05, 3.0),
-                 eta=rng.uniform(2.0, 25.0), f1=rng.uniform(0.0, 0.01), n=rng.uniform(0.5, 1.5),
-                 d1=rng.uniform(0.0, 0.2), d2=rng.uniform(0.0, 0.3))
+        g = {'mu': rng.uniform(0.01, 0.3), 'gamma': rng.uniform(1.05, 3.0),
+             'eta': rng.uniform(2.0, 25.0), 'f1': rng.uniform(0.0, 0.01),
+             'n': rng.uniform(0.5, 1.5), 'd1': rng.uniform(0.0, 0.2), 'd2': rng.uniform(0.0, 0.3)}
         length = rng.uniform(5.0, 40.0)
         crane, force = model.case3_from_groups(length=length, damping_mode='absolute',
                                                direction='follower', **g)
@@ -537,7 +536,7 @@ def conserved_drift(rhs, crane, x0, t_end):
 
 def test_printed_eq19_does_not_conserve_energy_ours_does():
     """Erratum 4: Eq 19 line 2 prints +M l1 (h1-h2) th1'^2 sin(th1-th2); it must be minus."""
-    g = dict(mu=0.05, gamma=1.39, eta=10.0, f1=0.0, n=1.0, d1=0.0, d2=0.0)
+    g = {'mu': 0.05, 'gamma': 1.39, 'eta': 10.0, 'f1': 0.0, 'n': 1.0, 'd1': 0.0, 'd2': 0.0}
     crane, _ = model.case3_from_groups(length=9.81, **g)    # Omega1 = 1 rad/s: tau = t
     x0 = (0.5, -1.0, 0.2, 0.9)
 
@@ -558,7 +557,7 @@ def test_printed_a34_does_not_conserve_energy():
     """Erratum 4: A34's th2'^2 term carries sin(th2 - th1) where sin(th1 - th2) is right."""
     crane = si_cranes()['case3']
     tb = crane.reduce()
-    l = tb.cable_length
+    l = tb.cable_length  # noqa: E741 (the paper's symbol)
 
     def printed(t, x):
         # (m+3M) l1^2 th1'' + M l1 (h1-h2) th2'' c + M l1 (h1-h2) th2'^2 sin(th2-th1) + ...
@@ -620,7 +619,7 @@ def test_cases_1_and_2_dynamics_is_paper_eq8(case):
         x = rng.uniform(-1.2, 1.2, 4)
         t = rng.uniform(0.0, 30.0)
         f = -force.amplitude * math.sin(force.frequency * t) / (m2 * l2)    # paper's sign
-        kw = dict(f_payload=f) if case == 'case1' else dict(f_hub=f)
+        kw = {'f_payload': f} if case == 'case1' else {'f_hub': f}
         want = eq8_accelerations(x, mu, eta, G / l2, **kw)
         assert dynamics.dynamics(t, x, p)[2:] == pytest.approx(want, rel=1e-9, abs=1e-12)
 
@@ -634,7 +633,7 @@ def test_printed_eq10_does_not_conserve_energy():
 
     def rhs(printed):
         return lambda t, x: (x[2], x[3], *eq8_accelerations(x, mu, eta, G / l2,
-                                                             printed_eq10=printed))
+                                                            printed_eq10=printed))
 
     assert conserved_drift(rhs(False), crane, x0, 40.0) < 1e-8
     assert conserved_drift(rhs(True), crane, x0, 40.0) > 1e-3

@@ -5,10 +5,9 @@ import inspect
 import math
 import pkgutil
 
-import pytest
-
 import crane_absorber
 from crane_absorber import errors
+import pytest
 
 
 def package_modules():
@@ -53,7 +52,7 @@ def test_echo_of_a_huge_value_is_bounded():
     exc = errors.ParameterError('tuning.mode', huge, 'one of a, b')
     assert len(str(exc)) < 200
     assert exc.value is huge                      # the value itself is kept whole
-    assert errors.shown(huge).endswith("...") and len(errors.shown(huge)) == errors.ECHO_LIMIT
+    assert errors.shown(huge).endswith('...') and len(errors.shown(huge)) == errors.ECHO_LIMIT
     assert errors.shown('short') == "'short'"
 
 

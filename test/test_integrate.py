@@ -9,15 +9,14 @@ the independence of the steady state from its start.
 import math
 import random
 
+from crane_absorber import dynamics, integrate, linear, model
+from crane_absorber.studies import steady as studies
 import numpy as np
 import pytest
 
-from crane_absorber import dynamics, integrate, linear, model
-from crane_absorber.studies import steady as studies
-
 
 def _case3(n=1.0, f1=0.002, **kw):
-    groups = dict(mu=0.05, gamma=1.39, eta=10.0, f1=f1, n=n, d1=0.05, d2=0.04)
+    groups = {'mu': 0.05, 'gamma': 1.39, 'eta': 10.0, 'f1': f1, 'n': n, 'd1': 0.05, 'd2': 0.04}
     groups.update(kw)
     return model.case3_from_groups(**groups)
 
@@ -255,7 +254,7 @@ def test_reset_restarts_the_count_at_the_current_time():
 
 
 def _reference_steady(params, x0, result, index=()):
-    """The same job with DOP853: same start and span, max |angle| sampled finely."""
+    """Run the same job with DOP853: same start and span, max |angle| sampled finely."""
     period = float(result.period[index])
     window = np.linspace(result.t_end - studies.DEFAULT_PERIODS_MEASURE * period,
                          result.t_end, 3001)

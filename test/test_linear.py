@@ -12,12 +12,11 @@ Time and rates are in units of the reference frequency Omega (n = omega / Omega)
 
 import math
 
-import numpy as np
-import pytest
-
 from crane_absorber import linear
 from crane_absorber import model
 from crane_absorber import tuning
+import numpy as np
+import pytest
 
 N_VALUES = (0.3, 0.8, 0.97, 1.05, 1.4, 2.5)
 RTOL = 1e-6

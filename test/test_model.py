@@ -2,11 +2,10 @@
 
 import math
 
-import pytest
-
 from crane_absorber import model
 from crane_absorber.model import (Arm, ArmAbsorber, CableAbsorber, Crane, HangingAbsorber,
                                   NoAbsorber, ParameterError, Payload, SideForce, TriPendulum)
+import pytest
 
 G = model.GRAVITY
 PAYLOAD = Payload(1000.0, 20.0)
@@ -182,14 +181,18 @@ def test_baseline_from_groups_builds_the_payload_alone():
 
 
 GROUPS = [
-    ('case1', model.case1_from_groups, dict(mu=0.75, eta=3.5, d1=0.02, d2=0.3, length=24.0,
-                                            total_mass=3000.0), ('mu', 'eta')),
-    ('case2', model.case2_from_groups, dict(mu=0.05, eta=1.1, d1=0.01, d2=0.1, length=18.0,
-                                            total_mass=900.0), ('mu', 'eta')),
-    ('case3', model.case3_from_groups, dict(mu=0.05, gamma=1.39, eta=15.0, d1=0.05, d2=0.04,
-                                            length=30.0, total_mass=2500.0),
+    ('case1', model.case1_from_groups,
+     {'mu': 0.75, 'eta': 3.5, 'd1': 0.02, 'd2': 0.3, 'length': 24.0, 'total_mass': 3000.0},
+     ('mu', 'eta')),
+    ('case2', model.case2_from_groups,
+     {'mu': 0.05, 'eta': 1.1, 'd1': 0.01, 'd2': 0.1, 'length': 18.0, 'total_mass': 900.0},
+     ('mu', 'eta')),
+    ('case3', model.case3_from_groups,
+     {'mu': 0.05, 'gamma': 1.39, 'eta': 15.0, 'd1': 0.05, 'd2': 0.04, 'length': 30.0,
+      'total_mass': 2500.0},
      ('mu', 'gamma', 'eta')),
-    ('baseline', model.baseline_from_groups, dict(d1=0.07, cable_length=12.0, mass=700.0), ()),
+    ('baseline', model.baseline_from_groups,
+     {'d1': 0.07, 'cable_length': 12.0, 'mass': 700.0}, ()),
 ]
 
 
