@@ -219,19 +219,25 @@ def check_finite(name, value, allowed='a finite number'):
     return number
 
 
-def check_positive(name, value):
-    """Return ``value`` as float if finite and > 0, else raise :class:`ParameterError`."""
-    number = check_finite(name, value, 'a finite number > 0')
+def check_positive(name, value, unit=''):
+    """
+    Return ``value`` as float if finite and > 0, else raise :class:`ParameterError`.
+
+    ``unit`` (e.g. ``' s'``) ends the allowed range in the message.
+    """
+    allowed = 'a finite number > 0' + unit
+    number = check_finite(name, value, allowed)
     if number <= 0.0:
-        raise ParameterError(name, value, 'a finite number > 0')
+        raise ParameterError(name, value, allowed)
     return number
 
 
-def check_non_negative(name, value):
+def check_non_negative(name, value, unit=''):
     """Return ``value`` as float if finite and >= 0, else raise :class:`ParameterError`."""
-    number = check_finite(name, value, 'a finite number >= 0')
+    allowed = 'a finite number >= 0' + unit
+    number = check_finite(name, value, allowed)
     if number < 0.0:
-        raise ParameterError(name, value, 'a finite number >= 0')
+        raise ParameterError(name, value, allowed)
     return number
 
 

@@ -17,7 +17,10 @@ A non-finite or runaway state raises :class:`DivergenceError`.
 import math
 
 from crane_absorber import dynamics
-from crane_absorber.errors import DivergenceError, IntegrationError  # noqa: F401 (re-exported)
+from crane_absorber.errors import (  # noqa: F401 (the errors are re-exported)
+    check_finite, check_non_negative, check_positive, check_positive_int, DivergenceError,
+    IntegrationError, ParameterError,
+)
 import numpy as np
 
 DEFAULT_STEP = 0.005
@@ -31,13 +34,7 @@ BATCH_CHECK_EVERY = 64
 
 
 def _check_step(step):
-    try:
-        value = float(step)
-    except (TypeError, ValueError):
-        value = math.nan
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f'step = {step!r} is not allowed: expected a finite number > 0 s')
-    return value
+    return check_positive('step', step, ' s')
 
 
 def _check_state(t, x):
@@ -121,10 +118,7 @@ class Stepper:
         A duration within a relative 1e-9 of a whole number of steps counts as that number,
         so that ``advance(k * step)`` takes ``k`` steps despite rounding.
         """
-        duration = float(duration)
-        if not (math.isfinite(duration) and duration >= 0.0):
-            raise ValueError(f'duration = {duration!r} is not allowed: expected a finite '
-                             'number >= 0 s')
+        duration = check_non_negative('duration', duration, ' s')
         ratio = duration / self.step
         return int(math.floor(ratio + 1e-9 * max(1.0, ratio)))
 
@@ -160,8 +154,7 @@ class Stepper:
         t0 = self.t if t0 is None else float(t0)
         state = tuple(float(v) for v in state)
         if len(state) != 4:
-            raise ValueError(f'state = {state!r} is not allowed: expected 4 numbers '
-                             "(th1, th2, th1', th2')")
+            raise ParameterError('state', state, "4 numbers (th1, th2, th1', th2')")
         _check_state(t0, state)
         self._t0 = t0
         self.steps = 0
@@ -243,16 +236,15 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
 
     """
     step = _check_step(step)
-    t0, t_end = float(t0), float(t_end)
-    if not (math.isfinite(t0) and math.isfinite(t_end) and t_end >= t0):
-        raise ValueError(f't_end = {t_end!r} is not allowed: expected a finite time >= '
-                         f't0 = {t0!r} s')
-    if record_every is not None and (int(record_every) != record_every or record_every < 1):
-        raise ValueError(f'record_every = {record_every!r} is not allowed: expected an '
-                         'integer >= 1 or None')
+    t0 = check_finite('t0', t0)
+    t_end = check_finite('t_end', t_end, f'a finite time >= t0 = {t0!r} s')
+    if t_end < t0:
+        raise ParameterError('t_end', t_end, f'a finite time >= t0 = {t0!r} s')
+    if record_every is not None:
+        check_positive_int('record_every', record_every)
     x0 = np.asarray(x0, dtype=float)
     if x0.ndim == 0 or x0.shape[-1] != 4:
-        raise ValueError(f'x0 has shape {x0.shape}: expected (..., 4)')
+        raise ParameterError('x0', f'an array of shape {x0.shape}', 'shape (..., 4)')
     p = compact_params(params)
     shape = np.broadcast_shapes(x0.shape[:-1], *(np.shape(v) for v in p))
     comps = tuple(np.array(np.broadcast_to(x0[..., i], shape)) for i in range(4))
