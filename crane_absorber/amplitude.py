@@ -30,6 +30,9 @@ import operator
 
 import numpy as np
 
+from crane_absorber.errors import check_choice, check_positive, check_positive_int
+from crane_absorber.errors import ParameterError
+
 #: Default bound on the samples a windowed estimator keeps (about 110 bytes each).
 DEFAULT_MAX_SAMPLES = 100_000
 
@@ -41,21 +44,8 @@ MODELS = ('pendulum', 'linear')
 _AGE_TOLERANCE = 1e-9
 
 
-def _positive(name, value, unit=''):
-    """Return ``value`` as a float, or raise ValueError unless it is finite and > 0."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        number = math.nan
-    if not (math.isfinite(number) and number > 0.0):
-        raise ValueError(f'{name} must be a finite number > 0{unit}, got {value!r}')
-    return number
-
-
 def _model(model):
-    if model not in MODELS:
-        raise ValueError(f'model must be one of {MODELS}, got {model!r}')
-    return model
+    return check_choice('model', model, MODELS)
 
 
 def energy_amplitude(angle, rate, omega0, model='pendulum'):
@@ -93,7 +83,7 @@ def energy_amplitude(angle, rate, omega0, model='pendulum'):
         Amplitude, rad, in ``[0, pi]`` for the pendulum form.
 
     """
-    omega0 = _positive('omega0', omega0, ' rad/s')
+    omega0 = check_positive('omega0', omega0)
     linear = _model(model) == 'linear'
     if np.ndim(angle) == 0 and np.ndim(rate) == 0:      # scalar path of the live node
         angle, rate = float(angle), float(rate)
@@ -154,13 +144,12 @@ class _WindowEstimator(_Estimator):
     """A sliding time window of bounded length over the samples."""
 
     def __init__(self, window, max_samples=DEFAULT_MAX_SAMPLES):
-        self.window = _positive('window', window, ' s')
+        self.window = check_positive('window', window)
         try:
-            self.max_samples = operator.index(max_samples)
+            count = operator.index(max_samples)
         except TypeError:
-            raise ValueError(f'max_samples must be an integer >= 1, got {max_samples!r}')
-        if self.max_samples < 1:
-            raise ValueError(f'max_samples must be an integer >= 1, got {max_samples!r}')
+            raise ParameterError('max_samples', max_samples, 'an integer >= 1') from None
+        self.max_samples = check_positive_int('max_samples', count)
         self._buffer = deque(maxlen=self.max_samples)
         self.reset()
 
@@ -316,7 +305,7 @@ class EnergyEnvelope(_Estimator):
 
     @omega0.setter
     def omega0(self, value):
-        self._omega0 = _positive('omega0', value, ' rad/s')
+        self._omega0 = check_positive('omega0', value)
 
     @property
     def ready(self):
@@ -401,7 +390,7 @@ def peak_envelope(t, x, window):
 
     """
     t, x = _record(t, x)
-    window = _positive('window', window, ' s')
+    window = check_positive('window', window)
     magnitude = np.abs(x)
     end = np.arange(t.size)
     start = np.searchsorted(t, t - window * (1.0 - _AGE_TOLERANCE), side='right')
@@ -496,7 +485,7 @@ def steady_amplitude(t, x, period=None, periods=3, t_start=None, method='max_abs
         raise ValueError(f'give either t_start or period, got t_start={t_start!r} and '
                          f'period={period!r}')
     if t_start is None:
-        span = _positive('period', period, ' s') * _positive('periods', periods)
+        span = check_positive('period', period) * check_positive('periods', periods)
         if t[-1] - t[0] < span * (1.0 - _AGE_TOLERANCE):
             raise ValueError(f'record of {float(t[-1] - t[0])!r} s is shorter than '
                              f'periods * period = {span!r} s')
@@ -543,3 +532,74 @@ def hilbert_envelope(x):
     if n % 2 == 0:
         weight[n // 2] = 1.0
     return np.abs(np.fft.ifft(np.fft.fft(x) * weight))
+
+
+# --------------------------------------------------------------------------------------------
+# Peak of a swing between two samples
+
+
+def hermite_coefficients(theta_a, rate_a, theta_b, rate_b, h):
+    """
+    Return ``(va, c2, c3)`` of the cubic Hermite interpolant over one step of ``h`` s.
+
+    With ``s`` in [0, 1] the interpolant ``p(s) = theta_a + s (va + s (c2 + s c3))`` matches
+    the angles and the rates (times ``h``) at both ends of the step. Floats or arrays.
+    """
+    delta = theta_b - theta_a
+    va, vb = h * rate_a, h * rate_b
+    c2 = 3.0 * delta - 2.0 * va - vb
+    c3 = -2.0 * delta + va + vb
+    return va, c2, c3
+
+
+def hermite_peak(theta_a, rate_a, theta_b, rate_b, h):
+    """
+    Return the largest |angle| of the cubic Hermite interpolant inside a step, on arrays.
+
+    For steps where the rate turns (end rates of opposite signs, the caller's selection):
+    the interpolant's derivative ``p'(s) = 3 c3 s^2 + 2 c2 s + va`` (a quadratic, see
+    :func:`hermite_coefficients`) has exactly one root in [0, 1], and the value there is the
+    crest of the swing between the two samples. Exact for cubics; for a sampled sine of
+    ``N`` steps per period the relative error is of order ``(2 pi / N)**4 / 384``. Used by
+    the steady-amplitude measurements of the studies (:mod:`crane_absorber.studies.steady`,
+    :mod:`crane_absorber.studies.continuation`); :func:`hermite_peak_float` is the same on
+    Python floats.
+    """
+    va, c2, c3 = hermite_coefficients(theta_a, rate_a, theta_b, rate_b, h)
+    qa, qb, qc = 3.0 * c3, 2.0 * c2, va           # p'(s) = qa s^2 + qb s + qc
+    disc = np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
+    q = -0.5 * (qb + np.copysign(disc, qb))
+    with np.errstate(divide='ignore', invalid='ignore'):
+        r1 = np.where(qa != 0.0, q / qa, np.inf)
+        r2 = np.where(q != 0.0, qc / q, -qc / np.where(qb != 0.0, qb, 1.0))
+    s = np.where((r1 >= 0.0) & (r1 <= 1.0), r1, r2)
+    s = np.clip(np.nan_to_num(s, nan=0.5), 0.0, 1.0)
+    return np.abs(theta_a + s * (va + s * (c2 + s * c3)))
+
+
+def hermite_peak_float(theta_a, rate_a, theta_b, rate_b, h):
+    """
+    Return the largest |angle| over a step: both ends and the interpolant's crest, on floats.
+
+    The float fast path of :func:`hermite_peak` (same interpolant, same
+    :func:`hermite_coefficients`), for a step where the rate turns; it also takes the larger
+    end value, and without a real root of ``p'`` in [0, 1] returns that.
+    """
+    va, c2, c3 = hermite_coefficients(theta_a, rate_a, theta_b, rate_b, h)
+    qa, qb, qc = 3.0 * c3, 2.0 * c2, va
+    best = max(abs(theta_a), abs(theta_b))
+    if qa == 0.0:
+        roots = (-qc / qb,) if qb != 0.0 else ()
+    else:
+        disc = qb * qb - 4.0 * qa * qc
+        if disc < 0.0:
+            return best
+        root = math.sqrt(disc)
+        q = -0.5 * (qb + math.copysign(root, qb))
+        roots = (q / qa, qc / q) if q != 0.0 else (-qb / (2.0 * qa),)
+    for s in roots:
+        if 0.0 <= s <= 1.0:
+            value = abs(theta_a + s * (va + s * (c2 + s * c3)))
+            if value > best:
+                best = value
+    return best
