@@ -30,8 +30,8 @@ the down branch jumps down at its lower edge.
 Every branch steps with its own RK4 step, its forcing period over ``steps_per_period``, so
 that each period boundary falls on a step. Backends: many branches (a family of curves)
 run together as arrays through the batch integrator's RK4 body
-(:func:`crane_absorber.integrate.rk4_components`, with one step per branch); a few branches run one
-by one on Python floats (:func:`crane_absorber.integrate.rk4_step`), which is about ten
+(:func:`crane_absorber.integrate.rk4_components`, with one step per branch); a few branches
+run one by one on Python floats (:func:`crane_absorber.integrate.rk4_step`), which is about ten
 times faster per branch for a batch of two. Both take the same steps and measure the same
 quantity (max |angle| per forcing period, refined between steps with the cubic Hermite
 interpolant), so they agree to rounding.
@@ -53,9 +53,8 @@ import time
 
 import numpy as np
 
-from crane_absorber import dynamics, integrate, model, progress as progress_mod
-from crane_absorber.studies import maps
-from crane_absorber.studies import steady as studies
+from crane_absorber import amplitude, dynamics, integrate, model, progress as progress_mod
+from crane_absorber.studies import maps, steady
 
 DEFAULT_PERIODS_SETTLE = 20
 """Forcing periods of settling at each frequency step."""
@@ -236,8 +235,8 @@ def _period_peaks_batch(params, x0, freq, spp, periods_settle, periods_measure):
     """
     Batch backend: every branch with its own step, an exact number of steps per period.
 
-    One RK4 body (:func:`crane_absorber.integrate.rk4_components`, the batch integrator's) on arrays,
-    with a step array h_b = T_b / spp, so that all branches take the same number of steps
+    One RK4 body (:func:`crane_absorber.integrate.rk4_components`, the batch integrator's) on
+    arrays, with a step array h_b = T_b / spp, so that all branches take the same number of steps
     and every period boundary falls on a step. Returns the per-period peaks (2, periods,
     branches), the end state, the end time of each branch and the Poincare residual of the
     last period.
@@ -275,7 +274,7 @@ def _period_peaks_batch(params, x0, freq, spp, periods_settle, periods_measure):
                     value = np.abs(theta_b)
                     turn = rate_a * rate_b <= 0.0
                     if np.any(turn):
-                        value[turn] = np.maximum(value[turn], studies._hermite_peak(
+                        value[turn] = np.maximum(value[turn], amplitude.hermite_peak(
                             theta_a[turn], rate_a[turn], theta_b[turn], rate_b[turn],
                             h[turn]))
                     np.maximum(peaks[body, k], value, out=peaks[body, k])
@@ -296,38 +295,6 @@ def _check_batch(t, comps):
         when = float(np.broadcast_to(t, bad.shape)[b])
         raise integrate.DivergenceError(when, state[b], f'branch {b} ran away '
                                         f'({int(bad.sum())} of {bad.size})')
-
-
-def _hermite_peak_scalar(theta_a, rate_a, theta_b, rate_b, h):
-    """
-    Largest |angle| of the cubic Hermite interpolant over a step where the rate turns.
-
-    Floats only (the batch backend uses :func:`crane_absorber.studies.steady._hermite_peak`, the
-    same interpolant on arrays). With s in [0, 1], p(s) = theta_a + s (va + s (c2 + s c3))
-    matches both angles and both rates; p'(s) = 3 c3 s^2 + 2 c2 s + va has one root in
-    [0, 1] when the end rates have opposite signs.
-    """
-    delta = theta_b - theta_a
-    va, vb = h * rate_a, h * rate_b
-    c2 = 3.0 * delta - 2.0 * va - vb
-    c3 = -2.0 * delta + va + vb
-    qa, qb, qc = 3.0 * c3, 2.0 * c2, va
-    best = max(abs(theta_a), abs(theta_b))
-    if qa == 0.0:
-        roots = (-qc / qb,) if qb != 0.0 else ()
-    else:
-        disc = qb * qb - 4.0 * qa * qc
-        if disc < 0.0:
-            return best
-        root = math.sqrt(disc)
-        q = -0.5 * (qb + math.copysign(root, qb))
-        roots = (q / qa, qc / q) if q != 0.0 else (-qb / (2.0 * qa),)
-    for s in roots:
-        if 0.0 <= s <= 1.0:
-            value = abs(theta_a + s * (va + s * (c2 + s * c3)))
-            if value > best:
-                best = value
-    return best
 
 
 def _period_peaks_scalar(p, x, period, spp, periods_settle, periods_measure):
@@ -360,12 +327,12 @@ def _period_peaks_scalar(p, x, period, spp, periods_settle, periods_measure):
             vp, va = abs(x[payload_i]), abs(x[absorber_i])
             rp_a, rp_b = prev[2 + payload_i], x[2 + payload_i]
             if rp_a * rp_b <= 0.0:
-                vp = max(vp, _hermite_peak_scalar(prev[payload_i], rp_a, x[payload_i], rp_b,
-                                                  h))
+                vp = max(vp, amplitude.hermite_peak_float(prev[payload_i], rp_a, x[payload_i],
+                                                        rp_b, h))
             ra_a, ra_b = prev[2 + absorber_i], x[2 + absorber_i]
             if with_absorber and ra_a * ra_b <= 0.0:
-                va = max(va, _hermite_peak_scalar(prev[absorber_i], ra_a, x[absorber_i],
-                                                  ra_b, h))
+                va = max(va, amplitude.hermite_peak_float(prev[absorber_i], ra_a, x[absorber_i],
+                                                        ra_b, h))
             if vp > top_p:
                 top_p = vp
             if va > top_a:
@@ -394,7 +361,7 @@ def _spread(peaks):
 
 
 def _check_inputs(params, frequencies):
-    shape = np.broadcast_shapes(*(np.shape(v) for v in params))
+    shape = steady.batch_shape(params)
     if len(shape) > 1:
         raise model.ParameterError('params', shape, 'scalar fields or 1-D fields (one per '
                                    'curve)')
@@ -517,22 +484,10 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
     begin = time.perf_counter()
     flat, freq = _check_inputs(params, frequencies)
     curves, points = freq.shape
-    periods_settle = model.check_non_negative('periods_settle', periods_settle)
-    periods_measure = int(model.check_range('periods_measure', periods_measure, 1, 1000))
-    steps_per_period = int(model.check_range('steps_per_period', steps_per_period, 8, 10000))
-    settle_tol = model.check_positive('settle_tol', settle_tol)
-    band_tol = model.check_positive('band_tol', band_tol)
-    max_extra = int(model.check_range('max_extra', max_extra, 0, 1000))
-    model.check_choice('backend', backend, BACKENDS)
-    if labels is None:
-        labels = tuple(f'curve {c}' for c in range(curves))
-    labels = tuple(str(v) for v in labels)
-    if len(labels) != curves:
-        raise model.ParameterError('labels', labels, f'{curves} names (one per curve)')
+    opts = _check_options(periods_settle, periods_measure, steps_per_period, settle_tol,
+                          band_tol, max_extra, backend, 2 * curves)
+    labels = _check_labels(labels, curves)
     branches = 2 * curves
-    if backend == 'auto':
-        backend = 'batch' if branches >= BATCH_MIN_BRANCHES else 'scalar'
-
     # Branch b < curves: up branch of curve b; b >= curves: down branch of curve b - curves.
     both = dynamics.Params(*(np.concatenate([v, v]) for v in flat))
     order = np.arange(points)
@@ -540,49 +495,92 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
     def frequencies_at(k):
         return np.concatenate([freq[:, order[k]], freq[:, order[points - 1 - k]]])
 
-    f0 = frequencies_at(0)
     phase = np.zeros(branches)
-    x = np.array(studies.linear_steady_state(both._replace(force_frequency=f0,
-                                                          force_phase=phase)))
+    x = np.array(steady.linear_steady_state(both._replace(force_frequency=frequencies_at(0),
+                                                         force_phase=phase)))
     amp = np.full((2, branches, points), np.nan)       # [payload | absorber, branch, point]
     spread = np.full((branches, points), np.nan)
     for k in range(points):
         f = frequencies_at(k)
-        p = both._replace(force_frequency=f)
-        peaks = np.zeros((2, periods_measure, branches))
-        residual = np.zeros(branches)
-        todo = np.arange(branches)          # branches still to be measured at this step
-        settle = periods_settle
-        for attempt in range(max_extra + 1):
-            sub = dynamics.Params(*(v[todo] for v in p._replace(force_phase=phase)))
-            if backend == 'batch':
-                pk, x_sub, t_end, res = _period_peaks_batch(sub, x[todo], f[todo],
-                                                            steps_per_period, settle,
-                                                            periods_measure)
-                x[todo] = x_sub
-                phase[todo] = np.mod(phase[todo] + f[todo] * t_end, 2.0 * math.pi)
-                peaks[:, :, todo] = pk
-                residual[todo] = res
-            else:
-                for j, b in enumerate(todo):
-                    pb = dynamics.Params(*(float(v[j]) for v in sub))
-                    pk, xb, t_end, res = _period_peaks_scalar(pb, x[b], 2.0 * math.pi / f[b],
-                                                              steps_per_period, settle,
-                                                              periods_measure)
-                    peaks[:, :, b] = pk
-                    x[b] = xb
-                    residual[b] = res
-                    phase[b] = math.fmod(phase[b] + f[b] * t_end, 2.0 * math.pi)
-            s = np.maximum(np.maximum(_spread(peaks[0]), _spread(peaks[1])), residual)
-            todo = np.flatnonzero(s > settle_tol)
-            if todo.size == 0:
-                break
-            settle = 0.0
-        top = np.max(peaks, axis=1)
+        top, s = _measure_step(both._replace(force_frequency=f), x, phase, f, opts)
         idx = np.concatenate([np.full(curves, order[k]), np.full(curves, order[points - 1 - k])])
         amp[:, np.arange(branches), idx] = top
         spread[np.arange(branches), idx] = s
         progress_mod.report(progress, k + 1, points)
+    return _assemble(flat, freq, amp, spread, labels, opts, time.perf_counter() - begin)
+
+
+def _check_options(periods_settle, periods_measure, steps_per_period, settle_tol, band_tol,
+                   max_extra, backend, branches):
+    """The checked options of :func:`continuation` as a dict (backend 'auto' resolved)."""
+    opts = dict(
+        periods_settle=model.check_non_negative('periods_settle', periods_settle),
+        periods_measure=int(model.check_range('periods_measure', periods_measure, 1, 1000)),
+        steps_per_period=int(model.check_range('steps_per_period', steps_per_period, 8,
+                                               10000)),
+        settle_tol=model.check_positive('settle_tol', settle_tol),
+        band_tol=model.check_positive('band_tol', band_tol),
+        max_extra=int(model.check_range('max_extra', max_extra, 0, 1000)))
+    model.check_choice('backend', backend, BACKENDS)
+    if backend == 'auto':
+        backend = 'batch' if branches >= BATCH_MIN_BRANCHES else 'scalar'
+    opts['backend'] = backend
+    return opts
+
+
+def _check_labels(labels, curves):
+    """One name per curve (default 'curve <i>')."""
+    if labels is None:
+        labels = tuple(f'curve {c}' for c in range(curves))
+    labels = tuple(str(v) for v in labels)
+    if len(labels) != curves:
+        raise model.ParameterError('labels', labels, f'{curves} names (one per curve)')
+    return labels
+
+
+def _measure_step(p, x, phase, f, opts):
+    """
+    Settle and measure every branch at one frequency step; update ``x`` and ``phase``.
+
+    A branch that is not steady after a measurement is measured again (without settling) up
+    to ``max_extra`` times. Returns the per-branch peaks over the measured periods,
+    (2, branches), and the unsteadiness of the last measurement, (branches,).
+    """
+    branches = f.size
+    spp, count = opts['steps_per_period'], opts['periods_measure']
+    peaks = np.zeros((2, count, branches))
+    residual = np.zeros(branches)
+    todo = np.arange(branches)          # branches still to be measured at this step
+    settle = opts['periods_settle']
+    for _ in range(opts['max_extra'] + 1):
+        sub = dynamics.Params(*(v[todo] for v in p._replace(force_phase=phase)))
+        if opts['backend'] == 'batch':
+            pk, x_sub, t_end, res = _period_peaks_batch(sub, x[todo], f[todo], spp, settle,
+                                                        count)
+            x[todo] = x_sub
+            phase[todo] = np.mod(phase[todo] + f[todo] * t_end, 2.0 * math.pi)
+            peaks[:, :, todo] = pk
+            residual[todo] = res
+        else:
+            for j, b in enumerate(todo):
+                pb = dynamics.Params(*(float(v[j]) for v in sub))
+                pk, xb, t_end, res = _period_peaks_scalar(pb, x[b], 2.0 * math.pi / f[b], spp,
+                                                          settle, count)
+                peaks[:, :, b] = pk
+                x[b] = xb
+                residual[b] = res
+                phase[b] = math.fmod(phase[b] + f[b] * t_end, 2.0 * math.pi)
+        s = np.maximum(np.maximum(_spread(peaks[0]), _spread(peaks[1])), residual)
+        todo = np.flatnonzero(s > opts['settle_tol'])
+        if todo.size == 0:
+            break
+        settle = 0.0
+    return np.max(peaks, axis=1), s
+
+
+def _assemble(flat, freq, amp, spread, labels, opts, elapsed):
+    """The :class:`Continuation` of the measured branches (linear FRF, band and jumps)."""
+    curves = freq.shape[0]
     has_body2 = flat.first_moment > 0.0
     amp[1, :, :] = np.where(np.concatenate([has_body2, has_body2])[:, None], amp[1], 0.0)
     up_p, down_p = amp[0, :curves], amp[0, curves:]
@@ -591,16 +589,17 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
     lin_p, lin_a = maps.linear_amplitudes(grid._replace(force_frequency=freq,
                                                         force_phase=np.zeros(freq.shape)))
     up_s, down_s = spread[:curves], spread[curves:]
-    steady = (up_s <= settle_tol) & (down_s <= settle_tol)
-    band, jumps = _jumps_and_band(freq, up_p, down_p, up_a, down_a, band_tol, steady)
+    steady_steps = (up_s <= opts['settle_tol']) & (down_s <= opts['settle_tol'])
+    band, jumps = _jumps_and_band(freq, up_p, down_p, up_a, down_a, opts['band_tol'],
+                                  steady_steps)
     return Continuation(
         frequency=freq, reference_frequency=_reference_frequency(flat), up_payload=up_p,
         up_absorber=up_a, down_payload=down_p, down_absorber=down_a,
-        up_spread=spread[:curves], down_spread=spread[curves:], linear_payload=lin_p,
+        up_spread=up_s, down_spread=down_s, linear_payload=lin_p,
         linear_absorber=lin_a, band=band, jumps=jumps, labels=labels,
-        periods_settle=periods_settle, periods_measure=periods_measure,
-        steps_per_period=steps_per_period, settle_tol=settle_tol, band_tol=band_tol,
-        backend=backend, elapsed=time.perf_counter() - begin)
+        periods_settle=opts['periods_settle'], periods_measure=opts['periods_measure'],
+        steps_per_period=opts['steps_per_period'], settle_tol=opts['settle_tol'],
+        band_tol=opts['band_tol'], backend=opts['backend'], elapsed=elapsed)
 
 
 def sweep(cranes, n, *, labels=None, **options):

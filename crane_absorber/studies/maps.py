@@ -2,8 +2,8 @@
 2-D maps of the steady swing amplitudes of the payload and the absorber over two groups.
 
 A map varies two of the paper's nondimensional groups (:data:`AXES`: mu, eta, gamma, n, d1,
-d2 and the forcing f1 or lam) of one case (:data:`CASES`: the payload alone, Case I, II or III)
-and holds the others; for each point it gives
+d2 and the forcing f1 or lam) of one absorber kind (:data:`crane_absorber.cases.KINDS`: the
+payload alone, Case I, II or III) and holds the others; for each point it gives
 
 - the *linear* steady amplitudes: moduli of the linearised model's harmonic response
   (:func:`linear_amplitudes`, vectorised over the whole grid, exact for the linear model);
@@ -14,8 +14,8 @@ and holds the others; for each point it gives
 - the linear amplitude of the payload alone under the same force (``baseline``), for the
   reduction.
 
-Any builder ``builder(**groups) -> (crane, force)`` works (see :func:`groups_builder` for the
-paper's cases; the ``map`` command also builds physical cranes), so an axis may as well be
+Any builder ``builder(**groups) -> (crane, force)`` works (see
+:func:`crane_absorber.cases.groups_builder` for the paper's cases; the ``map`` command also builds physical cranes), so an axis may as well be
 a physical quantity. Points whose builder rejects the values (e.g. gamma <= 1, or a tuning
 rule without a real root) are NaN in every field and False in ``valid``; points whose
 nonlinear integration diverges (an absorber that flips over) are NaN in the nonlinear fields
@@ -31,24 +31,12 @@ import time
 
 import numpy as np
 
-from crane_absorber import dynamics, integrate, model, progress as progress_mod
-from crane_absorber.studies import steady as studies
+from crane_absorber import cases, integrate, progress as progress_mod
+from crane_absorber.errors import check_choice, check_positive, ParameterError
+from crane_absorber.studies import steady
 
 AXES = ('mu', 'eta', 'gamma', 'n', 'd1', 'd2', 'f1', 'lam')
-"""Group names a map axis may take (which ones apply depends on the case)."""
-
-CASES = ('none', '1', '2', '3')
-"""'none': the payload alone; '1': absorber on the cable; '2': below; '3': tri-pendulum."""
-
-CASE_GROUPS = {
-    'none': ('n', 'd1', 'f1'),
-    '1': ('mu', 'eta', 'n', 'd1', 'd2', 'f1', 'lam'),
-    '2': ('mu', 'eta', 'n', 'd1', 'd2', 'f1', 'lam'),
-    '3': ('mu', 'gamma', 'eta', 'n', 'd1', 'd2', 'f1'),
-}
-"""The groups of each case. Cases I and II take the force either as the paper's lam
-(F = lam M2 L Omega^2) or as f1 = F / (m_t g), the side force as a fraction of the suspended
-weight (lam = f1 / mu)."""
+"""Group names a map axis may take (which ones apply depends on the kind: cases.GROUPS)."""
 
 METHODS = ('linear', 'nonlinear', 'both')
 """What :func:`steady_map` computes."""
@@ -56,69 +44,12 @@ METHODS = ('linear', 'nonlinear', 'both')
 DEFAULT_CHUNK = 2500
 """Points per call of the batch integrator (a progress report after each)."""
 
-
-def check_case(case):
-    """The case as one of :data:`CASES` ('none', '1', '2', '3'); ints 1-3 are accepted."""
-    text = str(case).strip().lower()
-    if text in ('0', 'baseline'):
-        text = 'none'
-    return model.check_choice('case', text, CASES)
-
-
-def groups_builder(case):
-    """
-    A builder ``builder(**groups) -> (crane, force)`` of a paper case.
-
-    Parameters
-    ----------
-    case : {'none', '1', '2', '3'} or int
-        The payload alone (:func:`model.baseline_from_groups`), Case I, II or III
-        (:func:`model.case1_from_groups` ...).
-
-    Returns
-    -------
-    callable
-        Takes the case's groups (:data:`CASE_GROUPS`) and the scale ``length`` (m) and
-        ``total_mass`` (kg, m_t), plus ``damping_mode`` and ``direction``. Cases I and II
-        accept ``f1`` in place of ``lam``; the payload alone takes ``length``/``total_mass``
-        as its cable length and mass and ignores mu, eta, gamma and d2 (so that a map of a
-        case and of its baseline can share one set of groups).
-
-    """
-    case = check_case(case)
-
-    def build(**groups):
-        g = dict(groups)
-        if case == 'none':
-            return model.baseline_from_groups(
-                d1=g.get('d1', 0.0), f1=g.get('f1', 0.0), n=g.get('n', 1.0),
-                cable_length=g.get('length', 20.0), mass=g.get('total_mass', 1000.0),
-                gravity=g.get('gravity', model.GRAVITY),
-                direction=g.get('direction', 'follower'))
-        if case in ('1', '2'):
-            if g.get('f1') is not None:
-                if g.get('lam') is not None:
-                    raise model.ParameterError('f1', g['f1'], 'either f1 or lam, not both')
-                mu = model.check_range('mu', g.get('mu'), 0.0, 1.0, True, True)
-                g['lam'] = model.check_non_negative('f1', g['f1']) / mu
-            g.pop('f1', None)
-            g.pop('gamma', None)
-            maker = model.case1_from_groups if case == '1' else model.case2_from_groups
-            return maker(**g)
-        g.pop('lam', None)
-        return model.case3_from_groups(**g)
-    build.case = case
-    return build
+groups_builder = cases.groups_builder
+"""Kept for ``crane_absorber/report/reproduce.py`` only: use :func:`cases.groups_builder`."""
 
 
 # --------------------------------------------------------------------------------------------
 # Linear steady amplitudes
-
-
-def _roles(params, shape):
-    on_body2 = np.broadcast_to(np.asarray(params.payload_on_body2, dtype=float), shape) != 0.0
-    has_body2 = np.broadcast_to(np.asarray(params.first_moment, dtype=float), shape) > 0.0
-    return on_body2, has_body2
 
 
 def linear_amplitudes(params):
@@ -140,106 +71,16 @@ def linear_amplitudes(params):
         rad, over the batch shape (absorber 0 without an absorber).
 
     """
-    shape = np.broadcast_shapes(*(np.shape(v) for v in params))
-    a = studies.linear_steady_state(params, 0.0)
+    shape = steady.batch_shape(params)
+    a = steady.linear_steady_state(params, 0.0)
     quarter = params._replace(force_phase=np.asarray(params.force_phase) + 0.5 * math.pi)
-    b = studies.linear_steady_state(quarter, 0.0)
+    b = steady.linear_steady_state(quarter, 0.0)
     th1 = np.hypot(a[..., 0], b[..., 0])
     th2 = np.hypot(a[..., 1], b[..., 1])
-    on_body2, has_body2 = _roles(params, shape)
+    on_body2, has_body2 = steady.body_roles(params, shape)
     payload = np.where(on_body2, th2, th1)
     absorber = np.where(has_body2, np.where(on_body2, th1, th2), 0.0)
     return payload, absorber
-
-
-# --------------------------------------------------------------------------------------------
-# Grids
-
-
-def _axis(name, values):
-    values = np.asarray(values, dtype=float).ravel()
-    if values.size == 0:
-        raise model.ParameterError(name, values.tolist(), 'at least one value')
-    if not np.all(np.isfinite(values)):
-        raise model.ParameterError(name, values.tolist(), 'finite values')
-    return values
-
-
-def build_grid(builder, x, y, fixed=None, baseline=True):
-    """
-    Parameter sets over a grid of two inputs of a builder, tolerating invalid points.
-
-    Parameters
-    ----------
-    builder : callable
-        ``builder(**kwargs) -> (crane, force)``.
-    x, y : (str, array_like)
-        Name and values along the columns and the rows.
-    fixed : dict, optional
-        The other inputs; a callable value is called with the dict of the point's x and y
-        values and returns the input (e.g. a tuning rule for gamma).
-    baseline : bool
-        Also build the payload-alone parameter sets (same force).
-
-    Returns
-    -------
-    params : dynamics.Params
-        Fields of shape (len(y), len(x)); an invalid point holds a copy of a valid one.
-    baseline_params : dynamics.Params or None
-    valid : ndarray of bool, shape (len(y), len(x))
-    reasons : dict
-        Error text -> number of points it rejected.
-
-    Raises
-    ------
-    crane_absorber.model.ParameterError
-        Same name on both axes, empty axes, or no valid point at all.
-
-    """
-    (x_name, x_values), (y_name, y_values) = x, y
-    if x_name == y_name:
-        raise model.ParameterError('y', y_name, f'a different input from x = {x_name!r}')
-    x_values, y_values = _axis(x_name, x_values), _axis(y_name, y_values)
-    fixed = dict(fixed or {})
-    for name in (x_name, y_name):
-        fixed.pop(name, None)
-    sets, base_sets, valid, reasons = [], [], [], {}
-    for yv in y_values:
-        for xv in x_values:
-            point = {x_name: float(xv), y_name: float(yv)}
-            try:
-                kwargs = {k: (v(dict(point)) if callable(v) else v) for k, v in fixed.items()}
-                kwargs.update(point)
-                crane, force = builder(**kwargs)
-            except (model.ModelError, ValueError, ArithmeticError) as exc:
-                text = str(exc)
-                reasons[text] = reasons.get(text, 0) + 1
-                sets.append(None)
-                base_sets.append(None)
-                valid.append(False)
-                continue
-            sets.append(dynamics.make_params(crane.reduce(), force))
-            if baseline:
-                base_sets.append(dynamics.make_params(crane.baseline().reduce(), force))
-            valid.append(True)
-    if not any(valid):
-        first = next(iter(reasons)) if reasons else 'no points'
-        raise model.ParameterError(f'{x_name} x {y_name}', 'grid',
-                                   f'at least one point the case accepts (every point was '
-                                   f'rejected, e.g. {first})')
-    filler = next(p for p in sets if p is not None)
-    shape = (y_values.size, x_values.size)
-
-    def stack(items, fill):
-        items = [fill if p is None else p for p in items]
-        stacked = dynamics.stack_params(items)
-        return dynamics.Params(*(f.reshape(shape) for f in stacked))
-
-    params = stack(sets, filler)
-    base = None
-    if baseline:
-        base = stack(base_sets, next(p for p in base_sets if p is not None))
-    return params, base, np.array(valid, dtype=bool).reshape(shape), reasons
 
 
 # --------------------------------------------------------------------------------------------
@@ -254,7 +95,8 @@ class MapResult:
     Attributes
     ----------
     case : str
-        The builder's case ('none', '1', '2', '3') or '' for another builder.
+        The builder's absorber kind (``builder.case``: 'none', 'cable', 'below',
+        'tri_pendulum') or '' for a builder without one.
     x_name, y_name : str
     x, y : ndarray
         Axis values (in the builder's units: groups are nondimensional).
@@ -342,37 +184,34 @@ class MapResult:
         return out
 
 
+def _diverged(size):
+    """The result of a chunk of ``size`` points whose integration diverged."""
+    return np.full(size, np.nan), np.full(size, np.nan), np.zeros(size, dtype=bool), math.nan
+
+
 def _nonlinear_chunk(params, h, periods_settle, periods_measure):
-    """steady_amplitudes of a flat batch; a diverging point is isolated by bisection."""
+    """Return steady_amplitudes of a flat batch; a diverging point is isolated by bisection."""
+    size = steady.batch_shape(params)[0]
     try:
-        res = studies.steady_amplitudes(params, periods_settle=periods_settle,
-                                        periods_measure=periods_measure, step=h)
-        size = np.broadcast_shapes(*(np.shape(v) for v in params))[0]
+        res = steady.steady_amplitudes(params, periods_settle=periods_settle,
+                                       periods_measure=periods_measure, step=h)
         return res.payload, res.absorber, np.ones(size, dtype=bool), res.t_end
     except integrate.DivergenceError:
-        size = np.broadcast_shapes(*(np.shape(v) for v in params))[0]
         if size == 1:
-            return np.full(1, np.nan), np.full(1, np.nan), np.zeros(1, dtype=bool), math.nan
-        half = size // 2
-        parts = [_nonlinear_chunk(_take(params, slice(0, half)), h, periods_settle,
-                                  periods_measure),
-                 _nonlinear_chunk(_take(params, slice(half, size)), h, periods_settle,
-                                  periods_measure)]
-        t_end = np.nanmax([p[3] for p in parts]) if any(np.isfinite(p[3]) for p in parts) \
-            else math.nan
-        return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
-                np.concatenate([p[2] for p in parts]), t_end)
+            return _diverged(1)
+    half = size // 2
+    parts = [_nonlinear_chunk(steady.take_params(params, part), h, periods_settle,
+                              periods_measure)
+             for part in (slice(0, half), slice(half, size))]
+    t_end = np.nanmax([p[3] for p in parts]) if any(np.isfinite(p[3]) for p in parts) \
+        else math.nan
+    return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
+            np.concatenate([p[2] for p in parts]), t_end)
 
 
-def _take(params, index):
-    size = np.broadcast_shapes(*(np.shape(v) for v in params))
-    return dynamics.Params(*(np.broadcast_to(np.asarray(v, dtype=float), size)[index]
-                             for v in params))
-
-
-def nonlinear_amplitudes(params, periods_settle=studies.DEFAULT_PERIODS_SETTLE,
-                         periods_measure=studies.DEFAULT_PERIODS_MEASURE,
-                         steps_per_period=studies.DEFAULT_STEPS_PER_PERIOD,
+def nonlinear_amplitudes(params, periods_settle=steady.DEFAULT_PERIODS_SETTLE,
+                         periods_measure=steady.DEFAULT_PERIODS_MEASURE,
+                         steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD,
                          chunk=DEFAULT_CHUNK, progress=None):
     """
     Nonlinear steady amplitudes of any batch, in chunks through the batch integrator.
@@ -401,23 +240,22 @@ def nonlinear_amplitudes(params, periods_settle=studies.DEFAULT_PERIODS_SETTLE,
         s (t_end: the longest simulated time of a chunk).
 
     """
-    steps_per_period = int(model.check_positive('steps_per_period', steps_per_period))
-    chunk = int(model.check_positive('chunk', chunk))
-    shape = np.broadcast_shapes(*(np.shape(v) for v in params))
-    size = int(np.prod(shape)) if shape else 1
-    flat = dynamics.Params(*(np.broadcast_to(np.asarray(v, dtype=float), shape).reshape(size)
-                             for v in params))
-    freq = np.asarray(flat.force_frequency, dtype=float)
+    steps_per_period = int(check_positive('steps_per_period', steps_per_period))
+    chunk = int(check_positive('chunk', chunk))
+    flat, shape = steady.flat_params(params)
+    size = flat.force_frequency.size
+    freq = flat.force_frequency
     if not np.all(np.isfinite(freq) & (freq > 0.0)):
-        raise model.ParameterError('force_frequency', float(freq[~(freq > 0)].flat[0]),
-                                   'a finite number > 0 rad/s for every point')
+        raise ParameterError('force_frequency', float(freq[~(freq > 0)].flat[0]),
+                             'a finite number > 0 rad/s for every point')
     h = float(np.min(2.0 * math.pi / freq)) / steps_per_period
     payload, absorber = np.empty(size), np.empty(size)
     settled = np.empty(size, dtype=bool)
     t_end = 0.0
     for start in range(0, size, chunk):
         part = slice(start, min(size, start + chunk))
-        p, a, ok, t = _nonlinear_chunk(_take(flat, part), h, periods_settle, periods_measure)
+        p, a, ok, t = _nonlinear_chunk(steady.take_params(flat, part), h, periods_settle,
+                                       periods_measure)
         payload[part], absorber[part], settled[part] = p, a, ok
         if math.isfinite(t):
             t_end = max(t_end, t)
@@ -433,9 +271,9 @@ def _describe(value):
 
 
 def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
-               periods_settle=studies.DEFAULT_PERIODS_SETTLE,
-               periods_measure=studies.DEFAULT_PERIODS_MEASURE,
-               steps_per_period=studies.DEFAULT_STEPS_PER_PERIOD, chunk=DEFAULT_CHUNK,
+               periods_settle=steady.DEFAULT_PERIODS_SETTLE,
+               periods_measure=steady.DEFAULT_PERIODS_MEASURE,
+               steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=DEFAULT_CHUNK,
                progress=None):
     """
     Steady swing amplitudes of the payload and the absorber over a grid of two inputs.
@@ -443,7 +281,8 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
     Parameters
     ----------
     builder : callable or str
-        ``builder(**inputs) -> (crane, force)``, or a case name for :func:`groups_builder`.
+        ``builder(**inputs) -> (crane, force)``, or a kind (or one of the paper's case
+        numbers) for :func:`crane_absorber.cases.groups_builder`.
     x, y : (str, array_like)
         Name and values along the columns and the rows (e.g. ``('eta', etas)``).
     fixed : dict, optional
@@ -462,55 +301,65 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
 
     Raises
     ------
-    crane_absorber.model.ParameterError
+    crane_absorber.errors.ParameterError
         Bad method, axes, or a grid without any valid point.
 
     Example
     -------
     The paper's Fig 8a/b (Case II at resonance)::
 
-        steady_map('2', ('eta', np.linspace(0.5, 2, 40)), ('mu', np.linspace(0.01, 0.3, 30)),
-                   {'n': 1.0, 'd1': 0.0, 'd2': 0.1, 'lam': 0.05})
+        steady_map('below', ('eta', np.linspace(0.5, 2, 40)),
+                   ('mu', np.linspace(0.01, 0.3, 30)), {'n': 1.0, 'd1': 0.0, 'd2': 0.1, 'lam': 0.05})
 
     """
-    model.check_choice('method', method, METHODS)
+    check_choice('method', method, METHODS)
     if isinstance(builder, (str, int)):
-        builder = groups_builder(builder)
-    case = getattr(builder, 'case', '')
+        builder = cases.groups_builder(builder)
     elapsed = {}
     begin = time.perf_counter()
-    params, base, valid, reasons = build_grid(builder, x, y, fixed, baseline)
+    grid = steady.grid_params(builder, x, y, fixed, baseline=baseline, skip_invalid=True)
     elapsed['build'] = time.perf_counter() - begin
-    nan = np.full(valid.shape, np.nan)
-    linear_payload = linear_absorber = base_amp = payload = absorber = None
-    if method in ('linear', 'both') or baseline:
-        begin = time.perf_counter()
-        if method in ('linear', 'both'):
-            lp, la = linear_amplitudes(params)
-            linear_payload, linear_absorber = np.where(valid, lp, nan), np.where(valid, la, nan)
-        if baseline:
-            base_amp = np.where(valid, linear_amplitudes(base)[0], nan)
-        elapsed['linear'] = time.perf_counter() - begin
-    settled = valid.copy()
-    step = t_end = math.nan
+    valid = grid.valid
+    linear = _linear_fields(grid, method, baseline, elapsed)
+    nonlinear = dict(payload=None, absorber=None, settled=valid.copy(), step=math.nan,
+                     t_end=math.nan)
     if method in ('nonlinear', 'both'):
         begin = time.perf_counter()
-        p, a, ok, step, t_end = nonlinear_amplitudes(params, periods_settle, periods_measure,
-                                                     steps_per_period, chunk, progress)
-        payload, absorber = np.where(valid, p, nan), np.where(valid, a, nan)
-        settled = valid & ok
+        p, a, ok, step, t_end = nonlinear_amplitudes(grid.params, periods_settle,
+                                                     periods_measure, steps_per_period, chunk,
+                                                     progress)
+        nonlinear = dict(payload=_masked(valid, p), absorber=_masked(valid, a),
+                         settled=valid & ok, step=step, t_end=t_end)
         elapsed['nonlinear'] = time.perf_counter() - begin
     (x_name, x_values), (y_name, y_values) = x, y
     shown = {k: _describe(v) for k, v in (fixed or {}).items() if k not in (x_name, y_name)}
-    return MapResult(case=case, x_name=x_name, y_name=y_name,
+    return MapResult(case=getattr(builder, 'case', ''), x_name=x_name, y_name=y_name,
                      x=np.asarray(x_values, dtype=float).ravel(),
                      y=np.asarray(y_values, dtype=float).ravel(), fixed=shown,
-                     linear_payload=linear_payload, linear_absorber=linear_absorber,
-                     payload=payload, absorber=absorber, baseline=base_amp,
-                     frequency=np.where(valid, np.asarray(params.force_frequency), np.nan),
-                     valid=valid, settled=settled, reasons=reasons, step=step, t_end=t_end,
-                     periods_settle=float(periods_settle), periods_measure=float(
-                         periods_measure), elapsed=elapsed)
+                     frequency=_masked(valid, np.asarray(grid.params.force_frequency)),
+                     valid=valid, reasons=grid.reasons, periods_settle=float(periods_settle),
+                     periods_measure=float(periods_measure), elapsed=elapsed, **linear,
+                     **nonlinear)
+
+
+def _masked(valid, values):
+    """``values`` where the point is valid, NaN elsewhere."""
+    return np.where(valid, values, np.full(valid.shape, np.nan))
+
+
+def _linear_fields(grid, method, baseline, elapsed):
+    """The linear fields of a :class:`MapResult` (None where not asked for); times them."""
+    out = dict(linear_payload=None, linear_absorber=None, baseline=None)
+    if method in ('linear', 'both') or baseline:
+        begin = time.perf_counter()
+        if method in ('linear', 'both'):
+            lp, la = linear_amplitudes(grid.params)
+            out.update(linear_payload=_masked(grid.valid, lp),
+                       linear_absorber=_masked(grid.valid, la))
+        if baseline:
+            out['baseline'] = _masked(grid.valid, linear_amplitudes(grid.baseline)[0])
+        elapsed['linear'] = time.perf_counter() - begin
+    return out
 
 
 def gamma_rule(rule):
@@ -532,15 +381,15 @@ def gamma_rule(rule):
     """
     from crane_absorber import tuning   # scipy: only when a rule is asked for
 
-    model.check_choice('rule', rule, tuning.RULES)
+    check_choice('rule', rule, tuning.RULES)
 
     def gamma(point):
         roots = tuning.gamma_roots(rule, point['mu'], point['eta'])
         if not roots:
             limit = (tuning.eta_limit(point['mu']) if rule == 'paper'
                      else tuning.corrected_eta_limit(point['mu']))
-            raise model.ParameterError('eta', point['eta'], f'>= eta_lim = {limit:.4g} for '
-                                       f'the {rule} rule at mu = {point["mu"]}')
+            raise ParameterError('eta', point['eta'], f'>= eta_lim = {limit:.4g} for '
+                                 f'the {rule} rule at mu = {point["mu"]}')
         return roots[0]
     gamma.description = f'{rule} Den Hartog rule'
     gamma.needs = ('mu', 'eta')
@@ -568,6 +417,5 @@ def with_fixed(fixed):
     return out
 
 
-__all__ = ['AXES', 'CASES', 'CASE_GROUPS', 'DEFAULT_CHUNK', 'METHODS', 'MapResult',
-           'build_grid', 'check_case', 'gamma_rule', 'groups_builder', 'linear_amplitudes',
-           'nonlinear_amplitudes', 'steady_map', 'with_fixed']
+__all__ = ['AXES', 'DEFAULT_CHUNK', 'METHODS', 'MapResult', 'gamma_rule', 'groups_builder',
+           'linear_amplitudes', 'nonlinear_amplitudes', 'steady_map', 'with_fixed']

@@ -8,8 +8,10 @@ integrate_batch` (one numpy RK4 over the whole batch), never one ``solve_ivp`` p
   the initial state so that lightly damped systems need not ring down a start-up transient.
 - :func:`steady_amplitudes`: steady-state swing amplitudes of the payload and the absorber,
   max |angle| over the last forcing periods, measured on the fly (no stored history).
-- :func:`groups_grid` / :func:`case3_grid`: a batch of parameter sets over a grid of two of
-  the paper's nondimensional groups.
+- :func:`grid_params`: the one grid builder -- a batch of parameter sets over a grid of two
+  inputs of a crane builder (strict, or skipping the points the builder rejects, as the maps
+  do); :func:`groups_grid` / :func:`case3_grid` are its strict form over two of the paper's
+  nondimensional groups.
 
 Angles are absolute swing angles from the downward vertical (rad); the payload is the hub
 (th1) in Cases II and III and the baseline, body 2 (th2) in Case I.
@@ -20,7 +22,7 @@ import math
 
 import numpy as np
 
-from crane_absorber import dynamics, integrate, model
+from crane_absorber import amplitude, dynamics, integrate, model
 
 DEFAULT_PERIODS_SETTLE = 30
 """Forcing periods integrated before the measurement by default (see steady_amplitudes)."""
@@ -34,8 +36,25 @@ DEFAULT_STEPS_PER_PERIOD = 40
 _JACOBIAN_STEP = 1e-6
 
 
-def _batch_shape(params):
+def batch_shape(params):
+    """Return the broadcast shape of the fields of a :class:`dynamics.Params` batch."""
     return np.broadcast_shapes(*(np.shape(v) for v in params))
+
+
+def flat_params(params):
+    """Return ``(params with every field a 1-D float array, batch shape)`` of a batch."""
+    shape = batch_shape(params)
+    size = int(np.prod(shape)) if shape else 1
+    flat = dynamics.Params(*(np.broadcast_to(np.asarray(v, dtype=float), shape).reshape(size)
+                             for v in params))
+    return flat, shape
+
+
+def take_params(params, index):
+    """Return the cranes ``index`` (an index or slice of the batch) of a batch, as arrays."""
+    shape = batch_shape(params)
+    return dynamics.Params(*(np.broadcast_to(np.asarray(v, dtype=float), shape)[index]
+                             for v in params))
 
 
 def _field(params, name, shape):
@@ -58,12 +77,16 @@ def _check_steady_inputs(params, shape):
     return freq
 
 
-def _roles(params, shape):
-    """Index (0 or 1) of the payload's and the absorber's angle, and a has-absorber mask."""
+def body_roles(params, shape):
+    """
+    Return ``(on_body2, has_body2)`` masks over ``shape``.
+
+    ``on_body2``: the payload is body 2 (th2; Case I), else the hub (th1); ``has_body2``:
+    there is a second body (an absorber, or the payload of Case I).
+    """
     on_body2 = _field(params, 'payload_on_body2', shape) != 0.0
     has_body2 = _field(params, 'first_moment', shape) > 0.0
-    payload = np.where(on_body2, 1, 0)
-    return payload, 1 - payload, has_body2
+    return on_body2, has_body2
 
 
 def linear_steady_state(params, t=0.0):
@@ -92,7 +115,7 @@ def linear_steady_state(params, t=0.0):
         (th1, th2, th1', th2'), rad and rad/s, over the batch shape of ``params``.
 
     """
-    shape = _batch_shape(params)
+    shape = batch_shape(params)
     freq = _check_steady_inputs(params, shape)
     still = params._replace(force_amplitude=0.0, ext_fx=0.0, ext_fy=0.0, accel_x=0.0,
                             accel_up=0.0)
@@ -153,28 +176,8 @@ class SteadyAmplitudes:
     t_end: float
 
 
-def _hermite_peak(theta_a, rate_a, theta_b, rate_b, h):
-    """
-    Largest |angle| of the cubic Hermite interpolant inside a step where the rate turns.
-
-    The interpolant on ``s`` in [0, 1] matches the angles and rates at both ends of the
-    step; its derivative (a quadratic) has exactly one root in [0, 1] when the end rates
-    have opposite signs. Exact for cubics; for a sampled sine of ``N`` steps per period the
-    relative error is of order ``(2 pi / N)**4 / 384``.
-    """
-    delta = theta_b - theta_a
-    va, vb = h * rate_a, h * rate_b
-    c2 = 3.0 * delta - 2.0 * va - vb
-    c3 = -2.0 * delta + va + vb
-    qa, qb, qc = 3.0 * c3, 2.0 * c2, va           # p'(s) = qa s^2 + qb s + qc
-    disc = np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
-    q = -0.5 * (qb + np.copysign(disc, qb))
-    with np.errstate(divide='ignore', invalid='ignore'):
-        r1 = np.where(qa != 0.0, q / qa, np.inf)
-        r2 = np.where(q != 0.0, qc / q, -qc / np.where(qb != 0.0, qb, 1.0))
-    s = np.where((r1 >= 0.0) & (r1 <= 1.0), r1, r2)
-    s = np.clip(np.nan_to_num(s, nan=0.5), 0.0, 1.0)
-    return np.abs(theta_a + s * (va + s * (c2 + s * c3)))
+_hermite_peak = amplitude.hermite_peak
+"""Kept for ``test/test_integrate.py`` only: use :func:`crane_absorber.amplitude.hermite_peak`."""
 
 
 class _PeakTracker:
@@ -201,8 +204,8 @@ class _PeakTracker:
             theta_a, rate_a, active_a = self.prev
             turn = active_a & (rate_a * rate <= 0.0)
             if np.any(turn):
-                inner = _hermite_peak(theta_a[turn], rate_a[turn], theta[turn], rate[turn],
-                                      self.h)
+                inner = amplitude.hermite_peak(theta_a[turn], rate_a[turn], theta[turn],
+                                              rate[turn], self.h)
                 self.peak[turn] = np.maximum(self.peak[turn], inner)
         self.prev = theta, rate, active
 
@@ -253,7 +256,7 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
     """
     periods_settle = model.check_non_negative('periods_settle', periods_settle)
     periods_measure = model.check_positive('periods_measure', periods_measure)
-    shape = _batch_shape(params_batch)
+    shape = batch_shape(params_batch)
     if x0 is not None:
         shape = np.broadcast_shapes(shape, np.shape(x0)[:-1])
     freq = np.broadcast_to(_check_steady_inputs(params_batch, shape), shape)
@@ -267,7 +270,9 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
     x0 = np.broadcast_to(np.asarray(x0, dtype=float), shape + (4,))
     n = int(math.ceil(t_end / step - 1e-9))
     h = t_end / n
-    payload_index, absorber_index, has_body2 = _roles(params_batch, shape)
+    on_body2, has_body2 = body_roles(params_batch, shape)
+    payload_index = np.where(on_body2, 1, 0)
+    absorber_index = 1 - payload_index
     start = t_end - periods_measure * period
     # Begin tracking one step early so that the first measured step has a predecessor.
     first = int(math.floor(float(np.min(start)) / h)) - 1
@@ -288,9 +293,133 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
                             period=period, step=h, t_end=t_end)
 
 
+@dataclass(frozen=True)
+class Grid:
+    """
+    Parameter sets over a grid of two builder inputs (:func:`grid_params`).
+
+    Attributes
+    ----------
+    params : dynamics.Params
+        Fields of shape (len(y), len(x)); a rejected point holds a copy of a valid one.
+    baseline : dynamics.Params or None
+        The payload alone under the same force at every point (when asked for).
+    valid : ndarray of bool, shape (len(y), len(x))
+        Points the builder accepted.
+    reasons : dict
+        Builder error text -> number of points it rejected.
+    x, y : ndarray
+        The axis values.
+
+    """
+
+    params: object
+    baseline: object
+    valid: np.ndarray
+    reasons: dict
+    x: np.ndarray
+    y: np.ndarray
+
+
+def grid_axis(name, values):
+    """Return the values of a grid axis as a 1-D float array: at least one, all finite."""
+    values = np.asarray(values, dtype=float).ravel()
+    if values.size == 0:
+        raise model.ParameterError(name, values.tolist(), 'at least one value')
+    if not np.all(np.isfinite(values)):
+        raise model.ParameterError(name, values.tolist(), 'finite values')
+    return values
+
+
+def _point_inputs(fixed, point):
+    """The builder's inputs at one point: ``fixed`` (rules called on the point) and the point."""
+    kwargs = {k: (v(dict(point)) if callable(v) else v) for k, v in fixed.items()}
+    kwargs.update(point)
+    return kwargs
+
+
+def _stack_grid(items, shape):
+    """Stack parameter sets (None: a copy of the first valid one) into a grid of ``shape``."""
+    filler = next(p for p in items if p is not None)
+    stacked = dynamics.stack_params([filler if p is None else p for p in items])
+    return dynamics.Params(*(f.reshape(shape) for f in stacked))
+
+
+def grid_params(builder, x, y, fixed=None, *, baseline=False, skip_invalid=False):
+    """
+    Build the parameter sets over a grid of two inputs of a crane builder.
+
+    The one grid builder of the studies (:func:`groups_grid`, and the maps of
+    :mod:`crane_absorber.studies.maps`).
+
+    Parameters
+    ----------
+    builder : callable
+        ``builder(**inputs) -> (crane, force)``, e.g. :func:`crane_absorber.cases.
+        groups_builder` of a kind, or one of ``model.case*_from_groups``.
+    x, y : (str, array_like)
+        Name and values along the columns and the rows.
+    fixed : dict, optional
+        The other inputs; a callable value is called with the dict of the point's x and y
+        values and returns the input (e.g. a tuning rule for gamma).
+    baseline : bool
+        Also build the payload-alone parameter sets (same force).
+    skip_invalid : bool
+        Record a point the builder rejects (a model error) as invalid instead of raising.
+
+    Returns
+    -------
+    Grid
+
+    Raises
+    ------
+    crane_absorber.errors.ParameterError
+        Same name on both axes, empty or non-finite axes, no valid point at all, or (without
+        ``skip_invalid``) a point the builder rejects.
+
+    """
+    (x_name, x_values), (y_name, y_values) = x, y
+    if x_name == y_name:
+        raise model.ParameterError('y', y_name, f'two different inputs on x and y (x is '
+                                   f'{x_name!r} too)')
+    x_values, y_values = grid_axis(x_name, x_values), grid_axis(y_name, y_values)
+    fixed = {k: v for k, v in (fixed or {}).items() if k not in (x_name, y_name)}
+    sets, base_sets, valid, reasons = [], [], [], {}
+    for yv in y_values:
+        for xv in x_values:
+            point = {x_name: float(xv), y_name: float(yv)}
+            try:
+                crane, force = builder(**_point_inputs(fixed, point))
+            except (model.ModelError, ValueError, ArithmeticError) as exc:
+                if not skip_invalid:
+                    raise
+                text = str(exc)
+                reasons[text] = reasons.get(text, 0) + 1
+                sets.append(None)
+                base_sets.append(None)
+                valid.append(False)
+                continue
+            sets.append(dynamics.make_params(crane.reduce(), force))
+            if baseline:
+                base_sets.append(dynamics.make_params(crane.baseline().reduce(), force))
+            valid.append(True)
+    if not any(valid):
+        first = next(iter(reasons)) if reasons else 'no points'
+        raise model.ParameterError(f'{x_name} x {y_name}', 'grid',
+                                   f'at least one point the case accepts (every point was '
+                                   f'rejected, e.g. {first})')
+    shape = (y_values.size, x_values.size)
+    return Grid(params=_stack_grid(sets, shape),
+                baseline=_stack_grid(base_sets, shape) if baseline else None,
+                valid=np.array(valid, dtype=bool).reshape(shape), reasons=reasons,
+                x=x_values, y=y_values)
+
+
 def groups_grid(builder, x, y, **groups):
     """
     Parameter sets over a grid of two nondimensional groups of a paper case.
+
+    The strict :func:`grid_params`: a point the builder rejects raises.
 
     Parameters
     ----------
@@ -312,25 +441,8 @@ def groups_grid(builder, x, y, **groups):
     x_values, y_values : ndarray
 
     """
-    (x_name, x_values), (y_name, y_values) = x, y
-    x_values = np.asarray(x_values, dtype=float).ravel()
-    y_values = np.asarray(y_values, dtype=float).ravel()
-    if x_name == y_name:
-        raise ValueError(f'x and y are both {x_name!r}: expected two different groups')
-    if x_values.size == 0 or y_values.size == 0:
-        raise ValueError('x and y need at least one value each')
-    sets = []
-    for yv in y_values:
-        for xv in x_values:
-            point = {x_name: float(xv), y_name: float(yv)}
-            kwargs = {k: (v(dict(point)) if callable(v) else v) for k, v in groups.items()}
-            kwargs.update(point)
-            crane, force = builder(**kwargs)
-            sets.append(dynamics.make_params(crane.reduce(), force))
-    stacked = dynamics.stack_params(sets)
-    grid_shape = (y_values.size, x_values.size)
-    params = dynamics.Params(*(field.reshape(grid_shape) for field in stacked))
-    return params, x_values, y_values
+    grid = grid_params(builder, x, y, groups)
+    return grid.params, grid.x, grid.y
 
 
 def case3_grid(x, y, **groups):

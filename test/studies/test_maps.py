@@ -1,5 +1,5 @@
 """
-Tests of crane_absorber.studies.maps: linear and nonlinear steady-amplitude maps over two groups.
+Tests of crane_absorber.steady.maps: linear and nonlinear steady-amplitude maps over two groups.
 
 Oracles: the FRF of crane_absorber.linear for every case; the nonlinear map in the
 small-forcing limit; per-point adaptive DOP853 (integrate_reference) for the nonlinear map.
@@ -10,24 +10,24 @@ import math
 import numpy as np
 import pytest
 
-from crane_absorber import dynamics, integrate, linear, model, tuning
-from crane_absorber.studies import maps
-from crane_absorber.studies import steady as studies
+from crane_absorber import cases, dynamics, integrate, linear, model, tuning
+from crane_absorber.studies import maps, steady
 
 
 @pytest.mark.parametrize('case, x, y, fixed', [
-    ('3', ('eta', [6.0, 12.0, 25.0]), ('mu', [0.02, 0.1]),
+    ('tri_pendulum', ('eta', [6.0, 12.0, 25.0]), ('mu', [0.02, 0.1]),
      {'gamma': 1.35, 'n': 1.0, 'd1': 0.05, 'd2': 0.04, 'f1': 0.002}),
-    ('2', ('eta', [0.5, 1.0, 2.0]), ('n', [0.8, 1.0, 1.2]),
+    ('below', ('eta', [0.5, 1.0, 2.0]), ('n', [0.8, 1.0, 1.2]),
      {'mu': 0.05, 'd1': 0.02, 'd2': 0.1, 'lam': 0.04}),
-    ('1', ('mu', [0.3, 0.75]), ('d2', [0.01, 0.2]),
+    ('cable', ('mu', [0.3, 0.75]), ('d2', [0.01, 0.2]),
      {'eta': 2.0, 'n': 0.95, 'd1': 0.05, 'f1': 0.002}),
     ('none', ('n', [0.5, 0.9, 1.3]), ('d1', [0.02, 0.1]), {'f1': 0.002}),
 ])
 def test_linear_map_is_the_linear_frf(case, x, y, fixed):
     result = maps.steady_map(case, x, y, fixed, method='linear')
+    assert result.case == case
     assert result.payload is None and result.linear_payload.shape == (len(y[1]), len(x[1]))
-    build = maps.groups_builder(case)
+    build = cases.groups_builder(case)
     for i, yv in enumerate(y[1]):
         for j, xv in enumerate(x[1]):
             crane, force = build(**dict(fixed, **{x[0]: xv, y[0]: yv}))
@@ -66,8 +66,8 @@ def test_nonlinear_map_matches_per_point_reference():
     x, y = ('eta', [10.0, 20.0]), ('gamma', [1.25, 1.4])
     result = maps.steady_map('3', x, y, fixed, method='nonlinear', periods_settle=10,
                              periods_measure=2)
-    params, _, _, _ = maps.build_grid(maps.groups_builder('3'), x, y, fixed, baseline=False)
-    x0 = studies.linear_steady_state(params)
+    params = steady.grid_params(cases.groups_builder('tri_pendulum'), x, y, fixed).params
+    x0 = steady.linear_steady_state(params)
     period = 2.0 * math.pi / float(params.force_frequency[0, 0])
     t_end = 12.0 * period
     t = np.linspace(t_end - 2.0 * period, t_end, 4001)
@@ -110,8 +110,8 @@ def test_with_fixed_passes_held_groups_to_a_rule():
 
 
 def test_f1_and_lam_give_the_same_force_in_cases_1_and_2():
-    for case in ('1', '2'):
-        build = maps.groups_builder(case)
+    for case in ('cable', 'below'):
+        build = cases.groups_builder(case)
         a_crane, a_force = build(mu=0.2, eta=1.5, f1=0.004, n=0.9, d1=0.05, d2=0.05)
         b_crane, b_force = build(mu=0.2, eta=1.5, lam=0.02, n=0.9, d1=0.05, d2=0.05)
         assert a_crane == b_crane
@@ -123,14 +123,14 @@ def test_f1_and_lam_give_the_same_force_in_cases_1_and_2():
 
 def test_a_diverging_point_is_isolated(monkeypatch):
     """A divergence in a chunk costs only the diverging point (found by bisection)."""
-    real = studies.steady_amplitudes
+    real = steady.steady_amplitudes
 
     def flaky(params, **kw):
         if np.any(np.asarray(params.c2) == 123.0):
             raise integrate.DivergenceError(1.0, (0.0, 0.0, 99.0, 0.0), 'test')
         return real(params, **kw)
 
-    monkeypatch.setattr(studies, 'steady_amplitudes', flaky)
+    monkeypatch.setattr(steady, 'steady_amplitudes', flaky)
     crane, force = model.case3_from_groups(0.05, 1.39, 10.0, f1=0.002, n=1.0, d1=0.05,
                                            d2=0.04)
     sets = [dynamics.make_params(crane.reduce(), force) for _ in range(5)]
@@ -144,9 +144,9 @@ def test_a_diverging_point_is_isolated(monkeypatch):
 
 
 def test_chunking_does_not_change_the_result():
-    params, _, _, _ = maps.build_grid(maps.groups_builder('2'), ('eta', [0.8, 1.0, 1.3]),
-                                      ('n', [0.9, 1.1]), {'mu': 0.05, 'd2': 0.1, 'lam': 0.04,
-                                                          'd1': 0.02}, baseline=False)
+    params = steady.grid_params(cases.groups_builder('below'), ('eta', [0.8, 1.0, 1.3]),
+                                ('n', [0.9, 1.1]), {'mu': 0.05, 'd2': 0.1, 'lam': 0.04,
+                                                    'd1': 0.02}).params
     calls = []
     whole = maps.nonlinear_amplitudes(params, periods_settle=5, periods_measure=1)
     parts = maps.nonlinear_amplitudes(params, periods_settle=5, periods_measure=1, chunk=2,
@@ -181,4 +181,17 @@ def test_bad_grids_are_rejected():
     with pytest.raises(model.ParameterError):
         maps.steady_map('4', ('eta', [10.0]), ('mu', [0.05]))
     with pytest.raises(model.ParameterError):
+        maps.steady_map('tri_pendulum', ('eta', [np.nan]), ('mu', [0.05]))
+    with pytest.raises(model.ParameterError):
         maps.steady_map('3', ('eta', [10.0]), ('mu', [0.05]), method='exact')
+
+
+def test_a_paper_case_number_names_its_kind():
+    """The paper's case numbers are input aliases: the result carries the kind."""
+    fixed = {'gamma': 1.35, 'n': 1.0, 'd1': 0.05, 'd2': 0.04, 'f1': 0.002}
+    by_number = maps.steady_map('3', ('eta', [8.0, 12.0]), ('mu', [0.05]), fixed,
+                                method='linear')
+    by_kind = maps.steady_map('tri_pendulum', ('eta', [8.0, 12.0]), ('mu', [0.05]), fixed,
+                              method='linear')
+    assert by_number.case == by_kind.case == 'tri_pendulum'
+    np.testing.assert_array_equal(by_number.linear_payload, by_kind.linear_payload)
