@@ -5,9 +5,13 @@ Every command describes a crane in one of two ways:
 
 - **paper groups** (``--mu --eta --gamma --d1 --d2 --f1/--lam --n``, rates in units of the
   reference frequency Omega, with the scale ``--length`` m and ``--total-mass`` kg), built
-  by :func:`crane_absorber.studies.maps.groups_builder` for ``--case none|1|2|3``;
+  by :func:`crane_absorber.cases.from_groups`;
 - **physical units** (``--payload-mass --cable-length --absorber-mass --arm-mass ...``, SI),
-  built directly.
+  built by :func:`crane_absorber.cases.from_physical`.
+
+``--case`` names the absorber kind by the paper's case number (``none|1|2|3``) or by its
+kind name (``cable``, ``below``, ``tri_pendulum``); inside, a case is always the kind, and
+the outputs print the case number as before (:data:`CASE_LABELS`).
 
 Mixing the two is an error. :func:`build_case` returns a :class:`CaseSpec` with the crane,
 its side force and a builder that rebuilds it with some inputs changed (what ``--vary`` and
@@ -22,70 +26,98 @@ import math
 from pathlib import Path
 
 from crane_absorber import model
-from crane_absorber.errors import InputError  # noqa: F401 (re-exported for the tools)
-from crane_absorber.studies import maps
+from crane_absorber.cases import DESIGN_FORCE_FRACTION, from_groups, from_physical, GROUPS
+from crane_absorber.cases import KINDS, kind_of, PHYSICAL_ALLOWED, SCALE, TITLES
+from crane_absorber.errors import check_band, check_finite, check_positive_int
+from crane_absorber.errors import InputError, ParameterError
 
-GROUPS = ('mu', 'eta', 'gamma', 'd1', 'd2', 'f1', 'lam', 'n')
+GROUP_OPTIONS = ('mu', 'eta', 'gamma', 'd1', 'd2', 'f1', 'lam', 'n')
 """Paper group options (dest names)."""
-
-SCALE = ('length', 'total_mass')
-"""Scale of a crane given in groups: l (m) and m_t (kg)."""
 
 PHYSICAL = ('payload_mass', 'cable_length', 'payload_damping', 'absorber_mass',
             'payload_drop', 'absorber_length', 'arm_mass', 'arm_length', 'side_arm_length',
             'absorber_damping', 'force_amplitude', 'force_frequency')
 """Physical options (dest names), SI."""
 
+CASE_LABELS = {'none': 'none', 'cable': '1', 'below': '2', 'tri_pendulum': '3'}
+"""The ``--case`` label of each kind, as the commands print it (JSON ``case``, messages)."""
+
+CASE_HELP = {'none': 'none: the payload alone',
+             'cable': '1 or cable: absorber on the cable above the payload',
+             'below': '2 or below: absorber hung below the payload',
+             'tri_pendulum': "3 or tri_pendulum: tri-pendulum on the payload's cage"}
+"""The ``--help`` text of each kind (its paper case number and its kind name)."""
+
 GROUP_DEFAULTS = {
     'none': {'d1': 0.05, 'f1': 0.002, 'n': 1.0},
-    '1': {'mu': 0.5, 'eta': 1.0, 'd1': 0.05, 'd2': 0.05, 'f1': 0.002, 'n': 1.0},
-    '2': {'mu': 0.05, 'eta': 1.0, 'd1': 0.05, 'd2': 0.1, 'f1': 0.002, 'n': 1.0},
-    '3': {'mu': 0.05, 'eta': 10.0, 'd1': 0.05, 'd2': 0.04, 'f1': 0.002, 'n': 1.0},
+    'cable': {'mu': 0.5, 'eta': 1.0, 'd1': 0.05, 'd2': 0.05, 'f1': 0.002, 'n': 1.0},
+    'below': {'mu': 0.05, 'eta': 1.0, 'd1': 0.05, 'd2': 0.1, 'f1': 0.002, 'n': 1.0},
+    'tri_pendulum': {'mu': 0.05, 'eta': 10.0, 'd1': 0.05, 'd2': 0.04, 'f1': 0.002, 'n': 1.0},
 }
-"""Default groups per case (Case III: the paper's section 5; gamma from the corrected rule)."""
-
-PHYSICAL_REQUIRED = {
-    'none': ('payload_mass', 'cable_length'),
-    '1': ('payload_mass', 'cable_length', 'absorber_mass', 'payload_drop'),
-    '2': ('payload_mass', 'cable_length', 'absorber_mass'),
-    '3': ('payload_mass', 'cable_length', 'arm_mass', 'side_arm_length'),
-}
-
-PHYSICAL_ALLOWED = {
-    'none': ('payload_mass', 'cable_length', 'payload_damping', 'force_amplitude',
-             'force_frequency'),
-    '1': ('payload_mass', 'cable_length', 'payload_damping', 'absorber_mass', 'payload_drop',
-          'absorber_damping', 'force_amplitude', 'force_frequency'),
-    '2': ('payload_mass', 'cable_length', 'payload_damping', 'absorber_mass',
-          'absorber_length', 'absorber_damping', 'force_amplitude', 'force_frequency'),
-    '3': ('payload_mass', 'cable_length', 'payload_damping', 'arm_mass', 'arm_length',
-          'side_arm_length', 'absorber_damping', 'force_amplitude', 'force_frequency'),
-}
-
-DESIGN_FRACTION = 0.002
-"""Default side force of a physical crane, as a fraction of the suspended weight m_t g."""
+"""Default groups per kind (Case III: the paper's section 5; gamma from the corrected rule)."""
 
 
 def finite_float(text):
-    """argparse type: a finite float."""
+    """
+    Return the argparse value ``text`` as a finite float.
+
+    A thin argparse wrapper of :func:`crane_absorber.errors.check_finite`.
+    """
     try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f'{text!r} is not finite')
-    return value
+        return check_finite('value', text)
+    except ParameterError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a finite number') from None
 
 
 def positive_int(text):
-    """argparse type: an integer >= 1."""
+    """
+    Return the argparse value ``text`` as an integer >= 1.
+
+    A thin argparse wrapper of :func:`crane_absorber.errors.check_positive_int`.
+    """
     try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f'{text!r} is not >= 1')
-    return value
+        return check_positive_int('value', int(text))
+    except ValueError:      # a ParameterError is a ValueError too
+        raise argparse.ArgumentTypeError(f'{text!r} is not an integer >= 1') from None
+
+
+def case_type(kinds=KINDS):
+    """
+    Return the argparse type of ``--case``: a kind or a paper case number, as the kind.
+
+    Only ``kinds`` are accepted (by their kind name or their paper alias, see
+    :func:`crane_absorber.cases.kind_of`).
+    """
+    kinds = tuple(kind_of(k, 'case') for k in kinds)
+
+    def case(text):
+        try:
+            kind = kind_of(text, 'case')
+        except ParameterError:
+            kind = None
+        if kind not in kinds:
+            raise argparse.ArgumentTypeError(
+                f'invalid case {text!r}: expected one of '
+                + ', '.join(CASE_LABELS[k] for k in kinds) + ' (or '
+                + ', '.join(k for k in kinds if k != 'none') + ')')
+        return kind
+    return case
+
+
+def check_band_option(option, low, high, message):
+    """
+    Return ``(low, high)`` of a range option checked by :func:`errors.check_band` (> 0).
+
+    Raises
+    ------
+    InputError
+        ``message`` (naming the option and the rule), when the band is not ``0 < LO < HI``.
+
+    """
+    try:
+        return check_band(option, (low, high))
+    except ParameterError:
+        raise InputError(message) from None
 
 
 def option_name(dest):
@@ -112,12 +144,19 @@ def parse_command_args(parser, argv):
     return args
 
 
-def add_case_options(parser, default_case='3', cases=maps.CASES):
-    """Add --case, the paper-group, scale and physical options and the force options."""
-    parser.add_argument('--case', default=default_case, choices=cases,
-                        help="none: the payload alone; 1: absorber on the cable above the "
-                             "payload; 2: absorber hung below the payload; 3: tri-pendulum "
-                             "on the payload's cage (default %(default)s)")
+def add_case_options(parser, default_case='3', cases=KINDS):
+    """
+    Add --case, the paper-group, scale and physical options and the force options.
+
+    ``cases``: the kinds the command accepts (kinds or paper case numbers); ``--case`` takes
+    each by its paper case number or its kind name and stores the kind.
+    """
+    kinds = tuple(kind_of(k, 'case') for k in cases)
+    labels = ','.join(CASE_LABELS[k] for k in kinds)
+    parser.add_argument('--case', default=default_case, type=case_type(kinds),
+                        metavar='{' + labels + '}',
+                        help='; '.join(CASE_HELP[k] for k in kinds)
+                        + ' (default %(default)s)')
     g = parser.add_argument_group(
         'paper groups (rates in units of Omega = sqrt(g/L); defaults per case: none d1 0.05 '
         'f1 0.002; 1: mu 0.5 eta 1 d1 0.05 d2 0.05; 2: mu 0.05 eta 1 d1 0.05 d2 0.1; 3: mu '
@@ -160,7 +199,7 @@ def add_case_options(parser, default_case='3', cases=maps.CASES):
     p.add_argument('--absorber-damping', type=finite_float,
                    help='c2, N m s/rad (default: Den Hartog with the tuned geometry, else 0)')
     p.add_argument('--force-amplitude', type=finite_float,
-                   help=f'side force, N (default {DESIGN_FRACTION} m_t g)')
+                   help=f'side force, N (default {DESIGN_FORCE_FRACTION} m_t g)')
     p.add_argument('--force-frequency', type=finite_float,
                    help='side-force frequency, rad/s (default Omega)')
     parser.add_argument('--damping-mode', default='absolute', choices=model.DAMPING_MODES,
@@ -207,8 +246,8 @@ class CaseSpec:
 
     Attributes
     ----------
-    case : str
-        'none', '1', '2' or '3'.
+    kind : str
+        The absorber kind (:data:`crane_absorber.cases.KINDS`).
     mode : str
         'groups' or 'physical'.
     inputs : dict
@@ -221,15 +260,20 @@ class CaseSpec:
 
     """
 
-    case: str
+    kind: str
     mode: str
     inputs: dict
     crane: model.Crane = None
     force: model.SideForce = None
     notes: list = field(default_factory=list)
 
+    @property
+    def case(self):
+        """The ``--case`` label of the kind ('none', '1', '2', '3'), as the outputs print it."""
+        return CASE_LABELS[self.kind]
+
     def build(self, **changes):
-        """(crane, force) with some inputs changed (names of :attr:`inputs`)."""
+        """Return ``(crane, force)`` with some inputs changed (names of :attr:`inputs`)."""
         unknown = set(changes) - set(self.names())
         if unknown:
             raise InputError(f'{", ".join(sorted(unknown))}: not an input of a {self.mode} '
@@ -242,25 +286,25 @@ class CaseSpec:
             elif changes.get('force_frequency') is not None:
                 values['n'] = None
         if self.mode == 'groups':
-            return maps.groups_builder(self.case)(**_group_kwargs(self.case, values))
-        return _physical_crane(self.case, values)[:2]
+            return from_groups(self.kind, **_group_kwargs(self.kind, values))
+        return from_physical(self.kind, values)[:2]
 
     def names(self):
-        """The input names :meth:`build` and the map axes accept."""
+        """Return the input names :meth:`build` and the map axes accept."""
         if self.mode == 'groups':
-            return tuple(k for k in maps.CASE_GROUPS[self.case] + SCALE
+            return tuple(k for k in GROUPS[self.kind] + SCALE
                          if k != 'lam' or 'lam' in self.inputs)
-        return PHYSICAL_ALLOWED[self.case] + ('n',)
+        return PHYSICAL_ALLOWED[self.kind] + ('n',)
 
     def builder(self):
-        """``builder(**inputs) -> (crane, force)`` for :func:`crane_absorber.studies.maps.steady_map`."""
+        """Return ``builder(**inputs) -> (crane, force)`` for the maps (carries ``.case``)."""
         def build(**changes):
             return self.build(**changes)
-        build.case = self.case
+        build.case = self.kind
         return build
 
     def groups(self):
-        """The paper groups of the crane (Crane.groups() plus n and f1)."""
+        """Return the paper groups of the crane (Crane.groups() plus n and f1)."""
         out = self.crane.groups()
         omega = out['omega']
         r = self.crane.reduce()
@@ -270,157 +314,106 @@ class CaseSpec:
         return out
 
     def as_groups(self):
-        """The same crane as a groups :class:`CaseSpec` (scale kept)."""
+        """Return the same crane as a groups :class:`CaseSpec` (scale kept)."""
         if self.mode == 'groups':
             return self
         g = self.groups()
-        inputs = {k: g[k] for k in maps.CASE_GROUPS[self.case] if k in g and k != 'lam'}
+        inputs = {k: g[k] for k in GROUPS[self.kind] if k in g and k != 'lam'}
         inputs.update(length=g['length'], total_mass=g['total_mass'],
                       damping_mode=self.inputs['damping_mode'],
                       direction=self.inputs['direction'])
-        if self.case == 'none':
+        if self.kind == 'none':
             inputs.update(length=self.crane.payload.cable_length)
-        spec = CaseSpec(self.case, 'groups', inputs, notes=list(self.notes))
+        spec = CaseSpec(self.kind, 'groups', inputs, notes=list(self.notes))
         spec.crane, spec.force = spec.build()
         return spec
 
     def describe(self):
-        """One line: the case and its groups (and SI sizes)."""
+        """Return one line: the case and its groups (and SI sizes)."""
         g = self.groups()
-        names = {'none': 'payload alone', '1': 'Case I (absorber on the cable)',
-                 '2': 'Case II (absorber below the payload)', '3': 'Case III (tri-pendulum)'}
         keys = [k for k in ('mu', 'gamma', 'eta', 'd1', 'd2', 'f1', 'n') if k in g
-                and not (k == 'd2' and self.case == 'none')]
+                and not (k == 'd2' and self.kind == 'none')]
         text = ', '.join(f'{k} = {g[k]:.4g}' for k in keys)
         r = self.crane.reduce()
-        return (f'{names[self.case]}: {text} (L = {g["length"]:.4g} m, m_t = {r.hub_mass:.4g} '
-                f'kg, Omega = {g["omega"]:.4g} rad/s, force {self.force.amplitude:.4g} N '
-                f'{self.force.direction}, damping {self.inputs["damping_mode"]})')
+        return (f'{TITLES[self.kind]}: {text} (L = {g["length"]:.4g} m, m_t = '
+                f'{r.hub_mass:.4g} kg, Omega = {g["omega"]:.4g} rad/s, force '
+                f'{self.force.amplitude:.4g} N {self.force.direction}, damping '
+                f'{self.inputs["damping_mode"]})')
 
 
-def _group_kwargs(case, values):
-    keys = maps.CASE_GROUPS[case] + SCALE + ('damping_mode', 'direction')
-    kwargs = {k: values[k] for k in keys if values.get(k) is not None}
-    if case == 'none':
-        kwargs.pop('damping_mode', None)
-    return kwargs
+def _group_kwargs(kind, values):
+    """The keyword arguments of :func:`cases.from_groups` among ``values``."""
+    keys = GROUPS[kind] + SCALE + ('damping_mode', 'direction')
+    return {k: values[k] for k in keys if values.get(k) is not None}
 
 
-def _tuned_default(crane, name):
-    """Corrected Den Hartog value of the absorber's geometry field (and its damping)."""
-    from crane_absorber import tuning
-
-    tuned = tuning.den_hartog_tuning(crane, 'corrected').crane
-    return getattr(tuned.absorber, name), tuned.absorber.damping
-
-
-def _physical_crane(case, v):
-    """(crane, force, notes) from physical inputs."""
-    notes = []
-    for name in PHYSICAL_REQUIRED[case]:
-        if v.get(name) is None:
-            raise InputError(f'missing {option_name(name)} (physical units for case {case} '
-                             f'need {", ".join(option_name(n) for n in PHYSICAL_REQUIRED[case])})')
-    payload = model.Payload(v['payload_mass'], v['cable_length'], v.get('payload_damping') or 0.0)
-    mode = v['damping_mode']
-    c2 = v.get('absorber_damping')
-    if case == 'none':
-        crane = model.Crane(payload)
-    elif case == '1':
-        crane = model.Crane(payload, model.CableAbsorber(v['absorber_mass'], v['payload_drop'],
-                                                         c2 or 0.0, mode))
-    elif case == '2':
-        length = v.get('absorber_length')
-        crane = model.Crane(payload, model.HangingAbsorber(v['absorber_mass'],
-                                                           length or v['cable_length'],
-                                                           c2 or 0.0, mode))
-        if length is None:
-            length, tuned_c2 = _tuned_default(crane, 'length')
-            notes.append(f'absorber length L2 = {length:.4g} m from the corrected Den Hartog '
-                         'rule')
-            if c2 is None:
-                c2 = tuned_c2
-                notes.append(f'absorber damping c2 = {c2:.4g} N m s/rad from Den Hartog')
-            crane = crane.with_absorber(length=length, damping=c2)
-    else:
-        h2 = v['side_arm_length']
-        h1 = v.get('arm_length')
-        crane = model.Crane(payload, model.TriPendulum(v['arm_mass'], h1 or h2 * (1.0 + 3 ** 0.5),
-                                                       h2, c2 or 0.0, mode))
-        if h1 is None:
-            h1, tuned_c2 = _tuned_default(crane, 'arm_length')
-            notes.append(f'arm length h1 = {h1:.4g} m from the corrected Den Hartog rule')
-            if c2 is None:
-                c2 = tuned_c2
-                notes.append(f'absorber damping c2 = {c2:.4g} N m s/rad from Den Hartog')
-            crane = crane.with_absorber(arm_length=h1, damping=c2)
-    omega = crane.groups()['omega']
-    amplitude = v.get('force_amplitude')
-    if amplitude is None:
-        amplitude = DESIGN_FRACTION * crane.reduce().hub_mass * crane.gravity
-    frequency = v.get('force_frequency')
-    if v.get('n') is not None:
-        if frequency is not None:
-            raise InputError('give --n or --force-frequency, not both')
-        frequency = v['n'] * omega
-    if frequency is None:
-        frequency = omega
-    force = model.SideForce(amplitude, frequency, 0.0, v['direction'])
-    return crane, force, notes
+def _names(dests):
+    """'--a, --b' of option dest names."""
+    return ', '.join(map(option_name, dests))
 
 
 def build_case(options, allow_physical=True):
     """
-    A :class:`CaseSpec` from parsed options (a dict of dest names).
+    Return a :class:`CaseSpec` from parsed options (a dict of dest names).
+
+    ``options['case']`` is a kind or a paper case number (default '3').
 
     Raises
     ------
     InputError
         Groups mixed with physical options, options of another case, missing inputs.
-    crane_absorber.model.ModelError
+    crane_absorber.errors.ModelError
         Values out of range (the model's own checks).
 
     """
-    case = maps.check_case(options.get('case', '3'))
+    kind = kind_of(options.get('case', '3'), 'case')
     physical = [n for n in PHYSICAL if options.get(n) is not None]
-    groups = [n for n in GROUPS + SCALE if options.get(n) is not None]
+    groups = [n for n in GROUP_OPTIONS + SCALE if options.get(n) is not None]
     if physical and not allow_physical:
         raise InputError('this command takes paper groups only')
     if physical and [n for n in groups if n != 'n']:
-        raise InputError('give either paper groups (' + ', '.join(map(option_name, groups))
-                         + ') or physical units (' + ', '.join(map(option_name, physical))
-                         + '), not both')
+        raise InputError(f'give either paper groups ({_names(groups)}) or physical units '
+                         f'({_names(physical)}), not both')
     mode = options.get('damping_mode') or 'absolute'
     model.check_choice('damping_mode', mode, model.DAMPING_MODES)
     if physical:
-        wrong = [n for n in physical if n not in PHYSICAL_ALLOWED[case]]
-        if wrong:
-            raise InputError(', '.join(map(option_name, wrong)) + f' do not apply to case '
-                             f'{case} (it takes ' + ', '.join(map(option_name,
-                                                                PHYSICAL_ALLOWED[case])) + ')')
-        inputs = {n: options.get(n) for n in PHYSICAL_ALLOWED[case]}
-        inputs.update(n=options.get('n'), damping_mode=mode,
-                      direction=options.get('direction') or 'horizontal')
-        crane, force, notes = _physical_crane(case, inputs)
-        # Freeze the chosen defaults so that build(**changes) keeps them.
-        a = crane.absorber
-        if case == '2':
-            inputs['absorber_length'], inputs['absorber_damping'] = a.length, a.damping
-        if case == '3':
-            inputs['arm_length'], inputs['absorber_damping'] = a.arm_length, a.damping
-        if inputs['n'] is None:
-            inputs['force_frequency'] = force.frequency
-        inputs['force_amplitude'] = force.amplitude
-        return CaseSpec(case, 'physical', inputs, crane, force, notes)
-    allowed = maps.CASE_GROUPS[case] + SCALE
-    wrong = [n for n in groups if n not in allowed]
+        return _physical_spec(kind, options, physical, mode)
+    return _groups_spec(kind, options, groups, mode)
+
+
+def _physical_spec(kind, options, given, mode):
+    """The :class:`CaseSpec` of a crane in physical units, its chosen defaults frozen."""
+    wrong = [n for n in given if n not in PHYSICAL_ALLOWED[kind]]
     if wrong:
-        raise InputError(', '.join(map(option_name, wrong)) + f' do not apply to case {case} '
-                         '(it takes ' + ', '.join(map(option_name, allowed)) + ')')
-    values = dict(GROUP_DEFAULTS[case])
+        raise InputError(f'{_names(wrong)} do not apply to case {CASE_LABELS[kind]} (it takes '
+                         f'{_names(PHYSICAL_ALLOWED[kind])})')
+    inputs = {n: options.get(n) for n in PHYSICAL_ALLOWED[kind]}
+    inputs.update(n=options.get('n'), damping_mode=mode,
+                  direction=options.get('direction') or 'horizontal')
+    crane, force, notes = from_physical(kind, inputs)
+    # Freeze the chosen defaults so that build(**changes) keeps them.
+    a = crane.absorber
+    if kind == 'below':
+        inputs['absorber_length'], inputs['absorber_damping'] = a.length, a.damping
+    if kind == 'tri_pendulum':
+        inputs['arm_length'], inputs['absorber_damping'] = a.arm_length, a.damping
+    if inputs['n'] is None:
+        inputs['force_frequency'] = force.frequency
+    inputs['force_amplitude'] = force.amplitude
+    return CaseSpec(kind, 'physical', inputs, crane, force, notes)
+
+
+def _groups_spec(kind, options, given, mode):
+    """The :class:`CaseSpec` of a crane in paper groups (defaults per kind; Case III gamma)."""
+    allowed = GROUPS[kind] + SCALE
+    wrong = [n for n in given if n not in allowed]
+    if wrong:
+        raise InputError(f'{_names(wrong)} do not apply to case {CASE_LABELS[kind]} (it takes '
+                         f'{_names(allowed)})')
+    values = dict(GROUP_DEFAULTS[kind])
     if options.get('lam') is not None:
         values.pop('f1', None)
-    values.update({n: options[n] for n in groups})
+    values.update({n: options[n] for n in given})
     if values.get('lam') is not None and values.get('f1') is not None:
         raise InputError('give --f1 or --lam, not both')
     values.setdefault('length', 20.0)
@@ -428,34 +421,37 @@ def build_case(options, allow_physical=True):
     values['damping_mode'] = mode
     values['direction'] = options.get('direction') or 'follower'
     notes = []
-    if case == '3' and values.get('gamma') is None:
-        from crane_absorber import tuning
-
-        mu = model.check_range('mu', values['mu'], 0.0, 1.0 / 3.0, True, True)
-        eta = model.check_positive('eta', values['eta'])
-        roots = tuning.gamma_roots('corrected', mu, eta)
-        if not roots:
-            raise InputError(f'--gamma is needed: the corrected Den Hartog rule has no real '
-                             f'gamma at eta = {eta:g} (eta_lim = '
-                             f'{tuning.corrected_eta_limit(mu):.4g} for mu = {mu:g})')
-        values['gamma'] = roots[0]
-        notes.append(f'gamma = {roots[0]:.5g} from the corrected Den Hartog rule')
-    spec = CaseSpec(case, 'groups', values, notes=notes)
+    if kind == 'tri_pendulum' and values.get('gamma') is None:
+        values['gamma'] = _corrected_gamma(values['mu'], values['eta'])
+        notes.append(f'gamma = {values["gamma"]:.5g} from the corrected Den Hartog rule')
+    spec = CaseSpec(kind, 'groups', values, notes=notes)
     spec.crane, spec.force = spec.build()
     return spec
 
 
+def _corrected_gamma(mu, eta):
+    """The compact root gamma of the corrected Den Hartog rule (Case III), or InputError."""
+    from crane_absorber import tuning   # scipy: only when the default is needed
+
+    mu = model.check_range('mu', mu, 0.0, 1.0 / 3.0, True, True)
+    eta = model.check_positive('eta', eta)
+    roots = tuning.gamma_roots('corrected', mu, eta)
+    if not roots:
+        raise InputError(f'--gamma is needed: the corrected Den Hartog rule has no real '
+                         f'gamma at eta = {eta:g} (eta_lim = '
+                         f'{tuning.corrected_eta_limit(mu):.4g} for mu = {mu:g})')
+    return roots[0]
+
+
 def parse_values(text_values, name):
-    """Floats of a --vary list."""
+    """Return the floats of a --vary list (InputError naming the option and the value)."""
     out = []
     for text in text_values:
         try:
-            value = float(text)
-        except ValueError:
-            raise InputError(f'{option_name(name)} value {text!r} is not a number') from None
-        if not math.isfinite(value):
-            raise InputError(f'{option_name(name)} value {text!r} is not finite')
-        out.append(value)
+            out.append(check_finite(name, text))
+        except ParameterError:
+            raise InputError(f'{option_name(name)} value {text!r} is not a finite '
+                             'number') from None
     return out
 
 

@@ -25,8 +25,8 @@ import sys
 import numpy as np
 
 from crane_absorber import model
-from crane_absorber.studies import maps
-from crane_absorber.studies import steady as studies
+from crane_absorber.errors import check_band, ParameterError
+from crane_absorber.studies import maps, steady
 from crane_absorber.tools import _common
 
 NAME = 'map'
@@ -41,8 +41,12 @@ def _axis(spec_text, label):
                                  'HI COUNT') from None
     if count < 1 or not (np.isfinite(low) and np.isfinite(high)):
         raise _common.InputError(f'--{label}: COUNT >= 1 and finite LO, HI')
-    if count > 1 and not low < high:
-        raise _common.InputError(f'--{label} {name}: expected LO < HI, got {low:g} {high:g}')
+    if count > 1:
+        try:
+            check_band(f'--{label}', (low, high), positive=False)
+        except ParameterError:
+            raise _common.InputError(f'--{label} {name}: expected LO < HI, got {low:g} '
+                                     f'{high:g}') from None
     return name.replace('-', '_'), np.linspace(low, high, count)
 
 
@@ -62,16 +66,16 @@ def _spec_for_axes(spec, names):
                              f'(axes: {", ".join(spec.names())})')
 
 
-def run(spec, x, y, *, method='both', gamma_rule=None, settle=studies.DEFAULT_PERIODS_SETTLE,
-        measure=studies.DEFAULT_PERIODS_MEASURE,
-        steps_per_period=studies.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
+def run(spec, x, y, *, method='both', gamma_rule=None, settle=steady.DEFAULT_PERIODS_SETTLE,
+        measure=steady.DEFAULT_PERIODS_MEASURE,
+        steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
         progress=None):
     """The :class:`~crane_absorber.studies.maps.MapResult` of a command's crane over two axes."""
     spec = _spec_for_axes(spec, (x[0], y[0]))
     fixed = {k: spec.inputs[k] for k in spec.names()
              if k not in (x[0], y[0]) and spec.inputs.get(k) is not None}
     if gamma_rule is not None:
-        if spec.case != '3' or spec.mode != 'groups':
+        if spec.kind != 'tri_pendulum' or spec.mode != 'groups':
             raise _common.InputError('--gamma-rule applies to Case III in paper groups')
         if 'gamma' in (x[0], y[0]):
             raise _common.InputError('--gamma-rule sets gamma: it cannot be a map axis too')
@@ -120,9 +124,9 @@ def summary(result):
 
 
 def command(out_dir=None, force=False, json_output=False, progress=False, x=None, y=None,
-            method='both', gamma_rule=None, settle=studies.DEFAULT_PERIODS_SETTLE,
-            measure=studies.DEFAULT_PERIODS_MEASURE,
-            steps_per_period=studies.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
+            method='both', gamma_rule=None, settle=steady.DEFAULT_PERIODS_SETTLE,
+            measure=steady.DEFAULT_PERIODS_MEASURE,
+            steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
             name=NAME, plot=True, out=None, err=None, **case_options):
     """Check the inputs, compute the map, write CSV/PNG, print a summary (or JSON); 0 or 1."""
     out = sys.stdout if out is None else out
@@ -130,11 +134,12 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
     try:
         spec = _common.build_case(case_options)
         if x is None:
-            x = ('eta', 6.0, 30.0, 25) if spec.case == '3' else ('eta', 0.5, 2.0, 25)
-            if spec.case == 'none':
+            x = ('eta', 6.0, 30.0, 25) if spec.kind == 'tri_pendulum' else ('eta', 0.5, 2.0,
+                                                                              25)
+            if spec.kind == 'none':
                 x = ('n', 0.5, 1.5, 41)
         if y is None:
-            y = ('mu', 0.01, 0.3, 20) if spec.case != 'none' else ('d1', 0.01, 0.1, 10)
+            y = ('mu', 0.01, 0.3, 20) if spec.kind != 'none' else ('d1', 0.01, 0.1, 10)
         x_axis, y_axis = _axis(x, 'x'), _axis(y, 'y')
         if x_axis[0] == y_axis[0]:
             raise _common.InputError(f'--x and --y are both {x_axis[0]}')
@@ -198,9 +203,9 @@ def build_parser():
                    help='linear, nonlinear or both (default)')
     m.add_argument('--gamma-rule', choices=('paper', 'corrected'),
                    help='Case III: gamma from this Den Hartog rule at every point')
-    _common.add_integration_options(m, studies.DEFAULT_PERIODS_SETTLE,
-                                    studies.DEFAULT_PERIODS_MEASURE,
-                                    studies.DEFAULT_STEPS_PER_PERIOD)
+    _common.add_integration_options(m, steady.DEFAULT_PERIODS_SETTLE,
+                                    steady.DEFAULT_PERIODS_MEASURE,
+                                    steady.DEFAULT_STEPS_PER_PERIOD)
     m.add_argument('--chunk', type=_common.positive_int, default=maps.DEFAULT_CHUNK,
                    help='points per batch (default %(default)s)')
     _common.add_output_options(parser, NAME, plot_option=True)

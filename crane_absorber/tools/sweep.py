@@ -43,24 +43,22 @@ def _curves(spec, vary, baseline):
             crane, force = spec.build(**{dest: value})
             out.append((f'{dest} = {value:g}', crane, force))
     else:
-        out.append(('with absorber' if spec.case != 'none' else 'payload alone', spec.crane,
+        out.append(('with absorber' if spec.kind != 'none' else 'payload alone', spec.crane,
                     spec.force))
-    if baseline and spec.case != 'none':
+    if baseline and spec.kind != 'none':
         out.append(('payload alone', spec.crane.baseline(), spec.force))
     return out
 
 
 def _frequency_rows(curves, n_range, omega_range, points):
     if omega_range is not None:
-        low, high = omega_range
-        if not 0.0 < low < high:
-            raise _common.InputError(f'--omega-range {low:g} {high:g}: expected 0 < LO < HI '
-                                     'rad/s')
+        low, high = _common.check_band_option(
+            '--omega-range', *omega_range,
+            f'--omega-range {omega_range[0]:g} {omega_range[1]:g}: expected 0 < LO < HI rad/s')
         grid = np.linspace(low, high, points)
         return np.array([grid for _ in curves])
-    low, high = n_range
-    if not 0.0 < low < high:
-        raise _common.InputError(f'--n-range {low:g} {high:g}: expected 0 < LO < HI')
+    low, high = _common.check_band_option(
+        '--n-range', *n_range, f'--n-range {n_range[0]:g} {n_range[1]:g}: expected 0 < LO < HI')
     n = np.linspace(low, high, points)
     rows = []
     for _, crane, _ in curves:
