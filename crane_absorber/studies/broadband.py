@@ -12,6 +12,8 @@ rad/s). Two inputs exist:
 - ``'suspension'``: a horizontal acceleration of the suspension point, m/s^2
   (:class:`JonswapSea`, :class:`WhiteNoise`); it enters as ``accel_x``.
 
+The spectra live in :mod:`crane_absorber.studies.spectra` (re-exported here).
+
 Linear spectral prediction
 --------------------------
 With H(omega) the receptance of an output (payload angle, absorber angle, or the stroke
@@ -50,15 +52,14 @@ Everything is in SI; angles in rad. No rclpy, no matplotlib.
 """
 
 from dataclasses import dataclass, replace
-import functools
 import math
 
 import numpy as np
 
 from crane_absorber import dynamics, integrate, linear, model
-
-INPUTS = ('force', 'suspension')
-"""Inputs of a spectrum: side force on the payload (N) or suspension acceleration (m/s^2)."""
+from crane_absorber.errors import check_band, check_non_negative, check_positive_int
+from crane_absorber.studies.spectra import (  # noqa: F401 (re-exported: broadband's inputs)
+    AIR_DENSITY, check_spectrum, DavenportGust, INPUTS, JonswapSea, WhiteNoise)
 
 AMPLITUDES = ('deterministic', 'rayleigh')
 """Harmonic amplitudes of :func:`realise`: fixed modulus, or complex Gaussian."""
@@ -72,256 +73,11 @@ DEFAULT_BAND_FACTORS = (0.1, 5.0)
 DEFAULT_STEPS_PER_PERIOD = 60
 """Default Monte Carlo steps per swing period 2 pi / Omega."""
 
-AIR_DENSITY = 1.225
-"""Air density at sea level, kg/m^3."""
-
 _GL_ORDER = 16
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(_GL_ORDER)
 _MODE_OFFSETS = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0, 256.0)
 _LOG_PANELS = 48
 _PROBE = 1e-6
-
-
-# --------------------------------------------------------------------------------------------
-# Spectra
-
-
-def _omega_array(omega):
-    return np.asarray(omega, dtype=float)
-
-
-@dataclass(frozen=True)
-class WhiteNoise:
-    """
-    Band-limited white noise: S(omega) = level on [low, high], 0 outside.
-
-    Parameters
-    ----------
-    level : float
-        One-sided power spectral density, input units^2 per rad/s (N^2 s/rad for a force,
-        (m/s^2)^2 s/rad for a suspension acceleration).
-    low, high : float
-        Band edges, rad/s, 0 <= low < high (high may be inf).
-    input : {'force', 'suspension'}
-
-    """
-
-    level: float
-    low: float = 0.0
-    high: float = math.inf
-    input: str = 'force'
-
-    def __post_init__(self):
-        model.check_non_negative('level', self.level)
-        model.check_non_negative('low', self.low)
-        if not (self.high > self.low):
-            raise model.ParameterError('high', self.high, f'a number > low = {self.low} rad/s')
-        model.check_choice('input', self.input, INPUTS)
-
-    def density(self, omega):
-        """S(omega), input units^2 per rad/s."""
-        w = _omega_array(omega)
-        return np.where((w >= self.low) & (w <= self.high), self.level, 0.0)
-
-    def features(self):
-        """(frequency, width) pairs where the density changes quickly, rad/s."""
-        out = [(self.low, 0.0)]
-        if math.isfinite(self.high):
-            out.append((self.high, 0.0))
-        return tuple(out)
-
-    def describe(self):
-        return {'spectrum': 'white noise', 'input': self.input, 'level': self.level,
-                'band_rad_s': [self.low, self.high]}
-
-
-@dataclass(frozen=True)
-class DavenportGust:
-    """
-    Davenport's along-wind gust spectrum, acting as a horizontal drag force on the payload.
-
-    Gust velocity, one-sided in cyclic frequency f (Hz)::
-
-        f S_u(f) = 4 kappa U10^2 x^2 / (1 + x^2)^(4/3),    x = L_u f / U10
-
-    whose variance is 6 kappa U10^2. The fluctuating drag of the payload, linearised about the
-    mean wind, is F' = rho Cd A U10 u, so S_F = (rho Cd A U10)^2 S_u. The mean drag
-    ``mean_force`` only shifts the swing's centre by about mean_force / (m g) and is left out.
-
-    Parameters
-    ----------
-    mean_wind_speed : float
-        U10, mean wind speed at 10 m, m/s.
-    drag_area : float
-        Cd A of the payload, m^2.
-    surface_drag : float
-        Davenport's surface drag coefficient kappa (0.005 open country, 0.015-0.05 city).
-    length_scale : float
-        L_u, m (Davenport: 1200 m).
-    air_density : float
-        kg/m^3.
-
-    """
-
-    mean_wind_speed: float
-    drag_area: float
-    surface_drag: float = 0.005
-    length_scale: float = 1200.0
-    air_density: float = AIR_DENSITY
-    input = 'force'
-
-    def __post_init__(self):
-        model.check_positive('mean_wind_speed', self.mean_wind_speed)
-        model.check_non_negative('drag_area', self.drag_area)
-        model.check_positive('surface_drag', self.surface_drag)
-        model.check_positive('length_scale', self.length_scale)
-        model.check_positive('air_density', self.air_density)
-
-    @property
-    def gust_std(self):
-        """Standard deviation of the gust velocity, sqrt(6 kappa) U10, m/s."""
-        return math.sqrt(6.0 * self.surface_drag) * self.mean_wind_speed
-
-    @property
-    def mean_force(self):
-        """Mean drag 1/2 rho Cd A U10^2, N (not part of the fluctuating input)."""
-        return 0.5 * self.air_density * self.drag_area * self.mean_wind_speed ** 2
-
-    @property
-    def force_gain(self):
-        """dF/du = rho Cd A U10, N per m/s."""
-        return self.air_density * self.drag_area * self.mean_wind_speed
-
-    def velocity_density(self, omega):
-        """One-sided gust velocity PSD per rad/s, (m/s)^2 s/rad."""
-        w = _omega_array(omega)
-        f = w / (2.0 * math.pi)
-        u = self.mean_wind_speed
-        x = self.length_scale * f / u
-        with np.errstate(divide='ignore', invalid='ignore'):
-            per_hz = np.where(f > 0.0, 4.0 * self.surface_drag * u * u * x * x
-                              / np.power(1.0 + x * x, 4.0 / 3.0) / np.where(f > 0, f, 1.0),
-                              0.0)
-        return per_hz / (2.0 * math.pi)
-
-    def density(self, omega):
-        """One-sided PSD of the fluctuating side force, N^2 s/rad."""
-        return self.force_gain ** 2 * self.velocity_density(omega)
-
-    def features(self):
-        # The peak of f S_u is at x = sqrt(3): a broad hump, resolved by the log panels.
-        return ((2.0 * math.pi * math.sqrt(3.0) * self.mean_wind_speed / self.length_scale,
-                 0.0),)
-
-    def describe(self):
-        return {'spectrum': 'Davenport gust', 'input': self.input,
-                'mean_wind_speed_m_s': self.mean_wind_speed, 'drag_area_m2': self.drag_area,
-                'surface_drag': self.surface_drag, 'length_scale_m': self.length_scale,
-                'air_density_kg_m3': self.air_density, 'gust_std_m_s': self.gust_std,
-                'mean_force_N': self.mean_force}
-
-
-@functools.lru_cache(maxsize=32)
-def _jonswap_scale(enhancement):
-    """Integral of the JONSWAP shape over that of Pierson-Moskowitz (omega_p = 1)."""
-    from scipy.integrate import quad
-
-    def shape(w, gamma):
-        sigma = 0.07 if w <= 1.0 else 0.09
-        peak = gamma ** math.exp(-((w - 1.0) ** 2) / (2.0 * sigma * sigma))
-        return w ** -5 * math.exp(-1.25 * w ** -4) * peak
-
-    total = 0.0
-    edges = (0.2, 0.8, 0.95, 1.0, 1.05, 1.2, 2.0, 5.0, 50.0)
-    for a, b in zip(edges[:-1], edges[1:]):
-        total += quad(shape, a, b, args=(enhancement,), epsabs=0.0, epsrel=1e-12,
-                      limit=200)[0]
-    total += quad(shape, 50.0, math.inf, args=(enhancement,), epsabs=0.0, epsrel=1e-12)[0]
-    return total * 5.0       # the Pierson-Moskowitz shape integrates to 1/5
-
-
-@dataclass(frozen=True)
-class JonswapSea:
-    """
-    A JONSWAP sea state moving the suspension point (boom tip) horizontally.
-
-    Wave elevation, one-sided per rad/s, normalised so that 4 sqrt(m0) = Hs::
-
-        S_eta(omega) = (5/16) Hs^2 omega_p^4 omega^-5 exp(-5/4 (omega_p/omega)^4)
-                       * gamma^r / C(gamma),     r = exp(-(omega - omega_p)^2 /
-                                                         (2 sigma^2 omega_p^2))
-
-    sigma = 0.07 below the peak and 0.09 above, C(gamma) the normalisation (C(1) = 1:
-    Pierson-Moskowitz). The boom tip moves horizontally by ``motion_gain`` metres per metre
-    of wave elevation (a flat response amplitude operator: a deliberate simplification of
-    the ship's roll and sway), so its acceleration has S_a = motion_gain^2 omega^4 S_eta.
-
-    Parameters
-    ----------
-    significant_height : float
-        Hs, m.
-    peak_period : float
-        Tp, s (omega_p = 2 pi / Tp).
-    peak_enhancement : float
-        JONSWAP gamma >= 1 (3.3 typical; 1 gives Pierson-Moskowitz).
-    motion_gain : float
-        Horizontal boom-tip motion per wave elevation, m/m.
-
-    """
-
-    significant_height: float
-    peak_period: float
-    peak_enhancement: float = 3.3
-    motion_gain: float = 0.2
-    input = 'suspension'
-
-    def __post_init__(self):
-        model.check_non_negative('significant_height', self.significant_height)
-        model.check_positive('peak_period', self.peak_period)
-        model.check_range('peak_enhancement', self.peak_enhancement, 1.0, 20.0)
-        model.check_non_negative('motion_gain', self.motion_gain)
-
-    @property
-    def peak_frequency(self):
-        """omega_p = 2 pi / Tp, rad/s."""
-        return 2.0 * math.pi / self.peak_period
-
-    def elevation_density(self, omega):
-        """One-sided wave elevation PSD, m^2 s/rad."""
-        w = _omega_array(omega)
-        wp = self.peak_frequency
-        with np.errstate(divide='ignore', over='ignore', invalid='ignore'):
-            safe = np.where(w > 0.0, w, 1.0)
-            ratio = wp / safe
-            base = (5.0 / 16.0 * self.significant_height ** 2 * wp ** 4 * safe ** -5
-                    * np.exp(-1.25 * ratio ** 4))
-            sigma = np.where(w <= wp, 0.07, 0.09)
-            peak = self.peak_enhancement ** np.exp(-((w - wp) ** 2) / (2.0 * (sigma * wp) ** 2))
-        out = base * peak / _jonswap_scale(float(self.peak_enhancement))
-        return np.where(w > 0.0, out, 0.0)
-
-    def density(self, omega):
-        """One-sided PSD of the suspension point's horizontal acceleration, (m/s^2)^2 s/rad."""
-        w = _omega_array(omega)
-        return self.motion_gain ** 2 * w ** 4 * self.elevation_density(w)
-
-    def features(self):
-        wp = self.peak_frequency
-        return ((wp, 0.07 * wp),)
-
-    def describe(self):
-        return {'spectrum': 'JONSWAP sea state', 'input': self.input,
-                'significant_height_m': self.significant_height,
-                'peak_period_s': self.peak_period, 'peak_enhancement': self.peak_enhancement,
-                'motion_gain_m_per_m': self.motion_gain}
-
-
-def _check_spectrum(spectrum):
-    if not (hasattr(spectrum, 'density') and getattr(spectrum, 'input', None) in INPUTS):
-        raise model.ParameterError('spectrum', spectrum,
-                                   'a spectrum with density(omega) and input in '
-                                   + ', '.join(INPUTS))
-    return spectrum
 
 
 # --------------------------------------------------------------------------------------------
@@ -333,19 +89,21 @@ def reference_frequency(crane):
     return math.sqrt(crane.gravity / crane.reduce().payload_distance)
 
 
-def default_band(crane):
-    """:data:`DEFAULT_BAND_FACTORS` times the crane's Omega, rad/s."""
+def band_around(crane, factors):
+    """Return the band ``factors`` (low, high) times the crane's Omega, rad/s."""
     omega = reference_frequency(crane)
-    return (DEFAULT_BAND_FACTORS[0] * omega, DEFAULT_BAND_FACTORS[1] * omega)
+    return (factors[0] * omega, factors[1] * omega)
+
+
+def default_band(crane):
+    """Return :data:`DEFAULT_BAND_FACTORS` times the crane's Omega, rad/s."""
+    return band_around(crane, DEFAULT_BAND_FACTORS)
 
 
 def _check_band(band):
-    try:
-        low, high = (float(v) for v in band)
-    except (TypeError, ValueError):
-        raise model.ParameterError('band', band, '(low, high) in rad/s') from None
-    if not (math.isfinite(low) and math.isfinite(high) and 0.0 <= low < high):
-        raise model.ParameterError('band', band, '(low, high) rad/s, 0 <= low < high, finite')
+    """Return the band ``(low, high)``, rad/s: finite, ``0 <= low < high`` (errors.check_band)."""
+    low, high = check_band('band', band, positive=False)
+    check_non_negative('band low', low)
     return (low, high)
 
 
@@ -479,7 +237,7 @@ def spectral_response(crane, spectrum, band=None):
     SpectralResult
 
     """
-    _check_spectrum(spectrum)
+    check_spectrum(spectrum)
     band = _check_band(default_band(crane) if band is None else band)
     lm = input_model(crane, spectrum.input)
     features = getattr(spectrum, 'features', lambda: ())()
@@ -584,14 +342,12 @@ def realise(spectrum, band, duration, step, count, seed=None, amplitudes='determ
         Bad inputs, a band with no harmonic, or a band above the Nyquist frequency pi / step.
 
     """
-    _check_spectrum(spectrum)
+    check_spectrum(spectrum)
     band = _check_band(band)
     duration = model.check_positive('duration', duration)
     step = model.check_positive('step', step)
     model.check_choice('amplitudes', amplitudes, AMPLITUDES)
-    if int(count) != count or count < 1:
-        raise model.ParameterError('count', count, 'an integer >= 1')
-    count = int(count)
+    count = check_positive_int('count', count)
     n = int(math.ceil(duration / step - 1e-9))
     h = duration / n
     d_omega = 2.0 * math.pi / duration
@@ -767,18 +523,11 @@ def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band
         A realisation ran away (forcing far too strong).
 
     """
-    _check_spectrum(spectrum)
+    check_spectrum(spectrum)
     crane_list, crane_shape = _as_batch(cranes)
-    if scales is None:
-        scale_values, scale_shape = np.ones(1), ()
-    else:
-        scale_values = np.atleast_1d(np.asarray(scales, dtype=float))
-        if scale_values.ndim != 1 or not np.all(np.isfinite(scale_values)):
-            raise model.ParameterError('scales', scales, 'a 1-D array of finite factors')
-        scale_shape = (scale_values.size,)
+    scale_values, scale_shape = _scale_axis(scales)
     settle = model.check_non_negative('settle', settle)
-    if int(keep_history) != keep_history or keep_history < 0:
-        raise model.ParameterError('keep_history', keep_history, 'an integer >= 0')
+    keep_history = check_positive_int('keep_history', keep_history, minimum=0)
     if realisations is None:
         band = _check_band(default_band(crane_list[0]) if band is None else band)
         if step is None:
@@ -791,58 +540,10 @@ def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band
                                    f'histories of a {spectrum.input!r} input')
     h, n, count = realisations.step, realisations.steps, realisations.count
     keep = min(int(keep_history), count)
-
-    # Batch axes: (crane, scale, realisation).
-    shape = (len(crane_list), scale_values.size, count)
-    base = dynamics.stack_params([dynamics.make_params(c.reduce()) for c in crane_list])
-    base = dynamics.Params(*(np.asarray(v, dtype=float)[:, None, None] for v in base))
-    # Uniform fields as floats once, so that each one-step call does scalar work for them.
-    base = integrate.compact_params(base)
-    field = 'ext_fx' if spectrum.input == 'force' else 'accel_x'
-    payload_is_body2 = np.array([c.reduce().payload_on_body2 for c in crane_list])
-    has_body2 = np.array([c.reduce().has_body2 for c in crane_list])
-
-    # Linear steady state at t = 0 of every realisation, for each crane.
-    x0 = np.zeros(shape + (4,))
-    for i, crane in enumerate(crane_list):
-        lm = input_model(crane, spectrum.input)
-        frf = lm.frf(realisations.omega)                            # (K, 2)
-        c = realisations.coefficients                               # (count, K)
-        x0[i, :, :, 0] = (c @ frf[:, 0]).real[None, :]
-        x0[i, :, :, 1] = (c @ frf[:, 1]).real[None, :]
-        x0[i, :, :, 2] = (c @ (1j * realisations.omega * frf[:, 0])).real[None, :]
-        x0[i, :, :, 3] = (c @ (1j * realisations.omega * frf[:, 1])).real[None, :]
-    x0 *= scale_values[None, :, None, None]
-
     n_settle = int(math.ceil(settle / h - 1e-9))
-    sums = np.zeros((3,) + shape)
-    peaks = np.zeros((2,) + shape)
-    pick = payload_is_body2[:, None, None]
-    history = np.zeros(shape[:2] + (keep, 2, n)) if keep else None
-    x = x0
-    t = 0.0
-    scale = scale_values[None, :, None]
-    for j in range(n_settle + n):
-        u = realisations.values[:, j % n][None, None, :] * scale
-        params = base._replace(**{field: u})
-        _, states = integrate.integrate_batch(params, x, t + h, h, t0=t)
-        x = states[-1]
-        t = (j + 1) * h
-        if j < n_settle:
-            continue
-        th1, th2 = x[..., 0], x[..., 1]
-        payload = np.where(pick, th2, th1)
-        absorber = np.where(has_body2[:, None, None], np.where(pick, th1, th2), 0.0)
-        relative = np.where(has_body2[:, None, None], th2 - th1, 0.0)
-        sums[0] += payload * payload
-        sums[1] += absorber * absorber
-        sums[2] += relative * relative
-        np.maximum(peaks[0], np.abs(payload), out=peaks[0])
-        np.maximum(peaks[1], np.abs(absorber), out=peaks[1])
-        if keep:
-            history[:, :, :, 0, j - n_settle] = payload[:, :, :keep]
-            history[:, :, :, 1, j - n_settle] = absorber[:, :, :keep]
-    sums /= n
+    x0 = _linear_start(crane_list, spectrum.input, realisations, scale_values)
+    sums, peaks, history = _run_batch(crane_list, spectrum.input, realisations, scale_values,
+                                      x0, n_settle, keep)
     out_shape = crane_shape + scale_shape + (count,)
 
     def shaped(a):
@@ -859,8 +560,86 @@ def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band
         history_t=history_t, history=history)
 
 
+def _scale_axis(scales):
+    """The intensity factors of :func:`monte_carlo` and their batch shape (``()``: none)."""
+    if scales is None:
+        return np.ones(1), ()
+    scale_values = np.atleast_1d(np.asarray(scales, dtype=float))
+    if scale_values.ndim != 1 or not np.all(np.isfinite(scale_values)):
+        raise model.ParameterError('scales', scales, 'a 1-D array of finite factors')
+    return scale_values, (scale_values.size,)
+
+
+def _linear_start(crane_list, input, realisations, scale_values):
+    """
+    Linear steady state at t = 0 of every realisation for each crane, scaled.
+
+    Shape (cranes, scales, realisations, 4).
+    """
+    count = realisations.count
+    x0 = np.zeros((len(crane_list), scale_values.size, count, 4))
+    for i, crane in enumerate(crane_list):
+        lm = input_model(crane, input)
+        frf = lm.frf(realisations.omega)                            # (K, 2)
+        c = realisations.coefficients                               # (count, K)
+        x0[i, :, :, 0] = (c @ frf[:, 0]).real[None, :]
+        x0[i, :, :, 1] = (c @ frf[:, 1]).real[None, :]
+        x0[i, :, :, 2] = (c @ (1j * realisations.omega * frf[:, 0])).real[None, :]
+        x0[i, :, :, 3] = (c @ (1j * realisations.omega * frf[:, 1])).real[None, :]
+    x0 *= scale_values[None, :, None, None]
+    return x0
+
+
+def _run_batch(crane_list, input, realisations, scale_values, x0, n_settle, keep):
+    """
+    Integrate every crane x scale x realisation step by step, the input held per step.
+
+    Returns the summed squares of (payload, absorber, relative) over the measured period
+    divided by its step count, (3, cranes, scales, count); the peaks of (payload, absorber),
+    (2, ...); and the history of the first ``keep`` realisations (or None).
+    """
+    h, n = realisations.step, realisations.steps
+    shape = x0.shape[:-1]                               # (crane, scale, realisation)
+    base = dynamics.stack_params([dynamics.make_params(c.reduce()) for c in crane_list])
+    base = dynamics.Params(*(np.asarray(v, dtype=float)[:, None, None] for v in base))
+    # Uniform fields as floats once, so that each one-step call does scalar work for them.
+    base = integrate.compact_params(base)
+    field = 'ext_fx' if input == 'force' else 'accel_x'
+    pick = np.array([c.reduce().payload_on_body2 for c in crane_list])[:, None, None]
+    has_body2 = np.array([c.reduce().has_body2 for c in crane_list])[:, None, None]
+    sums = np.zeros((3,) + shape)
+    peaks = np.zeros((2,) + shape)
+    history = np.zeros(shape[:2] + (keep, 2, n)) if keep else None
+    x = x0
+    t = 0.0
+    scale = scale_values[None, :, None]
+    for j in range(n_settle + n):
+        u = realisations.values[:, j % n][None, None, :] * scale
+        params = base._replace(**{field: u})
+        _, states = integrate.integrate_batch(params, x, t + h, h, t0=t)
+        x = states[-1]
+        t = (j + 1) * h
+        if j < n_settle:
+            continue
+        th1, th2 = x[..., 0], x[..., 1]
+        payload = np.where(pick, th2, th1)
+        absorber = np.where(has_body2, np.where(pick, th1, th2), 0.0)
+        relative = np.where(has_body2, th2 - th1, 0.0)
+        sums[0] += payload * payload
+        sums[1] += absorber * absorber
+        sums[2] += relative * relative
+        np.maximum(peaks[0], np.abs(payload), out=peaks[0])
+        np.maximum(peaks[1], np.abs(absorber), out=peaks[1])
+        if keep:
+            history[:, :, :, 0, j - n_settle] = payload[:, :, :keep]
+            history[:, :, :, 1, j - n_settle] = absorber[:, :, :keep]
+    sums /= n
+    return sums, peaks, history
+
+
 __all__ = ['AIR_DENSITY', 'AMPLITUDES', 'DEFAULT_BAND_FACTORS', 'DEFAULT_STEPS_PER_PERIOD',
            'DavenportGust', 'INPUTS', 'JonswapSea', 'MonteCarloResult', 'OUTPUTS',
-           'Realisations', 'SpectralResult', 'WhiteNoise', 'default_band', 'discrete_response',
+           'Realisations', 'SpectralResult', 'WhiteNoise', 'band_around', 'default_band',
+           'discrete_response',
            'input_model', 'monte_carlo', 'realise', 'receptances', 'reference_frequency',
            'spectral_response']

@@ -40,6 +40,7 @@ import math
 import numpy as np
 
 from crane_absorber import model, tuning
+from crane_absorber.cases import RETUNED_FIELDS
 from crane_absorber.studies import broadband
 
 DESIGN_KINDS = ('tri_pendulum', 'below')
@@ -86,7 +87,8 @@ def _at_length(crane, length, ratio):
 
 
 def _geometry_name(kind):
-    return 'arm_length' if kind == 'tri_pendulum' else 'length'
+    """The absorber field that is the size: h1 (tri-pendulum) or L2 (below)."""
+    return RETUNED_FIELDS[kind]
 
 
 def side_arm_for_size(payload_mass, arm_mass, size, shortest_length):
@@ -292,9 +294,8 @@ def _curve(strategy, lengths, cranes, limited, spectrum, design_length=math.nan)
 
 
 def design_band(crane):
-    """:data:`DESIGN_BAND_FACTORS` times the crane's Omega, rad/s."""
-    omega = broadband.reference_frequency(crane)
-    return (DESIGN_BAND_FACTORS[0] * omega, DESIGN_BAND_FACTORS[1] * omega)
+    """Return :data:`DESIGN_BAND_FACTORS` times the crane's Omega, rad/s."""
+    return broadband.band_around(crane, DESIGN_BAND_FACTORS)
 
 
 def _frozen_peaks(tuned, lengths, ratio):
