@@ -21,10 +21,9 @@ import os
 import sys
 import time
 
-import numpy as np
-
 from crane_absorber import dynamics, integrate, model
 from crane_absorber.studies import steady as studies
+import numpy as np
 
 STEPS = (0.05, 0.02, 0.01, 0.005, 0.002, 0.001)
 SAMPLE = 0.1            # s between comparisons (a multiple of every step above)
@@ -44,7 +43,7 @@ def _tuned_gamma(mu, eta, fallback=1.39):
 
 def realistic_crane():
     """
-    A 5 t payload in its cage on 20 m of cable, tri-pendulum of 3 x 100 kg, h2 = 1.5 m.
+    Return a 5 t payload in its cage on 20 m of cable, tri-pendulum of 3 x 100 kg, h2 = 1.5 m.
 
     Relative (hub bearing) damping from Den Hartog's rule, light air damping on the cable
     swing (d1 = 0.02), a horizontal wind force of 0.1 % of the weight at the swing frequency.
@@ -116,8 +115,11 @@ def run_stepper(params, x0, step, duration):
 
 def run_leapfrog(params, x0, step, duration):
     """
-    Kick-drift-kick leapfrog, one evaluation per step (the end kick's acceleration is
-    evaluated with the half-step rate and reused), states every SAMPLE seconds."""
+    Integrate by kick-drift-kick leapfrog; return the states every SAMPLE seconds.
+
+    One evaluation per step (the end kick's acceleration is evaluated with the half-step
+    rate and reused).
+    """
     acc = dynamics.accelerations
     th1, th2, w1, w2 = x0
     a1, a2 = acc(0.0, th1, th2, w1, w2, params, math.sin, math.cos)
@@ -164,11 +166,12 @@ def study(duration, quick=False, log=print):
         payload_index = 1 if tb.payload_on_body2 else 0
         period = 2.0 * math.pi / force.frequency
         freqs = _mode_frequencies(crane, force)
-        row = dict(name=name, description=description, floor=floor, ref_cost=ref_cost,
-                   modes=freqs, swing=float(np.max(np.abs(ref[:, :2]))),
-                   amplitude=float(np.max(np.abs(ref[-int(round(MEASURE_PERIODS * period
-                                                              / SAMPLE)):, payload_index]))),
-                   errors={})
+        measured = int(round(MEASURE_PERIODS * period / SAMPLE))
+        row = {'name': name, 'description': description, 'floor': floor,
+               'ref_cost': ref_cost, 'modes': freqs,
+               'swing': float(np.max(np.abs(ref[:, :2]))),
+               'amplitude': float(np.max(np.abs(ref[-measured:, payload_index]))),
+               'errors': {}}
         for step in steps:
             states, wall = run_stepper(params, x0, step, duration)
             row['errors'][step] = errors(states, ref, payload_index, period)
@@ -184,9 +187,10 @@ def study(duration, quick=False, log=print):
                 leapfrog.append((name, step, errors(states, ref, payload_index, period),
                                  row['errors'][step]))
     steady = steady_step_study(quick)
-    return dict(rows=rows, leapfrog=leapfrog, steady=steady, duration=duration, steps=steps,
-                speed={s: float(np.median([c[0] for c in v])) for s, v in cost.items()},
-                rate={s: float(np.median([c[1] for c in v])) for s, v in cost.items()})
+    return {'rows': rows, 'leapfrog': leapfrog, 'steady': steady, 'duration': duration,
+            'steps': steps,
+            'speed': {s: float(np.median([c[0] for c in v])) for s, v in cost.items()},
+            'rate': {s: float(np.median([c[1] for c in v])) for s, v in cost.items()}}
 
 
 def _mode_frequencies(crane, force):
@@ -208,8 +212,8 @@ def steady_step_study(quick=False):
                                         step=period / per_period)
         out.append((per_period, float(got.payload / ref.payload - 1.0),
                     float(got.absorber / ref.absorber - 1.0)))
-    return dict(settle=settle, payload=float(ref.payload), absorber=float(ref.absorber),
-                rows=out)
+    return {'settle': settle, 'payload': float(ref.payload), 'absorber': float(ref.absorber),
+            'rows': out}
 
 
 def choose_step(result):
@@ -225,7 +229,7 @@ def _at_floor(error, floor):
 
 
 def report(result, command):
-    """The markdown report."""
+    """Return the markdown report."""
     steps, rows = result['steps'], result['rows']
     chosen = choose_step(result)
     default = integrate.DEFAULT_STEP
@@ -280,14 +284,17 @@ def report(result, command):
               f'`integrate.DEFAULT_STEP` = {default:g} s. At this step the largest angle '
               f'error of any system above over {result["duration"]:g} s is {worst:.1e} rad '
               f'and the largest payload amplitude error {worst_amp:.1e} (relative).', '',
-              f'Selection rule: the largest studied step that keeps every system\'s max '
+              f"Selection rule: the largest studied step that keeps every system's max "
               f'angle error below {SELECTION_TOLERANCE:g} rad (0.00006 deg, far below any '
               f'swing amplitude of interest) is {chosen:g} s.']
     hoisted = next((r for r in rows if 'hoisted' in r['name']), None)
     if chosen >= default and hoisted is not None:
         e_chosen, e_default = hoisted['errors'][chosen][0], hoisted['errors'][default][0]
         # RK4: error ~ (omega h)^4 and omega ~ 1/sqrt(l), so error ~ l^-2 at a fixed step.
-        shortest = lambda e: 5.0 * math.sqrt(e / SELECTION_TOLERANCE)
+
+        def shortest(e):
+            return 5.0 * math.sqrt(e / SELECTION_TOLERANCE)
+
         lines += [f'The default {default:g} s is kept, {chosen / default:g} times finer than '
                   'that, for margin where the table cannot go: the live node hoists, and a '
                   'shorter cable raises every frequency as 1/sqrt(l), so the RK4 error, of '
@@ -308,7 +315,7 @@ def report(result, command):
         lines += [f'The default {default:g} s is coarser than that rule allows: see the '
                   'table and reconsider it.']
     if stiff:
-        lines += ['', 'The stiff systems (a short absorber, Case I\'s light absorber between '
+        lines += ['', "The stiff systems (a short absorber, Case I's light absorber between "
                   'two cable segments) have modes at ' + ', '.join(
                       f'{max(r["modes"]):.1f} rad/s ({r["name"]})' for r in stiff)
                   + '; their errors set the limit. RK4 is fourth order: halving the step '
@@ -323,17 +330,17 @@ def report(result, command):
         for name, step, lf, rk in result['leapfrog']:
             lines.append(f'| {name} | {step:g} | {lf[0]:.1e} | {rk[0]:.1e} |')
         orders = [math.log10(lf[0] / rk[0]) for _, _, lf, rk in result['leapfrog']]
-        lines += ['', 'The leapfrog\'s error only halves with the step: the lagged rates in '
+        lines += ['', "The leapfrog's error only halves with the step: the lagged rates in "
                   'the damping and Coriolis terms make it first order on this model. At '
                   f'equal cost RK4 is {math.floor(min(orders)):d} to '
                   f'{math.floor(max(orders)):d} orders of magnitude more accurate; the '
-                  'leapfrog\'s one advantage, no energy drift in very long undamped runs, '
+                  "leapfrog's one advantage, no energy drift in very long undamped runs, "
                   'does not matter for a damped, forced crane.']
     steady = result['steady']
     lines += ['', '## Step of the batch steady-state amplitudes', '',
               '`studies.steady_amplitudes` measures max |angle| over the last forcing '
               'periods with a cubic Hermite interpolation between steps. Relative error vs '
-              'steps per forcing period, against 640 steps per period, paper\'s Case III at '
+              "steps per forcing period, against 640 steps per period, paper's Case III at "
               f'n = 1 (payload {steady["payload"]:.5f} rad, absorber {steady["absorber"]:.4f} '
               f'rad after {steady["settle"]} settling periods from the linear steady state):',
               '', '| steps per period | payload | absorber |', '|---|---|---|']
@@ -355,8 +362,8 @@ def main(argv=None):
     if not (math.isfinite(args.duration) and args.duration >= 10.0):
         print(f'ERROR: --duration = {args.duration} must be >= 10 s', file=sys.stderr)
         return 1
-    command = 'PYTHONPATH=. python3 bench/accuracy_study.py' + (' --quick' if args.quick
-                                                                 else '')
+    command = 'PYTHONPATH=. python3 bench/accuracy_study.py' + (
+        ' --quick' if args.quick else '')
     if args.duration != 200.0:
         command += f' --duration {args.duration:g}'
     result = study(args.duration, args.quick, log=lambda s: print(s, file=sys.stderr))

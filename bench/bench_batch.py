@@ -21,15 +21,14 @@ import math
 import sys
 import time
 
+from crane_absorber import dynamics
+from crane_absorber.studies import steady as studies
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from crane_absorber import dynamics
-from crane_absorber.studies import steady as studies
-
 ETA_RANGE = (6.0, 30.0)     # above the corrected rule's limit 2 (1 + sqrt(3 (1 - mu))) <= 5.47
 MU_RANGE = (0.005, 0.3)
-FIXED = dict(n=1.0, f1=0.002, d1=0.05, d2=0.04, length=20.0)
+FIXED = {'n': 1.0, 'f1': 0.002, 'd1': 0.05, 'd2': 0.04, 'length': 20.0}
 FALLBACK_GAMMA = 1.39
 
 
@@ -62,7 +61,7 @@ def point(params, index):
 
 
 def loop_point(p, x0, t_end, period, measure, rtol, atol, samples_per_period=2000):
-    """The same job with solve_ivp: same start, same span, max |payload angle| in the window."""
+    """Do the same job with solve_ivp: same start, span, max |payload angle| in the window."""
     sol = solve_ivp(lambda t, x: dynamics.dynamics(t, x, p), (0.0, t_end), x0,
                     method='DOP853', rtol=rtol, atol=atol, dense_output=True)
     if not sol.success:
@@ -170,7 +169,7 @@ def main(argv=None):
     settle_diff = np.max(np.abs(longer.payload - result.payload.ravel()[picks])
                          / longer.payload)
     log(f'settling check: {2 * args.settle:g} instead of {args.settle:g} settling periods '
-        f'changes the subset\'s payload amplitudes by at most {settle_diff:.1e} (relative)')
+        f"changes the subset's payload amplitudes by at most {settle_diff:.1e} (relative)")
 
     extrapolated = per_point_loop * total
     ratio = per_point_loop / per_point_batch

@@ -21,12 +21,11 @@ import math
 import sys
 import time
 
-import numpy as np
-from scipy.integrate import solve_ivp
-
 from crane_absorber import dynamics
 from crane_absorber.studies import maps
 from crane_absorber.studies import steady as studies
+import numpy as np
+from scipy.integrate import solve_ivp
 
 ETA_RANGE = (6.0, 30.0)     # above the corrected eta_lim (<= 5.47) for every mu below
 MU_RANGE = (0.005, 0.3)

@@ -28,10 +28,9 @@ from collections import deque
 import math
 import operator
 
-import numpy as np
-
 from crane_absorber.errors import check_choice, check_positive, check_positive_int
 from crane_absorber.errors import ParameterError
+import numpy as np
 
 #: Default bound on the samples a windowed estimator keeps (about 110 bytes each).
 DEFAULT_MAX_SAMPLES = 100_000
@@ -113,7 +112,7 @@ class _Estimator:
 
     @property
     def value(self):
-        """Current amplitude estimate, rad (nan before the first valid sample)."""
+        """Return the current amplitude estimate, rad (nan before the first valid sample)."""
         return self._value
 
     def _accept(self, t, angle):
@@ -161,11 +160,11 @@ class _WindowEstimator(_Estimator):
 
     @property
     def ready(self):
-        """True once one whole window of samples has been seen since the last reset."""
+        """Tell whether one whole window of samples has been seen since the last reset."""
         return self._t_last - self._t_first >= self.window * (1.0 - _AGE_TOLERANCE)
 
     def _horizon(self, t):
-        """Samples at or before this time are older than the window at time t."""
+        """Return the time at or before which samples are older than the window at time t."""
         return t - self.window * (1.0 - _AGE_TOLERANCE)
 
 
@@ -249,7 +248,7 @@ class RmsEnvelope(_WindowEstimator):
 
     @property
     def rms(self):
-        """Current RMS of the angle over the window, rad."""
+        """Return the current RMS of the angle over the window, rad."""
         return self._value / math.sqrt(2.0)
 
     def update(self, t, angle, rate=None):
@@ -309,7 +308,7 @@ class EnergyEnvelope(_Estimator):
 
     @property
     def ready(self):
-        """True once a valid sample has been seen since the last reset."""
+        """Tell whether a valid sample has been seen since the last reset."""
         return not math.isnan(self._value)
 
     def update(self, t, angle, rate):
@@ -406,7 +405,7 @@ def peak_envelope(t, x, window):
 
 
 def _select(t, x, t_start):
-    """Samples at or after t_start (s), at least two of them."""
+    """Return the samples at or after t_start (s), at least two of them."""
     keep = t >= t_start
     if np.count_nonzero(keep) < 2 or t[keep][-1] <= t[keep][0]:
         raise ValueError(f't_start = {t_start!r} s leaves fewer than two distinct sample '
@@ -445,8 +444,9 @@ def rms(t, x, t_start=None):
 
 def steady_amplitude(t, x, period=None, periods=3, t_start=None, method='max_abs'):
     """
-    Amplitude of the settled end of a record: the last ``periods`` periods, or from
-    ``t_start``.
+    Return the amplitude of the settled end of a record.
+
+    The settled end is the last ``periods`` periods, or the record from ``t_start``.
 
     Parameters
     ----------

@@ -3,16 +3,15 @@
 from collections import deque
 import math
 
+from crane_absorber import amplitude
 import numpy as np
 import pytest
-
-from crane_absorber import amplitude
 
 FS = 100.0                                  # sample rate of the documented figures, Hz
 
 
 def sine(f, duration, amp=0.2, phase=0.3):
-    """Samples t (s), angle (rad) and rate (rad/s) of amp * sin(2 pi f t + phase)."""
+    """Sample t (s), angle (rad) and rate (rad/s) of amp * sin(2 pi f t + phase)."""
     t = np.arange(int(round(duration * FS))) / FS
     omega = 2.0 * math.pi * f
     return t, amp * np.sin(omega * t + phase), amp * omega * np.cos(omega * t + phase)
@@ -226,8 +225,8 @@ class CountingDeque(deque):
 
 
 @pytest.mark.parametrize('estimator_type', [amplitude.PeakEnvelope, amplitude.RmsEnvelope])
-def test_work_per_sample_is_constant_and_independent_of_the_window(monkeypatch,
-                                                                    estimator_type):
+def test_work_per_sample_is_constant_and_independent_of_the_window(
+        monkeypatch, estimator_type):
     monkeypatch.setattr(amplitude, 'deque', CountingDeque)
     n, warm_up = 10000, 5000                # counted samples after a warm-up of >= window
     t = np.arange(warm_up + n) / FS

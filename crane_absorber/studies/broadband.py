@@ -1,6 +1,7 @@
 """
-Broadband excitation of the crane: wind gusts and sea states, by Monte Carlo on the batch
-integrator and by the linear spectral integral.
+Broadband excitation of the crane: wind gusts and sea states.
+
+By Monte Carlo on the batch integrator and by the linear spectral integral.
 
 The paper forces its cranes with one sine. Real payloads swing under wind gusts and, on a
 ship, under the motion of the boom tip in a sea state: both are stationary random processes
@@ -54,12 +55,11 @@ Everything is in SI; angles in rad. No rclpy, no matplotlib.
 from dataclasses import dataclass, replace
 import math
 
-import numpy as np
-
 from crane_absorber import dynamics, integrate, linear, model
 from crane_absorber.errors import check_band, check_non_negative, check_positive_int
 from crane_absorber.studies.spectra import (  # noqa: F401 (re-exported: broadband's inputs)
     AIR_DENSITY, check_spectrum, DavenportGust, INPUTS, JonswapSea, WhiteNoise)
+import numpy as np
 
 AMPLITUDES = ('deterministic', 'rayleigh')
 """Harmonic amplitudes of :func:`realise`: fixed modulus, or complex Gaussian."""
@@ -107,19 +107,19 @@ def _check_band(band):
     return (low, high)
 
 
-def input_model(crane, input='force'):
+def input_model(crane, source='force'):
     """
-    The crane's :class:`~crane_absorber.linear.LinearModel` with the input vector of one
-    input.
+    Return the crane's :class:`~crane_absorber.linear.LinearModel` with one input's vector.
 
-    ``'force'``: a horizontal force on the payload (B in m: generalised force per N);
-    ``'suspension'``: a horizontal acceleration of the suspension point (kg m: generalised
-    force per m/s^2), taken from :func:`crane_absorber.dynamics.dynamics` by a difference
-    quotient at rest, like :func:`crane_absorber.linear.linearize` takes B.
+    ``source`` (one of :data:`INPUTS`): ``'force'``, a horizontal force on the payload (B
+    in m: generalised force per N); ``'suspension'``, a horizontal acceleration of the
+    suspension point (kg m: generalised force per m/s^2), taken from
+    :func:`crane_absorber.dynamics.dynamics` by a difference quotient at rest, like
+    :func:`crane_absorber.linear.linearize` takes B.
     """
-    model.check_choice('input', input, INPUTS)
+    model.check_choice('input', source, INPUTS)
     lm = linear.linearize_crane(crane)
-    if input == 'force':
+    if source == 'force':
         return lm
     two_body = crane.reduce()
     still = dynamics.make_params(two_body)
@@ -297,7 +297,7 @@ class Realisations:
         return self.values.shape[1]
 
     def at(self, t):
-        """u at times ``t`` by the direct sum, shape (count, len(t)) (slow; for checks)."""
+        """Return u at times ``t`` by the direct sum, shape (count, len(t)) (slow; for checks)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         phase = np.exp(1j * self.omega[:, None] * t[None, :])
         return (self.coefficients @ phase).real
@@ -330,7 +330,9 @@ def realise(spectrum, band, duration, step, count, seed=None, amplitudes='determ
     count : int
         Number of realisations, >= 1.
     seed : int, numpy.random.Generator or None
+        Seed of the numpy Generator that draws the phases (and amplitudes).
     amplitudes : {'deterministic', 'rayleigh'}
+        Fixed modulus sqrt(2 S d_omega) with a random phase, or complex Gaussian.
 
     Returns
     -------
@@ -446,18 +448,18 @@ class MonteCarloResult:
         return getattr(self, f'{output}_mean_square').mean(axis=-1)
 
     def mean_square_error(self, output):
-        """Standard error of :meth:`mean_square` over the realisations, rad^2."""
+        """Return the standard error of :meth:`mean_square` over the realisations, rad^2."""
         ms = getattr(self, f'{output}_mean_square')
         if self.count < 2:
             return np.full(ms.shape[:-1], np.nan)
         return ms.std(axis=-1, ddof=1) / math.sqrt(self.count)
 
     def rms(self, output):
-        """sqrt of the ensemble mean square, rad."""
+        """Return the square root of the ensemble mean square, rad."""
         return np.sqrt(self.mean_square(output))
 
     def rms_error(self, output):
-        """Standard error of :meth:`rms` (delta method), rad."""
+        """Return the standard error of :meth:`rms` (delta method), rad."""
         rms = self.rms(output)
         with np.errstate(divide='ignore', invalid='ignore'):
             return np.where(rms > 0, self.mean_square_error(output) / (2.0 * rms), 0.0)
@@ -484,6 +486,7 @@ def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band
     Parameters
     ----------
     cranes : Crane or sequence of Crane
+        One crane, or a batch axis of them.
     spectrum : object
         With ``density(omega)`` and ``input`` ('force': horizontal force on the payload,
         'suspension': horizontal suspension acceleration).
@@ -499,6 +502,7 @@ def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band
     band : (float, float), optional
         rad/s; default :func:`default_band` of the first crane.
     amplitudes : {'deterministic', 'rayleigh'}
+        Harmonic amplitudes of the histories, see :func:`realise`.
     scales : array_like, optional
         Intensity factors multiplying the input (an extra batch axis): the spectrum is
         scaled by scale^2.
@@ -561,7 +565,7 @@ def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band
 
 
 def _scale_axis(scales):
-    """The intensity factors of :func:`monte_carlo` and their batch shape (``()``: none)."""
+    """Return the intensity factors of :func:`monte_carlo` and their batch shape."""
     if scales is None:
         return np.ones(1), ()
     scale_values = np.atleast_1d(np.asarray(scales, dtype=float))
@@ -570,7 +574,7 @@ def _scale_axis(scales):
     return scale_values, (scale_values.size,)
 
 
-def _linear_start(crane_list, input, realisations, scale_values):
+def _linear_start(crane_list, source, realisations, scale_values):
     """
     Linear steady state at t = 0 of every realisation for each crane, scaled.
 
@@ -579,7 +583,7 @@ def _linear_start(crane_list, input, realisations, scale_values):
     count = realisations.count
     x0 = np.zeros((len(crane_list), scale_values.size, count, 4))
     for i, crane in enumerate(crane_list):
-        lm = input_model(crane, input)
+        lm = input_model(crane, source)
         frf = lm.frf(realisations.omega)                            # (K, 2)
         c = realisations.coefficients                               # (count, K)
         x0[i, :, :, 0] = (c @ frf[:, 0]).real[None, :]
@@ -590,7 +594,7 @@ def _linear_start(crane_list, input, realisations, scale_values):
     return x0
 
 
-def _run_batch(crane_list, input, realisations, scale_values, x0, n_settle, keep):
+def _run_batch(crane_list, source, realisations, scale_values, x0, n_settle, keep):
     """
     Integrate every crane x scale x realisation step by step, the input held per step.
 
@@ -604,7 +608,7 @@ def _run_batch(crane_list, input, realisations, scale_values, x0, n_settle, keep
     base = dynamics.Params(*(np.asarray(v, dtype=float)[:, None, None] for v in base))
     # Uniform fields as floats once, so that each one-step call does scalar work for them.
     base = integrate.compact_params(base)
-    field = 'ext_fx' if input == 'force' else 'accel_x'
+    field = 'ext_fx' if source == 'force' else 'accel_x'
     pick = np.array([c.reduce().payload_on_body2 for c in crane_list])[:, None, None]
     has_body2 = np.array([c.reduce().has_body2 for c in crane_list])[:, None, None]
     sums = np.zeros((3,) + shape)

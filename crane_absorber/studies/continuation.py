@@ -1,6 +1,7 @@
 """
-Quasi-static continuation of the steady swing in the forcing frequency: up and down sweeps,
-jumps and hysteresis.
+Quasi-static continuation of the steady swing in the forcing frequency.
+
+Up and down sweeps, jumps and hysteresis.
 
 A nonlinear crane can have several steady swings at one forcing frequency; which one it
 shows depends on where it came from. The continuation here does what a slow frequency sweep
@@ -51,10 +52,9 @@ from dataclasses import dataclass, field
 import math
 import time
 
-import numpy as np
-
 from crane_absorber import amplitude, dynamics, integrate, model, progress as progress_mod
 from crane_absorber.studies import maps, steady
+import numpy as np
 
 DEFAULT_PERIODS_SETTLE = 20
 """Forcing periods of settling at each frequency step."""
@@ -175,7 +175,7 @@ class Continuation:
 
     @property
     def curves(self):
-        """Number of curves."""
+        """Return the number of curves."""
         return self.frequency.shape[0]
 
     def bands(self, curve=0):
@@ -188,7 +188,7 @@ class Continuation:
         return out
 
     def unsteady(self):
-        """Number of steps (both branches) whose last measurement was not steady."""
+        """Count the steps (both branches) whose last measurement was not steady."""
         return int(np.sum(self.up_spread > self.settle_tol)
                    + np.sum(self.down_spread > self.settle_tol))
 
@@ -327,12 +327,12 @@ def _period_peaks_scalar(p, x, period, spp, periods_settle, periods_measure):
             vp, va = abs(x[payload_i]), abs(x[absorber_i])
             rp_a, rp_b = prev[2 + payload_i], x[2 + payload_i]
             if rp_a * rp_b <= 0.0:
-                vp = max(vp, amplitude.hermite_peak_float(prev[payload_i], rp_a, x[payload_i],
-                                                        rp_b, h))
+                vp = max(vp, amplitude.hermite_peak_float(prev[payload_i], rp_a,
+                                                          x[payload_i], rp_b, h))
             ra_a, ra_b = prev[2 + absorber_i], x[2 + absorber_i]
             if with_absorber and ra_a * ra_b <= 0.0:
-                va = max(va, amplitude.hermite_peak_float(prev[absorber_i], ra_a, x[absorber_i],
-                                                        ra_b, h))
+                va = max(va, amplitude.hermite_peak_float(prev[absorber_i], ra_a,
+                                                          x[absorber_i], ra_b, h))
             if vp > top_p:
                 top_p = vp
             if va > top_a:
@@ -420,8 +420,8 @@ def _jumps_and_band(freq, up_p, down_p, up_a, down_a, band_tol, steady=None):
             # the band and one point beyond it (a swing still settling after the jump can
             # widen the band by a point).
             lo, hi = max(i - 1, 0), min(j + 1, last)
-            for name, amp, absorber in (('up', up_p[c], up_a[c]), ('down', down_p[c],
-                                                                     down_a[c])):
+            branches = (('up', up_p[c], up_a[c]), ('down', down_p[c], down_a[c]))
+            for name, amp, absorber in branches:
                 change = np.abs(np.diff(amp[lo:hi + 1]))
                 if change.size == 0:
                     continue
@@ -496,8 +496,8 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
         return np.concatenate([freq[:, order[k]], freq[:, order[points - 1 - k]]])
 
     phase = np.zeros(branches)
-    x = np.array(steady.linear_steady_state(both._replace(force_frequency=frequencies_at(0),
-                                                         force_phase=phase)))
+    start = both._replace(force_frequency=frequencies_at(0), force_phase=phase)
+    x = np.array(steady.linear_steady_state(start))
     amp = np.full((2, branches, points), np.nan)       # [payload | absorber, branch, point]
     spread = np.full((branches, points), np.nan)
     for k in range(points):
@@ -512,15 +512,16 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
 
 def _check_options(periods_settle, periods_measure, steps_per_period, settle_tol, band_tol,
                    max_extra, backend, branches):
-    """The checked options of :func:`continuation` as a dict (backend 'auto' resolved)."""
-    opts = dict(
-        periods_settle=model.check_non_negative('periods_settle', periods_settle),
-        periods_measure=int(model.check_range('periods_measure', periods_measure, 1, 1000)),
-        steps_per_period=int(model.check_range('steps_per_period', steps_per_period, 8,
-                                               10000)),
-        settle_tol=model.check_positive('settle_tol', settle_tol),
-        band_tol=model.check_positive('band_tol', band_tol),
-        max_extra=int(model.check_range('max_extra', max_extra, 0, 1000)))
+    """Check the options of :func:`continuation`; return them as a dict ('auto' resolved)."""
+    opts = {
+        'periods_settle': model.check_non_negative('periods_settle', periods_settle),
+        'periods_measure': int(model.check_range('periods_measure', periods_measure, 1,
+                                                 1000)),
+        'steps_per_period': int(model.check_range('steps_per_period', steps_per_period, 8,
+                                                  10000)),
+        'settle_tol': model.check_positive('settle_tol', settle_tol),
+        'band_tol': model.check_positive('band_tol', band_tol),
+        'max_extra': int(model.check_range('max_extra', max_extra, 0, 1000))}
     model.check_choice('backend', backend, BACKENDS)
     if backend == 'auto':
         backend = 'batch' if branches >= BATCH_MIN_BRANCHES else 'scalar'
@@ -579,7 +580,7 @@ def _measure_step(p, x, phase, f, opts):
 
 
 def _assemble(flat, freq, amp, spread, labels, opts, elapsed):
-    """The :class:`Continuation` of the measured branches (linear FRF, band and jumps)."""
+    """Return the :class:`Continuation` of the measured branches (linear FRF, band, jumps)."""
     curves = freq.shape[0]
     has_body2 = flat.first_moment > 0.0
     amp[1, :, :] = np.where(np.concatenate([has_body2, has_body2])[:, None], amp[1], 0.0)
@@ -615,6 +616,7 @@ def sweep(cranes, n, *, labels=None, **options):
         omega / Omega, ascending, with Omega = ``crane.groups()['omega']`` of each crane
         (sqrt(g / l1) for Case III, sqrt(g / L) for Cases I and II): the paper's n.
     labels : sequence of str, optional
+        One name per crane.
     **options
         Passed to :func:`continuation`.
 

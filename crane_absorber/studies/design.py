@@ -37,11 +37,10 @@ All in SI; no rclpy, no matplotlib.
 from dataclasses import dataclass
 import math
 
-import numpy as np
-
 from crane_absorber import model, tuning
 from crane_absorber.cases import RETUNED_FIELDS
 from crane_absorber.studies import broadband
+import numpy as np
 
 DESIGN_KINDS = ('tri_pendulum', 'below')
 """Absorber kinds of the design chart: Case III (size h1) and Case II (size L2)."""
@@ -87,14 +86,15 @@ def _at_length(crane, length, ratio):
 
 
 def _geometry_name(kind):
-    """The absorber field that is the size: h1 (tri-pendulum) or L2 (below)."""
+    """Return the absorber field that is the size: h1 (tri-pendulum) or L2 (below)."""
     return RETUNED_FIELDS[kind]
 
 
 def side_arm_for_size(payload_mass, arm_mass, size, shortest_length):
     """
-    The largest h2 whose corrected Den Hartog tuning fits within h1 <= ``size`` at the
-    shortest cable length (and so at every longer one), m.
+    Return the largest h2 whose corrected Den Hartog tuning keeps h1 <= ``size``, m.
+
+    At the shortest cable length, and so at every longer one.
 
     Parameters
     ----------
@@ -130,11 +130,12 @@ def absorber_crane(kind, payload_mass, length, absorber_mass, size, *, side_arm_
                    damping_ratio=DEFAULT_DAMPING_RATIO, damping_mode='relative',
                    gravity=model.GRAVITY, shortest_length=None):
     """
-    An untuned crane of the design problem at one cable length (geometry at the size).
+    Return an untuned crane of the design problem at one cable length (geometry at the size).
 
     Parameters
     ----------
     kind : {'tri_pendulum', 'below'}
+        The absorber (:data:`DESIGN_KINDS`).
     payload_mass : float
         Payload with cage and hook, without the absorber, kg.
     length : float
@@ -148,6 +149,11 @@ def absorber_crane(kind, payload_mass, length, absorber_mass, size, *, side_arm_
     damping_ratio : float
         zeta1 of the payload alone.
     damping_mode : {'relative', 'absolute'}
+        Absorber damping in the hub bearing or on its absolute angle.
+    gravity : float
+        m/s^2.
+    shortest_length : float, optional
+        Shortest cable length of the range, m, for the default side arm.
 
     """
     model.check_choice('kind', kind, DESIGN_KINDS)
@@ -369,17 +375,21 @@ def design_point(payload_mass, lengths, absorber_mass, size, *, kind='tri_pendul
     size : float
         Largest h1 (tri-pendulum) or L2 (below), m.
     kind : {'tri_pendulum', 'below'}
+        The absorber (:data:`DESIGN_KINDS`).
     side_arm_length : float, optional
         h2, m (tri-pendulum); default :func:`side_arm_for_size` at the shortest length.
     damping_ratio : float
         zeta1 of the payload alone.
     damping_mode : {'relative', 'absolute'}
+        Absorber damping in the hub bearing or on its absolute angle.
     mode : {'den_hartog', 'optimal', 'paper_den_hartog'}
         Tuning rule of the retuned absorber (and of the frozen one at its design length).
     spectrum : object
         Broadband input of the RMS metrics (:mod:`crane_absorber.studies.broadband`).
     design_length : float, optional
         Tuning length of the frozen absorber, m; default the best of the range.
+    gravity : float
+        m/s^2.
 
     Returns
     -------
@@ -410,7 +420,7 @@ def design_point(payload_mass, lengths, absorber_mass, size, *, kind='tri_pendul
         design_length = model.check_positive('design_length', design_length)
         frozen_tuned, frozen_flag = tuned_within_size(
             _at_length(start, design_length, damping_ratio), size, mode)
-    frozen = [_at_length(frozen_tuned, l, damping_ratio) for l in lengths]
+    frozen = [_at_length(frozen_tuned, length, damping_ratio) for length in lengths]
     frozen_curve = _curve('frozen', lengths, frozen, [frozen_flag] * lengths.size, spectrum,
                           design_length)
     return DesignPoint(kind=kind, payload_mass=float(payload_mass),

@@ -15,11 +15,11 @@ payload alone, Case I, II or III) and holds the others; for each point it gives
   reduction.
 
 Any builder ``builder(**groups) -> (crane, force)`` works (see
-:func:`crane_absorber.cases.groups_builder` for the paper's cases; the ``map`` command also builds physical cranes), so an axis may as well be
-a physical quantity. Points whose builder rejects the values (e.g. gamma <= 1, or a tuning
-rule without a real root) are NaN in every field and False in ``valid``; points whose
-nonlinear integration diverges (an absorber that flips over) are NaN in the nonlinear fields
-and False in ``settled``.
+:func:`crane_absorber.cases.groups_builder` for the paper's cases; the ``map`` command also
+builds physical cranes), so an axis may as well be a physical quantity. Points whose builder
+rejects the values (e.g. gamma <= 1, or a tuning rule without a real root) are NaN in every
+field and False in ``valid``; points whose nonlinear integration diverges (an absorber that
+flips over) are NaN in the nonlinear fields and False in ``settled``.
 
 Angles are absolute swing angles from the downward vertical (rad); the payload is the hub
 (th1) in Cases II and III and the baseline, body 2 (th2) in Case I. No matplotlib, no rclpy.
@@ -29,11 +29,10 @@ from dataclasses import dataclass, field
 import math
 import time
 
-import numpy as np
-
 from crane_absorber import cases, integrate, progress as progress_mod
 from crane_absorber.errors import check_choice, check_positive, ParameterError
 from crane_absorber.studies import steady
+import numpy as np
 
 AXES = ('mu', 'eta', 'gamma', 'n', 'd1', 'd2', 'f1', 'lam')
 """Group names a map axis may take (which ones apply depends on the kind: cases.GROUPS)."""
@@ -152,7 +151,7 @@ class MapResult:
         return self.valid.shape
 
     def reduction(self, nonlinear=False):
-        """baseline / payload amplitude (> 1: the absorber helps), over the grid."""
+        """Return baseline / payload amplitude (> 1: the absorber helps), over the grid."""
         payload = self.payload if nonlinear else self.linear_payload
         if payload is None or self.baseline is None:
             raise ValueError('this map has no ' + ('nonlinear' if nonlinear else 'linear')
@@ -169,7 +168,7 @@ class MapResult:
         return float(self.x[j]), float(self.y[i]), float(payload[i, j])
 
     def columns(self):
-        """Flat columns (name -> 1-D array), one row per grid point, x fastest."""
+        """Return the flat columns, name -> 1-D array, one row per grid point, x fastest."""
         yy, xx = np.meshgrid(self.y, self.x, indexing='ij')
         out = {self.x_name: xx.ravel(), self.y_name: yy.ravel(),
                'frequency_rad_s': self.frequency.ravel()}
@@ -185,7 +184,7 @@ class MapResult:
 
 
 def _diverged(size):
-    """The result of a chunk of ``size`` points whose integration diverged."""
+    """Return the result of a chunk of ``size`` points whose integration diverged."""
     return np.full(size, np.nan), np.full(size, np.nan), np.zeros(size, dtype=bool), math.nan
 
 
@@ -288,6 +287,7 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
     fixed : dict, optional
         The other inputs (callables: functions of the point's x and y values).
     method : {'linear', 'nonlinear', 'both'}
+        Which amplitudes to compute (:data:`METHODS`).
     baseline : bool
         Also compute the linear amplitude of the payload alone.
     periods_settle, periods_measure, steps_per_period, chunk :
@@ -309,7 +309,8 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
     The paper's Fig 8a/b (Case II at resonance)::
 
         steady_map('below', ('eta', np.linspace(0.5, 2, 40)),
-                   ('mu', np.linspace(0.01, 0.3, 30)), {'n': 1.0, 'd1': 0.0, 'd2': 0.1, 'lam': 0.05})
+                   ('mu', np.linspace(0.01, 0.3, 30)),
+                   {'n': 1.0, 'd1': 0.0, 'd2': 0.1, 'lam': 0.05})
 
     """
     check_choice('method', method, METHODS)
@@ -321,15 +322,15 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
     elapsed['build'] = time.perf_counter() - begin
     valid = grid.valid
     linear = _linear_fields(grid, method, baseline, elapsed)
-    nonlinear = dict(payload=None, absorber=None, settled=valid.copy(), step=math.nan,
-                     t_end=math.nan)
+    nonlinear = {'payload': None, 'absorber': None, 'settled': valid.copy(),
+                 'step': math.nan, 't_end': math.nan}
     if method in ('nonlinear', 'both'):
         begin = time.perf_counter()
         p, a, ok, step, t_end = nonlinear_amplitudes(grid.params, periods_settle,
                                                      periods_measure, steps_per_period, chunk,
                                                      progress)
-        nonlinear = dict(payload=_masked(valid, p), absorber=_masked(valid, a),
-                         settled=valid & ok, step=step, t_end=t_end)
+        nonlinear = {'payload': _masked(valid, p), 'absorber': _masked(valid, a),
+                     'settled': valid & ok, 'step': step, 't_end': t_end}
         elapsed['nonlinear'] = time.perf_counter() - begin
     (x_name, x_values), (y_name, y_values) = x, y
     shown = {k: _describe(v) for k, v in (fixed or {}).items() if k not in (x_name, y_name)}
@@ -348,8 +349,8 @@ def _masked(valid, values):
 
 
 def _linear_fields(grid, method, baseline, elapsed):
-    """The linear fields of a :class:`MapResult` (None where not asked for); times them."""
-    out = dict(linear_payload=None, linear_absorber=None, baseline=None)
+    """Compute the linear fields of a :class:`MapResult` (None where not asked for), timed."""
+    out = {'linear_payload': None, 'linear_absorber': None, 'baseline': None}
     if method in ('linear', 'both') or baseline:
         begin = time.perf_counter()
         if method in ('linear', 'both'):
@@ -364,7 +365,9 @@ def _linear_fields(grid, method, baseline, elapsed):
 
 def gamma_rule(rule):
     """
-    A ``fixed`` value for gamma that follows a Den Hartog rule at each point (Case III).
+    Return a ``fixed`` value for gamma that follows a Den Hartog rule at each point.
+
+    Case III only.
 
     Parameters
     ----------
@@ -398,7 +401,7 @@ def gamma_rule(rule):
 
 def with_fixed(fixed):
     """
-    ``fixed`` with callables that need held inputs (``needs``) given them too.
+    Return ``fixed`` with the callables that need held inputs (``needs``) given them too.
 
     A rule such as :func:`gamma_rule` reads mu and eta from the point; when the map holds one
     of them, this wraps the rule so that the held value is passed along.

@@ -18,9 +18,8 @@ from dataclasses import dataclass
 import functools
 import math
 
-import numpy as np
-
 from crane_absorber import model
+import numpy as np
 
 INPUTS = ('force', 'suspension')
 """Inputs of a spectrum: side force on the payload (N) or suspension acceleration (m/s^2)."""
@@ -52,7 +51,7 @@ class WhiteNoise:
     level: float
     low: float = 0.0
     high: float = math.inf
-    input: str = 'force'
+    input: str = 'force'  # noqa: A003 (the spectra's public attribute)
 
     def __post_init__(self):
         model.check_non_negative('level', self.level)
@@ -111,7 +110,7 @@ class DavenportGust:
     surface_drag: float = 0.005
     length_scale: float = 1200.0
     air_density: float = AIR_DENSITY
-    input = 'force'
+    input = 'force'  # noqa: A003 (the spectra's public attribute)
 
     def __post_init__(self):
         model.check_positive('mean_wind_speed', self.mean_wind_speed)
@@ -122,7 +121,7 @@ class DavenportGust:
 
     @property
     def gust_std(self):
-        """Standard deviation of the gust velocity, sqrt(6 kappa) U10, m/s."""
+        """Return the standard deviation of the gust velocity, sqrt(6 kappa) U10, m/s."""
         return math.sqrt(6.0 * self.surface_drag) * self.mean_wind_speed
 
     @property
@@ -216,7 +215,7 @@ class JonswapSea:
     peak_period: float
     peak_enhancement: float = 3.3
     motion_gain: float = 0.2
-    input = 'suspension'
+    input = 'suspension'  # noqa: A003 (the spectra's public attribute)
 
     def __post_init__(self):
         model.check_non_negative('significant_height', self.significant_height)

@@ -20,9 +20,8 @@ Angles are absolute swing angles from the downward vertical (rad); the payload i
 from dataclasses import dataclass
 import math
 
-import numpy as np
-
 from crane_absorber import amplitude, dynamics, integrate, model
+import numpy as np
 
 DEFAULT_PERIODS_SETTLE = 30
 """Forcing periods integrated before the measurement by default (see steady_amplitudes)."""
@@ -205,7 +204,7 @@ class _PeakTracker:
             turn = active_a & (rate_a * rate <= 0.0)
             if np.any(turn):
                 inner = amplitude.hermite_peak(theta_a[turn], rate_a[turn], theta[turn],
-                                              rate[turn], self.h)
+                                               rate[turn], self.h)
                 self.peak[turn] = np.maximum(self.peak[turn], inner)
         self.prev = theta, rate, active
 
@@ -332,7 +331,7 @@ def grid_axis(name, values):
 
 
 def _point_inputs(fixed, point):
-    """The builder's inputs at one point: ``fixed`` (rules called on the point) and the point."""
+    """Return the builder's inputs at one point: ``fixed`` (rules called on it) and the point."""
     kwargs = {k: (v(dict(point)) if callable(v) else v) for k, v in fixed.items()}
     kwargs.update(point)
     return kwargs

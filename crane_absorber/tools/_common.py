@@ -27,7 +27,7 @@ from pathlib import Path
 
 from crane_absorber import model
 from crane_absorber.cases import DESIGN_FORCE_FRACTION, from_groups, from_physical, GROUPS
-from crane_absorber.cases import KINDS, kind_of, PHYSICAL_ALLOWED, SCALE, TITLES
+from crane_absorber.cases import kind_of, KINDS, PHYSICAL_ALLOWED, SCALE, TITLES
 from crane_absorber.errors import check_band, check_finite, check_positive_int
 from crane_absorber.errors import InputError, ParameterError
 
@@ -130,7 +130,7 @@ def option_name(dest):
 
 
 def new_parser(name, doc):
-    """An argparse parser for command ``name`` whose help is the module docstring ``doc``."""
+    """Return the argparse parser of command ``name``, its help the module docstring ``doc``."""
     doc = doc.strip()
     return argparse.ArgumentParser(prog=name, description=doc.split('\n\n')[0],
                                    epilog=doc.split('\n\n', 1)[1],
@@ -269,7 +269,7 @@ class CaseSpec:
 
     @property
     def case(self):
-        """The ``--case`` label of the kind ('none', '1', '2', '3'), as the outputs print it."""
+        """Return the ``--case`` label of the kind ('none', '1', '2', '3'), as printed."""
         return CASE_LABELS[self.kind]
 
     def build(self, **changes):
@@ -297,14 +297,14 @@ class CaseSpec:
         return PHYSICAL_ALLOWED[self.kind] + ('n',)
 
     def builder(self):
-        """Return ``builder(**inputs) -> (crane, force)`` for the maps (carries ``.case``)."""
+        """Return a builder of ``(crane, force)`` from changed inputs (its ``case``: the kind)."""
         def build(**changes):
             return self.build(**changes)
         build.case = self.kind
         return build
 
     def groups(self):
-        """Return the paper groups of the crane (Crane.groups() plus n and f1)."""
+        """Return the paper groups of the crane (those of the Crane, plus n and f1)."""
         out = self.crane.groups()
         omega = out['omega']
         r = self.crane.reduce()
@@ -342,13 +342,13 @@ class CaseSpec:
 
 
 def _group_kwargs(kind, values):
-    """The keyword arguments of :func:`cases.from_groups` among ``values``."""
+    """Return the keyword arguments of :func:`cases.from_groups` among ``values``."""
     keys = GROUPS[kind] + SCALE + ('damping_mode', 'direction')
     return {k: values[k] for k in keys if values.get(k) is not None}
 
 
 def _names(dests):
-    """'--a, --b' of option dest names."""
+    """Return the options of dest names, as '--a, --b'."""
     return ', '.join(map(option_name, dests))
 
 
@@ -382,7 +382,7 @@ def build_case(options, allow_physical=True):
 
 
 def _physical_spec(kind, options, given, mode):
-    """The :class:`CaseSpec` of a crane in physical units, its chosen defaults frozen."""
+    """Return the :class:`CaseSpec` of a crane in physical units, its chosen defaults frozen."""
     wrong = [n for n in given if n not in PHYSICAL_ALLOWED[kind]]
     if wrong:
         raise InputError(f'{_names(wrong)} do not apply to case {CASE_LABELS[kind]} (it takes '
@@ -404,7 +404,7 @@ def _physical_spec(kind, options, given, mode):
 
 
 def _groups_spec(kind, options, given, mode):
-    """The :class:`CaseSpec` of a crane in paper groups (defaults per kind; Case III gamma)."""
+    """Return the :class:`CaseSpec` of a crane in paper groups (defaults per kind, gamma)."""
     allowed = GROUPS[kind] + SCALE
     wrong = [n for n in given if n not in allowed]
     if wrong:
@@ -430,7 +430,7 @@ def _groups_spec(kind, options, given, mode):
 
 
 def _corrected_gamma(mu, eta):
-    """The compact root gamma of the corrected Den Hartog rule (Case III), or InputError."""
+    """Return the compact root gamma of the corrected Den Hartog rule (Case III)."""
     from crane_absorber import tuning   # scipy: only when the default is needed
 
     mu = model.check_range('mu', mu, 0.0, 1.0 / 3.0, True, True)
@@ -518,7 +518,7 @@ def write_csv(path, columns):
 
 
 def clean(value):
-    """A JSON-safe copy: NaN/inf -> None, numpy scalars and arrays -> Python, tuples -> lists."""
+    """Return a JSON-safe copy: NaN/inf -> None, numpy -> Python, tuples -> lists."""
     try:
         import numpy as np
     except ImportError:   # pragma: no cover - numpy is a dependency
@@ -545,7 +545,7 @@ def print_json(doc, out):
 
 
 def progress_bar(label, forced, stream):
-    """A :class:`crane_absorber.progress.ProgressBar`: on a TTY, or always if ``forced``."""
+    """Return a :class:`crane_absorber.progress.ProgressBar`: on a TTY, or always if forced."""
     from crane_absorber.progress import ProgressBar
 
     return ProgressBar(label, stream=stream, enabled=True if forced else None)

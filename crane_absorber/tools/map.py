@@ -1,11 +1,12 @@
-"""
-2-D maps of the steady swing amplitude of the payload and the absorber over two inputs,
-linear and nonlinear (every point of the grid integrated at once by the batch RK4).
+r"""
+2-D maps of the steady swing amplitude of the payload and the absorber over two inputs.
 
-Axes are paper groups (mu, eta, gamma, n, d1, d2, f1, lam: those of the case) or, for a
-crane given in physical units, its physical inputs (cable_length, arm_length, ...,
+Linear and nonlinear (every point of the grid integrated at once by the batch RK4). Axes
+are paper groups (mu, eta, gamma, n, d1, d2, f1, lam: those of the case) or, for a crane
+given in physical units, its physical inputs (cable_length, arm_length, ...,
 force_frequency, n); a physical crane mapped over group axes keeps its scale (cable length
-and suspended mass).
+and suspended mass). ``--case`` takes the paper's case number (none, 1, 2, 3) or the
+absorber kind (cable, below, tri_pendulum).
 
 Usage::
 
@@ -13,7 +14,7 @@ Usage::
     map --case 3 --x eta 6 30 40 --y mu 0.005 0.3 30 --gamma-rule corrected
     map --case 2 --x eta 0.5 2 40 --y mu 0.01 0.3 30 --d2 0.1 --f1 0.002    # Fig 8a/b
     map --case 1 --x eta 0.5 5 30 --y n 0.5 1.5 40 --mu 0.75 --method linear # Fig 5c/d
-    map --case 3 --payload-mass 850 --cable-length 20 --arm-mass 50 --side-arm-length 2 \\
+    map --case 3 --payload-mass 850 --cable-length 20 --arm-mass 50 --side-arm-length 2 \
         --x cable_length 15 40 26 --y arm_length 2.2 3.2 21
 
 Writes ``map.csv`` (one row per grid point, amplitudes in rad) and ``map.png`` into
@@ -22,12 +23,11 @@ Writes ``map.csv`` (one row per grid point, amplitudes in rad) and ``map.png`` i
 
 import sys
 
-import numpy as np
-
 from crane_absorber import model
 from crane_absorber.errors import check_band, ParameterError
 from crane_absorber.studies import maps, steady
 from crane_absorber.tools import _common
+import numpy as np
 
 NAME = 'map'
 
@@ -51,7 +51,7 @@ def _axis(spec_text, label):
 
 
 def _spec_for_axes(spec, names):
-    """The spec whose inputs include both axes (a physical crane over groups: as groups)."""
+    """Return the spec whose inputs include both axes (a physical crane over groups: groups)."""
     if all(n in spec.names() for n in names):
         return spec
     if spec.mode == 'physical':
@@ -70,7 +70,7 @@ def run(spec, x, y, *, method='both', gamma_rule=None, settle=steady.DEFAULT_PER
         measure=steady.DEFAULT_PERIODS_MEASURE,
         steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
         progress=None):
-    """The :class:`~crane_absorber.studies.maps.MapResult` of a command's crane over two axes."""
+    """Return the spec and the :class:`~crane_absorber.studies.maps.MapResult` over two axes."""
     spec = _spec_for_axes(spec, (x[0], y[0]))
     fixed = {k: spec.inputs[k] for k in spec.names()
              if k not in (x[0], y[0]) and spec.inputs.get(k) is not None}
@@ -99,7 +99,7 @@ def summary(result):
     """JSON-ready ranges, best points, counts and timings of a map."""
     doc = {'x': {'name': result.x_name, 'values': result.x},
            'y': {'name': result.y_name, 'values': result.y},
-           'fixed': {k: v for k, v in result.fixed.items()}, 'points': int(result.valid.size),
+           'fixed': dict(result.fixed), 'points': int(result.valid.size),
            'invalid': int(np.sum(~result.valid)),
            'diverged': int(np.sum(result.valid & ~result.settled)),
            'over_the_top': int(sum(np.sum(getattr(result, name) > np.pi) for name in
@@ -134,8 +134,8 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
     try:
         spec = _common.build_case(case_options)
         if x is None:
-            x = ('eta', 6.0, 30.0, 25) if spec.kind == 'tri_pendulum' else ('eta', 0.5, 2.0,
-                                                                              25)
+            x = ('eta', 6.0, 30.0, 25) if spec.kind == 'tri_pendulum' else (
+                'eta', 0.5, 2.0, 25)
             if spec.kind == 'none':
                 x = ('n', 0.5, 1.5, 41)
         if y is None:
@@ -191,7 +191,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
 
 
 def build_parser():
-    """The argparse parser of ``map``."""
+    """Return the argparse parser of ``map``."""
     parser = _common.new_parser(NAME, __doc__)
     _common.add_case_options(parser)
     m = parser.add_argument_group('map')

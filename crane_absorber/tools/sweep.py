@@ -1,10 +1,13 @@
-"""
-Frequency-response curves: the linear FRF and the nonlinear quasi-static continuation,
-swept up and down, with the jumps and the hysteresis band.
+r"""
+Frequency-response curves: the linear FRF and the nonlinear quasi-static continuation.
+
+Swept up and down, with the jumps and the hysteresis band.
 
 For each curve the forcing frequency steps through the grid; each step starts from the state
 the previous one ended in, settles and measures the steady swing of the payload and of the
 absorber (:func:`crane_absorber.studies.continuation.sweep`). Both directions run together.
+``--case`` takes the paper's case number (none, 1, 2, 3) or the absorber kind (cable,
+below, tri_pendulum).
 
 Usage::
 
@@ -12,7 +15,7 @@ Usage::
     sweep --case none --d1 0.05 --f1 0.06 --n-range 0.8 1.05 --points 26   # softening jump
     sweep --case 3 --vary d2 0.01 0.04 0.08 --baseline                       # Fig 13a
     sweep --case 2 --mu 0.05 --eta 1 --d2 0.1 --f1 0.002
-    sweep --case 3 --payload-mass 850 --cable-length 20 --arm-mass 50 --side-arm-length 2 \\
+    sweep --case 3 --payload-mass 850 --cable-length 20 --arm-mass 50 --side-arm-length 2 \
           --payload-damping 14000 --omega-range 0.4 1.0
 
 Writes ``sweep.csv`` (one row per curve and frequency; amplitudes in rad) and ``sweep.png``
@@ -21,11 +24,10 @@ into ``--out`` (default out/sweep/); ``--json`` prints the bands, jumps and peak
 
 import sys
 
-import numpy as np
-
 from crane_absorber import dynamics, integrate, model
 from crane_absorber.studies import continuation
 from crane_absorber.tools import _common
+import numpy as np
 
 NAME = 'sweep'
 
@@ -72,7 +74,7 @@ def run(spec, *, vary=None, baseline=False, n_range=(0.5, 1.5), omega_range=None
         steps_per_period=continuation.DEFAULT_STEPS_PER_PERIOD,
         settle_tol=continuation.DEFAULT_SETTLE_TOL, band_tol=continuation.DEFAULT_BAND_TOL,
         backend='auto', progress=None):
-    """The :class:`~crane_absorber.studies.continuation.Continuation` of a command's curves."""
+    """Return the :class:`~crane_absorber.studies.continuation.Continuation` of the curves."""
     if points < 2:
         raise _common.InputError(f'--points {points}: at least 2')
     curves = _curves(spec, vary, baseline)
@@ -187,7 +189,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
 
 
 def build_parser():
-    """The argparse parser of ``sweep``."""
+    """Return the argparse parser of ``sweep``."""
     parser = _common.new_parser(NAME, __doc__)
     _common.add_case_options(parser)
     s = parser.add_argument_group('sweep')

@@ -11,18 +11,17 @@ spectral prediction at small forcing, within the ensemble's own standard error.
 
 import math
 
+from crane_absorber import model
+from crane_absorber import tuning
+from crane_absorber.studies import broadband
 import numpy as np
 import pytest
 import scipy.integrate
 
-from crane_absorber.studies import broadband
-from crane_absorber import model
-from crane_absorber import tuning
-
 
 @pytest.fixture(scope='module')
 def tuned():
-    """The paper's Case III design point, corrected Den Hartog tuning (mu 0.05, eta 10)."""
+    """Return the paper's Case III design point, corrected Den Hartog tuning (mu 0.05, eta 10)."""
     return tuning.corrected_den_hartog(0.05, 10.0).crane
 
 
@@ -137,15 +136,15 @@ def test_suspension_input_vector_is_minus_hub_mass_l_and_first_moment(tuned):
     assert np.allclose(force.force_input, [r.cable_length, 0.0], rtol=1e-6, atol=1e-9)
 
 
-@pytest.mark.parametrize('input', broadband.INPUTS)
-def test_white_noise_on_the_payload_alone_matches_the_closed_form(input):
+@pytest.mark.parametrize('source', broadband.INPUTS)
+def test_white_noise_on_the_payload_alone_matches_the_closed_form(source):
     crane = model.Crane(model.Payload(2000.0, 15.0, 4000.0))
     omega = broadband.reference_frequency(crane)
     level = 3.0
-    noise = broadband.WhiteNoise(level, input=input)
+    noise = broadband.WhiteNoise(level, input=source)
     result = broadband.spectral_response(crane, noise, band=(0.0, 300.0 * omega))
     m, l, c = 2000.0, 15.0, 4000.0
-    gain = l if input == 'force' else -m * l
+    gain = l if source == 'force' else -m * l
     closed = math.pi * level * gain ** 2 / (2.0 * (m * model.GRAVITY * l) * c)
     assert result.payload_variance == pytest.approx(closed, rel=1e-5)
     assert result.absorber_variance == 0.0

@@ -9,18 +9,17 @@ in the small-forcing limit; the two backends against each other.
 import functools
 import math
 
+from crane_absorber import dynamics, linear, model
+from crane_absorber.studies import continuation
 import numpy as np
 import pytest
 from scipy.special import j1
-
-from crane_absorber import dynamics, linear, model
-from crane_absorber.studies import continuation
 
 # The payload alone with a follower force is exactly th'' + d th' + sin th = f sin(n t)
 # (time in 1/Omega): strong enough forcing for a jump band near n = 0.89 .. 0.93.
 D1, F1 = 0.05, 0.06
 N_GRID = np.round(np.arange(0.80, 1.0501, 0.01), 4)
-FAST = dict(periods_settle=15, steps_per_period=32, settle_tol=5e-3)
+FAST = {'periods_settle': 15, 'steps_per_period': 32, 'settle_tol': 5e-3}
 
 
 _A = np.linspace(1e-3, 2.8, 28001)

@@ -10,14 +10,13 @@ any point of a sweep over the same variables.
 
 import json
 
-import numpy as np
-import pytest
-
-from crane_absorber.studies import broadband
-from crane_absorber.studies import design
 from crane_absorber import linear
 from crane_absorber import model
 from crane_absorber import tuning
+from crane_absorber.studies import broadband
+from crane_absorber.studies import design
+import numpy as np
+import pytest
 
 LENGTHS = np.array([12.0, 20.0, 30.0, 45.0])
 

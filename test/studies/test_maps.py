@@ -7,11 +7,10 @@ small-forcing limit; per-point adaptive DOP853 (integrate_reference) for the non
 
 import math
 
-import numpy as np
-import pytest
-
 from crane_absorber import cases, dynamics, integrate, linear, model, tuning
 from crane_absorber.studies import maps, steady
+import numpy as np
+import pytest
 
 
 @pytest.mark.parametrize('case, x, y, fixed', [
@@ -93,7 +92,7 @@ def test_gamma_rule_points_without_a_root_are_rejected_not_guessed():
 
 
 def test_with_fixed_passes_held_groups_to_a_rule():
-    """mu is held, eta varies: the rule must see both (gamma = corrected root at each eta)."""
+    """Hold mu, vary eta: the rule must see both (gamma = corrected root at each eta)."""
     fixed = maps.with_fixed({'mu': 0.05, 'gamma': maps.gamma_rule('corrected'), 'n': 1.0,
                              'd1': 0.05, 'f1': 0.002})
     etas, d2s = [10.0, 15.0], [0.02, 0.04]
@@ -176,8 +175,8 @@ def test_bad_grids_are_rejected():
     with pytest.raises(model.ParameterError):
         maps.steady_map('3', ('eta', []), ('mu', [0.05]))
     with pytest.raises(model.ParameterError):
-        maps.steady_map('3', ('gamma', [0.5, 0.9]), ('mu', [0.05]), {'eta': 10.0, 'n': 1.0,
-                                                                    'f1': 0.002})
+        maps.steady_map('3', ('gamma', [0.5, 0.9]), ('mu', [0.05]),
+                        {'eta': 10.0, 'n': 1.0, 'f1': 0.002})
     with pytest.raises(model.ParameterError):
         maps.steady_map('4', ('eta', [10.0]), ('mu', [0.05]))
     with pytest.raises(model.ParameterError):

@@ -4,9 +4,6 @@ import csv
 import io
 import json
 
-import numpy as np
-import pytest
-
 from crane_absorber import model, progress, tuning
 from crane_absorber.studies import continuation
 from crane_absorber.studies import maps
@@ -15,6 +12,8 @@ from crane_absorber.tools import descent as descent_tool
 from crane_absorber.tools import map as map_tool
 from crane_absorber.tools import sweep as sweep_tool
 from crane_absorber.tools import tune as tune_tool
+import numpy as np
+import pytest
 
 
 def _run(module, **options):
@@ -29,8 +28,8 @@ def _read_csv(path):
     return rows
 
 
-SMALL_SWEEP = dict(case='none', d1=0.1, f1=0.01, n_range=(0.8, 1.2), points=5, settle=8,
-                   steps_per_period=24)
+SMALL_SWEEP = {'case': 'none', 'd1': 0.1, 'f1': 0.01, 'n_range': (0.8, 1.2), 'points': 5,
+               'settle': 8, 'steps_per_period': 24}
 
 
 def test_sweep_writes_csv_png_and_json(tmp_path):
@@ -76,7 +75,7 @@ def test_sweep_family_with_baseline_in_physical_units(tmp_path):
 
 
 def test_map_command_groups_and_physical_units_agree(tmp_path):
-    common = dict(case='3', method='linear', plot=False, json_output=True)
+    common = {'case': '3', 'method': 'linear', 'plot': False, 'json_output': True}
     code, out, err = _run(map_tool, out_dir=tmp_path / 'groups', mu=0.05, eta=10.0,
                           gamma=1.4, d1=0.05, d2=0.04, f1=0.002,
                           x=('n', 0.8, 1.2, 3), y=('d2', 0.02, 0.06, 2), **common)
@@ -274,7 +273,8 @@ def test_study_modules_and_commands_do_not_import_matplotlib_or_rclpy():
     import sys
 
     code = ('import sys\n'
-            'import crane_absorber.studies.maps, crane_absorber.studies.continuation, crane_absorber.studies.descent\n'
+            'import crane_absorber.studies.maps, crane_absorber.studies.continuation\n'
+            'import crane_absorber.studies.descent\n'
             'import crane_absorber.progress, crane_absorber.tools.sweep\n'
             'import crane_absorber.tools.map, crane_absorber.tools.descent\n'
             'import crane_absorber.tools.tune\n'
