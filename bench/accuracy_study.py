@@ -22,7 +22,7 @@ import sys
 import time
 
 from crane_absorber import dynamics, integrate, model
-from crane_absorber.studies import steady as studies
+from crane_absorber.studies import steady
 import numpy as np
 
 STEPS = (0.05, 0.02, 0.01, 0.005, 0.002, 0.001)
@@ -186,8 +186,8 @@ def study(duration, quick=False, log=print):
                 states = run_leapfrog(params, x0, step / 4.0, duration)
                 leapfrog.append((name, step, errors(states, ref, payload_index, period),
                                  row['errors'][step]))
-    steady = steady_step_study(quick)
-    return {'rows': rows, 'leapfrog': leapfrog, 'steady': steady, 'duration': duration,
+    step_study = steady_step_study(quick)
+    return {'rows': rows, 'leapfrog': leapfrog, 'steady': step_study, 'duration': duration,
             'steps': steps,
             'speed': {s: float(np.median([c[0] for c in v])) for s, v in cost.items()},
             'rate': {s: float(np.median([c[1] for c in v])) for s, v in cost.items()}}
@@ -205,11 +205,11 @@ def steady_step_study(quick=False):
     params = dynamics.make_params(crane.reduce(), force)
     period = 2.0 * math.pi / force.frequency
     settle = 10 if quick else 30
-    ref = studies.steady_amplitudes(params, periods_settle=settle, step=period / 640)
+    ref = steady.steady_amplitudes(params, periods_settle=settle, step=period / 640)
     out = []
     for per_period in ((20, 40, 80) if quick else (10, 20, 30, 40, 80, 160)):
-        got = studies.steady_amplitudes(params, periods_settle=settle,
-                                        step=period / per_period)
+        got = steady.steady_amplitudes(params, periods_settle=settle,
+                                       step=period / per_period)
         out.append((per_period, float(got.payload / ref.payload - 1.0),
                     float(got.absorber / ref.absorber - 1.0)))
     return {'settle': settle, 'payload': float(ref.payload), 'absorber': float(ref.absorber),
@@ -336,17 +336,18 @@ def report(result, command):
                   f'{math.floor(max(orders)):d} orders of magnitude more accurate; the '
                   "leapfrog's one advantage, no energy drift in very long undamped runs, "
                   'does not matter for a damped, forced crane.']
-    steady = result['steady']
+    step_study = result['steady']
     lines += ['', '## Step of the batch steady-state amplitudes', '',
               '`studies.steady_amplitudes` measures max |angle| over the last forcing '
               'periods with a cubic Hermite interpolation between steps. Relative error vs '
               "steps per forcing period, against 640 steps per period, paper's Case III at "
-              f'n = 1 (payload {steady["payload"]:.5f} rad, absorber {steady["absorber"]:.4f} '
-              f'rad after {steady["settle"]} settling periods from the linear steady state):',
+              f'n = 1 (payload {step_study["payload"]:.5f} rad, absorber '
+              f'{step_study["absorber"]:.4f} rad after {step_study["settle"]} settling periods '
+              'from the linear steady state):',
               '', '| steps per period | payload | absorber |', '|---|---|---|']
-    for per_period, payload, absorber in steady['rows']:
+    for per_period, payload, absorber in step_study['rows']:
         lines.append(f'| {per_period} | {payload:.1e} | {absorber:.1e} |')
-    lines += ['', f'The default is {studies.DEFAULT_STEPS_PER_PERIOD} steps per period (about '
+    lines += ['', f'The default is {steady.DEFAULT_STEPS_PER_PERIOD} steps per period (about '
               '1e-4 relative): ample for maps, whose contours resolve a few per cent.', '']
     return '\n'.join(lines)
 

@@ -22,7 +22,7 @@ import sys
 import time
 
 from crane_absorber import dynamics
-from crane_absorber.studies import steady as studies
+from crane_absorber.studies import steady
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -50,7 +50,7 @@ def gamma_rule():
 def grid(size, gamma):
     etas = np.linspace(*ETA_RANGE, size)
     mus = np.linspace(*MU_RANGE, size)
-    params, _, _ = studies.case3_grid(('eta', etas), ('mu', mus), gamma=gamma, **FIXED)
+    params, _, _ = steady.case3_grid(('eta', etas), ('mu', mus), gamma=gamma, **FIXED)
     return params, etas, mus
 
 
@@ -82,7 +82,7 @@ def scaling(sizes, gamma, settle, measure, log, known=None):
         else:
             params, _, _ = grid(side, gamma)
             begin = time.perf_counter()
-            studies.steady_amplitudes(params, periods_settle=settle, periods_measure=measure)
+            steady.steady_amplitudes(params, periods_settle=settle, periods_measure=measure)
             wall = time.perf_counter() - begin
         out.append((side * side, wall))
         log(f'  batch of {side * side:6d} points: {wall:8.2f} s  '
@@ -94,8 +94,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
     parser.add_argument('--size', type=int, default=100, help='grid side (size x size)')
     parser.add_argument('--subset', type=int, default=30, help='points run with solve_ivp')
-    parser.add_argument('--settle', type=float, default=studies.DEFAULT_PERIODS_SETTLE)
-    parser.add_argument('--measure', type=float, default=studies.DEFAULT_PERIODS_MEASURE)
+    parser.add_argument('--settle', type=float, default=steady.DEFAULT_PERIODS_SETTLE)
+    parser.add_argument('--measure', type=float, default=steady.DEFAULT_PERIODS_MEASURE)
     parser.add_argument('--rtol', type=float, default=1e-6, help='solve_ivp rtol')
     parser.add_argument('--atol', type=float, default=1e-9, help='solve_ivp atol')
     parser.add_argument('--quick', action='store_true', help='20 x 20 grid, 8 loop points')
@@ -111,14 +111,14 @@ def main(argv=None):
     gamma, gamma_text = gamma_rule()
     log(f'Case III map at n = 1: eta in {ETA_RANGE}, mu in {MU_RANGE}, gamma: {gamma_text}')
     log(f'steady_amplitudes: {args.settle:g} settling + {args.measure:g} measured periods, '
-        f'{studies.DEFAULT_STEPS_PER_PERIOD} steps per period, linear steady-state start')
+        f'{steady.DEFAULT_STEPS_PER_PERIOD} steps per period, linear steady-state start')
 
     begin = time.perf_counter()
     params, etas, mus = grid(args.size, gamma)
     build = time.perf_counter() - begin
     begin = time.perf_counter()
-    result = studies.steady_amplitudes(params, periods_settle=args.settle,
-                                       periods_measure=args.measure)
+    result = steady.steady_amplitudes(params, periods_settle=args.settle,
+                                      periods_measure=args.measure)
     batch = time.perf_counter() - begin
     total = args.size ** 2
     log(f'batch: {total} points in {batch:.2f} s ({batch / total * 1e3:.3f} ms per point; '
@@ -127,7 +127,7 @@ def main(argv=None):
 
     rng = np.random.default_rng(args.seed)
     picks = rng.choice(total, size=args.subset, replace=False)
-    x0 = studies.linear_steady_state(params)
+    x0 = steady.linear_steady_state(params)
     diffs, abs_diffs, nfev = [], [], []
     begin = time.perf_counter()
     for flat in picks:
@@ -164,8 +164,8 @@ def main(argv=None):
     # Settling: the same subset with twice the settling periods, in one small batch.
     sub = dynamics.Params(*(np.broadcast_to(v, params.hub_mass.shape).ravel()[picks]
                             for v in params))
-    longer = studies.steady_amplitudes(sub, periods_settle=2 * args.settle,
-                                       periods_measure=args.measure)
+    longer = steady.steady_amplitudes(sub, periods_settle=2 * args.settle,
+                                      periods_measure=args.measure)
     settle_diff = np.max(np.abs(longer.payload - result.payload.ravel()[picks])
                          / longer.payload)
     log(f'settling check: {2 * args.settle:g} instead of {args.settle:g} settling periods '

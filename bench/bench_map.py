@@ -21,9 +21,9 @@ import math
 import sys
 import time
 
-from crane_absorber import dynamics
+from crane_absorber import cases, dynamics
 from crane_absorber.studies import maps
-from crane_absorber.studies import steady as studies
+from crane_absorber.studies import steady
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -54,7 +54,7 @@ def loop_point(p, x0, t_end, period, measure, rtol, atol):
 def batch_time(side, settle, measure):
     x, y, fixed = grid(side)
     begin = time.perf_counter()
-    maps.steady_map('3', x, y, fixed, method='nonlinear', baseline=False,
+    maps.steady_map('tri_pendulum', x, y, fixed, method='nonlinear', baseline=False,
                     periods_settle=settle, periods_measure=measure)
     return time.perf_counter() - begin
 
@@ -63,8 +63,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
     parser.add_argument('--size', type=int, default=100, help='map side (size x size)')
     parser.add_argument('--subset', type=int, default=30, help='points redone with solve_ivp')
-    parser.add_argument('--settle', type=float, default=studies.DEFAULT_PERIODS_SETTLE)
-    parser.add_argument('--measure', type=float, default=studies.DEFAULT_PERIODS_MEASURE)
+    parser.add_argument('--settle', type=float, default=steady.DEFAULT_PERIODS_SETTLE)
+    parser.add_argument('--measure', type=float, default=steady.DEFAULT_PERIODS_MEASURE)
     parser.add_argument('--rtol', type=float, default=1e-8, help='solve_ivp rtol')
     parser.add_argument('--atol', type=float, default=1e-11, help='solve_ivp atol')
     parser.add_argument('--seed', type=int, default=2)
@@ -81,12 +81,12 @@ def main(argv=None):
     total = args.size ** 2
     log(f'Case III map at n = 1: eta {ETA_RANGE} x mu {MU_RANGE}, {args.size} x {args.size} = '
         f'{total} points; gamma: corrected Den Hartog; {args.settle:g} settling + '
-        f'{args.measure:g} measured periods, {studies.DEFAULT_STEPS_PER_PERIOD} RK4 steps per '
+        f'{args.measure:g} measured periods, {steady.DEFAULT_STEPS_PER_PERIOD} RK4 steps per '
         'period')
     x, y, fixed = grid(args.size)
     begin = time.perf_counter()
-    result = maps.steady_map('3', x, y, fixed, method='both', periods_settle=args.settle,
-                             periods_measure=args.measure)
+    result = maps.steady_map('tri_pendulum', x, y, fixed, method='both',
+                             periods_settle=args.settle, periods_measure=args.measure)
     wall = time.perf_counter() - begin
     nonlinear = result.elapsed['nonlinear']
     log(f'batch map (measured): {wall:.2f} s in all (build {result.elapsed["build"]:.2f} s, '
@@ -94,8 +94,8 @@ def main(argv=None):
         f'{nonlinear / total * 1e3:.3f} ms per point); step {result.step:.4f} s, '
         f'{result.t_end:.1f} s simulated; {int(np.sum(~result.settled))} points diverged')
 
-    params, _, _, _ = maps.build_grid(maps.groups_builder('3'), x, y, fixed, baseline=False)
-    x0 = studies.linear_steady_state(params)
+    params = steady.grid_params(cases.groups_builder('tri_pendulum'), x, y, fixed).params
+    x0 = steady.linear_steady_state(params)
     shape = result.shape
     rng = np.random.default_rng(args.seed)
     picks = rng.choice(total, size=args.subset, replace=False)
