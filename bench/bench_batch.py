@@ -90,7 +90,8 @@ def scaling(sizes, gamma, settle, measure, log, known=None):
     return out
 
 
-def main(argv=None):
+def parse_args(argv=None):
+    """Return the parsed options, or None (after an error message) if they are unusable."""
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
     parser.add_argument('--size', type=int, default=100, help='grid side (size x size)')
     parser.add_argument('--subset', type=int, default=30, help='points run with solve_ivp')
@@ -106,27 +107,12 @@ def main(argv=None):
     if args.size < 2 or args.subset < 1 or args.subset > args.size ** 2:
         print(f'ERROR: --size {args.size} must be >= 2 and --subset {args.subset} in '
               f'[1, size^2]', file=sys.stderr)
-        return 1
-    log = print
-    gamma, gamma_text = gamma_rule()
-    log(f'Case III map at n = 1: eta in {ETA_RANGE}, mu in {MU_RANGE}, gamma: {gamma_text}')
-    log(f'steady_amplitudes: {args.settle:g} settling + {args.measure:g} measured periods, '
-        f'{steady.DEFAULT_STEPS_PER_PERIOD} steps per period, linear steady-state start')
+        return None
+    return args
 
-    begin = time.perf_counter()
-    params, etas, mus = grid(args.size, gamma)
-    build = time.perf_counter() - begin
-    begin = time.perf_counter()
-    result = steady.steady_amplitudes(params, periods_settle=args.settle,
-                                      periods_measure=args.measure)
-    batch = time.perf_counter() - begin
-    total = args.size ** 2
-    log(f'batch: {total} points in {batch:.2f} s ({batch / total * 1e3:.3f} ms per point; '
-        f'grid built in {build:.2f} s), step {result.step:.4f} s, '
-        f'{result.t_end:.1f} s simulated')
 
-    rng = np.random.default_rng(args.seed)
-    picks = rng.choice(total, size=args.subset, replace=False)
+def loop_subset(params, result, picks, args, log):
+    """Run the subset with solve_ivp; log the agreement; return (loop s, x0)."""
     x0 = steady.linear_steady_state(params)
     diffs, abs_diffs, nfev = [], [], []
     begin = time.perf_counter()
@@ -139,16 +125,17 @@ def main(argv=None):
         abs_diffs.append(abs(result.payload[index] - payload))
         nfev.append(calls)
     loop = time.perf_counter() - begin
-    per_point_loop = loop / args.subset
-    per_point_batch = batch / total
     log(f'solve_ivp loop (DOP853, rtol {args.rtol:g}, atol {args.atol:g}): {args.subset} points '
-        f'in {loop:.2f} s ({per_point_loop * 1e3:.1f} ms per point, median '
+        f'in {loop:.2f} s ({loop / args.subset * 1e3:.1f} ms per point, median '
         f'{int(np.median(nfev))} evaluations)')
     log(f'payload amplitude, batch vs loop on the subset: max relative difference '
         f'{max(diffs):.2e} (max absolute {max(abs_diffs):.2e} rad); limit 5e-3: '
         + ('PASS' if max(diffs) < 5e-3 else 'FAIL'))
+    return loop, x0
 
-    # The loop's own accuracy: a few subset points again at tight tolerances.
+
+def check_loop_and_settling(params, result, picks, x0, args, log):
+    """Log the batch's and the loop's errors at tight tolerances, and the settling check."""
     tight = []
     for flat in picks[:min(5, args.subset)]:
         index = np.unravel_index(flat, params.hub_mass.shape)
@@ -160,7 +147,6 @@ def main(argv=None):
         tight.append((abs(result.payload[index] - ref) / ref, abs(loose - ref) / ref))
     log(f'against DOP853 at rtol 1e-11 on {len(tight)} of them: batch max relative error '
         f'{max(t[0] for t in tight):.1e}, loop {max(t[1] for t in tight):.1e}')
-
     # Settling: the same subset with twice the settling periods, in one small batch.
     sub = dynamics.Params(*(np.broadcast_to(v, params.hub_mass.shape).ravel()[picks]
                             for v in params))
@@ -171,13 +157,38 @@ def main(argv=None):
     log(f'settling check: {2 * args.settle:g} instead of {args.settle:g} settling periods '
         f"changes the subset's payload amplitudes by at most {settle_diff:.1e} (relative)")
 
-    extrapolated = per_point_loop * total
-    ratio = per_point_loop / per_point_batch
+
+def main(argv=None):
+    """Run the benchmark; return the exit status."""
+    args = parse_args(argv)
+    if args is None:
+        return 1
+    log = print
+    gamma, gamma_text = gamma_rule()
+    log(f'Case III map at n = 1: eta in {ETA_RANGE}, mu in {MU_RANGE}, gamma: {gamma_text}')
+    log(f'steady_amplitudes: {args.settle:g} settling + {args.measure:g} measured periods, '
+        f'{steady.DEFAULT_STEPS_PER_PERIOD} steps per period, linear steady-state start')
+    begin = time.perf_counter()
+    params, etas, mus = grid(args.size, gamma)
+    build = time.perf_counter() - begin
+    begin = time.perf_counter()
+    result = steady.steady_amplitudes(params, periods_settle=args.settle,
+                                      periods_measure=args.measure)
+    batch = time.perf_counter() - begin
+    total = args.size ** 2
+    log(f'batch: {total} points in {batch:.2f} s ({batch / total * 1e3:.3f} ms per point; '
+        f'grid built in {build:.2f} s), step {result.step:.4f} s, '
+        f'{result.t_end:.1f} s simulated')
+    picks = np.random.default_rng(args.seed).choice(total, size=args.subset, replace=False)
+    loop, x0 = loop_subset(params, result, picks, args, log)
+    check_loop_and_settling(params, result, picks, x0, args, log)
+    per_point_loop = loop / args.subset
+    ratio = per_point_loop / (batch / total)
     log(f'per-point cost ratio loop / batch: {ratio:.0f}x (goal >= 50x: '
         + ('PASS' if ratio >= 50 else 'FAIL') + ')')
     log(f'full grid: batch {batch:.1f} s measured (goal < 60 s: '
-        + ('PASS' if batch < 60 else 'FAIL') + f'); loop {extrapolated:.0f} s EXTRAPOLATED '
-        f'from {args.subset} points')
+        + ('PASS' if batch < 60 else 'FAIL') + f'); loop {per_point_loop * total:.0f} s '
+        f'EXTRAPOLATED from {args.subset} points')
     log(f'map: payload amplitude {np.degrees(result.payload.min()):.3f} .. '
         f'{np.degrees(result.payload.max()):.3f} deg, absorber '
         f'{np.degrees(result.absorber.min()):.2f} .. {np.degrees(result.absorber.max()):.2f} '

@@ -59,7 +59,8 @@ def batch_time(side, settle, measure):
     return time.perf_counter() - begin
 
 
-def main(argv=None):
+def parse_args(argv=None):
+    """Return the parsed options, or None (after an error message) if they are unusable."""
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
     parser.add_argument('--size', type=int, default=100, help='map side (size x size)')
     parser.add_argument('--subset', type=int, default=30, help='points redone with solve_ivp')
@@ -76,24 +77,13 @@ def main(argv=None):
     if args.size < 2 or not 1 <= args.subset <= args.size ** 2:
         print(f'ERROR: --size {args.size} must be >= 2 and --subset {args.subset} in '
               '[1, size^2]', file=sys.stderr)
-        return 1
-    log = print
-    total = args.size ** 2
-    log(f'Case III map at n = 1: eta {ETA_RANGE} x mu {MU_RANGE}, {args.size} x {args.size} = '
-        f'{total} points; gamma: corrected Den Hartog; {args.settle:g} settling + '
-        f'{args.measure:g} measured periods, {steady.DEFAULT_STEPS_PER_PERIOD} RK4 steps per '
-        'period')
-    x, y, fixed = grid(args.size)
-    begin = time.perf_counter()
-    result = maps.steady_map('tri_pendulum', x, y, fixed, method='both',
-                             periods_settle=args.settle, periods_measure=args.measure)
-    wall = time.perf_counter() - begin
-    nonlinear = result.elapsed['nonlinear']
-    log(f'batch map (measured): {wall:.2f} s in all (build {result.elapsed["build"]:.2f} s, '
-        f'linear {result.elapsed["linear"]:.3f} s, nonlinear {nonlinear:.2f} s = '
-        f'{nonlinear / total * 1e3:.3f} ms per point); step {result.step:.4f} s, '
-        f'{result.t_end:.1f} s simulated; {int(np.sum(~result.settled))} points diverged')
+        return None
+    return args
 
+
+def loop_check(result, x, y, fixed, args, log):
+    """Redo a random subset with solve_ivp, log the agreement; return (worst, s per point)."""
+    total = args.size ** 2
     params = steady.grid_params(cases.groups_builder('tri_pendulum'), x, y, fixed).params
     x0 = steady.linear_steady_state(params)
     shape = result.shape
@@ -120,16 +110,11 @@ def main(argv=None):
     log(f'amplitude check, batch vs loop: payload max relative difference '
         f'{diffs[:, 0].max():.2e}, absorber {diffs[:, 1].max():.2e}; limit {LIMIT:.1e}: '
         + ('PASS' if worst < LIMIT else 'FAIL'))
-    extrapolated = per_loop * total
-    log(f'full map with the loop: {extrapolated:.0f} s EXTRAPOLATED from {args.subset} points '
-        f'(not run); batch {nonlinear:.1f} s measured; per-point ratio loop / batch '
-        f'{per_loop / (nonlinear / total):.0f}x')
-    log(f'nonlinear / linear payload amplitude over the map: '
-        f'{np.nanmin(result.payload / result.linear_payload):.4f} .. '
-        f'{np.nanmax(result.payload / result.linear_payload):.4f}; absorber '
-        f'{np.nanmin(result.absorber / result.linear_absorber):.4f} .. '
-        f'{np.nanmax(result.absorber / result.linear_absorber):.4f}')
+    return worst, per_loop
 
+
+def growth(nonlinear, args, log):
+    """Log the batch cost at about 10^2, 10^3 (and 10^4) points and its growth exponent."""
     sides = (10, 32) if args.quick else (10, 32, 100)
     log('batch cost growth (nonlinear map only, measured):')
     rows = []
@@ -143,6 +128,40 @@ def main(argv=None):
         log(f'  growth exponent from {n0} to {n1} points: '
             f'{math.log(t1 / t0) / math.log(n1 / n0):.2f} (1 = linear in the points; below 1 '
             'while the fixed per-step cost of numpy still dominates)')
+
+
+def main(argv=None):
+    """Run the benchmark; return the exit status (2: the amplitudes disagree)."""
+    args = parse_args(argv)
+    if args is None:
+        return 1
+    log = print
+    total = args.size ** 2
+    log(f'Case III map at n = 1: eta {ETA_RANGE} x mu {MU_RANGE}, {args.size} x {args.size} = '
+        f'{total} points; gamma: corrected Den Hartog; {args.settle:g} settling + '
+        f'{args.measure:g} measured periods, {steady.DEFAULT_STEPS_PER_PERIOD} RK4 steps per '
+        'period')
+    x, y, fixed = grid(args.size)
+    begin = time.perf_counter()
+    result = maps.steady_map('tri_pendulum', x, y, fixed, method='both',
+                             periods_settle=args.settle, periods_measure=args.measure)
+    wall = time.perf_counter() - begin
+    nonlinear = result.elapsed['nonlinear']
+    log(f'batch map (measured): {wall:.2f} s in all (build {result.elapsed["build"]:.2f} s, '
+        f'linear {result.elapsed["linear"]:.3f} s, nonlinear {nonlinear:.2f} s = '
+        f'{nonlinear / total * 1e3:.3f} ms per point); step {result.step:.4f} s, '
+        f'{result.t_end:.1f} s simulated; {int(np.sum(~result.settled))} points diverged')
+    worst, per_loop = loop_check(result, x, y, fixed, args, log)
+    extrapolated = per_loop * total
+    log(f'full map with the loop: {extrapolated:.0f} s EXTRAPOLATED from {args.subset} points '
+        f'(not run); batch {nonlinear:.1f} s measured; per-point ratio loop / batch '
+        f'{per_loop / (nonlinear / total):.0f}x')
+    log(f'nonlinear / linear payload amplitude over the map: '
+        f'{np.nanmin(result.payload / result.linear_payload):.4f} .. '
+        f'{np.nanmax(result.payload / result.linear_payload):.4f}; absorber '
+        f'{np.nanmin(result.absorber / result.linear_absorber):.4f} .. '
+        f'{np.nanmax(result.absorber / result.linear_absorber):.4f}')
+    growth(nonlinear, args, log)
     return 0 if worst < LIMIT else 2
 
 

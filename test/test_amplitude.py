@@ -401,3 +401,23 @@ def test_hilbert_envelope_matches_scipy(n):
     x = np.random.default_rng(n).standard_normal(n)
     assert np.allclose(amplitude.hilbert_envelope(x), np.abs(signal.hilbert(x)),
                        rtol=0.0, atol=1e-12)
+
+
+def test_hermite_peak_on_arrays_and_on_floats_agree():
+    """The array peak finder and its float fast path share the interpolant."""
+    omega, h = 2.0 * math.pi, 0.1
+    starts = np.linspace(0.16, 0.25, 7)         # every step holds the crest at t = 0.25
+    ta, tb = starts, starts + h
+    args = (np.sin(omega * ta), omega * np.cos(omega * ta), np.sin(omega * tb),
+            omega * np.cos(omega * tb))
+    peaks = amplitude.hermite_peak(*args, h)
+    floats = [amplitude.hermite_peak_float(*(float(a[i]) for a in args), h)
+              for i in range(starts.size)]
+    np.testing.assert_allclose(peaks, floats, rtol=1e-15)
+    assert np.all(np.abs(peaks - 1.0) < 2e-3)
+    # Exact for a cubic: p(s) = s - s^3 on [0, 1] peaks at s = 1/sqrt(3).
+    exact = 2.0 / (3.0 * math.sqrt(3.0))
+    cubic = amplitude.hermite_peak_float(0.0, 1.0, 0.0, -2.0, 1.0)
+    assert cubic == pytest.approx(exact, rel=1e-12)
+    assert amplitude.hermite_peak(np.array(0.0), np.array(1.0), np.array(0.0),
+                                  np.array(-2.0), 1.0) == pytest.approx(exact, rel=1e-12)

@@ -1,5 +1,6 @@
 """Tests of the study commands sweep, map, descent and tune (curves, files) on small grids."""
 
+import argparse
 import csv
 import io
 import json
@@ -282,3 +283,47 @@ def test_study_modules_and_commands_do_not_import_matplotlib_or_rclpy():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True, timeout=60)
     assert out.stdout.strip() == '[]'
+
+
+@pytest.mark.parametrize('number, kind', [('none', 'none'), ('1', 'cable'), ('2', 'below'),
+                                          ('3', 'tri_pendulum')])
+def test_case_takes_the_paper_number_or_the_kind_and_prints_the_number(
+        tmp_path, capsys, number, kind):
+    """--case 2 and --case below build the same crane; the JSON keeps the case number."""
+    docs = []
+    for i, text in enumerate((number, kind)):
+        code = map_tool.main(['--case', text, '--method', 'linear', '--no-plot', '--json',
+                              '--out', str(tmp_path / str(i))])
+        assert code == 0
+        docs.append(json.loads(capsys.readouterr().out))
+    assert docs[0]['case'] == docs[1]['case'] == number
+    assert docs[0]['crane'] == docs[1]['crane']
+    assert docs[0]['ranges'] == docs[1]['ranges']
+    spec = _common.build_case({'case': kind})
+    assert spec.kind == kind and spec.case == number
+
+
+def test_case_rejects_an_unknown_or_excluded_kind(capsys):
+    with pytest.raises(SystemExit) as info:
+        map_tool.main(['--case', '4'])
+    assert info.value.code == 2
+    assert "invalid case '4'" in capsys.readouterr().err
+    parser = _common.new_parser('x', 'Summary.\n\nMore.')
+    _common.add_case_options(parser, cases=('2', '3'))
+    assert parser.parse_args(['--case', 'III']).case == 'tri_pendulum'
+    with pytest.raises(SystemExit):
+        parser.parse_args(['--case', 'cable'])
+    assert '2 or below' in parser.format_help() and '1 or cable' not in parser.format_help()
+
+
+def test_argparse_types_wrap_the_package_validators():
+    assert _common.finite_float('2.5') == 2.5
+    assert _common.positive_int('3') == 3
+    for bad in ('nan', 'inf', 'x'):
+        with pytest.raises(argparse.ArgumentTypeError):
+            _common.finite_float(bad)
+    for bad in ('0', '-2', '1.5', 'x'):
+        with pytest.raises(argparse.ArgumentTypeError):
+            _common.positive_int(bad)
+    with pytest.raises(_common.InputError, match='--vary'):
+        _common.parse_values(['1', 'inf'], 'vary')
