@@ -19,9 +19,14 @@ estimator          lag            on a pure sine ``A sin(2 pi f t)`` sampled at 
 `hilbert_envelope` none, acausal  exact for whole periods in the record, else end effects
 =================  =============  ========================================================
 
+Between two samples of a swing whose rate turns, :func:`hermite_peak` (arrays) and
+:func:`hermite_peak_float` (floats) give the crest of the cubic Hermite interpolant: the
+one peak finder of the steady-state studies.
+
 Non-finite samples are skipped and counted by the streaming estimators (``skipped``), so a
 glitch never poisons a running estimate; the offline functions reject them with a
-`ValueError` naming the first bad index. Only numpy is needed.
+`ValueError` (a :class:`crane_absorber.errors.ParameterError` for a bad argument) naming the
+first bad index or the value. Only numpy is needed.
 """
 
 from collections import deque
