@@ -213,9 +213,9 @@ def _runs(mask):
 # Measuring one step
 
 
-def _residual(before, after, omega, scale):
+def poincare_residual(before, after, omega, scale):
     """
-    Relative change of the state over one forcing period (the Poincare-map residual).
+    Return the relative change of the state over one forcing period (Poincare residual).
 
     Angles as they are, rates divided by the forcing frequency, over the amplitude scale:
     0 on a periodic steady state. Unlike the spread of the amplitude it also sees a
@@ -281,7 +281,7 @@ def _period_peaks_batch(params, x0, freq, spp, periods_settle, periods_measure):
                 comps, state = new, new_state
             _check_batch((settle_steps + (k + 1) * spp) * h, comps)
     scale = np.maximum(peaks[0, -1], peaks[1, -1])
-    residual = _residual(before, state, freq, scale)
+    residual = poincare_residual(before, state, freq, scale)
     return peaks, state, (settle_steps + count * spp) * h, residual
 
 
@@ -344,12 +344,12 @@ def _period_peaks_scalar(p, x, period, spp, periods_settle, periods_measure):
             raise integrate.DivergenceError(t + h, x, 'during the measurement')
     t_end = (settle_steps + count * spp) * h
     scale = max(peaks[0][-1], peaks[1][-1])
-    residual = float(_residual(before, x, 2.0 * math.pi / period, scale))
+    residual = float(poincare_residual(before, x, 2.0 * math.pi / period, scale))
     return peaks, x, t_end, residual
 
 
-def _spread(peaks):
-    """Relative spread (max - min) / max of per-period peaks along axis 0 (0 where max is 0)."""
+def peak_spread(peaks):
+    """Return the relative spread (max - min) / max of per-period peaks along axis 0 (or 0)."""
     top = np.max(peaks, axis=0)
     low = np.min(peaks, axis=0)
     with np.errstate(divide='ignore', invalid='ignore'):
@@ -398,19 +398,19 @@ def _reference_frequency(params):
     return np.sqrt(params.gravity / distance)
 
 
-def _jumps_and_band(freq, up_p, down_p, up_a, down_a, band_tol, steady=None):
+def jumps_and_band(freq, up_p, down_p, up_a, down_a, band_tol, steady_mask=None):
     """
-    Hysteresis band mask and the jumps at its edges (see the module docstring).
+    Return the hysteresis band mask and the jumps at its edges (see the module docstring).
 
-    ``steady`` (boolean, same shape): steps where both branches were steady; a difference
+    ``steady_mask`` (boolean, same shape): steps where both branches were steady; a difference
     at an unsteady step is a transient, not hysteresis, and does not count.
     """
     scale = np.maximum(up_p, down_p)
     with np.errstate(divide='ignore', invalid='ignore'):
         band = np.abs(up_p - down_p) > band_tol * scale
     band &= np.isfinite(up_p) & np.isfinite(down_p)
-    if steady is not None:
-        band &= steady
+    if steady_mask is not None:
+        band &= steady_mask
     jumps = []
     last = freq.shape[1] - 1
     for c in range(freq.shape[0]):
@@ -571,7 +571,7 @@ def _measure_step(p, x, phase, f, opts):
                 x[b] = xb
                 residual[b] = res
                 phase[b] = math.fmod(phase[b] + f[b] * t_end, 2.0 * math.pi)
-        s = np.maximum(np.maximum(_spread(peaks[0]), _spread(peaks[1])), residual)
+        s = np.maximum(np.maximum(peak_spread(peaks[0]), peak_spread(peaks[1])), residual)
         todo = np.flatnonzero(s > opts['settle_tol'])
         if todo.size == 0:
             break
@@ -591,8 +591,8 @@ def _assemble(flat, freq, amp, spread, labels, opts, elapsed):
                                                         force_phase=np.zeros(freq.shape)))
     up_s, down_s = spread[:curves], spread[curves:]
     steady_steps = (up_s <= opts['settle_tol']) & (down_s <= opts['settle_tol'])
-    band, jumps = _jumps_and_band(freq, up_p, down_p, up_a, down_a, opts['band_tol'],
-                                  steady_steps)
+    band, jumps = jumps_and_band(freq, up_p, down_p, up_a, down_a, opts['band_tol'],
+                                 steady_steps)
     return Continuation(
         frequency=freq, reference_frequency=_reference_frequency(flat), up_payload=up_p,
         up_absorber=up_a, down_payload=down_p, down_absorber=down_a,
@@ -638,4 +638,5 @@ def sweep(cranes, n, *, labels=None, **options):
 
 __all__ = ['BACKENDS', 'BATCH_MIN_BRANCHES', 'Continuation', 'DEFAULT_BAND_TOL',
            'DEFAULT_MAX_EXTRA', 'DEFAULT_PERIODS_MEASURE', 'DEFAULT_PERIODS_SETTLE',
-           'DEFAULT_SETTLE_TOL', 'DEFAULT_STEPS_PER_PERIOD', 'Jump', 'continuation', 'sweep']
+           'DEFAULT_SETTLE_TOL', 'DEFAULT_STEPS_PER_PERIOD', 'Jump', 'continuation',
+           'jumps_and_band', 'peak_spread', 'poincare_residual', 'sweep']

@@ -155,7 +155,7 @@ def test_jump_detection_on_synthetic_branches():
     freq = np.linspace(1.0, 2.0, 9)[None, :]
     up = np.array([[1.0, 1.1, 1.2, 1.3, 1.4, 3.0, 2.5, 2.0, 1.5]])
     down = np.array([[1.0, 1.1, 3.6, 3.3, 3.1, 3.0, 2.5, 2.0, 1.5]])
-    band, jumps = continuation._jumps_and_band(freq, up, down, up * 0, down * 0, 0.05)
+    band, jumps = continuation.jumps_and_band(freq, up, down, up * 0, down * 0, 0.05)
     np.testing.assert_array_equal(band[0], [0, 0, 1, 1, 1, 0, 0, 0, 0])
     kinds = {j.direction: j for j in jumps}
     assert set(kinds) == {'up', 'down'}
@@ -163,7 +163,7 @@ def test_jump_detection_on_synthetic_branches():
     assert (kinds['down'].frequency_from, kinds['down'].frequency_to) == (freq[0, 2],
                                                                           freq[0, 1])
     # The same curves without hysteresis: no band, no jump.
-    band, jumps = continuation._jumps_and_band(freq, up, up.copy(), up, up, 0.05)
+    band, jumps = continuation.jumps_and_band(freq, up, up.copy(), up, up, 0.05)
     assert not band.any() and jumps == ()
 
 
@@ -206,8 +206,8 @@ def test_residual_sees_a_phase_drift_that_the_amplitude_spread_misses():
                          amplitude * omega * math.cos(phase), 0.0])
 
     peaks = np.full((3, 1), amplitude)
-    assert continuation._spread(peaks)[0] == 0.0
-    residual = continuation._residual(state(0.3), state(0.3 + drift), omega, amplitude)
+    assert continuation.peak_spread(peaks)[0] == 0.0
+    residual = continuation.poincare_residual(state(0.3), state(0.3 + drift), omega, amplitude)
     assert residual == pytest.approx(drift, rel=0.05)
-    assert continuation._residual(state(0.3), state(0.3 + 2 * math.pi), omega,
-                                  amplitude) < 1e-12
+    assert continuation.poincare_residual(state(0.3), state(0.3 + 2 * math.pi), omega,
+                                          amplitude) < 1e-12
