@@ -21,10 +21,9 @@ import os
 import sys
 import time
 
-import numpy as np
-
 from crane_absorber import dynamics, integrate, model
-from crane_absorber.studies import steady as studies
+from crane_absorber.studies import steady
+import numpy as np
 
 STEPS = (0.05, 0.02, 0.01, 0.005, 0.002, 0.001)
 SAMPLE = 0.1            # s between comparisons (a multiple of every step above)
@@ -44,7 +43,7 @@ def _tuned_gamma(mu, eta, fallback=1.39):
 
 def realistic_crane():
     """
-    A 5 t payload in its cage on 20 m of cable, tri-pendulum of 3 x 100 kg, h2 = 1.5 m.
+    Return a 5 t payload in its cage on 20 m of cable, tri-pendulum of 3 x 100 kg, h2 = 1.5 m.
 
     Relative (hub bearing) damping from Den Hartog's rule, light air damping on the cable
     swing (d1 = 0.02), a horizontal wind force of 0.1 % of the weight at the swing frequency.
@@ -116,8 +115,11 @@ def run_stepper(params, x0, step, duration):
 
 def run_leapfrog(params, x0, step, duration):
     """
-    Kick-drift-kick leapfrog, one evaluation per step (the end kick's acceleration is
-    evaluated with the half-step rate and reused), states every SAMPLE seconds."""
+    Integrate by kick-drift-kick leapfrog; return the states every SAMPLE seconds.
+
+    One evaluation per step (the end kick's acceleration is evaluated with the half-step
+    rate and reused).
+    """
     acc = dynamics.accelerations
     th1, th2, w1, w2 = x0
     a1, a2 = acc(0.0, th1, th2, w1, w2, params, math.sin, math.cos)
@@ -164,11 +166,12 @@ def study(duration, quick=False, log=print):
         payload_index = 1 if tb.payload_on_body2 else 0
         period = 2.0 * math.pi / force.frequency
         freqs = _mode_frequencies(crane, force)
-        row = dict(name=name, description=description, floor=floor, ref_cost=ref_cost,
-                   modes=freqs, swing=float(np.max(np.abs(ref[:, :2]))),
-                   amplitude=float(np.max(np.abs(ref[-int(round(MEASURE_PERIODS * period
-                                                              / SAMPLE)):, payload_index]))),
-                   errors={})
+        measured = int(round(MEASURE_PERIODS * period / SAMPLE))
+        row = {'name': name, 'description': description, 'floor': floor,
+               'ref_cost': ref_cost, 'modes': freqs,
+               'swing': float(np.max(np.abs(ref[:, :2]))),
+               'amplitude': float(np.max(np.abs(ref[-measured:, payload_index]))),
+               'errors': {}}
         for step in steps:
             states, wall = run_stepper(params, x0, step, duration)
             row['errors'][step] = errors(states, ref, payload_index, period)
@@ -183,10 +186,11 @@ def study(duration, quick=False, log=print):
                 states = run_leapfrog(params, x0, step / 4.0, duration)
                 leapfrog.append((name, step, errors(states, ref, payload_index, period),
                                  row['errors'][step]))
-    steady = steady_step_study(quick)
-    return dict(rows=rows, leapfrog=leapfrog, steady=steady, duration=duration, steps=steps,
-                speed={s: float(np.median([c[0] for c in v])) for s, v in cost.items()},
-                rate={s: float(np.median([c[1] for c in v])) for s, v in cost.items()})
+    step_study = steady_step_study(quick)
+    return {'rows': rows, 'leapfrog': leapfrog, 'steady': step_study, 'duration': duration,
+            'steps': steps,
+            'speed': {s: float(np.median([c[0] for c in v])) for s, v in cost.items()},
+            'rate': {s: float(np.median([c[1] for c in v])) for s, v in cost.items()}}
 
 
 def _mode_frequencies(crane, force):
@@ -201,15 +205,15 @@ def steady_step_study(quick=False):
     params = dynamics.make_params(crane.reduce(), force)
     period = 2.0 * math.pi / force.frequency
     settle = 10 if quick else 30
-    ref = studies.steady_amplitudes(params, periods_settle=settle, step=period / 640)
+    ref = steady.steady_amplitudes(params, periods_settle=settle, step=period / 640)
     out = []
     for per_period in ((20, 40, 80) if quick else (10, 20, 30, 40, 80, 160)):
-        got = studies.steady_amplitudes(params, periods_settle=settle,
-                                        step=period / per_period)
+        got = steady.steady_amplitudes(params, periods_settle=settle,
+                                       step=period / per_period)
         out.append((per_period, float(got.payload / ref.payload - 1.0),
                     float(got.absorber / ref.absorber - 1.0)))
-    return dict(settle=settle, payload=float(ref.payload), absorber=float(ref.absorber),
-                rows=out)
+    return {'settle': settle, 'payload': float(ref.payload), 'absorber': float(ref.absorber),
+            'rows': out}
 
 
 def choose_step(result):
@@ -225,10 +229,17 @@ def _at_floor(error, floor):
 
 
 def report(result, command):
-    """The markdown report."""
-    steps, rows = result['steps'], result['rows']
+    """Return the markdown report."""
     chosen = choose_step(result)
-    default = integrate.DEFAULT_STEP
+    lines = _tables(result, command)
+    lines += _step_discussion(result, chosen)
+    lines += _steady_section(result)
+    return '\n'.join(lines)
+
+
+def _tables(result, command):
+    """Return the report's heading and its tables of errors and cost, as lines."""
+    steps, rows = result['steps'], result['rows']
     lines = ['# Integration accuracy of the live stepper', '',
              f'Generated by `{command}` (numpy {np.__version__}). Do not edit by hand.', '',
              'The live loop integrates with the classical fourth-order Runge-Kutta scheme at '
@@ -273,6 +284,14 @@ def report(result, command):
               + ' |',
               '| steps / wall s | ' + ' | '.join(f'{result["rate"][s]:.0f}' for s in steps)
               + ' |', '']
+    return lines
+
+
+def _step_discussion(result, chosen):
+    """Return the report's choice of the live default step, as lines."""
+    steps, rows, speed = result['steps'], result['rows'], result['speed']
+    default = integrate.DEFAULT_STEP
+    lines = []
     worst = max(r['errors'][default][0] for r in rows) if default in steps else math.nan
     worst_amp = max(r['errors'][default][1] for r in rows) if default in steps else math.nan
     stiff = [r for r in rows if 'stiff' in r['name'] or r['name'].split(',')[0] == 'Case I']
@@ -280,14 +299,17 @@ def report(result, command):
               f'`integrate.DEFAULT_STEP` = {default:g} s. At this step the largest angle '
               f'error of any system above over {result["duration"]:g} s is {worst:.1e} rad '
               f'and the largest payload amplitude error {worst_amp:.1e} (relative).', '',
-              f'Selection rule: the largest studied step that keeps every system\'s max '
+              f"Selection rule: the largest studied step that keeps every system's max "
               f'angle error below {SELECTION_TOLERANCE:g} rad (0.00006 deg, far below any '
               f'swing amplitude of interest) is {chosen:g} s.']
     hoisted = next((r for r in rows if 'hoisted' in r['name']), None)
     if chosen >= default and hoisted is not None:
         e_chosen, e_default = hoisted['errors'][chosen][0], hoisted['errors'][default][0]
         # RK4: error ~ (omega h)^4 and omega ~ 1/sqrt(l), so error ~ l^-2 at a fixed step.
-        shortest = lambda e: 5.0 * math.sqrt(e / SELECTION_TOLERANCE)
+
+        def shortest(e):
+            return 5.0 * math.sqrt(e / SELECTION_TOLERANCE)
+
         lines += [f'The default {default:g} s is kept, {chosen / default:g} times finer than '
                   'that, for margin where the table cannot go: the live node hoists, and a '
                   'shorter cable raises every frequency as 1/sqrt(l), so the RK4 error, of '
@@ -308,7 +330,7 @@ def report(result, command):
         lines += [f'The default {default:g} s is coarser than that rule allows: see the '
                   'table and reconsider it.']
     if stiff:
-        lines += ['', 'The stiff systems (a short absorber, Case I\'s light absorber between '
+        lines += ['', "The stiff systems (a short absorber, Case I's light absorber between "
                   'two cable segments) have modes at ' + ', '.join(
                       f'{max(r["modes"]):.1f} rad/s ({r["name"]})' for r in stiff)
                   + '; their errors set the limit. RK4 is fourth order: halving the step '
@@ -323,25 +345,32 @@ def report(result, command):
         for name, step, lf, rk in result['leapfrog']:
             lines.append(f'| {name} | {step:g} | {lf[0]:.1e} | {rk[0]:.1e} |')
         orders = [math.log10(lf[0] / rk[0]) for _, _, lf, rk in result['leapfrog']]
-        lines += ['', 'The leapfrog\'s error only halves with the step: the lagged rates in '
+        lines += ['', "The leapfrog's error only halves with the step: the lagged rates in "
                   'the damping and Coriolis terms make it first order on this model. At '
                   f'equal cost RK4 is {math.floor(min(orders)):d} to '
                   f'{math.floor(max(orders)):d} orders of magnitude more accurate; the '
-                  'leapfrog\'s one advantage, no energy drift in very long undamped runs, '
+                  "leapfrog's one advantage, no energy drift in very long undamped runs, "
                   'does not matter for a damped, forced crane.']
-    steady = result['steady']
+    return lines
+
+
+def _steady_section(result):
+    """Return the report's section on the step of the batch steady amplitudes, as lines."""
+    lines = []
+    step_study = result['steady']
     lines += ['', '## Step of the batch steady-state amplitudes', '',
               '`studies.steady_amplitudes` measures max |angle| over the last forcing '
               'periods with a cubic Hermite interpolation between steps. Relative error vs '
-              'steps per forcing period, against 640 steps per period, paper\'s Case III at '
-              f'n = 1 (payload {steady["payload"]:.5f} rad, absorber {steady["absorber"]:.4f} '
-              f'rad after {steady["settle"]} settling periods from the linear steady state):',
+              "steps per forcing period, against 640 steps per period, paper's Case III at "
+              f'n = 1 (payload {step_study["payload"]:.5f} rad, absorber '
+              f'{step_study["absorber"]:.4f} rad after {step_study["settle"]} settling periods '
+              'from the linear steady state):',
               '', '| steps per period | payload | absorber |', '|---|---|---|']
-    for per_period, payload, absorber in steady['rows']:
+    for per_period, payload, absorber in step_study['rows']:
         lines.append(f'| {per_period} | {payload:.1e} | {absorber:.1e} |')
-    lines += ['', f'The default is {studies.DEFAULT_STEPS_PER_PERIOD} steps per period (about '
+    lines += ['', f'The default is {steady.DEFAULT_STEPS_PER_PERIOD} steps per period (about '
               '1e-4 relative): ample for maps, whose contours resolve a few per cent.', '']
-    return '\n'.join(lines)
+    return lines
 
 
 def main(argv=None):
@@ -355,8 +384,8 @@ def main(argv=None):
     if not (math.isfinite(args.duration) and args.duration >= 10.0):
         print(f'ERROR: --duration = {args.duration} must be >= 10 s', file=sys.stderr)
         return 1
-    command = 'PYTHONPATH=. python3 bench/accuracy_study.py' + (' --quick' if args.quick
-                                                                 else '')
+    command = 'PYTHONPATH=. python3 bench/accuracy_study.py' + (
+        ' --quick' if args.quick else '')
     if args.duration != 200.0:
         command += f' --duration {args.duration:g}'
     result = study(args.duration, args.quick, log=lambda s: print(s, file=sys.stderr))
