@@ -9,8 +9,8 @@ the independence of the steady state from its start.
 import math
 import random
 
-from crane_absorber import dynamics, integrate, linear, model
-from crane_absorber.studies import steady as studies
+from crane_absorber import amplitude, dynamics, integrate, linear, model
+from crane_absorber.studies import steady
 import numpy as np
 import pytest
 
@@ -256,7 +256,7 @@ def test_reset_restarts_the_count_at_the_current_time():
 def _reference_steady(params, x0, result, index=()):
     """Run the same job with DOP853: same start and span, max |angle| sampled finely."""
     period = float(result.period[index])
-    window = np.linspace(result.t_end - studies.DEFAULT_PERIODS_MEASURE * period,
+    window = np.linspace(result.t_end - steady.DEFAULT_PERIODS_MEASURE * period,
                          result.t_end, 3001)
     times = np.concatenate(([0.0], window))
     states = integrate.integrate_reference(params, x0, times, rtol=1e-10, atol=1e-12)[1:]
@@ -264,11 +264,11 @@ def _reference_steady(params, x0, result, index=()):
 
 
 def test_steady_amplitudes_match_per_point_reference():
-    batch, etas, mus = studies.case3_grid(('eta', [8.0, 20.0]), ('mu', [0.02, 0.2]),
-                                          gamma=1.39, f1=0.002, d1=0.05, d2=0.04)
-    result = studies.steady_amplitudes(batch, periods_settle=8)
+    batch, etas, mus = steady.case3_grid(('eta', [8.0, 20.0]), ('mu', [0.02, 0.2]),
+                                         gamma=1.39, f1=0.002, d1=0.05, d2=0.04)
+    result = steady.steady_amplitudes(batch, periods_settle=8)
     assert result.payload.shape == (2, 2)
-    x0 = studies.linear_steady_state(batch)
+    x0 = steady.linear_steady_state(batch)
     for index in np.ndindex(2, 2):
         p = dynamics.Params(*(float(v[index]) for v in batch))
         payload, absorber = _reference_steady(p, x0[index], result, index)
@@ -287,7 +287,7 @@ def _small_forcing_batch():
 
 def test_small_forcing_amplitudes_are_the_linear_frf():
     cranes, batch = _small_forcing_batch()
-    result = studies.steady_amplitudes(batch, periods_settle=2)
+    result = steady.steady_amplitudes(batch, periods_settle=2)
     for k, (crane, force) in enumerate(cranes):
         lm = linear.linearize_crane(crane, force)
         payload = abs(lm.payload_frf(force.frequency)[0]) * force.amplitude
@@ -299,7 +299,7 @@ def test_small_forcing_amplitudes_are_the_linear_frf():
 
 def test_linear_steady_state_is_the_linear_frf():
     cranes, batch = _small_forcing_batch()
-    state = studies.linear_steady_state(batch, t=1.7)
+    state = steady.linear_steady_state(batch, t=1.7)
     for k, (crane, force) in enumerate(cranes):
         lm = linear.linearize_crane(crane, force)
         response = lm.frf(force.frequency)[0] * force.amplitude * np.exp(
@@ -312,9 +312,9 @@ def test_linear_steady_state_is_the_linear_frf():
 def test_linear_start_changes_only_the_settling_time():
     crane, force = _case3(f1=0.0005)           # absorber about 7 deg: weakly nonlinear
     params = dynamics.make_params(crane.reduce(), force)
-    settled = studies.steady_amplitudes(params, periods_settle=10)
-    from_rest_long = studies.steady_amplitudes(params, x0=np.zeros(4), periods_settle=60)
-    from_rest_short = studies.steady_amplitudes(params, x0=np.zeros(4), periods_settle=10)
+    settled = steady.steady_amplitudes(params, periods_settle=10)
+    from_rest_long = steady.steady_amplitudes(params, x0=np.zeros(4), periods_settle=60)
+    from_rest_short = steady.steady_amplitudes(params, x0=np.zeros(4), periods_settle=10)
     # Same steady state from either start ...
     assert settled.payload == pytest.approx(from_rest_long.payload, rel=5e-3)
     assert settled.absorber == pytest.approx(from_rest_long.absorber, rel=5e-3)
@@ -325,33 +325,33 @@ def test_linear_start_changes_only_the_settling_time():
 def test_steady_amplitudes_reject_unsteady_inputs():
     params = _params('case3')
     with pytest.raises(model.ParameterError, match='force_frequency'):
-        studies.steady_amplitudes(params._replace(force_frequency=0.0))
+        steady.steady_amplitudes(params._replace(force_frequency=0.0))
     with pytest.raises(model.ParameterError, match='length_rate'):
-        studies.steady_amplitudes(params._replace(length_rate=0.1))
+        steady.steady_amplitudes(params._replace(length_rate=0.1))
     with pytest.raises(model.ParameterError, match='periods_measure'):
-        studies.steady_amplitudes(params, periods_measure=0)
+        steady.steady_amplitudes(params, periods_measure=0)
     with pytest.raises(model.ParameterError, match='step'):
-        studies.steady_amplitudes(params, step=-1.0)
+        steady.steady_amplitudes(params, step=-1.0)
 
 
 def test_hermite_peak_finds_the_crest_between_coarse_samples():
     # Ten samples per period, placed so that the crest falls between two of them.
     omega, h = 2.0 * math.pi, 0.1
     ta, tb = 0.25 - 0.5 * h, 0.25 + 0.5 * h
-    peak = studies._hermite_peak(np.sin(omega * ta), omega * np.cos(omega * ta),
-                                 np.sin(omega * tb), omega * np.cos(omega * tb), h)
+    peak = amplitude.hermite_peak(np.sin(omega * ta), omega * np.cos(omega * ta),
+                                  np.sin(omega * tb), omega * np.cos(omega * tb), h)
     assert np.sin(omega * ta) < 0.96
     assert peak == pytest.approx(1.0, abs=2e-3)
     # Exact for a cubic: p(s) = s - s^3 on [0, 1] peaks at s = 1/sqrt(3).
-    cubic = studies._hermite_peak(np.array(0.0), np.array(1.0), np.array(0.0),
-                                  np.array(-2.0), 1.0)
+    cubic = amplitude.hermite_peak(np.array(0.0), np.array(1.0), np.array(0.0),
+                                   np.array(-2.0), 1.0)
     assert cubic == pytest.approx(2.0 / (3.0 * math.sqrt(3.0)), rel=1e-12)
 
 
 def test_case3_grid_builds_each_point_from_its_groups():
     rule = (lambda g: 1.3 + 0.01 * g['eta'])
-    params, etas, mus = studies.case3_grid(('eta', [6.0, 10.0, 20.0]), ('mu', [0.01, 0.05]),
-                                           gamma=rule, f1=0.002, d1=0.05, d2=0.04)
+    params, etas, mus = steady.case3_grid(('eta', [6.0, 10.0, 20.0]), ('mu', [0.01, 0.05]),
+                                          gamma=rule, f1=0.002, d1=0.05, d2=0.04)
     assert params.hub_mass.shape == (2, 3)
     np.testing.assert_array_equal(etas, [6.0, 10.0, 20.0])
     crane, force = model.case3_from_groups(0.05, 1.5, 20.0, f1=0.002, d1=0.05, d2=0.04)
@@ -359,6 +359,6 @@ def test_case3_grid_builds_each_point_from_its_groups():
     for field, value in zip(dynamics.Params._fields, expected):
         assert getattr(params, field)[1, 2] == pytest.approx(value, rel=1e-12), field
     with pytest.raises(ValueError, match='two different'):
-        studies.case3_grid(('eta', [6.0]), ('eta', [7.0]))
+        steady.case3_grid(('eta', [6.0]), ('eta', [7.0]))
     with pytest.raises(model.ParameterError, match='mu'):
-        studies.case3_grid(('eta', [6.0]), ('mu', [0.5]), gamma=1.39)
+        steady.case3_grid(('eta', [6.0]), ('mu', [0.5]), gamma=1.39)

@@ -175,10 +175,6 @@ class SteadyAmplitudes:
     t_end: float
 
 
-_hermite_peak = amplitude.hermite_peak
-"""Kept for ``test/test_integrate.py`` only: use :func:`crane_absorber.amplitude.hermite_peak`."""
-
-
 class _PeakTracker:
     """
     Callback for :func:`integrate.integrate_batch`: running max |angle| per crane.
