@@ -1,9 +1,10 @@
 """
-Figures of the paper-reproduction and beyond-the-paper reports (matplotlib, Agg).
+Figures of the paper-reproduction and beyond-the-paper reports.
 
-Imported only by :mod:`crane_absorber.report.reproduce`; nothing in the core imports it. Every
-function takes plain data (dicts of numpy arrays and labels, built by the report) and a path,
-draws with the non-interactive Agg backend and returns the path written.
+Imported (lazily) only by the report, :mod:`crane_absorber.report`; nothing in the core imports
+it. Every function takes plain data (dicts of numpy arrays and labels, built by the report)
+and a path, draws on the backend :mod:`crane_absorber.plotting` chose, writes a PNG (creating
+its folder) and returns the path written.
 
 Panel dictionaries
 ------------------
@@ -20,28 +21,16 @@ Surface panel: ``{'title', 'x', 'y', 'z', 'xlabel', 'ylabel', 'zlabel'}``.
 
 """
 
-from pathlib import Path
+from crane_absorber import plotting
+from matplotlib import colors as mcolors
+from matplotlib import ticker
+import numpy as np
 
-import matplotlib
-
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib import colors as mcolors  # noqa: E402
-from matplotlib import ticker  # noqa: E402
-import numpy as np  # noqa: E402
-
-DPI = 110
+plt = plotting.pyplot()
+DPI = plotting.DPI
+"""Resolution of the report's figures (the package's one DPI)."""
 
 __all__ = ['line_figure', 'map_figure', 'surface_figure']
-
-
-def _save(figure, path):
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.tight_layout()
-    figure.savefig(path, dpi=DPI)
-    plt.close(figure)
-    return path
 
 
 def _grid(count, ncols, width, height, **kw):
@@ -102,11 +91,11 @@ def line_figure(panels, path, ncols=2, width=5.2, height=3.8, title=None):
         _draw_lines(axis, panel)
     if title:
         figure.suptitle(title, fontsize=11)
-    return _save(figure, path)
+    return plotting.save(figure, path, make_parent=True)
 
 
 def map_figure(panels, path, ncols=2, width=4.8, height=3.8, title=None):
-    """Filled contour maps (see the module docstring)."""
+    """Draw filled contour maps (see the module docstring)."""
     figure, axes = _grid(len(panels), ncols, width, height)
     for axis, panel in zip(axes, panels):
         x = np.asarray(panel['x'], dtype=float)
@@ -150,7 +139,7 @@ def map_figure(panels, path, ncols=2, width=4.8, height=3.8, title=None):
         axis.set_ylabel(panel.get('ylabel', ''))
     if title:
         figure.suptitle(title, fontsize=11)
-    return _save(figure, path)
+    return plotting.save(figure, path, make_parent=True)
 
 
 def surface_figure(panels, path, ncols=3, width=4.6, height=4.0, title=None):
@@ -171,4 +160,4 @@ def surface_figure(panels, path, ncols=3, width=4.6, height=4.0, title=None):
         axis.view_init(elev=28, azim=-125)
     if title:
         figure.suptitle(title, fontsize=11)
-    return _save(figure, path)
+    return plotting.save(figure, path, make_parent=True)

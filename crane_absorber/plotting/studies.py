@@ -2,35 +2,24 @@
 Figures of the parameter studies: sweeps, maps, descents and tuning curves.
 
 Each function takes the result data of :mod:`crane_absorber.studies.continuation`,
-:mod:`crane_absorber.studies.maps`, :mod:`crane_absorber.studies.descent` or the tune command and a file
-path, draws with the non-interactive Agg backend, writes a PNG and returns its path.
-Angles are drawn in degrees. Besides :mod:`crane_absorber.plotting.telemetry` this is the only module of
-the package that imports matplotlib; nothing in the core imports it.
+:mod:`crane_absorber.studies.maps`, :mod:`crane_absorber.studies.descent` or the tune command
+and a file path, draws on the backend :mod:`crane_absorber.plotting` chose, writes a PNG and
+returns its path. Angles are drawn in degrees. The study commands import it lazily; nothing
+in the core imports it.
 """
 
 import math
-from pathlib import Path
 import textwrap
 
-import matplotlib
+from crane_absorber import plotting
+import numpy as np
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+plt = plotting.pyplot()
 
 __all__ = ['descent_figure', 'map_figure', 'sweep_figure', 'tune_curves_figure',
            'tunings_figure']
 
-_DPI = 110
 _VARIANT_COLOURS = {'baseline': 'tab:gray', 'frozen': 'tab:red', 'retuned': 'tab:blue'}
-
-
-def _save(figure, path):
-    path = Path(path)
-    figure.tight_layout()
-    figure.savefig(path, dpi=_DPI)
-    plt.close(figure)
-    return path
 
 
 def _title(text):
@@ -47,14 +36,19 @@ def _deg(values):
 
 def sweep_figure(result, path, title=''):
     """
-    Payload and absorber amplitude against omega/Omega: linear FRF (dashed), up sweep
-    (triangles up), down sweep (triangles down), hysteresis bands shaded, jumps as arrows.
+    Draw payload and absorber amplitude against omega/Omega of a frequency sweep.
+
+    The linear FRF dashed, the up sweep with triangles up, the down sweep with triangles
+    down, hysteresis bands shaded, jumps as arrows.
 
     Parameters
     ----------
     result : crane_absorber.studies.continuation.Continuation
+        The sweep.
     path : str or Path
+        The PNG to write.
     title : str
+        Figure title (wrapped).
 
     """
     with_absorber = bool(np.any(result.up_absorber > 0.0))
@@ -86,7 +80,7 @@ def sweep_figure(result, path, title=''):
             axes[0].annotate('', xy=(jump.frequency_to / ref, math.degrees(jump.payload_to)),
                              xytext=(jump.frequency_from / ref,
                                      math.degrees(jump.payload_from)),
-                             arrowprops=dict(arrowstyle='->', color=colour, lw=1.2))
+                             arrowprops={'arrowstyle': '->', 'color': colour, 'lw': 1.2})
     axes[0].set_ylabel('payload amplitude [deg]')
     if with_absorber:
         axes[1].set_ylabel('absorber amplitude [deg]')
@@ -103,7 +97,7 @@ def sweep_figure(result, path, title=''):
         axes[0].legend(loc='upper right', fontsize=8)
     axes[0].set_title(_title(title or 'frequency response: linear and quasi-static '
                              'continuation'), fontsize=9)
-    return _save(figure, path)
+    return plotting.save(figure, path)
 
 
 # --------------------------------------------------------------------------------------------
@@ -133,8 +127,11 @@ def map_figure(result, path, title=''):
     Parameters
     ----------
     result : crane_absorber.studies.maps.MapResult
+        The map.
     path : str or Path
+        The PNG to write.
     title : str
+        Figure title (wrapped).
 
     """
     fields = [(name, label) for name, label in
@@ -170,7 +167,7 @@ def map_figure(result, path, title=''):
                      if k not in ('damping_mode', 'direction'))
     figure.suptitle(_title(title or f'steady amplitudes, case {result.case}' + (
         f' ({held})' if held else '')), fontsize=9)
-    return _save(figure, path)
+    return plotting.save(figure, path)
 
 
 # --------------------------------------------------------------------------------------------
@@ -184,8 +181,11 @@ def descent_figure(result, path, title=''):
     Parameters
     ----------
     result : crane_absorber.studies.descent.DescentResult
+        The descent.
     path : str or Path
+        The PNG to write.
     title : str
+        Figure title (wrapped).
 
     """
     from crane_absorber.studies.descent import VARIANTS
@@ -237,7 +237,7 @@ def descent_figure(result, path, title=''):
     axes[0].set_title(_title(title or f'descent {result.start_length:g} -> '
                              f'{result.end_length:g} m at {result.speed:g} m/s, retune mode '
                              f'{result.mode}, forcing {result.forcing}'), fontsize=9)
-    return _save(figure, path)
+    return plotting.save(figure, path)
 
 
 # --------------------------------------------------------------------------------------------
@@ -264,16 +264,18 @@ def tune_curves_figure(curves, path, title=''):
     Parameters
     ----------
     curves : crane_absorber.tools.tune.GammaCurves
+        The rule and optimum curves of the tune command.
     path : str or Path
+        The PNG to write.
     title : str
+        Figure title (wrapped).
 
     """
     figure, axes = plt.subplots(1, 3, figsize=(15, 4.8))
     colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
-    styles = {rule: style for rule, style in (('paper', ('--', None)),
-                                             ('corrected', ('-', None)),
-                                             ('numerical', ('', 'o')), ('optimal', ('', 'x')))
-              if rule in curves.gamma}
+    rule_styles = (('paper', ('--', None)), ('corrected', ('-', None)),
+                   ('numerical', ('', 'o')), ('optimal', ('', 'x')))
+    styles = {rule: style for rule, style in rule_styles if rule in curves.gamma}
     ax = axes[0]
     for i, mu in enumerate(curves.mu):
         colour = colours[i % len(colours)]
@@ -317,7 +319,7 @@ def tune_curves_figure(curves, path, title=''):
     ax.grid(True, alpha=0.3)
     if title:
         figure.suptitle(_title(title), fontsize=10)
-    return _save(figure, path)
+    return plotting.save(figure, path)
 
 
 def tunings_figure(frequency_ratio, responses, path, title=''):
@@ -332,7 +334,9 @@ def tunings_figure(frequency_ratio, responses, path, title=''):
         name -> (payload amplitude rad, absorber amplitude rad) arrays; a name 'baseline'
         has no absorber curve.
     path : str or Path
+        The PNG to write.
     title : str
+        Figure title (wrapped).
 
     """
     figure, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
@@ -350,4 +354,4 @@ def tunings_figure(frequency_ratio, responses, path, title=''):
         ax.set_ylim(bottom=0.0)
     axes[0].set_title(_title(title or 'linear response of each tuning at the design force'),
                       fontsize=9)
-    return _save(figure, path)
+    return plotting.save(figure, path)

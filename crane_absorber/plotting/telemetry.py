@@ -1,20 +1,20 @@
 """
-Figures of an analysed recording; the only module of the package that imports matplotlib.
+Figures of an analysed recording.
 
 Every function takes the result data of :mod:`crane_absorber.bags.analysis` (an
-:class:`~crane_absorber.bags.analysis.Analysis`) and a file path, draws with the non-interactive
-Agg backend and returns the path written (or None when the data for that figure is absent).
+:class:`~crane_absorber.bags.analysis.Analysis`) and a file path, draws on the backend
+:mod:`crane_absorber.plotting` chose and returns the path written (or None when the data for
+that figure is absent). The analyze command imports it lazily; nothing in the core imports it.
 Long records are thinned for drawing with a min/max decimation that keeps the swing's
 extremes, so an hour at 50 Hz plots as fast as a minute.
 """
 
 from pathlib import Path
 
-import matplotlib
+from crane_absorber import plotting
+import numpy as np
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+plt = plotting.pyplot()
 
 __all__ = ['PLOT_FILES', 'amplitude_vs_length', 'save_all', 'spectra', 'time_series']
 
@@ -49,13 +49,6 @@ def _thin(t, x, max_points=_MAX_POINTS):
         keep.extend(sorted((low, high)))
     index = np.unique(np.asarray(keep, dtype=int))
     return t[index], x[index]
-
-
-def _save(figure, path):
-    path = Path(path)
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
-    return path
 
 
 def time_series(result, path):
@@ -96,7 +89,7 @@ def time_series(result, path):
     axes[-1].set_xlabel('time (s)')
     axes[0].set_title(f'{result.path}: {result.joint_topic}')
     figure.tight_layout()
-    return _save(figure, path)
+    return plotting.save(figure, path, tight_layout=False)
 
 
 def spectra(result, path):
@@ -127,7 +120,7 @@ def spectra(result, path):
     axis.grid(True, which='both', alpha=0.3)
     axis.legend(fontsize='small')
     figure.tight_layout()
-    return _save(figure, path)
+    return plotting.save(figure, path, tight_layout=False)
 
 
 def amplitude_vs_length(result, path):
@@ -151,7 +144,7 @@ def amplitude_vs_length(result, path):
     axis.grid(True, alpha=0.3)
     axis.legend(fontsize='small')
     figure.tight_layout()
-    return _save(figure, path)
+    return plotting.save(figure, path, tight_layout=False)
 
 
 def save_all(result, directory):
