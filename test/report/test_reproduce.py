@@ -1,5 +1,5 @@
 """
-Tests of crane_absorber.report.reproduce in its --quick mode (tiny grids).
+Tests of the reproduction report (crane_absorber.report) in its --quick mode (tiny grids).
 
 The quick run must produce every file of the full one: both reports, the numbers as JSON and
 every figure; the numbers table must carry a verdict on every row, and the rows that the
@@ -12,9 +12,9 @@ import io
 import json
 import math
 
+from crane_absorber.report import cli
+from crane_absorber.report import settings
 import pytest
-
-from crane_absorber.report import reproduce
 
 PAPER_FIGURES = ('paper_fig03.png', 'paper_fig04.png', 'paper_fig05.png', 'paper_fig06.png',
                  'paper_fig08.png', 'paper_fig10.png', 'paper_fig11.png', 'paper_fig12.png',
@@ -27,7 +27,7 @@ BEYOND_FIGURES = ('beyond_damping_conventions.png', 'beyond_broadband.png',
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp('reproduction')
     log = io.StringIO()
-    assert reproduce.command(out, quick=True, stream=log) == 0
+    assert cli.command(out, quick=True, stream=log) == 0
     numbers = json.loads((out / 'reproduction_numbers.json').read_text())
     return out, numbers, log.getvalue()
 
@@ -44,7 +44,7 @@ def test_quick_run_writes_every_file(quick):
     for name in PAPER_FIGURES + BEYOND_FIGURES:
         assert f'figures/{name}' in text
     # Every section was timed and the total printed.
-    for name in reproduce.SECTIONS:
+    for name in settings.SECTIONS:
         assert name in log
         assert numbers['sections'][name]['seconds'] >= 0.0
     assert 'total' in log and numbers['total_seconds'] > 0.0
@@ -61,7 +61,7 @@ def test_every_row_has_a_verdict_and_is_in_the_table(quick):
              not line.startswith('| where')]
     assert len(lines) == len(rows)
     for row, line in zip(rows, lines):
-        assert row['verdict'] in reproduce.VERDICTS
+        assert row['verdict'] in settings.VERDICTS
         assert f'**{row["verdict"]}**' in line
         if row['verdict'] == 'differs':
             assert row['why'], row          # a difference always says why
@@ -98,9 +98,9 @@ def test_closed_form_rows(quick):
 
 
 def test_command_rejects_bad_input(tmp_path, capsys):
-    assert reproduce.command(tmp_path, sections=['fig99']) == 1
+    assert cli.command(tmp_path, sections=['fig99']) == 1
     assert 'ERROR' in capsys.readouterr().err
     target = tmp_path / 'a_file'
     target.write_text('x')
-    assert reproduce.command(target, quick=True) == 1
+    assert cli.command(target, quick=True) == 1
     assert 'not a directory' in capsys.readouterr().err

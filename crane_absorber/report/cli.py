@@ -1,0 +1,105 @@
+"""
+The command ``python -m crane_absorber.reproduce``: regenerate the reports, figures, numbers.
+
+One command rebuilds everything from the code (no number is typed in by hand)::
+
+    .venv/bin/python -m crane_absorber.reproduce --out docs            # full, a few minutes
+    .venv/bin/python -m crane_absorber.reproduce --out /tmp/r --quick  # tiny grids, seconds
+
+It writes
+
+- ``<out>/paper_reproduction.md``: the analogues of the paper's Figs 3, 4, 5, 6, 8, 10, 11, 12
+  and 13 (what the paper shows, ours, the parameters stated and assumed, a verdict) and the
+  table of every number the paper states next to ours, each with a verdict;
+- ``<out>/beyond_the_paper.md``: relative against absolute absorber damping, the response to
+  a wind-gust and a sea-state spectrum (Monte Carlo on the batch integrator against the
+  linear spectral prediction) and a design chart, frozen against retuned;
+- ``<out>/figures/*.png`` and ``<out>/reproduction_numbers.json`` (the table and the key
+  results as data).
+
+Each section is timed; the total is printed and written into the reports. The computation is
+in the studies (:mod:`~crane_absorber.studies.maps`, :mod:`~crane_absorber.studies.continuation`,
+:mod:`~crane_absorber.studies.descent`, :mod:`~crane_absorber.studies.broadband`,
+:mod:`~crane_absorber.studies.design`) and :mod:`~crane_absorber.tuning`; the report chooses
+the parameters and collects the numbers (:mod:`~crane_absorber.report.paper`,
+:mod:`~crane_absorber.report.beyond`), writes the text and the JSON
+(:mod:`~crane_absorber.report.markdown`, :mod:`~crane_absorber.report.reproduction_numbers`),
+and :mod:`crane_absorber.plotting.report` draws.
+"""
+
+import argparse
+from pathlib import Path
+import sys
+import time
+
+from crane_absorber.report import beyond, markdown, paper, reproduction_numbers
+from crane_absorber.report.settings import QUICK, SECTIONS, Settings
+
+BUILDERS = dict(paper.BUILDERS, conventions=beyond.conventions,
+                broadband=beyond.broadband_section, design=beyond.design_section)
+"""Every section of :data:`SECTIONS` and its function ``(settings, figures) -> Section``."""
+
+
+def build(out, settings=Settings(), sections=SECTIONS, stream=sys.stdout):
+    """
+    Compute every section, draw the figures and write the reports into ``out``.
+
+    Returns
+    -------
+    dict
+        'sections' (list of Section), 'total' (s), 'files' (paths written).
+
+    """
+    out = Path(out)
+    figures = out / 'figures'
+    figures.mkdir(parents=True, exist_ok=True)
+    done = []
+    begin = time.perf_counter()
+    for name in sections:
+        start = time.perf_counter()
+        sec = BUILDERS[name](settings, figures)
+        sec.seconds = time.perf_counter() - start
+        done.append(sec)
+        print(f'{name:12s} {sec.seconds:7.1f} s', file=stream, flush=True)
+    total = time.perf_counter() - begin
+    files = [markdown.write_paper_report(out, done, total, settings),
+             markdown.write_beyond_report(out, done, total, settings),
+             reproduction_numbers.write_numbers(out, done, total, settings)]
+    files += [p for s in done for p in s.figures]
+    print(f'{"total":12s} {total:7.1f} s', file=stream, flush=True)
+    return {'sections': done, 'total': total, 'files': files}
+
+
+def command(out, quick=False, sections=None, stream=sys.stdout):
+    """Check the inputs, build the reports; 0 on success, 1 on bad input (ERROR: printed)."""
+    chosen = list(SECTIONS) if not sections else list(sections)
+    unknown = [s for s in chosen if s not in SECTIONS]
+    if unknown:
+        print(f'ERROR: unknown section(s) {", ".join(unknown)}: expected some of '
+              f'{", ".join(SECTIONS)}', file=sys.stderr)
+        return 1
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        print(f'ERROR: --out {out} exists and is not a directory', file=sys.stderr)
+        return 1
+    build(out, QUICK if quick else Settings(), chosen, stream)
+    return 0
+
+
+def main(argv=None):
+    """Parse the command line and run :func:`command`; return its exit status."""
+    parser = argparse.ArgumentParser(
+        prog='python -m crane_absorber.reproduce',
+        description='Regenerate docs/paper_reproduction.md, docs/beyond_the_paper.md, their '
+        'figures and numbers.')
+    parser.add_argument('--out', default='docs', help='output directory (default: docs)')
+    parser.add_argument('--quick', action='store_true',
+                        help='tiny grids: every file in seconds, numbers coarse (for tests)')
+    parser.add_argument('--sections', nargs='+', metavar='NAME',
+                        help='only these sections (' + ', '.join(SECTIONS) + ')')
+    args = parser.parse_args(argv)
+    return command(args.out, args.quick, args.sections)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
