@@ -181,23 +181,47 @@ def fig04(settings, figures):
 
 
 # --------------------------------------------------------------------------------------------
+# Figures 5 and 8: the maps of Cases I and II
+
+
+def maps_figure(sec, number, kind, eta_range, mu_range, fixed, mus, settings, figures):
+    """
+    Draw Fig 5 or 8 into ``sec``: the maps over (eta, mu) at n = 1 and over (eta, n) at mus.
+
+    Both figures have the same layout and the frequency range n = 0.5-1.6; what differs (the
+    kind, the eta and mu ranges, the held groups, the two mu) is passed in.
+
+    Returns
+    -------
+    eta, mu, n : numpy.ndarray
+        The axes.
+    results : list of MapResult
+        The map at n = 1, then one per mu of ``mus``.
+
+    """
+    p = settings.map_points
+    eta = np.linspace(*eta_range, p)
+    mu = np.linspace(*mu_range, p)
+    n = np.linspace(0.5, 1.6, p)
+    results = runs.amplitude_maps(kind, eta, mu, n, fixed, mus, settings)
+    path = runs.amplitude_maps_figure(results, ('n = 1',) + tuple(f'mu = {m:g}' for m in mus),
+                                      figures / f'paper_fig{number:02d}.png',
+                                      f'Fig {number} analogue: {case_name(kind)}, nonlinear '
+                                      'steady amplitudes')
+    sec.figures.append(path)
+    return eta, mu, n, results
+
+
+# --------------------------------------------------------------------------------------------
 # Figure 5: Case I maps
 
 
 def fig05(settings, figures):
     """Return Fig 5: Case I nonlinear steady amplitudes over (eta, mu) and (eta, n)."""
     sec = Section('fig05')
-    p = settings.map_points
-    eta = np.linspace(0.2, 5.0, p)
-    mu = np.linspace(0.05, 0.95, p)
-    n = np.linspace(0.5, 1.6, p)
-    results = runs.amplitude_maps(CABLE, eta, mu, n, {'lam': CASE1_LAM, 'd1': case1_d1},
-                                  (0.75, 0.95), settings)
-    path = runs.amplitude_maps_figure(results, ('n = 1', 'mu = 0.75', 'mu = 0.95'),
-                                      figures / 'paper_fig05.png',
-                                      f'Fig 5 analogue: {case_name(CABLE)}, nonlinear steady '
-                                      'amplitudes')
-    sec.figures.append(path)
+    eta, mu, _, results = maps_figure(sec, 5, CABLE, (0.2, 5.0), (0.05, 0.95),
+                                      {'lam': CASE1_LAM, 'd1': case1_d1}, (0.75, 0.95),
+                                      settings, figures)
     top = results[0]
     row = int(np.argmin(np.abs(mu - 0.95)))
     eta_star = float(eta[int(np.nanargmax(runs.amplitude(top, 'absorber')[row]))])
@@ -318,17 +342,9 @@ def fig07(settings, figures):
 def fig08(settings, figures):
     """Return Fig 8: Case II nonlinear steady amplitudes, the strip of least payload swing."""
     sec = Section('fig08')
-    p = settings.map_points
-    eta = np.linspace(0.3, 2.5, p)
-    mu = np.linspace(0.01, 0.3, p)
-    n = np.linspace(0.5, 1.6, p)
-    results = runs.amplitude_maps(BELOW, eta, mu, n, {'f1': CASE2_F1, 'd1': CASE2_D1,
-                                                      'd2': 0.1}, (0.05, 0.25), settings)
-    path = runs.amplitude_maps_figure(results, ('n = 1', 'mu = 0.05', 'mu = 0.25'),
-                                      figures / 'paper_fig08.png',
-                                      f'Fig 8 analogue: {case_name(BELOW)}, nonlinear steady '
-                                      'amplitudes')
-    sec.figures.append(path)
+    eta, mu, n, results = maps_figure(sec, 8, BELOW, (0.3, 2.5), (0.01, 0.3),
+                                      {'f1': CASE2_F1, 'd1': CASE2_D1, 'd2': 0.1},
+                                      (0.05, 0.25), settings, figures)
     top, mid = results[0], results[1]
     argmin_eta = eta[np.nanargmin(runs.amplitude(top, 'payload'), axis=1)]
     exact = []
