@@ -43,9 +43,6 @@ METHODS = ('linear', 'nonlinear', 'both')
 DEFAULT_CHUNK = 2500
 """Points per call of the batch integrator (a progress report after each)."""
 
-groups_builder = cases.groups_builder
-"""Kept for ``crane_absorber/report/reproduce.py`` only: use :func:`cases.groups_builder`."""
-
 
 # --------------------------------------------------------------------------------------------
 # Linear steady amplitudes
@@ -420,5 +417,5 @@ def with_fixed(fixed):
     return out
 
 
-__all__ = ['AXES', 'DEFAULT_CHUNK', 'METHODS', 'MapResult', 'gamma_rule', 'groups_builder',
+__all__ = ['AXES', 'DEFAULT_CHUNK', 'METHODS', 'MapResult', 'gamma_rule',
            'linear_amplitudes', 'nonlinear_amplitudes', 'steady_map', 'with_fixed']
