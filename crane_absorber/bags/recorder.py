@@ -4,7 +4,7 @@ Non-blocking recording of the simulator's messages into a crash-safe bag.
 The node hands messages to :meth:`Recorder.record` from its timer.  ``record`` serialises the
 message at once (CDR, about 10 us each; the caller may reuse or change the message object
 afterwards) and puts the bytes in a bounded queue that feeds a writer thread owning the
-:class:`~crane_absorber.bags.rosbag2.BagWriter`.  ``record`` never blocks and never raises: when the
+:class:`~crane_absorber.bags.writer.BagWriter`.  ``record`` never blocks and never raises: when the
 queue is full the message is dropped and counted; a message that cannot be serialised or has
 the wrong type for its topic is rejected and counted.  A write error
 (disk full, I/O error) stops the recording with state ``'error'`` and its message kept; the
@@ -20,7 +20,7 @@ Typical use from a node::
     recorder.stats()                        # for diagnostics
     recorder.stop()                         # finishes the MCAP and metadata.yaml
 
-Crash bound: what :class:`~crane_absorber.bags.rosbag2.BagWriter` states (at most ``flush_period``
+Crash bound: what :class:`~crane_absorber.bags.writer.BagWriter` states (at most ``flush_period``
 seconds and ``chunk_size`` bytes of messages) plus the messages still queued, which the
 writer thread drains within milliseconds at telemetry rates.
 """
@@ -32,11 +32,12 @@ import queue
 import threading
 from typing import NamedTuple, Optional
 
-from crane_absorber.bags.rosbag2 import (
-    BagError, BagWriteError, BagWriter, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD,
-    normalize_type_name, qos_profile_dict, serialize, TopicError, type_name_of,
+from crane_absorber.bags.qos import qos_profile_dict
+from crane_absorber.bags.schema import normalize_type_name, serialize, type_name_of
+from crane_absorber.bags.writer import BagWriter, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD
+from crane_absorber.errors import (  # noqa: F401 (RecorderError re-exported)
+    BagError, BagWriteError, RecorderError, TopicError,
 )
-from crane_absorber.errors import RecorderError  # noqa: F401 (re-exported)
 
 __all__ = ['Recorder', 'RecorderError', 'RecorderStats', 'IDLE', 'RECORDING', 'ERROR']
 
@@ -63,7 +64,7 @@ class RecorderStats(NamedTuple):
     written: int
     dropped: int
     rejected: int
-    bytes: int
+    bytes: int  # noqa: A003 (public field name)
     queued: int
     last_error: str
 
@@ -95,7 +96,7 @@ class Recorder:
     name_prefix : str
         Bags are named ``<name_prefix>_YYYYmmdd_HHMMSS`` from the local start time.
     chunk_size, flush_period, compression :
-        Passed to :class:`~crane_absorber.bags.rosbag2.BagWriter`; they set the crash bound.
+        Passed to :class:`~crane_absorber.bags.writer.BagWriter`; they set the crash bound.
     writer_factory : callable
         ``writer_factory(path, **options)`` returning a BagWriter (tests inject faults).
 
@@ -128,7 +129,7 @@ class Recorder:
         Declare a topic's type and offered QoS; call before its first :meth:`record`.
 
         Topics persist across recordings.  A topic recorded without being declared is
-        registered with its message's type and :data:`~crane_absorber.bags.rosbag2.DEFAULT_QOS`.
+        registered with its message's type and :data:`~crane_absorber.bags.qos.DEFAULT_QOS`.
         While recording, a declaration counts if the topic has not been recorded yet.
         """
         type_name = normalize_type_name(msg_type)
