@@ -139,6 +139,11 @@ class BagReader:
         return dict(self._topics)
 
     @property
+    def summary(self):
+        """Return the MCAP summary record set or None: schemas, channels, statistics, indexes."""
+        return self._summary
+
+    @property
     def message_count(self):
         """Return the number of messages in the MCAP file."""
         return sum(t.message_count for t in self._topics.values())

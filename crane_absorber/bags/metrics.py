@@ -1,0 +1,635 @@
+"""
+Swing metrics of a recorded run: :func:`analyze` a :class:`~.telemetry.Telemetry`.
+
+Per body (every joint except the hoist, plus the baseline channel) the peak and RMS swing,
+the envelope (sliding-window peak of ``|angle|``,
+:func:`crane_absorber.amplitude.peak_envelope`), the dominant frequencies of the spectrum,
+the reduction of the payload swing against the baseline (the same crane without absorber,
+under the same inputs), the hoist profile, the swing amplitude against the cable length, and
+the commands received and rejected.  Results are dataclasses holding numpy arrays (for plots
+and CSV) with ``to_dict()`` giving the JSON-ready summary.
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import Dict, List, Optional
+
+from crane_absorber import amplitude
+from crane_absorber.bags.telemetry import (
+    Command, HOIST_JOINT, JOINT_ROLES, load, Rejection,
+)
+from crane_absorber.errors import AnalysisError
+import numpy as np
+
+#: Speed above which the hoist counts as moving, m/s.
+HOIST_MOVING_SPEED = 1e-3
+#: Cable-length span below which the amplitude is given in one bin, m.
+LENGTH_SPAN_MIN = 1e-3
+#: Share of the record (at least one envelope window) that the 'final' values average.
+FINAL_SHARE = 0.1
+
+
+@dataclass
+class Spectrum:
+    """
+    Single-sided amplitude spectrum of a swing (Hann window, mean removed).
+
+    ``amplitude`` is scaled so that a sine of amplitude ``A`` on a bin shows ``A``.
+    """
+
+    frequency: np.ndarray
+    amplitude: np.ndarray
+    step: float
+    resampled: bool
+
+
+@dataclass
+class FrequencyPeak:
+    """A dominant spectral line: frequency, Hz, and amplitude, in the unit of the signal."""
+
+    frequency: float
+    amplitude: float
+
+    @property
+    def period(self):
+        """Period, s."""
+        return 1.0 / self.frequency if self.frequency > 0 else math.inf
+
+
+def _uniform(t, x):
+    """Return the samples on a uniform grid: (step, x, resampled)."""
+    steps = np.diff(t)
+    step = float(np.median(steps))
+    if not step > 0:
+        raise AnalysisError('the samples have no positive time step')
+    if np.all(np.abs(steps - step) <= 1e-3 * step):
+        return step, x, False
+    n = int(math.floor((t[-1] - t[0]) / step)) + 1
+    grid = t[0] + step * np.arange(n)
+    return step, np.interp(grid, t, x), True
+
+
+def spectrum(t, x):
+    """
+    Amplitude spectrum of a sampled swing.
+
+    Irregular samples are first interpolated linearly onto a grid of the median step.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s, increasing.
+    x : array_like
+        Signal, e.g. swing angle, rad.
+
+    Returns
+    -------
+    Spectrum
+        Frequencies, Hz, from 0 to the Nyquist frequency, and amplitudes.
+
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    if t.ndim != 1 or t.shape != x.shape or t.size < 8:
+        raise AnalysisError(f'a spectrum needs at least 8 samples, got {t.size}')
+    step, xu, resampled = _uniform(t, x)
+    xu = xu - np.mean(xu)
+    window = np.hanning(xu.size)
+    values = np.abs(np.fft.rfft(xu * window)) * (2.0 / np.sum(window))
+    values[0] *= 0.5
+    if xu.size % 2 == 0:
+        values[-1] *= 0.5
+    return Spectrum(np.fft.rfftfreq(xu.size, step), values, step, resampled)
+
+
+def dominant_frequencies(spec, count=3, min_ratio=0.05):
+    """
+    Return the strongest local maxima of a spectrum, refined by Gaussian interpolation.
+
+    Parameters
+    ----------
+    spec : Spectrum
+        The spectrum of one signal.
+    count : int
+        Number of lines, at most.
+    min_ratio : float
+        Lines weaker than this share of the strongest are dropped (the Hann window's side
+        lobes are below 0.03).
+
+    Returns
+    -------
+    list of FrequencyPeak
+        Strongest first.
+
+    """
+    a = spec.amplitude
+    if a.size < 3:
+        return []
+    inner = np.arange(1, a.size - 1)
+    peaks = inner[(a[inner] > a[inner - 1]) & (a[inner] >= a[inner + 1])]
+    if a.size > 1 and a[-1] > a[-2]:
+        peaks = np.append(peaks, a.size - 1)
+    if peaks.size == 0:
+        return []
+    peaks = peaks[np.argsort(a[peaks])[::-1]]
+    strongest = a[peaks[0]]
+    if not strongest > 0:
+        return []
+    df = spec.frequency[1] - spec.frequency[0]
+    out = []
+    for i in peaks[:count]:
+        if a[i] < min_ratio * strongest:
+            break
+        frequency, value = spec.frequency[i], a[i]
+        if 0 < i < a.size - 1 and a[i - 1] > 0 and a[i + 1] > 0:
+            left, centre, right = np.log(a[i - 1]), np.log(a[i]), np.log(a[i + 1])
+            curvature = left - 2.0 * centre + right
+            if curvature < 0:
+                p = 0.5 * (left - right) / curvature
+                frequency = spec.frequency[i] + p * df
+                value = math.exp(centre - 0.25 * (left - right) * p)
+        out.append(FrequencyPeak(float(frequency), float(value)))
+    return out
+
+
+@dataclass
+class Reduction:
+    """
+    Reduction of the payload swing amplitude against the baseline (no absorber).
+
+    ``peak``, ``mean`` and ``final`` are ``1 - payload / baseline`` of the largest, the
+    time-averaged and the final (last :data:`FINAL_SHARE` of the record) amplitude; 0.6 means
+    the absorber removes 60 % of the swing. ``compared`` and ``reference`` name the two
+    amplitude sources.
+    """
+
+    peak: float
+    mean: float
+    final: float
+    compared: str
+    reference: str
+
+    @property
+    def peak_db(self):
+        """Peak amplitude ratio, dB (negative: less swing)."""
+        return _db(1.0 - self.peak)
+
+    @property
+    def mean_db(self):
+        """Mean amplitude ratio, dB."""
+        return _db(1.0 - self.mean)
+
+
+def _db(ratio):
+    return 20.0 * math.log10(ratio) if ratio > 0 else -math.inf
+
+
+@dataclass
+class BodyMetrics:
+    """
+    Swing metrics of one body.
+
+    Angles in rad (or the joint's unit for joints of other bags). For the baseline channel
+    (an amplitude topic without angle) only the amplitude fields are filled and the angle
+    fields are NaN.
+
+    Attributes
+    ----------
+    name : str
+        Joint name, or the topic for an amplitude-only channel.
+    role : {'payload', 'absorber', 'baseline', 'joint'}
+    source : str
+        Where the samples come from (``topic[joint]`` or a topic).
+    samples : int
+    duration : float
+        s.
+    peak, rms, mean : float
+        ``max |angle|``, time-weighted RMS of the angle, mean angle.
+    envelope_window : float
+        Window of the envelope (sliding peak of ``|angle|``), s.
+    envelope_max, envelope_mean, envelope_final : float
+        Largest, time-averaged and final value of the envelope (for the baseline channel: of
+        its amplitude topic).
+    recorded_amplitude : dict or None
+        ``{'topic', 'max', 'mean', 'final'}`` of the node's own amplitude topic of this body.
+    dominant : list of FrequencyPeak
+    reduction : Reduction or None
+        Payload only, when a baseline channel exists.
+    t, angle, envelope : numpy.ndarray
+        The samples and the envelope, for plots and CSV (not in ``to_dict``).
+    spectrum : Spectrum or None
+
+    """
+
+    name: str
+    role: str
+    source: str
+    samples: int
+    duration: float
+    peak: float
+    rms: float
+    mean: float
+    envelope_window: float
+    envelope_max: float
+    envelope_mean: float
+    envelope_final: float
+    recorded_amplitude: Optional[dict]
+    dominant: List[FrequencyPeak]
+    reduction: Optional[Reduction]
+    t: np.ndarray = field(repr=False)
+    angle: Optional[np.ndarray] = field(repr=False)
+    envelope: np.ndarray = field(repr=False)
+    spectrum: Optional[Spectrum] = field(repr=False)
+
+
+@dataclass
+class HoistProfile:
+    """
+    Cable length over the run (the ``hoist`` joint), m and m/s.
+
+    ``moves`` lists the hoisting phases as ``(t_start, t_end, length_start, length_end)``
+    (at most ``MAX_MOVES``; ``moves_total`` counts them all).
+    """
+
+    joint: str
+    length_start: float
+    length_end: float
+    length_min: float
+    length_max: float
+    travel: float
+    max_speed: float
+    moving_time: float
+    moves: list
+    moves_total: int
+    t: np.ndarray = field(repr=False)
+    length: np.ndarray = field(repr=False)
+    speed: np.ndarray = field(repr=False)
+
+    MAX_MOVES = 50
+
+
+@dataclass
+class AmplitudeBin:
+    """Mean envelope of each body (and the baseline) over a cable-length interval."""
+
+    length_low: float
+    length_high: float
+    samples: int
+    amplitude: Dict[str, float]
+
+
+@dataclass
+class Analysis:
+    """Everything :func:`analyze` finds in a bag; ``to_dict()`` is the JSON summary."""
+
+    path: str
+    joint_topic: str
+    duration: float
+    time_base: str
+    bodies: List[BodyMetrics]
+    hoist: Optional[HoistProfile]
+    amplitude_vs_length: List[AmplitudeBin]
+    commands: List[Command]
+    rejections: List[Rejection]
+    diagnostics: Dict[str, Dict[str, str]]
+    notes: List[str]
+
+    def body(self, name_or_role):
+        """Return the :class:`BodyMetrics` with this name or role (first match), or None."""
+        for body in self.bodies:
+            if body.name == name_or_role:
+                return body
+        for body in self.bodies:
+            if body.role == name_or_role:
+                return body
+        return None
+
+    @property
+    def rejected_total(self):
+        """Commands the node reported as rejected during the recording."""
+        return sum(r.count for r in self.rejections)
+
+    def command_counts(self):
+        """``{topic: number of commands received}``."""
+        counts = {}
+        for command in self.commands:
+            counts[command.topic] = counts.get(command.topic, 0) + 1
+        return counts
+
+    def to_dict(self):
+        """JSON-ready summary (no sample arrays; NaN and infinities as None)."""
+        bodies = []
+        for b in self.bodies:
+            item = {k: getattr(b, k) for k in (
+                'name', 'role', 'source', 'samples', 'duration', 'peak', 'rms', 'mean',
+                'envelope_window', 'envelope_max', 'envelope_mean', 'envelope_final',
+                'recorded_amplitude')}
+            item['dominant_frequencies'] = [
+                {'frequency': p.frequency, 'period': p.period, 'amplitude': p.amplitude}
+                for p in b.dominant]
+            item['reduction'] = None if b.reduction is None else {
+                'peak': b.reduction.peak, 'mean': b.reduction.mean,
+                'final': b.reduction.final, 'peak_db': b.reduction.peak_db,
+                'mean_db': b.reduction.mean_db, 'compared': b.reduction.compared,
+                'reference': b.reduction.reference}
+            bodies.append(item)
+        hoist = None
+        if self.hoist is not None:
+            h = self.hoist
+            hoist = {k: getattr(h, k) for k in (
+                'joint', 'length_start', 'length_end', 'length_min', 'length_max', 'travel',
+                'max_speed', 'moving_time', 'moves_total')}
+            hoist['moves'] = [{'t_start': a, 't_end': b, 'length_start': c, 'length_end': d}
+                              for a, b, c, d in h.moves]
+        document = {
+            'bag': self.path,
+            'joint_topic': self.joint_topic,
+            'duration': self.duration,
+            'time_base': self.time_base,
+            'units': {'angle': 'rad', 'length': 'm', 'speed': 'm/s', 'time': 's',
+                      'frequency': 'Hz'},
+            'bodies': bodies,
+            'hoist': hoist,
+            'amplitude_vs_length': [
+                {'length_low': b.length_low, 'length_high': b.length_high,
+                 'samples': b.samples, 'amplitude': b.amplitude}
+                for b in self.amplitude_vs_length],
+            'commands': {'received': self.command_counts(), 'total': len(self.commands),
+                         'list': [{'t': c.t, 'topic': c.topic, 'type': c.type,
+                                   'value': c.value} for c in self.commands]},
+            'rejected': {'total': self.rejected_total,
+                         'reports': [{'t': r.t, 'count': r.count, 'total': r.total,
+                                      'sources': r.sources, 'last': r.last}
+                                     for r in self.rejections]},
+            'diagnostics': self.diagnostics,
+            'notes': self.notes,
+        }
+        return _clean(document)
+
+
+def _clean(value):
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        return value if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def _time_mean(t, x):
+    """Time-weighted mean (trapezoid); the plain mean for a single sample."""
+    if t.size == 1 or t[-1] <= t[0]:
+        return float(np.mean(x))
+    return float(np.sum(0.5 * (x[1:] + x[:-1]) * np.diff(t)) / (t[-1] - t[0]))
+
+
+def _final_mask(t, window):
+    span = max(FINAL_SHARE * (t[-1] - t[0]), window)
+    return t >= t[-1] - span
+
+
+def _amplitude_stats(t, values, window):
+    """(max, mean, final) of an amplitude series, ignoring NaN."""
+    keep = np.isfinite(values)
+    t, values = t[keep], values[keep]
+    if values.size == 0:
+        return math.nan, math.nan, math.nan
+    final = _final_mask(t, window)
+    return float(np.max(values)), _time_mean(t, values), _time_mean(t[final], values[final])
+
+
+def _envelope_window(dominant, t, requested):
+    if requested is not None:
+        return float(requested)
+    duration = float(t[-1] - t[0]) if t.size > 1 else 0.0
+    step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    if dominant and dominant[0].frequency > 0:
+        window = dominant[0].period
+    else:
+        window = duration / 4.0 if duration > 0 else step
+    return float(min(max(window, 5.0 * step), max(duration, step)))
+
+
+def _body(name, role, source, t, x, window, peaks, recorded):
+    keep = np.isfinite(x)
+    t, x = t[keep], x[keep]
+    if t.size < 2:
+        return None
+    spec = spectrum(t, x) if t.size >= 8 else None
+    dominant = dominant_frequencies(spec, peaks) if spec is not None else []
+    window = _envelope_window(dominant, t, window)
+    envelope = amplitude.peak_envelope(t, x, window)
+    env_max, env_mean, env_final = _amplitude_stats(t, envelope, window)
+    return BodyMetrics(
+        name=name, role=role, source=source, samples=int(t.size),
+        duration=float(t[-1] - t[0]), peak=float(np.max(np.abs(x))),
+        rms=amplitude.rms(t, x) if t[-1] > t[0] else float(np.sqrt(np.mean(x * x))),
+        mean=_time_mean(t, x), envelope_window=window, envelope_max=env_max,
+        envelope_mean=env_mean, envelope_final=env_final, recorded_amplitude=recorded,
+        dominant=dominant, reduction=None, t=t, angle=x, envelope=envelope, spectrum=spec)
+
+
+def _recorded(series, window):
+    if series is None or series.value.size == 0:
+        return None
+    peak, mean, final = _amplitude_stats(series.t, series.value, window)
+    return {'topic': series.topic, 'max': peak, 'mean': mean, 'final': final}
+
+
+def _reduction(payload, baseline, telemetry, window):
+    """Compare like with like: the node's two amplitude topics if both exist."""
+    compared_series = telemetry.amplitudes.get('payload')
+    if baseline.angle is None and compared_series is not None:
+        t, compared, name = compared_series.t, compared_series.value, compared_series.topic
+    else:
+        t, compared, name = payload.t, payload.envelope, f'envelope of {payload.source}'
+    keep = np.isfinite(compared)
+    t, compared = t[keep], compared[keep]
+    base = np.interp(t, baseline.t, baseline.envelope, left=np.nan, right=np.nan)
+    inside = np.isfinite(base) & (base > 0)
+    if np.count_nonzero(inside) < 2:
+        return None
+    t, compared, base = t[inside], compared[inside], base[inside]
+    final = _final_mask(t, window)
+
+    def ratio(a, b):
+        return 1.0 - a / b if b > 0 else math.nan
+
+    reference = baseline.source if baseline.angle is None else \
+        f'envelope of {baseline.source}'
+    return Reduction(
+        peak=ratio(float(np.max(compared)), float(np.max(base))),
+        mean=ratio(_time_mean(t, compared), _time_mean(t, base)),
+        final=ratio(_time_mean(t[final], compared[final]), _time_mean(t[final], base[final])),
+        compared=name, reference=reference)
+
+
+def _hoist_profile(joint, t, length, velocity):
+    keep = np.isfinite(length)
+    t, length = t[keep], length[keep]
+    if t.size == 0:
+        return None
+    if velocity is not None and np.any(np.isfinite(velocity[keep])) and np.any(
+            velocity[keep] != 0):
+        speed = np.nan_to_num(velocity[keep])
+    elif t.size > 1:
+        speed = np.gradient(length, t)
+    else:
+        speed = np.zeros(1)
+    moving = np.abs(speed) > HOIST_MOVING_SPEED
+    dt = np.diff(t) if t.size > 1 else np.zeros(0)
+    moving_time = float(np.sum(dt[moving[:-1]])) if t.size > 1 else 0.0
+    moves = []
+    if np.any(moving):
+        edges = np.diff(np.concatenate(([0], moving.astype(np.int8), [0])))
+        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+        for a, b in zip(starts.tolist(), ends.tolist()):
+            moves.append((float(t[a]), float(t[b]), float(length[a]), float(length[b])))
+    return HoistProfile(
+        joint=joint, length_start=float(length[0]), length_end=float(length[-1]),
+        length_min=float(np.min(length)), length_max=float(np.max(length)),
+        travel=float(np.sum(np.abs(np.diff(length)))), max_speed=float(np.max(np.abs(speed))),
+        moving_time=moving_time, moves=moves[:HoistProfile.MAX_MOVES],
+        moves_total=len(moves), t=t, length=length, speed=speed)
+
+
+def _amplitude_vs_length(hoist, bodies, bins):
+    if hoist is None or hoist.t.size == 0:
+        return []
+    low, high = hoist.length_min, hoist.length_max
+    if high - low < LENGTH_SPAN_MIN:
+        edges = np.array([low, high])
+    else:
+        edges = np.linspace(low, high, bins + 1)
+    out = []
+    sampled = {}
+    for body in bodies:
+        sampled[body.name] = np.interp(hoist.t, body.t, body.envelope, left=np.nan,
+                                       right=np.nan)
+    index = np.clip(np.searchsorted(edges, hoist.length, side='right') - 1, 0,
+                    edges.size - 2)
+    for k in range(edges.size - 1):
+        inside = index == k
+        count = int(np.count_nonzero(inside))
+        if count == 0:
+            continue
+        values = {}
+        for name, envelope in sampled.items():
+            chosen = envelope[inside]
+            chosen = chosen[np.isfinite(chosen)]
+            values[name] = float(np.mean(chosen)) if chosen.size else math.nan
+        out.append(AmplitudeBin(float(edges[k]), float(edges[k + 1]), count, values))
+    return out
+
+
+def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_JOINT):
+    """
+    Compute the swing metrics of every body of a :class:`Telemetry`.
+
+    Parameters
+    ----------
+    telemetry : Telemetry
+        What :func:`~crane_absorber.bags.telemetry.load` read from a bag.
+    window : float, optional
+        Envelope window, s; by default the period of a body's strongest spectral line (at
+        least 5 samples, at most the record).
+    peaks : int
+        Dominant frequencies reported per body.
+    length_bins : int
+        Cable-length intervals of the amplitude-against-length table.
+    hoist_joint : str
+        Name of the joint whose position is the cable length, m.
+
+    Returns
+    -------
+    Analysis
+
+    Raises
+    ------
+    AnalysisError
+        Bad options, or fewer than two samples of every joint.
+
+    """
+    if window is not None and not (math.isfinite(window) and window > 0):
+        raise AnalysisError(f'window must be a finite number > 0 s, got {window!r}')
+    if not (isinstance(peaks, int) and 0 <= peaks <= 50):
+        raise AnalysisError(f'peaks must be an integer in [0, 50], got {peaks!r}')
+    if not (isinstance(length_bins, int) and 1 <= length_bins <= 10000):
+        raise AnalysisError(f'length_bins must be an integer in [1, 10000], got '
+                            f'{length_bins!r}')
+    joints = telemetry.joints
+    bodies = []
+    for name in joints.names:
+        if name == hoist_joint or name not in joints.position:
+            continue
+        role = JOINT_ROLES.get(name, 'joint')
+        recorded = _recorded(telemetry.amplitudes.get(role), window or 0.0)
+        body = _body(name, role, f'{joints.topic}[{name}]', joints.t, joints.position[name],
+                     window, peaks, recorded)
+        if body is not None:
+            bodies.append(body)
+    baseline = next((b for b in bodies if b.role == 'baseline'), None)
+    if baseline is None:
+        baseline = _baseline_channel(telemetry.amplitudes.get('baseline'), window)
+        if baseline is not None:
+            bodies.append(baseline)
+    if not bodies:
+        raise AnalysisError(f'{joints.topic}: no joint besides {hoist_joint!r} has two '
+                            f'finite samples')
+    notes = _notes(telemetry, bodies)
+    payload = next((b for b in bodies if b.role == 'payload'), None)
+    if payload is not None and baseline is not None:
+        payload.reduction = _reduction(payload, baseline, telemetry, payload.envelope_window)
+    hoist = None
+    if hoist_joint in joints.position:
+        hoist = _hoist_profile(hoist_joint, joints.t, joints.position[hoist_joint],
+                               joints.velocity.get(hoist_joint))
+    return Analysis(
+        path=telemetry.path, joint_topic=joints.topic, duration=telemetry.duration,
+        time_base=telemetry.time_base, bodies=bodies, hoist=hoist,
+        amplitude_vs_length=_amplitude_vs_length(hoist, bodies, length_bins),
+        commands=list(telemetry.commands), rejections=list(telemetry.rejections),
+        diagnostics=dict(telemetry.diagnostics), notes=notes)
+
+
+def _baseline_channel(series, window):
+    """Return the baseline as an amplitude-only body (no angle), or None without samples."""
+    if series is None or not series.value.size:
+        return None
+    keep = np.isfinite(series.value)
+    t, value = series.t[keep], series.value[keep]
+    if not t.size:
+        return None
+    stats = _amplitude_stats(t, value, window or 0.0)
+    return BodyMetrics(
+        name=series.topic, role='baseline', source=series.topic, samples=int(t.size),
+        duration=float(t[-1] - t[0]), peak=math.nan, rms=math.nan, mean=math.nan,
+        envelope_window=math.nan, envelope_max=stats[0], envelope_mean=stats[1],
+        envelope_final=stats[2], recorded_amplitude=_recorded(series, 0.0),
+        dominant=[], reduction=None, t=t, angle=None, envelope=value, spectrum=None)
+
+
+def _notes(telemetry, bodies):
+    """Return the telemetry's notes plus recorder drops and too short records."""
+    notes = list(telemetry.notes)
+    for name, values in telemetry.diagnostics.items():
+        if name.endswith('recording') and values.get('dropped', '0') not in ('', '0'):
+            notes.append(f'the recorder reported {values["dropped"]} dropped message(s) '
+                         f'({name}): the record has gaps')
+    for body in bodies:
+        if body.spectrum is not None and body.dominant and \
+                body.duration * body.dominant[0].frequency < 2.0:
+            resolution = body.spectrum.frequency[1] - body.spectrum.frequency[0]
+            notes.append(f'{body.name}: the record holds fewer than two periods of its '
+                         f'strongest line; its frequencies are coarse (resolution '
+                         f'{resolution:.3g} Hz)')
+    return notes
+
+
+def analyze_bag(path, joint_topic=None, time_base='log', **options):
+    """:func:`load` then :func:`analyze`; ``options`` go to :func:`analyze`."""
+    return analyze(load(path, joint_topic=joint_topic, time_base=time_base), **options)

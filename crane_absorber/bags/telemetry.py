@@ -1,0 +1,366 @@
+"""
+Reading a recorded crane run into arrays: :func:`load` and the :class:`Telemetry` it returns.
+
+Works on the bags of the ``crane_absorber`` node and on any rosbag2 MCAP that holds a
+``sensor_msgs/msg/JointState`` topic, without a running ROS graph: :func:`load` reads the
+JointState topic into one array per joint name (position and velocity), the node's
+``*/swing_amplitude`` Float64 topics, the commands it received (``hoist_length``,
+``tuning/*``, ``external_force``, ``suspension/acceleration``) and its ``diagnostics``
+(rejected commands), all on one time axis: seconds since the first message of the bag (log
+time; ``time_base='header'`` uses the JointState header stamps instead).
+
+The JointState and Float64 topics are read by :mod:`crane_absorber.bags.fast_reader` and
+decoded by :mod:`crane_absorber.bags.cdr`; rclpy's deserializer is imported lazily, and only to
+decode the few command and diagnostics messages (without it those are skipped with a note).
+"""
+
+from dataclasses import dataclass, field
+from typing import Dict, List
+
+from crane_absorber.bags import cdr
+from crane_absorber.bags.fast_reader import read_topics
+from crane_absorber.bags.reader import open_bag
+from crane_absorber.bags.schema import message_class
+from crane_absorber.errors import AnalysisError, MessageTypeError, NoJointStateError
+import numpy as np
+
+JOINT_STATE_TYPE = 'sensor_msgs/msg/JointState'
+FLOAT64_TYPE = 'std_msgs/msg/Float64'
+DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
+
+#: Joint names of the node and the role of each.
+PAYLOAD_JOINT = 'payload_swing'
+ABSORBER_JOINT = 'absorber_swing'
+BASELINE_JOINT = 'baseline_swing'
+HOIST_JOINT = 'hoist'
+JOINT_ROLES = {PAYLOAD_JOINT: 'payload', ABSORBER_JOINT: 'absorber',
+               BASELINE_JOINT: 'baseline'}
+
+#: The node's amplitude topics (relative to its namespace) and the body each belongs to.
+AMPLITUDE_TOPICS = {'payload': 'payload/swing_amplitude',
+                    'absorber': 'absorber/swing_amplitude',
+                    'baseline': 'baseline/swing_amplitude'}
+
+#: Command topics of the node, relative to its namespace; a trailing '/' is a prefix.
+COMMAND_TOPICS = ('hoist_length', 'tuning/', 'external_force', 'suspension/acceleration')
+
+
+@dataclass
+class JointSeries:
+    """
+    One JointState topic as arrays: one entry per joint name, NaN where a sample lacks it.
+
+    Attributes
+    ----------
+    topic : str
+    t : numpy.ndarray
+        Sample times, s since the first message of the bag.
+    names : list of str
+    position, velocity, effort : dict of str to numpy.ndarray
+        Per joint, rad or m (position), rad/s or m/s (velocity); a field the messages leave
+        empty is absent from its dict.
+
+    """
+
+    topic: str
+    t: np.ndarray
+    names: List[str]
+    position: Dict[str, np.ndarray]
+    velocity: Dict[str, np.ndarray]
+    effort: Dict[str, np.ndarray]
+
+
+@dataclass
+class ScalarSeries:
+    """A Float64 topic: ``t`` (s since the bag start) and ``value``."""
+
+    topic: str
+    t: np.ndarray
+    value: np.ndarray
+
+
+@dataclass
+class Command:
+    """A command message the node received (and recorded)."""
+
+    t: float
+    topic: str
+    type: str  # noqa: A003 (the message type, as in TopicInfo)
+    value: object
+
+
+@dataclass
+class Rejection:
+    """Rejections reported by the node's diagnostics between two reports."""
+
+    t: float
+    count: int
+    total: int
+    sources: Dict[str, int]
+    last: str
+
+
+@dataclass
+class Telemetry:
+    """What :func:`load` reads from a bag."""
+
+    path: str
+    start_time_ns: int
+    duration: float
+    topics: Dict[str, str]
+    joints: JointSeries
+    amplitudes: Dict[str, ScalarSeries]
+    commands: List[Command]
+    rejections: List[Rejection]
+    diagnostics: Dict[str, Dict[str, str]]
+    namespace: str
+    time_base: str
+    notes: List[str] = field(default_factory=list)
+
+
+def _pick_joint_topic(topics, wanted, path):
+    candidates = sorted(name for name, info in topics.items() if info.type == JOINT_STATE_TYPE)
+    if wanted is not None:
+        if wanted not in topics:
+            raise NoJointStateError(
+                f'topic {wanted!r} is not in {path}; JointState topics: {candidates}')
+        if topics[wanted].type != JOINT_STATE_TYPE:
+            raise NoJointStateError(
+                f'topic {wanted!r} in {path} is {topics[wanted].type}, not {JOINT_STATE_TYPE}; '
+                f'JointState topics: {candidates}')
+        return wanted, None
+    if not candidates:
+        listed = ', '.join(f'{n} ({i.type})' for n, i in sorted(topics.items())) or 'none'
+        raise NoJointStateError(f'{path} holds no {JOINT_STATE_TYPE} topic; topics: {listed}')
+    if len(candidates) == 1:
+        return candidates[0], None
+    named = [c for c in candidates if c.rstrip('/').endswith('joint_states')] or candidates
+    chosen = max(named, key=lambda c: (topics[c].message_count, c))
+    return chosen, (f'{len(candidates)} JointState topics ({", ".join(candidates)}): '
+                    f'using {chosen}; choose another with --topic')
+
+
+def _namespace_of(joint_topic):
+    if joint_topic.endswith('joint_states'):
+        return joint_topic[:-len('joint_states')]
+    return joint_topic.rsplit('/', 1)[0] + '/'
+
+
+def _deserializer():
+    try:
+        from rclpy.serialization import deserialize_message
+    except ImportError:
+        return None
+    return deserialize_message
+
+
+def _command_value(message):
+    """Return a JSON-friendly value of a command message."""
+    if hasattr(message, 'vector'):
+        vector = message.vector
+        return [float(vector.x), float(vector.y), float(vector.z)]
+    if hasattr(message, 'data'):
+        data = message.data
+        if isinstance(data, (bool, int, float, str)):
+            return data
+        try:
+            return [float(v) for v in data]
+        except (TypeError, ValueError):
+            return str(data)
+    return str(message)
+
+
+def _seconds(log_time, start_ns):
+    return (np.asarray(log_time, dtype=np.int64) - start_ns) / 1e9
+
+
+def load(path, joint_topic=None, time_base='log'):
+    """
+    Read a bag into :class:`Telemetry`.
+
+    Parameters
+    ----------
+    path : str or Path
+        Bag directory (with or without ``metadata.yaml``) or ``.mcap`` file.
+    joint_topic : str, optional
+        The JointState topic; by default the only one, or the one named ``*joint_states``
+        with the most messages (a note says so).
+    time_base : {'log', 'header'}
+        Time of the JointState samples: the log (receive) time, as for every other topic, or
+        the message header stamps (falls back to the log time when the stamps are zero).
+
+    Raises
+    ------
+    crane_absorber.errors.BagError
+        The bag is missing, damaged, unfinished (run ``salvage``) or not a rosbag2 MCAP.
+    NoJointStateError
+        No JointState topic, or ``joint_topic`` is not one.
+    AnalysisError
+        The JointState topic holds no decodable message.
+
+    """
+    if time_base not in ('log', 'header'):
+        raise AnalysisError(f"time_base must be 'log' or 'header', got {time_base!r}")
+    notes = []
+    with open_bag(path) as reader:
+        topics = reader.topics
+        if reader.metadata is None:
+            notes.append('the bag has no metadata.yaml (read from the MCAP summary)')
+        joint_topic, note = _pick_joint_topic(topics, joint_topic, path)
+        if note:
+            notes.append(note)
+        namespace = _namespace_of(joint_topic)
+        node_topics = _node_topics(topics, namespace)
+        amplitude_topics, command_topics, diagnostics_topic = node_topics
+        raw = read_topics(reader, [joint_topic, *amplitude_topics.values(), *command_topics,
+                                   *([diagnostics_topic] if diagnostics_topic else [])])
+        start_ns = reader.start_time_ns
+        duration = (reader.end_time_ns - start_ns) / 1e9
+        type_names = {name: info.type for name, info in topics.items()}
+
+    joints = _joint_series(joint_topic, raw[joint_topic], start_ns, time_base, notes, path)
+    amplitudes = {}
+    for role, name in amplitude_topics.items():
+        series = raw[name]
+        try:
+            amplitudes[role] = ScalarSeries(name, _seconds(series.log_time, start_ns),
+                                            cdr.decode_float64(series))
+        except ValueError as exc:
+            notes.append(f'{name} skipped: {exc}')
+    commands, rejections, diagnostics = _commands_and_diagnostics(
+        raw, command_topics, diagnostics_topic, type_names, start_ns, notes)
+    return Telemetry(str(path), int(start_ns), float(duration), type_names, joints,
+                     amplitudes, commands, rejections, diagnostics, namespace, time_base,
+                     notes)
+
+
+def _node_topics(topics, namespace):
+    """
+    Return the node's topics next to its JointState topic.
+
+    ``({role: amplitude topic}, [command topics], diagnostics topic or None)``, each only
+    where it is recorded with the node's message type.
+    """
+    amplitude_topics = {}
+    for role, relative in AMPLITUDE_TOPICS.items():
+        name = namespace + relative
+        if name in topics and topics[name].type == FLOAT64_TYPE:
+            amplitude_topics[role] = name
+    command_topics = [
+        name for name in sorted(topics)
+        if name.startswith(namespace) and any(
+            name[len(namespace):] == c or (c.endswith('/') and
+                                           name[len(namespace):].startswith(c))
+            for c in COMMAND_TOPICS)]
+    diagnostics_topic = namespace + 'diagnostics'
+    if diagnostics_topic not in topics or topics[diagnostics_topic].type != \
+            DIAGNOSTICS_TYPE:
+        diagnostics_topic = None
+    return amplitude_topics, command_topics, diagnostics_topic
+
+
+def _commands_and_diagnostics(raw, command_topics, diagnostics_topic, type_names, start_ns,
+                              notes):
+    """Deserialise the command and diagnostics topics: (commands, rejections, diagnostics)."""
+    commands, rejections, diagnostics = [], [], {}
+    small = [n for n in command_topics if len(raw[n])]
+    if diagnostics_topic and len(raw[diagnostics_topic]):
+        small.append(diagnostics_topic)
+    deserialize = _deserializer() if small else None
+    if small and deserialize is None:
+        notes.append(f'commands and diagnostics not decoded ({", ".join(small)}): rclpy is '
+                     f'not installed')
+        small = []
+    for name in small:
+        try:
+            cls = message_class(type_names[name])
+        except MessageTypeError as exc:
+            notes.append(f'{name} not decoded: {exc}')
+            continue
+        series = raw[name]
+        times = _seconds(series.log_time, start_ns)
+        messages = []
+        for data in series.items:
+            try:
+                messages.append(deserialize(data, cls))
+            except Exception as exc:  # rclpy raises bare exceptions on bad CDR
+                notes.append(f'{name}: a message does not deserialise ({exc}); topic skipped')
+                messages = None
+                break
+        if messages is None:
+            continue
+        if name == diagnostics_topic:
+            rejections, diagnostics = _diagnostics(times, messages)
+        else:
+            commands.extend(Command(float(t), name, type_names[name], _command_value(m))
+                            for t, m in zip(times.tolist(), messages))
+    commands.sort(key=lambda c: (c.t, c.topic))
+    return commands, rejections, diagnostics
+
+
+def _joint_series(topic, raw, start_ns, time_base, notes, path):
+    if len(raw) == 0:
+        raise AnalysisError(f'{topic} in {path} holds no message')
+    decoded = cdr.decode_joint_rows(raw)
+    if decoded is None:
+        try:
+            decoded = cdr.decode_joint_items(raw)
+        except ValueError as exc:
+            raise AnalysisError(f'{topic} in {path}: {exc}') from None
+    stamp_ns, names, fields = decoded
+    if not names:
+        raise AnalysisError(f'{topic} in {path}: the JointState messages name no joint')
+    if time_base == 'header' and np.any(stamp_ns != 0):
+        t = _seconds(stamp_ns, start_ns)
+    else:
+        if time_base == 'header':
+            notes.append(f'{topic}: header stamps are zero; using log times')
+        t = _seconds(raw.log_time, start_ns)
+    if t.size > 1 and np.any(np.diff(t) < 0):
+        order = np.argsort(t, kind='stable')
+        t = t[order]
+        fields = {k: (v[order] if v is not None else None) for k, v in fields.items()}
+        notes.append(f'{topic}: samples reordered by time')
+    per_field = {}
+    for name in ('position', 'velocity', 'effort'):
+        block = fields.get(name)
+        per_field[name] = ({} if block is None else
+                           {joint: block[:, i] for i, joint in enumerate(names)
+                            if np.any(np.isfinite(block[:, i]))})
+    return JointSeries(topic, t, list(names), per_field['position'], per_field['velocity'],
+                       per_field['effort'])
+
+
+def _diagnostics(times, messages):
+    """Rejections (from 'rejected_commands' counters) and the last values per status."""
+    rejections = []
+    last_values = {}
+    previous_total = 0
+    previous_sources = {}
+    for t, message in zip(times.tolist(), messages):
+        for status in message.status:
+            values = {kv.key: kv.value for kv in status.values}
+            last_values[status.name] = dict(values, level=str(int.from_bytes(
+                status.level, 'little') if isinstance(status.level, bytes) else
+                int(status.level)), message=status.message)
+            if 'rejected_commands' not in values:
+                continue
+            try:
+                total = int(values['rejected_commands'])
+            except ValueError:
+                continue
+            sources = {}
+            for key, value in values.items():
+                if key.startswith('rejected.'):
+                    try:
+                        sources[key[len('rejected.'):]] = int(value)
+                    except ValueError:
+                        pass
+            if total > previous_total:
+                fresh = {k: v - previous_sources.get(k, 0) for k, v in sources.items()
+                         if v > previous_sources.get(k, 0)}
+                rejections.append(Rejection(float(t), total - previous_total, total, fresh,
+                                            values.get('last_rejection', '')))
+            previous_total = total
+            previous_sources = sources
+    return rejections, last_values
