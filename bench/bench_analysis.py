@@ -12,7 +12,7 @@ payload/position at ``publish.rate``, markers at ``publish.marker_rate``, diagno
 * ``AnyReader raw``: rosbags' ``AnyReader`` iterating every message of the bag (bytes only);
 * ``AnyReader JointState``: rosbags reading and deserialising only the JointState topic,
   the least a rosbags-based analysis must do;
-* ``BagReader raw``: this package's :class:`crane_absorber.bags.rosbag2.BagReader` iterating every
+* ``BagReader raw``: this package's :class:`crane_absorber.bags.reader.BagReader` iterating every
   message (the mcap library's reader).
 
 Ratios are to ``analyze`` in this one run. Goal: one hour analysed in under 20 s.
@@ -30,7 +30,7 @@ import tempfile
 import time
 
 from crane_absorber.bags import analysis
-from crane_absorber.bags import rosbag2 as bag
+from crane_absorber import bags
 from crane_absorber.live import engine as sim_core
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped
@@ -77,7 +77,7 @@ def write_hour(path, hours, rate, marker_rate, diagnostics_rate):
     marker_every = max(1, int(round(rate / marker_rate))) if marker_rate > 0 else 0
     diagnostics_every = max(1, int(round(rate / diagnostics_rate)))
     wp, wa = 2 * math.pi * 0.16, 2 * math.pi * 0.17
-    with bag.BagWriter(path, flush_period=3600.0) as writer:
+    with bags.BagWriter(path, flush_period=3600.0) as writer:
         writer.add_topic('/joint_states', JointState)
         for name in AMPLITUDE_TOPICS:
             writer.add_topic('/' + name, Float64)
@@ -142,7 +142,7 @@ def run_anyreader_joints(path):
 
 def run_bagreader_raw(path):
     count = 0
-    with bag.open_bag(path) as reader:
+    with bags.open_bag(path) as reader:
         for _ in reader.messages(raw=True):
             count += 1
     return count

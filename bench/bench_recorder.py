@@ -20,7 +20,7 @@ import sys
 import tempfile
 import time
 
-from crane_absorber.bags import rosbag2 as bag
+from crane_absorber import bags
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped
 from rclpy.serialization import serialize_message
@@ -68,9 +68,9 @@ def telemetry(steps):
     return out
 
 
-def write_ours(directory, messages, chunk_size=bag.DEFAULT_CHUNK_SIZE):
+def write_ours(directory, messages, chunk_size=bags.DEFAULT_CHUNK_SIZE):
     path = directory / 'ours'
-    with bag.BagWriter(path, chunk_size=chunk_size, compression='zstd') as writer:
+    with bags.BagWriter(path, chunk_size=chunk_size, compression='zstd') as writer:
         for topic, type_name in TYPES.items():
             writer.add_topic(topic, type_name)
         for topic, stamp, msg in messages:
@@ -112,7 +112,7 @@ def write_mcap_ros2(directory, messages):
     path = directory / 'mcap_ros2.mcap'
     with open(path, 'wb') as stream:
         writer = Writer(stream)
-        schemas = {t: writer.register_msgdef(t, bag.message_definition(t))
+        schemas = {t: writer.register_msgdef(t, bags.message_definition(t))
                    for t in set(TYPES.values())}
         for topic, stamp, msg in messages:
             writer.write_message(topic, schemas[TYPES[topic]], msg, log_time=stamp)

@@ -1,6 +1,6 @@
 """
 Synthetic crane recordings with analytically known content, for the analysis and replay
-tests (written with :class:`crane_absorber.bags.rosbag2.BagWriter`, the node's topic layout).
+tests (written with :class:`crane_absorber.bags.writer.BagWriter`, the node's topic layout).
 
 The payload swings as ``PAYLOAD_AMPLITUDE * sin(2 pi PAYLOAD_FREQUENCY t)``, the absorber as
 ``ABSORBER_AMPLITUDE * sin(2 pi ABSORBER_FREQUENCY t + 0.3)``; the amplitude topics carry the
@@ -12,7 +12,7 @@ exact amplitudes and the baseline a constant ``BASELINE_AMPLITUDE``, so the redu
 import math
 
 from builtin_interfaces.msg import Time
-from crane_absorber.bags import rosbag2 as bag
+from crane_absorber import bags
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, Vector3Stamped
 from sensor_msgs.msg import JointState
@@ -123,7 +123,7 @@ def write_bag(path, namespace='/', duration=DURATION, rate=RATE, commands=True,
     topics = {'joints': ns_prefix + joint_topic}
     writer_options.setdefault('flush_period', 3600.0)
     count = int(round(duration * rate)) + 1
-    with bag.BagWriter(path, **writer_options) as writer:
+    with bags.BagWriter(path, **writer_options) as writer:
         writer.add_topic(topics['joints'], JointState)
         if amplitude_topics:
             for body in ('payload', 'absorber'):

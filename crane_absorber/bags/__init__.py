@@ -26,11 +26,11 @@ The recorder, the player and the analysis (numpy) are imported from their module
 """
 
 from crane_absorber.bags.metadata import (
-    BagLocation, locate_bag, METADATA_FILE, write_metadata,
+    BagLocation, locate_bag, METADATA_FILE, move_bag, write_metadata,
 )
 from crane_absorber.bags.qos import DEFAULT_QOS, qos_profile_dict
 from crane_absorber.bags.reader import BagMessage, BagReader, open_bag, TopicInfo
-from crane_absorber.bags.repair import salvage, SalvageReport
+from crane_absorber.bags.repair import error_message, salvage, SalvageReport
 from crane_absorber.bags.schema import (
     message_class, message_definition, normalize_type_name, serialize, type_description_hash,
     type_name_of,
@@ -47,7 +47,8 @@ __all__ = [
     'BagReader', 'BagWriteError', 'BagWriter', 'CorruptBagError', 'CorruptMetadataError',
     'DEFAULT_CHUNK_SIZE', 'DEFAULT_FLUSH_PERIOD', 'DEFAULT_QOS', 'MessageTypeError',
     'METADATA_FILE', 'MissingMetadataError', 'RecorderError', 'SalvageReport', 'TopicError',
-    'TopicInfo', 'UnfinishedBagError', 'UnsupportedBagError', 'locate_bag', 'message_class',
-    'message_definition', 'normalize_type_name', 'open_bag', 'qos_profile_dict', 'salvage',
-    'serialize', 'type_description_hash', 'type_name_of', 'write_metadata',
+    'TopicInfo', 'UnfinishedBagError', 'UnsupportedBagError', 'error_message', 'locate_bag',
+    'message_class', 'message_definition', 'move_bag', 'normalize_type_name', 'open_bag',
+    'qos_profile_dict', 'salvage', 'serialize', 'type_description_hash', 'type_name_of',
+    'write_metadata',
 ]

@@ -9,11 +9,14 @@ all go through it.
 
 import os
 from pathlib import Path
+import shutil
 from typing import NamedTuple, Optional
 
 from crane_absorber.bags.records import write_error
 from crane_absorber.bags.schema import MESSAGE_ENCODING
-from crane_absorber.errors import BagNotFoundError, CorruptMetadataError, UnsupportedBagError
+from crane_absorber.errors import (
+    BagError, BagNotFoundError, CorruptMetadataError, UnsupportedBagError,
+)
 import yaml
 
 METADATA_VERSION = 9
@@ -162,3 +165,34 @@ def locate_bag(path, for_salvage=False):
             if for_salvage else
             f'{path} has no {METADATA_FILE} and {len(candidates)} .mcap files; open one file')
     return BagLocation(path, candidates[0], None)
+
+
+def move_bag(directory, target):
+    """
+    Move a finished bag directory to ``target`` and name its MCAP file after it.
+
+    The file becomes ``<target>/<target name>_0.mcap`` and ``metadata.yaml`` is rewritten to
+    name it.  Returns the new MCAP path.
+
+    Raises
+    ------
+    BagError
+        ``directory`` is not a finished single-file bag (exactly one ``.mcap`` and a
+        ``metadata.yaml``).
+
+    """
+    directory, target = Path(directory), Path(target)
+    mcap_files = list(directory.glob('*.mcap'))
+    if len(mcap_files) != 1 or not (directory / METADATA_FILE).is_file():
+        raise BagError(f'{directory} is not a finished bag (files: '
+                       f'{sorted(p.name for p in directory.iterdir())})')
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.move(str(directory), str(target))
+    new = target / f'{target.name}_0.mcap'
+    (target / mcap_files[0].name).rename(new)
+    information = load_metadata(target / METADATA_FILE)
+    information['relative_file_paths'] = [new.name]
+    for entry in information.get('files') or []:
+        entry['path'] = new.name
+    write_metadata(target, information)
+    return new

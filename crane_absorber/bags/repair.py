@@ -19,7 +19,7 @@ from crane_absorber.bags.metadata import bag_metadata, locate_bag, METADATA_FILE
 from crane_absorber.bags.reader import BagReader
 from crane_absorber.bags.records import has_footer, recovered_messages, scan_records
 from crane_absorber.bags.writer import replace_with_rewrite
-from crane_absorber.errors import CorruptBagError
+from crane_absorber.errors import CorruptBagError, MissingMetadataError, UnfinishedBagError
 
 
 class SalvageReport(NamedTuple):
@@ -108,3 +108,15 @@ def _rewrite_killed(mcap_path, directory, keep_original):
                                             directory is not None, keep_original)
     return SalvageReport(mcap_path, original, sum(counts.values()), chunks, skipped, counts,
                          'rewritten', note)
+
+
+def error_message(exc, path, action):
+    """
+    Return the text of a bag error for a tool's ``ERROR:`` line.
+
+    A killed recording (no footer, or no ``metadata.yaml`` where one is required) gets the
+    remedy: ``(e.g. `salvage PATH`, then ACTION again)``.
+    """
+    if isinstance(exc, (UnfinishedBagError, MissingMetadataError)):
+        return f'{exc} (e.g. `salvage {path}`, then {action} again)'
+    return str(exc)

@@ -23,8 +23,8 @@ import math
 from pathlib import Path
 import sys
 
+from crane_absorber import bags
 from crane_absorber.bags import analysis
-from crane_absorber.bags import rosbag2 as bag
 
 _TABLE_COMMANDS = 20
 
@@ -56,7 +56,7 @@ def _db(value):
 
 
 def format_table(result):
-    """The human-readable report of an :class:`~crane_absorber.bags.analysis.Analysis`."""
+    """Return the human-readable report of an :class:`~crane_absorber.bags.analysis.Analysis`."""
     lines = [f'Bag {result.path}: JointState {result.joint_topic}, {result.duration:.2f} s '
              f'({result.time_base} time)', '']
     header = (f'{"body":<26} {"role":<9} {"samples":>8} {"peak":>9} {"rms":>9} '
@@ -74,8 +74,18 @@ def format_table(result):
             lines.append(f'{"":<26} recorded {recorded["topic"]}: max '
                          f'{_number(recorded["max"])}, mean {_number(recorded["mean"])}, '
                          f'final {_number(recorded["final"])}')
+    lines += _reduction_lines(result)
+    lines += _hoist_lines(result)
+    lines += _command_lines(result)
+    for note in result.notes:
+        lines.append(f'Note: {note}')
+    return '\n'.join(lines)
+
+
+def _reduction_lines(result):
+    """Return the report lines of the payload swing reduction."""
     payload = result.body('payload')
-    lines.append('')
+    lines = ['']
     if payload is not None and payload.reduction is not None:
         r = payload.reduction
         lines.append(f'Reduction of the payload swing against the baseline ({r.compared} vs '
@@ -84,8 +94,13 @@ def format_table(result):
                      f'({_db(r.mean_db)}), final {_percent(r.final)}')
     else:
         lines.append('Reduction: no baseline channel (or no payload joint) in this bag')
+    return lines
+
+
+def _hoist_lines(result):
+    """Return the report lines of the hoist profile and the amplitude against length."""
     hoist = result.hoist
-    lines.append('')
+    lines = ['']
     if hoist is not None:
         lines.append(
             f'Hoist ({hoist.joint}): {hoist.length_start:.3f} m -> {hoist.length_end:.3f} m '
@@ -105,7 +120,12 @@ def format_table(result):
                                  f'{_number(item.amplitude.get(n)):>16}' for n in names))
     else:
         lines.append('Hoist: no hoist joint in this bag')
-    lines.append('')
+    return lines
+
+
+def _command_lines(result):
+    """Return the report lines of the commands received and rejected."""
+    lines = ['']
     counts = result.command_counts()
     if counts:
         lines.append(f'Commands received: {len(result.commands)} (' + ', '.join(
@@ -125,13 +145,11 @@ def format_table(result):
                          f'{r.last}')
     else:
         lines.append('Commands rejected: none reported')
-    for note in result.notes:
-        lines.append(f'Note: {note}')
-    return '\n'.join(lines)
+    return lines
 
 
 def _taken(directory, names):
-    """The files among ``names`` that already exist in ``directory``."""
+    """Return the files among ``names`` that already exist in ``directory``."""
     directory = Path(directory)
     if directory.exists() and not directory.is_dir():
         return [str(directory)]
@@ -166,9 +184,9 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
         result = analysis.analyze_bag(path, joint_topic=topic, time_base=time_base,
                                       window=window, peaks=peaks, length_bins=length_bins,
                                       hoist_joint=hoist_joint)
-    except (bag.UnfinishedBagError, bag.MissingMetadataError) as exc:
-        return fail(f'{exc} (e.g. `salvage {path}`, then analyze again)')
-    except (bag.BagError, analysis.AnalysisError) as exc:
+    except bags.BagError as exc:
+        return fail(bags.error_message(exc, path, 'analyze'))
+    except analysis.AnalysisError as exc:
         return fail(str(exc))
     except (ValueError, OSError) as exc:
         return fail(f'cannot analyse {path}: {exc}')

@@ -30,7 +30,7 @@ import sys
 import tempfile
 import time
 
-from crane_absorber.bags import rosbag2 as bag
+from crane_absorber import bags
 
 DEFAULT_OUTPUT = 'bags/sample'
 DEFAULT_DURATION = 30.0
@@ -124,26 +124,10 @@ class _Commander:
         self.rclpy.try_shutdown(context=self.context)
 
 
-def _finish(recorded_dir, output):
-    """Move the recorded bag to ``output`` and name its file after it."""
-    mcap_files = list(recorded_dir.glob('*.mcap'))
-    if len(mcap_files) != 1 or not (recorded_dir / bag.METADATA_FILE).is_file():
-        raise bag.BagError(f'{recorded_dir} is not a finished bag (files: '
-                           f'{sorted(p.name for p in recorded_dir.iterdir())})')
-    output.parent.mkdir(parents=True, exist_ok=True)
-    shutil.move(str(recorded_dir), str(output))
-    old = output / mcap_files[0].name
-    new = output / f'{output.name}_0.mcap'
-    old.rename(new)
-    import yaml
-    metadata_path = output / bag.METADATA_FILE
-    document = yaml.safe_load(metadata_path.read_text(encoding='utf-8'))
-    information = document['rosbag2_bagfile_information']
-    information['relative_file_paths'] = [new.name]
-    for entry in information.get('files') or []:
-        entry['path'] = new.name
-    bag.write_metadata(output, information)
-    with bag.open_bag(output, require_metadata=True):
+def finish(recorded_dir, output):
+    """Move the recorded bag to ``output``, name its file after it and check it opens."""
+    new = bags.move_bag(recorded_dir, output)
+    with bags.open_bag(output, require_metadata=True):
         pass  # the renamed bag opens
     return new
 
@@ -167,6 +151,31 @@ def command(output=DEFAULT_OUTPUT, duration=DEFAULT_DURATION, domain_id=DEFAULT_
     if output.exists() and not force:
         return fail(f'{output} already exists; use --force to replace it')
     scratch = Path(tempfile.mkdtemp(prefix='crane_absorber_sample_'))
+    try:
+        recorded, problem = _record(scratch, duration, domain_id, config, out)
+        if problem:
+            return fail(problem)
+        if output.exists():
+            shutil.rmtree(output)
+        mcap_file = finish(recorded, output)
+    except (bags.BagError, OSError, subprocess.TimeoutExpired) as exc:
+        return fail(str(exc))
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    size = sum(p.stat().st_size for p in output.iterdir())
+    print(f'wrote {output} ({mcap_file.name}, {size / 1e3:.0f} kB)', file=out)
+    from crane_absorber.bags import analysis
+    from crane_absorber.tools.analyze import format_table
+    print(format_table(analysis.analyze_bag(output)), file=out)
+    return 0
+
+
+def _record(scratch, duration, domain_id, config, out):
+    """
+    Run the sim with recording into ``scratch`` and play :data:`SCRIPT` to it.
+
+    Returns ``(bag directory, None)``, or ``(None, why it failed)``.
+    """
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     sim = [sys.executable, '-m', 'crane_absorber.tools.sim', '--config', config,
@@ -186,7 +195,7 @@ def command(output=DEFAULT_OUTPUT, duration=DEFAULT_DURATION, domain_id=DEFAULT_
         if commander.now is None or not commander.matched():
             process.kill()
             log = process.communicate()[0]
-            return fail(f'the simulator did not come up within 60 s:\n{log}')
+            return None, f'the simulator did not come up within 60 s:\n{log}'
         pending = list(SCRIPT)
         print(f'recording {duration:g} s of simulated time ...', file=out)
         while process.poll() is None and commander.now < duration:
@@ -197,15 +206,11 @@ def command(output=DEFAULT_OUTPUT, duration=DEFAULT_DURATION, domain_id=DEFAULT_
         process.send_signal(signal.SIGINT)
         log = process.communicate(timeout=60)[0]
         if process.returncode != 0:
-            return fail(f'the simulator exited with status {process.returncode}:\n{log}')
+            return None, f'the simulator exited with status {process.returncode}:\n{log}'
         recorded = [p for p in scratch.iterdir() if p.is_dir()]
         if len(recorded) != 1:
-            return fail(f'expected one bag in {scratch}, found {len(recorded)}:\n{log}')
-        if output.exists():
-            shutil.rmtree(output)
-        mcap_file = _finish(recorded[0], output)
-    except (bag.BagError, OSError, subprocess.TimeoutExpired) as exc:
-        return fail(str(exc))
+            return None, f'expected one bag in {scratch}, found {len(recorded)}:\n{log}'
+        return recorded[0], None
     finally:
         if commander is not None:
             commander.close()
@@ -216,18 +221,12 @@ def command(output=DEFAULT_OUTPUT, duration=DEFAULT_DURATION, domain_id=DEFAULT_
             os.environ.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
         else:
             os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = previous_domain
-        shutil.rmtree(scratch, ignore_errors=True)
-    size = sum(p.stat().st_size for p in output.iterdir())
-    print(f'wrote {output} ({mcap_file.name}, {size / 1e3:.0f} kB)', file=out)
-    from crane_absorber.bags import analysis
-    from crane_absorber.tools.analyze import format_table
-    print(format_table(analysis.analyze_bag(output)), file=out)
-    return 0
 
 
 def main(argv=None):
     """Entry point: ``python3 -m crane_absorber.tools.make_sample_bag [--output DIR]``."""
-    parser = argparse.ArgumentParser(prog='make_sample', description=__doc__.strip().split('\n\n')[0])
+    parser = argparse.ArgumentParser(prog='make_sample',
+                                     description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--output', default=DEFAULT_OUTPUT,
                         help=f'bag directory to write (default {DEFAULT_OUTPUT})')
     parser.add_argument('--duration', type=float, default=DEFAULT_DURATION,

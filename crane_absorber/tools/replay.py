@@ -25,14 +25,9 @@ import sys
 import threading
 import time
 
-from crane_absorber.bags import rosbag2 as bag
+from crane_absorber import bags
+from crane_absorber.bags.player import Replay
 
-#: QoS of the /clock publisher: reliable (a best-effort subscriber, like rclpy's time source,
-#: receives it too), keep last 10.
-CLOCK_DEPTH = 10
-#: Smallest history depth of a replayed topic: at a high --rate a reliable publisher keeps
-#: this many messages for subscribers that fall behind (depth is not part of QoS matching).
-MIN_DEPTH = 100
 NODE_NAME = 'crane_absorber_replay'
 
 
@@ -51,160 +46,6 @@ def _positive_float(text):
     if value == 0:
         raise argparse.ArgumentTypeError(f'{text!r} must be > 0')
     return value
-
-
-def replay_qos(profiles):
-    """
-    An rclpy QoSProfile for republishing a topic recorded with these offered profiles.
-
-    Like ``ros2 bag play``: reliable only if every recorded publisher was, transient local
-    only if every one was; keep last with the largest recorded depth, at least
-    :data:`MIN_DEPTH`.
-    """
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    profiles = [p for p in profiles or [] if isinstance(p, dict)]
-    reliable = all(p.get('reliability') == 'reliable' for p in profiles)
-    transient = bool(profiles) and all(p.get('durability') == 'transient_local'
-                                       for p in profiles)
-    depth = max([MIN_DEPTH] + [int(p.get('depth') or 0) for p in profiles
-                        if isinstance(p.get('depth'), int)])
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
-                    else DurabilityPolicy.VOLATILE))
-
-
-class Replay:
-    """
-    Publishes one bag on a node; :meth:`run` blocks until done or ``stop`` is set.
-
-    Parameters
-    ----------
-    node : rclpy.node.Node
-    reader : crane_absorber.bags.rosbag2.BagReader
-    topics : list of str or None
-        Topics to publish; None is all.
-    rate : float
-        Bag seconds per wall-clock second.
-    loop : bool
-    start_offset, duration : float
-        Selection in bag time, s after the first message; duration None is to the end.
-    clock : bool
-        Publish /clock (unless the bag has its own /clock topic).
-    clock_period : float
-        Largest wall-clock gap, s, between two /clock messages while waiting.
-    stop : threading.Event
-
-    """
-
-    def __init__(self, node, reader, topics=None, rate=1.0, loop=False, start_offset=0.0,
-                 duration=None, clock=True, clock_period=0.02, stop=None):
-        from rosgraph_msgs.msg import Clock
-        self.node = node
-        self.reader = reader
-        self.rate = float(rate)
-        self.loop = loop
-        self.stop = stop if stop is not None else threading.Event()
-        self.clock_period = clock_period
-        self._clock_cls = Clock
-        recorded = reader.topics
-        self.topics = list(recorded) if topics is None else list(topics)
-        self.begin_ns = reader.start_time_ns + int(round(start_offset * 1e9))
-        self.end_ns = (reader.end_time_ns if duration is None
-                       else min(reader.end_time_ns, self.begin_ns + int(round(duration * 1e9))))
-        self.publishers = {}
-        self.skipped = {}
-        for name in self.topics:
-            info = recorded[name]
-            try:
-                cls = bag.message_class(info.type)
-            except bag.MessageTypeError as exc:
-                self.skipped[name] = str(exc)
-                continue
-            self.publishers[name] = node.create_publisher(
-                cls, name, replay_qos(info.offered_qos_profiles))
-        self.topics = [t for t in self.topics if t in self.publishers]
-        self.clock_publisher = None
-        if clock and '/clock' not in recorded:
-            self.clock_publisher = node.create_publisher(Clock, '/clock', CLOCK_DEPTH)
-        self.published = {name: 0 for name in self.topics}
-        self.clock_messages = 0
-        self.passes = 0
-
-    def wait_for_subscribers(self, timeout):
-        """Wait until every publisher has a subscriber, at most ``timeout`` s; True if so."""
-        deadline = time.monotonic() + timeout
-        publishers = list(self.publishers.values())
-        if self.clock_publisher is not None:
-            publishers.append(self.clock_publisher)
-        while not self.stop.is_set():
-            if all(p.get_subscription_count() > 0 for p in publishers):
-                return True
-            if time.monotonic() >= deadline:
-                return False
-            time.sleep(0.02)
-        return False
-
-    def sleep(self, seconds):
-        """Sleep ``seconds`` of wall-clock time, or until stopped; False if stopped."""
-        deadline = time.monotonic() + seconds
-        while not self.stop.is_set():
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                return True
-            time.sleep(min(remaining, 0.05))
-        return False
-
-    def _publish_clock(self, ns):
-        if self.clock_publisher is None:
-            return
-        msg = self._clock_cls()
-        msg.clock.sec, msg.clock.nanosec = divmod(int(ns), 1_000_000_000)
-        self.clock_publisher.publish(msg)
-        self.clock_messages += 1
-
-    def _wait_until(self, wall_target, wall_start):
-        """Sleep until ``wall_target``, ticking /clock; False if stopped meanwhile."""
-        while True:
-            if self.stop.is_set():
-                return False
-            remaining = wall_target - time.monotonic()
-            if remaining <= 0:
-                return True
-            time.sleep(min(remaining, self.clock_period))
-            if self.clock_publisher is not None and wall_target - time.monotonic() > 0:
-                reached = self.begin_ns + (time.monotonic() - wall_start) * self.rate * 1e9
-                self._publish_clock(min(int(reached), self.end_ns))
-
-    def _one_pass(self):
-        wall_start = time.monotonic()
-        last_clock = None
-        for message in self.reader.messages(topics=self.topics, raw=True):
-            ns = message.log_time_ns
-            if ns < self.begin_ns:
-                continue
-            if ns > self.end_ns:
-                break
-            target = wall_start + (ns - self.begin_ns) / 1e9 / self.rate
-            if not self._wait_until(target, wall_start):
-                return False
-            if ns != last_clock:
-                self._publish_clock(ns)
-                last_clock = ns
-            self.publishers[message.topic].publish(message.message)
-            self.published[message.topic] += 1
-        return True
-
-    def run(self):
-        """Replay (every pass with --loop); return the number of messages published."""
-        while not self.stop.is_set():
-            completed = self._one_pass()
-            if completed:
-                self.passes += 1
-            if not (completed and self.loop) or not self.topics:
-                break
-        return sum(self.published.values())
 
 
 def _clock_note(player, clock):
@@ -226,32 +67,18 @@ def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=
         print(f'ERROR: {message}', file=err)
         return 1
 
-    for name, value, low in (('rate', rate, 0.0), ('start offset', start_offset, None),
-                             ('duration', duration, None), ('delay', delay, None),
-                             ('wait for subscribers', wait_for_subscribers, None)):
-        if value is None:
-            continue
-        if not math.isfinite(value) or value < 0 or (low is not None and value <= low):
-            bound = '> 0' if low is not None else '>= 0'
-            return fail(f'{name} must be a finite number {bound}, got {value!r}')
+    problem = _option_problem(rate=rate, start_offset=start_offset, duration=duration,
+                              delay=delay, wait_for_subscribers=wait_for_subscribers)
+    if problem:
+        return fail(problem)
     try:
-        reader = bag.open_bag(path)
-    except (bag.UnfinishedBagError, bag.MissingMetadataError) as exc:
-        return fail(f'{exc} (e.g. `salvage {path}`, then replay again)')
-    except bag.BagError as exc:
-        return fail(str(exc))
+        reader = bags.open_bag(path)
+    except bags.BagError as exc:
+        return fail(bags.error_message(exc, path, 'replay'))
     with reader:
-        recorded = reader.topics
-        if topics:
-            unknown = [t for t in topics if t not in recorded]
-            if unknown:
-                return fail(f'topics {unknown} are not in {path}; recorded: {sorted(recorded)}')
-        span = (reader.end_time_ns - reader.start_time_ns) / 1e9
-        if reader.message_count == 0:
-            return fail(f'{path} holds no message')
-        if start_offset > span:
-            return fail(f'start offset {start_offset} s is beyond the end of {path} '
-                        f'({span:.3f} s long)')
+        problem = _selection_problem(reader, path, topics, start_offset)
+        if problem:
+            return fail(problem)
         import rclpy
         from rclpy.signals import SignalHandlerOptions
         context = rclpy.Context()
@@ -267,33 +94,66 @@ def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=
                 print(f'warning: {name} is not replayed: {reason}', file=err)
             if not player.topics:
                 return fail('none of the selected topics has an installed message type')
-            print(f'replaying {path}: {len(player.topics)} topics, '
-                  f'{(player.end_ns - player.begin_ns) / 1e9:.3f} s of bag time from '
-                  f'{start_offset:g} s at rate {rate:g}'
-                  f'{", looping" if loop else ""}'
-                  f'{_clock_note(player, clock)}', file=out)
-            if wait_for_subscribers > 0 and not player.wait_for_subscribers(
-                    wait_for_subscribers):
-                if not player.stop.is_set():
-                    print(f'warning: not every topic has a subscriber after '
-                          f'{wait_for_subscribers:g} s; replaying anyway', file=err)
-            if delay > 0:
-                player.sleep(delay)
-            wall = time.monotonic()
-            try:
-                total = player.run()
-            except bag.BagError as exc:
-                return fail(f'replay stopped: {exc}')
-            wall = time.monotonic() - wall
-            state = 'stopped' if player.stop.is_set() else 'done'
-            print(f'{state}: published {total} messages and {player.clock_messages} /clock '
-                  f'in {wall:.3f} s wall time, {player.passes} complete pass(es)', file=out)
-            for name in player.topics:
-                print(f'  {name}: {player.published[name]}', file=out)
+            return _play(player, path, start_offset, clock, delay, wait_for_subscribers,
+                         fail, out, err)
         finally:
             if node is not None:
                 node.destroy_node()
             rclpy.try_shutdown(context=context)
+
+
+def _option_problem(**options):
+    """Return why a numeric option cannot be used (rate > 0, the others >= 0), or None."""
+    for key, value in options.items():
+        if value is None:
+            continue
+        strict = key == 'rate'
+        if not math.isfinite(value) or value < 0 or (strict and value <= 0):
+            bound = '> 0' if strict else '>= 0'
+            return f'{key.replace("_", " ")} must be a finite number {bound}, got {value!r}'
+    return None
+
+
+def _selection_problem(reader, path, topics, start_offset):
+    """Return why the topics or the start offset do not select anything, or None."""
+    recorded = reader.topics
+    if topics:
+        unknown = [t for t in topics if t not in recorded]
+        if unknown:
+            return f'topics {unknown} are not in {path}; recorded: {sorted(recorded)}'
+    span = (reader.end_time_ns - reader.start_time_ns) / 1e9
+    if reader.message_count == 0:
+        return f'{path} holds no message'
+    if start_offset > span:
+        return (f'start offset {start_offset} s is beyond the end of {path} '
+                f'({span:.3f} s long)')
+    return None
+
+
+def _play(player, path, start_offset, clock, delay, wait_for_subscribers, fail, out, err):
+    """Run the replay and print what it published; return the exit status."""
+    print(f'replaying {path}: {len(player.topics)} topics, '
+          f'{(player.end_ns - player.begin_ns) / 1e9:.3f} s of bag time from '
+          f'{start_offset:g} s at rate {player.rate:g}'
+          f'{", looping" if player.loop else ""}'
+          f'{_clock_note(player, clock)}', file=out)
+    if wait_for_subscribers > 0 and not player.wait_for_subscribers(wait_for_subscribers):
+        if not player.stop.is_set():
+            print(f'warning: not every topic has a subscriber after '
+                  f'{wait_for_subscribers:g} s; replaying anyway', file=err)
+    if delay > 0:
+        player.sleep(delay)
+    wall = time.monotonic()
+    try:
+        total = player.run()
+    except bags.BagError as exc:
+        return fail(f'replay stopped: {exc}')
+    wall = time.monotonic() - wall
+    state = 'stopped' if player.stop.is_set() else 'done'
+    print(f'{state}: published {total} messages and {player.clock_messages} /clock '
+          f'in {wall:.3f} s wall time, {player.passes} complete pass(es)', file=out)
+    for name in player.topics:
+        print(f'  {name}: {player.published[name]}', file=out)
     return 0
 
 

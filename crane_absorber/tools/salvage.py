@@ -15,7 +15,7 @@ Usage::
 import argparse
 import sys
 
-from crane_absorber.bags.rosbag2 import BagError, salvage
+from crane_absorber.bags import BagError, salvage
 
 
 def command(paths, keep_original=True, out=None, err=None):

@@ -15,8 +15,8 @@ import shutil
 import subprocess
 import sys
 
-from crane_absorber.bags import analysis
-from crane_absorber.bags import rosbag2 as bag
+from crane_absorber import bags
+from crane_absorber.bags import analysis, fast_reader
 import numpy as np
 import pytest
 
@@ -82,11 +82,11 @@ def test_cdr_decoding_matches_rclpy():
 
 
 def test_indexed_and_sequential_reads_agree(crane_bag):
-    with bag.open_bag(crane_bag) as reader:
+    with bags.open_bag(crane_bag) as reader:
         topics = ['/crane/joint_states', '/crane/baseline/swing_amplitude',
                   '/crane/diagnostics', '/crane/hoist_length']
-        fast = analysis._read_topics(reader, topics)
-        slow = analysis._read_sequential(reader, topics)
+        fast = fast_reader.read_topics(reader, topics)
+        slow = fast_reader.read_sequential(reader, topics)
         expected = {t: [(m.log_time_ns, m.message) for m in reader.messages([t], raw=True)]
                     for t in topics}
     for topic in topics:
@@ -120,7 +120,7 @@ def test_joint_arrays(crane_bag):
 
 def test_variable_layout_falls_back_and_keeps_every_joint(tmp_path):
     path = tmp_path / 'varying'
-    with bag.BagWriter(path) as writer:
+    with bags.BagWriter(path) as writer:
         writer.add_topic('/robot/joint_states', JointState)
         for i in range(40):
             names = ['shoulder', 'elbow'] + (['wrist'] if i % 2 else [])
@@ -272,7 +272,7 @@ def test_mcap_of_another_writer_without_indexes(tmp_path):
         writer = Writer(stream, index_types=IndexType.NONE, chunk_size=4096)
         writer.start(profile='ros2', library='test')
         schema = writer.register_schema('sensor_msgs/msg/JointState', 'ros2msg',
-                                        bag.message_definition('sensor_msgs/msg/JointState')
+                                        bags.message_definition('sensor_msgs/msg/JointState')
                                         .encode())
         channel = writer.register_channel('/arm/joint_states', 'cdr', schema)
         for i in range(500):
@@ -294,7 +294,7 @@ def test_mcap_of_another_writer_without_indexes(tmp_path):
 
 def test_several_joint_state_topics(tmp_path):
     path = tmp_path / 'two'
-    with bag.BagWriter(path) as writer:
+    with bags.BagWriter(path) as writer:
         for topic, n in (('/a/joint_states', 5), ('/b/joint_states', 9), ('/c/other', 20)):
             writer.add_topic(topic, JointState)
             for i in range(n):
@@ -403,7 +403,7 @@ def test_damaged_chunk(crane_bag, tmp_path):
 
 def test_no_joint_state(tmp_path):
     path = tmp_path / 'floats'
-    with bag.BagWriter(path) as writer:
+    with bags.BagWriter(path) as writer:
         writer.add_topic('/x', Float64)
         writer.write('/x', Float64(data=1.0), 1)
     assert_error(*run(path), 'no sensor_msgs/msg/JointState topic', '/x (std_msgs/msg/Float64)')
@@ -428,7 +428,7 @@ def test_truncated_bag_asks_for_salvage_then_analyses(crane_bag, tmp_path):
     data = mcap_file.read_bytes()
     mcap_file.write_bytes(data[:int(len(data) * 0.6)])  # as if killed mid-recording
     assert_error(*run(copy), 'salvage')
-    report = bag.salvage(copy)
+    report = bags.salvage(copy)
     assert report.action == 'rewritten' and report.messages > 0
     result = analysis.analyze_bag(copy)
     payload = result.body('payload')

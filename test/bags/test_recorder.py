@@ -12,7 +12,8 @@ import textwrap
 import threading
 import time
 
-from crane_absorber.bags import rosbag2 as bag
+from crane_absorber import bags
+from crane_absorber.bags import writer as bag_writer
 from crane_absorber.bags.recorder import Recorder, RecorderError
 import pytest
 
@@ -119,7 +120,7 @@ def wait_for(predicate, timeout=10.0):
 
 
 def read_all(path, raw=False):
-    with bag.open_bag(path) as reader:
+    with bags.open_bag(path) as reader:
         return [(m.topic, m.log_time_ns, m.message) for m in reader.messages(raw=raw)]
 
 
@@ -154,9 +155,9 @@ def test_sigkill_loses_at_most_the_open_chunk(tmp_path):
 
     killed = tmp_path / 'killed'
     assert not (killed / 'metadata.yaml').exists()
-    with pytest.raises(bag.UnfinishedBagError):
-        bag.open_bag(killed)
-    report = bag.salvage(killed)
+    with pytest.raises(bags.UnfinishedBagError):
+        bags.open_bag(killed)
+    report = bags.salvage(killed)
     assert report.action == 'rewritten'
     got = read_all(killed)
 
@@ -173,7 +174,7 @@ def test_sigkill_loses_at_most_the_open_chunk(tmp_path):
     lost = before_trigger[len(got):]
     lost_bytes = sum(len(serialize_message(m[2])) + RECORD_OVERHEAD for m in lost)
     largest = max(len(serialize_message(m[2])) + RECORD_OVERHEAD for m in sent)
-    assert lost_bytes <= bag.DEFAULT_CHUNK_SIZE + largest
+    assert lost_bytes <= bags.DEFAULT_CHUNK_SIZE + largest
 
 
 # -- normal operation ------------------------------------------------------------------------
@@ -201,7 +202,7 @@ def test_record_stop_and_read_back(tmp_path):
     got = read_all(path)
     assert [m.data for t, _, m in got if t == '/f'] == [i / 3 for i in range(300)]
     assert [m.position[0] for t, _, m in got if t == '/js'] == [float(i) for i in range(300)]
-    with bag.open_bag(path, require_metadata=True) as reader:
+    with bags.open_bag(path, require_metadata=True) as reader:
         topics = reader.topics
     assert topics['/js'].type == 'sensor_msgs/msg/JointState'
     assert topics['/f'].offered_qos_profiles[0]['depth'] == 3
@@ -234,7 +235,7 @@ def test_concurrent_producers(tmp_path):
         assert [m.data for t, _, m in got if t == f'/p{k}'] == [float(i) for i in range(400)]
 
 
-class StalledWriter(bag.BagWriter):
+class StalledWriter(bags.BagWriter):
     """A writer on a disk that hangs until released."""
 
     release = None
@@ -267,7 +268,7 @@ def test_unwritable_directory_sets_error_state(tmp_path):
     blocker = tmp_path / 'not_a_dir'
     blocker.write_text('')
     recorder = Recorder()
-    with pytest.raises(bag.BagWriteError, match='not_a_dir'):
+    with pytest.raises(bags.BagWriteError, match='not_a_dir'):
         recorder.start(blocker)
     stats = recorder.stats()
     assert stats.state == 'error' and 'not_a_dir' in stats.last_error
@@ -282,7 +283,7 @@ def test_unwritable_directory_sets_error_state(tmp_path):
 
 def enospc(monkeypatch, after, times=None):
     calls = {'n': 0, 'failed': 0}
-    real = bag._write_fd
+    real = bag_writer.write_fd
 
     def write(fd, data):
         calls['n'] += 1
@@ -291,7 +292,7 @@ def enospc(monkeypatch, after, times=None):
             raise OSError(errno.ENOSPC, 'No space left on device')
         return real(fd, data)
 
-    monkeypatch.setattr(bag, '_write_fd', write)
+    monkeypatch.setattr(bag_writer, 'write_fd', write)
 
 
 def record_until_error(recorder, count=20_000):
@@ -321,7 +322,7 @@ def test_disk_full_stops_with_error_and_salvage_recovers(tmp_path, monkeypatch):
     monkeypatch.undo()  # space is freed again
     recorder.stop()
     assert recorder.stats().last_error == stats.last_error
-    report = bag.salvage(path)
+    report = bags.salvage(path)
     got = [m for _, _, m in read_all(path)]
     assert 0 < report.messages == len(got) <= stats.written
     assert got == sent[:len(got)]
@@ -354,7 +355,7 @@ def test_messages_are_copied_and_bad_ones_rejected(tmp_path):
     assert recorder.record('/g', object(), T0) is False  # not a message
     assert recorder.record('/h', b'\x00\x01\x00\x00', T0) is False  # bytes, undeclared
     assert recorder.record('/f', Float64(), -5) is False  # negative stamp
-    assert recorder.record('/f', bag.serialize(Float64(data=9.0)), T0 + 5 * DT)  # declared
+    assert recorder.record('/f', bags.serialize(Float64(data=9.0)), T0 + 5 * DT)  # declared
     stats = recorder.stop()
     assert stats.rejected == 4 and stats.dropped == 0 and stats.written == 6
     assert [m.data for _, _, m in read_all(path)] == [0.0, 1.0, 2.0, 3.0, 4.0, 9.0]
@@ -373,5 +374,5 @@ def test_interpreter_exit_without_stop_finishes_the_bag(tmp_path):
         [str(REPO)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p]))
     subprocess.run([sys.executable, '-c', script], check=True, env=env, timeout=60)
     path = tmp_path / 'forgotten'
-    with bag.open_bag(path, require_metadata=True) as reader:
+    with bags.open_bag(path, require_metadata=True) as reader:
         assert [m.message.data for m in reader.messages()] == [float(i) for i in range(50)]

@@ -12,7 +12,7 @@ import re
 import xml.etree.ElementTree as ElementTree
 
 from crane_absorber.bags import analysis
-from crane_absorber.bags import rosbag2 as bag
+from crane_absorber import bags
 import pytest
 
 pytest.importorskip('rclpy.serialization')
@@ -29,17 +29,17 @@ SAMPLE = ROOT / 'bags' / 'sample'
 def recorded_topics(tmp_path_factory):
     """Topic -> type of a recording in the root namespace (the sample if present)."""
     if SAMPLE.is_dir():
-        with bag.open_bag(SAMPLE) as reader:
+        with bags.open_bag(SAMPLE) as reader:
             return {name: info.type for name, info in reader.topics.items()}
     path = tmp_path_factory.mktemp('layouts') / 'run'
     syn.write_bag(path, duration=2.0)
-    with bag.open_bag(path) as reader:
+    with bags.open_bag(path) as reader:
         return {name: info.type for name, info in reader.topics.items()}
 
 
 def field_type(type_name, fields):
     """Walk ``fields`` through a message type; return the leaf's type string."""
-    cls = bag.message_class(type_name)
+    cls = bags.message_class(type_name)
     current = None
     for name in fields:
         if cls is None:
@@ -49,7 +49,7 @@ def field_type(type_name, fields):
         current = known[name]
         inner = re.sub(r'^sequence<(.*?)(, \d+)?>$', r'\1', current)
         inner = re.sub(r'\[\d+\]$', '', inner)
-        cls = bag.message_class(inner.replace('/', '/msg/', 1)) if '/' in inner else None
+        cls = bags.message_class(inner.replace('/', '/msg/', 1)) if '/' in inner else None
     return current
 
 
@@ -133,7 +133,7 @@ def test_layouts_are_installed_with_the_package():
 def test_sample_bag_is_small_complete_and_analysable():
     size = sum(p.stat().st_size for p in SAMPLE.iterdir())
     assert size < 1_000_000
-    with bag.open_bag(SAMPLE, require_metadata=True) as reader:
+    with bags.open_bag(SAMPLE, require_metadata=True) as reader:
         topics = reader.topics
         duration = (reader.end_time_ns - reader.start_time_ns) / 1e9
     for relative in ('joint_states', 'payload/swing_amplitude', 'absorber/swing_amplitude',
@@ -165,9 +165,9 @@ def test_make_sample_checks_inputs_and_renames_the_bag(tmp_path):
     recorded = tmp_path / 'scratch' / 'crane_absorber_20260101_000000'
     syn.write_bag(recorded, duration=1.0)
     output = tmp_path / 'bags' / 'sample'
-    mcap_file = make_sample._finish(recorded, output)
+    mcap_file = make_sample.finish(recorded, output)
     assert mcap_file == output / 'sample_0.mcap'
     assert sorted(p.name for p in output.iterdir()) == ['metadata.yaml', 'sample_0.mcap']
-    with bag.open_bag(output, require_metadata=True) as reader:
+    with bags.open_bag(output, require_metadata=True) as reader:
         assert reader.metadata['relative_file_paths'] == ['sample_0.mcap']
         assert reader.message_count > 0

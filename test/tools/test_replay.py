@@ -16,7 +16,8 @@ import sys
 import threading
 import time
 
-from crane_absorber.bags import rosbag2 as bag
+from crane_absorber import bags
+from crane_absorber.bags import player
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
@@ -42,7 +43,7 @@ def small_bag(tmp_path_factory):
 
 
 def bag_stamps(path, topic):
-    with bag.open_bag(path) as reader:
+    with bags.open_bag(path) as reader:
         return [m.log_time_ns for m in reader.messages([topic], raw=True)]
 
 
@@ -232,17 +233,17 @@ def test_errors(small_bag, tmp_path):
 
 def test_replay_qos_follows_the_recorded_profiles():
     from rclpy.qos import DurabilityPolicy
-    reliable = dict(bag.DEFAULT_QOS)
-    latched = dict(bag.DEFAULT_QOS, durability='transient_local', depth=1)
-    best = dict(bag.DEFAULT_QOS, reliability='best_effort', depth=500)
-    qos = replay_tool.replay_qos([reliable])
+    reliable = dict(bags.DEFAULT_QOS)
+    latched = dict(bags.DEFAULT_QOS, durability='transient_local', depth=1)
+    best = dict(bags.DEFAULT_QOS, reliability='best_effort', depth=500)
+    qos = player.replay_qos([reliable])
     assert qos.reliability == ReliabilityPolicy.RELIABLE
-    assert qos.depth == replay_tool.MIN_DEPTH
+    assert qos.depth == player.MIN_DEPTH
     assert qos.durability == DurabilityPolicy.VOLATILE
-    assert replay_tool.replay_qos([latched]).durability == DurabilityPolicy.TRANSIENT_LOCAL
-    mixed = replay_tool.replay_qos([reliable, best])
+    assert player.replay_qos([latched]).durability == DurabilityPolicy.TRANSIENT_LOCAL
+    mixed = player.replay_qos([reliable, best])
     assert mixed.reliability == ReliabilityPolicy.BEST_EFFORT and mixed.depth == 500
-    assert replay_tool.replay_qos([]).reliability == ReliabilityPolicy.RELIABLE
+    assert player.replay_qos([]).reliability == ReliabilityPolicy.RELIABLE
 
 
 SAMPLE = ROOT / 'bags' / 'sample'
@@ -250,7 +251,7 @@ SAMPLE = ROOT / 'bags' / 'sample'
 
 @pytest.mark.skipif(not SAMPLE.is_dir(), reason='bags/sample not generated yet')
 def test_sample_with_recorded_clock_replays_that_clock(localhost):
-    with bag.open_bag(SAMPLE) as reader:
+    with bags.open_bag(SAMPLE) as reader:
         assert '/clock' in reader.topics
         start = reader.start_time_ns
         recorded = [clock_ns(m.message) for m in reader.messages(['/clock'])
