@@ -12,8 +12,12 @@ payload/position at ``publish.rate``, markers at ``publish.marker_rate``, diagno
 * ``AnyReader raw``: rosbags' ``AnyReader`` iterating every message of the bag (bytes only);
 * ``AnyReader JointState``: rosbags reading and deserialising only the JointState topic,
   the least a rosbags-based analysis must do;
-* ``BagReader raw``: this package's :class:`crane_absorber.bags.reader.BagReader` iterating every
-  message (the mcap library's reader).
+* ``BagReader raw``: this package's :class:`crane_absorber.bags.reader.BagReader` iterating
+  every message (the mcap library's reader);
+* ``fast reader JointState``: :func:`crane_absorber.bags.fast_reader.read_topics` and
+  :func:`crane_absorber.bags.cdr.decode_joint_rows` on the JointState topic, the same job as
+  ``AnyReader JointState`` (the speed-up over it is printed; it is the figure quoted in
+  :mod:`crane_absorber.bags.fast_reader`).
 
 Ratios are to ``analyze`` in this one run. Goal: one hour analysed in under 20 s.
 
@@ -29,8 +33,8 @@ import sys
 import tempfile
 import time
 
-from crane_absorber.bags import analysis
 from crane_absorber import bags
+from crane_absorber.bags import analysis, cdr, fast_reader
 from crane_absorber.live import engine as sim_core
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped
@@ -49,7 +53,7 @@ def default_rate(name):
 
 
 def markers_template():
-    """A MarkerArray like the node's: cable, payload, absorber (serialised once)."""
+    """Return a MarkerArray like the node's: cable, payload, absorber (serialised once)."""
     cable = Marker(ns='cable', id=0, type=Marker.LINE_STRIP,
                    points=[Point(), Point(x=0.5, z=-10.0), Point(x=0.6, z=-11.0)])
     payload = Marker(ns='payload', id=1, type=Marker.SPHERE)
@@ -148,6 +152,15 @@ def run_bagreader_raw(path):
     return count
 
 
+def run_fast_reader_joints(path):
+    with bags.open_bag(path) as reader:
+        topic = next(name for name, info in reader.topics.items()
+                     if info.type == analysis.JOINT_STATE_TYPE)
+        raw = fast_reader.read_topics(reader, [topic])[topic]
+    stamp_ns, _, _ = cdr.decode_joint_rows(raw)
+    return stamp_ns.size
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--hours', type=float, default=1.0)
@@ -176,7 +189,8 @@ def main(argv=None):
         print(f'bag: {path}, {size:.1f} MB')
         cases = [('analyze', run_analysis), ('AnyReader raw', run_anyreader_raw),
                  ('AnyReader JointState', run_anyreader_joints),
-                 ('BagReader raw', run_bagreader_raw)]
+                 ('BagReader raw', run_bagreader_raw),
+                 ('fast reader JointState', run_fast_reader_joints)]
         best = {name: math.inf for name, _ in cases}
         for _ in range(args.rounds):
             for name, function in cases:
@@ -187,6 +201,9 @@ def main(argv=None):
         print(f'{"case":<22} {"best s":>8} {"ratio to analyze":>17}')
         for name, _ in cases:
             print(f'{name:<22} {best[name]:8.2f} {best[name] / reference:17.2f}')
+        speedup = best['AnyReader JointState'] / best['fast reader JointState']
+        print(f'fast reader: JointState read and decoded {speedup:.1f} times as fast as '
+              f'rosbags AnyReader')
         per_hour = reference / args.hours
         verdict = 'meets' if per_hour < 20.0 else 'misses'
         print(f'analysis: {per_hour:.2f} s per hour of telemetry ({verdict} the 20 s goal)')

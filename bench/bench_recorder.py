@@ -36,7 +36,7 @@ TYPES = {'joint_states': 'sensor_msgs/msg/JointState',
          'payload/position': 'geometry_msgs/msg/PointStamped',
          'markers': 'visualization_msgs/msg/MarkerArray',
          'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}
-TYPES.update({name: 'std_msgs/msg/Float64' for name in FLOATS})
+TYPES.update(dict.fromkeys(FLOATS, 'std_msgs/msg/Float64'))
 
 
 def telemetry(steps):
@@ -96,7 +96,7 @@ def write_recorder(directory, messages):
 
 
 def mcap_ros2_messages(messages):
-    """The same messages as mcap-ros2-support's own objects (it decodes our bag)."""
+    """Return the same messages as mcap-ros2-support's own objects (it decodes our bag)."""
     from mcap_ros2.reader import read_ros2_messages
     directory = Path(tempfile.mkdtemp(prefix='bench_recorder_'))
     try:

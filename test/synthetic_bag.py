@@ -1,6 +1,7 @@
 """
-Synthetic crane recordings with analytically known content, for the analysis and replay
-tests (written with :class:`crane_absorber.bags.writer.BagWriter`, the node's topic layout).
+Synthetic crane recordings with analytically known content, for the analysis and replay tests.
+
+Written with :class:`crane_absorber.bags.writer.BagWriter`, in the node's topic layout.
 
 The payload swings as ``PAYLOAD_AMPLITUDE * sin(2 pi PAYLOAD_FREQUENCY t)``, the absorber as
 ``ABSORBER_AMPLITUDE * sin(2 pi ABSORBER_FREQUENCY t + 0.3)``; the amplitude topics carry the
@@ -41,8 +42,8 @@ COMMANDS = (
     (45.0, 'suspension/acceleration', lambda: _vector(0.5, 0.0, 0.0)),
 )
 #: (time s, total, per source) of the rejection counters in diagnostics.
-REJECTIONS = ((10.0, 1, {'hoist_length': 1}), (25.0, 3, {'hoist_length': 1,
-                                                          'tuning/mode': 2}))
+REJECTIONS = ((10.0, 1, {'hoist_length': 1}),
+              (25.0, 3, {'hoist_length': 1, 'tuning/mode': 2}))
 LAST_REJECTION = {1: 'hoist_length: 500 m is outside [1, 100] m',
                   3: 'tuning/mode: mode bogus is not one of manual, optimal'}
 

@@ -73,7 +73,7 @@ TOPICS = {
 
 
 def expected_messages(ticks):
-    """The messages :func:`write_sample` writes, in order: (topic, log time, message)."""
+    """Return the messages :func:`write_sample` writes, in order: (topic, log time, message)."""
     out = []
     for i in range(ticks):
         for topic, (_, make) in TOPICS.items():

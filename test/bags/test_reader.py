@@ -1,6 +1,4 @@
-"""
-Tests of the bag reader (crane_absorber.bags.reader): damaged input gives typed errors.
-"""
+"""Tests of the bag reader (crane_absorber.bags.reader): damaged input gives typed errors."""
 
 from bag_messages import expected_messages, T0, write_sample
 from crane_absorber import bags

@@ -362,14 +362,14 @@ def test_messages_are_copied_and_bad_ones_rejected(tmp_path):
 
 
 def test_interpreter_exit_without_stop_finishes_the_bag(tmp_path):
-    script = textwrap.dedent(f'''
+    script = textwrap.dedent(f"""
         from std_msgs.msg import Float64
         from crane_absorber.bags.recorder import Recorder
         recorder = Recorder()
         recorder.start({str(tmp_path)!r}, name='forgotten')
         for i in range(50):
             recorder.record('/f', Float64(data=float(i)), {T0} + i * {DT})
-    ''')
+    """)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(REPO)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p]))
     subprocess.run([sys.executable, '-c', script], check=True, env=env, timeout=60)

@@ -1,6 +1,4 @@
-"""
-Tests of the crash bound of the writer and of salvage (bags.repair and the salvage tool).
-"""
+"""Tests of the crash bound of the writer and of salvage (bags.repair and the salvage tool)."""
 
 import shutil
 

@@ -1,6 +1,4 @@
-"""
-Tests of message definitions and type hashes (bags.schema) and QoS profiles (bags.qos).
-"""
+"""Tests of message definitions and type hashes (bags.schema) and QoS profiles (bags.qos)."""
 
 import json
 from pathlib import Path

@@ -1,6 +1,4 @@
-"""
-Tests of the rosbag2-compatible MCAP writer (bags.writer): round trip, metadata, misuse, failures.
-"""
+"""Tests of the rosbag2 MCAP writer (bags.writer): round trip, metadata, misuse, failures."""
 
 import errno
 import re

@@ -11,8 +11,8 @@ from pathlib import Path
 import re
 import xml.etree.ElementTree as ElementTree
 
-from crane_absorber.bags import analysis
 from crane_absorber import bags
+from crane_absorber.bags import analysis
 import pytest
 
 pytest.importorskip('rclpy.serialization')

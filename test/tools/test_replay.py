@@ -6,7 +6,6 @@ subscribes from a fresh rclpy Context and checks counts, order, the selection an
 Timing is checked through the /clock values against arrival order, with loose bounds.
 """
 
-import domains  # noqa: I100 (test helper module)
 import io
 import os
 from pathlib import Path
@@ -18,16 +17,17 @@ import time
 
 from crane_absorber import bags
 from crane_absorber.bags import player
+import domains
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
-from crane_absorber.tools import replay as replay_tool  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64  # noqa: E402
-import synthetic_bag as syn  # noqa: E402
+from crane_absorber.tools import replay as replay_tool  # noqa: E402,I100
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402,I100
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402,I100
+from rosgraph_msgs.msg import Clock  # noqa: E402,I100
+from sensor_msgs.msg import JointState  # noqa: E402,I100
+from std_msgs.msg import Float64  # noqa: E402,I100
+import synthetic_bag as syn  # noqa: E402,I100
 
 ROOT = Path(__file__).resolve().parents[2]
 JOINTS = '/crane/joint_states'
