@@ -12,8 +12,12 @@ payload/position at ``publish.rate``, markers at ``publish.marker_rate``, diagno
 * ``AnyReader raw``: rosbags' ``AnyReader`` iterating every message of the bag (bytes only);
 * ``AnyReader JointState``: rosbags reading and deserialising only the JointState topic,
   the least a rosbags-based analysis must do;
-* ``BagReader raw``: this package's :class:`crane_absorber.bags.rosbag2.BagReader` iterating every
-  message (the mcap library's reader).
+* ``BagReader raw``: this package's :class:`crane_absorber.bags.reader.BagReader` iterating
+  every message (the mcap library's reader);
+* ``fast reader JointState``: :func:`crane_absorber.bags.fast_reader.read_topics` and
+  :func:`crane_absorber.bags.cdr.decode_joint_rows` on the JointState topic, the same job as
+  ``AnyReader JointState`` (the speed-up over it is printed; it is the figure quoted in
+  :mod:`crane_absorber.bags.fast_reader`).
 
 Ratios are to ``analyze`` in this one run. Goal: one hour analysed in under 20 s.
 
@@ -29,8 +33,8 @@ import sys
 import tempfile
 import time
 
-from crane_absorber.bags import analysis
-from crane_absorber.bags import rosbag2 as bag
+from crane_absorber import bags
+from crane_absorber.bags import analysis, cdr, fast_reader
 from crane_absorber.live import engine as sim_core
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped
@@ -49,7 +53,7 @@ def default_rate(name):
 
 
 def markers_template():
-    """A MarkerArray like the node's: cable, payload, absorber (serialised once)."""
+    """Return a MarkerArray like the node's: cable, payload, absorber (serialised once)."""
     cable = Marker(ns='cable', id=0, type=Marker.LINE_STRIP,
                    points=[Point(), Point(x=0.5, z=-10.0), Point(x=0.6, z=-11.0)])
     payload = Marker(ns='payload', id=1, type=Marker.SPHERE)
@@ -77,7 +81,7 @@ def write_hour(path, hours, rate, marker_rate, diagnostics_rate):
     marker_every = max(1, int(round(rate / marker_rate))) if marker_rate > 0 else 0
     diagnostics_every = max(1, int(round(rate / diagnostics_rate)))
     wp, wa = 2 * math.pi * 0.16, 2 * math.pi * 0.17
-    with bag.BagWriter(path, flush_period=3600.0) as writer:
+    with bags.BagWriter(path, flush_period=3600.0) as writer:
         writer.add_topic('/joint_states', JointState)
         for name in AMPLITUDE_TOPICS:
             writer.add_topic('/' + name, Float64)
@@ -142,10 +146,19 @@ def run_anyreader_joints(path):
 
 def run_bagreader_raw(path):
     count = 0
-    with bag.open_bag(path) as reader:
+    with bags.open_bag(path) as reader:
         for _ in reader.messages(raw=True):
             count += 1
     return count
+
+
+def run_fast_reader_joints(path):
+    with bags.open_bag(path) as reader:
+        topic = next(name for name, info in reader.topics.items()
+                     if info.type == analysis.JOINT_STATE_TYPE)
+        raw = fast_reader.read_topics(reader, [topic])[topic]
+    stamp_ns, _, _ = cdr.decode_joint_rows(raw)
+    return stamp_ns.size
 
 
 def main(argv=None):
@@ -176,7 +189,8 @@ def main(argv=None):
         print(f'bag: {path}, {size:.1f} MB')
         cases = [('analyze', run_analysis), ('AnyReader raw', run_anyreader_raw),
                  ('AnyReader JointState', run_anyreader_joints),
-                 ('BagReader raw', run_bagreader_raw)]
+                 ('BagReader raw', run_bagreader_raw),
+                 ('fast reader JointState', run_fast_reader_joints)]
         best = {name: math.inf for name, _ in cases}
         for _ in range(args.rounds):
             for name, function in cases:
@@ -187,6 +201,9 @@ def main(argv=None):
         print(f'{"case":<22} {"best s":>8} {"ratio to analyze":>17}')
         for name, _ in cases:
             print(f'{name:<22} {best[name]:8.2f} {best[name] / reference:17.2f}')
+        speedup = best['AnyReader JointState'] / best['fast reader JointState']
+        print(f'fast reader: JointState read and decoded {speedup:.1f} times as fast as '
+              f'rosbags AnyReader')
         per_hour = reference / args.hours
         verdict = 'meets' if per_hour < 20.0 else 'misses'
         print(f'analysis: {per_hour:.2f} s per hour of telemetry ({verdict} the 20 s goal)')
