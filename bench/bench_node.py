@@ -19,7 +19,8 @@ Usage::
 
     PYTHONPATH=. python3 bench/bench_node.py [--duration 15] [--executor events|single]
 
-Domains 25 (node) and 26 (bare publisher), localhost only.
+Domains 25 (node) and 26 (bare publisher), localhost only; both shifted by
+CRANE_TEST_DOMAIN_SHIFT (modulo 233) when it is set, as the DDS tests are.
 """
 
 import argparse
@@ -30,7 +31,8 @@ import sys
 import time
 
 REPO = Path(__file__).resolve().parents[1]
-NODE_DOMAIN, BARE_DOMAIN = 25, 26
+DOMAIN_SHIFT = int(os.environ.get('CRANE_TEST_DOMAIN_SHIFT', '0') or 0)
+NODE_DOMAIN, BARE_DOMAIN = (25 + DOMAIN_SHIFT) % 233, (26 + DOMAIN_SHIFT) % 233
 TELEMETRY_RATE = 100.0         # Hz, the default publish.rate (joint_states) and loop_rate
 
 

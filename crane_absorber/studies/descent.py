@@ -5,32 +5,33 @@ An absorber tuned at one cable length detunes as the cable pays out (for the tri
 eta = l / h2 grows; for the absorber below the payload eta = l / L2). The live node can retune
 it: on a grid of cable lengths it asks :func:`crane_absorber.tuning.retune` for the geometry
 (and, for the Den Hartog and H-infinity modes, the damping), interpolates linearly to the
-current length, and moves
-the masses towards it at a bounded speed. This module runs that operation offline, for three
-cranes under exactly the same hoist profile and side force:
+current length, and moves the masses towards it at a bounded speed. This module runs that
+operation offline, for three cranes under exactly the same hoist profile and side force:
 
 - ``baseline``: the payload alone (same mass, cable and damping);
 - ``frozen``: the absorber tuned at the start and never touched;
 - ``retuned``: the same absorber retuned as the live node does it.
 
-It reproduces the live engine's sequence (:class:`crane_absorber.live.engine.LiveSim`): the
-same :class:`~crane_absorber.live.engine.HoistController` plans a bounded-speed, bounded-
-acceleration hoist one sub-step at a time and the dynamics get (l, l', l'') of that step
-(:func:`crane_absorber.dynamics.make_params` ``length``/``length_rate``/``length_accel``, the
-2 l l' th1' Coriolis term included); the retune target, interpolated on a grid of
-``length_step`` metres counted from ``length_origin``, follows the cable every
-:data:`~crane_absorber.live.engine.GEOMETRY_EVERY` sub-steps and when the hoist arrives; the
-absorber geometry
-moves towards its target every :data:`~crane_absorber.live.engine.GEOMETRY_EVERY` sub-steps by at
-most ``mass_speed`` times the elapsed time (the tri-pendulum's lower mass along its arm, h1;
-the hanging absorber's length, L2), and a retuned damping applies at once. The state
-(absolute angles and rates) carries over every change, as in the live node.
+It drives the live node's own engine, :class:`crane_absorber.live.rig.CraneRig` (one for the
+frozen absorber, one for the retuned absorber with the baseline), through the same public
+``step`` that :class:`crane_absorber.live.engine.LiveSim` calls, with this module's defaults
+handed in: a :class:`~crane_absorber.live.hoist.HoistController` plans a bounded-speed,
+bounded-acceleration hoist one sub-step at a time and the dynamics get (l, l', l'') of that
+step (the 2 l l' th1' Coriolis term included); the retune target
+(:class:`~crane_absorber.live.retune.RetuneGrid`, a grid of ``length_step`` metres counted from
+``length_origin``) follows the cable every :data:`~crane_absorber.live.rig.GEOMETRY_EVERY`
+sub-steps and when the hoist arrives; the absorber geometry moves towards its target every
+:data:`~crane_absorber.live.rig.GEOMETRY_EVERY` sub-steps by at most ``mass_speed`` times the
+elapsed time (the tri-pendulum's lower mass along its arm, h1; the hanging absorber's length,
+L2), and a retuned damping applies at once. The state (absolute angles and rates) carries
+over every change, as in the live node; with the same inputs the two give bit-identical
+trajectories.
 
 The side force is one of :data:`FORCINGS`:
 
 - ``'resonant'``: the frequency follows the payload-alone natural frequency sqrt(g / l(t))
   (the worst case for the bare payload; phase continuous);
-- ``'fixed'``: a constant frequency (a wave or wind period);
+- ``'fixed'``: a constant frequency (a wave or wind period), the side force as given;
 - ``'free'``: no force; the swing starts from ``initial_angle``.
 
 With a force the cranes start in their linear steady state at the initial length (no start-up
@@ -49,10 +50,20 @@ import time
 
 import numpy as np
 
-from crane_absorber import amplitude, dynamics, integrate, linear, model, tuning
-from crane_absorber.studies import steady as studies
+from crane_absorber import amplitude
+from crane_absorber import cases
+from crane_absorber import integrate
+from crane_absorber import linear
 from crane_absorber import progress as progress_mod
-from crane_absorber.live import engine as sim_core
+from crane_absorber import tuning
+from crane_absorber.errors import (
+    check_choice, check_non_negative, check_positive, check_range, DivergenceError,
+    ParameterError, TuningError)
+from crane_absorber.live.hoist import HoistController
+from crane_absorber.live.retune import RETUNE_FAILURES, RetuneGrid
+from crane_absorber.live.rig import CraneRig, GEOMETRY_EVERY, rest_state
+from crane_absorber.model import SideForce
+from crane_absorber.studies import steady as studies
 
 FORCINGS = ('resonant', 'fixed', 'free')
 """Side-force frequency during the descent (see the module docstring)."""
@@ -63,21 +74,20 @@ STARTS = ('steady', 'rest')
 VARIANTS = ('baseline', 'frozen', 'retuned')
 """The three cranes of a descent, in the order of the result's arrays."""
 
-DEFAULT_SPEED = sim_core.SETTINGS_BY_NAME['hoist.max_speed'].default
-"""Hoist speed of the live node, m/s."""
+DEFAULT_SPEED = 0.5
+"""Hoist speed, m/s (the live node's default hoist.max_speed)."""
 
-DEFAULT_ACCELERATION = sim_core.SETTINGS_BY_NAME['hoist.max_acceleration'].default
-"""Hoist acceleration limit of the live node, m/s^2."""
+DEFAULT_ACCELERATION = 0.3
+"""Hoist acceleration limit, m/s^2 (the live node's default hoist.max_acceleration)."""
 
-DEFAULT_MASS_SPEED = sim_core.SETTINGS_BY_NAME['tuning.mass_speed'].default
-"""Speed of the absorber masses along their arms, m/s."""
+DEFAULT_MASS_SPEED = 0.05
+"""Speed of the absorber masses along their arms, m/s (the default tuning.mass_speed)."""
 
-DEFAULT_LENGTH_STEP = sim_core.SETTINGS_BY_NAME['tuning.length_step'].default
-"""Spacing of the retuning grid of cable lengths, m."""
+DEFAULT_LENGTH_STEP = 0.5
+"""Spacing of the retuning grid of cable lengths, m (the default tuning.length_step)."""
 
-DEFAULT_LENGTH_ORIGIN = sim_core.SETTINGS_BY_NAME['hoist.min_length'].default
-"""Where the retuning grid starts (the live node's hoist.min_length), m."""
-
+DEFAULT_LENGTH_ORIGIN = 5.0
+"""Where the retuning grid starts, m (the live node's default hoist.min_length)."""
 
 QUASI_STATIC_POINTS = 41
 """Lengths of the quasi-static reference."""
@@ -138,7 +148,7 @@ class DescentResult:
     geometry_name : str
         'arm_length' (h1, Case III) or 'length' (L2, Case II).
     cranes : dict
-        'frozen' and 'retuned_start' / 'retuned_end': the :class:`~crane_absorber.model.Crane`.
+        'frozen' and 'retuned_end' (the retuned crane at the end): the :class:`~crane_absorber.model.Crane`.
     mode, forcing : str
     force_amplitude : float
         N.
@@ -215,79 +225,6 @@ class DescentResult:
         return out
 
 
-def _check_crane(crane):
-    if crane.kind not in sim_core.RETUNED_FIELDS:
-        raise model.ParameterError('crane.kind', crane.kind,
-                                   "'tri_pendulum' (Case III) or 'below' (Case II): the "
-                                   'absorbers that retuning moves')
-    return sim_core.RETUNED_FIELDS[crane.kind]
-
-
-class _Retuner:
-    """Targets of the retune mode on a cable-length grid, cached, interpolated as live."""
-
-    def __init__(self, crane, mode, step, origin, retune):
-        self.crane, self.mode, self.step, self.origin = crane, mode, step, origin
-        self.retune = retune
-        self.cache = {}
-        self.field = sim_core.RETUNED_FIELDS[crane.kind]
-        self.retunes = 0
-        self.failures = 0
-        self.errors = []
-
-    def _at(self, index):
-        """
-        Tuned fields at grid length ``index`` (None when the mode has no solution there).
-
-        'optimal' with the default retune starts from the optimum at index - 1, else
-        index + 1, when known, as the live engine does
-        (:meth:`crane_absorber.live.engine.LiveSim._tuned_at`)."""
-        length = self.origin + index * self.step
-        if length in self.cache:
-            return self.cache[length]
-        start = None
-        if self.mode == 'optimal' and self.retune is tuning.retune:
-            for near in (index - 1, index + 1):
-                known = self.cache.get(self.origin + near * self.step)
-                if known is not None:
-                    start = self.crane.with_payload(cable_length=self.origin + near * self.step)
-                    start = start.with_absorber(**known)
-                    break
-        try:
-            if start is not None:
-                tuned = self.retune(self.crane, self.mode, length, start=start).absorber
-            else:
-                tuned = self.retune(self.crane, self.mode, length).absorber
-        except (model.ModelError, ValueError, ArithmeticError) as exc:
-            self.failures += 1
-            if len(self.errors) < 5:
-                self.errors.append(f'retune ({self.mode}) at l = {length:.3f} m failed: {exc}')
-            self.cache[length] = None
-            return None
-        fields = {self.field: float(getattr(tuned, self.field))}
-        if self.mode in ('den_hartog', 'optimal'):
-            fields['damping'] = float(tuned.damping)
-        self.retunes += 1
-        self.cache[length] = fields
-        return fields
-
-    def target(self, length):
-        """
-        Tuned fields at ``length``: the grid values interpolated linearly, as the live
-        engine does (:meth:`crane_absorber.live.engine.LiveSim._tuned_geometry`); None when
-        the mode has no solution at a neighbouring grid length."""
-        position = max(0.0, (length - self.origin) / self.step)
-        index = math.floor(position + 1e-9)
-        weight = position - index
-        below = self._at(index)
-        if below is None or weight < 1e-9:
-            return None if below is None else dict(below)
-        above = self._at(index + 1)
-        if above is None:
-            return None
-        return {k: below[k] + weight * (above[k] - below[k]) for k in below}
-
-
 def _steady_state(params, frequency):
     """Linear steady state of a scalar crane at t = 0 (forcing phase as in ``params``)."""
     still = params._replace(length_rate=0.0, length_accel=0.0, force_frequency=frequency)
@@ -338,12 +275,166 @@ def quasi_static(crane, frozen, mode, force, lengths, forcing, frequency=None):
     return QuasiStatic(cable_length=lengths, frequency=freq, **out)
 
 
+def _check_crane(crane):
+    """Return the field that retuning moves on ``crane`` (ParameterError if none)."""
+    if crane.kind not in cases.RETUNED_FIELDS:
+        raise ParameterError('crane.kind', crane.kind,
+                             "'tri_pendulum' (Case III) or 'below' (Case II): the "
+                             'absorbers that retuning moves')
+    return cases.RETUNED_FIELDS[crane.kind]
+
+
+class _Drive:
+    """
+    The side force's frequency while the cable moves (``drive`` of :meth:`CraneRig.step`).
+
+    'resonant': the payload-alone natural frequency at the current length, phase
+    continuous; 'fixed': the force's own frequency; 'free': no force (0 rad/s).
+    """
+
+    def __init__(self, forcing, force, gravity, lever, length):
+        self.forcing, self.gravity, self.lever = forcing, gravity, lever
+        self.fixed = force.frequency
+        self.omega = self.at(length)
+        self.psi = force.phase            # argument of the force's sine at the current time
+
+    def at(self, length):
+        """Return the forcing frequency at cable length ``length``, rad/s."""
+        if self.forcing == 'resonant':
+            return math.sqrt(self.gravity / (length + self.lever))
+        if self.forcing == 'fixed':
+            return self.fixed
+        return 0.0
+
+    def __call__(self, t, length):
+        """Return (frequency, phase) of the step from ``t`` at ``length``."""
+        # sin(omega t' + phase) = sin(psi + omega (t' - t)): the force stays continuous when
+        # its frequency follows the cable length.
+        self.omega = omega = self.at(length)
+        return omega, self.psi - omega * t
+
+    def advance(self, h):
+        """Carry the sine's argument over a step of ``h`` s."""
+        self.psi = math.fmod(self.psi + self.omega * h, 2.0 * math.pi)
+
+
+def _check_inputs(crane, force, o):
+    """Check the options of :func:`descent` (a dict); return it with checked values."""
+    check_choice('mode', o['mode'], tuning.RETUNE_MODES)
+    check_choice('forcing', o['forcing'], FORCINGS)
+    check_choice('start', o['start'], STARTS)
+    for name in ('start_length', 'end_length', 'speed', 'acceleration', 'mass_speed',
+                 'length_step', 'length_origin', 'step'):
+        o[name] = check_positive(name, o[name])
+    o['hold_before'] = check_non_negative('hold_before', o['hold_before'])
+    o['record_every'] = int(check_range('record_every', o['record_every'], 1, 1e6))
+    check_range('initial_angle', o['initial_angle'], -1.0, 1.0)
+    forcing = o['forcing']
+    if forcing == 'fixed' and not force.frequency > 0.0:
+        raise ParameterError('force.frequency', force.frequency,
+                             "> 0 rad/s for forcing 'fixed'")
+    if forcing != 'free' and not force.amplitude > 0.0:
+        raise ParameterError('force.amplitude', force.amplitude,
+                             f"> 0 N for forcing {forcing!r} (or forcing 'free')")
+    if o['start'] == 'steady' and forcing == 'free':
+        raise ParameterError('start', o['start'], "'rest' for a free swing (no steady state)")
+    return o
+
+
+def _hoist_steps(o, hold_after):
+    """Return the sub-steps of the whole run: holds, cruise and ramps (for progress)."""
+    distance = abs(o['end_length'] - o['start_length'])
+    speed, acceleration = o['speed'], o['acceleration']
+    ramp = speed / acceleration
+    t_move = (distance / speed + ramp) if distance > speed * ramp else 2.0 * math.sqrt(
+        distance / acceleration)
+    return int(math.ceil((o['hold_before'] + t_move + hold_after) / o['step'])) + 1
+
+
+def _rigs(crane, frozen, force, o, grid, drive):
+    """Return the frozen and the retuned :class:`CraneRig` (the latter with the baseline)."""
+    side = SideForce(force.amplitude if o['forcing'] != 'free' else 0.0,
+                     drive.omega if o['forcing'] != 'free' else 1.0,
+                     force.phase if o['forcing'] != 'free' else 0.0, force.direction)
+    state = rest_state(o['initial_angle'])
+    common = dict(step=o['step'], state=state, mass_speed=o['mass_speed'],
+                  length_step=o['length_step'], length_origin=o['length_origin'])
+    l0 = o['start_length']
+    frozen_rig = CraneRig(frozen, side, HoistController(l0, o['speed'], o['acceleration']),
+                          baseline=False, **common)
+    retuned_rig = CraneRig(crane, side, HoistController(l0, o['speed'], o['acceleration']),
+                           mode=o['mode'], grid=grid, snap=o['tune_start'], **common)
+    if o['start'] == 'steady':
+        omega, phase = drive(0.0, l0)
+        steady = [_steady_state(p._replace(force_phase=phase), omega) for p in (
+            retuned_rig.baseline_params, frozen_rig.params, retuned_rig.params)]
+        retuned_rig.reset(steady[2], (steady[0][0], 0.0, steady[0][2], 0.0))
+        frozen_rig.reset(steady[1])
+    return frozen_rig, retuned_rig
+
+
+def _step(rigs, drive, driven):
+    """Take one sub-step of both rigs (``driven``: with the force's drive); name divergences."""
+    frozen_rig, retuned_rig = rigs
+    for name, rig in (('frozen', frozen_rig), ('retuned', retuned_rig)):
+        try:
+            failure = rig.step(drive if driven else None)
+        except DivergenceError as exc:
+            raise DivergenceError(exc.t, exc.state, f'{name} crane ran away') from None
+        if failure is not None:
+            raise DivergenceError(failure.t, failure.state, 'baseline crane ran away')
+    drive.advance(frozen_rig.h)
+
+
+def _run(rigs, drive, o, hold_after, total_steps, progress):
+    """Run the hoist profile; return the recorded rows and when the hoist arrived, s."""
+    frozen_rig, retuned_rig = rigs
+    field_name = cases.RETUNED_FIELDS[retuned_rig.crane.kind]
+    hoist = retuned_rig.hoist
+    h, hold_before = o['step'], o['hold_before']
+    rows = []
+
+    def record(t):
+        rows.append((t, hoist.length, hoist.speed, drive.omega,
+                     *retuned_rig.baseline_state[:2], *frozen_rig.state[:2],
+                     *retuned_rig.state[:2], retuned_rig.geometry[field_name],
+                     retuned_rig.target[field_name], retuned_rig.crane.absorber.damping))
+
+    record(0.0)
+    t_hoist_end = math.nan
+    started = False
+    i = 0
+    limit = 2 * total_steps + int(math.ceil(60.0 / h))
+    while True:
+        t = i * h
+        if not started and t >= hold_before - 1e-9 * max(1.0, hold_before):
+            for rig in rigs:
+                rig.hoist.target = o['end_length']
+            started = True
+        if started and not math.isnan(t_hoist_end) and t >= t_hoist_end + hold_after - 1e-9:
+            break
+        if i >= limit:
+            break
+        _step(rigs, drive, o['forcing'] == 'resonant')
+        if started and not hoist.moving and math.isnan(t_hoist_end):
+            t_hoist_end = t + h
+        i += 1
+        if i % o['record_every'] == 0:
+            record(i * h)
+        if progress is not None and i % 2000 == 0:
+            progress_mod.report(progress, min(i, total_steps), total_steps)
+    progress_mod.report(progress, total_steps, total_steps)
+    if math.isnan(t_hoist_end):
+        t_hoist_end = i * h
+    return np.array(rows), t_hoist_end
+
+
 def descent(crane, force, start_length, end_length, *, mode='den_hartog', forcing='resonant',
             speed=DEFAULT_SPEED, acceleration=DEFAULT_ACCELERATION,
             mass_speed=DEFAULT_MASS_SPEED, length_step=DEFAULT_LENGTH_STEP,
             length_origin=DEFAULT_LENGTH_ORIGIN, hold_before=0.0, hold_after=None,
             step=integrate.DEFAULT_STEP, start='steady', initial_angle=0.05,
-            tune_start=True, record_every=sim_core.GEOMETRY_EVERY, window=None,
+            tune_start=True, record_every=GEOMETRY_EVERY, window=None,
             reference=True, retune=None, progress=None):
     """
     Run a descent (or a lift) with the baseline, a frozen and a retuned absorber.
@@ -398,209 +489,70 @@ def descent(crane, force, start_length, end_length, *, mode='den_hartog', forcin
 
     Raises
     ------
-    crane_absorber.model.ParameterError
+    crane_absorber.errors.ParameterError
         Bad lengths, speeds, mode, forcing or an untunable crane.
-    crane_absorber.tuning.TuningError
+    crane_absorber.errors.TuningError
         ``tune_start`` and no solution of the mode at the start length.
-    crane_absorber.integrate.DivergenceError
+    crane_absorber.errors.DivergenceError
         A swing ran away.
 
     """
     began = time.perf_counter()
     field_name = _check_crane(crane)
-    model.check_choice('mode', mode, tuning.RETUNE_MODES)
-    model.check_choice('forcing', forcing, FORCINGS)
-    model.check_choice('start', start, STARTS)
-    l0 = model.check_positive('start_length', start_length)
-    l1 = model.check_positive('end_length', end_length)
-    speed = model.check_positive('speed', speed)
-    acceleration = model.check_positive('acceleration', acceleration)
-    mass_speed = model.check_positive('mass_speed', mass_speed)
-    length_step = model.check_positive('length_step', length_step)
-    length_origin = model.check_positive('length_origin', length_origin)
-    hold_before = model.check_non_negative('hold_before', hold_before)
-    h = model.check_positive('step', step)
-    record_every = int(model.check_range('record_every', record_every, 1, 1e6))
-    model.check_range('initial_angle', initial_angle, -1.0, 1.0)
-    if forcing == 'fixed' and not force.frequency > 0.0:
-        raise model.ParameterError('force.frequency', force.frequency,
-                                   "> 0 rad/s for forcing 'fixed'")
-    if forcing != 'free' and not force.amplitude > 0.0:
-        raise model.ParameterError('force.amplitude', force.amplitude,
-                                   f"> 0 N for forcing {forcing!r} (or forcing 'free')")
-    if start == 'steady' and forcing == 'free':
-        raise model.ParameterError('start', start, "'rest' for a free swing (no steady state)")
-    retune_fn = tuning.retune if retune is None else retune
-    crane = crane.with_payload(cable_length=l0)
+    o = _check_inputs(crane, force, dict(
+        mode=mode, forcing=forcing, start=start, start_length=start_length,
+        end_length=end_length, speed=speed, acceleration=acceleration, mass_speed=mass_speed,
+        length_step=length_step, length_origin=length_origin, hold_before=hold_before,
+        step=step, record_every=record_every, initial_angle=initial_angle,
+        tune_start=tune_start))
+    l0, l1 = o['start_length'], o['end_length']
+    grid = RetuneGrid(None if retune in (None, tuning.retune) else retune)
+    crane = given = crane.with_payload(cable_length=l0)
     gravity = crane.gravity
-    retuner = _Retuner(crane, mode, length_step, length_origin, retune_fn)
     if tune_start:
-        first = retuner.target(l0)
-        if first is None:
-            raise tuning.TuningError('start_length', l0, retuner.errors[-1])
+        try:
+            first = grid.target(given, mode, l0, o['length_step'], o['length_origin'])
+        except RETUNE_FAILURES:
+            raise TuningError('start_length', l0, grid.errors[-1]) from None
         crane = crane.with_absorber(**first)
     frozen = crane
     lever = crane.reduce().payload_lever if crane.reduce().payload_on_body2 else 0.0
     if hold_after is None:
         hold_after = 3.0 * 2.0 * math.pi * math.sqrt((l1 + lever) / gravity)
-    hold_after = model.check_non_negative('hold_after', hold_after)
+    hold_after = check_non_negative('hold_after', hold_after)
     if window is None:
         window = 2.0 * math.pi * math.sqrt((max(l0, l1) + lever) / gravity)
-    window = model.check_positive('window', window)
-
-    hoist = sim_core.HoistController(l0, speed, acceleration)
-    # Time to hoist: cruise plus the acceleration ramps, and a margin for the final approach.
-    distance = abs(l1 - l0)
-    ramp = speed / acceleration
-    t_move = (distance / speed + ramp) if distance > speed * ramp else 2.0 * math.sqrt(
-        distance / acceleration)
-    total_steps = int(math.ceil((hold_before + t_move + hold_after) / h)) + 1
-
-    geometry = {field_name: getattr(crane.absorber, field_name)}
-    target = dict(geometry)
-    extra = {}
-    if not tune_start:
-        wanted = retuner.target(l0)
-        if wanted is not None:
-            target = {field_name: wanted[field_name]}
-            extra = {k: v for k, v in wanted.items() if k != field_name}
-    retuned = crane.with_absorber(**dict(geometry, **extra))
-
-    def omega_at(length):
-        if forcing == 'resonant':
-            return math.sqrt(gravity / (length + lever))
-        if forcing == 'fixed':
-            return force.frequency
-        return 0.0
-
-    amp = force.amplitude if forcing != 'free' else 0.0
-    cranes = [frozen.baseline(), frozen, retuned]
-    base_params = [None, None, None]
-
-    def rebuild(i):
-        base_params[i] = dynamics.make_params(
-            cranes[i].reduce(), model.SideForce(amp, 1.0, 0.0, force.direction))
-
-    for i in range(3):
-        rebuild(i)
-    offsets = (lever, 0.0, 0.0)    # the baseline hangs at the payload's distance
-
-    def params_at(i, t, psi, omega):
-        # sin(omega t' + phase) = sin(psi + omega (t' - t)): the force stays continuous when
-        # its frequency follows the cable length.
-        return base_params[i]._replace(
-            force_frequency=omega, force_phase=psi - omega * t,
-            length=hoist.length + offsets[i], length_rate=hoist.speed,
-            length_accel=hoist.acceleration, t_ref=t)
-
-    omega = omega_at(l0)
-    psi = force.phase                   # argument of the force's sine at the current time
-    if start == 'steady':
-        states = [_steady_state(params_at(i, 0.0, psi, omega), omega) for i in range(3)]
-        states[0] = (states[0][0], 0.0, states[0][2], 0.0)
-    else:
-        states = [(initial_angle, initial_angle, 0.0, 0.0)] * 3
-
-    rows = []
-
-    def record(t):
-        rows.append((t, hoist.length, hoist.speed, omega, *states[0][:2], *states[1][:2],
-                     *states[2][:2], geometry[field_name], target[field_name],
-                     cranes[2].absorber.damping))
-
-    record(0.0)
-    t_hoist_end = math.nan
-    until_geometry = 0
-    started = False
-    reach = mass_speed * h * sim_core.GEOMETRY_EVERY
-    i = 0
-    limit = 2 * total_steps + int(math.ceil(60.0 / h))
-    while True:
-        t = i * h
-        if not started and t >= hold_before - 1e-9 * max(1.0, hold_before):
-            hoist.target = l1
-            started = True
-        if started and not math.isnan(t_hoist_end) and t >= t_hoist_end + hold_after - 1e-9:
-            break
-        if i >= limit:
-            break
-        # The live node's order: move the geometry, plan the hoist, step, advance, retune.
-        if until_geometry <= 0:
-            until_geometry = sim_core.GEOMETRY_EVERY
-            if geometry != target:
-                moved = {}
-                for name, goal in target.items():
-                    delta = goal - geometry[name]
-                    moved[name] = goal if abs(delta) <= reach else (
-                        geometry[name] + math.copysign(reach, delta))
-                try:
-                    cranes[2] = crane.with_absorber(**dict(moved, **extra))
-                    geometry = moved
-                except model.ParameterError:
-                    target = dict(geometry)        # not a valid absorber on the way: hold
-                rebuild(2)
-        until_geometry -= 1
-        hoisting = hoist.moving
-        if hoisting:
-            hoist.plan(h)
-        omega = omega_at(hoist.length)
-        new_states = []
-        for k in range(3):
-            x = integrate.rk4_step(t, states[k], h, params_at(k, t, psi, omega))
-            if not (all(math.isfinite(v) for v in x)
-                    and max(abs(x[2]), abs(x[3])) <= integrate.MAX_ANGLE_RATE):
-                raise integrate.DivergenceError(t + h, x, f'{VARIANTS[k]} crane ran away')
-            new_states.append(x)
-        states = new_states
-        psi = math.fmod(psi + omega * h, 2.0 * math.pi)
-        if hoisting:
-            hoist.advance(h)
-            # The live engine's order: the retune target follows the cable every
-            # GEOMETRY_EVERY steps and once more when the hoist arrives.
-            if until_geometry == 0 or not hoist.moving:
-                wanted = retuner.target(hoist.length)
-                if wanted is not None:
-                    target = {field_name: wanted[field_name]}
-                    new_extra = {k: v for k, v in wanted.items() if k != field_name}
-                    if new_extra != extra:
-                        extra = new_extra
-                        cranes[2] = crane.with_absorber(**dict(geometry, **extra))
-                        rebuild(2)
-        if started and not hoist.moving and math.isnan(t_hoist_end):
-            t_hoist_end = t + h
-        i += 1
-        if i % record_every == 0:
-            record(i * h)
-        if progress is not None and i % 2000 == 0:
-            progress_mod.report(progress, min(i, total_steps), total_steps)
-    progress_mod.report(progress, total_steps, total_steps)
-    if math.isnan(t_hoist_end):
-        t_hoist_end = i * h
-    data = np.array(rows)
+    window = check_positive('window', window)
+    drive = _Drive(forcing, force, gravity, lever, l0)
+    rigs = _rigs(given, frozen, force, o, grid, drive)
+    data, t_hoist_end = _run(rigs, drive, o, hold_after, _hoist_steps(o, hold_after),
+                             progress)
     tt = data[:, 0]
     payload_index = 1 if crane.reduce().payload_on_body2 else 0
     payload = np.stack([data[:, 4], data[:, 6 + payload_index], data[:, 8 + payload_index]])
     absorber = np.stack([np.zeros(len(tt)), data[:, 7 - payload_index],
                          data[:, 9 - payload_index]])
-    env_p = np.stack([amplitude.peak_envelope(tt, row, window) for row in payload])
-    env_a = np.stack([amplitude.peak_envelope(tt, row, window) for row in absorber])
     qs = None
     if reference and forcing != 'free':
         lengths = np.linspace(l0, l1, QUASI_STATIC_POINTS)
         qs = quasi_static(crane, frozen, mode, force, lengths, forcing, force.frequency)
-    notes = tuple(retuner.errors)
     return DescentResult(
         t=tt, cable_length=data[:, 1], hoist_speed=data[:, 2], frequency=data[:, 3],
-        payload=payload, absorber=absorber, payload_envelope=env_p, absorber_envelope=env_a,
+        payload=payload, absorber=absorber,
+        payload_envelope=np.stack([amplitude.peak_envelope(tt, row, window)
+                                   for row in payload]),
+        absorber_envelope=np.stack([amplitude.peak_envelope(tt, row, window)
+                                    for row in absorber]),
         geometry=data[:, 10], geometry_target=data[:, 11], damping=data[:, 12],
         frozen_geometry=float(getattr(frozen.absorber, field_name)),
         frozen_damping=float(frozen.absorber.damping), geometry_name=field_name,
-        cranes={'frozen': frozen, 'retuned_end': cranes[2]}, mode=mode, forcing=forcing,
-        force_amplitude=float(amp), start_length=l0, end_length=l1, speed=speed,
-        acceleration=acceleration, mass_speed=mass_speed, length_step=length_step,
-        t_hoist_end=float(t_hoist_end), window=window, retunes=retuner.retunes,
-        retune_failures=retuner.failures, quasi_static=qs,
-        elapsed=time.perf_counter() - began, notes=notes)
+        cranes={'frozen': frozen, 'retuned_end': rigs[1].crane}, mode=mode, forcing=forcing,
+        force_amplitude=float(force.amplitude if forcing != 'free' else 0.0),
+        start_length=l0, end_length=l1, speed=o['speed'], acceleration=o['acceleration'],
+        mass_speed=o['mass_speed'], length_step=o['length_step'],
+        t_hoist_end=float(t_hoist_end), window=window, retunes=grid.retunes,
+        retune_failures=grid.failures, quasi_static=qs,
+        elapsed=time.perf_counter() - began, notes=tuple(grid.errors))
 
 
 __all__ = ['DEFAULT_ACCELERATION', 'DEFAULT_LENGTH_ORIGIN', 'DEFAULT_LENGTH_STEP',

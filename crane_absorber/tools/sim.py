@@ -27,8 +27,9 @@ import tempfile
 
 import yaml
 
+from crane_absorber import cases
 from crane_absorber.errors import ConfigError
-from crane_absorber.live import engine as sim_core
+from crane_absorber.live import settings as live_settings
 
 PACKAGE = 'crane_absorber'
 DEFAULT_CONFIG = 'default'
@@ -91,11 +92,11 @@ def load_config(path):
         raise ConfigFileError(f'config {str(path)!r}: expected exactly one section '
                               "'crane_absorber: ros__parameters: {...}'")
     params = _flatten(sections[0]['ros__parameters'])
-    kind = params.get('absorber.kind', sim_core.SETTINGS_BY_NAME['absorber.kind'].default)
-    if kind not in sim_core.ABSORBER_KINDS:
+    kind = params.get('absorber.kind', live_settings.SETTINGS_BY_NAME['absorber.kind'].default)
+    if kind not in cases.KINDS:
         raise ConfigFileError(f"config {str(path)!r}: absorber.kind = {kind!r} is not allowed: "
-                              f'expected one of {", ".join(sim_core.ABSORBER_KINDS)}')
-    known = {s.name for s in sim_core.settings_for_kind(kind)} | {'use_sim_time'}
+                              f'expected one of {", ".join(cases.KINDS)}')
+    known = {s.name for s in live_settings.settings_for_kind(kind)} | {'use_sim_time'}
     unknown = sorted(set(params) - known)
     if unknown:
         raise ConfigFileError(f'config {str(path)!r}: unknown parameter(s) for absorber.kind '

@@ -330,7 +330,7 @@ def test_lock_keeps_the_absorber_rigid_and_momentum():
     sim = LiveSim({'force.amplitude': 400.0})
     sim.run(3000)
     th1, th2, w1, w2 = sim.state
-    p = dynamics.make_params(sim._two_body, length=sim.hoist.length)
+    p = dynamics.make_params(sim.rig.two_body, length=sim.hoist.length)
     m = dynamics.mass_matrix(sim.state, p)
     momentum = (m[0, 0] + m[0, 1]) * w1 + (m[1, 0] + m[1, 1]) * w2
     sim.submit({'absorber.locked': True})

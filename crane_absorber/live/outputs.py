@@ -1,0 +1,141 @@
+"""
+What the live simulation reports: telemetry, marker geometry, diagnostic statuses.
+
+Coordinates follow REP 103 relative to the suspension point: x forward (the swing plane's
++x, the model's positive angle), y left (out of plane, always 0), z up. No ROS in here: the
+node turns these tuples into messages.
+"""
+
+import math
+from typing import NamedTuple
+
+from crane_absorber.live.rig import ERROR, OK, WARN
+
+
+class Telemetry(NamedTuple):
+    """
+    A snapshot of the live simulation (SI units, REP 103 coordinates: x forward, z up).
+
+    Angles are absolute, from the downward vertical.
+    """
+
+    t: float                    # simulated time, s
+    payload_angle: float        # rad
+    payload_rate: float         # rad/s
+    absorber_angle: float       # rad (0 without absorber)
+    absorber_rate: float        # rad/s
+    cable_length: float         # suspension point to hub, m
+    hoist_speed: float          # m/s
+    payload_position: tuple     # (x, z), m
+    payload_amplitude: float    # rad (nan until the estimator has a sample)
+    absorber_amplitude: float   # rad
+    baseline_amplitude: float   # rad, the payload alone under the same inputs
+
+
+class Geometry(NamedTuple):
+    """Points of the crane for markers, (x, z) in m relative to the suspension point."""
+
+    cable: tuple                # polyline from the suspension point along the cable
+    hub: tuple
+    payload: tuple
+    absorber_masses: tuple      # the absorber's point masses
+    absorber_links: tuple       # (start, end) segments: arms or the absorber's cable
+
+
+def _along(origin, angle, distance):
+    """Return the point ``distance`` m from ``origin`` along a cable at ``angle`` rad."""
+    return (origin[0] + distance * math.sin(angle), origin[1] - distance * math.cos(angle))
+
+
+def crane_points(crane, two_body, state, cable_length):
+    """Return the :class:`Geometry` of a crane in ``state`` at ``cable_length`` (m)."""
+    th1, th2 = state[0], state[1]
+    hub = (cable_length * math.sin(th1), -cable_length * math.cos(th1))
+    absorber = crane.absorber
+    kind = crane.kind
+    if kind == 'cable':
+        payload = _along(hub, th2, absorber.payload_drop)
+        return Geometry(((0.0, 0.0), hub, payload), hub, payload, (hub,), ())
+    if kind == 'below':
+        mass = _along(hub, th2, absorber.length)
+        return Geometry(((0.0, 0.0), hub), hub, hub, (mass,), ((hub, mass),))
+    if kind == 'tri_pendulum':
+        offset = two_body.offset
+        masses = tuple(_along(hub, th2 - offset + arm.angle, arm.distance)
+                       for arm in absorber.arms())
+        return Geometry(((0.0, 0.0), hub), hub, hub, masses, tuple((hub, m) for m in masses))
+    return Geometry(((0.0, 0.0), hub), hub, hub, (), ())
+
+
+def simulation_status(sim, tel, loop):
+    """Return the 'simulation' status: time, steps, and the loop figures of the driver."""
+    loop = dict(loop or {})
+    level = loop.pop('level', OK)
+    message = loop.pop('message', 'running')
+    values = [('sim_time', f'{tel.t:.6f}'), ('steps', str(sim.steps)),
+              ('step', f"{sim.settings['step']:g}"), ('absorber_kind', sim.kind)]
+    values += [(k, str(v)) for k, v in loop.items()]
+    return ('simulation', level, message, values)
+
+
+def inputs_status(sim, tel, fresh):
+    """Return the 'inputs' status: rejections (``fresh`` since the last report), inputs."""
+    total = sum(sim.rejected.values())
+    values = [('rejected_commands', str(total))]
+    values += [(f'rejected.{k}', str(v)) for k, v in sorted(sim.rejected.items())]
+    inputs = sim.inputs
+    values += [('last_rejection', sim.last_rejection),
+               ('external_force', '{:.6g} {:.6g}'.format(*inputs['external_force'])),
+               ('suspension_acceleration',
+                '{:.6g} {:.6g}'.format(*inputs['suspension_acceleration'])),
+               ('hoist_target', f'{sim.hoist.target:.4f}'),
+               ('cable_length', f'{tel.cable_length:.4f}'),
+               ('hoist_speed', f'{tel.hoist_speed:.4f}')]
+    return ('inputs', WARN if fresh else OK,
+            f'{fresh} command(s) rejected since the last report' if fresh else
+            'inputs accepted', values)
+
+
+def amplitude_status(sim, tel):
+    """Return the 'amplitude' status: the swing amplitudes against their limits."""
+    s = sim.settings
+    limits = []
+    if tel.payload_amplitude > s['limits.payload_amplitude']:
+        limits.append('payload amplitude {:.4f} rad above limit {:.4f} rad'.format(
+            tel.payload_amplitude, s['limits.payload_amplitude']))
+    if tel.absorber_amplitude > s['limits.absorber_amplitude']:
+        limits.append('absorber amplitude {:.4f} rad above limit {:.4f} rad'.format(
+            tel.absorber_amplitude, s['limits.absorber_amplitude']))
+    values = [('payload_amplitude', f'{tel.payload_amplitude:.6f}'),
+              ('absorber_amplitude', f'{tel.absorber_amplitude:.6f}'),
+              ('baseline_amplitude', f'{tel.baseline_amplitude:.6f}'),
+              ('reduction', f'{sim.reduction():.4f}'),
+              ('limit.payload_amplitude', f"{s['limits.payload_amplitude']:g}"),
+              ('limit.absorber_amplitude', f"{s['limits.absorber_amplitude']:g}")]
+    return ('amplitude', WARN if limits else OK,
+            '; '.join(limits) if limits else 'within limits', values)
+
+
+def numerics_status(sim, recent):
+    """Return the 'numerics' status: divergences (ERROR while ``recent``), largest rate."""
+    values = [('divergences', str(sim.divergences)),
+              ('baseline_divergences', str(sim.baseline_divergences)),
+              ('last_divergence', sim.last_divergence),
+              ('max_angle_rate', f'{sim.max_angle_rate:.6g}'),
+              ('state_finite', str(all(math.isfinite(v) for v in sim.state)))]
+    return ('numerics', ERROR if recent else OK,
+            f'diverged {sim.last_divergence}; reset to rest' if recent else 'healthy', values)
+
+
+def tuning_status(sim):
+    """Return the 'tuning' status: the mode, the absorber in use and its target."""
+    mode = sim.settings['tuning.mode']
+    values = [('mode', mode), ('locked', str(sim.locked)),
+              ('moving', str(sim.geometry_moving)), ('retunes', str(sim.retunes)),
+              ('retune_failures', str(sim.retune_failures)),
+              ('last_retune_error', sim.last_retune_error)]
+    values += [(f'absorber.{k}', f'{v:.6g}' if isinstance(v, float) else str(v))
+               for k, v in sim.absorber_state.items()]
+    values += [(f'target.{k}', f'{v:.6g}') for k, v in sim.target_geometry.items()]
+    level = WARN if sim.last_retune_error and mode != 'manual' else OK
+    return ('tuning', level, sim.last_retune_error if level else f'mode {mode}', values)

@@ -1,0 +1,357 @@
+"""
+The crane on its hoist, stepped in fixed sub-steps: the one time-domain engine.
+
+A :class:`CraneRig` holds a crane with its absorber and, optionally, the same crane without
+absorber (its baseline, the payload alone at the same distance under the same inputs), one
+:class:`~crane_absorber.live.hoist.HoistController`, and the absorber geometry moving at a
+bounded speed towards its target: the geometry as set, or what a retune mode sets at the
+current cable length (:class:`~crane_absorber.live.retune.RetuneGrid`). The live engine
+(:class:`crane_absorber.live.engine.LiveSim`) and the offline descent
+(:func:`crane_absorber.studies.descent.descent`) drive the same public API::
+
+    rig = CraneRig(crane, force, HoistController(20.0, 0.5, 0.3), step=0.005,
+                   mode='den_hartog', grid=RetuneGrid())
+    rig.hoist.target = 30.0
+    rig.step()                       # one sub-step
+    rig.state, rig.crane.absorber    # rad and rad/s; the absorber in use now
+
+One sub-step, in this order: every :data:`GEOMETRY_EVERY` sub-steps the geometry moves by at
+most ``mass_speed`` times the elapsed time; the hoist plans its acceleration for the step; the
+crane (then the baseline) takes one RK4 step with the hoist's (l, l', l'') of that step; the
+hoist moves; while hoisting, the retune target follows the cable every
+:data:`GEOMETRY_EVERY` sub-steps and when the hoist arrives (a retuned damping applies at
+once). The state (absolute angles and rates) carries over every change of the model.
+"""
+
+import math
+
+from crane_absorber import cases
+from crane_absorber import dynamics
+from crane_absorber import integrate
+from crane_absorber.errors import DivergenceError, ParameterError
+from crane_absorber.live.retune import RETUNE_FAILURES
+
+GEOMETRY_EVERY = 10
+"""Sub-steps between two updates of a moving absorber geometry (the masses move in jumps of
+at most GEOMETRY_EVERY * step * mass_speed)."""
+
+OK, WARN, ERROR = 0, 1, 2
+"""Diagnostic levels, the values of diagnostic_msgs/DiagnosticStatus."""
+
+
+def rest_state(angle):
+    """Return the state hanging still, the whole crane tilted rigidly by ``angle`` (rad)."""
+    return (angle, angle, 0.0, 0.0)
+
+
+class CraneRig:
+    """
+    A crane with absorber (and its baseline) on one hoist, advanced in fixed sub-steps.
+
+    Parameters
+    ----------
+    crane : Crane
+        The crane as set: its absorber geometry is the target in mode 'manual' and the crane
+        a retune mode retunes.
+    force : SideForce
+        The harmonic side force on the payload.
+    hoist : HoistController
+        The hoist (its length is the cable length; the crane's own is not used).
+    step : float
+        RK4 sub-step, s.
+    mode : str
+        'manual' or a retune mode of :func:`crane_absorber.tuning.retune`.
+    grid : RetuneGrid, optional
+        Where a retune mode gets its targets (needed unless ``mode`` is 'manual').
+    length_step, length_origin : float
+        The retune grid, m.
+    mass_speed : float
+        Speed of the absorber geometry towards its target, m/s.
+    state : tuple
+        Initial state of the crane and of the baseline, rad and rad/s.
+    baseline : bool
+        Step the baseline too.
+    locked : bool
+        The absorber locked rigid to the payload.
+    snap : bool
+        True: start with the geometry on its target; False: start with the crane's own and
+        move towards the target (a retuned damping applies at once either way).
+    events : list or deque, optional
+        Where (level, message) events go: a retune failure, a geometry that is not valid.
+
+    Raises
+    ------
+    ParameterError
+        The crane with its target geometry is not a valid crane.
+
+    """
+
+    def __init__(self, crane, force, hoist, *, step=integrate.DEFAULT_STEP, mode='manual',
+                 grid=None, length_step=0.5, length_origin=5.0, mass_speed=0.05,
+                 state=(0.0, 0.0, 0.0, 0.0), baseline=True, locked=False, snap=True,
+                 events=None):
+        """Build the model at the hoist's length and time 0."""
+        self.events = [] if events is None else events
+        self.grid = grid
+        self.retune_failures = 0
+        self.last_retune_error = ''
+        self.geometry_stalls = 0
+        self.reference = crane
+        self.force = force
+        self.mode = mode
+        self.length_step = length_step
+        self.length_origin = length_origin
+        self.mass_speed = mass_speed
+        self.locked = bool(locked)
+        self.hoist = hoist
+        self.ext_force = (0.0, 0.0)
+        self.suspension_accel = (0.0, 0.0)
+        self.crane = None
+        self._main = self._base = None
+        self.geometry = {}
+        self.target = {}
+        self.extra = {}
+        self._until_geometry = 0
+        self.set_crane(crane, force, snap=snap)
+        self._main = integrate.Stepper(self._p_main, state, step, 0.0)
+        self._base = integrate.Stepper(self._p_base, state, step, 0.0) if baseline else None
+        self.h = self._main.step
+
+    # -- the model ---------------------------------------------------------------------------
+
+    def set_crane(self, crane, force=None, snap=False):
+        """
+        Take a new crane as set (and force): new target, rebuilt model, state kept.
+
+        The geometry moves from where it is towards the new target (``snap``: jumps there).
+        """
+        self.reference = crane
+        if force is not None:
+            self.force = force
+        fields = cases.GEOMETRY_FIELDS.get(crane.kind, ())
+        held, held_extra = self.target, self.extra
+        self.target = {f: getattr(crane.absorber, f) for f in fields}
+        self.extra = {}
+        if self.mode != 'manual' and not self.retune(rebuild=False):
+            # No answer for the new crane here: hold the absorber where it was going.
+            self.target.update({k: v for k, v in held.items() if k in self.target})
+            self.extra = held_extra
+        if snap:
+            self.geometry = dict(self.target)
+        elif not self.geometry:
+            self.geometry = {f: getattr(crane.absorber, f) for f in fields}
+        self.rebuild()
+
+    def retune(self, rebuild=True):
+        """
+        Set the target to what the retune mode sets at the current cable length.
+
+        A retuned damping applies at once (the model is rebuilt when it changed). When the
+        mode has no answer here the absorber is held where it is going, the failure counted
+        (:attr:`retune_failures`, :attr:`last_retune_error`) and reported once as an event.
+        Return True on success, False on a failure.
+        """
+        length = self.hoist.length
+        try:
+            tuned = self.grid.target(self.reference, self.mode, length, self.length_step,
+                                     self.length_origin)
+        except RETUNE_FAILURES as exc:
+            self.retune_failures += 1
+            message = f'retune ({self.mode}) at l = {length:.3f} m failed: {exc}'
+            if message != self.last_retune_error:
+                self.events.append((WARN, message + '; absorber held'))
+            self.last_retune_error = message
+            return False
+        self.last_retune_error = ''
+        target = {k: v for k, v in tuned.items() if k in self.target}
+        extra = {k: v for k, v in tuned.items() if k not in self.target}
+        self.target.update(target)
+        if extra != self.extra:
+            self.extra = extra
+            if rebuild:
+                self.rebuild()
+        return True
+
+    def rebuild(self):
+        """
+        Build the crane and its baseline from the crane as set and the current geometry.
+
+        A geometry in motion that is not a valid absorber (e.g. h1 passing h2) is held
+        where the last valid one was, counted in :attr:`geometry_stalls`.
+        """
+        fields = dict(self.geometry, **self.extra)
+        try:
+            crane = self.reference.with_absorber(**fields) if fields else self.reference
+        except ParameterError as exc:
+            if self.crane is None:
+                raise
+            self.geometry_stalls += 1
+            self.events.append((WARN, f'absorber geometry {fields} is not valid, held: {exc}'))
+            self.geometry = {f: getattr(self.crane.absorber, f) for f in self.geometry}
+            self.target = dict(self.geometry)
+            crane = self.reference.with_absorber(**dict(self.geometry, **self.extra))
+        self.crane = crane
+        self.two_body = crane.reduce()
+        self._base_two_body = crane.baseline().reduce()
+        self.lever = self.two_body.payload_lever if self.two_body.payload_on_body2 else 0.0
+        self._dirty = True
+        self.refresh(0.0 if self._main is None else self._main.t)
+
+    def set_inputs(self, ext_force=None, suspension_accel=None):
+        """Set the extra force (Fx, Fy down) N and the suspension acceleration (ax, aup)."""
+        if ext_force is not None:
+            self.ext_force = ext_force
+        if suspension_accel is not None:
+            self.suspension_accel = suspension_accel
+        self._dirty = True
+
+    def set_locked(self, locked):
+        """Lock the absorber rigid to the payload (or free it), from the next sub-step."""
+        self.locked = bool(locked)
+        self._dirty = True
+        self.refresh(self._main.t)
+
+    def refresh(self, t):
+        """Refresh both models' dynamics parameters for the step starting at ``t`` (s)."""
+        hoist = self.hoist
+        length, rate, accel = hoist.length, hoist.speed, hoist.acceleration
+        if self._dirty:
+            self._p_main = dynamics.make_params(
+                self.two_body, self.force, ext_force=self.ext_force,
+                suspension_accel=self.suspension_accel, length=length, length_rate=rate,
+                length_accel=accel, t_ref=t, locked=self.locked)
+            self._p_base = dynamics.make_params(
+                self._base_two_body, self.force, ext_force=self.ext_force,
+                suspension_accel=self.suspension_accel, length=length + self.lever,
+                length_rate=rate, length_accel=accel, t_ref=t)
+            self._dirty = False
+        else:
+            self._p_main = self._p_main._replace(
+                length=length, length_rate=rate, length_accel=accel, t_ref=t)
+            self._p_base = self._p_base._replace(
+                length=length + self.lever, length_rate=rate, length_accel=accel, t_ref=t)
+        if self._main is not None:
+            self._main.params = self._p_main
+            if self._base is not None:
+                self._base.params = self._p_base
+
+    # -- stepping ----------------------------------------------------------------------------
+
+    @property
+    def t(self):
+        """Simulated time, s."""
+        return self._main.t
+
+    @property
+    def state(self):
+        """The crane's state (th1, th2, th1', th2'), rad and rad/s."""
+        return self._main.state
+
+    @property
+    def baseline_state(self):
+        """The baseline's state (th1, -, th1', -)."""
+        return self._base.state
+
+    @property
+    def params(self):
+        """The crane's :class:`~crane_absorber.dynamics.Params` of the current step."""
+        return self._p_main
+
+    @property
+    def baseline_params(self):
+        """The baseline's :class:`~crane_absorber.dynamics.Params` of the current step."""
+        return self._p_base
+
+    @property
+    def geometry_moving(self):
+        """True while the absorber geometry moves towards its target."""
+        return self.geometry != self.target
+
+    def reset(self, state, baseline_state=None, t=None):
+        """Restart the crane (and the baseline, default the same state) at time ``t``."""
+        self._main.reset(state, t)
+        if self._base is not None:
+            self._base.reset(state if baseline_state is None else baseline_state, t)
+
+    def reset_baseline(self, state):
+        """Restart the baseline alone from ``state`` at the current time."""
+        self._base.reset(state)
+
+    def set_state(self, state):
+        """Replace the crane's state (the baseline's is kept)."""
+        self._main.state = state
+
+    def step(self, drive=None):
+        """
+        Take one sub-step (see the module docstring for the order).
+
+        Parameters
+        ----------
+        drive : callable, optional
+            ``drive(t, cable_length) -> (force_frequency, force_phase)`` for this step (a
+            force whose frequency follows the cable); default the side force as set.
+
+        Returns
+        -------
+        DivergenceError or None
+            The baseline's divergence (it was reset to rest), else None.
+
+        Raises
+        ------
+        DivergenceError
+            The crane's state ran away (it keeps the last good state; the hoist did not move).
+
+        """
+        if self._until_geometry <= 0:
+            self._until_geometry = GEOMETRY_EVERY
+            if self.geometry != self.target:
+                self._move_geometry()
+        self._until_geometry -= 1
+        hoist = self.hoist
+        hoisting = hoist.moving
+        main, base = self._main, self._base
+        if hoisting:
+            hoist.plan(self.h)
+            self.refresh(main.t)
+        elif self._dirty:
+            self.refresh(main.t)
+        if drive is not None:
+            frequency, phase = drive(main.t, hoist.length)
+            main.params = self._p_main._replace(force_frequency=frequency, force_phase=phase)
+            if base is not None:
+                base.params = self._p_base._replace(force_frequency=frequency,
+                                                    force_phase=phase)
+        main.step_once()
+        failure = None
+        if base is not None:
+            try:
+                base.step_once()
+            except DivergenceError as exc:
+                base.reset(rest_state(0.0))
+                failure = exc
+        if hoisting:
+            hoist.advance(self.h)
+            if (self._until_geometry == 0 or not hoist.moving) and self.mode != 'manual':
+                self.retune()            # the retune target follows the cable
+        return failure
+
+    def _move_geometry(self):
+        """Move the absorber geometry towards its target by at most the allowed distance."""
+        reach = self.mass_speed * self.h * GEOMETRY_EVERY
+        for name, target in self.target.items():
+            current = self.geometry[name]
+            if current != target:
+                delta = target - current
+                self.geometry[name] = target if abs(delta) <= reach else \
+                    current + math.copysign(reach, delta)
+        self.rebuild()
+
+    def lock_rates(self):
+        """Give both bodies the rigid rate with the same angular momentum (on locking)."""
+        x = self._main.state
+        if not self.two_body.has_body2:
+            return
+        m = dynamics.mass_matrix(x, self._p_main, self.t)
+        momentum = (m[0, 0] + m[0, 1]) * x[2] + (m[1, 0] + m[1, 1]) * x[3]
+        rate = momentum / (m[0, 0] + 2.0 * m[0, 1] + m[1, 1])
+        self._main.state = (x[0], x[1], float(rate), float(rate))
