@@ -87,6 +87,9 @@ class LiveSim:
     clock : callable, optional
         Monotonic wall clock for diagnostics hold times (default :func:`time.monotonic`);
         it never affects the trajectory.
+    checked : bool
+        Every given value was checked by :func:`~crane_absorber.live.settings.check_value`
+        already (the node checks each parameter as it declares it); the cross checks run.
 
     Raises
     ------
@@ -98,10 +101,10 @@ class LiveSim:
     DIVERGENCE_HOLD = 10.0
     """Wall-clock seconds during which diagnostics report ERROR after a divergence."""
 
-    def __init__(self, settings=None, retune=None, clock=time.monotonic):
+    def __init__(self, settings=None, retune=None, clock=time.monotonic, checked=False):
         """Check the settings and build the model at rest, t = 0."""
-        settings = complete_settings(settings)
-        check_consistency(settings)
+        settings = complete_settings(settings, checked)
+        built = check_consistency(settings)
         self.settings = settings
         self.pending = dict(settings)
         self.kind = settings['absorber.kind']
@@ -121,7 +124,7 @@ class LiveSim:
         self._diag_rejected = 0
         self._rig = None
         self.steps = 0
-        self._restart()
+        self._restart(built)
 
     # -- validation --------------------------------------------------------------------------
 
@@ -140,7 +143,7 @@ class LiveSim:
                 raise ParameterError(name, value,
                                      f'a setting of absorber.kind {self.kind!r} '
                                      '(this name is not one)')
-            value = check_value(name, value)
+            value = table.check_value(name, value)
             if spec.read_only and value != self.pending[name]:
                 raise ParameterError(name, value,
                                      f'{self.pending[name]!r}: it is read-only (set it in '
@@ -148,7 +151,7 @@ class LiveSim:
             out[name] = value
         merged = dict(self.pending, **out)
         try:
-            check_consistency(merged, changed=out)
+            table.check_consistency(merged, changed=out)
         except ParameterError as exc:
             if exc.name in out or not out:
                 raise
@@ -169,7 +172,7 @@ class LiveSim:
                                      f'no change while tuning.mode is {mode!r}, which '
                                      'sets it; set tuning.mode to manual first')
         if any(n.startswith(table.CRANE_PREFIXES) for n in out):
-            crane = build_crane(merged)[0]
+            crane = table.build_crane(merged)[0]
             length = self.hoist.length
             try:
                 self._grid.target(crane, mode, length, self.settings['tuning.length_step'],
@@ -281,7 +284,7 @@ class LiveSim:
             self._max_swing = s['limits.max_swing_angle']
         if table.touches_crane(n for n in changes if n != 'absorber.locked'):
             self._configure_rig()
-            self._rig.set_crane(*build_crane(s))
+            self._rig.set_crane(*table.build_crane(s))
         if 'absorber.locked' in changes and changes['absorber.locked'] != self._rig.locked:
             self._rig.set_locked(changes['absorber.locked'])
             if changes['absorber.locked']:
@@ -297,13 +300,17 @@ class LiveSim:
         rig.length_origin = s['hoist.min_length']
         rig.mass_speed = s['tuning.mass_speed']
 
-    def _restart(self):
-        """Build the model from the settings at rest, t = 0; re-time the queued commands."""
+    def _restart(self, built=None):
+        """
+        Build the model from the settings at rest, t = 0; re-time the queued commands.
+
+        ``built``: the ``(crane, force)`` of the settings, when the caller has it.
+        """
         s = self.settings
         hoist = HoistController(s['payload.cable_length'], s['hoist.max_speed'],
                                 s['hoist.max_acceleration'])
         hoist.target = s['hoist.target_length']
-        crane, force = build_crane(s)
+        crane, force = built or table.build_crane(s)
         old = self._rig
         self._rig = CraneRig(
             crane, force, hoist, step=s['step'], mode=s['tuning.mode'], grid=self._grid,

@@ -180,8 +180,12 @@ class CraneRig:
         where the last valid one was, counted in :attr:`geometry_stalls`.
         """
         fields = dict(self.geometry, **self.extra)
+        reference = self.reference.absorber
         try:
-            crane = self.reference.with_absorber(**fields) if fields else self.reference
+            if all(getattr(reference, k) == v for k, v in fields.items()):
+                crane = self.reference           # the crane as set (and validated)
+            else:
+                crane = self.reference.with_absorber(**fields)
         except ParameterError as exc:
             if self.crane is None:
                 raise

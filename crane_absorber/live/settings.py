@@ -260,12 +260,13 @@ def default_settings(kind='tri_pendulum'):
     return {s.name: s.default for s in settings_for_kind(kind)}
 
 
-def complete_settings(settings=None):
+def complete_settings(settings=None, checked=False):
     """
     Return the settings with the defaults of their kind filled in, each value checked.
 
     ``hoist.target_length`` defaults to ``payload.cable_length``. Settings of another
-    absorber kind raise :class:`ParameterError`.
+    absorber kind raise :class:`ParameterError`. ``checked``: the given values were checked
+    by :func:`check_value` already (they are taken as they are).
     """
     settings = dict(settings or {})
     kind = check_value('absorber.kind', settings.get('absorber.kind', 'tri_pendulum'))
@@ -279,7 +280,8 @@ def complete_settings(settings=None):
     out = {}
     for spec in settings_for_kind(kind):
         if spec.name in settings:
-            out[spec.name] = check_value(spec.name, settings[spec.name])
+            value = settings[spec.name]
+            out[spec.name] = value if checked else check_value(spec.name, value)
         elif spec.name == 'hoist.target_length':
             out[spec.name] = float(settings.get('payload.cable_length',
                                                 SETTINGS_BY_NAME['payload.cable_length']
@@ -333,10 +335,12 @@ def check_consistency(settings, changed=None):
 
     ``changed``: the names that changed since the settings were last found consistent (None:
     check everything). The crane is built only when one of them can change it, so a new hoist
-    target is checked against the hoist limits alone.
+    target is checked against the hoist limits alone. Returns the ``(crane, force)`` it built
+    (None when it built none).
     """
+    built = None
     if changed is None or touches_crane(changed):
-        build_crane(settings)
+        built = build_crane(settings)
     low, high = settings['hoist.min_length'], settings['hoist.max_length']
     if low >= high:
         raise ParameterError('hoist.min_length', low, f'< hoist.max_length = {high} m')
@@ -350,6 +354,7 @@ def check_consistency(settings, changed=None):
         raise ParameterError('tuning.mode', mode,
                              f"'manual' for absorber.kind {kind!r} (retuning moves the "
                              "absorber of 'tri_pendulum' and 'below' only)")
+    return built
 
 
 def controlled_by(kind, mode):

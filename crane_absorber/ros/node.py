@@ -1,14 +1,17 @@
 """
 The rclpy node ``crane_absorber``: ROS glue around :class:`crane_absorber.live.engine.LiveSim`.
 
-Parameters come from :data:`crane_absorber.live.engine.SETTINGS` (one descriptor each, with unit
-and range); topics, services and diagnostics are described in ``docs/ros_interface.md``.
+Parameters come from :data:`crane_absorber.live.settings.SETTINGS` (one descriptor each, with
+unit and range); topics, services and diagnostics are described in ``docs/ros_interface.md``.
 Every name is relative, so ``-r __ns:=/crane1`` gives one simulator per crane.
 
 All changes, whether from ``ros2 param set`` (the SetParameters service), a ``tuning/`` or
-``hoist_length`` topic, or a service, go through the same path: :meth:`Node.set_parameters`,
-whose callbacks validate with :meth:`LiveSim.check` and queue with :meth:`LiveSim.submit`;
-the simulation applies them between sub-steps.
+``hoist_length`` topic, or a service, go through the same path, :meth:`Node.set_parameters`,
+so that ``ros2 param get`` reports them. The change is checked once, in the pre-set hook, by
+:meth:`LiveSim.check` against the settings as they will be (a rejection is counted and logged
+there, whoever rejects it); the on-set callback returns that verdict and the post-set callback
+queues the checked values with :meth:`LiveSim.queue`. The simulation applies them at the next
+sub-step boundary, changing only what they touch.
 """
 
 import math
@@ -31,9 +34,11 @@ from std_msgs.msg import ColorRGBA, Float64, String
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
-from crane_absorber.live import engine as sim_core
-from crane_absorber.errors import ConfigError  # noqa: F401 (re-exported for tools.sim)
-from crane_absorber.model import ModelError, ParameterError
+from crane_absorber.errors import ConfigError, ModelError, ParameterError
+from crane_absorber.live import settings as table
+from crane_absorber.live.engine import LiveSim
+from crane_absorber.live.pacing import Pacer, RateMeter
+from crane_absorber.live.rig import ERROR, OK, WARN
 
 NODE_NAME = 'crane_absorber'
 JOINT_NAMES = ('payload_swing', 'absorber_swing', 'hoist')
@@ -52,12 +57,12 @@ TUNABLE_FIELDS = ('mass', 'payload_drop', 'length', 'arm_mass', 'arm_length',
                   'side_arm_length', 'damping')
 """Absorber fields with a ``tuning/<field>`` topic (when the kind has them)."""
 
-_LEVELS = {sim_core.OK: DiagnosticStatus.OK, sim_core.WARN: DiagnosticStatus.WARN,
-           sim_core.ERROR: DiagnosticStatus.ERROR}
+_LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,
+           ERROR: DiagnosticStatus.ERROR}
 
 
 def _descriptor(spec):
-    """A ParameterDescriptor for a :class:`sim_core.Setting`."""
+    """A ParameterDescriptor for a :class:`table.Setting`."""
     unit = f' [{spec.unit}]' if spec.unit else ''
     descriptor = ParameterDescriptor(
         name=spec.name, description=spec.description + unit,
@@ -74,7 +79,18 @@ _ROS_TYPE_NAMES = {float: 'DOUBLE, e.g. 5.0 not 5', bool: 'BOOL', str: 'STRING'}
 
 
 def _ros_type_matches(spec, parameter):
+    """Return True if a Parameter has the ROS type of its :class:`table.Setting`."""
     return parameter.type_ == _ROS_TYPES[spec.type]
+
+
+def _same(first, second):
+    """
+    Return True if two parameter lists hold the very same Parameter objects.
+
+    rclpy hands the on-set and post-set callbacks a new list of the objects that the pre-set
+    hook returned: this is how a callback finds the verdict of the same change.
+    """
+    return len(first) == len(second) and all(a is b for a, b in zip(first, second))
 
 
 class _Every:
@@ -110,6 +126,8 @@ class CraneAbsorberNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         self._declaring = True
         self._source = None
+        self._verdict = None          # (parameters, (checked, reason)) of the pre-set hook
+        self._accepted = None         # (parameters, checked) of the on-set callback
         self._warned = {}
         self._recorder = None
         self._stopped_recorder = None
@@ -120,7 +138,7 @@ class CraneAbsorberNode(Node):
         self.add_on_set_parameters_callback(self._check_parameters)
         values = self._declare_settings()
         try:
-            self.sim = sim_core.LiveSim(values)
+            self.sim = LiveSim(values, checked=True)   # each value checked as declared
         except ModelError as exc:
             raise ConfigError(f'invalid parameters: {exc}') from None
         self._external_clock = self.get_parameter('use_sim_time').value
@@ -147,10 +165,10 @@ class CraneAbsorberNode(Node):
     # -- parameters --------------------------------------------------------------------------
 
     def _declare_settings(self):
-        kind_spec = sim_core.SETTINGS_BY_NAME['absorber.kind']
+        kind_spec = table.SETTINGS_BY_NAME['absorber.kind']
         kind = self._declare(kind_spec, kind_spec.default)
         values = {}
-        for spec in sim_core.settings_for_kind(kind):
+        for spec in table.settings_for_kind(kind):
             default = spec.default
             if spec.name == 'hoist.target_length':
                 default = values['payload.cable_length']
@@ -167,50 +185,74 @@ class CraneAbsorberNode(Node):
                               f'({spec.type.__name__})') from None
 
     def _changes(self, parameters):
-        return {p.name: p.value for p in parameters if p.name in sim_core.SETTINGS_BY_NAME}
+        """Return {name: value} of the parameters that are settings of the simulation."""
+        return {p.name: p.value for p in parameters if p.name in table.SETTINGS_BY_NAME}
 
     def _validate(self, parameters):
-        """Return None if the parameters may be set, else the reason."""
+        """
+        Check a parameter change once; return ``(checked, reason)``.
+
+        ``checked``: the settings changes converted to their types (as :meth:`LiveSim.check`
+        returns them), or None when the change is refused; ``reason``: None, or why.
+        """
         for p in parameters:
-            spec = sim_core.SETTINGS_BY_NAME.get(p.name)
+            spec = table.SETTINGS_BY_NAME.get(p.name)
             if spec is not None and not _ros_type_matches(spec, p):
-                return (f'{p.name} = {p.value!r} ({p.type_.name}) is not allowed: expected '
-                        f'{spec.allowed()} ({_ROS_TYPE_NAMES[spec.type]})')
+                return None, (f'{p.name} = {p.value!r} ({p.type_.name}) is not allowed: '
+                              f'expected {spec.allowed()} ({_ROS_TYPE_NAMES[spec.type]})')
             if p.name == 'use_sim_time' and not self._declaring and \
                     p.value != self._external_clock:
-                return 'use_sim_time cannot change while running: restart the node'
+                return None, 'use_sim_time cannot change while running: restart the node'
+        changes = self._changes(parameters)
         try:
             if self._declaring:
-                for name, value in self._changes(parameters).items():
-                    sim_core.check_value(name, value)
-            else:
-                self.sim.check(self._changes(parameters))
+                return {name: table.check_value(name, value)
+                        for name, value in changes.items()}, None
+            return self.sim.check(changes), None
         except ModelError as exc:
-            return str(exc)
-        return None
+            return None, str(exc)
 
     def _observe_parameters(self, parameters):
-        """Pre-set hook: count and report every rejected value (whoever rejects it)."""
+        """
+        Pre-set hook: check the change (the one check) and report a rejection.
+
+        Every rejected value is counted and logged here, whoever rejects it later (rclpy's
+        descriptor check or the on-set callback); the verdict is kept for the on-set callback,
+        which receives the same Parameter objects.
+        """
         if not self._declaring:
-            reason = self._validate(parameters)
-            if reason is not None:
-                self._reject(self._source or ', '.join(p.name for p in parameters), reason)
+            verdict = self._validate(parameters)
+            self._verdict = (parameters, verdict)
+            if verdict[1] is not None:
+                self._reject(self._source or ', '.join(p.name for p in parameters),
+                             verdict[1])
         return parameters
 
     def _check_parameters(self, parameters):
-        reason = self._validate(parameters)
+        """On-set callback: accept or refuse with the pre-set verdict; start/stop recording."""
+        kept, self._verdict = self._verdict, None
+        if kept is not None and _same(kept[0], parameters):
+            checked, reason = kept[1]
+        else:                                # declaration: no pre-set hook ran
+            checked, reason = self._validate(parameters)
         if reason is None and not self._declaring:
             reason = self._recording_change(parameters)
             if reason is not None:
                 self._reject(self._source or 'record.enabled', reason)
         if reason is not None:
             return SetParametersResult(successful=False, reason=reason)
+        self._accepted = (parameters, checked)
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, parameters):
-        changes = self._changes(parameters)
+        """Post-set callback: queue the checked changes; refresh what the node itself uses."""
+        accepted, self._accepted = self._accepted, None
+        if accepted is not None and _same(accepted[0], parameters):
+            changes = accepted[1]
+            self.sim.queue(changes)
+        else:
+            changes = self.sim.submit(self._changes(parameters))
         if changes:
-            self.sim.submit(changes)
             self._configure_loop(self.sim.pending)
         if any(name.startswith('publish.') for name in changes):
             self._make_schedules()
@@ -304,9 +346,9 @@ class CraneAbsorberNode(Node):
         else:
             self._time_mode = 'simulator /clock' if s['publish_clock'] else 'wall clock'
             clock = Clock(clock_type=ClockType.STEADY_TIME)
-        self._pacer = sim_core.Pacer(self.sim.step, s['real_time_factor'], s['max_catch_up'])
+        self._pacer = Pacer(self.sim.step, s['real_time_factor'], s['max_catch_up'])
         self._configure_loop(s)
-        self._meter = sim_core.RateMeter()
+        self._meter = RateMeter()
         self._work_sum = self._work_max = 0.0
         self._work_ticks = 0
         self._last_overruns = 0
@@ -379,7 +421,7 @@ class CraneAbsorberNode(Node):
         logger = self.get_logger()
         while self.sim.events:
             level, message = self.sim.events.popleft()
-            (logger.error if level == sim_core.ERROR else logger.warning)(message)
+            (logger.error if level == ERROR else logger.warning)(message)
         while self.sim.changed_by_sim:
             name, value = self.sim.changed_by_sim.popitem()
             self._set('simulation', name, value)
@@ -496,12 +538,12 @@ class CraneAbsorberNode(Node):
         fresh = pacer.overruns - self._last_overruns
         self._last_overruns = pacer.overruns
         if fresh:
-            figures['level'] = sim_core.WARN
+            figures['level'] = WARN
             figures['message'] = f'{fresh} overrun(s) since the last report: the loop could ' \
                                  'not keep up and dropped simulated time'
         elif not self._afap and not self._external_clock and \
                 achieved < 0.9 * s['real_time_factor']:
-            figures['level'] = sim_core.WARN
+            figures['level'] = WARN
             figures['message'] = f"real-time factor {achieved:.3g} below the requested " \
                                  f"{s['real_time_factor']:g}"
         return figures
@@ -544,7 +586,7 @@ class CraneAbsorberNode(Node):
         now = self._stamp()[1] * 1e-9
         vector = (msg.vector.x, msg.vector.y, msg.vector.z)
         try:
-            sim_core.check_stamp(f'{topic}.header.stamp', stamp, now,
+            table.check_stamp(f'{topic}.header.stamp', stamp, now,
                                  self.sim.settings['limits.future_stamp'])
             self.sim.submit_input(name, vector)
         except ParameterError as exc:
@@ -668,7 +710,7 @@ class CraneAbsorberNode(Node):
         recorder = self._recorder or self._stopped_recorder
         failures = ('failures', str(self._record_failures))
         if recorder is None:
-            return ('recording', sim_core.OK, 'not recording',
+            return ('recording', OK, 'not recording',
                     [('state', 'idle'), ('written', '0'), ('dropped', '0'), failures])
         stats = recorder.stats()
         failure = self._record_error if self._recorder is None else ''
@@ -677,12 +719,12 @@ class CraneAbsorberNode(Node):
                   ('bytes', str(stats.bytes)), ('queued', str(stats.queued)),
                   ('last_error', stats.last_error), failures]
         if failure:
-            return ('recording', sim_core.ERROR, failure, values)
+            return ('recording', ERROR, failure, values)
         if stats.state == 'error':
-            return ('recording', sim_core.ERROR, stats.last_error, values)
+            return ('recording', ERROR, stats.last_error, values)
         if stats.dropped:
-            return ('recording', sim_core.WARN, f'{stats.dropped} message(s) dropped', values)
-        return ('recording', sim_core.OK, stats.state, values)
+            return ('recording', WARN, f'{stats.dropped} message(s) dropped', values)
+        return ('recording', OK, stats.state, values)
 
     def destroy_node(self):
         """Finish any recording (a complete bag), then destroy the node."""

@@ -2,16 +2,19 @@
 The live simulation engine without ROS: settings, hoist, pacing, commands, retuning,
 divergence, determinism, and physics oracles run through the live path."""
 
+from collections import Counter
 import math
 import subprocess
 import sys
 
 import pytest
 
-from crane_absorber import dynamics, model, tuning
+from crane_absorber import cases, dynamics, model, tuning
 from crane_absorber.live import engine as sim_core
+from crane_absorber.live import settings as live_settings
+from crane_absorber.live.engine import ERROR, LiveSim, OK, WARN
+from crane_absorber.live.rig import CraneRig
 from crane_absorber.model import ParameterError
-from crane_absorber.live.engine import ERROR, OK, WARN, LiveSim
 
 G = model.GRAVITY
 
@@ -264,6 +267,39 @@ def test_same_commands_at_same_times_give_the_same_trajectory():
     sim_d.submit({'hoist.target_length': 23.0}, at=1.005)
     sim_d.run(1600)
     assert sim_d.state != sim_a.state
+
+
+def counting(counts, name, function):
+    """Wrap ``function`` so that every call counts in ``counts[name]``."""
+    def wrapper(*args, **kwargs):
+        counts[name] += 1
+        return function(*args, **kwargs)
+    return wrapper
+
+
+def test_a_command_is_checked_once_and_changes_only_what_it_touches(monkeypatch):
+    sim = LiveSim()
+    sim.run(1)
+    counts = Counter()
+    monkeypatch.setattr(live_settings, 'check_value',
+                        counting(counts, 'check_value', live_settings.check_value))
+    monkeypatch.setattr(cases, 'from_fields', counting(counts, 'crane', cases.from_fields))
+    monkeypatch.setattr(CraneRig, 'rebuild', counting(counts, 'rebuild', CraneRig.rebuild))
+    sim.submit({'hoist.target_length': 25.0})
+    assert counts == {'check_value': 1}              # one check, no crane built for it
+    sim.run(400)
+    assert sim.hoist.target == 25.0 and sim.hoist.length > 20.0
+    assert counts == {'check_value': 1}              # a new hoist target rebuilds nothing
+    counts.clear()
+    sim.submit({'publish.rate': 50.0, 'limits.payload_amplitude': 0.1})
+    sim.run(1)
+    assert counts == {'check_value': 2}
+    counts.clear()
+    sim.submit({'absorber.damping': 150.0})
+    assert counts == {'check_value': 1, 'crane': 1}  # the crane that checks it
+    sim.run(1)
+    assert counts == {'check_value': 1, 'crane': 2, 'rebuild': 1}
+    assert sim.absorber_state['damping'] == 150.0
 
 
 def test_commands_apply_at_step_boundaries_only():

@@ -1,13 +1,14 @@
 """
 The crane_absorber node in-process, over real DDS (localhost only, one domain per test).
 
-Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19), a probe node that
+Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 24), a probe node that
 subscribes, publishes and calls services the way ``ros2 topic`` / ``ros2 param set`` do, and
 waits with ``spin_until_future_complete(timeout_sec=...)``. Rates are checked on the message
 stamps (median interval), not on the test's own timing.
 """
 
 import domains  # noqa: I100 (test helper module)
+import collections
 import math
 import os
 from pathlib import Path
@@ -33,7 +34,10 @@ from std_msgs.msg import Float64, String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
-from crane_absorber.live import engine as sim_core  # noqa: E402
+from crane_absorber import cases  # noqa: E402
+from crane_absorber.live import settings as sim_core  # noqa: E402
+from crane_absorber.live.engine import LiveSim  # noqa: E402
+from crane_absorber.live.rig import CraneRig  # noqa: E402
 from crane_absorber.ros.node import ConfigError, CraneAbsorberNode, JOINT_NAMES  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
@@ -281,6 +285,48 @@ def test_hoist_by_topic_and_by_the_set_parameters_service(ros):
     assert ros.spin_until(lambda: joints[-1].position[2] == 21.5 and
                           joints[-1].velocity[2] == 0.0, timeout=15.0)
     assert ros.get_parameter('/crane_absorber', 'hoist.target_length') == 21.5
+
+
+def counting(counts, name, function):
+    """Wrap ``function`` so that every call counts in ``counts[name]``."""
+    def wrapper(*args, **kwargs):
+        counts[name] += 1
+        return function(*args, **kwargs)
+    return wrapper
+
+
+@domain(24)
+def test_a_hoist_length_message_is_checked_once_and_rebuilds_nothing(ros, monkeypatch):
+    joints = ros.collect(JointState, '/joint_states')
+    node = ros.start(real_time_factor=10.0, **{'hoist.max_speed': 2.0,
+                                               'hoist.max_acceleration': 1.0})
+    hoist = ros.publisher(Float64, '/hoist_length')
+    assert ros.spin_until(lambda: joints)
+    assert ros.spin_until(lambda: hoist.get_subscription_count() > 0)
+    counts = collections.Counter()
+    monkeypatch.setattr(LiveSim, 'check', counting(counts, 'LiveSim.check', LiveSim.check))
+    monkeypatch.setattr(sim_core, 'check_value',
+                        counting(counts, 'check_value', sim_core.check_value))
+    monkeypatch.setattr(cases, 'from_fields', counting(counts, 'crane', cases.from_fields))
+    monkeypatch.setattr(CraneRig, 'rebuild', counting(counts, 'rebuild', CraneRig.rebuild))
+    hoist.publish(Float64(data=22.0))
+    assert ros.spin_until(lambda: joints[-1].position[2] == 22.0 and
+                          joints[-1].velocity[2] == 0.0, timeout=15.0)
+    assert counts == {'LiveSim.check': 1, 'check_value': 1}
+    assert ros.get_parameter('/crane_absorber', 'hoist.target_length') == 22.0
+    assert node.sim.settings['hoist.target_length'] == 22.0
+    # The set_parameters service (ros2 param set): one check as well.
+    counts.clear()
+    (result,) = ros.set_parameters('/crane_absorber', **{'hoist.target_length': 21.0})
+    assert result.successful
+    assert ros.spin_until(lambda: joints[-1].position[2] == 21.0, timeout=15.0)
+    assert counts == {'LiveSim.check': 1, 'check_value': 1}
+    # A rejected message: one check, counted once, nothing queued.
+    counts.clear()
+    hoist.publish(Float64(data=400.0))
+    assert ros.spin_until(lambda: node.sim.rejected['hoist_length'] == 1)
+    assert counts == {'LiveSim.check': 1, 'check_value': 1}
+    assert ros.get_parameter('/crane_absorber', 'hoist.target_length') == 21.0
 
 
 @domain(13)
@@ -563,7 +609,7 @@ def test_config_files_are_valid(name):
     from crane_absorber.tools import sim
     params = sim.load_config(REPO / 'config' / f'{name}.yaml')
     settings = sim_core.complete_settings(params)
-    live = sim_core.LiveSim(settings)
+    live = LiveSim(settings)
     live.run(400)
     assert all(math.isfinite(v) for v in live.state)
     assert set(params) == {s.name for s in sim_core.settings_for_kind(

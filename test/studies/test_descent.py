@@ -1,19 +1,22 @@
 """
 Tests of crane_absorber.studies.descent: the swing while the cable pays out, frozen vs retuned.
 
-Oracles: the live engine itself (crane_absorber.live.engine.LiveSim, step by step, for the
-retuned absorber, the frozen one and the baseline); the adiabatic invariant of a slowly
-lowered pendulum (amplitude ~ l^(-3/4)); the tuning schedule (crane_absorber.tuning).
+Oracles: the live engine itself (crane_absorber.live.engine.LiveSim, step by step and bit for
+bit, for the retuned absorber, the frozen one and the baseline); the adiabatic invariant of a
+slowly lowered pendulum (amplitude ~ l^(-3/4)); the tuning schedule (crane_absorber.tuning).
 """
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from crane_absorber import model, tuning
-from crane_absorber.studies import descent
 from crane_absorber.live import engine as sim_core
+from crane_absorber.live import settings as live_settings
+from crane_absorber.studies import descent
 
 SETTINGS = {'absorber.kind': 'tri_pendulum', 'payload.mass': 850.0,
             'payload.cable_length': 20.0, 'payload.damping': 14000.0,
@@ -50,10 +53,11 @@ def test_retuned_descent_is_the_live_engine_step_by_step(mode):
     n = min(STEPS, len(result.t) - 1)
     assert n == STEPS
     np.testing.assert_allclose(result.t[1:n + 1], np.arange(1, n + 1) * 0.005, atol=1e-9)
-    np.testing.assert_allclose(result.payload[2][1:n + 1], live[:n, 0], atol=1e-9)
-    np.testing.assert_allclose(result.absorber[2][1:n + 1], live[:n, 1], atol=1e-9)
-    np.testing.assert_allclose(result.payload[0][1:n + 1], live[:n, 4], atol=1e-9)
-    np.testing.assert_allclose(result.geometry[1:n + 1], live[:n, 8], atol=1e-12)
+    # One engine (live.rig.CraneRig) under both: the trajectories are bit-identical.
+    np.testing.assert_array_equal(result.payload[2][1:n + 1], live[:n, 0])
+    np.testing.assert_array_equal(result.absorber[2][1:n + 1], live[:n, 1])
+    np.testing.assert_array_equal(result.payload[0][1:n + 1], live[:n, 4])
+    np.testing.assert_array_equal(result.geometry[1:n + 1], live[:n, 8])
     assert result.retunes == sim.retunes
     assert result.geometry[-1] != result.geometry[0]         # the masses did move
 
@@ -67,8 +71,24 @@ def test_frozen_descent_is_the_live_engine_in_manual_mode():
     live, _ = _live(manual)
     result = _offline(crane, force, mode='den_hartog')
     assert result.frozen_geometry == pytest.approx(start.arm_length)
-    np.testing.assert_allclose(result.payload[1][1:STEPS + 1], live[:, 0], atol=1e-9)
-    np.testing.assert_allclose(result.absorber[1][1:STEPS + 1], live[:, 1], atol=1e-9)
+    np.testing.assert_array_equal(result.payload[1][1:STEPS + 1], live[:, 0])
+    np.testing.assert_array_equal(result.absorber[1][1:STEPS + 1], live[:, 1])
+
+
+def test_defaults_are_the_live_nodes_handed_in_not_imported():
+    # descent drives the live engine's rig with its own defaults: they are the live node's
+    # parameter defaults, yet descent imports neither the settings table nor the ROS glue.
+    defaults = live_settings.SETTINGS_BY_NAME
+    assert descent.DEFAULT_SPEED == defaults['hoist.max_speed'].default
+    assert descent.DEFAULT_ACCELERATION == defaults['hoist.max_acceleration'].default
+    assert descent.DEFAULT_MASS_SPEED == defaults['tuning.mass_speed'].default
+    assert descent.DEFAULT_LENGTH_STEP == defaults['tuning.length_step'].default
+    assert descent.DEFAULT_LENGTH_ORIGIN == defaults['hoist.min_length'].default
+    code = ('import sys, crane_absorber.studies.descent; '
+            'bad = [m for m in ("crane_absorber.live.settings", "crane_absorber.live.engine", '
+            '"crane_absorber.ros", "rclpy") if m in sys.modules]; '
+            'sys.exit(1 if bad else 0)')
+    assert subprocess.run([sys.executable, '-c', code]).returncode == 0
 
 
 def test_the_masses_move_at_the_bounded_speed_towards_the_schedule():
