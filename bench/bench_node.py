@@ -73,7 +73,7 @@ def bare_publisher(rate, executor_kind):
 
 
 def cpu_seconds(pid):
-    """utime + stime of a process, s."""
+    """Return the CPU time (utime + stime) of a process, s."""
     with open(f'/proc/{pid}/stat') as stream:
         fields = stream.read().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')

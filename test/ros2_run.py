@@ -14,7 +14,7 @@ def marker_path():
 
 def installed_executable(name):
     """
-    ``(executable, prefix)`` of tool ``name`` of the package in this interpreter's prefix.
+    Return ``(executable, prefix)`` of tool ``name`` of the package in this prefix.
 
     The prefix is resolved with ``ament_index_python.get_package_prefix`` on
     AMENT_PREFIX_PATH (with ``sys.prefix`` in front), and the executable is

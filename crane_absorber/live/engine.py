@@ -37,7 +37,7 @@ import time
 from crane_absorber import amplitude
 from crane_absorber import cases
 from crane_absorber import dynamics
-from crane_absorber.errors import DivergenceError, ModelError, ParameterError
+from crane_absorber.errors import DivergenceError, ParameterError
 from crane_absorber.live import outputs
 from crane_absorber.live import settings as table
 from crane_absorber.live.hoist import HoistController
@@ -341,17 +341,17 @@ class LiveSim:
 
     @property
     def t(self):
-        """Simulated time, s."""
+        """Return the simulated time, s."""
         return self._rig.t
 
     @property
     def step(self):
-        """The fixed sub-step, s."""
+        """Return the fixed sub-step, s."""
         return self._h
 
     @property
     def rig(self):
-        """The :class:`~crane_absorber.live.rig.CraneRig` this simulation steps."""
+        """Return the :class:`~crane_absorber.live.rig.CraneRig` this simulation steps."""
         return self._rig
 
     def run(self, n):
@@ -466,65 +466,65 @@ class LiveSim:
 
     @property
     def absorber_state(self):
-        """The absorber fields in use now (geometry possibly moving), as a dict."""
+        """Return the absorber fields in use now (geometry possibly moving), as a dict."""
         a = self._rig.crane.absorber
         return {f: getattr(a, f) for f in cases.ABSORBER_FIELDS[self.kind]}
 
     @property
     def target_geometry(self):
-        """The absorber geometry the masses move towards, as a dict (m)."""
+        """Return the absorber geometry the masses move towards, as a dict (m)."""
         return self._rig.target
 
     @property
     def geometry_moving(self):
-        """True while absorber masses move towards a new geometry."""
+        """Return True while absorber masses move towards a new geometry."""
         return self._rig.geometry_moving
 
     @property
     def hoist(self):
-        """The :class:`HoistController` (read it; command it with ``hoist.target_length``)."""
+        """Return the :class:`HoistController` (command it with ``hoist.target_length``)."""
         return self._rig.hoist
 
     @property
     def locked(self):
-        """True while the absorber is locked rigid to the payload."""
+        """Return True while the absorber is locked rigid to the payload."""
         return self._rig.locked
 
     @property
     def retunes(self):
-        """Grid values of the retune mode computed so far."""
+        """Return how many grid values of the retune mode were computed so far."""
         return self._grid.retunes
 
     @property
     def retune_failures(self):
-        """Retune updates that found no answer (the absorber was held)."""
+        """Return how many retune updates found no answer (the absorber was held)."""
         return self._rig.retune_failures
 
     @property
     def last_retune_error(self):
-        """Why the last retune update failed ('' after a success)."""
+        """Return why the last retune update failed ('' after a success)."""
         return self._rig.last_retune_error
 
     @property
     def geometry_stalls(self):
-        """Moves of the absorber geometry held because the geometry was not valid."""
+        """Return how many geometry moves were held because the geometry was not valid."""
         return self._rig.geometry_stalls
 
     @property
     def inputs(self):
-        """Current external force (Fx, Fz) N and suspension acceleration (ax, az) m/s^2."""
+        """Return the external force (Fx, Fz) N and suspension acceleration (ax, az) m/s^2."""
         rig = self._rig
         return {'external_force': (rig.ext_force[0], 0.0 - rig.ext_force[1]),
                 'suspension_acceleration': rig.suspension_accel}
 
     @property
     def state(self):
-        """The main model's state (th1, th2, th1', th2'), rad and rad/s."""
+        """Return the main model's state: th1, th2 (rad) and their rates (rad/s)."""
         return self._rig.state
 
     @property
     def baseline_state(self):
-        """The baseline model's state (th1, -, th1', -)."""
+        """Return the baseline model's state (its th1 and th1' matter)."""
         return self._rig.baseline_state
 
     def reduction(self):

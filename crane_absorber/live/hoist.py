@@ -39,7 +39,7 @@ class HoistController:
 
     @property
     def moving(self):
-        """True while the cable moves or has not reached its target."""
+        """Return True while the cable moves or has not reached its target."""
         return self.speed != 0.0 or self.length != self.target
 
     def stop(self):

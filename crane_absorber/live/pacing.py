@@ -77,7 +77,7 @@ class RateMeter:
 
     @property
     def value(self):
-        """The real-time factor achieved over the window (nan before two samples)."""
+        """Return the real-time factor achieved over the window (nan before two samples)."""
         if len(self._samples) < 2:
             return math.nan
         (w0, s0), (w1, s1) = self._samples[0], self._samples[-1]

@@ -243,32 +243,32 @@ class CraneRig:
 
     @property
     def t(self):
-        """Simulated time, s."""
+        """Return the simulated time, s."""
         return self._main.t
 
     @property
     def state(self):
-        """The crane's state (th1, th2, th1', th2'), rad and rad/s."""
+        """Return the crane's state: th1, th2 (rad) and their rates (rad/s)."""
         return self._main.state
 
     @property
     def baseline_state(self):
-        """The baseline's state (th1, -, th1', -)."""
+        """Return the baseline's state (its th1 and th1' matter)."""
         return self._base.state
 
     @property
     def params(self):
-        """The crane's :class:`~crane_absorber.dynamics.Params` of the current step."""
+        """Return the crane's :class:`~crane_absorber.dynamics.Params` of the current step."""
         return self._p_main
 
     @property
     def baseline_params(self):
-        """The baseline's :class:`~crane_absorber.dynamics.Params` of the current step."""
+        """Return the baseline's :class:`~crane_absorber.dynamics.Params` of the step."""
         return self._p_base
 
     @property
     def geometry_moving(self):
-        """True while the absorber geometry moves towards its target."""
+        """Return True while the absorber geometry moves towards its target."""
         return self.geometry != self.target
 
     def reset(self, state, baseline_state=None, t=None):
@@ -287,13 +287,14 @@ class CraneRig:
 
     def step(self, drive=None):
         """
-        Take one sub-step (see the module docstring for the order).
+        Advance by one sub-step, in the order the module docstring gives.
 
         Parameters
         ----------
         drive : callable, optional
-            ``drive(t, cable_length) -> (force_frequency, force_phase)`` for this step (a
-            force whose frequency follows the cable); default the side force as set.
+            Called as ``drive(t, cable_length)`` after the hoist has planned the step; it
+            returns ``(force_frequency, force_phase)`` of the side force for this step (a
+            force whose frequency follows the cable). Default: the side force as set.
 
         Returns
         -------

@@ -40,9 +40,10 @@ class Setting:
     """
     One setting of the live simulation (a ROS parameter of the node).
 
-    ``default`` fixes the type (float, bool or str). Numbers must lie in the closed range
-    [``low``, ``high``]; strings with ``choices`` must be one of them. ``read_only`` settings
-    are fixed at start-up. ``kinds``: the absorber kinds that have the setting (None: all).
+    ``default`` fixes the type (:attr:`value_type`: float, bool or str). Numbers must lie
+    in the closed range [``low``, ``high``]; strings with ``choices`` must be one of them.
+    ``read_only`` settings are fixed at start-up. ``kinds``: the absorber kinds that have the
+    setting (None: all).
     """
 
     name: str
@@ -56,17 +57,17 @@ class Setting:
     kinds: tuple = None
 
     @property
-    def type(self):
-        """The Python type of the value: float, bool or str."""
+    def value_type(self):
+        """Return the Python type of the value: float, bool or str."""
         return type(self.default)
 
     def allowed(self):
-        """Human-readable description of the allowed values."""
-        if self.type is bool:
+        """Return a human-readable description of the allowed values."""
+        if self.value_type is bool:
             return 'true or false'
         if self.choices:
             return 'one of ' + ', '.join(repr(c) for c in self.choices)
-        if self.type is str:
+        if self.value_type is str:
             return 'a string'
         return f'a finite number in [{self.low:g}, {self.high:g}]' + (
             f' {self.unit}' if self.unit else '')
@@ -237,11 +238,11 @@ def check_value(name, value):
     spec = SETTINGS_BY_NAME.get(name)
     if spec is None:
         raise ParameterError(name, value, 'a known setting (this name is not one)')
-    if spec.type is bool:
+    if spec.value_type is bool:
         if not isinstance(value, bool):
             raise ParameterError(name, value, spec.allowed())
         return value
-    if spec.type is str:
+    if spec.value_type is str:
         if not isinstance(value, str):
             raise ParameterError(name, value, spec.allowed())
         if spec.choices is not None:
@@ -275,7 +276,7 @@ def complete_settings(settings=None, checked=False):
         if name not in names:
             if name in SETTINGS_BY_NAME:
                 raise ParameterError(name, settings[name],
-                                     f"no value: absorber.kind {kind!r} has no such setting")
+                                     f'no value: absorber.kind {kind!r} has no such setting')
             check_value(name, settings[name])
     out = {}
     for spec in settings_for_kind(kind):

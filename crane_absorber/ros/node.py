@@ -20,6 +20,11 @@ import sys
 import time
 
 from builtin_interfaces.msg import Time
+from crane_absorber.errors import ConfigError, ModelError, ParameterError
+from crane_absorber.live import settings as table
+from crane_absorber.live.engine import LiveSim
+from crane_absorber.live.pacing import Pacer, RateMeter
+from crane_absorber.live.rig import ERROR, OK, WARN
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
@@ -33,12 +38,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Float64, String
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import Marker, MarkerArray
-
-from crane_absorber.errors import ConfigError, ModelError, ParameterError
-from crane_absorber.live import settings as table
-from crane_absorber.live.engine import LiveSim
-from crane_absorber.live.pacing import Pacer, RateMeter
-from crane_absorber.live.rig import ERROR, OK, WARN
 
 NODE_NAME = 'crane_absorber'
 JOINT_NAMES = ('payload_swing', 'absorber_swing', 'hoist')
@@ -62,12 +61,12 @@ _LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,
 
 
 def _descriptor(spec):
-    """A ParameterDescriptor for a :class:`table.Setting`."""
+    """Return the ParameterDescriptor of a :class:`table.Setting`."""
     unit = f' [{spec.unit}]' if spec.unit else ''
     descriptor = ParameterDescriptor(
         name=spec.name, description=spec.description + unit,
         additional_constraints=spec.allowed(), read_only=spec.read_only)
-    if spec.type is float:
+    if spec.value_type is float:
         descriptor.floating_point_range = [
             FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
     return descriptor
@@ -80,7 +79,7 @@ _ROS_TYPE_NAMES = {float: 'DOUBLE, e.g. 5.0 not 5', bool: 'BOOL', str: 'STRING'}
 
 def _ros_type_matches(spec, parameter):
     """Return True if a Parameter has the ROS type of its :class:`table.Setting`."""
-    return parameter.type_ == _ROS_TYPES[spec.type]
+    return parameter.type_ == _ROS_TYPES[spec.value_type]
 
 
 def _same(first, second):
@@ -182,7 +181,7 @@ class CraneAbsorberNode(Node):
             raise ConfigError(f'parameter {spec.name}: {exc}') from None
         except InvalidParameterTypeException as exc:
             raise ConfigError(f'parameter {spec.name}: {exc}; expected {spec.allowed()} '
-                              f'({spec.type.__name__})') from None
+                              f'({spec.value_type.__name__})') from None
 
     def _changes(self, parameters):
         """Return {name: value} of the parameters that are settings of the simulation."""
@@ -198,8 +197,9 @@ class CraneAbsorberNode(Node):
         for p in parameters:
             spec = table.SETTINGS_BY_NAME.get(p.name)
             if spec is not None and not _ros_type_matches(spec, p):
+                expected = _ROS_TYPE_NAMES[spec.value_type]
                 return None, (f'{p.name} = {p.value!r} ({p.type_.name}) is not allowed: '
-                              f'expected {spec.allowed()} ({_ROS_TYPE_NAMES[spec.type]})')
+                              f'expected {spec.allowed()} ({expected})')
             if p.name == 'use_sim_time' and not self._declaring and \
                     p.value != self._external_clock:
                 return None, 'use_sim_time cannot change while running: restart the node'
@@ -482,7 +482,7 @@ class CraneAbsorberNode(Node):
             self.get_logger().info(self.sim.status_line(self._meter.value))
 
     def _markers(self, stamp):
-        """The MarkerArray of the current geometry: cable, payload, absorber masses, arms."""
+        """Return the MarkerArray of the geometry: cable, payload, absorber masses, arms."""
         geometry = self.sim.geometry()
         if self._marker_msgs is None:
             self._marker_msgs = self._new_markers(geometry)
@@ -544,8 +544,9 @@ class CraneAbsorberNode(Node):
         elif not self._afap and not self._external_clock and \
                 achieved < 0.9 * s['real_time_factor']:
             figures['level'] = WARN
-            figures['message'] = f"real-time factor {achieved:.3g} below the requested " \
-                                 f"{s['real_time_factor']:g}"
+            wanted = s['real_time_factor']
+            figures['message'] = f'real-time factor {achieved:.3g} below the requested ' \
+                                 f'{wanted:g}'
         return figures
 
     def _diagnostics(self, stamp):
@@ -587,7 +588,7 @@ class CraneAbsorberNode(Node):
         vector = (msg.vector.x, msg.vector.y, msg.vector.z)
         try:
             table.check_stamp(f'{topic}.header.stamp', stamp, now,
-                                 self.sim.settings['limits.future_stamp'])
+                              self.sim.settings['limits.future_stamp'])
             self.sim.submit_input(name, vector)
         except ParameterError as exc:
             self._reject(topic, str(exc))
@@ -688,7 +689,7 @@ class CraneAbsorberNode(Node):
 
     def _recording_failed(self, recorder):
         """
-        The writer failed (disk full, I/O error): stop, log once, clear record.enabled.
+        Stop after a write failure (disk full, I/O error): log once, clear record.enabled.
 
         The recorder has already closed what it could (a finished bag, or complete chunks for
         ``salvage``); the simulation goes on. The ``recording`` diagnostic stays ERROR until

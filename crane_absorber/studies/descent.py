@@ -48,8 +48,6 @@ from dataclasses import dataclass, field
 import math
 import time
 
-import numpy as np
-
 from crane_absorber import amplitude
 from crane_absorber import cases
 from crane_absorber import integrate
@@ -64,6 +62,8 @@ from crane_absorber.live.retune import RETUNE_FAILURES, RetuneGrid
 from crane_absorber.live.rig import CraneRig, GEOMETRY_EVERY, rest_state
 from crane_absorber.model import SideForce
 from crane_absorber.studies import steady as studies
+import numpy as np
+
 
 FORCINGS = ('resonant', 'fixed', 'free')
 """Side-force frequency during the descent (see the module docstring)."""
@@ -148,7 +148,8 @@ class DescentResult:
     geometry_name : str
         'arm_length' (h1, Case III) or 'length' (L2, Case II).
     cranes : dict
-        'frozen' and 'retuned_end' (the retuned crane at the end): the :class:`~crane_absorber.model.Crane`.
+        'frozen' and 'retuned_end' (the retuned crane at the end): each a
+        :class:`~crane_absorber.model.Crane`.
     mode, forcing : str
     force_amplitude : float
         N.
@@ -248,6 +249,7 @@ def quasi_static(crane, frozen, mode, force, lengths, forcing, frequency=None):
     lengths : array_like
         m.
     forcing : {'resonant', 'fixed'}
+        Forcing frequency at each length: the payload-alone natural one, or ``frequency``.
     frequency : float, optional
         rad/s, for 'fixed'.
 
@@ -318,7 +320,7 @@ class _Drive:
         self.psi = math.fmod(self.psi + self.omega * h, 2.0 * math.pi)
 
 
-def _check_inputs(crane, force, o):
+def _check_inputs(force, o):
     """Check the options of :func:`descent` (a dict); return it with checked values."""
     check_choice('mode', o['mode'], tuning.RETUNE_MODES)
     check_choice('forcing', o['forcing'], FORCINGS)
@@ -357,8 +359,8 @@ def _rigs(crane, frozen, force, o, grid, drive):
                      drive.omega if o['forcing'] != 'free' else 1.0,
                      force.phase if o['forcing'] != 'free' else 0.0, force.direction)
     state = rest_state(o['initial_angle'])
-    common = dict(step=o['step'], state=state, mass_speed=o['mass_speed'],
-                  length_step=o['length_step'], length_origin=o['length_origin'])
+    common = {'step': o['step'], 'state': state, 'mass_speed': o['mass_speed'],
+              'length_step': o['length_step'], 'length_origin': o['length_origin']}
     l0 = o['start_length']
     frozen_rig = CraneRig(frozen, side, HoistController(l0, o['speed'], o['acceleration']),
                           baseline=False, **common)
@@ -437,7 +439,7 @@ def descent(crane, force, start_length, end_length, *, mode='den_hartog', forcin
             tune_start=True, record_every=GEOMETRY_EVERY, window=None,
             reference=True, retune=None, progress=None):
     """
-    Run a descent (or a lift) with the baseline, a frozen and a retuned absorber.
+    Simulate a descent or a lift with the baseline, a frozen and a retuned absorber.
 
     Parameters
     ----------
@@ -452,6 +454,7 @@ def descent(crane, force, start_length, end_length, *, mode='den_hartog', forcin
     mode : {'den_hartog', 'optimal', 'paper_den_hartog'}
         The retune mode (:func:`crane_absorber.tuning.retune`).
     forcing : {'resonant', 'fixed', 'free'}
+        The side force's frequency during the descent (:data:`FORCINGS`).
     speed, acceleration : float
         Hoist limits, m/s and m/s^2.
     mass_speed : float
@@ -499,12 +502,12 @@ def descent(crane, force, start_length, end_length, *, mode='den_hartog', forcin
     """
     began = time.perf_counter()
     field_name = _check_crane(crane)
-    o = _check_inputs(crane, force, dict(
-        mode=mode, forcing=forcing, start=start, start_length=start_length,
-        end_length=end_length, speed=speed, acceleration=acceleration, mass_speed=mass_speed,
-        length_step=length_step, length_origin=length_origin, hold_before=hold_before,
-        step=step, record_every=record_every, initial_angle=initial_angle,
-        tune_start=tune_start))
+    o = _check_inputs(force, {
+        'mode': mode, 'forcing': forcing, 'start': start, 'start_length': start_length,
+        'end_length': end_length, 'speed': speed, 'acceleration': acceleration,
+        'mass_speed': mass_speed, 'length_step': length_step, 'length_origin': length_origin,
+        'hold_before': hold_before, 'step': step, 'record_every': record_every,
+        'initial_angle': initial_angle, 'tune_start': tune_start})
     l0, l1 = o['start_length'], o['end_length']
     grid = RetuneGrid(None if retune in (None, tuning.retune) else retune)
     crane = given = crane.with_payload(cable_length=l0)

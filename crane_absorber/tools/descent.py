@@ -1,18 +1,20 @@
-"""
+r"""
+Run a descent: the payload swing while the cable pays out, frozen tuning against retuning.
+
 The payload swing while the cable pays out from one length to another: the absorber's
 tuning frozen at the start against the retuning schedule the live node uses.
 
 Three cranes run under the same hoist profile and side force: the payload alone, the
 absorber tuned at the start length and left there, and the absorber retuned as the cable
 length crosses each bin, its masses moving at a bounded speed
-(:func:`crane_absorber.studies.descent.descent`, the live engine's sequence step by step).
+(:func:`crane_absorber.studies.descent.descent`, which steps the live engine itself).
 
 Usage::
 
     descent                                    # Case III, 20 -> 40 m at 0.5 m/s, resonant
     descent --to-eta 20 --mode optimal
     descent --case 2 --mu 0.05 --eta 1 --to-length 30 --forcing fixed --n 1.0
-    descent --payload-mass 850 --cable-length 20 --arm-mass 50 --side-arm-length 2 \\
+    descent --payload-mass 850 --cable-length 20 --arm-mass 50 --side-arm-length 2 \
             --payload-damping 14000 --to-length 45 --speed 1.0 --mass-speed 0.1
 
 Writes ``descent.csv`` (time histories, angles in rad), ``descent_quasi_static.csv`` (linear
@@ -48,7 +50,7 @@ def run(spec, *, to_length=None, to_eta=None, mode='den_hartog', forcing='resona
         mass_speed=descent.DEFAULT_MASS_SPEED, length_step=descent.DEFAULT_LENGTH_STEP,
         hold_before=0.0, hold_after=None, step=integrate.DEFAULT_STEP, start=None,
         initial_angle=0.05, tune_start=True, window=None, progress=None):
-    """The :class:`~crane_absorber.studies.descent.DescentResult` of a command's crane."""
+    """Return the :class:`~crane_absorber.studies.descent.DescentResult` of a command's crane."""
     if spec.case not in ('2', '3'):
         raise _common.InputError(f'--case {spec.case}: a descent retunes Case II (absorber '
                                  'below the payload) or Case III (tri-pendulum)')
@@ -157,7 +159,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, to_len
 
 
 def build_parser():
-    """The argparse parser of ``descent``."""
+    """Return the argparse parser of ``descent``."""
     parser = _common.new_parser(NAME, __doc__)
     _common.add_case_options(parser, cases=('2', '3'))
     d = parser.add_argument_group('descent (the start length is --cable-length or --length)')

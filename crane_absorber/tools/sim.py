@@ -25,11 +25,11 @@ import signal
 import sys
 import tempfile
 
-import yaml
-
 from crane_absorber import cases
 from crane_absorber.errors import ConfigError
 from crane_absorber.live import settings as live_settings
+import yaml
+
 
 PACKAGE = 'crane_absorber'
 DEFAULT_CONFIG = 'default'
@@ -62,7 +62,7 @@ def available_configs():
 
 
 def find_config(name):
-    """The path of a config given by name (``config/<name>.yaml``) or by path."""
+    """Return the path of a config given by name (``config/<name>.yaml``) or by path."""
     if os.sep in name or '/' in name or name.endswith(('.yaml', '.yml')):
         path = Path(name).expanduser()
         if not path.is_file():
@@ -77,7 +77,7 @@ def find_config(name):
 
 
 def load_config(path):
-    """The parameters of a config file, checked for known names; a dict."""
+    """Return the parameters of a config file, checked for known names; a dict."""
     try:
         with open(path) as stream:
             document = yaml.safe_load(stream)
@@ -94,7 +94,7 @@ def load_config(path):
     params = _flatten(sections[0]['ros__parameters'])
     kind = params.get('absorber.kind', live_settings.SETTINGS_BY_NAME['absorber.kind'].default)
     if kind not in cases.KINDS:
-        raise ConfigFileError(f"config {str(path)!r}: absorber.kind = {kind!r} is not allowed: "
+        raise ConfigFileError(f'config {str(path)!r}: absorber.kind = {kind!r} is not allowed: '
                               f'expected one of {", ".join(cases.KINDS)}')
     known = {s.name for s in live_settings.settings_for_kind(kind)} | {'use_sim_time'}
     unknown = sorted(set(params) - known)

@@ -1,13 +1,14 @@
 """
-The live simulation engine without ROS: settings, hoist, pacing, commands, retuning,
-divergence, determinism, and physics oracles run through the live path."""
+Tests of the live simulation engine without ROS.
+
+Settings, hoist, pacing, commands, retuning, divergence, determinism, and physics oracles run
+through the live path.
+"""
 
 from collections import Counter
 import math
 import subprocess
 import sys
-
-import pytest
 
 from crane_absorber import cases, dynamics, model, tuning
 from crane_absorber.live import engine as sim_core
@@ -15,14 +16,16 @@ from crane_absorber.live import settings as live_settings
 from crane_absorber.live.engine import ERROR, LiveSim, OK, WARN
 from crane_absorber.live.rig import CraneRig
 from crane_absorber.model import ParameterError
+import pytest
+
 
 G = model.GRAVITY
 
-FLOAT_SETTINGS = [s for s in sim_core.SETTINGS if s.type is float]
+FLOAT_SETTINGS = [s for s in sim_core.SETTINGS if s.value_type is float]
 
 
 def payload_only(**extra):
-    """An undamped, unforced payload alone (a plain pendulum)."""
+    """Return the settings of an undamped, unforced payload alone (a plain pendulum)."""
     settings = {'absorber.kind': 'none', 'payload.damping': 0.0, 'force.amplitude': 0.0}
     settings.update(extra)
     return settings
@@ -47,7 +50,7 @@ def test_every_setting_is_documented_with_unit_and_range():
     for spec in sim_core.SETTINGS:
         assert spec.description.strip(), spec.name
         assert sim_core.check_value(spec.name, spec.default) == spec.default, spec.name
-        if spec.type is float:
+        if spec.value_type is float:
             assert spec.low is not None and spec.high is not None, spec.name
             assert spec.low <= spec.default <= spec.high, spec.name
             assert spec.unit or spec.name in ('real_time_factor', 'afap_budget'), spec.name
@@ -126,7 +129,8 @@ def test_hoist_reaches_target_within_speed_and_acceleration(distance):
     assert hoist.length == hoist.target
     assert max(abs(v) for v in speeds) <= v_max + 1e-12
     assert max(abs(a) for a in accels) <= a_max + 1e-12
-    overshoot = max((l - hoist.target) * math.copysign(1.0, distance) for l in lengths)
+    overshoot = max((length - hoist.target) * math.copysign(1.0, distance)
+                    for length in lengths)
     assert overshoot < 1e-3
     # Time-optimal trapezoid (or triangle) profile: the controller is close to it.
     d = abs(distance)
@@ -426,7 +430,8 @@ def test_retune_follows_the_cable_length_in_bins_at_bounded_speed():
     assert sim.absorber_state['damping'] == pytest.approx(130.0)
     steps = [b - a for a, b in zip(history, history[1:])]
     assert max(steps) <= 0.5 * 20 * sim.step + 1e-9
-    assert all(abs((l - 2.0) / 0.5 - round((l - 2.0) / 0.5)) < 1e-9 for l in fake.lengths)
+    assert all(abs((length - 2.0) / 0.5 - round((length - 2.0) / 0.5)) < 1e-9
+               for length in fake.lengths)
     assert len(set(fake.lengths)) == len(fake.lengths)      # cached per bin
     # In a retune mode the tuned fields are not set by hand; the others are.
     with pytest.raises(ParameterError, match='tuning.mode'):

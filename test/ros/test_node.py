@@ -1,27 +1,32 @@
 """
 The crane_absorber node in-process, over real DDS (localhost only, one domain per test).
 
-Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 24), a probe node that
+Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 30), a probe node that
 subscribes, publishes and calls services the way ``ros2 topic`` / ``ros2 param set`` do, and
 waits with ``spin_until_future_complete(timeout_sec=...)``. Rates are checked on the message
 stamps (median interval), not on the test's own timing.
 """
 
-import domains  # noqa: I100 (test helper module)
 import collections
 import math
 import os
 from pathlib import Path
 import statistics
 
+import pytest
+
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-
-import pytest  # noqa: E402
-
 rclpy = pytest.importorskip('rclpy')
 
-from builtin_interfaces.msg import Time  # noqa: E402
+# After the skip (every module below needs ROS), in one alphabetical third-party group.
+from builtin_interfaces.msg import Time  # noqa: E402, I100
+from crane_absorber import cases  # noqa: E402
+from crane_absorber.live import settings as sim_core  # noqa: E402
+from crane_absorber.live.engine import LiveSim  # noqa: E402
+from crane_absorber.live.rig import CraneRig  # noqa: E402
+from crane_absorber.ros.node import ConfigError, CraneAbsorberNode, JOINT_NAMES  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+import domains  # noqa: E402 (test helper module)
 from geometry_msgs.msg import PointStamped, Vector3Stamped  # noqa: E402
 from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
@@ -33,12 +38,6 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64, String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
-
-from crane_absorber import cases  # noqa: E402
-from crane_absorber.live import settings as sim_core  # noqa: E402
-from crane_absorber.live.engine import LiveSim  # noqa: E402
-from crane_absorber.live.rig import CraneRig  # noqa: E402
-from crane_absorber.ros.node import ConfigError, CraneAbsorberNode, JOINT_NAMES  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 TIMEOUT = 10.0
@@ -253,7 +252,7 @@ def test_parameters_are_declared_with_descriptors(ros):
         assert descriptor.name == spec.name
         assert descriptor.description.startswith(spec.description[:20])
         assert descriptor.read_only == spec.read_only
-        if spec.type is float:
+        if spec.value_type is float:
             (span,) = descriptor.floating_point_range
             assert (span.from_value, span.to_value) == (spec.low, spec.high)
             if spec.unit:
@@ -295,7 +294,7 @@ def counting(counts, name, function):
     return wrapper
 
 
-@domain(24)
+@domain(30)
 def test_a_hoist_length_message_is_checked_once_and_rebuilds_nothing(ros, monkeypatch):
     joints = ros.collect(JointState, '/joint_states')
     node = ros.start(real_time_factor=10.0, **{'hoist.max_speed': 2.0,

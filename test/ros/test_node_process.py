@@ -10,7 +10,6 @@ The ``sim`` executable as a process over real DDS (localhost only, domains 20-24
 * SIGINT and SIGTERM end the process cleanly (status 0, no traceback) within a second.
 """
 
-import domains  # noqa: I100 (test helper module)
 import math
 import os
 from pathlib import Path
@@ -18,16 +17,17 @@ import signal
 import subprocess
 import sys
 
+import pytest
+
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-
-import pytest  # noqa: E402
-
 rclpy = pytest.importorskip('rclpy')
 
+# After the skip (every module below needs ROS), in one alphabetical third-party group.
+from builtin_interfaces.msg import Time  # noqa: E402, I100
 from dds_probe import Probe  # noqa: E402
-from ros2_run import installed_executable, marker_path  # noqa: E402
-from builtin_interfaces.msg import Time  # noqa: E402
+import domains  # noqa: E402 (test helper module)
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from ros2_run import installed_executable, marker_path  # noqa: E402
 from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
@@ -40,7 +40,7 @@ RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def installed_sim():
-    """The sim executable of the package installed in this interpreter's prefix."""
+    """Return the sim executable of the package installed in this interpreter's prefix."""
     found = installed_executable('sim')
     if found is None:
         pytest.skip(f'{PACKAGE} is not installed in {sys.prefix} (no {marker_path()}); the '
@@ -122,7 +122,7 @@ def test_installed_sim_found_like_ros2_run_ends_on_sigint(sims):
     try:
         joints = probe.collect(JointState, '/crane1/joint_states')
         sim = sims(command, ['--ros-args', '-r', '__ns:=/crane1',
-                            '-p', 'publish.status_period:=0.5'],
+                             '-p', 'publish.status_period:=0.5'],
                    child_env(domain, python_path=False, ament_prefix=prefix))
         assert probe.spin_until(lambda: len(joints) >= 10 or sim.process.poll() is not None), \
             sim.stderr()

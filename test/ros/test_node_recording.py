@@ -4,9 +4,10 @@ Crash safety of the node's recording: SIGKILL and salvage, SIGTERM, a full disk.
 Domains 60-62, localhost discovery only.
 
 * ``kill -9`` of a recording ``sim`` process, then the ``salvage`` command, then
-  :func:`crane_absorber.bags.analysis.analyze_bag` on the salvaged bag. The loss is checked against
-  the bound the bag layer states (:mod:`crane_absorber.bags.rosbag2`, "Crash bound": at most the open
-  chunk, ``chunk_size`` bytes, plus what the recorder still held in its queue). The kill
+  :func:`crane_absorber.bags.analysis.analyze_bag` on the salvaged bag. The loss is checked
+  against the bound the bag layer states (:mod:`crane_absorber.bags.rosbag2`, "Crash bound":
+  at most the open chunk, ``chunk_size`` bytes, plus what the recorder still held in its
+  queue). The kill
   follows a diagnostics message that reports ``written`` and ``queued`` messages: the
   messages stamped before it are exactly those, and the ones missing from the salvaged bag
   were in the open chunk or in that queue. Their bytes are computed exactly from the test's
@@ -23,7 +24,6 @@ Executables: the installed ``sim`` and ``salvage`` (found through the ament inde
 crane_absorber.tools.<name>``), and the test output says which was used.
 """
 
-import domains  # noqa: I100 (test helper module)
 import errno
 import os
 from pathlib import Path
@@ -32,29 +32,29 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-
-import pytest  # noqa: E402
-
 rclpy = pytest.importorskip('rclpy')
 pytest.importorskip('mcap')
 
+# After the skips (every module below needs ROS), in one alphabetical third-party group.
+from crane_absorber.bags import analysis  # noqa: E402, I100
+from crane_absorber.bags import rosbag2 as bag  # noqa: E402
+from crane_absorber.ros.node import CraneAbsorberNode, JOINT_NAMES  # noqa: E402
 from dds_probe import Probe  # noqa: E402
-from ros2_run import installed_executable, marker_path  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+import domains  # noqa: E402 (test helper module)
 from geometry_msgs.msg import PointStamped  # noqa: E402
 from rcl_interfaces.msg import Log  # noqa: E402
 from rcl_interfaces.srv import GetParameters  # noqa: E402
 from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from ros2_run import installed_executable, marker_path  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
-
-from crane_absorber.bags import analysis  # noqa: E402
-from crane_absorber.bags import rosbag2 as bag
-from crane_absorber.ros.node import CraneAbsorberNode, JOINT_NAMES  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 PACKAGE = 'crane_absorber'
@@ -90,8 +90,8 @@ def tool(name):
 
 
 def child_env(domain, additions):
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domains.shifted(domain)), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONUNBUFFERED='1')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domains.shifted(domain)),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     for key, value in additions.items():
         if value is None:
             env.pop(key, None)
@@ -167,7 +167,8 @@ def test_kill_9_then_salvage_then_analysis(tmp_path):
                     '/markers': probe.collect(MarkerArray, '/markers'),
                     '/diagnostics': probe.collect(DiagnosticArray, '/diagnostics')}
         # Subscribed so that the amplitude topics have a listener, as in a real graph.
-        _amplitude_subscriptions = [probe.collect(Float64, topic) for topic in AMPLITUDE_TOPICS]
+        for topic in AMPLITUDE_TOPICS:
+            probe.collect(Float64, topic)
         sim = Sim(domain, tmp_path, ['-p', 'payload.initial_angle:=0.05',
                                      '-p', 'real_time_factor:=2.0',
                                      '-p', 'publish.diagnostics_rate:=10.0'])

@@ -10,13 +10,13 @@ import math
 import subprocess
 import sys
 
-import numpy as np
-import pytest
-
 from crane_absorber import model, tuning
 from crane_absorber.live import engine as sim_core
 from crane_absorber.live import settings as live_settings
 from crane_absorber.studies import descent
+import numpy as np
+import pytest
+
 
 SETTINGS = {'absorber.kind': 'tri_pendulum', 'payload.mass': 850.0,
             'payload.cable_length': 20.0, 'payload.damping': 14000.0,
