@@ -125,16 +125,8 @@ def stamp(msg_stamp):
     return msg_stamp.sec + msg_stamp.nanosec * 1e-9
 
 
-def run(duration, executor_kind):
-    import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import PointStamped
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64, Header
-    from visualization_msgs.msg import MarkerArray
-
+def start_processes(executor_kind):
+    """Start the node (config/default.yaml) and the bare publisher, each on its domain."""
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONPATH=os.pathsep.join(p for p in (str(REPO), os.environ.get('PYTHONPATH'))
                                           if p))
@@ -145,116 +137,125 @@ def run(duration, executor_kind):
                                  stdin=subprocess.DEVNULL)
     bare_proc = subprocess.Popen(bare_cmd, env=dict(env, ROS_DOMAIN_ID=str(BARE_DOMAIN)),
                                  stdin=subprocess.DEVNULL)
-    node_probe = Probe(rclpy, NODE_DOMAIN)
-    bare_probe = Probe(rclpy, BARE_DOMAIN)
-    try:
-        joint_stamps, bare_stamps, diagnostics = [], [], []
-        node_probe.subscribe(JointState, '/joint_states',
-                             lambda m: joint_stamps.append(stamp(m.header.stamp)))
-        node_probe.subscribe(DiagnosticArray, '/diagnostics', diagnostics.append)
-        for msg_type, topic in ((Float64, '/payload/swing_amplitude'),
-                                (Float64, '/absorber/swing_amplitude'),
-                                (Float64, '/baseline/swing_amplitude'),
-                                (PointStamped, '/payload/position'),
-                                (MarkerArray, '/markers')):
-            node_probe.subscribe(msg_type, topic, lambda m: None)
-        bare_probe.subscribe(Header, '/joint_states',
-                             lambda m: bare_stamps.append(stamp(m.stamp)))
-        start = time.monotonic()
-        while (not joint_stamps or not bare_stamps) and time.monotonic() - start < 60.0:
-            spin_both([node_probe, bare_probe], 0.1)
-        if not joint_stamps or not bare_stamps:
-            raise RuntimeError('the node or the bare publisher did not start within 60 s')
-        spin_both([node_probe, bare_probe], 3.0)          # warm-up
+    return node_proc, bare_proc
 
-        # 1 + 2: CPU and publish period, both processes at the same time.
-        joint_stamps.clear()
-        bare_stamps.clear()
-        cpu0 = cpu_seconds(node_proc.pid), cpu_seconds(bare_proc.pid)
-        wall0 = time.monotonic()
-        spin_both([node_probe, bare_probe], duration)
-        wall = time.monotonic() - wall0
-        cpu1 = cpu_seconds(node_proc.pid), cpu_seconds(bare_proc.pid)
-        node_cpu = (cpu1[0] - cpu0[0]) / wall
-        bare_cpu = (cpu1[1] - cpu0[1]) / wall
-        period = 1.0 / TELEMETRY_RATE
-        node_err = period_errors(joint_stamps, period)
-        bare_err = period_errors(bare_stamps, period)
-        counts = len(joint_stamps), len(bare_stamps)
-        bare_proc.terminate()
 
-        # 3: highest sustained real-time factor.
-        client = node_probe.node.create_client(SetParameters, '/crane_absorber/set_parameters')
-        client.wait_for_service(timeout_sec=10.0)
+def subscribe_all(node_probe, bare_probe):
+    """Subscribe to every topic of the node and to the bare publisher; return the lists."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PointStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64, Header
+    from visualization_msgs.msg import MarkerArray
 
-        def set_parameter(name, value):
-            request = SetParameters.Request(
-                parameters=[Parameter(name, value=value).to_parameter_msg()])
-            future = client.call_async(request)
-            node_probe.executor.spin_until_future_complete(future, timeout_sec=10.0)
-            return future.result().results[0].successful
+    streams = {'joints': [], 'bare': [], 'diagnostics': []}
+    node_probe.subscribe(JointState, '/joint_states',
+                         lambda m: streams['joints'].append(stamp(m.header.stamp)))
+    node_probe.subscribe(DiagnosticArray, '/diagnostics', streams['diagnostics'].append)
+    for msg_type, topic in ((Float64, '/payload/swing_amplitude'),
+                            (Float64, '/absorber/swing_amplitude'),
+                            (Float64, '/baseline/swing_amplitude'),
+                            (PointStamped, '/payload/position'),
+                            (MarkerArray, '/markers')):
+        node_probe.subscribe(msg_type, topic, lambda m: None)
+    bare_probe.subscribe(Header, '/joint_states',
+                         lambda m: streams['bare'].append(stamp(m.stamp)))
+    probes = [node_probe, bare_probe]
+    start = time.monotonic()
+    while (not streams['joints'] or not streams['bare']) and time.monotonic() - start < 60.0:
+        spin_both(probes, 0.1)
+    if not streams['joints'] or not streams['bare']:
+        raise RuntimeError('the node or the bare publisher did not start within 60 s')
+    spin_both(probes, 3.0)          # warm-up
+    return streams
 
-        def sim_figures():
-            status = next(s for s in diagnostics[-1].status if s.name.endswith('simulation'))
-            values = {kv.key: kv.value for kv in status.values}
-            return (stamp(diagnostics[-1].header.stamp), float(values['sim_time']),
-                    int(values['overruns']))
 
-        def measure(window):
-            set_parameter('publish.diagnostics_rate', 2.0)
-            spin_both([node_probe], 1.5)                    # settle
-            first = sim_figures()
-            spin_both([node_probe], window)
-            last = sim_figures()
-            return (last[1] - first[1]) / (last[0] - first[0]), last[2] - first[2]
+def cpu_and_period(procs, probes, streams, duration):
+    """Figures 1 and 2: CPU of both processes and their publish-period errors, together."""
+    joint_stamps, bare_stamps = streams['joints'], streams['bare']
+    joint_stamps.clear()
+    bare_stamps.clear()
+    cpu0 = [cpu_seconds(proc.pid) for proc in procs]
+    wall0 = time.monotonic()
+    spin_both(probes, duration)
+    wall = time.monotonic() - wall0
+    cpu1 = [cpu_seconds(proc.pid) for proc in procs]
+    period = 1.0 / TELEMETRY_RATE
+    return {'node_cpu': (cpu1[0] - cpu0[0]) / wall, 'bare_cpu': (cpu1[1] - cpu0[1]) / wall,
+            'node_err': period_errors(joint_stamps, period),
+            'bare_err': period_errors(bare_stamps, period),
+            'counts': (len(joint_stamps), len(bare_stamps)), 'wall': wall}
 
-        results = {}
 
-        def sustained(factor):
-            assert set_parameter('real_time_factor', float(factor))
-            achieved, overruns = measure(3.0)
-            ok = achieved >= 0.97 * factor and overruns == 0
-            results[factor] = (achieved, overruns, ok)
-            print(f'  real_time_factor {factor:7.1f}: achieved {achieved:7.1f}, '
-                  f'overruns {overruns}  {"sustained" if ok else "NOT sustained"}', flush=True)
-            return ok
+def rtf_sweep(node_probe, diagnostics):
+    """Figure 3: the highest sustained real-time factor, and the as-fast-as-possible one."""
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
 
-        print('real-time factor sweep (all publishers on):', flush=True)
-        passed, failed = 1.0, None
-        for factor in (25.0, 50.0, 100.0, 200.0, 400.0, 800.0):
-            if sustained(factor):
-                passed = factor
-            else:
-                failed = factor
+    client = node_probe.node.create_client(SetParameters, '/crane_absorber/set_parameters')
+    client.wait_for_service(timeout_sec=10.0)
+
+    def set_parameter(name, value):
+        request = SetParameters.Request(
+            parameters=[Parameter(name, value=value).to_parameter_msg()])
+        future = client.call_async(request)
+        node_probe.executor.spin_until_future_complete(future, timeout_sec=10.0)
+        return future.result().results[0].successful
+
+    def sim_figures():
+        status = next(s for s in diagnostics[-1].status if s.name.endswith('simulation'))
+        values = {kv.key: kv.value for kv in status.values}
+        return (stamp(diagnostics[-1].header.stamp), float(values['sim_time']),
+                int(values['overruns']))
+
+    def measure(window):
+        set_parameter('publish.diagnostics_rate', 2.0)
+        spin_both([node_probe], 1.5)                    # settle
+        first = sim_figures()
+        spin_both([node_probe], window)
+        last = sim_figures()
+        return (last[1] - first[1]) / (last[0] - first[0]), last[2] - first[2]
+
+    def sustained(factor):
+        assert set_parameter('real_time_factor', float(factor))
+        achieved, overruns = measure(3.0)
+        ok = achieved >= 0.97 * factor and overruns == 0
+        print(f'  real_time_factor {factor:7.1f}: achieved {achieved:7.1f}, '
+              f'overruns {overruns}  {"sustained" if ok else "NOT sustained"}', flush=True)
+        return ok
+
+    print('real-time factor sweep (all publishers on):', flush=True)
+    passed, failed = 1.0, None
+    for factor in (25.0, 50.0, 100.0, 200.0, 400.0, 800.0):
+        if sustained(factor):
+            passed = factor
+        else:
+            failed = factor
+            break
+    if failed is not None:
+        for _ in range(3):
+            middle = round(0.5 * (passed + failed))
+            if middle in (passed, failed):
                 break
-        if failed is not None:
-            for _ in range(3):
-                middle = round(0.5 * (passed + failed))
-                if middle in (passed, failed):
-                    break
-                if sustained(middle):
-                    passed = middle
-                else:
-                    failed = middle
-        assert set_parameter('as_fast_as_possible', True)
-        afap, _ = measure(3.0)
-        node_proc.terminate()
-    finally:
-        for proc in (node_proc, bare_proc):
-            if proc.poll() is None:
-                proc.terminate()
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-        node_probe.close()
-        bare_probe.close()
+            if sustained(middle):
+                passed = middle
+            else:
+                failed = middle
+    assert set_parameter('as_fast_as_possible', True)
+    afap, _ = measure(3.0)
+    return passed, afap
 
+
+def report(executor_kind, figures, passed, afap):
+    """Print the three figures against their goals; return the exit status."""
+    node_cpu, bare_cpu = figures['node_cpu'], figures['bare_cpu']
     ratio = node_cpu / bare_cpu if bare_cpu > 0 else float('inf')
+    node_err, bare_err = figures['node_err'], figures['bare_err']
     p50, p99 = percentile(node_err, 50) * 1e3, percentile(node_err, 99) * 1e3
     b50, b99 = percentile(bare_err, 50) * 1e3, percentile(bare_err, 99) * 1e3
+    counts = figures['counts']
     print()
-    print(f'executor: {executor_kind}; measurement window {wall:.1f} s; '
+    print(f'executor: {executor_kind}; measurement window {figures["wall"]:.1f} s; '
           f'{counts[0]} joint_states, {counts[1]} bare messages')
     print(f'CPU: node {node_cpu * 100:.2f} %, bare publisher {bare_cpu * 100:.2f} % of one '
           f'core at {TELEMETRY_RATE:g} Hz -> ratio {ratio:.2f} (goal <= 2)  '
@@ -266,6 +267,33 @@ def run(duration, executor_kind):
           f'(goal >= 50x)  {"PASS" if passed >= 50 else "FAIL"};  as fast as possible: '
           f'{afap:.1f}x')
     return 0 if ratio <= 2.0 and p99 <= 3.0 and passed >= 50 else 1
+
+
+def run(duration, executor_kind):
+    """Measure the three figures (see the module docstring); return the exit status."""
+    import rclpy
+
+    node_proc, bare_proc = start_processes(executor_kind)
+    node_probe = Probe(rclpy, NODE_DOMAIN)
+    bare_probe = Probe(rclpy, BARE_DOMAIN)
+    try:
+        streams = subscribe_all(node_probe, bare_probe)
+        figures = cpu_and_period((node_proc, bare_proc), [node_probe, bare_probe], streams,
+                                 duration)
+        bare_proc.terminate()
+        passed, afap = rtf_sweep(node_probe, streams['diagnostics'])
+        node_proc.terminate()
+    finally:
+        for proc in (node_proc, bare_proc):
+            if proc.poll() is None:
+                proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+        node_probe.close()
+        bare_probe.close()
+    return report(executor_kind, figures, passed, afap)
 
 
 def main(argv=None):
