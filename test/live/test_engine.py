@@ -11,9 +11,11 @@ import subprocess
 import sys
 
 from crane_absorber import cases, dynamics, model, tuning
-from crane_absorber.live import engine as sim_core
+from crane_absorber.live import rig
 from crane_absorber.live import settings as live_settings
 from crane_absorber.live.engine import ERROR, LiveSim, OK, WARN
+from crane_absorber.live.hoist import HoistController
+from crane_absorber.live.pacing import Pacer, RateMeter
 from crane_absorber.live.rig import CraneRig
 from crane_absorber.model import ParameterError
 import pytest
@@ -21,7 +23,7 @@ import pytest
 
 G = model.GRAVITY
 
-FLOAT_SETTINGS = [s for s in sim_core.SETTINGS if s.value_type is float]
+FLOAT_SETTINGS = [s for s in live_settings.SETTINGS if s.value_type is float]
 
 
 def payload_only(**extra):
@@ -45,11 +47,11 @@ def values(sim, status):
 # --- settings ---------------------------------------------------------------------------------
 
 def test_every_setting_is_documented_with_unit_and_range():
-    names = [s.name for s in sim_core.SETTINGS]
+    names = [s.name for s in live_settings.SETTINGS]
     assert len(names) == len(set(names))
-    for spec in sim_core.SETTINGS:
+    for spec in live_settings.SETTINGS:
         assert spec.description.strip(), spec.name
-        assert sim_core.check_value(spec.name, spec.default) == spec.default, spec.name
+        assert live_settings.check_value(spec.name, spec.default) == spec.default, spec.name
         if spec.value_type is float:
             assert spec.low is not None and spec.high is not None, spec.name
             assert spec.low <= spec.default <= spec.high, spec.name
@@ -65,28 +67,28 @@ def test_float_settings_reject_bad_numbers(spec):
         bad += [-1e-9]
     for value in bad:
         with pytest.raises(ParameterError) as info:
-            sim_core.check_value(spec.name, value)
+            live_settings.check_value(spec.name, value)
         assert spec.name in str(info.value)
         assert repr(value) in str(info.value)
 
 
 def test_choice_bool_and_unknown_settings():
     with pytest.raises(ParameterError, match='tuning.mode'):
-        sim_core.check_value('tuning.mode', 'fast')
+        live_settings.check_value('tuning.mode', 'fast')
     with pytest.raises(ParameterError, match='absorber.locked'):
-        sim_core.check_value('absorber.locked', 1)
+        live_settings.check_value('absorber.locked', 1)
     with pytest.raises(ParameterError, match='payload.mas'):
-        sim_core.check_value('payload.mas', 1.0)
-    assert sim_core.check_value('payload.mass', 7) == 7.0
+        live_settings.check_value('payload.mas', 1.0)
+    assert live_settings.check_value('payload.mass', 7) == 7.0
 
 
 def test_complete_settings_defaults_and_kind():
-    settings = sim_core.complete_settings({'payload.cable_length': 30.0})
+    settings = live_settings.complete_settings({'payload.cable_length': 30.0})
     assert settings['hoist.target_length'] == 30.0
     assert settings['absorber.kind'] == 'tri_pendulum'
     with pytest.raises(ParameterError, match='absorber.length'):
-        sim_core.complete_settings({'absorber.kind': 'cable', 'absorber.length': 3.0})
-    none = sim_core.complete_settings({'absorber.kind': 'none'})
+        live_settings.complete_settings({'absorber.kind': 'cable', 'absorber.length': 3.0})
+    none = live_settings.complete_settings({'absorber.kind': 'none'})
     assert not any(name.startswith('absorber.') and name != 'absorber.kind' for name in none)
 
 
@@ -102,12 +104,12 @@ def test_inconsistent_settings_are_rejected():
 
 
 def test_check_stamp():
-    sim_core.check_stamp('s', 10.2, 10.0, 0.5)
-    sim_core.check_stamp('s', 0.0, 10.0, 0.5)         # unstamped
+    live_settings.check_stamp('s', 10.2, 10.0, 0.5)
+    live_settings.check_stamp('s', 0.0, 10.0, 0.5)         # unstamped
     with pytest.raises(ParameterError, match='future'):
-        sim_core.check_stamp('s', 11.0, 10.0, 0.5)
+        live_settings.check_stamp('s', 11.0, 10.0, 0.5)
     with pytest.raises(ParameterError):
-        sim_core.check_stamp('s', math.nan, 10.0, 0.5)
+        live_settings.check_stamp('s', math.nan, 10.0, 0.5)
 
 
 # --- hoist, pacer, rate ----------------------------------------------------------------------
@@ -115,7 +117,7 @@ def test_check_stamp():
 @pytest.mark.parametrize('distance', [6.0, 0.05, -4.0])
 def test_hoist_reaches_target_within_speed_and_acceleration(distance):
     h, v_max, a_max = 0.005, 0.5, 0.3
-    hoist = sim_core.HoistController(20.0, v_max, a_max)
+    hoist = HoistController(20.0, v_max, a_max)
     hoist.target = 20.0 + distance
     lengths, speeds, accels = [], [], []
     for _ in range(20000):
@@ -139,7 +141,7 @@ def test_hoist_reaches_target_within_speed_and_acceleration(distance):
 
 
 def test_pacer_scales_caps_and_counts():
-    pacer = sim_core.Pacer(0.005, real_time_factor=2.0, max_catch_up=0.25)
+    pacer = Pacer(0.005, real_time_factor=2.0, max_catch_up=0.25)
     assert pacer.steps_due(100.0) == 0
     total = sum(pacer.steps_due(100.0 + 0.01 * k) for k in range(1, 101))
     assert total == 400                           # 1 s of wall time at 2x, 5 ms steps
@@ -152,7 +154,7 @@ def test_pacer_scales_caps_and_counts():
 
 
 def test_rate_meter():
-    meter = sim_core.RateMeter(window=1.0)
+    meter = RateMeter(window=1.0)
     assert math.isnan(meter.value)
     for k in range(50):
         meter.add(0.1 * k, 0.5 * k)
@@ -394,7 +396,7 @@ def test_manual_geometry_change_moves_at_the_mass_speed():
     sim.run(int(5.0 / sim.step))
     moved = sim.absorber_state['arm_length'] - start
     assert 0.0 < moved <= 0.02 * 5.0 + 1e-9
-    assert moved == pytest.approx(0.1, abs=0.02 * sim.step * sim_core.GEOMETRY_EVERY + 1e-9)
+    assert moved == pytest.approx(0.1, abs=0.02 * sim.step * rig.GEOMETRY_EVERY + 1e-9)
     assert sim.geometry_moving
     sim.run(int(6.0 / sim.step))
     assert sim.absorber_state['arm_length'] == 2.99
@@ -456,7 +458,7 @@ def test_den_hartog_follows_the_hoist_to_the_tuning_of_the_new_length():
                    'hoist.max_speed': 2.0, 'hoist.max_acceleration': 1.0})
     sim.submit({'hoist.target_length': 30.0})
     sim.run(int(12.0 / sim.step))
-    crane = sim_core.build_crane(sim.settings)[0]
+    crane = live_settings.build_crane(sim.settings)[0]
     expected = tuning.retune(crane, 'den_hartog', 30.0).absorber
     assert sim.hoist.length == 30.0
     assert sim.absorber_state['arm_length'] == pytest.approx(expected.arm_length)
@@ -465,7 +467,7 @@ def test_den_hartog_follows_the_hoist_to_the_tuning_of_the_new_length():
 
 def test_den_hartog_mode_uses_the_tuning_module():
     sim = LiveSim({'tuning.mode': 'den_hartog', 'tuning.mass_speed': 10.0})
-    crane = sim_core.build_crane(sim.settings)[0]
+    crane = live_settings.build_crane(sim.settings)[0]
     expected = tuning.retune(crane, 'den_hartog', 20.0).absorber
     assert sim.absorber_state['arm_length'] == pytest.approx(expected.arm_length)
     assert sim.absorber_state['damping'] == pytest.approx(expected.damping)
@@ -581,7 +583,7 @@ def test_core_imports_no_ros():
 def test_hoist_arrives_and_stops_for_every_allowed_step(step, a_max, v_max, target):
     # Regression: with a 1e-6 m snap only, steps >= 0.01 s left the controller in a limit
     # cycle micrometres short of the target, so `moving` never became False.
-    hoist = sim_core.HoistController(20.0, v_max, a_max)
+    hoist = HoistController(20.0, v_max, a_max)
     hoist.target = target
     top_speed = 0.0
     for _ in range(int(60.0 / step) + 10):

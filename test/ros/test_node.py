@@ -21,7 +21,7 @@ rclpy = pytest.importorskip('rclpy')
 # After the skip (every module below needs ROS), in one alphabetical third-party group.
 from builtin_interfaces.msg import Time  # noqa: E402, I100
 from crane_absorber import cases  # noqa: E402
-from crane_absorber.live import settings as sim_core  # noqa: E402
+from crane_absorber.live import settings as live_settings  # noqa: E402
 from crane_absorber.live.engine import LiveSim  # noqa: E402
 from crane_absorber.live.rig import CraneRig  # noqa: E402
 from crane_absorber.ros.node import ConfigError, CraneAbsorberNode, JOINT_NAMES  # noqa: E402
@@ -243,11 +243,11 @@ def test_every_topic_at_its_rate_with_its_content(ros):
 @domain(11)
 def test_parameters_are_declared_with_descriptors(ros):
     node = ros.start()
-    names = [s.name for s in sim_core.settings_for_kind('tri_pendulum')]
+    names = [s.name for s in live_settings.settings_for_kind('tri_pendulum')]
     response = ros.call(DescribeParameters, '/crane_absorber/describe_parameters',
                         DescribeParameters.Request(names=names))
     assert len(response.descriptors) == len(names)
-    for spec, descriptor in zip(sim_core.settings_for_kind('tri_pendulum'),
+    for spec, descriptor in zip(live_settings.settings_for_kind('tri_pendulum'),
                                 response.descriptors):
         assert descriptor.name == spec.name
         assert descriptor.description.startswith(spec.description[:20])
@@ -304,8 +304,8 @@ def test_a_hoist_length_message_is_checked_once_and_rebuilds_nothing(ros, monkey
     assert ros.spin_until(lambda: hoist.get_subscription_count() > 0)
     counts = collections.Counter()
     monkeypatch.setattr(LiveSim, 'check', counting(counts, 'LiveSim.check', LiveSim.check))
-    monkeypatch.setattr(sim_core, 'check_value',
-                        counting(counts, 'check_value', sim_core.check_value))
+    monkeypatch.setattr(live_settings, 'check_value',
+                        counting(counts, 'check_value', live_settings.check_value))
     monkeypatch.setattr(cases, 'from_fields', counting(counts, 'crane', cases.from_fields))
     monkeypatch.setattr(CraneRig, 'rebuild', counting(counts, 'rebuild', CraneRig.rebuild))
     hoist.publish(Float64(data=22.0))
@@ -341,7 +341,7 @@ def test_tuning_by_topic_and_by_the_set_parameters_service(ros):
     assert ros.spin_until(lambda: not node.sim.geometry_moving)
     tuned = node.sim.absorber_state['arm_length']
     from crane_absorber import tuning
-    crane = sim_core.build_crane(node.sim.settings)[0]
+    crane = live_settings.build_crane(node.sim.settings)[0]
     assert tuned == pytest.approx(tuning.retune(crane, 'den_hartog', 20.0).absorber.arm_length)
 
     # In a retune mode the arm length is not set by hand: the topic is rejected with a reason.
@@ -607,17 +607,17 @@ def test_invalid_parameters_fail_at_declaration_with_the_name(ros, tmp_path):
 def test_config_files_are_valid(name):
     from crane_absorber.tools import sim
     params = sim.load_config(REPO / 'config' / f'{name}.yaml')
-    settings = sim_core.complete_settings(params)
+    settings = live_settings.complete_settings(params)
     live = LiveSim(settings)
     live.run(400)
     assert all(math.isfinite(v) for v in live.state)
-    assert set(params) == {s.name for s in sim_core.settings_for_kind(
+    assert set(params) == {s.name for s in live_settings.settings_for_kind(
         settings['absorber.kind'])}, 'config files document every setting'
 
 
 def test_interface_doc_lists_every_parameter_topic_and_service():
     text = (REPO / 'docs' / 'ros_interface.md').read_text()
-    for spec in sim_core.SETTINGS:
+    for spec in live_settings.SETTINGS:
         assert f'| `{spec.name}` |' in text, spec.name
     for name in ('joint_states', 'payload/swing_amplitude', 'absorber/swing_amplitude',
                  'baseline/swing_amplitude', 'payload/position', 'diagnostics', 'markers',

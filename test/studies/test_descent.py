@@ -11,8 +11,8 @@ import subprocess
 import sys
 
 from crane_absorber import model, tuning
-from crane_absorber.live import engine as sim_core
 from crane_absorber.live import settings as live_settings
+from crane_absorber.live.engine import LiveSim
 from crane_absorber.studies import descent
 import numpy as np
 import pytest
@@ -30,7 +30,7 @@ STEPS = 2400
 
 
 def _live(settings, steps=STEPS):
-    sim = sim_core.LiveSim(settings)
+    sim = LiveSim(settings)
     rows = []
     for _ in range(steps):
         sim.run(1)
@@ -48,7 +48,7 @@ def _offline(crane, force, **options):
 def test_retuned_descent_is_the_live_engine_step_by_step(mode):
     settings = dict(SETTINGS, **{'tuning.mode': mode})
     live, sim = _live(settings)
-    crane, force = sim_core.build_crane(sim_core.complete_settings(settings))
+    crane, force = live_settings.build_crane(live_settings.complete_settings(settings))
     result = _offline(crane, force, mode=mode)
     n = min(STEPS, len(result.t) - 1)
     assert n == STEPS
@@ -64,7 +64,7 @@ def test_retuned_descent_is_the_live_engine_step_by_step(mode):
 
 def test_frozen_descent_is_the_live_engine_in_manual_mode():
     tuned = dict(SETTINGS, **{'tuning.mode': 'den_hartog'})
-    crane, force = sim_core.build_crane(sim_core.complete_settings(tuned))
+    crane, force = live_settings.build_crane(live_settings.complete_settings(tuned))
     start = tuning.retune(crane, 'den_hartog', 20.0).absorber
     manual = dict(SETTINGS, **{'tuning.mode': 'manual', 'absorber.arm_length': start.arm_length,
                                'absorber.damping': start.damping})
