@@ -158,6 +158,12 @@ def check_counts(directory):
 # --- SIGKILL -----------------------------------------------------------------------------------
 
 def test_kill_9_then_salvage_then_analysis(tmp_path):
+    """
+    Kill a recording node, salvage its bag and analyse it, checking the loss bound.
+
+    One scenario end to end (over 80 lines): each step works on what the previous one left
+    (the process, its diagnostics, the unfinished bag), so it stays one test.
+    """
     domain = 61
     probe = Probe(domain)
     sim = None
@@ -317,6 +323,12 @@ def inject_enospc(monkeypatch):
 
 
 def test_full_disk_stops_recording_with_an_error_and_the_sim_goes_on(tmp_path, monkeypatch):
+    """
+    Fill the disk under a recording node: ERROR, one log line, the simulation goes on.
+
+    One scenario end to end (over 80 lines): the failure, the diagnostics that report it and
+    the recording that starts again once there is room follow one another on one node.
+    """
     domain = 60
     probe = Probe(domain)
     node = None
