@@ -1,25 +1,33 @@
 """
-The live simulation engine without ROS: settings, hoist, pacing, commands, retuning,
-divergence, determinism, and physics oracles run through the live path."""
+Tests of the live simulation engine without ROS.
 
+Settings, hoist, pacing, commands, retuning, divergence, determinism, and physics oracles run
+through the live path.
+"""
+
+from collections import Counter
 import math
 import subprocess
 import sys
 
+from crane_absorber import cases, dynamics, model, tuning
+from crane_absorber.live import rig
+from crane_absorber.live import settings as live_settings
+from crane_absorber.live.engine import ERROR, LiveSim, OK, WARN
+from crane_absorber.live.hoist import HoistController
+from crane_absorber.live.pacing import Pacer, RateMeter
+from crane_absorber.live.rig import CraneRig
+from crane_absorber.model import ParameterError
 import pytest
 
-from crane_absorber import dynamics, model, tuning
-from crane_absorber.live import engine as sim_core
-from crane_absorber.model import ParameterError
-from crane_absorber.live.engine import ERROR, OK, WARN, LiveSim
 
 G = model.GRAVITY
 
-FLOAT_SETTINGS = [s for s in sim_core.SETTINGS if s.type is float]
+FLOAT_SETTINGS = [s for s in live_settings.SETTINGS if s.value_type is float]
 
 
 def payload_only(**extra):
-    """An undamped, unforced payload alone (a plain pendulum)."""
+    """Return the settings of an undamped, unforced payload alone (a plain pendulum)."""
     settings = {'absorber.kind': 'none', 'payload.damping': 0.0, 'force.amplitude': 0.0}
     settings.update(extra)
     return settings
@@ -39,12 +47,12 @@ def values(sim, status):
 # --- settings ---------------------------------------------------------------------------------
 
 def test_every_setting_is_documented_with_unit_and_range():
-    names = [s.name for s in sim_core.SETTINGS]
+    names = [s.name for s in live_settings.SETTINGS]
     assert len(names) == len(set(names))
-    for spec in sim_core.SETTINGS:
+    for spec in live_settings.SETTINGS:
         assert spec.description.strip(), spec.name
-        assert sim_core.check_value(spec.name, spec.default) == spec.default, spec.name
-        if spec.type is float:
+        assert live_settings.check_value(spec.name, spec.default) == spec.default, spec.name
+        if spec.value_type is float:
             assert spec.low is not None and spec.high is not None, spec.name
             assert spec.low <= spec.default <= spec.high, spec.name
             assert spec.unit or spec.name in ('real_time_factor', 'afap_budget'), spec.name
@@ -59,28 +67,28 @@ def test_float_settings_reject_bad_numbers(spec):
         bad += [-1e-9]
     for value in bad:
         with pytest.raises(ParameterError) as info:
-            sim_core.check_value(spec.name, value)
+            live_settings.check_value(spec.name, value)
         assert spec.name in str(info.value)
         assert repr(value) in str(info.value)
 
 
 def test_choice_bool_and_unknown_settings():
     with pytest.raises(ParameterError, match='tuning.mode'):
-        sim_core.check_value('tuning.mode', 'fast')
+        live_settings.check_value('tuning.mode', 'fast')
     with pytest.raises(ParameterError, match='absorber.locked'):
-        sim_core.check_value('absorber.locked', 1)
+        live_settings.check_value('absorber.locked', 1)
     with pytest.raises(ParameterError, match='payload.mas'):
-        sim_core.check_value('payload.mas', 1.0)
-    assert sim_core.check_value('payload.mass', 7) == 7.0
+        live_settings.check_value('payload.mas', 1.0)
+    assert live_settings.check_value('payload.mass', 7) == 7.0
 
 
 def test_complete_settings_defaults_and_kind():
-    settings = sim_core.complete_settings({'payload.cable_length': 30.0})
+    settings = live_settings.complete_settings({'payload.cable_length': 30.0})
     assert settings['hoist.target_length'] == 30.0
     assert settings['absorber.kind'] == 'tri_pendulum'
     with pytest.raises(ParameterError, match='absorber.length'):
-        sim_core.complete_settings({'absorber.kind': 'cable', 'absorber.length': 3.0})
-    none = sim_core.complete_settings({'absorber.kind': 'none'})
+        live_settings.complete_settings({'absorber.kind': 'cable', 'absorber.length': 3.0})
+    none = live_settings.complete_settings({'absorber.kind': 'none'})
     assert not any(name.startswith('absorber.') and name != 'absorber.kind' for name in none)
 
 
@@ -96,12 +104,12 @@ def test_inconsistent_settings_are_rejected():
 
 
 def test_check_stamp():
-    sim_core.check_stamp('s', 10.2, 10.0, 0.5)
-    sim_core.check_stamp('s', 0.0, 10.0, 0.5)         # unstamped
+    live_settings.check_stamp('s', 10.2, 10.0, 0.5)
+    live_settings.check_stamp('s', 0.0, 10.0, 0.5)         # unstamped
     with pytest.raises(ParameterError, match='future'):
-        sim_core.check_stamp('s', 11.0, 10.0, 0.5)
+        live_settings.check_stamp('s', 11.0, 10.0, 0.5)
     with pytest.raises(ParameterError):
-        sim_core.check_stamp('s', math.nan, 10.0, 0.5)
+        live_settings.check_stamp('s', math.nan, 10.0, 0.5)
 
 
 # --- hoist, pacer, rate ----------------------------------------------------------------------
@@ -109,7 +117,7 @@ def test_check_stamp():
 @pytest.mark.parametrize('distance', [6.0, 0.05, -4.0])
 def test_hoist_reaches_target_within_speed_and_acceleration(distance):
     h, v_max, a_max = 0.005, 0.5, 0.3
-    hoist = sim_core.HoistController(20.0, v_max, a_max)
+    hoist = HoistController(20.0, v_max, a_max)
     hoist.target = 20.0 + distance
     lengths, speeds, accels = [], [], []
     for _ in range(20000):
@@ -123,7 +131,8 @@ def test_hoist_reaches_target_within_speed_and_acceleration(distance):
     assert hoist.length == hoist.target
     assert max(abs(v) for v in speeds) <= v_max + 1e-12
     assert max(abs(a) for a in accels) <= a_max + 1e-12
-    overshoot = max((l - hoist.target) * math.copysign(1.0, distance) for l in lengths)
+    overshoot = max((length - hoist.target) * math.copysign(1.0, distance)
+                    for length in lengths)
     assert overshoot < 1e-3
     # Time-optimal trapezoid (or triangle) profile: the controller is close to it.
     d = abs(distance)
@@ -132,7 +141,7 @@ def test_hoist_reaches_target_within_speed_and_acceleration(distance):
 
 
 def test_pacer_scales_caps_and_counts():
-    pacer = sim_core.Pacer(0.005, real_time_factor=2.0, max_catch_up=0.25)
+    pacer = Pacer(0.005, real_time_factor=2.0, max_catch_up=0.25)
     assert pacer.steps_due(100.0) == 0
     total = sum(pacer.steps_due(100.0 + 0.01 * k) for k in range(1, 101))
     assert total == 400                           # 1 s of wall time at 2x, 5 ms steps
@@ -145,7 +154,7 @@ def test_pacer_scales_caps_and_counts():
 
 
 def test_rate_meter():
-    meter = sim_core.RateMeter(window=1.0)
+    meter = RateMeter(window=1.0)
     assert math.isnan(meter.value)
     for k in range(50):
         meter.add(0.1 * k, 0.5 * k)
@@ -266,6 +275,39 @@ def test_same_commands_at_same_times_give_the_same_trajectory():
     assert sim_d.state != sim_a.state
 
 
+def counting(counts, name, function):
+    """Wrap ``function`` so that every call counts in ``counts[name]``."""
+    def wrapper(*args, **kwargs):
+        counts[name] += 1
+        return function(*args, **kwargs)
+    return wrapper
+
+
+def test_a_command_is_checked_once_and_changes_only_what_it_touches(monkeypatch):
+    sim = LiveSim()
+    sim.run(1)
+    counts = Counter()
+    monkeypatch.setattr(live_settings, 'check_value',
+                        counting(counts, 'check_value', live_settings.check_value))
+    monkeypatch.setattr(cases, 'from_fields', counting(counts, 'crane', cases.from_fields))
+    monkeypatch.setattr(CraneRig, 'rebuild', counting(counts, 'rebuild', CraneRig.rebuild))
+    sim.submit({'hoist.target_length': 25.0})
+    assert counts == {'check_value': 1}              # one check, no crane built for it
+    sim.run(400)
+    assert sim.hoist.target == 25.0 and sim.hoist.length > 20.0
+    assert counts == {'check_value': 1}              # a new hoist target rebuilds nothing
+    counts.clear()
+    sim.submit({'publish.rate': 50.0, 'limits.payload_amplitude': 0.1})
+    sim.run(1)
+    assert counts == {'check_value': 2}
+    counts.clear()
+    sim.submit({'absorber.damping': 150.0})
+    assert counts == {'check_value': 1, 'crane': 1}  # the crane that checks it
+    sim.run(1)
+    assert counts == {'check_value': 1, 'crane': 2, 'rebuild': 1}
+    assert sim.absorber_state['damping'] == 150.0
+
+
 def test_commands_apply_at_step_boundaries_only():
     sim = LiveSim()
     sim.run(10)
@@ -330,7 +372,7 @@ def test_lock_keeps_the_absorber_rigid_and_momentum():
     sim = LiveSim({'force.amplitude': 400.0})
     sim.run(3000)
     th1, th2, w1, w2 = sim.state
-    p = dynamics.make_params(sim._two_body, length=sim.hoist.length)
+    p = dynamics.make_params(sim.rig.two_body, length=sim.hoist.length)
     m = dynamics.mass_matrix(sim.state, p)
     momentum = (m[0, 0] + m[0, 1]) * w1 + (m[1, 0] + m[1, 1]) * w2
     sim.submit({'absorber.locked': True})
@@ -354,7 +396,7 @@ def test_manual_geometry_change_moves_at_the_mass_speed():
     sim.run(int(5.0 / sim.step))
     moved = sim.absorber_state['arm_length'] - start
     assert 0.0 < moved <= 0.02 * 5.0 + 1e-9
-    assert moved == pytest.approx(0.1, abs=0.02 * sim.step * sim_core.GEOMETRY_EVERY + 1e-9)
+    assert moved == pytest.approx(0.1, abs=0.02 * sim.step * rig.GEOMETRY_EVERY + 1e-9)
     assert sim.geometry_moving
     sim.run(int(6.0 / sim.step))
     assert sim.absorber_state['arm_length'] == 2.99
@@ -390,7 +432,8 @@ def test_retune_follows_the_cable_length_in_bins_at_bounded_speed():
     assert sim.absorber_state['damping'] == pytest.approx(130.0)
     steps = [b - a for a, b in zip(history, history[1:])]
     assert max(steps) <= 0.5 * 20 * sim.step + 1e-9
-    assert all(abs((l - 2.0) / 0.5 - round((l - 2.0) / 0.5)) < 1e-9 for l in fake.lengths)
+    assert all(abs((length - 2.0) / 0.5 - round((length - 2.0) / 0.5)) < 1e-9
+               for length in fake.lengths)
     assert len(set(fake.lengths)) == len(fake.lengths)      # cached per bin
     # In a retune mode the tuned fields are not set by hand; the others are.
     with pytest.raises(ParameterError, match='tuning.mode'):
@@ -415,7 +458,7 @@ def test_den_hartog_follows_the_hoist_to_the_tuning_of_the_new_length():
                    'hoist.max_speed': 2.0, 'hoist.max_acceleration': 1.0})
     sim.submit({'hoist.target_length': 30.0})
     sim.run(int(12.0 / sim.step))
-    crane = sim_core.build_crane(sim.settings)[0]
+    crane = live_settings.build_crane(sim.settings)[0]
     expected = tuning.retune(crane, 'den_hartog', 30.0).absorber
     assert sim.hoist.length == 30.0
     assert sim.absorber_state['arm_length'] == pytest.approx(expected.arm_length)
@@ -424,7 +467,7 @@ def test_den_hartog_follows_the_hoist_to_the_tuning_of_the_new_length():
 
 def test_den_hartog_mode_uses_the_tuning_module():
     sim = LiveSim({'tuning.mode': 'den_hartog', 'tuning.mass_speed': 10.0})
-    crane = sim_core.build_crane(sim.settings)[0]
+    crane = live_settings.build_crane(sim.settings)[0]
     expected = tuning.retune(crane, 'den_hartog', 20.0).absorber
     assert sim.absorber_state['arm_length'] == pytest.approx(expected.arm_length)
     assert sim.absorber_state['damping'] == pytest.approx(expected.damping)
@@ -540,7 +583,7 @@ def test_core_imports_no_ros():
 def test_hoist_arrives_and_stops_for_every_allowed_step(step, a_max, v_max, target):
     # Regression: with a 1e-6 m snap only, steps >= 0.01 s left the controller in a limit
     # cycle micrometres short of the target, so `moving` never became False.
-    hoist = sim_core.HoistController(20.0, v_max, a_max)
+    hoist = HoistController(20.0, v_max, a_max)
     hoist.target = target
     top_speed = 0.0
     for _ in range(int(60.0 / step) + 10):

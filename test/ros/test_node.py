@@ -1,26 +1,32 @@
 """
 The crane_absorber node in-process, over real DDS (localhost only, one domain per test).
 
-Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19), a probe node that
+Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 30), a probe node that
 subscribes, publishes and calls services the way ``ros2 topic`` / ``ros2 param set`` do, and
 waits with ``spin_until_future_complete(timeout_sec=...)``. Rates are checked on the message
 stamps (median interval), not on the test's own timing.
 """
 
-import domains  # noqa: I100 (test helper module)
+import collections
 import math
 import os
 from pathlib import Path
 import statistics
 
+import pytest
+
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-
-import pytest  # noqa: E402
-
 rclpy = pytest.importorskip('rclpy')
 
-from builtin_interfaces.msg import Time  # noqa: E402
+# After the skip (every module below needs ROS), in one alphabetical third-party group.
+from builtin_interfaces.msg import Time  # noqa: E402, I100
+from crane_absorber import cases  # noqa: E402
+from crane_absorber.live import settings as live_settings  # noqa: E402
+from crane_absorber.live.engine import LiveSim  # noqa: E402
+from crane_absorber.live.rig import CraneRig  # noqa: E402
+from crane_absorber.ros.node import ConfigError, CraneAbsorberNode, JOINT_NAMES  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+import domains  # noqa: E402 (test helper module)
 from geometry_msgs.msg import PointStamped, Vector3Stamped  # noqa: E402
 from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
@@ -32,9 +38,6 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64, String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
-
-from crane_absorber.live import engine as sim_core  # noqa: E402
-from crane_absorber.ros.node import ConfigError, CraneAbsorberNode, JOINT_NAMES  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 TIMEOUT = 10.0
@@ -240,16 +243,16 @@ def test_every_topic_at_its_rate_with_its_content(ros):
 @domain(11)
 def test_parameters_are_declared_with_descriptors(ros):
     node = ros.start()
-    names = [s.name for s in sim_core.settings_for_kind('tri_pendulum')]
+    names = [s.name for s in live_settings.settings_for_kind('tri_pendulum')]
     response = ros.call(DescribeParameters, '/crane_absorber/describe_parameters',
                         DescribeParameters.Request(names=names))
     assert len(response.descriptors) == len(names)
-    for spec, descriptor in zip(sim_core.settings_for_kind('tri_pendulum'),
+    for spec, descriptor in zip(live_settings.settings_for_kind('tri_pendulum'),
                                 response.descriptors):
         assert descriptor.name == spec.name
         assert descriptor.description.startswith(spec.description[:20])
         assert descriptor.read_only == spec.read_only
-        if spec.type is float:
+        if spec.value_type is float:
             (span,) = descriptor.floating_point_range
             assert (span.from_value, span.to_value) == (spec.low, spec.high)
             if spec.unit:
@@ -283,6 +286,48 @@ def test_hoist_by_topic_and_by_the_set_parameters_service(ros):
     assert ros.get_parameter('/crane_absorber', 'hoist.target_length') == 21.5
 
 
+def counting(counts, name, function):
+    """Wrap ``function`` so that every call counts in ``counts[name]``."""
+    def wrapper(*args, **kwargs):
+        counts[name] += 1
+        return function(*args, **kwargs)
+    return wrapper
+
+
+@domain(30)
+def test_a_hoist_length_message_is_checked_once_and_rebuilds_nothing(ros, monkeypatch):
+    joints = ros.collect(JointState, '/joint_states')
+    node = ros.start(real_time_factor=10.0, **{'hoist.max_speed': 2.0,
+                                               'hoist.max_acceleration': 1.0})
+    hoist = ros.publisher(Float64, '/hoist_length')
+    assert ros.spin_until(lambda: joints)
+    assert ros.spin_until(lambda: hoist.get_subscription_count() > 0)
+    counts = collections.Counter()
+    monkeypatch.setattr(LiveSim, 'check', counting(counts, 'LiveSim.check', LiveSim.check))
+    monkeypatch.setattr(live_settings, 'check_value',
+                        counting(counts, 'check_value', live_settings.check_value))
+    monkeypatch.setattr(cases, 'from_fields', counting(counts, 'crane', cases.from_fields))
+    monkeypatch.setattr(CraneRig, 'rebuild', counting(counts, 'rebuild', CraneRig.rebuild))
+    hoist.publish(Float64(data=22.0))
+    assert ros.spin_until(lambda: joints[-1].position[2] == 22.0 and
+                          joints[-1].velocity[2] == 0.0, timeout=15.0)
+    assert counts == {'LiveSim.check': 1, 'check_value': 1}
+    assert ros.get_parameter('/crane_absorber', 'hoist.target_length') == 22.0
+    assert node.sim.settings['hoist.target_length'] == 22.0
+    # The set_parameters service (ros2 param set): one check as well.
+    counts.clear()
+    (result,) = ros.set_parameters('/crane_absorber', **{'hoist.target_length': 21.0})
+    assert result.successful
+    assert ros.spin_until(lambda: joints[-1].position[2] == 21.0, timeout=15.0)
+    assert counts == {'LiveSim.check': 1, 'check_value': 1}
+    # A rejected message: one check, counted once, nothing queued.
+    counts.clear()
+    hoist.publish(Float64(data=400.0))
+    assert ros.spin_until(lambda: node.sim.rejected['hoist_length'] == 1)
+    assert counts == {'LiveSim.check': 1, 'check_value': 1}
+    assert ros.get_parameter('/crane_absorber', 'hoist.target_length') == 21.0
+
+
 @domain(13)
 def test_tuning_by_topic_and_by_the_set_parameters_service(ros):
     node = ros.start(**{'tuning.mass_speed': 10.0})
@@ -296,7 +341,7 @@ def test_tuning_by_topic_and_by_the_set_parameters_service(ros):
     assert ros.spin_until(lambda: not node.sim.geometry_moving)
     tuned = node.sim.absorber_state['arm_length']
     from crane_absorber import tuning
-    crane = sim_core.build_crane(node.sim.settings)[0]
+    crane = live_settings.build_crane(node.sim.settings)[0]
     assert tuned == pytest.approx(tuning.retune(crane, 'den_hartog', 20.0).absorber.arm_length)
 
     # In a retune mode the arm length is not set by hand: the topic is rejected with a reason.
@@ -562,17 +607,17 @@ def test_invalid_parameters_fail_at_declaration_with_the_name(ros, tmp_path):
 def test_config_files_are_valid(name):
     from crane_absorber.tools import sim
     params = sim.load_config(REPO / 'config' / f'{name}.yaml')
-    settings = sim_core.complete_settings(params)
-    live = sim_core.LiveSim(settings)
+    settings = live_settings.complete_settings(params)
+    live = LiveSim(settings)
     live.run(400)
     assert all(math.isfinite(v) for v in live.state)
-    assert set(params) == {s.name for s in sim_core.settings_for_kind(
+    assert set(params) == {s.name for s in live_settings.settings_for_kind(
         settings['absorber.kind'])}, 'config files document every setting'
 
 
 def test_interface_doc_lists_every_parameter_topic_and_service():
     text = (REPO / 'docs' / 'ros_interface.md').read_text()
-    for spec in sim_core.SETTINGS:
+    for spec in live_settings.SETTINGS:
         assert f'| `{spec.name}` |' in text, spec.name
     for name in ('joint_states', 'payload/swing_amplitude', 'absorber/swing_amplitude',
                  'baseline/swing_amplitude', 'payload/position', 'diagnostics', 'markers',
