@@ -2,7 +2,7 @@
 Analysis time for one hour of telemetry against a plain read of the same bag.
 
 Writes one bag of ``--hours`` of the node's telemetry at its default rates (from
-``crane_absorber.live.engine.SETTINGS``: joint_states, the three swing-amplitude topics and
+``crane_absorber.live.settings.SETTINGS``: joint_states, the three swing-amplitude topics and
 payload/position at ``publish.rate``, markers at ``publish.marker_rate``, diagnostics at
 ``publish.diagnostics_rate``; commands now and then), then times, round-robin, best of
 ``--rounds``:
@@ -35,7 +35,7 @@ import time
 
 from crane_absorber import bags
 from crane_absorber.bags import analysis, cdr, fast_reader
-from crane_absorber.live import engine as sim_core
+from crane_absorber.live import settings as sim_core
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped
 from rclpy.serialization import serialize_message

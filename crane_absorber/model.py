@@ -655,15 +655,3 @@ def case3_from_groups(mu, gamma, eta, f1=0.0, n=1.0, d1=0.0, d2=0.0, length=20.0
                   TriPendulum(arm_mass, h1, h2, d2 * omega * inertia, damping_mode), gravity)
     force = SideForce(f1 * omega ** 2 * total_mass * length, n * omega, 0.0, direction)
     return crane, force
-
-
-def absorber_from_fields(kind, **fields):
-    """
-    Build an absorber of ``kind`` from flat fields (as ROS parameters hold them).
-
-    Unknown fields for the kind are ignored; missing ones take the class default.
-    """
-    check_choice('absorber.kind', kind, tuple(ABSORBER_KINDS))
-    cls = ABSORBER_KINDS[kind]
-    names = list(cls.__dataclass_fields__)
-    return cls(**{k: v for k, v in fields.items() if k in names})

@@ -71,3 +71,10 @@ def test_from_physical_fills_the_free_geometry_by_the_corrected_rule():
     with pytest.raises(InputError, match='not both'):
         cases.from_physical('none', {'payload_mass': 1.0, 'cable_length': 1.0, 'n': 1.0,
                                      'force_frequency': 1.0})
+
+
+def test_absorber_of_picks_its_own_fields():
+    a = cases.absorber_of('tri_pendulum', arm_mass=10.0, arm_length=2.0,
+                          side_arm_length=1.0, mass=99.0, length=3.0)
+    assert a == model.TriPendulum(10.0, 2.0, 1.0)
+    assert cases.absorber_of('none') == model.NoAbsorber()

@@ -2,7 +2,7 @@
 
 import math
 
-from crane_absorber import model
+from crane_absorber import cases, model
 from crane_absorber.model import (Arm, ArmAbsorber, CableAbsorber, Crane, HangingAbsorber,
                                   NoAbsorber, ParameterError, Payload, SideForce, TriPendulum)
 import pytest
@@ -48,7 +48,7 @@ BAD = [
      ['cable', 'tri_pendulum', 'arms', 'one of']),
     ('not a payload', lambda: Crane(1000.0), 'payload', ['Payload']),
     ('zero gravity', lambda: Crane(PAYLOAD, gravity=0.0), 'gravity', ['> 0']),
-    ('unknown kind', lambda: model.absorber_from_fields('hook_block', mass=1.0),
+    ('unknown kind', lambda: cases.absorber_of('hook_block', mass=1.0),
      'absorber.kind', ['hook_block', "'none'", "'below'"]),
     ('unknown force direction', lambda: SideForce(100.0, 1.0, 0.0, 'vertical'),
      'force.direction', ['vertical', "'horizontal'", "'follower'"]),
@@ -285,10 +285,3 @@ def test_baseline_is_the_payload_alone_at_the_same_distance(absorber, distance):
     assert base.payload == Payload(1000.0, distance, 40.0)
     assert crane.reduce().payload_distance == pytest.approx(distance)
     assert base.gravity == crane.gravity
-
-
-def test_absorber_from_fields_picks_its_own_fields():
-    a = model.absorber_from_fields('tri_pendulum', arm_mass=10.0, arm_length=2.0,
-                                   side_arm_length=1.0, mass=99.0, length=3.0)
-    assert a == TriPendulum(10.0, 2.0, 1.0)
-    assert model.absorber_from_fields('none') == NoAbsorber()

@@ -61,7 +61,7 @@ from crane_absorber.live.hoist import HoistController
 from crane_absorber.live.retune import RETUNE_FAILURES, RetuneGrid
 from crane_absorber.live.rig import CraneRig, GEOMETRY_EVERY, rest_state
 from crane_absorber.model import SideForce
-from crane_absorber.studies import steady as studies
+from crane_absorber.studies import steady
 import numpy as np
 
 
@@ -229,7 +229,7 @@ class DescentResult:
 def _steady_state(params, frequency):
     """Linear steady state of a scalar crane at t = 0 (forcing phase as in ``params``)."""
     still = params._replace(length_rate=0.0, length_accel=0.0, force_frequency=frequency)
-    return tuple(float(v) for v in studies.linear_steady_state(still, 0.0))
+    return tuple(float(v) for v in steady.linear_steady_state(still, 0.0))
 
 
 def quasi_static(crane, frozen, mode, force, lengths, forcing, frequency=None):

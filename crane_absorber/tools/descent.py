@@ -41,7 +41,7 @@ def _end_length(spec, to_length, to_eta):
         return model.check_positive('to_length', to_length)
     to_eta = model.check_positive('to_eta', to_eta)
     a = spec.crane.absorber
-    unit = a.side_arm_length if spec.case == '3' else a.length
+    unit = a.side_arm_length if spec.kind == 'tri_pendulum' else a.length
     return to_eta * unit
 
 
@@ -51,7 +51,7 @@ def run(spec, *, to_length=None, to_eta=None, mode='den_hartog', forcing='resona
         hold_before=0.0, hold_after=None, step=integrate.DEFAULT_STEP, start=None,
         initial_angle=0.05, tune_start=True, window=None, progress=None):
     """Return the :class:`~crane_absorber.studies.descent.DescentResult` of a command's crane."""
-    if spec.case not in ('2', '3'):
+    if spec.kind not in ('below', 'tri_pendulum'):
         raise _common.InputError(f'--case {spec.case}: a descent retunes Case II (absorber '
                                  'below the payload) or Case III (tri-pendulum)')
     end = _end_length(spec, to_length, to_eta)
@@ -161,7 +161,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, to_len
 def build_parser():
     """Return the argparse parser of ``descent``."""
     parser = _common.new_parser(NAME, __doc__)
-    _common.add_case_options(parser, cases=('2', '3'))
+    _common.add_case_options(parser, cases=('below', 'tri_pendulum'))
     d = parser.add_argument_group('descent (the start length is --cable-length or --length)')
     d.add_argument('--to-length', type=_common.finite_float,
                    help='end cable length, m (default twice the start)')

@@ -498,7 +498,7 @@ def test_reset_lock_and_record_services(ros, tmp_path):
     assert response.success, response.message
     bags = list(tmp_path.iterdir())
     assert len(bags) == 1 and (bags[0] / 'metadata.yaml').is_file()
-    from crane_absorber.bags.rosbag2 import open_bag
+    from crane_absorber.bags import open_bag
     with open_bag(bags[0]) as bag:
         topics = bag.topics
         assert {'/joint_states', '/payload/swing_amplitude', '/absorber/swing_amplitude',

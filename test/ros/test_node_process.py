@@ -167,7 +167,7 @@ def test_two_sims_in_two_namespaces_do_not_interfere_and_end_on_sigterm(sims, tm
     finally:
         probe.close()
     # The recording of crane2 was finished on SIGINT: a complete bag with its commands.
-    from crane_absorber.bags.rosbag2 import open_bag
+    from crane_absorber.bags import open_bag
     (bag_dir,) = bags.iterdir()
     with open_bag(bag_dir, require_metadata=True) as bag:
         topics = bag.topics

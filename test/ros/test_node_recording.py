@@ -5,7 +5,7 @@ Domains 60-62, localhost discovery only.
 
 * ``kill -9`` of a recording ``sim`` process, then the ``salvage`` command, then
   :func:`crane_absorber.bags.analysis.analyze_bag` on the salvaged bag. The loss is checked
-  against the bound the bag layer states (:mod:`crane_absorber.bags.rosbag2`, "Crash bound":
+  against the bound the bag layer states (:mod:`crane_absorber.bags.writer`, "Crash bound":
   at most the open chunk, ``chunk_size`` bytes, plus what the recorder still held in its
   queue). The kill
   follows a diagnostics message that reports ``written`` and ``queued`` messages: the
@@ -39,8 +39,9 @@ rclpy = pytest.importorskip('rclpy')
 pytest.importorskip('mcap')
 
 # After the skips (every module below needs ROS), in one alphabetical third-party group.
-from crane_absorber.bags import analysis  # noqa: E402, I100
-from crane_absorber.bags import rosbag2 as bag  # noqa: E402
+from crane_absorber import bags as bag  # noqa: E402, I100
+from crane_absorber.bags import analysis  # noqa: E402
+from crane_absorber.bags import writer as bag_writer  # noqa: E402
 from crane_absorber.ros.node import CraneAbsorberNode, JOINT_NAMES  # noqa: E402
 from dds_probe import Probe  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
@@ -318,7 +319,7 @@ def inject_enospc(monkeypatch):
         failures.append(len(data))
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(bag, '_write_fd', write)
+    monkeypatch.setattr(bag_writer, 'write_fd', write)
     return failures
 
 
