@@ -25,10 +25,10 @@ import statistics
 import sys
 import time
 
-import numpy as np
-
 from crane_absorber import model, tuning
 from crane_absorber.live import engine as sim_core
+
+import numpy as np
 
 
 def cranes():
@@ -69,8 +69,10 @@ def compare(crane, lengths):
 
 def live_stall(crane, lengths, step):
     """
-    Worst wall time of one LiveSim sub-step hoisting over ``lengths`` in 'optimal' mode,
-    leaving out the sub-steps up to the first retune."""
+    Return the worst wall time of one LiveSim sub-step hoisting over ``lengths`` (optimal).
+
+    The sub-steps up to the first retune are left out. Also returns the retunes counted.
+    """
     settings = {'tuning.mode': 'optimal', 'tuning.length_step': step,
                 'hoist.min_length': float(min(lengths)) - step,
                 'payload.cable_length': float(lengths[0]),
