@@ -1,8 +1,8 @@
 """
-Compare absorber tunings: the paper's Den Hartog rule, the corrected rule, the numerical
-optimum at one frequency and the H-infinity optimum over a band.
+Compare absorber tunings: the paper's Den Hartog rule, the corrected rule and two optima.
 
-For each tuning the table gives the geometry (gamma and h1 for the tri-pendulum, eta and L2 for
+The optima are the numerical one at one frequency and the H-infinity one over a band. For each
+tuning the table gives the geometry (gamma and h1 for the tri-pendulum, eta and L2 for
 the absorber below the payload), the absorber damping (d2 = c2 / (J Omega) and c2), the peak
 payload swing over the band at the design force, the absorber's own peak swing and stroke
 ratio, and the reduction against the payload alone.
@@ -11,7 +11,7 @@ Usage::
 
     tune                                   # the paper's Case III: mu 0.05, eta 10, d1 0.05
     tune --mu 0.05 --eta 15 --json
-    tune --case 2 --mu 0.05 --eta 1
+    tune --case 2 --mu 0.05 --eta 1        # or --case below (3: --case tri_pendulum)
     tune --payload-mass 850 --cable-length 20 --arm-mass 50 --side-arm-length 2
 
     tune --out out/tune                    # also tune.csv (the table) and tune.png (FRFs)
@@ -30,18 +30,21 @@ region and the absorber stroke of each, and writes ``tune_curves.csv`` and
 """
 
 import argparse
-from dataclasses import dataclass
-import json
 import math
 import sys
 
-import numpy as np
-
-from crane_absorber import linear
+from crane_absorber import cases
 from crane_absorber import model
-from crane_absorber import progress as progress_mod
 from crane_absorber import tuning
+from crane_absorber.errors import (
+    check_choice, check_non_negative, check_positive, check_range, InputError, ModelError,
+    ParameterError)
 from crane_absorber.tools import _common
+from crane_absorber.tuning.compare import compare_tunings, frequency_responses
+from crane_absorber.tuning.curves import CURVE_RULES, gamma_curves, GammaCurves
+from crane_absorber.tuning.rules import corrected_gamma
+
+import numpy as np
 
 GROUP_OPTIONS = ('mu', 'eta', 'gamma', 'd1', 'd2')
 PHYSICAL_OPTIONS = ('payload_mass', 'cable_length', 'arm_mass', 'arm_length',
@@ -50,130 +53,121 @@ PHYSICAL_OPTIONS = ('payload_mass', 'cable_length', 'arm_mass', 'arm_length',
 GROUP_DEFAULTS = {'mu': tuning.PAPER_SECTION5['mu'], 'eta': tuning.PAPER_SECTION5['eta'],
                   'd1': tuning.PAPER_SECTION5['d1'], 'd2': tuning.PAPER_D2}
 
+CASE_NUMBER = {'below': 2, 'tri_pendulum': 3}
+"""The paper's case number of each tunable kind, as the output shows it."""
 
-def _crane_from_groups(case, options, damping_mode):
+GIVEN_GEOMETRY = {'below': 'absorber_length', 'tri_pendulum': 'arm_length'}
+"""The physical option that gives the tuned geometry of each kind."""
+
+__all__ = ['CURVE_RULES', 'GammaCurves', 'command', 'gamma_curves', 'main']
+# CURVE_RULES, GammaCurves and gamma_curves live in crane_absorber.tuning.curves; they are
+# exported here too for the callers of tools.tune.gamma_curves.
+
+
+def _kind(case):
+    """
+    Return the tunable kind named by ``--case`` (2, 3, 'below', 'tri_pendulum', ...).
+
+    Raises
+    ------
+    InputError
+        Anything else.
+
+    """
+    try:
+        kind = cases.kind_of(case, 'case')
+    except ParameterError:
+        kind = None
+    if kind not in CASE_NUMBER:
+        raise InputError(f'--case {case!r}: expected 2 or below (absorber below the payload) or '
+                         '3 or tri_pendulum (tri-pendulum)')
+    return kind
+
+
+def _crane_from_groups(kind, options, damping_mode):
+    """Return (crane, geometry given?) from the paper groups and their defaults."""
     values = dict(GROUP_DEFAULTS)
     values.update({k: options[k] for k in GROUP_OPTIONS if options.get(k) is not None})
-    if case == 2:
+    if kind == 'below':
         if options.get('gamma') is not None:
-            raise _common.InputError('--gamma is a Case III group; Case II is tuned by --eta')
-        crane, _ = model.case2_from_groups(values['mu'], values['eta'], d1=values['d1'],
-                                           d2=values['d2'], damping_mode=damping_mode)
-        return crane, options.get('eta') is not None
-    gamma = values.get('gamma')
-    if gamma is None:
-        roots = tuning.gamma_roots('corrected', values['mu'], values['eta'])
-        gamma = roots[0] if roots else 1.0 + math.sqrt(3.0)
-    crane, _ = model.case3_from_groups(values['mu'], gamma, values['eta'], d1=values['d1'],
-                                       d2=values['d2'], damping_mode=damping_mode)
-    return crane, options.get('gamma') is not None
+            raise InputError('--gamma is a Case III group; Case II is tuned by --eta')
+        given = options.get('eta') is not None
+    else:
+        if values.get('gamma') is None:
+            values['gamma'] = corrected_gamma(values['mu'], values['eta'])
+        given = options.get('gamma') is not None
+    crane, _ = cases.from_groups(kind, damping_mode=damping_mode, **values)
+    return crane, given
 
 
-def _require(options, names):
-    missing = [n for n in names if options.get(n) is None]
-    if missing:
-        raise _common.InputError('missing ' + ', '.join('--' + n.replace('_', '-') for n in missing))
+def _crane_from_physics(kind, options, damping_mode):
+    """
+    Return (crane, geometry given?) from SI values.
+
+    A missing geometry is the tuning's neutral start, not a tuned default: L2 = l (Case II),
+    h1 = h2 (1 + sqrt 3) (Case III); a missing absorber damping is 0.
+    """
+    values = {n: options.get(n) for n in PHYSICAL_OPTIONS}
+    values['absorber_damping'] = values['absorber_damping'] or 0.0
+    values['damping_mode'] = damping_mode
+    name = GIVEN_GEOMETRY[kind]
+    given = values[name] is not None
+    if given:
+        check_positive(name, values[name])
+    elif kind == 'below':
+        values[name] = values['cable_length']
+    elif values['side_arm_length'] is not None:
+        values[name] = values['side_arm_length'] * (1.0 + math.sqrt(3.0))
+    crane, _, _ = cases.from_physical(kind, values)
+    return crane, given
 
 
-def _crane_from_physics(case, options, damping_mode):
-    _require(options, ('payload_mass', 'cable_length'))
-    payload = model.Payload(*(options[n] for n in ('payload_mass', 'cable_length')),
-                            options.get('payload_damping') or 0.0)
-    damping = options.get('absorber_damping') or 0.0
-    if case == 2:
-        _require(options, ('payload_mass', 'cable_length', 'absorber_mass'))
-        given = options.get('absorber_length') is not None
-        length = options['absorber_length'] if given else options['cable_length']
-        absorber = model.HangingAbsorber(options['absorber_mass'], length, damping,
-                                         damping_mode)
-        return model.Crane(payload, absorber), given
-    _require(options, ('payload_mass', 'cable_length', 'arm_mass', 'side_arm_length'))
-    given = options.get('arm_length') is not None
-    h2 = options['side_arm_length']
-    h1 = options['arm_length'] if given else h2 * (1.0 + math.sqrt(3.0))
-    absorber = model.TriPendulum(options['arm_mass'], h1, h2, damping, damping_mode)
-    return model.Crane(payload, absorber), given
-
-
-def _build(case, options, damping_mode):
-    """(crane, geometry given?, what the damping-keeping rows hold: 'd2' or 'c2')."""
+def _build(kind, options, damping_mode):
+    """Return (crane, geometry given?, what the damping-keeping rows hold: 'd2' or 'c2')."""
     physical = [n for n in PHYSICAL_OPTIONS if options.get(n) is not None]
     groups = [n for n in GROUP_OPTIONS if options.get(n) is not None]
     if physical and groups:
-        raise _common.InputError('give either paper groups (--' + ', --'.join(groups) + ') or '
-                          'physical units (--' + ', --'.join(physical).replace('_', '-')
-                          + '), not both')
+        raise InputError('give either paper groups (--' + ', --'.join(groups) + ') or '
+                         'physical units (--' + ', --'.join(physical).replace('_', '-')
+                         + '), not both')
     if physical:
-        return _crane_from_physics(case, options, damping_mode) + ('c2',)
-    return _crane_from_groups(case, options, damping_mode) + ('d2',)
+        return _crane_from_physics(kind, options, damping_mode) + ('c2',)
+    return _crane_from_groups(kind, options, damping_mode) + ('d2',)
 
 
-def _tunings(crane, given, band, frequency, force, hold):
-    """(name, Tuning or error message) in table order."""
-    rows = []
-    if given:
-        rows.append(('given', lambda: tuning.evaluate(crane, band=band, force=force)))
-    rows += [('paper', lambda: tuning.den_hartog_tuning(crane, 'paper', band=band,
-                                                        force=force, hold=hold)),
-             ('corrected', lambda: tuning.den_hartog_tuning(crane, 'corrected', band=band,
-                                                            force=force)),
-             ('numerical', lambda: tuning.numerical_optimum(crane, frequency, band=band,
-                                                            force=force, hold=hold)),
-             ('optimal', lambda: tuning.hinf_optimum(crane, band, force=force))]
-    out = []
-    for name, make in rows:
-        try:
-            out.append((name, make()))
-        except tuning.TuningError as exc:
-            out.append((name, str(exc)))
-    # Critical damping (Figs 12, 13a) at the corrected geometry, when there is one.
-    corrected = dict(out).get('corrected')
-    if isinstance(corrected, tuning.Tuning):
-        try:
-            out.append(('critical', tuning.critical_damping(corrected.crane, band,
-                                                            force=force)))
-        except tuning.TuningError as exc:
-            out.append(('critical', str(exc)))
-    return out
-
-
-def _finite_or_none(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _finite_or_none(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite_or_none(v) for v in value]
-    return value
-
-
-def _header(crane, band, force, case):
+def _header(crane, band, force, kind):
+    """Return the lines above the table: the crane, the eta limits, the band and force."""
     groups = crane.groups()
-    omega = groups['omega']
-    lines = []
-    if case == 3:
-        lines.append(f"Case III tri-pendulum: mu = {groups['mu']:.4g}, eta = l/h2 = "
-                     f"{groups['eta']:.4g}, d1 = {groups['d1']:.4g} "
-                     f"(l = {crane.payload.cable_length:.4g} m, h2 = "
-                     f"{crane.absorber.side_arm_length:.4g} m, arm mass "
-                     f"{crane.absorber.arm_mass:.4g} kg, m + 3M = "
-                     f"{crane.reduce().hub_mass:.4g} kg, damping {crane.absorber.damping_mode})")
-        lines.append(f"eta_lim: paper (Eq 27) {tuning.eta_limit(groups['mu']):.4f}, corrected "
-                     f"{tuning.corrected_eta_limit(groups['mu']):.4f}")
+    omega, mu, d1 = groups['omega'], groups['mu'], groups['d1']
+    length, hub_mass = crane.payload.cable_length, crane.reduce().hub_mass
+    mode = crane.absorber.damping_mode
+    if kind == 'tri_pendulum':
+        lines = [f'Case III tri-pendulum: mu = {mu:.4g}, eta = l/h2 = {groups["eta"]:.4g}, '
+                 f'd1 = {d1:.4g} (l = {length:.4g} m, h2 = '
+                 f'{crane.absorber.side_arm_length:.4g} m, arm mass '
+                 f'{crane.absorber.arm_mass:.4g} kg, m + 3M = {hub_mass:.4g} kg, damping '
+                 f'{mode})',
+                 f'eta_lim: paper (Eq 27) {tuning.eta_limit(mu):.4f}, corrected '
+                 f'{tuning.corrected_eta_limit(mu):.4f}']
     else:
-        lines.append(f"Case II absorber below the payload: mu = {groups['mu']:.4g}, "
-                     f"d1 = {groups['d1']:.4g} (l = {crane.payload.cable_length:.4g} m, "
-                     f"absorber {crane.absorber.mass:.4g} kg, m_t = "
-                     f"{crane.reduce().hub_mass:.4g} kg, damping {crane.absorber.damping_mode})")
+        lines = [f'Case II absorber below the payload: mu = {mu:.4g}, d1 = {d1:.4g} '
+                 f'(l = {length:.4g} m, absorber {crane.absorber.mass:.4g} kg, m_t = '
+                 f'{hub_mass:.4g} kg, damping {mode})']
     lines.append(f'band {band[0] / omega:.3g}-{band[1] / omega:.3g} Omega '
                  f'({band[0]:.4g}-{band[1]:.4g} rad/s, Omega = {omega:.4g} rad/s), '
                  f'design force {force:.4g} N')
     return lines
 
 
-def _table(rows, case):
-    group = 'gamma' if case == 3 else 'eta'
-    geometry = 'h1 [m]' if case == 3 else 'L2 [m]'
+def _group_name(kind):
+    """Return the group the table shows for the geometry: gamma (Case III) or eta."""
+    return 'gamma' if kind == 'tri_pendulum' else 'eta'
+
+
+def _table(rows, kind):
+    """Return the lines of the table of tunings."""
+    group = _group_name(kind)
+    geometry = 'h1 [m]' if kind == 'tri_pendulum' else 'L2 [m]'
     head = (f"{'rule':<10} {group:>7} {geometry:>8} {'eps':>8} {'d2':>7} {'c2 [N m s]':>11} "
             f"{'payload':>8} {'absorber':>9} {'bearing':>8} {'stroke':>7} {'reduct.':>7}")
     lines = [head, f"{'':<10} {'':>7} {'':>8} {'':>8} {'':>7} {'':>11} {'[deg]':>8} "
@@ -191,163 +185,9 @@ def _table(rows, case):
     return lines
 
 
-@dataclass(frozen=True)
-class GammaCurves:
-    """
-    gamma(eta) of the tuning rules and optima for several mu (Case III), with strokes.
-
-    Arrays of shape (len(mu), len(eta)); NaN where a rule has no real root (eta below its
-    eta_lim) or an optimum was not computed.
-
-    Attributes
-    ----------
-    mu, eta : ndarray
-    gamma : dict
-        Rule -> gamma: 'paper' (Eq 27, smaller root), 'corrected' (b = 1 - eps, smaller
-        root), 'numerical' (least payload amplitude at omega = Omega, d2 held), 'optimal'
-        (H-infinity over the band, d2 free).
-    gamma_upper : dict
-        'paper' and 'corrected': the larger root.
-    d2 : dict
-        Rule -> absorber damping group c2 / (J Omega) of that tuning.
-    payload_peak, absorber_peak, relative_peak, reduction : dict
-        Rule -> linear response over the band at the design force (rad; reduction =
-        payload alone / payload).
-    eta_limit : dict
-        'paper' and 'corrected' -> eta_lim per mu.
-    d1, d2_held, f1 : float
-        Payload damping, the d2 of the rules that keep it, design force (fraction of the
-        suspended weight).
-    band : (float, float)
-        Units of Omega.
-
-    """
-
-    mu: np.ndarray
-    eta: np.ndarray
-    gamma: dict
-    gamma_upper: dict
-    d2: dict
-    payload_peak: dict
-    absorber_peak: dict
-    relative_peak: dict
-    reduction: dict
-    eta_limit: dict
-    d1: float
-    d2_held: float
-    f1: float
-    band: tuple
-
-    def columns(self):
-        """CSV columns, one row per (mu, eta)."""
-        mm, ee = np.meshgrid(self.mu, self.eta, indexing='ij')
-        cols = {'mu': mm.ravel(), 'eta': ee.ravel(),
-                'eta_lim_paper': np.repeat(self.eta_limit['paper'], self.eta.size),
-                'eta_lim_corrected': np.repeat(self.eta_limit['corrected'], self.eta.size)}
-        for rule in self.gamma:
-            cols[f'gamma_{rule}'] = self.gamma[rule].ravel()
-            if rule in self.gamma_upper:
-                cols[f'gamma_{rule}_upper'] = self.gamma_upper[rule].ravel()
-            cols[f'd2_{rule}'] = self.d2[rule].ravel()
-            cols[f'payload_peak_{rule}_rad'] = self.payload_peak[rule].ravel()
-            cols[f'absorber_peak_{rule}_rad'] = self.absorber_peak[rule].ravel()
-            cols[f'bearing_peak_{rule}_rad'] = self.relative_peak[rule].ravel()
-            cols[f'reduction_{rule}'] = self.reduction[rule].ravel()
-        return cols
-
-
-CURVE_RULES = ('paper', 'corrected', 'numerical', 'optimal')
-
-
-def gamma_curves(mus=(0.01, 0.05, 0.1), etas=None, *, d1=tuning.PAPER_SECTION5['d1'],
-                 d2=tuning.PAPER_D2, f1=tuning.PAPER_SECTION5['f1'], band=tuning.DEFAULT_BAND,
-                 rules=CURVE_RULES, damping_mode='absolute', progress=None):
-    """
-    gamma(eta) of each rule for several mu, with the stroke of each tuning (Case III).
-
-    Parameters
-    ----------
-    mus : sequence of float
-        Mass ratios M / (m + 3M).
-    etas : array_like, optional
-        l1 / h2; default 30 values from 4 to 30.
-    d1, d2, f1 : float
-        Payload damping, the absorber damping of the paper's rule and the numerical optimum
-        (units of Omega), design force (fraction of the suspended weight).
-    band : (float, float)
-        Band of the peaks, units of Omega.
-    rules : sequence of str
-        Of :data:`CURVE_RULES`; 'optimal' (a global H-infinity search) costs about 0.1-0.3 s per
-        point.
-    damping_mode : {'absolute', 'relative'}
-    progress : callable, optional
-        ``progress(done, total)`` in points.
-
-    Returns
-    -------
-    GammaCurves
-
-    """
-    mus = np.atleast_1d(np.asarray(mus, dtype=float))
-    etas = np.linspace(4.0, 30.0, 30) if etas is None else np.atleast_1d(
-        np.asarray(etas, dtype=float))
-    for rule in rules:
-        model.check_choice('rule', rule, CURVE_RULES)
-    shape = (mus.size, etas.size)
-
-    def blank():
-        return {rule: np.full(shape, np.nan) for rule in rules}
-
-    gamma, d2s, pay, absb, rel, red = blank(), blank(), blank(), blank(), blank(), blank()
-    upper = {rule: np.full(shape, np.nan) for rule in ('paper', 'corrected') if rule in rules}
-    limits = {'paper': np.array([tuning.eta_limit(m) for m in mus]),
-              'corrected': np.array([tuning.corrected_eta_limit(m) for m in mus])}
-    total, done = mus.size * etas.size, 0
-    for i, mu in enumerate(mus):
-        for j, eta in enumerate(etas):
-            results = {}
-            for rule in ('paper', 'corrected'):
-                if rule not in rules:
-                    continue
-                roots = tuning.gamma_roots(rule, mu, eta)
-                if roots:
-                    upper[rule][i, j] = roots[-1]
-                    maker = (tuning.paper_den_hartog if rule == 'paper'
-                             else tuning.corrected_den_hartog)
-                    extra = {'d2': d2} if rule == 'paper' else {}
-                    results[rule] = maker(mu, eta, d1=d1, f1=f1, n_band=band,
-                                          damping_mode=damping_mode, **extra)
-            if 'numerical' in rules or 'optimal' in rules:
-                roots = tuning.gamma_roots('corrected', mu, eta)
-                start = roots[0] if roots else 1.0 + math.sqrt(3.0)
-                crane, force = model.case3_from_groups(mu, start, eta, f1=f1, d1=d1, d2=d2,
-                                                       damping_mode=damping_mode)
-                omega = crane.groups()['omega']
-                band_rad = (band[0] * omega, band[1] * omega)
-                if 'numerical' in rules:
-                    results['numerical'] = tuning.numerical_optimum(
-                        crane, omega, band=band_rad, force=force.amplitude, hold='d2')
-                if 'optimal' in rules:
-                    results['optimal'] = tuning.hinf_optimum(crane, band_rad,
-                                                             force=force.amplitude)
-            for rule, result in results.items():
-                g, p = result.groups, result.performance
-                gamma[rule][i, j] = g['gamma']
-                d2s[rule][i, j] = g['d2']
-                pay[rule][i, j] = p.payload_peak
-                absb[rule][i, j] = p.absorber_peak
-                rel[rule][i, j] = p.relative_peak
-                red[rule][i, j] = p.reduction
-            done += 1
-            progress_mod.report(progress, done, total)
-    return GammaCurves(mu=mus, eta=etas, gamma=gamma, gamma_upper=upper, d2=d2s,
-                       payload_peak=pay, absorber_peak=absb, relative_peak=rel, reduction=red,
-                       eta_limit=limits, d1=float(d1), d2_held=float(d2), f1=float(f1),
-                       band=tuple(band))
-
-
-def _table_columns(rows, case):
-    group = 'gamma' if case == 3 else 'eta'
+def _table_columns(rows, kind):
+    """Return the columns of tune.csv: one row per tuning, the error where it has none."""
+    group = _group_name(kind)
     cols = {k: [] for k in ('rule', group, 'geometry_m', 'eps', 'd2', 'c2_N_m_s',
                             'payload_peak_rad', 'absorber_peak_rad', 'bearing_peak_rad',
                             'stroke_ratio', 'reduction', 'baseline_peak_rad', 'error')}
@@ -370,40 +210,32 @@ def _table_columns(rows, case):
     return cols
 
 
-def _responses(rows, crane, band, force):
-    """omega/Omega grid and name -> (payload, absorber) linear amplitudes of each tuning."""
-    omega = crane.groups()['omega']
-    n = np.linspace(band[0] / omega, band[1] / omega, 400)
-    out = {}
-    base = linear.linearize_crane(crane.baseline())
-    out['baseline'] = (np.abs(base.payload_frf(n * omega)) * force, None)
-    for name, result in rows:
-        if isinstance(result, str):
-            continue
-        lm = linear.linearize_crane(result.crane)
-        out[name] = (np.abs(lm.payload_frf(n * omega)) * force,
-                     np.abs(lm.absorber_frf(n * omega)) * force)
-    return n, out
+def _curves_inputs(mus, eta_range, points, d1, d2, f1, band):
+    """Return the checked (mus, (low, high), (n_low, n_high), d1, d2, f1) of ``--curves``."""
+    if mus is None:
+        mus = (0.01, 0.05, 0.1)
+    for value in mus:
+        check_range('mu', value, 0.0, 1.0 / 3.0, True, True)
+    low, high = (float(v) for v in eta_range)
+    if not 0.0 < low < high:
+        raise InputError(f'--eta-range {low:g} {high:g}: expected 0 < LO < HI')
+    if points < 2:
+        raise InputError(f'--points {points}: at least 2')
+    n_low, n_high = (float(v) for v in band)
+    if not 0.0 <= n_low < n_high:
+        raise ParameterError('band', band, 'LOW HIGH with 0 <= LOW < HIGH')
+    d1 = tuning.PAPER_SECTION5['d1'] if d1 is None else check_non_negative('d1', d1)
+    d2 = tuning.PAPER_D2 if d2 is None else check_non_negative('d2', d2)
+    f1 = tuning.DESIGN_FORCE_FRACTION if f1 is None else check_positive('f1', f1)
+    return mus, (low, high), (n_low, n_high), d1, d2, f1
 
 
 def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_mode,
                     out_dir, overwrite, progress, json_output, out, err):
+    """Compute, write and print the gamma(eta) curves; return the exit status."""
     try:
-        if mus is None:
-            mus = (0.01, 0.05, 0.1)
-        for value in mus:
-            model.check_range('mu', value, 0.0, 1.0 / 3.0, True, True)
-        low, high = (float(v) for v in eta_range)
-        if not 0.0 < low < high:
-            raise _common.InputError(f'--eta-range {low:g} {high:g}: expected 0 < LO < HI')
-        if points < 2:
-            raise _common.InputError(f'--points {points}: at least 2')
-        n_low, n_high = (float(v) for v in band)
-        if not 0.0 <= n_low < n_high:
-            raise model.ParameterError('band', band, 'LOW HIGH with 0 <= LOW < HIGH')
-        d1 = tuning.PAPER_SECTION5['d1'] if d1 is None else model.check_non_negative('d1', d1)
-        d2 = tuning.PAPER_D2 if d2 is None else model.check_non_negative('d2', d2)
-        f1 = tuning.DESIGN_FORCE_FRACTION if f1 is None else model.check_positive('f1', f1)
+        mus, (low, high), (n_low, n_high), d1, d2, f1 = _curves_inputs(
+            mus, eta_range, points, d1, d2, f1, band)
         paths = _common.output_paths(out_dir, 'tune', ['tune_curves.csv', 'tune_curves.png'],
                                      overwrite)
         rules = CURVE_RULES if optimal else CURVE_RULES[:3]
@@ -419,7 +251,7 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
                                        f'Case III: d1 = {d1:g}, d2 = {d2:g} (paper rule, '
                                        f'numerical), f1 = {f1:g}, band {n_low:g}-{n_high:g} '
                                        f'Omega, damping {damping_mode}')
-    except (model.ModelError, _common.InputError) as exc:
+    except (ModelError, InputError) as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
     if json_output:
@@ -443,6 +275,76 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
     return 0
 
 
+def _tune_inputs(case, damping_mode, f1, band, frequency):
+    """Return the checked (kind, design force fraction, (n_low, n_high), frequency)."""
+    kind = _kind(case)
+    check_choice('damping_mode', damping_mode, model.DAMPING_MODES)
+    fraction = tuning.DESIGN_FORCE_FRACTION if f1 is None else check_positive('f1', f1)
+    n_low, n_high = (float(v) for v in band)
+    if not (0.0 <= n_low < n_high and math.isfinite(n_high)):
+        raise ParameterError('band', band, 'LOW HIGH with 0 <= LOW < HIGH (units of Omega)')
+    return kind, fraction, (n_low, n_high), check_positive('frequency', frequency)
+
+
+def _tune_command(case, options, damping_mode, f1, band, frequency, out_dir, overwrite,
+                  json_output, out, err):
+    """Tune, write the files with ``out_dir``, print the table or JSON; return the status."""
+    try:
+        kind, fraction, (n_low, n_high), frequency = _tune_inputs(case, damping_mode, f1,
+                                                                  band, frequency)
+        paths = None
+        if out_dir is not None:
+            paths = _common.output_paths(out_dir, 'tune', ['tune.csv', 'tune.png'], overwrite)
+        crane, given, hold = _build(kind, options, damping_mode)
+        omega = crane.groups()['omega']
+        band_rad = (n_low * omega, n_high * omega)
+        design = fraction * crane.reduce().hub_mass * crane.gravity
+        rows = compare_tunings(crane, given, band_rad, frequency * omega, design, hold)
+        if paths is not None:
+            _common.make_directory(out_dir)
+            _common.write_csv(paths['tune.csv'], _table_columns(rows, kind))
+            from crane_absorber.plotting import studies as study_plots
+
+            n, responses = frequency_responses(rows, crane, band_rad, design)
+            study_plots.tunings_figure(n, responses, paths['tune.png'],
+                                       ' '.join(_header(crane, band_rad, design, kind)[:1]))
+    except (ModelError, InputError) as exc:
+        print(f'ERROR: {exc}', file=err)
+        return 1
+    if json_output:
+        groups = crane.groups()
+        doc = {'case': CASE_NUMBER[kind], 'groups': groups, 'band': list(band_rad),
+               'frequency': frequency * omega, 'force': design,
+               'eta_limit': {'paper': tuning.eta_limit(groups['mu']),
+                             'corrected': tuning.corrected_eta_limit(groups['mu'])}
+               if kind == 'tri_pendulum' else None,
+               'tunings': [dict(r.to_dict(), name=n) if isinstance(r, tuning.Tuning)
+                           else {'name': n, 'error': r} for n, r in rows]}
+        if paths is not None:
+            doc['files'] = {k: str(v) for k, v in paths.items()}
+        _common.print_json(doc, out)
+        return 0
+    lines = _header(crane, band_rad, design, kind)
+    base = next((r.performance.baseline_peak for _, r in rows
+                 if isinstance(r, tuning.Tuning)), math.nan)
+    lines.append(f'payload alone: peak {math.degrees(base):.3f} deg; numerical optimum at '
+                 f'omega = {frequency:g} Omega')
+    lines.append('')
+    lines += _table(rows, kind)
+    if paths is not None:
+        lines += [f'wrote {p}' for p in paths.values()]
+    print('\n'.join(lines), file=out)
+    return 0
+
+
+def _is_case3(case):
+    """Return True if ``case`` names Case III (the tri-pendulum), False for anything else."""
+    try:
+        return cases.kind_of(case, 'case') == 'tri_pendulum'
+    except ParameterError:
+        return False
+
+
 def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
             payload_mass=None, cable_length=None, arm_mass=None, arm_length=None,
             side_arm_length=None, absorber_mass=None, absorber_length=None,
@@ -453,9 +355,11 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
     """
     Check the inputs, tune, print the table (or JSON), write files with ``out_dir``.
 
-    With ``curves`` compute :func:`gamma_curves` instead (Case III groups: mus, eta_range,
-    points, d1, d2, f1, band) and write tune_curves.csv/png (default out/tune/). Returns 0 on
-    success, 1 on bad input.
+    ``case`` is 3 or 'tri_pendulum' (default) or 2 or 'below' (the paper's other case
+    aliases of :func:`crane_absorber.cases.kind_of` work too). With ``curves`` compute
+    :func:`~crane_absorber.tuning.curves.gamma_curves` instead (Case III groups: mus,
+    eta_range, points, d1, d2, f1, band) and write tune_curves.csv/png (default out/tune/).
+    Returns 0 on success, 1 on bad input.
     """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
@@ -463,79 +367,36 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
     if curves:
         given = [k for k in PHYSICAL_OPTIONS + ('mu', 'eta', 'gamma') if options.get(k)
                  is not None]
-        if given or case != 3:
+        if given or not _is_case3(case):
             print('ERROR: --curves maps Case III groups: use --mus, --eta-range, --d1, --d2, '
                   '--f1 (not ' + ', '.join('--' + k.replace('_', '-') for k in given)
-                  + (' --case 2' if case != 3 else '') + ')', file=err)
+                  + ('' if _is_case3(case) else f' --case {case}') + ')', file=err)
             return 1
         return _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band,
                                damping_mode, out_dir, force, progress, json_output, out, err)
-    try:
-        if case not in (2, 3):
-            raise _common.InputError(f'--case {case!r}: expected 2 (absorber below the payload) or 3 '
-                              '(tri-pendulum)')
-        model.check_choice('damping_mode', damping_mode, model.DAMPING_MODES)
-        fraction = tuning.DESIGN_FORCE_FRACTION if f1 is None else model.check_positive(
-            'f1', f1)
-        n_low, n_high = (float(v) for v in band)
-        if not (0.0 <= n_low < n_high and math.isfinite(n_high)):
-            raise model.ParameterError('band', band, 'LOW HIGH with 0 <= LOW < HIGH (units '
-                                       'of Omega)')
-        frequency = model.check_positive('frequency', frequency)
-        paths = None
-        if out_dir is not None:
-            paths = _common.output_paths(out_dir, 'tune', ['tune.csv', 'tune.png'], force)
-        crane, given, hold = _build(case, options, damping_mode)
-        omega = crane.groups()['omega']
-        band_rad = (n_low * omega, n_high * omega)
-        design = fraction * crane.reduce().hub_mass * crane.gravity
-        rows = _tunings(crane, given, band_rad, frequency * omega, design, hold)
-        if paths is not None:
-            _common.make_directory(out_dir)
-            _common.write_csv(paths['tune.csv'], _table_columns(rows, case))
-            from crane_absorber.plotting import studies as study_plots
+    return _tune_command(case, options, damping_mode, f1, band, frequency, out_dir, force,
+                         json_output, out, err)
 
-            n, responses = _responses(rows, crane, band_rad, design)
-            study_plots.tunings_figure(n, responses, paths['tune.png'],
-                                       ' '.join(_header(crane, band_rad, design, case)[:1]))
-    except (model.ModelError, _common.InputError) as exc:
-        print(f'ERROR: {exc}', file=err)
-        return 1
-    if json_output:
-        groups = crane.groups()
-        doc = {'case': case, 'groups': groups, 'band': list(band_rad),
-               'frequency': frequency * omega, 'force': design,
-               'eta_limit': {'paper': tuning.eta_limit(groups['mu']),
-                             'corrected': tuning.corrected_eta_limit(groups['mu'])}
-               if case == 3 else None,
-               'tunings': [dict(r.to_dict(), name=n) if isinstance(r, tuning.Tuning)
-                           else {'name': n, 'error': r} for n, r in rows]}
-        if paths is not None:
-            doc['files'] = {k: str(v) for k, v in paths.items()}
-        print(json.dumps(_finite_or_none(doc), indent=2), file=out)
-        return 0
-    lines = _header(crane, band_rad, design, case)
-    base = next((r.performance.baseline_peak for _, r in rows
-                 if isinstance(r, tuning.Tuning)), math.nan)
-    lines.append(f'payload alone: peak {math.degrees(base):.3f} deg; numerical optimum at '
-                 f'omega = {frequency:g} Omega')
-    lines.append('')
-    lines += _table(rows, case)
-    if paths is not None:
-        lines += [f'wrote {p}' for p in paths.values()]
-    print('\n'.join(lines), file=out)
-    return 0
+
+def _case_option(text):
+    """Return the argparse type of ``--case``: the kind it names, if it can be tuned."""
+    try:
+        return _kind(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 _float = _common.finite_float
 
 
 def main(argv=None):
-    """Entry point: ``tune [--case 2|3] [groups | physical units] [--band LO HI] [--json]``."""
+    """Entry point: ``tune [--case 2|3|below|tri_pendulum] [groups | physical] [--json]``."""
     parser = argparse.ArgumentParser(prog='tune', description=__doc__.strip().split('\n\n')[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--case', type=int, default=3, choices=(2, 3),
-                        help='3: tri-pendulum on the cage (default); 2: absorber below')
+    parser.add_argument('--case', type=_case_option, default='tri_pendulum',
+                        metavar='{2,3,below,tri_pendulum}',
+                        help='3 or tri_pendulum: tri-pendulum on the cage (default); 2 or '
+                             'below: absorber below')
     groups = parser.add_argument_group('paper groups (default mu 0.05, eta 10, d1 0.05, '
                                        'd2 0.04; rates in units of Omega)')
     groups.add_argument('--mu', type=_float, help='M/(m+3M) (Case III) or M2/(M1+M2)')

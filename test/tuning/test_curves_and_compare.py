@@ -4,6 +4,7 @@ import math
 
 from crane_absorber import model
 from crane_absorber import tuning
+from crane_absorber.tools import tune
 from crane_absorber.tuning import compare
 from crane_absorber.tuning import curves
 
@@ -23,6 +24,8 @@ def test_gamma_curves_hold_the_rules_and_their_limits():
     assert set(found.gamma) == {'paper', 'corrected'}
     with pytest.raises(model.ParameterError):
         curves.gamma_curves([0.05], [10.0], rules=('fastest',))
+    # The tool keeps exporting the library for its callers.
+    assert tune.gamma_curves is curves.gamma_curves and tune.CURVE_RULES == curves.CURVE_RULES
 
 
 def test_curve_point_starts_the_optima_at_the_corrected_geometry():

@@ -75,3 +75,47 @@ def test_tune_main_parses_arguments(capsys):
     assert tune.main(['--mu', '0.9']) == 1
     assert capsys.readouterr().err.startswith('ERROR: ')
 
+
+@pytest.mark.parametrize('number, kind', [(3, 'tri_pendulum'), (2, 'below'), ('3', 'III')])
+def test_tune_case_takes_the_kind_names(number, kind):
+    # --case keeps taking the paper's numbers and takes the kinds too: the same output.
+    options = {'mu': 0.05, 'eta': 1.0} if number == 2 else {'eta': 12.0}
+    by_number = _run(case=number, json_output=True, **options)
+    by_kind = _run(case=kind, json_output=True, **options)
+    assert by_number[0] == by_kind[0] == 0
+    assert by_number == by_kind
+    assert json.loads(by_kind[1])['case'] == int(number)
+
+
+def test_tune_main_takes_the_kind_names(capsys):
+    assert tune.main(['--case', 'below', '--mu', '0.05', '--eta', '1']) == 0
+    text = capsys.readouterr().out
+    assert tune.main(['--case', '2', '--mu', '0.05', '--eta', '1']) == 0
+    assert capsys.readouterr().out == text
+    assert text.startswith('Case II absorber below the payload')
+    for bad in ('1', 'cable', 'none', 'sideways'):
+        with pytest.raises(SystemExit) as info:
+            tune.main(['--case', bad])
+        assert info.value.code == 2
+        assert '--case' in capsys.readouterr().err
+
+
+def test_tune_physical_geometry_is_given_or_left_to_the_rules():
+    # Without --arm-length / --absorber-length there is no 'given' row and the start is the
+    # neutral one (h1 = h2 (1 + sqrt 3), L2 = l), not a tuned default.
+    base = {'payload_mass': 850.0, 'cable_length': 20.0, 'payload_damping': 14000.0}
+    code, out, err = _run(arm_mass=50.0, side_arm_length=2.0, json_output=True, **base)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc['groups']['gamma'] == pytest.approx(1 + 3 ** 0.5)
+    assert 'given' not in {row['name'] for row in doc['tunings']}
+    code, out, err = _run(case='below', absorber_mass=50.0, json_output=True, **base)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc['groups']['eta'] == pytest.approx(1.0)
+    code, out, err = _run(case='below', absorber_mass=50.0, absorber_length=19.0, **base)
+    assert code == 0 and 'given' in out
+    for geometry in ({'arm_length': 0.0, 'arm_mass': 50.0, 'side_arm_length': 2.0},
+                     {'case': 2, 'absorber_length': 0.0, 'absorber_mass': 50.0}):
+        code, out, err = _run(**geometry, **base)
+        assert code == 1 and err.startswith('ERROR: ') and 'length' in err and out == ''
