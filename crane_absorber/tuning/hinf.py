@@ -16,11 +16,11 @@ import math
 
 from crane_absorber import linear
 from crane_absorber import model
-from crane_absorber.errors import check_positive, ParameterError
+from crane_absorber.errors import check_positive, ParameterError, TuningError
 from crane_absorber.tuning.geometry import (
     coupling, DAMPING_SPAN, damping_unit, from_search, GAMMA_BRANCH_END, geometry_bounds,
     reference_frequency, to_search, tuned_field)
-from crane_absorber.tuning.minimax import LocalFailure, minimax_step, positive_definite
+from crane_absorber.tuning.minimax import local_failure, minimax_step, positive_definite
 from crane_absorber.tuning.results import make_tuning, Tuning
 from crane_absorber.tuning.rules import den_hartog_d2, den_hartog_start, quadratic_roots
 from crane_absorber.tuning.spectrum import (
@@ -98,7 +98,7 @@ class PeakSearch:
         try:
             return Spectrum(linear.linearize_crane(self.crane_at(point)), self.w0)
         except (model.ModelError, ValueError, ArithmeticError) as exc:
-            raise LocalFailure(str(exc)) from None
+            raise local_failure(str(exc)) from None
 
     def candidates(self, spec):
         """Return where the band's maximum can be: (x, interior) of the ends and the maxima."""
@@ -112,10 +112,10 @@ class PeakSearch:
         if interior:
             x = spec.refine(self.key, x, self.x_low, self.x_high)
             if x is None:
-                raise LocalFailure('a payload peak vanished within a finite-difference step')
+                raise local_failure('a payload peak vanished within a finite-difference step')
         value = spec.value_at(self.key, x)
         if not (value > 0.0 and math.isfinite(value)):
-            raise LocalFailure(f'payload |H|^2 = {value!r}')
+            raise local_failure(f'payload |H|^2 = {value!r}')
         return math.log(value)
 
     def levels(self, spec):
@@ -159,7 +159,7 @@ def _newton_step(point, levels, grads, hessians, weights, passes, low, high):
             found_step = minimax_step(levels, grads, positive_definite(weight),
                                       low - point, high - point, weights)
         if found_step is None:
-            raise LocalFailure('no solution of the local minimax step')
+            raise local_failure('no solution of the local minimax step')
         step, weights = found_step
     return step, weights
 
@@ -175,8 +175,9 @@ def local_search(search, start, low, high):
 
     Raises
     ------
-    LocalFailure
-        A peak vanishing, no descent, no convergence in :data:`LOCAL_ITERATIONS`.
+    TuningError
+        A peak vanishing, no descent, no convergence in :data:`LOCAL_ITERATIONS`
+        (:func:`~crane_absorber.tuning.minimax.local_failure`).
 
     """
     point = np.clip(np.asarray(start, dtype=float), low, high)
@@ -215,13 +216,13 @@ def local_search(search, start, low, high):
             step *= 0.5
             length *= 0.5
         else:
-            raise LocalFailure('no descent along the local minimax step')
+            raise local_failure('no descent along the local minimax step')
         # Trust radius: doubled after a cut step that held, else the step that held.
         radius = min(2.0 * radius, 16.0) if cut and attempt == 0 else max(length, LOCAL_RADIUS)
         point, found, levels = trial, trial_found, trial_levels
         if length < LOCAL_TOL:
             return point, float(np.max(levels))
-    raise LocalFailure(f'no convergence in {LOCAL_ITERATIONS} local iterations')
+    raise local_failure(f'no convergence in {LOCAL_ITERATIONS} local iterations')
 
 
 def carried_start(crane, tuned):
@@ -365,8 +366,8 @@ def hinf_search(crane, band, start):
         search.spectra += 1
         rule = crane.with_absorber(**{name: value0, 'damping': damping0})
         if level > 2.0 * math.log(payload_peak(rule, band)[0]) + 1e-9:
-            raise LocalFailure('a local optimum above the Den Hartog peak')
-    except LocalFailure:
+            raise local_failure('a local optimum above the Den Hartog peak')
+    except TuningError:
         tuned, peak, _, evaluations = global_search(crane, band)
         return tuned, peak, 'global', evaluations + search.spectra
     return search.crane_at(point), math.exp(0.5 * level), 'local', search.spectra

@@ -8,17 +8,20 @@ enumerating the active sets (at most three candidates and two coordinates: a han
 2x2 to 5x5 solves).
 """
 
+from crane_absorber.errors import TuningError
+
 import numpy as np
 
 
-class LocalFailure(Exception):
+def local_failure(reason):
     """
-    The local H-infinity search cannot go on; the global search takes over.
+    Return the error that stops the local H-infinity search: the global search takes over.
 
-    A control-flow signal inside :mod:`crane_absorber.tuning.hinf`: it never leaves
+    A :class:`~crane_absorber.errors.TuningError` (``search = 'local'``); it never leaves
     :func:`~crane_absorber.tuning.hinf.hinf_search`, which catches it and runs the global
     search.
     """
+    return TuningError('search', 'local', reason)
 
 
 def positive_definite(matrix):
@@ -39,8 +42,8 @@ def minimax_step(levels, grads, weight, low, high, weights):
 
     Raises
     ------
-    LocalFailure
-        The step keeps leaving the bounds.
+    TuningError
+        The step keeps leaving the bounds (:func:`local_failure`).
 
     """
     n = len(levels)
@@ -72,7 +75,7 @@ def minimax_step(levels, grads, weight, low, high, weights):
         if not over:
             return step, multipliers
         fixed.update(over)
-    raise LocalFailure('the local minimax step leaves the search bounds')
+    raise local_failure('the local minimax step leaves the search bounds')
 
 
 def subsets(n, size):
