@@ -5,7 +5,7 @@ The live engine retunes on a grid of cable lengths (``tuning.length_step``, defa
 while the cable pays out; in 'optimal' mode each grid length is an H-infinity optimum
 (:func:`crane_absorber.tuning.hinf_optimum`). Cold: the global search at every length.
 Warm: the first length cold, then each one started from the previous length's optimum, as
-the live engine does (:meth:`crane_absorber.live.engine.LiveSim._tuned_at`). Printed per call:
+the live engine does (:meth:`crane_absorber.live.retune.RetuneGrid.at`). Printed per call:
 median and worst wall time, payload FRFs built (the structural cost, independent of the
 machine's load), how many warm calls stayed local, and the largest relative difference of
 the warm peak from the cold one. The ratio cold / warm of the median times and of the mean
@@ -26,14 +26,15 @@ import sys
 import time
 
 from crane_absorber import model, tuning
-from crane_absorber.live import engine as sim_core
+from crane_absorber.live import settings as live_settings
+from crane_absorber.live.engine import LiveSim
 
 import numpy as np
 
 
 def cranes():
     """(label, crane): the live defaults' Case III and a Case II from the paper's groups."""
-    case3 = sim_core.build_crane(sim_core.complete_settings({}))[0]
+    case3 = live_settings.build_crane(live_settings.complete_settings({}))[0]
     case2, _ = model.case2_from_groups(0.05, 1.0, d1=0.05, d2=0.1, length=20.0,
                                        damping_mode='relative')
     return [('Case III, live defaults (relative damping)', case3),
@@ -85,7 +86,7 @@ def live_stall(crane, lengths, step):
                          'absorber.length': crane.absorber.length,
                          'absorber.damping': crane.absorber.damping,
                          'absorber.damping_mode': crane.absorber.damping_mode})
-    sim = sim_core.LiveSim(settings)
+    sim = LiveSim(settings)
     sub_step = sim.settings['step']
     # Hoisting at 1 m/s with the default acceleration limit, then a short hold.
     steps = int(((lengths[-1] - lengths[0]) / 1.0 + 5.0) / sub_step)

@@ -281,8 +281,8 @@ def from_physical(kind, values):
                                                          c2 or 0.0, mode))
     elif kind == 'below':
         length = v.get('absorber_length')
-        crane = model.Crane(payload, model.HangingAbsorber(v['absorber_mass'],
-                                                           length or v['cable_length'],
+        start = length if length is not None else v['cable_length']
+        crane = model.Crane(payload, model.HangingAbsorber(v['absorber_mass'], start,
                                                            c2 or 0.0, mode))
         if length is None:
             length, tuned_c2 = _tuned_default(crane, 'length')
@@ -295,9 +295,9 @@ def from_physical(kind, values):
     else:
         h2 = v['side_arm_length']
         h1 = v.get('arm_length')
-        crane = model.Crane(payload, model.TriPendulum(v['arm_mass'],
-                                                       h1 or h2 * (1.0 + math.sqrt(3.0)),
-                                                       h2, c2 or 0.0, mode))
+        start = h1 if h1 is not None else h2 * (1.0 + math.sqrt(3.0))
+        crane = model.Crane(payload, model.TriPendulum(v['arm_mass'], start, h2, c2 or 0.0,
+                                                       mode))
         if h1 is None:
             h1, tuned_c2 = _tuned_default(crane, 'arm_length')
             notes.append(f'arm length h1 = {h1:.4g} m from the corrected Den Hartog rule')

@@ -78,3 +78,13 @@ def test_absorber_of_picks_its_own_fields():
                           side_arm_length=1.0, mass=99.0, length=3.0)
     assert a == model.TriPendulum(10.0, 2.0, 1.0)
     assert cases.absorber_of('none') == model.NoAbsorber()
+
+
+def test_from_physical_refuses_an_explicit_zero_geometry():
+    base = {'payload_mass': 5000.0, 'cable_length': 20.0, 'absorber_mass': 100.0}
+    with pytest.raises(ParameterError, match='absorber.length'):
+        cases.from_physical('below', dict(base, absorber_length=0.0))
+    base = {'payload_mass': 5000.0, 'cable_length': 20.0, 'arm_mass': 100.0,
+            'side_arm_length': 1.0}
+    with pytest.raises(ParameterError, match='arm_length'):
+        cases.from_physical('tri_pendulum', dict(base, arm_length=0.0))

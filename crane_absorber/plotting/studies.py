@@ -263,7 +263,7 @@ def tune_curves_figure(curves, path, title=''):
 
     Parameters
     ----------
-    curves : crane_absorber.tools.tune.GammaCurves
+    curves : crane_absorber.tuning.curves.GammaCurves
         The rule and optimum curves of the tune command.
     path : str or Path
         The PNG to write.

@@ -41,7 +41,7 @@ from crane_absorber.errors import (
     ParameterError)
 from crane_absorber.tools import _common
 from crane_absorber.tuning.compare import compare_tunings, frequency_responses
-from crane_absorber.tuning.curves import CURVE_RULES, gamma_curves, GammaCurves
+from crane_absorber.tuning.curves import CURVE_RULES, gamma_curves
 from crane_absorber.tuning.rules import corrected_gamma
 
 import numpy as np
@@ -59,9 +59,7 @@ CASE_NUMBER = {'below': 2, 'tri_pendulum': 3}
 GIVEN_GEOMETRY = {'below': 'absorber_length', 'tri_pendulum': 'arm_length'}
 """The physical option that gives the tuned geometry of each kind."""
 
-__all__ = ['CURVE_RULES', 'GammaCurves', 'command', 'gamma_curves', 'main']
-# CURVE_RULES, GammaCurves and gamma_curves live in crane_absorber.tuning.curves; they are
-# exported here too for the callers of tools.tune.gamma_curves.
+__all__ = ['command', 'main']
 
 
 def _kind(case):

@@ -13,6 +13,7 @@ from crane_absorber.tools import descent as descent_tool
 from crane_absorber.tools import map as map_tool
 from crane_absorber.tools import sweep as sweep_tool
 from crane_absorber.tools import tune as tune_tool
+from crane_absorber.tuning import curves as curves_module
 import numpy as np
 import pytest
 
@@ -262,8 +263,8 @@ def test_progress_bar_is_silent_off_a_terminal_and_draws_when_forced():
 def test_library_functions_are_importable_for_figures():
     """The figure-regeneration helper calls these directly."""
     assert callable(continuation.sweep) and callable(maps.steady_map)
-    assert callable(tune_tool.gamma_curves) and callable(sweep_tool.run)
-    curves = tune_tool.gamma_curves([0.05], [10.0], rules=('paper', 'corrected'))
+    assert callable(curves_module.gamma_curves) and callable(sweep_tool.run)
+    curves = curves_module.gamma_curves([0.05], [10.0], rules=('paper', 'corrected'))
     assert curves.gamma['paper'][0, 0] == pytest.approx(1.3456, abs=1e-4)
     assert np.isfinite(curves.absorber_peak['corrected'][0, 0])
 

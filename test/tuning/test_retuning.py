@@ -67,7 +67,7 @@ def test_retune_optimal_is_the_hinf_optimum_and_cached():
 def test_live_engine_retunes_optimal_warm_while_hoisting(monkeypatch):
     # The live engine in 'optimal' mode: one global search at the first grid length, then
     # local ones seeded from the neighbour; each grid value is the global optimum there.
-    from crane_absorber.live import engine as sim_core
+    from crane_absorber.live.engine import LiveSim
     calls = []
     search = hinf.hinf_search
 
@@ -81,8 +81,8 @@ def test_live_engine_retunes_optimal_warm_while_hoisting(monkeypatch):
 
     monkeypatch.setattr(hinf, 'hinf_search', recording)
     retuning.cached_optimum.cache_clear()       # every retune below searches
-    sim = sim_core.LiveSim({'tuning.mode': 'optimal', 'hoist.target_length': 21.6,
-                            'hoist.max_speed': 2.0, 'hoist.max_acceleration': 2.0})
+    sim = LiveSim({'tuning.mode': 'optimal', 'hoist.target_length': 21.6,
+                   'hoist.max_speed': 2.0, 'hoist.max_acceleration': 2.0})
     sim.run(500)
     assert sim.hoist.length == pytest.approx(21.6, abs=1e-6)
     assert sim.retunes == len(calls) == 5            # grid lengths 20, 20.5, ..., 22 m
@@ -98,7 +98,8 @@ def test_descent_retunes_optimal_as_the_live_engine_step_by_step():
     # descent's retuner seeds the local search from the same neighbours as the live engine,
     # so the two runs stay identical in 'optimal' mode too.
     from crane_absorber.studies import descent
-    from crane_absorber.live import engine as sim_core
+    from crane_absorber.live import settings as live_settings
+    from crane_absorber.live.engine import LiveSim
     settings = {'absorber.kind': 'tri_pendulum', 'payload.mass': 850.0,
                 'payload.cable_length': 20.0, 'payload.damping': 14000.0,
                 'absorber.arm_mass': 50.0, 'absorber.arm_length': 2.8,
@@ -108,14 +109,14 @@ def test_descent_retunes_optimal_as_the_live_engine_step_by_step():
                 'payload.initial_angle': 0.02, 'tuning.mass_speed': 1.0,
                 'tuning.mode': 'optimal'}
     steps = 1000
-    sim = sim_core.LiveSim(settings)
+    sim = LiveSim(settings)
     live = []
     for _ in range(steps):
         sim.run(1)
         live.append(sim.state[:2] + (sim.absorber_state['arm_length'],
                                      sim.absorber_state['damping']))
     live = np.array(live)
-    crane, force = sim_core.build_crane(sim_core.complete_settings(settings))
+    crane, force = live_settings.build_crane(live_settings.complete_settings(settings))
     result = descent.descent(crane, force, 20.0, 22.0, mode='optimal', forcing='fixed',
                              speed=1.0, mass_speed=1.0, start='rest', initial_angle=0.02,
                              record_every=1, hold_after=steps * 0.005, reference=False)
