@@ -27,16 +27,19 @@ writer thread drains within milliseconds at telemetry rates.
 
 import atexit
 import datetime
+import errno
 from pathlib import Path
 import queue
+import re
 import threading
 from typing import NamedTuple, Optional
 
+from crane_absorber.bags import writer as bag_writer
 from crane_absorber.bags.qos import qos_profile_dict
 from crane_absorber.bags.schema import normalize_type_name, serialize, type_name_of
 from crane_absorber.bags.writer import BagWriter, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD
 from crane_absorber.errors import (  # noqa: F401 (RecorderError re-exported)
-    BagError, BagWriteError, RecorderError, TopicError,
+    BagError, BagExistsError, BagWriteError, RecorderError, TopicError,
 )
 
 __all__ = ['Recorder', 'RecorderError', 'RecorderStats', 'IDLE', 'RECORDING', 'ERROR']
@@ -46,6 +49,10 @@ RECORDING = 'recording'
 ERROR = 'error'
 
 DEFAULT_QUEUE_SIZE = 2000
+#: Free bytes :meth:`Recorder.start` requires: four chunks, room for a few seconds of the
+#: default telemetry and for finishing the bag (summary, footer, ``metadata.yaml``).
+MIN_FREE_BYTES = 4 * DEFAULT_CHUNK_SIZE
+_MAX_SUFFIX = 1000
 _STOP = object()
 
 
@@ -53,7 +60,10 @@ class RecorderStats(NamedTuple):
     """
     A snapshot of the recorder, for diagnostics.
 
-    ``written`` counts messages handed to the MCAP writer, ``dropped`` messages lost
+    ``written`` counts messages that reached the MCAP file in complete chunks (after a
+    clean finish: every message of the bag; after a failure: those a salvage recovers),
+    ``buffered`` messages handed to the MCAP writer but still in its open chunk (at most
+    ``chunk_size`` bytes or ``flush_period`` seconds of them), ``dropped`` messages lost
     because the queue was full or recording had failed, ``rejected`` messages that could not
     be serialised or had the wrong type (``last_error`` says why), ``bytes`` the bytes of
     complete records in the MCAP file, ``queued`` messages waiting for the writer thread.
@@ -67,6 +77,7 @@ class RecorderStats(NamedTuple):
     bytes: int  # noqa: A003 (public field name)
     queued: int
     last_error: str
+    buffered: int = 0
 
 
 class _Session:
@@ -94,7 +105,13 @@ class Recorder:
         Messages the queue holds before ``record`` drops, >= 1 (default 2000, 10 s of the
         default telemetry).
     name_prefix : str
-        Bags are named ``<name_prefix>_YYYYmmdd_HHMMSS`` from the local start time.
+        Bags are named ``<name_prefix>_YYYYmmdd_HHMMSS`` from the local start time, with
+        ``_1``, ``_2`` ... appended when that name is taken (also by another process starting
+        at the same moment); characters other than letters, digits, ``-`` and ``_`` become
+        ``_``.
+    min_free_bytes : int
+        :meth:`start` refuses to record when the file system has less room than this
+        (default :data:`MIN_FREE_BYTES`), rather than leave a bag that cannot be finished.
     chunk_size, flush_period, compression :
         Passed to :class:`~crane_absorber.bags.writer.BagWriter`; they set the crash bound.
     writer_factory : callable
@@ -104,11 +121,12 @@ class Recorder:
 
     def __init__(self, queue_size=DEFAULT_QUEUE_SIZE, name_prefix='crane_absorber', *,
                  chunk_size=DEFAULT_CHUNK_SIZE, flush_period=DEFAULT_FLUSH_PERIOD,
-                 compression=None, writer_factory=BagWriter):
+                 compression=None, writer_factory=BagWriter, min_free_bytes=None):
         if not isinstance(queue_size, int) or queue_size < 1:
             raise ValueError(f'queue_size {queue_size!r} must be an integer >= 1')
         self._queue_size = queue_size
-        self._name_prefix = name_prefix
+        self._name_prefix = re.sub(r'[^A-Za-z0-9_-]', '_', str(name_prefix)).strip('_') or 'bag'
+        self._min_free = MIN_FREE_BYTES if min_free_bytes is None else int(min_free_bytes)
         self._options = {'chunk_size': chunk_size, 'flush_period': flush_period,
                          'compression': compression}
         self._writer_factory = writer_factory
@@ -165,15 +183,15 @@ class Recorder:
                 stamp = datetime.datetime.now().strftime('%Y%m%d_%H%M%S')
                 name = f'{self._name_prefix}_{stamp}'
             path = Path(directory) / name
-            suffix = 1
-            while path.exists():
-                path = Path(directory) / f'{name}_{suffix}'
-                suffix += 1
+            writer = None
             try:
-                writer = self._writer_factory(path, **self._options)
+                self._check_room(directory)
+                path, writer = self._claim(Path(directory), name)
                 for topic, (type_name, profiles, type_hash) in self._topics.items():
                     writer.add_topic(topic, type_name, profiles, type_hash)
             except (BagError, OSError, ValueError) as exc:
+                if writer is not None:
+                    writer.discard()
                 self._state = ERROR
                 self._last_error = f'cannot start recording in {path}: {exc}'
                 raise BagWriteError(self._last_error,
@@ -189,6 +207,33 @@ class Recorder:
             # Safety net: a normal interpreter exit finishes the bag even without stop().
             atexit.register(self.stop)
             return path
+
+    def _check_room(self, directory):
+        """Refuse to start on a file system with less than ``min_free_bytes`` free."""
+        if self._min_free <= 0:
+            return
+        free = bag_writer.free_bytes(directory)
+        if free < self._min_free:
+            raise BagWriteError(
+                f'only {free} bytes free in {directory}; recording needs at least '
+                f'{self._min_free} bytes free to write and finish a bag',
+                errno=errno.ENOSPC)
+
+    def _claim(self, directory, name):
+        """Create the writer of the first free name among ``name``, ``name_1`` ..."""
+        for suffix in range(_MAX_SUFFIX):
+            path = directory / (name if suffix == 0 else f'{name}_{suffix}')
+            if path.exists():
+                continue
+            try:
+                return path, self._writer_factory(path, **self._options)
+            except BagExistsError:
+                continue          # taken between the check and the creation
+            except BagWriteError as exc:
+                if exc.errno != errno.EEXIST:
+                    raise
+        raise BagExistsError(f'{directory / name} and its {_MAX_SUFFIX - 1} suffixed names '
+                             f'are all taken')
 
     def record(self, topic, msg, stamp_ns):
         """
@@ -256,8 +301,10 @@ class Recorder:
         Finish the bag (MCAP summary and ``metadata.yaml``); return the final stats.
 
         Idempotent.  Waits up to ``timeout`` s for the writer thread to drain the queue.
-        After an error the state returns to ``'idle'``; ``last_error`` keeps the message
-        until the next :meth:`start`.
+        A recording that did not end whole (a write failure before or while closing, the
+        bag deleted) keeps the state ``'error'`` and ``last_error`` the reason (with what
+        is left and whether ``salvage`` can recover it) until the next :meth:`start`;
+        a clean finish returns to ``'idle'``.
         """
         with self._lock:
             session = self._session
@@ -278,7 +325,7 @@ class Recorder:
                 return self.stats()
             session.stopped = True
             self._count_leftovers(session)
-            self._state = IDLE
+            self._state = ERROR if session.error else IDLE
             return self.stats()
 
     close = stop
@@ -294,10 +341,13 @@ class Recorder:
         session = self._session
         if session is None:
             return RecorderStats(self._state, None, 0, 0, 0, 0, 0, self._last_error)
+        writer = session.writer
+        on_disk = writer.messages_on_disk
+        buffered = 0 if session.error else max(writer.message_count - on_disk, 0)
         return RecorderStats(
-            self._state, str(self._last_path), session.writer.message_count, session.dropped,
-            session.rejected, session.writer.bytes_written, session.queue.qsize(),
-            session.error or self._last_error or session.rejection)
+            self._state, str(self._last_path), on_disk, session.dropped,
+            session.rejected, writer.bytes_written, session.queue.qsize(),
+            session.error or self._last_error or session.rejection, buffered)
 
     @property
     def state(self):
@@ -361,13 +411,18 @@ class Recorder:
     def _fail(self, session, exc):
         """Stop accepting, keep the message, close what was written as well as possible."""
         session.accepting = False
+        writer = session.writer
         message = f'recording stopped: {exc}'
-        try:
-            session.writer.close()
-            message += (f'; the {session.writer.message_count} messages before it are in '
-                        f'{self._last_path}')
-        except BagError as close_exc:
-            message += f'; {close_exc}'
+        if not writer.closed:
+            try:
+                writer.close()
+            except BagError as close_exc:
+                text = str(close_exc)     # it repeats the first failure's reason: say it once
+                message = f'recording stopped: {text}' if text.startswith(str(exc)) else \
+                    f'{message}; {text}'
+        if writer.finished:
+            message += (f'; the {writer.messages_on_disk} messages before it are in the '
+                        f'finished bag {self._last_path}')
         self._count_leftovers(session)
         session.error = message
         self._last_error = message

@@ -30,6 +30,7 @@ that failed; if that fails too (the disk is still full) the file stays a clean p
 :func:`~crane_absorber.bags.salvage`.
 """
 
+import errno
 import os
 from pathlib import Path
 import time
@@ -71,6 +72,20 @@ def write_fd(fd, data):
     return os.write(fd, data)
 
 
+def free_bytes(path):
+    """
+    Return the bytes free for an unprivileged writer on the file system holding ``path``.
+
+    ``path`` need not exist: its nearest existing parent is asked.  Tests replace it to
+    simulate an almost full disk.
+    """
+    path = Path(path).absolute()
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    stats = os.statvfs(path)
+    return stats.f_bavail * stats.f_frsize
+
+
 class _DurableFile:
     """
     Unbuffered output for the MCAP writer that knows the last complete record.
@@ -110,6 +125,15 @@ class _DurableFile:
     def sync(self):
         if self._fsync and self._fd is not None:
             os.fsync(self._fd)
+
+    def deleted(self):
+        """Return True if the file was unlinked (its bag directory deleted) while open."""
+        if self._fd is None:
+            return False
+        try:
+            return os.fstat(self._fd).st_nlink == 0
+        except OSError:
+            return False
 
     def truncate(self, offset):
         """Cut the file to a record boundary and allow writing again from there."""
@@ -215,13 +239,17 @@ class BagWriter:
                 not self.path.is_dir() or any(self.path.iterdir())):
             raise BagExistsError(f'bag directory {self.path} already exists and is not empty')
         self.mcap_path = self.path / (file_name or f'{self.path.name}_0.mcap')
+        self._created_dir = False
+        self._file = None
         try:
-            self.path.mkdir(parents=True, exist_ok=True)
-            self._file = _DurableFile(self.mcap_path, fsync=fsync)
+            self._create_file(fsync)
         except OSError as exc:
+            self._remove_leftovers()
             raise write_error('cannot create bag', self.mcap_path, exc) from exc
         self._mcap = Writer(self._file, chunk_size=chunk_size, compression=compression_type)
         self._consistent_offset = 0
+        self._durable_count = 0  # messages in complete records on disk
+        self._finished = False
         self._last_flush = clock()
         try:
             library = (f'crane_absorber; mcap {mcap.__version__}'
@@ -229,8 +257,39 @@ class BagWriter:
             self._mcap.start(profile=PROFILE, library=library)
         except OSError as exc:
             self._file.close()
+            self._remove_leftovers()
             raise write_error('cannot write', self.mcap_path, exc) from exc
         self._consistent_offset = self._file.offset
+
+    def discard(self):
+        """Close without finishing and remove what this writer created (a refused start)."""
+        self._closed = True
+        self._remove_leftovers()
+
+    def _create_file(self, fsync):
+        """Create the directory (noting whether it is ours) and the MCAP file, exclusively."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            self.path.mkdir()
+            self._created_dir = True
+        except FileExistsError:
+            if not self.path.is_dir():
+                raise
+        self._file = _DurableFile(self.mcap_path, fsync=fsync)
+
+    def _remove_leftovers(self):
+        """Remove the file and directory this writer created (nothing else); never raises."""
+        if self._file is not None:
+            self._file.close()
+            try:
+                self.mcap_path.unlink()
+            except OSError:
+                pass
+        if self._created_dir:
+            try:
+                self.path.rmdir()  # only if empty: never another writer's files
+            except OSError:
+                pass
 
     # -- context manager -------------------------------------------------------------------
 
@@ -251,6 +310,21 @@ class BagWriter:
     def failed(self):
         """Return the :class:`BagWriteError` that stopped writing, or None."""
         return self._failure
+
+    @property
+    def finished(self):
+        """Return True once :meth:`close` finished the bag (footer, ``metadata.yaml``)."""
+        return self._finished
+
+    @property
+    def messages_on_disk(self):
+        """
+        Messages that reached the file in complete records.
+
+        Messages of the open chunk (handed to :meth:`write`, not yet written as a chunk) are
+        not counted; after a successful :meth:`close` this is :attr:`message_count`.
+        """
+        return self._durable_count
 
     @property
     def bytes_written(self):
@@ -411,6 +485,7 @@ class BagWriter:
         if self._file.offset != offset:
             self._pending.clear()
             self._consistent_offset = self._file.offset
+            self._durable_count = self.message_count
 
     def flush_if_due(self):
         """Close the open chunk if ``flush_period`` has elapsed; True if it did."""
@@ -435,7 +510,19 @@ class BagWriter:
             raise self._fail(exc) from exc
         self._pending.clear()
         self._consistent_offset = self._file.offset
+        self._durable_count = self.message_count
         self._last_flush = self._clock()
+        if self._file.deleted():
+            raise self._deleted()
+
+    def _deleted(self):
+        """Fail for a file unlinked while open (its bag directory deleted): nothing is left."""
+        self._failure = BagWriteError(
+            f'{self.mcap_path} was deleted while recording (its bag directory removed?): '
+            f'its {self.message_count} messages are lost; nothing is left to salvage',
+            errno=errno.ENOENT)
+        self._durable_count = 0
+        return self._failure
 
     # -- closing -----------------------------------------------------------------------------
 
@@ -451,6 +538,11 @@ class BagWriter:
         if self._closed:
             return
         self._closed = True
+        if self._file.deleted():
+            if self._failure is None or self._failure.errno != errno.ENOENT:
+                self._deleted()
+            self._file.close()
+            raise self._failure
         if self._failure is None:
             try:
                 self._mcap.add_metadata('rosbag2', {
@@ -463,7 +555,15 @@ class BagWriter:
         if self._failure is None:
             self._file.close()
             if self._metadata_file:
-                write_metadata(self.path, self._metadata())
+                try:
+                    write_metadata(self.path, self._metadata())
+                except BagError as exc:
+                    raise BagWriteError(
+                        f'{exc}; {self.mcap_path} is finished: run salvage on {self.path} '
+                        f'once the disk has room to add metadata.yaml',
+                        errno=getattr(exc, 'errno', None)) from exc
+            self._durable_count = self.message_count
+            self._finished = True
             return
         if not self._recoverable:
             self._file.close()
@@ -494,10 +594,20 @@ class BagWriter:
                                  self._metadata_file, keep_original=False,
                                  custom_data=self.custom_data)
         except BagError as exc:
+            same = getattr(exc, 'errno', None) == self._failure.errno
+            again = 'closing it failed the same way' if same else f'closing it failed ({exc})'
+            if self._durable_count == 0:
+                self._remove_leftovers()
+                raise BagWriteError(
+                    f'{self._failure}; {again}; no message had reached the disk, so the '
+                    f'unusable bag {self.path} was removed', errno=self._failure.errno) from exc
             raise BagWriteError(
-                f'{self._failure}; closing again failed too ({exc}); {self.mcap_path} keeps '
-                f'its complete chunks: run salvage on {self.path} once the disk has room',
-                errno=self._failure.errno) from exc
+                f'{self._failure}; {again}; {self.mcap_path} keeps the '
+                f'{self._durable_count} messages of its complete chunks: run salvage on '
+                f'{self.path} once the disk has room', errno=self._failure.errno
+            ) from exc
+        self._durable_count = self.message_count
+        self._finished = True
 
     def _metadata(self):
         start = self._start_ns or 0
