@@ -171,8 +171,9 @@ def move_bag(directory, target):
     """
     Move a finished bag directory to ``target`` and name its MCAP file after it.
 
-    The file becomes ``<target>/<target name>_0.mcap`` and ``metadata.yaml`` is rewritten to
-    name it.  Returns the new MCAP path.
+    The file becomes ``<target>/<target name>_0.mcap``; it is rewritten (same messages) so
+    that the ``rosbag2`` metadata record embedded in it names the new file, as
+    ``metadata.yaml`` does.  Returns the new MCAP path.
 
     Raises
     ------
@@ -191,8 +192,6 @@ def move_bag(directory, target):
     new = target / f'{target.name}_0.mcap'
     (target / mcap_files[0].name).rename(new)
     information = load_metadata(target / METADATA_FILE)
-    information['relative_file_paths'] = [new.name]
-    for entry in information.get('files') or []:
-        entry['path'] = new.name
-    write_metadata(target, information)
+    from crane_absorber.bags.writer import rewrite_in_place  # the writer imports this module
+    rewrite_in_place(new, custom_data=information.get('custom_data'))
     return new

@@ -14,7 +14,7 @@ from typing import Dict, List
 import zlib
 
 from crane_absorber.errors import BagError, BagWriteError, CorruptBagError
-from mcap.exceptions import McapError
+from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
 from mcap.stream_reader import breakup_chunk, StreamReader
 
@@ -88,7 +88,7 @@ def scan_records(path):
             except StopIteration:
                 break
             except DAMAGED_INPUT_ERRORS as exc:
-                note = f'stopped at byte {stream.tell()}: {exc or type(exc).__name__}'
+                note = f'stopped at byte {stream.tell()}: {_stop_reason(exc)}'
                 break
             if isinstance(record, Chunk):
                 try:
@@ -111,6 +111,35 @@ def scan_records(path):
             if isinstance(record, Footer):
                 break
     return schemas, channels, messages, metadata, chunks, skipped, note
+
+
+def scanned_topics(schemas, channels):
+    """
+    Return ``(topics, topic_of)`` of scanned records, as a rewrite registers them.
+
+    ``topics`` holds ``(name, type, schema encoding, schema data, QoS YAML, type hash,
+    message encoding)`` of every channel with a schema; ``topic_of`` maps channel id to name.
+    """
+    topics = []
+    topic_of = {}
+    for channel_id, channel in sorted(channels.items()):
+        schema = schemas.get(channel.schema_id)
+        if schema is None:
+            continue
+        topic_of[channel_id] = channel.topic
+        topics.append((channel.topic, schema.name, schema.encoding, schema.data,
+                       channel.metadata.get('offered_qos_profiles', ''),
+                       channel.metadata.get('topic_type_hash', ''), channel.message_encoding))
+    return topics, topic_of
+
+
+def _stop_reason(exc):
+    """Why a scan stopped: the exception's text, never empty."""
+    text = str(exc).strip()
+    if isinstance(exc, EndOfFile) or (isinstance(exc, (EOFError, struct.error)) and not text):
+        return 'the file ends inside a record (cut off by a crash or a full disk)'
+    return f'{type(exc).__name__}: {text}' if text else \
+        f'{type(exc).__name__} (an invalid or incomplete record)'
 
 
 def recovered_messages(topic_of, messages):

@@ -17,7 +17,9 @@ from typing import Dict, NamedTuple, Optional
 
 from crane_absorber.bags.metadata import bag_metadata, locate_bag, METADATA_FILE, write_metadata
 from crane_absorber.bags.reader import BagReader
-from crane_absorber.bags.records import has_footer, recovered_messages, scan_records
+from crane_absorber.bags.records import (
+    has_footer, recovered_messages, scan_records, scanned_topics,
+)
 from crane_absorber.bags.writer import replace_with_rewrite
 from crane_absorber.errors import CorruptBagError, MissingMetadataError, UnfinishedBagError
 
@@ -93,16 +95,7 @@ def _rewrite_killed(mcap_path, directory, keep_original):
         raise CorruptBagError(
             f'{mcap_path} holds no complete chunk with a channel; nothing can be recovered '
             f'({note})')
-    topics = []
-    names = {}
-    for channel_id, channel in sorted(channels.items()):
-        schema = schemas.get(channel.schema_id)
-        if schema is None:
-            continue
-        names[channel_id] = channel.topic
-        topics.append((channel.topic, schema.name, schema.encoding, schema.data,
-                       channel.metadata.get('offered_qos_profiles', ''),
-                       channel.metadata.get('topic_type_hash', ''), channel.message_encoding))
+    topics, names = scanned_topics(schemas, channels)
     counts, original = replace_with_rewrite(mcap_path, topics,
                                             recovered_messages(names, messages),
                                             directory is not None, keep_original)

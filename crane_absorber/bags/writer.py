@@ -41,7 +41,7 @@ from crane_absorber.bags.metadata import (
 )
 from crane_absorber.bags.qos import qos_profile_dict
 from crane_absorber.bags.records import (
-    recovered_messages, scan_records, write_error, zstandard,
+    recovered_messages, scan_records, scanned_topics, write_error, zstandard,
 )
 from crane_absorber.bags.schema import (
     message_definition, MESSAGE_ENCODING, normalize_type_name, PROFILE, SCHEMA_ENCODING,
@@ -699,3 +699,18 @@ def replace_with_rewrite(mcap_path, topics, messages, metadata_file, keep_origin
     if not keep_original:
         original.unlink()
     return counts, (original if keep_original else None)
+
+
+def rewrite_in_place(mcap_path, custom_data=None):
+    """
+    Rewrite a finished MCAP under its own name, with ``metadata.yaml`` next to it.
+
+    The messages, channels and schemas are kept; the embedded ``rosbag2`` record and
+    ``metadata.yaml`` then name the file as it is now called (see :func:`move_bag`).
+    """
+    mcap_path = Path(mcap_path)
+    schemas, channels, messages, _, _, _, _ = scan_records(mcap_path)
+    topics, names = scanned_topics(schemas, channels)
+    counts, _ = replace_with_rewrite(mcap_path, topics, recovered_messages(names, messages),
+                                     True, keep_original=False, custom_data=custom_data)
+    return counts

@@ -139,3 +139,23 @@ def test_salvage_tool_reports_and_fails_cleanly(tmp_path, capsys):
     assert salvage_tool.main([str(tmp_path / 'missing')]) == 1
     captured = capsys.readouterr()
     assert captured.err.startswith('ERROR: ') and 'Traceback' not in captured.err
+
+
+def test_salvage_always_says_why_the_scan_stopped(tmp_path, capsys):
+    path = write_sample(tmp_path / 'run', ticks=120, chunk_size=2048)
+    data = (path / 'run_0.mcap').read_bytes()
+    for cut in range(len(data) // 5, len(data) - 100, len(data) // 11):
+        target = tmp_path / f'cut_{cut}'
+        target.mkdir()
+        (target / 'run_0.mcap').write_bytes(data[:cut])
+        note = bags.salvage(target).note
+        assert not note.rstrip().endswith(':'), note
+        assert note == 'read to the end of the data section' or \
+            len(note.split(': ', 1)[1].strip()) > 5, note
+    assert salvage_tool.command([str(tmp_path / 'missing')]) == 1
+    cut = tmp_path / 'tool'
+    cut.mkdir()
+    (cut / 'run_0.mcap').write_bytes(data[:len(data) // 2])
+    assert salvage_tool.command([str(cut)]) == 0
+    line = capsys.readouterr().out.splitlines()[0]
+    assert ': )' not in line and 'stopped at byte' in line, line

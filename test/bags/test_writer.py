@@ -132,6 +132,31 @@ def test_channel_metadata_and_rosbag2_record(tmp_path):
     assert embedded['message_count'] == metadata_of(path)['message_count']
 
 
+def embedded_record(mcap_path):
+    """The ``rosbag2`` metadata record embedded in an MCAP file, parsed."""
+    from mcap.reader import make_reader
+    with open(mcap_path, 'rb') as stream:
+        records = [m for m in make_reader(stream).iter_metadata() if m.name == 'rosbag2']
+    assert len(records) == 1
+    return yaml.safe_load(records[0].metadata['serialized_metadata'])
+
+
+def test_moved_bag_names_its_file_in_the_embedded_record_too(tmp_path):
+    path = write_sample(tmp_path / 'run', ticks=20)
+    before = expected_messages(20)
+    new = bags.move_bag(path, tmp_path / 'sample')
+    assert new == tmp_path / 'sample' / 'sample_0.mcap'
+    embedded = embedded_record(new)
+    assert embedded['relative_file_paths'] == ['sample_0.mcap']
+    assert [f['path'] for f in embedded['files']] == ['sample_0.mcap']
+    assert metadata_of(tmp_path / 'sample')['relative_file_paths'] == ['sample_0.mcap']
+    with bags.open_bag(tmp_path / 'sample', require_metadata=True) as reader:
+        got = [(m.topic, m.log_time_ns, m.message) for m in reader.messages()]
+    assert got == before
+    assert sorted(p.name for p in (tmp_path / 'sample').iterdir()) == [
+        'metadata.yaml', 'sample_0.mcap']
+
+
 def test_type_hash_matches_a_publishers_reported_hash(tmp_path):
     rclpy = pytest.importorskip('rclpy')
     from rclpy.context import Context
