@@ -602,7 +602,7 @@ class BagWriter:
                     f'{self._failure}; {again}; no message had reached the disk, so the '
                     f'unusable bag {self.path} was removed', errno=self._failure.errno) from exc
             raise BagWriteError(
-                f'{self._failure}; {again}; {self.mcap_path} keeps the '
+                f'{self._failure}; {again}; the file keeps the '
                 f'{self._durable_count} messages of its complete chunks: run salvage on '
                 f'{self.path} once the disk has room', errno=self._failure.errno
             ) from exc

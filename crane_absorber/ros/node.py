@@ -25,6 +25,7 @@ from crane_absorber.live import settings as table
 from crane_absorber.live.engine import LiveSim
 from crane_absorber.live.pacing import Pacer, RateMeter
 from crane_absorber.live.rig import ERROR, OK, WARN
+from crane_absorber.ros import recording
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
@@ -618,7 +619,10 @@ class CraneAbsorberNode(Node):
         failure = self._record_error
         ok, reason = self._set('record', 'record.enabled', bool(request.data))
         response.success = ok
-        if ok and not request.data and failure:
+        if ok and not request.data and self._record_error:
+            response.success = False        # this stop found the bag not whole
+            response.message = self._record_error
+        elif ok and not request.data and failure:
             response.message = f'recording had already stopped after a write error: {failure}'
         elif ok:
             response.message = (f'recording into {self._record_path}' if request.data
@@ -651,7 +655,8 @@ class CraneAbsorberNode(Node):
         except ImportError as exc:
             return f'recording is not available: {exc}'
         directory = directory or os.path.join(os.getcwd(), 'bags')
-        recorder = recorder_module.Recorder()
+        recorder = recorder_module.Recorder(
+            name_prefix=recording.bag_name_prefix(self.get_fully_qualified_name()))
         for publisher in self._pubs.values():
             recorder.add_topic(publisher.topic_name, publisher.msg_type, publisher.qos_profile)
         for subscription in self._subs.values():
@@ -669,23 +674,30 @@ class CraneAbsorberNode(Node):
         return None
 
     def _stop_recording(self):
+        """
+        Finish the bag; a bag that did not end whole is an ERROR, counted and kept.
+
+        The verdict is read after :meth:`Recorder.stop`, which closes the bag: a failure while
+        closing (disk full, bag deleted) is caught there. It stays in the ``recording``
+        diagnostic (and the ``record`` service's answer) until recording starts again.
+        """
         recorder, self._recorder = self._recorder, None
         if recorder is None:
             return
-        failed = recorder.state == 'error'
         stats = recorder.stop()
         self._stopped_recorder = recorder
-        if failed:                  # the writer failed before a tick noticed it
+        whole, message = recording.end_verdict(stats)
+        if not whole:
             self._record_failures += 1
-            message = f'recording into {stats.path} had stopped after a write error: ' \
-                      f'{stats.last_error}'
-        else:
-            message = f'recording finished: {stats.path} ({stats.written} messages, ' \
-                      f'{stats.dropped} dropped)'
+            self._record_error = message
         if self.context.ok():
-            (self.get_logger().error if failed else self.get_logger().info)(message)
+            if whole:                # one call site per severity (rclpy's logger wants it)
+                self.get_logger().info(message)
+            else:
+                self.get_logger().error(message)
         else:                       # after shutdown the ROS logger cannot reach /rosout
-            print(f'[{self.get_name()}] {message}', file=sys.stderr)
+            level = '' if whole else 'ERROR: '
+            print(f'[{self.get_name()}] {level}{message}', file=sys.stderr)
 
     def _recording_failed(self, recorder):
         """
@@ -708,24 +720,9 @@ class CraneAbsorberNode(Node):
         self._record_error = reason     # after the change, which clears it for user stops
 
     def _recording_status(self):
-        recorder = self._recorder or self._stopped_recorder
-        failures = ('failures', str(self._record_failures))
-        if recorder is None:
-            return ('recording', OK, 'not recording',
-                    [('state', 'idle'), ('written', '0'), ('dropped', '0'), failures])
-        stats = recorder.stats()
-        failure = self._record_error if self._recorder is None else ''
-        values = [('state', 'error' if failure else stats.state), ('path', stats.path or ''),
-                  ('written', str(stats.written)), ('dropped', str(stats.dropped)),
-                  ('bytes', str(stats.bytes)), ('queued', str(stats.queued)),
-                  ('last_error', stats.last_error), failures]
-        if failure:
-            return ('recording', ERROR, failure, values)
-        if stats.state == 'error':
-            return ('recording', ERROR, stats.last_error, values)
-        if stats.dropped:
-            return ('recording', WARN, f'{stats.dropped} message(s) dropped', values)
-        return ('recording', OK, stats.state, values)
+        return recording.recording_status(
+            self._recorder or self._stopped_recorder, self._recorder is not None,
+            self._record_error if self._recorder is None else '', self._record_failures)
 
     def destroy_node(self):
         """Finish any recording (a complete bag), then destroy the node."""

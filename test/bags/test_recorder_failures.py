@@ -61,7 +61,7 @@ def record_some(recorder, start, count):
 
 
 def with_chunks_on_disk(tmp_path, name):
-    """A recording (no time-based flush) with complete chunks on disk and an open chunk."""
+    """Start a recording (no time-based flush) with complete chunks on disk and an open one."""
     recorder = Recorder(chunk_size=2048, flush_period=3600.0)
     path = recorder.start(tmp_path, name=name)
     record_some(recorder, 0, 200)

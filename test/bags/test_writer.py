@@ -133,7 +133,7 @@ def test_channel_metadata_and_rosbag2_record(tmp_path):
 
 
 def embedded_record(mcap_path):
-    """The ``rosbag2`` metadata record embedded in an MCAP file, parsed."""
+    """Return the ``rosbag2`` metadata record embedded in an MCAP file, parsed."""
     from mcap.reader import make_reader
     with open(mcap_path, 'rb') as stream:
         records = [m for m in make_reader(stream).iter_metadata() if m.name == 'rosbag2']

@@ -1,14 +1,14 @@
 """
 Crash safety of the node's recording: SIGKILL and salvage, SIGTERM, a full disk.
 
-Domains 60-62, localhost discovery only.
+Domains 60-64, localhost discovery only.
 
 * ``kill -9`` of a recording ``sim`` process, then the ``salvage`` command, then
   :func:`crane_absorber.bags.analysis.analyze_bag` on the salvaged bag. The loss is checked
   against the bound the bag layer states (:mod:`crane_absorber.bags.writer`, "Crash bound":
   at most the open chunk, ``chunk_size`` bytes, plus what the recorder still held in its
   queue). The kill
-  follows a diagnostics message that reports ``written`` and ``queued`` messages: the
+  follows a diagnostics message that reports ``written``, ``buffered`` and ``queued``: the
   messages stamped before it are exactly those, and the ones missing from the salvaged bag
   were in the open chunk or in that queue. Their bytes are computed exactly from the test's
   own copies of the messages (a probe subscribes to every published topic), not from
@@ -17,6 +17,9 @@ Domains 60-62, localhost discovery only.
 * A full disk, by ``ENOSPC`` injected into the bag layer's single write function, in-process:
   ERROR diagnostic and one log line, record.enabled false, the simulation goes on, the bag
   written so far is readable after salvage, and recording can start again once there is room.
+* A disk that fills while the bag is being closed (the ``record`` service, and the node's own
+  shutdown): ERROR, counted, the service answers failure with the reason and ``salvage``.
+* Bag names carry the node's namespace.
 
 Executables: the installed ``sim`` and ``salvage`` (found through the ament index as
 ``ros2 run`` does) when the package is installed in this interpreter's prefix
@@ -197,7 +200,10 @@ def test_kill_9_then_salvage_then_analysis(tmp_path):
             sim.kill()
     trigger = diagnostics[seen]
     trigger_ns = stamp_ns(trigger.header.stamp)
-    written = int(recording_status(trigger)[1]['written'])
+    # `written`: in complete chunks on disk; `buffered`: handed to the writer, in its open
+    # chunk; together what the writer had been handed at the trigger.
+    written = int(recording_status(trigger)[1]['written']) + \
+        int(recording_status(trigger)[1]['buffered'])
     queued = int(recording_status(trigger)[1]['queued'])
     assert written > 300
 
@@ -220,8 +226,9 @@ def test_kill_9_then_salvage_then_analysis(tmp_path):
     last_ns = max(t for _, t, _ in recovered)
     assert last_ns <= killed_ns
     # Everything stamped before the trigger (bar the trigger itself) had been recorded by
-    # then: handed to the writer (`written`), queued (`queued`, the trigger tick's messages as
-    # the writer thread waits for the GIL) or, at most one, in the writer thread's hand.
+    # then: handed to the writer (`written` + `buffered`), queued (`queued`, the trigger
+    # tick's messages as the writer thread waits for the GIL) or, at most one, in the writer
+    # thread's hand.
     before = [(topic, t) for topic, t, _ in recovered
               if t < trigger_ns or (t == trigger_ns and topic != '/diagnostics')]
     lost = written + queued - len(before)
@@ -414,3 +421,103 @@ def test_full_disk_stops_recording_with_an_error_and_the_sim_goes_on(tmp_path, m
     assert {t for t in kept if t >= stamp_ns(joints[0].header.stamp)} <= published
     assert analysis.load(first).joints.names == list(JOINT_NAMES)
     assert check_counts(second)['/joint_states'] >= 30
+
+
+def fail_from_the_stop(monkeypatch, recorder):
+    """ENOSPC for every write after ``recorder`` was asked to stop: the close hits a full disk."""
+    real = bag_writer.write_fd
+    session = recorder._session   # white box: the stop request is the trigger
+
+    def write(fd, data):
+        if not session.accepting:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd, data)
+
+    monkeypatch.setattr(bag_writer, 'write_fd', write)
+
+
+def recording_node(probe, tmp_path, **more):
+    overrides = {'record.enabled': True, 'record.directory': str(tmp_path),
+                 'publish.diagnostics_rate': 10.0, **more}
+    node = CraneAbsorberNode(
+        context=probe.context,
+        parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
+    probe.executor.add_node(node)
+    return node
+
+
+def test_disk_full_while_closing_is_not_a_clean_finish(tmp_path, monkeypatch):
+    domain = 63
+    probe = Probe(domain)
+    node = None
+    try:
+        diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+        logs = probe.collect(Log, '/rosout')
+        node = recording_node(probe, tmp_path)
+        (first,) = tmp_path.iterdir()
+        assert probe.spin_until(lambda: diagnostics and int(recording_status(
+            diagnostics[-1])[1]['written']) > 0)
+        fail_from_the_stop(monkeypatch, node._recorder)
+        response = probe.call(SetBool, '/record', SetBool.Request(data=False))
+        reason = os.strerror(errno.ENOSPC)
+        assert not response.success, response.message
+        assert reason in response.message and 'salvage' in response.message
+        assert str(first) in response.message
+        assert response.message.count(reason) == 1
+        assert node.get_parameter('record.enabled').value is False
+        seen = len(diagnostics)
+        assert probe.spin_until(lambda: len(diagnostics) > seen + 1)
+        status, values = recording_status(diagnostics[-1])
+        assert status.level == DiagnosticStatus.ERROR and reason in status.message
+        assert values['state'] == 'error' and values['failures'] == '1'
+        assert probe.spin_until(lambda: any(
+            m.level == Log.ERROR and 'did not end whole' in m.msg for m in logs))
+        assert not any('recording finished' in m.msg for m in logs)
+        # The next recording, once there is room, ends whole and clears the ERROR.
+        monkeypatch.undo()
+        assert probe.call(SetBool, '/record', SetBool.Request(data=True)).success
+        response = probe.call(SetBool, '/record', SetBool.Request(data=False))
+        assert response.success and 'recording stopped' in response.message
+    finally:
+        if node is not None:
+            probe.executor.remove_node(node)
+            node.destroy_node()
+        probe.close()
+    monkeypatch.undo()
+    assert bag.salvage(first).action == 'rewritten'
+    assert check_counts(first)['/joint_states'] > 0
+
+
+def test_disk_full_at_shutdown_is_an_error_and_counted(tmp_path, monkeypatch, capfd):
+    domain = 64
+    probe = Probe(domain)
+    node = recording_node(probe, tmp_path, **{'publish.diagnostics_rate': 1.0})
+    try:
+        assert probe.spin_until(lambda: node._recorder.stats().written > 0)
+        fail_from_the_stop(monkeypatch, node._recorder)
+    finally:
+        probe.executor.remove_node(node)
+        node.destroy_node()          # what Ctrl-C and SIGTERM do
+        probe.close()
+    assert node._record_failures == 1
+    err = capfd.readouterr().err
+    assert 'did not end whole' in err and 'salvage' in err and 'recording finished' not in err
+
+
+def test_bag_names_carry_the_namespace(tmp_path):
+    probe = Probe(63)
+    nodes = []
+    try:
+        for _ in range(2):
+            nodes.append(CraneAbsorberNode(
+                context=probe.context, namespace='/crane5', parameter_overrides=[
+                    Parameter('record.enabled', value=True),
+                    Parameter('record.directory', value=str(tmp_path))]))
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        probe.close()
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert len(names) == 2 and all(n.startswith('crane5_crane_absorber_') for n in names)
+    for name in names:
+        assert (tmp_path / name / 'metadata.yaml').exists()
