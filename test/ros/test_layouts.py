@@ -171,3 +171,25 @@ def test_make_sample_checks_inputs_and_renames_the_bag(tmp_path):
     with bags.open_bag(output, require_metadata=True) as reader:
         assert reader.metadata['relative_file_paths'] == ['sample_0.mcap']
         assert reader.message_count > 0
+
+
+@pytest.mark.skipif(not SAMPLE.is_dir(), reason='bags/sample not generated yet')
+def test_sample_bag_is_current():
+    """The sample is of the 100 Hz loop, without overruns, and names its own file inside."""
+    import yaml
+    from mcap.reader import make_reader
+    with open(SAMPLE / 'sample_0.mcap', 'rb') as stream:
+        records = [m for m in make_reader(stream).iter_metadata() if m.name == 'rosbag2']
+    embedded = yaml.safe_load(records[0].metadata['serialized_metadata'])
+    assert embedded['relative_file_paths'] == ['sample_0.mcap']
+    assert [f['path'] for f in embedded['files']] == ['sample_0.mcap']
+    with bags.open_bag(SAMPLE, require_metadata=True) as reader:
+        stamps = [m.log_time_ns for m in reader.messages(['/joint_states'], raw=True)]
+        duration = (reader.end_time_ns - reader.start_time_ns) / 1e9
+        last = [m.message for m in reader.messages(['/diagnostics'])][-1]
+    spacing = sorted(b - a for a, b in zip(stamps, stamps[1:]))
+    assert spacing[len(spacing) // 2] == 10_000_000          # 100 Hz telemetry
+    assert len(stamps) >= 0.98 * duration * 100
+    values = {kv.key: kv.value for status in last.status if status.name.endswith(
+        ': simulation') for kv in status.values}
+    assert values['overruns'] == '0'
