@@ -5,7 +5,7 @@
 # converted with crane_absorber.model.case1_from_groups(0.5, 1.0, lam=0.002, n=1.0, d1=0.05,
 # d2=0.05, length=20.0, total_mass=2000.0). The paper does not state the lambda of its Figs 4-8.
 # Here the hub (on the cable) is the absorber: payload.cable_length is L1, the hoisted part.
-crane_absorber:
+/**:                                  # applies to the node in any namespace, under any name
   ros__parameters:
     gravity: 9.81                     # m/s^2
     payload:

@@ -4,7 +4,7 @@
 # (F1 = lambda M2 L Omega^2, normalised by the *absorber* mass as in the paper); from
 # crane_absorber.model.case2_from_groups(0.05, 1.0, lam=0.02, n=1.0, d1=0.05, d2=0.1,
 # length=20.0, total_mass=5263.16). Retuning ('den_hartog', 'optimal') changes L2.
-crane_absorber:
+/**:                                  # applies to the node in any namespace, under any name
   ros__parameters:
     gravity: 9.81                     # m/s^2
     payload:

@@ -4,7 +4,7 @@
 # d1 = 0.05, d2 = c2/J = 0.04 (Fig 13b; units of Omega1 = sqrt(g/l1)), absolute damping,
 # follower force at n = 1; from crane_absorber.model.case3_from_groups(0.05, 1.3944, 10.0,
 # f1=0.002, n=1.0, d1=0.05, d2=0.04, length=20.0, total_mass=6000.0).
-crane_absorber:
+/**:                                  # applies to the node in any namespace, under any name
   ros__parameters:
     gravity: 9.81                     # m/s^2
     payload:

@@ -3,7 +3,7 @@
 # Every value is SI; ranges and descriptions: `ros2 param describe /crane_absorber <name>`
 # or docs/ros_interface.md. Start it with `ros2 run crane_absorber sim` (this file is the
 # default) or `sim --config default`.
-crane_absorber:
+/**:                                  # applies to the node in any namespace, under any name
   ros__parameters:
     gravity: 9.81                     # m/s^2
     payload:

@@ -1,6 +1,6 @@
 # The payload of config/default.yaml alone: no absorber, the same cable, damping and side
 # force (what the default's baseline/swing_amplitude shows).
-crane_absorber:
+/**:                                  # applies to the node in any namespace, under any name
   ros__parameters:
     gravity: 9.81                     # m/s^2
     payload:

@@ -25,6 +25,7 @@ from crane_absorber.live import settings as table
 from crane_absorber.live.engine import LiveSim
 from crane_absorber.live.pacing import Pacer, RateMeter
 from crane_absorber.live.rig import ERROR, OK, WARN
+from crane_absorber.ros import parameters
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
@@ -152,6 +153,7 @@ class CraneAbsorberNode(Node):
         self._make_subscriptions()
         self._make_services()
         self._start_loop()
+        self._parameter_views = parameters.attach(self)   # checks the overrides too
         if values['record.enabled']:
             reason = self._start_recording(values['record.directory'])
             if reason:

@@ -11,8 +11,11 @@ Usage::
 directory, found through the ament index) or, when running from a source tree, the repository's
 ``config/``; a value with a ``/`` or ending in ``.yaml`` is a path. Everything after
 ``--ros-args`` goes to ROS: remappings, ``-p name:=value`` and ``--params-file`` override the
-config file. The config file is keyed by the node name (``crane_absorber: ros__parameters:``)
-and applies in any namespace.
+config file, in their order. The config files are keyed ``/**`` (``/**: ros__parameters:``):
+passed with ``--params-file`` they apply in any namespace too. Every override must apply: a name
+the node does not have (a typo, a parameter of another absorber kind), a value of the wrong
+type or out of range, a parameters file without a section for the node stop the start with
+``ERROR: parameter NAME: ...`` naming where the value came from.
 
 Exit status: 0 after SIGINT or SIGTERM, 1 for an invalid configuration (the message names the
 parameter), 2 for invalid command-line options.
@@ -21,6 +24,7 @@ parameter), 2 for invalid command-line options.
 import argparse
 import os
 from pathlib import Path
+import re
 import signal
 import sys
 import tempfile
@@ -28,6 +32,7 @@ import tempfile
 from crane_absorber import cases
 from crane_absorber.errors import ConfigError
 from crane_absorber.live import settings as live_settings
+from crane_absorber.ros import overrides
 import yaml
 
 
@@ -85,12 +90,12 @@ def load_config(path):
         raise ConfigFileError(f'cannot read config {str(path)!r}: {exc}') from None
     if not isinstance(document, dict):
         raise ConfigFileError(f'config {str(path)!r}: expected a mapping '
-                              "'crane_absorber: ros__parameters: {...}'")
+                              "'/**: ros__parameters: {...}'")
     sections = [document[k] for k in _NODE_KEYS if k in document]
     if len(sections) != 1 or not isinstance(sections[0], dict) or \
             not isinstance(sections[0].get('ros__parameters'), dict):
         raise ConfigFileError(f'config {str(path)!r}: expected exactly one section '
-                              "'crane_absorber: ros__parameters: {...}'")
+                              "'/**: ros__parameters: {...}' (or 'crane_absorber:')")
     params = _flatten(sections[0]['ros__parameters'])
     kind = params.get('absorber.kind', live_settings.SETTINGS_BY_NAME['absorber.kind'].default)
     if kind not in cases.KINDS:
@@ -170,19 +175,26 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
     try:
         path = find_config(config)
         params = load_config(path)
-    except ConfigFileError as exc:
+        given, arguments = _checked_overrides(path, params, list(ros_argv))
+    except ConfigError as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-    from crane_absorber.ros.node import ConfigError, CraneAbsorberNode, spin
+    from crane_absorber.ros.node import CraneAbsorberNode, spin
 
-    params_file = write_params_file(params)
+    kind = overrides.kind_of(given)
+    names = {s.name for s in live_settings.settings_for_kind(kind)} | {'use_sim_time'}
+    params_file = write_params_file({k: v for k, v in params.items() if k in names})
     _defer_interrupt()
     try:
         rclpy.init(args=['sim', '--ros-args', '--params-file', params_file, '--']
                    + list(ros_argv))
+    except Exception as exc:    # rclpy's RCLError: arguments that rcl cannot parse
+        print(f'ERROR: invalid ROS arguments: {str(exc).splitlines()[0]}', file=err)
+        return 2
     finally:
         os.unlink(params_file)
     node = None
@@ -190,9 +202,12 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
         try:
             node = CraneAbsorberNode()
         except ConfigError as exc:
-            print(f'ERROR: {exc} (config {path})', file=err)
+            print(f'ERROR: {exc}{_source_note(str(exc), given, path)}', file=err)
             return 1
-        node.get_logger().info(f'config {path}')
+        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+            print(f'ERROR: parameter {_exception_name(exc)}: {exc}', file=err)
+            return 1
+        node.get_logger().info(_start_line(path, arguments, given))
         if executor == 'events':
             from rclpy.experimental import EventsExecutor
             spinner = EventsExecutor()
@@ -207,6 +222,62 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _checked_overrides(path, params, ros_argv):
+    """
+    Return ``(overrides, arguments)`` of a start after checking every override.
+
+    The ``--config`` values of another absorber kind than the one started (``-p
+    absorber.kind:=...``) are left out; every value the user gives must apply. Raises
+    :class:`ConfigError` (``parameter NAME: ...``) otherwise.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The config file.
+    params : dict
+        Its parameters.
+    ros_argv : list of str
+        The ROS arguments.
+
+    """
+    given, arguments = overrides.collect(path, params, ros_argv)
+    kind = overrides.kind_of(given)
+    if kind in cases.KINDS:
+        names = {s.name for s in live_settings.settings_for_kind(kind)}
+        for name in overrides.from_config_only(given, path) - names - {'use_sim_time'}:
+            del given[name]
+    overrides.check(given)
+    return given, arguments
+
+
+def _source_note(message, given, path):
+    """Return ``' (from <source>)'`` of the parameter a node error names."""
+    match = re.match(r'parameter ([\w.]+):', message)
+    names = [match.group(1)] if match else []
+    names += [n for n in sorted(given, key=len, reverse=True) if n in message]
+    for name in names:
+        if name in given:
+            return f' (from {given[name].source})'
+    return f' (config {path})'
+
+
+def _exception_name(exc):
+    """Return the parameter name an rclpy parameter exception is about."""
+    return str(exc).rsplit(': ', 1)[-1] if ': ' in str(exc) else '?'
+
+
+def _start_line(path, arguments, given):
+    """Return the start log line: the config, the user's parameters files and -p values."""
+    parts = [f'config {path}']
+    if arguments.files:
+        parts.append('parameters files ' + ', '.join(arguments.files))
+    command_line = sorted(name for name, o in given.items()
+                          if o.source.startswith('the command line'))
+    if command_line:
+        parts.append('command-line parameters ' + ', '.join(command_line))
+    return '; '.join(parts)
 
 
 def main(argv=None):

@@ -1,5 +1,5 @@
 """
-The ``sim`` executable as a process over real DDS (localhost only, domains 20-24).
+The ``sim`` executable as a process over real DDS (localhost only, domains 20-27).
 
 * The installed executable is found the way ``ros2 run crane_absorber sim`` finds it:
   ``ament_index_python.get_package_prefix('crane_absorber')`` then
@@ -25,6 +25,7 @@ rclpy = pytest.importorskip('rclpy')
 # After the skip (every module below needs ROS), in one alphabetical third-party group.
 from builtin_interfaces.msg import Time  # noqa: E402, I100
 from dds_probe import Probe  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 import domains  # noqa: E402 (test helper module)
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from ros2_run import installed_executable, marker_path  # noqa: E402
@@ -201,9 +202,9 @@ def test_sim_time_follows_an_external_clock_with_the_events_executor(sims):
         probe.close()
 
 
-def run_sim(args, domain=23):
+def run_sim(args, domain=23, timeout=START_TIMEOUT):
     return subprocess.run(source_sim() + list(args), env=child_env(domain),
-                          capture_output=True, text=True, timeout=START_TIMEOUT,
+                          capture_output=True, text=True, timeout=timeout,
                           stdin=subprocess.DEVNULL)
 
 
@@ -233,3 +234,73 @@ def test_options_errors_exit_2_and_configs_are_listed():
     result = run_sim(['--list-configs'])
     assert result.returncode == 0
     assert result.stdout.split() == ['case1', 'case2', 'case3', 'default', 'payload_only']
+
+
+def start_status(args, domain=25, timeout=20.0):
+    """Return (status, stderr) of a start that should end by itself (None: still running)."""
+    try:
+        result = run_sim(args, domain, timeout)
+    except subprocess.TimeoutExpired as exc:
+        err = exc.stderr.decode() if isinstance(exc.stderr, bytes) else (exc.stderr or '')
+        return None, err
+    return result.returncode, result.stderr
+
+
+def test_every_override_that_does_not_apply_stops_the_start(tmp_path):
+    typo = tmp_path / 'typo.yaml'
+    typo.write_text('/**:\n  ros__parameters:\n    payload:\n      mas: 5000.0\n')
+    other_node = tmp_path / 'other.yaml'
+    other_node.write_text('someone_else:\n  ros__parameters:\n    payload:\n      mass: 1.0\n')
+    cases = [
+        (['-p', 'payload.mass:=abc'], 'payload.mass', 'the command line'),
+        (['-p', 'payload.mass:=[1.0,2.0]'], 'payload.mass', 'the command line'),
+        (['-p', 'record.enabled:=1'], 'record.enabled', 'the command line'),
+        (['-p', 'paylod.mass:=6000.0'], 'paylod.mass', 'the command line'),
+        (['-p', 'absorber.mass:=500.0'], 'absorber.mass', 'the command line'),
+        (['--params-file', str(typo)], 'payload.mas', str(typo)),
+        (['--params-file', str(other_node)], None, str(other_node)),
+        (['-p', 'use_sim_time:=1'], 'use_sim_time', 'the command line'),
+        (['--params-file', str(tmp_path / 'nonexistent.yaml')], None, 'nonexistent.yaml'),
+        (['-p', 'record.directory:='], 'record.directory', 'the command line'),
+        (['-p', 'payload.mass:=-5.0'], 'payload.mass', 'the command line'),
+    ]
+    for args, name, source in cases:
+        status, err = start_status(['--ros-args'] + args)
+        assert status == 1, (args, status, err[-2000:])
+        head = 'ERROR: parameter ' + name + ':' if name else 'ERROR: '
+        assert err.startswith(head) and source in err, (args, err[-2000:])
+        assert 'Traceback' not in err and 'default.yaml' not in err, (args, err[-2000:])
+
+
+def test_a_shipped_config_as_params_file_applies_in_a_namespace(sims):
+    case1 = REPO / 'config' / 'case1.yaml'
+    sim = sims(source_sim(), ['--ros-args', '-r', '__ns:=/crane5', '--params-file', str(case1),
+                              '-p', 'real_time_factor:=2.0'], child_env(26))
+    deadline = START_TIMEOUT
+    probe = Probe(26)
+    try:
+        assert probe.spin_until(lambda: 'parameters files' in sim.stderr()
+                                or sim.process.poll() is not None, timeout=deadline), \
+            sim.stderr()
+        err = sim.stderr()
+        assert 'simulating cable absorber' in err, err
+        assert f'parameters files {case1}' in err and 'real_time_factor' in err, err
+        assert_clean_exit(sim, sim.stop(signal.SIGINT))
+    finally:
+        probe.close()
+
+
+def test_sim_time_without_clock_warns_and_keeps_diagnostics(sims):
+    domain = 27
+    probe = Probe(domain)
+    try:
+        diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+        sim = sims(source_sim(), ['--ros-args', '-p', 'use_sim_time:=true'], child_env(domain))
+        assert probe.spin_until(lambda: len(diagnostics) >= 2 and sim.stderr().count(
+            'waiting for /clock') >= 2 or sim.process.poll() is not None,
+            timeout=START_TIMEOUT), sim.stderr()
+        assert 'no message on /clock yet' in sim.stderr()
+        assert len(diagnostics) >= 2
+        assert_clean_exit(sim, sim.stop(signal.SIGINT))
+    finally:
+        probe.close()

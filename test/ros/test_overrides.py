@@ -1,0 +1,208 @@
+"""
+Start-up overrides and the parameter views of the node (issue 9, items 3 and 12).
+
+The checks of ``crane_absorber.ros.overrides`` run without ROS; the node tests run in-process
+on their own ROS domains (90-92, shifted by CRANE_TEST_DOMAIN_SHIFT), localhost only.
+"""
+
+import os
+from pathlib import Path
+
+import pytest
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+rclpy = pytest.importorskip('rclpy')
+
+# After the skip (every module below needs ROS), in one alphabetical third-party group.
+from crane_absorber.ros import overrides  # noqa: E402, I100
+from crane_absorber.ros.node import ConfigError, CraneAbsorberNode  # noqa: E402
+import domains  # noqa: E402 (test helper module)
+from rcl_interfaces.srv import GetParameters, SetParameters  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
+from rclpy.task import Future  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
+CONFIG = REPO / 'config' / 'default.yaml'
+
+
+def checked(ros_argv, config=None):
+    from crane_absorber.tools import sim
+    path = CONFIG if config is None else config
+    return sim._checked_overrides(path, sim.load_config(path), ros_argv)
+
+
+@pytest.mark.parametrize('argument, name, words', [
+    ('payload.mass:=abc', 'payload.mass', ["'abc'", 'STRING', 'DOUBLE']),
+    ('payload.mass:=[1.0,2.0]', 'payload.mass', ['DOUBLE_ARRAY']),
+    ('payload.mass:=6000', 'payload.mass', ['INTEGER', '5.0 not 5']),
+    ('record.enabled:=1', 'record.enabled', ['INTEGER', 'true or false']),
+    ('paylod.mass:=6000.0', 'paylod.mass', ['not a parameter', 'payload.mass']),
+    ('absorber.mass:=5.0', 'absorber.mass', ["'tri_pendulum' has no such", 'below']),
+    ('use_sim_time:=1', 'use_sim_time', ['INTEGER', 'BOOL']),
+    ('record.directory:=', 'record.directory', ['no value', "''"]),
+    ('payload.mass:=-5.0', 'payload.mass', ['-5.0', '[1, 1e+06]']),
+    ('absorber.kind:=crane', 'absorber.kind', ["'crane'", 'tri_pendulum']),
+])
+def test_an_override_that_does_not_apply_is_an_error(argument, name, words):
+    with pytest.raises(ConfigError) as caught:
+        checked(['--ros-args', '-p', argument])
+    message = str(caught.value)
+    assert message.startswith(f'parameter {name}: '), message
+    assert 'the command line' in message and argument in message, message
+    for word in words:
+        assert word in message, (word, message)
+
+
+def test_params_files_are_read_with_rcl_rules_and_named(tmp_path):
+    typo = tmp_path / 'typo.yaml'
+    typo.write_text('/**:\n  ros__parameters:\n    payload:\n      mas: 5.0\n')
+    with pytest.raises(ConfigError, match=r'^parameter payload\.mas: .*parameters file .*typo'):
+        checked(['--ros-args', '--params-file', str(typo)])
+    other = tmp_path / 'other.yaml'
+    other.write_text('some_other_node:\n  ros__parameters:\n    payload:\n      mass: 5.0\n')
+    with pytest.raises(ConfigError, match='no section for the node /crane_absorber'):
+        checked(['--ros-args', '--params-file', str(other)])
+    with pytest.raises(ConfigError, match='cannot read parameters file'):
+        checked(['--ros-args', '--params-file', str(tmp_path / 'nonexistent.yaml')])
+    good = tmp_path / 'good.yaml'
+    good.write_text('/crane5/crane_absorber:\n  ros__parameters:\n    payload:\n'
+                    '      mass: 1e3\n')
+    given, arguments = checked(['--ros-args', '-r', '__ns:=/crane5', '--params-file',
+                                str(good), '-p', 'force.amplitude:=10.0'])
+    assert arguments.fully_qualified_name == '/crane5/crane_absorber'
+    assert given['payload.mass'].value == 1000.0      # rcl reads 1e3 as a double
+    assert given['payload.mass'].source == f'parameters file {good}'
+    assert 'command line' in given['force.amplitude'].source
+    assert given['gravity'].source == f'config {CONFIG}'
+    # The command line after the file wins, as in rcl.
+    given, _ = checked(['--ros-args', '-r', '__ns:=/crane5', '--params-file', str(good),
+                        '-p', 'payload.mass:=7.0'])
+    assert given['payload.mass'].value == 7.0
+
+
+def test_node_keys_match_like_rcl():
+    match = overrides.node_key_matches
+    assert match('/**', '/crane5/crane_absorber')
+    assert match('crane_absorber', '/crane_absorber')
+    assert not match('crane_absorber', '/crane5/crane_absorber')
+    assert match('/**/crane_absorber', '/a/b/crane_absorber')
+    assert match('/*/crane_absorber', '/crane5/crane_absorber')
+    assert not match('/*/crane_absorber', '/crane_absorber')
+    assert match('/crane*/crane_absorber', '/crane5/crane_absorber')
+
+
+@pytest.mark.parametrize('name', ['default', 'case1', 'case2', 'case3', 'payload_only'])
+def test_shipped_configs_apply_as_params_files_in_any_namespace(name):
+    path = REPO / 'config' / f'{name}.yaml'
+    given, _ = checked(['--ros-args', '-r', '__ns:=/crane5', '--params-file', str(path)])
+    from crane_absorber.tools import sim
+    kind = sim.load_config(path)['absorber.kind']
+    assert overrides.kind_of(given) == kind
+
+
+def test_changing_the_kind_leaves_out_the_config_values_of_the_old_kind():
+    given, _ = checked(['--ros-args', '-p', 'absorber.kind:=below'])
+    assert 'absorber.arm_length' not in given and given['payload.mass'].value == 5000.0
+
+
+class Ros:
+    """A fresh context on one domain with an executor and a probe node."""
+
+    def __init__(self, domain):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domains.shifted(domain))
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.probe = rclpy.create_node('probe', context=self.context)
+        self.executor.add_node(self.probe)
+        self.nodes = []
+
+    def start(self, **parameters):
+        node = CraneAbsorberNode(context=self.context, parameter_overrides=[
+            Parameter(name, value=value) for name, value in parameters.items()])
+        self.executor.add_node(node)
+        self.nodes.append(node)
+        return node
+
+    def call(self, srv_type, name, request, timeout=10.0):
+        client = self.probe.create_client(srv_type, name)
+        assert client.wait_for_service(timeout_sec=timeout)
+        future = client.call_async(request)
+        self.executor.spin_until_future_complete(future, timeout_sec=timeout)
+        assert future.done()
+        return future.result()
+
+    def spin_until(self, predicate, timeout=10.0):
+        future = Future()
+
+        def check():
+            if not future.done() and predicate():
+                future.set_result(True)
+
+        timer = self.probe.create_timer(0.02, check)
+        self.executor.spin_until_future_complete(future, timeout_sec=timeout)
+        self.probe.destroy_timer(timer)
+        return future.done()
+
+    def close(self):
+        for node in self.nodes:
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.executor.shutdown()
+        self.probe.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture
+def ros_on():
+    started = []
+
+    def make(domain):
+        started.append(Ros(domain))
+        return started[-1]
+
+    yield make
+    for instance in started:
+        instance.close()
+
+
+def get(ros, names):
+    response = ros.call(GetParameters, '/crane_absorber/get_parameters',
+                        GetParameters.Request(names=list(names)))
+    return {n: parameter_value_to_python(v) for n, v in zip(names, response.values)}
+
+
+def test_undeclared_overrides_stop_the_node(ros_on):
+    ros = ros_on(90)
+    with pytest.raises(ConfigError, match=r'^parameter paylod\.mass: not a parameter'):
+        ros.start(**{'paylod.mass': 6000.0})
+    with pytest.raises(ConfigError, match=r'^parameter absorber\.mass: '):
+        ros.start(**{'absorber.mass': 5.0})
+
+
+def test_tuning_active_parameters_show_the_absorber_in_use(ros_on):
+    ros = ros_on(91)
+    node = ros.start(**{'tuning.mode': 'den_hartog', 'tuning.mass_speed': 10.0,
+                        'hoist.target_length': 30.0, 'hoist.max_speed': 10.0,
+                        'hoist.max_acceleration': 10.0, 'real_time_factor': 20.0})
+    names = ['absorber.arm_length', 'absorber.damping', 'tuning.active.arm_length',
+             'tuning.active.damping', 'tuning.active.side_arm_length']
+    manual = get(ros, names[:2])
+
+    for _ in range(60):             # the hoist to 30 m retunes; the masses follow
+        ros.spin_until(lambda: False, timeout=0.25)
+        values = get(ros, names)
+        if abs(values['tuning.active.arm_length'] - values['absorber.arm_length']) > 1e-3:
+            break
+    assert values['tuning.active.arm_length'] != values['absorber.arm_length'], values
+    ros.spin_until(lambda: False, timeout=1.0)
+    values = get(ros, names)
+    state = node.sim.absorber_state
+    assert values['absorber.arm_length'] == manual['absorber.arm_length']   # what was set
+    assert abs(values['tuning.active.arm_length'] - state['arm_length']) < 0.05
+    assert values['tuning.active.side_arm_length'] == state['side_arm_length']
+    # Read-only: a set is refused and changes nothing.
+    result = ros.call(SetParameters, '/crane_absorber/set_parameters', SetParameters.Request(
+        parameters=[Parameter('tuning.active.arm_length', value=1.0).to_parameter_msg()]))
+    assert not result.results[0].successful
+    assert get(ros, ['tuning.active.arm_length'])['tuning.active.arm_length'] != 1.0
