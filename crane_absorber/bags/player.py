@@ -61,7 +61,9 @@ class Replay:
     start_offset, duration : float
         Selection in bag time, s after the first message; duration None is to the end.
     clock : bool
-        Publish /clock (unless the bag has its own /clock topic).
+        Publish /clock: the bag's own /clock topic if it has one (also when ``topics`` does
+        not list it), else one from the log times. False: no /clock at all, unless ``topics``
+        lists the recorded one.
     clock_period : float
         Largest wall-clock gap, s, between two /clock messages while waiting.
     stop : threading.Event
@@ -80,6 +82,13 @@ class Replay:
         self._clock_cls = Clock
         recorded = reader.topics
         self.topics = list(recorded) if topics is None else list(topics)
+        self.clock_kept = False
+        if '/clock' in recorded:
+            if clock and '/clock' not in self.topics:
+                self.topics.append('/clock')    # a selection keeps the recorded time
+                self.clock_kept = True
+            elif not clock and topics is None:
+                self.topics.remove('/clock')
         self.begin_ns = reader.start_time_ns + int(round(start_offset * 1e9))
         self.end_ns = (reader.end_time_ns if duration is None
                        else min(reader.end_time_ns, self.begin_ns + int(round(duration * 1e9))))

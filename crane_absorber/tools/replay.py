@@ -5,7 +5,9 @@ Every recorded topic (or those given with --topics) is published under its recor
 type, with the QoS it was recorded with, at the spacing of the recorded log times divided by
 --rate. /clock carries the log time of the messages as they go out (and, during gaps, the
 bag time reached), so nodes started with use_sim_time:=true and Foxglove follow the replayed
-time. A bag that recorded /clock itself is replayed as it is, without a second /clock.
+time. A bag that recorded /clock itself is replayed as it is, without a second /clock: the
+replay keeps /clock by default, also with a --topics selection that does not list it;
+--no-clock drops it (the recorded /clock too, unless --topics lists it).
 
 Usage::
 
@@ -51,7 +53,9 @@ def _positive_float(text):
 def _clock_note(player, clock):
     if player.clock_publisher is not None:
         return ', /clock from the log times'
-    if clock and '/clock' in player.topics:
+    if player.clock_kept:
+        return ', /clock as recorded (kept with the --topics selection; --no-clock drops it)'
+    if '/clock' in player.topics:
         return ', /clock as recorded'
     return ', no /clock'
 
@@ -176,7 +180,10 @@ def main(argv=None):
     parser.add_argument('--duration', type=_non_negative_float, metavar='S',
                         help='replay S seconds of bag time (default: to the end)')
     parser.add_argument('--no-clock', dest='clock', action='store_false',
-                        help='do not publish /clock')
+                        help='publish no /clock: by default the replay keeps /clock (the '
+                        "bag's own, also when --topics does not list it, else one from the "
+                        'log times); with --no-clock a recorded /clock goes out only if '
+                        '--topics lists it')
     parser.add_argument('--delay', type=_non_negative_float, default=0.0, metavar='S',
                         help='wait S wall-clock seconds before the first message')
     parser.add_argument('--wait-for-subscribers', type=_non_negative_float, default=0.0,

@@ -268,3 +268,38 @@ def test_sample_with_recorded_clock_replays_that_clock(localhost):
         probe.close()
     assert '/clock as recorded' in out
     assert clocks == recorded  # the bag's own /clock, not a second one
+
+
+@pytest.mark.skipif(not SAMPLE.is_dir(), reason='bags/sample not generated yet')
+def test_a_topic_selection_keeps_the_recorded_clock_unless_no_clock(localhost):
+    with bags.open_bag(SAMPLE) as reader:
+        start = reader.start_time_ns
+        recorded = [clock_ns(m.message) for m in reader.messages(['/clock'])
+                    if m.log_time_ns <= start + 10**9]
+    probe = Probe(56, {'/joint_states': JointState, '/clock': Clock})
+    try:
+        process = start_replay(SAMPLE, 56, '--rate', 4, '--duration', 1.0, '--topics',
+                               '/joint_states', '--wait-for-subscribers', 20)
+        out, err = process.communicate(timeout=60)
+        assert process.returncode == 0, err
+        assert probe.wait_for({'/clock': len(recorded)}, 10), (out, err)
+        clocks = [clock_ns(m) for _, m in probe.received['/clock']]
+    finally:
+        probe.close()
+    assert '/clock as recorded' in out and 'kept' in out, out
+    assert clocks == recorded
+    probe = Probe(57, {'/joint_states': JointState, '/clock': Clock})
+    try:
+        process = start_replay(SAMPLE, 57, '--rate', 4, '--duration', 1.0, '--no-clock',
+                               '--wait-for-subscribers', 5)
+        out, err = process.communicate(timeout=60)
+        assert process.returncode == 0, err
+        assert probe.wait_for({'/joint_states': 10}, 10), (out, err)
+        time.sleep(0.5)
+        assert probe.count('/clock') == 0, out
+    finally:
+        probe.close()
+    assert 'no /clock' in out and '  /clock:' not in out, out
+    help_text = subprocess.run([sys.executable, '-m', 'crane_absorber.tools.replay', '--help'],
+                               capture_output=True, text=True, cwd=ROOT).stdout
+    assert 'keeps /clock' in ' '.join(help_text.split()), help_text
