@@ -253,13 +253,31 @@ def _checked_overrides(path, params, ros_argv):
 
 
 def _source_note(message, given, path):
-    """Return ``' (from <source>)'`` of the parameter a node error names."""
+    """
+    Return ``' (from <source>)'`` of the parameter a node error names.
+
+    The parameter after ``parameter NAME:``, else the value the user gave among those the
+    message names (a cross check of a user value against the config blames the user value),
+    else the config.
+
+    Parameters
+    ----------
+    message : str
+        The error.
+    given : dict
+        ``{name: Override}`` of the start.
+    path : pathlib.Path
+        The config file.
+
+    """
     match = re.match(r'parameter ([\w.]+):', message)
-    names = [match.group(1)] if match else []
-    names += [n for n in sorted(given, key=len, reverse=True) if n in message]
-    for name in names:
-        if name in given:
-            return f' (from {given[name].source})'
+    if match and match.group(1) in given:
+        return f' (from {given[match.group(1)].source})'
+    named = sorted((message.find(n), n) for n in given
+                   if re.search(r'(?<![\w.])' + re.escape(n) + r'(?![\w.])', message))
+    users = [n for _, n in named if not given[n].source.startswith('config ')]
+    if users:
+        return f' (from {given[users[0]].source})'
     return f' (config {path})'
 
 

@@ -263,6 +263,7 @@ def test_every_override_that_does_not_apply_stops_the_start(tmp_path):
         (['--params-file', str(tmp_path / 'nonexistent.yaml')], None, 'nonexistent.yaml'),
         (['-p', 'record.directory:='], 'record.directory', 'the command line'),
         (['-p', 'payload.mass:=-5.0'], 'payload.mass', 'the command line'),
+        (['-p', 'absorber.arm_length:=1.5'], None, 'the command line'),   # a cross check
     ]
     for args, name, source in cases:
         status, err = start_status(['--ros-args'] + args)
