@@ -282,7 +282,11 @@ def collect(config_path, config_params, ros_argv):
     for kind, text in arguments.params:
         if kind == 'param':
             name, value = parse_param_argument(text)
-            found = {name: value}
+            node, colon, bare = name.rpartition(':')
+            if colon and node != arguments.node_name:
+                raise OverrideError(f'parameter {name}: for the node {node!r}; this node is '
+                                    f'{arguments.node_name!r} (write -p {bare}:=...)')
+            found = {bare if colon else name: value}
             source = f'the command line (-p {shown(text)[1:-1]})'
         else:
             found = read_params_file(text, arguments.fully_qualified_name)

@@ -81,6 +81,13 @@ def test_params_files_are_read_with_rcl_rules_and_named(tmp_path):
     assert given['payload.mass'].value == 7.0
 
 
+def test_node_prefixed_command_line_parameters():
+    given, _ = checked(['--ros-args', '-p', 'crane_absorber:payload.mass:=6000.0'])
+    assert given['payload.mass'].value == 6000.0
+    with pytest.raises(ConfigError, match="for the node 'other'"):
+        checked(['--ros-args', '-p', 'other:payload.mass:=6000.0'])
+
+
 def test_node_keys_match_like_rcl():
     match = overrides.node_key_matches
     assert match('/**', '/crane5/crane_absorber')
