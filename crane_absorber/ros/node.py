@@ -726,6 +726,11 @@ class CraneAbsorberNode(Node):
             self._recorder or self._stopped_recorder, self._recorder is not None,
             self._record_error if self._recorder is None else '', self._record_failures)
 
+    @property
+    def recording_failures(self):
+        """Count the recordings of this node that did not end whole (see ``recording``)."""
+        return self._record_failures
+
     def destroy_node(self):
         """Finish any recording (a complete bag), then destroy the node."""
         self._stop_recording()

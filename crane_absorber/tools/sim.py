@@ -221,7 +221,9 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    # A recording that did not end whole (disk full, bag deleted) is not a clean exit: its
+    # ERROR line was printed; the exit status says so too.
+    return 1 if node is not None and node.recording_failures else 0
 
 
 def _checked_overrides(path, params, ros_argv):

@@ -30,6 +30,7 @@ crane_absorber.tools.<name>``), and the test output says which was used.
 import errno
 import os
 from pathlib import Path
+import shutil
 import signal
 import subprocess
 import sys
@@ -314,6 +315,30 @@ def test_sigterm_while_recording_finishes_the_bag(tmp_path):
     assert {stamp_ns(m.header.stamp) for m in joints} <= recorded
     assert counts['/joint_states'] >= len(joints) > 100
     assert bag.salvage(directory).action == 'already-complete'
+
+
+def test_a_recording_that_did_not_end_whole_makes_the_exit_status_1(tmp_path):
+    """Bag directory deleted under a recording sim, then SIGTERM: ERROR line and status 1."""
+    domain = 65
+    probe = Probe(domain)
+    sim = None
+    try:
+        joints = probe.collect(JointState, '/joint_states')
+        sim = Sim(domain, tmp_path, ['-p', 'real_time_factor:=5.0'])
+        assert probe.spin_until(lambda: sim.process.poll() is not None or (
+            len(joints) > 1 and span_s(joints) >= 0.5)), sim.stderr()
+        shutil.rmtree(sim.bag())
+        # The writer notices the missing file at its next flush (at most a second).
+        assert probe.spin_until(lambda: sim.process.poll() is not None
+                                or 'record.enabled is now false' in sim.stderr()), sim.stderr()
+        sim.process.send_signal(signal.SIGTERM)
+        status = sim.process.wait(timeout=TIMEOUT)
+    finally:
+        probe.close()
+        if sim is not None:
+            sim.kill()
+    assert status == 1, sim.stderr()[-3000:]
+    assert 'Traceback' not in sim.stderr() and 'recording finished' not in sim.stderr()
 
 
 # --- full disk -------------------------------------------------------------------------------
