@@ -9,7 +9,6 @@ Two install paths are checked:
 * a colcon build of a copy of the sources in a temporary workspace (the ROS-native path).
 """
 
-import domains  # noqa: I100 (test helper module)
 import ast
 import fnmatch
 import importlib.metadata
@@ -21,6 +20,7 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ElementTree
 
+import domains
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
@@ -141,7 +141,7 @@ def test_at_least_one_tool_exists():
 
 @pytest.fixture(scope='module')
 def venv_distribution():
-    """The crane_absorber distribution installed in the running interpreter."""
+    """Return the crane_absorber distribution installed in the running interpreter."""
     try:
         distribution = importlib.metadata.distribution(PACKAGE)
     except importlib.metadata.PackageNotFoundError:
