@@ -43,7 +43,7 @@ from crane_absorber.live import settings as table
 from crane_absorber.live.hoist import HoistController
 from crane_absorber.live.outputs import Geometry, Telemetry
 from crane_absorber.live.pacing import Pacer, RateMeter
-from crane_absorber.live.retune import RETUNE_FAILURES, RetuneGrid
+from crane_absorber.live.retune import RETUNE_FAILURES, RetuneGrid, RetuneWorker
 from crane_absorber.live.rig import CraneRig, ERROR, GEOMETRY_EVERY, OK, rest_state, WARN
 from crane_absorber.live.settings import (
     build_crane, check_consistency, check_stamp, check_value, complete_settings,
@@ -63,6 +63,9 @@ INPUT_LIMITS = {'external_force': ('limits.external_force', 'N'),
 
 HOIST_LIMITS = ('hoist.max_speed', 'hoist.max_acceleration')
 """Settings applied to the hoist controller as they are."""
+
+REASON_LIMIT = 400
+"""Longest rejection reason kept for the diagnostics, characters (then ``...``)."""
 
 
 def _estimator(kind, window):
@@ -90,6 +93,14 @@ class LiveSim:
     checked : bool
         Every given value was checked by :func:`~crane_absorber.live.settings.check_value`
         already (the node checks each parameter as it declares it); the cross checks run.
+    background : bool
+        False (default): a retune value is computed when it is needed and the caller waits
+        (deterministic: the trajectory depends only on the simulated times). True (the node
+        on the wall clock): after the start, which still waits for its first tuning, retune
+        values are computed on a worker thread; meanwhile the absorber keeps its last tuning
+        and :meth:`check` refuses a retune mode only for a failure it already knows (one
+        found later holds the absorber and is reported as a retune failure). Call
+        :meth:`close` to end the worker.
 
     Raises
     ------
@@ -101,7 +112,8 @@ class LiveSim:
     DIVERGENCE_HOLD = 10.0
     """Wall-clock seconds during which diagnostics report ERROR after a divergence."""
 
-    def __init__(self, settings=None, retune=None, clock=time.monotonic, checked=False):
+    def __init__(self, settings=None, retune=None, clock=time.monotonic, checked=False,
+                 background=False):
         """Check the settings and build the model at rest, t = 0."""
         settings = complete_settings(settings, checked)
         built = check_consistency(settings)
@@ -125,6 +137,19 @@ class LiveSim:
         self._rig = None
         self.steps = 0
         self._restart(built)
+        if background:
+            self._grid.worker = RetuneWorker()
+            self._grid.background = True
+
+    def close(self):
+        """End the background retune worker, if any (the simulation itself goes on)."""
+        if self._grid.worker is not None:
+            self._grid.worker.close()
+
+    @property
+    def retune_worker(self):
+        """Return the :class:`~crane_absorber.live.retune.RetuneWorker` (None: none)."""
+        return self._grid.worker
 
     # -- validation --------------------------------------------------------------------------
 
@@ -174,6 +199,11 @@ class LiveSim:
         if any(n.startswith(table.CRANE_PREFIXES) for n in out):
             crane = table.build_crane(merged)[0]
             length = self.hoist.length
+            grid, step = self._grid, self.settings['tuning.length_step']
+            origin = self.settings['hoist.min_length']
+            if grid.background and not grid.cached(crane, mode, length, step, origin):
+                grid.prefetch(crane, mode, length, length, step, origin)   # never waits
+                return
             try:
                 self._grid.target(crane, mode, length, self.settings['tuning.length_step'],
                                   self.settings['hoist.min_length'])
@@ -186,7 +216,11 @@ class LiveSim:
 
     def note_rejection(self, source, reason):
         """Count a rejected command or parameter from ``source`` (a topic or parameter)."""
+        reason = table.bounded(reason, REASON_LIMIT)
+        source = table.bounded(source, REASON_LIMIT)
         self.rejected[source] += 1
+        if len(self.last_reasons) > 100 and source not in self.last_reasons:
+            self.last_reasons.clear()
         self.last_reasons[source] = reason
         self.last_rejection = f'{source}: {reason}'
 
@@ -241,7 +275,7 @@ class LiveSim:
                 raise ParameterError(f'{name}.{axis}', value, 'a finite number')
         limit_name, unit = INPUT_LIMITS[name]
         limit = self.settings[limit_name]
-        magnitude = math.sqrt(x * x + y * y + z * z)
+        magnitude = math.hypot(x, y, z)       # no overflow: 1e300 N is 1e300 N
         if magnitude > limit:
             raise ParameterError(name, (x, y, z), f'a magnitude <= {limit_name} = {limit:g} '
                                                   f'{unit} (got {magnitude:.6g} {unit})')
@@ -494,6 +528,11 @@ class LiveSim:
     def retunes(self):
         """Return how many grid values of the retune mode were computed so far."""
         return self._grid.retunes
+
+    @property
+    def retune_waiting(self):
+        """Return True while the absorber keeps its tuning until a background value is ready."""
+        return self._rig.waiting and self.settings['tuning.mode'] != 'manual'
 
     @property
     def retune_failures(self):

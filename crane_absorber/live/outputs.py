@@ -133,7 +133,8 @@ def tuning_status(sim):
     values = [('mode', mode), ('locked', str(sim.locked)),
               ('moving', str(sim.geometry_moving)), ('retunes', str(sim.retunes)),
               ('retune_failures', str(sim.retune_failures)),
-              ('last_retune_error', sim.last_retune_error)]
+              ('last_retune_error', sim.last_retune_error),
+              ('computing', str(sim.retune_waiting))]
     values += [(f'absorber.{k}', f'{v:.6g}' if isinstance(v, float) else str(v))
                for k, v in sim.absorber_state.items()]
     values += [(f'target.{k}', f'{v:.6g}') for k, v in sim.target_geometry.items()]

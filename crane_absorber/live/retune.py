@@ -10,6 +10,8 @@ one :class:`RetuneGrid` each; no ROS in here.
 """
 
 import math
+import queue
+import threading
 
 from crane_absorber import cases
 from crane_absorber.errors import ModelError
@@ -19,6 +21,67 @@ RETUNE_FAILURES = (ModelError, ValueError, ArithmeticError)
 
 CACHE_LIMIT = 1000
 """Grid values kept; the cache starts afresh beyond this."""
+
+PREFETCH_LIMIT = 200
+"""Most grid lengths queued ahead of the hoist at once (background grids)."""
+
+
+class RetunePending(Exception):
+    """A grid value is being computed in the background: ask again later."""
+
+
+class RetuneWorker:
+    """
+    One daemon thread that computes grid values for a background :class:`RetuneGrid`.
+
+    Jobs run in the order they were asked for; each grid length is queued once. The thread
+    starts with the first job; :meth:`close` ends it after the job in hand.
+    """
+
+    def __init__(self):
+        """Start with no thread and no jobs."""
+        self._jobs = queue.Queue()
+        self._thread = None
+        self._closed = False
+        self.busy = False
+
+    def submit(self, job):
+        """Run ``job()`` on the worker thread, after the jobs already queued."""
+        if self._closed:
+            return
+        self._jobs.put(job)
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name='crane_absorber retune',
+                                            daemon=True)
+            self._thread.start()
+
+    def _run(self):
+        while True:
+            job = self._jobs.get()
+            if job is None:
+                return
+            self.busy = True
+            try:
+                job()
+            finally:
+                self.busy = False
+
+    @property
+    def queued(self):
+        """Return how many jobs wait (the one in hand not counted)."""
+        return self._jobs.qsize()
+
+    def wait(self, timeout=None):
+        """Wait until every queued job is done (tests, benchmarks); return True if so."""
+        done = threading.Event()
+        self.submit(done.set)
+        return done.wait(timeout)
+
+    def close(self):
+        """Stop taking jobs; the thread ends after the job in hand."""
+        if not self._closed:
+            self._closed = True
+            self._jobs.put(None)
 
 
 def default_retune(crane, mode, cable_length, start=None):
@@ -38,6 +101,11 @@ class RetuneGrid:
     retune : callable, optional
         ``retune(crane, mode, cable_length) -> Crane``; default :func:`default_retune`
         (:func:`crane_absorber.tuning.retune`). Only the default is warm-started.
+    worker : RetuneWorker, optional
+        None (default): a missing grid value is computed at once, the caller waits (offline
+        descent, an external clock: deterministic). A worker: a missing value is queued on
+        it and :meth:`at` raises :class:`RetunePending` until it is ready (the live loop
+        never waits); :attr:`background` switches between the two.
 
     Attributes
     ----------
@@ -50,13 +118,62 @@ class RetuneGrid:
 
     """
 
-    def __init__(self, retune=None):
+    def __init__(self, retune=None, worker=None):
         """Start with an empty cache."""
         self.retune = default_retune if retune is None else retune
         self.retunes = 0
         self.failures = 0
         self.errors = []
         self._cache = {}
+        self._pending = set()
+        self.worker = worker
+        self.background = worker is not None
+
+    def cached(self, crane, mode, length, step, origin):
+        """
+        Return True if the grid values that :meth:`target` needs at ``length`` are known.
+
+        Known answers and known failures count; nothing is computed or queued.
+        """
+        position = max(0.0, (length - origin) / step)
+        index = math.floor(position + 1e-9)
+        indices = (index,) if position - index < 1e-9 else (index, index + 1)
+        return all((mode, origin + i * step, crane) in self._cache for i in indices)
+
+    def prefetch(self, crane, mode, start, end, step, origin):
+        """
+        Queue the grid values between cable lengths ``start`` and ``end`` (m), in that order.
+
+        Background grids only (nothing happens otherwise); at most :data:`PREFETCH_LIMIT`
+        lengths are queued by one call. The values are then ready when the hoist gets there.
+        """
+        if not self.background or mode == 'manual':
+            return
+        first = max(0, math.floor(max(0.0, (start - origin) / step) + 1e-9))
+        last = max(0, math.ceil(max(0.0, (end - origin) / step) - 1e-9))
+        way = 1 if last >= first else -1
+        for index in range(first, last + way, way)[:PREFETCH_LIMIT]:
+            self._queue(crane, mode, index, step, origin)
+
+    def _queue(self, crane, mode, index, step, origin):
+        """Queue one grid value on the worker unless it is known or queued; return its key."""
+        key = (mode, origin + index * step, crane)
+        if key not in self._cache and key not in self._pending:
+            self._pending.add(key)
+            self.worker.submit(lambda: self._fill(key, crane, mode, index, step, origin))
+        return key
+
+    def _fill(self, key, crane, mode, index, step, origin):
+        """Compute one grid value on the worker thread (a bug is stored as a failure)."""
+        try:
+            if key not in self._cache:
+                self._evaluate(key, crane, mode, index, step, origin)
+        except RETUNE_FAILURES:
+            pass                            # remembered by _evaluate
+        except Exception as exc:  # noqa: BLE001 - the loop must see it as a failure
+            self._remember(key, ModelError(f'retune ({mode}) crashed: {exc!r}'))
+        finally:
+            self._pending.discard(key)
 
     def at(self, crane, mode, index, step, origin):
         """
@@ -67,7 +184,8 @@ class RetuneGrid:
         starts its local search from the cached optimum at index - 1, else index + 1 (the
         global search when neither is cached): the start depends only on which grid lengths
         were computed before, never on time. Raises what the rule raised when it has no
-        answer there (remembered: the rule is not asked again).
+        answer there (remembered: the rule is not asked again). A background grid raises
+        :class:`RetunePending` for a value it has not got yet and queues it.
         """
         length = origin + index * step
         key = (mode, length, crane)
@@ -76,6 +194,14 @@ class RetuneGrid:
             raise cached
         if cached is not None:
             return cached
+        if self.background:
+            self._queue(crane, mode, index, step, origin)
+            raise RetunePending(f'retune ({mode}) at l = {length:.3f} m is being computed')
+        return self._evaluate(key, crane, mode, index, step, origin)
+
+    def _evaluate(self, key, crane, mode, index, step, origin):
+        """Compute, count and remember one grid value; raise what the rule raised."""
+        length = key[1]
         try:
             tuned = self._compute(crane, mode, length, index, step, origin)
         except RETUNE_FAILURES as exc:

@@ -21,6 +21,12 @@ crane (then the baseline) takes one RK4 step with the hoist's (l, l', l'') of th
 hoist moves; while hoisting, the retune target follows the cable every
 :data:`GEOMETRY_EVERY` sub-steps and when the hoist arrives (a retuned damping applies at
 once). The state (absolute angles and rates) carries over every change of the model.
+
+With a background grid (``RetuneGrid(worker=...)``, the live node on the wall clock) a retune
+target that is not computed yet never makes a sub-step wait: the absorber keeps the target it
+had (its last tuning, still moving towards it) and the rig asks again every
+:data:`GEOMETRY_EVERY` sub-steps until the value is ready (:attr:`CraneRig.waiting`); while
+hoisting, the grid lengths up to the hoist's target are queued ahead of need.
 """
 
 import math
@@ -29,7 +35,7 @@ from crane_absorber import cases
 from crane_absorber import dynamics
 from crane_absorber import integrate
 from crane_absorber.errors import DivergenceError, ParameterError
-from crane_absorber.live.retune import RETUNE_FAILURES
+from crane_absorber.live.retune import RETUNE_FAILURES, RetunePending
 
 GEOMETRY_EVERY = 10
 """Sub-steps between two updates of a moving absorber geometry (the masses move in jumps of
@@ -96,6 +102,8 @@ class CraneRig:
         self.retune_failures = 0
         self.last_retune_error = ''
         self.geometry_stalls = 0
+        self.waiting = False
+        self._prefetched = None
         self.reference = crane
         self.force = force
         self.mode = mode
@@ -149,19 +157,28 @@ class CraneRig:
         A retuned damping applies at once (the model is rebuilt when it changed). When the
         mode has no answer here the absorber is held where it is going, the failure counted
         (:attr:`retune_failures`, :attr:`last_retune_error`) and reported once as an event.
-        Return True on success, False on a failure.
+        Return True on success, False on a failure or while a background grid computes the
+        value (:attr:`waiting`: the target is kept and asked for again later).
         """
         length = self.hoist.length
+        grid = self.grid
+        if grid.background:
+            self._prefetch()
         try:
-            tuned = self.grid.target(self.reference, self.mode, length, self.length_step,
-                                     self.length_origin)
+            tuned = grid.target(self.reference, self.mode, length, self.length_step,
+                                self.length_origin)
+        except RetunePending:
+            self.waiting = True
+            return False
         except RETUNE_FAILURES as exc:
+            self.waiting = False
             self.retune_failures += 1
             message = f'retune ({self.mode}) at l = {length:.3f} m failed: {exc}'
             if message != self.last_retune_error:
                 self.events.append((WARN, message + '; absorber held'))
             self.last_retune_error = message
             return False
+        self.waiting = False
         self.last_retune_error = ''
         target = {k: v for k, v in tuned.items() if k in self.target}
         extra = {k: v for k, v in tuned.items() if k not in self.target}
@@ -171,6 +188,15 @@ class CraneRig:
             if rebuild:
                 self.rebuild()
         return True
+
+    def _prefetch(self):
+        """Queue the grid lengths from here to the hoist's target, once per target."""
+        hoist = self.hoist
+        key = (self.reference, self.mode, hoist.target, self.length_step, self.length_origin)
+        if key != self._prefetched:
+            self._prefetched = key
+            self.grid.prefetch(self.reference, self.mode, hoist.length, hoist.target,
+                               self.length_step, self.length_origin)
 
     def rebuild(self):
         """
@@ -338,6 +364,8 @@ class CraneRig:
             hoist.advance(self.h)
             if (self._until_geometry == 0 or not hoist.moving) and self.mode != 'manual':
                 self.retune()            # the retune target follows the cable
+        elif self.waiting and self._until_geometry == 0 and self.mode != 'manual':
+            self.retune()                # a background value may be ready now
         return failure
 
     def _move_geometry(self):

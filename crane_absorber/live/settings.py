@@ -228,6 +228,17 @@ def settings_for_kind(kind):
     return tuple(s for s in SETTINGS if s.kinds is None or kind in s.kinds)
 
 
+MAX_STRING_LENGTH = 1024
+"""Longest string setting accepted (``tuning.mode``, ``record.directory``,
+``publish.frame_id``...), characters; a longer one is rejected unread."""
+
+
+def bounded(text, limit):
+    """Return ``text`` cut to ``limit`` characters with a trailing ``...``."""
+    text = str(text)
+    return text if len(text) <= limit else text[:max(limit - 3, 0)] + '...'
+
+
 def check_value(name, value):
     """
     Return ``value`` converted to the setting's type, or raise :class:`ParameterError`.
@@ -245,6 +256,9 @@ def check_value(name, value):
     if spec.value_type is str:
         if not isinstance(value, str):
             raise ParameterError(name, value, spec.allowed())
+        if len(value) > MAX_STRING_LENGTH:
+            raise ParameterError(name, value, f'{spec.allowed()}, at most {MAX_STRING_LENGTH} '
+                                              f'characters (got {len(value)})')
         if spec.choices is not None:
             errors.check_choice(name, value, spec.choices)
         return value
