@@ -14,17 +14,18 @@ queues the checked values with :meth:`LiveSim.queue`. The simulation applies the
 sub-step boundary, changing only what they touch.
 """
 
-import math
 import os
 import sys
 import time
 
 from builtin_interfaces.msg import Time
-from crane_absorber.errors import ConfigError, ModelError, ParameterError
+from crane_absorber.errors import ConfigError, ModelError, ParameterError, shown
 from crane_absorber.live import settings as table
 from crane_absorber.live.engine import LiveSim
 from crane_absorber.live.pacing import Pacer, RateMeter
 from crane_absorber.live.rig import ERROR, OK, WARN
+from crane_absorber.ros import commands
+from crane_absorber.ros import signals
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
@@ -127,7 +128,7 @@ class CraneAbsorberNode(Node):
         self._source = None
         self._verdict = None          # (parameters, (checked, reason)) of the pre-set hook
         self._accepted = None         # (parameters, checked) of the on-set callback
-        self._warned = {}
+        self._rejections = commands.RejectionLog()
         self._recorder = None
         self._stopped_recorder = None
         self._record_path = None
@@ -137,7 +138,9 @@ class CraneAbsorberNode(Node):
         self.add_on_set_parameters_callback(self._check_parameters)
         values = self._declare_settings()
         try:
-            self.sim = LiveSim(values, checked=True)   # each value checked as declared
+            self.sim = LiveSim(values, checked=True,   # each value checked as declared
+                               background=commands.background_retunes(
+                                   self.get_parameter('use_sim_time').value))
         except ModelError as exc:
             raise ConfigError(f'invalid parameters: {exc}') from None
         self._external_clock = self.get_parameter('use_sim_time').value
@@ -198,7 +201,7 @@ class CraneAbsorberNode(Node):
             spec = table.SETTINGS_BY_NAME.get(p.name)
             if spec is not None and not _ros_type_matches(spec, p):
                 expected = _ROS_TYPE_NAMES[spec.value_type]
-                return None, (f'{p.name} = {p.value!r} ({p.type_.name}) is not allowed: '
+                return None, (f'{p.name} = {shown(p.value)} ({p.type_.name}) is not allowed: '
                               f'expected {spec.allowed()} ({expected})')
             if p.name == 'use_sim_time' and not self._declaring and \
                     p.value != self._external_clock:
@@ -270,19 +273,18 @@ class CraneAbsorberNode(Node):
         return result.successful, result.reason
 
     def _reject(self, source, reason):
-        """Count a rejection and warn; the same rejection repeated warns once a second."""
+        """
+        Count a rejection and warn; one source warns at most once a second, whatever the value.
+
+        The reason echoes the value bounded (:func:`crane_absorber.errors.shown`); the
+        warnings left out are counted in the next one.
+        """
+        source = table.bounded(source, 200)
         self.sim.note_rejection(source, reason)
-        now = time.monotonic()
-        key = (source, reason)
-        last, suppressed = self._warned.get(key, (-math.inf, 0))
-        if now - last >= 1.0:
-            more = f' (and {suppressed} times more since the last warning)' if suppressed else ''
-            self.get_logger().warning(f'rejected {source}: {reason}{more}')
-            if len(self._warned) > 1000:
-                self._warned.clear()
-            self._warned[key] = (now, 0)
-        else:
-            self._warned[key] = (last, suppressed + 1)
+        suppressed = self._rejections.admit(source)
+        if suppressed is not None:
+            more = f' (and {suppressed} more since the last warning)' if suppressed else ''
+            self.get_logger().warning(f'rejected {source}: {table.bounded(reason, 400)}{more}')
 
     # -- interface ---------------------------------------------------------------------------
 
@@ -353,6 +355,7 @@ class CraneAbsorberNode(Node):
         self._work_ticks = 0
         self._last_overruns = 0
         self._steps_last_tick = 0
+        self._commands = commands.Mailbox()      # the latest command of each topic
         self._make_schedules()
         self._timer = self.create_timer(self._tick_period, self._tick, clock=clock)
 
@@ -384,6 +387,8 @@ class CraneAbsorberNode(Node):
     def _tick(self):
         start = time.perf_counter()
         sim = self.sim
+        if self._commands:
+            self._apply_commands()
         now = self._loop_now()
         if self._afap:
             steps = sim.run_budget(self._afap_budget)
@@ -532,6 +537,8 @@ class CraneAbsorberNode(Node):
             'steps_last_tick': str(self._steps_last_tick),
             'tick_work_mean_ms': f'{mean * 1e3:.4g}',
             'tick_work_max_ms': f'{self._work_max * 1e3:.4g}',
+            'commands_coalesced': str(self._commands.coalesced),
+            'retune_queue': str(self._retune_queue()),
         }
         self._work_sum = self._work_max = 0.0
         self._work_ticks = 0
@@ -548,6 +555,11 @@ class CraneAbsorberNode(Node):
             figures['message'] = f'real-time factor {achieved:.3g} below the requested ' \
                                  f'{wanted:g}'
         return figures
+
+    def _retune_queue(self):
+        """Return the grid lengths the background retune worker still has to compute."""
+        worker = self.sim.retune_worker
+        return 0 if worker is None else worker.queued + int(worker.busy)
 
     def _diagnostics(self, stamp):
         hardware = self.get_fully_qualified_name()
@@ -571,15 +583,34 @@ class CraneAbsorberNode(Node):
 
     def _on_hoist_length(self, msg):
         self._record_input('hoist_length', msg)
-        self._set('hoist_length', 'hoist.target_length', float(msg.data))
+        self._command('hoist_length', 'hoist.target_length', msg.data)
 
     def _on_tuning_mode(self, msg):
         self._record_input('tuning/mode', msg)
-        self._set('tuning/mode', 'tuning.mode', msg.data)
+        self._command('tuning/mode', 'tuning.mode', msg.data)
 
     def _on_tunable(self, msg, field, name):
         self._record_input('tuning/' + field, msg)
-        self._set('tuning/' + field, name, float(msg.data))
+        self._command('tuning/' + field, name, msg.data)
+
+    def _command(self, topic, name, value):
+        """
+        Check a command's value alone, then keep it for the next tick: the last one wins.
+
+        Every message gets its own verdict on its value (a bad one is rejected and counted
+        here); the tick checks the latest valid one against the other settings.
+        """
+        try:
+            value = table.check_value(name, value)
+        except ParameterError as exc:
+            self._reject(topic, str(exc))
+            return
+        self._commands.put(topic, name, value)
+
+    def _apply_commands(self):
+        """Set the latest command of each topic (at most one each), in their order."""
+        for topic, name, value in self._commands.take():
+            self._set(topic, name, value)
 
     def _on_vector(self, msg, topic, name):
         self._record_input(topic, msg)
@@ -735,20 +766,24 @@ class CraneAbsorberNode(Node):
 
 def spin(node, executor):
     """
-    Spin until shutdown: SIGINT and SIGTERM end it (see :func:`crane_absorber.tools.sim`).
+    Spin until shutdown: SIGINT, SIGTERM and SIGHUP end it (see :mod:`.signals`).
 
-    ``spin_once`` in a loop rather than ``spin``: the EventsExecutor's ``spin`` does not
-    return on a signal, its ``spin_once`` does.
+    The first of them ends the loop between callbacks (within one ``spin_once`` timeout);
+    the caller then destroys the node (which finishes the bag) and shuts ROS down, while
+    later signals are ignored. ``spin_once`` in a loop rather than ``spin``: the
+    EventsExecutor's ``spin`` does not return on a signal, its ``spin_once`` does.
     """
     context = node.context
-    while context.ok():
+    stop = signals.ShutdownSignals(node.get_name())
+    while context.ok() and not stop.requested:
         try:
             executor.spin_once(timeout_sec=0.2)
         except Exception:
-            if context.ok():
+            if context.ok() and not stop.requested:
                 raise
-            # The signal handler shut the context down while a callback was running: the
-            # callback's publish or the executor's next take fails; that is the normal end.
+            # The context was shut down while a callback was running: the callback's
+            # publish or the executor's next take fails; that is the normal end.
+    return stop
 
 
 __all__ = ['ConfigError', 'CraneAbsorberNode', 'JOINT_NAMES', 'NODE_NAME', 'spin']

@@ -311,7 +311,8 @@ def test_a_hoist_length_message_is_checked_once_and_rebuilds_nothing(ros, monkey
     hoist.publish(Float64(data=22.0))
     assert ros.spin_until(lambda: joints[-1].position[2] == 22.0 and
                           joints[-1].velocity[2] == 0.0, timeout=15.0)
-    assert counts == {'LiveSim.check': 1, 'check_value': 1}
+    # check_value twice: the value alone on arrival, then within the check of the tick.
+    assert counts == {'LiveSim.check': 1, 'check_value': 2}
     assert ros.get_parameter('/crane_absorber', 'hoist.target_length') == 22.0
     assert node.sim.settings['hoist.target_length'] == 22.0
     # The set_parameters service (ros2 param set): one check as well.
@@ -320,11 +321,17 @@ def test_a_hoist_length_message_is_checked_once_and_rebuilds_nothing(ros, monkey
     assert result.successful
     assert ros.spin_until(lambda: joints[-1].position[2] == 21.0, timeout=15.0)
     assert counts == {'LiveSim.check': 1, 'check_value': 1}
-    # A rejected message: one check, counted once, nothing queued.
+    # A rejected message (beyond the hoist limits: a cross check): counted once, nothing
+    # queued.
     counts.clear()
     hoist.publish(Float64(data=400.0))
     assert ros.spin_until(lambda: node.sim.rejected['hoist_length'] == 1)
-    assert counts == {'LiveSim.check': 1, 'check_value': 1}
+    assert counts == {'LiveSim.check': 1, 'check_value': 2}
+    # A value refused on its own (not finite): refused on arrival, never checked further.
+    counts.clear()
+    hoist.publish(Float64(data=math.nan))
+    assert ros.spin_until(lambda: node.sim.rejected['hoist_length'] == 2)
+    assert counts == {'check_value': 1}
     assert ros.get_parameter('/crane_absorber', 'hoist.target_length') == 21.0
 
 
@@ -337,8 +344,10 @@ def test_tuning_by_topic_and_by_the_set_parameters_service(ros):
     mode.publish(String(data='den_hartog'))
     assert ros.spin_until(lambda: node.sim.settings['tuning.mode'] == 'den_hartog')
     assert node.get_parameter('tuning.mode').value == 'den_hartog'
-    # The retuned arm length differs from the manual one and is reached (fast mass speed).
-    assert ros.spin_until(lambda: not node.sim.geometry_moving)
+    # The retuned arm length differs from the manual one and is reached (fast mass speed),
+    # once the background worker has computed it.
+    assert ros.spin_until(lambda: not node.sim.retune_waiting and
+                          not node.sim.geometry_moving)
     tuned = node.sim.absorber_state['arm_length']
     from crane_absorber import tuning
     crane = live_settings.build_crane(node.sim.settings)[0]
@@ -624,3 +633,95 @@ def test_interface_doc_lists_every_parameter_topic_and_service():
                  'hoist_length', 'tuning/mode', 'external_force', 'suspension/acceleration',
                  'reset', 'absorber/lock', 'record'):
         assert f'| `{name}` |' in text, name
+
+
+# --- the loop never waits (issue 9) -----------------------------------------------------------
+
+class BlockedRetune:
+    """A retune rule that answers only once released (or after its own timeout)."""
+
+    def __init__(self, timeout=5.0):
+        import threading
+        self.release = threading.Event()
+        self.timeout = timeout
+        self.calls = 0
+
+    def __call__(self, crane, mode, cable_length, start=None):
+        self.calls += 1
+        self.release.wait(self.timeout)
+        return crane.with_absorber(arm_length=0.5 + 0.1 * cable_length,
+                                   damping=100.0 + cable_length)
+
+
+@domain(35)
+def test_a_mode_switch_returns_at_once_and_the_loop_keeps_its_rate(ros, monkeypatch):
+    from crane_absorber.live import retune
+    rule = BlockedRetune()
+    monkeypatch.setattr(retune, 'default_retune', rule)
+    joints = ros.collect(JointState, '/joint_states')
+    node = ros.start(**{'tuning.mass_speed': 10.0})
+    manual = node.sim.absorber_state
+    assert ros.spin_until(lambda: joints)
+    (result,) = ros.set_parameters('/crane_absorber', **{'tuning.mode': 'optimal'})
+    assert result.successful
+    assert not rule.release.is_set()
+    count = len(joints)
+    assert ros.spin_until(lambda: len(joints) >= count + 20, timeout=3.0)
+    assert not rule.release.is_set()           # the telemetry flowed while it computed
+    assert node.sim.settings['tuning.mode'] == 'optimal'
+    assert node.sim.absorber_state == manual    # its last tuning meanwhile
+    assert node.sim.retune_waiting
+    rule.release.set()
+    assert ros.spin_until(lambda: not node.sim.retune_waiting and
+                          not node.sim.geometry_moving)
+    assert node.sim.absorber_state['arm_length'] == pytest.approx(2.5)
+    assert node.sim.absorber_state['damping'] == pytest.approx(120.0)
+
+
+@domain(36)
+def test_a_command_flood_is_coalesced_and_the_last_command_wins(ros):
+    node = ros.start(**{'hoist.max_speed': 2.0, 'hoist.max_acceleration': 1.0})
+    hoist = ros.publisher(Float64, '/hoist_length')
+    assert ros.spin_until(lambda: hoist.get_subscription_count() > 0)
+    counts = collections.Counter()
+    node._record_input = counting(counts, 'received', node._record_input)
+    node._set = counting(counts, 'set', node._set)
+    node.sim.run = counting(counts, 'tick', node.sim.run)
+    for i in range(2000):
+        hoist.publish(Float64(data=21.0 + 0.5 * (i % 2)))
+    hoist.publish(Float64(data=23.0))
+    assert ros.spin_until(lambda: node.sim.pending['hoist.target_length'] == 23.0)
+    assert node.get_parameter('hoist.target_length').value == 23.0
+    assert counts['set'] <= counts['tick'] + 1          # at most one per topic and tick
+    assert counts['set'] < counts['received']
+    assert node.sim.rejected['hoist_length'] == 0
+
+
+@domain(37)
+def test_rejections_are_bounded_and_rate_limited_per_topic(ros):
+    diagnostics = ros.collect(DiagnosticArray, '/diagnostics')
+    node = ros.start(**{'publish.diagnostics_rate': 10.0})
+    warnings = []
+    logger = node.get_logger()
+    warning = logger.warning
+
+    def keep(message, **kwargs):
+        warnings.append(message)
+        return warning(message, **kwargs)
+    logger.warning = keep
+    mode = ros.publisher(String, '/tuning/mode')
+    assert ros.spin_until(lambda: mode.get_subscription_count() > 0)
+    mode.publish(String(data='x' * 1_000_000))
+    for i in range(30):
+        mode.publish(String(data=f'bad{i}'))
+        ros.spin_for(0.01)
+    assert ros.spin_until(lambda: node.sim.rejected['tuning/mode'] == 31), node.sim.rejected
+    rejected = [w for w in warnings if w.startswith('rejected tuning/mode')]
+    assert 1 <= len(rejected) <= 2, rejected
+    assert all(len(w) < 1000 for w in rejected)
+    assert 'at most 1024 characters' in rejected[0]
+    assert wait_for_diagnostics(ros, diagnostics, lambda a: status_values(
+        a, 'inputs')[1]['rejected.tuning/mode'] == '31')
+    assert all(len(status.message) < 1000 and all(len(kv.value) < 1000 for kv in status.values)
+               for status in diagnostics[-1].status)
+    assert node.sim.settings['tuning.mode'] == 'manual'

@@ -1,0 +1,58 @@
+"""
+How the node's spin loop ends on a signal: SIGINT, SIGTERM and SIGHUP alike, never abruptly.
+
+:class:`ShutdownSignals` replaces the handlers of the three signals (rclpy's included) for as
+long as the process runs: the first one asks the spin loop to end (it returns within one
+``spin_once`` timeout, between callbacks), after which the caller finishes the bag and shuts
+ROS down; every later one is noted on stderr and otherwise ignored, so that a double Ctrl-C
+never interrupts the closing of a bag nor aborts the process (SIGKILL still ends it at once).
+Handlers can only be installed from the main thread; elsewhere (tests spinning in a thread)
+nothing is installed and the loop ends on the context's shutdown alone.
+"""
+
+import signal
+import sys
+import threading
+
+SIGNALS = tuple(getattr(signal, name) for name in ('SIGINT', 'SIGTERM', 'SIGHUP')
+                if hasattr(signal, name))
+"""The signals that end the node like Ctrl-C does."""
+
+
+class ShutdownSignals:
+    """
+    Note the first shutdown signal; ignore the later ones.
+
+    Parameters
+    ----------
+    name : str
+        Who is shutting down, for the stderr note of an ignored signal.
+    err : file, optional
+        Where the note goes (default ``sys.stderr``).
+
+    """
+
+    def __init__(self, name='crane_absorber', err=None):
+        """Install the handlers when called from the main thread."""
+        self.name = name
+        self.err = err
+        self.received = []
+        self.installed = threading.current_thread() is threading.main_thread()
+        if self.installed:
+            for signum in SIGNALS:
+                signal.signal(signum, self._handle)
+
+    @property
+    def requested(self):
+        """Return True once a shutdown signal arrived."""
+        return bool(self.received)
+
+    def _handle(self, signum, frame):
+        self.received.append(signum)
+        if len(self.received) > 1:
+            err = sys.stderr if self.err is None else self.err
+            try:
+                print(f'[{self.name}] {signal.Signals(signum).name} ignored: shutting down '
+                      '(finishing the recording)', file=err, flush=True)
+            except (OSError, ValueError):
+                pass                 # stderr closed: nothing to tell
