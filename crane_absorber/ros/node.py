@@ -783,6 +783,7 @@ def spin(node, executor):
                 raise
             # The context was shut down while a callback was running: the callback's
             # publish or the executor's next take fails; that is the normal end.
+    stop.finishing()
     return stop
 
 

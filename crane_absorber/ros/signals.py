@@ -1,13 +1,14 @@
 """
 How the node's spin loop ends on a signal: SIGINT, SIGTERM and SIGHUP alike, never abruptly.
 
-:class:`ShutdownSignals` replaces the handlers of the three signals (rclpy's included) for as
-long as the process runs: the first one asks the spin loop to end (it returns within one
-``spin_once`` timeout, between callbacks), after which the caller finishes the bag and shuts
-ROS down; every later one is noted on stderr and otherwise ignored, so that a double Ctrl-C
-never interrupts the closing of a bag nor aborts the process (SIGKILL still ends it at once).
-Handlers can only be installed from the main thread; elsewhere (tests spinning in a thread)
-nothing is installed and the loop ends on the context's shutdown alone.
+:class:`ShutdownSignals` takes the three signals over from rclpy (whose handlers it
+uninstalls) for as long as the process runs: the first one asks the spin loop to end (it
+returns between callbacks, within one ``spin_once`` timeout), after which the caller finishes
+the bag and shuts ROS down. Once the loop has ended (:meth:`ShutdownSignals.finishing`) the
+three are ignored until the process exits, so that a double Ctrl-C never interrupts the
+closing of a bag nor aborts the process (SIGKILL still ends it at once). Handlers can only be
+installed from the main thread; elsewhere (tests spinning in a thread) nothing changes and
+the loop ends on the context's shutdown alone.
 """
 
 import signal
@@ -39,8 +40,19 @@ class ShutdownSignals:
         self.received = []
         self.installed = threading.current_thread() is threading.main_thread()
         if self.installed:
+            try:
+                from rclpy.signals import uninstall_signal_handlers
+                uninstall_signal_handlers()     # rclpy's would shut down mid-callback
+            except Exception:  # noqa: BLE001 - no rclpy handlers: nothing to take over
+                pass
             for signum in SIGNALS:
                 signal.signal(signum, self._handle)
+
+    def finishing(self):
+        """Ignore the three signals from now on: the node is being shut down."""
+        if self.installed:
+            for signum in SIGNALS:
+                signal.signal(signum, signal.SIG_IGN)
 
     @property
     def requested(self):
