@@ -14,7 +14,7 @@ import queue
 import threading
 
 from crane_absorber import cases
-from crane_absorber.errors import ModelError
+from crane_absorber.errors import CraneAbsorberError, ModelError
 
 RETUNE_FAILURES = (ModelError, ValueError, ArithmeticError)
 """What a retune rule raises when it has no answer for a crane at a cable length."""
@@ -26,8 +26,8 @@ PREFETCH_LIMIT = 200
 """Most grid lengths queued ahead of the hoist at once (background grids)."""
 
 
-class RetunePending(Exception):
-    """A grid value is being computed in the background: ask again later."""
+class RetunePending(CraneAbsorberError):
+    """A grid value is being computed in the background: ask again later (not a failure)."""
 
 
 class RetuneWorker:
