@@ -57,6 +57,9 @@ TUNABLE_FIELDS = ('mass', 'payload_drop', 'length', 'arm_mass', 'arm_length',
                   'side_arm_length', 'damping')
 """Absorber fields with a ``tuning/<field>`` topic (when the kind has them)."""
 
+SPIN_TIMEOUT = 0.05
+"""Longest wait of one ``spin_once``, s: how late a signal may end the spin loop."""
+
 _LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,
            ERROR: DiagnosticStatus.ERROR}
 
@@ -768,7 +771,8 @@ def spin(node, executor):
     """
     Spin until shutdown: SIGINT, SIGTERM and SIGHUP end it (see :mod:`.signals`).
 
-    The first of them ends the loop between callbacks (within one ``spin_once`` timeout);
+    The first of them ends the loop between callbacks (within :data:`SPIN_TIMEOUT`, sooner
+    when a callback runs);
     the caller then destroys the node (which finishes the bag) and shuts ROS down, while
     later signals are ignored. ``spin_once`` in a loop rather than ``spin``: the
     EventsExecutor's ``spin`` does not return on a signal, its ``spin_once`` does.
@@ -777,7 +781,7 @@ def spin(node, executor):
     stop = signals.ShutdownSignals(node.get_name())
     while context.ok() and not stop.requested:
         try:
-            executor.spin_once(timeout_sec=0.2)
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT)
         except Exception:
             if context.ok() and not stop.requested:
                 raise
