@@ -1,21 +1,32 @@
 """
 Lint with flake8 the way ament_python packages do (ament_flake8 and its configuration).
 
-Checked: the package, the tests, the benchmarks and setup.py.
+Checked: the package, the tests, the benchmarks and setup.py. The linter runs in a fresh
+interpreter: flake8 forks worker processes, and a fork of this test process (which has DDS
+threads running once a ROS test ran) crashes.
 """
 
 from pathlib import Path
+import subprocess
+import sys
 
-from ament_flake8.main import main_with_errors
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PATHS = ['crane_absorber', 'test', 'bench', 'setup.py']
+RUN = """
+import sys
+from ament_flake8.main import main_with_errors
+rc, errors = main_with_errors(argv=sys.argv[1:])
+print('Found %d code style errors / warnings:' % len(errors))
+print('\\n'.join(errors))
+sys.exit(rc)
+"""
 
 
 @pytest.mark.flake8
 @pytest.mark.linter
-def test_flake8(monkeypatch):
-    monkeypatch.chdir(ROOT)
-    rc, errors = main_with_errors(argv=PATHS)
-    assert rc == 0, 'Found %d code style errors / warnings:\n' % len(errors) + '\n'.join(errors)
+def test_flake8():
+    result = subprocess.run([sys.executable, '-c', RUN, *PATHS], cwd=str(ROOT),
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout[-20000:] + result.stderr[-5000:]
