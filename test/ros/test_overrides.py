@@ -15,12 +15,10 @@ rclpy = pytest.importorskip('rclpy')
 
 # After the skip (every module below needs ROS), in one alphabetical third-party group.
 from crane_absorber.ros import overrides  # noqa: E402, I100
-from crane_absorber.ros.node import ConfigError, CraneAbsorberNode  # noqa: E402
-import domains  # noqa: E402 (test helper module)
+from crane_absorber.ros.node import ConfigError  # noqa: E402
+from node_harness import Ros  # noqa: E402 (test helper module)
 from rcl_interfaces.srv import GetParameters, SetParameters  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
-from rclpy.task import Future  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIG = REPO / 'config' / 'default.yaml'
@@ -111,53 +109,6 @@ def test_shipped_configs_apply_as_params_files_in_any_namespace(name):
 def test_changing_the_kind_leaves_out_the_config_values_of_the_old_kind():
     given, _ = checked(['--ros-args', '-p', 'absorber.kind:=below'])
     assert 'absorber.arm_length' not in given and given['payload.mass'].value == 5000.0
-
-
-class Ros:
-    """A fresh context on one domain with an executor and a probe node."""
-
-    def __init__(self, domain):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domains.shifted(domain))
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.probe = rclpy.create_node('probe', context=self.context)
-        self.executor.add_node(self.probe)
-        self.nodes = []
-
-    def start(self, **parameters):
-        node = CraneAbsorberNode(context=self.context, parameter_overrides=[
-            Parameter(name, value=value) for name, value in parameters.items()])
-        self.executor.add_node(node)
-        self.nodes.append(node)
-        return node
-
-    def call(self, srv_type, name, request, timeout=10.0):
-        client = self.probe.create_client(srv_type, name)
-        assert client.wait_for_service(timeout_sec=timeout)
-        future = client.call_async(request)
-        self.executor.spin_until_future_complete(future, timeout_sec=timeout)
-        assert future.done()
-        return future.result()
-
-    def spin_until(self, predicate, timeout=10.0):
-        future = Future()
-
-        def check():
-            if not future.done() and predicate():
-                future.set_result(True)
-
-        timer = self.probe.create_timer(0.02, check)
-        self.executor.spin_until_future_complete(future, timeout_sec=timeout)
-        self.probe.destroy_timer(timer)
-        return future.done()
-
-    def close(self):
-        for node in self.nodes:
-            self.executor.remove_node(node)
-            node.destroy_node()
-        self.executor.shutdown()
-        self.probe.destroy_node()
-        rclpy.try_shutdown(context=self.context)
 
 
 @pytest.fixture
