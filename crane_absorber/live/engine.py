@@ -153,13 +153,16 @@ class LiveSim:
 
     # -- validation --------------------------------------------------------------------------
 
-    def check(self, changes):
+    def check(self, changes, checked=()):
         """
         Validate setting changes against the settings as they will be (:attr:`pending`).
 
         That is, once every queued change has been applied. Returns the changes with values
         converted to their types; raises :class:`ParameterError` naming the first offending
         value. Nothing changes. The crane is built only for changes that can change it.
+        ``checked`` names changes whose value alone was already checked (by
+        :func:`~crane_absorber.live.settings.check_value`, e.g. a topic command on arrival):
+        only their fit with the other settings is checked here.
         """
         out = {}
         for name, value in changes.items():
@@ -168,7 +171,8 @@ class LiveSim:
                 raise ParameterError(name, value,
                                      f'a setting of absorber.kind {self.kind!r} '
                                      '(this name is not one)')
-            value = table.check_value(name, value)
+            if name not in checked:
+                value = table.check_value(name, value)
             if spec.read_only and value != self.pending[name]:
                 raise ParameterError(name, value,
                                      f'{self.pending[name]!r}: it is read-only (set it in '

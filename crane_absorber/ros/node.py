@@ -131,6 +131,7 @@ class CraneAbsorberNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         self._declaring = True
         self._source = None
+        self._prechecked = ()             # names whose value a topic command checked
         self._verdict = None          # (parameters, (checked, reason)) of the pre-set hook
         self._accepted = None         # (parameters, checked) of the on-set callback
         self._rejections = commands.RejectionLog()
@@ -217,7 +218,7 @@ class CraneAbsorberNode(Node):
             if self._declaring:
                 return {name: table.check_value(name, value)
                         for name, value in changes.items()}, None
-            return self.sim.check(changes), None
+            return self.sim.check(changes, checked=self._prechecked), None
         except ModelError as exc:
             return None, str(exc)
 
@@ -269,13 +270,20 @@ class CraneAbsorberNode(Node):
             self._frame_id = self._resolve_frame_id(changes['publish.frame_id'])
             self._marker_msgs = None
 
-    def _set(self, source, name, value):
-        """Set one parameter on behalf of a topic or service; return (ok, reason)."""
+    def _set(self, source, name, value, checked=False):
+        """
+        Set one parameter on behalf of a topic or service; return (ok, reason).
+
+        ``checked``: the value alone was already checked (a topic command on arrival), so the
+        pre-set check only checks its fit with the other settings.
+        """
         self._source = source
+        self._prechecked = (name,) if checked else ()
         try:
             result = self.set_parameters([Parameter(name, value=value)])[0]
         finally:
             self._source = None
+            self._prechecked = ()
         return result.successful, result.reason
 
     def _reject(self, source, reason):
@@ -616,7 +624,7 @@ class CraneAbsorberNode(Node):
     def _apply_commands(self):
         """Set the latest command of each topic (at most one each), in their order."""
         for topic, name, value in self._commands.take():
-            self._set(topic, name, value)
+            self._set(topic, name, value, checked=True)
 
     def _on_vector(self, msg, topic, name):
         self._record_input(topic, msg)

@@ -224,8 +224,8 @@ def test_a_hoist_length_message_is_checked_once_and_rebuilds_nothing(ros, monkey
     hoist.publish(Float64(data=22.0))
     assert ros.spin_until(lambda: joints[-1].position[2] == 22.0 and
                           joints[-1].velocity[2] == 0.0, timeout=15.0)
-    # check_value twice: the value alone on arrival, then within the check of the tick.
-    assert counts == {'LiveSim.check': 1, 'check_value': 2}
+    # The value alone on arrival, its fit with the other settings at the tick: one each.
+    assert counts == {'LiveSim.check': 1, 'check_value': 1}
     assert ros.get_parameter('/crane_absorber', 'hoist.target_length') == 22.0
     assert node.sim.settings['hoist.target_length'] == 22.0
     # The set_parameters service (ros2 param set): one check as well.
@@ -239,7 +239,7 @@ def test_a_hoist_length_message_is_checked_once_and_rebuilds_nothing(ros, monkey
     counts.clear()
     hoist.publish(Float64(data=400.0))
     assert ros.spin_until(lambda: node.sim.rejected['hoist_length'] == 1)
-    assert counts == {'LiveSim.check': 1, 'check_value': 2}
+    assert counts == {'LiveSim.check': 1, 'check_value': 1}
     # A value refused on its own (not finite): refused on arrival, never checked further.
     counts.clear()
     hoist.publish(Float64(data=math.nan))
