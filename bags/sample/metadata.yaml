@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 30000000000
+    nanoseconds: 30015000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 7805
+  message_count: 7850
   topics_with_message_count:
   - topic_metadata:
       name: /joint_states
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 2983
+    message_count: 3003
   - topic_metadata:
       name: /payload/swing_amplitude
       type: std_msgs/msg/Float64
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-    message_count: 300
+    message_count: 301
   - topic_metadata:
       name: /absorber/swing_amplitude
       type: std_msgs/msg/Float64
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-    message_count: 300
+    message_count: 301
   - topic_metadata:
       name: /baseline/swing_amplitude
       type: std_msgs/msg/Float64
@@ -94,7 +94,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-    message_count: 300
+    message_count: 301
   - topic_metadata:
       name: /payload/position
       type: geometry_msgs/msg/PointStamped
@@ -116,7 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_4c0296af86e01e562e9e0405d138a01537247580076c58ea38d7923ac1045897
-    message_count: 599
+    message_count: 601
   - topic_metadata:
       name: /diagnostics
       type: diagnostic_msgs/msg/DiagnosticArray
@@ -138,7 +138,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 30
+    message_count: 31
   - topic_metadata:
       name: /markers
       type: visualization_msgs/msg/MarkerArray
@@ -160,7 +160,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
-    message_count: 300
+    message_count: 301
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -182,7 +182,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-    message_count: 2985
+    message_count: 3003
   - topic_metadata:
       name: /hoist_length
       type: std_msgs/msg/Float64
@@ -368,7 +368,7 @@ rosbag2_bagfile_information:
     starting_time:
       nanoseconds_since_epoch: 0
     duration:
-      nanoseconds: 30000000000
-    message_count: 7805
+      nanoseconds: 30015000000
+    message_count: 7850
   custom_data: null
   ros_distro: jazzy
