@@ -35,7 +35,7 @@ import time
 
 from crane_absorber import bags
 from crane_absorber.bags import analysis, cdr, fast_reader
-from crane_absorber.live import settings as sim_core
+from crane_absorber.live import settings as live_settings
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped
 from rclpy.serialization import serialize_message
@@ -49,7 +49,7 @@ AMPLITUDE_TOPICS = ('payload/swing_amplitude', 'absorber/swing_amplitude',
 
 
 def default_rate(name):
-    return float(sim_core.SETTINGS_BY_NAME[name].default)
+    return float(live_settings.SETTINGS_BY_NAME[name].default)
 
 
 def markers_template():
