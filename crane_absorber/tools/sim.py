@@ -17,8 +17,9 @@ the node does not have (a typo, a parameter of another absorber kind), a value o
 type or out of range, a parameters file without a section for the node stop the start with
 ``ERROR: parameter NAME: ...`` naming where the value came from.
 
-Exit status: 0 after SIGINT or SIGTERM, 1 for an invalid configuration (the message names the
-parameter), 2 for invalid command-line options.
+Exit status: 0 after SIGINT, SIGTERM or SIGHUP (any recording finished; further signals during
+the shutdown are ignored), 1 for an invalid configuration (the message names the parameter) or
+when a recording of the run did not end whole, 2 for invalid command-line options.
 """
 
 import argparse
@@ -136,6 +137,9 @@ def write_params_file(params, directory=None):
 def _defer_interrupt():
     """
     Let SIGINT end the node like SIGTERM does, between callbacks, without a traceback.
+
+    In force from before ``rclpy.init`` until :func:`crane_absorber.ros.node.spin` takes the
+    signals over (:mod:`crane_absorber.ros.signals`), i.e. while the node is being built.
 
     rclpy's signal handler (installed by ``rclpy.init``) shuts ROS down and then calls the
     previous handler; Python's default one would raise KeyboardInterrupt inside whatever
