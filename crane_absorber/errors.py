@@ -35,15 +35,19 @@ ECHO_LIMIT = 80
 """Longest echo of a rejected value in a message, in characters (then ``...``)."""
 
 
+def cut(text, limit=ECHO_LIMIT):
+    """Return ``str(text)`` cut to ``limit`` characters with a trailing ``...``."""
+    text = str(text)
+    return text if len(text) <= limit else text[:max(limit - 3, 0)] + '...'
+
+
 def shown(value, limit=ECHO_LIMIT):
     """``repr(value)`` for a message, cut to ``limit`` characters with a trailing ``...``."""
     try:
         text = repr(value)
     except Exception:  # noqa: BLE001 - a broken __repr__ must not hide the real error
         text = '<{} without a usable repr>'.format(type(value).__name__)
-    if len(text) > limit:
-        text = text[:max(limit - 3, 0)] + '...'
-    return text
+    return cut(text, limit)
 
 
 class CraneAbsorberError(Exception):

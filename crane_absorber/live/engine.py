@@ -37,7 +37,7 @@ import time
 from crane_absorber import amplitude
 from crane_absorber import cases
 from crane_absorber import dynamics
-from crane_absorber.errors import DivergenceError, ParameterError
+from crane_absorber.errors import cut, DivergenceError, ParameterError
 from crane_absorber.live import outputs
 from crane_absorber.live import settings as table
 from crane_absorber.live.hoist import HoistController
@@ -220,8 +220,8 @@ class LiveSim:
 
     def note_rejection(self, source, reason):
         """Count a rejected command or parameter from ``source`` (a topic or parameter)."""
-        reason = table.bounded(reason, REASON_LIMIT)
-        source = table.bounded(source, REASON_LIMIT)
+        reason = cut(reason, REASON_LIMIT)
+        source = cut(source, REASON_LIMIT)
         self.rejected[source] += 1
         if len(self.last_reasons) > 100 and source not in self.last_reasons:
             self.last_reasons.clear()

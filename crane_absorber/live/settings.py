@@ -233,12 +233,6 @@ MAX_STRING_LENGTH = 1024
 ``publish.frame_id``...), characters; a longer one is rejected unread."""
 
 
-def bounded(text, limit):
-    """Return ``text`` cut to ``limit`` characters with a trailing ``...``."""
-    text = str(text)
-    return text if len(text) <= limit else text[:max(limit - 3, 0)] + '...'
-
-
 def check_value(name, value):
     """
     Return ``value`` converted to the setting's type, or raise :class:`ParameterError`.

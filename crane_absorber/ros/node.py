@@ -19,7 +19,7 @@ import sys
 import time
 
 from builtin_interfaces.msg import Time
-from crane_absorber.errors import ConfigError, ModelError, ParameterError, shown
+from crane_absorber.errors import ConfigError, cut, ModelError, ParameterError, shown
 from crane_absorber.live import settings as table
 from crane_absorber.live.engine import LiveSim
 from crane_absorber.live.pacing import Pacer, RateMeter
@@ -293,12 +293,12 @@ class CraneAbsorberNode(Node):
         The reason echoes the value bounded (:func:`crane_absorber.errors.shown`); the
         warnings left out are counted in the next one.
         """
-        source = table.bounded(source, 200)
+        source = cut(source, 200)
         self.sim.note_rejection(source, reason)
         suppressed = self._rejections.admit(source)
         if suppressed is not None:
             more = f' (and {suppressed} more since the last warning)' if suppressed else ''
-            self.get_logger().warning(f'rejected {source}: {table.bounded(reason, 400)}{more}')
+            self.get_logger().warning(f'rejected {source}: {cut(reason, 400)}{more}')
 
     # -- interface ---------------------------------------------------------------------------
 
