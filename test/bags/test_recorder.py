@@ -1,6 +1,5 @@
 """Tests of the non-blocking recorder: queue, drops, write errors, crash bound under SIGKILL."""
 
-import errno
 import importlib.util
 import os
 from pathlib import Path
@@ -10,11 +9,10 @@ import subprocess
 import sys
 import textwrap
 import threading
-import time
 
 from crane_absorber import bags
-from crane_absorber.bags import writer as bag_writer
 from crane_absorber.bags.recorder import Recorder, RecorderError
+from disk_faults import full_disk, wait_for
 import pytest
 
 pytest.importorskip('rclpy.serialization')
@@ -108,15 +106,6 @@ def load_telemetry(tmp_path):
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return script, module
-
-
-def wait_for(predicate, timeout=10.0):
-    """Poll until ``predicate()``; a guard against hangs, not a timing assertion."""
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError('condition not reached')
-        time.sleep(0.005)
 
 
 def read_all(path, raw=False):
@@ -281,20 +270,6 @@ def test_unwritable_directory_sets_error_state(tmp_path):
 # -- write errors ----------------------------------------------------------------------------
 
 
-def enospc(monkeypatch, after, times=None):
-    calls = {'n': 0, 'failed': 0}
-    real = bag_writer.write_fd
-
-    def write(fd, data):
-        calls['n'] += 1
-        if calls['n'] > after and (times is None or calls['failed'] < times):
-            calls['failed'] += 1
-            raise OSError(errno.ENOSPC, 'No space left on device')
-        return real(fd, data)
-
-    monkeypatch.setattr(bag_writer, 'write_fd', write)
-
-
 def record_until_error(recorder, count=20_000):
     sent = []
     for i in range(count):
@@ -310,7 +285,7 @@ def record_until_error(recorder, count=20_000):
 def test_disk_full_stops_with_error_and_salvage_recovers(tmp_path, monkeypatch):
     recorder = Recorder(chunk_size=2048)
     path = recorder.start(tmp_path, name='full')
-    enospc(monkeypatch, after=8)
+    full_disk(monkeypatch, after=8)
     sent = record_until_error(recorder)
     stats = recorder.stats()
     assert 'No space left on device' in stats.last_error
@@ -331,7 +306,7 @@ def test_disk_full_stops_with_error_and_salvage_recovers(tmp_path, monkeypatch):
 def test_transient_write_error_closes_the_bag_properly(tmp_path, monkeypatch):
     recorder = Recorder(chunk_size=2048)
     path = recorder.start(tmp_path, name='blip')
-    enospc(monkeypatch, after=8, times=1)
+    full_disk(monkeypatch, after=8, times=1)
     sent = record_until_error(recorder)
     stats = recorder.stop()
     assert stats.last_error.startswith('recording stopped: ')

@@ -16,6 +16,7 @@ import time
 from crane_absorber import bags
 from crane_absorber.bags import writer as bag_writer
 from crane_absorber.bags.recorder import Recorder
+from disk_faults import full_disk, NO_SPACE, wait_for
 import pytest
 
 pytest.importorskip('rclpy.serialization')
@@ -23,35 +24,10 @@ from sensor_msgs.msg import JointState  # noqa: E402
 
 T0 = 1_700_000_000_000_000_000
 DT = 10_000_000
-NO_SPACE = 'No space left on device'
-
-
-def wait_for(predicate, timeout=10.0):
-    """Poll until ``predicate()``; a guard against hangs, not a timing assertion."""
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError('condition not reached')
-        time.sleep(0.005)
 
 
 def joint_state(i):
     return JointState(name=['payload_swing'], position=[i * 0.5])
-
-
-def full_disk(monkeypatch, after=0):
-    """Every write of the bag layer after the ``after``-th fails with ENOSPC."""
-    calls = {'n': 0}
-    real = bag_writer.write_fd
-
-    def write(fd, data):
-        calls['n'] += 1
-        if calls['n'] > after:
-            raise OSError(errno.ENOSPC, NO_SPACE)
-        return real(fd, data)
-
-    monkeypatch.setattr(bag_writer, 'write_fd', write)
-    return calls
 
 
 def record_some(recorder, start, count):

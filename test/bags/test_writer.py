@@ -7,7 +7,7 @@ from bag_messages import (
     DT, expected_messages, joint_state, metadata_of, T0, TOPICS, write_sample,
 )
 from crane_absorber import bags
-from crane_absorber.bags import writer as bag_writer
+from disk_faults import full_disk
 import domains
 import pytest
 import yaml
@@ -220,28 +220,10 @@ def test_unwritable_location_is_a_bag_write_error(tmp_path):
 # -- write failures --------------------------------------------------------------------------
 
 
-def failing_writes(monkeypatch, after, times=None):
-    """Make the file write raise ENOSPC from the ``after``-th call, ``times`` times."""
-    calls = {'n': 0, 'failed': 0}
-    real = bag_writer.write_fd
-
-    def write(fd, data):
-        calls['n'] += 1
-        if calls['n'] > after and (times is None or calls['failed'] < times):
-            calls['failed'] += 1
-            # a partial write first, as a filling disk does
-            real(fd, bytes(data[:len(data) // 2]))
-            raise OSError(errno.ENOSPC, 'No space left on device')
-        return real(fd, data)
-
-    monkeypatch.setattr(bag_writer, 'write_fd', write)
-    return calls
-
-
 def test_persistent_enospc_leaves_a_salvageable_prefix(tmp_path, monkeypatch):
     writer = bags.BagWriter(tmp_path / 'full', chunk_size=2048, flush_period=3600.0)
     writer.add_topic('/js', JointState)
-    failing_writes(monkeypatch, after=10)
+    full_disk(monkeypatch, after=10, partial=True)
     written = 0
     with pytest.raises(bags.BagWriteError) as caught:
         for i in range(10_000):
@@ -263,7 +245,7 @@ def test_persistent_enospc_leaves_a_salvageable_prefix(tmp_path, monkeypatch):
 def test_transient_write_failure_still_closes_properly(tmp_path, monkeypatch):
     writer = bags.BagWriter(tmp_path / 'blip', chunk_size=2048, flush_period=3600.0)
     writer.add_topic('/js', JointState)
-    failing_writes(monkeypatch, after=6, times=1)
+    full_disk(monkeypatch, after=6, times=1, partial=True)
     sent = 0
     with pytest.raises(bags.BagWriteError):
         for i in range(10_000):

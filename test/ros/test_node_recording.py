@@ -49,6 +49,7 @@ from crane_absorber.bags import writer as bag_writer  # noqa: E402
 from crane_absorber.ros.node import CraneAbsorberNode, JOINT_NAMES  # noqa: E402
 from dds_probe import Probe  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+from disk_faults import full_disk  # noqa: E402
 import domains  # noqa: E402 (test helper module)
 from geometry_msgs.msg import PointStamped  # noqa: E402
 from rcl_interfaces.msg import Log  # noqa: E402
@@ -343,18 +344,6 @@ def test_a_recording_that_did_not_end_whole_makes_the_exit_status_1(tmp_path):
 
 # --- full disk -------------------------------------------------------------------------------
 
-def inject_enospc(monkeypatch):
-    """From now on every write of the bag layer fails as on a full disk; return the count."""
-    failures = []
-
-    def write(fd, data):
-        failures.append(len(data))
-        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-
-    monkeypatch.setattr(bag_writer, 'write_fd', write)
-    return failures
-
-
 def test_full_disk_stops_recording_with_an_error_and_the_sim_goes_on(tmp_path, monkeypatch):
     """
     Fill the disk under a recording node: ERROR, one log line, the simulation goes on.
@@ -382,13 +371,13 @@ def test_full_disk_stops_recording_with_an_error_and_the_sim_goes_on(tmp_path, m
         assert probe.spin_until(lambda: int(recording_status(
             diagnostics[-1])[1]['bytes']) > start)
 
-        failures = inject_enospc(monkeypatch)
+        failures = full_disk(monkeypatch)
         injected_ns = time.time_ns()
         reason = os.strerror(errno.ENOSPC)
         # (A report may show the recorder's own ERROR before the node has stopped it.)
         assert probe.spin_until(lambda: diagnostics and recording_status(
             diagnostics[-1])[1]['failures'] == '1')
-        assert failures
+        assert failures['failed']
         status, values = recording_status(diagnostics[-1])
         assert status.level == DiagnosticStatus.ERROR
         assert reason in status.message and str(first) in status.message
