@@ -11,6 +11,7 @@ one :class:`RetuneGrid` each; no ROS in here.
 
 import math
 import queue
+import sys
 import threading
 
 from crane_absorber import cases
@@ -18,6 +19,9 @@ from crane_absorber.errors import CraneAbsorberError, ModelError
 
 RETUNE_FAILURES = (ModelError, ValueError, ArithmeticError)
 """What a retune rule raises when it has no answer for a crane at a cable length."""
+
+SWITCH_INTERVAL = 0.001
+"""Python's thread switch interval while a retune worker exists, s."""
 
 CACHE_LIMIT = 1000
 """Grid values kept; the cache starts afresh beyond this."""
@@ -39,7 +43,14 @@ class RetuneWorker:
     """
 
     def __init__(self):
-        """Start with no thread and no jobs."""
+        """
+        Start with no thread and no jobs.
+
+        The worker shares the GIL with the live loop: the process's thread switch interval
+        is shortened to at most :data:`SWITCH_INTERVAL`, which bounds how long the loop
+        waits for the GIL while a retune computes.
+        """
+        sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
         self._jobs = queue.Queue()
         self._thread = None
         self._closed = False

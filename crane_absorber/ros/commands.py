@@ -3,39 +3,14 @@ What the node does with commands between two ticks: keep the latest, limit the w
 
 No rclpy in here. :class:`Mailbox` holds the latest command of each topic until the next tick
 applies it (the last one wins); :class:`RejectionLog` decides which rejection warnings are
-logged (at most one per source per period, the others counted). :func:`background_retunes`
-says whether the node's retunes run on a worker thread.
+logged (at most one per source per period, the others counted).
 """
 
 import math
-import sys
 import time
-
-SWITCH_INTERVAL = 0.001
-"""Python's thread switch interval with a background retune worker, s."""
 
 REJECTION_LOG_PERIOD = 1.0
 """Least time between two rejection warnings of one source (topic, service, parameter), s."""
-
-
-def background_retunes(external_clock):
-    """
-    Return True if retunes run on a worker thread: on the wall clock, not with use_sim_time.
-
-    With an external clock the loop may wait for a retune (no wall-clock deadline; the
-    trajectory stays deterministic). The worker shares the GIL with the loop: a short switch
-    interval (:data:`SWITCH_INTERVAL`) bounds how long the loop waits for it.
-
-    Parameters
-    ----------
-    external_clock : bool
-        The node follows ``/clock`` (``use_sim_time``).
-
-    """
-    if external_clock:
-        return False
-    sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
-    return True
 
 
 class Mailbox:

@@ -144,9 +144,10 @@ class CraneAbsorberNode(Node):
         self.add_on_set_parameters_callback(self._check_parameters)
         values = self._declare_settings()
         try:
+            # Retunes on a worker thread on the wall clock; with /clock the loop may wait for
+            # them (no wall-clock deadline, and the trajectory stays deterministic).
             self.sim = LiveSim(values, checked=True,   # each value checked as declared
-                               background=commands.background_retunes(
-                                   self.get_parameter('use_sim_time').value))
+                               background=not self.get_parameter('use_sim_time').value)
         except ModelError as exc:
             raise ConfigError(f'invalid parameters: {exc}') from None
         self._external_clock = self.get_parameter('use_sim_time').value
