@@ -39,7 +39,6 @@ import yaml
 
 PACKAGE = 'crane_absorber'
 DEFAULT_CONFIG = 'default'
-_NODE_KEYS = ('crane_absorber', '/crane_absorber', '/**', '/**/crane_absorber')
 
 
 class ConfigFileError(ConfigError, ValueError):
@@ -83,21 +82,16 @@ def find_config(name):
 
 
 def load_config(path):
-    """Return the parameters of a config file, checked for known names; a dict."""
+    """
+    Return the parameters of a config file, checked for known names; a dict.
+
+    The file is read as ``--params-file`` files are (:func:`overrides.read_params_file`: rcl's
+    typing of values and its matching of node keys), for the node ``/crane_absorber``.
+    """
     try:
-        with open(path) as stream:
-            document = yaml.safe_load(stream)
-    except (OSError, yaml.YAMLError) as exc:
-        raise ConfigFileError(f'cannot read config {str(path)!r}: {exc}') from None
-    if not isinstance(document, dict):
-        raise ConfigFileError(f'config {str(path)!r}: expected a mapping '
-                              "'/**: ros__parameters: {...}'")
-    sections = [document[k] for k in _NODE_KEYS if k in document]
-    if len(sections) != 1 or not isinstance(sections[0], dict) or \
-            not isinstance(sections[0].get('ros__parameters'), dict):
-        raise ConfigFileError(f'config {str(path)!r}: expected exactly one section '
-                              "'/**: ros__parameters: {...}' (or 'crane_absorber:')")
-    params = _flatten(sections[0]['ros__parameters'])
+        params = overrides.read_params_file(str(path), '/crane_absorber')
+    except ConfigError as exc:
+        raise ConfigFileError(f'config: {exc}') from None
     kind = params.get('absorber.kind', live_settings.SETTINGS_BY_NAME['absorber.kind'].default)
     if kind not in cases.KINDS:
         raise ConfigFileError(f'config {str(path)!r}: absorber.kind = {kind!r} is not allowed: '
@@ -108,17 +102,6 @@ def load_config(path):
         raise ConfigFileError(f'config {str(path)!r}: unknown parameter(s) for absorber.kind '
                               f'{kind!r}: {", ".join(unknown)}')
     return params
-
-
-def _flatten(tree, prefix=''):
-    flat = {}
-    for key, value in tree.items():
-        name = f'{prefix}{key}'
-        if isinstance(value, dict):
-            flat.update(_flatten(value, name + '.'))
-        else:
-            flat[name] = value
-    return flat
 
 
 def write_params_file(params, directory=None):

@@ -164,3 +164,12 @@ def test_tuning_active_parameters_show_the_absorber_in_use(ros_on):
         parameters=[Parameter('tuning.active.arm_length', value=1.0).to_parameter_msg()]))
     assert not result.results[0].successful
     assert get(ros, ['tuning.active.arm_length'])['tuning.active.arm_length'] != 1.0
+
+
+def test_a_config_is_read_like_a_params_file(tmp_path):
+    """``--config`` and ``--params-file`` type values alike (rcl: ``5e3`` is a double)."""
+    from crane_absorber.tools import sim
+    path = tmp_path / 'mine.yaml'
+    path.write_text('/**/crane_absorber:\n  ros__parameters:\n    payload:\n      mass: 5e3\n')
+    assert sim.load_config(path) == {'payload.mass': 5000.0}
+    assert overrides.read_params_file(str(path), '/crane_absorber') == {'payload.mass': 5000.0}
