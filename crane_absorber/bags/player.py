@@ -125,6 +125,30 @@ class Replay:
             time.sleep(0.02)
         return False
 
+    def wait_for_acks(self, timeout):
+        """
+        Wait up to ``timeout`` s until every subscriber acknowledged what went out.
+
+        Only reliable publishers are waited on (a best-effort one has nothing to
+        acknowledge).  Without this, the last messages of a replay can still be in flight
+        when the process ends and the node is destroyed.  Return the topics whose messages
+        are not all acknowledged.
+        """
+        from rclpy.duration import Duration
+        from rclpy.qos import ReliabilityPolicy
+        deadline = time.monotonic() + timeout
+        pending = []
+        publishers = dict(self.publishers)
+        if self.clock_publisher is not None:
+            publishers['/clock'] = self.clock_publisher
+        for name, publisher in publishers.items():
+            if publisher.qos_profile.reliability != ReliabilityPolicy.RELIABLE:
+                continue
+            left = max(0.0, deadline - time.monotonic())
+            if not publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                pending.append(name)
+        return pending
+
     def sleep(self, seconds):
         """Sleep ``seconds`` of wall-clock time, or until stopped; False if stopped."""
         deadline = time.monotonic() + seconds

@@ -31,6 +31,10 @@ from crane_absorber import bags
 from crane_absorber.bags.player import Replay
 
 NODE_NAME = 'crane_absorber_replay'
+#: Default --wait-for-acks: seconds the replay waits at the end for subscribers to
+#: acknowledge the last messages of reliable topics (as ``ros2 bag play
+#: --wait-for-all-acked`` does).
+ACK_TIMEOUT = 3.0
 
 
 def _non_negative_float(text):
@@ -61,8 +65,8 @@ def _clock_note(player, clock):
 
 
 def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=None,
-            clock=True, delay=0.0, wait_for_subscribers=0.0, ros_args=None, stop=None,
-            out=None, err=None):
+            clock=True, delay=0.0, wait_for_subscribers=0.0, wait_for_acks=ACK_TIMEOUT,
+            ros_args=None, stop=None, out=None, err=None):
     """Check the inputs, replay the bag, print a summary; return 0, or 1 after ``ERROR:``."""
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
@@ -72,7 +76,8 @@ def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=
         return 1
 
     problem = _option_problem(rate=rate, start_offset=start_offset, duration=duration,
-                              delay=delay, wait_for_subscribers=wait_for_subscribers)
+                              delay=delay, wait_for_subscribers=wait_for_subscribers,
+                              wait_for_acks=wait_for_acks)
     if problem:
         return fail(problem)
     try:
@@ -99,7 +104,7 @@ def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=
             if not player.topics:
                 return fail('none of the selected topics has an installed message type')
             return _play(player, path, start_offset, clock, delay, wait_for_subscribers,
-                         fail, out, err)
+                         wait_for_acks, fail, out, err)
         finally:
             if node is not None:
                 node.destroy_node()
@@ -134,7 +139,8 @@ def _selection_problem(reader, path, topics, start_offset):
     return None
 
 
-def _play(player, path, start_offset, clock, delay, wait_for_subscribers, fail, out, err):
+def _play(player, path, start_offset, clock, delay, wait_for_subscribers, wait_for_acks,
+          fail, out, err):
     """Run the replay and print what it published; return the exit status."""
     print(f'replaying {path}: {len(player.topics)} topics, '
           f'{(player.end_ns - player.begin_ns) / 1e9:.3f} s of bag time from '
@@ -153,6 +159,12 @@ def _play(player, path, start_offset, clock, delay, wait_for_subscribers, fail, 
     except bags.BagError as exc:
         return fail(f'replay stopped: {exc}')
     wall = time.monotonic() - wall
+    if wait_for_acks > 0 and not player.stop.is_set():
+        pending = player.wait_for_acks(wait_for_acks)
+        if pending:
+            print(f'warning: a subscriber did not acknowledge every message on {pending} '
+                  f'within {wait_for_acks:g} s of the end; it may have missed some',
+                  file=err)
     state = 'stopped' if player.stop.is_set() else 'done'
     print(f'{state}: published {total} messages and {player.clock_messages} /clock '
           f'in {wall:.3f} s wall time, {player.passes} complete pass(es)', file=out)
@@ -189,6 +201,11 @@ def main(argv=None):
     parser.add_argument('--wait-for-subscribers', type=_non_negative_float, default=0.0,
                         metavar='S', help='wait up to S seconds until every replayed topic '
                                           'has a subscriber')
+    parser.add_argument('--wait-for-acks', type=_non_negative_float, default=ACK_TIMEOUT,
+                        metavar='S', help='at the end, wait up to S seconds until every '
+                        'subscriber of a reliable topic acknowledged every message, so the '
+                        f'tail is not lost when the replay exits (default {ACK_TIMEOUT:g}; '
+                        '0: do not wait)')
     args = parser.parse_args(remove_ros_args(['replay'] + argv)[1:])
     stop = threading.Event()
 
@@ -201,7 +218,7 @@ def main(argv=None):
                        start_offset=args.start_offset, duration=args.duration,
                        clock=args.clock, delay=args.delay,
                        wait_for_subscribers=args.wait_for_subscribers,
-                       ros_args=['replay'] + argv, stop=stop)
+                       wait_for_acks=args.wait_for_acks, ros_args=['replay'] + argv, stop=stop)
     finally:
         for signum, handler in previous.items():
             signal.signal(signum, handler)

@@ -220,6 +220,8 @@ def test_errors(small_bag, tmp_path):
     assert status == 1 and '/nope' in err and JOINTS in err
     status, _, err = run(small_bag, rate=0.0)
     assert status == 1 and 'rate must be' in err
+    status, _, err = run(small_bag, wait_for_acks=-1.0)
+    assert status == 1 and 'wait for acks must be a finite number >= 0, got -1.0' in err
     status, _, err = run(small_bag, start_offset=DURATION + 1)
     assert status == 1 and 'beyond the end' in err
     killed = tmp_path / 'killed'
@@ -229,6 +231,48 @@ def test_errors(small_bag, tmp_path):
     mcap_file.write_bytes(mcap_file.read_bytes()[:-200])
     status, _, err = run(killed)
     assert status == 1 and 'salvage' in err and 'Traceback' not in err
+
+
+SUBSCRIBER = """
+import sys, rclpy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+rclpy.init()
+node = rclpy.create_node('stalled_subscriber')
+qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+node.create_subscription(JointState, sys.argv[1], lambda msg: None, qos)
+print('ready', flush=True)
+rclpy.spin(node)
+"""
+
+
+def test_the_end_waits_for_acknowledgements_and_says_when_they_do_not_come(small_bag,
+                                                                           localhost):
+    """A subscriber frozen (SIGSTOP) after matching acknowledges nothing: reported, not hidden."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domains.shifted(58)))
+    subscriber = subprocess.Popen([sys.executable, '-u', '-c', SUBSCRIBER, JOINTS], env=env,
+                                  stdout=subprocess.PIPE, text=True)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domains.shifted(58))
+    node = rclpy.create_node('replay_under_test', context=context)
+    try:
+        assert subscriber.stdout.readline().strip() == 'ready'
+        with bags.open_bag(small_bag) as reader:
+            replay = player.Replay(node, reader, topics=[JOINTS], rate=20.0, duration=1.0,
+                                   clock=False)
+            assert replay.wait_for_subscribers(20)
+            time.sleep(1.0)                     # the subscriber side matches as well
+            subscriber.send_signal(signal.SIGSTOP)
+            assert replay.run() == int(syn.RATE) + 1
+            assert replay.wait_for_acks(1.0) == [JOINTS]
+            subscriber.send_signal(signal.SIGCONT)
+            assert replay.wait_for_acks(20.0) == []
+    finally:
+        subscriber.send_signal(signal.SIGCONT)
+        subscriber.terminate()
+        subscriber.wait(timeout=10)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 def test_replay_qos_follows_the_recorded_profiles():
