@@ -71,6 +71,18 @@ def set_parameter(probe, name, value):
     return future.result().results[0].successful, took
 
 
+def get_parameter(probe, name):
+    """Return the value of the node's parameter ``name`` (GetParameters)."""
+    from rcl_interfaces.srv import GetParameters
+    from rclpy.parameter import parameter_value_to_python
+    client = probe.node.create_client(GetParameters, '/crane_absorber/get_parameters')
+    assert client.wait_for_service(timeout_sec=30.0)
+    future = client.call_async(GetParameters.Request(names=[name]))
+    probe.executor.spin_until_future_complete(future, timeout_sec=60.0)
+    probe.node.destroy_client(client)
+    return parameter_value_to_python(future.result().values[0])
+
+
 def figures(stamps, label, diagnostics, before):
     errors = period_errors(stamps, PERIOD)
     after = loop_figures(diagnostics)
@@ -109,7 +121,9 @@ def retune_scenario(probe, stamps, diagnostics, hoist):
                   switch_and_hoist, 3.0)
 
 
-def flood_scenario(probe, stamps, diagnostics, publisher, values, label):
+def flood_scenario(probe, stamps, diagnostics, publisher, values, label, parameter):
+    before = loop_figures(diagnostics)
+
     def flood():
         start = time.perf_counter()
         for i in range(FLOOD):
@@ -118,7 +132,13 @@ def flood_scenario(probe, stamps, diagnostics, publisher, values, label):
                 spin_both([probe], 0.0)
         print(f'{label}: {FLOOD} messages published in {time.perf_counter() - start:.2f} s',
               flush=True)
-    return window(probe, stamps, diagnostics, f'{FLOOD}-message {label} flood', flood, 2.0)
+    passed = window(probe, stamps, diagnostics, f'{FLOOD}-message {label} flood', flood, 2.0)
+    after = loop_figures(diagnostics)
+    taken = int(after.get('commands_taken', 0)) - int(before.get('commands_taken', 0))
+    last, now = values[(FLOOD - 1) % 2], get_parameter(probe, parameter)
+    print(f'  the node took {taken} of the {FLOOD} messages; {parameter} = {now:g} '
+          f'(the last one sent: {last:g}: {"ok" if now == last else "WRONG"})', flush=True)
+    return passed and now == last
 
 
 def run(executor_kind):
@@ -147,9 +167,9 @@ def run(executor_kind):
         spin_both([probe], 3.0)                      # warm-up
         results = [window(probe, stamps, diagnostics, 'quiet (reference)', lambda: None, 5.0),
                    flood_scenario(probe, stamps, diagnostics, hoist, (20.0, 20.5),
-                                  'hoist_length'),
+                                  'hoist_length', 'hoist.target_length'),
                    flood_scenario(probe, stamps, diagnostics, damping, (150.0, 160.0),
-                                  'tuning/damping'),
+                                  'tuning/damping', 'absorber.damping'),
                    retune_scenario(probe, stamps, diagnostics, hoist)]
     finally:
         node.terminate()

@@ -25,6 +25,7 @@ from crane_absorber.live.engine import LiveSim
 from crane_absorber.live.pacing import Pacer, RateMeter
 from crane_absorber.live.rig import ERROR, OK, WARN
 from crane_absorber.ros import commands
+from crane_absorber.ros import inbox
 from crane_absorber.ros import parameters
 from crane_absorber.ros import recording
 from crane_absorber.ros import signals
@@ -328,10 +329,12 @@ class CraneAbsorberNode(Node):
         self._marker_msgs = None
 
     def _make_subscriptions(self):
-        self._subs = {}
+        # Read by the tick, not called by the executor: a flood costs no executor wake-ups
+        # (see ros/inbox.py).
+        self._subs = inbox.Inbox(self)
 
         def subscribe(msg_type, topic, callback, qos=COMMAND_QOS):
-            self._subs[topic] = self.create_subscription(msg_type, topic, callback, qos)
+            self._subs.subscribe(msg_type, topic, callback, qos)
 
         subscribe(Float64, 'hoist_length', self._on_hoist_length)
         subscribe(String, 'tuning/mode', self._on_tuning_mode)
@@ -402,6 +405,7 @@ class CraneAbsorberNode(Node):
     def _tick(self):
         start = time.perf_counter()
         sim = self.sim
+        self._subs.take()
         if self._commands:
             self._apply_commands()
         now = self._loop_now()
@@ -552,6 +556,7 @@ class CraneAbsorberNode(Node):
             'steps_last_tick': str(self._steps_last_tick),
             'tick_work_mean_ms': f'{mean * 1e3:.4g}',
             'tick_work_max_ms': f'{self._work_max * 1e3:.4g}',
+            'commands_taken': str(sum(sub.taken for sub in self._subs.values())),
             'commands_coalesced': str(self._commands.coalesced),
             'retune_queue': str(self._retune_queue()),
         }
@@ -780,6 +785,9 @@ class CraneAbsorberNode(Node):
         sim = getattr(self, 'sim', None)     # None when the start failed before it existed
         if sim is not None:
             sim.close()
+        subscriptions = getattr(self, '_subs', None)
+        if subscriptions is not None:
+            subscriptions.destroy()
         return super().destroy_node()
 
 

@@ -1,7 +1,7 @@
 """
 The crane_absorber node in-process, over real DDS (localhost only, one domain per test).
 
-Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 30), a probe node that
+Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 30, 35-37, 40), a probe node that
 subscribes, publishes and calls services the way ``ros2 topic`` / ``ros2 param set`` do, and
 waits with ``spin_until_future_complete(timeout_sec=...)``. Rates are checked on the message
 stamps (median interval), not on the test's own timing.
@@ -24,7 +24,7 @@ from crane_absorber import cases  # noqa: E402
 from crane_absorber.live import settings as live_settings  # noqa: E402
 from crane_absorber.live.engine import LiveSim  # noqa: E402
 from crane_absorber.live.rig import CraneRig  # noqa: E402
-from crane_absorber.ros.node import ConfigError, JOINT_NAMES  # noqa: E402
+from crane_absorber.ros.node import COMMAND_QOS, ConfigError, JOINT_NAMES  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from geometry_msgs.msg import PointStamped, Vector3Stamped  # noqa: E402
 from node_harness import Ros  # noqa: E402 (test helper module)
@@ -608,6 +608,31 @@ def test_a_command_flood_is_coalesced_and_the_last_command_wins(ros):
     assert counts['set'] <= counts['tick'] + 1          # at most one per topic and tick
     assert counts['set'] < counts['received']
     assert node.sim.rejected['hoist_length'] == 0
+
+
+@domain(40)
+def test_commands_are_taken_by_the_tick_not_run_by_the_executor(ros):
+    """A burst between two ticks costs the tick at most the topic's depth; the last wins."""
+    node = ros.start()
+    assert not [s for s in node.subscriptions if s.topic_name.endswith('hoist_length')]
+    assert ros.spin_until(lambda: [
+        info.node_name for info in ros.probe.get_subscriptions_info_by_topic('/hoist_length')
+    ] == ['crane_absorber'])                       # the graph shows it under the node
+    hoist = ros.publisher(Float64, '/hoist_length')
+    assert ros.spin_until(lambda: hoist.get_subscription_count() > 0)
+    node._timer.cancel()                           # no tick takes anything meanwhile
+    for i in range(500):
+        hoist.publish(Float64(data=21.0 + 0.5 * (i % 2)))
+    hoist.publish(Float64(data=23.0))
+    ros.spin_until(lambda: False, timeout=1.0)     # delivery into the node's history
+    taken = node._subs['hoist_length']
+    assert taken.taken == 0
+    node._tick()
+    depth = COMMAND_QOS.depth
+    assert 0 < taken.taken <= depth, taken.taken
+    assert node.get_parameter('hoist.target_length').value == 23.0
+    node._tick()
+    assert taken.taken <= depth                     # nothing else was waiting
 
 
 @domain(37)
