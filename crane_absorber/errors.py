@@ -83,6 +83,10 @@ class ParameterError(ModelError):
         self.allowed = allowed
         super().__init__(f'{name} = {shown(value)} is not allowed: expected {allowed}')
 
+    def __reduce__(self):
+        """Pickle with the constructor's arguments (raised in a worker process)."""
+        return type(self), (self.name, self.value, self.allowed)
+
 
 class TuningError(ModelError):
     """
@@ -104,6 +108,10 @@ class TuningError(ModelError):
         self.value = value
         self.reason = reason
         super().__init__(f'{name} = {shown(value)}: {reason}')
+
+    def __reduce__(self):
+        """Pickle with the constructor's arguments (raised in a worker process)."""
+        return type(self), (self.name, self.value, self.reason)
 
 
 # --- integration --------------------------------------------------------------------------
@@ -127,6 +135,10 @@ class DivergenceError(IntegrationError):
         self.reason = reason
         super().__init__(f'integration diverged at t = {t:.6g} s: {reason}; '
                          f'state = {tuple(float(v) for v in state)}')
+
+    def __reduce__(self):
+        """Pickle with the constructor's arguments (raised in a worker process)."""
+        return type(self), (self.t, self.state, self.reason)
 
 
 # --- bags ---------------------------------------------------------------------------------
@@ -182,6 +194,10 @@ class BagWriteError(BagError):
     def __init__(self, message, errno=None):
         super().__init__(message)
         self.errno = errno
+
+    def __reduce__(self):
+        """Pickle with the constructor's arguments (raised in a worker process)."""
+        return type(self), (str(self), self.errno)
 
 
 class RecorderError(BagError):

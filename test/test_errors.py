@@ -87,3 +87,18 @@ def test_one_band_rule():
         with pytest.raises(errors.ParameterError):
             errors.check_band('band', bad)
     assert errors.check_band('offsets', (-1.0, 1.0), positive=False) == (-1.0, 1.0)
+
+
+def test_every_error_survives_pickling_into_and_out_of_a_worker_process():
+    """Retunes and studies raise in worker processes: the parent must get the same error."""
+    import pickle
+    made = [errors.ParameterError('payload.mass', -5.0, '> 0 kg'),
+            errors.TuningError('mass_ratio', 2.0, 'must be below 1'),
+            errors.DivergenceError(1.5, (0.1, float('nan')), 'state not finite'),
+            errors.BagWriteError('disk full', errno=28), errors.ModelError('plain')]
+    for exc in made:
+        back = pickle.loads(pickle.dumps(exc))
+        assert type(back) is type(exc) and str(back) == str(exc)
+        assert vars(back) == vars(exc) or isinstance(exc, errors.DivergenceError)
+    assert pickle.loads(pickle.dumps(made[2])).state[0] == 0.1
+    assert pickle.loads(pickle.dumps(made[3])).errno == 28

@@ -16,6 +16,7 @@ import threading
 
 from crane_absorber import cases
 from crane_absorber.errors import CraneAbsorberError, ModelError
+from crane_absorber.live.child import Child, ChildDied
 
 RETUNE_FAILURES = (ModelError, ValueError, ArithmeticError)
 """What a retune rule raises when it has no answer for a crane at a cable length."""
@@ -29,6 +30,9 @@ CACHE_LIMIT = 1000
 PREFETCH_LIMIT = 200
 """Most grid lengths queued ahead of the hoist at once (background grids)."""
 
+CHILD_PROCESS = True
+"""Whether a :class:`RetuneWorker` computes in a child process by default (else its thread)."""
+
 
 class RetunePending(CraneAbsorberError):
     """A grid value is being computed in the background: ask again later (not a failure)."""
@@ -40,21 +44,61 @@ class RetuneWorker:
 
     Jobs run in the order they were asked for; each grid length is queued once. The thread
     starts with the first job; :meth:`close` ends it after the job in hand.
+
+    With ``processes`` (the default) the thread hands the computation of the default retune
+    rule to one child process (:meth:`run`) and waits for it without holding the GIL: a
+    tuning search in a thread of the live process held the GIL for most of its time, and
+    the timer's wake-ups came 1 ms late at the median and 6-17 ms at the 99th percentile
+    while it ran (measured here with a 10 ms loop beside a thread retuning 'optimal'). The
+    child (:mod:`crane_absorber.live.child`) is started with the first job (about a second,
+    to import scipy) and ends with :meth:`close` or with the parent. It computes exactly
+    what the thread would (the same function on the same arguments); if it dies, the job is
+    tried once more in a new one, and after a second death the jobs are computed in the
+    thread from then on.
     """
 
-    def __init__(self):
+    def __init__(self, processes=None):
         """
-        Start with no thread and no jobs.
+        Start with no thread, no child process and no jobs.
 
-        The worker shares the GIL with the live loop: the process's thread switch interval
-        is shortened to at most :data:`SWITCH_INTERVAL`, which bounds how long the loop
-        waits for the GIL while a retune computes.
+        ``processes`` None: :data:`CHILD_PROCESS`.
+
+        The worker shares the GIL with the live loop while it books its results: the
+        process's thread switch interval is shortened to at most :data:`SWITCH_INTERVAL`.
         """
         sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
         self._jobs = queue.Queue()
         self._thread = None
         self._closed = False
         self.busy = False
+        self.processes = CHILD_PROCESS if processes is None else processes
+        self._child = Child()
+        self.process_jobs = 0
+        self.process_failures = 0
+
+    def run(self, function, *args):
+        """
+        Return ``function(*args)``, computed in the child process when there is one.
+
+        Called on the worker thread; ``function`` and its arguments must pickle. What
+        ``function`` raises is raised here.
+        """
+        if self.processes:
+            for _ in range(2):
+                try:
+                    result = self._child.call(function, *args)
+                except ChildDied:
+                    self.process_failures += 1
+                    continue
+                self.process_jobs += 1
+                return result
+            self.processes = False              # twice in a row: the thread from now on
+        return function(*args)
+
+    @property
+    def child_pid(self):
+        """Return the process id of the child (None: none running)."""
+        return self._child.pid
 
     def submit(self, job):
         """Run ``job()`` on the worker thread, after the jobs already queued."""
@@ -70,6 +114,7 @@ class RetuneWorker:
         while True:
             job = self._jobs.get()
             if job is None:
+                self._child.stop()
                 return
             self.busy = True
             try:
@@ -89,10 +134,12 @@ class RetuneWorker:
         return done.wait(timeout)
 
     def close(self):
-        """Stop taking jobs; the thread ends after the job in hand."""
+        """Stop taking jobs; the thread (and the child) end after the job in hand."""
         if not self._closed:
             self._closed = True
             self._jobs.put(None)
+            if self._thread is None:
+                self._child.stop()
 
 
 def default_retune(crane, mode, cable_length, start=None):
@@ -178,7 +225,7 @@ class RetuneGrid:
         """Compute one grid value on the worker thread (a bug is stored as a failure)."""
         try:
             if key not in self._cache:
-                self._evaluate(key, crane, mode, index, step, origin)
+                self._evaluate(key, crane, mode, index, step, origin, self.worker.run)
         except RETUNE_FAILURES:
             pass                            # remembered by _evaluate
         except Exception as exc:  # noqa: BLE001 - the loop must see it as a failure
@@ -210,11 +257,16 @@ class RetuneGrid:
             raise RetunePending(f'retune ({mode}) at l = {length:.3f} m is being computed')
         return self._evaluate(key, crane, mode, index, step, origin)
 
-    def _evaluate(self, key, crane, mode, index, step, origin):
-        """Compute, count and remember one grid value; raise what the rule raised."""
+    def _evaluate(self, key, crane, mode, index, step, origin, run=None):
+        """
+        Compute, count and remember one grid value; raise what the rule raised.
+
+        ``run(function, *args)`` computes the default rule (the worker's child process);
+        None: here.
+        """
         length = key[1]
         try:
-            tuned = self._compute(crane, mode, length, index, step, origin)
+            tuned = self._compute(crane, mode, length, index, step, origin, run)
         except RETUNE_FAILURES as exc:
             self.failures += 1
             if len(self.errors) < 5:
@@ -229,16 +281,21 @@ class RetuneGrid:
         self.retunes += 1
         return fields
 
-    def _compute(self, crane, mode, length, index, step, origin):
+    def _compute(self, crane, mode, length, index, step, origin, run=None):
         """Return the retuned absorber at ``length``, warm-started where that is possible."""
-        if mode == 'optimal' and self.retune is default_retune:
+        if self.retune is not default_retune:
+            return self.retune(crane, mode, length).absorber
+        start = None
+        if mode == 'optimal':
             for near in (index - 1, index + 1):
                 known = self._cache.get((mode, origin + near * step, crane))
                 if known is not None and not isinstance(known, Exception):
                     start = crane.with_payload(cable_length=origin + near * step)
                     start = start.with_absorber(**known)
-                    return default_retune(crane, mode, length, start=start).absorber
-        return self.retune(crane, mode, length).absorber
+                    break
+        if run is None:
+            return default_retune(crane, mode, length, start=start).absorber
+        return run(default_retune, crane, mode, length, start).absorber
 
     def _remember(self, key, value):
         if len(self._cache) > CACHE_LIMIT:

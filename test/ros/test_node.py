@@ -571,6 +571,7 @@ def test_a_mode_switch_returns_at_once_and_the_loop_keeps_its_rate(ros, monkeypa
     from crane_absorber.live import retune
     rule = BlockedRetune()
     monkeypatch.setattr(retune, 'default_retune', rule)
+    monkeypatch.setattr(retune, 'CHILD_PROCESS', False)   # the rule cannot leave the process
     joints = ros.collect(JointState, '/joint_states')
     node = ros.start(**{'tuning.mass_speed': 10.0})
     manual = node.sim.absorber_state
