@@ -20,7 +20,15 @@
       min_length: 5.0                 # m
       max_length: 40.0                # m
       max_speed: 0.5                  # m/s
+      max_acceleration: 0.3             # m/s^2
+    trolley:
+      max_speed: 1.0                  # m/s, suspension/cmd_vel linear.x is held to it
+      max_acceleration: 0.5           # m/s^2
+    bridge:
+      max_speed: 1.0                  # m/s, linear.y (out of the planar model's swing plane)
       max_acceleration: 0.3           # m/s^2
+    travel:
+      command_timeout: 0.5            # s, then trolley and bridge brake to a stop (0: never)
     tuning:
       mode: manual                    # manual (no absorber to tune)
       mass_speed: 0.05                # m/s, how fast the arm mass moves when retuning
@@ -50,6 +58,7 @@
       diagnostics_rate: 1.0           # Hz
       status_period: 5.0              # s, console status line (0: off)
       frame_id: ''                    # '' gives <namespace>/suspension
+      crane_frame_id: ''              # '' gives <namespace>/crane (suspension/position)
     record:
       enabled: false                  # true: record a bag from the start
       directory: ''                   # '' gives ./bags

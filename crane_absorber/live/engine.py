@@ -49,6 +49,7 @@ from crane_absorber.live.settings import (
     build_crane, check_consistency, check_stamp, check_value, complete_settings,
     default_settings, ESTIMATORS, Setting, SETTINGS, SETTINGS_BY_NAME, settings_for_kind,
     TUNING_MODES)
+from crane_absorber.live.travel import Travel
 
 AMPLITUDE_SAMPLE_PERIOD = 0.01
 """The amplitude estimators sample the swing about this often, s (whole sub-steps): 100 Hz
@@ -63,6 +64,10 @@ INPUT_LIMITS = {'external_force': ('limits.external_force', 'N'),
 
 HOIST_LIMITS = ('hoist.max_speed', 'hoist.max_acceleration')
 """Settings applied to the hoist controller as they are."""
+
+TRAVEL_LIMITS = ('trolley.max_speed', 'trolley.max_acceleration', 'bridge.max_speed',
+                 'bridge.max_acceleration', 'travel.command_timeout')
+"""Settings applied to the trolley and bridge as they are."""
 
 REASON_LIMIT = 400
 """Longest rejection reason kept for the diagnostics, characters (then ``...``)."""
@@ -136,6 +141,9 @@ class LiveSim:
         self._diag_rejected = 0
         self._rig = None
         self.steps = 0
+        self._suspension_input = (0.0, 0.0)
+        self._travel = Travel(*self._travel_limits(settings))
+        self.travel_clamped = 0
         self._restart(built)
         if background:
             self._grid.worker = RetuneWorker()
@@ -285,6 +293,29 @@ class LiveSim:
                                                   f'{unit} (got {magnitude:.6g} {unit})')
         self._push(at, name, (x, z))
 
+    def submit_travel(self, vx, vy, at=None):
+        """
+        Queue a velocity command of the trolley (``vx``, along x) and bridge (``vy``), m/s.
+
+        Raises :class:`ParameterError` for a non-finite component. A speed beyond
+        ``trolley.max_speed`` / ``bridge.max_speed`` is held to the limit (counted in
+        :attr:`travel_clamped`). The command holds for ``travel.command_timeout`` s.
+        """
+        speeds = []
+        for name, value in (('suspension/cmd_vel.linear.x', vx),
+                            ('suspension/cmd_vel.linear.y', vy)):
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise ParameterError(name, value, 'a finite speed, m/s') from None
+            if not math.isfinite(value):
+                raise ParameterError(name, value, 'a finite speed, m/s')
+            speeds.append(value)
+        s = self.settings
+        if abs(speeds[0]) > s['trolley.max_speed'] or abs(speeds[1]) > s['bridge.max_speed']:
+            self.travel_clamped += 1
+        self._push(at, 'travel', tuple(speeds))
+
     def reset(self, at=None):
         """Queue a restart from the initial state (t = 0, settings kept)."""
         self._push(at, 'reset', None)
@@ -301,7 +332,10 @@ class LiveSim:
             elif kind == 'external_force':
                 rig.set_inputs(ext_force=(data[0], -data[1]))    # y of the model points down
             elif kind == 'suspension_acceleration':
-                rig.set_inputs(suspension_accel=data)              # (a_x, a_up)
+                self._suspension_input = data                      # (a_x, a_up)
+                rig.set_inputs(suspension_accel=self._suspension_total())
+            elif kind == 'travel':
+                self._travel.command(data[0], data[1], t)
             elif kind == 'reset':
                 self._restart()
                 return
@@ -316,6 +350,8 @@ class LiveSim:
         if any(n in changes for n in HOIST_LIMITS):
             hoist.max_speed = s['hoist.max_speed']
             hoist.max_acceleration = s['hoist.max_acceleration']
+        if any(n in changes for n in TRAVEL_LIMITS):
+            self._travel.set_limits(*self._travel_limits(s))
         if any(n in changes for n in ('amplitude.window', 'amplitude.estimator')):
             self._new_estimators()
         if 'limits.max_swing_angle' in changes:
@@ -338,13 +374,26 @@ class LiveSim:
         rig.length_origin = s['hoist.min_length']
         rig.mass_speed = s['tuning.mass_speed']
 
+    @staticmethod
+    def _travel_limits(s):
+        return ((s['trolley.max_speed'], s['trolley.max_acceleration']),
+                (s['bridge.max_speed'], s['bridge.max_acceleration']),
+                s['travel.command_timeout'])
+
+    def _suspension_total(self):
+        """Return the suspension acceleration the model feels: the input plus the trolley's."""
+        ax, aup = self._suspension_input
+        return (ax + self._travel.trolley.acceleration, aup)
+
     def _restart(self, built=None):
         """
         Build the model from the settings at rest, t = 0; re-time the queued commands.
 
-        ``built``: the ``(crane, force)`` of the settings, when the caller has it.
+        ``built``: the ``(crane, force)`` of the settings, when the caller has it. The
+        trolley and bridge stand still at the origin again.
         """
         s = self.settings
+        self._travel.reset()
         hoist = HoistController(s['payload.cable_length'], s['hoist.max_speed'],
                                 s['hoist.max_acceleration'])
         hoist.target = s['hoist.target_length']
@@ -355,6 +404,7 @@ class LiveSim:
             length_step=s['tuning.length_step'], length_origin=s['hoist.min_length'],
             mass_speed=s['tuning.mass_speed'], state=rest_state(s['payload.initial_angle']),
             locked=s.get('absorber.locked', False), events=self.events)
+        self._rig.set_inputs(suspension_accel=self._suspension_total())
         if old is not None:          # the counts run over restarts
             self._rig.retune_failures += old.retune_failures
             self._rig.geometry_stalls += old.geometry_stalls
@@ -416,11 +466,19 @@ class LiveSim:
         if self._queue and self._queue[0][0] <= self._rig.t + EPS_T:
             self._apply_due()
         rig = self._rig
+        travel = self._travel
+        if travel.moving or travel.trolley.acceleration:
+            before = travel.trolley.acceleration
+            travel.plan(self._h, rig.t)
+            if travel.trolley.acceleration != before:
+                rig.set_inputs(suspension_accel=self._suspension_total())
         try:
             failure = rig.step()
         except DivergenceError as exc:
             self._diverged(str(exc))
             return
+        if travel.moving:
+            travel.advance(self._h)
         if failure is not None:
             self.baseline_divergences += 1
             self.events.append((WARN, f'baseline (no absorber) diverged, reset: {failure}'))
@@ -467,12 +525,14 @@ class LiveSim:
         self.last_divergence = f'at t = {t:.6g} s: {reason}'
         self.events.append((ERROR, f'simulation diverged {self.last_divergence}; reset to rest '
                                    f'at cable length {hoist.length:.3f} m, external '
-                                   'force and suspension acceleration cleared, hoist '
-                                   'stopped'))
+                                   'force and suspension acceleration cleared, hoist, '
+                                   'trolley and bridge stopped'))
         hoist.stop()
         self.settings = dict(self.settings, **{'hoist.target_length': hoist.length})
         self.pending['hoist.target_length'] = hoist.length
         self.changed_by_sim['hoist.target_length'] = hoist.length
+        self._suspension_input = (0.0, 0.0)
+        self._travel.stop()
         rig.set_inputs((0.0, 0.0), (0.0, 0.0))
         rig.refresh(t)
         rig.reset(rest_state(0.0), t=t)
@@ -558,7 +618,12 @@ class LiveSim:
         """Return the external force (Fx, Fz) N and suspension acceleration (ax, az) m/s^2."""
         rig = self._rig
         return {'external_force': (rig.ext_force[0], 0.0 - rig.ext_force[1]),
-                'suspension_acceleration': rig.suspension_accel}
+                'suspension_acceleration': self._suspension_input}
+
+    @property
+    def travel(self):
+        """Return the :class:`~crane_absorber.live.travel.Travel` (trolley and bridge)."""
+        return self._travel
 
     @property
     def state(self):

@@ -141,6 +141,18 @@ SETTINGS = (
     _s('hoist.max_length', 40.0, 'm', 'Longest cable length the hoist accepts.', 0.5, 500.0),
     _s('hoist.max_speed', 0.5, 'm/s', 'Hoist speed limit.', 0.001, 10.0),
     _s('hoist.max_acceleration', 0.3, 'm/s^2', 'Hoist acceleration limit.', 0.001, 10.0),
+    # -- trolley and bridge ------------------------------------------------------------------
+    _s('trolley.max_speed', 1.0, 'm/s',
+       'Trolley speed limit (travel along x, the swing plane); a faster suspension/cmd_vel '
+       'command is held to it.', 0.001, 10.0),
+    _s('trolley.max_acceleration', 0.5, 'm/s^2', 'Trolley acceleration limit.', 0.001, 10.0),
+    _s('bridge.max_speed', 1.0, 'm/s',
+       'Bridge speed limit (travel along y, out of the swing plane: the planar model moves '
+       'the suspension point but its swing does not feel it).', 0.001, 10.0),
+    _s('bridge.max_acceleration', 0.3, 'm/s^2', 'Bridge acceleration limit.', 0.001, 10.0),
+    _s('travel.command_timeout', 0.5, 's',
+       'A suspension/cmd_vel command holds this long (simulated time); then trolley and '
+       'bridge brake to a stop. 0: until the next command.', 0.0, 3600.0),
     # -- tuning ------------------------------------------------------------------------------
     _s('tuning.mode', 'manual', '',
        "'manual': the absorber as set; 'den_hartog' (corrected rule), 'optimal' (H-infinity) "
@@ -205,6 +217,9 @@ SETTINGS = (
     _s('publish.frame_id', '', '',
        "Frame of positions and markers, at the suspension point; '' gives "
        "'<namespace>/suspension' ('suspension' in the root namespace)."),
+    _s('publish.crane_frame_id', '', '',
+       'Frame of suspension/position, fixed to the crane where the suspension point starts; '
+       "'' gives '<namespace>/crane' ('crane' in the root namespace)."),
     # -- recording ---------------------------------------------------------------------------
     _s('record.enabled', False, '',
        'Record every published topic and every received command into a bag; the record '

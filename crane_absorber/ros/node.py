@@ -30,7 +30,7 @@ from crane_absorber.ros import parameters
 from crane_absorber.ros import recording
 from crane_absorber.ros import signals
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PointStamped, Vector3Stamped
+from geometry_msgs.msg import Point, PointStamped, Twist, Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -159,6 +159,8 @@ class CraneAbsorberNode(Node):
         self._declaring = False
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._frame_id = self._resolve_frame_id()
+        self._crane_frame_id = self._resolve_frame_id(
+            self.sim.settings['publish.crane_frame_id'], 'crane')
         self._make_publishers()
         self._make_subscriptions()
         self._make_services()
@@ -271,6 +273,9 @@ class CraneAbsorberNode(Node):
         if 'publish.frame_id' in changes:
             self._frame_id = self._resolve_frame_id(changes['publish.frame_id'])
             self._marker_msgs = None
+        if 'publish.crane_frame_id' in changes:
+            self._crane_frame_id = self._resolve_frame_id(changes['publish.crane_frame_id'],
+                                                          'crane')
 
     def _set(self, source, name, value, checked=False):
         """
@@ -304,12 +309,12 @@ class CraneAbsorberNode(Node):
 
     # -- interface ---------------------------------------------------------------------------
 
-    def _resolve_frame_id(self, frame=None):
+    def _resolve_frame_id(self, frame=None, default='suspension'):
         frame = self.sim.settings['publish.frame_id'] if frame is None else frame
         if frame:
             return frame
         namespace = self.get_namespace().strip('/')
-        return f'{namespace}/suspension' if namespace else 'suspension'
+        return f'{namespace}/{default}' if namespace else default
 
     def _make_publishers(self):
         self._pubs = {}
@@ -319,6 +324,7 @@ class CraneAbsorberNode(Node):
                 ('absorber_amplitude', Float64, 'absorber/swing_amplitude', TELEMETRY_QOS),
                 ('baseline_amplitude', Float64, 'baseline/swing_amplitude', TELEMETRY_QOS),
                 ('position', PointStamped, 'payload/position', TELEMETRY_QOS),
+                ('suspension_position', PointStamped, 'suspension/position', TELEMETRY_QOS),
                 ('diagnostics', DiagnosticArray, 'diagnostics', TELEMETRY_QOS),
                 ('markers', MarkerArray, 'markers', MARKER_QOS)):
             self._pubs[key] = self.create_publisher(msg_type, topic, qos)
@@ -326,6 +332,7 @@ class CraneAbsorberNode(Node):
             self._pubs['clock'] = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
         self._joints_msg = JointState(name=JOINT_NAMES, effort=ZERO_EFFORT)
         self._position_msg = PointStamped()
+        self._suspension_msg = PointStamped()
         self._marker_msgs = None
 
     def _make_subscriptions(self):
@@ -343,6 +350,7 @@ class CraneAbsorberNode(Node):
             if name in self.sim.settings:
                 subscribe(Float64, 'tuning/' + field,
                           lambda msg, name=name, field=field: self._on_tunable(msg, field, name))
+        subscribe(Twist, 'suspension/cmd_vel', self._on_cmd_vel)
         subscribe(Vector3Stamped, 'external_force',
                   lambda msg: self._on_vector(msg, 'external_force', 'external_force'),
                   STREAM_QOS)
@@ -493,6 +501,11 @@ class CraneAbsorberNode(Node):
                 msg.header.frame_id = self._frame_id
                 msg.point.x, msg.point.z = tel.payload_position
                 self._publish('position', msg, stamp_ns)
+                msg = self._suspension_msg
+                msg.header.stamp = stamp
+                msg.header.frame_id = self._crane_frame_id
+                msg.point.x, msg.point.y = self.sim.travel.position
+                self._publish('suspension_position', msg, stamp_ns)
             if amplitudes:
                 for key, value in (('payload_amplitude', tel.payload_amplitude),
                                    ('absorber_amplitude', tel.absorber_amplitude),
@@ -557,6 +570,12 @@ class CraneAbsorberNode(Node):
             'tick_work_mean_ms': f'{mean * 1e3:.4g}',
             'tick_work_max_ms': f'{self._work_max * 1e3:.4g}',
             'commands_taken': str(sum(sub.taken for sub in self._subs.values())),
+            'trolley': '{:.6g} m, {:.6g} m/s'.format(self.sim.travel.trolley.position,
+                                                     self.sim.travel.trolley.speed),
+            'bridge': '{:.6g} m, {:.6g} m/s'.format(self.sim.travel.bridge.position,
+                                                    self.sim.travel.bridge.speed),
+            'travel_commands_clamped': str(self.sim.travel_clamped),
+            'travel_timeouts': str(self.sim.travel.timeouts),
             'commands_coalesced': str(self._commands.coalesced),
             'retune_queue': str(self._retune_queue()),
         }
@@ -643,6 +662,13 @@ class CraneAbsorberNode(Node):
             self.sim.submit_input(name, vector)
         except ParameterError as exc:
             self._reject(topic, str(exc))
+
+    def _on_cmd_vel(self, msg):
+        self._record_input('suspension/cmd_vel', msg)
+        try:
+            self.sim.submit_travel(msg.linear.x, msg.linear.y)
+        except ParameterError as exc:
+            self._reject('suspension/cmd_vel', str(exc))
 
     def _on_reset(self, request, response):
         self.sim.reset()

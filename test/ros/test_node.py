@@ -1,7 +1,7 @@
 """
 The crane_absorber node in-process, over real DDS (localhost only, one domain per test).
 
-Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 30, 35-37, 40), a probe
+Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 30, 35-37, 40, 42), a probe
 node that subscribes, publishes and calls services the way ``ros2 topic`` / ``ros2 param set``
 do, and waits with ``spin_until_future_complete(timeout_sec=...)``. Rates are checked on the
 message stamps (median interval), not on the test's own timing.
@@ -26,7 +26,7 @@ from crane_absorber.live.engine import LiveSim  # noqa: E402
 from crane_absorber.live.rig import CraneRig  # noqa: E402
 from crane_absorber.ros.node import COMMAND_QOS, ConfigError, JOINT_NAMES  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
-from geometry_msgs.msg import PointStamped, Vector3Stamped  # noqa: E402
+from geometry_msgs.msg import PointStamped, Twist, Vector3, Vector3Stamped  # noqa: E402
 from node_harness import Ros  # noqa: E402 (test helper module)
 from rcl_interfaces.srv import DescribeParameters  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
@@ -544,7 +544,8 @@ def test_interface_doc_lists_every_parameter_topic_and_service():
     for name in ('joint_states', 'payload/swing_amplitude', 'absorber/swing_amplitude',
                  'baseline/swing_amplitude', 'payload/position', 'diagnostics', 'markers',
                  'hoist_length', 'tuning/mode', 'external_force', 'suspension/acceleration',
-                 'reset', 'absorber/lock', 'record'):
+                 'suspension/cmd_vel', 'suspension/position', 'reset', 'absorber/lock',
+                 'record'):
         assert f'| `{name}` |' in text, name
 
 
@@ -634,6 +635,27 @@ def test_commands_are_taken_by_the_tick_not_run_by_the_executor(ros):
     assert node.get_parameter('hoist.target_length').value == 23.0
     node._tick()
     assert taken.taken <= depth                     # nothing else was waiting
+
+
+@domain(42)
+def test_cmd_vel_moves_the_trolley_and_bridge_and_a_bad_speed_changes_nothing(ros):
+    positions = ros.collect(PointStamped, '/suspension/position')
+    node = ros.start(**{'travel.command_timeout': 0.3})
+    drive = ros.publisher(Twist, '/suspension/cmd_vel')
+    assert ros.spin_until(lambda: drive.get_subscription_count() > 0 and positions)
+    assert positions[-1].header.frame_id == 'crane'
+    assert (positions[-1].point.x, positions[-1].point.y) == (0.0, 0.0)
+    drive.publish(Twist(linear=Vector3(x=math.nan, y=0.5)))
+    assert ros.spin_until(lambda: node.sim.rejected['suspension/cmd_vel'] == 1)
+    assert 'suspension/cmd_vel.linear.x = nan' in node.sim.last_reasons['suspension/cmd_vel']
+    assert not node.sim.travel.moving
+    drive.publish(Twist(linear=Vector3(x=0.4, y=-0.2)))
+    assert ros.spin_until(lambda: node.sim.travel.velocity[0] > 0.1)
+    assert ros.spin_until(lambda: not node.sim.travel.moving)     # the command timed out
+    last = positions[-1].point
+    assert last.x > 0.0 and last.y < 0.0
+    assert node.sim.travel.timeouts == 1
+    assert node.sim.rejected['suspension/cmd_vel'] == 1
 
 
 @domain(37)
