@@ -1,0 +1,244 @@
+r"""
+Equations of motion M(q) q'' = f of the spatial crane (derivation: docs/model.md).
+
+Axes x (trolley), y (bridge), z (down); coordinates q = (th1, ps1, qa, qb) as in
+:mod:`crane_absorber.spatial.model`::
+
+    e(th, ps) = (sin th, cos th sin ps, cos th cos ps)        cable / link direction
+    E = [de/dth, de/dps],  e' = E q',  e'' = E q'' + k(q, q')  (k: the velocity terms)
+
+    r_H = r_O + l e1                                         the hub
+    body 2: first moment S d, inertia J, d = e(qa, qb) (spherical: Cases I and II) or
+            d = sin qa u + cos qa z, u = (cos heading, sin heading, 0) (a tri-pendulum unit)
+
+Lagrange's equations of the point masses (sum of m (dr/dq)^T r'' = sum of (dr/dq)^T F) in the
+frame of the suspension point, whose acceleration a_O enters as the effective gravity
+g_e = g z - a_O on every mass::
+
+    hub rows:  l E1^T [m_t r_H'' + sum S d''] = l E1^T [m_t g_e + F] - dR/dq1'
+    body rows: D^T [S r_H'' + J d'']          = D^T [S g_e + lever F]  - dR/dq2'
+
+    r_H'' = l E1 q1'' + l'' e1 + 2 l' e1' + l k1
+
+R = 1/2 c1 |e1'|^2 + 1/2 c2 |w2 - rel w1|^2 (spherical body 2, w = e x e') or
+1/2 c2 (qa' - rel n . w1)^2 (a unit on its bearing with axis n); F is the force on the payload
+(at the hub, or at ``lever`` along body 2 in Case I). With ps1 = qb = 0 and no out-of-plane
+input every out-of-plane term is an exact zero and the in-plane rows are the planar equations.
+
+One implementation, :func:`accelerations`, serves one state (shape (8,)) and batches (shape
+(..., 8) against parameter fields of shape (...)).
+"""
+
+import numpy as np
+
+from crane_absorber.spatial.model import hoist_state
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _lin(*terms):
+    """Sum of coefficient * vector over ``terms`` = ((c, v), ...)."""
+    c, v = terms[0]
+    out = [c * v[0], c * v[1], c * v[2]]
+    for c, v in terms[1:]:
+        out[0] = out[0] + c * v[0]
+        out[1] = out[1] + c * v[1]
+        out[2] = out[2] + c * v[2]
+    return out
+
+
+def sphere_frame(th, ps, w, v):
+    """
+    Direction, Jacobian columns and velocity terms of e(th, ps) at rates (w, v).
+
+    Returns
+    -------
+    e, e_th, e_ps, u_ps, kappa : tuples of 3
+        e, de/dth, de/dps = cos th u_ps (u_ps the unit vector along it), and
+        kappa = e'' - E q'' (the part of e'' quadratic in the rates).
+
+    """
+    st, ct, sp, cp = np.sin(th), np.cos(th), np.sin(ps), np.cos(ps)
+    zero = 0.0 * st
+    e = (st, ct * sp, ct * cp)
+    e_th = (ct, -st * sp, -st * cp)
+    u_ps = (zero, cp, -sp)
+    e_ps = (zero, ct * cp, -ct * sp)
+    down = (zero, sp, cp)
+    kappa = _lin((-w * w, e), (-2.0 * st * w * v, u_ps), (-ct * v * v, down))
+    return e, e_th, e_ps, u_ps, kappa
+
+
+def unit_frame(q, w, heading):
+    """Direction, Jacobian column, velocity term and bearing axis of a planar unit."""
+    sq, cq = np.sin(q), np.cos(q)
+    ch, sh = np.cos(heading), np.sin(heading)
+    zero = 0.0 * sq
+    d = (sq * ch, sq * sh, cq)
+    d_q = (cq * ch, cq * sh, -sq)
+    kappa = (-w * w * d[0], -w * w * d[1], -w * w * d[2])
+    axis = (-sh + zero, ch + zero, zero)
+    return d, d_q, kappa, axis
+
+
+def payload_force(t, p, hub_frame, body_frame):
+    """Total force (Fx, Fy, Fz) on the payload, N, z down."""
+    f = p.force_amplitude * np.sin(p.force_frequency * t + p.force_phase)
+    ch, sh = np.cos(p.force_heading), np.sin(p.force_heading)
+    fol, on2 = p.follower, p.payload_on_body2
+    e_th = [hub_frame[1][i] + on2 * (body_frame[1][i] - hub_frame[1][i]) for i in range(3)]
+    u_ps = [hub_frame[3][i] + on2 * (body_frame[3][i] - hub_frame[3][i]) for i in range(3)]
+    follower = _lin((ch, e_th), (sh, u_ps))
+    horizontal = (ch, sh, 0.0)
+    return tuple(ext + f * (fol * a + (1.0 - fol) * b) for ext, a, b in
+                 zip((p.ext_fx, p.ext_fy, p.ext_fz), follower, horizontal))
+
+
+def accelerations(t, x, p):
+    """
+    Generalised accelerations q'' = (th1'', ps1'', qa'', qb''), shape (..., 4).
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+    x : array_like, shape (..., 8)
+        States (q, q'), rad and rad/s.
+    p : SpatialParams
+        Parameters (see :func:`crane_absorber.spatial.model.make_params`).
+
+    """
+    x = np.asarray(x, dtype=float)
+    th1, ps1, qa, qb, w1, v1, wa, wb = (x[..., i] for i in range(8))
+    l, dl, ddl = hoist_state(t, p)  # noqa: E741 (the cable length l)
+    m, S, J, Sb, Jb = p.hub_mass, p.first_moment, p.inertia, p.second_moment, p.second_inertia
+    hub = e1, a1, b1, u1, k1 = sphere_frame(th1, ps1, w1, v1)
+    de1 = _lin((w1, a1), (v1, b1))
+    om1 = _cross(e1, de1)
+    rel = p.relative
+    if p.spherical:
+        body = d2, da, db, ub, k2 = sphere_frame(qa, qb, wa, wb)
+        ka = kb = k2
+        sigma = _lin((S, k2))
+        om2 = _cross(d2, _lin((wa, da), (wb, db)))
+        rho = _lin((1.0, om2), (-rel, om1))
+        damp_a = p.c2 * _dot(_cross(d2, da), rho)
+        damp_b = p.c2_b * _dot(_cross(d2, db), rho)
+        back = _lin((p.c2, rho))                 # reaction on the cable: -rel W1^T back
+    else:
+        dA, da, ka, na = unit_frame(qa, wa, p.heading)
+        dB, db, kb, nb = unit_frame(qb, wb, p.heading + 0.5 * np.pi)
+        body = (dA, da, db, db, ka)              # follower force: only for Case I (spherical)
+        sigma = _lin((S, ka), (Sb, kb))
+        rho_a = wa - rel * _dot(na, om1)
+        rho_b = wb - rel * _dot(nb, om1)
+        damp_a = p.c2 * rho_a
+        damp_b = p.c2_b * rho_b
+        back = _lin((p.c2 * rho_a, na), (p.c2_b * rho_b, nb))
+    ge = (-p.accel_x, -p.accel_y, p.gravity + p.accel_up)
+    force = payload_force(t, p, hub, body)
+    drift = _lin((ddl, e1), (2.0 * dl, de1), (l, k1))   # r_H'' - l E1 q1''
+    hub_load = [m * (g - r) - s + f for g, r, s, f in zip(ge, drift, sigma, force)]
+    back_th = _dot(_cross(e1, a1), back)
+    back_ps = _dot(_cross(e1, b1), back)
+    f_th = l * _dot(a1, hub_load) - p.c1 * _dot(a1, de1) + rel * back_th
+    f_ps = l * _dot(b1, hub_load) - p.c1 * _dot(b1, de1) + rel * back_ps
+    lever = p.payload_lever
+    load_a = [S * (g - r) - J * k + lever * f for g, r, k, f in zip(ge, drift, ka, force)]
+    load_b = [Sb * (g - r) - Jb * k + lever * f for g, r, k, f in zip(ge, drift, kb, force)]
+    f_a = p.has_a * (_dot(da, load_a) - damp_a)
+    f_b = p.has_b * (_dot(db, load_b) - damp_b)
+    ml2 = m * l * l
+    entries = [
+        [ml2 * _dot(a1, a1), ml2 * _dot(a1, b1), l * S * _dot(a1, da), l * Sb * _dot(a1, db)],
+        [None, ml2 * _dot(b1, b1), l * S * _dot(b1, da), l * Sb * _dot(b1, db)],
+        [None, None, J * _dot(da, da), p.spherical * J * _dot(da, db)],
+        [None, None, None, Jb * _dot(db, db)]]
+    for i in range(4):
+        for j in range(i):
+            entries[i][j] = entries[j][i]
+    flat = np.broadcast_arrays(*(v for row in entries for v in row), f_th, f_ps, f_a, f_b)
+    shape = flat[0].shape
+    mass = np.stack(flat[:16], axis=-1).reshape(shape + (4, 4))
+    rhs = np.stack(flat[16:], axis=-1)
+    return np.linalg.solve(mass, rhs[..., None])[..., 0]
+
+
+def dynamics(t, x, p):
+    """
+    State derivative dx/dt of the spatial crane, shape like ``x`` (..., 8).
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+    x : array_like, shape (..., 8)
+        States (th1, ps1, qa, qb, th1', ps1', qa', qb'), rad and rad/s.
+    p : SpatialParams
+        Scalar parameters, or fields broadcastable against ``x[..., 0]`` (a batch).
+
+    """
+    x = np.asarray(x, dtype=float)
+    acc = accelerations(t, x, p)
+    rates = np.broadcast_to(x[..., 4:], acc.shape)
+    return np.concatenate([rates, acc], axis=-1)
+
+
+def energy(x, p, t=0.0):
+    """
+    Kinetic plus potential energy, J, at a still suspension point and fixed cable length.
+
+    T = 1/2 m_t l^2 |e1'|^2 + l e1' . sum S d' + 1/2 sum J |d'|^2,
+    V = -g (m_t l e1_z + sum S d_z). Works for one state or a batch.
+    """
+    x = np.asarray(x, dtype=float)
+    th1, ps1, qa, qb, w1, v1, wa, wb = (x[..., i] for i in range(8))
+    l = hoist_state(t, p)[0]  # noqa: E741 (the cable length l)
+    e1, a1, b1, _, _ = sphere_frame(th1, ps1, w1, v1)
+    de1 = _lin((w1, a1), (v1, b1))
+    if p.spherical:
+        d2, da, db, _, _ = sphere_frame(qa, qb, wa, wb)
+        dd2 = _lin((wa, da), (wb, db))
+        moment_rate = _lin((p.first_moment, dd2))
+        spin = 0.5 * p.inertia * _dot(dd2, dd2)
+        moment_z = p.first_moment * d2[2]
+    else:
+        dA, da, _, _ = unit_frame(qa, wa, p.heading)
+        dB, db, _, _ = unit_frame(qb, wb, p.heading + 0.5 * np.pi)
+        moment_rate = _lin((p.first_moment * wa, da), (p.second_moment * wb, db))
+        spin = 0.5 * (p.has_a * p.inertia * wa * wa + p.has_b * p.second_inertia * wb * wb)
+        moment_z = p.first_moment * dA[2] + p.second_moment * dB[2]
+    kinetic = 0.5 * p.hub_mass * l * l * _dot(de1, de1) + l * _dot(de1, moment_rate) + spin
+    potential = -p.gravity * (p.hub_mass * l * e1[2] + moment_z)
+    return kinetic + potential
+
+
+def payload_position(x, p, t=0.0):
+    """Payload position (x, y, z) relative to the suspension point, m, z down."""
+    x = np.asarray(x, dtype=float)
+    l = hoist_state(t, p)[0]  # noqa: E741 (the cable length l)
+    e1 = sphere_frame(x[..., 0], x[..., 1], 0.0, 0.0)[0]
+    if p.spherical:
+        d2 = sphere_frame(x[..., 2], x[..., 3], 0.0, 0.0)[0]
+    else:
+        d2 = (0.0, 0.0, 0.0)
+    lever = p.payload_lever
+    return tuple(l * a + lever * b for a, b in zip(e1, d2))
+
+
+def payload_angles(x, p):
+    """
+    The payload's two sway angles (trolley direction, bridge direction), rad.
+
+    The Cardan angles of the payload's own cable: (th1, ps1), or (th2, ps2) in Case I.
+    """
+    x = np.asarray(x, dtype=float)
+    if p.payload_on_body2:
+        return x[..., 2], x[..., 3]
+    return x[..., 0], x[..., 1]

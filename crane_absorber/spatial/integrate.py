@@ -1,0 +1,196 @@
+"""
+Time integration of the spatial crane: a fixed-step RK4 (one state or a batch) and a reference.
+
+The RK4 is the planar integrator's scheme (:mod:`crane_absorber.integrate`) on the eight state
+components: the same stages in the same order, so that in the plane the two agree to rounding.
+:func:`integrate_reference` is scipy's DOP853 at tight tolerances, the oracle of the tests.
+
+A non-finite or runaway state, or a cable or link at the Cardan angles' singularity
+(|th| >= :data:`CARDAN_LIMIT`), raises :class:`~crane_absorber.errors.DivergenceError`.
+"""
+
+import math
+
+from crane_absorber.errors import (
+    check_finite, check_positive, check_positive_int, DivergenceError, IntegrationError,
+    ParameterError,
+)
+from crane_absorber.integrate import DEFAULT_STEP, MAX_ANGLE_RATE
+from crane_absorber.spatial import dynamics
+import numpy as np
+
+CARDAN_LIMIT = 1.5
+"""Largest |th| of the cable or of a spherical link the integrator accepts, rad (86 deg)."""
+
+
+def _check_state(t, x, p, every_point=True):
+    x = np.asarray(x, dtype=float)
+    finite = np.isfinite(x).all(axis=-1)
+    runaway = np.max(np.abs(x[..., 4:]), axis=-1) > MAX_ANGLE_RATE
+    tilt = np.abs(x[..., 0]) >= CARDAN_LIMIT
+    if p.spherical:
+        tilt = tilt | (np.abs(x[..., 2]) >= CARDAN_LIMIT)
+    bad = ~finite | runaway | tilt
+    if not np.any(bad):
+        return
+    first = tuple(int(i) for i in np.argwhere(bad)[0]) if x.ndim > 1 else ()
+    reason = ('non-finite state' if not np.all(finite[first]) else
+              f'angular rate beyond {MAX_ANGLE_RATE} rad/s' if np.any(runaway[first]) else
+              f'a swing angle at the Cardan singularity (|th| >= {CARDAN_LIMIT} rad)')
+    where = f' for crane {first}' if first else ''
+    raise DivergenceError(t, x[first], reason + where)
+
+
+def _check_x(name, x, shape_text='shape (..., 8)'):
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 0 or x.shape[-1] != 8:
+        raise ParameterError(name, f'an array of shape {x.shape}',
+                             shape_text + ": (th1, ps1, qa, qb, th1', ps1', qa', qb')")
+    return x
+
+
+def rk4_step(t, x, h, p):
+    """
+    One classical RK4 step of size ``h`` (s) from states ``x`` (shape (..., 8)).
+
+    The same stages as :func:`crane_absorber.integrate.rk4_components`.
+    """
+    acc = dynamics.accelerations
+    hh = 0.5 * h
+    q, w = x[..., :4], x[..., 4:]
+    k1 = acc(t, x, p)
+    u1 = w + hh * k1
+    k2 = acc(t + hh, np.concatenate([q + hh * w, u1], axis=-1), p)
+    u2 = w + hh * k2
+    k3 = acc(t + hh, np.concatenate([q + hh * u1, u2], axis=-1), p)
+    u3 = w + h * k3
+    k4 = acc(t + h, np.concatenate([q + h * u2, u3], axis=-1), p)
+    sixth = h / 6.0
+    return np.concatenate([q + sixth * (w + 2.0 * (u1 + u2) + u3),
+                           w + sixth * (k1 + 2.0 * (k2 + k3) + k4)], axis=-1)
+
+
+class Stepper:
+    """
+    Fixed-step RK4 for one spatial crane (the spatial twin of the planar ``Stepper``).
+
+    Parameters
+    ----------
+    params : SpatialParams
+        Scalar parameters; :attr:`params` may be replaced between two steps.
+    state : sequence of 8 floats
+        Initial (th1, ps1, qa, qb, th1', ps1', qa', qb'), rad and rad/s.
+    step : float
+        Sub-step, s.
+    t0 : float
+        Initial time, s.
+
+    """
+
+    def __init__(self, params, state=(0.0,) * 8, step=DEFAULT_STEP, t0=0.0):
+        self.params = params
+        self.step = check_positive('step', step, ' s')
+        self.reset(state, t0)
+
+    @property
+    def t(self):
+        """Return the simulated time, s: t0 + steps * step."""
+        return self._t0 + self.steps * self.step
+
+    def advance(self, duration):
+        """Integrate ``duration`` seconds in whole sub-steps; return the number taken."""
+        duration = check_finite('duration', duration, 'a finite number >= 0 s')
+        if duration < 0.0:
+            raise ParameterError('duration', duration, 'a finite number >= 0 s')
+        ratio = duration / self.step
+        n = int(math.floor(ratio + 1e-9 * max(1.0, ratio)))
+        for _ in range(n):
+            self.step_once()
+        return n
+
+    def step_once(self):
+        """Take one sub-step; raise :class:`DivergenceError` on a runaway state."""
+        t = self.t
+        new = rk4_step(t, self.state, self.step, self.params)
+        _check_state(t + self.step, new, self.params)
+        self.state = new
+        self.steps += 1
+
+    def reset(self, state=(0.0,) * 8, t0=None):
+        """Restart from ``state`` at time ``t0`` (default: the current time)."""
+        t0 = self.t if t0 is None else check_finite('t0', t0)
+        state = _check_x('state', state, '8 numbers')
+        if state.shape != (8,):
+            raise ParameterError('state', f'an array of shape {state.shape}', '8 numbers')
+        _check_state(t0, state, self.params)
+        self._t0 = t0
+        self.steps = 0
+        self.state = state.copy()
+
+
+def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None):
+    """
+    RK4 with a fixed step over a batch of spatial cranes.
+
+    Parameters
+    ----------
+    params : SpatialParams
+        Fields broadcastable against ``x0[..., 0]`` (see ``spatial.model.stack_params``).
+    x0 : array_like, shape (..., 8)
+        Initial states.
+    t_end, step, t0 : float
+        s; ``ceil((t_end - t0) / step)`` equal steps of at most ``step``.
+    record_every : int, optional
+        Record the state every this many steps.
+
+    Returns
+    -------
+    t : ndarray
+    x : ndarray, shape (len(t), ..., 8)
+
+    """
+    step = check_positive('step', step, ' s')
+    t0 = check_finite('t0', t0)
+    t_end = check_finite('t_end', t_end, f'a finite time >= t0 = {t0!r} s')
+    if t_end < t0:
+        raise ParameterError('t_end', t_end, f'a finite time >= t0 = {t0!r} s')
+    if record_every is not None:
+        check_positive_int('record_every', record_every)
+    x0 = _check_x('x0', x0)
+    shape = np.broadcast_shapes(x0.shape[:-1], *(np.shape(v) for v in params))
+    x = np.array(np.broadcast_to(x0, shape + (8,)))
+    n = int(math.ceil((t_end - t0) / step - 1e-9)) if t_end > t0 else 0
+    h = (t_end - t0) / n if n else 0.0
+    times, states = [t0], [x]
+    with np.errstate(over='ignore', invalid='ignore'):
+        for i in range(n):
+            x = rk4_step(t0 + i * h, x, h, params)
+            if record_every and (i + 1) % record_every == 0:
+                times.append(t0 + (i + 1) * h)
+                states.append(x)
+            if (i + 1) % 64 == 0:
+                _check_state(t0 + (i + 1) * h, x, params)
+    _check_state(t0 + n * h, x, params)
+    if not record_every:
+        times, states = [t0 + n * h], [x]
+    return np.array(times), np.array(states)
+
+
+def integrate_reference(params, x0, t_eval, rtol=1e-10, atol=1e-12, method='DOP853'):
+    """
+    Adaptive reference solution with scipy's ``solve_ivp`` (scalar parameters).
+
+    Returns
+    -------
+    ndarray, shape (len(t_eval), 8)
+
+    """
+    from scipy.integrate import solve_ivp
+
+    t_eval = np.asarray(t_eval, dtype=float)
+    x0 = _check_x('x0', x0, '8 numbers')
+    sol = solve_ivp(lambda t, x: dynamics.dynamics(t, x, params), (t_eval[0], t_eval[-1]),
+                    x0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+    if not sol.success:
+        raise IntegrationError(f'reference integration failed: {sol.message}')
+    return sol.y.T
