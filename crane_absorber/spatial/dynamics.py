@@ -29,9 +29,8 @@ One implementation, :func:`accelerations`, serves one state (shape (8,)) and bat
 (..., 8) against parameter fields of shape (...)).
 """
 
-import numpy as np
-
 from crane_absorber.spatial.model import hoist_state
+import numpy as np
 
 
 def _dot(a, b):
@@ -100,9 +99,9 @@ def payload_force(t, p, hub_frame, body_frame):
                  zip((p.ext_fx, p.ext_fy, p.ext_fz), follower, horizontal))
 
 
-def accelerations(t, x, p):
+def equations(t, x, p):
     """
-    Generalised accelerations q'' = (th1'', ps1'', qa'', qb''), shape (..., 4).
+    Mass matrix and right-hand side of M(q) q'' = f at states ``x``.
 
     Parameters
     ----------
@@ -112,6 +111,11 @@ def accelerations(t, x, p):
         States (q, q'), rad and rad/s.
     p : SpatialParams
         Parameters (see :func:`crane_absorber.spatial.model.make_params`).
+
+    Returns
+    -------
+    mass : ndarray, shape (..., 4, 4)
+    rhs : ndarray, shape (..., 4)
 
     """
     x = np.asarray(x, dtype=float)
@@ -167,6 +171,17 @@ def accelerations(t, x, p):
     shape = flat[0].shape
     mass = np.stack(flat[:16], axis=-1).reshape(shape + (4, 4))
     rhs = np.stack(flat[16:], axis=-1)
+    return mass, rhs
+
+
+def accelerations(t, x, p):
+    """
+    Generalised accelerations q'' = (th1'', ps1'', qa'', qb''), shape (..., 4).
+
+    ``x`` of shape (..., 8), ``p`` a :class:`~crane_absorber.spatial.model.SpatialParams`
+    (see :func:`equations`); the 4x4 system is solved per state with ``numpy.linalg.solve``.
+    """
+    mass, rhs = equations(t, x, p)
     return np.linalg.solve(mass, rhs[..., None])[..., 0]
 
 
@@ -234,7 +249,7 @@ def payload_position(x, p, t=0.0):
 
 def payload_angles(x, p):
     """
-    The payload's two sway angles (trolley direction, bridge direction), rad.
+    Return the payload's two sway angles (trolley direction, bridge direction), rad.
 
     The Cardan angles of the payload's own cable: (th1, ps1), or (th2, ps2) in Case I.
     """

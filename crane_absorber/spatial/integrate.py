@@ -5,8 +5,10 @@ The RK4 is the planar integrator's scheme (:mod:`crane_absorber.integrate`) on t
 components: the same stages in the same order, so that in the plane the two agree to rounding.
 :func:`integrate_reference` is scipy's DOP853 at tight tolerances, the oracle of the tests.
 
-A non-finite or runaway state, or a cable or link at the Cardan angles' singularity
-(|th| >= :data:`CARDAN_LIMIT`), raises :class:`~crane_absorber.errors.DivergenceError`.
+A non-finite or runaway state raises :class:`~crane_absorber.errors.DivergenceError`. The Cardan
+angles are singular where a cable or link is horizontal along the trolley axis (|th| = 90 deg):
+in the plane nothing happens there (the out-of-plane rows stay exact zeros), out of it the
+out-of-plane rate grows without bound near it and the runaway guard stops the integration.
 """
 
 import math
@@ -19,24 +21,17 @@ from crane_absorber.integrate import DEFAULT_STEP, MAX_ANGLE_RATE
 from crane_absorber.spatial import dynamics
 import numpy as np
 
-CARDAN_LIMIT = 1.5
-"""Largest |th| of the cable or of a spherical link the integrator accepts, rad (86 deg)."""
 
-
-def _check_state(t, x, p, every_point=True):
+def _check_state(t, x):
     x = np.asarray(x, dtype=float)
     finite = np.isfinite(x).all(axis=-1)
     runaway = np.max(np.abs(x[..., 4:]), axis=-1) > MAX_ANGLE_RATE
-    tilt = np.abs(x[..., 0]) >= CARDAN_LIMIT
-    if p.spherical:
-        tilt = tilt | (np.abs(x[..., 2]) >= CARDAN_LIMIT)
-    bad = ~finite | runaway | tilt
+    bad = ~finite | runaway
     if not np.any(bad):
         return
     first = tuple(int(i) for i in np.argwhere(bad)[0]) if x.ndim > 1 else ()
     reason = ('non-finite state' if not np.all(finite[first]) else
-              f'angular rate beyond {MAX_ANGLE_RATE} rad/s' if np.any(runaway[first]) else
-              f'a swing angle at the Cardan singularity (|th| >= {CARDAN_LIMIT} rad)')
+              f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
     where = f' for crane {first}' if first else ''
     raise DivergenceError(t, x[first], reason + where)
 
@@ -112,7 +107,7 @@ class Stepper:
         """Take one sub-step; raise :class:`DivergenceError` on a runaway state."""
         t = self.t
         new = rk4_step(t, self.state, self.step, self.params)
-        _check_state(t + self.step, new, self.params)
+        _check_state(t + self.step, new)
         self.state = new
         self.steps += 1
 
@@ -122,7 +117,7 @@ class Stepper:
         state = _check_x('state', state, '8 numbers')
         if state.shape != (8,):
             raise ParameterError('state', f'an array of shape {state.shape}', '8 numbers')
-        _check_state(t0, state, self.params)
+        _check_state(t0, state)
         self._t0 = t0
         self.steps = 0
         self.state = state.copy()
@@ -169,8 +164,8 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None):
                 times.append(t0 + (i + 1) * h)
                 states.append(x)
             if (i + 1) % 64 == 0:
-                _check_state(t0 + (i + 1) * h, x, params)
-    _check_state(t0 + n * h, x, params)
+                _check_state(t0 + (i + 1) * h, x)
+    _check_state(t0 + n * h, x)
     if not record_every:
         times, states = [t0 + n * h], [x]
     return np.array(times), np.array(states)

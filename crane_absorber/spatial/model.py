@@ -174,8 +174,8 @@ def make_params(crane, force=None, *, heading=0.0, second_unit=False, force_head
         force_amplitude=amp, force_frequency=freq, force_phase=phase, follower=follower,
         force_heading=force_heading, ext_fx=ext[0], ext_fy=ext[1], ext_fz=ext[2],
         accel_x=acc[0], accel_y=acc[1], accel_up=acc[2],
-        length=check_finite('length', length), length_rate=check_finite('length_rate',
-                                                                          length_rate),
+        length=check_finite('length', length),
+        length_rate=check_finite('length_rate', length_rate),
         length_accel=check_finite('length_accel', length_accel),
         t_ref=check_finite('t_ref', t_ref))
 
@@ -228,5 +228,5 @@ def to_planar_state(x):
 
 
 def cable_direction(th, ps):
-    """Unit vector e(th, ps) = (sin th, cos th sin ps, cos th cos ps) of the convention."""
+    """Return the unit vector e(th, ps) = (sin th, cos th sin ps, cos th cos ps)."""
     return (math.sin(th), math.cos(th) * math.sin(ps), math.cos(th) * math.cos(ps))

@@ -1,0 +1,256 @@
+"""
+The independent reference of the spatial tests: the crane as point masses in space.
+
+Built from the physical description (payload, absorber masses, distances and arm angles), not
+from the code's reduced model: every mass sits at its position, written with rotation matrices
+(the cable direction is R_x(-ps) R_y(th) z, z down); ``1/2 m v^2`` and ``m g z`` are summed over
+the points, and the equations of motion come from numerical differentiation of that Lagrangian
+(velocities by complex step, the rest by central differences). Damping comes from the Rayleigh
+function of the angular velocities computed from the geometry, the force by virtual work.
+"""
+
+import math
+
+from crane_absorber import model
+import numpy as np
+
+THIRD = 2.0 * math.pi / 3.0
+G = model.GRAVITY
+
+# A general rigid absorber: four arms of unequal mass, distance and angle.
+ODD_ARMS = (model.Arm(40.0, 1.3, 0.35), model.Arm(25.0, 0.9, 2.2),
+            model.Arm(30.0, 1.6, -2.6), model.Arm(15.0, 0.6, 4.1))
+
+
+def si_cranes(damping=0.0, mode='relative'):
+    """One crane of every kind in SI units, with damping c1 = c2 = ``damping`` (N m s/rad)."""
+    c = damping
+    return {
+        'baseline': model.Crane(model.Payload(1200.0, 18.0, c)),
+        'case1': model.Crane(model.Payload(900.0, 11.0, c),
+                             model.CableAbsorber(300.0, 7.0, c, mode)),
+        'case2': model.Crane(model.Payload(1000.0, 16.0, c),
+                             model.HangingAbsorber(150.0, 9.0, c, mode)),
+        'case3': model.Crane(model.Payload(1500.0, 20.0, c),
+                             model.TriPendulum(60.0, 2.6, 1.8, c, mode)),
+        'arms': model.Crane(model.Payload(800.0, 14.0, c),
+                            model.ArmAbsorber(ODD_ARMS, c, mode)),
+    }
+
+
+# (crane name, heading, second unit): the spatial variants the tests run.
+VARIANTS = {
+    'baseline': ('baseline', 0.0, False),
+    'case1': ('case1', 0.0, False),
+    'case2': ('case2', 0.0, False),
+    'case3': ('case3', 0.0, False),
+    'case3_heading': ('case3', 0.7, False),
+    'case3_two_units': ('case3', -0.4, True),
+    'arms_two_units': ('arms', 1.1, True),
+}
+
+
+def rot_x(a):
+    c, s = np.cos(a), np.sin(a)
+    one, zero = 1.0 + 0.0 * a, 0.0 * a
+    return np.array([[one, zero, zero], [zero, c, -s], [zero, s, c]])
+
+
+def rot_y(a):
+    c, s = np.cos(a), np.sin(a)
+    one, zero = 1.0 + 0.0 * a, 0.0 * a
+    return np.array([[c, zero, s], [zero, one, zero], [-s, zero, c]])
+
+
+def rot_z(a):
+    c, s = np.cos(a), np.sin(a)
+    one, zero = 1.0 + 0.0 * a, 0.0 * a
+    return np.array([[c, -s, zero], [s, c, zero], [zero, zero, one]])
+
+
+DOWN = np.array([0.0, 0.0, 1.0])
+
+
+def cardan(th, ps):
+    """Return the attitude R_x(-ps) R_y(th) (complex-safe)."""
+    return rot_x(-ps) @ rot_y(th)
+
+
+class SpatialPointMasses:
+    """
+    A crane as point masses in space, with hoisting and suspension motion as functions of time.
+
+    q = (th1, ps1, qa, qb): the cable's Cardan angles, then body 2's Cardan angles (Cases I,
+    II) or the angles of the unit at ``heading`` and of the second unit at heading + 90 deg.
+    """
+
+    def __init__(self, crane, force=None, heading=0.0, second_unit=False, force_heading=0.0,
+                 ext_force=(0.0, 0.0, 0.0), suspension_accel=(0.0, 0.0, 0.0),
+                 suspension_velocity=(0.0, 0.0, 0.0), length=None, length_rate=0.0,
+                 length_accel=0.0, t_ref=0.0):
+        p, a = crane.payload, crane.absorber
+        self.g = crane.gravity
+        self.force, self.force_heading = force, force_heading
+        self.ext = np.array(ext_force, dtype=float)
+        # z points down: an upward acceleration a_up is -a_up along z.
+        self.acc = np.array([suspension_accel[0], suspension_accel[1], -suspension_accel[2]])
+        self.vel = np.array(suspension_velocity, dtype=float)
+        self.hoist = (p.cable_length if length is None else length, length_rate, length_accel,
+                      t_ref)
+        self.c1, self.c2 = p.damping, a.damping
+        self.relative = a.damping_mode == 'relative'
+        self.kind = a.kind
+        self.heading = heading
+        self.spherical = a.kind in ('cable', 'below')
+        self.units = (1 + int(second_unit)) if a.kind in ('tri_pendulum', 'arms') else 0
+        self.active = [0, 1] + ([2, 3] if self.spherical else list(range(2, 2 + self.units)))
+        # Points: (mass, where) with where = ('hub',), ('link', distance) or
+        # ('unit', k, distance, angle from the unit's first-moment axis).
+        if a.kind == 'none':
+            self.points, self.payload = [(p.mass, ('hub',))], 0
+        elif a.kind == 'cable':
+            self.points = [(a.mass, ('hub',)), (p.mass, ('link', a.payload_drop))]
+            self.payload = 1
+        elif a.kind == 'below':
+            self.points, self.payload = [(p.mass, ('hub',)), (a.mass, ('link', a.length))], 0
+        else:
+            if a.kind == 'tri_pendulum':
+                arms = [(a.arm_mass, a.arm_length, 0.0),
+                        (a.arm_mass, a.side_arm_length, THIRD),
+                        (a.arm_mass, a.side_arm_length, -THIRD)]
+            else:
+                arms = [(arm.mass, arm.distance, arm.angle) for arm in a.arms]
+            sx = sum(m * r * math.sin(b) for m, r, b in arms)
+            sy = sum(m * r * math.cos(b) for m, r, b in arms)
+            offset = math.atan2(sx, sy)
+            self.points = [(p.mass, ('hub',))]
+            for k in range(self.units):
+                self.points += [(m, ('unit', k, r, b - offset)) for m, r, b in arms]
+            self.payload = 0
+        self.masses = np.array([pt[0] for pt in self.points])
+
+    def length(self, t):
+        l0, rate, accel, t_ref = self.hoist
+        tau = t - t_ref
+        return l0 + rate * tau + 0.5 * accel * tau * tau
+
+    def suspension(self, t):
+        return self.vel * t + 0.5 * self.acc * t * t
+
+    def unit_direction(self, k, angle):
+        """Arm direction of unit k at ``angle`` in its vertical plane (heading + k 90 deg)."""
+        return rot_z(self.heading + 0.5 * math.pi * k) @ rot_y(angle) @ DOWN
+
+    def positions(self, q, t):
+        """Positions of the points, (n, 3), z down; complex-safe."""
+        th1, ps1, qa, qb = q
+        hub = self.suspension(t) + self.length(t) * (cardan(th1, ps1) @ DOWN)
+        out = []
+        for _, where in self.points:
+            if where[0] == 'hub':
+                out.append(hub)
+            elif where[0] == 'link':
+                out.append(hub + where[1] * (cardan(qa, qb) @ DOWN))
+            else:
+                _, k, r, b = where
+                out.append(hub + r * self.unit_direction(k, (qa, qb)[k] + b))
+        return out
+
+    def velocities(self, q, qd, t, h=1e-30):
+        qc = [q[j] + 1j * h * qd[j] for j in range(4)]
+        return [np.imag(r) / h for r in self.positions(qc, t + 1j * h)]
+
+    def kinetic(self, q, qd, t):
+        return sum(0.5 * m * float(v @ v) for m, v in zip(self.masses, self.velocities(q, qd, t)))
+
+    def potential(self, q, t):
+        return -sum(m * self.g * float(np.real(r[2]))
+                    for m, r in zip(self.masses, self.positions(q, t)))
+
+    def lagrangian(self, q, qd, t):
+        return self.kinetic(q, qd, t) - self.potential(q, t)
+
+    def energy(self, x, t=0.0):
+        return self.kinetic(x[:4], x[4:], t) + self.potential(x[:4], t)
+
+    def angular_momentum_z(self, x, t=0.0):
+        """Angular momentum about the vertical through the suspension point, kg m^2/s."""
+        q, qd = x[:4], x[4:]
+        origin = self.suspension(t)
+        return sum(m * float(np.cross(np.real(r) - origin, v)[2]) for m, r, v in
+                   zip(self.masses, self.positions(q, t), self.velocities(q, qd, t)))
+
+    def directions(self, q, qd, t, h=1e-30):
+        """Cable and link unit vectors and their rates, from the point positions."""
+        qc = [q[j] + 1j * h * qd[j] for j in range(4)]
+        t = t + 1j * h
+        hub = self.suspension(t) + self.length(t) * (cardan(qc[0], qc[1]) @ DOWN)
+        cable = (hub - self.suspension(t)) / self.length(t)
+        link = cardan(qc[2], qc[3]) @ DOWN
+        return np.real(cable), np.imag(cable) / h, np.real(link), np.imag(link) / h
+
+    def rayleigh(self, q, qd, t):
+        e1, de1, d2, dd2 = self.directions(q, qd, t)
+        omega1 = np.cross(e1, de1)
+        rel = 1.0 if self.relative else 0.0
+        out = 0.5 * self.c1 * float(de1 @ de1)
+        if self.spherical:
+            r = np.cross(d2, dd2) - rel * omega1
+            out += 0.5 * self.c2 * float(r @ r)
+        for k in range(self.units):
+            axis = rot_z(self.heading + 0.5 * math.pi * k) @ np.array([0.0, 1.0, 0.0])
+            r = qd[2 + k] - rel * float(axis @ omega1)
+            out += 0.5 * self.c2 * r * r
+        return out
+
+    def applied_force(self, q, t):
+        """Force on the payload (Fx, Fy, Fz), N, z down."""
+        total = self.ext.copy()
+        if self.force is None:
+            return total
+        f = self.force.amplitude * math.sin(self.force.frequency * t + self.force.phase)
+        heading = rot_z(self.force_heading) @ np.array([1.0, 0.0, 0.0])
+        if self.force.direction == 'horizontal':
+            return total + f * heading
+        # Follower: the heading fixed in the frame of the payload's own cable.
+        angles = (q[0], q[1]) if self.payload == 0 else (q[2], q[3])
+        return total + f * (cardan(*angles) @ heading)
+
+    def generalized_force(self, q, t, h=1e-30):
+        force = self.applied_force(q, t)
+        out = []
+        for j in range(4):
+            qc = [complex(v) for v in q]
+            qc[j] += 1j * h
+            out.append(float(force @ (np.imag(self.positions(qc, t)[self.payload]) / h)))
+        return np.array(out)
+
+    def accelerations(self, x, t):
+        """Return q'' from d/dt dL/dq' - dL/dq = Q - dR/dq'; placeholders get 0."""
+        q, qd = np.array(x[:4], float), np.array(x[4:], float)
+        eye = np.eye(4)
+        big = 1.0     # T and R are quadratic in q': central differences are exact
+
+        def momentum(q_, qd_, t_):
+            return np.array([(self.kinetic(q_, qd_ + big * eye[j], t_)
+                              - self.kinetic(q_, qd_ - big * eye[j], t_)) / (2 * big)
+                             for j in range(4)])
+
+        mass = np.array([(momentum(q, qd + big * eye[k], t) - momentum(q, qd - big * eye[k], t))
+                         / (2 * big) for k in range(4)]).T
+        drift = derivative(lambda h: momentum(q + h * qd, qd, t + h), 1e-3)
+        grad_q = np.array([derivative(lambda h: self.lagrangian(q + h * eye[j], qd, t), 1e-3)
+                           for j in range(4)])
+        damping = np.array([(self.rayleigh(q, qd + big * eye[j], t)
+                             - self.rayleigh(q, qd - big * eye[j], t)) / (2 * big)
+                            for j in range(4)])
+        rhs = grad_q - drift - damping + self.generalized_force(q, t)
+        act = self.active
+        acc = np.zeros(4)
+        acc[act] = np.linalg.solve(mass[np.ix_(act, act)], rhs[act])
+        return acc
+
+
+def derivative(fun, h):
+    """Return d fun / dh at 0 by fourth-order central differences."""
+    return (8.0 * (fun(h) - fun(-h)) - (fun(2.0 * h) - fun(-2.0 * h))) / (12.0 * h)
