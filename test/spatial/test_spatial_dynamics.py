@@ -152,7 +152,7 @@ def test_in_plane_trajectories_are_the_planar_trajectories(direction):
                                         record_every=100)
         assert np.array_equal(t_p, t_s)
         assert np.all(x_s[..., [1, 3, 5, 7]] == 0.0)
-        assert smod.to_planar_state(x_s) == pytest.approx(x_p, rel=0, abs=1e-10)
+        assert smod.to_planar_state(x_s) == pytest.approx(x_p, rel=0, abs=1e-12)
         assert np.max(np.abs(x_p[..., :2])) > 0.4      # nonlinear swing, not the linear limit
 
 
@@ -248,7 +248,7 @@ def test_spherical_pendulum_orbit_precesses_at_three_eighths_omega_a_b():
     a_seen, b_seen = np.arcsin(radius.max()), np.arcsin(radius.min())
     closed = 0.375 * omega0 * a_seen * b_seen
     assert rate > 0.0                                     # in the sense of the motion
-    assert rate == pytest.approx(closed, rel=0.02)
+    assert rate == pytest.approx(closed, rel=2e-3)   # measured: 7e-5
     assert angles[-1] - angles[0] > 0.5                   # turned far enough to measure
 
 
