@@ -25,9 +25,13 @@ R = 1/2 c1 |e1'|^2 + 1/2 c2 |w2 - rel w1|^2 (spherical body 2, w = e x e') or
 (at the hub, or at ``lever`` along body 2 in Case I). With ps1 = qb = 0 and no out-of-plane
 input every out-of-plane term is an exact zero and the in-plane rows are the planar equations.
 
-One implementation, :func:`accelerations`, serves one state (shape (8,)) and batches (shape
-(..., 8) against parameter fields of shape (...)).
+One implementation, :func:`accelerations_components`, serves one state (Python floats and the
+``math`` module, for the live stepper) and batches (numpy arrays broadcast over parameter sets),
+as in the planar :mod:`crane_absorber.dynamics`; the 4x4 system is solved by symmetric Gaussian
+elimination written out on the components (:func:`solve_symmetric`), which serves both.
 """
+
+import math
 
 from crane_absorber.spatial.model import hoist_state
 import numpy as np
@@ -52,7 +56,7 @@ def _lin(*terms):
     return out
 
 
-def sphere_frame(th, ps, w, v):
+def sphere_frame(th, ps, w, v, sin=np.sin, cos=np.cos):
     """
     Direction, Jacobian columns and velocity terms of e(th, ps) at rates (w, v).
 
@@ -63,7 +67,7 @@ def sphere_frame(th, ps, w, v):
         kappa = e'' - E q'' (the part of e'' quadratic in the rates).
 
     """
-    st, ct, sp, cp = np.sin(th), np.cos(th), np.sin(ps), np.cos(ps)
+    st, ct, sp, cp = sin(th), cos(th), sin(ps), cos(ps)
     zero = 0.0 * st
     e = (st, ct * sp, ct * cp)
     e_th = (ct, -st * sp, -st * cp)
@@ -74,10 +78,10 @@ def sphere_frame(th, ps, w, v):
     return e, e_th, e_ps, u_ps, kappa
 
 
-def unit_frame(q, w, heading):
+def unit_frame(q, w, heading, sin=np.sin, cos=np.cos):
     """Direction, Jacobian column, velocity term and bearing axis of a planar unit."""
-    sq, cq = np.sin(q), np.cos(q)
-    ch, sh = np.cos(heading), np.sin(heading)
+    sq, cq = sin(q), cos(q)
+    ch, sh = cos(heading), sin(heading)
     zero = 0.0 * sq
     d = (sq * ch, sq * sh, cq)
     d_q = (cq * ch, cq * sh, -sq)
@@ -86,10 +90,10 @@ def unit_frame(q, w, heading):
     return d, d_q, kappa, axis
 
 
-def payload_force(t, p, hub_frame, body_frame):
+def payload_force(t, p, hub_frame, body_frame, sin=np.sin, cos=np.cos):
     """Total force (Fx, Fy, Fz) on the payload, N, z down."""
-    f = p.force_amplitude * np.sin(p.force_frequency * t + p.force_phase)
-    ch, sh = np.cos(p.force_heading), np.sin(p.force_heading)
+    f = p.force_amplitude * sin(p.force_frequency * t + p.force_phase)
+    ch, sh = cos(p.force_heading), sin(p.force_heading)
     fol, on2 = p.follower, p.payload_on_body2
     e_th = [hub_frame[1][i] + on2 * (body_frame[1][i] - hub_frame[1][i]) for i in range(3)]
     u_ps = [hub_frame[3][i] + on2 * (body_frame[3][i] - hub_frame[3][i]) for i in range(3)]
@@ -97,6 +101,100 @@ def payload_force(t, p, hub_frame, body_frame):
     horizontal = (ch, sh, 0.0)
     return tuple(ext + f * (fol * a + (1.0 - fol) * b) for ext, a, b in
                  zip((p.ext_fx, p.ext_fy, p.ext_fz), follower, horizontal))
+
+
+def system(t, th1, ps1, qa, qb, w1, v1, wa, wb, p, sin, cos):
+    """
+    Upper triangle of M and the right-hand side f of M(q) q'' = f, on the components.
+
+    Floats with ``math.sin``/``math.cos`` or arrays with ``np.sin``/``np.cos``.
+
+    Returns
+    -------
+    mass : tuple of 10
+        (M00, M01, M02, M03, M11, M12, M13, M22, M23, M33).
+    rhs : tuple of 4
+
+    """
+    l, dl, ddl = hoist_state(t, p)  # noqa: E741 (the cable length l)
+    m, S, J, Sb, Jb = p.hub_mass, p.first_moment, p.inertia, p.second_moment, p.second_inertia
+    hub = e1, a1, b1, u1, k1 = sphere_frame(th1, ps1, w1, v1, sin, cos)
+    de1 = _lin((w1, a1), (v1, b1))
+    om1 = _cross(e1, de1)
+    rel = p.relative
+    if p.spherical:
+        body = d2, da, db, ub, k2 = sphere_frame(qa, qb, wa, wb, sin, cos)
+        ka = kb = k2
+        sigma = _lin((S, k2))
+        om2 = _cross(d2, _lin((wa, da), (wb, db)))
+        rho = _lin((1.0, om2), (-rel, om1))
+        damp_a = p.c2 * _dot(_cross(d2, da), rho)
+        damp_b = p.c2_b * _dot(_cross(d2, db), rho)
+        back = _lin((p.c2, rho))                 # reaction on the cable: -rel W1^T back
+    else:
+        dA, da, ka, na = unit_frame(qa, wa, p.heading, sin, cos)
+        dB, db, kb, nb = unit_frame(qb, wb, p.heading + 0.5 * math.pi, sin, cos)
+        body = (dA, da, db, db, ka)              # follower force: only for Case I (spherical)
+        sigma = _lin((S, ka), (Sb, kb))
+        rho_a = wa - rel * _dot(na, om1)
+        rho_b = wb - rel * _dot(nb, om1)
+        damp_a = p.c2 * rho_a
+        damp_b = p.c2_b * rho_b
+        back = _lin((p.c2 * rho_a, na), (p.c2_b * rho_b, nb))
+    ge = (-p.accel_x, -p.accel_y, p.gravity + p.accel_up)
+    force = payload_force(t, p, hub, body, sin, cos)
+    drift = _lin((ddl, e1), (2.0 * dl, de1), (l, k1))   # r_H'' - l E1 q1''
+    hub_load = [m * (g - r) - s + f for g, r, s, f in zip(ge, drift, sigma, force)]
+    back_th = _dot(_cross(e1, a1), back)
+    back_ps = _dot(_cross(e1, b1), back)
+    f_th = l * _dot(a1, hub_load) - p.c1 * _dot(a1, de1) + rel * back_th
+    f_ps = l * _dot(b1, hub_load) - p.c1 * _dot(b1, de1) + rel * back_ps
+    lever = p.payload_lever
+    load_a = [S * (g - r) - J * k + lever * f for g, r, k, f in zip(ge, drift, ka, force)]
+    load_b = [Sb * (g - r) - Jb * k + lever * f for g, r, k, f in zip(ge, drift, kb, force)]
+    f_a = p.has_a * (_dot(da, load_a) - damp_a)
+    f_b = p.has_b * (_dot(db, load_b) - damp_b)
+    ml2 = m * l * l
+    mass = (ml2 * _dot(a1, a1), ml2 * _dot(a1, b1), l * S * _dot(a1, da), l * Sb * _dot(a1, db),
+            ml2 * _dot(b1, b1), l * S * _dot(b1, da), l * Sb * _dot(b1, db),
+            J * _dot(da, da), p.spherical * J * _dot(da, db), Jb * _dot(db, db))
+    return mass, (f_th, f_ps, f_a, f_b)
+
+
+def solve_symmetric(mass, rhs):
+    """
+    Solve M q'' = f for a symmetric positive definite 4x4 M given by its upper triangle.
+
+    Gaussian elimination without pivoting (M is a kinetic-energy matrix), written on the
+    components so that it serves floats and arrays alike.
+    """
+    m00, m01, m02, m03, m11, m12, m13, m22, m23, m33 = mass
+    f0, f1, f2, f3 = rhs
+    r1, r2, r3 = m01 / m00, m02 / m00, m03 / m00
+    m11, m12, m13 = m11 - r1 * m01, m12 - r1 * m02, m13 - r1 * m03
+    m22, m23, m33 = m22 - r2 * m02, m23 - r2 * m03, m33 - r3 * m03
+    f1, f2, f3 = f1 - r1 * f0, f2 - r2 * f0, f3 - r3 * f0
+    r2, r3 = m12 / m11, m13 / m11
+    m22, m23, m33 = m22 - r2 * m12, m23 - r2 * m13, m33 - r3 * m13
+    f2, f3 = f2 - r2 * f1, f3 - r3 * f1
+    r3 = m23 / m22
+    m33 = m33 - r3 * m23
+    f3 = f3 - r3 * f2
+    x3 = f3 / m33
+    x2 = (f2 - m23 * x3) / m22
+    x1 = (f1 - m12 * x2 - m13 * x3) / m11
+    x0 = (f0 - m01 * x1 - m02 * x2 - m03 * x3) / m00
+    return x0, x1, x2, x3
+
+
+def accelerations_components(t, th1, ps1, qa, qb, w1, v1, wa, wb, p, sin, cos):
+    """
+    Generalised accelerations (th1'', ps1'', qa'', qb''): the one equation of motion.
+
+    Floats with ``math.sin``/``math.cos`` (the live stepper) or arrays with
+    ``np.sin``/``np.cos`` (the batch): the same expression.
+    """
+    return solve_symmetric(*system(t, th1, ps1, qa, qb, w1, v1, wa, wb, p, sin, cos))
 
 
 def equations(t, x, p):
@@ -119,59 +217,12 @@ def equations(t, x, p):
 
     """
     x = np.asarray(x, dtype=float)
-    th1, ps1, qa, qb, w1, v1, wa, wb = (x[..., i] for i in range(8))
-    l, dl, ddl = hoist_state(t, p)  # noqa: E741 (the cable length l)
-    m, S, J, Sb, Jb = p.hub_mass, p.first_moment, p.inertia, p.second_moment, p.second_inertia
-    hub = e1, a1, b1, u1, k1 = sphere_frame(th1, ps1, w1, v1)
-    de1 = _lin((w1, a1), (v1, b1))
-    om1 = _cross(e1, de1)
-    rel = p.relative
-    if p.spherical:
-        body = d2, da, db, ub, k2 = sphere_frame(qa, qb, wa, wb)
-        ka = kb = k2
-        sigma = _lin((S, k2))
-        om2 = _cross(d2, _lin((wa, da), (wb, db)))
-        rho = _lin((1.0, om2), (-rel, om1))
-        damp_a = p.c2 * _dot(_cross(d2, da), rho)
-        damp_b = p.c2_b * _dot(_cross(d2, db), rho)
-        back = _lin((p.c2, rho))                 # reaction on the cable: -rel W1^T back
-    else:
-        dA, da, ka, na = unit_frame(qa, wa, p.heading)
-        dB, db, kb, nb = unit_frame(qb, wb, p.heading + 0.5 * np.pi)
-        body = (dA, da, db, db, ka)              # follower force: only for Case I (spherical)
-        sigma = _lin((S, ka), (Sb, kb))
-        rho_a = wa - rel * _dot(na, om1)
-        rho_b = wb - rel * _dot(nb, om1)
-        damp_a = p.c2 * rho_a
-        damp_b = p.c2_b * rho_b
-        back = _lin((p.c2 * rho_a, na), (p.c2_b * rho_b, nb))
-    ge = (-p.accel_x, -p.accel_y, p.gravity + p.accel_up)
-    force = payload_force(t, p, hub, body)
-    drift = _lin((ddl, e1), (2.0 * dl, de1), (l, k1))   # r_H'' - l E1 q1''
-    hub_load = [m * (g - r) - s + f for g, r, s, f in zip(ge, drift, sigma, force)]
-    back_th = _dot(_cross(e1, a1), back)
-    back_ps = _dot(_cross(e1, b1), back)
-    f_th = l * _dot(a1, hub_load) - p.c1 * _dot(a1, de1) + rel * back_th
-    f_ps = l * _dot(b1, hub_load) - p.c1 * _dot(b1, de1) + rel * back_ps
-    lever = p.payload_lever
-    load_a = [S * (g - r) - J * k + lever * f for g, r, k, f in zip(ge, drift, ka, force)]
-    load_b = [Sb * (g - r) - Jb * k + lever * f for g, r, k, f in zip(ge, drift, kb, force)]
-    f_a = p.has_a * (_dot(da, load_a) - damp_a)
-    f_b = p.has_b * (_dot(db, load_b) - damp_b)
-    ml2 = m * l * l
-    entries = [
-        [ml2 * _dot(a1, a1), ml2 * _dot(a1, b1), l * S * _dot(a1, da), l * Sb * _dot(a1, db)],
-        [None, ml2 * _dot(b1, b1), l * S * _dot(b1, da), l * Sb * _dot(b1, db)],
-        [None, None, J * _dot(da, da), p.spherical * J * _dot(da, db)],
-        [None, None, None, Jb * _dot(db, db)]]
-    for i in range(4):
-        for j in range(i):
-            entries[i][j] = entries[j][i]
-    flat = np.broadcast_arrays(*(v for row in entries for v in row), f_th, f_ps, f_a, f_b)
+    upper, rhs = system(t, *(x[..., i] for i in range(8)), p, np.sin, np.cos)
+    index = ((0, 1, 2, 3), (1, 4, 5, 6), (2, 5, 7, 8), (3, 6, 8, 9))
+    flat = np.broadcast_arrays(*(upper[k] for row in index for k in row), *rhs)
     shape = flat[0].shape
     mass = np.stack(flat[:16], axis=-1).reshape(shape + (4, 4))
-    rhs = np.stack(flat[16:], axis=-1)
-    return mass, rhs
+    return mass, np.stack(flat[16:], axis=-1)
 
 
 def accelerations(t, x, p):
@@ -179,10 +230,11 @@ def accelerations(t, x, p):
     Generalised accelerations q'' = (th1'', ps1'', qa'', qb''), shape (..., 4).
 
     ``x`` of shape (..., 8), ``p`` a :class:`~crane_absorber.spatial.model.SpatialParams`
-    (see :func:`equations`); the 4x4 system is solved per state with ``numpy.linalg.solve``.
+    with scalar fields or fields broadcastable against ``x[..., 0]``.
     """
-    mass, rhs = equations(t, x, p)
-    return np.linalg.solve(mass, rhs[..., None])[..., 0]
+    x = np.asarray(x, dtype=float)
+    acc = accelerations_components(t, *(x[..., i] for i in range(8)), p, np.sin, np.cos)
+    return np.stack(np.broadcast_arrays(*acc), axis=-1)
 
 
 def dynamics(t, x, p):

@@ -17,23 +17,34 @@ from crane_absorber.errors import (
     check_finite, check_positive, check_positive_int, DivergenceError, IntegrationError,
     ParameterError,
 )
-from crane_absorber.integrate import DEFAULT_STEP, MAX_ANGLE_RATE
+from crane_absorber.integrate import BATCH_CHECK_EVERY, DEFAULT_STEP, MAX_ANGLE_RATE
 from crane_absorber.spatial import dynamics
 import numpy as np
 
 
-def _check_state(t, x):
-    x = np.asarray(x, dtype=float)
+def _check_floats(t, x):
+    for v in x:
+        if not math.isfinite(v):
+            raise DivergenceError(t, x, 'non-finite state')
+    if max(abs(x[4]), abs(x[5]), abs(x[6]), abs(x[7])) > MAX_ANGLE_RATE:
+        raise DivergenceError(t, x, f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
+
+
+def _check_batch(t, comps):
+    worst = max(float(np.max(np.abs(c))) for c in comps[4:])
+    if worst <= MAX_ANGLE_RATE:
+        return
+    x = np.stack(np.broadcast_arrays(*comps), axis=-1)
     finite = np.isfinite(x).all(axis=-1)
-    runaway = np.max(np.abs(x[..., 4:]), axis=-1) > MAX_ANGLE_RATE
-    bad = ~finite | runaway
+    bad = ~finite | (np.max(np.abs(x[..., 4:]), axis=-1) > MAX_ANGLE_RATE)
     if not np.any(bad):
         return
-    first = tuple(int(i) for i in np.argwhere(bad)[0]) if x.ndim > 1 else ()
-    reason = ('non-finite state' if not np.all(finite[first]) else
-              f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
-    where = f' for crane {first}' if first else ''
-    raise DivergenceError(t, x[first], reason + where)
+    where = np.argwhere(bad)
+    first = tuple(int(i) for i in where[0])
+    reason = 'non-finite state' if not finite[first] else (
+        f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
+    raise DivergenceError(t, x[first], f'{reason} for crane {first} '
+                          f'({len(where)} of {bad.size} in the batch diverged)')
 
 
 def _check_x(name, x, shape_text='shape (..., 8)'):
@@ -44,30 +55,41 @@ def _check_x(name, x, shape_text='shape (..., 8)'):
     return x
 
 
-def rk4_step(t, x, h, p):
+def rk4_components(t, x, h, p, sin, cos):
     """
-    One classical RK4 step of size ``h`` (s) from states ``x`` (shape (..., 8)).
+    One RK4 step on the eight state components ``x``; floats (math) or arrays (numpy).
 
-    The same stages as :func:`crane_absorber.integrate.rk4_components`.
+    The same stages in the same order as :func:`crane_absorber.integrate.rk4_components`.
     """
-    acc = dynamics.accelerations
+    acc = dynamics.accelerations_components
     hh = 0.5 * h
-    q, w = x[..., :4], x[..., 4:]
-    k1 = acc(t, x, p)
-    u1 = w + hh * k1
-    k2 = acc(t + hh, np.concatenate([q + hh * w, u1], axis=-1), p)
-    u2 = w + hh * k2
-    k3 = acc(t + hh, np.concatenate([q + hh * u1, u2], axis=-1), p)
-    u3 = w + h * k3
-    k4 = acc(t + h, np.concatenate([q + h * u2, u3], axis=-1), p)
+    q, w = x[:4], x[4:]
+    k1 = acc(t, *x, p, sin, cos)
+    u1 = [wi + hh * ki for wi, ki in zip(w, k1)]
+    k2 = acc(t + hh, *(qi + hh * wi for qi, wi in zip(q, w)), *u1, p, sin, cos)
+    u2 = [wi + hh * ki for wi, ki in zip(w, k2)]
+    k3 = acc(t + hh, *(qi + hh * ui for qi, ui in zip(q, u1)), *u2, p, sin, cos)
+    u3 = [wi + h * ki for wi, ki in zip(w, k3)]
+    k4 = acc(t + h, *(qi + h * ui for qi, ui in zip(q, u2)), *u3, p, sin, cos)
     sixth = h / 6.0
-    return np.concatenate([q + sixth * (w + 2.0 * (u1 + u2) + u3),
-                           w + sixth * (k1 + 2.0 * (k2 + k3) + k4)], axis=-1)
+    return (tuple(qi + sixth * (wi + 2.0 * (a + b) + c)
+                  for qi, wi, a, b, c in zip(q, w, u1, u2, u3))
+            + tuple(wi + sixth * (a + 2.0 * (b + c) + d)
+                    for wi, a, b, c, d in zip(w, k1, k2, k3, k4)))
+
+
+def rk4_step(t, x, h, p):
+    """One classical RK4 step of size ``h`` (s) from states ``x`` (shape (..., 8)), arrays."""
+    x = np.asarray(x, dtype=float)
+    new = rk4_components(t, tuple(x[..., i] for i in range(8)), h, p, np.sin, np.cos)
+    return np.stack(np.broadcast_arrays(*new), axis=-1)
 
 
 class Stepper:
     """
     Fixed-step RK4 for one spatial crane (the spatial twin of the planar ``Stepper``).
+
+    Python floats and ``math`` (no array per step), like the planar stepper.
 
     Parameters
     ----------
@@ -99,28 +121,30 @@ class Stepper:
             raise ParameterError('duration', duration, 'a finite number >= 0 s')
         ratio = duration / self.step
         n = int(math.floor(ratio + 1e-9 * max(1.0, ratio)))
+        p, h, sin, cos = self.params, self.step, math.sin, math.cos
         for _ in range(n):
-            self.step_once()
+            t = self._t0 + self.steps * h
+            new = rk4_components(t, self.state, h, p, sin, cos)
+            _check_floats(t + h, new)
+            self.state = new
+            self.steps += 1
         return n
 
     def step_once(self):
         """Take one sub-step; raise :class:`DivergenceError` on a runaway state."""
-        t = self.t
-        new = rk4_step(t, self.state, self.step, self.params)
-        _check_state(t + self.step, new)
-        self.state = new
-        self.steps += 1
+        self.advance(self.step)
 
     def reset(self, state=(0.0,) * 8, t0=None):
         """Restart from ``state`` at time ``t0`` (default: the current time)."""
         t0 = self.t if t0 is None else check_finite('t0', t0)
-        state = _check_x('state', state, '8 numbers')
-        if state.shape != (8,):
-            raise ParameterError('state', f'an array of shape {state.shape}', '8 numbers')
-        _check_state(t0, state)
+        array = _check_x('state', state, '8 numbers')
+        if array.shape != (8,):
+            raise ParameterError('state', f'an array of shape {array.shape}', '8 numbers')
+        state = tuple(float(v) for v in array)
+        _check_floats(t0, state)
         self._t0 = t0
         self.steps = 0
-        self.state = state.copy()
+        self.state = state
 
 
 def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None):
@@ -153,22 +177,30 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None):
         check_positive_int('record_every', record_every)
     x0 = _check_x('x0', x0)
     shape = np.broadcast_shapes(x0.shape[:-1], *(np.shape(v) for v in params))
-    x = np.array(np.broadcast_to(x0, shape + (8,)))
+    comps = tuple(np.array(np.broadcast_to(x0[..., i], shape)) for i in range(8))
     n = int(math.ceil((t_end - t0) / step - 1e-9)) if t_end > t0 else 0
     h = (t_end - t0) / n if n else 0.0
-    times, states = [t0], [x]
+    times, states = [t0], [np.stack(comps, axis=-1)]
     with np.errstate(over='ignore', invalid='ignore'):
         for i in range(n):
-            x = rk4_step(t0 + i * h, x, h, params)
+            comps = rk4_components(t0 + i * h, comps, h, params, np.sin, np.cos)
             if record_every and (i + 1) % record_every == 0:
                 times.append(t0 + (i + 1) * h)
-                states.append(x)
-            if (i + 1) % 64 == 0:
-                _check_state(t0 + (i + 1) * h, x)
-    _check_state(t0 + n * h, x)
+                states.append(np.stack(np.broadcast_arrays(*comps), axis=-1))
+            if (i + 1) % BATCH_CHECK_EVERY == 0:
+                _check_batch(t0 + (i + 1) * h, comps)
+    _check_batch(t0 + n * h, comps)
+    final = np.stack(np.broadcast_arrays(*comps), axis=-1)
+    if not np.all(np.isfinite(final)):
+        _raise_non_finite(t0 + n * h, final)
     if not record_every:
-        times, states = [t0 + n * h], [x]
+        times, states = [t0 + n * h], [final]
     return np.array(times), np.array(states)
+
+
+def _raise_non_finite(t, x):
+    first = tuple(int(i) for i in np.argwhere(~np.isfinite(x).all(axis=-1))[0])
+    raise DivergenceError(t, x[first], f'non-finite state for crane {first}')
 
 
 def integrate_reference(params, x0, t_eval, rtol=1e-10, atol=1e-12, method='DOP853'):
