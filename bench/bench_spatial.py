@@ -1,0 +1,122 @@
+"""
+Spatial vs planar model: live stepping and batch RK4 throughput, measured in one run.
+
+The same cranes run through the planar integrators (:mod:`crane_absorber.integrate`) and the
+spatial ones (:mod:`crane_absorber.spatial.integrate`), from the same in-plane start with a
+small out-of-plane swing added for the spatial run:
+
+- live: one ``Stepper`` each, the paper's Case III at resonance (mu 0.05, gamma 1.39, eta 10,
+  f1 0.002, d1 0.05, d2 0.04, l1 20 m) and Case II (mu 0.05, eta 1), at the live default step,
+  over ``--duration`` simulated seconds: steps/s and the real-time factor;
+- batch: ``integrate_batch`` over ``--cranes`` cranes of each kind (mu swept over 0.01...0.3),
+  ``--batch-duration`` simulated seconds at the live step: crane-steps/s.
+
+Every figure is a best of ``--runs`` wall times from this run; the ratios are spatial / planar.
+The spatial model also integrates the out-of-plane axis (8 states instead of 4).
+
+Run::
+
+    PYTHONPATH=. python3 bench/bench_spatial.py
+    PYTHONPATH=. python3 bench/bench_spatial.py --quick
+"""
+
+import argparse
+import sys
+import time
+
+from crane_absorber import dynamics, integrate, model
+from crane_absorber.spatial import integrate as spatial_integrate
+from crane_absorber.spatial import model as spatial_model
+import numpy as np
+
+STEP = integrate.DEFAULT_STEP
+
+
+def crane_of(kind, mu):
+    if kind == 'case3':
+        return model.case3_from_groups(mu, 1.39, 10.0, f1=0.002, n=1.0, d1=0.05, d2=0.04,
+                                       length=20.0)
+    return model.case2_from_groups(mu, 1.0, lam=0.002, n=1.0, d1=0.05, d2=0.04, length=20.0)
+
+
+PLANAR_X0 = (0.02, 0.05, 0.0, 0.0)
+SPATIAL_X0 = (0.02, 0.01, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def best_of(runs, func):
+    """Smallest wall time of ``runs`` calls of ``func``."""
+    best = float('inf')
+    for _ in range(runs):
+        begin = time.perf_counter()
+        func()
+        best = min(best, time.perf_counter() - begin)
+    return best
+
+
+def live(kind, duration, runs):
+    crane, force = crane_of(kind, 0.05)
+    planar_p = dynamics.make_params(crane.reduce(), force)
+    spatial_p = spatial_model.make_params(crane, force)
+    x0 = SPATIAL_X0 if kind == 'case3' else SPATIAL_X0[:3] + (0.01,) + SPATIAL_X0[4:]
+
+    def planar():
+        integrate.Stepper(planar_p, PLANAR_X0, STEP).advance(duration)
+
+    def spatial():
+        spatial_integrate.Stepper(spatial_p, x0, STEP).advance(duration)
+
+    return best_of(runs, planar), best_of(runs, spatial)
+
+
+def batch(kind, cranes, duration, runs):
+    mus = np.linspace(0.01, 0.3, cranes)
+    built = [crane_of(kind, mu) for mu in mus]
+    planar_p = dynamics.stack_params([dynamics.make_params(c.reduce(), f) for c, f in built])
+    spatial_p = spatial_model.stack_params([spatial_model.make_params(c, f) for c, f in built])
+
+    def planar():
+        integrate.integrate_batch(planar_p, PLANAR_X0, duration, STEP)
+
+    def spatial():
+        spatial_integrate.integrate_batch(spatial_p, SPATIAL_X0, duration, STEP)
+
+    return best_of(runs, planar), best_of(runs, spatial)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
+    parser.add_argument('--duration', type=float, default=20.0, help='live, simulated s')
+    parser.add_argument('--cranes', type=int, default=2000, help='cranes per batch')
+    parser.add_argument('--batch-duration', type=float, default=5.0, help='batch, simulated s')
+    parser.add_argument('--runs', type=int, default=3)
+    parser.add_argument('--quick', action='store_true', help='CI size')
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.duration, args.cranes, args.batch_duration, args.runs = 4.0, 200, 1.0, 1
+    if args.duration <= 0 or args.cranes < 1 or args.batch_duration <= 0 or args.runs < 1:
+        print('ERROR: need --duration > 0, --cranes >= 1, --batch-duration > 0, --runs >= 1',
+              file=sys.stderr)
+        return 1
+    steps = int(round(args.duration / STEP))
+    print(f'live Stepper, h = {STEP:g} s, {args.duration:g} s simulated ({steps} steps), '
+          f'best of {args.runs}')
+    print(f'{"system":10s} {"planar steps/s":>15s} {"x real time":>11s} '
+          f'{"spatial steps/s":>16s} {"x real time":>11s} {"spatial/planar":>15s}')
+    for kind in ('case3', 'case2'):
+        wp, ws = live(kind, args.duration, args.runs)
+        print(f'{kind:10s} {steps / wp:15.0f} {args.duration / wp:11.0f} {steps / ws:16.0f} '
+              f'{args.duration / ws:11.0f} {wp / ws:15.3f}')
+    bsteps = int(round(args.batch_duration / STEP))
+    print(f'\nbatch integrate_batch, {args.cranes} cranes x {bsteps} steps, best of '
+          f'{args.runs}')
+    print(f'{"system":10s} {"planar crane-steps/s":>21s} {"spatial crane-steps/s":>22s} '
+          f'{"spatial/planar":>15s}')
+    for kind in ('case3', 'case2'):
+        wp, ws = batch(kind, args.cranes, args.batch_duration, args.runs)
+        work = args.cranes * bsteps
+        print(f'{kind:10s} {work / wp:21.3e} {work / ws:22.3e} {wp / ws:15.3f}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
