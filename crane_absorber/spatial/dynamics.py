@@ -28,10 +28,10 @@ input every out-of-plane term is an exact zero and the in-plane rows are the pla
 One implementation, :func:`accelerations_components`, serves one state (Python floats and the
 ``math`` module, for the live stepper) and batches (numpy arrays broadcast over parameter sets),
 as in the planar :mod:`crane_absorber.dynamics`; the 4x4 system is solved by symmetric Gaussian
-elimination written out on the components (:func:`solve_symmetric`), which serves both.
+elimination written out on the components (:func:`solve_symmetric`), which serves both;
+:func:`system` is written component by component with the Cardan identities, so that the live
+stepper does no vector bookkeeping (:func:`energy` keeps the vector form of T and V).
 """
-
-import math
 
 from crane_absorber.spatial.model import hoist_state
 import numpy as np
@@ -90,24 +90,13 @@ def unit_frame(q, w, heading, sin=np.sin, cos=np.cos):
     return d, d_q, kappa, axis
 
 
-def payload_force(t, p, hub_frame, body_frame, sin=np.sin, cos=np.cos):
-    """Total force (Fx, Fy, Fz) on the payload, N, z down."""
-    f = p.force_amplitude * sin(p.force_frequency * t + p.force_phase)
-    ch, sh = cos(p.force_heading), sin(p.force_heading)
-    fol, on2 = p.follower, p.payload_on_body2
-    e_th = [hub_frame[1][i] + on2 * (body_frame[1][i] - hub_frame[1][i]) for i in range(3)]
-    u_ps = [hub_frame[3][i] + on2 * (body_frame[3][i] - hub_frame[3][i]) for i in range(3)]
-    follower = _lin((ch, e_th), (sh, u_ps))
-    horizontal = (ch, sh, 0.0)
-    return tuple(ext + f * (fol * a + (1.0 - fol) * b) for ext, a, b in
-                 zip((p.ext_fx, p.ext_fy, p.ext_fz), follower, horizontal))
-
-
 def system(t, th1, ps1, qa, qb, w1, v1, wa, wb, p, sin, cos):
     """
     Upper triangle of M and the right-hand side f of M(q) q'' = f, on the components.
 
-    Floats with ``math.sin``/``math.cos`` or arrays with ``np.sin``/``np.cos``.
+    Floats with ``math.sin``/``math.cos`` or arrays with ``np.sin``/``np.cos``. Written out
+    component by component with the identities of the Cardan direction (docs/model.md):
+    E^T E = diag(1, cos^2 th), e x de/dth = u_ps, e x de/dps = -cos th de/dth.
 
     Returns
     -------
@@ -116,48 +105,94 @@ def system(t, th1, ps1, qa, qb, w1, v1, wa, wb, p, sin, cos):
     rhs : tuple of 4
 
     """
-    l, dl, ddl = hoist_state(t, p)  # noqa: E741 (the cable length l)
+    tau = t - p.t_ref
+    l = p.length + p.length_rate * tau + 0.5 * p.length_accel * tau * tau  # noqa: E741
+    dl = p.length_rate + p.length_accel * tau
+    ddl = p.length_accel
     m, S, J, Sb, Jb = p.hub_mass, p.first_moment, p.inertia, p.second_moment, p.second_inertia
-    hub = e1, a1, b1, u1, k1 = sphere_frame(th1, ps1, w1, v1, sin, cos)
-    de1 = _lin((w1, a1), (v1, b1))
-    om1 = _cross(e1, de1)
     rel = p.relative
+    # The cable: e1, a1 = de1/dth1, b1 = de1/dps1 = c1 u1, its rate and velocity terms.
+    st, ct, sp, cp = sin(th1), cos(th1), sin(ps1), cos(ps1)
+    e1x, e1y, e1z = st, ct * sp, ct * cp
+    a1x, a1y, a1z = ct, -st * sp, -st * cp
+    u1y, u1z = cp, -sp                                  # u1x = 0
+    b1y, b1z = ct * cp, -ct * sp                        # b1x = 0
+    de1x, de1y, de1z = w1 * a1x, w1 * a1y + v1 * b1y, w1 * a1z + v1 * b1z
+    ww, wv2, vv = w1 * w1, 2.0 * st * w1 * v1, ct * v1 * v1
+    k1x = -ww * e1x
+    k1y = -ww * e1y - wv2 * u1y - vv * sp
+    k1z = -ww * e1z - wv2 * u1z - vv * cp
+    om1x, om1y, om1z = -v1 * ct * a1x, w1 * u1y - v1 * ct * a1y, w1 * u1z - v1 * ct * a1z
     if p.spherical:
-        body = d2, da, db, ub, k2 = sphere_frame(qa, qb, wa, wb, sin, cos)
-        ka = kb = k2
-        sigma = _lin((S, k2))
-        om2 = _cross(d2, _lin((wa, da), (wb, db)))
-        rho = _lin((1.0, om2), (-rel, om1))
-        damp_a = p.c2 * _dot(_cross(d2, da), rho)
-        damp_b = p.c2_b * _dot(_cross(d2, db), rho)
-        back = _lin((p.c2, rho))                 # reaction on the cable: -rel W1^T back
+        s2, c2, sq, cq = sin(qa), cos(qa), sin(qb), cos(qb)
+        dx, dy, dz = s2, c2 * sq, c2 * cq
+        dax, day, daz = c2, -s2 * sq, -s2 * cq
+        uby, ubz = cq, -sq
+        dbx, dby, dbz = 0.0 * s2, c2 * cq, -c2 * sq
+        ww, wv2, vv = wa * wa, 2.0 * s2 * wa * wb, c2 * wb * wb
+        kax = kbx = -ww * dx
+        kay = kby = -ww * dy - wv2 * uby - vv * sq
+        kaz = kbz = -ww * dz - wv2 * ubz - vv * cq
+        sx, sy, sz = S * kax, S * kay, S * kaz
+        # w2 = d x d' = wa ub - wb c2 da; rho = w2 - rel w1
+        rx = -wb * c2 * dax - rel * om1x
+        ry = wa * uby - wb * c2 * day - rel * om1y
+        rz = wa * ubz - wb * c2 * daz - rel * om1z
+        damp_a = p.c2 * (uby * ry + ubz * rz)                     # (d x da) . rho
+        damp_b = -p.c2_b * c2 * (dax * rx + day * ry + daz * rz)  # (d x db) . rho
+        bx, by, bz = p.c2 * rx, p.c2 * ry, p.c2 * rz
+        m22, m23, m33 = J, 0.0, Jb * c2 * c2
+        fol_ax, fol_ay, fol_az, fol_uy, fol_uz = dax, day, daz, uby, ubz
     else:
-        dA, da, ka, na = unit_frame(qa, wa, p.heading, sin, cos)
-        dB, db, kb, nb = unit_frame(qb, wb, p.heading + 0.5 * math.pi, sin, cos)
-        body = (dA, da, db, db, ka)              # follower force: only for Case I (spherical)
-        sigma = _lin((S, ka), (Sb, kb))
-        rho_a = wa - rel * _dot(na, om1)
-        rho_b = wb - rel * _dot(nb, om1)
+        ch, sh = cos(p.heading), sin(p.heading)
+        sa, ca, sb, cb = sin(qa), cos(qa), sin(qb), cos(qb)
+        # unit a in the plane (ch, sh, 0), unit b in (-sh, ch, 0); bearing axes na, nb.
+        dax, day, daz = ca * ch, ca * sh, -sa
+        dbx, dby, dbz = -cb * sh, cb * ch, -sb
+        kax, kay, kaz = -wa * wa * sa * ch, -wa * wa * sa * sh, -wa * wa * ca
+        kbx, kby, kbz = wb * wb * sb * sh, -wb * wb * sb * ch, -wb * wb * cb
+        sx, sy, sz = S * kax + Sb * kbx, S * kay + Sb * kby, S * kaz + Sb * kbz
+        rho_a = wa - rel * (-sh * om1x + ch * om1y)
+        rho_b = wb - rel * (-ch * om1x - sh * om1y)
         damp_a = p.c2 * rho_a
         damp_b = p.c2_b * rho_b
-        back = _lin((p.c2 * rho_a, na), (p.c2_b * rho_b, nb))
-    ge = (-p.accel_x, -p.accel_y, p.gravity + p.accel_up)
-    force = payload_force(t, p, hub, body, sin, cos)
-    drift = _lin((ddl, e1), (2.0 * dl, de1), (l, k1))   # r_H'' - l E1 q1''
-    hub_load = [m * (g - r) - s + f for g, r, s, f in zip(ge, drift, sigma, force)]
-    back_th = _dot(_cross(e1, a1), back)
-    back_ps = _dot(_cross(e1, b1), back)
-    f_th = l * _dot(a1, hub_load) - p.c1 * _dot(a1, de1) + rel * back_th
-    f_ps = l * _dot(b1, hub_load) - p.c1 * _dot(b1, de1) + rel * back_ps
+        ga, gb = p.c2 * rho_a, p.c2_b * rho_b
+        bx, by, bz = -sh * ga - ch * gb, ch * ga - sh * gb, 0.0 * ga
+        m22, m23, m33 = J, 0.0, Jb
+        fol_ax = fol_ay = fol_az = fol_uy = fol_uz = 0.0
+    # The force on the payload: horizontal, or the heading fixed in the payload cable's frame.
+    f = p.force_amplitude * sin(p.force_frequency * t + p.force_phase)
+    fch, fsh = cos(p.force_heading), sin(p.force_heading)
+    fol, on2 = p.follower, p.payload_on_body2
+    tx = a1x + on2 * (fol_ax - a1x)
+    ty = a1y + on2 * (fol_ay - a1y)
+    tz = a1z + on2 * (fol_az - a1z)
+    vy = u1y + on2 * (fol_uy - u1y)
+    vz = u1z + on2 * (fol_uz - u1z)
+    hor = 1.0 - fol
+    fx = p.ext_fx + f * (fol * fch * tx + hor * fch)
+    fy = p.ext_fy + f * (fol * (fch * ty + fsh * vy) + hor * fsh)
+    fz = p.ext_fz + f * fol * (fch * tz + fsh * vz)
+    gx, gy, gz = -p.accel_x, -p.accel_y, p.gravity + p.accel_up
+    # r_H'' - l E1 q1''
+    rx_, ry_, rz_ = (ddl * e1x + 2.0 * dl * de1x + l * k1x, ddl * e1y + 2.0 * dl * de1y
+                     + l * k1y, ddl * e1z + 2.0 * dl * de1z + l * k1z)
+    hx, hy, hz = m * (gx - rx_) - sx + fx, m * (gy - ry_) - sy + fy, m * (gz - rz_) - sz + fz
+    f_th = (l * (a1x * hx + a1y * hy + a1z * hz) - p.c1 * w1
+            + rel * (u1y * by + u1z * bz))
+    f_ps = (l * ct * (u1y * hy + u1z * hz) - p.c1 * ct * ct * v1
+            - rel * ct * (a1x * bx + a1y * by + a1z * bz))
     lever = p.payload_lever
-    load_a = [S * (g - r) - J * k + lever * f for g, r, k, f in zip(ge, drift, ka, force)]
-    load_b = [Sb * (g - r) - Jb * k + lever * f for g, r, k, f in zip(ge, drift, kb, force)]
-    f_a = p.has_a * (_dot(da, load_a) - damp_a)
-    f_b = p.has_b * (_dot(db, load_b) - damp_b)
+    gx_, gy_, gz_ = gx - rx_, gy - ry_, gz - rz_
+    f_a = p.has_a * (dax * (S * gx_ - J * kax + lever * fx) + day * (S * gy_ - J * kay
+                     + lever * fy) + daz * (S * gz_ - J * kaz + lever * fz) - damp_a)
+    f_b = p.has_b * (dbx * (Sb * gx_ - Jb * kbx + lever * fx) + dby * (Sb * gy_ - Jb * kby
+                     + lever * fy) + dbz * (Sb * gz_ - Jb * kbz + lever * fz) - damp_b)
     ml2 = m * l * l
-    mass = (ml2 * _dot(a1, a1), ml2 * _dot(a1, b1), l * S * _dot(a1, da), l * Sb * _dot(a1, db),
-            ml2 * _dot(b1, b1), l * S * _dot(b1, da), l * Sb * _dot(b1, db),
-            J * _dot(da, da), p.spherical * J * _dot(da, db), Jb * _dot(db, db))
+    lS, lSb = l * S, l * Sb
+    mass = (ml2, 0.0 * st, lS * (a1x * dax + a1y * day + a1z * daz),
+            lSb * (a1x * dbx + a1y * dby + a1z * dbz), ml2 * ct * ct,
+            lS * (b1y * day + b1z * daz), lSb * (b1y * dby + b1z * dbz), m22, m23, m33)
     return mass, (f_th, f_ps, f_a, f_b)
 
 
