@@ -216,8 +216,14 @@ def integrate_reference(params, x0, t_eval, rtol=1e-10, atol=1e-12, method='DOP8
 
     t_eval = np.asarray(t_eval, dtype=float)
     x0 = _check_x('x0', x0, '8 numbers')
-    sol = solve_ivp(lambda t, x: dynamics.dynamics(t, x, params), (t_eval[0], t_eval[-1]),
-                    x0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+    acc, sin, cos = dynamics.accelerations_components, math.sin, math.cos
+
+    def rhs(t, x):
+        x = x.tolist()
+        return x[4:] + list(acc(t, *x, params, sin, cos))
+
+    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), x0, method=method, t_eval=t_eval, rtol=rtol,
+                    atol=atol)
     if not sol.success:
         raise IntegrationError(f'reference integration failed: {sol.message}')
     return sol.y.T

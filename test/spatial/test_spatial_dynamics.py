@@ -329,3 +329,58 @@ def test_stacking_refuses_mixed_body_kinds_and_states_of_the_wrong_shape():
         sint.Stepper(p, (0.0, 0.0, 0.0, 0.0))
     with pytest.raises(ParameterError, match=r'x0 = .*shape \(\.\.\., 8\)'):
         sint.integrate_batch(p, np.zeros((3, 4)), 1.0, 0.01)
+
+
+# --------------------------------------------------------------------------------------------
+# A constant suspension acceleration in both axes; tiny forcing at a heading
+
+
+@pytest.mark.parametrize('name', VARIANTS)
+def test_constant_suspension_acceleration_tilts_everything_along_the_effective_gravity(name):
+    """At rest in the accelerating frame every cable, link and unit axis lies along g_e."""
+    accel = (1.2, -0.7, 0.8)
+    p, _ = spatial_pair(name, 300.0, suspension_accel=accel)
+    ge = np.array([-accel[0], -accel[1], G + accel[2]])
+    e = ge / np.linalg.norm(ge)
+    th, ps = math.asin(e[0]), math.atan2(e[1], e[2])
+    x = np.zeros(8)
+    x[:2] = th, ps
+    if p.spherical:
+        x[2:4] = th, ps
+    else:
+        for j, heading in ((2, p.heading), (3, p.heading + 0.5 * math.pi)):
+            if (p.has_a, p.has_b)[j - 2]:
+                x[j] = math.atan2(ge[0] * math.cos(heading) + ge[1] * math.sin(heading), ge[2])
+    assert np.max(np.abs(sdyn.accelerations(0.0, x, p))) < 1e-12
+    assert abs(ps) > 0.05 and abs(th) > 0.1
+
+
+def harmonic_fit(t, y, omega):
+    """Complex X with y(t) = Im(X e^{i omega t}) + const, by least squares."""
+    basis = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
+    coef = np.linalg.lstsq(basis, y, rcond=None)[0]
+    return coef[1] + 1j * coef[0]
+
+
+@pytest.mark.parametrize('name', ('case2', 'case3_heading'))
+def test_tiny_forcing_at_a_heading_reproduces_the_linear_response(name):
+    """Started on the linear steady state, the nonlinear model stays on it, in both axes."""
+    crane_name, heading, second = VARIANTS[name]
+    crane = si_cranes(300.0)[crane_name]
+    omega = 0.95 * math.sqrt(G / crane.reduce().payload_distance)
+    lin = slin.linearize(smod.make_params(crane, heading=heading, second_unit=second))
+    amplitude = 1e-3 / np.max(np.abs(lin.frf(omega, 0.3)))          # swings of 1e-3 rad
+    force = model.SideForce(amplitude, omega, 0.0, 'horizontal')
+    p = smod.make_params(crane, force, heading=heading, second_unit=second,
+                         force_heading=0.3)
+    response = np.zeros(4, dtype=complex)
+    response[list(lin.coordinates)] = lin.frf(omega, 0.3)[0] * force.amplitude
+    # F sin(omega t) drives Im(H F e^{i omega t}).
+    x0 = np.concatenate([response.imag, omega * response.real])
+    period = 2.0 * math.pi / omega
+    t = np.linspace(4 * period, 12 * period, 321)
+    states = sint.integrate_reference(p, x0, np.r_[0.0, t], rtol=1e-10, atol=1e-14)[1:]
+    assert np.abs(response[1]) > 0.1 * np.abs(response[0])      # both axes swing
+    for j in lin.coordinates:
+        assert abs(harmonic_fit(t, states[:, j], omega) - response[j]) < 1e-4 * np.max(
+            np.abs(response))                                 # measured: 1.2e-6, 5.9e-7
