@@ -147,7 +147,7 @@ class Stepper:
         self.state = state
 
 
-def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None):
+def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback=None):
     """
     RK4 with a fixed step over a batch of spatial cranes.
 
@@ -161,6 +161,9 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None):
         s; ``ceil((t_end - t0) / step)`` equal steps of at most ``step``.
     record_every : int, optional
         Record the state every this many steps.
+    callback : callable, optional
+        ``callback(t, comps)`` after every step, with the eight state components (arrays of
+        the batch shape; not to be modified).
 
     Returns
     -------
@@ -184,6 +187,8 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None):
     with np.errstate(over='ignore', invalid='ignore'):
         for i in range(n):
             comps = rk4_components(t0 + i * h, comps, h, params, np.sin, np.cos)
+            if callback is not None:
+                callback(t0 + (i + 1) * h, comps)
             if record_every and (i + 1) % record_every == 0:
                 times.append(t0 + (i + 1) * h)
                 states.append(np.stack(np.broadcast_arrays(*comps), axis=-1))
