@@ -9,7 +9,10 @@ small out-of-plane swing added for the spatial run:
   f1 0.002, d1 0.05, d2 0.04, l1 20 m) and Case II (mu 0.05, eta 1), at the live default step,
   over ``--duration`` simulated seconds: steps/s and the real-time factor;
 - batch: ``integrate_batch`` over ``--cranes`` cranes of each kind (mu swept over 0.01...0.3),
-  ``--batch-duration`` simulated seconds at the live step: crane-steps/s.
+  ``--batch-duration`` simulated seconds at the live step: crane-steps/s;
+- steady: the steady engines, :func:`crane_absorber.studies.steady.steady_amplitudes` and
+  :func:`crane_absorber.spatial.steady.steady_amplitudes`, on the same ``--cranes`` cranes
+  (their defaults: 40 steps per period, ``--settle`` + 3 periods): grid points/s.
 
 Every figure is a best of ``--runs`` wall times from this run; the ratios are spatial / planar.
 The spatial model also integrates the out-of-plane axis (8 states instead of 4).
@@ -27,6 +30,8 @@ import time
 from crane_absorber import dynamics, integrate, model
 from crane_absorber.spatial import integrate as spatial_integrate
 from crane_absorber.spatial import model as spatial_model
+from crane_absorber.spatial import steady as spatial_steady
+from crane_absorber.studies import steady
 import numpy as np
 
 STEP = integrate.DEFAULT_STEP
@@ -83,19 +88,37 @@ def batch(kind, cranes, duration, runs):
     return best_of(runs, planar), best_of(runs, spatial)
 
 
+def steady_engines(kind, cranes, settle, runs):
+    mus = np.linspace(0.01, 0.3, cranes)
+    built = [crane_of(kind, mu) for mu in mus]
+    planar_p = dynamics.stack_params([dynamics.make_params(c.reduce(), f) for c, f in built])
+    spatial_p = spatial_model.stack_params([spatial_model.make_params(c, f) for c, f in built])
+
+    def planar():
+        steady.steady_amplitudes(planar_p, periods_settle=settle)
+
+    def spatial():
+        spatial_steady.steady_amplitudes(spatial_p, periods_settle=settle)
+
+    return best_of(runs, planar), best_of(runs, spatial)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
     parser.add_argument('--duration', type=float, default=20.0, help='live, simulated s')
     parser.add_argument('--cranes', type=int, default=2000, help='cranes per batch')
     parser.add_argument('--batch-duration', type=float, default=5.0, help='batch, simulated s')
+    parser.add_argument('--settle', type=float, default=10.0, help='steady: settling periods')
     parser.add_argument('--runs', type=int, default=3)
     parser.add_argument('--quick', action='store_true', help='CI size')
     args = parser.parse_args(argv)
     if args.quick:
         args.duration, args.cranes, args.batch_duration, args.runs = 4.0, 200, 1.0, 1
-    if args.duration <= 0 or args.cranes < 1 or args.batch_duration <= 0 or args.runs < 1:
-        print('ERROR: need --duration > 0, --cranes >= 1, --batch-duration > 0, --runs >= 1',
-              file=sys.stderr)
+        args.settle = 2.0
+    if (args.duration <= 0 or args.cranes < 1 or args.batch_duration <= 0 or args.runs < 1
+            or args.settle < 0):
+        print('ERROR: need --duration > 0, --cranes >= 1, --batch-duration > 0, --runs >= 1, '
+              '--settle >= 0', file=sys.stderr)
         return 1
     steps = int(round(args.duration / STEP))
     print(f'live Stepper, h = {STEP:g} s, {args.duration:g} s simulated ({steps} steps), '
@@ -115,6 +138,13 @@ def main(argv=None):
         wp, ws = batch(kind, args.cranes, args.batch_duration, args.runs)
         work = args.cranes * bsteps
         print(f'{kind:10s} {work / wp:21.3e} {work / ws:22.3e} {wp / ws:15.3f}')
+    print(f'\nsteady engines, {args.cranes} cranes, {args.settle:g} + 3 periods, best of '
+          f'{args.runs}')
+    print(f'{"system":10s} {"planar points/s":>16s} {"spatial points/s":>17s} '
+          f'{"spatial/planar":>15s}')
+    for kind in ('case3', 'case2'):
+        wp, ws = steady_engines(kind, args.cranes, args.settle, args.runs)
+        print(f'{kind:10s} {args.cranes / wp:16.1f} {args.cranes / ws:17.1f} {wp / ws:15.3f}')
     return 0
 
 
