@@ -384,3 +384,16 @@ def test_tiny_forcing_at_a_heading_reproduces_the_linear_response(name):
     for j in lin.coordinates:
         assert abs(harmonic_fit(t, states[:, j], omega) - response[j]) < 1e-4 * np.max(
             np.abs(response))                                 # measured: 1.2e-6, 5.9e-7
+
+
+def test_direction_and_payload_helpers_follow_the_convention():
+    from spatial_oracles import cardan, DOWN
+    for th, ps in ((0.3, -0.7), (-1.2, 0.4), (0.0, 0.0)):
+        assert smod.cable_direction(th, ps) == pytest.approx(cardan(th, ps) @ DOWN, abs=1e-15)
+    x = np.array([0.1, -0.2, 0.3, 0.4, 0.0, 0.0, 0.0, 0.0])
+    for name, want in (('case1', (0.3, 0.4)), ('case2', (0.1, -0.2)), ('case3', (0.1, -0.2))):
+        p, ref = spatial_pair(name)
+        assert tuple(float(a) for a in sdyn.payload_angles(x, p)) == want
+        position = np.array(sdyn.payload_position(x, p))
+        assert position == pytest.approx(np.real(ref.positions(x[:4], 0.0)[ref.payload]),
+                                         abs=1e-12)
