@@ -1,0 +1,234 @@
+"""
+Time integration of the spatial crane: a fixed-step RK4 (one state or a batch) and a reference.
+
+The RK4 is the planar integrator's scheme (:mod:`crane_absorber.integrate`) on the eight state
+components: the same stages in the same order, so that in the plane the two agree to rounding.
+:func:`integrate_reference` is scipy's DOP853 at tight tolerances, the oracle of the tests.
+
+A non-finite or runaway state raises :class:`~crane_absorber.errors.DivergenceError`. The Cardan
+angles are singular where a cable or link is horizontal along the trolley axis (|th| = 90 deg):
+in the plane nothing happens there (the out-of-plane rows stay exact zeros), out of it the
+out-of-plane rate grows without bound near it and the runaway guard stops the integration.
+"""
+
+import math
+
+from crane_absorber.errors import (
+    check_finite, check_positive, check_positive_int, DivergenceError, IntegrationError,
+    ParameterError,
+)
+from crane_absorber.integrate import BATCH_CHECK_EVERY, DEFAULT_STEP, MAX_ANGLE_RATE
+from crane_absorber.spatial import dynamics
+import numpy as np
+
+
+def _check_floats(t, x):
+    for v in x:
+        if not math.isfinite(v):
+            raise DivergenceError(t, x, 'non-finite state')
+    if max(abs(x[4]), abs(x[5]), abs(x[6]), abs(x[7])) > MAX_ANGLE_RATE:
+        raise DivergenceError(t, x, f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
+
+
+def _check_batch(t, comps):
+    worst = max(float(np.max(np.abs(c))) for c in comps[4:])
+    if worst <= MAX_ANGLE_RATE:
+        return
+    x = np.stack(np.broadcast_arrays(*comps), axis=-1)
+    finite = np.isfinite(x).all(axis=-1)
+    bad = ~finite | (np.max(np.abs(x[..., 4:]), axis=-1) > MAX_ANGLE_RATE)
+    if not np.any(bad):
+        return
+    where = np.argwhere(bad)
+    first = tuple(int(i) for i in where[0])
+    reason = 'non-finite state' if not finite[first] else (
+        f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
+    raise DivergenceError(t, x[first], f'{reason} for crane {first} '
+                          f'({len(where)} of {bad.size} in the batch diverged)')
+
+
+def _check_x(name, x, shape_text='shape (..., 8)'):
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 0 or x.shape[-1] != 8:
+        raise ParameterError(name, f'an array of shape {x.shape}',
+                             shape_text + ": (th1, ps1, qa, qb, th1', ps1', qa', qb')")
+    return x
+
+
+def rk4_components(t, x, h, p, sin, cos):
+    """
+    One RK4 step on the eight state components ``x``; floats (math) or arrays (numpy).
+
+    The same stages in the same order as :func:`crane_absorber.integrate.rk4_components`.
+    """
+    acc = dynamics.accelerations_components
+    hh = 0.5 * h
+    q, w = x[:4], x[4:]
+    k1 = acc(t, *x, p, sin, cos)
+    u1 = [wi + hh * ki for wi, ki in zip(w, k1)]
+    k2 = acc(t + hh, *(qi + hh * wi for qi, wi in zip(q, w)), *u1, p, sin, cos)
+    u2 = [wi + hh * ki for wi, ki in zip(w, k2)]
+    k3 = acc(t + hh, *(qi + hh * ui for qi, ui in zip(q, u1)), *u2, p, sin, cos)
+    u3 = [wi + h * ki for wi, ki in zip(w, k3)]
+    k4 = acc(t + h, *(qi + h * ui for qi, ui in zip(q, u2)), *u3, p, sin, cos)
+    sixth = h / 6.0
+    return (tuple(qi + sixth * (wi + 2.0 * (a + b) + c)
+                  for qi, wi, a, b, c in zip(q, w, u1, u2, u3))
+            + tuple(wi + sixth * (a + 2.0 * (b + c) + d)
+                    for wi, a, b, c, d in zip(w, k1, k2, k3, k4)))
+
+
+def rk4_step(t, x, h, p):
+    """One classical RK4 step of size ``h`` (s) from states ``x`` (shape (..., 8)), arrays."""
+    x = np.asarray(x, dtype=float)
+    new = rk4_components(t, tuple(x[..., i] for i in range(8)), h, p, np.sin, np.cos)
+    return np.stack(np.broadcast_arrays(*new), axis=-1)
+
+
+class Stepper:
+    """
+    Fixed-step RK4 for one spatial crane (the spatial twin of the planar ``Stepper``).
+
+    Python floats and ``math`` (no array per step), like the planar stepper.
+
+    Parameters
+    ----------
+    params : SpatialParams
+        Scalar parameters; :attr:`params` may be replaced between two steps.
+    state : sequence of 8 floats
+        Initial (th1, ps1, qa, qb, th1', ps1', qa', qb'), rad and rad/s.
+    step : float
+        Sub-step, s.
+    t0 : float
+        Initial time, s.
+
+    """
+
+    def __init__(self, params, state=(0.0,) * 8, step=DEFAULT_STEP, t0=0.0):
+        self.params = params
+        self.step = check_positive('step', step, ' s')
+        self.reset(state, t0)
+
+    @property
+    def t(self):
+        """Return the simulated time, s: t0 + steps * step."""
+        return self._t0 + self.steps * self.step
+
+    def advance(self, duration):
+        """Integrate ``duration`` seconds in whole sub-steps; return the number taken."""
+        duration = check_finite('duration', duration, 'a finite number >= 0 s')
+        if duration < 0.0:
+            raise ParameterError('duration', duration, 'a finite number >= 0 s')
+        ratio = duration / self.step
+        n = int(math.floor(ratio + 1e-9 * max(1.0, ratio)))
+        p, h, sin, cos = self.params, self.step, math.sin, math.cos
+        for _ in range(n):
+            t = self._t0 + self.steps * h
+            new = rk4_components(t, self.state, h, p, sin, cos)
+            _check_floats(t + h, new)
+            self.state = new
+            self.steps += 1
+        return n
+
+    def step_once(self):
+        """Take one sub-step; raise :class:`DivergenceError` on a runaway state."""
+        self.advance(self.step)
+
+    def reset(self, state=(0.0,) * 8, t0=None):
+        """Restart from ``state`` at time ``t0`` (default: the current time)."""
+        t0 = self.t if t0 is None else check_finite('t0', t0)
+        array = _check_x('state', state, '8 numbers')
+        if array.shape != (8,):
+            raise ParameterError('state', f'an array of shape {array.shape}', '8 numbers')
+        state = tuple(float(v) for v in array)
+        _check_floats(t0, state)
+        self._t0 = t0
+        self.steps = 0
+        self.state = state
+
+
+def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback=None):
+    """
+    RK4 with a fixed step over a batch of spatial cranes.
+
+    Parameters
+    ----------
+    params : SpatialParams
+        Fields broadcastable against ``x0[..., 0]`` (see ``spatial.model.stack_params``).
+    x0 : array_like, shape (..., 8)
+        Initial states.
+    t_end, step, t0 : float
+        s; ``ceil((t_end - t0) / step)`` equal steps of at most ``step``.
+    record_every : int, optional
+        Record the state every this many steps.
+    callback : callable, optional
+        ``callback(t, comps)`` after every step, with the eight state components (arrays of
+        the batch shape; not to be modified).
+
+    Returns
+    -------
+    t : ndarray
+    x : ndarray, shape (len(t), ..., 8)
+
+    """
+    step = check_positive('step', step, ' s')
+    t0 = check_finite('t0', t0)
+    t_end = check_finite('t_end', t_end, f'a finite time >= t0 = {t0!r} s')
+    if t_end < t0:
+        raise ParameterError('t_end', t_end, f'a finite time >= t0 = {t0!r} s')
+    if record_every is not None:
+        check_positive_int('record_every', record_every)
+    x0 = _check_x('x0', x0)
+    shape = np.broadcast_shapes(x0.shape[:-1], *(np.shape(v) for v in params))
+    comps = tuple(np.array(np.broadcast_to(x0[..., i], shape)) for i in range(8))
+    n = int(math.ceil((t_end - t0) / step - 1e-9)) if t_end > t0 else 0
+    h = (t_end - t0) / n if n else 0.0
+    times, states = [t0], [np.stack(comps, axis=-1)]
+    with np.errstate(over='ignore', invalid='ignore'):
+        for i in range(n):
+            comps = rk4_components(t0 + i * h, comps, h, params, np.sin, np.cos)
+            if callback is not None:
+                callback(t0 + (i + 1) * h, comps)
+            if record_every and (i + 1) % record_every == 0:
+                times.append(t0 + (i + 1) * h)
+                states.append(np.stack(np.broadcast_arrays(*comps), axis=-1))
+            if (i + 1) % BATCH_CHECK_EVERY == 0:
+                _check_batch(t0 + (i + 1) * h, comps)
+    _check_batch(t0 + n * h, comps)
+    final = np.stack(np.broadcast_arrays(*comps), axis=-1)
+    if not np.all(np.isfinite(final)):
+        _raise_non_finite(t0 + n * h, final)
+    if not record_every:
+        times, states = [t0 + n * h], [final]
+    return np.array(times), np.array(states)
+
+
+def _raise_non_finite(t, x):
+    first = tuple(int(i) for i in np.argwhere(~np.isfinite(x).all(axis=-1))[0])
+    raise DivergenceError(t, x[first], f'non-finite state for crane {first}')
+
+
+def integrate_reference(params, x0, t_eval, rtol=1e-10, atol=1e-12, method='DOP853'):
+    """
+    Adaptive reference solution with scipy's ``solve_ivp`` (scalar parameters).
+
+    Returns
+    -------
+    ndarray, shape (len(t_eval), 8)
+
+    """
+    from scipy.integrate import solve_ivp
+
+    t_eval = np.asarray(t_eval, dtype=float)
+    x0 = _check_x('x0', x0, '8 numbers')
+    acc, sin, cos = dynamics.accelerations_components, math.sin, math.cos
+
+    def rhs(t, x):
+        x = x.tolist()
+        return x[4:] + list(acc(t, *x, params, sin, cos))
+
+    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), x0, method=method, t_eval=t_eval, rtol=rtol,
+                    atol=atol)
+    if not sol.success:
+        raise IntegrationError(f'reference integration failed: {sol.message}')
+    return sol.y.T
