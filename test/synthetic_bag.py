@@ -67,7 +67,21 @@ def hoist(t):
     return LENGTH_END, 0.0
 
 
-def joint_state(t, ns, frame_id='suspension'):
+def spatial_angles(t, heading):
+    """
+    (th, ps) of a payload swinging in the vertical plane at ``heading`` deg from x.
+
+    The horizontal direction of the cable is PAYLOAD_AMPLITUDE sin(w t) (cos h, sin h):
+    sin th = its x, cos th sin ps = its y.
+    """
+    offset = PAYLOAD_AMPLITUDE * math.sin(2 * math.pi * PAYLOAD_FREQUENCY * t)
+    u = offset * math.cos(math.radians(heading))
+    v = offset * math.sin(math.radians(heading))
+    th = math.asin(u)
+    return th, math.asin(v / math.cos(th))
+
+
+def joint_state(t, ns, frame_id='suspension', heading=None):
     wp, wa = 2 * math.pi * PAYLOAD_FREQUENCY, 2 * math.pi * ABSORBER_FREQUENCY
     length, speed = hoist(t)
     msg = JointState(name=['payload_swing', 'absorber_swing', 'hoist'],
@@ -76,6 +90,13 @@ def joint_state(t, ns, frame_id='suspension'):
                      velocity=[PAYLOAD_AMPLITUDE * wp * math.cos(wp * t),
                                ABSORBER_AMPLITUDE * wa * math.cos(wa * t + 0.3), speed],
                      effort=[0.0, 0.0, 0.0])
+    if heading is not None:                 # the spatial node's joints: two more, appended
+        th, ps = spatial_angles(t, heading)
+        msg.name = ['payload_swing', 'absorber_swing', 'hoist', 'payload_swing_lateral',
+                    'absorber_swing_lateral']
+        msg.position = [th, msg.position[1], length, ps, 0.0]
+        msg.velocity = list(msg.velocity) + [0.0, 0.0]
+        msg.effort = [0.0] * 5
     msg.header.stamp = stamp(ns)
     msg.header.frame_id = frame_id
     return msg
@@ -113,12 +134,13 @@ def _markers(ns, x, length):
 
 def write_bag(path, namespace='/', duration=DURATION, rate=RATE, commands=True,
               diagnostics=True, baseline=True, amplitude_topics=True, markers=True,
-              joint_topic='joint_states', **writer_options):
+              joint_topic='joint_states', heading=None, **writer_options):
     """
     Write the synthetic recording; return the number of JointState messages.
 
     Samples are at ``i / rate`` for ``i = 0 .. duration * rate`` (both ends included, so a
-    whole number of swing periods).
+    whole number of swing periods). ``heading`` (deg): the spatial node's five joints, the
+    payload swinging in the vertical plane at that heading (:func:`spatial_angles`).
     """
     ns_prefix = namespace if namespace.endswith('/') else namespace + '/'
     topics = {'joints': ns_prefix + joint_topic}
@@ -146,7 +168,7 @@ def write_bag(path, namespace='/', duration=DURATION, rate=RATE, commands=True,
                 t_command, relative, make = pending.pop(0)
                 command_ns = T0_NS + int(round(t_command * 1e9))
                 writer.write(ns_prefix + relative, make(), command_ns)
-            js = joint_state(t, ns)
+            js = joint_state(t, ns, heading=heading)
             writer.write(topics['joints'], js, ns)
             if amplitude_topics:
                 writer.write(f'{ns_prefix}payload/swing_amplitude',

@@ -20,13 +20,13 @@ from crane_absorber.bags.cdr import parse_joint_state
 from crane_absorber.bags.export import CSV_FILES, write_csv
 from crane_absorber.bags.metrics import (
     AmplitudeBin, Analysis, analyze, analyze_bag, BodyMetrics, dominant_frequencies,
-    FINAL_SHARE, FrequencyPeak, HOIST_MOVING_SPEED, HoistProfile, LENGTH_SPAN_MIN, Reduction,
-    Spectrum, spectrum,
+    FINAL_SHARE, FrequencyPeak, HOIST_MOVING_SPEED, HoistProfile, LENGTH_SPAN_MIN, Orbit,
+    orbit, Reduction, Spectrum, spectrum,
 )
 from crane_absorber.bags.telemetry import (
     ABSORBER_JOINT, AMPLITUDE_TOPICS, BASELINE_JOINT, Command, COMMAND_TOPICS,
     DIAGNOSTICS_TYPE, FLOAT64_TYPE, HOIST_JOINT, JOINT_ROLES, JOINT_STATE_TYPE, JointSeries,
-    load, PAYLOAD_JOINT, Rejection, ScalarSeries, Telemetry,
+    load, PAYLOAD_JOINT, PAYLOAD_LATERAL_JOINT, Rejection, ScalarSeries, Telemetry,
 )
 from crane_absorber.errors import AnalysisError, NoJointStateError
 
@@ -35,7 +35,8 @@ __all__ = [
     'BASELINE_JOINT', 'BodyMetrics', 'COMMAND_TOPICS', 'CSV_FILES', 'Command',
     'DIAGNOSTICS_TYPE', 'FINAL_SHARE', 'FLOAT64_TYPE', 'FrequencyPeak', 'HOIST_JOINT',
     'HOIST_MOVING_SPEED', 'HoistProfile', 'JOINT_ROLES', 'JOINT_STATE_TYPE', 'JointSeries',
-    'LENGTH_SPAN_MIN', 'NoJointStateError', 'PAYLOAD_JOINT', 'Reduction', 'Rejection',
+    'LENGTH_SPAN_MIN', 'NoJointStateError', 'Orbit', 'PAYLOAD_JOINT', 'PAYLOAD_LATERAL_JOINT',
+    'Reduction', 'Rejection', 'orbit',
     'ScalarSeries', 'Spectrum', 'Telemetry', 'analyze', 'analyze_bag', 'dominant_frequencies',
     'load', 'parse_joint_state', 'spectrum', 'write_csv',
 ]

@@ -16,7 +16,7 @@ from typing import Dict, List, Optional
 
 from crane_absorber import amplitude
 from crane_absorber.bags.telemetry import (
-    Command, HOIST_JOINT, JOINT_ROLES, load, Rejection,
+    Command, HOIST_JOINT, JOINT_ROLES, load, PAYLOAD_JOINT, PAYLOAD_LATERAL_JOINT, Rejection,
 )
 from crane_absorber.errors import AnalysisError
 import numpy as np
@@ -279,6 +279,99 @@ class AmplitudeBin:
 
 
 @dataclass
+class Orbit:
+    """
+    The payload's sway in both horizontal axes (bags of the spatial model).
+
+    From the joints ``payload_swing`` (th, the swing along x) and ``payload_swing_lateral``
+    (ps, along y, REP 103): the cable direction is (sin th, cos th sin ps, -cos th cos ps),
+    so the horizontal offset of the hub is l (sin th, cos th sin ps) and the swing radius
+    (the cable's angle from the vertical) is arccos(cos th cos ps). Over the final window
+    (the last :data:`FINAL_SHARE` of the record, at least one envelope window):
+
+    Attributes
+    ----------
+    radius_peak, radius_final : float
+        Largest swing radius, rad, over the record and over the final window.
+    heading : float
+        Direction of the swing's principal axis, deg from x towards y, in (-90, 90].
+    ellipticity : float
+        Minor over major axis of the swing (RMS along the principal axes): 0 for a swing in
+        one plane, 1 for a circular whirl.
+    axis_peak : dict
+        Largest final-window swing along x and along y, rad (``{'x': ..., 'y': ...}``).
+    by_heading : list of (float, float)
+        ``(heading deg, largest final-window swing angle along that heading, rad)``, every
+        15 deg over [0, 180).
+    length_scaled : bool
+        True when the offsets are metres (a ``hoist`` joint gives l), else per metre of cable.
+    t, x, y : numpy.ndarray
+        The horizontal offset of the hub, for the orbit plot (not in ``to_dict``).
+
+    """
+
+    radius_peak: float
+    radius_final: float
+    heading: float
+    ellipticity: float
+    axis_peak: Dict[str, float]
+    by_heading: list
+    length_scaled: bool
+    t: np.ndarray = field(repr=False)
+    x: np.ndarray = field(repr=False)
+    y: np.ndarray = field(repr=False)
+
+    HEADING_STEP = 15.0
+
+    def to_dict(self):
+        """JSON-ready summary (no arrays)."""
+        return {'radius_peak': self.radius_peak, 'radius_final': self.radius_final,
+                'heading_deg': self.heading, 'ellipticity': self.ellipticity,
+                'axis_peak': dict(self.axis_peak),
+                'by_heading': [{'heading_deg': h, 'peak': a} for h, a in self.by_heading],
+                'offset_unit': 'm' if self.length_scaled else 'm per m of cable'}
+
+
+def orbit(t, swing, lateral, length=None, window=0.0):
+    """
+    Return the :class:`Orbit` of the payload from its two swing angles, rad.
+
+    ``length`` (m, per sample) scales the offsets; ``window`` (s) is the least span of the
+    final window. None when fewer than two samples have both angles.
+    """
+    keep = np.isfinite(swing) & np.isfinite(lateral)
+    if length is not None:
+        keep &= np.isfinite(length)
+    t, th, ps = t[keep], swing[keep], lateral[keep]
+    if t.size < 2:
+        return None
+    scale = 1.0 if length is None else length[keep]
+    u, v = np.sin(th), np.cos(th) * np.sin(ps)          # direction of the cable, horizontal
+    radius = np.arccos(np.clip(np.cos(th) * np.cos(ps), -1.0, 1.0))
+    final = _final_mask(t, window)
+    uf, vf = u[final], v[final]
+    cov = np.cov(np.vstack([uf, vf]), bias=True) if uf.size > 1 else np.zeros((2, 2))
+    values, vectors = np.linalg.eigh(cov)
+    major = vectors[:, 1]
+    heading = math.degrees(math.atan2(major[1], major[0]))
+    heading = heading - 180.0 if heading > 90.0 else heading + 180.0 if heading <= -90.0 \
+        else heading
+    ellipticity = math.sqrt(max(values[0], 0.0) / values[1]) if values[1] > 0 else 0.0
+    by_heading = []
+    for k in range(int(180.0 / Orbit.HEADING_STEP)):
+        phi = math.radians(k * Orbit.HEADING_STEP)
+        along = min(1.0, float(np.max(np.abs(uf * math.cos(phi) + vf * math.sin(phi)))))
+        by_heading.append((k * Orbit.HEADING_STEP, math.asin(along)))
+    return Orbit(
+        radius_peak=float(np.max(radius)), radius_final=float(np.max(radius[final])),
+        heading=float(heading), ellipticity=float(ellipticity),
+        axis_peak={'x': float(np.arcsin(np.max(np.abs(uf)))),
+                   'y': float(np.arcsin(np.max(np.abs(vf))))},
+        by_heading=by_heading, length_scaled=length is not None, t=t, x=u * scale,
+        y=v * scale)
+
+
+@dataclass
 class Analysis:
     """Everything :func:`analyze` finds in a bag; ``to_dict()`` is the JSON summary."""
 
@@ -293,6 +386,7 @@ class Analysis:
     rejections: List[Rejection]
     diagnostics: Dict[str, Dict[str, str]]
     notes: List[str]
+    orbit: Optional[Orbit] = None
 
     def body(self, name_or_role):
         """Return the :class:`BodyMetrics` with this name or role (first match), or None."""
@@ -362,6 +456,7 @@ class Analysis:
                                       'sources': r.sources, 'last': r.last}
                                      for r in self.rejections]},
             'diagnostics': self.diagnostics,
+            'orbit': None if self.orbit is None else self.orbit.to_dict(),
             'notes': self.notes,
         }
         return _clean(document)
@@ -588,12 +683,18 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
     if hoist_joint in joints.position:
         hoist = _hoist_profile(hoist_joint, joints.t, joints.position[hoist_joint],
                                joints.velocity.get(hoist_joint))
+    sway = None
+    if PAYLOAD_JOINT in joints.position and PAYLOAD_LATERAL_JOINT in joints.position:
+        sway = orbit(joints.t, joints.position[PAYLOAD_JOINT],
+                     joints.position[PAYLOAD_LATERAL_JOINT],
+                     joints.position.get(hoist_joint),
+                     payload.envelope_window if payload is not None else 0.0)
     return Analysis(
         path=telemetry.path, joint_topic=joints.topic, duration=telemetry.duration,
         time_base=telemetry.time_base, bodies=bodies, hoist=hoist,
         amplitude_vs_length=_amplitude_vs_length(hoist, bodies, length_bins),
         commands=list(telemetry.commands), rejections=list(telemetry.rejections),
-        diagnostics=dict(telemetry.diagnostics), notes=notes)
+        diagnostics=dict(telemetry.diagnostics), notes=notes, orbit=sway)
 
 
 def _baseline_channel(series, window):

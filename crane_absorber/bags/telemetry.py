@@ -31,10 +31,14 @@ DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
 #: Joint names of the node and the role of each.
 PAYLOAD_JOINT = 'payload_swing'
 ABSORBER_JOINT = 'absorber_swing'
+#: The out-of-plane angles of the spatial model (swing towards +y, REP 103).
+PAYLOAD_LATERAL_JOINT = 'payload_swing_lateral'
+ABSORBER_LATERAL_JOINT = 'absorber_swing_lateral'
 BASELINE_JOINT = 'baseline_swing'
 HOIST_JOINT = 'hoist'
 JOINT_ROLES = {PAYLOAD_JOINT: 'payload', ABSORBER_JOINT: 'absorber',
-               BASELINE_JOINT: 'baseline'}
+               BASELINE_JOINT: 'baseline', PAYLOAD_LATERAL_JOINT: 'payload_lateral',
+               ABSORBER_LATERAL_JOINT: 'absorber_lateral'}
 
 #: The node's amplitude topics (relative to its namespace) and the body each belongs to.
 AMPLITUDE_TOPICS = {'payload': 'payload/swing_amplitude',
@@ -42,7 +46,8 @@ AMPLITUDE_TOPICS = {'payload': 'payload/swing_amplitude',
                     'baseline': 'baseline/swing_amplitude'}
 
 #: Command topics of the node, relative to its namespace; a trailing '/' is a prefix.
-COMMAND_TOPICS = ('hoist_length', 'tuning/', 'external_force', 'suspension/acceleration')
+COMMAND_TOPICS = ('hoist_length', 'tuning/', 'external_force', 'suspension/acceleration',
+                  'suspension/cmd_vel')
 
 
 @dataclass
@@ -159,6 +164,9 @@ def _command_value(message):
     if hasattr(message, 'vector'):
         vector = message.vector
         return [float(vector.x), float(vector.y), float(vector.z)]
+    if hasattr(message, 'linear'):           # geometry_msgs/Twist: the velocity command
+        linear = message.linear
+        return [float(linear.x), float(linear.y), float(linear.z)]
     if hasattr(message, 'data'):
         data = message.data
         if isinstance(data, (bool, int, float, str)):

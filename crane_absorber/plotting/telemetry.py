@@ -19,7 +19,7 @@ plt = plotting.pyplot()
 __all__ = ['PLOT_FILES', 'amplitude_vs_length', 'save_all', 'spectra', 'time_series']
 
 #: File names :func:`save_all` writes.
-PLOT_FILES = ('time_series.png', 'spectrum.png', 'amplitude_vs_length.png')
+PLOT_FILES = ('time_series.png', 'spectrum.png', 'amplitude_vs_length.png', 'orbit.png')
 
 _MAX_POINTS = 4000
 _COLOURS = {'payload': 'tab:blue', 'absorber': 'tab:orange', 'baseline': 'tab:gray',
@@ -147,12 +147,38 @@ def amplitude_vs_length(result, path):
     return plotting.save(figure, path, tight_layout=False)
 
 
+def orbit(result, path):
+    """Draw the payload's horizontal trace (x against y), the final quarter darker."""
+    sway = result.orbit
+    if sway is None:
+        return None
+    figure, axis = plt.subplots(figsize=(6, 6))
+    t_final = sway.t[-1] - max(0.25 * (sway.t[-1] - sway.t[0]), 0.0)
+    early = sway.t < t_final
+    stride = max(1, sway.t.size // _MAX_POINTS)     # a curve in the plane: every n-th point
+    axis.plot(sway.y[early][::stride], sway.x[early][::stride], color='tab:blue', lw=0.5,
+              alpha=0.4, label='earlier')
+    axis.plot(sway.y[~early][::stride], sway.x[~early][::stride], color='tab:blue', lw=1.0,
+              label='final quarter')
+    unit = 'm' if sway.length_scaled else 'm per m of cable'
+    axis.set_xlabel(f'y, bridge ({unit})')
+    axis.set_ylabel(f'x, trolley ({unit})')
+    axis.invert_xaxis()                       # REP 103 seen from above: y to the left
+    axis.set_aspect('equal', adjustable='datalim')
+    axis.grid(True, alpha=0.3)
+    axis.legend(loc='upper right', fontsize='small')
+    axis.set_title(f'payload orbit: principal axis {sway.heading:.0f} deg, '
+                   f'ellipticity {sway.ellipticity:.2f}')
+    figure.tight_layout()
+    return plotting.save(figure, path, tight_layout=False)
+
+
 def save_all(result, directory):
     """Write the figures of :data:`PLOT_FILES` that have data; return the paths written."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     written = []
-    for name, draw in zip(PLOT_FILES, (time_series, spectra, amplitude_vs_length)):
+    for name, draw in zip(PLOT_FILES, (time_series, spectra, amplitude_vs_length, orbit)):
         path = draw(result, directory / name)
         if path is not None:
             written.append(path)

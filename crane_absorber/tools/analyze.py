@@ -59,13 +59,13 @@ def format_table(result):
     """Return the human-readable report of an :class:`~crane_absorber.bags.analysis.Analysis`."""
     lines = [f'Bag {result.path}: JointState {result.joint_topic}, {result.duration:.2f} s '
              f'({result.time_base} time)', '']
-    header = (f'{"body":<26} {"role":<9} {"samples":>8} {"peak":>9} {"rms":>9} '
+    header = (f'{"body":<26} {"role":<16} {"samples":>8} {"peak":>9} {"rms":>9} '
               f'{"env max":>9} {"env mean":>9} {"env final":>9}  dominant Hz (amplitude)')
     lines += ['Swing (rad; envelope = sliding peak of |angle|)', header, '-' * len(header)]
     for body in result.bodies:
         dominant = ', '.join(f'{p.frequency:.4g} ({p.amplitude:.3g})' for p in body.dominant)
         lines.append(
-            f'{body.name[:26]:<26} {body.role:<9} {body.samples:>8} {_number(body.peak):>9} '
+            f'{body.name[:26]:<26} {body.role:<16} {body.samples:>8} {_number(body.peak):>9} '
             f'{_number(body.rms):>9} {_number(body.envelope_max):>9} '
             f'{_number(body.envelope_mean):>9} {_number(body.envelope_final):>9}  '
             f'{dominant or "-"}')
@@ -75,6 +75,7 @@ def format_table(result):
                          f'{_number(recorded["max"])}, mean {_number(recorded["mean"])}, '
                          f'final {_number(recorded["final"])}')
     lines += _reduction_lines(result)
+    lines += _orbit_lines(result)
     lines += _hoist_lines(result)
     lines += _command_lines(result)
     for note in result.notes:
@@ -95,6 +96,21 @@ def _reduction_lines(result):
     else:
         lines.append('Reduction: no baseline channel (or no payload joint) in this bag')
     return lines
+
+
+def _orbit_lines(result):
+    """Return the report lines of the sway in both axes (spatial bags only)."""
+    sway = result.orbit
+    if sway is None:
+        return []
+    headings = ', '.join(f'{h:.0f}: {_number(a)}' for h, a in sway.by_heading)
+    return ['', 'Sway in both axes (payload; swing radius = the cable angle from the vertical):',
+            f'  radius peak {_number(sway.radius_peak)} rad, final {_number(sway.radius_final)}'
+            f' rad; principal axis {sway.heading:.1f} deg from x towards y, ellipticity '
+            f'{sway.ellipticity:.3f} (0: one plane, 1: a circular whirl)',
+            f'  final peak along x {_number(sway.axis_peak["x"])} rad, along y '
+            f'{_number(sway.axis_peak["y"])} rad',
+            f'  final peak by heading (deg: rad): {headings}']
 
 
 def _hoist_lines(result):

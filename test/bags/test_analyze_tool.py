@@ -62,6 +62,23 @@ def test_table_json_csv_and_plots(crane_bag, tmp_path):
         assert data[:8] == b'\x89PNG\r\n\x1a\n' and len(data) > 10_000
 
 
+def test_a_spatial_bag_gets_the_sway_in_both_axes_and_an_orbit_plot(tmp_path):
+    bag = tmp_path / 'spatial'
+    syn.write_bag(bag, heading=30.0, duration=20.0)
+    status, out, err = run(bag, '--plots', tmp_path / 'plots', '--json', tmp_path / 'r.json')
+    assert status == 0, err
+    assert 'payload_swing_lateral' in out and 'payload_lateral' in out
+    assert 'Sway in both axes' in out and 'principal axis 30.0 deg' in out
+    document = json.loads((tmp_path / 'r.json').read_text())
+    assert document['orbit']['heading_deg'] == pytest.approx(30.0, abs=1e-6)
+    data = (tmp_path / 'plots' / 'orbit.png').read_bytes()
+    assert data[:8] == b'\x89PNG\r\n\x1a\n' and len(data) > 10_000
+    status, out, _ = run(syn.write_bag(tmp_path / 'planar', duration=5.0) and
+                         tmp_path / 'planar', '--plots', tmp_path / 'planar_plots')
+    assert status == 0 and 'Sway in both axes' not in out
+    assert not (tmp_path / 'planar_plots' / 'orbit.png').exists()
+
+
 def test_json_to_stdout(crane_bag):
     status, out, _ = run(crane_bag, '--json')
     assert status == 0

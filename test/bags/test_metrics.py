@@ -151,3 +151,59 @@ def test_recorder_drops_are_noted(crane_bag):
     tel.diagnostics['/crane_absorber: recording'] = {'state': 'recording', 'dropped': '7'}
     notes = analysis.analyze(tel).notes
     assert any('7 dropped message(s)' in note for note in notes)
+
+
+# --- sway in both axes (the spatial node's joints) ------------------------------------------
+
+def swing_in_plane(heading, amplitude=0.1, frequency=0.2, duration=50.0, rate=40.0):
+    """(t, th, ps) of a swing in the vertical plane at ``heading`` deg."""
+    t = np.arange(int(duration * rate) + 1) / rate
+    offset = amplitude * np.sin(2 * np.pi * frequency * t)
+    u, v = offset * math.cos(math.radians(heading)), offset * math.sin(math.radians(heading))
+    th = np.arcsin(u)
+    return t, th, np.arcsin(v / np.cos(th))
+
+
+@pytest.mark.parametrize('heading', [0.0, 30.0, 90.0, -60.0])
+def test_a_swing_in_one_plane_has_that_heading_and_no_width(heading):
+    t, th, ps = swing_in_plane(heading)
+    sway = analysis.orbit(t, th, ps)
+    assert sway.heading == pytest.approx(heading if heading > -90 else heading + 180, abs=1e-6)
+    assert sway.ellipticity < 1e-6
+    assert sway.radius_peak == pytest.approx(math.asin(0.1), rel=1e-9)
+    peaks = dict(sway.by_heading)
+    along = heading % 180.0
+    if along in peaks:
+        assert peaks[along] == pytest.approx(math.asin(0.1), rel=1e-6)
+        assert peaks[(along + 90.0) % 180.0] < 1e-9       # nothing across the plane
+    assert sway.axis_peak['x'] == pytest.approx(
+        math.asin(0.1 * abs(math.cos(math.radians(heading)))), abs=1e-9)
+
+
+def test_a_circular_whirl_has_ellipticity_one_and_a_constant_radius():
+    t = np.arange(2001) / 40.0
+    w = 2 * np.pi * 0.2
+    u, v = 0.08 * np.cos(w * t), 0.08 * np.sin(w * t)
+    th = np.arcsin(u)
+    sway = analysis.orbit(t, th, np.arcsin(v / np.cos(th)), length=np.full(t.size, 20.0))
+    assert sway.ellipticity == pytest.approx(1.0, abs=0.01)   # 2.5 periods in the window
+    assert sway.radius_final == pytest.approx(math.asin(0.08), rel=1e-9)
+    assert max(a for _, a in sway.by_heading) == pytest.approx(math.asin(0.08), rel=1e-3)
+    assert np.hypot(sway.x, sway.y) == pytest.approx(20.0 * 0.08, rel=1e-9)   # metres
+
+
+def test_a_spatial_bag_analyses_into_axes_radius_and_orbit(tmp_path):
+    path = tmp_path / 'spatial'
+    syn.write_bag(path, heading=45.0, duration=40.0)
+    result = analysis.analyze_bag(path)
+    assert result.body('payload_lateral') is not None
+    assert result.orbit.heading == pytest.approx(45.0, abs=1e-6)
+    assert result.orbit.ellipticity < 1e-6
+    x, y = result.orbit.axis_peak['x'], result.orbit.axis_peak['y']
+    assert x == pytest.approx(y, rel=1e-3)
+    summary = result.to_dict()['orbit']
+    assert summary['offset_unit'] == 'm' and len(summary['by_heading']) == 12
+    planar = tmp_path / 'planar'
+    syn.write_bag(planar, duration=10.0)
+    assert analysis.analyze_bag(planar).orbit is None
+    assert analysis.analyze_bag(planar).to_dict()['orbit'] is None
