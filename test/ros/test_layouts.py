@@ -59,6 +59,8 @@ def foxglove_paths(config):
             yield item['value'], item.get('label')
         if 'topicToRender' in panel:
             yield panel['topicToRender'], None
+        if panel.get('xAxisVal') == 'custom':          # the orbit: x against a message path
+            yield panel['xAxisPath']['value'], None
 
 
 def test_foxglove_layout_names_the_node_topics(recorded_topics):
@@ -93,6 +95,9 @@ def test_foxglove_layout_names_the_node_topics(recorded_topics):
     for relative in ('joint_states', 'payload/swing_amplitude', 'absorber/swing_amplitude',
                      'baseline/swing_amplitude', 'payload/position', 'diagnostics'):
         assert '/' + relative in seen
+    orbit = config['configById']['Plot!orbit']
+    assert orbit['xAxisPath']['value'] == '/payload/position.point.y'
+    assert [p['value'] for p in orbit['paths']] == ['/payload/position.point.x']
 
 
 def test_plotjuggler_layout_names_the_node_series(recorded_topics):
