@@ -161,3 +161,27 @@ def surface_figure(panels, path, ncols=3, width=4.6, height=4.0, title=None):
     if title:
         figure.suptitle(title, fontsize=11)
     return plotting.save(figure, path, make_parent=True)
+
+
+def polar_figure(panels, path, width=4.8, height=4.8, title=None):
+    """
+    Polar panels: each ``{'title', 'curves': [{'theta' (rad), 'r', 'label', ...}]}``.
+
+    Headings are drawn from the trolley axis x (0 deg, up) towards y (counter-clockwise,
+    REP 103 seen from above).
+    """
+    figure, axes = _grid(len(panels), len(panels), width, height,
+                         subplot_kw={'projection': 'polar'})
+    for axis, panel in zip(axes, panels):
+        axis.set_theta_zero_location('N')
+        for curve in panel['curves']:
+            axis.plot(curve['theta'], curve['r'], label=curve.get('label'),
+                      color=curve.get('color'), ls=curve.get('style', '-'),
+                      lw=curve.get('width', 1.4))
+        axis.set_title(panel.get('title', ''), fontsize=10)
+        if panel.get('rmax'):
+            axis.set_rmax(panel['rmax'])
+        axis.legend(fontsize=7, loc='lower left', bbox_to_anchor=(-0.1, -0.15))
+    if title:
+        figure.suptitle(title, fontsize=11)
+    return plotting.save(figure, path, make_parent=True)

@@ -32,11 +32,13 @@ from pathlib import Path
 import sys
 import time
 
-from crane_absorber.report import beyond, markdown, paper, reproduction_numbers
+from crane_absorber.report import beyond, beyond_spatial, markdown, paper, reproduction_numbers
 from crane_absorber.report.settings import QUICK, SECTIONS, Settings
 
 BUILDERS = dict(paper.BUILDERS, conventions=beyond.conventions,
-                broadband=beyond.broadband_section, design=beyond.design_section)
+                broadband=beyond.broadband_section, design=beyond.design_section,
+                directional=beyond_spatial.directional_section,
+                whirling=beyond_spatial.whirling_section)
 """Every section of :data:`SECTIONS` and its function ``(settings, figures) -> Section``."""
 
 

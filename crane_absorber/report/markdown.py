@@ -263,8 +263,77 @@ def design_text(sec):
     return parts + figure_links('design', sec) + ['']
 
 
+def directional_text(sec):
+    """Return the lines of the wind-heading study: the table and its verdicts."""
+    d = sec.data
+    by = {r['configuration']: r for r in d['rows']}
+    one, two, sphere = by['one unit'], by['two units'], by['spherical']
+    parts = ['## Wind from any heading: one unit, two units, a hanging absorber', '',
+             'The planar model sees wind only in the plane of the swing. In space (the '
+             'spatial model, `docs/model.md`, section *Spatial model*) a tri-pendulum works '
+             "only in the plane of its bearing, because the cage does not yaw. At the paper's "
+             f'Case III design point (mu {DESIGN_TEXT}, gamma {d["gamma"]:.4f} from the corrected '
+             'rule, relative damper) the payload peak over 0.6-1.4 Omega for a horizontal '
+             "harmonic force, divided by the bare payload's, against the heading of the "
+             "wind (0 deg: the unit's plane); the linear spatial model "
+             '(`crane_absorber.spatial.directional`):', '',
+             '| configuration | along (0 deg) | 45 deg | across (90 deg) | worst heading '
+             '| worst heading and length, 10-30 m |', '|---|---|---|---|---|---|']
+    for r in d['rows']:
+        parts.append(f'| {r["configuration"]} | {r["along"]:.3f} | {r["diagonal"]:.3f} | '
+                     f'{r["across"]:.3f} | {r["worst"]:.3f} | {r["worst_over_lengths"]:.3f} |')
+    parts += ['', 'Verdicts:', '',
+              f'- **One planar unit protects one plane only**: it leaves {one["along"]:.2f} of '
+              f'the bare peak along its plane and {one["across"]:.2f} across it, so against '
+              f'wind from the side the payload swings as if it had no absorber. A crane that '
+              'meets wind from any heading needs more than one unit.',
+              f'- **Two orthogonal units of half the mass each** leave {two["worst"]:.2f} from '
+              f'every heading (spread {two["worst"] - two["best"]:.1e}): isotropic, at the '
+              'cost of a smaller effect in any one plane than one unit of the full mass.',
+              f'- **A hanging spherical absorber** of the same mass ({d["hanging_mass"]:.0f} '
+              f'kg), tuned by Den Hartog, leaves {sphere["worst"]:.2f} from every heading, but '
+              f'hangs {d["hanging_length"]:.1f} m below the payload: no crane can carry that.',
+              '- Over the cable length (designed at 20 m, frozen) every configuration '
+              'detunes: the worst over 10-30 m is in the last column.', '']
+    return parts + figure_links('directional', sec) + ['']
+
+
+DESIGN_TEXT = '0.05, eta 10 at l 20 m, d1 0.05, d2 0.08'
+"""The design point of the spatial studies, for prose."""
+
+
+def whirling_text(sec):
+    """Return the lines of the whirling study: the table and its verdict."""
+    d = sec.data
+    ratios = ' | '.join(f'{r:g}' for r in d['ratios'])
+    parts = ['## Whirling: the two axes coupled at large swing', '',
+             'The payload forced in one plane (a horizontal force along x, at the frequency '
+             'ratios below times sqrt(g / l)), started at rest with an out-of-plane angle of '
+             f'{d["disturbance"]:g} rad, integrated nonlinearly for {d["periods"]} periods of '
+             f'the lowest forcing frequency (the spatial batch RK4, step {d["step"]:g} s). '
+             'Each cell: '
+             'the final in-plane swing in degrees and, in brackets, the final lateral swing '
+             'over the in-plane one (0: the swing stays in its plane; about 1: a whirl).', '',
+             f'| configuration | force, N | {ratios} |', '|---|---|' + '---|' * len(d['ratios'])]
+    for r in d['rows']:
+        cells = ' | '.join(f'{a:.1f} ({q:.2f})' for a, q in zip(r['along_deg'],
+                                                                r['lateral_ratio']))
+        parts.append(f'| {r["configuration"]} | {r["force"]:g} | {cells} |')
+    onset = d['onset']
+    words = ', '.join(f'{name}: {"from " + format(f, "g") + " N" if f else "none seen"}'
+                      for name, f in onset.items())
+    parts += ['', f'Verdict: a planar swing near resonance turns into a whirl once the force '
+              f'is large enough (lateral / in-plane above {d["threshold"]:g}; {words}). The '
+              'planar model cannot show this: it is the nonlinear coupling of the two axes. A '
+              'tri-pendulum lowers the in-plane swing a little at these large amplitudes but '
+              'does not stop the whirl; the out-of-plane motion it leaves is what a planar '
+              'study would miss.', '']
+    return parts + figure_links('whirling', sec) + ['']
+
+
 BEYOND_TEXT = (('conventions', conventions_text), ('broadband', broadband_text),
-               ('design', design_text))
+               ('design', design_text), ('directional', directional_text),
+               ('whirling', whirling_text))
 """The sections of ``beyond_the_paper.md`` and the functions that write them, in order."""
 
 

@@ -24,7 +24,8 @@ COMPUTED_VERDICTS = ('reproduced', 'differs')
 """The verdicts a computation decides (either can come out); each row of them says why."""
 
 SECTIONS = ('parameters', 'fig03', 'fig04', 'fig05', 'fig06', 'fig07', 'fig08', 'fig10',
-            'fig11', 'fig12', 'fig13', 'conventions', 'broadband', 'design')
+            'fig11', 'fig12', 'fig13', 'conventions', 'broadband', 'design', 'directional',
+            'whirling')
 """Sections of the reports, in order."""
 
 DEG = 180.0 / math.pi

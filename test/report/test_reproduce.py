@@ -20,7 +20,8 @@ PAPER_FIGURES = ('paper_fig03.png', 'paper_fig04.png', 'paper_fig05.png', 'paper
                  'paper_fig08.png', 'paper_fig10.png', 'paper_fig11.png', 'paper_fig12.png',
                  'paper_fig13.png')
 BEYOND_FIGURES = ('beyond_damping_conventions.png', 'beyond_broadband.png',
-                  'beyond_broadband_intensity.png', 'beyond_design_chart.png')
+                  'beyond_broadband_intensity.png', 'beyond_design_chart.png',
+                  'beyond_wind_heading.png', 'beyond_wind_lengths.png', 'beyond_whirling.png')
 
 
 @pytest.fixture(scope='module')
@@ -95,6 +96,22 @@ def test_closed_form_rows(quick):
     b_root = ((eta - 2 * mu) - math.sqrt((eta - 2 * mu) ** 2 - 4 * (1 - mu) * (2 - mu + eta))) \
         / (2 * (1 - mu))
     assert f'{b_root:.4f}' in row['ours'] and row['verdict'] == 'new'
+
+
+def test_the_spatial_sections_carry_their_verdicts(quick):
+    out, numbers, _ = quick
+    text = (out / 'beyond_the_paper.md').read_text()
+    assert '## Wind from any heading' in text and '## Whirling' in text
+    rows = {r['configuration']: r for r in numbers['sections']['directional']['data']['rows']}
+    assert rows['one unit']['along'] < 0.8 < 0.99 < rows['one unit']['across']
+    two = rows['two units']
+    assert two['worst'] - two['best'] < 1e-6 and two['worst'] < 0.9
+    assert rows['spherical']['worst'] < rows['two units']['worst']
+    whirl = numbers['sections']['whirling']['data']
+    assert set(whirl['onset']) == {'payload alone', 'one unit', 'two units'}
+    for row in whirl['rows']:                  # the quick run is too short to grow a whirl
+        assert row['force'] == 450.0 and 5.0 < row['along_deg'][0] < 80.0
+        assert 0.0 <= row['lateral_ratio'][0] < 2.0
 
 
 def test_command_rejects_bad_input(tmp_path, capsys):
