@@ -20,6 +20,9 @@ that wants "any refusal of crane_absorber" catches that one class. The tree::
     ├── AnalysisError                        a bag that holds nothing to analyse
     │   └── NoJointStateError
     ├── ConfigError                          the node or a command cannot start with its settings
+    ├── StudyError                           a study that cannot run to its end
+    │   ├── ChunkError                       one chunk of a study failed (names the point)
+    │   └── ClusterError                     no Dask cluster to run on (start or connect)
     └── InputError                           a command-line input that cannot be used
 
 The command-line tools print every one of them as one ``ERROR: <message>`` line and exit
@@ -205,6 +208,42 @@ class ConfigError(CraneAbsorberError):
 
 class InputError(CraneAbsorberError):
     """A command-line input that cannot be used (printed as ``ERROR: ...``, exit 1)."""
+
+
+# --- studies on many cores ----------------------------------------------------------------
+
+
+class StudyError(CraneAbsorberError):
+    """A study that cannot run to its end (see :mod:`crane_absorber.studies.execution`)."""
+
+
+class ChunkError(StudyError):
+    """
+    One chunk of a study raised: the message names the study, the chunk and the point.
+
+    Attributes
+    ----------
+    label : str
+        The study ('map', 'sweep', ...).
+    index : int
+        The chunk, from 0.
+    where : str
+        The point (or the range of points) that failed, in the study's terms.
+    reason : str
+        The error of the point, as ``Type: message`` (bounded).
+
+    """
+
+    def __init__(self, label, index, where, reason):
+        self.label, self.index, self.where, self.reason = label, index, where, reason
+        super().__init__(f'{label}: chunk {index} failed at {where}: {reason}')
+
+    def __reduce__(self):
+        return (type(self), (self.label, self.index, self.where, self.reason))
+
+
+class ClusterError(StudyError):
+    """No Dask cluster to run on: it cannot be started, reached, or lost every worker."""
 
 
 # --- validators ---------------------------------------------------------------------------

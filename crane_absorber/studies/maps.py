@@ -29,9 +29,10 @@ from dataclasses import dataclass, field
 import math
 import time
 
-from crane_absorber import cases, integrate, progress as progress_mod
-from crane_absorber.errors import check_choice, check_positive, ParameterError
-from crane_absorber.studies import steady
+from crane_absorber import cases, dynamics, integrate
+from crane_absorber.errors import check_choice, check_positive, CraneAbsorberError
+from crane_absorber.errors import ParameterError
+from crane_absorber.studies import execution, steady
 import numpy as np
 
 AXES = ('mu', 'eta', 'gamma', 'n', 'd1', 'd2', 'f1', 'lam')
@@ -185,20 +186,61 @@ def _diverged(size):
     return np.full(size, np.nan), np.full(size, np.nan), np.zeros(size, dtype=bool), math.nan
 
 
-def _nonlinear_chunk(params, h, periods_settle, periods_measure):
-    """Return steady_amplitudes of a flat batch; a diverging point is isolated by bisection."""
+def pacer_params(flat):
+    """
+    Return the one-point batch that makes every chunk of a map simulate the same time.
+
+    :func:`crane_absorber.studies.steady.steady_amplitudes` integrates its batch for
+    (settle + measure) *longest* forcing periods of the batch; a chunk of short periods
+    would stop earlier than the whole map and measure another window. Every chunk carries
+    this extra point: the slowest forcing frequency of the whole batch, with every force and
+    suspension input zero, so that it rests where it starts and never diverges. Its result
+    is dropped.
+    """
+    slowest = int(np.argmin(np.asarray(flat.force_frequency, dtype=float)))
+    point = steady.take_params(flat, slice(slowest, slowest + 1))
+    zero = np.zeros(1)
+    return point._replace(force_amplitude=zero, ext_fx=zero, ext_fy=zero, accel_x=zero,
+                          accel_up=zero)
+
+
+def _joined(params, pacer):
+    """Return the flat batch ``params`` with the pacer point appended."""
+    return dynamics.Params(*(np.concatenate([np.asarray(v, dtype=float).ravel(),
+                                             np.asarray(q, dtype=float).ravel()])
+                             for v, q in zip(params, pacer)))
+
+
+def nonlinear_chunk(params, h, periods_settle, periods_measure, pacer):
+    """
+    Return steady amplitudes of one flat chunk of a map (a diverging point is bisected out).
+
+    A pure function of its inputs (it is what travels to a worker): ``params`` the chunk's
+    flat batch, ``h`` the map's step, the period counts, and the map's :func:`pacer_params`.
+    Returns ``(payload, absorber, settled, t_end)``. An error of the package at one point
+    (not a divergence) is raised with ``exc.point``, the point's index in the chunk.
+    """
     size = steady.batch_shape(params)[0]
     try:
-        res = steady.steady_amplitudes(params, periods_settle=periods_settle,
+        res = steady.steady_amplitudes(_joined(params, pacer), periods_settle=periods_settle,
                                        periods_measure=periods_measure, step=h)
-        return res.payload, res.absorber, np.ones(size, dtype=bool), res.t_end
+        return res.payload[:size], res.absorber[:size], np.ones(size, dtype=bool), res.t_end
     except integrate.DivergenceError:
         if size == 1:
             return _diverged(1)
+    except CraneAbsorberError as exc:
+        if size == 1:
+            exc.point = 0
+            raise
     half = size // 2
-    parts = [_nonlinear_chunk(steady.take_params(params, part), h, periods_settle,
-                              periods_measure)
-             for part in (slice(0, half), slice(half, size))]
+    parts = []
+    for offset, part in ((0, slice(0, half)), (half, slice(half, size))):
+        try:
+            parts.append(nonlinear_chunk(steady.take_params(params, part), h, periods_settle,
+                                         periods_measure, pacer))
+        except CraneAbsorberError as exc:
+            exc.point = offset + getattr(exc, 'point', 0)
+            raise
     t_end = np.nanmax([p[3] for p in parts]) if any(np.isfinite(p[3]) for p in parts) \
         else math.nan
     return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
@@ -208,9 +250,12 @@ def _nonlinear_chunk(params, h, periods_settle, periods_measure):
 def nonlinear_amplitudes(params, periods_settle=steady.DEFAULT_PERIODS_SETTLE,
                          periods_measure=steady.DEFAULT_PERIODS_MEASURE,
                          steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD,
-                         chunk=DEFAULT_CHUNK, progress=None):
+                         chunk=DEFAULT_CHUNK, progress=None, executor=None, where=None):
     """
     Nonlinear steady amplitudes of any batch, in chunks through the batch integrator.
+
+    The result does not depend on ``chunk`` nor on ``executor`` (bit for bit): every chunk
+    takes the same step and simulates the same time (:func:`pacer_params`).
 
     Parameters
     ----------
@@ -219,12 +264,16 @@ def nonlinear_amplitudes(params, periods_settle=steady.DEFAULT_PERIODS_SETTLE,
     periods_settle, periods_measure : float
         As :func:`crane_absorber.studies.steady.steady_amplitudes`.
     steps_per_period : int
-        Steps per shortest forcing period of the *whole* batch (one step for every chunk,
-        so that the result does not depend on the chunking).
+        Steps per shortest forcing period of the *whole* batch (one step for every chunk).
     chunk : int
-        Points per call of the integrator.
+        Points per call of the integrator (and per task on a cluster).
     progress : callable, optional
-        ``progress(done, total)`` in points.
+        ``progress(done, total)`` in points, as chunks complete.
+    executor : optional
+        Where the chunks run (:mod:`crane_absorber.studies.execution`); default here.
+    where : callable, optional
+        ``where(index) -> str``: a flat point index in the caller's terms (for the message
+        of a point that fails).
 
     Returns
     -------
@@ -233,7 +282,12 @@ def nonlinear_amplitudes(params, periods_settle=steady.DEFAULT_PERIODS_SETTLE,
     settled : ndarray of bool
         False where it diverged.
     step, t_end : float
-        s (t_end: the longest simulated time of a chunk).
+        s (t_end: the simulated time, the same for every chunk).
+
+    Raises
+    ------
+    crane_absorber.errors.ChunkError
+        A point raised an error of the package (the message names it).
 
     """
     steps_per_period = int(check_positive('steps_per_period', steps_per_period))
@@ -245,19 +299,31 @@ def nonlinear_amplitudes(params, periods_settle=steady.DEFAULT_PERIODS_SETTLE,
         raise ParameterError('force_frequency', float(freq[~(freq > 0)].flat[0]),
                              'a finite number > 0 rad/s for every point')
     h = float(np.min(2.0 * math.pi / freq)) / steps_per_period
+    pacer = pacer_params(flat)
+    parts = execution.split(size, chunk)
+    chunks = [execution.Chunk((steady.take_params(flat, part), h, periods_settle,
+                               periods_measure, pacer), part.stop - part.start, part.start)
+              for part in parts]
     payload, absorber = np.empty(size), np.empty(size)
     settled = np.empty(size, dtype=bool)
-    t_end = 0.0
-    for start in range(0, size, chunk):
-        part = slice(start, min(size, start + chunk))
-        p, a, ok, t = _nonlinear_chunk(steady.take_params(flat, part), h, periods_settle,
-                                       periods_measure)
-        payload[part], absorber[part], settled[part] = p, a, ok
+    t_ends = [0.0]
+
+    def store(index, result):
+        part = parts[index]
+        payload[part], absorber[part], settled[part], t = result
         if math.isfinite(t):
-            t_end = max(t_end, t)
-        progress_mod.report(progress, part.stop, size)
+            t_ends.append(t)
+
+    def name(index, chunk_, point):
+        if point is None:
+            return f'points {chunk_.start}..{chunk_.start + chunk_.size - 1}'
+        flat_index = chunk_.start + int(point)
+        return where(flat_index) if where is not None else f'point {flat_index}'
+
+    execution.run(nonlinear_chunk, chunks, executor=executor, label='map', on_result=store,
+                  progress=progress, where=name)
     return (payload.reshape(shape), absorber.reshape(shape), settled.reshape(shape), h,
-            t_end)
+            max(t_ends))
 
 
 def _describe(value):
@@ -270,7 +336,7 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
                periods_settle=steady.DEFAULT_PERIODS_SETTLE,
                periods_measure=steady.DEFAULT_PERIODS_MEASURE,
                steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=DEFAULT_CHUNK,
-               progress=None):
+               progress=None, executor=None):
     """
     Steady swing amplitudes of the payload and the absorber over a grid of two inputs.
 
@@ -291,6 +357,9 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
         Of the nonlinear map, see :func:`nonlinear_amplitudes`.
     progress : callable, optional
         ``progress(done, total)``, points of the nonlinear map.
+    executor : optional
+        Where the nonlinear chunks run (:mod:`crane_absorber.studies.execution`: in this
+        process by default, or a Dask cluster); the result is the same.
 
     Returns
     -------
@@ -323,9 +392,15 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
                  'step': math.nan, 't_end': math.nan}
     if method in ('nonlinear', 'both'):
         begin = time.perf_counter()
+        x_values, y_values = (np.asarray(axis[1], dtype=float).ravel() for axis in (x, y))
+
+        def where(index):
+            row, col = divmod(index, x_values.size)
+            return f'{x[0]} = {x_values[col]:.6g}, {y[0]} = {y_values[row]:.6g}'
+
         p, a, ok, step, t_end = nonlinear_amplitudes(grid.params, periods_settle,
                                                      periods_measure, steps_per_period, chunk,
-                                                     progress)
+                                                     progress, executor, where)
         nonlinear = {'payload': _masked(valid, p), 'absorber': _masked(valid, a),
                      'settled': valid & ok, 'step': step, 't_end': t_end}
         elapsed['nonlinear'] = time.perf_counter() - begin
@@ -418,4 +493,5 @@ def with_fixed(fixed):
 
 
 __all__ = ['AXES', 'DEFAULT_CHUNK', 'METHODS', 'MapResult', 'gamma_rule',
-           'linear_amplitudes', 'nonlinear_amplitudes', 'steady_map', 'with_fixed']
+           'linear_amplitudes', 'nonlinear_amplitudes', 'nonlinear_chunk', 'pacer_params',
+           'steady_map', 'with_fixed']

@@ -20,16 +20,40 @@ the map axes use). Outputs go to ``--out DIR`` (default ``out/<command>/``) as
 """
 
 import argparse
+import contextlib
 from dataclasses import dataclass, field
 import json
 import math
+import os
 from pathlib import Path
 
 from crane_absorber import model
 from crane_absorber.cases import DESIGN_FORCE_FRACTION, from_groups, from_physical, GROUPS
 from crane_absorber.cases import kind_of, KINDS, PHYSICAL_ALLOWED, SCALE, TITLES
 from crane_absorber.errors import check_band, check_finite, check_positive_int
-from crane_absorber.errors import InputError, ParameterError
+from crane_absorber.errors import InputError, ParameterError, StudyError
+
+SCHEDULER_VARIABLE = 'DASK_SCHEDULER_ADDRESS'
+"""Environment variable read for the scheduler address when ``--scheduler`` is not given."""
+
+CLUSTER_HELP = """\
+where it runs: in this process by default (nothing started). --workers N starts a local
+Dask cluster of N worker processes (one thread each; 2 uses both cores of a 2-core
+machine, start-up about 2 s). --scheduler tcp://HOST:PORT (or $DASK_SCHEDULER_ADDRESS)
+runs on an existing cluster:
+
+    dask scheduler --host 10.0.0.5 --port 8786 --no-dashboard       # one machine
+    dask worker tcp://10.0.0.5:8786 --nworkers 2 --nthreads 1 --no-dashboard   # each node
+
+The workers need the same crane_absorber (and numpy/scipy) installed; what travels to them
+is one chunk at a time: the flat parameter arrays of its points (or its realisations or
+curves) and the settings, a few hundred kB, and its result back. The result is the same
+bit for bit whatever the chunk size and wherever it runs. Chunk size: large enough that a
+chunk runs for a second or more (the overhead is a few ms a chunk), small enough that
+there are several chunks per worker thread (for balance and for the progress bar).
+Ctrl-C cancels the chunks on the cluster; a worker lost mid-study is replaced by Dask
+re-running its chunks."""
+"""The ``--help`` text of the execution options, appended to every study command's."""
 
 GROUP_OPTIONS = ('mu', 'eta', 'gamma', 'd1', 'd2', 'f1', 'lam', 'n')
 """Paper group options (dest names)."""
@@ -223,6 +247,60 @@ def add_output_options(parser, command, plot_option=False):
                         help='print a JSON result on stdout')
     parser.add_argument('--progress', action='store_true',
                         help='draw the progress bar on stderr even when it is not a terminal')
+
+
+def add_execution_options(parser, chunk_default=None, chunk_unit='points'):
+    """
+    Add --workers and --scheduler (and --chunk when ``chunk_default`` is given).
+
+    Appends :data:`CLUSTER_HELP` to the parser's epilog.
+    """
+    g = parser.add_argument_group('where the study runs (default: in this process)')
+    g.add_argument('--workers', type=positive_int, metavar='N',
+                   help='start a local Dask cluster of N worker processes and run on it')
+    g.add_argument('--scheduler', metavar='ADDRESS',
+                   help='run on an existing Dask cluster, tcp://HOST:PORT (default '
+                        f'${SCHEDULER_VARIABLE} when set)')
+    if chunk_default is not None:
+        g.add_argument('--chunk', type=positive_int, default=chunk_default,
+                       help=f'{chunk_unit} per chunk (one task on a cluster; default '
+                            '%(default)s)')
+    parser.epilog = (parser.epilog or '').rstrip() + '\n\n' + CLUSTER_HELP
+
+
+@contextlib.contextmanager
+def executor(workers=None, scheduler=None, environ=None):
+    """
+    Yield the executor of --workers / --scheduler (in-process without either); stop it after.
+
+    Raises
+    ------
+    InputError
+        Both options given.
+    crane_absorber.errors.ClusterError
+        The cluster cannot be started or reached.
+
+    """
+    from crane_absorber.studies import execution
+
+    environ = os.environ if environ is None else environ
+    if workers is not None and scheduler:
+        raise InputError(f'--workers {workers} and --scheduler {scheduler}: give one (the '
+                         "scheduler's own workers run the study)")
+    if workers is None and not scheduler:
+        scheduler = environ.get(SCHEDULER_VARIABLE) or None
+    runner = execution.open_executor(workers, scheduler)
+    try:
+        yield runner
+    finally:
+        runner.close()
+
+
+STUDY_ERRORS = (InputError, model.ModelError, StudyError)
+"""What a study command prints as ``ERROR: ...`` (exit 1)."""
+
+INTERRUPTED = 130
+"""Exit status after Ctrl-C (the chunks on a cluster cancelled, the cluster stopped)."""
 
 
 def add_integration_options(parser, settle, measure, steps):

@@ -69,7 +69,7 @@ def _spec_for_axes(spec, names):
 def run(spec, x, y, *, method='both', gamma_rule=None, settle=steady.DEFAULT_PERIODS_SETTLE,
         measure=steady.DEFAULT_PERIODS_MEASURE,
         steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
-        progress=None):
+        progress=None, executor=None):
     """Return the spec and the :class:`~crane_absorber.studies.maps.MapResult` over two axes."""
     spec = _spec_for_axes(spec, (x[0], y[0]))
     fixed = {k: spec.inputs[k] for k in spec.names()
@@ -85,7 +85,7 @@ def run(spec, x, y, *, method='both', gamma_rule=None, settle=steady.DEFAULT_PER
     builder = spec.builder()
     return spec, maps.steady_map(builder, x, y, fixed, method=method, periods_settle=settle,
                                  periods_measure=measure, steps_per_period=steps_per_period,
-                                 chunk=chunk, progress=progress)
+                                 chunk=chunk, progress=progress, executor=executor)
 
 
 def _title(spec, result):
@@ -127,7 +127,8 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
             method='both', gamma_rule=None, settle=steady.DEFAULT_PERIODS_SETTLE,
             measure=steady.DEFAULT_PERIODS_MEASURE,
             steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
-            name=NAME, plot=True, out=None, err=None, **case_options):
+            name=NAME, plot=True, out=None, err=None, workers=None, scheduler=None,
+            **case_options):
     """Check the inputs, compute the map, write CSV/PNG, print a summary (or JSON); 0 or 1."""
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
@@ -147,19 +148,24 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
         files = [f'{name}.csv'] + ([f'{name}.png'] if plot else [])
         paths = _common.output_paths(out_dir, NAME, files, force)
         given = spec.mode
-        with _common.progress_bar(NAME, progress, err) as bar:
+        with _common.executor(workers, scheduler) as runner, \
+                _common.progress_bar(NAME, progress, err) as bar:
             spec, result = run(spec, x_axis, y_axis, method=method, gamma_rule=gamma_rule,
                                settle=settle, measure=measure,
-                               steps_per_period=steps_per_period, chunk=chunk, progress=bar)
+                               steps_per_period=steps_per_period, chunk=chunk, progress=bar,
+                               executor=runner)
         _common.make_directory(paths[files[0]].parent)
         _common.write_csv(paths[f'{name}.csv'], result.columns())
         if plot:
             from crane_absorber.plotting import studies as study_plots
 
             study_plots.map_figure(result, paths[f'{name}.png'], _title(spec, result))
-    except (_common.InputError, model.ModelError) as exc:
+    except _common.STUDY_ERRORS as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
+    except KeyboardInterrupt:
+        print('interrupted: the chunks not yet done were cancelled', file=err)
+        return _common.INTERRUPTED
     doc = summary(result)
     doc.update(case=spec.case, mode=spec.mode, input_mode=given, crane=spec.describe(),
                notes=spec.notes,
@@ -206,8 +212,7 @@ def build_parser():
     _common.add_integration_options(m, steady.DEFAULT_PERIODS_SETTLE,
                                     steady.DEFAULT_PERIODS_MEASURE,
                                     steady.DEFAULT_STEPS_PER_PERIOD)
-    m.add_argument('--chunk', type=_common.positive_int, default=maps.DEFAULT_CHUNK,
-                   help='points per batch (default %(default)s)')
+    _common.add_execution_options(parser, maps.DEFAULT_CHUNK, 'grid points')
     _common.add_output_options(parser, NAME, plot_option=True)
     return parser
 

@@ -150,8 +150,8 @@ def test_chunking_does_not_change_the_result():
     whole = maps.nonlinear_amplitudes(params, periods_settle=5, periods_measure=1)
     parts = maps.nonlinear_amplitudes(params, periods_settle=5, periods_measure=1, chunk=2,
                                       progress=lambda d, t: calls.append((d, t)))
-    np.testing.assert_allclose(parts[0], whole[0], rtol=1e-3)
-    assert whole[3] == parts[3]
+    for got, want in zip(parts, whole):
+        np.testing.assert_array_equal(got, want)     # bit for bit, the step and t_end too
     assert calls == [(2, 6), (4, 6), (6, 6)]
 
 

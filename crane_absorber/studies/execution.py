@@ -1,0 +1,350 @@
+"""
+Where the chunks of a study run: in this process (the default) or on a Dask cluster.
+
+A study (a map, a continuation sweep over many curves, the broadband Monte Carlo, the design
+chart) splits its work into chunks: grid points, realisations, curves. Each chunk is a pure
+function of its inputs: a module-level function of this package and plain arguments (numpy
+arrays, floats, frozen dataclasses), so that it runs the same wherever the same
+crane_absorber is installed. An executor runs the chunks and hands each result back as it
+arrives; the study writes it into its output arrays at once and drops it, so what is held
+beyond the outputs is bounded by the chunk size times the chunks in flight.
+
+Executors::
+
+    InProcess()                                the default: one chunk after another, here
+    DaskExecutor.local(workers=2)              a LocalCluster of worker processes
+    DaskExecutor.connect('tcp://host:8786')    an existing ``dask scheduler``
+
+:func:`open_executor` picks one from the command-line options (``--workers``,
+``--scheduler``). Chunking never changes a result: a chunk's result depends on its own
+points only (the studies see to that, e.g. one step and one simulated time for every chunk
+of a map), and results are put back by chunk index whatever order they arrive in.
+
+A chunk that raises an error of the package (:class:`~crane_absorber.errors.CraneAbsorberError`)
+comes back as a :class:`Failure` (on a worker too, without pickling the exception) and
+:func:`run` raises :class:`~crane_absorber.errors.ChunkError` naming the study, the chunk and
+the point. Any other exception is a bug and propagates with its traceback. When the caller
+stops (an error, Ctrl-C), the chunks not yet gathered are cancelled on the cluster.
+
+Dask (dask + distributed) is imported only by :class:`DaskExecutor`: the in-process default
+starts nothing and needs neither. No matplotlib, no rclpy.
+"""
+
+from dataclasses import dataclass
+import logging
+import uuid
+
+from crane_absorber import progress as progress_mod
+from crane_absorber.errors import check_positive_int, ChunkError, ClusterError
+from crane_absorber.errors import CraneAbsorberError, cut, ParameterError
+
+IN_FLIGHT_PER_THREAD = 2
+"""Chunks submitted ahead per worker thread (bounds what waits on the cluster and here)."""
+
+CONNECT_TIMEOUT = 10.0
+"""Seconds to reach an existing scheduler."""
+
+REASON_LIMIT = 300
+"""Longest error text of a failed chunk in a :class:`ChunkError`, characters."""
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """
+    One piece of a study: the arguments of its function and where it lies in the study.
+
+    Attributes
+    ----------
+    args : tuple
+        Positional arguments of the study's chunk function (they travel to the worker).
+    size : int
+        Units of work (points, realisations, curves) for the progress bar.
+    start : int
+        Index of its first unit in the study (for messages).
+
+    """
+
+    args: tuple
+    size: int = 1
+    start: int = 0
+
+
+@dataclass(frozen=True)
+class Failure:
+    """
+    A chunk that raised an error of the package: what and, if known, at which of its points.
+
+    Attributes
+    ----------
+    kind : str
+        The exception's class name.
+    message : str
+        Its message, at most :data:`REASON_LIMIT` characters.
+    point : int or None
+        Index of the failing point inside the chunk (``exc.point`` when the chunk function
+        located it), else None.
+
+    """
+
+    kind: str
+    message: str
+    point: object = None
+
+
+def call_chunk(function, args):
+    """Return ``function(*args)``, or a :class:`Failure` for a CraneAbsorberError."""
+    try:
+        return function(*args)
+    except CraneAbsorberError as exc:
+        return Failure(type(exc).__name__, cut(exc, REASON_LIMIT), getattr(exc, 'point', None))
+
+
+class InProcess:
+    """Run the chunks here, one after another (the default; starts nothing)."""
+
+    workers = 1
+
+    def describe(self):
+        """Return where the chunks run, as one phrase."""
+        return 'in this process'
+
+    def results(self, function, chunks, label):
+        """Yield ``(index, result)`` of every chunk, in order."""
+        for index, chunk in enumerate(chunks):
+            yield index, call_chunk(function, chunk.args)
+
+    def close(self):
+        """Nothing to stop."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+class DaskExecutor:
+    """
+    Run the chunks on a Dask cluster through a ``distributed.Client``.
+
+    Chunks are submitted a few per worker thread ahead (:data:`IN_FLIGHT_PER_THREAD`) and
+    gathered as they complete; each future is released once its result is handed on. Dask
+    re-runs the tasks of a worker that dies (up to its ``allowed-failures``); as the chunk
+    functions are pure, the result is the same.
+
+    Parameters
+    ----------
+    client : distributed.Client
+    cluster : distributed.LocalCluster, optional
+        A cluster this executor started and stops in :meth:`close`.
+
+    """
+
+    def __init__(self, client, cluster=None):
+        self.client = client
+        self.cluster = cluster
+
+    @classmethod
+    def local(cls, workers):
+        """Start a LocalCluster of ``workers`` processes (one thread each) on 127.0.0.1."""
+        workers = check_positive_int('workers', workers)
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError as exc:
+            raise ClusterError(f'--workers needs dask and distributed: {exc}') from None
+        try:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   host='127.0.0.1', dashboard_address='127.0.0.1:0',
+                                   silence_logs=logging.ERROR)
+        except (OSError, RuntimeError) as exc:
+            raise ClusterError(f'cannot start a local cluster of {workers} workers: '
+                               f'{cut(exc)}') from None
+        return cls(Client(cluster), cluster)
+
+    @classmethod
+    def connect(cls, address, timeout=CONNECT_TIMEOUT):
+        """Connect to the scheduler at ``address`` (e.g. ``tcp://10.0.0.5:8786``)."""
+        address = str(address).strip()
+        if not address:
+            raise ParameterError('scheduler', address, 'a scheduler address such as '
+                                 'tcp://HOST:PORT')
+        try:
+            from distributed import Client
+        except ImportError as exc:
+            raise ClusterError(f'--scheduler needs dask and distributed: {exc}') from None
+        try:
+            client = Client(address, timeout=timeout)
+        except (OSError, ValueError, TypeError) as exc:
+            raise ClusterError(f'cannot reach the Dask scheduler at {cut(address)} within '
+                               f'{timeout:g} s: {cut(exc)}') from None
+        return cls(client)
+
+    @property
+    def workers(self):
+        """Return the number of workers the scheduler knows now."""
+        return len(self.client.nthreads())
+
+    def describe(self):
+        """Return where the chunks run, as one phrase."""
+        where = ('a local cluster' if self.cluster is not None
+                 else f'the scheduler {self.client.scheduler.address}')
+        threads = self.client.nthreads()
+        return f'{where}: {len(threads)} workers, {sum(threads.values())} threads'
+
+    def results(self, function, chunks, label):
+        """Yield ``(index, result)`` of every chunk as it completes; cancel the rest on exit."""
+        from distributed import as_completed, KilledWorker
+
+        token = uuid.uuid4().hex[:12]
+        threads = sum(self.client.nthreads().values())
+        limit = max(2, IN_FLIGHT_PER_THREAD * threads)
+        todo = iter(enumerate(chunks))
+        pending = {}
+        queue = as_completed()
+
+        def submit():
+            for index, chunk in todo:
+                future = self.client.submit(call_chunk, function, chunk.args,
+                                            key=f'{label}-{token}-{index}', pure=False)
+                pending[future.key] = (index, future)
+                queue.add(future)
+                return
+
+        for _ in range(limit):
+            submit()
+        try:
+            for future in queue:
+                index, _ = pending.pop(future.key)
+                try:
+                    result = future.result()
+                except KilledWorker as exc:
+                    raise ClusterError(f'{label}: chunk {index} ended the worker that ran it '
+                                       f'too often: {cut(exc)}') from None
+                future.release()
+                submit()
+                yield index, result
+        finally:
+            if pending:
+                self.client.cancel([future for _, future in pending.values()], force=True)
+                pending.clear()
+
+    def close(self):
+        """Close the client (and stop the cluster this executor started)."""
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+            self.cluster = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+def open_executor(workers=None, scheduler=None):
+    """
+    Return the executor of the options: in-process, a local cluster, or a scheduler.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Start a local cluster of this many worker processes.
+    scheduler : str, optional
+        Connect to this scheduler (``tcp://HOST:PORT``).
+
+    Raises
+    ------
+    ParameterError
+        Both given, or a bad count.
+    ClusterError
+        The cluster cannot be started or reached (or dask is missing).
+
+    """
+    if workers is not None and scheduler:
+        raise ParameterError('workers', workers, 'no worker count with a scheduler (the '
+                             "scheduler's workers run the study)")
+    if scheduler:
+        return DaskExecutor.connect(scheduler)
+    if workers is not None:
+        return DaskExecutor.local(workers)
+    return InProcess()
+
+
+def _where(where, index, chunk, point):
+    """Return the text naming the failed point (or chunk) of a study."""
+    if where is not None:
+        return where(index, chunk, point)
+    if point is not None:
+        return f'point {chunk.start + int(point)}'
+    return f'points {chunk.start}..{chunk.start + chunk.size - 1}'
+
+
+def run(function, chunks, *, executor=None, label='study', on_result=None, progress=None,
+        where=None):
+    """
+    Run ``function(*chunk.args)`` for every chunk; hand back the results by chunk index.
+
+    Parameters
+    ----------
+    function : callable
+        A module-level function (it travels to the workers by name).
+    chunks : sequence of Chunk
+        The pieces of the study, in their order.
+    executor : InProcess or DaskExecutor, optional
+        Default: in this process.
+    label : str
+        The study's name, in task keys and messages.
+    on_result : callable, optional
+        ``on_result(index, result)`` as each chunk arrives (the results are then not kept).
+    progress : callable, optional
+        ``progress(done, total)`` in units of :attr:`Chunk.size`, after each chunk.
+    where : callable, optional
+        ``where(index, chunk, point) -> str``: the failed point in the study's terms.
+
+    Returns
+    -------
+    list or None
+        The results in chunk order (None with ``on_result``).
+
+    Raises
+    ------
+    crane_absorber.errors.ChunkError
+        A chunk raised an error of the package.
+    crane_absorber.errors.ClusterError
+        A chunk was lost with its workers more often than the cluster allows.
+
+    """
+    executor = InProcess() if executor is None else executor
+    chunks = list(chunks)
+    total = sum(chunk.size for chunk in chunks)
+    kept = None if on_result is not None else [None] * len(chunks)
+    done = 0
+    stream = executor.results(function, chunks, label)
+    try:
+        for index, result in stream:
+            if isinstance(result, Failure):
+                chunk = chunks[index]
+                raise ChunkError(label, index, _where(where, index, chunk, result.point),
+                                 f'{result.kind}: {result.message}')
+            if kept is None:
+                on_result(index, result)
+            else:
+                kept[index] = result
+            done += chunks[index].size
+            progress_mod.report(progress, done, total)
+    finally:
+        stream.close()
+    return kept
+
+
+def split(total, size):
+    """Return the slices of ``range(total)`` in pieces of ``size`` (the last one shorter)."""
+    size = check_positive_int('chunk', size)
+    return [slice(start, min(total, start + size)) for start in range(0, total, size)]
+
+
+__all__ = ['CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor', 'Failure', 'IN_FLIGHT_PER_THREAD',
+           'InProcess', 'REASON_LIMIT', 'call_chunk', 'open_executor', 'run', 'split']

@@ -1,0 +1,136 @@
+"""
+The studies on a Dask LocalCluster (worker processes on 127.0.0.1): identical results.
+
+Every study gives the same arrays, bit for bit, in this process, on one worker, on two
+workers and with any chunk size; a worker killed mid-map is survived with the same map;
+an interrupt cancels the chunks on the cluster. The real command-line scheduler and workers
+are in test/tools/test_cluster_tools.py.
+"""
+
+import os
+import signal
+import time
+
+from crane_absorber import cases
+from crane_absorber.studies import execution, maps
+import numpy as np
+import pytest
+
+pytest.importorskip('distributed')
+
+FIXED = {'mu': 0.05, 'd2': 0.1, 'lam': 0.04, 'd1': 0.02}
+X = ('eta', np.linspace(0.7, 1.4, 6))
+Y = ('n', np.linspace(0.85, 1.2, 5))
+
+
+@pytest.fixture(scope='module')
+def two_workers():
+    """Start a LocalCluster of two worker processes; stop it after the module."""
+    runner = execution.DaskExecutor.local(2)
+    yield runner
+    runner.close()
+
+
+def small_map(**options):
+    """Return a 6 x 5 Case II map over eta and n (rows of different forcing frequencies)."""
+    return maps.steady_map('below', X, Y, FIXED, periods_settle=4, periods_measure=1,
+                           **options)
+
+
+def assert_same_map(a, b):
+    for name in ('linear_payload', 'linear_absorber', 'payload', 'absorber', 'baseline',
+                 'frequency', 'valid', 'settled'):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert (a.step, a.t_end) == (b.step, b.t_end)
+
+
+def test_a_map_is_the_same_on_two_workers_with_any_chunk(two_workers):
+    serial = small_map(chunk=1000)
+    assert np.all(serial.settled)
+    for chunk in (1, 4, 30):
+        calls = []
+        on_cluster = small_map(chunk=chunk, executor=two_workers,
+                               progress=lambda d, t: calls.append((d, t)))
+        assert_same_map(on_cluster, serial)
+        assert len(calls) == -(-30 // chunk) and calls[-1] == (30, 30)
+        assert [d for d, _ in calls] == sorted(d for d, _ in calls)
+    assert two_workers.workers == 2 and 'local cluster: 2 workers' in two_workers.describe()
+
+
+def test_a_map_is_the_same_on_one_worker():
+    with execution.DaskExecutor.local(1) as one:
+        assert_same_map(small_map(chunk=7, executor=one), small_map(chunk=1000))
+
+
+def test_a_failing_point_on_a_worker_is_reported_like_here(two_workers):
+    """A chunk that raises on a worker: the same ChunkError as in this process."""
+    from crane_absorber import errors
+
+    params = cases.groups_builder('below')
+    grid = maps.steady.grid_params(params, X, Y, FIXED)
+    bad = np.array(np.broadcast_to(grid.params.force_frequency, grid.valid.shape))
+    bad[2, 3] = -1.0           # rejected inside the chunk by steady_amplitudes' own check
+    p = grid.params._replace(force_frequency=bad)
+    flat, _ = maps.steady.flat_params(p)
+    pacer = maps.pacer_params(flat._replace(force_frequency=np.abs(flat.force_frequency)))
+    chunks = [execution.Chunk((maps.steady.take_params(flat, part), 0.05, 1.0, 1.0, pacer),
+                              part.stop - part.start, part.start)
+              for part in execution.split(30, 4)]
+    for runner in (None, two_workers):
+        with pytest.raises(errors.ChunkError) as info:
+            execution.run(maps.nonlinear_chunk, chunks, executor=runner, label='map')
+        assert str(info.value).startswith('map: chunk 3 failed at point 15: ParameterError: '
+                                          'force_frequency = -1.0')
+
+
+def _wait(condition, timeout=20.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if condition():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_an_interrupt_cancels_the_chunks_on_the_cluster(two_workers):
+    client = two_workers.client
+
+    def interrupt(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        small_map(chunk=1, executor=two_workers, progress=interrupt)
+    # Nothing of the study is left on the scheduler (cancelled, not run to the end).
+    assert _wait(lambda: client.run_on_scheduler(
+        lambda dask_scheduler: len(dask_scheduler.tasks)) == 0)
+    # The cluster is still usable afterwards.
+    assert_same_map(small_map(chunk=10, executor=two_workers), small_map(chunk=1000))
+
+
+def test_a_worker_killed_mid_map_is_survived_with_the_identical_map():
+    """Kill the process of a worker that is running a chunk; Dask re-runs its chunks."""
+    serial = maps.steady_map('below', X, Y, FIXED, periods_settle=30, periods_measure=1,
+                             chunk=1000)
+    with execution.DaskExecutor.local(2) as runner:
+        client = runner.client
+        pids = client.run(os.getpid)
+        killed = {}
+
+        def kill_once(done, total):
+            if killed:
+                return
+            busy = [w for w, tasks in client.processing().items() if tasks]
+            if busy:
+                killed[busy[0]] = pids[busy[0]]
+                os.kill(pids[busy[0]], signal.SIGKILL)
+
+        result = maps.steady_map('below', X, Y, FIXED, periods_settle=30, periods_measure=1,
+                                 chunk=2, executor=runner, progress=kill_once)
+        assert killed, 'no worker was busy when the first chunk came back'
+        (address, pid), = killed.items()
+        assert pid not in client.run(os.getpid).values()     # that process is gone
+        lost = client.run_on_scheduler(
+            lambda dask_scheduler: [event for event in dask_scheduler.get_events('all')
+                                    if 'remove-worker' in str(event)])
+        assert lost, 'the scheduler saw no worker leave'
+    assert_same_map(result, serial)

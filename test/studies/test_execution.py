@@ -1,0 +1,196 @@
+"""
+Tests of crane_absorber.studies.execution in this process: chunks, order, failures, progress.
+
+The Dask executors are tested in test_distributed.py; here the in-process default, which
+every study uses without options, and the map's chunking (which must not change a bit).
+"""
+
+from crane_absorber import cases, errors, integrate
+from crane_absorber.studies import execution, maps, steady
+import numpy as np
+import pytest
+
+
+def square_or_refuse(values, refuse):
+    """Return the squares (a chunk function), or raise a ParameterError at ``refuse``."""
+    values = np.asarray(values, dtype=float)
+    hit = np.flatnonzero(values == refuse)
+    if hit.size:
+        exc = errors.ParameterError('value', refuse, 'anything else')
+        exc.point = int(hit[0])
+        raise exc
+    return values * values
+
+
+def broken(values):
+    """Fail with a bug (not an error of the package): a chunk function."""
+    return values.no_such_attribute
+
+
+def _chunks(values, size):
+    return [execution.Chunk((values[part], -1.0), part.stop - part.start, part.start)
+            for part in execution.split(len(values), size)]
+
+
+def test_in_process_results_come_back_in_chunk_order_with_progress():
+    values = np.arange(10.0)
+    calls = []
+    results = execution.run(square_or_refuse, _chunks(values, 4),
+                            progress=lambda d, t: calls.append((d, t)))
+    np.testing.assert_array_equal(np.concatenate(results), values ** 2)
+    assert calls == [(4, 10), (8, 10), (10, 10)]
+    streamed = {}
+    assert execution.run(square_or_refuse, _chunks(values, 3),
+                         on_result=streamed.__setitem__) is None
+    assert sorted(streamed) == [0, 1, 2, 3]
+    np.testing.assert_array_equal(streamed[3], [81.0])
+
+
+def test_a_failing_chunk_names_the_study_the_point_and_the_reason():
+    values = np.arange(10.0)
+    chunks = [execution.Chunk((values[p], 6.0), p.stop - p.start, p.start)
+              for p in execution.split(10, 4)]
+    with pytest.raises(errors.ChunkError) as info:
+        execution.run(square_or_refuse, chunks, label='toy')
+    message = str(info.value)
+    assert message.startswith('toy: chunk 1 failed at point 6: ParameterError: value = 6.0')
+    assert 'anything else' in message and 'Traceback' not in message
+    assert isinstance(info.value, errors.StudyError) and info.value.index == 1
+    with pytest.raises(errors.ChunkError, match='at grid point 6'):
+        execution.run(square_or_refuse, chunks, label='toy',
+                      where=lambda i, c, p: f'grid point {c.start + p}')
+
+
+def test_a_bug_in_a_chunk_is_not_hidden():
+    with pytest.raises(AttributeError):
+        execution.run(broken, [execution.Chunk((np.zeros(2),), 2)])
+
+
+def test_a_failure_message_is_bounded():
+    huge = 'x' * 100000
+    failure = execution.call_chunk(square_or_refuse, (np.array([1.0]), 1.0))
+    assert isinstance(failure, execution.Failure) and failure.point == 0
+    failure = execution.call_chunk(lambda: (_ for _ in ()).throw(errors.InputError(huge)), ())
+    assert len(failure.message) == execution.REASON_LIMIT
+
+
+def test_options_are_checked():
+    assert isinstance(execution.open_executor(), execution.InProcess)
+    with pytest.raises(errors.ParameterError, match='workers'):
+        execution.open_executor(2, 'tcp://127.0.0.1:1')
+    with pytest.raises(errors.ParameterError, match='workers'):
+        execution.open_executor(0)
+    with pytest.raises(errors.ParameterError, match='chunk'):
+        execution.split(10, 0)
+    with pytest.raises(errors.ParameterError, match='scheduler'):
+        execution.DaskExecutor.connect('  ')
+
+
+def test_an_unreachable_scheduler_is_a_clear_error():
+    import socket
+
+    with socket.socket() as probe:          # a port that nothing listens on
+        probe.bind(('127.0.0.1', 0))
+        port = probe.getsockname()[1]
+    with pytest.raises(errors.ClusterError, match=f'tcp://127.0.0.1:{port}'):
+        execution.DaskExecutor.connect(f'tcp://127.0.0.1:{port}', timeout=1.0)
+
+
+def small_map_params():
+    """Return a Case II grid whose rows have different forcing frequencies (n an axis)."""
+    return steady.grid_params(cases.groups_builder('below'), ('eta', [0.8, 1.0, 1.3]),
+                              ('n', [0.9, 1.0, 1.1, 1.2]),
+                              {'mu': 0.05, 'd2': 0.1, 'lam': 0.04, 'd1': 0.02}).params
+
+
+@pytest.mark.parametrize('chunk', [1, 3, 5, 12])
+def test_the_chunk_size_never_changes_a_map(chunk):
+    params = small_map_params()
+    whole = maps.nonlinear_amplitudes(params, periods_settle=4, periods_measure=1, chunk=100)
+    parts = maps.nonlinear_amplitudes(params, periods_settle=4, periods_measure=1, chunk=chunk)
+    for got, want in zip(parts, whole):
+        np.testing.assert_array_equal(got, want)
+    assert np.all(whole[2]) and np.all(np.isfinite(whole[0]))
+
+
+def test_the_pacer_rests_and_paces():
+    flat, _ = steady.flat_params(small_map_params())
+    pacer = maps.pacer_params(flat)
+    assert float(pacer.force_frequency[0]) == float(np.min(flat.force_frequency))
+    res = steady.steady_amplitudes(pacer, periods_settle=2, periods_measure=1)
+    assert res.payload[0] == 0.0 and res.absorber[0] == 0.0
+
+
+def test_a_point_that_raises_in_a_map_is_named(monkeypatch):
+    """An error of the package at one grid point: the message gives its axis values."""
+    real = steady.steady_amplitudes
+
+    def refuse(params, **kw):
+        if np.any(np.asarray(params.c2) == 7.0):
+            raise errors.ParameterError('c2', 7.0, 'not 7 (a test)')
+        return real(params, **kw)
+
+    monkeypatch.setattr(steady, 'steady_amplitudes', refuse)
+    grid = steady.grid_params(cases.groups_builder('below'), ('eta', [0.8, 1.0, 1.3]),
+                              ('n', [0.9, 1.1]), {'mu': 0.05, 'd2': 0.1, 'lam': 0.04,
+                                                  'd1': 0.02})
+    c2 = np.array(np.broadcast_to(grid.params.c2, grid.valid.shape))
+    c2[1, 2] = 7.0
+    params = grid.params._replace(c2=c2)
+    with pytest.raises(errors.ChunkError) as info:
+        maps.nonlinear_amplitudes(params, periods_settle=2, periods_measure=1, chunk=4,
+                                  where=lambda i: f'flat point {i}')
+    assert 'chunk 1 failed at flat point 5: ParameterError: c2 = 7.0' in str(info.value)
+
+
+def test_steady_map_names_the_axis_values_of_a_failing_point(monkeypatch):
+    real = maps.nonlinear_chunk
+
+    def refuse(params, *rest):
+        slowest = float(rest[-1].force_frequency[0])         # the pacer: n = 0.9
+        if np.any(params.force_frequency > 1.1 * slowest):   # the row n = 1.1
+            exc = errors.ParameterError('n', 1.1, 'a test refusal')
+            exc.point = 0
+            raise exc
+        return real(params, *rest)
+
+    monkeypatch.setattr(maps, 'nonlinear_chunk', refuse)
+    with pytest.raises(errors.ChunkError, match=r'chunk 2 failed at eta = 0\.8, n = 1\.1: '
+                       'ParameterError'):
+        maps.steady_map('below', ('eta', [0.8, 1.0]), ('n', [0.9, 1.1]),
+                        {'mu': 0.05, 'd2': 0.1, 'lam': 0.04, 'd1': 0.02}, chunk=1,
+                        periods_settle=2, periods_measure=1)
+
+
+def test_divergence_still_costs_one_point_with_the_pacer(monkeypatch):
+    real = steady.steady_amplitudes
+
+    def flaky(params, **kw):
+        if np.any(np.asarray(params.c2) == 123.0):
+            raise integrate.DivergenceError(1.0, (0.0, 0.0, 99.0, 0.0), 'test')
+        return real(params, **kw)
+
+    monkeypatch.setattr(steady, 'steady_amplitudes', flaky)
+    flat, _ = steady.flat_params(small_map_params())
+    c2 = np.array(np.broadcast_to(flat.c2, flat.force_frequency.shape))
+    c2[4] = 123.0
+    params = flat._replace(c2=c2)
+    for chunk in (1, 5, 12):
+        payload, _, settled, _, _ = maps.nonlinear_amplitudes(params, periods_settle=2,
+                                                              periods_measure=1, chunk=chunk)
+        assert settled.tolist() == [i != 4 for i in range(12)]
+        assert np.isnan(payload[4]) and np.all(np.isfinite(np.delete(payload, 4)))
+
+
+def test_the_in_process_default_imports_no_dask():
+    import subprocess
+    import sys
+
+    code = ('import sys; from crane_absorber.studies import execution, maps; '
+            "maps.steady_map('below', ('eta', [1.0]), ('n', [1.0]), {'mu': 0.05}, "
+            'periods_settle=1, periods_measure=1); '
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('dask', 'distributed')))")
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True, timeout=120)
+    assert out.stdout.strip() == '[]'
