@@ -163,8 +163,9 @@ class DaskExecutor:
         return cls(Client(cluster), cluster)
 
     @classmethod
-    def connect(cls, address, timeout=CONNECT_TIMEOUT):
-        """Connect to the scheduler at ``address`` (e.g. ``tcp://10.0.0.5:8786``)."""
+    def connect(cls, address, timeout=None):
+        """Connect to the scheduler at ``address`` (``tcp://HOST:PORT``) within ``timeout`` s."""
+        timeout = CONNECT_TIMEOUT if timeout is None else timeout
         address = str(address).strip()
         if not address:
             raise ParameterError('scheduler', address, 'a scheduler address such as '

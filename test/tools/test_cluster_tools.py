@@ -1,0 +1,123 @@
+"""
+The study commands on a real Dask cluster: ``dask scheduler`` and two ``dask worker``.
+
+The scheduler and the workers are the real command-line tools of the venv, on 127.0.0.1 with
+free ports (the scheduler writes its address into a scheduler file), stopped by the
+fixture's finalizer whatever the tests do. The workers import the package from this source
+tree (PYTHONPATH), as the test process does.
+"""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from crane_absorber.studies import execution, maps
+from crane_absorber.tools import _common, map as map_tool
+import numpy as np
+import pytest
+
+pytest.importorskip('distributed')
+
+ROOT = Path(__file__).resolve().parents[2]
+DASK = Path(sys.executable).parent / 'dask'
+MAP_ARGS = ['--case', '2', '--x', 'eta', '0.7', '1.4', '6', '--y', 'n', '0.85', '1.2', '5',
+            '--mu', '0.05', '--d2', '0.1', '--lam', '0.04', '--d1', '0.02', '--settle', '4',
+            '--measure', '1', '--no-plot', '--json']
+
+
+def _stop(process):
+    """Stop a process group started here: SIGTERM, then SIGKILL after 10 s."""
+    if process.poll() is None:
+        os.killpg(process.pid, signal.SIGTERM)
+        try:
+            process.wait(10)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait(10)
+
+
+@pytest.fixture(scope='module')
+def scheduler_address(tmp_path_factory, request):
+    """Start ``dask scheduler`` and two ``dask worker`` on 127.0.0.1; return the address."""
+    if not DASK.exists():
+        pytest.skip(f'{DASK} is not installed')
+    from distributed import Client
+
+    folder = tmp_path_factory.mktemp('dask')
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        p for p in (str(ROOT), os.environ.get('PYTHONPATH', '')) if p))
+    env.pop(_common.SCHEDULER_VARIABLE, None)
+    processes = []
+
+    def stop_all():
+        for process in reversed(processes):
+            _stop(process)
+    request.addfinalizer(stop_all)
+
+    def start(*args, log):
+        with open(folder / log, 'w') as stream:
+            processes.append(subprocess.Popen([str(DASK), *args], cwd=folder, env=env,
+                                              stdout=stream, stderr=subprocess.STDOUT,
+                                              start_new_session=True))
+
+    file = folder / 'scheduler.json'
+    start('scheduler', '--host', '127.0.0.1', '--port', '0', '--no-dashboard',
+          '--scheduler-file', str(file), log='scheduler.log')
+    end = time.monotonic() + 60
+    while not file.exists() and time.monotonic() < end:
+        assert processes[0].poll() is None, (folder / 'scheduler.log').read_text()
+        time.sleep(0.1)
+    address = json.loads(file.read_text())['address']
+    assert address.startswith('tcp://127.0.0.1:')
+    for i in range(2):
+        start('worker', address, '--host', '127.0.0.1', '--nthreads', '1', '--no-dashboard',
+              '--death-timeout', '60', '--name', f'test-worker-{i}', log=f'worker{i}.log')
+    with Client(address, timeout=30) as client:
+        client.wait_for_workers(2, timeout=90)
+    return address
+
+
+def test_map_command_on_the_real_cluster_writes_the_serial_map(scheduler_address, tmp_path,
+                                                               capsys):
+    assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path / 'serial')]) == 0
+    serial = json.loads(capsys.readouterr().out)
+    assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path / 'cluster'), '--chunk', '4',
+                                     '--scheduler', scheduler_address]) == 0
+    cluster = json.loads(capsys.readouterr().out)
+    assert (tmp_path / 'serial' / 'map.csv').read_bytes() == \
+        (tmp_path / 'cluster' / 'map.csv').read_bytes()
+    assert cluster['ranges'] == serial['ranges'] and cluster['best_nonlinear'] == \
+        serial['best_nonlinear']
+
+
+def test_the_scheduler_address_may_come_from_the_environment(scheduler_address):
+    environ = {_common.SCHEDULER_VARIABLE: scheduler_address}
+    with _common.executor(environ=environ) as runner:
+        assert isinstance(runner, execution.DaskExecutor) and runner.workers == 2
+        assert scheduler_address in runner.describe()
+        kwargs = dict(periods_settle=3, periods_measure=1)
+        x, y = ('eta', np.linspace(0.7, 1.4, 5)), ('n', np.linspace(0.9, 1.1, 3))
+        fixed = {'mu': 0.05, 'd2': 0.1, 'lam': 0.04, 'd1': 0.02}
+        on_cluster = maps.steady_map('below', x, y, fixed, chunk=2, executor=runner, **kwargs)
+    here = maps.steady_map('below', x, y, fixed, **kwargs)
+    np.testing.assert_array_equal(on_cluster.payload, here.payload)
+    np.testing.assert_array_equal(on_cluster.absorber, here.absorber)
+    with _common.executor(environ={}) as runner:
+        assert isinstance(runner, execution.InProcess)
+
+
+def test_bad_execution_options_are_one_error_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(execution, 'CONNECT_TIMEOUT', 1.0)
+    assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path), '--workers', '2',
+                                     '--scheduler', 'tcp://127.0.0.1:1']) == 1
+    err = capsys.readouterr().err
+    assert err.startswith('ERROR: --workers 2 and --scheduler tcp://127.0.0.1:1: give one')
+    assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path), '--scheduler',
+                                     'tcp://127.0.0.1:1']) == 1
+    err = capsys.readouterr().err
+    assert err.startswith('ERROR: cannot reach the Dask scheduler at tcp://127.0.0.1:1')
+    assert err.count('\n') == 1
