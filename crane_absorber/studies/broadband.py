@@ -57,6 +57,7 @@ import math
 
 from crane_absorber import dynamics, integrate, linear, model
 from crane_absorber.errors import check_band, check_non_negative, check_positive_int
+from crane_absorber.studies import execution
 from crane_absorber.studies.spectra import (  # noqa: F401 (re-exported: broadband's inputs)
     AIR_DENSITY, check_spectrum, DavenportGust, INPUTS, JonswapSea, WhiteNoise)
 import numpy as np
@@ -72,6 +73,9 @@ DEFAULT_BAND_FACTORS = (0.1, 5.0)
 
 DEFAULT_STEPS_PER_PERIOD = 60
 """Default Monte Carlo steps per swing period 2 pi / Omega."""
+
+DEFAULT_CHUNK = 64
+"""Realisations per chunk of :func:`monte_carlo` on a cluster (here: all in one chunk)."""
 
 _GL_ORDER = 16
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(_GL_ORDER)
@@ -476,7 +480,7 @@ def _as_batch(cranes):
 
 def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band=None,
                 amplitudes='deterministic', scales=None, settle=0.0, keep_history=0,
-                realisations=None):
+                realisations=None, executor=None, chunk=None, progress=None):
     """
     Monte Carlo swing statistics of cranes under a broadband input, on the batch integrator.
 
@@ -514,6 +518,16 @@ def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band
     realisations : Realisations, optional
         Reuse these histories (then ``duration``, ``step``, ``band``, ``count``, ``seed``
         and ``amplitudes`` come from them).
+    executor : optional
+        Where the chunks of realisations run (:mod:`crane_absorber.studies.execution`);
+        default here. The histories are drawn here, once; each chunk integrates its own
+        realisations for every crane and scale, so the result is the same bit for bit
+        whatever ``chunk`` and wherever it runs.
+    chunk : int, optional
+        Realisations per chunk (default: all in one chunk here,
+        :data:`DEFAULT_CHUNK` on a cluster).
+    progress : callable, optional
+        ``progress(done, total)`` in realisations, as chunks complete.
 
     Returns
     -------
@@ -546,8 +560,9 @@ def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band
     keep = min(int(keep_history), count)
     n_settle = int(math.ceil(settle / h - 1e-9))
     x0 = _linear_start(crane_list, spectrum.input, realisations, scale_values)
-    sums, peaks, history = _run_batch(crane_list, spectrum.input, realisations, scale_values,
-                                      x0, n_settle, keep)
+    sums, peaks, history = _run_chunks(crane_list, spectrum.input, realisations,
+                                       scale_values, x0, n_settle, keep, executor, chunk,
+                                       progress)
     out_shape = crane_shape + scale_shape + (count,)
 
     def shaped(a):
@@ -594,15 +609,50 @@ def _linear_start(crane_list, source, realisations, scale_values):
     return x0
 
 
-def _run_batch(crane_list, source, realisations, scale_values, x0, n_settle, keep):
+def _run_chunks(crane_list, source, realisations, scale_values, x0, n_settle, keep,
+                executor, chunk, progress):
+    """Run :func:`monte_carlo_chunk` over chunks of realisations; assemble the outputs."""
+    count = realisations.count
+    if chunk is None:
+        chunk = count if executor is None else DEFAULT_CHUNK
+    parts = execution.split(count, chunk)
+    shape = x0.shape[:-1]
+    sums = np.zeros((3,) + shape)
+    peaks = np.zeros((2,) + shape)
+    history = np.zeros(shape[:2] + (keep, 2, realisations.steps)) if keep else None
+    chunks = [execution.Chunk((crane_list, source, realisations.values[part],
+                               realisations.step, scale_values, x0[:, :, part], n_settle,
+                               max(0, min(keep, part.stop) - part.start)),
+                              part.stop - part.start, part.start) for part in parts]
+
+    def store(index, result):
+        part = parts[index]
+        s, p, h = result
+        sums[..., part], peaks[..., part] = s, p
+        if h is not None:
+            history[:, :, part.start:part.start + h.shape[2]] = h
+
+    def where(index, chunk_, point):
+        return f'realisations {chunk_.start}..{chunk_.start + chunk_.size - 1}'
+
+    execution.run(monte_carlo_chunk, chunks, executor=executor, label='monte_carlo',
+                  on_result=store, progress=progress, where=where)
+    return sums, peaks, history
+
+
+def monte_carlo_chunk(crane_list, source, values, h, scale_values, x0, n_settle, keep):
     """
     Integrate every crane x scale x realisation step by step, the input held per step.
 
-    Returns the summed squares of (payload, absorber, relative) over the measured period
-    divided by its step count, (3, cranes, scales, count); the peaks of (payload, absorber),
-    (2, ...); and the history of the first ``keep`` realisations (or None).
+    One chunk of :func:`monte_carlo`, a pure function of its inputs (what travels to a
+    worker): the cranes, the input kind, the chunk's input histories ``values`` (count, n)
+    at the step midpoints, the step ``h`` s, the intensity factors, the starts x0 (cranes,
+    scales, count, 4), the settling steps and how many histories to keep. Returns the summed
+    squares of (payload, absorber, relative) over the measured period divided by its step
+    count, (3, cranes, scales, count); the peaks of (payload, absorber), (2, ...); and the
+    history of the first ``keep`` realisations (or None).
     """
-    h, n = realisations.step, realisations.steps
+    n = values.shape[1]
     shape = x0.shape[:-1]                               # (crane, scale, realisation)
     base = dynamics.stack_params([dynamics.make_params(c.reduce()) for c in crane_list])
     base = dynamics.Params(*(np.asarray(v, dtype=float)[:, None, None] for v in base))
@@ -618,7 +668,7 @@ def _run_batch(crane_list, source, realisations, scale_values, x0, n_settle, kee
     t = 0.0
     scale = scale_values[None, :, None]
     for j in range(n_settle + n):
-        u = realisations.values[:, j % n][None, None, :] * scale
+        u = values[:, j % n][None, None, :] * scale
         params = base._replace(**{field: u})
         _, states = integrate.integrate_batch(params, x, t + h, h, t0=t)
         x = states[-1]
@@ -642,8 +692,8 @@ def _run_batch(crane_list, source, realisations, scale_values, x0, n_settle, kee
 
 
 __all__ = ['AIR_DENSITY', 'AMPLITUDES', 'DEFAULT_BAND_FACTORS', 'DEFAULT_STEPS_PER_PERIOD',
-           'DavenportGust', 'INPUTS', 'JonswapSea', 'MonteCarloResult', 'OUTPUTS',
-           'Realisations', 'SpectralResult', 'WhiteNoise', 'band_around', 'default_band',
-           'discrete_response',
-           'input_model', 'monte_carlo', 'realise', 'receptances', 'reference_frequency',
+           'DEFAULT_CHUNK', 'DavenportGust', 'INPUTS', 'JonswapSea', 'MonteCarloResult',
+           'OUTPUTS', 'Realisations', 'SpectralResult', 'WhiteNoise', 'band_around',
+           'default_band', 'discrete_response', 'input_model', 'monte_carlo',
+           'monte_carlo_chunk', 'realise', 'receptances', 'reference_frequency',
            'spectral_response']

@@ -53,7 +53,7 @@ import math
 import time
 
 from crane_absorber import amplitude, dynamics, integrate, model, progress as progress_mod
-from crane_absorber.studies import maps, steady
+from crane_absorber.studies import execution, maps, steady
 import numpy as np
 
 DEFAULT_PERIODS_SETTLE = 20
@@ -439,7 +439,7 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
                  periods_measure=DEFAULT_PERIODS_MEASURE,
                  steps_per_period=DEFAULT_STEPS_PER_PERIOD, settle_tol=DEFAULT_SETTLE_TOL,
                  max_extra=DEFAULT_MAX_EXTRA, band_tol=DEFAULT_BAND_TOL, backend='auto',
-                 labels=None, progress=None):
+                 labels=None, progress=None, executor=None, chunk=None):
     """
     Up and down quasi-static continuation of the steady swing over forcing frequencies.
 
@@ -467,7 +467,15 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
     labels : sequence of str, optional
         One name per curve.
     progress : callable, optional
-        ``progress(done, total)`` in frequency steps.
+        ``progress(done, total)``: in frequency steps when every curve runs here in one
+        chunk (the default); else in curves x frequency steps, as chunks complete.
+    executor : optional
+        Where the chunks of curves run (:mod:`crane_absorber.studies.execution`); default
+        here. The curves are independent: the result does not depend on where nor on
+        ``chunk`` (bit for bit; the backend is chosen for the whole sweep).
+    chunk : int, optional
+        Curves per chunk (default: all curves in one chunk here, one curve per chunk on a
+        cluster).
 
     Returns
     -------
@@ -487,6 +495,52 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
     opts = _check_options(periods_settle, periods_measure, steps_per_period, settle_tol,
                           band_tol, max_extra, backend, 2 * curves)
     labels = _check_labels(labels, curves)
+    if executor is None and chunk is None:
+        amp, spread = _continue(flat, freq, opts, progress)
+    else:
+        chunk = (1 if executor is not None else curves) if chunk is None else chunk
+        parts = execution.split(curves, chunk)
+        amp = np.full((2, 2, curves, points), np.nan)   # [body, up | down, curve, point]
+        spread = np.full((2, curves, points), np.nan)
+
+        def store(index, result):
+            part = parts[index]
+            a, s = result
+            n = part.stop - part.start
+            amp[:, :, part] = a.reshape(2, 2, n, points)
+            spread[:, part] = s.reshape(2, n, points)
+
+        def where(index, chunk_, point):
+            names = ', '.join(labels[chunk_.start:chunk_.start + chunk_.size])
+            return f'curves {chunk_.start}..{chunk_.start + chunk_.size - 1} ({names})'
+
+        chunks = [execution.Chunk((dynamics.Params(*(v[part] for v in flat)), freq[part],
+                                   opts), part.stop - part.start, part.start)
+                  for part in parts]
+        execution.run(continue_curves, chunks, executor=executor, label='sweep',
+                      on_result=store, where=where,
+                      progress=None if progress is None else
+                      (lambda done, total: progress(done * points, total * points)))
+        amp = amp.reshape(2, 2 * curves, points)
+        spread = spread.reshape(2 * curves, points)
+    return _assemble(flat, freq, amp, spread, labels, opts, time.perf_counter() - begin)
+
+
+def continue_curves(flat, freq, opts):
+    """
+    Return the measured up and down branches of some curves: one chunk of a sweep.
+
+    A pure function of its inputs (what travels to a worker): ``flat`` one parameter set
+    per curve (1-D fields), ``freq`` (curves, points) rad/s, ``opts`` the checked options
+    of :func:`continuation`. Returns the peaks (2, 2 curves, points) and the unsteadiness
+    (2 curves, points), branches up then down.
+    """
+    return _continue(flat, freq, opts, None)
+
+
+def _continue(flat, freq, opts, progress):
+    """Measure the up and down branches of every curve of ``flat`` step by step."""
+    curves, points = freq.shape
     branches = 2 * curves
     # Branch b < curves: up branch of curve b; b >= curves: down branch of curve b - curves.
     both = dynamics.Params(*(np.concatenate([v, v]) for v in flat))
@@ -507,7 +561,7 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
         amp[:, np.arange(branches), idx] = top
         spread[np.arange(branches), idx] = s
         progress_mod.report(progress, k + 1, points)
-    return _assemble(flat, freq, amp, spread, labels, opts, time.perf_counter() - begin)
+    return amp, spread
 
 
 def _check_options(periods_settle, periods_measure, steps_per_period, settle_tol, band_tol,
@@ -639,4 +693,4 @@ def sweep(cranes, n, *, labels=None, **options):
 __all__ = ['BACKENDS', 'BATCH_MIN_BRANCHES', 'Continuation', 'DEFAULT_BAND_TOL',
            'DEFAULT_MAX_EXTRA', 'DEFAULT_PERIODS_MEASURE', 'DEFAULT_PERIODS_SETTLE',
            'DEFAULT_SETTLE_TOL', 'DEFAULT_STEPS_PER_PERIOD', 'Jump', 'continuation',
-           'jumps_and_band', 'peak_spread', 'poincare_residual', 'sweep']
+           'continue_curves', 'jumps_and_band', 'peak_spread', 'poincare_residual', 'sweep']

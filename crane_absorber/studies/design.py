@@ -39,7 +39,8 @@ import math
 
 from crane_absorber import model, tuning
 from crane_absorber.cases import RETUNED_FIELDS
-from crane_absorber.studies import broadband
+from crane_absorber.errors import CraneAbsorberError
+from crane_absorber.studies import broadband, execution
 import numpy as np
 
 DESIGN_KINDS = ('tri_pendulum', 'below')
@@ -476,12 +477,17 @@ class DesignChart:
 
 def design_chart(payload_mass, lengths, absorber_masses, sizes, *, kind='tri_pendulum',
                  damping_ratio=DEFAULT_DAMPING_RATIO, damping_mode='relative',
-                 mode='den_hartog', spectrum=DEFAULT_GUST, gravity=model.GRAVITY):
+                 mode='den_hartog', spectrum=DEFAULT_GUST, gravity=model.GRAVITY,
+                 executor=None, chunk=None, progress=None):
     """
     Design-chart data: :func:`design_point` for every allowed (mass, size).
 
     Parameters as :func:`design_point`; ``absorber_masses`` (kg) and ``sizes`` (m) are 1-D.
     The side arm of each tri-pendulum is the default of :func:`side_arm_for_size`.
+    ``executor`` (:mod:`crane_absorber.studies.execution`) runs chunks of ``chunk``
+    (mass, size) points (default: all here, one per chunk on a cluster); each point is
+    independent, so the chart is the same wherever it runs. ``progress(done, total)``
+    counts points.
 
     Returns
     -------
@@ -491,14 +497,50 @@ def design_chart(payload_mass, lengths, absorber_masses, sizes, *, kind='tri_pen
     lengths = _check_lengths(lengths)
     masses = np.atleast_1d(np.asarray(absorber_masses, dtype=float))
     sizes = np.atleast_1d(np.asarray(sizes, dtype=float))
-    points = tuple(tuple(design_point(payload_mass, lengths, m, s, kind=kind,
-                                      damping_ratio=damping_ratio, damping_mode=damping_mode,
-                                      mode=mode, spectrum=spectrum, gravity=gravity)
-                         for s in sizes) for m in masses)
+    options = {'kind': kind, 'damping_ratio': damping_ratio, 'damping_mode': damping_mode,
+               'mode': mode, 'spectrum': spectrum, 'gravity': gravity}
+    pairs = [(float(m), float(s)) for m in masses for s in sizes]
+    if chunk is None:
+        chunk = len(pairs) if executor is None else 1
+    parts = execution.split(len(pairs), chunk)
+    flat = [None] * len(pairs)
+
+    def store(index, result):
+        flat[parts[index]] = result
+
+    def where(index, chunk_, point):
+        first = chunk_.start + (point or 0)
+        m, s = pairs[first]
+        return f'absorber mass {m:g} kg, size {s:g} m' + ('' if point is not None or
+                                                          chunk_.size == 1 else ' ...')
+
+    execution.run(design_points, [execution.Chunk((payload_mass, lengths, pairs[part],
+                                                   options), part.stop - part.start,
+                                                  part.start) for part in parts],
+                  executor=executor, label='design_chart', on_result=store,
+                  progress=progress, where=where)
+    points = tuple(tuple(flat[i * sizes.size:(i + 1) * sizes.size]) for i in range(masses.size))
     settings = {'damping_ratio': damping_ratio, 'damping_mode': damping_mode, 'mode': mode,
                 'spectrum': spectrum.describe() if hasattr(spectrum, 'describe') else None}
     return DesignChart(kind=kind, payload_mass=float(payload_mass), cable_length=lengths,
                        absorber_masses=masses, sizes=sizes, points=points, settings=settings)
+
+
+def design_points(payload_mass, lengths, pairs, options):
+    """
+    Return :func:`design_point` of each (absorber mass kg, size m): one design-chart chunk.
+
+    A pure function of its inputs (what travels to a worker). An error of the package at a
+    pair is raised with ``exc.point``, the pair's index in ``pairs``.
+    """
+    out = []
+    for index, (mass, size) in enumerate(pairs):
+        try:
+            out.append(design_point(payload_mass, lengths, mass, size, **options))
+        except CraneAbsorberError as exc:
+            exc.point = index
+            raise
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -623,4 +665,5 @@ def damping_conventions(crane, *, d2_values=None, spectrum=DEFAULT_GUST, band=No
 __all__ = ['ConventionComparison', 'ConventionResult', 'DEFAULT_DAMPING_RATIO',
            'DEFAULT_GUST', 'DESIGN_KINDS', 'DesignChart', 'DesignCurve', 'DesignPoint',
            'FROZEN_CANDIDATES', 'absorber_crane', 'damping_conventions', 'design_chart',
-           'design_point', 'payload_damping', 'side_arm_for_size', 'tuned_within_size']
+           'design_point', 'design_points', 'payload_damping', 'side_arm_for_size',
+           'tuned_within_size']

@@ -15,6 +15,7 @@ from crane_absorber import cases
 from crane_absorber.studies import execution, maps
 import numpy as np
 import pytest
+import study_runs as here
 
 pytest.importorskip('distributed')
 
@@ -134,3 +135,18 @@ def test_a_worker_killed_mid_map_is_survived_with_the_identical_map():
                                     if 'remove-worker' in str(event)])
         assert lost, 'the scheduler saw no worker leave'
     assert_same_map(result, serial)
+
+
+def test_a_sweep_a_monte_carlo_and_a_design_chart_are_the_same_on_two_workers(two_workers):
+    from crane_absorber.studies import continuation
+
+    cranes, n = here.sweep_cranes()
+    kw = {'periods_settle': 2, 'periods_measure': 1, 'backend': 'scalar'}
+    here.assert_same_sweep(continuation.sweep(cranes, n, executor=two_workers, **kw),
+                           continuation.sweep(cranes, n, **kw))
+    serial, cluster = here.run_monte_carlo(), here.run_monte_carlo(executor=two_workers,
+                                                                   chunk=2)
+    for name in here.MC_FIELDS:
+        np.testing.assert_array_equal(getattr(cluster, name), getattr(serial, name))
+    here.assert_same_chart(here.run_design_chart(executor=two_workers),
+                           here.run_design_chart())

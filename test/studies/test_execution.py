@@ -9,6 +9,7 @@ from crane_absorber import cases, errors, integrate
 from crane_absorber.studies import execution, maps, steady
 import numpy as np
 import pytest
+import study_runs
 
 
 def square_or_refuse(values, refuse):
@@ -194,3 +195,58 @@ def test_the_in_process_default_imports_no_dask():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True, timeout=120)
     assert out.stdout.strip() == '[]'
+
+
+# --------------------------------------------------------------------------------------------
+# The other studies: chunked here gives what one chunk gives, bit for bit
+
+
+@pytest.mark.parametrize('backend', ['scalar', 'batch'])
+def test_a_sweep_in_chunks_of_curves_is_the_sweep(backend):
+    from crane_absorber.studies import continuation
+
+    cranes, n = study_runs.sweep_cranes()
+    kw = {'periods_settle': 2, 'periods_measure': 1, 'backend': backend}
+    whole = continuation.sweep(cranes, n, **kw)
+    calls = []
+    for chunk in (1, 2):
+        parts = continuation.sweep(cranes, n, chunk=chunk,
+                                   progress=lambda d, t: calls.append((d, t)), **kw)
+        study_runs.assert_same_sweep(parts, whole)
+    assert calls[:3] == [(5, 15), (10, 15), (15, 15)] and calls[3:] == [(10, 15), (15, 15)]
+
+
+@pytest.mark.parametrize('chunk', [1, 3])
+def test_a_monte_carlo_in_chunks_of_realisations_is_the_monte_carlo(chunk):
+    whole = study_runs.run_monte_carlo()
+    calls = []
+    parts = study_runs.run_monte_carlo(chunk=chunk,
+                                       progress=lambda d, t: calls.append((d, t)))
+    for name in study_runs.MC_FIELDS:
+        np.testing.assert_array_equal(getattr(parts, name), getattr(whole, name),
+                                      err_msg=name)
+    assert calls[-1] == (5, 5) and len(calls) == -(-5 // chunk)
+    assert whole.history.shape == (2, 2, 3, 2, whole.history_t.size)
+
+
+def test_a_design_chart_in_chunks_is_the_chart():
+    whole = study_runs.run_design_chart()
+    for chunk in (1, 3):
+        parts = study_runs.run_design_chart(chunk=chunk)
+        study_runs.assert_same_chart(parts, whole)
+
+
+def test_a_design_point_that_fails_is_named(monkeypatch):
+    from crane_absorber.studies import design
+
+    real = design.design_point
+
+    def refuse(payload_mass, lengths, mass, size, **options):
+        if (mass, size) == (600.0, 2.0):
+            raise errors.ParameterError('size', size, 'a test refusal')
+        return real(payload_mass, lengths, mass, size, **options)
+
+    monkeypatch.setattr(design, 'design_point', refuse)
+    with pytest.raises(errors.ChunkError, match='design_chart: chunk 1 failed at absorber '
+                       'mass 600 kg, size 2 m: ParameterError: size = 2.0'):
+        study_runs.run_design_chart(chunk=2)

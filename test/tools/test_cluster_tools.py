@@ -19,6 +19,7 @@ from crane_absorber.studies import execution, maps
 from crane_absorber.tools import _common, map as map_tool
 import numpy as np
 import pytest
+import study_runs as here
 
 pytest.importorskip('distributed')
 
@@ -99,7 +100,7 @@ def test_the_scheduler_address_may_come_from_the_environment(scheduler_address):
     with _common.executor(environ=environ) as runner:
         assert isinstance(runner, execution.DaskExecutor) and runner.workers == 2
         assert scheduler_address in runner.describe()
-        kwargs = dict(periods_settle=3, periods_measure=1)
+        kwargs = {'periods_settle': 3, 'periods_measure': 1}
         x, y = ('eta', np.linspace(0.7, 1.4, 5)), ('n', np.linspace(0.9, 1.1, 3))
         fixed = {'mu': 0.05, 'd2': 0.1, 'lam': 0.04, 'd1': 0.02}
         on_cluster = maps.steady_map('below', x, y, fixed, chunk=2, executor=runner, **kwargs)
@@ -121,3 +122,19 @@ def test_bad_execution_options_are_one_error_line(tmp_path, capsys, monkeypatch)
     err = capsys.readouterr().err
     assert err.startswith('ERROR: cannot reach the Dask scheduler at tcp://127.0.0.1:1')
     assert err.count('\n') == 1
+
+
+def test_sweep_monte_carlo_and_design_chart_on_the_real_cluster(scheduler_address):
+    from crane_absorber.studies import continuation
+
+    cranes, n = here.sweep_cranes()
+    kw = {'periods_settle': 2, 'periods_measure': 1, 'backend': 'scalar'}
+    with execution.DaskExecutor.connect(scheduler_address) as runner:
+        sweep = continuation.sweep(cranes, n, executor=runner, **kw)
+        monte_carlo = here.run_monte_carlo(executor=runner, chunk=2)
+        chart = here.run_design_chart(executor=runner, chunk=1)
+    here.assert_same_sweep(sweep, continuation.sweep(cranes, n, **kw))
+    serial = here.run_monte_carlo()
+    for name in here.MC_FIELDS:
+        np.testing.assert_array_equal(getattr(monte_carlo, name), getattr(serial, name))
+    here.assert_same_chart(chart, here.run_design_chart())
