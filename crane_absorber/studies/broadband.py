@@ -614,7 +614,7 @@ def _run_chunks(crane_list, source, realisations, scale_values, x0, n_settle, ke
     """Run :func:`monte_carlo_chunk` over chunks of realisations; assemble the outputs."""
     count = realisations.count
     if chunk is None:
-        chunk = count if executor is None else DEFAULT_CHUNK
+        chunk = count if execution.is_local(executor) else DEFAULT_CHUNK
     parts = execution.split(count, chunk)
     shape = x0.shape[:-1]
     sums = np.zeros((3,) + shape)

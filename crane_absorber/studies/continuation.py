@@ -495,10 +495,11 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
     opts = _check_options(periods_settle, periods_measure, steps_per_period, settle_tol,
                           band_tol, max_extra, backend, 2 * curves)
     labels = _check_labels(labels, curves)
-    if executor is None and chunk is None:
+    local = execution.is_local(executor)
+    if local and chunk is None:
         amp, spread = _continue(flat, freq, opts, progress)
     else:
-        chunk = (1 if executor is not None else curves) if chunk is None else chunk
+        chunk = (curves if local else 1) if chunk is None else chunk
         parts = execution.split(curves, chunk)
         amp = np.full((2, 2, curves, points), np.nan)   # [body, up | down, curve, point]
         spread = np.full((2, curves, points), np.nan)

@@ -501,7 +501,7 @@ def design_chart(payload_mass, lengths, absorber_masses, sizes, *, kind='tri_pen
                'mode': mode, 'spectrum': spectrum, 'gravity': gravity}
     pairs = [(float(m), float(s)) for m in masses for s in sizes]
     if chunk is None:
-        chunk = len(pairs) if executor is None else 1
+        chunk = len(pairs) if execution.is_local(executor) else 1
     parts = execution.split(len(pairs), chunk)
     flat = [None] * len(pairs)
 

@@ -274,6 +274,11 @@ def open_executor(workers=None, scheduler=None):
     return InProcess()
 
 
+def is_local(executor):
+    """Return True for the in-process default (None or :class:`InProcess`)."""
+    return executor is None or isinstance(executor, InProcess)
+
+
 def _where(where, index, chunk, point):
     """Return the text naming the failed point (or chunk) of a study."""
     if where is not None:
@@ -348,4 +353,5 @@ def split(total, size):
 
 
 __all__ = ['CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor', 'Failure', 'IN_FLIGHT_PER_THREAD',
-           'InProcess', 'REASON_LIMIT', 'call_chunk', 'open_executor', 'run', 'split']
+           'InProcess', 'REASON_LIMIT', 'call_chunk', 'is_local', 'open_executor', 'run',
+           'split']

@@ -249,11 +249,12 @@ def add_output_options(parser, command, plot_option=False):
                         help='draw the progress bar on stderr even when it is not a terminal')
 
 
-def add_execution_options(parser, chunk_default=None, chunk_unit='points'):
+def add_execution_options(parser, chunk_default=None, chunk_unit=None):
     """
-    Add --workers and --scheduler (and --chunk when ``chunk_default`` is given).
+    Add --workers and --scheduler (and --chunk when ``chunk_unit`` is given).
 
-    Appends :data:`CLUSTER_HELP` to the parser's epilog.
+    ``chunk_default`` None: the study's own default (all in one chunk here, small chunks on
+    a cluster). Appends :data:`CLUSTER_HELP` to the parser's epilog.
     """
     g = parser.add_argument_group('where the study runs (default: in this process)')
     g.add_argument('--workers', type=positive_int, metavar='N',
@@ -261,10 +262,11 @@ def add_execution_options(parser, chunk_default=None, chunk_unit='points'):
     g.add_argument('--scheduler', metavar='ADDRESS',
                    help='run on an existing Dask cluster, tcp://HOST:PORT (default '
                         f'${SCHEDULER_VARIABLE} when set)')
-    if chunk_default is not None:
+    if chunk_unit is not None:
+        shown = ('%(default)s' if chunk_default is not None else
+                 'all in one chunk here, one a chunk on a cluster')
         g.add_argument('--chunk', type=positive_int, default=chunk_default,
-                       help=f'{chunk_unit} per chunk (one task on a cluster; default '
-                            '%(default)s)')
+                       help=f'{chunk_unit} per chunk (one task on a cluster; default {shown})')
     parser.epilog = (parser.epilog or '').rstrip() + '\n\n' + CLUSTER_HELP
 
 

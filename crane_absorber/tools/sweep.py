@@ -24,7 +24,7 @@ into ``--out`` (default out/sweep/); ``--json`` prints the bands, jumps and peak
 
 import sys
 
-from crane_absorber import dynamics, integrate, model
+from crane_absorber import dynamics, integrate
 from crane_absorber.studies import continuation
 from crane_absorber.tools import _common
 import numpy as np
@@ -73,7 +73,7 @@ def run(spec, *, vary=None, baseline=False, n_range=(0.5, 1.5), omega_range=None
         settle=continuation.DEFAULT_PERIODS_SETTLE, measure=continuation.DEFAULT_PERIODS_MEASURE,
         steps_per_period=continuation.DEFAULT_STEPS_PER_PERIOD,
         settle_tol=continuation.DEFAULT_SETTLE_TOL, band_tol=continuation.DEFAULT_BAND_TOL,
-        backend='auto', progress=None):
+        backend='auto', progress=None, executor=None, chunk=None):
     """Return the :class:`~crane_absorber.studies.continuation.Continuation` of the curves."""
     if points < 2:
         raise _common.InputError(f'--points {points}: at least 2')
@@ -84,7 +84,8 @@ def run(spec, *, vary=None, baseline=False, n_range=(0.5, 1.5), omega_range=None
     return continuation.continuation(
         stacked, rows, periods_settle=settle, periods_measure=measure,
         steps_per_period=steps_per_period, settle_tol=settle_tol, band_tol=band_tol,
-        backend=backend, labels=[c[0] for c in curves], progress=progress)
+        backend=backend, labels=[c[0] for c in curves], progress=progress, executor=executor,
+        chunk=chunk)
 
 
 def columns(result):
@@ -131,7 +132,8 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
             measure=continuation.DEFAULT_PERIODS_MEASURE,
             steps_per_period=continuation.DEFAULT_STEPS_PER_PERIOD,
             settle_tol=continuation.DEFAULT_SETTLE_TOL, band_tol=continuation.DEFAULT_BAND_TOL,
-            backend='auto', name=NAME, plot=True, out=None, err=None, **case_options):
+            backend='auto', name=NAME, plot=True, out=None, err=None, workers=None,
+            scheduler=None, chunk=None, **case_options):
     """Check the inputs, sweep, write CSV/PNG, print a summary (or JSON); 0 or 1."""
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
@@ -140,24 +142,27 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
         files = [f'{name}.csv'] + ([f'{name}.png'] if plot else [])
         paths = _common.output_paths(out_dir, NAME, files, force)
         bar = _common.progress_bar(NAME, progress, err)
-        with bar:
+        with _common.executor(workers, scheduler) as runner, bar:
             result = run(spec, vary=vary, baseline=baseline, n_range=n_range,
                          omega_range=omega_range, points=points, settle=settle,
                          measure=measure, steps_per_period=steps_per_period,
                          settle_tol=settle_tol, band_tol=band_tol, backend=backend,
-                         progress=bar)
+                         progress=bar, executor=runner, chunk=chunk)
         _common.make_directory(paths[files[0]].parent)
         _common.write_csv(paths[f'{name}.csv'], columns(result))
         if plot:
             from crane_absorber.plotting import studies as study_plots
 
             study_plots.sweep_figure(result, paths[f'{name}.png'], spec.describe())
-    except (_common.InputError, model.ModelError) as exc:
-        print(f'ERROR: {exc}', file=err)
-        return 1
     except integrate.DivergenceError as exc:
         print(f'ERROR: a swing ran away (reduce the force or the range): {exc}', file=err)
         return 1
+    except _common.STUDY_ERRORS as exc:
+        print(f'ERROR: {exc}', file=err)
+        return 1
+    except KeyboardInterrupt:
+        print('interrupted: the chunks not yet done were cancelled', file=err)
+        return _common.INTERRUPTED
     doc = summary(result)
     doc.update(case=spec.case, mode=spec.mode, crane=spec.describe(), groups=spec.groups(),
                notes=spec.notes, files={k: str(v) for k, v in paths.items()})
@@ -218,6 +223,7 @@ def build_parser():
     s.add_argument('--backend', default='auto', choices=continuation.BACKENDS,
                    help='batch integrator or Python floats (auto: batch from '
                         f'{continuation.BATCH_MIN_BRANCHES} branches)')
+    _common.add_execution_options(parser, None, 'curves')
     _common.add_output_options(parser, NAME, plot_option=True)
     return parser
 

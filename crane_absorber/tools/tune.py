@@ -229,7 +229,7 @@ def _curves_inputs(mus, eta_range, points, d1, d2, f1, band):
 
 
 def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_mode,
-                    out_dir, overwrite, progress, json_output, out, err):
+                    out_dir, overwrite, progress, json_output, out, err, where_to_run=None):
     """Compute, write and print the gamma(eta) curves; return the exit status."""
     try:
         mus, (low, high), (n_low, n_high), d1, d2, f1 = _curves_inputs(
@@ -237,10 +237,13 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
         paths = _common.output_paths(out_dir, 'tune', ['tune_curves.csv', 'tune_curves.png'],
                                      overwrite)
         rules = CURVE_RULES if optimal else CURVE_RULES[:3]
-        with _common.progress_bar('tune', progress, err) as bar:
+        workers, scheduler, chunk = where_to_run or (None, None, None)
+        with _common.executor(workers, scheduler) as runner, \
+                _common.progress_bar('tune', progress, err) as bar:
             curves = gamma_curves(mus, np.linspace(low, high, points), d1=d1, d2=d2, f1=f1,
                                   band=(n_low, n_high), rules=rules,
-                                  damping_mode=damping_mode, progress=bar)
+                                  damping_mode=damping_mode, progress=bar,
+                                  executor=runner, chunk=chunk)
         _common.make_directory(paths['tune_curves.csv'].parent)
         _common.write_csv(paths['tune_curves.csv'], curves.columns())
         from crane_absorber.plotting import studies as study_plots
@@ -249,9 +252,12 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
                                        f'Case III: d1 = {d1:g}, d2 = {d2:g} (paper rule, '
                                        f'numerical), f1 = {f1:g}, band {n_low:g}-{n_high:g} '
                                        f'Omega, damping {damping_mode}')
-    except (ModelError, InputError) as exc:
+    except _common.STUDY_ERRORS as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
+    except KeyboardInterrupt:
+        print('interrupted: the chunks not yet done were cancelled', file=err)
+        return _common.INTERRUPTED
     if json_output:
         doc = {'mu': curves.mu, 'eta': curves.eta, 'eta_limit': curves.eta_limit,
                'gamma': curves.gamma, 'gamma_upper': curves.gamma_upper, 'd2': curves.d2,
@@ -349,7 +355,8 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
             payload_damping=None, absorber_damping=None, damping_mode='absolute',
             band=tuning.DEFAULT_BAND, frequency=1.0, json_output=False, out_dir=None,
             force=False, progress=False, curves=False, mus=None, eta_range=(4.0, 30.0),
-            points=27, optimal=True, out=None, err=None):
+            points=27, optimal=True, out=None, err=None, workers=None, scheduler=None,
+            chunk=None):
     """
     Check the inputs, tune, print the table (or JSON), write files with ``out_dir``.
 
@@ -357,7 +364,8 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
     aliases of :func:`crane_absorber.cases.kind_of` work too). With ``curves`` compute
     :func:`~crane_absorber.tuning.curves.gamma_curves` instead (Case III groups: mus,
     eta_range, points, d1, d2, f1, band) and write tune_curves.csv/png (default out/tune/).
-    Returns 0 on success, 1 on bad input.
+    ``workers``, ``scheduler`` and ``chunk`` say where the curves' chunks run (with
+    ``curves`` only). Returns 0 on success, 1 on bad input.
     """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
@@ -371,7 +379,12 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
                   + ('' if _is_case3(case) else f' --case {case}') + ')', file=err)
             return 1
         return _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band,
-                               damping_mode, out_dir, force, progress, json_output, out, err)
+                               damping_mode, out_dir, force, progress, json_output, out, err,
+                               (workers, scheduler, chunk))
+    if workers is not None or scheduler or chunk is not None:
+        print('ERROR: --workers, --scheduler and --chunk apply to --curves (one tuning runs '
+              'here)', file=err)
+        return 1
     return _tune_command(case, options, damping_mode, f1, band, frequency, out_dir, force,
                          json_output, out, err)
 
@@ -439,6 +452,7 @@ def main(argv=None):
     parser.add_argument('--force', action='store_true', help='replace existing outputs')
     parser.add_argument('--progress', action='store_true',
                         help='draw the progress bar even when stderr is not a terminal')
+    _common.add_execution_options(parser, None, '--curves: (mu, eta) points')
     return command(**vars(parser.parse_args(argv)))
 
 

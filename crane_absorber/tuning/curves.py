@@ -9,8 +9,7 @@ H-infinity optimum beside Eq 27, and the eta_lim of each rule: the library of
 from dataclasses import dataclass
 
 from crane_absorber import model
-from crane_absorber import progress as progress_mod
-from crane_absorber.errors import check_choice
+from crane_absorber.errors import check_choice, CraneAbsorberError
 from crane_absorber.tuning.hinf import hinf_optimum
 from crane_absorber.tuning.numerical import numerical_optimum
 from crane_absorber.tuning.rules import (
@@ -121,9 +120,38 @@ def curve_point(mu, eta, rules, d1, d2, f1, band, damping_mode):
     return results, upper
 
 
+CLUSTER_CHUNK = 4
+"""(mu, eta) points per chunk of :func:`gamma_curves` on a cluster."""
+
+
+def curve_rows(pairs, settings):
+    """
+    Return the numbers of :func:`curve_point` at each (mu, eta): one chunk of the curves.
+
+    A pure function of its inputs (what travels to a worker); ``settings`` is (rules, d1,
+    d2, f1, band, damping_mode). Each row is (roots of the closed-form rules, {rule: (gamma,
+    d2, payload peak, absorber peak, relative peak, reduction)}). An error of the package
+    at a point is raised with ``exc.point``, its index in ``pairs``.
+    """
+    rules, d1, d2, f1, band, damping_mode = settings
+    out = []
+    for k, (mu, eta) in enumerate(pairs):
+        try:
+            results, roots = curve_point(mu, eta, rules, d1, d2, f1, band, damping_mode)
+        except CraneAbsorberError as exc:
+            exc.point = k
+            raise
+        values = {rule: (r.groups['gamma'], r.groups['d2'], r.performance.payload_peak,
+                         r.performance.absorber_peak, r.performance.relative_peak,
+                         r.performance.reduction) for rule, r in results.items()}
+        out.append((dict(roots), values))
+    return out
+
+
 def gamma_curves(mus=(0.01, 0.05, 0.1), etas=None, *, d1=PAPER_SECTION5['d1'],
                  d2=PAPER_D2, f1=PAPER_SECTION5['f1'], band=DEFAULT_BAND,
-                 rules=CURVE_RULES, damping_mode='absolute', progress=None):
+                 rules=CURVE_RULES, damping_mode='absolute', progress=None, executor=None,
+                 chunk=None):
     """
     Return gamma(eta) of each rule for several mu, with the stroke of each tuning (Case III).
 
@@ -145,6 +173,12 @@ def gamma_curves(mus=(0.01, 0.05, 0.1), etas=None, *, d1=PAPER_SECTION5['d1'],
         The absorber damping on its absolute angle (the paper's) or in the bearing.
     progress : callable, optional
         ``progress(done, total)`` in points.
+    executor : optional
+        Where chunks of (mu, eta) points run (:mod:`crane_absorber.studies.execution`);
+        default here. Each point is independent: the curves are the same wherever they run.
+    chunk : int, optional
+        Points per chunk (default: all in one chunk here, :data:`CLUSTER_CHUNK` on a
+        cluster).
 
     Returns
     -------
@@ -165,22 +199,31 @@ def gamma_curves(mus=(0.01, 0.05, 0.1), etas=None, *, d1=PAPER_SECTION5['d1'],
     upper = blank(rule for rule in ('paper', 'corrected') if rule in rules)
     limits = {'paper': np.array([eta_limit(m) for m in mus]),
               'corrected': np.array([corrected_eta_limit(m) for m in mus])}
-    total, done = mus.size * etas.size, 0
-    for i, mu in enumerate(mus):
-        for j, eta in enumerate(etas):
-            results, roots = curve_point(mu, eta, rules, d1, d2, f1, band, damping_mode)
+    from crane_absorber.studies import execution   # the chunks; imports no dask itself
+
+    index = [(i, j) for i in range(mus.size) for j in range(etas.size)]
+    pairs = [(float(mus[i]), float(etas[j])) for i, j in index]
+    if chunk is None:
+        chunk = len(pairs) if execution.is_local(executor) else CLUSTER_CHUNK
+    parts = execution.split(len(pairs), chunk)
+    settings = (tuple(rules), d1, d2, f1, tuple(band), damping_mode)
+
+    def store(k, rows):
+        for (i, j), (roots, values) in zip(index[parts[k]], rows):
             for rule, root in roots.items():
                 upper[rule][i, j] = root
-            for rule, result in results.items():
-                g, p = result.groups, result.performance
-                gamma[rule][i, j] = g['gamma']
-                d2s[rule][i, j] = g['d2']
-                pay[rule][i, j] = p.payload_peak
-                absb[rule][i, j] = p.absorber_peak
-                rel[rule][i, j] = p.relative_peak
-                red[rule][i, j] = p.reduction
-            done += 1
-            progress_mod.report(progress, done, total)
+            for rule, row in values.items():
+                for table, value in zip((gamma, d2s, pay, absb, rel, red), row):
+                    table[rule][i, j] = value
+
+    def where(k, chunk_, point):
+        mu, eta = pairs[chunk_.start + (point or 0)]
+        return f'mu = {mu:g}, eta = {eta:g}'
+
+    execution.run(curve_rows, [execution.Chunk((pairs[part], settings), part.stop - part.start,
+                                               part.start) for part in parts],
+                  executor=executor, label='tune_curves', on_result=store, progress=progress,
+                  where=where)
     return GammaCurves(mu=mus, eta=etas, gamma=gamma, gamma_upper=upper, d2=d2s,
                        payload_peak=pay, absorber_peak=absb, relative_peak=rel, reduction=red,
                        eta_limit=limits, d1=float(d1), d2_held=float(d2), f1=float(f1),

@@ -138,3 +138,26 @@ def test_sweep_monte_carlo_and_design_chart_on_the_real_cluster(scheduler_addres
     for name in here.MC_FIELDS:
         np.testing.assert_array_equal(getattr(monte_carlo, name), getattr(serial, name))
     here.assert_same_chart(chart, here.run_design_chart())
+
+
+def test_sweep_and_tune_curves_commands_on_the_real_cluster(scheduler_address, tmp_path,
+                                                            capsys):
+    from crane_absorber.tools import sweep as sweep_tool, tune as tune_tool
+
+    sweep_args = ['--case', '2', '--vary', 'eta', '0.8', '1.0', '1.2', '--points', '5',
+                  '--settle', '2', '--measure', '1', '--backend', 'scalar', '--no-plot']
+    assert sweep_tool.main(sweep_args + ['--out', str(tmp_path / 'sweep_here')]) == 0
+    assert sweep_tool.main(sweep_args + ['--out', str(tmp_path / 'sweep_there'),
+                                         '--scheduler', scheduler_address]) == 0
+    assert (tmp_path / 'sweep_here' / 'sweep.csv').read_bytes() == \
+        (tmp_path / 'sweep_there' / 'sweep.csv').read_bytes()
+    tune_args = ['--curves', '--mus', '0.01', '0.05', '--points', '4', '--no-optimal']
+    assert tune_tool.main(tune_args + ['--out', str(tmp_path / 'tune_here')]) == 0
+    assert tune_tool.main(tune_args + ['--out', str(tmp_path / 'tune_there'), '--chunk', '3',
+                                       '--scheduler', scheduler_address]) == 0
+    assert (tmp_path / 'tune_here' / 'tune_curves.csv').read_bytes() == \
+        (tmp_path / 'tune_there' / 'tune_curves.csv').read_bytes()
+    capsys.readouterr()
+    assert tune_tool.main(['--workers', '2']) == 1
+    assert capsys.readouterr().err.startswith('ERROR: --workers, --scheduler and --chunk '
+                                              'apply to --curves')
