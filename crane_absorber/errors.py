@@ -22,6 +22,7 @@ that wants "any refusal of crane_absorber" catches that one class. The tree::
     ├── ConfigError                          the node or a command cannot start with its settings
     ├── StudyError                           a study that cannot run to its end
     │   ├── ChunkError                       one chunk of a study failed (names the point)
+    │   │   └── ChunkDivergenceError         ... by a divergence (a DivergenceError too)
     │   └── ClusterError                     no Dask cluster to run on (start or connect)
     └── InputError                           a command-line input that cannot be used
 
@@ -236,10 +237,24 @@ class ChunkError(StudyError):
 
     def __init__(self, label, index, where, reason):
         self.label, self.index, self.where, self.reason = label, index, where, reason
-        super().__init__(f'{label}: chunk {index} failed at {where}: {reason}')
+        # Exception's own __init__: a subclass may also derive from an error whose
+        # __init__ takes other arguments (ChunkDivergenceError).
+        Exception.__init__(self, f'{label}: chunk {index} failed at {where}: {reason}')
 
     def __reduce__(self):
         return (type(self), (self.label, self.index, self.where, self.reason))
+
+
+class ChunkDivergenceError(ChunkError, DivergenceError):
+    """
+    A chunk whose integration diverged: caught by ``except DivergenceError`` as before.
+
+    Its ``t`` is NaN and its ``state`` empty (the worker's values are in the message).
+    """
+
+    def __init__(self, label, index, where, reason):
+        super().__init__(label, index, where, reason)
+        self.t, self.state = math.nan, ()
 
 
 class ClusterError(StudyError):

@@ -116,7 +116,8 @@ def spectrum_study(cranes, spectrum, settings):
     begin = time.perf_counter()
     mc = broadband.monte_carlo(cranes, spectrum, duration=settings.mc_duration,
                                count=settings.mc_count, seed=BROADBAND_SEED,
-                               amplitudes='rayleigh', band=band, keep_history=1)
+                               amplitudes='rayleigh', band=band, keep_history=1,
+                               executor=settings.executor)
     mc_seconds = time.perf_counter() - begin
     lin = [broadband.spectral_response(c, spectrum, band) for c in cranes]
     rows = []
@@ -182,7 +183,8 @@ def intensity_sweep(crane, gust, settings):
         try:
             mc = broadband.monte_carlo(crane, gust, duration=settings.mc_duration / 2,
                                        count=max(2, settings.mc_count // 4),
-                                       seed=INTENSITY_SEED, scales=[scale], settle=0.0)
+                                       seed=INTENSITY_SEED, scales=[scale], settle=0.0,
+                                       executor=settings.executor)
         except DivergenceError:
             break
         ok_scales.append(float(scale))
@@ -262,7 +264,8 @@ def design_section(settings, figures):
     """Return the design chart of a 5 t payload: frozen against retuned, 10-60 m."""
     sec = Section('design')
     lengths = np.geomspace(10.0, 60.0, settings.design_lengths)
-    chart = design.design_chart(5000.0, lengths, settings.design_masses, settings.design_sizes)
+    chart = design.design_chart(5000.0, lengths, settings.design_masses, settings.design_sizes,
+                                executor=settings.executor)
     j = len(settings.design_sizes) // 2
     curves_peak, curves_rms, curves_geom = chart_curves(chart, lengths, j)
     size = chart.sizes[j]

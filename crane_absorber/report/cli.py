@@ -6,6 +6,10 @@ One command rebuilds everything from the code (no number is typed in by hand)::
     .venv/bin/python -m crane_absorber.reproduce --out docs            # full, a few minutes
     .venv/bin/python -m crane_absorber.reproduce --out /tmp/r --quick  # tiny grids, seconds
 
+With ``--workers N`` (a local Dask cluster) or ``--scheduler tcp://HOST:PORT`` (or
+$DASK_SCHEDULER_ADDRESS) the maps, sweeps, Monte Carlo runs and the design chart run their
+chunks there (:mod:`crane_absorber.studies.execution`); every number is the same.
+
 It writes
 
 - ``<out>/paper_reproduction.md``: the analogues of the paper's Figs 3, 4, 5, 6, 8, 10, 11, 12
@@ -28,12 +32,18 @@ and :mod:`crane_absorber.plotting.report` draws.
 """
 
 import argparse
+import dataclasses
 from pathlib import Path
 import sys
 import time
 
+from crane_absorber.errors import ParameterError, StudyError
 from crane_absorber.report import beyond, markdown, paper, reproduction_numbers
 from crane_absorber.report.settings import QUICK, SECTIONS, Settings
+from crane_absorber.studies import execution
+
+INTERRUPTED = 130
+"""Exit status after Ctrl-C (the chunks on a cluster cancelled, the cluster stopped)."""
 
 BUILDERS = dict(paper.BUILDERS, conventions=beyond.conventions,
                 broadband=beyond.broadband_section, design=beyond.design_section)
@@ -70,8 +80,10 @@ def build(out, settings=Settings(), sections=SECTIONS, stream=sys.stdout):
     return {'sections': done, 'total': total, 'files': files}
 
 
-def command(out, quick=False, sections=None, stream=sys.stdout):
+def command(out, quick=False, sections=None, stream=None, workers=None, scheduler=None):
     """Check the inputs, build the reports; 0 on success, 1 on bad input (ERROR: printed)."""
+    stream = sys.stdout if stream is None else stream
+
     chosen = list(SECTIONS) if not sections else list(sections)
     unknown = [s for s in chosen if s not in SECTIONS]
     if unknown:
@@ -82,7 +94,17 @@ def command(out, quick=False, sections=None, stream=sys.stdout):
     if out.exists() and not out.is_dir():
         print(f'ERROR: --out {out} exists and is not a directory', file=sys.stderr)
         return 1
-    build(out, QUICK if quick else Settings(), chosen, stream)
+    settings = QUICK if quick else Settings()
+    try:
+        with execution.opened(workers, scheduler) as runner:
+            print(f'studies run {runner.describe()}', file=stream, flush=True)
+            build(out, dataclasses.replace(settings, executor=runner), chosen, stream)
+    except (ParameterError, StudyError) as exc:
+        print(f'ERROR: {exc}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print('interrupted: the chunks not yet done were cancelled', file=sys.stderr)
+        return INTERRUPTED
     return 0
 
 
@@ -91,14 +113,21 @@ def main(argv=None):
     parser = argparse.ArgumentParser(
         prog='python -m crane_absorber.reproduce',
         description='Regenerate docs/paper_reproduction.md, docs/beyond_the_paper.md, their '
-        'figures and numbers.')
+        'figures and numbers.', epilog=execution.CLUSTER_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--out', default='docs', help='output directory (default: docs)')
     parser.add_argument('--quick', action='store_true',
                         help='tiny grids: every file in seconds, numbers coarse (for tests)')
     parser.add_argument('--sections', nargs='+', metavar='NAME',
                         help='only these sections (' + ', '.join(SECTIONS) + ')')
+    parser.add_argument('--workers', type=int, metavar='N',
+                        help='run the studies on a local Dask cluster of N worker processes')
+    parser.add_argument('--scheduler', metavar='ADDRESS',
+                        help='run the studies on an existing Dask cluster, tcp://HOST:PORT '
+                             f'(default ${execution.SCHEDULER_VARIABLE} when set)')
     args = parser.parse_args(argv)
-    return command(args.out, args.quick, args.sections)
+    return command(args.out, args.quick, args.sections, workers=args.workers,
+                   scheduler=args.scheduler)
 
 
 if __name__ == '__main__':

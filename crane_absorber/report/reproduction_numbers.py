@@ -40,7 +40,8 @@ def all_rows(sections):
 
 def write_numbers(out, sections, total, settings):
     """Write ``<out>/reproduction_numbers.json``; return its path."""
-    numbers = {'settings': jsonable(settings.__dict__), 'total_seconds': total,
+    numbers = {'settings': jsonable({k: v for k, v in settings.__dict__.items()
+                                     if k != 'executor'}), 'total_seconds': total,
                'rows': [r.__dict__ for r in all_rows(sections)],
                'sections': {s.name: {'seconds': s.seconds, 'data': jsonable(s.data),
                                      'figures': [Path(p).name for p in s.figures]}

@@ -76,7 +76,7 @@ def sweep(pairs, n, settings, labels, spp=None):
     spp = spp or steps_per_period(cranes, float(np.min(n)))
     return continuation.sweep(pairs, n, labels=labels, periods_settle=settings.sweep_settle,
                               steps_per_period=spp, max_extra=settings.sweep_extra,
-                              backend='scalar')
+                              backend='scalar', executor=settings.executor)
 
 
 class Joined:
@@ -182,7 +182,8 @@ def steady_map(kind, x, y, fixed, settings, method=None):
         np.max(x[1])) if x[0] == 'n' else float(fixed.get('n', 1.0))
     spp = map_steps(builder, dict(fixed), (x, y), n_high)
     return maps.steady_map(builder, x, y, fixed, method=method,
-                           periods_settle=settings.map_settle, steps_per_period=spp)
+                           periods_settle=settings.map_settle, steps_per_period=spp,
+                           executor=settings.executor)
 
 
 def amplitude(result, which):

@@ -51,6 +51,9 @@ class Settings:
     descent: bool = True
     sweep_extra: int = continuation.DEFAULT_MAX_EXTRA
     map_method: str = 'both'
+    executor: object = field(default=None, compare=False, repr=False)
+    """Where the studies' chunks run (:mod:`crane_absorber.studies.execution`; None: here).
+    Not a resolution: left out of the numbers JSON, and no number depends on it."""
 
 
 QUICK = Settings(quick=True, map_points=5, sweep_points=6, sweep_settle=3, map_settle=4,

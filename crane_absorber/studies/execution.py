@@ -30,12 +30,15 @@ Dask (dask + distributed) is imported only by :class:`DaskExecutor`: the in-proc
 starts nothing and needs neither. No matplotlib, no rclpy.
 """
 
+import contextlib
 from dataclasses import dataclass
 import logging
+import os
 import uuid
 
 from crane_absorber import progress as progress_mod
-from crane_absorber.errors import check_positive_int, ChunkError, ClusterError
+from crane_absorber.errors import check_positive_int, ChunkDivergenceError, ChunkError
+from crane_absorber.errors import ClusterError
 from crane_absorber.errors import CraneAbsorberError, cut, ParameterError
 
 IN_FLIGHT_PER_THREAD = 2
@@ -46,6 +49,28 @@ CONNECT_TIMEOUT = 10.0
 
 REASON_LIMIT = 300
 """Longest error text of a failed chunk in a :class:`ChunkError`, characters."""
+
+SCHEDULER_VARIABLE = 'DASK_SCHEDULER_ADDRESS'
+"""Environment variable read for the scheduler address when ``--scheduler`` is not given."""
+
+CLUSTER_HELP = """\
+where it runs: in this process by default (nothing started). --workers N starts a local
+Dask cluster of N worker processes (one thread each; 2 uses both cores of a 2-core
+machine, start-up about 2 s). --scheduler tcp://HOST:PORT (or $DASK_SCHEDULER_ADDRESS)
+runs on an existing cluster:
+
+    dask scheduler --host 10.0.0.5 --port 8786 --no-dashboard       # one machine
+    dask worker tcp://10.0.0.5:8786 --nworkers 2 --nthreads 1 --no-dashboard   # each node
+
+The workers need the same crane_absorber (and numpy/scipy) installed; what travels to them
+is one chunk at a time: the flat parameter arrays of its points (or its realisations or
+curves) and the settings, a few hundred kB, and its result back. The result is the same
+bit for bit whatever the chunk size and wherever it runs. Chunk size: large enough that a
+chunk runs for a second or more (the overhead is a few ms a chunk), small enough that
+there are several chunks per worker thread (for balance and for the progress bar).
+Ctrl-C cancels the chunks on the cluster; a worker lost mid-study is replaced by Dask
+re-running its chunks."""
+"""The ``--help`` text of the execution options, appended to every study command's."""
 
 
 @dataclass(frozen=True)
@@ -279,6 +304,24 @@ def is_local(executor):
     return executor is None or isinstance(executor, InProcess)
 
 
+@contextlib.contextmanager
+def opened(workers=None, scheduler=None, environ=None):
+    """
+    Yield :func:`open_executor` of the options and close it after.
+
+    Without ``workers`` and ``scheduler`` the scheduler address comes from
+    :data:`SCHEDULER_VARIABLE` in ``environ`` (default ``os.environ``) when it is set.
+    """
+    environ = os.environ if environ is None else environ
+    if workers is None and not scheduler:
+        scheduler = environ.get(SCHEDULER_VARIABLE) or None
+    runner = open_executor(workers, scheduler)
+    try:
+        yield runner
+    finally:
+        runner.close()
+
+
 def _where(where, index, chunk, point):
     """Return the text naming the failed point (or chunk) of a study."""
     if where is not None:
@@ -318,7 +361,8 @@ def run(function, chunks, *, executor=None, label='study', on_result=None, progr
     Raises
     ------
     crane_absorber.errors.ChunkError
-        A chunk raised an error of the package.
+        A chunk raised an error of the package (:class:`~crane_absorber.errors.
+        ChunkDivergenceError`, a DivergenceError too, when its integration diverged).
     crane_absorber.errors.ClusterError
         A chunk was lost with its workers more often than the cluster allows.
 
@@ -333,8 +377,10 @@ def run(function, chunks, *, executor=None, label='study', on_result=None, progr
         for index, result in stream:
             if isinstance(result, Failure):
                 chunk = chunks[index]
-                raise ChunkError(label, index, _where(where, index, chunk, result.point),
-                                 f'{result.kind}: {result.message}')
+                error = ChunkDivergenceError if result.kind == 'DivergenceError' \
+                    else ChunkError
+                raise error(label, index, _where(where, index, chunk, result.point),
+                            f'{result.kind}: {result.message}')
             if kept is None:
                 on_result(index, result)
             else:
@@ -352,6 +398,6 @@ def split(total, size):
     return [slice(start, min(total, start + size)) for start in range(0, total, size)]
 
 
-__all__ = ['CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor', 'Failure', 'IN_FLIGHT_PER_THREAD',
-           'InProcess', 'REASON_LIMIT', 'call_chunk', 'is_local', 'open_executor', 'run',
-           'split']
+__all__ = ['CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor', 'Failure',
+           'IN_FLIGHT_PER_THREAD', 'InProcess', 'REASON_LIMIT', 'SCHEDULER_VARIABLE',
+           'call_chunk', 'is_local', 'open_executor', 'opened', 'run', 'split']

@@ -24,7 +24,6 @@ import contextlib
 from dataclasses import dataclass, field
 import json
 import math
-import os
 from pathlib import Path
 
 from crane_absorber import model
@@ -32,28 +31,10 @@ from crane_absorber.cases import DESIGN_FORCE_FRACTION, from_groups, from_physic
 from crane_absorber.cases import kind_of, KINDS, PHYSICAL_ALLOWED, SCALE, TITLES
 from crane_absorber.errors import check_band, check_finite, check_positive_int
 from crane_absorber.errors import InputError, ParameterError, StudyError
+from crane_absorber.studies import execution
 
-SCHEDULER_VARIABLE = 'DASK_SCHEDULER_ADDRESS'
-"""Environment variable read for the scheduler address when ``--scheduler`` is not given."""
-
-CLUSTER_HELP = """\
-where it runs: in this process by default (nothing started). --workers N starts a local
-Dask cluster of N worker processes (one thread each; 2 uses both cores of a 2-core
-machine, start-up about 2 s). --scheduler tcp://HOST:PORT (or $DASK_SCHEDULER_ADDRESS)
-runs on an existing cluster:
-
-    dask scheduler --host 10.0.0.5 --port 8786 --no-dashboard       # one machine
-    dask worker tcp://10.0.0.5:8786 --nworkers 2 --nthreads 1 --no-dashboard   # each node
-
-The workers need the same crane_absorber (and numpy/scipy) installed; what travels to them
-is one chunk at a time: the flat parameter arrays of its points (or its realisations or
-curves) and the settings, a few hundred kB, and its result back. The result is the same
-bit for bit whatever the chunk size and wherever it runs. Chunk size: large enough that a
-chunk runs for a second or more (the overhead is a few ms a chunk), small enough that
-there are several chunks per worker thread (for balance and for the progress bar).
-Ctrl-C cancels the chunks on the cluster; a worker lost mid-study is replaced by Dask
-re-running its chunks."""
-"""The ``--help`` text of the execution options, appended to every study command's."""
+SCHEDULER_VARIABLE = execution.SCHEDULER_VARIABLE
+CLUSTER_HELP = execution.CLUSTER_HELP
 
 GROUP_OPTIONS = ('mu', 'eta', 'gamma', 'd1', 'd2', 'f1', 'lam', 'n')
 """Paper group options (dest names)."""
@@ -283,19 +264,11 @@ def executor(workers=None, scheduler=None, environ=None):
         The cluster cannot be started or reached.
 
     """
-    from crane_absorber.studies import execution
-
-    environ = os.environ if environ is None else environ
     if workers is not None and scheduler:
         raise InputError(f'--workers {workers} and --scheduler {scheduler}: give one (the '
                          "scheduler's own workers run the study)")
-    if workers is None and not scheduler:
-        scheduler = environ.get(SCHEDULER_VARIABLE) or None
-    runner = execution.open_executor(workers, scheduler)
-    try:
+    with execution.opened(workers, scheduler, environ) as runner:
         yield runner
-    finally:
-        runner.close()
 
 
 STUDY_ERRORS = (InputError, model.ModelError, StudyError)

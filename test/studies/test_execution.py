@@ -250,3 +250,20 @@ def test_a_design_point_that_fails_is_named(monkeypatch):
     with pytest.raises(errors.ChunkError, match='design_chart: chunk 1 failed at absorber '
                        'mass 600 kg, size 2 m: ParameterError: size = 2.0'):
         study_runs.run_design_chart(chunk=2)
+
+
+def diverge(values):
+    """Raise a DivergenceError (a chunk function)."""
+    raise integrate.DivergenceError(1.5, (0.0, 0.0, 1e9, 0.0), 'test runaway')
+
+
+def test_a_diverging_chunk_is_still_a_divergence_for_its_callers():
+    with pytest.raises(integrate.DivergenceError) as info:
+        execution.run(diverge, [execution.Chunk((None,), 1)], label='monte_carlo')
+    assert isinstance(info.value, errors.ChunkError)
+    assert 'monte_carlo: chunk 0 failed at points 0..0: DivergenceError: integration ' \
+        'diverged at t = 1.5 s: test runaway' in str(info.value)
+    import pickle
+
+    again = pickle.loads(pickle.dumps(info.value))
+    assert type(again) is errors.ChunkDivergenceError and str(again) == str(info.value)
