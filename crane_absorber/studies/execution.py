@@ -56,8 +56,8 @@ SCHEDULER_VARIABLE = 'DASK_SCHEDULER_ADDRESS'
 CLUSTER_HELP = """\
 where it runs: in this process by default (nothing started). --workers N starts a local
 Dask cluster of N worker processes (one thread each; 2 uses both cores of a 2-core
-machine, start-up about 2 s). --scheduler tcp://HOST:PORT (or $DASK_SCHEDULER_ADDRESS)
-runs on an existing cluster:
+machine; its start-up took 1.4-4 s here). --scheduler tcp://HOST:PORT (or
+$DASK_SCHEDULER_ADDRESS) runs on an existing cluster:
 
     dask scheduler --host 10.0.0.5 --port 8786 --no-dashboard       # one machine
     dask worker tcp://10.0.0.5:8786 --nworkers 2 --nthreads 1 --no-dashboard   # each node
@@ -66,8 +66,9 @@ The workers need the same crane_absorber (and numpy/scipy) installed; what trave
 is one chunk at a time: the flat parameter arrays of its points (or its realisations or
 curves) and the settings, a few hundred kB, and its result back. The result is the same
 bit for bit whatever the chunk size and wherever it runs. Chunk size: large enough that a
-chunk runs for a second or more (the overhead is a few ms a chunk), small enough that
-there are several chunks per worker thread (for balance and for the progress bar).
+chunk runs for a second or more (the overhead was about 20 ms a chunk on a local
+cluster, bench/bench_distributed.py), small enough that there are several chunks per
+worker thread (for balance and for the progress bar).
 Ctrl-C cancels the chunks on the cluster; a worker lost mid-study is replaced by Dask
 re-running its chunks."""
 """The ``--help`` text of the execution options, appended to every study command's."""

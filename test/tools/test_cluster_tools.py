@@ -161,3 +161,12 @@ def test_sweep_and_tune_curves_commands_on_the_real_cluster(scheduler_address, t
     assert tune_tool.main(['--workers', '2']) == 1
     assert capsys.readouterr().err.startswith('ERROR: --workers, --scheduler and --chunk '
                                               'apply to --curves')
+
+
+def test_ctrl_c_in_a_study_command_exits_130_with_one_line(tmp_path, capsys, monkeypatch):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(maps, 'steady_map', interrupted)
+    assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path)]) == _common.INTERRUPTED == 130
+    assert capsys.readouterr().err == 'interrupted: the chunks not yet done were cancelled\n'
