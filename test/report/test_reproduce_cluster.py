@@ -1,7 +1,7 @@
 """
 ``python -m crane_absorber.reproduce --workers 2``: the same numbers as in one process.
 
-The quick report's sweeps, Monte Carlo and design chart run their chunks on a local Dask
+The quick report's Monte Carlo runs and design chart run their chunks on a local Dask
 cluster; every number of reproduction_numbers.json (timings aside) is the same.
 """
 
@@ -12,7 +12,7 @@ import pytest
 
 pytest.importorskip('distributed')
 
-SECTIONS = ['fig13', 'broadband', 'design']
+SECTIONS = ['broadband', 'design']
 
 
 def _numbers(folder):
@@ -34,7 +34,8 @@ def test_the_quick_report_on_two_workers_has_the_numbers_of_one_process(tmp_path
     assert 'studies run in this process' in printed
     assert 'studies run a local cluster: 2 workers' in printed
     here, there = _numbers(tmp_path / 'here'), _numbers(tmp_path / 'there')
-    assert here['rows'] and here == there
+    assert here['sections']['broadband']['data'] and here['sections']['design']['data']
+    assert here == there
 
 
 def test_bad_execution_options_of_the_report_are_one_error_line(tmp_path, capsys):

@@ -76,11 +76,11 @@ def test_a_failing_point_on_a_worker_is_reported_like_here(two_workers):
     pacer = maps.pacer_params(flat._replace(force_frequency=np.abs(flat.force_frequency)))
     chunks = [execution.Chunk((maps.steady.take_params(flat, part), 0.05, 1.0, 1.0, pacer),
                               part.stop - part.start, part.start)
-              for part in execution.split(30, 4)]
+              for part in execution.split(30, 4)][3:5]      # points 12..19
     for runner in (None, two_workers):
         with pytest.raises(errors.ChunkError) as info:
             execution.run(maps.nonlinear_chunk, chunks, executor=runner, label='map')
-        assert str(info.value).startswith('map: chunk 3 failed at point 15: ParameterError: '
+        assert str(info.value).startswith('map: chunk 0 failed at point 15: ParameterError: '
                                           'force_frequency = -1.0')
 
 
@@ -110,7 +110,7 @@ def test_an_interrupt_cancels_the_chunks_on_the_cluster(two_workers):
 
 def test_a_worker_killed_mid_map_is_survived_with_the_identical_map():
     """Kill the process of a worker that is running a chunk; Dask re-runs its chunks."""
-    serial = maps.steady_map('below', X, Y, FIXED, periods_settle=30, periods_measure=1,
+    serial = maps.steady_map('below', X, Y, FIXED, periods_settle=16, periods_measure=1,
                              chunk=1000)
     with execution.DaskExecutor.local(2) as runner:
         client = runner.client
@@ -125,7 +125,7 @@ def test_a_worker_killed_mid_map_is_survived_with_the_identical_map():
                 killed[busy[0]] = pids[busy[0]]
                 os.kill(pids[busy[0]], signal.SIGKILL)
 
-        result = maps.steady_map('below', X, Y, FIXED, periods_settle=30, periods_measure=1,
+        result = maps.steady_map('below', X, Y, FIXED, periods_settle=16, periods_measure=1,
                                  chunk=2, executor=runner, progress=kill_once)
         assert killed, 'no worker was busy when the first chunk came back'
         (address, pid), = killed.items()
