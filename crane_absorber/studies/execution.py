@@ -30,6 +30,7 @@ Dask (dask + distributed) is imported only by :class:`DaskExecutor`: the in-proc
 starts nothing and needs neither. No matplotlib, no rclpy.
 """
 
+from concurrent.futures import CancelledError
 import contextlib
 from dataclasses import dataclass
 import logging
@@ -248,6 +249,11 @@ class DaskExecutor:
                 except KilledWorker as exc:
                     raise ClusterError(f'{label}: chunk {index} ended the worker that ran it '
                                        f'too often: {cut(exc)}') from None
+                except (CancelledError, OSError) as exc:
+                    # Cancelled by the scheduler (e.g. the connection to it was lost) or a
+                    # comm failure: not the chunk's doing.
+                    raise ClusterError(f'{label}: chunk {index} was lost with the cluster '
+                                       f'({type(exc).__name__}: {cut(exc)})') from None
                 future.release()
                 submit()
                 yield index, result

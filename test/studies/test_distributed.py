@@ -150,3 +150,19 @@ def test_a_sweep_a_monte_carlo_and_a_design_chart_are_the_same_on_two_workers(tw
         np.testing.assert_array_equal(getattr(cluster, name), getattr(serial, name))
     here.assert_same_chart(here.run_design_chart(executor=two_workers),
                            here.run_design_chart())
+
+
+def test_a_study_whose_chunks_are_cancelled_elsewhere_is_a_cluster_error():
+    """Its tasks cancelled on the scheduler (as when the connection is lost): ClusterError."""
+    from crane_absorber import errors
+    from distributed import Future
+
+    with execution.DaskExecutor.local(1) as runner:
+        client = runner.client
+
+        def cancel_the_rest(done, total):
+            keys = client.run_on_scheduler(lambda dask_scheduler: list(dask_scheduler.tasks))
+            client.cancel([Future(key, client) for key in keys], force=True)
+
+        with pytest.raises(errors.ClusterError, match='was lost with the cluster'):
+            small_map(chunk=1, executor=runner, progress=cancel_the_rest)
