@@ -20,6 +20,7 @@ the map axes use). Outputs go to ``--out DIR`` (default ``out/<command>/``) as
 """
 
 import argparse
+import contextlib
 from dataclasses import dataclass, field
 import json
 import math
@@ -29,7 +30,11 @@ from crane_absorber import model
 from crane_absorber.cases import DESIGN_FORCE_FRACTION, from_groups, from_physical, GROUPS
 from crane_absorber.cases import kind_of, KINDS, PHYSICAL_ALLOWED, SCALE, TITLES
 from crane_absorber.errors import check_band, check_finite, check_positive_int
-from crane_absorber.errors import InputError, ParameterError
+from crane_absorber.errors import InputError, ParameterError, StudyError
+from crane_absorber.studies import execution
+
+SCHEDULER_VARIABLE = execution.SCHEDULER_VARIABLE
+CLUSTER_HELP = execution.CLUSTER_HELP
 
 GROUP_OPTIONS = ('mu', 'eta', 'gamma', 'd1', 'd2', 'f1', 'lam', 'n')
 """Paper group options (dest names)."""
@@ -223,6 +228,54 @@ def add_output_options(parser, command, plot_option=False):
                         help='print a JSON result on stdout')
     parser.add_argument('--progress', action='store_true',
                         help='draw the progress bar on stderr even when it is not a terminal')
+
+
+def add_execution_options(parser, chunk_default=None, chunk_unit=None):
+    """
+    Add --workers and --scheduler (and --chunk when ``chunk_unit`` is given).
+
+    ``chunk_default`` None: the study's own default (all in one chunk here, small chunks on
+    a cluster). Appends :data:`CLUSTER_HELP` to the parser's epilog.
+    """
+    g = parser.add_argument_group('where the study runs (default: in this process)')
+    g.add_argument('--workers', type=positive_int, metavar='N',
+                   help='start a local Dask cluster of N worker processes and run on it')
+    g.add_argument('--scheduler', metavar='ADDRESS',
+                   help='run on an existing Dask cluster, tcp://HOST:PORT (default '
+                        f'${SCHEDULER_VARIABLE} when set)')
+    if chunk_unit is not None:
+        shown = ('%(default)s' if chunk_default is not None else
+                 'all in one chunk here, one a chunk on a cluster')
+        g.add_argument('--chunk', type=positive_int, default=chunk_default,
+                       help=f'{chunk_unit} per chunk (one task on a cluster; default {shown})')
+    parser.epilog = (parser.epilog or '').rstrip() + '\n\n' + CLUSTER_HELP
+
+
+@contextlib.contextmanager
+def executor(workers=None, scheduler=None, environ=None):
+    """
+    Yield the executor of --workers / --scheduler (in-process without either); stop it after.
+
+    Raises
+    ------
+    InputError
+        Both options given.
+    crane_absorber.errors.ClusterError
+        The cluster cannot be started or reached.
+
+    """
+    if workers is not None and scheduler:
+        raise InputError(f'--workers {workers} and --scheduler {scheduler}: give one (the '
+                         "scheduler's own workers run the study)")
+    with execution.opened(workers, scheduler, environ) as runner:
+        yield runner
+
+
+STUDY_ERRORS = (InputError, model.ModelError, StudyError)
+"""What a study command prints as ``ERROR: ...`` (exit 1)."""
+
+INTERRUPTED = 130
+"""Exit status after Ctrl-C (the chunks on a cluster cancelled, the cluster stopped)."""
 
 
 def add_integration_options(parser, settle, measure, steps):
