@@ -7,6 +7,8 @@
 # Here the hub (on the cable) is the absorber: payload.cable_length is L1, the hoisted part.
 /**:                                  # applies to the node in any namespace, under any name
   ros__parameters:
+    model:
+      spatial: false                  # true: swing in both horizontal axes (see config/spatial.yaml)
     gravity: 9.81                     # m/s^2
     payload:
       mass: 1000.0                    # kg, M2
@@ -25,6 +27,7 @@
       frequency: 0.70036              # rad/s, Omega = sqrt(g/L), n = 1
       phase: 0.0                      # rad
       direction: follower             # perpendicular to the payload's cable, as in the paper
+      heading: 0.0                    # rad, the force's heading from +x towards +y (spatial only)
     hoist:
       target_length: 10.0                # m, the hoist_length topic sets it at run time
       min_length: 5.0                 # m

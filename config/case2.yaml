@@ -6,6 +6,8 @@
 # length=20.0, total_mass=5263.16). Retuning ('den_hartog', 'optimal') changes L2.
 /**:                                  # applies to the node in any namespace, under any name
   ros__parameters:
+    model:
+      spatial: false                  # true: swing in both horizontal axes (see config/spatial.yaml)
     gravity: 9.81                     # m/s^2
     payload:
       mass: 5000.0                    # kg, M1
@@ -24,6 +26,7 @@
       frequency: 0.70036              # rad/s, Omega = sqrt(g/L1), n = 1
       phase: 0.0                      # rad
       direction: follower             # as in the paper
+      heading: 0.0                    # rad, the force's heading from +x towards +y (spatial only)
     hoist:
       target_length: 20.0                # m, the hoist_length topic sets it at run time
       min_length: 5.0                 # m

@@ -6,6 +6,8 @@
 # f1=0.002, n=1.0, d1=0.05, d2=0.04, length=20.0, total_mass=6000.0).
 /**:                                  # applies to the node in any namespace, under any name
   ros__parameters:
+    model:
+      spatial: false                  # true: swing in both horizontal axes (see config/spatial.yaml)
     gravity: 9.81                     # m/s^2
     payload:
       mass: 5100.0                    # kg, m (payload and cage)
@@ -19,12 +21,15 @@
       arm_length: 2.7888              # m, h1 (gamma = 1.3944)
       damping: 132.60                 # N m s/rad, c2 = d2 Omega1 J, J = M (h1^2 + 2 h2^2)
       damping_mode: absolute          # the paper's convention
+      heading: 0.0                    # rad, the unit's swing plane (spatial model only; 0 planar)
+      second_unit: false              # a second unit at heading + 90 deg (spatial model only)
       locked: false                   # true: absorber rigid to the cage (compare)
     force:
       amplitude: 117.72               # N, F1 = f1 Omega1^2 (m+3M) l1
       frequency: 0.70036              # rad/s, Omega1, n = 1
       phase: 0.0                      # rad
       direction: follower             # as in the paper
+      heading: 0.0                    # rad, the force's heading from +x towards +y (spatial only)
     hoist:
       target_length: 20.0                # m, the hoist_length topic sets it at run time
       min_length: 5.0                 # m

@@ -5,6 +5,8 @@
 # default) or `sim --config default`.
 /**:                                  # applies to the node in any namespace, under any name
   ros__parameters:
+    model:
+      spatial: false                  # true: swing in both horizontal axes (see config/spatial.yaml)
     gravity: 9.81                     # m/s^2
     payload:
       mass: 5000.0                    # kg, payload + hook + cage (m, without the absorber)
@@ -19,12 +21,15 @@
                                       #   (gamma = h1/h2 = 1.39; the paper's Eq 27 gives 1.35)
       damping: 181.0                  # N m s/rad, c2 of the bearing: Den Hartog optimum
       damping_mode: relative          # a damper in the bearing between cage and absorber
+      heading: 0.0                    # rad, the unit's swing plane (spatial model only; 0 planar)
+      second_unit: false              # a second unit at heading + 90 deg (spatial model only)
       locked: false                   # true: absorber rigid (compare with the absorber/lock service)
     force:
       amplitude: 80.0                 # N, wind-like side force on the payload (f1 = 0.0014)
       frequency: 0.70                 # rad/s, at the swing resonance sqrt(g/l) = 0.700 rad/s
       phase: 0.0                      # rad
       direction: horizontal           # horizontal (wind) or follower (the paper's)
+      heading: 0.0                    # rad, the force's heading from +x towards +y (spatial only)
     hoist:
       target_length: 20.0             # m, the hoist_length topic sets it at run time
       min_length: 5.0                 # m

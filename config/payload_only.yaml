@@ -2,6 +2,8 @@
 # force (what the default's baseline/swing_amplitude shows).
 /**:                                  # applies to the node in any namespace, under any name
   ros__parameters:
+    model:
+      spatial: false                  # true: swing in both horizontal axes (see config/spatial.yaml)
     gravity: 9.81                     # m/s^2
     payload:
       mass: 5000.0                    # kg, payload + hook + cage
@@ -15,6 +17,7 @@
       frequency: 0.70                 # rad/s, at the swing resonance
       phase: 0.0                      # rad
       direction: horizontal           # wind
+      heading: 0.0                    # rad, the force's heading from +x towards +y (spatial only)
     hoist:
       target_length: 20.0                # m, the hoist_length topic sets it at run time
       min_length: 5.0                 # m

@@ -22,7 +22,15 @@ boundary at or after ``t``; without ``at``, at the next boundary), never on how 
 are grouped into :meth:`LiveSim.run` calls.
 
 Coordinates of the outputs follow REP 103 relative to the suspension point: x forward (the
-swing plane's +x, the model's positive angle), y left (out of plane, always 0), z up.
+swing plane's +x, the model's positive angle), y left (out of plane: always 0 with the planar
+model), z up.
+
+``model.spatial`` (read-only) selects the spatial model
+(:class:`~crane_absorber.live.spatial_rig.SpatialRig`): the payload and absorber swing in both
+horizontal axes; the y components of the external force and of the suspension acceleration,
+and the bridge's acceleration, act; the telemetry has the out-of-plane angles, the payload's
+y, and the swing radius as the amplitude. Its model axes are x, y, z down, so REP 103's y and
+z are the model's -y and -z.
 
 The names of :mod:`~crane_absorber.live.settings`, :mod:`~crane_absorber.live.hoist`,
 :mod:`~crane_absorber.live.pacing`, :mod:`~crane_absorber.live.outputs` and
@@ -49,7 +57,9 @@ from crane_absorber.live.settings import (
     build_crane, check_consistency, check_stamp, check_value, complete_settings,
     default_settings, ESTIMATORS, Setting, SETTINGS, SETTINGS_BY_NAME, settings_for_kind,
     TUNING_MODES)
+from crane_absorber.live.spatial_rig import axis_angles, SpatialRig, swing_radius
 from crane_absorber.live.travel import Travel
+from crane_absorber.spatial import model as spatial_model
 
 AMPLITUDE_SAMPLE_PERIOD = 0.01
 """The amplitude estimators sample the swing about this often, s (whole sub-steps): 100 Hz
@@ -141,7 +151,9 @@ class LiveSim:
         self._diag_rejected = 0
         self._rig = None
         self.steps = 0
-        self._suspension_input = (0.0, 0.0)
+        self.spatial = settings['model.spatial']
+        self._suspension_input = (0.0, 0.0, 0.0) if self.spatial else (0.0, 0.0)
+        self._force_input = (0.0, 0.0, 0.0)
         self._travel = Travel(*self._travel_limits(settings))
         self.travel_clamped = 0
         self._restart(built)
@@ -273,8 +285,9 @@ class LiveSim:
 
         ``'external_force'`` (Fx, Fy, Fz) N on the payload or ``'suspension_acceleration'``
         (ax, ay, az) m/s^2 of the suspension point, REP 103 axes (z up); y is out of the
-        swing plane and ignored. Raises :class:`ParameterError` for non-finite components or
-        a magnitude above ``limits.<name>``.
+        swing plane: ignored by the planar model, acting in the spatial one. Raises
+        :class:`ParameterError` for non-finite components or a magnitude above
+        ``limits.<name>``.
         """
         if name not in INPUT_LIMITS:
             raise ParameterError('input', name, 'one of ' + ', '.join(map(repr, INPUT_LIMITS)))
@@ -291,7 +304,7 @@ class LiveSim:
         if magnitude > limit:
             raise ParameterError(name, (x, y, z), f'a magnitude <= {limit_name} = {limit:g} '
                                                   f'{unit} (got {magnitude:.6g} {unit})')
-        self._push(at, name, (x, z))
+        self._push(at, name, (x, y, z) if self.spatial else (x, z))
 
     def submit_travel(self, vx, vy, at=None):
         """
@@ -329,10 +342,13 @@ class LiveSim:
             _, _, kind, data = heapq.heappop(queue)
             if kind == 'settings':
                 self._apply_settings(data)
+            elif kind == 'external_force' and self.spatial:
+                self._force_input = data
+                rig.set_inputs(ext_force=(data[0], -data[1], -data[2]))   # model: y, z down
             elif kind == 'external_force':
                 rig.set_inputs(ext_force=(data[0], -data[1]))    # y of the model points down
             elif kind == 'suspension_acceleration':
-                self._suspension_input = data                      # (a_x, a_up)
+                self._suspension_input = data           # (a_x, a_up) or (a_x, a_y, a_up)
                 rig.set_inputs(suspension_accel=self._suspension_total())
             elif kind == 'travel':
                 self._travel.command(data[0], data[1], t)
@@ -373,6 +389,8 @@ class LiveSim:
         rig.length_step = s['tuning.length_step']
         rig.length_origin = s['hoist.min_length']
         rig.mass_speed = s['tuning.mass_speed']
+        if self.spatial:
+            rig.force_heading = -s['force.heading']      # REP 103 (towards +y) to the model
 
     @staticmethod
     def _travel_limits(s):
@@ -381,7 +399,11 @@ class LiveSim:
                 s['travel.command_timeout'])
 
     def _suspension_total(self):
-        """Return the suspension acceleration the model feels: the input plus the trolley's."""
+        """Return the suspension acceleration the model feels: the input plus the travel's."""
+        if self.spatial:                 # the bridge too; the model's y is REP 103's -y
+            ax, ay, aup = self._suspension_input
+            return (ax + self._travel.trolley.acceleration,
+                    -(ay + self._travel.bridge.acceleration), aup)
         ax, aup = self._suspension_input
         return (ax + self._travel.trolley.acceleration, aup)
 
@@ -399,11 +421,20 @@ class LiveSim:
         hoist.target = s['hoist.target_length']
         crane, force = built or table.build_crane(s)
         old = self._rig
-        self._rig = CraneRig(
-            crane, force, hoist, step=s['step'], mode=s['tuning.mode'], grid=self._grid,
-            length_step=s['tuning.length_step'], length_origin=s['hoist.min_length'],
-            mass_speed=s['tuning.mass_speed'], state=rest_state(s['payload.initial_angle']),
-            locked=s.get('absorber.locked', False), events=self.events)
+        common = {'step': s['step'], 'mode': s['tuning.mode'], 'grid': self._grid,
+                  'length_step': s['tuning.length_step'],
+                  'length_origin': s['hoist.min_length'],
+                  'mass_speed': s['tuning.mass_speed'], 'events': self.events}
+        if self.spatial:                 # headings: REP 103 (towards +y) to the model's
+            self._rig = SpatialRig(
+                crane, force, hoist, heading=-s.get('absorber.heading', 0.0),
+                second_unit=s.get('absorber.second_unit', False),
+                force_heading=-s['force.heading'],
+                state=SpatialRig.rest_state(s['payload.initial_angle']), **common)
+        else:
+            self._rig = CraneRig(
+                crane, force, hoist, state=rest_state(s['payload.initial_angle']),
+                locked=s.get('absorber.locked', False), **common)
         self._rig.set_inputs(suspension_accel=self._suspension_total())
         if old is not None:          # the counts run over restarts
             self._rig.retune_failures += old.retune_failures
@@ -419,11 +450,13 @@ class LiveSim:
         heapq.heapify(self._queue)
 
     def _new_estimators(self):
-        """Start the three amplitude estimators afresh."""
+        """Start the amplitude estimators afresh (three, and four per-axis ones in space)."""
         kind, window = self.settings['amplitude.estimator'], self.settings['amplitude.window']
         self._est_payload = _estimator(kind, window)
         self._est_absorber = _estimator(kind, window)
         self._est_baseline = _estimator(kind, window)
+        if self.spatial:
+            self._est_axes = tuple(_estimator(kind, window) for _ in range(4))
 
     # -- stepping ----------------------------------------------------------------------------
 
@@ -467,7 +500,13 @@ class LiveSim:
             self._apply_due()
         rig = self._rig
         travel = self._travel
-        if travel.moving or travel.trolley.acceleration:
+        if self.spatial:
+            if travel.moving or travel.trolley.acceleration or travel.bridge.acceleration:
+                before = travel.acceleration
+                travel.plan(self._h, rig.t)
+                if travel.acceleration != before:
+                    rig.set_inputs(suspension_accel=self._suspension_total())
+        elif travel.moving or travel.trolley.acceleration:
             before = travel.trolley.acceleration
             travel.plan(self._h, rig.t)
             if travel.trolley.acceleration != before:
@@ -489,12 +528,16 @@ class LiveSim:
             self._apply_due()
             rig = self._rig
         x = rig.state
-        th1 = x[0]
+        if self.spatial:
+            th1 = swing_radius(x[0], x[1])
+            rate = max(abs(x[4]), abs(x[5]), abs(x[6]), abs(x[7]))
+        else:
+            th1 = x[0]
+            rate = abs(x[2]) if abs(x[2]) > abs(x[3]) else abs(x[3])
         if abs(th1) > self._max_swing:
             self._diverged(f'cable angle {th1:.4g} rad beyond limits.max_swing_angle = '
                            f'{self._max_swing} rad at t = {rig.t:.6g} s')
             return
-        rate = abs(x[2]) if abs(x[2]) > abs(x[3]) else abs(x[3])
         if rate > self.max_angle_rate:
             self.max_angle_rate = rate
         self._until_sample -= 1
@@ -505,6 +548,9 @@ class LiveSim:
 
     def _sample(self, t, x):
         """Feed the amplitude estimators with the swing angles at time ``t``."""
+        if self.spatial:
+            self._sample_spatial(t, x)
+            return
         tb = self._rig.two_body
         if tb.payload_on_body2:
             self._est_payload.update(t, x[1])
@@ -514,6 +560,32 @@ class LiveSim:
             if tb.has_body2:
                 self._est_absorber.update(t, x[1])
         self._est_baseline.update(t, self._rig.baseline_state[0])
+
+    def _sample_spatial(self, t, x):
+        """Feed the estimators: swing radii, and the payload's and baseline's axis angles."""
+        rig = self._rig
+        tb = rig.two_body
+        if tb.payload_on_body2:                    # Case I: the payload hangs on body 2
+            payload = (x[2], x[3])
+            self._est_absorber.update(t, swing_radius(x[0], x[1]))
+        else:
+            payload = (x[0], x[1])
+            if tb.has_body2:
+                if rig.crane.kind == 'tri_pendulum':   # a unit's angle in its plane
+                    self._est_absorber.update(
+                        t, max(abs(x[2]), abs(x[3])) if rig.second_unit else abs(x[2]))
+                else:
+                    self._est_absorber.update(t, swing_radius(x[2], x[3]))
+        self._est_payload.update(t, swing_radius(*payload))
+        base = rig.baseline_state
+        self._est_baseline.update(t, swing_radius(base[0], base[1]))
+        ax, ay = axis_angles(*payload)
+        bx, by = axis_angles(base[0], base[1])
+        est = self._est_axes
+        est[0].update(t, ax)
+        est[1].update(t, -ay)                      # REP 103's y
+        est[2].update(t, bx)
+        est[3].update(t, -by)
 
     def _diverged(self, reason):
         """Back to a safe state: at rest, hoist stopped, inputs cleared, ERROR reported."""
@@ -531,17 +603,20 @@ class LiveSim:
         self.settings = dict(self.settings, **{'hoist.target_length': hoist.length})
         self.pending['hoist.target_length'] = hoist.length
         self.changed_by_sim['hoist.target_length'] = hoist.length
-        self._suspension_input = (0.0, 0.0)
+        self._suspension_input = (0.0, 0.0, 0.0) if self.spatial else (0.0, 0.0)
+        self._force_input = (0.0, 0.0, 0.0)
         self._travel.stop()
-        rig.set_inputs((0.0, 0.0), (0.0, 0.0))
+        rig.set_inputs(rig.ZERO_INPUT, rig.ZERO_INPUT)
         rig.refresh(t)
-        rig.reset(rest_state(0.0), t=t)
+        rig.reset(rig.rest_state(0.0), t=t)
         self._new_estimators()
 
     # -- outputs -----------------------------------------------------------------------------
 
     def telemetry(self):
         """Return the current :class:`Telemetry`."""
+        if self.spatial:
+            return self._spatial_telemetry()
         rig = self._rig
         x = rig.state
         tb = rig.two_body
@@ -552,14 +627,49 @@ class LiveSim:
             absorber = (x[1], x[3]) if tb.has_body2 else (0.0, 0.0)
         hoist = rig.hoist
         px, py = dynamics.payload_position(x, tb, hoist.length)
+        amplitude, base = self._est_payload.value, self._est_baseline.value
         return Telemetry(rig.t, payload[0], payload[1], absorber[0], absorber[1],
                          hoist.length, hoist.speed, (px, -py),
+                         amplitude, self._est_absorber.value, base,
+                         payload_axes=(amplitude, 0.0 * amplitude),   # the plane is x-z
+                         baseline_axes=(base, 0.0 * base))
+
+    def _spatial_telemetry(self):
+        """Return the :class:`Telemetry` of the spatial model (REP 103 signs)."""
+        rig = self._rig
+        x = rig.state
+        tb = rig.two_body
+        if tb.payload_on_body2:
+            payload, absorber = (2, 3), (0, 1)
+        else:
+            payload, absorber = (0, 1), (2, 3)
+        hoist = rig.hoist
+        length = hoist.length
+        e1 = spatial_model.cable_direction(x[0], x[1])
+        position = [length * v for v in e1]
+        if tb.payload_on_body2:
+            e2 = spatial_model.cable_direction(x[2], x[3])
+            position = [p + rig.lever * v for p, v in zip(position, e2)]
+        i, j = payload
+        if tb.has_body2:
+            a, b = absorber
+            absorber_values = (x[a], x[a + 4], -x[b], -x[b + 4])
+        else:
+            absorber_values = (0.0, 0.0, 0.0, 0.0)
+        est = self._est_axes
+        return Telemetry(rig.t, x[i], x[i + 4], absorber_values[0], absorber_values[1],
+                         length, hoist.speed, (position[0], -position[2]),
                          self._est_payload.value, self._est_absorber.value,
-                         self._est_baseline.value)
+                         self._est_baseline.value, -x[j], -x[j + 4], absorber_values[2],
+                         absorber_values[3], -position[1], (est[0].value, est[1].value),
+                         (est[2].value, est[3].value))
 
     def geometry(self):
-        """Return the current :class:`Geometry` (points in REP 103 x, z, m)."""
+        """Return the current :class:`Geometry` (REP 103 points: (x, z) m, in space (x, y, z))."""
         rig = self._rig
+        if self.spatial:
+            return outputs.spatial_points(rig.crane, rig.two_body, rig.state,
+                                          rig.hoist.length, rig.params)
         return outputs.crane_points(rig.crane, rig.two_body, rig.state, rig.hoist.length)
 
     @property
@@ -617,6 +727,9 @@ class LiveSim:
     def inputs(self):
         """Return the external force (Fx, Fz) N and suspension acceleration (ax, az) m/s^2."""
         rig = self._rig
+        if self.spatial:
+            return {'external_force': self._force_input,
+                    'suspension_acceleration': self._suspension_input}
         return {'external_force': (rig.ext_force[0], 0.0 - rig.ext_force[1]),
                 'suspension_acceleration': self._suspension_input}
 

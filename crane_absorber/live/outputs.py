@@ -30,10 +30,22 @@ class Telemetry(NamedTuple):
     payload_amplitude: float    # rad (nan until the estimator has a sample)
     absorber_amplitude: float   # rad
     baseline_amplitude: float   # rad, the payload alone under the same inputs
+    # The spatial model's out-of-plane values (the defaults are the planar model's):
+    payload_lateral: float = 0.0          # rad, payload sway towards +y (REP 103)
+    payload_lateral_rate: float = 0.0     # rad/s
+    absorber_lateral: float = 0.0         # rad, see docs/ros_interface.md
+    absorber_lateral_rate: float = 0.0    # rad/s
+    payload_y: float = 0.0                # m, payload position along y
+    payload_axes: tuple = (math.nan, math.nan)    # rad, swing envelope along x and along y
+    baseline_axes: tuple = (math.nan, math.nan)   # rad, the same for the baseline
 
 
 class Geometry(NamedTuple):
-    """Points of the crane for markers, (x, z) in m relative to the suspension point."""
+    """
+    Points of the crane for markers, m relative to the suspension point.
+
+    (x, z) with the planar model, (x, y, z) with the spatial one (REP 103 axes).
+    """
 
     cable: tuple                # polyline from the suspension point along the cable
     hub: tuple
@@ -85,9 +97,9 @@ def inputs_status(sim, tel, fresh):
     values += [(f'rejected.{k}', str(v)) for k, v in sorted(sim.rejected.items())]
     inputs = sim.inputs
     values += [('last_rejection', sim.last_rejection),
-               ('external_force', '{:.6g} {:.6g}'.format(*inputs['external_force'])),
+               ('external_force', ' '.join(f'{v:.6g}' for v in inputs['external_force'])),
                ('suspension_acceleration',
-                '{:.6g} {:.6g}'.format(*inputs['suspension_acceleration'])),
+                ' '.join(f'{v:.6g}' for v in inputs['suspension_acceleration'])),
                ('hoist_target', f'{sim.hoist.target:.4f}'),
                ('cable_length', f'{tel.cable_length:.4f}'),
                ('hoist_speed', f'{tel.hoist_speed:.4f}')]
@@ -140,3 +152,51 @@ def tuning_status(sim):
     values += [(f'target.{k}', f'{v:.6g}') for k, v in sim.target_geometry.items()]
     level = WARN if sim.last_retune_error and mode != 'manual' else OK
     return ('tuning', level, sim.last_retune_error if level else f'mode {mode}', values)
+
+
+def _to_rep(point):
+    """Return a model point (x, y, z down) in REP 103 axes (x, y left, z up)."""
+    return (point[0], -point[1], -point[2])
+
+
+def _unit_direction(angle, heading):
+    """Return the model direction of an arm at ``angle`` in the unit's plane at ``heading``."""
+    s = math.sin(angle)
+    return (s * math.cos(heading), s * math.sin(heading), math.cos(angle))
+
+
+def spatial_points(crane, two_body, state, cable_length, params):
+    """
+    Return the :class:`Geometry` of a spatial crane, (x, y, z) points in REP 103 axes.
+
+    ``state`` is the spatial state, ``params`` its :class:`~crane_absorber.spatial.model.
+    SpatialParams` (the unit's heading, the second unit).
+    """
+    from crane_absorber.spatial.model import cable_direction
+
+    th1, ps1, qa, qb = state[0], state[1], state[2], state[3]
+    e1 = cable_direction(th1, ps1)
+    hub_m = tuple(cable_length * v for v in e1)
+    hub = _to_rep(hub_m)
+    origin = (0.0, 0.0, 0.0)
+    absorber = crane.absorber
+    kind = crane.kind
+
+    def along(direction, distance):
+        return _to_rep(tuple(h + distance * d for h, d in zip(hub_m, direction)))
+
+    if kind == 'cable':
+        payload = along(cable_direction(qa, qb), absorber.payload_drop)
+        return Geometry((origin, hub, payload), hub, payload, (hub,), ())
+    if kind == 'below':
+        mass = along(cable_direction(qa, qb), absorber.length)
+        return Geometry((origin, hub), hub, hub, (mass,), ((hub, mass),))
+    if kind == 'tri_pendulum':
+        offset = two_body.offset
+        units = [(qa, params.heading)]
+        if params.has_b:
+            units.append((qb, params.heading + 0.5 * math.pi))
+        masses = tuple(along(_unit_direction(q - offset + arm.angle, heading), arm.distance)
+                       for q, heading in units for arm in absorber.arms())
+        return Geometry((origin, hub), hub, hub, masses, tuple((hub, m) for m in masses))
+    return Geometry((origin, hub), hub, hub, (), ())

@@ -92,6 +92,9 @@ class CraneRig:
 
     """
 
+    ZERO_INPUT = (0.0, 0.0)
+    """No extra force and no suspension acceleration, in the model's components."""
+
     def __init__(self, crane, force, hoist, *, step=integrate.DEFAULT_STEP, mode='manual',
                  grid=None, length_step=0.5, length_origin=5.0, mass_speed=0.05,
                  state=(0.0, 0.0, 0.0, 0.0), baseline=True, locked=False, snap=True,
@@ -112,8 +115,8 @@ class CraneRig:
         self.mass_speed = mass_speed
         self.locked = bool(locked)
         self.hoist = hoist
-        self.ext_force = (0.0, 0.0)
-        self.suspension_accel = (0.0, 0.0)
+        self.ext_force = self.ZERO_INPUT
+        self.suspension_accel = self.ZERO_INPUT
         self.crane = None
         self._main = self._base = None
         self.geometry = {}
@@ -121,11 +124,21 @@ class CraneRig:
         self.extra = {}
         self._until_geometry = 0
         self.set_crane(crane, force, snap=snap)
-        self._main = integrate.Stepper(self._p_main, state, step, 0.0)
-        self._base = integrate.Stepper(self._p_base, state, step, 0.0) if baseline else None
+        self._main = self._new_stepper(self._p_main, state, step)
+        self._base = self._new_stepper(self._p_base, state, step) if baseline else None
         self.h = self._main.step
 
     # -- the model ---------------------------------------------------------------------------
+
+    @staticmethod
+    def _new_stepper(params, state, step):
+        """Return the integrator of one model (the planar RK4 stepper)."""
+        return integrate.Stepper(params, state, step, 0.0)
+
+    @staticmethod
+    def rest_state(angle):
+        """Return this model's state at rest, tilted rigidly by ``angle`` (rad)."""
+        return rest_state(angle)
 
     def set_crane(self, crane, force=None, snap=False):
         """
@@ -358,7 +371,7 @@ class CraneRig:
             try:
                 base.step_once()
             except DivergenceError as exc:
-                base.reset(rest_state(0.0))
+                base.reset(self.rest_state(0.0))
                 failure = exc
         if hoisting:
             hoist.advance(self.h)

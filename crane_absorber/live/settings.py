@@ -83,6 +83,11 @@ _MASSIVE = ('cable', 'below')
 _WITH = ('cable', 'below', 'tri_pendulum')
 
 SETTINGS = (
+    # -- the model ---------------------------------------------------------------------------
+    _s('model.spatial', False, '',
+       "false: the planar model (swing in the vertical x-z plane only, the paper's); true: "
+       'the spatial model (swing in both horizontal axes; docs/ros_interface.md, Spatial '
+       'mode).', read_only=True),
     # -- the crane ---------------------------------------------------------------------------
     _s('gravity', model.GRAVITY, 'm/s^2', 'Gravitational acceleration.', 1.0, 30.0,
        read_only=True),
@@ -121,6 +126,14 @@ SETTINGS = (
        "'relative': a damper in the hub bearing (on the angle between absorber and hub); "
        "'absolute': on the absorber's absolute angle (the paper's convention).",
        choices=model.DAMPING_MODES, kinds=_WITH),
+    _s('absorber.heading', 0.0, 'rad',
+       "Case III, spatial model: heading of the tri-pendulum's swing plane, from +x towards "
+       '+y (REP 103, counter-clockwise seen from above); the unit protects that plane. 0 '
+       'with the planar model.', -2.0 * math.pi, 2.0 * math.pi, kinds=_TRI, read_only=True),
+    _s('absorber.second_unit', False, '',
+       'Case III, spatial model: a second, identical tri-pendulum unit swinging in the '
+       'vertical plane at absorber.heading + 90 deg (its mass adds to the payload). false '
+       'with the planar model.', kinds=_TRI, read_only=True),
     _s('absorber.locked', False, '',
        'Lock the absorber rigid to the payload (to compare); the absorber/lock service sets '
        'it too.', kinds=_WITH),
@@ -133,6 +146,10 @@ SETTINGS = (
     _s('force.direction', 'horizontal', '',
        "'horizontal' (wind-like) or 'follower' (perpendicular to the payload's cable, as in "
        'the paper).', choices=model.FORCE_DIRECTIONS),
+    _s('force.heading', 0.0, 'rad',
+       "Spatial model: heading of the side force (the wind's direction), from +x towards +y "
+       '(REP 103, counter-clockwise seen from above). 0 with the planar model.',
+       -2.0 * math.pi, 2.0 * math.pi),
     # -- hoist -------------------------------------------------------------------------------
     _s('hoist.target_length', 20.0, 'm',
        'Target cable length; the hoist_length topic sets it too. Default: '
@@ -372,6 +389,7 @@ def check_consistency(settings, changed=None):
         if not low <= settings[name] <= high:
             raise ParameterError(name, settings[name],
                                  f'a length within the hoist limits [{low}, {high}] m')
+    check_model(settings)
     mode = settings['tuning.mode']
     kind = settings['absorber.kind']
     if mode != 'manual' and kind not in cases.RETUNED_FIELDS:
@@ -379,6 +397,32 @@ def check_consistency(settings, changed=None):
                              f"'manual' for absorber.kind {kind!r} (retuning moves the "
                              "absorber of 'tri_pendulum' and 'below' only)")
     return built
+
+
+SPATIAL_ONLY = ('force.heading', 'absorber.heading', 'absorber.second_unit')
+"""Settings that only the spatial model has (the planar model needs their defaults)."""
+
+
+def check_model(settings):
+    """
+    Raise :class:`ParameterError` for a setting the chosen model (``model.spatial``) lacks.
+
+    The planar model swings in the x-z plane only: no heading of the force or of the unit,
+    no second unit. The spatial model has no locked absorber.
+    """
+    if settings['model.spatial']:
+        if settings.get('absorber.locked', False):
+            raise ParameterError('absorber.locked', True,
+                                 'false with model.spatial true (the spatial model has no '
+                                 'locked absorber)')
+        return
+    for name in SPATIAL_ONLY:
+        value = settings.get(name)
+        if value is not None and value != SETTINGS_BY_NAME[name].default:
+            raise ParameterError(name, value,
+                                 f'{SETTINGS_BY_NAME[name].default!r} with model.spatial false '
+                                 '(the planar model swings in the x-z plane only; set '
+                                 'model.spatial: true in the parameters file)')
 
 
 def controlled_by(kind, mode):

@@ -525,7 +525,8 @@ def test_invalid_parameters_fail_at_declaration_with_the_name(ros, tmp_path):
         ros.start(**{'absorber.kind': 'cable', 'tuning.mode': 'optimal'})
 
 
-@pytest.mark.parametrize('name', ['default', 'case1', 'case2', 'case3', 'payload_only'])
+@pytest.mark.parametrize('name', ['default', 'case1', 'case2', 'case3', 'payload_only', 'spatial',
+                                  'spatial_two_units'])
 def test_config_files_are_valid(name):
     from crane_absorber.tools import sim
     params = sim.load_config(REPO / 'config' / f'{name}.yaml')
