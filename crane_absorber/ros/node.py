@@ -45,6 +45,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 NODE_NAME = 'crane_absorber'
 JOINT_NAMES = ('payload_swing', 'absorber_swing', 'hoist')
+LATERAL_JOINT_NAMES = ('payload_swing_lateral', 'absorber_swing_lateral')
+"""Joints appended with ``model.spatial``: the out-of-plane angles, positive towards +y."""
 ZERO_EFFORT = (0.0, 0.0, 0.0)     # the joints are not driven: no effort is modelled
 
 # Telemetry and commands from tools like `ros2 topic pub` are reliable; a best-effort
@@ -97,6 +99,16 @@ def _same(first, second):
     hook returned: this is how a callback finds the verdict of the same change.
     """
     return len(first) == len(second) and all(a is b for a, b in zip(first, second))
+
+
+def _point2(p):
+    """Return the Point of a planar marker point (x, z)."""
+    return Point(x=p[0], z=p[1])
+
+
+def _point3(p):
+    """Return the Point of a spatial marker point (x, y, z)."""
+    return Point(x=p[0], y=p[1], z=p[2])
 
 
 class _Every:
@@ -323,6 +335,9 @@ class CraneAbsorberNode(Node):
                 ('payload_amplitude', Float64, 'payload/swing_amplitude', TELEMETRY_QOS),
                 ('absorber_amplitude', Float64, 'absorber/swing_amplitude', TELEMETRY_QOS),
                 ('baseline_amplitude', Float64, 'baseline/swing_amplitude', TELEMETRY_QOS),
+                ('payload_axes', Vector3Stamped, 'payload/swing_amplitude_axes', TELEMETRY_QOS),
+                ('baseline_axes', Vector3Stamped, 'baseline/swing_amplitude_axes',
+                 TELEMETRY_QOS),
                 ('position', PointStamped, 'payload/position', TELEMETRY_QOS),
                 ('suspension_position', PointStamped, 'suspension/position', TELEMETRY_QOS),
                 ('diagnostics', DiagnosticArray, 'diagnostics', TELEMETRY_QOS),
@@ -330,7 +345,13 @@ class CraneAbsorberNode(Node):
             self._pubs[key] = self.create_publisher(msg_type, topic, qos)
         if self.sim.settings['publish_clock']:
             self._pubs['clock'] = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
-        self._joints_msg = JointState(name=JOINT_NAMES, effort=ZERO_EFFORT)
+        self._spatial = self.sim.spatial
+        if self._spatial:
+            self._joints_msg = JointState(name=JOINT_NAMES + LATERAL_JOINT_NAMES,
+                                          effort=ZERO_EFFORT + (0.0, 0.0))
+        else:
+            self._joints_msg = JointState(name=JOINT_NAMES, effort=ZERO_EFFORT)
+        self._axes_msgs = {'payload_axes': Vector3Stamped(), 'baseline_axes': Vector3Stamped()}
         self._position_msg = PointStamped()
         self._suspension_msg = PointStamped()
         self._marker_msgs = None
@@ -492,14 +513,21 @@ class CraneAbsorberNode(Node):
             if joints:
                 msg = self._joints_msg     # reused: publish and record() serialise at once
                 msg.header.stamp = stamp
-                msg.position = [tel.payload_angle, tel.absorber_angle, tel.cable_length]
-                msg.velocity = [tel.payload_rate, tel.absorber_rate, tel.hoist_speed]
+                if self._spatial:
+                    msg.position = [tel.payload_angle, tel.absorber_angle, tel.cable_length,
+                                    tel.payload_lateral, tel.absorber_lateral]
+                    msg.velocity = [tel.payload_rate, tel.absorber_rate, tel.hoist_speed,
+                                    tel.payload_lateral_rate, tel.absorber_lateral_rate]
+                else:
+                    msg.position = [tel.payload_angle, tel.absorber_angle, tel.cable_length]
+                    msg.velocity = [tel.payload_rate, tel.absorber_rate, tel.hoist_speed]
                 self._publish('joint_states', msg, stamp_ns)
             if position:
                 msg = self._position_msg
                 msg.header.stamp = stamp
                 msg.header.frame_id = self._frame_id
                 msg.point.x, msg.point.z = tel.payload_position
+                msg.point.y = tel.payload_y
                 self._publish('position', msg, stamp_ns)
                 msg = self._suspension_msg
                 msg.header.stamp = stamp
@@ -511,6 +539,13 @@ class CraneAbsorberNode(Node):
                                    ('absorber_amplitude', tel.absorber_amplitude),
                                    ('baseline_amplitude', tel.baseline_amplitude)):
                     self._publish(key, Float64(data=value), stamp_ns)
+                for key, (x, y) in (('payload_axes', tel.payload_axes),
+                                    ('baseline_axes', tel.baseline_axes)):
+                    msg = self._axes_msgs[key]
+                    msg.header.stamp = stamp
+                    msg.header.frame_id = self._frame_id
+                    msg.vector.x, msg.vector.y = x, y
+                    self._publish(key, msg, stamp_ns)
         if markers:
             self._publish('markers', self._markers(stamp), stamp_ns)
         if diagnostics:
@@ -526,15 +561,19 @@ class CraneAbsorberNode(Node):
         cable, payload, masses, links = self._marker_msgs
         for m in (cable, payload, masses, links):
             m.header.stamp = stamp
-        cable.points = [Point(x=x, z=z) for x, z in geometry.cable]
-        payload.pose.position.x, payload.pose.position.z = geometry.payload
+        point = _point3 if self._spatial else _point2
+        cable.points = [point(p) for p in geometry.cable]
+        position = payload.pose.position
+        if self._spatial:
+            position.x, position.y, position.z = geometry.payload
+        else:
+            position.x, position.z = geometry.payload
         array = MarkerArray(markers=[cable, payload])
         if geometry.absorber_masses:
-            masses.points = [Point(x=x, z=z) for x, z in geometry.absorber_masses]
+            masses.points = [point(p) for p in geometry.absorber_masses]
             array.markers.append(masses)
         if geometry.absorber_links:
-            links.points = [Point(x=x, z=z) for link in geometry.absorber_links
-                            for x, z in link]
+            links.points = [point(p) for link in geometry.absorber_links for p in link]
             array.markers.append(links)
         return array
 
@@ -841,4 +880,5 @@ def spin(node, executor):
     return stop
 
 
-__all__ = ['ConfigError', 'CraneAbsorberNode', 'JOINT_NAMES', 'NODE_NAME', 'spin']
+__all__ = ['ConfigError', 'CraneAbsorberNode', 'JOINT_NAMES', 'LATERAL_JOINT_NAMES', 'NODE_NAME',
+           'spin']

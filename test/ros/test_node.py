@@ -1,7 +1,7 @@
 """
 The crane_absorber node in-process, over real DDS (localhost only, one domain per test).
 
-Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 30, 35-37, 40, 42), a probe
+Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 30, 35-37, 40, 42-45), a probe
 node that subscribes, publishes and calls services the way ``ros2 topic`` / ``ros2 param set``
 do, and waits with ``spin_until_future_complete(timeout_sec=...)``. Rates are checked on the
 message stamps (median interval), not on the test's own timing.
@@ -24,7 +24,8 @@ from crane_absorber import cases  # noqa: E402
 from crane_absorber.live import settings as live_settings  # noqa: E402
 from crane_absorber.live.engine import LiveSim  # noqa: E402
 from crane_absorber.live.rig import CraneRig  # noqa: E402
-from crane_absorber.ros.node import COMMAND_QOS, ConfigError, JOINT_NAMES  # noqa: E402
+from crane_absorber.ros.node import (  # noqa: E402
+    COMMAND_QOS, ConfigError, JOINT_NAMES, LATERAL_JOINT_NAMES)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from geometry_msgs.msg import PointStamped, Twist, Vector3, Vector3Stamped  # noqa: E402
 from node_harness import Ros  # noqa: E402 (test helper module)
@@ -687,3 +688,88 @@ def test_rejections_are_bounded_and_rate_limited_per_topic(ros):
     assert all(len(status.message) < 1000 and all(len(kv.value) < 1000 for kv in status.values)
                for status in diagnostics[-1].status)
     assert node.sim.settings['tuning.mode'] == 'manual'
+
+
+# --- the spatial model (issue 11 item 5) --------------------------------------------------------
+
+def median_period(messages):
+    stamps = [stamp_s(m.header.stamp) for m in messages]
+    return statistics.median(b - a for a, b in zip(stamps, stamps[1:]))
+
+
+@domain(43)
+def test_a_spatial_sim_takes_wind_from_45_degrees_and_travel_and_publishes_both_sways(ros):
+    joints = ros.collect(JointState, '/joint_states')
+    position = ros.collect(PointStamped, '/payload/position')
+    suspension = ros.collect(PointStamped, '/suspension/position')
+    axes = {name: ros.collect(Vector3Stamped, f'/{name}/swing_amplitude_axes')
+            for name in ('payload', 'baseline')}
+    radius = ros.collect(Float64, '/payload/swing_amplitude')
+    markers = ros.collect(MarkerArray, '/markers')
+    node = ros.start(**{'model.spatial': True, 'force.heading': math.pi / 4,
+                        'force.amplitude': 3000.0, 'payload.initial_angle': 0.02,
+                        'travel.command_timeout': 0.0})
+    drive = ros.publisher(Twist, '/suspension/cmd_vel')
+    assert ros.spin_until(lambda: drive.get_subscription_count() > 0)
+    drive.publish(Twist(linear=Vector3(x=0.4, y=0.3)))
+    assert ros.spin_until(lambda: node.sim.travel.trolley.speed > 0.0 and
+                          node.sim.travel.bridge.speed > 0.0)
+    assert ros.spin_until(lambda: len(joints) > 300 and len(axes['baseline']) > 5 and
+                          markers, timeout=20.0)
+    assert median_period(joints[-200:]) == pytest.approx(0.01, rel=0.25)       # 100 Hz
+    last = joints[-1]
+    assert tuple(last.name) == JOINT_NAMES + LATERAL_JOINT_NAMES
+    assert len(last.position) == len(last.velocity) == len(last.effort) == 5
+    # Both sway angles move: the wind at 45 deg and the travel along +x and +y.
+    lateral = [m.position[3] for m in joints[-200:]]
+    swing = [m.position[0] for m in joints[-200:]]
+    assert max(map(abs, lateral)) > 1e-3 and max(map(abs, swing)) > 1e-3
+    assert sum(a * b for a, b in zip(swing, lateral)) > 0.0      # in phase: x and y alike
+    assert suspension[-1].point.x > 0.0 and suspension[-1].point.y > 0.0
+    point = position[-1].point
+    assert math.sqrt(point.x ** 2 + point.y ** 2 + point.z ** 2) == pytest.approx(20.0)
+    assert point.y != 0.0 and point.z < 0.0
+    vector = axes['payload'][-1].vector
+    assert vector.x > 0.0 and vector.y > 0.0 and vector.z == 0.0
+    assert axes['baseline'][-1].vector.y > 0.0
+    assert axes['payload'][-1].header.frame_id == 'suspension'
+    assert radius[-1].data >= max(vector.x, vector.y) * (1.0 - 1e-9)
+    spheres = next(m for m in markers[-1].markers if m.id == 2)
+    assert len(spheres.points) == 3 and any(p.y != 0.0 for p in spheres.points)
+
+
+@domain(44)
+def test_spatial_inputs_along_y_act_and_the_lock_is_refused_with_the_reason(ros):
+    node = ros.start(**{'model.spatial': True, 'force.amplitude': 0.0,
+                        'payload.damping': 2.0e6})
+    force = ros.publisher(Vector3Stamped, '/external_force', BEST_EFFORT)
+    assert ros.spin_until(lambda: force.get_subscription_count() > 0)
+    weight = 5000.0 * 9.81 + 3 * 300.0 * 9.81
+    force.publish(Vector3Stamped(vector=Vector3(y=0.05 * weight)))
+    assert ros.spin_until(lambda: node.sim.inputs['external_force'][1] > 0.0)
+    # Pushed towards +y (REP 103): the lateral sway settles at +atan(0.05).
+    assert ros.spin_until(lambda: abs(node.sim.telemetry().payload_lateral -
+                                      math.atan(0.05)) < 1e-3, timeout=20.0)
+    assert node.sim.telemetry().payload_y > 0.0
+    before = node.sim.settings['absorber.locked']
+    response = ros.call(SetBool, '/absorber/lock', SetBool.Request(data=True))
+    assert not response.success
+    assert 'absorber.locked' in response.message
+    assert 'spatial model has no locked absorber' in response.message
+    assert node.sim.settings['absorber.locked'] is before is False and not node.sim.locked
+    assert ros.get_parameter('/crane_absorber', 'absorber.locked') is False
+    (result,) = ros.set_parameters('/crane_absorber', **{'force.heading': 99.0})
+    assert not result.successful and 'force.heading' in result.reason
+
+
+@domain(45)
+def test_the_planar_node_publishes_its_axis_amplitudes_along_x_only(ros):
+    joints = ros.collect(JointState, '/joint_states')
+    axes = ros.collect(Vector3Stamped, '/payload/swing_amplitude_axes')
+    radius = ros.collect(Float64, '/payload/swing_amplitude')
+    node = ros.start(**{'payload.initial_angle': 0.05})
+    assert ros.spin_until(lambda: len(axes) > 3 and len(radius) > 3)
+    assert tuple(joints[-1].name) == JOINT_NAMES and not node.sim.spatial
+    assert axes[-1].vector.y == 0.0 and axes[-1].vector.x == pytest.approx(0.05, rel=0.02)
+    (result,) = ros.set_parameters('/crane_absorber', **{'force.heading': 0.5})
+    assert not result.successful and 'model.spatial false' in result.reason
