@@ -1,7 +1,7 @@
 """
 The crane_absorber node in-process, over real DDS (localhost only, one domain per test).
 
-Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 30, 35-37, 40, 42-45), a probe
+Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 30, 35-37, 40, 42-45), a
 node that subscribes, publishes and calls services the way ``ros2 topic`` / ``ros2 param set``
 do, and waits with ``spin_until_future_complete(timeout_sec=...)``. Rates are checked on the
 message stamps (median interval), not on the test's own timing.
