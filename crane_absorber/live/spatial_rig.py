@@ -24,6 +24,7 @@ from crane_absorber.errors import ParameterError
 from crane_absorber.live.rig import CraneRig
 from crane_absorber.spatial import integrate as spatial_integrate
 from crane_absorber.spatial import model as spatial_model
+from crane_absorber.spatial.pendulum import PendulumStepper
 
 
 def spatial_rest_state(angle):
@@ -83,6 +84,8 @@ class SpatialRig(CraneRig):
         self.second_unit = second_unit
         self.force_heading = force_heading
         super().__init__(crane, force, hoist, state=state, locked=False, **kwargs)
+        if self._base is not None:       # the payload alone: its own two-coordinate stepper
+            self._base = PendulumStepper(self._p_base, state, self.h, 0.0)
 
     @staticmethod
     def _new_stepper(params, state, step):
