@@ -233,7 +233,8 @@ def test_options_errors_exit_2_and_configs_are_listed():
     assert result.returncode == 2 and 'usage' in result.stderr
     result = run_sim(['--list-configs'])
     assert result.returncode == 0
-    assert result.stdout.split() == ['case1', 'case2', 'case3', 'default', 'payload_only']
+    assert result.stdout.split() == ['case1', 'case2', 'case3', 'default', 'payload_only',
+                                     'spatial', 'spatial_two_units']
 
 
 def start_status(args, domain=25, timeout=20.0):
