@@ -1,5 +1,5 @@
 """
-The payload-alone stepper of the live baseline against the general spatial model.
+The live steps of the spatial model: the payload-alone baseline and the written-out RK4.
 
 :class:`crane_absorber.spatial.pendulum.PendulumStepper` integrates the payload alone with its
 closed-form rows; the general :class:`crane_absorber.spatial.integrate.Stepper` (checked
@@ -50,3 +50,23 @@ def test_a_runaway_state_raises_as_the_general_stepper_does():
     p = payload_alone('horizontal')
     with pytest.raises(DivergenceError):
         pendulum.PendulumStepper(p, (0.0, 0.0, 0.0, 0.0, 80.0, 0.0, 0.0, 0.0))
+
+
+@pytest.mark.parametrize('kind', ['none', 'cable', 'below', 'tri_pendulum'])
+def test_the_live_step_is_the_general_rk4_bit_for_bit(kind):
+    """``rk4_floats`` (the Stepper's step) is ``rk4_components`` written out: equal results."""
+    import random
+
+    from crane_absorber.live.settings import build_crane, complete_settings
+
+    crane, force = build_crane(complete_settings({'absorber.kind': kind}))
+    rng = random.Random(7)
+    for second in ((False, True) if kind == 'tri_pendulum' else (False,)):
+        p = spatial_model.make_params(
+            crane, force, heading=0.3 if kind == 'tri_pendulum' else 0.0, second_unit=second,
+            force_heading=0.5, ext_force=(10.0, 20.0, 30.0), suspension_accel=(0.1, 0.2, 0.3),
+            length_rate=0.2, length_accel=0.01)
+        for _ in range(50):
+            x = tuple(rng.uniform(-0.8, 0.8) for _ in range(8))
+            assert integrate.rk4_floats(0.37, x, 0.005, p) == integrate.rk4_components(
+                0.37, x, 0.005, p, math.sin, math.cos)
