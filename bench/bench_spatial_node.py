@@ -1,18 +1,20 @@
 """
 Benchmark of the live node with the spatial model against the planar one, in one run.
 
-The node runs in this process (the default tri-pendulum crane, every publisher at its default
-rate) with a probe node subscribed to every topic it publishes, on one executor. For each
-model (``model.spatial`` false, then true), two figures:
+The node runs in its own process (``python -m crane_absorber.tools.sim``, the default
+tri-pendulum crane, every publisher at its default rate, ``publish_clock: true`` so that the
+message stamps are simulated time), as ``bench_node.py`` runs it; this process subscribes to
+every topic it publishes. For each model (``model.spatial`` false, then true; the spatial one
+with the side force at 45 deg), two figures over the measurement window:
 
-1. As fast as possible (``as_fast_as_possible: true``): simulated seconds per wall second
-   over the measurement window, with the telemetry published on the wall-clock schedule.
-2. Sustained at ``--factor`` (default 50) times real time: the simulated time over the window
-   against the requested factor, and the overruns (the loop could not keep up) counted by
-   the node's pacer. Goal: >= 97 % of the factor with no overrun.
+1. As fast as possible (``as_fast_as_possible: true``): simulated seconds per wall second,
+   from the joint_states stamps, with the telemetry published on the wall-clock schedule.
+2. Sustained at ``--factor`` (default 50) times real time: the same rate against the factor,
+   and the overruns of the loop (the node's ``simulation`` diagnostic). Goal: >= 97 % of the
+   factor with no overrun.
 
-The ratio spatial / planar of the as-fast-as-possible rates is printed. Telemetry received
-by the probe is counted, so the figures are with the messages really going out.
+The ratio spatial / planar of the as-fast-as-possible rates is printed. The messages received
+are counted, so the figures are with the telemetry really going out.
 
 Usage::
 
@@ -24,6 +26,7 @@ Domain 27, localhost only, shifted by CRANE_TEST_DOMAIN_SHIFT (modulo 233) when 
 import argparse
 import os
 from pathlib import Path
+import subprocess
 import sys
 import time
 
@@ -32,32 +35,50 @@ DOMAIN = (27 + int(os.environ.get('CRANE_TEST_DOMAIN_SHIFT', '0') or 0)) % 233
 
 
 def measure(rclpy, spatial, afap, factor, duration):
-    """Run one node; return (simulated s per wall s, overruns, messages received)."""
-    from crane_absorber.ros.node import CraneAbsorberNode
+    """Run one node process; return (simulated s per wall s, overruns, messages received)."""
+    from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PointStamped, Vector3Stamped
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.parameter import Parameter
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
     from visualization_msgs.msg import MarkerArray
 
+    args = ['model.spatial:=' + str(spatial).lower(), f'as_fast_as_possible:={str(afap).lower()}',
+            f'real_time_factor:={float(factor)}', 'publish_clock:=true',
+            'publish.status_period:=0.0', 'publish.diagnostics_rate:=2.0']
+    if spatial:
+        args.append('force.heading:=0.785398')
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(DOMAIN),
+               PYTHONPATH=os.pathsep.join(p for p in (str(REPO), os.environ.get('PYTHONPATH'))
+                                          if p))
+    cmd = [sys.executable, '-m', 'crane_absorber.tools.sim', '--ros-args', '--log-level',
+           'warn'] + [a for arg in args for a in ('-p', arg)]
+    proc = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=DOMAIN)
-    overrides = [Parameter('model.spatial', value=spatial),
-                 Parameter('as_fast_as_possible', value=afap),
-                 Parameter('real_time_factor', value=float(factor)),
-                 Parameter('force.amplitude', value=800.0),
-                 Parameter('publish.status_period', value=0.0)]
-    if spatial:
-        overrides.append(Parameter('force.heading', value=0.785398))
-    node = CraneAbsorberNode(context=context, parameter_overrides=overrides)
-    probe = rclpy.create_node('bench_probe', context=context)
+    probe = rclpy.create_node('bench_spatial_probe', context=context)
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     received = [0]
+    joints, overruns = [], []
 
     def count(_msg):
         received[0] += 1
 
-    for msg_type, topic in ((JointState, 'joint_states'), (Float64, 'payload/swing_amplitude'),
+    def on_joints(msg):
+        received[0] += 1
+        joints.append((time.monotonic(), msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9))
+
+    def on_diagnostics(msg):
+        received[0] += 1
+        for status in msg.status:
+            for kv in status.values:
+                if kv.key == 'overruns':
+                    overruns.append(int(kv.value))
+
+    probe.create_subscription(JointState, 'joint_states', on_joints, qos)
+    probe.create_subscription(DiagnosticArray, 'diagnostics', on_diagnostics, qos)
+    for msg_type, topic in ((Float64, 'payload/swing_amplitude'),
                             (Float64, 'absorber/swing_amplitude'),
                             (Float64, 'baseline/swing_amplitude'),
                             (Vector3Stamped, 'payload/swing_amplitude_axes'),
@@ -65,29 +86,31 @@ def measure(rclpy, spatial, afap, factor, duration):
                             (PointStamped, 'payload/position'),
                             (PointStamped, 'suspension/position'),
                             (MarkerArray, 'markers')):
-        probe.create_subscription(msg_type, topic, count, 10)
+        probe.create_subscription(msg_type, topic, count, qos)
     executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
     executor.add_node(probe)
     try:
-        end = time.monotonic() + 2.0                       # warm-up and discovery
+        end = time.monotonic() + 30.0                      # start-up and discovery
+        while not (joints and overruns) and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        if not joints:
+            raise RuntimeError('the node published nothing within 30 s')
+        end = time.monotonic() + 2.0                       # warm-up
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.01)
-        sim_start, wall_start = node.sim.t, time.monotonic()
-        overruns, got = node._pacer.overruns, received[0]
-        end = wall_start + duration
+        first, got, over = len(joints), received[0], overruns[-1]
+        end = time.monotonic() + duration
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.01)
-        wall = time.monotonic() - wall_start
-        rate = (node.sim.t - sim_start) / wall
-        return rate, node._pacer.overruns - overruns, received[0] - got
+        window = joints[first - 1:]
+        rate = (window[-1][1] - window[0][1]) / (window[-1][0] - window[0][0])
+        return rate, overruns[-1] - over, received[0] - got
     finally:
-        executor.remove_node(node)
-        executor.remove_node(probe)
-        node.destroy_node()
-        probe.destroy_node()
         executor.shutdown()
+        probe.destroy_node()
         rclpy.shutdown(context=context)
+        proc.terminate()
+        proc.wait(timeout=20)
 
 
 def main(argv=None):
@@ -98,7 +121,6 @@ def main(argv=None):
                         help='real-time factor to sustain (goal), default 50')
     args = parser.parse_args(argv)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    sys.path.insert(0, str(REPO))
     import rclpy
 
     results = {}

@@ -653,15 +653,16 @@ class LiveSim:
         i, j = payload
         if tb.has_body2:
             a, b = absorber
-            absorber_values = (x[a], x[a + 4], -x[b], -x[b + 4])
+            absorber_values = (x[a], x[a + 4], 0.0 - x[b], 0.0 - x[b + 4])
         else:
             absorber_values = (0.0, 0.0, 0.0, 0.0)
         est = self._est_axes
         return Telemetry(rig.t, x[i], x[i + 4], absorber_values[0], absorber_values[1],
                          length, hoist.speed, (position[0], -position[2]),
                          self._est_payload.value, self._est_absorber.value,
-                         self._est_baseline.value, -x[j], -x[j + 4], absorber_values[2],
-                         absorber_values[3], -position[1], (est[0].value, est[1].value),
+                         self._est_baseline.value, 0.0 - x[j], 0.0 - x[j + 4],
+                         absorber_values[2], absorber_values[3], 0.0 - position[1],
+                         (est[0].value, est[1].value),
                          (est[2].value, est[3].value))
 
     def geometry(self):

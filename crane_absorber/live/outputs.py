@@ -156,7 +156,7 @@ def tuning_status(sim):
 
 def _to_rep(point):
     """Return a model point (x, y, z down) in REP 103 axes (x, y left, z up)."""
-    return (point[0], -point[1], -point[2])
+    return (point[0], 0.0 - point[1], 0.0 - point[2])
 
 
 def _unit_direction(angle, heading):

@@ -222,3 +222,23 @@ def test_spatial_markers_are_three_dimensional_points_on_the_swing():
     assert hub[2] == pytest.approx(tel.payload_position[1], abs=1e-12)
     assert math.sqrt(sum(v * v for v in hub)) == pytest.approx(tel.cable_length, rel=1e-12)
     assert abs(hub[1]) > 1e-3
+
+
+def test_a_spatial_divergence_resets_to_rest_with_the_inputs_cleared():
+    sim = LiveSim({'model.spatial': True, 'limits.max_swing_angle': 0.1, 'force.heading': 1.2,
+                   'force.amplitude': 0.0})
+    sim.submit_input('external_force', (0.0, 5000.0 * G, 0.0))      # 45 deg towards +y
+    sim.submit_input('suspension_acceleration', (0.0, -1.0, 0.0))
+    sim.submit_travel(0.3, 0.3)
+    for _ in range(200):
+        sim.run(10)
+        if sim.divergences:
+            break
+    assert sim.divergences == 1
+    assert 'beyond limits.max_swing_angle' in sim.last_divergence
+    assert sim.state == (0.0,) * 8
+    assert sim.inputs == {'external_force': (0.0, 0.0, 0.0),
+                          'suspension_acceleration': (0.0, 0.0, 0.0)}
+    assert not sim.travel.moving
+    sim.run(100)
+    assert sim.divergences == 1 and sim.state[1] == 0.0
