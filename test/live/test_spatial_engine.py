@@ -182,7 +182,7 @@ def test_a_force_at_45_degrees_swings_the_payload_alone_equally_in_x_and_y():
     # In the 45 deg plane tan(radius) = sqrt(2) tan(angle on each axis), sample by sample.
     assert tel.payload_amplitude == pytest.approx(math.atan(math.sqrt(2.0) * math.tan(x_amp)),
                                                   rel=1e-8)
-    assert tel.payload_amplitude == pytest.approx(swing_radius(*sim.state[:2]), rel=1.0)
+    assert tel.payload_amplitude >= swing_radius(*sim.state[:2])     # the last sample is in it
     assert tel.payload_y == pytest.approx(tel.payload_position[0], rel=1e-8, abs=1e-12)
 
 
