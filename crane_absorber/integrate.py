@@ -9,14 +9,18 @@ Time integration of the crane model: live fixed-step stepper, batch integrator, 
 
 One RK4 body, :func:`rk4_components`, serves both the stepper (``math`` on floats) and the batch
 (numpy on arrays), so the two take the same arithmetic path and agree to rounding of the
-trigonometric functions.
+trigonometric functions. What runs in the inner loops is that arithmetic specialised to the
+inputs present (:mod:`crane_absorber.rhs`: no terms of absent inputs, each sin/cos once):
+the batch evaluates the specialised accelerations on arrays, the stepper runs the compiled
+kernel of :mod:`crane_absorber.kernels` (numba) or, without numba, one inlined RK4 step in
+pure Python.
 
 A non-finite or runaway state raises :class:`DivergenceError`.
 """
 
 import math
 
-from crane_absorber import dynamics
+from crane_absorber import dynamics, kernels, rhs
 from crane_absorber.errors import (  # noqa: F401 (the errors are re-exported)
     check_finite, check_non_negative, check_positive, check_positive_int, DivergenceError,
     IntegrationError, ParameterError,
@@ -45,14 +49,15 @@ def _check_state(t, x):
         raise DivergenceError(t, x, f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
 
 
-def rk4_components(t, th1, th2, w1, w2, h, p, sin, cos):
+def rk4_components(t, th1, th2, w1, w2, h, p, sin, cos, acc=dynamics.accelerations):
     """
     One RK4 step on the components of the state; floats (math) or arrays (numpy).
 
     The stages are ``k1``-``k4`` (angular accelerations) and ``u*`` (rates); the names
-    ``c1, c2, d1, d2`` are kept for the paper's damping symbols.
+    ``c1, c2, d1, d2`` are kept for the paper's damping symbols. ``acc`` is the right-hand
+    side: the general :func:`dynamics.accelerations` or one specialised by
+    :func:`crane_absorber.rhs.specialise` (same signature).
     """
-    acc = dynamics.accelerations
     hh = 0.5 * h
     k1a, k1b = acc(t, th1, th2, w1, w2, p, sin, cos)
     u1b, u2b = w1 + hh * k1a, w2 + hh * k1b
@@ -98,12 +103,22 @@ class Stepper:
         Sub-step, s.
     t0 : float
         Initial time, s.
+    compiled : bool, optional
+        Step with the compiled kernel (:func:`crane_absorber.kernels.stepper`, general
+        right-hand side) or with the inlined Python RK4 specialised to the parameters
+        (:func:`crane_absorber.rhs.rk4_step`). Default: compiled when numba is there. The
+        kernel is compiled (or loaded from numba's cache) here, before the first step. Both
+        give the same states (libm's sin/cos in both; the tests compare them).
 
     """
 
-    def __init__(self, params, state=(0.0, 0.0, 0.0, 0.0), step=DEFAULT_STEP, t0=0.0):
+    def __init__(self, params, state=(0.0, 0.0, 0.0, 0.0), step=DEFAULT_STEP, t0=0.0,
+                 compiled=None):
         self.params = params
         self.step = _check_step(step)
+        self.compiled = kernels.available() if compiled is None else bool(compiled)
+        self._advance = kernels.warm_stepper() if self.compiled else None
+        self._spec_of = self._python_step = None
         self.reset(state, t0)
 
     @property
@@ -131,11 +146,15 @@ class Stepper:
         the last good one and :attr:`steps` counts the steps taken before it.
         """
         n = self.steps_in(duration)
-        p, h, sin, cos = self.params, self.step, math.sin, math.cos
+        if self._advance is not None:
+            self._run_compiled(n)
+            return n
+        p, h = self.params, self.step
+        step = self._python_rk4()
         th1, th2, w1, w2 = self.state
         for _ in range(n):
             t = self._t0 + self.steps * h
-            new = rk4_components(t, th1, th2, w1, w2, h, p, sin, cos)
+            new = step(t, th1, th2, w1, w2, h, p)
             _check_state(t + h, new)
             th1, th2, w1, w2 = self.state = new
             self.steps += 1
@@ -143,11 +162,35 @@ class Stepper:
 
     def step_once(self):
         """Take one sub-step; raise :class:`DivergenceError` on a runaway state."""
+        if self._advance is not None:
+            self._run_compiled(1)
+            return
         t = self.t
-        new = rk4_step(t, self.state, self.step, self.params)
-        _check_state(t + self.step, new)
+        h = self.step
+        new = self._python_rk4()(t, *self.state, h, self.params)
+        _check_state(t + h, new)
         self.state = new
         self.steps += 1
+
+    def _python_rk4(self):
+        """Return the inlined Python RK4 step specialised to the current parameters."""
+        p = self.params
+        if p is not self._spec_of:
+            self._python_step = rhs.rk4_step(rhs.spec_of(p))
+            self._spec_of = p
+        return self._python_step
+
+    def _run_compiled(self, n):
+        """Take ``n`` steps in the compiled kernel; raise as the Python path does."""
+        out = self._advance(n, self._t0, self.steps, self.step, *self.state,
+                            tuple(self.params), MAX_ANGLE_RATE)
+        taken, status = out[8], out[9]
+        self.state = out[:4]
+        self.steps += taken
+        if status:
+            reason = ('non-finite state' if status == 1 else
+                      f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
+            raise DivergenceError(self.t + self.step, out[4:8], reason)
 
     def reset(self, state=(0.0, 0.0, 0.0, 0.0), t0=None):
         """Restart from ``state`` at time ``t0`` (default: the current time)."""
@@ -182,7 +225,7 @@ def compact_params(params):
     return dynamics.Params(*fields)
 
 
-def _batch_divergence(t, comps, every_point=False):
+def batch_divergence(t, comps, every_point=False):
     """Raise :class:`DivergenceError` if any crane of the batch is non-finite or runaway."""
     th1, th2, w1, w2 = comps
     worst = max(float(np.max(np.abs(w1))), float(np.max(np.abs(w2))))
@@ -246,6 +289,7 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
     if x0.ndim == 0 or x0.shape[-1] != 4:
         raise ParameterError('x0', f'an array of shape {x0.shape}', 'shape (..., 4)')
     p = compact_params(params)
+    acc = rhs.specialise(rhs.spec_of(p))
     shape = np.broadcast_shapes(x0.shape[:-1], *(np.shape(v) for v in p))
     comps = tuple(np.array(np.broadcast_to(x0[..., i], shape)) for i in range(4))
     n = int(math.ceil((t_end - t0) / step - 1e-9)) if t_end > t0 else 0
@@ -257,15 +301,15 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
     with np.errstate(over='ignore', invalid='ignore'):
         for i in range(n):
             t = t0 + i * h
-            comps = rk4_components(t, *comps, h, p, np.sin, np.cos)
+            comps = rk4_components(t, *comps, h, p, np.sin, np.cos, acc)
             if callback is not None:
                 callback(t + h, np.stack(comps, axis=-1))
             if record_every and (i + 1) % record_every == 0:
                 times.append(t + h)
                 states.append(np.stack(comps, axis=-1))
             if (i + 1) % BATCH_CHECK_EVERY == 0:
-                _batch_divergence(t + h, comps)
-    _batch_divergence(t0 + n * h, comps, every_point=True)
+                batch_divergence(t + h, comps)
+    batch_divergence(t0 + n * h, comps, every_point=True)
     if not record_every:
         times, states = [t0 + n * h], [np.stack(comps, axis=-1)]
     return np.array(times), np.array(states)

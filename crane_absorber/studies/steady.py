@@ -1,8 +1,11 @@
 """
 Parameter studies over batches of cranes: steady-state amplitudes and parameter grids.
 
-Everything here runs many cranes at once through :func:`crane_absorber.integrate.
-integrate_batch` (one numpy RK4 over the whole batch), never one ``solve_ivp`` per point.
+Everything here runs many cranes at once, never one ``solve_ivp`` per point: the compiled
+batch kernel (:func:`crane_absorber.kernels.steady_batch`: RK4 and the peak measurement in
+one loop per crane, on every core) when numba is there, else :func:`crane_absorber.integrate.
+integrate_batch` (one numpy RK4 over the whole batch). Both run the right-hand side
+specialised to the batch (:mod:`crane_absorber.rhs`) and agree to rounding.
 
 - :func:`linear_steady_state`: the steady harmonic response of the linearised model, used as
   the initial state so that lightly damped systems need not ring down a start-up transient.
@@ -20,7 +23,7 @@ Angles are absolute swing angles from the downward vertical (rad); the payload i
 from dataclasses import dataclass
 import math
 
-from crane_absorber import amplitude, dynamics, integrate, model
+from crane_absorber import amplitude, dynamics, integrate, kernels, model, rhs
 import numpy as np
 
 DEFAULT_PERIODS_SETTLE = 30
@@ -206,7 +209,8 @@ class _PeakTracker:
 
 
 def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETTLE,
-                      periods_measure=DEFAULT_PERIODS_MEASURE, step=None):
+                      periods_measure=DEFAULT_PERIODS_MEASURE, step=None, *, compiled=None,
+                      threads=None):
     """
     Steady-state swing amplitudes of the payload and the absorber for a batch of cranes.
 
@@ -235,6 +239,11 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
     step : float, optional
         Integration step, s. Default: the shortest forcing period of the batch divided by
         :data:`DEFAULT_STEPS_PER_PERIOD`.
+    compiled : bool, optional
+        Run the compiled batch kernel (default: when numba is there) or the numpy batch.
+    threads : int, optional
+        Threads of the compiled kernel (default :func:`crane_absorber.kernels.
+        default_threads`); the result does not depend on it.
 
     Returns
     -------
@@ -266,11 +275,16 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
     n = int(math.ceil(t_end / step - 1e-9))
     h = t_end / n
     on_body2, has_body2 = body_roles(params_batch, shape)
-    payload_index = np.where(on_body2, 1, 0)
-    absorber_index = 1 - payload_index
     start = t_end - periods_measure * period
     # Begin tracking one step early so that the first measured step has a predecessor.
     first = int(math.floor(float(np.min(start)) / h)) - 1
+    if kernels.available() if compiled is None else compiled:
+        payload, absorber = _compiled_peaks(params_batch, x0, shape, start, on_body2,
+                                            max(0, first), n, h, threads)
+        return SteadyAmplitudes(payload=payload, absorber=np.where(has_body2, absorber, 0.0),
+                                period=period, step=h, t_end=t_end)
+    payload_index = np.where(on_body2, 1, 0)
+    absorber_index = 1 - payload_index
     payload = _PeakTracker(start, payload_index, shape, h)
     absorber = _PeakTracker(start, absorber_index, shape, h)
 
@@ -286,6 +300,28 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
     return SteadyAmplitudes(payload=payload.peak,
                             absorber=np.where(has_body2, absorber.peak, 0.0),
                             period=period, step=h, t_end=t_end)
+
+
+def _compiled_peaks(params, x0, shape, start, on_body2, first, steps, h, threads):
+    """Payload and absorber peaks by the compiled batch kernel; raise as the numpy path."""
+    p = integrate.compact_params(params)
+    spec = rhs.spec_of(p)
+    size = int(np.prod(shape)) if shape else 1
+    fields = np.empty((len(spec.variables), size))
+    for row, name in enumerate(spec.variables):
+        fields[row] = np.broadcast_to(np.asarray(getattr(p, name), dtype=float),
+                                      shape).reshape(size)
+    peak, state, bad = kernels.steady_batch(
+        spec, np.ascontiguousarray(x0.reshape(size, 4)), fields,
+        np.ascontiguousarray(np.broadcast_to(start, shape).reshape(size)),
+        np.ascontiguousarray(np.broadcast_to(on_body2, shape).reshape(size)), first, steps, h,
+        integrate.BATCH_CHECK_EVERY, integrate.MAX_ANGLE_RATE, threads)
+    if np.any(bad >= 0):
+        when = int(np.min(bad[bad >= 0]))
+        state = np.where((bad == when)[:, None], state, 0.0).reshape(shape + (4,))
+        integrate.batch_divergence(when * h, tuple(state[..., i] for i in range(4)),
+                                   every_point=True)
+    return peak[:, 0].reshape(shape), peak[:, 1].reshape(shape)
 
 
 @dataclass(frozen=True)
