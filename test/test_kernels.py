@@ -1,0 +1,178 @@
+"""
+The compiled kernels (crane_absorber.kernels) against the Python and numpy paths.
+
+The live stepper's kernel against the inlined Python RK4 (same states to 1e-12 while the
+inputs change between steps), the batch kernel against the numpy batch (same amplitudes to
+1e-12, the same divergence report), a result that does not depend on the number of threads,
+and the fallback to numpy when numba is missing or turned off.
+"""
+
+import math
+import os
+import subprocess
+import sys
+
+from crane_absorber import dynamics, errors, integrate, kernels, model
+from crane_absorber.studies import steady
+import numpy as np
+import pytest
+from test_dynamics import si_cranes
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+needs_numba = pytest.mark.skipif(not kernels.available(), reason='numba is not installed')
+
+
+def _mixed_batch():
+    """Cases I-III, the baseline and an arms absorber, on and off resonance (flat batch)."""
+    cranes = [model.case3_from_groups(0.05, 1.39, 10.0, f1=0.002, n=n, d1=0.05, d2=0.04)
+              for n in (0.9, 1.0, 1.1)]
+    cranes += [model.case2_from_groups(0.05, 1.0, lam=0.04, d1=0.05, d2=0.1),
+               model.case1_from_groups(0.95, 2.0, lam=0.0021, d1=0.05, d2=0.05),
+               model.baseline_from_groups(0.05, 0.002, 1.0),
+               model.case3_from_groups(0.1, 1.3, 12.0, f1=0.004, n=1.0, d1=0.05, d2=0.1,
+                                       damping_mode='relative', direction='horizontal')]
+    return dynamics.stack_params([dynamics.make_params(c.reduce(), f) for c, f in cranes])
+
+
+@needs_numba
+def test_compiled_stepper_equals_python_stepper_while_inputs_change():
+    rng = np.random.default_rng(3)
+    for case, crane in si_cranes(damping=200.0).items():
+        force = model.SideForce(800.0, 0.7, 0.3, 'follower')
+        two_body = crane.reduce()
+        x0 = (0.3, -0.2, 0.1, 0.0) if two_body.has_body2 else (0.3, 0.0, 0.1, 0.0)
+        steppers = [integrate.Stepper(dynamics.make_params(two_body, force), x0, step=0.01,
+                                      compiled=c) for c in (True, False)]
+        assert steppers[0].compiled and not steppers[1].compiled
+        for block in range(12):
+            # A new set of inputs every block: hoisting, extra force, lock on and off.
+            p = dynamics.make_params(
+                two_body, force, ext_force=tuple(rng.uniform(-300, 300, 2)) if block % 3 else
+                (0.0, 0.0), suspension_accel=(rng.uniform(-1, 1), 0.0),
+                length=crane.payload.cable_length + 0.1 * block, length_rate=0.2 * (block % 2),
+                length_accel=0.01, t_ref=steppers[0].t, locked=block % 4 == 3)
+            for stepper in steppers:
+                stepper.params = p
+                stepper.advance(0.2)
+                stepper.step_once()
+            assert steppers[0].steps == steppers[1].steps
+            assert steppers[0].state == pytest.approx(steppers[1].state, rel=1e-12,
+                                                      abs=1e-12), case
+
+
+@needs_numba
+def test_compiled_stepper_reports_divergence_as_the_python_one():
+    crane, force = model.case3_from_groups(0.05, 1.39, 10.0, f1=0.002, n=1.0, d1=0.05,
+                                           d2=0.04)
+    p = dynamics.make_params(crane.reduce(), force)._replace(force_amplitude=1e9)
+    out = []
+    for compiled in (True, False):
+        stepper = integrate.Stepper(p, (0.02, 0.05, 0.0, 0.0), compiled=compiled)
+        with pytest.raises(integrate.DivergenceError, match='angular rate') as info:
+            stepper.advance(10.0)
+        out.append((stepper.steps, stepper.state, info.value.t))
+    assert out[0][0] == out[1][0]
+    assert out[0][1] == pytest.approx(out[1][1], rel=1e-12)
+    assert out[0][2] == out[1][2]
+    stepper = integrate.Stepper(p._replace(force_amplitude=1.0, c1=math.inf),
+                                (0.02, 0.05, 0.0, 0.0), compiled=True)
+    with pytest.raises(integrate.DivergenceError, match='non-finite'):
+        stepper.step_once()
+    assert stepper.steps == 0
+
+
+@needs_numba
+def test_batch_kernel_equals_numpy_batch():
+    batch = _mixed_batch()
+    kw = {'periods_settle': 4, 'periods_measure': 2}
+    want = steady.steady_amplitudes(batch, compiled=False, **kw)
+    got = steady.steady_amplitudes(batch, compiled=True, **kw)
+    np.testing.assert_allclose(got.payload, want.payload, rtol=1e-12)
+    np.testing.assert_allclose(got.absorber, want.absorber, rtol=1e-12)
+    assert got.step == want.step and got.t_end == want.t_end
+    assert got.absorber[5] == 0.0           # the baseline has no absorber
+    # A grid (2-D batch shape) too, with one start state for all.
+    grid, _, _ = steady.case3_grid(('eta', [8.0, 20.0, 30.0]), ('mu', [0.02, 0.2]),
+                                   gamma=1.39, f1=0.002, d1=0.05, d2=0.04)
+    want = steady.steady_amplitudes(grid, x0=np.zeros(4), compiled=False, **kw)
+    got = steady.steady_amplitudes(grid, x0=np.zeros(4), compiled=True, **kw)
+    assert got.payload.shape == (2, 3)
+    np.testing.assert_allclose(got.payload, want.payload, rtol=1e-12)
+    np.testing.assert_allclose(got.absorber, want.absorber, rtol=1e-12)
+
+
+@needs_numba
+def test_batch_result_does_not_depend_on_the_thread_count():
+    grid, _, _ = steady.case3_grid(('eta', np.linspace(6.0, 30.0, 7)),
+                                   ('mu', np.linspace(0.01, 0.3, 5)), gamma=1.39, f1=0.002,
+                                   d1=0.05, d2=0.04)
+    runs = [steady.steady_amplitudes(grid, periods_settle=3, periods_measure=1, threads=n)
+            for n in (1, 2, 3, 64)]
+    for run in runs[1:]:
+        assert np.array_equal(run.payload, runs[0].payload)
+        assert np.array_equal(run.absorber, runs[0].absorber)
+
+
+@needs_numba
+def test_batch_kernel_names_the_diverging_crane_as_numpy_does():
+    crane, force = model.case3_from_groups(0.05, 1.39, 10.0, f1=0.002, n=1.0, d1=0.05,
+                                           d2=0.04)
+    good = dynamics.make_params(crane.reduce(), force)
+    batch = dynamics.stack_params([good, good._replace(force_amplitude=1e9), good])
+    messages = []
+    for compiled in (True, False):
+        with pytest.raises(integrate.DivergenceError, match=r'crane \(1,\).*1 of 3') as info:
+            steady.steady_amplitudes(batch, periods_settle=2, periods_measure=1,
+                                     compiled=compiled)
+        messages.append(str(info.value))
+    assert messages[0] == messages[1]
+
+
+def test_thread_count_from_the_environment_is_checked(monkeypatch):
+    monkeypatch.setenv(kernels.ENV_THREADS, '3')
+    assert kernels.default_threads() == 3
+    monkeypatch.setenv(kernels.ENV_THREADS, 'many')
+    with pytest.raises(errors.ParameterError, match=r'CRANE_ABSORBER_THREADS.*many'):
+        kernels.default_threads()
+    monkeypatch.delenv(kernels.ENV_THREADS)
+    assert kernels.default_threads() >= 1
+
+
+FALLBACK = """
+import sys
+if sys.argv[1] == 'blocked':
+    sys.modules['numba'] = None          # import numba now raises ImportError
+from crane_absorber import dynamics, integrate, kernels, model
+from crane_absorber.studies import steady
+import numpy as np
+assert not kernels.available()
+crane, force = model.case3_from_groups(0.05, 1.39, 10.0, f1=0.002, n=1.0, d1=0.05, d2=0.04)
+p = dynamics.make_params(crane.reduce(), force)
+stepper = integrate.Stepper(p, (0.02, 0.05, 0.0, 0.0))
+assert not stepper.compiled
+stepper.advance(1.0)
+res = steady.steady_amplitudes(dynamics.stack_params([p, p]), periods_settle=2,
+                               periods_measure=1)
+print(repr(stepper.state[0]), repr(float(res.payload[0])))
+"""
+
+
+@pytest.mark.parametrize('how', ['blocked', 'turned_off'])
+def test_without_numba_the_numpy_path_runs(how):
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    if how == 'turned_off':
+        env[kernels.ENV_JIT] = '0'
+    out = subprocess.run([sys.executable, '-c', FALLBACK, how], env=env, cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    theta, payload = (float(v) for v in out.stdout.split())
+    crane, force = model.case3_from_groups(0.05, 1.39, 10.0, f1=0.002, n=1.0, d1=0.05,
+                                           d2=0.04)
+    p = dynamics.make_params(crane.reduce(), force)
+    stepper = integrate.Stepper(p, (0.02, 0.05, 0.0, 0.0), compiled=False)
+    stepper.advance(1.0)
+    assert theta == stepper.state[0]
+    want = steady.steady_amplitudes(dynamics.stack_params([p, p]), periods_settle=2,
+                                    periods_measure=1, compiled=False)
+    assert payload == float(want.payload[0])
