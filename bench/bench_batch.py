@@ -8,7 +8,13 @@ else gamma = 1.39), steady payload and absorber amplitudes by
 ``--settle`` + ``--measure`` forcing periods). The loop does the same job point by point
 with scipy's ``solve_ivp`` (same start, same simulated time, max |angle| over the same
 window from the dense output) on a random subset; its full-grid time is *extrapolated* from
-the subset. All timings are measured in this one run.
+the subset. The loop runs at **matched accuracy**: its tolerance is the loosest
+``rtol`` of 1e-3, 3e-4, 1e-4, ... (``atol = rtol * 1e-3``) whose payload-amplitude error against DOP853 at
+rtol 1e-11 is no larger than the batch's (both errors printed). The batch is also compared in
+trajectory-steps per second with a naive numpy RK4 of the same equations and with a C RK4
+built here by the system compiler (``bench/reference_rk4.py``: the issue's flags
+``-O3 -march=native -fopenmp``, and the same plus the flags under which gcc vectorises the
+sin/cos), on one core and on all. All timings are measured in this one run.
 
 Run::
 
@@ -18,12 +24,14 @@ Run::
 
 import argparse
 import math
+import os
 import sys
 import time
 
-from crane_absorber import dynamics
+from crane_absorber import dynamics, integrate, kernels
 from crane_absorber.studies import steady
 import numpy as np
+from bench_common import matched_rtol, references, timed
 from scipy.integrate import solve_ivp
 
 ETA_RANGE = (6.0, 30.0)     # above the corrected rule's limit 2 (1 + sqrt(3 (1 - mu))) <= 5.47
@@ -97,57 +105,75 @@ def parse_args(argv=None):
     parser.add_argument('--subset', type=int, default=30, help='points run with solve_ivp')
     parser.add_argument('--settle', type=float, default=steady.DEFAULT_PERIODS_SETTLE)
     parser.add_argument('--measure', type=float, default=steady.DEFAULT_PERIODS_MEASURE)
-    parser.add_argument('--rtol', type=float, default=1e-6, help='solve_ivp rtol')
-    parser.add_argument('--atol', type=float, default=1e-9, help='solve_ivp atol')
+    parser.add_argument('--errors', type=int, default=8,
+                        help='points of the subset whose errors are measured (tight DOP853)')
     parser.add_argument('--quick', action='store_true', help='20 x 20 grid, 8 loop points')
     parser.add_argument('--seed', type=int, default=1)
     args = parser.parse_args(argv)
     if args.quick:
-        args.size, args.subset = 20, 8
-    if args.size < 2 or args.subset < 1 or args.subset > args.size ** 2:
+        args.size, args.subset, args.errors = 20, 8, 4
+    args.errors = min(args.errors, args.subset)
+    if args.size < 2 or args.subset < 1 or args.subset > args.size ** 2 or args.errors < 1:
         print(f'ERROR: --size {args.size} must be >= 2 and --subset {args.subset} in '
               f'[1, size^2]', file=sys.stderr)
         return None
     return args
 
 
-def loop_subset(params, result, picks, args, log):
-    """Run the subset with solve_ivp; log the agreement; return (loop s, x0)."""
+def subset_points(params, result, picks):
+    """(index, scalar Params, start state, period) of the picked grid points."""
     x0 = steady.linear_steady_state(params)
-    diffs, abs_diffs, nfev = [], [], []
-    begin = time.perf_counter()
+    out = []
     for flat in picks:
         index = np.unravel_index(flat, params.hub_mass.shape)
-        p = point(params, index)
-        payload, _, calls = loop_point(p, x0[index], result.t_end, float(result.period[index]),
-                                       args.measure, args.rtol, args.atol)
+        out.append((index, point(params, index), x0[index], float(result.period[index])))
+    return out
+
+
+def matched_loop(result, points, args, log):
+    """
+    Choose the loop tolerance at the batch's accuracy; return (rtol, batch error, loop error).
+
+    Errors: max relative error of the payload amplitude against DOP853 at rtol 1e-11 over
+    the first ``args.errors`` points of the subset.
+    """
+    measured = points[:args.errors]
+    refs = [loop_point(p, x, result.t_end, period, args.measure, 1e-11, 1e-13)[0]
+            for _, p, x, period in measured]
+    batch_error = max(abs(result.payload[index] - ref) / ref
+                      for (index, _, _, _), ref in zip(measured, refs))
+
+    def error(rtol):
+        return max(abs(loop_point(p, x, result.t_end, period, args.measure, rtol,
+                                  rtol * 1e-3)[0] - ref) / ref
+                   for (_, p, x, period), ref in zip(measured, refs))
+
+    rtol, loop_error = matched_rtol(error, batch_error, log)
+    return rtol, batch_error, loop_error
+
+
+def loop_subset(result, points, rtol, log):
+    """Time the loop on the subset at ``rtol``; log its agreement; return s per point."""
+    diffs, nfev = [], []
+    begin = time.perf_counter()
+    for index, p, x, period in points:
+        payload, _, calls = loop_point(p, x, result.t_end, period, DEFAULT_MEASURE[0], rtol,
+                                       rtol * 1e-3)
         diffs.append(abs(result.payload[index] - payload) / payload)
-        abs_diffs.append(abs(result.payload[index] - payload))
         nfev.append(calls)
     loop = time.perf_counter() - begin
-    log(f'solve_ivp loop (DOP853, rtol {args.rtol:g}, atol {args.atol:g}): {args.subset} points '
-        f'in {loop:.2f} s ({loop / args.subset * 1e3:.1f} ms per point, median '
-        f'{int(np.median(nfev))} evaluations)')
-    log(f'payload amplitude, batch vs loop on the subset: max relative difference '
-        f'{max(diffs):.2e} (max absolute {max(abs_diffs):.2e} rad); limit 5e-3: '
-        + ('PASS' if max(diffs) < 5e-3 else 'FAIL'))
-    return loop, x0
+    log(f'solve_ivp loop (DOP853, rtol {rtol:g}, atol {rtol * 1e-3:g}): {len(points)} points in '
+        f'{loop:.2f} s ({loop / len(points) * 1e3:.1f} ms per point, median '
+        f'{int(np.median(nfev))} evaluations); payload amplitude, batch vs loop: max relative '
+        f'difference {max(diffs):.2e}; limit 5e-3: ' + ('PASS' if max(diffs) < 5e-3 else 'FAIL'))
+    return loop / len(points)
 
 
-def check_loop_and_settling(params, result, picks, x0, args, log):
-    """Log the batch's and the loop's errors at tight tolerances, and the settling check."""
-    tight = []
-    for flat in picks[:min(5, args.subset)]:
-        index = np.unravel_index(flat, params.hub_mass.shape)
-        p = point(params, index)
-        ref, _, _ = loop_point(p, x0[index], result.t_end, float(result.period[index]),
-                               args.measure, 1e-11, 1e-13)
-        loose, _, _ = loop_point(p, x0[index], result.t_end, float(result.period[index]),
-                                 args.measure, args.rtol, args.atol)
-        tight.append((abs(result.payload[index] - ref) / ref, abs(loose - ref) / ref))
-    log(f'against DOP853 at rtol 1e-11 on {len(tight)} of them: batch max relative error '
-        f'{max(t[0] for t in tight):.1e}, loop {max(t[1] for t in tight):.1e}')
-    # Settling: the same subset with twice the settling periods, in one small batch.
+DEFAULT_MEASURE = [steady.DEFAULT_PERIODS_MEASURE]
+
+
+def settling_check(params, result, picks, args, log):
+    """Log how much twice the settling periods change the subset's amplitudes."""
     sub = dynamics.Params(*(np.broadcast_to(v, params.hub_mass.shape).ravel()[picks]
                             for v in params))
     longer = steady.steady_amplitudes(sub, periods_settle=2 * args.settle,
@@ -163,29 +189,56 @@ def main(argv=None):
     args = parse_args(argv)
     if args is None:
         return 1
+    DEFAULT_MEASURE[0] = args.measure
     log = print
     gamma, gamma_text = gamma_rule()
+    threads = kernels.default_threads()
     log(f'Case III map at n = 1: eta in {ETA_RANGE}, mu in {MU_RANGE}, gamma: {gamma_text}')
     log(f'steady_amplitudes: {args.settle:g} settling + {args.measure:g} measured periods, '
-        f'{steady.DEFAULT_STEPS_PER_PERIOD} steps per period, linear steady-state start')
+        f'{steady.DEFAULT_STEPS_PER_PERIOD} steps per period, linear steady-state start; '
+        f'{os.cpu_count()} CPUs, compiled kernels: '
+        + (f'numba {kernels.numba_version()}, {threads} thread(s)' if kernels.available()
+           else 'not available (numpy path)'))
     begin = time.perf_counter()
     params, etas, mus = grid(args.size, gamma)
     build = time.perf_counter() - begin
-    begin = time.perf_counter()
-    result = steady.steady_amplitudes(params, periods_settle=args.settle,
-                                      periods_measure=args.measure)
-    batch = time.perf_counter() - begin
     total = args.size ** 2
-    log(f'batch: {total} points in {batch:.2f} s ({batch / total * 1e3:.3f} ms per point; '
-        f'grid built in {build:.2f} s), step {result.step:.4f} s, '
-        f'{result.t_end:.1f} s simulated')
+    if kernels.available():
+        tiny = steady.take_params(params, (slice(0, 1), slice(0, 2)))
+        wall, _, _ = timed(lambda: steady.steady_amplitudes(tiny, periods_settle=1,
+                                                            periods_measure=1))
+        log(f'kernel compile (or load from the numba cache) before timing: {wall:.2f} s')
+    runs = {}
+    variants = [('numpy batch', {'compiled': False})]
+    if kernels.available():
+        variants += [('compiled 1 thread', {'threads': 1}),
+                     (f'compiled {threads} threads', {'threads': threads})]
+    for label, kw in variants:
+        wall, cpu, result = timed(lambda: steady.steady_amplitudes(
+            params, periods_settle=args.settle, periods_measure=args.measure, **kw))
+        steps = int(round(result.t_end / result.step))
+        runs[label] = (wall, total * steps / wall, result)
+        log(f'batch, {label}: {total} points in {wall:.2f} s ({wall / total * 1e3:.3f} ms per '
+            f'point, {total * steps / wall:.3g} trajectory-steps/s, CPU/wall {cpu / wall:.2f})')
+    label = list(runs)[-1]
+    batch, _, result = runs[label]
+    log(f'grid built in {build:.2f} s; step {result.step:.4f} s, {result.t_end:.1f} s simulated '
+        f'({int(round(result.t_end / result.step))} steps); the batch below is "{label}"')
+    numpy_result = runs['numpy batch'][2]
+    log(f'compiled vs numpy amplitudes: max relative difference '
+        f'{np.max(np.abs(result.payload - numpy_result.payload) / numpy_result.payload):.1e}')
     picks = np.random.default_rng(args.seed).choice(total, size=args.subset, replace=False)
-    loop, x0 = loop_subset(params, result, picks, args, log)
-    check_loop_and_settling(params, result, picks, x0, args, log)
-    per_point_loop = loop / args.subset
-    ratio = per_point_loop / (batch / total)
-    log(f'per-point cost ratio loop / batch: {ratio:.0f}x (goal >= 50x: '
-        + ('PASS' if ratio >= 50 else 'FAIL') + ')')
+    points = subset_points(params, result, picks)
+    log(f'matched accuracy on {args.errors} points (payload amplitude vs DOP853 rtol 1e-11):')
+    rtol, batch_error, loop_error = matched_loop(result, points, args, log)
+    log(f'batch error {batch_error:.2e}; loop at rtol {rtol:g}: error {loop_error:.2e}')
+    per_point_loop = loop_subset(result, points, rtol, log)
+    settling_check(params, result, picks, args, log)
+    for name, (wall, _, _) in runs.items():
+        ratio = per_point_loop / (wall / total)
+        log(f'per-point cost ratio loop / batch at matched accuracy, {name}: {ratio:.0f}x'
+            + (' (goal >= 200x: ' + ('PASS' if ratio >= 200 else 'FAIL') + ')'
+               if name == label else ''))
     log(f'full grid: batch {batch:.1f} s measured (goal < 60 s: '
         + ('PASS' if batch < 60 else 'FAIL') + f'); loop {per_point_loop * total:.0f} s '
         f'EXTRAPOLATED from {args.subset} points')
@@ -193,6 +246,8 @@ def main(argv=None):
         f'{np.degrees(result.payload.max()):.3f} deg, absorber '
         f'{np.degrees(result.absorber.min()):.2f} .. {np.degrees(result.absorber.max()):.2f} '
         'deg')
+    references(params, result.t_end, result.step,
+               {name: rate for name, (_, rate, _) in runs.items()}, log)
     sizes = (100, 1000) if args.quick else (100, 1000, 10000)
     log('batch cost vs number of points:')
     scaling(sizes, gamma, args.settle, args.measure, log, known={total: batch})

@@ -7,8 +7,13 @@ gamma from the corrected Den Hartog rule at every point), computed by
 steady state as the start). A random subset is redone point by point with scipy's
 ``solve_ivp`` (DOP853): same start, same simulated time, max |angle| over the same window
 sampled densely from the dense output. The amplitudes must agree to 0.5 % (payload and
-absorber). The loop's full-grid time is **extrapolated** from the subset (labelled so); the
-batch time is measured. Then the batch cost is measured at about 10^2, 10^3 and 10^4 points.
+absorber). The loop runs at **matched accuracy**: the loosest ``rtol`` of 1e-3, 3e-4, 1e-4,
+... (``atol = rtol * 1e-3``) whose payload-amplitude error against DOP853 at rtol 1e-11 is no
+larger than the map's (both errors printed). The loop's full-grid time is **extrapolated**
+from the subset (labelled so); the batch time is measured. The map's integration is compared
+in trajectory-steps per second with a naive numpy RK4 and with a C RK4 of the same equations
+built here by the system compiler (``bench/reference_rk4.py``), on one core and on all. Then
+the batch cost is measured at about 10^2, 10^3 and 10^4 points.
 
 Run::
 
@@ -21,7 +26,8 @@ import math
 import sys
 import time
 
-from crane_absorber import cases, dynamics
+from bench_common import matched_rtol, references
+from crane_absorber import cases, dynamics, kernels
 from crane_absorber.studies import maps
 from crane_absorber.studies import steady
 import numpy as np
@@ -66,14 +72,15 @@ def parse_args(argv=None):
     parser.add_argument('--subset', type=int, default=30, help='points redone with solve_ivp')
     parser.add_argument('--settle', type=float, default=steady.DEFAULT_PERIODS_SETTLE)
     parser.add_argument('--measure', type=float, default=steady.DEFAULT_PERIODS_MEASURE)
-    parser.add_argument('--rtol', type=float, default=1e-8, help='solve_ivp rtol')
-    parser.add_argument('--atol', type=float, default=1e-11, help='solve_ivp atol')
+    parser.add_argument('--errors', type=int, default=8,
+                        help='points of the subset whose errors are measured (tight DOP853)')
     parser.add_argument('--seed', type=int, default=2)
     parser.add_argument('--quick', action='store_true',
                         help='20 x 20 map, 8 loop points, cost growth to 10^3 points')
     args = parser.parse_args(argv)
     if args.quick:
-        args.size, args.subset = 20, 8
+        args.size, args.subset, args.errors = 20, 8, 4
+    args.errors = max(1, min(args.errors, args.subset))
     if args.size < 2 or not 1 <= args.subset <= args.size ** 2:
         print(f'ERROR: --size {args.size} must be >= 2 and --subset {args.subset} in '
               '[1, size^2]', file=sys.stderr)
@@ -81,22 +88,39 @@ def parse_args(argv=None):
     return args
 
 
-def loop_check(result, x, y, fixed, args, log):
-    """Redo a random subset with solve_ivp, log the agreement; return (worst, s per point)."""
+def loop_check(result, params, args, log):
+    """Redo a random subset with solve_ivp at matched accuracy; return (worst, s per point)."""
     total = args.size ** 2
-    params = steady.grid_params(cases.groups_builder('tri_pendulum'), x, y, fixed).params
     x0 = steady.linear_steady_state(params)
     shape = result.shape
     rng = np.random.default_rng(args.seed)
-    picks = rng.choice(total, size=args.subset, replace=False)
-    diffs, nfev = [], []
-    begin = time.perf_counter()
-    for flat in picks:
+    points = []
+    for flat in rng.choice(total, size=args.subset, replace=False):
         index = np.unravel_index(flat, shape)
         p = dynamics.Params(*(float(np.broadcast_to(v, shape)[index]) for v in params))
-        period = 2.0 * math.pi / p.force_frequency
-        payload, absorber, calls = loop_point(p, x0[index], result.t_end, period,
-                                              args.measure, args.rtol, args.atol)
+        points.append((index, p, x0[index], 2.0 * math.pi / p.force_frequency))
+    measured = points[:args.errors]
+    refs = [loop_point(p, x, result.t_end, period, args.measure, 1e-11, 1e-13)[:2]
+            for _, p, x, period in measured]
+    batch_error = max(abs(result.payload[index] - ref[0]) / ref[0]
+                      for (index, _, _, _), ref in zip(measured, refs))
+    absorber_error = max(abs(result.absorber[index] - ref[1]) / ref[1]
+                         for (index, _, _, _), ref in zip(measured, refs))
+
+    def error(rtol):
+        return max(abs(loop_point(p, x, result.t_end, period, args.measure, rtol,
+                                  rtol * 1e-3)[0] - ref[0]) / ref[0]
+                   for (_, p, x, period), ref in zip(measured, refs))
+
+    log(f'matched accuracy on {args.errors} points (payload amplitude vs DOP853 rtol 1e-11):')
+    rtol, loop_error = matched_rtol(error, batch_error, log)
+    log(f'map error {batch_error:.2e} (absorber {absorber_error:.2e}); loop at rtol {rtol:g}: '
+        f'error {loop_error:.2e}')
+    diffs, nfev = [], []
+    begin = time.perf_counter()
+    for index, p, x, period in points:
+        payload, absorber, calls = loop_point(p, x, result.t_end, period, args.measure, rtol,
+                                              rtol * 1e-3)
         diffs.append((abs(result.payload[index] - payload) / payload,
                       abs(result.absorber[index] - absorber) / absorber))
         nfev.append(calls)
@@ -104,7 +128,7 @@ def loop_check(result, x, y, fixed, args, log):
     diffs = np.array(diffs)
     worst = float(diffs.max())
     per_loop = loop / args.subset
-    log(f'solve_ivp loop (DOP853, rtol {args.rtol:g}, atol {args.atol:g}) on {args.subset} '
+    log(f'solve_ivp loop (DOP853, rtol {rtol:g}, atol {rtol * 1e-3:g}) on {args.subset} '
         f'random points (measured): {loop:.2f} s = {per_loop * 1e3:.1f} ms per point, median '
         f'{int(np.median(nfev))} evaluations')
     log(f'amplitude check, batch vs loop: payload max relative difference '
@@ -140,8 +164,15 @@ def main(argv=None):
     log(f'Case III map at n = 1: eta {ETA_RANGE} x mu {MU_RANGE}, {args.size} x {args.size} = '
         f'{total} points; gamma: corrected Den Hartog; {args.settle:g} settling + '
         f'{args.measure:g} measured periods, {steady.DEFAULT_STEPS_PER_PERIOD} RK4 steps per '
-        'period')
+        'period; compiled kernels: '
+        + (f'numba {kernels.numba_version()}, {kernels.default_threads()} thread(s)'
+           if kernels.available() else 'not available (numpy path)'))
     x, y, fixed = grid(args.size)
+    if kernels.available():
+        begin = time.perf_counter()
+        batch_time(2, 1, 1)
+        log(f'kernel compile (or load from the numba cache) before timing: '
+            f'{time.perf_counter() - begin:.2f} s')
     begin = time.perf_counter()
     result = maps.steady_map('tri_pendulum', x, y, fixed, method='both',
                              periods_settle=args.settle, periods_measure=args.measure)
@@ -151,16 +182,20 @@ def main(argv=None):
         f'linear {result.elapsed["linear"]:.3f} s, nonlinear {nonlinear:.2f} s = '
         f'{nonlinear / total * 1e3:.3f} ms per point); step {result.step:.4f} s, '
         f'{result.t_end:.1f} s simulated; {int(np.sum(~result.settled))} points diverged')
-    worst, per_loop = loop_check(result, x, y, fixed, args, log)
+    params = steady.grid_params(cases.groups_builder('tri_pendulum'), x, y, fixed).params
+    worst, per_loop = loop_check(result, params, args, log)
     extrapolated = per_loop * total
     log(f'full map with the loop: {extrapolated:.0f} s EXTRAPOLATED from {args.subset} points '
-        f'(not run); batch {nonlinear:.1f} s measured; per-point ratio loop / batch '
-        f'{per_loop / (nonlinear / total):.0f}x')
+        f'(not run); batch {nonlinear:.1f} s measured; per-point ratio loop / batch at matched '
+        f'accuracy {per_loop / (nonlinear / total):.0f}x')
     log(f'nonlinear / linear payload amplitude over the map: '
         f'{np.nanmin(result.payload / result.linear_payload):.4f} .. '
         f'{np.nanmax(result.payload / result.linear_payload):.4f}; absorber '
         f'{np.nanmin(result.absorber / result.linear_absorber):.4f} .. '
         f'{np.nanmax(result.absorber / result.linear_absorber):.4f}')
+    steps = int(round(result.t_end / result.step))
+    references(params, result.t_end, result.step,
+               {'map (nonlinear part)': total * steps / nonlinear}, log)
     growth(nonlinear, args, log)
     return 0 if worst < LIMIT else 2
 
