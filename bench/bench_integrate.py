@@ -7,7 +7,12 @@ error against a tight DOP853 run (rtol 1e-12) is measured at the live default st
 coarse step; for each, the loosest ``solve_ivp`` tolerance (rtol 10^-k, atol = rtol * 1e-3
 rad) whose max error is no larger is found and timed, so both sides are compared at the
 same accuracy. Also timed: ``solve_ivp`` restarted every live tick (``--tick``), which is
-what replacing the stepper in a live loop would cost. All ratios come from this one run.
+what replacing the stepper in a live loop would cost. Then the live stepper's own cost: the
+compiled kernel (numba) and the inlined Python RK4 it falls back to, in bulk (``advance``), one
+call per sub-step (``step_once``, as the live rig calls it) and through the live rig
+(``CraneRig.step``: crane and baseline, hoist planning, one 5 ms sub-step per call, a hoist
+moving 20 -> 30 m), as multiples of real time; and the first-call delay of a new stepper
+(compiled kernel: loaded from numba's cache or compiled). All ratios come from this one run.
 
 Run::
 
@@ -16,10 +21,13 @@ Run::
 """
 
 import argparse
+import os
+import subprocess
 import sys
+import tempfile
 import time
 
-from crane_absorber import dynamics, integrate, model
+from crane_absorber import dynamics, integrate, kernels, model
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -43,8 +51,8 @@ def best_of(runs, func):
     return best, out
 
 
-def run_stepper(params, step, duration):
-    stepper = integrate.Stepper(params, X0, step=step)
+def run_stepper(params, step, duration, compiled=None):
+    stepper = integrate.Stepper(params, X0, step=step, compiled=compiled)
     out = [stepper.state]
     for _ in range(int(round(duration / SAMPLE))):
         stepper.advance(SAMPLE)
@@ -138,7 +146,91 @@ def main(argv=None):
           f'solve_ivp = {tick_wall / wall:.1f}')
     print(f'real-time budget at h = {step:g} s: one stepper uses '
           f'{100.0 * wall / span:.3f} % of a core')
+    live_cost(params, args)
     return 0
+
+
+FIRST_STEPPER = """
+import time
+from crane_absorber import dynamics, integrate, model
+crane, force = model.case3_from_groups(0.05, 1.39, 10.0, f1=0.002, n=1.0, d1=0.05, d2=0.04)
+begin = time.perf_counter()
+stepper = integrate.Stepper(dynamics.make_params(crane.reduce(), force), (0.02, 0.05, 0, 0))
+ready = time.perf_counter()
+stepper.step_once()
+assert stepper.compiled
+print(ready - begin, time.perf_counter() - ready)
+"""
+
+
+def first_stepper_delay():
+    """Seconds to make the first Stepper of a fresh process: empty kernel cache, then warm."""
+    out = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path), CRANE_ABSORBER_CACHE=cache)
+        for _ in range(2):
+            done = subprocess.run([sys.executable, '-c', FIRST_STEPPER], env=env,
+                                  capture_output=True, text=True, check=True)
+            out.append(float(done.stdout.split()[0]))
+    return out
+
+
+def live_cost(params, args):
+    """Print the live stepper's cost per path and call pattern as multiples of real time."""
+    from crane_absorber.live.hoist import HoistController
+    from crane_absorber.live.rig import CraneRig
+
+    h = integrate.DEFAULT_STEP
+    span = min(args.duration, 50.0)
+    n = int(round(span / h))
+    paths = [('inlined Python RK4', False)]
+    if kernels.available():
+        cold, warm = first_stepper_delay()
+        print(f'compiled stepper kernel (numba {kernels.numba_version()}), first Stepper of a '
+              f'fresh process (numba import, kernel, before the first tick): {cold:.2f} s with an '
+              f'empty kernel cache (compilation), {warm:.2f} s from the cache (every later '
+              'process)')
+        paths.insert(0, ('compiled kernel', True))
+    else:
+        print('compiled stepper: numba not available, only the Python path is timed')
+    crane, force = model.case3_from_groups(0.05, 1.39, 10.0, f1=0.002, n=1.0, d1=0.05,
+                                           d2=0.04, length=20.0)
+    print(f'live stepper at h = {h:g} s over {span:g} s simulated (x real time = simulated s '
+          'per wall s; best of the runs):')
+    rates = {}
+    for label, compiled in paths:
+        def bulk():
+            integrate.Stepper(params, X0, step=h, compiled=compiled).advance(span)
+
+        def per_step():
+            stepper = integrate.Stepper(params, X0, step=h, compiled=compiled)
+            for _ in range(n):
+                stepper.step_once()
+
+        def rig():
+            hoist = HoistController(20.0, 0.5, 0.3)
+            hoist.target = 30.0
+            held = os.environ.get(kernels.ENV_JIT)
+            os.environ[kernels.ENV_JIT] = '1' if compiled else '0'
+            try:
+                engine = CraneRig(crane, force, hoist, step=h)
+            finally:
+                if held is None:
+                    del os.environ[kernels.ENV_JIT]
+                else:
+                    os.environ[kernels.ENV_JIT] = held
+            for _ in range(n):
+                engine.step()
+
+        for name, func in (('advance (bulk)', bulk), ('step_once per sub-step', per_step),
+                           ('CraneRig.step (crane + baseline, hoisting)', rig)):
+            wall, _ = best_of(args.runs, func)
+            rates[(label, name)] = span / wall
+            print(f'  {label:20s} {name:44s} {wall / n * 1e6:7.2f} us per sub-step = '
+                  f'{span / wall:8.0f} x real time')
+    best = max(v for (label, name), v in rates.items() if name.startswith('step_once'))
+    print('goal >= 1000 x real time for one planar crane at 5 ms steps (step_once): '
+          + ('PASS' if best >= 1000 else 'FAIL') + f' ({best:.0f}x)')
 
 
 if __name__ == '__main__':
