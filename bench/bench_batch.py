@@ -8,9 +8,9 @@ else gamma = 1.39), steady payload and absorber amplitudes by
 ``--settle`` + ``--measure`` forcing periods). The loop does the same job point by point
 with scipy's ``solve_ivp`` (same start, same simulated time, max |angle| over the same
 window from the dense output) on a random subset; its full-grid time is *extrapolated* from
-the subset. The loop runs at **matched accuracy**: its tolerance is the loosest
-``rtol`` of 1e-3, 3e-4, 1e-4, ... (``atol = rtol * 1e-3``) whose payload-amplitude error against DOP853 at
-rtol 1e-11 is no larger than the batch's (both errors printed). The batch is also compared in
+the subset. The loop runs at **matched accuracy**: its tolerance is the loosest ``rtol`` of
+1e-3, 3e-4, 1e-4, ... (``atol = rtol * 1e-3``) whose payload-amplitude error against DOP853
+at rtol 1e-11 is no larger than the batch's (both errors printed). The batch is also compared in
 trajectory-steps per second with a naive numpy RK4 of the same equations and with a C RK4
 built here by the system compiler (``bench/reference_rk4.py``: the issue's flags
 ``-O3 -march=native -fopenmp``, and the same plus the flags under which gcc vectorises the
@@ -28,10 +28,10 @@ import os
 import sys
 import time
 
-from crane_absorber import dynamics, integrate, kernels
+from bench_common import matched_rtol, references, timed
+from crane_absorber import dynamics, kernels
 from crane_absorber.studies import steady
 import numpy as np
-from bench_common import matched_rtol, references, timed
 from scipy.integrate import solve_ivp
 
 ETA_RANGE = (6.0, 30.0)     # above the corrected rule's limit 2 (1 + sqrt(3 (1 - mu))) <= 5.47

@@ -67,7 +67,7 @@ def references(params, t_end, h, project, log):
     wall, _, x = timed(lambda: reference_rk4.naive_numpy(flat, x0, steps, h))
     out['naive numpy'] = work / wall
     log(f'naive numpy RK4 of the same equations: {wall:.2f} s = {work / wall:.3g} '
-        f'trajectory-steps/s (final states differ from the project\'s by at most '
+        f"trajectory-steps/s (final states differ from the project's by at most "
         f'{np.max(np.abs(x[check] - want[-1])):.1e} rad)')
     threads = kernels.default_threads()
     for label, flags in (('C', reference_rk4.C_FLAGS), ('C SIMD', reference_rk4.SIMD_FLAGS)):
@@ -81,10 +81,8 @@ def references(params, t_end, h, project, log):
             out[f'{label} {n} thr'] = work / wall
             log(f'  {n} thread(s): {wall:.2f} s = {work / wall:.3g} trajectory-steps/s (CPU/wall '
                 f'{cpu / wall:.2f}); final states within '
-                f'{np.max(np.abs(x[check] - want[-1])):.1e} rad of the project\'s')
+                f"{np.max(np.abs(x[check] - want[-1])):.1e} rad of the project's")
     for name, rate in project.items():
         log(f'{name}: ' + ', '.join(f'/ {ref} = {rate / value:.2f}'
                                     for ref, value in out.items()))
     return out
-
-
