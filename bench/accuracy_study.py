@@ -21,7 +21,7 @@ import os
 import sys
 import time
 
-from crane_absorber import dynamics, integrate, model
+from crane_absorber import dynamics, integrate, kernels, model
 from crane_absorber.studies import steady
 import numpy as np
 
@@ -275,15 +275,28 @@ def _tables(result, command):
         lines.append(f'| {r["name"]} | {r["amplitude"]:.4f} | ' + ' | '.join(
             f'{r["errors"][s][1]:.1e}' for s in steps) + ' |')
     speed = result['speed']
+    path = (f'the compiled kernel of `crane_absorber.kernels`, numba {kernels.numba_version()}'
+            if kernels.available() else 'the inlined Python RK4 of `crane_absorber.rhs` (no '
+            'numba)')
     lines += ['', '## Cost of the live stepper', '',
               'Simulated seconds per wall-clock second of one `Stepper` on this machine '
-              '(median over the systems; one core, Python floats):', '',
+              f'(median over the systems; one core; {path}; `advance` of 0.1 s per call):', '',
               '| step, s | ' + ' | '.join(f'{s:g}' for s in steps) + ' |',
               '|---|' + '---|' * len(steps),
               '| simulated s / wall s | ' + ' | '.join(f'{speed[s]:.0f}' for s in steps)
               + ' |',
               '| steps / wall s | ' + ' | '.join(f'{result["rate"][s]:.0f}' for s in steps)
-              + ' |', '']
+              + ' |', '',
+              'Every path integrates the same arithmetic: `dynamics.accelerations` is the one '
+              'model; `crane_absorber.rhs` generates from its source the right-hand side '
+              'specialised to the inputs present (the numpy batch, the inlined Python RK4) and '
+              '`crane_absorber.kernels` compiles it with numba (the batch kernel of the '
+              'steady-state studies, the live stepper). The compiled stepper and the Python '
+              'one agree to 1e-12 (`test/test_kernels.py`), so the errors above hold for both. '
+              "The kernel is compiled once per machine (a few seconds, into numba's cache "
+              'under `~/.cache/crane_absorber` or `$CRANE_ABSORBER_CACHE`) and loaded from the '
+              "cache when a process makes its first `Stepper`, before the live loop's first "
+              'tick; `bench/bench_integrate.py` prints both delays.', '']
     return lines
 
 
