@@ -118,7 +118,7 @@ class Stepper:
         self.step = _check_step(step)
         self.compiled = kernels.available() if compiled is None else bool(compiled)
         self._advance = kernels.warm_stepper() if self.compiled else None
-        self._spec_of = self._python_step = None
+        self._spec_of = self._python_step = self._fields_of = self._fields = None
         self.reset(state, t0)
 
     @property
@@ -182,8 +182,13 @@ class Stepper:
 
     def _run_compiled(self, n):
         """Take ``n`` steps in the compiled kernel; raise as the Python path does."""
-        out = self._advance(n, self._t0, self.steps, self.step, *self.state,
-                            tuple(self.params), MAX_ANGLE_RATE)
+        p = self.params
+        if p is not self._fields_of:
+            # Floats, always: an int or a numpy scalar would not compile a second variant.
+            self._fields = tuple(map(float, p))
+            self._fields_of = p
+        out = self._advance(n, self._t0, self.steps, self.step, *self.state, self._fields,
+                            MAX_ANGLE_RATE)
         taken, status = out[8], out[9]
         self.state = out[:4]
         self.steps += taken

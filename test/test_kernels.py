@@ -176,3 +176,20 @@ def test_without_numba_the_numpy_path_runs(how):
     want = steady.steady_amplitudes(dynamics.stack_params([p, p]), periods_settle=2,
                                     periods_measure=1, compiled=False)
     assert payload == float(want.payload[0])
+
+
+@needs_numba
+def test_the_stepper_kernel_is_compiled_when_the_stepper_is_made():
+    """No compilation on the first step: a new Stepper finds the kernel compiled already."""
+    crane, force = model.case3_from_groups(0.05, 1.39, 10.0, f1=0.002, n=1.0, d1=0.05,
+                                           d2=0.04)
+    stepper = integrate.Stepper(dynamics.make_params(crane.reduce(), force), (0.02, 0, 0, 0))
+    kernel = kernels.stepper()
+    compiled = list(kernel.signatures)
+    assert len(compiled) == 1
+    stepper.step_once()
+    # New inputs, an int and a numpy scalar among them: still the same compiled variant.
+    stepper.params = stepper.params._replace(length_rate=0.3, locked=1.0, c1=0,
+                                             gravity=np.float64(9.81))
+    stepper.advance(0.1)
+    assert list(kernel.signatures) == compiled     # nothing compiled after the first tick
