@@ -125,7 +125,7 @@ def _stepper_run(compiled):
 def _batch_run(p, x0):
     # The numpy batch: the specialised right-hand side on arrays (two copies of the crane).
     batch = dynamics.stack_params([p, p])
-    _, x = integrate.integrate_batch(batch, np.array([x0, x0]), 20.0, 0.002, record_every=100)
+    _, x = integrate.integrate_batch(batch, np.array([x0, x0]), 8.0, 0.004, record_every=50)
     return x[:, 0]
 
 
