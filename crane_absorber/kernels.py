@@ -127,6 +127,7 @@ _HEADER = """\
 from math import cos, fabs, isfinite, sin, sqrt
 
 from numba import njit
+import numpy as np
 
 
 @njit(cache=True, nogil=True)
@@ -171,68 +172,153 @@ def _indent(lines, depth):
     return ''.join(f'{pad}{line}\n' for line in lines)
 
 
+_TRIG = """
+
+# sin and cos for the batch kernel, written so that the loop over the cranes vectorises (no
+# call, no branch): reduction by pi/2 in three parts, Taylor polynomials on [-pi/4, pi/4]
+# (terms to x^17 and x^18, below half an ulp there), the quadrant by selects. Within 1 ulp of
+# libm's; with both of one argument in one stage the compiler evaluates them once.
+TWO_OVER_PI = 0.6366197723675814
+PIO2_1 = 1.5707963267341256
+PIO2_2 = 6.077100506506192e-11
+PIO2_3 = 2.0222662487959506e-21
+
+
+@njit(inline='always', error_model='numpy')
+def _sincos(x):
+    k = floor(x * TWO_OVER_PI + 0.5)
+    r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3
+    z = r * r
+    s = r + r * z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z * (
+        1.0 / 362880.0 + z * (-1.0 / 39916800.0 + z * (1.0 / 6227020800.0 + z * (
+            -1.0 / 1307674368000.0 + z * (1.0 / 355687428096000.0))))))))
+    c = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40320.0 + z * (
+        -1.0 / 3628800.0 + z * (1.0 / 479001600.0 + z * (-1.0 / 87178291200.0 + z * (
+            1.0 / 20922789888000.0 + z * (-1.0 / 6402373705728000.0)))))))))
+    q = k - 4.0 * floor(k * 0.25)
+    odd = q == 1.0 or q == 3.0
+    a = c if odd else s
+    b = s if odd else c
+    return (-a if q >= 2.0 else a), (-b if q == 1.0 or q == 2.0 else b)
+
+
+@njit(inline='always')
+def vsin(x):
+    return _sincos(x)[0]
+
+
+@njit(inline='always')
+def vcos(x):
+    return _sincos(x)[1]
+"""
+
+
+def _vector_lines(spec):
+    """RK4 lines of ``spec`` with the vectorisable sin/cos."""
+    import re
+
+    return [re.sub(r'\b(sin|cos)\(', lambda m: 'v' + m.group(1) + '(', line)
+            for line in rhs.rk4_lines(spec)]
+
+
 def steady_source(spec):
-    """Return the generated numba source of the steady-amplitude batch kernel for ``spec``."""
+    """
+    Return the generated numba source of the steady-amplitude batch kernel for ``spec``.
+
+    Per step, one loop over the block's cranes takes the RK4 step (straight-line code that
+    the compiler vectorises), then, during the measurement, a second loop tracks the peaks;
+    every ``check_every`` steps a third checks for divergence. Each crane's arithmetic is
+    its own, so the result does not depend on how the cranes are split into blocks.
+    """
     fields = spec.variables
     load = [f'p_{f} = fields[{k}, i]' for k, f in enumerate(fields)]
-    body = _indent(load, 2) + """\
-        th1 = x0[i, 0]
-        th2 = x0[i, 1]
-        w1 = x0[i, 2]
-        w2 = x0[i, 3]
-        peak_p = 0.0
-        peak_a = 0.0
-        prev = False
-        act_a = False
-        tp_a = rp_a = ta_a = ra_a = 0.0
-        body2 = on_body2[i]
-        begin = start[i]
-        for k in range(steps):
-            t = k * h
-""" + _indent(rhs.rk4_lines(spec), 3) + """\
-            done = k + 1
-            if done % check_every == 0 or done == steps:
-                if not (isfinite(th1) and isfinite(th2) and isfinite(w1) and isfinite(w2)
-                        and fabs(w1) <= max_rate and fabs(w2) <= max_rate):
-                    bad[i] = done
-                    break
-            if k < first:
-                continue
-            tn = done * h
-            if body2:
-                tp, rp, ta, ra = th2, w2, th1, w1
-            else:
-                tp, rp, ta, ra = th1, w1, th2, w2
-            active = tn >= begin - 1e-9 * max(1.0, fabs(tn))
-            if active:
-                peak_p = max(peak_p, fabs(tp))
-                peak_a = max(peak_a, fabs(ta))
-            if prev and act_a:
-                if rp_a * rp <= 0.0:
-                    peak_p = max(peak_p, crest(tp_a, rp_a, tp, rp, h))
-                if ra_a * ra <= 0.0:
-                    peak_a = max(peak_a, crest(ta_a, ra_a, ta, ra, h))
-            prev = True
-            act_a = active
-            tp_a = tp
-            rp_a = rp
-            ta_a = ta
-            ra_a = ra
-        out_peak[i, 0] = peak_p
-        out_peak[i, 1] = peak_a
-        out_state[i, 0] = th1
-        out_state[i, 1] = th2
-        out_state[i, 2] = w1
-        out_state[i, 3] = w2
+    step = _indent(load, 3) + """\
+            th1 = sv[0, j]
+            th2 = sv[1, j]
+            w1 = sv[2, j]
+            w2 = sv[3, j]
+""" + _indent(_vector_lines(spec), 3) + """\
+            sv[0, j] = th1
+            sv[1, j] = th2
+            sv[2, j] = w1
+            sv[3, j] = w2
 """
-    return _HEADER + f"""
+    return _HEADER.replace('from math import cos, fabs, isfinite, sin, sqrt',
+                           'from math import fabs, floor, isfinite, sqrt') + _TRIG + f"""
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model='numpy')
 def steady(lo, hi, x0, fields, start, on_body2, first, steps, h, check_every, max_rate,
            out_peak, out_state, bad):
     # Cranes lo..hi-1: RK4 from t = 0 in `steps` steps of h, peaks tracked after step `first`.
-    for i in range(lo, hi):
-{body}"""
+    n = hi - lo
+    if n <= 0:
+        return
+    sv = np.empty((4, n))
+    s1 = sv[0]
+    s2 = sv[1]
+    s3 = sv[2]
+    s4 = sv[3]
+    peak_p = np.zeros(n)
+    peak_a = np.zeros(n)
+    prev = np.zeros((n, 4))
+    act_prev = np.zeros(n, dtype=np.bool_)
+    alive = np.ones(n, dtype=np.bool_)
+    for j in range(n):
+        for c in range(4):
+            sv[c, j] = x0[lo + j, c]
+    hh = 0.5 * h
+    for k in range(steps):
+        t = k * h
+        for j in range(n):
+            i = lo + j
+{step}        done = k + 1
+        if done % check_every == 0 or done == steps:
+            for j in range(n):
+                if alive[j]:
+                    th1 = s1[j]
+                    th2 = s2[j]
+                    w1 = s3[j]
+                    w2 = s4[j]
+                    if not (isfinite(th1) and isfinite(th2) and isfinite(w1)
+                            and isfinite(w2) and fabs(w1) <= max_rate
+                            and fabs(w2) <= max_rate):
+                        alive[j] = False
+                        bad[lo + j] = done
+                        out_state[lo + j, 0] = th1
+                        out_state[lo + j, 1] = th2
+                        out_state[lo + j, 2] = w1
+                        out_state[lo + j, 3] = w2
+        if k < first:
+            continue
+        tn = done * h
+        for j in range(n):
+            if on_body2[lo + j]:
+                tp, rp, ta, ra = s2[j], s4[j], s1[j], s3[j]
+            else:
+                tp, rp, ta, ra = s1[j], s3[j], s2[j], s4[j]
+            active = tn >= start[lo + j] - 1e-9 * max(1.0, fabs(tn))
+            if active:
+                peak_p[j] = max(peak_p[j], fabs(tp))
+                peak_a[j] = max(peak_a[j], fabs(ta))
+            if k > first and act_prev[j]:
+                if prev[j, 1] * rp <= 0.0:
+                    peak_p[j] = max(peak_p[j], crest(prev[j, 0], prev[j, 1], tp, rp, h))
+                if prev[j, 3] * ra <= 0.0:
+                    peak_a[j] = max(peak_a[j], crest(prev[j, 2], prev[j, 3], ta, ra, h))
+            act_prev[j] = active
+            prev[j, 0] = tp
+            prev[j, 1] = rp
+            prev[j, 2] = ta
+            prev[j, 3] = ra
+    for j in range(n):
+        out_peak[lo + j, 0] = peak_p[j]
+        out_peak[lo + j, 1] = peak_a[j]
+        if alive[j]:
+            out_state[lo + j, 0] = s1[j]
+            out_state[lo + j, 1] = s2[j]
+            out_state[lo + j, 2] = s3[j]
+            out_state[lo + j, 3] = s4[j]
+"""
 
 
 def stepper_source():
