@@ -347,6 +347,14 @@ def advance(n, t0, k0, h, th1, th2, w1, w2, fields, max_rate):
 """
 
 
+def batch_trig():
+    """Return ``(sin, cos)`` of the batch kernel, compiled (for tests and comparisons)."""
+    source = (_HEADER.replace('from math import cos, fabs, isfinite, sin, sqrt',
+                              'from math import floor') + _TRIG)
+    module = _load(source, 'trig')
+    return module.vsin, module.vcos
+
+
 def steady_kernel(spec):
     """Return the compiled batch kernel for ``spec`` (compiled or loaded on first use)."""
     return _load(steady_source(spec), 'steady').steady

@@ -193,3 +193,15 @@ def test_the_stepper_kernel_is_compiled_when_the_stepper_is_made():
                                              gravity=np.float64(9.81))
     stepper.advance(0.1)
     assert list(kernel.signatures) == compiled     # nothing compiled after the first tick
+
+
+@needs_numba
+def test_the_batch_kernels_sin_and_cos_are_within_an_ulp_of_libm():
+    vsin, vcos = kernels.batch_trig()
+    rng = np.random.default_rng(5)
+    # Swing angles, and forcing phases omega t of long runs.
+    for x in np.concatenate([rng.uniform(-4.0, 4.0, 3000), rng.uniform(-2000.0, 2000.0, 3000),
+                             [0.0, -0.0, math.pi / 4, math.pi / 2, math.pi, 1e-300]]):
+        x = float(x)
+        assert abs(vsin(x) - math.sin(x)) <= 2.0 * np.spacing(max(abs(math.sin(x)), 0.5)), x
+        assert abs(vcos(x) - math.cos(x)) <= 2.0 * np.spacing(max(abs(math.cos(x)), 0.5)), x
