@@ -10,8 +10,11 @@ and compiled by numba, an optional dependency (``python3-numba``; ``numba`` on P
   the absorber's swing (the measurement of :func:`crane_absorber.studies.steady.
   steady_amplitudes`) inside the kernel, specialised to the batch's :class:`~crane_absorber.
   rhs.Spec`. The cranes are split into contiguous blocks run on threads (the kernel releases
-  the GIL); each crane is integrated on its own, so the result does not depend on the number
-  of threads.
+  the GIL); within a block, each step is one straight-line loop over the cranes that the
+  compiler vectorises (4 cranes per AVX2 instruction), with its own sin/cos
+  (:func:`batch_trig`, within 2 ulp of libm's) because a call to libm stops vectorisation.
+  Each crane's arithmetic is its own, so the result does not depend on the number of threads
+  nor on the blocks.
 - :func:`stepper`: ``advance(n, t0, steps, h, th1, th2, w1, w2, fields)`` of the live
   stepper, the general right-hand side (every input may change between two steps, so nothing
   is baked in and one compilation serves every crane).
