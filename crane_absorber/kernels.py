@@ -216,6 +216,10 @@ def vcos(x):
 """
 
 
+TILE = 256
+"""Cranes integrated together through all their steps (their state fits the L1/L2 cache)."""
+
+
 def _vector_lines(spec):
     """RK4 lines of ``spec`` with the vectorisable sin/cos."""
     import re
@@ -250,8 +254,8 @@ def steady_source(spec):
                            'from math import fabs, floor, isfinite, sqrt') + _TRIG + f"""
 
 @njit(cache=True, nogil=True, error_model='numpy')
-def steady(lo, hi, x0, fields, start, on_body2, first, steps, h, check_every, max_rate,
-           out_peak, out_state, bad):
+def tile(lo, hi, x0, fields, start, on_body2, first, steps, h, check_every, max_rate,
+         out_peak, out_state, bad):
     # Cranes lo..hi-1: RK4 from t = 0 in `steps` steps of h, peaks tracked after step `first`.
     n = hi - lo
     if n <= 0:
@@ -321,6 +325,15 @@ def steady(lo, hi, x0, fields, start, on_body2, first, steps, h, check_every, ma
             out_state[lo + j, 1] = s2[j]
             out_state[lo + j, 2] = s3[j]
             out_state[lo + j, 3] = s4[j]
+
+
+@njit(cache=True, nogil=True)
+def steady(lo, hi, x0, fields, start, on_body2, first, steps, h, check_every, max_rate,
+           out_peak, out_state, bad):
+    # Tiles of {TILE} cranes, each through all its steps: the tile's state stays in cache.
+    for b in range(lo, hi, {TILE}):
+        tile(b, min(b + {TILE}, hi), x0, fields, start, on_body2, first, steps, h,
+             check_every, max_rate, out_peak, out_state, bad)
 """
 
 
