@@ -109,6 +109,8 @@ def parse_args(argv=None):
                         help='points of the subset whose errors are measured (tight DOP853)')
     parser.add_argument('--quick', action='store_true', help='20 x 20 grid, 8 loop points')
     parser.add_argument('--seed', type=int, default=1)
+    parser.add_argument('--runs', type=int, default=3,
+                        help='compiled runs and C runs: the best wall time counts')
     args = parser.parse_args(argv)
     if args.quick:
         args.size, args.subset, args.errors = 20, 8, 4
@@ -215,11 +217,13 @@ def main(argv=None):
                      (f'compiled {threads} threads', {'threads': threads})]
     for label, kw in variants:
         wall, cpu, result = timed(lambda: steady.steady_amplitudes(
-            params, periods_settle=args.settle, periods_measure=args.measure, **kw))
+            params, periods_settle=args.settle, periods_measure=args.measure, **kw),
+            1 if label == 'numpy batch' else args.runs)
         steps = int(round(result.t_end / result.step))
         runs[label] = (wall, total * steps / wall, result)
         log(f'batch, {label}: {total} points in {wall:.2f} s ({wall / total * 1e3:.3f} ms per '
-            f'point, {total * steps / wall:.3g} trajectory-steps/s, CPU/wall {cpu / wall:.2f})')
+            f'point, {total * steps / wall:.3g} trajectory-steps/s, CPU/wall {cpu / wall:.2f}; '
+            f'{total * steps / cpu:.3g} per CPU second)')
     label = list(runs)[-1]
     batch, _, result = runs[label]
     log(f'grid built in {build:.2f} s; step {result.step:.4f} s, {result.t_end:.1f} s simulated '
@@ -247,7 +251,7 @@ def main(argv=None):
         f'{np.degrees(result.absorber.min()):.2f} .. {np.degrees(result.absorber.max()):.2f} '
         'deg')
     references(params, result.t_end, result.step,
-               {name: rate for name, (_, rate, _) in runs.items()}, log)
+               {name: rate for name, (_, rate, _) in runs.items()}, log, args.runs)
     sizes = (100, 1000) if args.quick else (100, 1000, 10000)
     log('batch cost vs number of points:')
     scaling(sizes, gamma, args.settle, args.measure, log, known={total: batch})

@@ -44,7 +44,7 @@ def timed(func, runs=1):
     return best
 
 
-def references(params, t_end, h, project, log):
+def references(params, t_end, h, project, log, runs=2):
     """
     Time the naive numpy and the C RK4 of the same equations on the same batch, same steps.
 
@@ -77,10 +77,10 @@ def references(params, t_end, h, project, log):
             continue
         log(f'{label}: {text}')
         for n in sorted({1, threads}):
-            wall, cpu, x = timed(lambda: reference_rk4.run_c(lib, flat, x0, steps, h, n), 2)
+            wall, cpu, x = timed(lambda: reference_rk4.run_c(lib, flat, x0, steps, h, n), runs)
             out[f'{label} {n} thr'] = work / wall
             log(f'  {n} thread(s): {wall:.2f} s = {work / wall:.3g} trajectory-steps/s (CPU/wall '
-                f'{cpu / wall:.2f}); final states within '
+                f'{cpu / wall:.2f}; {work / cpu:.3g} per CPU second); final states within '
                 f"{np.max(np.abs(x[check] - want[-1])):.1e} rad of the project's")
     for name, rate in project.items():
         log(f'{name}: ' + ', '.join(f'/ {ref} = {rate / value:.2f}'
