@@ -21,7 +21,9 @@ and compiled by numba, an optional dependency (``python3-numba``; ``numba`` on P
 
 Compilation: the generated source is written to a cache directory (``CRANE_ABSORBER_CACHE``,
 default ``~/.cache/crane_absorber``) and compiled with numba's ``cache=True``, so a kernel is
-compiled once per machine and loaded from disk afterwards (about 0.1 s). :func:`available`
+compiled once per machine (a few seconds each) and loaded from disk afterwards (under a
+second with numba's import; ``bench/bench_batch.py`` and ``bench/bench_integrate.py`` print
+both delays). :func:`available`
 is False when numba is missing or ``CRANE_ABSORBER_JIT=0``; the callers then use the numpy
 path (same equations, same results to rounding).
 """
