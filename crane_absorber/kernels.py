@@ -13,6 +13,8 @@ and compiled by numba, an optional dependency (``python3-numba``; ``numba`` on P
   the GIL); within a block, each step is one straight-line loop over the cranes that the
   compiler vectorises (4 cranes per AVX2 instruction), with its own sin/cos
   (:func:`batch_trig`, within 2 ulp of libm's) because a call to libm stops vectorisation.
+  (LLVM inlines them; numba 0.58, Ubuntu 24.04's, leaves the loop scalar: same results,
+  about half the speed. Forcing numba's own inlining made 0.58 compile for minutes.)
   Each crane's arithmetic is its own, so the result does not depend on the number of threads
   nor on the blocks.
 - :func:`stepper`: ``advance(n, t0, steps, h, th1, th2, w1, w2, fields)`` of the live
@@ -189,7 +191,7 @@ PIO2_2 = 6.077100506506192e-11
 PIO2_3 = 2.0222662487959506e-21
 
 
-@njit(inline='always', error_model='numpy')
+@njit(error_model='numpy')
 def _sincos(x):
     k = floor(x * TWO_OVER_PI + 0.5)
     r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3
@@ -207,12 +209,12 @@ def _sincos(x):
     return (-a if q >= 2.0 else a), (-b if q == 1.0 or q == 2.0 else b)
 
 
-@njit(inline='always')
+@njit
 def vsin(x):
     return _sincos(x)[0]
 
 
-@njit(inline='always')
+@njit
 def vcos(x):
     return _sincos(x)[1]
 """
