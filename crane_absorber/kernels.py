@@ -13,8 +13,8 @@ and compiled by numba, an optional dependency (``python3-numba``; ``numba`` on P
   the GIL); within a block, each step is one straight-line loop over the cranes that the
   compiler vectorises (4 cranes per AVX2 instruction), with its own sin/cos
   (:func:`batch_trig`, within 2 ulp of libm's) because a call to libm stops vectorisation.
-  (LLVM inlines them; numba 0.58, Ubuntu 24.04's, leaves the loop scalar: same results,
-  about half the speed. Forcing numba's own inlining made 0.58 compile for minutes.)
+  (LLVM inlines them; numba 0.58, Ubuntu 24.04's, leaves the loop scalar, with the same
+  results. Forcing numba's own inlining made 0.58 compile for minutes.)
   Each crane's arithmetic is its own, so the result does not depend on the number of threads
   nor on the blocks.
 - :func:`stepper`: ``advance(n, t0, steps, h, th1, th2, w1, w2, fields)`` of the live
