@@ -322,12 +322,30 @@ def whirling_text(sec):
     onset = d['onset']
     words = ', '.join(f'{name}: {"from " + format(f, "g") + " N" if f else "none seen"}'
                       for name, f in onset.items())
+    first = min((f for f in onset.values() if f), default=None)
+    share = ''
+    if first is not None and 1.0 in d['ratios']:
+        k = d['ratios'].index(1.0)
+        cells = {r['configuration']: r for r in d['rows'] if r['force'] == first}
+        share = (f' At {first:g} N and resonance the lateral / in-plane share is ' +
+                 ', '.join(f'{name} {row["lateral_ratio"][k]:.2f} (in-plane '
+                           f'{row["along_deg"][k]:.1f} deg)' for name, row in cells.items()))
+        alone = cells.get('payload alone')
+        others = [row for name, row in cells.items() if name != 'payload alone']
+        if alone and others:
+            more = all(r['lateral_ratio'][k] > alone['lateral_ratio'][k] for r in others)
+            less = all(r['along_deg'][k] < alone['along_deg'][k] for r in others)
+            share += (': the absorbers ' + ('take a little off the in-plane swing' if less
+                                            else 'do not lower the in-plane swing') +
+                      (', but leave a larger share of it to whirl out of the plane'
+                       if more else '') + '; none of them stops the whirl.')
     parts += ['', f'Verdict: a planar swing near resonance turns into a whirl once the force '
               f'is large enough (lateral / in-plane above {d["threshold"]:g}; {words}). The '
-              'planar model cannot show this: it is the nonlinear coupling of the two axes. A '
-              'tri-pendulum lowers the in-plane swing a little at these large amplitudes but '
-              'does not stop the whirl; the out-of-plane motion it leaves is what a planar '
-              'study would miss.', '']
+              'planar model cannot show this: it is the nonlinear coupling of the two axes.'
+              f'{share} The out-of-plane motion is what a planar study would miss; at these '
+              'swings (20-50 deg) the crane is far outside its working range anyway, so the '
+              'practical reading is that the onset, not the absorber, bounds a planar '
+              'analysis.', '']
     return parts + figure_links('whirling', sec) + ['']
 
 
