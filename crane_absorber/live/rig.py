@@ -254,19 +254,24 @@ class CraneRig:
         self._dirty = True
         self.refresh(self._main.t)
 
+    def _make_params(self, t, length, rate, accel):
+        """Return the (crane, baseline) parameters of the model for a step from ``t``."""
+        main = dynamics.make_params(
+            self.two_body, self.force, ext_force=self.ext_force,
+            suspension_accel=self.suspension_accel, length=length, length_rate=rate,
+            length_accel=accel, t_ref=t, locked=self.locked)
+        base = dynamics.make_params(
+            self._base_two_body, self.force, ext_force=self.ext_force,
+            suspension_accel=self.suspension_accel, length=length + self.lever,
+            length_rate=rate, length_accel=accel, t_ref=t)
+        return main, base
+
     def refresh(self, t):
-        """Refresh both models' dynamics parameters for the step starting at ``t`` (s)."""
+        """Refresh both models' parameters for the step starting at ``t`` (s)."""
         hoist = self.hoist
         length, rate, accel = hoist.length, hoist.speed, hoist.acceleration
         if self._dirty:
-            self._p_main = dynamics.make_params(
-                self.two_body, self.force, ext_force=self.ext_force,
-                suspension_accel=self.suspension_accel, length=length, length_rate=rate,
-                length_accel=accel, t_ref=t, locked=self.locked)
-            self._p_base = dynamics.make_params(
-                self._base_two_body, self.force, ext_force=self.ext_force,
-                suspension_accel=self.suspension_accel, length=length + self.lever,
-                length_rate=rate, length_accel=accel, t_ref=t)
+            self._p_main, self._p_base = self._make_params(t, length, rate, accel)
             self._dirty = False
         else:
             self._p_main = self._p_main._replace(

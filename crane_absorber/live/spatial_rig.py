@@ -107,26 +107,14 @@ class SpatialRig(CraneRig):
     def lock_rates(self):
         """Do nothing: the spatial model has no locked absorber."""
 
-    def refresh(self, t):
-        """Refresh both models' spatial parameters for the step starting at ``t`` (s)."""
-        hoist = self.hoist
-        length, rate, accel = hoist.length, hoist.speed, hoist.acceleration
-        if self._dirty:
-            common = {'force_heading': self.force_heading, 'ext_force': self.ext_force,
-                      'suspension_accel': self.suspension_accel, 'length_rate': rate,
-                      'length_accel': accel, 't_ref': t}
-            self._p_main = spatial_model.make_params(
-                self.crane, self.force, heading=self.heading, second_unit=self.second_unit,
-                length=length, **common)
-            self._p_base = spatial_model.make_params(
-                self.crane.baseline(), self.force, length=length + self.lever, **common)
-            self._dirty = False
-        else:
-            self._p_main = self._p_main._replace(
-                length=length, length_rate=rate, length_accel=accel, t_ref=t)
-            self._p_base = self._p_base._replace(
-                length=length + self.lever, length_rate=rate, length_accel=accel, t_ref=t)
-        if self._main is not None:
-            self._main.params = self._p_main
-            if self._base is not None:
-                self._base.params = self._p_base
+    def _make_params(self, t, length, rate, accel):
+        """Return the (crane, baseline) spatial parameters for a step from ``t``."""
+        common = {'force_heading': self.force_heading, 'ext_force': self.ext_force,
+                  'suspension_accel': self.suspension_accel, 'length_rate': rate,
+                  'length_accel': accel, 't_ref': t}
+        main = spatial_model.make_params(
+            self.crane, self.force, heading=self.heading, second_unit=self.second_unit,
+            length=length, **common)
+        base = spatial_model.make_params(
+            self.crane.baseline(), self.force, length=length + self.lever, **common)
+        return main, base

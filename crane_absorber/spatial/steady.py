@@ -21,26 +21,14 @@ import math
 from crane_absorber.errors import check_non_negative, check_positive, ParameterError
 from crane_absorber.spatial import dynamics
 from crane_absorber.spatial import integrate
+# The batch conventions of the planar engine, shared (one definition of each).
+from crane_absorber.studies.steady import (  # noqa: F401 - re-exported
+    _JACOBIAN_STEP, batch_shape, DEFAULT_PERIODS_MEASURE, DEFAULT_PERIODS_SETTLE,
+    DEFAULT_STEPS_PER_PERIOD)
 import numpy as np
-
-DEFAULT_PERIODS_SETTLE = 30
-"""Forcing periods integrated before the measurement by default."""
-
-DEFAULT_PERIODS_MEASURE = 3
-"""Forcing periods over which the steady amplitude is measured by default."""
-
-DEFAULT_STEPS_PER_PERIOD = 40
-"""Steps per (shortest) forcing period when :func:`steady_amplitudes` chooses the step."""
 
 SUB_SAMPLES = 7
 """Inner points of each step at which the Hermite interpolant is evaluated."""
-
-_JACOBIAN_STEP = 1e-6
-
-
-def batch_shape(params):
-    """Return the broadcast shape of the fields of a spatial parameter batch."""
-    return np.broadcast_shapes(*(np.shape(v) for v in params))
 
 
 def linearized_batch(params):
