@@ -48,8 +48,8 @@ class RetuneWorker:
     With ``processes`` (the default) the thread hands the computation of the default retune
     rule to one child process (:meth:`run`) and waits for it without holding the GIL: a
     tuning search in a thread of the live process held the GIL for most of its time, and
-    the timer's wake-ups came 1 ms late at the median and 6-17 ms at the 99th percentile
-    while it ran (measured here with a 10 ms loop beside a thread retuning 'optimal'). The
+    a 10 ms loop beside it woke 1.1 ms late at the median and 11 ms at the 99th percentile,
+    against 0.15 ms with the search in the child (``bench/bench_retune_child.py``). The
     child (:mod:`crane_absorber.live.child`) is started with the first job (about a second,
     to import scipy) and ends with :meth:`close` or with the parent. It computes exactly
     what the thread would (the same function on the same arguments); if it dies, the job is

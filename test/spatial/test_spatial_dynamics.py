@@ -383,7 +383,7 @@ def test_tiny_forcing_at_a_heading_reproduces_the_linear_response(name):
     assert np.abs(response[1]) > 0.1 * np.abs(response[0])      # both axes swing
     for j in lin.coordinates:
         assert abs(harmonic_fit(t, states[:, j], omega) - response[j]) < 1e-4 * np.max(
-            np.abs(response))                                 # measured: 1.2e-6, 5.9e-7
+            np.abs(response))
 
 
 def test_direction_and_payload_helpers_follow_the_convention():

@@ -36,7 +36,7 @@ def test_in_the_plane_the_spatial_engine_gives_the_planar_amplitudes():
             [dynamics.make_params(c.reduce(), f) for c, f in items]), periods_settle=10)
         spatial = ssteady.steady_amplitudes(smod.stack_params(
             [smod.make_params(c, f) for c, f in items]), periods_settle=10)
-        # measured: 2.4e-5 and 3.7e-5 (the planar engine takes the exact Hermite peak)
+        # (the planar engine takes the exact Hermite peak)
         assert spatial.payload == pytest.approx(planar.payload, rel=2e-4)
         assert spatial.absorber == pytest.approx(planar.absorber, rel=2e-4, abs=1e-12)
         assert np.all(spatial.second_absorber == 0.0)
@@ -51,7 +51,6 @@ def test_an_isotropic_crane_does_not_care_about_the_heading_of_the_force():
     batch = smod.stack_params([smod.make_params(crane, force, force_heading=a)
                                for a in headings])
     out = ssteady.steady_amplitudes(batch, periods_settle=30)
-    # measured spread: 3e-7 (payload), 1.5e-7 (absorber)
     assert out.payload == pytest.approx(np.full(4, out.payload[0]), rel=3e-6)
     assert out.absorber == pytest.approx(np.full(4, out.absorber[0]), rel=3e-6)
     assert out.payload[0] > 0.3                          # a large, nonlinear swing
