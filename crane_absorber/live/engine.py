@@ -500,23 +500,18 @@ class LiveSim:
             self._apply_due()
         rig = self._rig
         travel = self._travel
-        if self.spatial:
-            if travel.moving or travel.trolley.acceleration or travel.bridge.acceleration:
-                before = travel.acceleration
-                travel.plan(self._h, rig.t)
-                if travel.acceleration != before:
-                    rig.set_inputs(suspension_accel=self._suspension_total())
-        elif travel.moving or travel.trolley.acceleration:
-            before = travel.trolley.acceleration
+        moving = not travel.idle
+        if moving:
+            before = travel.acceleration
             travel.plan(self._h, rig.t)
-            if travel.trolley.acceleration != before:
+            if travel.acceleration != before:
                 rig.set_inputs(suspension_accel=self._suspension_total())
         try:
             failure = rig.step()
         except DivergenceError as exc:
             self._diverged(str(exc))
             return
-        if travel.moving:
+        if moving:
             travel.advance(self._h)
         if failure is not None:
             self.baseline_divergences += 1

@@ -79,6 +79,8 @@ class Travel:
         self.command_timeout = float(command_timeout)
         self._commanded_at = -math.inf
         self.timeouts = 0
+        self.idle = True
+        """True while nothing moves and nothing is to move: a sub-step has nothing to plan."""
 
     @property
     def axes(self):
@@ -110,12 +112,14 @@ class Travel:
         self.trolley.target_speed = float(vx)
         self.bridge.target_speed = float(vy)
         self._commanded_at = t
+        self.idle = False
 
     def set_limits(self, trolley, bridge, command_timeout):
         """Change the limits (they apply from the next sub-step)."""
         self.trolley.max_speed, self.trolley.max_acceleration = map(float, trolley)
         self.bridge.max_speed, self.bridge.max_acceleration = map(float, bridge)
         self.command_timeout = float(command_timeout)
+        self.idle = False                   # a lower speed limit may have to be ramped to
 
     def plan(self, h, t):
         """Plan the sub-step of ``h`` s from ``t``; return the suspension's (ax, ay), m/s^2."""
@@ -124,7 +128,9 @@ class Travel:
                 self.trolley.target_speed or self.bridge.target_speed):
             self.trolley.target_speed = self.bridge.target_speed = 0.0
             self.timeouts += 1
-        return self.trolley.plan(h), self.bridge.plan(h)
+        planned = self.trolley.plan(h), self.bridge.plan(h)
+        self.idle = planned == (0.0, 0.0) and not self.moving
+        return planned
 
     def advance(self, h):
         """Move both axes along the planned sub-step."""
@@ -136,6 +142,7 @@ class Travel:
         self.trolley.stop()
         self.bridge.stop()
         self._commanded_at = -math.inf
+        self.idle = True
 
     def reset(self):
         """Back to standing still at the origin."""

@@ -50,6 +50,9 @@ def test_a_command_times_out_and_both_axes_brake_to_a_stop():
             peak = travel.velocity
     assert peak[0] > 0.0 and peak[1] < 0.0
     assert travel.timeouts == 1 and travel.velocity == (0.0, 0.0) and not travel.moving
+    assert travel.idle                              # a sub-step has nothing left to plan
+    travel.command(0.1, 0.0, t=t)
+    assert not travel.idle
     forever = Travel((1.0, 0.5), (1.0, 0.3), command_timeout=0.0)
     forever.command(0.2, 0.0, t=0.0)
     for k in range(2000):
