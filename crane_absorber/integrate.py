@@ -250,6 +250,17 @@ def batch_divergence(t, comps, every_point=False):
                           f'({len(where)} of {bad.size} in the batch diverged)')
 
 
+def check_batch_span(t0, t_end, record_every=None):
+    """Return ``(t0, t_end)`` as floats, with t_end >= t0; check ``record_every`` (> 0 int)."""
+    t0 = check_finite('t0', t0)
+    t_end = check_finite('t_end', t_end, f'a finite time >= t0 = {t0!r} s')
+    if t_end < t0:
+        raise ParameterError('t_end', t_end, f'a finite time >= t0 = {t0!r} s')
+    if record_every is not None:
+        check_positive_int('record_every', record_every)
+    return t0, t_end
+
+
 def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback=None):
     """
     RK4 with a fixed step over a batch of cranes.
@@ -284,12 +295,7 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
 
     """
     step = _check_step(step)
-    t0 = check_finite('t0', t0)
-    t_end = check_finite('t_end', t_end, f'a finite time >= t0 = {t0!r} s')
-    if t_end < t0:
-        raise ParameterError('t_end', t_end, f'a finite time >= t0 = {t0!r} s')
-    if record_every is not None:
-        check_positive_int('record_every', record_every)
+    t0, t_end = check_batch_span(t0, t_end, record_every)
     x0 = np.asarray(x0, dtype=float)
     if x0.ndim == 0 or x0.shape[-1] != 4:
         raise ParameterError('x0', f'an array of shape {x0.shape}', 'shape (..., 4)')

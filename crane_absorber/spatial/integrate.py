@@ -14,10 +14,11 @@ out-of-plane rate grows without bound near it and the runaway guard stops the in
 import math
 
 from crane_absorber.errors import (
-    check_finite, check_positive, check_positive_int, DivergenceError, IntegrationError,
+    check_finite, check_positive, DivergenceError, IntegrationError,
     ParameterError,
 )
-from crane_absorber.integrate import BATCH_CHECK_EVERY, DEFAULT_STEP, MAX_ANGLE_RATE
+from crane_absorber.integrate import (
+    BATCH_CHECK_EVERY, check_batch_span, DEFAULT_STEP, MAX_ANGLE_RATE)
 from crane_absorber.spatial import dynamics
 import numpy as np
 
@@ -200,12 +201,7 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
 
     """
     step = check_positive('step', step, ' s')
-    t0 = check_finite('t0', t0)
-    t_end = check_finite('t_end', t_end, f'a finite time >= t0 = {t0!r} s')
-    if t_end < t0:
-        raise ParameterError('t_end', t_end, f'a finite time >= t0 = {t0!r} s')
-    if record_every is not None:
-        check_positive_int('record_every', record_every)
+    t0, t_end = check_batch_span(t0, t_end, record_every)
     x0 = _check_x('x0', x0)
     shape = np.broadcast_shapes(x0.shape[:-1], *(np.shape(v) for v in params))
     comps = tuple(np.array(np.broadcast_to(x0[..., i], shape)) for i in range(8))
