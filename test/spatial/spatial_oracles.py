@@ -11,31 +11,9 @@ function of the angular velocities computed from the geometry, the force by virt
 
 import math
 
-from crane_absorber import model
 import numpy as np
-
-THIRD = 2.0 * math.pi / 3.0
-G = model.GRAVITY
-
-# A general rigid absorber: four arms of unequal mass, distance and angle.
-ODD_ARMS = (model.Arm(40.0, 1.3, 0.35), model.Arm(25.0, 0.9, 2.2),
-            model.Arm(30.0, 1.6, -2.6), model.Arm(15.0, 0.6, 4.1))
-
-
-def si_cranes(damping=0.0, mode='relative'):
-    """One crane of every kind in SI units, with damping c1 = c2 = ``damping`` (N m s/rad)."""
-    c = damping
-    return {
-        'baseline': model.Crane(model.Payload(1200.0, 18.0, c)),
-        'case1': model.Crane(model.Payload(900.0, 11.0, c),
-                             model.CableAbsorber(300.0, 7.0, c, mode)),
-        'case2': model.Crane(model.Payload(1000.0, 16.0, c),
-                             model.HangingAbsorber(150.0, 9.0, c, mode)),
-        'case3': model.Crane(model.Payload(1500.0, 20.0, c),
-                             model.TriPendulum(60.0, 2.6, 1.8, c, mode)),
-        'arms': model.Crane(model.Payload(800.0, 14.0, c),
-                            model.ArmAbsorber(ODD_ARMS, c, mode)),
-    }
+# The cranes of the planar tests (one of every kind, SI units), shared.
+from test_dynamics import G, ODD_ARMS, si_cranes, THIRD  # noqa: F401
 
 
 # (crane name, heading, second unit): the spatial variants the tests run.
