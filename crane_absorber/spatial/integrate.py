@@ -114,11 +114,51 @@ def rk4_step(t, x, h, p):
     return np.stack(np.broadcast_arrays(*new), axis=-1)
 
 
+def compiled_advance(compiled, which):
+    """
+    Return the compiled ``advance`` of a live stepper, or None for the Python path.
+
+    ``compiled`` None: compiled when numba is there (:func:`crane_absorber.kernels.available`);
+    ``which``: the function of :mod:`crane_absorber.spatial.kernels` that makes it. The
+    kernel is compiled (or loaded from numba's cache) here, before the first step.
+    """
+    from crane_absorber import kernels
+
+    if not (kernels.available() if compiled is None else compiled):
+        return None
+    from crane_absorber.spatial import kernels as spatial_kernels
+
+    return getattr(spatial_kernels, which)()
+
+
+def run_compiled(stepper, n):
+    """
+    Take ``n`` steps of ``stepper`` in its compiled ``advance``; raise as the Python path.
+
+    On a runaway the stepper keeps the last good state and counts the steps before it.
+    """
+    p = stepper.params
+    if p is not stepper._fields_of:
+        # Floats, always: an int or a numpy scalar would compile a second variant.
+        stepper._fields = tuple(map(float, p))
+        stepper._fields_of = p
+    good, bad, taken, status = stepper._advance(n, stepper._t0, stepper.steps, stepper.step,
+                                                stepper.state, stepper._fields, MAX_ANGLE_RATE)
+    stepper.state = good
+    stepper.steps += taken
+    if status:
+        reason = ('non-finite state' if status == 1 else
+                  f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
+        raise DivergenceError(stepper.t + stepper.step, bad, reason)
+
+
 class Stepper:
     """
     Fixed-step RK4 for one spatial crane (the spatial twin of the planar ``Stepper``).
 
-    Python floats and ``math`` (no array per step), like the planar stepper.
+    Python floats and ``math`` (no array per step), like the planar stepper, or the same
+    step compiled (``compiled``: default when numba is there; the kernel of
+    :func:`crane_absorber.spatial.kernels.crane_stepper`, generated from the functions here).
 
     Parameters
     ----------
@@ -130,12 +170,17 @@ class Stepper:
         Sub-step, s.
     t0 : float
         Initial time, s.
+    compiled : bool, optional
+        Step in the compiled kernel (default: when numba is there) or in Python; both give
+        the same states (libm's sin/cos in both; the tests compare them).
 
     """
 
-    def __init__(self, params, state=(0.0,) * 8, step=DEFAULT_STEP, t0=0.0):
+    def __init__(self, params, state=(0.0,) * 8, step=DEFAULT_STEP, t0=0.0, compiled=None):
         self.params = params
         self.step = check_positive('step', step, ' s')
+        self._advance = compiled_advance(compiled, 'crane_stepper')
+        self._fields_of = self._fields = None
         self.reset(state, t0)
 
     @property
@@ -150,6 +195,9 @@ class Stepper:
             raise ParameterError('duration', duration, 'a finite number >= 0 s')
         ratio = duration / self.step
         n = int(math.floor(ratio + 1e-9 * max(1.0, ratio)))
+        if self._advance is not None:
+            run_compiled(self, n)
+            return n
         p, h = self.params, self.step
         for _ in range(n):
             t = self._t0 + self.steps * h

@@ -21,7 +21,7 @@ spatial stepper's scheme on the same stages. It agrees with the general model to
 import math
 
 from crane_absorber.errors import ParameterError
-from crane_absorber.spatial.integrate import _check_floats
+from crane_absorber.spatial.integrate import _check_floats, compiled_advance, run_compiled
 
 
 def accelerations(t, th, ps, w, v, p):
@@ -54,6 +54,24 @@ def accelerations(t, th, ps, w, v, p):
     return th_acc, ps_acc
 
 
+def rk4_floats(t, x, h, p):
+    """One RK4 step of the payload alone from the eight-component state ``x`` (floats)."""
+    th, ps, w, v = x[0], x[1], x[4], x[5]
+    hh = 0.5 * h
+    k1w, k1v = accelerations(t, th, ps, w, v, p)
+    u1w, u1v = w + hh * k1w, v + hh * k1v
+    k2w, k2v = accelerations(t + hh, th + hh * w, ps + hh * v, u1w, u1v, p)
+    u2w, u2v = w + hh * k2w, v + hh * k2v
+    k3w, k3v = accelerations(t + hh, th + hh * u1w, ps + hh * u1v, u2w, u2v, p)
+    u3w, u3v = w + h * k3w, v + h * k3v
+    k4w, k4v = accelerations(t + h, th + h * u2w, ps + h * u2v, u3w, u3v, p)
+    sixth = h / 6.0
+    return (th + sixth * (w + 2.0 * (u1w + u2w) + u3w),
+            ps + sixth * (v + 2.0 * (u1v + u2v) + u3v), x[2], x[3],
+            w + sixth * (k1w + 2.0 * (k2w + k3w) + k4w),
+            v + sixth * (k1v + 2.0 * (k2v + k3v) + k4v), 0.0, 0.0)
+
+
 class PendulumStepper:
     """
     Fixed-step RK4 of the payload alone; the interface of the spatial ``Stepper``.
@@ -62,9 +80,11 @@ class PendulumStepper:
     as they are, with zero rates.
     """
 
-    def __init__(self, params, state=(0.0,) * 8, step=0.005, t0=0.0):
+    def __init__(self, params, state=(0.0,) * 8, step=0.005, t0=0.0, compiled=None):
         self.params = params
         self.step = float(step)
+        self._advance = compiled_advance(compiled, 'pendulum_stepper')
+        self._fields_of = self._fields = None
         self.reset(state, t0)
 
     @property
@@ -74,23 +94,12 @@ class PendulumStepper:
 
     def step_once(self):
         """Take one RK4 sub-step; raise ``DivergenceError`` on a runaway state."""
-        p, h = self.params, self.step
+        if self._advance is not None:
+            run_compiled(self, 1)
+            return
+        h = self.step
         t = self._t0 + self.steps * h
-        x = self.state
-        th, ps, w, v = x[0], x[1], x[4], x[5]
-        hh = 0.5 * h
-        k1w, k1v = accelerations(t, th, ps, w, v, p)
-        u1w, u1v = w + hh * k1w, v + hh * k1v
-        k2w, k2v = accelerations(t + hh, th + hh * w, ps + hh * v, u1w, u1v, p)
-        u2w, u2v = w + hh * k2w, v + hh * k2v
-        k3w, k3v = accelerations(t + hh, th + hh * u1w, ps + hh * u1v, u2w, u2v, p)
-        u3w, u3v = w + h * k3w, v + h * k3v
-        k4w, k4v = accelerations(t + h, th + h * u2w, ps + h * u2v, u3w, u3v, p)
-        sixth = h / 6.0
-        new = (th + sixth * (w + 2.0 * (u1w + u2w) + u3w),
-               ps + sixth * (v + 2.0 * (u1v + u2v) + u3v), x[2], x[3],
-               w + sixth * (k1w + 2.0 * (k2w + k3w) + k4w),
-               v + sixth * (k1v + 2.0 * (k2v + k3v) + k4v), 0.0, 0.0)
+        new = rk4_floats(t, self.state, h, self.params)
         _check_floats(t + h, new)
         self.state = new
         self.steps += 1
