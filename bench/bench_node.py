@@ -18,6 +18,10 @@ Three figures, each against its goal:
 Usage::
 
     PYTHONPATH=. python3 bench/bench_node.py [--duration 15] [--executor events|single]
+                                             [--config default|spatial|NAME|PATH]
+
+``--config spatial`` measures the node with the spatial model (config/spatial.yaml: wind from
+45 deg, both sway angles, the extra joints and axis topics) against the same bare publisher.
 
 Domains 25 (node) and 26 (bare publisher), localhost only; both shifted by
 CRANE_TEST_DOMAIN_SHIFT (modulo 233) when it is set, as the DDS tests are.
@@ -125,13 +129,13 @@ def stamp(msg_stamp):
     return msg_stamp.sec + msg_stamp.nanosec * 1e-9
 
 
-def start_processes(executor_kind):
-    """Start the node (config/default.yaml) and the bare publisher, each on its domain."""
+def start_processes(executor_kind, config='default'):
+    """Start the node (``config``) and the bare publisher, each on its domain."""
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONPATH=os.pathsep.join(p for p in (str(REPO), os.environ.get('PYTHONPATH'))
                                           if p))
     node_cmd = [sys.executable, '-m', 'crane_absorber.tools.sim', '--executor', executor_kind,
-                '--ros-args', '-p', 'publish.status_period:=0.0', '--log-level', 'warn']
+                '--config', config, '--ros-args', '-p', 'publish.status_period:=0.0', '--log-level', 'warn']
     bare_cmd = [sys.executable, __file__, '--bare-publisher', '--executor', executor_kind]
     node_proc = subprocess.Popen(node_cmd, env=dict(env, ROS_DOMAIN_ID=str(NODE_DOMAIN)),
                                  stdin=subprocess.DEVNULL)
@@ -143,7 +147,7 @@ def start_processes(executor_kind):
 def subscribe_all(node_probe, bare_probe):
     """Subscribe to every topic of the node and to the bare publisher; return the lists."""
     from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import PointStamped
+    from geometry_msgs.msg import PointStamped, Vector3Stamped
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, Header
     from visualization_msgs.msg import MarkerArray
@@ -156,7 +160,10 @@ def subscribe_all(node_probe, bare_probe):
                             (Float64, '/absorber/swing_amplitude'),
                             (Float64, '/baseline/swing_amplitude'),
                             (PointStamped, '/payload/position'),
-                            (MarkerArray, '/markers')):
+                            (MarkerArray, '/markers'),
+                            (Vector3Stamped, '/payload/swing_amplitude_axes'),
+                            (Vector3Stamped, '/baseline/swing_amplitude_axes'),
+                            (PointStamped, '/suspension/position')):
         node_probe.subscribe(msg_type, topic, lambda m: None)
     bare_probe.subscribe(Header, '/joint_states',
                          lambda m: streams['bare'].append(stamp(m.stamp)))
@@ -246,7 +253,7 @@ def rtf_sweep(node_probe, diagnostics):
     return passed, afap
 
 
-def report(executor_kind, figures, passed, afap):
+def report(executor_kind, figures, passed, afap, config='default'):
     """Print the three figures against their goals; return the exit status."""
     node_cpu, bare_cpu = figures['node_cpu'], figures['bare_cpu']
     ratio = node_cpu / bare_cpu if bare_cpu > 0 else float('inf')
@@ -255,7 +262,7 @@ def report(executor_kind, figures, passed, afap):
     b50, b99 = percentile(bare_err, 50) * 1e3, percentile(bare_err, 99) * 1e3
     counts = figures['counts']
     print()
-    print(f'executor: {executor_kind}; measurement window {figures["wall"]:.1f} s; '
+    print(f'config: {config}; executor: {executor_kind}; measurement window {figures["wall"]:.1f} s; '
           f'{counts[0]} joint_states, {counts[1]} bare messages')
     print(f'CPU: node {node_cpu * 100:.2f} %, bare publisher {bare_cpu * 100:.2f} % of one '
           f'core at {TELEMETRY_RATE:g} Hz -> ratio {ratio:.2f} (goal <= 2)  '
@@ -269,11 +276,11 @@ def report(executor_kind, figures, passed, afap):
     return 0 if ratio <= 2.0 and p99 <= 3.0 and passed >= 50 else 1
 
 
-def run(duration, executor_kind):
+def run(duration, executor_kind, config='default'):
     """Measure the three figures (see the module docstring); return the exit status."""
     import rclpy
 
-    node_proc, bare_proc = start_processes(executor_kind)
+    node_proc, bare_proc = start_processes(executor_kind, config)
     node_probe = Probe(rclpy, NODE_DOMAIN)
     bare_probe = Probe(rclpy, BARE_DOMAIN)
     try:
@@ -293,7 +300,7 @@ def run(duration, executor_kind):
                 proc.kill()
         node_probe.close()
         bare_probe.close()
-    return report(executor_kind, figures, passed, afap)
+    return report(executor_kind, figures, passed, afap, config)
 
 
 def main(argv=None):
@@ -301,12 +308,15 @@ def main(argv=None):
     parser.add_argument('--duration', type=float, default=15.0,
                         help='CPU/period measurement window, s (default %(default)s)')
     parser.add_argument('--executor', choices=('events', 'single'), default='events')
+    parser.add_argument('--config', default='default',
+                        help='the node\'s config: a name in config/ or a parameters file '
+                             '(default %(default)s)')
     parser.add_argument('--bare-publisher', action='store_true', help=argparse.SUPPRESS)
     parser.add_argument('--rate', type=float, default=TELEMETRY_RATE, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.bare_publisher:
         return bare_publisher(args.rate, args.executor)
-    return run(args.duration, args.executor)
+    return run(args.duration, args.executor, args.config)
 
 
 if __name__ == '__main__':

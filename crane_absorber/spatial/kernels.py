@@ -26,6 +26,7 @@ do; it returns the last good state, the bad one, the steps taken and a status (0
 """
 
 import ast
+import functools
 import inspect
 import textwrap
 
@@ -180,6 +181,7 @@ def _fields():
     return SpatialParams._fields
 
 
+@functools.lru_cache(maxsize=None)
 def crane_source():
     """Return the generated source of the crane's (general spatial model's) kernel."""
     from crane_absorber.spatial import dynamics, integrate
@@ -187,6 +189,7 @@ def crane_source():
     return generated_source(integrate.rk4_floats, (integrate, dynamics), _fields())
 
 
+@functools.lru_cache(maxsize=None)
 def pendulum_source():
     """Return the generated source of the baseline's (payload alone's) kernel."""
     from crane_absorber.spatial import pendulum
@@ -201,11 +204,13 @@ def _warm(func):
     return func
 
 
+@functools.lru_cache(maxsize=None)
 def crane_stepper():
     """Return the crane's compiled ``advance``, compiled (or loaded) and run once."""
     return _warm(kernels.load(crane_source(), 'spatial').advance)
 
 
+@functools.lru_cache(maxsize=None)
 def pendulum_stepper():
     """Return the baseline's compiled ``advance``, compiled (or loaded) and run once."""
     return _warm(kernels.load(pendulum_source(), 'pendulum').advance)
