@@ -19,6 +19,7 @@ from crane_absorber.report.settings import DEG, Section
 from crane_absorber.spatial import directional
 from crane_absorber.spatial import integrate as spatial_integrate
 from crane_absorber.spatial import model as spatial_model
+from crane_absorber.studies import execution
 from crane_absorber.tuning.rules import corrected_gamma
 import numpy as np
 
@@ -95,31 +96,45 @@ def directional_section(settings, figures):
     return sec
 
 
-def whirl_runs(configurations, forces, ratios, omega, periods, step):
+def whirl_runs(configurations, forces, ratios, omega, periods, step, executor=None):
     """
     Integrate every configuration at every (force, frequency ratio); return the final swings.
 
     Each run starts at rest with the out-of-plane angle :data:`WHIRL_DISTURBANCE` and is
     forced along x (horizontal force). Returns ``{name: (along, lateral)}``, each of shape
     (len(forces), len(ratios)): the largest |th1| and |ps1| over the last fifth of the run,
-    rad.
+    rad. One chunk per configuration (:func:`whirl_chunk`) on ``executor`` (default: here);
+    the chunks are the same batches wherever they run, so the result does not depend on it.
     """
-    out = {}
-    for name, (crane, force, extra) in configurations.items():
-        batch = [spatial_model.make_params(
-                 crane, dataclasses.replace(force, amplitude=float(f), frequency=float(r * omega),
-                                            direction='horizontal'), **extra)
-                 for f in forces for r in ratios]
-        params = spatial_model.stack_params(batch)
-        x0 = np.zeros((len(batch), 8))
-        x0[:, 1] = WHIRL_DISTURBANCE
-        span = periods * 2.0 * math.pi / (min(ratios) * omega)
-        t, x = spatial_integrate.integrate_batch(params, x0, span, step, record_every=5)
-        last = t >= 0.8 * t[-1]
-        shape = (len(forces), len(ratios))
-        out[name] = (np.max(np.abs(x[last, :, 0]), axis=0).reshape(shape),
-                     np.max(np.abs(x[last, :, 1]), axis=0).reshape(shape))
-    return out
+    names = list(configurations)
+    chunks = [execution.Chunk((crane, force, extra, tuple(forces), tuple(ratios), omega,
+                               periods, step), size=len(forces) * len(ratios),
+                              start=k * len(forces) * len(ratios))
+              for k, (crane, force, extra) in enumerate(configurations[n] for n in names)]
+    results = execution.run(whirl_chunk, chunks, executor=executor, label='whirling',
+                            where=lambda index, chunk, point: names[index])
+    return dict(zip(names, results))
+
+
+def whirl_chunk(crane, force, extra, forces, ratios, omega, periods, step):
+    """
+    Return (along, lateral) of one configuration over forces x ratios (see :func:`whirl_runs`).
+
+    A pure function of its inputs: the chunk of the whirling study that travels to a worker.
+    """
+    batch = [spatial_model.make_params(
+             crane, dataclasses.replace(force, amplitude=float(f), frequency=float(r * omega),
+                                        direction='horizontal'), **extra)
+             for f in forces for r in ratios]
+    params = spatial_model.stack_params(batch)
+    x0 = np.zeros((len(batch), 8))
+    x0[:, 1] = WHIRL_DISTURBANCE
+    span = periods * 2.0 * math.pi / (min(ratios) * omega)
+    t, x = spatial_integrate.integrate_batch(params, x0, span, step, record_every=5)
+    last = t >= 0.8 * t[-1]
+    shape = (len(forces), len(ratios))
+    return (np.max(np.abs(x[last, :, 0]), axis=0).reshape(shape),
+            np.max(np.abs(x[last, :, 1]), axis=0).reshape(shape))
 
 
 def whirling_section(settings, figures):
@@ -135,7 +150,8 @@ def whirling_section(settings, figures):
     ratios = WHIRL_RATIOS[2:3] if settings.quick else WHIRL_RATIOS
     omega = math.sqrt(crane.gravity / DESIGN['length'])
     periods, step = (20, 0.08) if settings.quick else (100, 0.04)
-    result = whirl_runs(configurations, forces, ratios, omega, periods, step)
+    result = whirl_runs(configurations, forces, ratios, omega, periods, step,
+                        executor=settings.executor)
     rows = []
     for name, (along, lateral) in result.items():
         ratio = np.where(along > 0, lateral / np.where(along > 0, along, 1.0), 0.0)

@@ -1,7 +1,7 @@
 """
 ``python -m crane_absorber.reproduce --workers 2``: the same numbers as in one process.
 
-The quick report's Monte Carlo runs and design chart run their chunks on a local Dask
+The quick report's Monte Carlo runs, design chart and whirling runs go in chunks to a local Dask
 cluster; every number of reproduction_numbers.json (timings aside) is the same.
 """
 
@@ -12,7 +12,7 @@ import pytest
 
 pytest.importorskip('distributed')
 
-SECTIONS = ['broadband', 'design']
+SECTIONS = ['broadband', 'design', 'whirling']
 
 
 def _numbers(folder):
@@ -34,7 +34,7 @@ def test_the_quick_report_on_two_workers_has_the_numbers_of_one_process(tmp_path
     assert 'studies run in this process' in printed
     assert 'studies run a local cluster: 2 workers' in printed
     here, there = _numbers(tmp_path / 'here'), _numbers(tmp_path / 'there')
-    assert here['sections']['broadband']['data'] and here['sections']['design']['data']
+    assert all(here['sections'][name]['data'] for name in SECTIONS)
     assert here == there
 
 
