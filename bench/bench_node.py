@@ -135,7 +135,8 @@ def start_processes(executor_kind, config='default'):
                PYTHONPATH=os.pathsep.join(p for p in (str(REPO), os.environ.get('PYTHONPATH'))
                                           if p))
     node_cmd = [sys.executable, '-m', 'crane_absorber.tools.sim', '--executor', executor_kind,
-                '--config', config, '--ros-args', '-p', 'publish.status_period:=0.0', '--log-level', 'warn']
+                '--config', config, '--ros-args', '-p', 'publish.status_period:=0.0',
+                '--log-level', 'warn']
     bare_cmd = [sys.executable, __file__, '--bare-publisher', '--executor', executor_kind]
     node_proc = subprocess.Popen(node_cmd, env=dict(env, ROS_DOMAIN_ID=str(NODE_DOMAIN)),
                                  stdin=subprocess.DEVNULL)
@@ -262,8 +263,9 @@ def report(executor_kind, figures, passed, afap, config='default'):
     b50, b99 = percentile(bare_err, 50) * 1e3, percentile(bare_err, 99) * 1e3
     counts = figures['counts']
     print()
-    print(f'config: {config}; executor: {executor_kind}; measurement window {figures["wall"]:.1f} s; '
-          f'{counts[0]} joint_states, {counts[1]} bare messages')
+    print(f'config: {config}; executor: {executor_kind}; '
+          f'measurement window {figures["wall"]:.1f} s; {counts[0]} joint_states, '
+          f'{counts[1]} bare messages')
     print(f'CPU: node {node_cpu * 100:.2f} %, bare publisher {bare_cpu * 100:.2f} % of one '
           f'core at {TELEMETRY_RATE:g} Hz -> ratio {ratio:.2f} (goal <= 2)  '
           f'{"PASS" if ratio <= 2.0 else "FAIL"}')
@@ -309,7 +311,7 @@ def main(argv=None):
                         help='CPU/period measurement window, s (default %(default)s)')
     parser.add_argument('--executor', choices=('events', 'single'), default='events')
     parser.add_argument('--config', default='default',
-                        help='the node\'s config: a name in config/ or a parameters file '
+                        help="the node's config: a name in config/ or a parameters file "
                              '(default %(default)s)')
     parser.add_argument('--bare-publisher', action='store_true', help=argparse.SUPPRESS)
     parser.add_argument('--rate', type=float, default=TELEMETRY_RATE, help=argparse.SUPPRESS)
