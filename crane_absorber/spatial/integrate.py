@@ -224,7 +224,8 @@ class Stepper:
         self.state = state
 
 
-def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback=None):
+def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback=None,
+                    compiled=None, threads=None):
     """
     RK4 with a fixed step over a batch of spatial cranes.
 
@@ -240,7 +241,12 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
         Record the state every this many steps.
     callback : callable, optional
         ``callback(t, comps)`` after every step, with the eight state components (arrays of
-        the batch shape; not to be modified).
+        the batch shape; not to be modified). It needs the numpy path.
+    compiled : bool, optional
+        Run the compiled batch kernel (:func:`crane_absorber.spatial.kernels.batch_kernel`):
+        default when numba is there and there is no ``callback``. Same results as numpy.
+    threads : int, optional
+        Threads of the compiled kernel; default :func:`crane_absorber.kernels.default_threads`.
 
     Returns
     -------
@@ -255,6 +261,15 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
     comps = tuple(np.array(np.broadcast_to(x0[..., i], shape)) for i in range(8))
     n = int(math.ceil((t_end - t0) / step - 1e-9)) if t_end > t0 else 0
     h = (t_end - t0) / n if n else 0.0
+    if compiled is None:
+        from crane_absorber import kernels
+
+        compiled = callback is None and kernels.available()
+    elif compiled and callback is not None:
+        raise ParameterError('compiled', compiled, 'False (or None) with a callback: the '
+                             'compiled batch calls nothing per step')
+    if compiled and n:
+        return _integrate_compiled(params, comps, shape, t0, h, n, record_every, threads)
     times, states = [t0], [np.stack(comps, axis=-1)]
     with np.errstate(over='ignore', invalid='ignore'):
         for i in range(n):
@@ -273,6 +288,66 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
     if not record_every:
         times, states = [t0 + n * h], [final]
     return np.array(times), np.array(states)
+
+
+def _integrate_compiled(params, comps, shape, t0, h, n, record_every, threads):
+    """Run the compiled path of :func:`integrate_batch` (its arguments checked there)."""
+    import threading
+
+    from crane_absorber import kernels
+    from crane_absorber.spatial import kernels as spatial_kernels
+
+    kernel = spatial_kernels.batch_kernel()
+    size = int(np.prod(shape, dtype=int))
+    x0 = np.ascontiguousarray(np.stack(comps, axis=-1).reshape(size, 8))
+    fields = np.ascontiguousarray(np.stack(
+        [np.broadcast_to(np.asarray(v, dtype=float), shape).reshape(size) for v in params],
+        axis=-1))
+    every = int(record_every or 0)
+    out = np.empty(((n // every if every else 0) + 1, size, 8))
+    if every:
+        out[0] = x0
+    bad_step = np.full(size, -1, dtype=np.int64)
+    bad_state = np.zeros((size, 8))
+    args = (x0, fields, float(t0), float(h), int(n), every, BATCH_CHECK_EVERY,
+            float(MAX_ANGLE_RATE), out, bad_step, bad_state)
+    threads = kernels.default_threads() if threads is None else int(threads)
+    blocks = max(1, min(threads, size))
+    if blocks == 1:
+        kernel(0, size, *args)
+    else:
+        edges = [size * b // blocks for b in range(blocks + 1)]
+        errors = []
+
+        def run(lo, hi):
+            try:
+                kernel(lo, hi, *args)
+            except BaseException as exc:  # handed to the caller below
+                errors.append(exc)
+
+        workers = [threading.Thread(target=run, args=(edges[b], edges[b + 1]))
+                   for b in range(blocks)]
+        for worker in workers:
+            worker.start()
+        for worker in workers:
+            worker.join()
+        if errors:
+            raise errors[0]
+    if np.any(bad_step >= 0):
+        # The numpy batch stops at the first check that finds a bad crane: the same one here.
+        when = int(np.min(bad_step[bad_step >= 0]))
+        bad = np.flatnonzero(bad_step == when)
+        first = tuple(int(i) for i in np.unravel_index(int(bad[0]), shape))
+        state = bad_state[bad[0]]
+        reason = 'non-finite state' if not np.all(np.isfinite(state)) else (
+            f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
+        raise DivergenceError(t0 + when * h, state,
+                              f'{reason} for crane {first} '
+                              f'({len(bad)} of {size} in the batch diverged)')
+    if every:
+        times = t0 + (every * np.arange(out.shape[0])) * h
+        return times, out.reshape((out.shape[0],) + tuple(shape) + (8,))
+    return np.array([t0 + n * h]), out.reshape((1,) + tuple(shape) + (8,))
 
 
 def _raise_non_finite(t, x):

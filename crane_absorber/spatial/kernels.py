@@ -8,7 +8,12 @@ these are generated the same way from the spatial ones, so no equation is writte
   :func:`crane_absorber.spatial.dynamics.system` and
   :func:`~crane_absorber.spatial.dynamics.solve_symmetric` (the crane with its absorber);
 - :func:`pendulum_stepper`: the RK4 of :func:`crane_absorber.spatial.pendulum.rk4_floats` on
-  :func:`crane_absorber.spatial.pendulum.accelerations` (the baseline, the payload alone).
+  :func:`crane_absorber.spatial.pendulum.accelerations` (the baseline, the payload alone);
+- :func:`batch_kernel`: the same crane RK4 over a batch of cranes, one after another, on
+  threads over blocks of cranes (:func:`crane_absorber.spatial.integrate.integrate_batch`
+  without a per-step callback: the settling of the steady engine, the whirling study). Each
+  crane's arithmetic is its own, so the result does not depend on the threads; the checks
+  for divergence fall on the numpy batch's steps, so it reports the same crane and state.
 
 The generator reads the source of those functions (and of every function of their module they
 call) and rewrites it for numba: the ``sin``/``cos`` arguments go (the float path's are
@@ -55,6 +60,42 @@ def advance(n, t0, k0, h, x, p, max_rate):
             return x, new, j, 2
         x = new
     return x, x, n, 0
+"""
+
+_BATCH = """
+
+@njit(cache=True, nogil=True)
+def batch(lo, hi, x0, fields, t0, h, n, record_every, check_every, max_rate, out, bad_step,
+          bad_state):
+    # Cranes lo..hi-1, each through its n steps from t0 (the numpy batch's times), the state
+    # recorded every record_every steps (0: the final one only); a crane is checked every
+    # check_every steps and at the end, and stops at its first bad check (bad_step, bad_state).
+    for i in range(lo, hi):
+        p = ({fields})
+        x = (x0[i, 0], x0[i, 1], x0[i, 2], x0[i, 3], x0[i, 4], x0[i, 5], x0[i, 6], x0[i, 7])
+        for k in range(n):
+            x = rk4_floats(t0 + k * h, x, h, p)
+            done = k + 1
+            if record_every > 0 and done % record_every == 0:
+                r = done // record_every
+                for c in range(8):
+                    out[r, i, c] = x[c]
+            if done % check_every == 0 or done == n:
+                ok = True
+                for v in x:
+                    if not isfinite(v):
+                        ok = False
+                if ok and (fabs(x[4]) > max_rate or fabs(x[5]) > max_rate
+                           or fabs(x[6]) > max_rate or fabs(x[7]) > max_rate):
+                    ok = False
+                if not ok:
+                    bad_step[i] = done
+                    for c in range(8):
+                        bad_state[i, c] = x[c]
+                    break
+        if record_every == 0:
+            for c in range(8):
+                out[0, i, c] = x[c]
 """
 
 _TRIG_ARGS = ('sin', 'cos')
@@ -202,6 +243,19 @@ def _warm(func):
     params = zero[:2] + (1.0, 0.0, 1.0) + zero[5:]
     func(0, 0.0, 0, 0.01, (0.0,) * 8, params, 1.0)
     return func
+
+
+@functools.lru_cache(maxsize=None)
+def batch_source():
+    """Return the generated source of the crane batch kernel (one crane per loop pass)."""
+    fields = ', '.join(f'fields[i, {k}]' for k in range(len(_fields())))
+    return crane_source() + _BATCH.format(fields=fields)
+
+
+@functools.lru_cache(maxsize=None)
+def batch_kernel():
+    """Return the compiled crane batch kernel (compiled or loaded on first use)."""
+    return kernels.load(batch_source(), 'spatial_batch').batch
 
 
 @functools.lru_cache(maxsize=None)

@@ -6,7 +6,8 @@ those functions (libm's sin/cos in both, the operations in the same order: equal
 bit for bit on this machine) for every absorber kind and the baseline, with hoisting, a
 suspension acceleration, extra force and side force at a heading changing between steps; report
 a runaway as the Python path does; be compiled when the stepper is made; and step aside when
-numba is turned off.
+numba is turned off. The compiled batch equals the numpy batch, whatever the threads, and
+names a diverging crane as it does.
 """
 
 import math
@@ -16,10 +17,11 @@ import subprocess
 import sys
 
 from crane_absorber import kernels
-from crane_absorber.errors import DivergenceError
+from crane_absorber.errors import DivergenceError, ParameterError
 from crane_absorber.live.settings import build_crane, complete_settings
 from crane_absorber.spatial import integrate, model as spatial_model, pendulum
 from crane_absorber.spatial import kernels as spatial_kernels
+import numpy as np
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -182,3 +184,58 @@ def test_with_the_kernels_turned_off_the_python_steps_run():
     a.advance(1.0)
     assert float(a0) == a.state[0]
     assert math.isfinite(float(b0))
+
+
+def _batch_params(kind, second_unit, count, seed):
+    rng = random.Random(seed)
+    return spatial_model.stack_params([params_of(kind, second_unit, rng) for _ in range(count)])
+
+
+@needs_numba
+@pytest.mark.parametrize('kind, second_unit', KINDS)
+@pytest.mark.parametrize('record_every', [None, 7])
+def test_compiled_batch_equals_the_numpy_batch(kind, second_unit, record_every):
+    params = _batch_params(kind, second_unit, 6, f'{kind} {second_unit}')
+    params = params._replace(**{f: np.reshape(getattr(params, f), (2, 3))
+                                for f in params._fields if np.ndim(getattr(params, f))})
+    rng = np.random.default_rng(4)
+    x0 = rng.uniform(-0.5, 0.5, (2, 3, 8))
+    fast = integrate.integrate_batch(params, x0, 3.0, 0.01, t0=0.5, record_every=record_every,
+                                     compiled=True, threads=2)
+    slow = integrate.integrate_batch(params, x0, 3.0, 0.01, t0=0.5, record_every=record_every,
+                                     compiled=False)
+    assert fast[1].shape == slow[1].shape
+    assert np.array_equal(fast[0], slow[0])
+    assert np.max(np.abs(slow[1][-1] - x0)) > 0.01                 # it moved
+    assert np.max(np.abs(fast[1] - slow[1])) <= 1e-13
+
+
+@needs_numba
+def test_the_compiled_batch_does_not_depend_on_the_threads():
+    params = _batch_params('tri_pendulum', True, 9, 'threads')
+    x0 = np.full((9, 8), 0.2)
+    runs = [integrate.integrate_batch(params, x0, 2.0, 0.01, compiled=True, threads=k)[1]
+            for k in (1, 2, 4)]
+    assert np.array_equal(runs[0], runs[1]) and np.array_equal(runs[0], runs[2])
+
+
+@needs_numba
+def test_the_compiled_batch_names_the_diverging_crane_as_numpy_does():
+    params = _batch_params('below', False, 5, 'diverge')
+    x0 = np.zeros((5, 8))
+    x0[3, 4] = 49.9                  # crane 3 spins up past the runaway rate
+    x0[1, 6] = 49.95
+    messages = []
+    for compiled in (True, False):
+        with pytest.raises(DivergenceError) as info:
+            integrate.integrate_batch(params, x0, 5.0, 0.01, compiled=compiled)
+        messages.append((str(info.value), info.value.t))
+    assert messages[0] == messages[1]
+    assert 'in the batch diverged' in messages[0][0]
+
+
+def test_a_callback_needs_the_numpy_batch():
+    params = _batch_params('none', False, 2, 'callback')
+    with pytest.raises(ParameterError, match='compiled'):
+        integrate.integrate_batch(params, np.zeros((2, 8)), 1.0, 0.01, compiled=True,
+                                  callback=lambda t, comps: None)
