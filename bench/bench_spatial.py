@@ -9,7 +9,8 @@ small out-of-plane swing added for the spatial run:
   f1 0.002, d1 0.05, d2 0.04, l1 20 m) and Case II (mu 0.05, eta 1), at the live default step,
   over ``--duration`` simulated seconds: steps/s and the real-time factor;
 - batch: ``integrate_batch`` over ``--cranes`` cranes of each kind (mu swept over 0.01...0.3),
-  ``--batch-duration`` simulated seconds at the live step: crane-steps/s;
+  ``--batch-duration`` simulated seconds at the live step: crane-steps/s (the planar numpy
+  batch; the spatial one in numpy and compiled);
 - steady: the steady engines, :func:`crane_absorber.studies.steady.steady_amplitudes` and
   :func:`crane_absorber.spatial.steady.steady_amplitudes`, on the same ``--cranes`` cranes
   (their defaults: 40 steps per period, ``--settle`` + 3 periods): grid points/s.
@@ -82,10 +83,16 @@ def batch(kind, cranes, duration, runs):
     def planar():
         integrate.integrate_batch(planar_p, PLANAR_X0, duration, STEP)
 
-    def spatial():
-        spatial_integrate.integrate_batch(spatial_p, SPATIAL_X0, duration, STEP)
+    def spatial_numpy():
+        spatial_integrate.integrate_batch(spatial_p, SPATIAL_X0, duration, STEP, compiled=False)
 
-    return best_of(runs, planar), best_of(runs, spatial)
+    def spatial_compiled():
+        spatial_integrate.integrate_batch(spatial_p, SPATIAL_X0, duration, STEP, compiled=True)
+
+    spatial_integrate.integrate_batch(spatial_p, SPATIAL_X0, STEP, STEP,
+                                      compiled=True)        # compiled (or loaded) first
+    return (best_of(runs, planar), best_of(runs, spatial_numpy),
+            best_of(runs, spatial_compiled))
 
 
 def steady_engines(kind, cranes, settle, runs):
@@ -132,12 +139,15 @@ def main(argv=None):
     bsteps = int(round(args.batch_duration / STEP))
     print(f'\nbatch integrate_batch, {args.cranes} cranes x {bsteps} steps, best of '
           f'{args.runs}')
-    print(f'{"system":10s} {"planar crane-steps/s":>21s} {"spatial crane-steps/s":>22s} '
-          f'{"spatial/planar":>15s}')
+    print('crane-steps/s: planar numpy (specialised RHS), spatial numpy, spatial compiled '
+          '(spatial.kernels, all threads)')
+    print(f'{"system":10s} {"planar":>11s} {"spatial":>11s} {"compiled":>11s} '
+          f'{"spatial/planar":>15s} {"compiled/planar":>16s} {"compiled/numpy":>15s}')
     for kind in ('case3', 'case2'):
-        wp, ws = batch(kind, args.cranes, args.batch_duration, args.runs)
+        wp, ws, wc = batch(kind, args.cranes, args.batch_duration, args.runs)
         work = args.cranes * bsteps
-        print(f'{kind:10s} {work / wp:21.3e} {work / ws:22.3e} {wp / ws:15.3f}')
+        print(f'{kind:10s} {work / wp:11.3e} {work / ws:11.3e} {work / wc:11.3e} '
+              f'{wp / ws:15.3f} {wp / wc:16.3f} {ws / wc:15.1f}')
     print(f'\nsteady engines, {args.cranes} cranes, {args.settle:g} + 3 periods, best of '
           f'{args.runs}')
     print(f'{"system":10s} {"planar points/s":>16s} {"spatial points/s":>17s} '
