@@ -173,7 +173,8 @@ def _called(func):
                 names.add(target.id)
             elif isinstance(target, ast.Attribute):
                 names.add(target.attr)
-        elif isinstance(node, ast.Attribute):
+        elif (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+              and node.value.id != 'p'):
             names.add(node.attr)             # acc = dynamics.accelerations_components
     return names
 
@@ -187,7 +188,8 @@ def generated_source(step, modules, fields):
     step : function
         The float-path RK4 step ``step(t, x, h, p)``.
     modules : sequence of modules
-        Where the functions ``step`` calls (directly or not) are looked up.
+        Where the functions ``step`` calls (directly or not) are looked up: the functions of
+        this package in their namespaces (their own and the ones they import).
     fields : sequence of str
         The parameter fields, in the order of the tuple the kernel receives.
 
@@ -195,8 +197,9 @@ def generated_source(step, modules, fields):
     available = {}
     for module in modules:
         for name, obj in vars(module).items():
-            if inspect.isfunction(obj) and obj.__module__ == module.__name__:
-                available.setdefault(name, obj)
+            if (inspect.isfunction(obj) and obj.__module__.split('.')[0] == 'crane_absorber'
+                    and obj.__name__ == name):
+                available.setdefault(name, obj)     # its own and the ones it imports
     order, pending = [], [step]
     while pending:
         func = pending.pop()
