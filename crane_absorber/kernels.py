@@ -179,21 +179,30 @@ def _indent(lines, depth):
     return ''.join(f'{pad}{line}\n' for line in lines)
 
 
+_FMA = """
+FMA = {'contract'}
+"""
+
 _TRIG = """
 
 # sin and cos for the batch kernel, written so that the loop over the cranes vectorises (no
-# call, no branch): reduction by pi/2 in three parts, Taylor polynomials on [-pi/4, pi/4]
-# (terms to x^17 and x^18, below half an ulp there), the quadrant by selects. Within 1 ulp of
-# libm's; with both of one argument in one stage the compiler evaluates them once.
+# call, no branch, no float -> int conversion): reduction by pi/2 in three parts, Taylor
+# polynomials on [-pi/4, pi/4] (terms to x^17 and x^18, below half an ulp there), the quadrant
+# by selects. Within 1 ulp of libm's; with both of one argument in one stage the compiler
+# evaluates them once. The rounding is np.floor's (a float): math.floor returns an integer,
+# and a vector double -> int64 conversion does not exist before AVX-512, so LLVM did each lane
+# in scalar code (two conversions and shuffles per lane, a third of the kernel's time).
+# 'contract' lets LLVM fuse a * b + c into one FMA (one rounding instead of two); no other
+# fast-math flag is set, so NaN, infinities and the order of the operations are kept.
 TWO_OVER_PI = 0.6366197723675814
 PIO2_1 = 1.5707963267341256
 PIO2_2 = 6.077100506506192e-11
 PIO2_3 = 2.0222662487959506e-21
 
 
-@njit(error_model='numpy')
+@njit(error_model='numpy', fastmath=FMA)
 def _sincos(x):
-    k = floor(x * TWO_OVER_PI + 0.5)
+    k = np.floor(x * TWO_OVER_PI + 0.5)
     r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3
     z = r * r
     s = r + r * z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z * (
@@ -202,7 +211,7 @@ def _sincos(x):
     c = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40320.0 + z * (
         -1.0 / 3628800.0 + z * (1.0 / 479001600.0 + z * (-1.0 / 87178291200.0 + z * (
             1.0 / 20922789888000.0 + z * (-1.0 / 6402373705728000.0)))))))))
-    q = k - 4.0 * floor(k * 0.25)
+    q = k - 4.0 * np.floor(k * 0.25)
     odd = q == 1.0 or q == 3.0
     a = c if odd else s
     b = s if odd else c
@@ -255,9 +264,9 @@ def steady_source(spec):
             sv[3, j] = w2
 """
     return _HEADER.replace('from math import cos, fabs, isfinite, sin, sqrt',
-                           'from math import fabs, floor, isfinite, sqrt') + _TRIG + f"""
+                           'from math import fabs, isfinite, sqrt') + _FMA + _TRIG + f"""
 
-@njit(cache=True, nogil=True, error_model='numpy')
+@njit(cache=True, nogil=True, error_model='numpy', fastmath=FMA)
 def tile(lo, hi, x0, fields, start, on_body2, first, steps, h, check_every, max_rate,
          out_peak, out_state, bad):
     # Cranes lo..hi-1: RK4 from t = 0 in `steps` steps of h, peaks tracked after step `first`.
@@ -370,7 +379,7 @@ def advance(n, t0, k0, h, th1, th2, w1, w2, fields, max_rate):
 def batch_trig():
     """Return ``(sin, cos)`` of the batch kernel, compiled (for tests and comparisons)."""
     source = (_HEADER.replace('from math import cos, fabs, isfinite, sin, sqrt',
-                              'from math import floor') + _TRIG)
+                              'from math import fabs, sqrt') + _FMA + _TRIG)
     module = _load(source, 'trig')
     return module.vsin, module.vcos
 
@@ -438,27 +447,37 @@ def steady_batch(spec, x0, fields, start, on_body2, first, steps, h, check_every
     state = np.zeros((n, 4))
     bad = np.full(n, -1, dtype=np.int64)
     threads = default_threads() if threads is None else int(threads)
-    blocks = max(1, min(threads, n))
-    edges = [n * b // blocks for b in range(blocks + 1)]
+    tiles = -(-n // TILE)
+    workers = max(1, min(threads, tiles))
     args = (x0, fields, start, on_body2, int(first), int(steps), float(h), int(check_every),
             float(max_rate), peak, state, bad)
-    if blocks == 1:
+    if workers == 1:
         kernel(0, n, *args)
     else:
+        # Tile b is always cranes b TILE .. (b + 1) TILE - 1, whichever thread runs it, so
+        # every crane goes through the same code (vector body or remainder) at any thread
+        # count. The threads take the next tile when they are done with one: a thread whose
+        # core is busy with other work takes fewer tiles instead of holding up the others.
         errors = []
+        queue = iter(range(tiles))
+        lock = threading.Lock()
 
-        def run(lo, hi):
+        def run():
             try:
-                kernel(lo, hi, *args)
+                while not errors:
+                    with lock:
+                        b = next(queue, None)
+                    if b is None:
+                        return
+                    kernel(b * TILE, min(n, (b + 1) * TILE), *args)
             except BaseException as exc:  # handed to the caller below
                 errors.append(exc)
 
         kernel(0, 0, *args)  # compile (or load) once, before the threads start
-        workers = [threading.Thread(target=run, args=(edges[b], edges[b + 1]))
-                   for b in range(blocks)]
-        for worker in workers:
+        pool = [threading.Thread(target=run) for _ in range(workers)]
+        for worker in pool:
             worker.start()
-        for worker in workers:
+        for worker in pool:
             worker.join()
         if errors:
             raise errors[0]

@@ -104,14 +104,30 @@ def test_batch_kernel_equals_numpy_batch():
 
 @needs_numba
 def test_batch_result_does_not_depend_on_the_thread_count():
-    grid, _, _ = steady.case3_grid(('eta', np.linspace(6.0, 30.0, 7)),
-                                   ('mu', np.linspace(0.01, 0.3, 5)), gamma=1.39, f1=0.002,
+    # More cranes than two tiles and a part tile, so that the threads share the work.
+    grid, _, _ = steady.case3_grid(('eta', np.linspace(6.0, 30.0, 23)),
+                                   ('mu', np.linspace(0.01, 0.3, 25)), gamma=1.39, f1=0.002,
                                    d1=0.05, d2=0.04)
+    assert grid.hub_mass.size > 2 * kernels.TILE and grid.hub_mass.size % kernels.TILE
     runs = [steady.steady_amplitudes(grid, periods_settle=3, periods_measure=1, threads=n)
             for n in (1, 2, 3, 64)]
     for run in runs[1:]:
         assert np.array_equal(run.payload, runs[0].payload)
         assert np.array_equal(run.absorber, runs[0].absorber)
+
+
+@needs_numba
+def test_batch_kernel_in_tiles_equals_numpy_batch_at_every_crane():
+    """Cranes in the vectorised body of a tile and in its scalar remainder alike."""
+    grid, _, _ = steady.case3_grid(('eta', np.linspace(6.0, 30.0, 19)),
+                                   ('mu', np.linspace(0.01, 0.3, 15)), gamma=1.39, f1=0.002,
+                                   d1=0.05, d2=0.04)
+    assert grid.hub_mass.size > kernels.TILE
+    kw = {'periods_settle': 2, 'periods_measure': 1}
+    want = steady.steady_amplitudes(grid, compiled=False, **kw)
+    got = steady.steady_amplitudes(grid, compiled=True, threads=2, **kw)
+    np.testing.assert_allclose(got.payload, want.payload, rtol=1e-12)
+    np.testing.assert_allclose(got.absorber, want.absorber, rtol=1e-12)
 
 
 @needs_numba
