@@ -32,10 +32,14 @@ Every branch steps with its own RK4 step, its forcing period over ``steps_per_pe
 that each period boundary falls on a step. Backends: many branches (a family of curves)
 run together as arrays through the batch integrator's RK4 body
 (:func:`crane_absorber.integrate.rk4_components`, with one step per branch); a few branches
-run one by one on Python floats (:func:`crane_absorber.integrate.rk4_step`), which is about ten
-times faster per branch for a batch of two. Both take the same steps and measure the same
-quantity (max |angle| per forcing period, refined between steps with the cubic Hermite
-interpolant), so they agree to rounding.
+run one by one on Python floats (the inlined RK4 step :func:`crane_absorber.rhs.rk4_step`),
+which is about ten times faster per branch for a batch of two. Both take the same steps and
+measure the same quantity (max |angle| per forcing period, refined between steps with the
+cubic Hermite interpolant), so they agree to rounding. Both integrate the right-hand side
+specialised to the branches' parameters (:func:`crane_absorber.rhs.specialise`: no terms of
+absent inputs, each sin/cos once); ``specialised=False`` runs the general
+:func:`crane_absorber.dynamics.accelerations` instead, the same to rounding (the tests
+compare the two).
 
 A step is *steady* when its *unsteadiness* is below ``settle_tol``: the larger of the
 relative spread of the per-period peaks and the relative change of the state over the last
@@ -52,7 +56,7 @@ from dataclasses import dataclass, field
 import math
 import time
 
-from crane_absorber import amplitude, dynamics, integrate, model, progress as progress_mod
+from crane_absorber import amplitude, dynamics, integrate, model, progress as progress_mod, rhs
 from crane_absorber.studies import execution, maps, steady
 import numpy as np
 
@@ -231,15 +235,16 @@ def poincare_residual(before, after, omega, scale):
         return np.where(scale > 0.0, worst / scale, 0.0)
 
 
-def _period_peaks_batch(params, x0, freq, spp, periods_settle, periods_measure):
+def _period_peaks_batch(params, x0, freq, spp, periods_settle, periods_measure,
+                        specialised=True):
     """
     Batch backend: every branch with its own step, an exact number of steps per period.
 
     One RK4 body (:func:`crane_absorber.integrate.rk4_components`, the batch integrator's) on
     arrays, with a step array h_b = T_b / spp, so that all branches take the same number of steps
-    and every period boundary falls on a step. Returns the per-period peaks (2, periods,
-    branches), the end state, the end time of each branch and the Poincare residual of the
-    last period.
+    and every period boundary falls on a step; the right-hand side specialised to ``params``
+    (or the general one). Returns the per-period peaks (2, periods, branches), the end state,
+    the end time of each branch and the Poincare residual of the last period.
     """
     period = 2.0 * math.pi / freq
     h = period / spp
@@ -249,7 +254,11 @@ def _period_peaks_batch(params, x0, freq, spp, periods_settle, periods_measure):
     on_body2 = np.broadcast_to(np.asarray(params.payload_on_body2, dtype=float) != 0.0,
                                freq.shape)
     comps = tuple(np.array(x0[..., i], dtype=float) for i in range(4))
-    rk4 = integrate.rk4_components
+    acc = rhs.specialise(rhs.spec_of(p)) if specialised else dynamics.accelerations
+
+    def rk4(t, th1, th2, w1, w2, h, p, sin, cos):
+        return integrate.rk4_components(t, th1, th2, w1, w2, h, p, sin, cos, acc)
+
     with np.errstate(over='ignore', invalid='ignore'):
         for i in range(settle_steps):
             comps = rk4(i * h, *comps, h, p, np.sin, np.cos)
@@ -297,12 +306,23 @@ def _check_batch(t, comps):
                                         f'({int(bad.sum())} of {bad.size})')
 
 
-def _period_peaks_scalar(p, x, period, spp, periods_settle, periods_measure):
-    """Scalar backend: one branch on Python floats, an exact number of steps per period."""
+def _period_peaks_scalar(p, x, period, spp, periods_settle, periods_measure, specialised=True):
+    """
+    Scalar backend: one branch on Python floats, an exact number of steps per period.
+
+    The RK4 step is :func:`crane_absorber.rhs.rk4_step` specialised to ``p`` (or the general
+    :func:`crane_absorber.integrate.rk4_step`).
+    """
     h = period / spp
     settle_steps = int(round(periods_settle * spp))
     count = int(math.ceil(periods_measure - 1e-9))
-    step = integrate.rk4_step
+    if specialised:
+        inlined = rhs.rk4_step(rhs.spec_of(p))
+
+        def step(t, x, h, p):
+            return inlined(t, x[0], x[1], x[2], x[3], h, p)
+    else:
+        step = integrate.rk4_step
     t = 0.0
     x = tuple(x)
     for i in range(settle_steps):
@@ -439,7 +459,7 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
                  periods_measure=DEFAULT_PERIODS_MEASURE,
                  steps_per_period=DEFAULT_STEPS_PER_PERIOD, settle_tol=DEFAULT_SETTLE_TOL,
                  max_extra=DEFAULT_MAX_EXTRA, band_tol=DEFAULT_BAND_TOL, backend='auto',
-                 labels=None, progress=None, executor=None, chunk=None):
+                 labels=None, progress=None, executor=None, chunk=None, specialised=True):
     """
     Up and down quasi-static continuation of the steady swing over forcing frequencies.
 
@@ -476,6 +496,9 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
     chunk : int, optional
         Curves per chunk (default: all curves in one chunk here, one curve per chunk on a
         cluster).
+    specialised : bool
+        Integrate the right-hand side specialised to the parameters (:func:`crane_absorber.
+        rhs.specialise`, the default) or the general one (the same to rounding: a check).
 
     Returns
     -------
@@ -494,6 +517,7 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
     curves, points = freq.shape
     opts = _check_options(periods_settle, periods_measure, steps_per_period, settle_tol,
                           band_tol, max_extra, backend, 2 * curves)
+    opts['specialised'] = bool(specialised)
     labels = _check_labels(labels, curves)
     local = execution.is_local(executor)
     if local and chunk is None:
@@ -608,11 +632,12 @@ def _measure_step(p, x, phase, f, opts):
     residual = np.zeros(branches)
     todo = np.arange(branches)          # branches still to be measured at this step
     settle = opts['periods_settle']
+    specialised = opts.get('specialised', True)
     for _ in range(opts['max_extra'] + 1):
         sub = dynamics.Params(*(v[todo] for v in p._replace(force_phase=phase)))
         if opts['backend'] == 'batch':
             pk, x_sub, t_end, res = _period_peaks_batch(sub, x[todo], f[todo], spp, settle,
-                                                        count)
+                                                        count, specialised)
             x[todo] = x_sub
             phase[todo] = np.mod(phase[todo] + f[todo] * t_end, 2.0 * math.pi)
             peaks[:, :, todo] = pk
@@ -621,7 +646,7 @@ def _measure_step(p, x, phase, f, opts):
             for j, b in enumerate(todo):
                 pb = dynamics.Params(*(float(v[j]) for v in sub))
                 pk, xb, t_end, res = _period_peaks_scalar(pb, x[b], 2.0 * math.pi / f[b], spp,
-                                                          settle, count)
+                                                          settle, count, specialised)
                 peaks[:, :, b] = pk
                 x[b] = xb
                 residual[b] = res

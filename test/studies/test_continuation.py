@@ -9,7 +9,7 @@ in the small-forcing limit; the two backends against each other.
 import functools
 import math
 
-from crane_absorber import dynamics, linear, model
+from crane_absorber import dynamics, linear, model, rhs
 from crane_absorber.studies import continuation
 import numpy as np
 import pytest
@@ -149,6 +149,38 @@ def test_backends_agree_on_a_family_of_curves():
     # Same steps, same arithmetic (math vs numpy trigonometry aside).
     for name in ('up_payload', 'down_payload', 'up_absorber', 'down_absorber', 'up_spread'):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize('backend', ['batch', 'scalar'])
+def test_specialised_right_hand_side_equals_the_general_one(backend, monkeypatch):
+    """The sweep integrates rhs's specialised RK4; the general model gives the same branches."""
+    cranes = [model.case3_from_groups(0.05, 1.4, 10.0, f1=0.002, d1=0.2, d2=0.15),
+              model.case2_from_groups(0.05, 1.0, lam=0.04, d1=0.05, d2=0.1),
+              model.case1_from_groups(0.5, 1.0, lam=0.004, d1=0.1)]
+    n = np.linspace(0.8, 1.2, 3)
+    kw = {'backend': backend, 'periods_settle': 10, 'steps_per_period': 24}
+    general = continuation.sweep(cranes, n, specialised=False, **kw)
+    made = []
+
+    def spy(name):
+        real = getattr(rhs, name)
+
+        def make(spec):
+            made.append((name, spec))
+            return real(spec)
+        return make
+
+    for name in ('specialise', 'rk4_step'):
+        monkeypatch.setattr(rhs, name, spy(name))
+    fast = continuation.sweep(cranes, n, **kw)
+    want = 'specialise' if backend == 'batch' else 'rk4_step'
+    assert made and {name for name, _ in made} == {want}
+    # Specialised: the zero inputs (hoisting, lock, trolley) are constants.
+    assert all(dict(spec.constants).get('length_rate') == 0.0 for _, spec in made)
+    for name in ('up_payload', 'down_payload', 'up_absorber', 'down_absorber', 'up_spread',
+                 'down_spread'):
+        np.testing.assert_allclose(getattr(fast, name), getattr(general, name), rtol=1e-12,
+                                   atol=1e-15)
 
 
 def test_jump_detection_on_synthetic_branches():
