@@ -9,14 +9,18 @@ and compiled by numba, an optional dependency (``python3-numba``; ``numba`` on P
 - :func:`steady_batch`: RK4 of a batch of cranes with the running peak of the payload's and
   the absorber's swing (the measurement of :func:`crane_absorber.studies.steady.
   steady_amplitudes`) inside the kernel, specialised to the batch's :class:`~crane_absorber.
-  rhs.Spec`. The cranes are split into contiguous blocks run on threads (the kernel releases
-  the GIL); within a block, each step is one straight-line loop over the cranes that the
-  compiler vectorises (4 cranes per AVX2 instruction), with its own sin/cos
-  (:func:`batch_trig`, within 2 ulp of libm's) because a call to libm stops vectorisation.
-  (LLVM inlines them; numba 0.58, Ubuntu 24.04's, leaves the loop scalar, with the same
-  results. Forcing numba's own inlining made 0.58 compile for minutes.)
-  Each crane's arithmetic is its own, so the result does not depend on the number of threads
-  nor on the blocks.
+  rhs.Spec`. The cranes are cut into tiles of :data:`TILE` (tile b: cranes b TILE ..
+  (b + 1) TILE - 1), each integrated through all its steps while its state stays in the
+  cache; threads take the next tile when they finish one (the kernel releases the GIL).
+  Within a tile, each step is one straight-line loop over the cranes that the compiler
+  vectorises (4 cranes per AVX2 instruction), the four RK4 stages in registers, with its own
+  sin/cos (:func:`batch_trig`, within 1 ulp of libm's, sin and cos of one angle from one
+  range reduction) because a call to libm stops vectorisation, and with FMA contraction
+  (numba's fastmath ``contract`` only). (LLVM inlines them; numba 0.58, Ubuntu 24.04's,
+  leaves the loop scalar, with the same results to rounding. Forcing numba's own inlining
+  made 0.58 compile for minutes.) Each crane's arithmetic is its own and each crane is
+  always in the same place of the same tile, so the result does not depend on the number of
+  threads.
 - :func:`stepper`: ``advance(n, t0, steps, h, th1, th2, w1, w2, fields)`` of the live
   stepper, the general right-hand side (every input may change between two steps, so nothing
   is baked in and one compilation serves every crane).
@@ -30,8 +34,11 @@ is False when numba is missing or ``CRANE_ABSORBER_JIT=0``; the callers then use
 path (same equations, same results to rounding).
 """
 
+import fractions
+import functools
 import hashlib
 import importlib.util
+import math
 import os
 import sys
 import tempfile
@@ -183,17 +190,81 @@ _FMA = """
 FMA = {'contract'}
 """
 
-_TRIG = """
+# pi to 50 digits: exact enough for the economised polynomials below (their fit is to 1e-17).
+_PI = fractions.Fraction(314159265358979323846264338327950288419716939937510, 10 ** 50)
+
+
+@functools.lru_cache(maxsize=None)
+def trig_coefficients(kind, keep=6, terms=14):
+    """
+    Return the polynomial of the batch kernel's ``sin`` or ``cos`` on [-pi/4, pi/4].
+
+    ``sin r = r + r z P(z)`` and ``cos r = 1 - z / 2 + z^2 Q(z)`` with ``z = r^2``: the
+    Taylor series of P (or Q) to ``terms`` terms, *economised* to ``keep`` coefficients
+    (written in Chebyshev polynomials of z over [0, (pi/4)^2], the higher ones dropped), in
+    exact rational arithmetic. What is dropped bounds the error of P (Q): below 2.1e-17
+    (1.3e-18) with the default 6 coefficients, under 0.1 ulp of sin r (cos r), where the
+    Taylor polynomial of the same accuracy needs 8 (Q: 8) terms. Returns
+    ``(coefficients of z^0, z^1, ... as floats, bound of the dropped part)``.
+    """
+    fraction = fractions.Fraction
+    if kind == 'sin':
+        coef = [fraction((-1) ** (k + 1), math.factorial(2 * k + 3)) for k in range(terms)]
+    else:
+        coef = [fraction((-1) ** k, math.factorial(2 * k + 4)) for k in range(terms)]
+    half = (_PI / 4) ** 2 / 2            # z = half (x + 1), x in [-1, 1]
+    # The polynomial in x, then its Chebyshev coefficients (x^j in T_0 .. T_j).
+    in_x = [fraction(0)] * terms
+    for k, value in enumerate(coef):
+        for j in range(k + 1):
+            in_x[j] += value * math.comb(k, j) * half ** k
+    cheb = [[fraction(1)], [fraction(0), fraction(1)]]
+    while len(cheb) < terms:
+        shifted = [fraction(0)] + [2 * v for v in cheb[-1]]
+        for i, v in enumerate(cheb[-2]):
+            shifted[i] -= v
+        cheb.append(shifted)
+    series = [fraction(0)] * terms
+    rest = list(in_x)
+    for k in range(terms - 1, -1, -1):
+        series[k] = rest[k] / cheb[k][k]
+        for i, v in enumerate(cheb[k]):
+            rest[i] -= series[k] * v
+    kept_x = [fraction(0)] * keep
+    for k in range(keep):
+        for i, v in enumerate(cheb[k]):
+            kept_x[i] += series[k] * v
+    # Back to z: x = z / half - 1.
+    in_z = [fraction(0)] * keep
+    for j, value in enumerate(kept_x):
+        for i in range(j + 1):
+            in_z[i] += value * math.comb(j, i) * (-1) ** (j - i) / half ** i
+    return tuple(float(v) for v in in_z), float(sum(abs(v) for v in series[keep:]))
+
+
+def _horner(coefficients):
+    """Python source of the polynomial in ``z`` with these coefficients, by Horner's rule."""
+    text = repr(coefficients[-1])
+    for value in coefficients[-2::-1]:
+        text = f'{value!r} + z * ({text})'
+    return text
+
+
+def _trig_source():
+    """Return the numba source of the batch kernel's sin and cos."""
+    sin_p, _ = trig_coefficients('sin')
+    cos_q, _ = trig_coefficients('cos')
+    return f"""
 
 # sin and cos for the batch kernel, written so that the loop over the cranes vectorises (no
-# call, no branch, no float -> int conversion): reduction by pi/2 in three parts, Taylor
-# polynomials on [-pi/4, pi/4] (terms to x^17 and x^18, below half an ulp there), the quadrant
-# by selects. Within 1 ulp of libm's; with both of one argument in one stage the compiler
-# evaluates them once. The rounding is np.floor's (a float): math.floor returns an integer,
-# and a vector double -> int64 conversion does not exist before AVX-512, so LLVM did each lane
-# in scalar code (two conversions and shuffles per lane, a third of the kernel's time).
-# 'contract' lets LLVM fuse a * b + c into one FMA (one rounding instead of two); no other
-# fast-math flag is set, so NaN, infinities and the order of the operations are kept.
+# call, no branch, no float -> int conversion): reduction by pi/2 in three parts, polynomials
+# on [-pi/4, pi/4] (crane_absorber.kernels.trig_coefficients: Taylor series economised, their
+# error below 0.1 ulp), the quadrant by selects. Within 1 ulp of libm's; with both of one
+# argument in one stage the compiler evaluates them once. The rounding is np.floor's (a
+# float): math.floor returns an integer, and a vector double -> int64 conversion does not
+# exist before AVX-512, so LLVM would convert each lane in scalar code. 'contract' lets LLVM
+# fuse a * b + c into one FMA (one rounding instead of two); no other fast-math flag is set,
+# so NaN, infinities and the order of the operations are kept.
 TWO_OVER_PI = 0.6366197723675814
 PIO2_1 = 1.5707963267341256
 PIO2_2 = 6.077100506506192e-11
@@ -205,12 +276,8 @@ def _sincos(x):
     k = np.floor(x * TWO_OVER_PI + 0.5)
     r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3
     z = r * r
-    s = r + r * z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z * (
-        1.0 / 362880.0 + z * (-1.0 / 39916800.0 + z * (1.0 / 6227020800.0 + z * (
-            -1.0 / 1307674368000.0 + z * (1.0 / 355687428096000.0))))))))
-    c = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40320.0 + z * (
-        -1.0 / 3628800.0 + z * (1.0 / 479001600.0 + z * (-1.0 / 87178291200.0 + z * (
-            1.0 / 20922789888000.0 + z * (-1.0 / 6402373705728000.0)))))))))
+    s = r + r * z * ({_horner(sin_p)})
+    c = 1.0 + z * (-0.5 + z * ({_horner(cos_q)}))
     q = k - 4.0 * np.floor(k * 0.25)
     odd = q == 1.0 or q == 3.0
     a = c if odd else s
@@ -264,7 +331,7 @@ def steady_source(spec):
             sv[3, j] = w2
 """
     return _HEADER.replace('from math import cos, fabs, isfinite, sin, sqrt',
-                           'from math import fabs, isfinite, sqrt') + _FMA + _TRIG + f"""
+                           'from math import fabs, isfinite, sqrt') + _FMA + _trig_source() + f"""
 
 @njit(cache=True, nogil=True, error_model='numpy', fastmath=FMA)
 def tile(lo, hi, x0, fields, start, on_body2, first, steps, h, check_every, max_rate,
@@ -379,7 +446,7 @@ def advance(n, t0, k0, h, th1, th2, w1, w2, fields, max_rate):
 def batch_trig():
     """Return ``(sin, cos)`` of the batch kernel, compiled (for tests and comparisons)."""
     source = (_HEADER.replace('from math import cos, fabs, isfinite, sin, sqrt',
-                              'from math import fabs, sqrt') + _FMA + _TRIG)
+                              'from math import fabs, sqrt') + _FMA + _trig_source())
     module = _load(source, 'trig')
     return module.vsin, module.vcos
 
