@@ -15,7 +15,8 @@ and compiled by numba, an optional dependency (``python3-numba``; ``numba`` on P
   Within a tile, each step is one straight-line loop over the cranes that the compiler
   vectorises (4 cranes per AVX2 instruction), the four RK4 stages in registers, with its own
   sin/cos (:func:`batch_trig`, within 1 ulp of libm's, sin and cos of one angle from one
-  range reduction) because a call to libm stops vectorisation, and with FMA contraction
+  range reduction; the forcing's sin at the later RK4 stages by the addition theorem from
+  the one at stage 1) because a call to libm stops vectorisation, and with FMA contraction
   (numba's fastmath ``contract`` only). (LLVM inlines them; numba 0.58, Ubuntu 24.04's,
   leaves the loop scalar, with the same results to rounding. Forcing numba's own inlining
   made 0.58 compile for minutes.) Each crane's arithmetic is its own and each crane is
@@ -34,12 +35,14 @@ is False when numba is missing or ``CRANE_ABSORBER_JIT=0``; the callers then use
 path (same equations, same results to rounding).
 """
 
+import ast
 import fractions
 import functools
 import hashlib
 import importlib.util
 import math
 import os
+import re
 import sys
 import tempfile
 import threading
@@ -302,29 +305,129 @@ TILE = 256
 
 def _vector_lines(spec):
     """RK4 lines of ``spec`` with the vectorisable sin/cos."""
-    import re
-
     return [re.sub(r'\b(sin|cos)\(', lambda m: 'v' + m.group(1) + '(', line)
             for line in rhs.rk4_lines(spec)]
+
+
+def _slope_in_t(node):
+    """Return ``c`` (an AST free of ``t``) if ``node`` is ``c * t + (terms free of t)``."""
+    names = {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
+    if 't' not in names:
+        return ast.Constant(0.0)
+    if isinstance(node, ast.Name):
+        return ast.Constant(1.0)
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+        inner = _slope_in_t(node.operand)
+        return None if inner is None else ast.UnaryOp(ast.USub(), inner)
+    if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Add, ast.Sub)):
+        a, b = _slope_in_t(node.left), _slope_in_t(node.right)
+        if a is None or b is None:
+            return None
+        return ast.BinOp(a, type(node.op)(), b)
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult):
+        for this, other in ((node.left, node.right), (node.right, node.left)):
+            if 't' not in {n.id for n in ast.walk(other) if isinstance(n, ast.Name)}:
+                inner = _slope_in_t(this)
+                return None if inner is None else ast.BinOp(other, ast.Mult(), inner)
+    return None
+
+
+def _phase_rotations(lines):
+    """
+    Rewrite the sin/cos of the time alone (the forcing phase) at the later RK4 stages.
+
+    A call ``vsin(A(t))`` whose argument depends on the time and the fields only, and is
+    linear in the time, is evaluated once per step, at stage 1, with its partner ``vcos``
+    (one range reduction); at ``t + hh`` and ``t + h`` (stages 2 to 4) the addition theorem
+    gives it from those two and ``cos``/``sin`` of ``slope * hh`` and ``slope * h``,
+    per-crane constants computed once per tile. Returns ``(lines, rotations)``,
+    ``rotations`` a list of the slope expressions (source text), the rewritten lines reading
+    ``rot<m>_c_hh, rot<m>_s_hh, rot<m>_c_h, rot<m>_s_h``.
+    """
+    parsed = []
+    for line in lines:
+        target, _, expr = line.partition(' = ')
+        node = ast.parse(expr, mode='eval').body if ',' not in target else None
+        parsed.append((target, node))
+    state_free = {'t', 'h', 'hh'}
+
+    def time_call(node):
+        if not (isinstance(node, ast.Call) and getattr(node.func, 'id', '') in
+                ('vsin', 'vcos') and len(node.args) == 1):
+            return None
+        names = {n.id for n in ast.walk(node.args[0]) if isinstance(n, ast.Name)}
+        if 't' not in names or not all(n in state_free or n.startswith('p_') for n in names):
+            return None
+        return node.func.id, node.args[0]
+
+    def shifted(arg, delta):
+        class Shift(ast.NodeTransformer):
+            def visit_Name(self, node):
+                if node.id == 't':
+                    return ast.parse(f'(t + {delta})', mode='eval').body
+                return node
+        return ast.dump(Shift().visit(ast.parse(ast.unparse(arg), mode='eval').body))
+
+    out, rotations, later = list(lines), [], {}
+    for index, (target, node) in enumerate(parsed):
+        call = time_call(node) if node is not None else None
+        if call is None:
+            continue
+        kind, arg = call
+        key = ast.dump(arg)
+        if key in later:                      # a later stage of a rotated phase
+            m, delta = later[key]
+            c, s = f'rot{m}_c_{delta}', f'rot{m}_s_{delta}'
+            out[index] = (f'{target} = _ph{m}_s * {c} + _ph{m}_c * {s}' if kind == 'vsin'
+                          else f'{target} = _ph{m}_c * {c} - _ph{m}_s * {s}')
+            continue
+        names = {n.id for n in ast.walk(arg) if isinstance(n, ast.Name)}
+        slope = _slope_in_t(arg)
+        if names & {'h', 'hh'} or slope is None:
+            continue
+        m = len(rotations)
+        rotations.append(ast.unparse(slope))
+        text = ast.unparse(arg)
+        out[index] = (f'_ph{m}_s = vsin({text})\n_ph{m}_c = vcos({text})\n'
+                      f'{target} = _ph{m}_{kind[1]}')
+        for delta in ('hh', 'h'):
+            later[shifted(arg, delta)] = (m, delta)
+    return [part for line in out for part in line.split('\n')], rotations
 
 
 def steady_source(spec):
     """
     Return the generated numba source of the steady-amplitude batch kernel for ``spec``.
 
-    Per step, one loop over the block's cranes takes the RK4 step (straight-line code that
-    the compiler vectorises), then, during the measurement, a second loop tracks the peaks;
+    Per step, one loop over the tile's cranes takes the RK4 step (straight-line code that
+    the compiler vectorises; the forcing phase's sin at the later stages by
+    :func:`_phase_rotations`), then, during the measurement, a second loop tracks the peaks;
     every ``check_every`` steps a third checks for divergence. Each crane's arithmetic is
-    its own, so the result does not depend on how the cranes are split into blocks.
+    its own, so the result does not depend on which thread runs which tile.
     """
     fields = spec.variables
     load = [f'p_{f} = fields[{k}, i]' for k, f in enumerate(fields)]
+    lines, rotations = _phase_rotations(_vector_lines(spec))
+    turns = []
+    for m, slope in enumerate(rotations):
+        turns += [f'rot[{4 * m + 2 * d}, j] = vcos(({slope}) * {delta})'
+                  for d, delta in enumerate(('hh', 'h'))]
+        turns += [f'rot[{4 * m + 2 * d + 1}, j] = vsin(({slope}) * {delta})'
+                  for d, delta in enumerate(('hh', 'h'))]
+    turn = (f"""\
+    rot = np.empty(({max(1, 4 * len(rotations))}, n))
+    for j in range(n):
+        i = lo + j
+""" + _indent(load + turns, 2)) if rotations else ''
+    for m in range(len(rotations)):
+        load += [f'rot{m}_{part}_{delta} = rot[{4 * m + 2 * d + k}, j]'
+                 for d, delta in enumerate(('hh', 'h')) for k, part in enumerate('cs')]
     step = _indent(load, 3) + """\
             th1 = sv[0, j]
             th2 = sv[1, j]
             w1 = sv[2, j]
             w2 = sv[3, j]
-""" + _indent(_vector_lines(spec), 3) + """\
+""" + _indent(lines, 3) + """\
             sv[0, j] = th1
             sv[1, j] = th2
             sv[2, j] = w1
@@ -354,7 +457,7 @@ def tile(lo, hi, x0, fields, start, on_body2, first, steps, h, check_every, max_
         for c in range(4):
             sv[c, j] = x0[lo + j, c]
     hh = 0.5 * h
-    for k in range(steps):
+{turn}    for k in range(steps):
         t = k * h
         for j in range(n):
             i = lo + j

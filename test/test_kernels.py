@@ -12,7 +12,7 @@ import os
 import subprocess
 import sys
 
-from crane_absorber import dynamics, errors, integrate, kernels, model
+from crane_absorber import dynamics, errors, integrate, kernels, model, rhs
 from crane_absorber.studies import steady
 import numpy as np
 import pytest
@@ -98,6 +98,27 @@ def test_batch_kernel_equals_numpy_batch():
     want = steady.steady_amplitudes(grid, x0=np.zeros(4), compiled=False, **kw)
     got = steady.steady_amplitudes(grid, x0=np.zeros(4), compiled=True, **kw)
     assert got.payload.shape == (2, 3)
+    np.testing.assert_allclose(got.payload, want.payload, rtol=1e-12)
+    np.testing.assert_allclose(got.absorber, want.absorber, rtol=1e-12)
+
+
+@needs_numba
+def test_forcing_phase_by_rotation_equals_numpy_batch():
+    """The sin of the forcing phase at t + h/2 and t + h from the one at t (kernel only)."""
+    batch = _mixed_batch()
+    phases = np.linspace(-2.5, 3.0, batch.hub_mass.size)
+    batch = batch._replace(force_phase=phases)
+    spec = rhs.spec_of(integrate.compact_params(batch))
+    assert 'force_phase' in spec.variables
+    source = kernels.steady_source(spec)
+    assert 'rot0_c_hh' in source and 'rot0_s_h ' in source     # the rotation is in use
+    lines, rotations = kernels._phase_rotations(kernels._vector_lines(spec))
+    assert len(rotations) == 1
+    # One sin of the time a step (stage 1, with its cos), none at the later stages.
+    assert sum('vsin(p_force_frequency' in line for line in lines) == 1
+    kw = {'periods_settle': 4, 'periods_measure': 2}
+    want = steady.steady_amplitudes(batch, compiled=False, **kw)
+    got = steady.steady_amplitudes(batch, compiled=True, **kw)
     np.testing.assert_allclose(got.payload, want.payload, rtol=1e-12)
     np.testing.assert_allclose(got.absorber, want.absorber, rtol=1e-12)
 
