@@ -251,7 +251,7 @@ def main(argv=None):
         f'{np.degrees(result.absorber.min()):.2f} .. {np.degrees(result.absorber.max()):.2f} '
         'deg')
     references(params, result.t_end, result.step,
-               {name: rate for name, (_, rate, _) in runs.items()}, log, args.runs)
+               {name: rate for name, (_, rate, _) in runs.items()}, log, args.runs, goal=label)
     sizes = (100, 1000) if args.quick else (100, 1000, 10000)
     log('batch cost vs number of points:')
     scaling(sizes, gamma, args.settle, args.measure, log, known={total: batch})

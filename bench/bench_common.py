@@ -44,12 +44,15 @@ def timed(func, runs=1):
     return best
 
 
-def references(params, t_end, h, project, log, runs=2):
+def references(params, t_end, h, project, log, runs=2, goal=None):
     """
     Time the naive numpy and the C RK4 of the same equations on the same batch, same steps.
 
     ``project`` maps a label to the project's trajectory-steps/s; the ratios to the
-    references are logged. Returns {label: steps/s} of the references.
+    references are logged, and for the label ``goal`` the issue's goal (>= 0.5 x the
+    vectorised C on all threads). The references integrate only: no peak measurement and
+    no divergence checks, which the project's batch does on top. Returns {label: steps/s}
+    of the references.
     """
     flat, _ = steady.flat_params(params)
     size = flat.hub_mass.shape[0]
@@ -82,7 +85,15 @@ def references(params, t_end, h, project, log, runs=2):
             log(f'  {n} thread(s): {wall:.2f} s = {work / wall:.3g} trajectory-steps/s (CPU/wall '
                 f'{cpu / wall:.2f}; {work / cpu:.3g} per CPU second); final states within '
                 f"{np.max(np.abs(x[check] - want[-1])):.1e} rad of the project's")
+    log('(the references integrate only; the project also tracks the peaks of the '
+        'measurement window and checks for divergence every '
+        f'{integrate.BATCH_CHECK_EVERY} steps)')
     for name, rate in project.items():
         log(f'{name}: ' + ', '.join(f'/ {ref} = {rate / value:.2f}'
                                     for ref, value in out.items()))
+    simd = f'C SIMD {threads} thr'
+    if goal in project and simd in out:
+        ratio = project[goal] / out[simd]
+        log(f'goal: {goal} / {simd} = {ratio:.2f} (>= 0.5: '
+            + ('PASS' if ratio >= 0.5 else 'FAIL') + ')')
     return out

@@ -195,7 +195,8 @@ def main(argv=None):
         f'{np.nanmax(result.absorber / result.linear_absorber):.4f}')
     steps = int(round(result.t_end / result.step))
     references(params, result.t_end, result.step,
-               {'map (nonlinear part)': total * steps / nonlinear}, log)
+               {'map (nonlinear part)': total * steps / nonlinear}, log,
+               goal='map (nonlinear part)')
     growth(nonlinear, args, log)
     return 0 if worst < LIMIT else 2
 

@@ -13,6 +13,11 @@ check that their final states agree with the project's.
   ``#pragma omp simd`` over the cranes of a block and ``#pragma omp parallel for`` over the
   blocks; :func:`run_c` runs it on a given number of threads. No compiler: ``build_c``
   returns ``(None, reason)`` and the benchmarks print that note.
+
+Both do less than the project's batch: the same RK4 steps of the same equations (the
+benchmarks print how far their final states are from the project's), but no peak
+measurement and no divergence checks. The ratios they print are therefore on the side of
+the references.
 """
 
 import ctypes
