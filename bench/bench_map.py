@@ -12,8 +12,9 @@ absorber). The loop runs at **matched accuracy**: the loosest ``rtol`` of 1e-3, 
 larger than the map's (both errors printed). The loop's full-grid time is **extrapolated**
 from the subset (labelled so); the batch time is measured. The map's integration is compared
 in trajectory-steps per second with a naive numpy RK4 and with a C RK4 of the same equations
-built here by the system compiler (``bench/reference_rk4.py``), on one core and on all. Then
-the batch cost is measured at about 10^2, 10^3 and 10^4 points.
+built here by the system compiler (``bench/reference_rk4.py``), on one core and on all; the
+nonlinear part of the map and the C are each timed ``--runs`` times and the best counts. Then
+the batch cost (the nonlinear part) is measured at about 10^2, 10^3 and 10^4 points.
 
 Run::
 
@@ -58,11 +59,11 @@ def loop_point(p, x0, t_end, period, measure, rtol, atol):
 
 
 def batch_time(side, settle, measure):
+    """Time of the nonlinear part of a side x side map (as ``elapsed['nonlinear']``), s."""
     x, y, fixed = grid(side)
-    begin = time.perf_counter()
-    maps.steady_map('tri_pendulum', x, y, fixed, method='nonlinear', baseline=False,
-                    periods_settle=settle, periods_measure=measure)
-    return time.perf_counter() - begin
+    result = maps.steady_map('tri_pendulum', x, y, fixed, method='nonlinear', baseline=False,
+                             periods_settle=settle, periods_measure=measure)
+    return result.elapsed['nonlinear']
 
 
 def parse_args(argv=None):
@@ -75,6 +76,8 @@ def parse_args(argv=None):
     parser.add_argument('--errors', type=int, default=8,
                         help='points of the subset whose errors are measured (tight DOP853)')
     parser.add_argument('--seed', type=int, default=2)
+    parser.add_argument('--runs', type=int, default=2,
+                        help='runs of the nonlinear map and of the C: the best time counts')
     parser.add_argument('--quick', action='store_true',
                         help='20 x 20 map, 8 loop points, cost growth to 10^3 points')
     args = parser.parse_args(argv)
@@ -182,6 +185,12 @@ def main(argv=None):
         f'linear {result.elapsed["linear"]:.3f} s, nonlinear {nonlinear:.2f} s = '
         f'{nonlinear / total * 1e3:.3f} ms per point); step {result.step:.4f} s, '
         f'{result.t_end:.1f} s simulated; {int(np.sum(~result.settled))} points diverged')
+    if args.runs > 1:
+        times = [nonlinear] + [batch_time(args.size, args.settle, args.measure)
+                               for _ in range(args.runs - 1)]
+        nonlinear = min(times)
+        log(f'nonlinear part in {args.runs} runs: '
+            + ', '.join(f'{t:.2f}' for t in times) + f' s; the best, {nonlinear:.2f} s, counts')
     params = steady.grid_params(cases.groups_builder('tri_pendulum'), x, y, fixed).params
     worst, per_loop = loop_check(result, params, args, log)
     extrapolated = per_loop * total
@@ -195,7 +204,7 @@ def main(argv=None):
         f'{np.nanmax(result.absorber / result.linear_absorber):.4f}')
     steps = int(round(result.t_end / result.step))
     references(params, result.t_end, result.step,
-               {'map (nonlinear part)': total * steps / nonlinear}, log,
+               {'map (nonlinear part)': total * steps / nonlinear}, log, max(1, args.runs),
                goal='map (nonlinear part)')
     growth(nonlinear, args, log)
     return 0 if worst < LIMIT else 2
