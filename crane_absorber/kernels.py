@@ -9,14 +9,19 @@ and compiled by numba, an optional dependency (``python3-numba``; ``numba`` on P
 - :func:`steady_batch`: RK4 of a batch of cranes with the running peak of the payload's and
   the absorber's swing (the measurement of :func:`crane_absorber.studies.steady.
   steady_amplitudes`) inside the kernel, specialised to the batch's :class:`~crane_absorber.
-  rhs.Spec`. The cranes are split into contiguous blocks run on threads (the kernel releases
-  the GIL); within a block, each step is one straight-line loop over the cranes that the
-  compiler vectorises (4 cranes per AVX2 instruction), with its own sin/cos
-  (:func:`batch_trig`, within 2 ulp of libm's) because a call to libm stops vectorisation.
-  (LLVM inlines them; numba 0.58, Ubuntu 24.04's, leaves the loop scalar, with the same
-  results. Forcing numba's own inlining made 0.58 compile for minutes.)
-  Each crane's arithmetic is its own, so the result does not depend on the number of threads
-  nor on the blocks.
+  rhs.Spec`. The cranes are cut into tiles of :data:`TILE` (tile b: cranes b TILE ..
+  (b + 1) TILE - 1), each integrated through all its steps while its state stays in the
+  cache; threads take the next tile when they finish one (the kernel releases the GIL).
+  Within a tile, each step is one straight-line loop over the cranes that the compiler
+  vectorises (4 cranes per AVX2 instruction), the four RK4 stages in registers, with its own
+  sin/cos (:func:`batch_trig`, within 1 ulp of libm's, sin and cos of one angle from one
+  range reduction; the forcing's sin at the later RK4 stages by the addition theorem from
+  the one at stage 1) because a call to libm stops vectorisation, and with FMA contraction
+  (numba's fastmath ``contract`` only). (LLVM inlines them; numba 0.58, Ubuntu 24.04's,
+  leaves the loop scalar, with the same results to rounding. Forcing numba's own inlining
+  made 0.58 compile for minutes.) Each crane's arithmetic is its own and each crane is
+  always in the same place of the same tile, so the result does not depend on the number of
+  threads.
 - :func:`stepper`: ``advance(n, t0, steps, h, th1, th2, w1, w2, fields)`` of the live
   stepper, the general right-hand side (every input may change between two steps, so nothing
   is baked in and one compilation serves every crane).
@@ -30,9 +35,14 @@ is False when numba is missing or ``CRANE_ABSORBER_JIT=0``; the callers then use
 path (same equations, same results to rounding).
 """
 
+import ast
+import fractions
+import functools
 import hashlib
 import importlib.util
+import math
 import os
+import re
 import sys
 import tempfile
 import threading
@@ -184,30 +194,99 @@ def _indent(lines, depth):
     return ''.join(f'{pad}{line}\n' for line in lines)
 
 
-_TRIG = """
+_FMA = """
+FMA = {'contract'}
+"""
+
+# pi to 50 digits: exact enough for the economised polynomials below (their fit is to 1e-17).
+_PI = fractions.Fraction(314159265358979323846264338327950288419716939937510, 10 ** 50)
+
+
+@functools.lru_cache(maxsize=None)
+def trig_coefficients(kind, keep=6, terms=14):
+    """
+    Return the polynomial of the batch kernel's ``sin`` or ``cos`` on [-pi/4, pi/4].
+
+    ``sin r = r + r z P(z)`` and ``cos r = 1 - z / 2 + z^2 Q(z)`` with ``z = r^2``: the
+    Taylor series of P (or Q) to ``terms`` terms, *economised* to ``keep`` coefficients
+    (written in Chebyshev polynomials of z over [0, (pi/4)^2], the higher ones dropped), in
+    exact rational arithmetic. What is dropped bounds the error of P (Q): below 2.1e-17
+    (1.3e-18) with the default 6 coefficients, under 0.1 ulp of sin r (cos r), where the
+    Taylor polynomial of the same accuracy needs 8 (Q: 8) terms. Returns
+    ``(coefficients of z^0, z^1, ... as floats, bound of the dropped part)``.
+    """
+    fraction = fractions.Fraction
+    if kind == 'sin':
+        coef = [fraction((-1) ** (k + 1), math.factorial(2 * k + 3)) for k in range(terms)]
+    else:
+        coef = [fraction((-1) ** k, math.factorial(2 * k + 4)) for k in range(terms)]
+    half = (_PI / 4) ** 2 / 2            # z = half (x + 1), x in [-1, 1]
+    # The polynomial in x, then its Chebyshev coefficients (x^j in T_0 .. T_j).
+    in_x = [fraction(0)] * terms
+    for k, value in enumerate(coef):
+        for j in range(k + 1):
+            in_x[j] += value * math.comb(k, j) * half ** k
+    cheb = [[fraction(1)], [fraction(0), fraction(1)]]
+    while len(cheb) < terms:
+        shifted = [fraction(0)] + [2 * v for v in cheb[-1]]
+        for i, v in enumerate(cheb[-2]):
+            shifted[i] -= v
+        cheb.append(shifted)
+    series = [fraction(0)] * terms
+    rest = list(in_x)
+    for k in range(terms - 1, -1, -1):
+        series[k] = rest[k] / cheb[k][k]
+        for i, v in enumerate(cheb[k]):
+            rest[i] -= series[k] * v
+    kept_x = [fraction(0)] * keep
+    for k in range(keep):
+        for i, v in enumerate(cheb[k]):
+            kept_x[i] += series[k] * v
+    # Back to z: x = z / half - 1.
+    in_z = [fraction(0)] * keep
+    for j, value in enumerate(kept_x):
+        for i in range(j + 1):
+            in_z[i] += value * math.comb(j, i) * (-1) ** (j - i) / half ** i
+    return tuple(float(v) for v in in_z), float(sum(abs(v) for v in series[keep:]))
+
+
+def _horner(coefficients):
+    """Python source of the polynomial in ``z`` with these coefficients, by Horner's rule."""
+    text = repr(coefficients[-1])
+    for value in coefficients[-2::-1]:
+        text = f'{value!r} + z * ({text})'
+    return text
+
+
+def _trig_source():
+    """Return the numba source of the batch kernel's sin and cos."""
+    sin_p, _ = trig_coefficients('sin')
+    cos_q, _ = trig_coefficients('cos')
+    return f"""
 
 # sin and cos for the batch kernel, written so that the loop over the cranes vectorises (no
-# call, no branch): reduction by pi/2 in three parts, Taylor polynomials on [-pi/4, pi/4]
-# (terms to x^17 and x^18, below half an ulp there), the quadrant by selects. Within 1 ulp of
-# libm's; with both of one argument in one stage the compiler evaluates them once.
+# call, no branch, no float -> int conversion): reduction by pi/2 in three parts, polynomials
+# on [-pi/4, pi/4] (crane_absorber.kernels.trig_coefficients: Taylor series economised, their
+# error below 0.1 ulp), the quadrant by selects. Within 1 ulp of libm's; with both of one
+# argument in one stage the compiler evaluates them once. The rounding is np.floor's (a
+# float): math.floor returns an integer, and a vector double -> int64 conversion does not
+# exist before AVX-512, so LLVM would convert each lane in scalar code. 'contract' lets LLVM
+# fuse a * b + c into one FMA (one rounding instead of two); no other fast-math flag is set,
+# so NaN, infinities and the order of the operations are kept.
 TWO_OVER_PI = 0.6366197723675814
 PIO2_1 = 1.5707963267341256
 PIO2_2 = 6.077100506506192e-11
 PIO2_3 = 2.0222662487959506e-21
 
 
-@njit(error_model='numpy')
+@njit(error_model='numpy', fastmath=FMA)
 def _sincos(x):
-    k = floor(x * TWO_OVER_PI + 0.5)
+    k = np.floor(x * TWO_OVER_PI + 0.5)
     r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3
     z = r * r
-    s = r + r * z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z * (
-        1.0 / 362880.0 + z * (-1.0 / 39916800.0 + z * (1.0 / 6227020800.0 + z * (
-            -1.0 / 1307674368000.0 + z * (1.0 / 355687428096000.0))))))))
-    c = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40320.0 + z * (
-        -1.0 / 3628800.0 + z * (1.0 / 479001600.0 + z * (-1.0 / 87178291200.0 + z * (
-            1.0 / 20922789888000.0 + z * (-1.0 / 6402373705728000.0)))))))))
-    q = k - 4.0 * floor(k * 0.25)
+    s = r + r * z * ({_horner(sin_p)})
+    c = 1.0 + z * (-0.5 + z * ({_horner(cos_q)}))
+    q = k - 4.0 * np.floor(k * 0.25)
     odd = q == 1.0 or q == 3.0
     a = c if odd else s
     b = s if odd else c
@@ -231,38 +310,138 @@ TILE = 256
 
 def _vector_lines(spec):
     """RK4 lines of ``spec`` with the vectorisable sin/cos."""
-    import re
-
     return [re.sub(r'\b(sin|cos)\(', lambda m: 'v' + m.group(1) + '(', line)
             for line in rhs.rk4_lines(spec)]
+
+
+def _slope_in_t(node):
+    """Return ``c`` (an AST free of ``t``) if ``node`` is ``c * t + (terms free of t)``."""
+    names = {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
+    if 't' not in names:
+        return ast.Constant(0.0)
+    if isinstance(node, ast.Name):
+        return ast.Constant(1.0)
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+        inner = _slope_in_t(node.operand)
+        return None if inner is None else ast.UnaryOp(ast.USub(), inner)
+    if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Add, ast.Sub)):
+        a, b = _slope_in_t(node.left), _slope_in_t(node.right)
+        if a is None or b is None:
+            return None
+        return ast.BinOp(a, type(node.op)(), b)
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult):
+        for this, other in ((node.left, node.right), (node.right, node.left)):
+            if 't' not in {n.id for n in ast.walk(other) if isinstance(n, ast.Name)}:
+                inner = _slope_in_t(this)
+                return None if inner is None else ast.BinOp(other, ast.Mult(), inner)
+    return None
+
+
+def _phase_rotations(lines):
+    """
+    Rewrite the sin/cos of the time alone (the forcing phase) at the later RK4 stages.
+
+    A call ``vsin(A(t))`` whose argument depends on the time and the fields only, and is
+    linear in the time, is evaluated once per step, at stage 1, with its partner ``vcos``
+    (one range reduction); at ``t + hh`` and ``t + h`` (stages 2 to 4) the addition theorem
+    gives it from those two and ``cos``/``sin`` of ``slope * hh`` and ``slope * h``,
+    per-crane constants computed once per tile. Returns ``(lines, rotations)``,
+    ``rotations`` a list of the slope expressions (source text), the rewritten lines reading
+    ``rot<m>_c_hh, rot<m>_s_hh, rot<m>_c_h, rot<m>_s_h``.
+    """
+    parsed = []
+    for line in lines:
+        target, _, expr = line.partition(' = ')
+        node = ast.parse(expr, mode='eval').body if ',' not in target else None
+        parsed.append((target, node))
+    state_free = {'t', 'h', 'hh'}
+
+    def time_call(node):
+        if not (isinstance(node, ast.Call) and getattr(node.func, 'id', '') in
+                ('vsin', 'vcos') and len(node.args) == 1):
+            return None
+        names = {n.id for n in ast.walk(node.args[0]) if isinstance(n, ast.Name)}
+        if 't' not in names or not all(n in state_free or n.startswith('p_') for n in names):
+            return None
+        return node.func.id, node.args[0]
+
+    def shifted(arg, delta):
+        class Shift(ast.NodeTransformer):
+            def visit_Name(self, node):
+                if node.id == 't':
+                    return ast.parse(f'(t + {delta})', mode='eval').body
+                return node
+        return ast.dump(Shift().visit(ast.parse(ast.unparse(arg), mode='eval').body))
+
+    out, rotations, later = list(lines), [], {}
+    for index, (target, node) in enumerate(parsed):
+        call = time_call(node) if node is not None else None
+        if call is None:
+            continue
+        kind, arg = call
+        key = ast.dump(arg)
+        if key in later:                      # a later stage of a rotated phase
+            m, delta = later[key]
+            c, s = f'rot{m}_c_{delta}', f'rot{m}_s_{delta}'
+            out[index] = (f'{target} = _ph{m}_s * {c} + _ph{m}_c * {s}' if kind == 'vsin'
+                          else f'{target} = _ph{m}_c * {c} - _ph{m}_s * {s}')
+            continue
+        names = {n.id for n in ast.walk(arg) if isinstance(n, ast.Name)}
+        slope = _slope_in_t(arg)
+        if names & {'h', 'hh'} or slope is None:
+            continue
+        m = len(rotations)
+        rotations.append(ast.unparse(slope))
+        text = ast.unparse(arg)
+        out[index] = (f'_ph{m}_s = vsin({text})\n_ph{m}_c = vcos({text})\n'
+                      f'{target} = _ph{m}_{kind[1]}')
+        for delta in ('hh', 'h'):
+            later[shifted(arg, delta)] = (m, delta)
+    return [part for line in out for part in line.split('\n')], rotations
 
 
 def steady_source(spec):
     """
     Return the generated numba source of the steady-amplitude batch kernel for ``spec``.
 
-    Per step, one loop over the block's cranes takes the RK4 step (straight-line code that
-    the compiler vectorises), then, during the measurement, a second loop tracks the peaks;
+    Per step, one loop over the tile's cranes takes the RK4 step (straight-line code that
+    the compiler vectorises; the forcing phase's sin at the later stages by
+    :func:`_phase_rotations`), then, during the measurement, a second loop tracks the peaks;
     every ``check_every`` steps a third checks for divergence. Each crane's arithmetic is
-    its own, so the result does not depend on how the cranes are split into blocks.
+    its own, so the result does not depend on which thread runs which tile.
     """
     fields = spec.variables
     load = [f'p_{f} = fields[{k}, i]' for k, f in enumerate(fields)]
+    lines, rotations = _phase_rotations(_vector_lines(spec))
+    turns = []
+    for m, slope in enumerate(rotations):
+        turns += [f'rot[{4 * m + 2 * d}, j] = vcos(({slope}) * {delta})'
+                  for d, delta in enumerate(('hh', 'h'))]
+        turns += [f'rot[{4 * m + 2 * d + 1}, j] = vsin(({slope}) * {delta})'
+                  for d, delta in enumerate(('hh', 'h'))]
+    turn = (f"""\
+    rot = np.empty(({max(1, 4 * len(rotations))}, n))
+    for j in range(n):
+        i = lo + j
+""" + _indent(load + turns, 2)) if rotations else ''
+    for m in range(len(rotations)):
+        load += [f'rot{m}_{part}_{delta} = rot[{4 * m + 2 * d + k}, j]'
+                 for d, delta in enumerate(('hh', 'h')) for k, part in enumerate('cs')]
     step = _indent(load, 3) + """\
             th1 = sv[0, j]
             th2 = sv[1, j]
             w1 = sv[2, j]
             w2 = sv[3, j]
-""" + _indent(_vector_lines(spec), 3) + """\
+""" + _indent(lines, 3) + """\
             sv[0, j] = th1
             sv[1, j] = th2
             sv[2, j] = w1
             sv[3, j] = w2
 """
     return _HEADER.replace('from math import cos, fabs, isfinite, sin, sqrt',
-                           'from math import fabs, floor, isfinite, sqrt') + _TRIG + f"""
+                           'from math import fabs, isfinite, sqrt') + _FMA + _trig_source() + f"""
 
-@njit(cache=True, nogil=True, error_model='numpy')
+@njit(cache=True, nogil=True, error_model='numpy', fastmath=FMA)
 def tile(lo, hi, x0, fields, start, on_body2, first, steps, h, check_every, max_rate,
          out_peak, out_state, bad):
     # Cranes lo..hi-1: RK4 from t = 0 in `steps` steps of h, peaks tracked after step `first`.
@@ -283,7 +462,7 @@ def tile(lo, hi, x0, fields, start, on_body2, first, steps, h, check_every, max_
         for c in range(4):
             sv[c, j] = x0[lo + j, c]
     hh = 0.5 * h
-    for k in range(steps):
+{turn}    for k in range(steps):
         t = k * h
         for j in range(n):
             i = lo + j
@@ -375,7 +554,7 @@ def advance(n, t0, k0, h, th1, th2, w1, w2, fields, max_rate):
 def batch_trig():
     """Return ``(sin, cos)`` of the batch kernel, compiled (for tests and comparisons)."""
     source = (_HEADER.replace('from math import cos, fabs, isfinite, sin, sqrt',
-                              'from math import floor') + _TRIG)
+                              'from math import fabs, sqrt') + _FMA + _trig_source())
     module = _load(source, 'trig')
     return module.vsin, module.vcos
 
@@ -443,27 +622,37 @@ def steady_batch(spec, x0, fields, start, on_body2, first, steps, h, check_every
     state = np.zeros((n, 4))
     bad = np.full(n, -1, dtype=np.int64)
     threads = default_threads() if threads is None else int(threads)
-    blocks = max(1, min(threads, n))
-    edges = [n * b // blocks for b in range(blocks + 1)]
+    tiles = -(-n // TILE)
+    workers = max(1, min(threads, tiles))
     args = (x0, fields, start, on_body2, int(first), int(steps), float(h), int(check_every),
             float(max_rate), peak, state, bad)
-    if blocks == 1:
+    if workers == 1:
         kernel(0, n, *args)
     else:
+        # Tile b is always cranes b TILE .. (b + 1) TILE - 1, whichever thread runs it, so
+        # every crane goes through the same code (vector body or remainder) at any thread
+        # count. The threads take the next tile when they are done with one: a thread whose
+        # core is busy with other work takes fewer tiles instead of holding up the others.
         errors = []
+        queue = iter(range(tiles))
+        lock = threading.Lock()
 
-        def run(lo, hi):
+        def run():
             try:
-                kernel(lo, hi, *args)
+                while not errors:
+                    with lock:
+                        b = next(queue, None)
+                    if b is None:
+                        return
+                    kernel(b * TILE, min(n, (b + 1) * TILE), *args)
             except BaseException as exc:  # handed to the caller below
                 errors.append(exc)
 
         kernel(0, 0, *args)  # compile (or load) once, before the threads start
-        workers = [threading.Thread(target=run, args=(edges[b], edges[b + 1]))
-                   for b in range(blocks)]
-        for worker in workers:
+        pool = [threading.Thread(target=run) for _ in range(workers)]
+        for worker in pool:
             worker.start()
-        for worker in workers:
+        for worker in pool:
             worker.join()
         if errors:
             raise errors[0]
