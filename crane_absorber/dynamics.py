@@ -62,10 +62,25 @@ class Params(NamedTuple):
     length_accel: float     # m/s^2, constant over the step
     t_ref: float            # s
     locked: float           # 1.0: absorber locked rigid to the cable
+    first_moment_rate: float = 0.0   # S' at t_ref, kg m/s (masses moving along their arms)
+    first_moment_accel: float = 0.0  # S'', kg m/s^2, constant over the step
+    inertia_rate: float = 0.0        # J' at t_ref, kg m^2/s
+    inertia_accel: float = 0.0       # J'' at t_ref, kg m^2/s^2
+
+
+MOTION_FIELDS = ('first_moment_rate', 'first_moment_accel', 'inertia_rate', 'inertia_accel')
+"""The :class:`Params` fields of moving absorber masses: all 0.0 while the masses are still."""
+
+
+def masses_move(p):
+    """Return True when the (scalar) parameters ``p`` have moving absorber masses."""
+    return bool(p.first_moment_rate or p.first_moment_accel or p.inertia_rate
+                or p.inertia_accel)
 
 
 def make_params(two_body, force=None, *, ext_force=(0.0, 0.0), suspension_accel=(0.0, 0.0),
-                length=None, length_rate=0.0, length_accel=0.0, t_ref=0.0, locked=False):
+                length=None, length_rate=0.0, length_accel=0.0, t_ref=0.0, locked=False,
+                motion=None):
     """
     Flat :class:`Params` from a :class:`~crane_absorber.model.TwoBody` and its inputs.
 
@@ -85,6 +100,10 @@ def make_params(two_body, force=None, *, ext_force=(0.0, 0.0), suspension_accel=
         Time of the hoist state, s.
     locked : bool
         Absorber locked rigid to the cable.
+    motion : Body2Motion, optional
+        Body 2's S, J and their rates at ``t_ref`` while its masses move along their arms
+        (:func:`crane_absorber.model.body2_motion`); default: the two-body model's S and J,
+        still.
 
     """
     tb = two_body
@@ -92,7 +111,7 @@ def make_params(two_body, force=None, *, ext_force=(0.0, 0.0), suspension_accel=
     if force is not None:
         amp, freq, phase = force.amplitude, force.frequency, force.phase
         follower = 1.0 if force.direction == 'follower' else 0.0
-    return Params(
+    p = Params(
         hub_mass=tb.hub_mass, first_moment=tb.first_moment,
         inertia=tb.inertia if tb.has_body2 else 1.0, c1=tb.suspension_damping,
         c2=tb.joint_damping if tb.has_body2 else 0.0,
@@ -104,6 +123,17 @@ def make_params(two_body, force=None, *, ext_force=(0.0, 0.0), suspension_accel=
         length=tb.cable_length if length is None else float(length),
         length_rate=float(length_rate), length_accel=float(length_accel), t_ref=float(t_ref),
         locked=1.0 if (locked and tb.has_body2) else 0.0)
+    if motion is not None and tb.has_body2:
+        p = with_motion(p, motion)
+    return p
+
+
+def with_motion(p, motion):
+    """Return ``p`` with body 2's S, J and rates of ``motion`` (a Body2Motion)."""
+    return p._replace(first_moment=motion.first_moment, inertia=motion.inertia,
+                      first_moment_rate=motion.first_moment_rate,
+                      first_moment_accel=motion.first_moment_accel,
+                      inertia_rate=motion.inertia_rate, inertia_accel=motion.inertia_accel)
 
 
 def stack_params(params_list):
@@ -117,6 +147,20 @@ def hoist_state(t, p):
     tau = t - p.t_ref
     return (p.length + p.length_rate * tau + 0.5 * p.length_accel * tau * tau,
             p.length_rate + p.length_accel * tau, p.length_accel)
+
+
+def body2_state(t, p):
+    """
+    Body 2's (S, S', S'', J, J') at time ``t`` while its masses move along their arms.
+
+    S is quadratic in the time from ``t_ref`` (S'' constant over the step), J its second-order
+    Taylor polynomial about ``t_ref``; both are S and J exactly when the rates are zero.
+    """
+    tau = t - p.t_ref
+    return (p.first_moment + p.first_moment_rate * tau + 0.5 * p.first_moment_accel * tau * tau,
+            p.first_moment_rate + p.first_moment_accel * tau, p.first_moment_accel,
+            p.inertia + p.inertia_rate * tau + 0.5 * p.inertia_accel * tau * tau,
+            p.inertia_rate + p.inertia_accel * tau)
 
 
 def side_force(t, th1, th2, p, sin, cos):
@@ -137,7 +181,8 @@ def accelerations(t, th1, th2, w1, w2, p, sin, cos):
     expression serves the live stepper, the batch integrator and the linearisation.
     """
     l, dl, ddl = hoist_state(t, p)
-    m, S, J = p.hub_mass, p.first_moment, p.inertia
+    S, dS, ddS, J, dJ = body2_state(t, p)
+    m = p.hub_mass
     sin1, cos1, sin2, cos2 = sin(th1), cos(th1), sin(th2), cos(th2)
     c = cos1 * cos2 + sin1 * sin2    # cos(th1 - th2)
     s = sin1 * cos2 - cos1 * sin2    # sin(th1 - th2)
@@ -148,9 +193,9 @@ def accelerations(t, th1, th2, w1, w2, p, sin, cos):
     damp1 = p.c1 * w1 - rel * p.c2 * (w2 - w1)
     damp2 = p.c2 * (w2 - rel * w1)
     f1 = (-S * l * s * w2 * w2 - 2.0 * m * l * dl * w1 - m * l * (ge * sin1 + ax * cos1)
-          - damp1 + l * (fx * cos1 - fy * sin1))
+          - damp1 + l * (fx * cos1 - fy * sin1) + l * (ddS * s - 2.0 * dS * c * w2))
     f2 = (S * l * s * w1 * w1 - 2.0 * S * dl * c * w1 - S * ddl * s - S * (ge * sin2 + ax * cos2)
-          - damp2 + p.payload_lever * (fx * cos2 - fy * sin2))
+          - damp2 + p.payload_lever * (fx * cos2 - fy * sin2) - dJ * w2)
     m11 = m * l * l
     m12 = S * l * c
     det = m11 * J - m12 * m12
@@ -219,16 +264,19 @@ def energy(x, p, t=0.0):
     """
     Kinetic plus potential energy, J, at fixed cable length and a still suspension.
 
-    Works for a scalar state or a batch (``x`` of shape (..., 4)).
+    With moving absorber masses S, S', J are taken at ``t`` and T has the term
+    - S' l th1' sin(th1 - th2); the masses' own 1/2 m h'^2 along their arms (a function of
+    time alone) is not in. Works for a scalar state or a batch (``x`` of shape (..., 4)).
     """
     x = np.asarray(x, dtype=float)
     th1, th2, w1, w2 = x[..., 0], x[..., 1], x[..., 2], x[..., 3]
     l = hoist_state(t, p)[0]  # noqa: E741 (the paper's cable length l)
-    inertia = np.where(np.asarray(p.first_moment) > 0, p.inertia, 0.0)
-    kinetic = (0.5 * p.hub_mass * l * l * w1 * w1 + p.first_moment * l * np.cos(th1 - th2)
-               * w1 * w2 + 0.5 * inertia * w2 * w2)
+    S, dS, _, J, _ = body2_state(t, p)
+    inertia = np.where(np.asarray(p.first_moment) > 0, J, 0.0)
+    kinetic = (0.5 * p.hub_mass * l * l * w1 * w1 + S * l * np.cos(th1 - th2)
+               * w1 * w2 + 0.5 * inertia * w2 * w2 - dS * l * np.sin(th1 - th2) * w1)
     potential = (-p.hub_mass * p.gravity * l * np.cos(th1)
-                 - p.first_moment * p.gravity * np.cos(th2))
+                 - S * p.gravity * np.cos(th2))
     return kinetic + potential
 
 

@@ -105,7 +105,8 @@ class Stepper:
         Initial time, s.
     compiled : bool, optional
         Step with the compiled kernel (:func:`crane_absorber.kernels.stepper`, general
-        right-hand side) or with the inlined Python RK4 specialised to the parameters
+        right-hand side; its variant without the moving-mass terms while the absorber masses
+        are still) or with the inlined Python RK4 specialised to the parameters
         (:func:`crane_absorber.rhs.rk4_step`). Default: compiled when numba is there. The
         kernel is compiled (or loaded from numba's cache) here, before the first step. Both
         give the same states (libm's sin/cos in both; the tests compare them).
@@ -117,7 +118,10 @@ class Stepper:
         self.params = params
         self.step = _check_step(step)
         self.compiled = kernels.available() if compiled is None else bool(compiled)
-        self._advance = kernels.warm_stepper() if self.compiled else None
+        # Two kernels: the moving-mass terms pruned (masses still), and the general one.
+        self._kernels = ((kernels.warm_stepper(rhs.STILL), kernels.warm_stepper())
+                         if self.compiled else None)
+        self._advance = self._kernels[0] if self.compiled else None
         self._spec_of = self._python_step = self._fields_of = self._fields = None
         self.reset(state, t0)
 
@@ -187,6 +191,7 @@ class Stepper:
             # Floats, always: an int or a numpy scalar would not compile a second variant.
             self._fields = tuple(map(float, p))
             self._fields_of = p
+            self._advance = self._kernels[dynamics.masses_move(p)]
         out = self._advance(n, self._t0, self.steps, self.step, *self.state, self._fields,
                             MAX_ANGLE_RATE)
         taken, status = out[8], out[9]

@@ -19,7 +19,9 @@ and compiled by numba, an optional dependency (``python3-numba``; ``numba`` on P
   nor on the blocks.
 - :func:`stepper`: ``advance(n, t0, steps, h, th1, th2, w1, w2, fields)`` of the live
   stepper, the general right-hand side (every input may change between two steps, so nothing
-  is baked in and one compilation serves every crane).
+  is baked in and one compilation serves every crane), in two variants: with the terms of
+  moving absorber masses and without them (:data:`crane_absorber.rhs.STILL`, what runs while
+  the masses are still).
 
 Compilation: the generated source is written to a cache directory (``CRANE_ABSORBER_CACHE``,
 default ``~/.cache/crane_absorber``) and compiled with numba's ``cache=True``, so a kernel is
@@ -341,10 +343,15 @@ def steady(lo, hi, x0, fields, start, on_body2, first, steps, h, check_every, ma
 """
 
 
-def stepper_source():
-    """Return the generated numba source of the live stepper's ``advance`` (general spec)."""
-    spec = rhs.GENERAL
-    load = [f'p_{f} = fields[{k}]' for k, f in enumerate(spec.variables)]
+def stepper_source(spec=rhs.GENERAL):
+    """
+    Return the generated numba source of the live stepper's ``advance``.
+
+    ``spec`` is :data:`~crane_absorber.rhs.GENERAL` (every field a variable) or
+    :data:`~crane_absorber.rhs.STILL` (the same with the absorber masses still); either way
+    ``fields`` holds every :class:`~crane_absorber.dynamics.Params` field in its order.
+    """
+    load = [f'p_{f} = fields[{rhs.FIELDS.index(f)}]' for f in spec.variables]
     check = '        if not (isfinite(th1) and isfinite(th2) and isfinite(w1) and isfinite(w2)):'
     return _HEADER + f"""
 
@@ -380,14 +387,14 @@ def steady_kernel(spec):
     return _load(steady_source(spec), 'steady').steady
 
 
-def stepper():
-    """Return the live stepper's compiled ``advance`` (compiled or loaded once)."""
-    return _load(stepper_source(), 'stepper').advance
+def stepper(spec=rhs.GENERAL):
+    """Return the live stepper's compiled ``advance`` for ``spec`` (compiled or loaded once)."""
+    return _load(stepper_source(spec), 'stepper').advance
 
 
-def warm_stepper():
-    """Compile (or load) the stepper kernel now, e.g. before a live loop's first tick."""
-    func = stepper()
+def warm_stepper(spec=rhs.GENERAL):
+    """Compile (or load) a stepper kernel now, e.g. before a live loop's first tick."""
+    func = stepper(spec)
     func(0, 0.0, 0, 0.01, 0.0, 0.0, 0.0, 0.0, tuple(0.0 for _ in rhs.FIELDS), 1.0)
     return func
 

@@ -36,6 +36,7 @@ and II, Omega1^2 = g / l1 for Case III), so the paper's figures with Omega = 1 m
 
 from dataclasses import dataclass, field, replace
 import math
+from typing import NamedTuple
 
 from crane_absorber.errors import (  # noqa: F401 (re-exported: model.check_* and the errors)
 
@@ -277,6 +278,81 @@ def reduce_arms(arms):
     sy = sum(a.mass * a.distance * math.cos(a.angle) for a in arms)
     inertia = sum(a.mass * a.distance ** 2 for a in arms)
     return math.hypot(sx, sy), inertia, math.atan2(sx, sy)
+
+
+# --------------------------------------------------------------------------------------------
+# Masses that move along their arms (retuning)
+
+
+class Body2Motion(NamedTuple):
+    """
+    Body 2's first moment and inertia about the hub, with their time derivatives.
+
+    While absorber masses move along their arms S and J change with time; the equations of
+    motion then need S', S'' and J' (docs/model.md, *Moving absorber masses*).
+    """
+
+    first_moment: float          # S, kg m
+    first_moment_rate: float     # S', kg m/s
+    first_moment_accel: float    # S'', kg m/s^2
+    inertia: float               # J, kg m^2
+    inertia_rate: float          # J', kg m^2/s
+    inertia_accel: float         # J'', kg m^2/s^2
+
+
+def moving_masses(crane):
+    """
+    Return the masses of body 2 that a geometry change moves along their own arms.
+
+    Returns
+    -------
+    tuple of (field, mass, projection)
+        The absorber field (m) that sets the masses' distance from the hub, their total mass
+        (kg) and the cosine of their arms' angle from body 2's first-moment axis: Case I the
+        payload at ``payload_drop``, Case II the absorber at ``length``, the tri-pendulum its
+        lower mass at ``arm_length`` and its two upper masses (at +-120 deg, cosine -1/2) at
+        ``side_arm_length``. Empty for the payload alone and for general arms.
+
+    """
+    a = crane.absorber
+    if a.kind == 'cable':
+        return (('payload_drop', crane.payload.mass, 1.0),)
+    if a.kind == 'below':
+        return (('length', a.mass, 1.0),)
+    if a.kind == 'tri_pendulum':
+        return (('arm_length', a.arm_mass, 1.0), ('side_arm_length', 2.0 * a.arm_mass, -0.5))
+    return ()
+
+
+def body2_motion(masses, distance, rate=None, accel=None):
+    """
+    Return body 2's :class:`Body2Motion` from its moving masses and their distances.
+
+    Each mass m at distance h (rate h', acceleration h'') along an arm at cosine c from the
+    first-moment axis adds m c h to S and m h^2 to J, so S' = sum m c h', S'' = sum m c h'',
+    J' = 2 sum m h h', J'' = 2 sum m (h'^2 + h h''). The arms' directions are fixed in body 2
+    and keep the first moment on its axis (the tri-pendulum's upper pair moves together).
+
+    Parameters
+    ----------
+    masses : tuple
+        :func:`moving_masses` of the crane.
+    distance, rate, accel : dict
+        h (m), h' (m/s), h'' (m/s^2) by field; missing rates and accelerations are 0.
+
+    """
+    rate = rate or {}
+    accel = accel or {}
+    s = ds = dds = j = dj = ddj = 0.0
+    for name, mass, cosine in masses:
+        h, v, a = distance[name], rate.get(name, 0.0), accel.get(name, 0.0)
+        s += mass * cosine * h
+        ds += mass * cosine * v
+        dds += mass * cosine * a
+        j += mass * h * h
+        dj += 2.0 * mass * h * v
+        ddj += 2.0 * mass * (v * v + h * a)
+    return Body2Motion(s, ds, dds, j, dj, ddj)
 
 
 # --------------------------------------------------------------------------------------------

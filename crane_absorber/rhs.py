@@ -3,7 +3,8 @@ Right-hand sides specialised to one crane configuration, generated from the one 
 
 The source of truth stays :func:`crane_absorber.dynamics.accelerations`. This module reads
 its source (and that of the straight-line helpers it calls, :func:`~crane_absorber.dynamics.
-hoist_state` and :func:`~crane_absorber.dynamics.side_force`), inlines the helpers, and
+hoist_state`, :func:`~crane_absorber.dynamics.body2_state` and
+:func:`~crane_absorber.dynamics.side_force`), inlines the helpers, and
 rewrites the straight-line code for a :class:`Spec`: the fields of
 :class:`~crane_absorber.dynamics.Params` known to be a constant (zero inputs, the 0/1 flags)
 become that constant, every other field becomes a variable ``p_<field>``. Then:
@@ -11,7 +12,7 @@ become that constant, every other field becomes a variable ``p_<field>``. Then:
 - constants are folded and the identities ``x * 0 = 0``, ``x * 1 = x``, ``x + 0 = x``,
   ``x + (y - x) = y`` (the lock blend), ``sin(0) = 0``, ``cos(0) = 1`` applied, so a term
   whose input is absent is not evaluated at all (no hoisting, no lock, no extra force, no
-  suspension motion in a steady-state map);
+  suspension motion in a steady-state map, no moving absorber masses);
 - every ``sin``/``cos`` of the same argument is computed once (the side force's ``cos`` of the
   cable angle reuses the model's ``cos(th1)``);
 - dead assignments are removed.
@@ -42,7 +43,8 @@ FLAGS = ('relative', 'payload_on_body2', 'follower', 'locked')
 
 FIELDS = dynamics.Params._fields
 
-_INLINED = {'hoist_state': dynamics.hoist_state, 'side_force': dynamics.side_force}
+_INLINED = {'hoist_state': dynamics.hoist_state, 'body2_state': dynamics.body2_state,
+            'side_force': dynamics.side_force}
 _TRIG = ('sin', 'cos')
 
 
@@ -68,6 +70,9 @@ class Spec(NamedTuple):
 
 GENERAL = Spec(())
 """The spec that knows nothing: every field a variable (the general path)."""
+
+STILL = Spec(tuple(sorted((f, 0.0) for f in dynamics.MOTION_FIELDS)))
+"""The general path with the absorber masses still (the moving-mass terms pruned)."""
 
 
 def spec_of(params):

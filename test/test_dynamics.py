@@ -73,8 +73,11 @@ class PointMasses:
 
     def __init__(self, crane, force=None, ext_force=(0.0, 0.0), suspension_accel=(0.0, 0.0),
                  suspension_velocity=(0.0, 0.0), length=None, length_rate=0.0,
-                 length_accel=0.0, t_ref=0.0):
+                 length_accel=0.0, t_ref=0.0, motion=None):
         p, a = crane.payload, crane.absorber
+        # Moving masses: {absorber field: h(t)} (complex-safe), the distance of the masses
+        # that field sets, as a function of time.
+        self.motion = dict(motion or {})
         self.g = crane.gravity
         self.force = force
         self.ext = ext_force
@@ -85,25 +88,32 @@ class PointMasses:
         self.c1, self.c2 = p.damping, a.damping
         self.relative = a.damping_mode == 'relative'
         self.has_body2 = a.kind != 'none'
-        # Each point: (mass, distance from the hub along body 2, angle from the th2 axis).
+        # Each point: (mass, distance from the hub along body 2, angle from the th2 axis), and
+        # the absorber field that sets its distance (None: it does not move).
         if a.kind == 'none':
             self.points, self.payload = [(p.mass, 0.0, 0.0)], 0
+            self.fields = [None]
         elif a.kind == 'cable':
             self.points, self.payload = [(a.mass, 0.0, 0.0), (p.mass, a.payload_drop, 0.0)], 1
+            self.fields = [None, 'payload_drop']
         elif a.kind == 'below':
             self.points, self.payload = [(p.mass, 0.0, 0.0), (a.mass, a.length, 0.0)], 0
+            self.fields = [None, 'length']
         else:
             if a.kind == 'tri_pendulum':
                 arms = [(a.arm_mass, a.arm_length, 0.0), (a.arm_mass, a.side_arm_length, THIRD),
                         (a.arm_mass, a.side_arm_length, -THIRD)]
+                self.fields = [None, 'arm_length', 'side_arm_length', 'side_arm_length']
             else:
                 arms = [(arm.mass, arm.distance, arm.angle) for arm in a.arms]
+                self.fields = [None] * (1 + len(arms))
             sx = sum(m * r * math.sin(b) for m, r, b in arms)
             sy = sum(m * r * math.cos(b) for m, r, b in arms)
             offset = math.atan2(sx, sy)
             self.points = [(p.mass, 0.0, 0.0)] + [(m, r, b - offset) for m, r, b in arms]
             self.payload = 0
         self.masses = np.array([pt[0] for pt in self.points])
+        assert set(self.motion) <= set(self.fields)
 
     def length(self, t):
         l0, rate, accel, t_ref = self.hoist
@@ -121,8 +131,10 @@ class PointMasses:
         ox, oy = self.suspension(t)
         l = self.length(t)  # noqa: E741 (the paper's symbol)
         hx, hy = ox + l * np.sin(th1), oy + l * np.cos(th1)
+        r_of = [self.motion[f](t) if f in self.motion else r
+                for f, (_, r, _) in zip(self.fields, self.points)]
         return [(hx + r * np.sin(th2 + b), hy + r * np.cos(th2 + b))
-                for _, r, b in self.points]
+                for r, (_, _, b) in zip(r_of, self.points)]
 
     def velocities(self, q, qd, t, h=1e-30):
         """Exact total time derivative of the positions along (q', 1), by complex step."""

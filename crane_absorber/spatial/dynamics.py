@@ -33,7 +33,7 @@ elimination written out on the components (:func:`solve_symmetric`), which serve
 stepper does no vector bookkeeping (:func:`energy` keeps the vector form of T and V).
 """
 
-from crane_absorber.spatial.model import hoist_state
+from crane_absorber.spatial.model import body2_state, hoist_state
 import numpy as np
 
 
@@ -110,6 +110,9 @@ def system(t, th1, ps1, qa, qb, w1, v1, wa, wb, p, sin, cos):
     dl = p.length_rate + p.length_accel * tau
     ddl = p.length_accel
     m, S, J, Sb, Jb = p.hub_mass, p.first_moment, p.inertia, p.second_moment, p.second_inertia
+    moving = p.moving
+    if moving:      # absorber masses moving along their arms: S, J of time, and their rates
+        S, dS, ddS, J, dJ, Sb, dSb, ddSb, Jb, dJb = body2_state(t, p)
     rel = p.relative
     # The cable: e1, a1 = de1/dth1, b1 = de1/dps1 = c1 u1, its rate and velocity terms.
     st, ct, sp, cp = sin(th1), cos(th1), sin(ps1), cos(ps1)
@@ -143,6 +146,14 @@ def system(t, th1, ps1, qa, qb, w1, v1, wa, wb, p, sin, cos):
         bx, by, bz = p.c2 * rx, p.c2 * ry, p.c2 * rz
         m22, m23, m33 = J, 0.0, Jb * c2 * c2
         fol_ax, fol_ay, fol_az, fol_uy, fol_uz = dax, day, daz, uby, ubz
+        if moving:
+            # S'' d + 2 S' d' on the hub rows; J' D^T d' = (J' qa', J' cos^2 qa qb') on body 2's.
+            d1x, d1y, d1z = wa * dax + wb * dbx, wa * day + wb * dby, wa * daz + wb * dbz
+            sx = sx + ddS * dx + 2.0 * dS * d1x
+            sy = sy + ddS * dy + 2.0 * dS * d1y
+            sz = sz + ddS * dz + 2.0 * dS * d1z
+            damp_a = damp_a + dJ * wa
+            damp_b = damp_b + dJb * c2 * c2 * wb
     else:
         ch, sh = cos(p.heading), sin(p.heading)
         sa, ca, sb, cb = sin(qa), cos(qa), sin(qb), cos(qb)
@@ -160,6 +171,13 @@ def system(t, th1, ps1, qa, qb, w1, v1, wa, wb, p, sin, cos):
         bx, by, bz = -sh * ga - ch * gb, ch * ga - sh * gb, 0.0 * ga
         m22, m23, m33 = J, 0.0, Jb
         fol_ax = fol_ay = fol_az = fol_uy = fol_uz = 0.0
+        if moving:
+            # S'' d + 2 S' d' of both units on the hub rows; J' qa' (J' qb') on their own.
+            sx = sx + ddS * sa * ch + 2.0 * dS * wa * dax - ddSb * sb * sh + 2.0 * dSb * wb * dbx
+            sy = sy + ddS * sa * sh + 2.0 * dS * wa * day + ddSb * sb * ch + 2.0 * dSb * wb * dby
+            sz = sz + ddS * ca + 2.0 * dS * wa * daz + ddSb * cb + 2.0 * dSb * wb * dbz
+            damp_a = damp_a + dJ * wa
+            damp_b = damp_b + dJb * wb
     # The force on the payload: horizontal, or the heading fixed in the payload cable's frame.
     f = p.force_amplitude * sin(p.force_frequency * t + p.force_phase)
     fch, fsh = cos(p.force_heading), sin(p.force_heading)
@@ -296,26 +314,29 @@ def energy(x, p, t=0.0):
     """
     Kinetic plus potential energy, J, at a still suspension point and fixed cable length.
 
-    T = 1/2 m_t l^2 |e1'|^2 + l e1' . sum S d' + 1/2 sum J |d'|^2,
-    V = -g (m_t l e1_z + sum S d_z). Works for one state or a batch.
+    T = 1/2 m_t l^2 |e1'|^2 + l e1' . sum (S d' + S' d) + 1/2 sum J |d'|^2,
+    V = -g (m_t l e1_z + sum S d_z), with S, S', J at ``t`` (moving masses); the masses' own
+    1/2 m h'^2 along their arms, a function of time alone, is not in. Works for one state or
+    a batch.
     """
     x = np.asarray(x, dtype=float)
     th1, ps1, qa, qb, w1, v1, wa, wb = (x[..., i] for i in range(8))
     l = hoist_state(t, p)[0]  # noqa: E741 (the cable length l)
+    S, dS, _, J, _, Sb, dSb, _, Jb, _ = body2_state(t, p)
     e1, a1, b1, _, _ = sphere_frame(th1, ps1, w1, v1)
     de1 = _lin((w1, a1), (v1, b1))
     if p.spherical:
         d2, da, db, _, _ = sphere_frame(qa, qb, wa, wb)
         dd2 = _lin((wa, da), (wb, db))
-        moment_rate = _lin((p.first_moment, dd2))
-        spin = 0.5 * p.inertia * _dot(dd2, dd2)
-        moment_z = p.first_moment * d2[2]
+        moment_rate = _lin((S, dd2), (dS, d2))
+        spin = 0.5 * J * _dot(dd2, dd2)
+        moment_z = S * d2[2]
     else:
         dA, da, _, _ = unit_frame(qa, wa, p.heading)
         dB, db, _, _ = unit_frame(qb, wb, p.heading + 0.5 * np.pi)
-        moment_rate = _lin((p.first_moment * wa, da), (p.second_moment * wb, db))
-        spin = 0.5 * (p.has_a * p.inertia * wa * wa + p.has_b * p.second_inertia * wb * wb)
-        moment_z = p.first_moment * dA[2] + p.second_moment * dB[2]
+        moment_rate = _lin((S * wa, da), (Sb * wb, db), (dS, dA), (dSb, dB))
+        spin = 0.5 * (p.has_a * J * wa * wa + p.has_b * Jb * wb * wb)
+        moment_z = S * dA[2] + Sb * dB[2]
     kinetic = 0.5 * p.hub_mass * l * l * _dot(de1, de1) + l * _dot(de1, moment_rate) + spin
     potential = -p.gravity * (p.hub_mass * l * e1[2] + moment_z)
     return kinetic + potential

@@ -91,6 +91,16 @@ class SpatialParams(NamedTuple):
     length_rate: float       # m/s at t_ref
     length_accel: float      # m/s^2
     t_ref: float             # s
+    # Moving absorber masses (retuning): the rates at t_ref, 0.0 while the masses are still.
+    first_moment_rate: float = 0.0     # S' of body 2 / unit a, kg m/s
+    first_moment_accel: float = 0.0    # S'', kg m/s^2, constant over the step
+    inertia_rate: float = 0.0          # J', kg m^2/s
+    inertia_accel: float = 0.0         # J'', kg m^2/s^2
+    second_moment_rate: float = 0.0    # the same for the body of qb (= body 2's when spherical)
+    second_moment_accel: float = 0.0
+    second_inertia_rate: float = 0.0
+    second_inertia_accel: float = 0.0
+    moving: float = 0.0                # 1.0: some rate above is not 0 (the terms are evaluated)
 
 
 def _triple(name, value):
@@ -105,7 +115,7 @@ def _triple(name, value):
 
 def make_params(crane, force=None, *, heading=0.0, second_unit=False, force_heading=0.0,
                 ext_force=(0.0, 0.0, 0.0), suspension_accel=(0.0, 0.0, 0.0), length=None,
-                length_rate=0.0, length_accel=0.0, t_ref=0.0):
+                length_rate=0.0, length_accel=0.0, t_ref=0.0, motion=None):
     """
     Flat :class:`SpatialParams` of a planar :class:`~crane_absorber.model.Crane` in space.
 
@@ -131,6 +141,10 @@ def make_params(crane, force=None, *, heading=0.0, second_unit=False, force_head
         (a_x, a_y, a_up) of the suspension point, m/s^2; a_up is upwards.
     length, length_rate, length_accel, t_ref : float
         Hoist state at ``t_ref`` (as the planar :func:`crane_absorber.dynamics.make_params`).
+    motion : Body2Motion, optional
+        S, J and their rates at ``t_ref`` of body 2 (and of the second unit, which moves
+        with the first) while the absorber masses move along their arms
+        (:func:`crane_absorber.model.body2_motion`); default: still.
 
     Returns
     -------
@@ -160,7 +174,7 @@ def make_params(crane, force=None, *, heading=0.0, second_unit=False, force_head
         follower = 1.0 if force.direction == 'follower' else 0.0
     if length is None:
         length = tb.cable_length
-    return SpatialParams(
+    p = SpatialParams(
         hub_mass=tb.hub_mass + (tb.absorber_mass if second_unit else 0.0),
         first_moment=tb.first_moment, inertia=tb.inertia if has_a else 1.0,
         second_moment=tb.first_moment if has_b else 0.0,
@@ -178,13 +192,40 @@ def make_params(crane, force=None, *, heading=0.0, second_unit=False, force_head
         length_rate=check_finite('length_rate', length_rate),
         length_accel=check_finite('length_accel', length_accel),
         t_ref=check_finite('t_ref', t_ref))
+    if motion is not None and has_a:
+        p = with_motion(p, motion)
+    return p
+
+
+def with_motion(p, motion):
+    """
+    Return ``p`` with S, J and rates of ``motion`` (a Body2Motion) for body 2 and unit b.
+
+    Unit b (a second unit, or the spherical body's second angle) takes the same values where
+    it is a body; ``moving`` is set when a rate is not 0.
+    """
+    b = 1.0 if p.has_b else 0.0
+    moving = bool(motion.first_moment_rate or motion.first_moment_accel
+                  or motion.inertia_rate or motion.inertia_accel)
+    return p._replace(
+        first_moment=motion.first_moment, inertia=motion.inertia,
+        first_moment_rate=motion.first_moment_rate,
+        first_moment_accel=motion.first_moment_accel, inertia_rate=motion.inertia_rate,
+        inertia_accel=motion.inertia_accel,
+        second_moment=motion.first_moment if p.has_b else p.second_moment,
+        second_inertia=motion.inertia if p.has_b else p.second_inertia,
+        second_moment_rate=b * motion.first_moment_rate,
+        second_moment_accel=b * motion.first_moment_accel,
+        second_inertia_rate=b * motion.inertia_rate,
+        second_inertia_accel=b * motion.inertia_accel, moving=1.0 if moving else 0.0)
 
 
 def stack_params(params_list):
     """
     Stack several :class:`SpatialParams` into one whose fields are 1-D arrays (a batch).
 
-    Every crane of a batch must have the same kind of body 2 (spherical or not).
+    Every crane of a batch must have the same kind of body 2 (spherical or not); ``moving``
+    is 1.0 when one crane's masses move.
     """
     params_list = list(params_list)
     if not params_list:
@@ -197,6 +238,8 @@ def stack_params(params_list):
     fields = [np.array([getattr(p, f) for p in params_list], dtype=float)
               for f in SpatialParams._fields]
     fields[SpatialParams._fields.index('spherical')] = kinds.pop()
+    moving = SpatialParams._fields.index('moving')
+    fields[moving] = 1.0 if np.any(fields[moving]) else 0.0
     return SpatialParams(*fields)
 
 
@@ -205,6 +248,26 @@ def hoist_state(t, p):
     tau = t - p.t_ref
     return (p.length + p.length_rate * tau + 0.5 * p.length_accel * tau * tau,
             p.length_rate + p.length_accel * tau, p.length_accel)
+
+
+def body2_state(t, p):
+    """
+    (S, S', S'', J, J') of body 2 (unit a) and of the body of qb at time ``t``.
+
+    As the planar :func:`crane_absorber.dynamics.body2_state`: S quadratic in t - t_ref, J its
+    second-order Taylor polynomial; the values as set when the rates are 0.
+    """
+    tau = t - p.t_ref
+    return (p.first_moment + p.first_moment_rate * tau + 0.5 * p.first_moment_accel * tau * tau,
+            p.first_moment_rate + p.first_moment_accel * tau, p.first_moment_accel,
+            p.inertia + p.inertia_rate * tau + 0.5 * p.inertia_accel * tau * tau,
+            p.inertia_rate + p.inertia_accel * tau,
+            p.second_moment + p.second_moment_rate * tau
+            + 0.5 * p.second_moment_accel * tau * tau,
+            p.second_moment_rate + p.second_moment_accel * tau, p.second_moment_accel,
+            p.second_inertia + p.second_inertia_rate * tau
+            + 0.5 * p.second_inertia_accel * tau * tau,
+            p.second_inertia_rate + p.second_inertia_accel * tau)
 
 
 def from_planar_state(x):

@@ -65,8 +65,10 @@ class SpatialPointMasses:
     def __init__(self, crane, force=None, heading=0.0, second_unit=False, force_heading=0.0,
                  ext_force=(0.0, 0.0, 0.0), suspension_accel=(0.0, 0.0, 0.0),
                  suspension_velocity=(0.0, 0.0, 0.0), length=None, length_rate=0.0,
-                 length_accel=0.0, t_ref=0.0):
+                 length_accel=0.0, t_ref=0.0, motion=None):
         p, a = crane.payload, crane.absorber
+        # Moving masses: {absorber field: h(t)} (complex-safe), as in test_dynamics.PointMasses.
+        self.motion = dict(motion or {})
         self.g = crane.gravity
         self.force, self.force_heading = force, force_heading
         self.ext = np.array(ext_force, dtype=float)
@@ -83,29 +85,37 @@ class SpatialPointMasses:
         self.units = (1 + int(second_unit)) if a.kind in ('tri_pendulum', 'arms') else 0
         self.active = [0, 1] + ([2, 3] if self.spherical else list(range(2, 2 + self.units)))
         # Points: (mass, where) with where = ('hub',), ('link', distance) or
-        # ('unit', k, distance, angle from the unit's first-moment axis).
+        # ('unit', k, distance, angle from the unit's first-moment axis); and the absorber
+        # field that sets the point's distance (None: it does not move).
         if a.kind == 'none':
             self.points, self.payload = [(p.mass, ('hub',))], 0
+            self.fields = [None]
         elif a.kind == 'cable':
             self.points = [(a.mass, ('hub',)), (p.mass, ('link', a.payload_drop))]
             self.payload = 1
+            self.fields = [None, 'payload_drop']
         elif a.kind == 'below':
             self.points, self.payload = [(p.mass, ('hub',)), (a.mass, ('link', a.length))], 0
+            self.fields = [None, 'length']
         else:
             if a.kind == 'tri_pendulum':
                 arms = [(a.arm_mass, a.arm_length, 0.0),
                         (a.arm_mass, a.side_arm_length, THIRD),
                         (a.arm_mass, a.side_arm_length, -THIRD)]
+                names = ['arm_length', 'side_arm_length', 'side_arm_length']
             else:
                 arms = [(arm.mass, arm.distance, arm.angle) for arm in a.arms]
+                names = [None] * len(arms)
             sx = sum(m * r * math.sin(b) for m, r, b in arms)
             sy = sum(m * r * math.cos(b) for m, r, b in arms)
             offset = math.atan2(sx, sy)
-            self.points = [(p.mass, ('hub',))]
+            self.points, self.fields = [(p.mass, ('hub',))], [None]
             for k in range(self.units):
                 self.points += [(m, ('unit', k, r, b - offset)) for m, r, b in arms]
+                self.fields += names
             self.payload = 0
         self.masses = np.array([pt[0] for pt in self.points])
+        assert set(self.motion) <= set(self.fields)
 
     def length(self, t):
         l0, rate, accel, t_ref = self.hoist
@@ -124,13 +134,16 @@ class SpatialPointMasses:
         th1, ps1, qa, qb = q
         hub = self.suspension(t) + self.length(t) * (cardan(th1, ps1) @ DOWN)
         out = []
-        for _, where in self.points:
+        for (_, where), name in zip(self.points, self.fields):
+            moved = self.motion[name](t) if name in self.motion else None
             if where[0] == 'hub':
                 out.append(hub)
             elif where[0] == 'link':
-                out.append(hub + where[1] * (cardan(qa, qb) @ DOWN))
+                r = where[1] if moved is None else moved
+                out.append(hub + r * (cardan(qa, qb) @ DOWN))
             else:
                 _, k, r, b = where
+                r = r if moved is None else moved
                 out.append(hub + r * self.unit_direction(k, (qa, qb)[k] + b))
         return out
 
