@@ -1,0 +1,158 @@
+"""
+Moving absorber masses in the spatial model: the point-mass oracle, the energy balance, the plane.
+
+The spatial counterpart of ``test/test_moving_masses.py``: S'' d + 2 S' d' on the hub rows,
+J' D^T d' on the rows of the body whose masses move (docs/model.md, *Moving absorber masses*),
+against the point masses in space with moving distances, the energy balance against the
+actuators' work from point-mass kinematics, and the planar model as the exact special case.
+"""
+
+import zlib
+
+from crane_absorber import dynamics, integrate, model
+from crane_absorber.spatial import dynamics as sdyn
+from crane_absorber.spatial import integrate as sint
+from crane_absorber.spatial import model as smod
+import moving_oracles
+import numpy as np
+import pytest
+from spatial_oracles import G, si_cranes, SpatialPointMasses, VARIANTS
+from test_moving_masses import polynomial_motion, still
+
+MOVING_VARIANTS = ('case1', 'case2', 'case3', 'case3_heading', 'case3_two_units')
+
+
+@pytest.mark.parametrize('variant', MOVING_VARIANTS)
+@pytest.mark.parametrize('mode', model.DAMPING_MODES)
+def test_moving_mass_equations_match_point_mass_lagrangian(variant, mode):
+    name, heading, second = VARIANTS[variant]
+    rng = np.random.default_rng(zlib.crc32(f'spatial moving {variant}{mode}'.encode()))
+    crane = si_cranes(damping=300.0, mode=mode)[name]
+    for k in range(4):
+        accelerating = k % 2 == 0        # J(t) exact at t_ref, or at constant speed anywhere
+        t_ref = rng.uniform(-2.0, 2.0)
+        t = t_ref if accelerating else t_ref + rng.uniform(-0.5, 0.5)
+        funcs, motion = polynomial_motion(crane, rng, t_ref, accelerating)
+        direction = model.FORCE_DIRECTIONS[k // 2]
+        force = None
+        if crane.kind != 'cable' or accelerating:    # Case I: the lever is held over a step
+            force = model.SideForce(rng.uniform(100.0, 2000.0), rng.uniform(0.2, 2.0),
+                                    rng.uniform(-3.0, 3.0), direction)
+        common = {'heading': heading, 'second_unit': second,
+                  'force_heading': rng.uniform(-3.0, 3.0),
+                  'suspension_accel': tuple(rng.uniform(-1.5, 1.5, 3)),
+                  'length': crane.payload.cable_length * rng.uniform(0.7, 1.2),
+                  'length_rate': rng.uniform(-0.8, 0.8), 'length_accel': rng.uniform(-0.3, 0.3),
+                  't_ref': t_ref}
+        p = smod.make_params(crane, force, motion=motion, **common)
+        ref = SpatialPointMasses(crane, force, motion=funcs,
+                                 suspension_velocity=tuple(rng.uniform(-1.0, 1.0, 3)), **common)
+        x = np.concatenate([rng.uniform(-0.9, 0.9, 4), rng.uniform(-0.8, 0.8, 4)])
+        if not second and crane.kind not in smod.SPHERICAL_KINDS:
+            x[[3, 7]] = 0.0
+        got = sdyn.accelerations(t, x, p)
+        want = ref.accelerations(x, t)
+        assert got == pytest.approx(want, rel=1e-7, abs=1e-7 * np.max(np.abs(want)))
+        wrong = sdyn.accelerations(t, x, smod.with_motion(p, still(motion)))
+        assert np.max(np.abs(wrong - want)) > 1e-4 * np.max(np.abs(want))
+
+
+@pytest.mark.parametrize('variant', ('case1', 'case2', 'case3_heading', 'case3_two_units'))
+def test_moving_mass_energy_balance_closes_in_space(variant):
+    """
+    No damping, no forcing, still suspension, constant cable, swings in both axes.
+
+    Measured (16 s): closes to 1e-10 ... 1e-7 of the largest |W|; with the rate fields zeroed
+    it misses by 0.4 to 2 times the largest |W|.
+    """
+    name, heading, second = VARIANTS[variant]
+    crane = si_cranes()[name]
+    motion = moving_oracles.schedule(crane)
+    ref = SpatialPointMasses(crane, heading=heading, second_unit=second,
+                             motion={n: f[0] for n, f in motion.items()})
+    base = smod.make_params(crane, heading=heading, second_unit=second)
+    x0 = (0.3, 0.2, -0.4, 0.3 if second or crane.kind in smod.SPHERICAL_KINDS else 0.0,
+          0.1, -0.2, 0.5, 0.3 if second or crane.kind in smod.SPHERICAL_KINDS else 0.0)
+    misses = []
+    for rates in (True, False):
+        def rhs_at(t, x):
+            m = moving_oracles.motion_at(crane, motion, t)
+            return sdyn.dynamics(t, x, smod.with_motion(base._replace(t_ref=t),
+                                                         m if rates else still(m)))
+        sol, t = moving_oracles.integrate(rhs_at, x0, 16.0, 1601)
+        gained, work = moving_oracles.energy_balance(ref, sol, t, np.array([0.0, 0.0, G]),
+                                                     motion)
+        misses.append((np.max(np.abs(gained - work)), np.max(np.abs(work))))
+        assert np.max(np.abs(sol.sol(t)[1])) > 0.1          # out of the plane, really
+    (closed, scale), (missed, scale_still) = misses
+    assert scale > 100.0
+    assert closed < 1e-6 * scale
+    assert missed > 0.2 * scale_still
+
+
+def test_energy_function_has_the_moving_cross_terms():
+    rng = np.random.default_rng(21)
+    for variant in MOVING_VARIANTS:
+        name, heading, second = VARIANTS[variant]
+        crane = si_cranes()[name]
+        funcs, motion = polynomial_motion(crane, rng, 0.4, True)
+        p = smod.make_params(crane, heading=heading, second_unit=second, motion=motion,
+                             t_ref=0.4)
+        ref = SpatialPointMasses(crane, heading=heading, second_unit=second, motion=funcs)
+        own = sum(0.5 * mass * (float(np.imag(funcs[n](0.4 + 1e-30j))) / 1e-30) ** 2
+                  for n, mass in zip(ref.fields, ref.masses) if n in funcs)
+        x = np.array([0.7, -0.5, -0.8, 0.6, 0.3, -0.2, 0.5, 0.4])
+        if not second and crane.kind not in smod.SPHERICAL_KINDS:
+            x[[3, 7]] = 0.0
+        assert sdyn.energy(x, p, 0.4) + own == pytest.approx(ref.energy(x, 0.4), rel=1e-12,
+                                                             abs=1e-9)
+
+
+@pytest.mark.parametrize('name', ('case1', 'case2', 'case3'))
+def test_in_plane_moving_masses_are_the_planar_model(name):
+    """Equations at random in-plane states, and trajectories: the planar model to rounding."""
+    rng = np.random.default_rng(zlib.crc32(name.encode()))
+    crane = si_cranes(250.0)[name]
+    force = model.SideForce(900.0, 0.8, 0.4, 'follower')
+    _, motion = polynomial_motion(crane, rng, 0.0, True)
+    inputs = {'length_rate': -0.3, 'length_accel': 0.02}
+    planar = dynamics.make_params(crane.reduce(), force, ext_force=(150.0, -80.0),
+                                  suspension_accel=(0.9, -0.6), motion=motion, **inputs)
+    spatial = smod.make_params(crane, force, ext_force=(150.0, 0.0, -80.0),
+                               suspension_accel=(0.9, 0.0, -0.6), motion=motion, **inputs)
+    assert spatial.moving == 1.0
+    for _ in range(5):
+        x = rng.uniform(-1.0, 1.0, 4)
+        t = rng.uniform(0.0, 1.0)
+        acc = sdyn.accelerations(t, smod.from_planar_state(x), spatial)
+        assert acc[1] == 0.0 and acc[3] == 0.0
+        assert acc[[0, 2]] == pytest.approx(dynamics.dynamics(t, x, planar)[2:], rel=1e-12,
+                                            abs=1e-12)
+    # 3 s of masses accelerating along their arms (one parameter set: S quadratic in t, J its
+    # Taylor polynomial, the same in both models).
+    x0 = np.array([0.6, -0.5, 0.2, -0.3])
+    t_p, x_p = integrate.integrate_batch(planar, x0, 3.0, 0.01, record_every=50)
+    t_s, x_s = sint.integrate_batch(spatial, smod.from_planar_state(x0), 3.0, 0.01,
+                                    record_every=50)
+    assert np.all(x_s[..., [1, 3, 5, 7]] == 0.0)
+    assert smod.to_planar_state(x_s) == pytest.approx(x_p, rel=0, abs=1e-12)
+    # And the moving masses do change the trajectory.
+    _, x_q = integrate.integrate_batch(dynamics.with_motion(planar, still(motion)), x0, 3.0,
+                                       0.01, record_every=50)
+    assert np.max(np.abs(x_q - x_p)) > 1e-3
+
+
+def test_still_spatial_parameters_skip_the_moving_terms():
+    """Rates of zero: ``moving`` is 0 and the step is the one of a crane that never moved."""
+    crane = si_cranes(200.0)['case3']
+    rng = np.random.default_rng(2)
+    _, motion = polynomial_motion(crane, rng, 0.0, True)
+    p = smod.make_params(crane, heading=0.3, second_unit=True)
+    q = smod.with_motion(p, still(motion)._replace(first_moment=p.first_moment,
+                                                    inertia=p.inertia))
+    assert q.moving == 0.0 and p.moving == 0.0
+    x = (0.3, 0.1, -0.2, 0.2, 0.1, 0.0, 0.3, -0.1)
+    assert sint.rk4_floats(0.2, x, 0.01, q) == sint.rk4_floats(0.2, x, 0.01, p)
+    moving = smod.with_motion(p, motion)
+    assert moving.moving == 1.0 and moving.second_moment_rate == motion.first_moment_rate
+    assert smod.stack_params([p, moving]).moving == 1.0
