@@ -11,11 +11,10 @@ code's (integrated at tight tolerance with the parameters of every instant); the
 whether E(t) - E(0) equals the actuators' work W(t).
 """
 
-import math
-
 from crane_absorber import model
 import numpy as np
 from scipy.integrate import solve_ivp
+from test_dynamics import si_cranes
 
 
 def schedule(crane, amplitude=0.25, rate=0.6):
@@ -98,3 +97,54 @@ def energy_balance(oracle, sol, t, gravity, motion):
     pairs = h / 3.0 * (power[:-2:2] + 4.0 * power[1:-1:2] + power[2::2])
     work = np.concatenate([[0.0], np.cumsum(pairs)])
     return energy[::2] - energy[0], work
+
+
+# The rig: its arm motion, and the point masses stepped along it
+
+STEP = 0.005
+"""The rig tests' sub-step, s."""
+
+
+def crane_and_force():
+    """Return the tri-pendulum of the rig tests, damped, and its side force."""
+    crane = si_cranes(damping=300.0, mode='relative')['case3']
+    return crane, model.SideForce(600.0, 0.7, 0.2, 'horizontal')
+
+
+def run_retune(rig, target, steps):
+    """Move h1 to ``target``; return per step (t_ref, h1, h1', h1'') and the states after."""
+    arm = rig.crane.absorber
+    mass, h2 = arm.arm_mass, arm.side_arm_length
+    rig.set_crane(rig.reference.with_absorber(arm_length=target))
+    plan, states = [], []
+    for _ in range(steps):
+        rig.step()
+        p = rig.params
+        # Only h1 moves: S = M (h1 - h2), S' = M h1', S'' = M h1''.
+        plan.append((p.t_ref, p.first_moment / mass + h2, p.first_moment_rate / mass,
+                     p.first_moment_accel / mass))
+        states.append(rig.state)
+    return plan, np.array(states)
+
+
+def oracle_rk4(oracle, x0, plan, frozen=False):
+    """RK4 of the point-mass Lagrangian at the rig's sub-steps along the rig's arm motion."""
+    x = np.array(x0, float)
+    out = []
+    for t0, h, v, a in plan:
+        if frozen:      # the quasi-static update: the step's geometry, the masses held
+            oracle.motion['arm_length'] = lambda t, h=h: h + 0.0 * t
+        else:
+            oracle.motion['arm_length'] = (
+                lambda t, t0=t0, h=h, v=v, a=a: h + v * (t - t0) + 0.5 * a * (t - t0) ** 2)
+        n = len(x) // 2
+
+        def f(t, y, oracle=oracle, n=n):
+            return np.concatenate([y[n:], oracle.accelerations(y, t)])
+        k1 = f(t0, x)
+        k2 = f(t0 + STEP / 2, x + STEP / 2 * k1)
+        k3 = f(t0 + STEP / 2, x + STEP / 2 * k2)
+        k4 = f(t0 + STEP, x + STEP * k3)
+        x = x + STEP / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        out.append(x)
+    return np.array(out)

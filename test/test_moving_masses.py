@@ -22,7 +22,7 @@ MOVING_CASES = ('case1', 'case2', 'case3')
 
 
 def still(motion):
-    """The same Body2Motion with the rates zeroed: the quasi-static update."""
+    """Return ``motion`` with the rates zeroed: the quasi-static update."""
     return motion._replace(first_moment_rate=0.0, first_moment_accel=0.0, inertia_rate=0.0,
                            inertia_accel=0.0)
 
@@ -125,8 +125,11 @@ def test_energy_function_has_the_moving_cross_term():
 
 
 def test_still_masses_prune_the_moving_terms():
-    """Zero rates fold away: the specialised source has no moving-mass field, and the
-    still kernel and the general one give the same bits (the terms add exact zeros)."""
+    """
+    Zero rates fold away: no moving-mass field in the specialised source.
+
+    The still kernel and the general one give the same bits (the terms add exact zeros).
+    """
     crane = si_cranes(damping=300.0)['case3']
     p = dynamics.make_params(crane.reduce(), model.SideForce(800.0, 0.9, 0.2),
                              length_rate=0.4, length_accel=0.1)

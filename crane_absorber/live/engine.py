@@ -671,8 +671,11 @@ class LiveSim:
     @property
     def absorber_state(self):
         """Return the absorber fields in use now (geometry possibly moving), as a dict."""
-        a = self._rig.crane.absorber
-        return {f: getattr(a, f) for f in cases.ABSORBER_FIELDS[self.kind]}
+        rig = self._rig
+        a = rig.crane.absorber
+        out = {f: getattr(a, f) for f in cases.ABSORBER_FIELDS[self.kind]}
+        out.update(rig.geometry)          # where the masses are this sub-step
+        return out
 
     @property
     def target_geometry(self):

@@ -15,12 +15,21 @@ current cable length (:class:`~crane_absorber.live.retune.RetuneGrid`). The live
     rig.step()                       # one sub-step
     rig.state, rig.crane.absorber    # rad and rad/s; the absorber in use now
 
-One sub-step, in this order: every :data:`GEOMETRY_EVERY` sub-steps the geometry moves by at
-most ``mass_speed`` times the elapsed time; the hoist plans its acceleration for the step; the
-crane (then the baseline) takes one RK4 step with the hoist's (l, l', l'') of that step; the
-hoist moves; while hoisting, the retune target follows the cable every
-:data:`GEOMETRY_EVERY` sub-steps and when the hoist arrives (a retuned damping applies at
-once). The state (absolute angles and rates) carries over every change of the model.
+The absorber masses move like the cable: each geometry field (:data:`crane_absorber.cases.
+GEOMETRY_FIELDS`) has its own drive, a :class:`~crane_absorber.live.hoist.HoistController`
+bounded by ``mass_speed`` and ``mass_acceleration``, whose acceleration is constant over a
+sub-step. While they move, each sub-step hands the model body 2's S, J and their rates S', S'',
+J', J'' at the step's start (:func:`crane_absorber.model.body2_motion`), so the equations carry
+the terms of moving masses (docs/model.md, *Moving absorber masses*) and S, J change
+continuously, not in jumps.
+
+One sub-step, in this order: the mass drives plan their accelerations for the step; the hoist
+plans its own; the crane (then the baseline) takes one RK4 step with the hoist's (l, l', l'')
+and the masses' motion of that step; the hoist and the masses move; while hoisting, the retune
+target follows the cable every :data:`GEOMETRY_EVERY` sub-steps and when the hoist arrives (a
+retuned damping applies at once). When the masses arrive, the model is rebuilt at the new
+geometry, still. The state (absolute angles and rates) carries over every change of the
+model.
 
 With a background grid (``RetuneGrid(worker=...)``, the live node on the wall clock) a retune
 target that is not computed yet never makes a sub-step wait: the absorber keeps the target it
@@ -29,17 +38,24 @@ had (its last tuning, still moving towards it) and the rig asks again every
 hoisting, the grid lengths up to the hoist's target are queued ahead of need.
 """
 
-import math
+from dataclasses import replace
 
 from crane_absorber import cases
 from crane_absorber import dynamics
 from crane_absorber import integrate
+from crane_absorber import model
 from crane_absorber.errors import DivergenceError, ParameterError
+from crane_absorber.live.hoist import HoistController
 from crane_absorber.live.retune import RETUNE_FAILURES, RetunePending
 
 GEOMETRY_EVERY = 10
-"""Sub-steps between two updates of a moving absorber geometry (the masses move in jumps of
-at most GEOMETRY_EVERY * step * mass_speed)."""
+"""Sub-steps between two updates of the retune target while hoisting (and between two
+refreshes of :attr:`CraneRig.crane`, the crane object the outputs draw, while masses move;
+the dynamics get the masses' motion every sub-step)."""
+
+MASS_ACCELERATION = 0.5
+"""Default acceleration limit of the absorber masses along their arms, m/s^2 (at the default
+0.05 m/s they reach full speed in 0.1 s, over 2.5 mm)."""
 
 OK, WARN, ERROR = 0, 1, 2
 """Diagnostic levels, the values of diagnostic_msgs/DiagnosticStatus."""
@@ -72,7 +88,9 @@ class CraneRig:
     length_step, length_origin : float
         The retune grid, m.
     mass_speed : float
-        Speed of the absorber geometry towards its target, m/s.
+        Speed limit of the absorber geometry towards its target, m/s.
+    mass_acceleration : float
+        Acceleration limit of the absorber geometry, m/s^2.
     state : tuple
         Initial state of the crane and of the baseline, rad and rad/s.
     baseline : bool
@@ -97,8 +115,8 @@ class CraneRig:
 
     def __init__(self, crane, force, hoist, *, step=integrate.DEFAULT_STEP, mode='manual',
                  grid=None, length_step=0.5, length_origin=5.0, mass_speed=0.05,
-                 state=(0.0, 0.0, 0.0, 0.0), baseline=True, locked=False, snap=True,
-                 events=None):
+                 mass_acceleration=MASS_ACCELERATION, state=(0.0, 0.0, 0.0, 0.0),
+                 baseline=True, locked=False, snap=True, events=None):
         """Build the model at the hoist's length and time 0."""
         self.events = [] if events is None else events
         self.grid = grid
@@ -113,6 +131,7 @@ class CraneRig:
         self.length_step = length_step
         self.length_origin = length_origin
         self.mass_speed = mass_speed
+        self.mass_acceleration = mass_acceleration
         self.locked = bool(locked)
         self.hoist = hoist
         self.ext_force = self.ZERO_INPUT
@@ -122,7 +141,11 @@ class CraneRig:
         self.geometry = {}
         self.target = {}
         self.extra = {}
+        self._drives = {}
+        self._motion = None
+        self._lever_motion = (0.0, 0.0)
         self._until_geometry = 0
+        self.h = step
         self.set_crane(crane, force, snap=snap)
         self._main = self._new_stepper(self._p_main, state, step)
         self._base = self._new_stepper(self._p_base, state, step) if baseline else None
@@ -159,8 +182,9 @@ class CraneRig:
             self.extra = held_extra
         if snap:
             self.geometry = dict(self.target)
-        elif not self.geometry:
+        elif set(self.geometry) != set(fields):
             self.geometry = {f: getattr(crane.absorber, f) for f in fields}
+        self._sync_drives(keep_speed=not snap)
         self.rebuild()
 
     def retune(self, rebuild=True):
@@ -228,17 +252,39 @@ class CraneRig:
         except ParameterError as exc:
             if self.crane is None:
                 raise
-            self.geometry_stalls += 1
-            self.events.append((WARN, f'absorber geometry {fields} is not valid, held: {exc}'))
-            self.geometry = {f: getattr(self.crane.absorber, f) for f in self.geometry}
-            self.target = dict(self.geometry)
+            self._stall(fields, exc, {f: getattr(self.crane.absorber, f) for f in self.geometry})
             crane = self.reference.with_absorber(**dict(self.geometry, **self.extra))
+        self._set_view(crane)
+        self._masses = model.moving_masses(crane)
+        self._dirty = True
+        self.refresh(0.0 if self._main is None else self._main.t)
+
+    def _set_view(self, crane):
+        """Take ``crane`` as the crane in use (its reduced models and the payload's lever)."""
         self.crane = crane
         self.two_body = crane.reduce()
         self._base_two_body = crane.baseline().reduce()
         self.lever = self.two_body.payload_lever if self.two_body.payload_on_body2 else 0.0
-        self._dirty = True
-        self.refresh(0.0 if self._main is None else self._main.t)
+
+    def _stall(self, fields, exc, held):
+        """Hold the geometry at ``held``, the last valid one (a move made it invalid)."""
+        self.geometry_stalls += 1
+        self.events.append((WARN, f'absorber geometry {fields} is not valid, held: {exc}'))
+        self.geometry = dict(held)
+        self.target = dict(self.geometry)
+        self._motion = None
+        self._sync_drives(keep_speed=False)
+
+    def _sync_drives(self, keep_speed=True):
+        """One drive per geometry field, at the geometry (moving on at its speed, or still)."""
+        drives = {}
+        for name, value in self.geometry.items():
+            old = self._drives.get(name)
+            drive = HoistController(value, self.mass_speed, self.mass_acceleration)
+            if keep_speed and old is not None and old.length == value:
+                drive.speed = old.speed
+            drives[name] = drive
+        self._drives = drives
 
     def set_inputs(self, ext_force=None, suspension_accel=None):
         """Set the extra force (Fx, Fy down) N and the suspension acceleration (ax, aup)."""
@@ -266,18 +312,34 @@ class CraneRig:
             length_rate=rate, length_accel=accel, t_ref=t)
         return main, base
 
+    @staticmethod
+    def _with_motion(p, motion, lever):
+        """Return the crane's parameters ``p`` with body 2's motion and the payload's lever."""
+        return dynamics.with_motion(p, motion)._replace(payload_lever=lever)
+
     def refresh(self, t):
         """Refresh both models' parameters for the step starting at ``t`` (s)."""
         hoist = self.hoist
         length, rate, accel = hoist.length, hoist.speed, hoist.acceleration
+        motion = self._motion
         if self._dirty:
             self._p_main, self._p_base = self._make_params(t, length, rate, accel)
             self._dirty = False
-        else:
+        elif motion is None:
             self._p_main = self._p_main._replace(
                 length=length, length_rate=rate, length_accel=accel, t_ref=t)
             self._p_base = self._p_base._replace(
                 length=length + self.lever, length_rate=rate, length_accel=accel, t_ref=t)
+        if motion is not None:
+            # Masses moving: S, J and their rates of this step; in Case I the payload (body 2's
+            # moving mass) is also the baseline's, at l + L2(t) below the suspension point.
+            lever = self.lever
+            lever_rate, lever_accel = self._lever_motion
+            self._p_main = self._with_motion(self._p_main._replace(
+                length=length, length_rate=rate, length_accel=accel, t_ref=t), motion, lever)
+            self._p_base = self._p_base._replace(
+                length=length + lever, length_rate=rate + lever_rate,
+                length_accel=accel + lever_accel, t_ref=t)
         if self._main is not None:
             self._main.params = self._p_main
             if self._base is not None:
@@ -313,7 +375,7 @@ class CraneRig:
     @property
     def geometry_moving(self):
         """Return True while the absorber geometry moves towards its target."""
-        return self.geometry != self.target
+        return self.geometry != self.target or self._motion is not None
 
     def reset(self, state, baseline_state=None, t=None):
         """Restart the crane (and the baseline, default the same state) at time ``t``."""
@@ -351,18 +413,24 @@ class CraneRig:
             The crane's state ran away (it keeps the last good state; the hoist did not move).
 
         """
+        # A new target sets the masses going at the next of every GEOMETRY_EVERY sub-steps (no
+        # dictionary comparison per sub-step while they are still); once going they are
+        # planned every sub-step.
         if self._until_geometry <= 0:
             self._until_geometry = GEOMETRY_EVERY
-            if self.geometry != self.target:
-                self._move_geometry()
+            moving = self._motion is not None or self.geometry != self.target
+        else:
+            moving = self._motion is not None
         self._until_geometry -= 1
+        if moving:
+            moving = self._plan_masses()
         hoist = self.hoist
         hoisting = hoist.moving
         main, base = self._main, self._base
         if hoisting:
             hoist.plan(self.h)
             self.refresh(main.t)
-        elif self._dirty:
+        elif self._dirty or moving:
             self.refresh(main.t)
         if drive is not None:
             frequency, phase = drive(main.t, hoist.length)
@@ -378,6 +446,8 @@ class CraneRig:
             except DivergenceError as exc:
                 base.reset(self.rest_state(0.0))
                 failure = exc
+        if moving:
+            self._advance_masses()
         if hoisting:
             hoist.advance(self.h)
             if (self._until_geometry == 0 or not hoist.moving) and self.mode != 'manual':
@@ -386,15 +456,58 @@ class CraneRig:
             self.retune()                # a background value may be ready now
         return failure
 
-    def _move_geometry(self):
-        """Move the absorber geometry towards its target by at most the allowed distance."""
-        reach = self.mass_speed * self.h * GEOMETRY_EVERY
-        for name, target in self.target.items():
-            current = self.geometry[name]
-            if current != target:
-                delta = target - current
-                self.geometry[name] = target if abs(delta) <= reach else \
-                    current + math.copysign(reach, delta)
+    def _plan_masses(self):
+        """
+        Plan the mass drives for the next sub-step; return True while the masses move.
+
+        Sets the body-2 motion of the step (S, J and their rates at its start) that
+        :meth:`refresh` hands to the model. A move that would make the absorber invalid (e.g.
+        h1 passing h2) stops the masses where they are (:attr:`geometry_stalls`).
+        """
+        h = self.h
+        distance, rate, accel, end = {}, {}, {}, {}
+        for name, drive in self._drives.items():
+            drive.target = self.target[name]
+            drive.max_speed = self.mass_speed
+            drive.max_acceleration = self.mass_acceleration
+            if drive.moving:
+                drive.plan(h)
+            else:
+                drive.acceleration = 0.0
+            distance[name], rate[name], accel[name] = drive.length, drive.speed, drive.acceleration
+            end[name] = drive.length + drive.speed * h + 0.5 * drive.acceleration * h * h
+        self.geometry = distance
+        if not any(rate.values()) and not any(accel.values()):
+            self._arrive()
+            return False
+        try:
+            replace(self.reference.absorber, **end)   # the geometry at the step's end is valid
+        except ParameterError as exc:
+            self._stall(end, exc, distance)
+            self.rebuild()
+            return False
+        self._motion = model.body2_motion(self._masses, distance, rate, accel)
+        if self.two_body.payload_on_body2:       # Case I: the payload's drop is what moves
+            self.lever = distance['payload_drop']
+            self._lever_motion = (rate['payload_drop'], accel['payload_drop'])
+        return True
+
+    def _advance_masses(self):
+        """Move the masses along the planned step; rebuild the still model when they arrive."""
+        h = self.h
+        for drive in self._drives.values():
+            drive.advance(h)
+        self.geometry = {name: drive.length for name, drive in self._drives.items()}
+        if not any(drive.moving for drive in self._drives.values()):
+            self._arrive()
+        elif self._until_geometry == 0:
+            # The crane object the outputs draw and report, every GEOMETRY_EVERY sub-steps.
+            self._set_view(self.reference.with_absorber(**dict(self.geometry, **self.extra)))
+
+    def _arrive(self):
+        """Stop the masses: the model rebuilt at the geometry, without rates."""
+        self._motion = None
+        self._lever_motion = (0.0, 0.0)
         self.rebuild()
 
     def lock_rates(self):

@@ -107,6 +107,11 @@ class SpatialRig(CraneRig):
     def lock_rates(self):
         """Do nothing: the spatial model has no locked absorber."""
 
+    @staticmethod
+    def _with_motion(p, motion, lever):
+        """Return the crane's spatial parameters with body 2's motion and the payload's lever."""
+        return spatial_model.with_motion(p, motion)._replace(payload_lever=lever)
+
     def _make_params(self, t, length, rate, accel):
         """Return the (crane, baseline) spatial parameters for a step from ``t``."""
         common = {'force_heading': self.force_heading, 'ext_force': self.ext_force,

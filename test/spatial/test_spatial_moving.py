@@ -10,10 +10,13 @@ actuators' work from point-mass kinematics, and the planar model as the exact sp
 import zlib
 
 from crane_absorber import dynamics, integrate, model
+from crane_absorber.live.hoist import HoistController
+from crane_absorber.live.spatial_rig import SpatialRig
 from crane_absorber.spatial import dynamics as sdyn
 from crane_absorber.spatial import integrate as sint
 from crane_absorber.spatial import model as smod
 import moving_oracles
+from moving_oracles import crane_and_force, oracle_rk4, run_retune, STEP
 import numpy as np
 import pytest
 from spatial_oracles import G, si_cranes, SpatialPointMasses, VARIANTS
@@ -77,8 +80,8 @@ def test_moving_mass_energy_balance_closes_in_space(variant):
     for rates in (True, False):
         def rhs_at(t, x):
             m = moving_oracles.motion_at(crane, motion, t)
-            return sdyn.dynamics(t, x, smod.with_motion(base._replace(t_ref=t),
-                                                         m if rates else still(m)))
+            p = smod.with_motion(base._replace(t_ref=t), m if rates else still(m))
+            return sdyn.dynamics(t, x, p)
         sol, t = moving_oracles.integrate(rhs_at, x0, 16.0, 1601)
         gained, work = moving_oracles.energy_balance(ref, sol, t, np.array([0.0, 0.0, G]),
                                                      motion)
@@ -148,11 +151,27 @@ def test_still_spatial_parameters_skip_the_moving_terms():
     rng = np.random.default_rng(2)
     _, motion = polynomial_motion(crane, rng, 0.0, True)
     p = smod.make_params(crane, heading=0.3, second_unit=True)
-    q = smod.with_motion(p, still(motion)._replace(first_moment=p.first_moment,
-                                                    inertia=p.inertia))
+    held = still(motion)._replace(first_moment=p.first_moment, inertia=p.inertia)
+    q = smod.with_motion(p, held)
     assert q.moving == 0.0 and p.moving == 0.0
     x = (0.3, 0.1, -0.2, 0.2, 0.1, 0.0, 0.3, -0.1)
     assert sint.rk4_floats(0.2, x, 0.01, q) == sint.rk4_floats(0.2, x, 0.01, p)
     moving = smod.with_motion(p, motion)
     assert moving.moving == 1.0 and moving.second_moment_rate == motion.first_moment_rate
     assert smod.stack_params([p, moving]).moving == 1.0
+
+
+def test_the_spatial_rig_follows_the_point_masses_while_the_masses_move():
+    crane, force = crane_and_force()
+    x0 = (0.2, -0.1, 0.15, 0.1, 0.0, 0.05, 0.1, -0.2)
+    rig = SpatialRig(crane, force, HoistController(20.0, 0.5, 0.3), heading=0.7,
+                     second_unit=True, force_heading=0.3, step=STEP, mass_speed=0.2,
+                     mass_acceleration=0.5, baseline=False, state=x0)
+    plan, states = run_retune(rig, crane.absorber.arm_length - 0.2, 24)   # the oracle is slow
+    assert rig.params.moving == 1.0 and rig.params.second_moment_rate != 0.0
+    oracle = SpatialPointMasses(crane, force, heading=0.7, second_unit=True, force_heading=0.3,
+                                motion={'arm_length': None})
+    want = oracle_rk4(oracle, x0, plan)
+    assert np.max(np.abs(states - want)) < 1e-8            # measured 7e-10 rad
+    frozen = oracle_rk4(oracle, x0, plan, frozen=True)     # the quasi-static update
+    assert np.max(np.abs(frozen - want)) > 2e-5            # measured 3e-4 rad in 0.12 s
