@@ -45,6 +45,7 @@
     tuning:
       mode: manual                    # manual only: Case I has no geometry to retune
       mass_speed: 0.05                # m/s, how fast the arm mass moves when retuning
+      mass_acceleration: 0.5          # m/s^2, its acceleration limit
       length_step: 0.5                # m, retune grid: evaluated every 0.5 m, interpolated between
     amplitude:
       estimator: peak                 # peak | rms, over the window below

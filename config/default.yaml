@@ -47,6 +47,7 @@
     tuning:
       mode: manual                    # manual | den_hartog | optimal | paper_den_hartog
       mass_speed: 0.05                # m/s, how fast the arm mass moves when retuning
+      mass_acceleration: 0.5          # m/s^2, its acceleration limit
       length_step: 0.5                # m, retune grid: evaluated every 0.5 m, interpolated between
     amplitude:
       estimator: peak                 # peak | rms, over the window below

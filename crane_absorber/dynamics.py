@@ -11,13 +11,17 @@ Coordinates and signs (see :mod:`crane_absorber.model` for the sketch)::
 
     m_t l^2 th1'' + S l c th2'' = -S l s th2'^2 - 2 m_t l l' th1' - m_t (g + a_up) l sin th1
                                   - m_t a_x l cos th1 - dR/dth1' + Q1
+                                  - 2 S' l c th2' + S'' l s
     S l c th1'' + J th2''       =  S l s th1'^2 - 2 S l' c th1' - S l'' s - S (g + a_up) sin th2
-                                  - S a_x cos th2 - dR/dth2' + Q2
+                                  - S a_x cos th2 - dR/dth2' + Q2 - J' th2'
 
-l(t) is the hoisted cable length, (a_x, a_up) the suspension point's horizontal and upward
-acceleration. Damping by a Rayleigh function, absolute (c1 th1'^2 + c2 th2'^2)/2 or relative
-(c1 th1'^2 + c2 (th2' - th1')^2)/2. A force (Fx, Fy) (y down) on the payload at lever r along
-body 2 does the virtual work Q1 = l (Fx cos th1 - Fy sin th1), Q2 = r (Fx cos th2 - Fy sin th2).
+l(t) is the hoisted cable length; S(t), J(t) change while absorber masses move along their arms
+(retuning; T then has the term S' (l' c - l th1' s), docs/model.md *Moving absorber masses*),
+with S', S'', J' from :func:`body2_state` (all zero while the masses are still); (a_x, a_up)
+the suspension point's horizontal and upward acceleration. Damping by a Rayleigh function,
+absolute (c1 th1'^2 + c2 th2'^2)/2 or relative (c1 th1'^2 + c2 (th2' - th1')^2)/2. A force
+(Fx, Fy) (y down) on the payload at lever r along body 2 does the virtual work
+Q1 = l (Fx cos th1 - Fy sin th1), Q2 = r (Fx cos th2 - Fy sin th2).
 
 With the absorber *locked* the relative angle th2 - th1 is frozen and the two equations add up
 to one for the rigid body.

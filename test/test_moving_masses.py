@@ -97,9 +97,10 @@ def test_moving_mass_energy_balance_closes_with_the_actuator_work(case):
     """
     No damping, no forcing, still suspension, constant cable: E(t) - E(0) = W(t).
 
-    Measured (16 s, masses swinging by a quarter of their distance): the balance closes to
-    2e-10 (Case III) ... 1e-7 (Case I) of the largest |W|; with the rate fields zeroed (the
-    quasi-static update) it misses by 0.5 to 1.2 times the largest |W|.
+    Measured (16 s, masses swinging by a quarter of their distance; ``bench/
+    bench_moving_masses.py`` prints it): the balance closes to 2e-10 (Case III) ... 8e-8
+    (Case I) of the largest |W|; with the rate fields zeroed (the quasi-static update) it
+    misses by 0.53 to 1.21 times the largest |W|.
     """
     gained, work = energy_balance(case)
     scale = np.max(np.abs(work))

@@ -389,6 +389,7 @@ class LiveSim:
         rig.length_step = s['tuning.length_step']
         rig.length_origin = s['hoist.min_length']
         rig.mass_speed = s['tuning.mass_speed']
+        rig.mass_acceleration = s['tuning.mass_acceleration']
         if self.spatial:
             rig.force_heading = -s['force.heading']      # REP 103 (towards +y) to the model
 
@@ -424,7 +425,8 @@ class LiveSim:
         common = {'step': s['step'], 'mode': s['tuning.mode'], 'grid': self._grid,
                   'length_step': s['tuning.length_step'],
                   'length_origin': s['hoist.min_length'],
-                  'mass_speed': s['tuning.mass_speed'], 'events': self.events}
+                  'mass_speed': s['tuning.mass_speed'],
+                  'mass_acceleration': s['tuning.mass_acceleration'], 'events': self.events}
         if self.spatial:                 # headings: REP 103 (towards +y) to the model's
             self._rig = SpatialRig(
                 crane, force, hoist, heading=-s.get('absorber.heading', 0.0),

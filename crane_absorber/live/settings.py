@@ -178,6 +178,9 @@ SETTINGS = (
     _s('tuning.mass_speed', 0.05, 'm/s',
        'Speed at which absorber masses move along their arms (or the absorber length '
        'changes) towards a new geometry.', 1e-4, 10.0),
+    _s('tuning.mass_acceleration', 0.5, 'm/s^2',
+       'Acceleration limit of the absorber masses along their arms (and of the absorber '
+       'length); while they move the model carries the terms of moving masses.', 1e-3, 100.0),
     _s('tuning.length_step', 0.5, 'm',
        'Grid of retuning: the mode is evaluated at cable lengths hoist.min_length + k '
        'length_step and interpolated linearly in between.', 0.01, 10.0),

@@ -20,12 +20,13 @@ bounded-acceleration hoist one sub-step at a time and the dynamics get (l, l', l
 step (the 2 l l' th1' Coriolis term included); the retune target
 (:class:`~crane_absorber.live.retune.RetuneGrid`, a grid of ``length_step`` metres counted from
 ``length_origin``) follows the cable every :data:`~crane_absorber.live.rig.GEOMETRY_EVERY`
-sub-steps and when the hoist arrives; the absorber geometry moves towards its target every
-:data:`~crane_absorber.live.rig.GEOMETRY_EVERY` sub-steps by at most ``mass_speed`` times the
-elapsed time (the tri-pendulum's lower mass along its arm, h1; the hanging absorber's length,
-L2), and a retuned damping applies at once. The state (absolute angles and rates) carries
-over every change, as in the live node; with the same inputs the two give bit-identical
-trajectories.
+sub-steps and when the hoist arrives; the absorber geometry (the tri-pendulum's lower mass
+along its arm, h1; the hanging absorber's length, L2) moves towards its target at no more than
+``mass_speed`` and the rig's acceleration limit
+(:data:`~crane_absorber.live.rig.MASS_ACCELERATION`, the live default), with the terms of the
+moving masses in the equations, and a retuned damping applies at once. The state (absolute
+angles and rates) carries over every change, as in the live node; with the same inputs the two
+give bit-identical trajectories.
 
 The side force is one of :data:`FORCINGS`:
 

@@ -77,3 +77,8 @@ def test_a_move_through_an_invalid_geometry_stops_the_masses_where_they_are():
     assert rig.crane.absorber.arm_length == h1
     assert not dynamics.masses_move(rig.params)
     assert all(math.isfinite(v) for v in rig.state)
+
+
+def test_the_rig_default_mass_acceleration_is_the_live_default():
+    from crane_absorber.live import rig, settings
+    assert rig.MASS_ACCELERATION == settings.SETTINGS_BY_NAME['tuning.mass_acceleration'].default

@@ -65,8 +65,9 @@ def test_moving_mass_energy_balance_closes_in_space(variant):
     """
     No damping, no forcing, still suspension, constant cable, swings in both axes.
 
-    Measured (16 s): closes to 1e-10 ... 1e-7 of the largest |W|; with the rate fields zeroed
-    it misses by 0.4 to 2 times the largest |W|.
+    Measured (16 s; ``bench/bench_moving_masses.py`` prints it): closes to 2e-10 ... 6e-8 of
+    the largest |W|; with the rate fields zeroed it misses by 0.52 to 2.29 times the largest
+    |W|.
     """
     name, heading, second = VARIANTS[variant]
     crane = si_cranes()[name]
