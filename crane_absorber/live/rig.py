@@ -182,6 +182,8 @@ class CraneRig:
             self.extra = held_extra
         if snap:
             self.geometry = dict(self.target)
+            self._motion = None
+            self._lever_motion = (0.0, 0.0)
         elif set(self.geometry) != set(fields):
             self.geometry = {f: getattr(crane.absorber, f) for f in fields}
         self._sync_drives(keep_speed=not snap)
@@ -475,7 +477,8 @@ class CraneRig:
             else:
                 drive.acceleration = 0.0
             distance[name], rate[name], accel[name] = drive.length, drive.speed, drive.acceleration
-            end[name] = drive.length + drive.speed * h + 0.5 * drive.acceleration * h * h
+            # Where HoistController.advance puts it (the same arithmetic).
+            end[name] = drive.length + (drive.speed * h + 0.5 * drive.acceleration * h * h)
         self.geometry = distance
         if not any(rate.values()) and not any(accel.values()):
             self._arrive()
