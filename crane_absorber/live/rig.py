@@ -61,6 +61,28 @@ OK, WARN, ERROR = 0, 1, 2
 """Diagnostic levels, the values of diagnostic_msgs/DiagnosticStatus."""
 
 
+_HOIST_FIELDS = ('length', 'length_rate', 'length_accel', 't_ref')
+_HOIST_AT = {}
+
+
+def with_hoist(p, length, rate, accel, t_ref):
+    """
+    Return ``p._replace(length=, length_rate=, length_accel=, t_ref=)``, without its cost.
+
+    For the planar and the spatial parameters (the four hoist fields are adjacent in both);
+    a sub-step of a moving hoist refreshes them twice, and ``_replace`` of a 26-field tuple
+    costs about as much as the compiled RK4 step.
+    """
+    cls = type(p)
+    at = _HOIST_AT.get(cls)
+    if at is None:
+        at = cls._fields.index(_HOIST_FIELDS[0])
+        if cls._fields[at:at + 4] != _HOIST_FIELDS:
+            raise TypeError(f'{cls.__name__}: the hoist fields are not adjacent')
+        _HOIST_AT[cls] = at
+    return cls._make(p[:at] + (length, rate, accel, t_ref) + p[at + 4:])
+
+
 def rest_state(angle):
     """Return the state hanging still, the whole crane tilted rigidly by ``angle`` (rad)."""
     return (angle, angle, 0.0, 0.0)
@@ -328,20 +350,17 @@ class CraneRig:
             self._p_main, self._p_base = self._make_params(t, length, rate, accel)
             self._dirty = False
         elif motion is None:
-            self._p_main = self._p_main._replace(
-                length=length, length_rate=rate, length_accel=accel, t_ref=t)
-            self._p_base = self._p_base._replace(
-                length=length + self.lever, length_rate=rate, length_accel=accel, t_ref=t)
+            self._p_main = with_hoist(self._p_main, length, rate, accel, t)
+            self._p_base = with_hoist(self._p_base, length + self.lever, rate, accel, t)
         if motion is not None:
             # Masses moving: S, J and their rates of this step; in Case I the payload (body 2's
             # moving mass) is also the baseline's, at l + L2(t) below the suspension point.
             lever = self.lever
             lever_rate, lever_accel = self._lever_motion
-            self._p_main = self._with_motion(self._p_main._replace(
-                length=length, length_rate=rate, length_accel=accel, t_ref=t), motion, lever)
-            self._p_base = self._p_base._replace(
-                length=length + lever, length_rate=rate + lever_rate,
-                length_accel=accel + lever_accel, t_ref=t)
+            self._p_main = self._with_motion(with_hoist(self._p_main, length, rate, accel, t),
+                                             motion, lever)
+            self._p_base = with_hoist(self._p_base, length + lever, rate + lever_rate,
+                                      accel + lever_accel, t)
         if self._main is not None:
             self._main.params = self._p_main
             if self._base is not None:

@@ -82,3 +82,13 @@ def test_a_move_through_an_invalid_geometry_stops_the_masses_where_they_are():
 def test_the_rig_default_mass_acceleration_is_the_live_default():
     from crane_absorber.live import rig, settings
     assert rig.MASS_ACCELERATION == settings.SETTINGS_BY_NAME['tuning.mass_acceleration'].default
+
+
+def test_with_hoist_is_replace():
+    from crane_absorber.live.rig import with_hoist
+    from crane_absorber.spatial import model as smod
+    crane = si_cranes(200.0)['case3']
+    for p in (dynamics.make_params(crane.reduce()), smod.make_params(crane, heading=0.3)):
+        want = p._replace(length=12.5, length_rate=-0.3, length_accel=0.1, t_ref=4.0)
+        got = with_hoist(p, 12.5, -0.3, 0.1, 4.0)
+        assert type(got) is type(p) and got == want
