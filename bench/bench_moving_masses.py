@@ -13,6 +13,10 @@ Moving absorber masses (issue 11 item 4): how large the new terms are, and the e
    constant cable): how closely E(t) - E(0) equals the actuators' work from point-mass
    kinematics, and by how much it misses with the rate fields zeroed (the quasi-static
    update), as fractions of the largest |W|.
+3. The rig tests of ``test/live/test_moving_rig.py`` and ``test/spatial/test_spatial_moving.py``:
+   the rig (planar, and spatial with two units) through a retune move against the point-mass
+   Lagrangian stepped by the same RK4 along the rig's arm motion, and the same with the masses
+   held within each step (the quasi-static update): the largest state differences, rad.
 
 Usage::
 
@@ -109,6 +113,37 @@ def balance_rows():
     return rows
 
 
+def rig_rows():
+    """Rows (rig, seconds, |rig - point masses|, |quasi-static - point masses|), rad."""
+    from crane_absorber.live.hoist import HoistController as Hoist
+    from crane_absorber.live.spatial_rig import SpatialRig
+    from moving_oracles import crane_and_force, oracle_rk4, run_retune, STEP
+    from spatial_oracles import SpatialPointMasses
+    from test_dynamics import PointMasses
+
+    crane, force = crane_and_force()
+    rows = []
+    x0 = (0.2, 0.15, 0.0, 0.1)
+    rig = CraneRig(crane, force, Hoist(20.0, 0.5, 0.3), step=STEP, mass_speed=0.2,
+                   mass_acceleration=0.5, baseline=False, state=x0)
+    plan, states = run_retune(rig, crane.absorber.arm_length + 0.3, 200)
+    oracle = PointMasses(crane, force, motion={'arm_length': None})
+    want = oracle_rk4(oracle, x0, plan)
+    rows.append(('planar', 200 * STEP, np.max(np.abs(states - want)),
+                 np.max(np.abs(oracle_rk4(oracle, x0, plan, frozen=True) - want))))
+    x0 = (0.2, -0.1, 0.15, 0.1, 0.0, 0.05, 0.1, -0.2)
+    rig = SpatialRig(crane, force, Hoist(20.0, 0.5, 0.3), heading=0.7, second_unit=True,
+                     force_heading=0.3, step=STEP, mass_speed=0.2, mass_acceleration=0.5,
+                     baseline=False, state=x0)
+    plan, states = run_retune(rig, crane.absorber.arm_length - 0.2, 24)
+    oracle = SpatialPointMasses(crane, force, heading=0.7, second_unit=True, force_heading=0.3,
+                                motion={'arm_length': None})
+    want = oracle_rk4(oracle, x0, plan)
+    rows.append(('spatial', 24 * STEP, np.max(np.abs(states - want)),
+                 np.max(np.abs(oracle_rk4(oracle, x0, plan, frozen=True) - want))))
+    return rows
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
     parser.add_argument('--no-balance', action='store_true', help='only the torque ratio')
@@ -124,6 +159,10 @@ def main(argv=None):
     print(f'  {"model":8s} {"case":16s} {"with the rates":>15s} {"rates zeroed":>13s}')
     for kind, case, closed, missed in balance_rows():
         print(f'  {kind:8s} {case:16s} {closed:15.1e} {missed:13.2f}')
+    print('the rig through a retune move against the point masses on its arm motion, rad:')
+    for kind, seconds, rig_error, held_error in rig_rows():
+        print(f'  {kind:8s} {seconds:.2f} s: rig {rig_error:.1e}, '
+              f'masses held within a step {held_error:.1e}')
     return 0
 
 
