@@ -32,6 +32,17 @@ KINDS = [('none', False), ('cable', False), ('below', False), ('tri_pendulum', F
          ('tri_pendulum', True)]
 
 
+def moving(p, rng):
+    """Return ``p`` with absorber masses moving along their arms (random rates)."""
+    rates = {f: rng.uniform(-0.05, 0.05) * scale for f, scale in (
+        ('first_moment_rate', p.first_moment), ('first_moment_accel', p.first_moment),
+        ('inertia_rate', p.inertia), ('inertia_accel', p.inertia),
+        ('second_moment_rate', p.second_moment), ('second_moment_accel', p.second_moment),
+        ('second_inertia_rate', p.second_inertia),
+        ('second_inertia_accel', p.second_inertia))}
+    return p._replace(moving=1.0, **rates)
+
+
 def params_of(kind, second_unit, rng, direction='follower'):
     settings = {'absorber.kind': kind, 'force.direction': direction}
     crane, force = build_crane(complete_settings(settings))
@@ -45,13 +56,25 @@ def params_of(kind, second_unit, rng, direction='follower'):
 
 
 def run_pair(make, params_list, x0, steps_each):
-    """Step a compiled and a Python stepper through the parameter sets; worst difference."""
+    """
+    Step a compiled and a Python stepper through the parameter sets; worst difference.
+
+    A run that reaches the runaway guard (random inputs can swing a link over the Cardan
+    singularity) must stop both at the same step with the same report.
+    """
     fast, slow = make(params_list[0], x0, True), make(params_list[0], x0, False)
     worst = 0.0
     for p in params_list:
         fast.params = slow.params = p._replace(t_ref=slow.t)
         for _ in range(steps_each):
-            fast.step_once()
+            try:
+                fast.step_once()
+            except DivergenceError as exc:
+                with pytest.raises(DivergenceError) as info:
+                    slow.step_once()
+                assert str(info.value) == str(exc) and fast.steps == slow.steps
+                return max(worst, max(abs(a - b) for a, b in zip(fast.state, slow.state))), \
+                    slow.state
             slow.step_once()
         worst = max(worst, max(abs(a - b) for a, b in zip(fast.state, slow.state)))
         assert fast.t == slow.t and fast.steps == slow.steps
@@ -61,9 +84,14 @@ def run_pair(make, params_list, x0, steps_each):
 @needs_numba
 @pytest.mark.parametrize('kind, second_unit', KINDS)
 @pytest.mark.parametrize('direction', ['horizontal', 'follower'])
-def test_compiled_crane_stepper_equals_the_python_stepper(kind, second_unit, direction):
-    rng = random.Random(f'{kind} {second_unit} {direction}')
+@pytest.mark.parametrize('masses', ['still', 'moving'])
+def test_compiled_crane_stepper_equals_the_python_stepper(kind, second_unit, direction, masses):
+    if kind == 'none' and masses == 'moving':
+        pytest.skip('the payload alone has no absorber masses')
+    rng = random.Random(f'{kind} {second_unit} {direction} {masses}')
     params_list = [params_of(kind, second_unit, rng, direction) for _ in range(5)]
+    if masses == 'moving':
+        params_list = [moving(p, rng) for p in params_list]
     x0 = (0.4, -0.3, 0.6, 0.2, 0.2, -0.1, 0.3, -0.4)
     worst, state = run_pair(lambda p, x, c: integrate.Stepper(p, x, 0.005, compiled=c),
                             params_list, x0, 200)
