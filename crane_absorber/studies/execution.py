@@ -30,6 +30,7 @@ Dask (dask + distributed) is imported only by :class:`DaskExecutor`: the in-proc
 starts nothing and needs neither. No matplotlib, no rclpy.
 """
 
+from collections.abc import Sequence
 from concurrent.futures import CancelledError
 import contextlib
 from dataclasses import dataclass
@@ -37,7 +38,7 @@ import logging
 import os
 import uuid
 
-from crane_absorber import progress as progress_mod
+from crane_absorber import kernels, progress as progress_mod
 from crane_absorber.errors import check_positive_int, ChunkDivergenceError, ChunkError
 from crane_absorber.errors import ClusterError
 from crane_absorber.errors import CraneAbsorberError, cut, ParameterError
@@ -53,6 +54,10 @@ REASON_LIMIT = 300
 
 SCHEDULER_VARIABLE = 'DASK_SCHEDULER_ADDRESS'
 """Environment variable read for the scheduler address when ``--scheduler`` is not given."""
+
+LOCAL_WORKER_ENV = {kernels.ENV_THREADS: '1'}
+"""Environment of the workers of a local cluster: the batch kernel on one thread (a worker
+has one thread; without it each worker's kernel would start a thread per core)."""
 
 CLUSTER_HELP = """\
 where it runs: in this process by default (nothing started). --workers N starts a local
@@ -135,8 +140,8 @@ class InProcess:
         """Return where the chunks run, as one phrase."""
         return 'in this process'
 
-    def results(self, function, chunks, label):
-        """Yield ``(index, result)`` of every chunk, in order."""
+    def results(self, function, chunks, label, ordered=True):
+        """Yield ``(index, result)`` of every chunk, in order (whatever ``ordered``)."""
         for index, chunk in enumerate(chunks):
             yield index, call_chunk(function, chunk.args)
 
@@ -174,7 +179,12 @@ class DaskExecutor:
 
     @classmethod
     def local(cls, workers):
-        """Start a LocalCluster of ``workers`` processes (one thread each) on 127.0.0.1."""
+        """
+        Start a LocalCluster of ``workers`` processes (one thread each) on 127.0.0.1.
+
+        Each worker runs the compiled batch kernel on one thread (:data:`LOCAL_WORKER_ENV`),
+        so that N workers use N cores and do not oversubscribe them.
+        """
         workers = check_positive_int('workers', workers)
         try:
             from distributed import Client, LocalCluster
@@ -183,7 +193,7 @@ class DaskExecutor:
         try:
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                    host='127.0.0.1', dashboard_address='127.0.0.1:0',
-                                   silence_logs=logging.ERROR)
+                                   silence_logs=logging.ERROR, env=dict(LOCAL_WORKER_ENV))
         except (OSError, RuntimeError) as exc:
             raise ClusterError(f'cannot start a local cluster of {workers} workers: '
                                f'{cut(exc)}') from None
@@ -220,27 +230,36 @@ class DaskExecutor:
         threads = self.client.nthreads()
         return f'{where}: {len(threads)} workers, {sum(threads.values())} threads'
 
-    def results(self, function, chunks, label):
-        """Yield ``(index, result)`` of every chunk as it completes; cancel the rest on exit."""
+    def results(self, function, chunks, label, ordered=False):
+        """
+        Yield ``(index, result)`` of every chunk as it completes; cancel the rest on exit.
+
+        With ``ordered`` the results come in chunk order: one that completes early waits
+        here for those before it, and no chunk is submitted more than the in-flight limit
+        ahead of the next one to hand on, so at most that many results are held.
+        """
         from distributed import as_completed, KilledWorker
 
         token = uuid.uuid4().hex[:12]
         threads = sum(self.client.nthreads().values())
         limit = max(2, IN_FLIGHT_PER_THREAD * threads)
-        todo = iter(enumerate(chunks))
+        chunks = chunks if isinstance(chunks, Sequence) else list(chunks)
+        state = {'submitted': 0, 'next': 0}
         pending = {}
+        ready = {}
         queue = as_completed()
 
         def submit():
-            for index, chunk in todo:
-                future = self.client.submit(call_chunk, function, chunk.args,
+            while state['submitted'] < len(chunks) and len(pending) < limit and (
+                    not ordered or state['submitted'] < state['next'] + limit):
+                index = state['submitted']
+                future = self.client.submit(call_chunk, function, chunks[index].args,
                                             key=f'{label}-{token}-{index}', pure=False)
                 pending[future.key] = (index, future)
                 queue.add(future)
-                return
+                state['submitted'] += 1
 
-        for _ in range(limit):
-            submit()
+        submit()
         try:
             for future in queue:
                 index, _ = pending.pop(future.key)
@@ -255,9 +274,18 @@ class DaskExecutor:
                     raise ClusterError(f'{label}: chunk {index} was lost with the cluster '
                                        f'({type(exc).__name__}: {cut(exc)})') from None
                 future.release()
+                if not ordered:
+                    submit()
+                    yield index, result
+                    continue
+                ready[index] = result
+                while state['next'] in ready:
+                    state['next'] += 1
+                    submit()
+                    yield state['next'] - 1, ready.pop(state['next'] - 1)
                 submit()
-                yield index, result
         finally:
+            ready.clear()
             if pending:
                 self.client.cancel([future for _, future in pending.values()], force=True)
                 pending.clear()
@@ -339,7 +367,7 @@ def _where(where, index, chunk, point):
 
 
 def run(function, chunks, *, executor=None, label='study', on_result=None, progress=None,
-        where=None):
+        where=None, ordered=False):
     """
     Run ``function(*chunk.args)`` for every chunk; hand back the results by chunk index.
 
@@ -348,7 +376,8 @@ def run(function, chunks, *, executor=None, label='study', on_result=None, progr
     function : callable
         A module-level function (it travels to the workers by name).
     chunks : sequence of Chunk
-        The pieces of the study, in their order.
+        The pieces of the study, in their order (a :class:`collections.abc.Sequence` is
+        used as it is: one that makes its chunks when indexed holds none of them).
     executor : InProcess or DaskExecutor, optional
         Default: in this process.
     label : str
@@ -359,6 +388,10 @@ def run(function, chunks, *, executor=None, label='study', on_result=None, progr
         ``progress(done, total)`` in units of :attr:`Chunk.size`, after each chunk.
     where : callable, optional
         ``where(index, chunk, point) -> str``: the failed point in the study's terms.
+    ordered : bool
+        Hand the results to ``on_result`` in chunk order (to stream them into a file); on a
+        cluster at most a few chunks per worker thread are then held or submitted ahead of
+        the next one in order. Otherwise in the order they complete.
 
     Returns
     -------
@@ -375,11 +408,11 @@ def run(function, chunks, *, executor=None, label='study', on_result=None, progr
 
     """
     executor = InProcess() if executor is None else executor
-    chunks = list(chunks)
+    chunks = chunks if isinstance(chunks, Sequence) else list(chunks)
     total = sum(chunk.size for chunk in chunks)
     kept = None if on_result is not None else [None] * len(chunks)
     done = 0
-    stream = executor.results(function, chunks, label)
+    stream = executor.results(function, chunks, label, ordered=ordered)
     try:
         for index, result in stream:
             if isinstance(result, Failure):
@@ -406,5 +439,6 @@ def split(total, size):
 
 
 __all__ = ['CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor', 'Failure',
-           'IN_FLIGHT_PER_THREAD', 'InProcess', 'REASON_LIMIT', 'SCHEDULER_VARIABLE',
+           'IN_FLIGHT_PER_THREAD', 'InProcess', 'LOCAL_WORKER_ENV', 'REASON_LIMIT',
+           'SCHEDULER_VARIABLE',
            'call_chunk', 'is_local', 'open_executor', 'opened', 'run', 'split']

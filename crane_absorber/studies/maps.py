@@ -25,11 +25,13 @@ Angles are absolute swing angles from the downward vertical (rad); the payload i
 (th1) in Cases II and III and the baseline, body 2 (th2) in Case I. No matplotlib, no rclpy.
 """
 
+from collections.abc import Sequence
+import dataclasses
 from dataclasses import dataclass, field
 import math
 import time
 
-from crane_absorber import cases, dynamics, integrate
+from crane_absorber import cases, dynamics, integrate, model
 from crane_absorber.errors import check_choice, check_positive, CraneAbsorberError
 from crane_absorber.errors import ParameterError
 from crane_absorber.studies import execution, steady
@@ -118,7 +120,11 @@ class MapResult:
         Integration step and simulated time of the nonlinear map, s (NaN if linear).
     periods_settle, periods_measure : float
     elapsed : dict
-        Wall time, s, of 'build', 'linear' and 'nonlinear'.
+        Wall time, s, of the 'scan' of a nonlinear map (the builder over every point, for
+        the step and the pacer) and of its 'chunks' (build and compute).
+    best_known : dict
+        ``{nonlinear: (x, y, payload)}`` that :meth:`best` returns instead of searching
+        (a preview of a larger map carries the whole map's best points).
 
     """
 
@@ -142,6 +148,7 @@ class MapResult:
     periods_settle: float = math.nan
     periods_measure: float = math.nan
     elapsed: dict = field(default_factory=dict)
+    best_known: dict = field(default_factory=dict)
 
     @property
     def shape(self):
@@ -159,6 +166,8 @@ class MapResult:
 
     def best(self, nonlinear=False):
         """(x, y, payload amplitude rad) of the smallest payload amplitude on the grid."""
+        if bool(nonlinear) in self.best_known:
+            return self.best_known[bool(nonlinear)]
         payload = self.payload if nonlinear else self.linear_payload
         if payload is None or not np.any(np.isfinite(payload)):
             return (math.nan, math.nan, math.nan)
@@ -168,17 +177,25 @@ class MapResult:
     def columns(self):
         """Return the flat columns, name -> 1-D array, one row per grid point, x fastest."""
         yy, xx = np.meshgrid(self.y, self.x, indexing='ij')
-        out = {self.x_name: xx.ravel(), self.y_name: yy.ravel(),
-               'frequency_rad_s': self.frequency.ravel()}
-        for name in ('linear_payload', 'linear_absorber', 'payload', 'absorber', 'baseline'):
-            value = getattr(self, name)
-            if value is not None:
-                label = {'payload': 'nonlinear_payload', 'absorber': 'nonlinear_absorber',
-                         'baseline': 'baseline_linear_payload'}.get(name, name)
-                out[label + '_rad'] = value.ravel()
-        out['valid'] = self.valid.ravel().astype(int)
-        out['settled'] = self.settled.ravel().astype(int)
-        return out
+        return _columns(self, self.x_name, xx.ravel(), self.y_name, yy.ravel(),
+                        lambda value: value.ravel())
+
+
+COLUMN_LABELS = {'payload': 'nonlinear_payload', 'absorber': 'nonlinear_absorber',
+                 'baseline': 'baseline_linear_payload'}
+"""CSV column names of the amplitude fields (plus ``_rad``), where not the field's name."""
+
+
+def _columns(fields, x_name, x, y_name, y, flat):
+    """Return the CSV columns of a map or a part of one (``flat``: a field as 1-D)."""
+    out = {x_name: x, y_name: y, 'frequency_rad_s': flat(fields.frequency)}
+    for name in ('linear_payload', 'linear_absorber', 'payload', 'absorber', 'baseline'):
+        value = getattr(fields, name)
+        if value is not None:
+            out[COLUMN_LABELS.get(name, name) + '_rad'] = flat(value)
+    out['valid'] = flat(fields.valid).astype(int)
+    out['settled'] = flat(fields.settled).astype(int)
+    return out
 
 
 def _diverged(size):
@@ -332,6 +349,535 @@ def _describe(value):
     return value
 
 
+# --------------------------------------------------------------------------------------------
+# Maps in chunks that build their own points
+
+
+REJECTED = (model.ModelError, ValueError, ArithmeticError)
+"""Builder errors that reject a point (NaN in the map) instead of stopping it."""
+
+REASONS_KEPT = 100
+"""Distinct rejection texts a map keeps; further ones are counted under :data:`OTHER_REASONS`."""
+
+OTHER_REASONS = '(other reasons)'
+
+
+@dataclass(frozen=True)
+class MapGrid:
+    """
+    What every chunk of a map needs to build its own points: the builder, axes, held inputs.
+
+    It travels with each chunk (a few kB: the two axes, not the points); point ``index`` of
+    the map is row ``index // len(x)``, column ``index % len(x)`` (x fastest).
+    """
+
+    builder: object
+    x_name: str
+    x: np.ndarray
+    y_name: str
+    y: np.ndarray
+    fixed: dict
+    baseline: bool = True
+
+    @property
+    def shape(self):
+        """(len(y), len(x))."""
+        return (self.y.size, self.x.size)
+
+    @property
+    def size(self):
+        """Points of the map."""
+        return self.y.size * self.x.size
+
+    def point(self, index):
+        """Return the axis values of flat point ``index``, ``{x_name: x, y_name: y}``."""
+        row, col = divmod(int(index), self.x.size)
+        return {self.x_name: float(self.x[col]), self.y_name: float(self.y[row])}
+
+    def describe(self, index):
+        """Return ``'x = .., y = ..'`` of flat point ``index`` (for messages)."""
+        row, col = divmod(int(index), self.x.size)
+        return (f'{self.x_name} = {self.x[col]:.6g}, {self.y_name} = {self.y[row]:.6g}')
+
+    def build(self, index):
+        """Return ``builder(**inputs)`` at flat point ``index`` (``(crane, force)``)."""
+        return self.builder(**steady._point_inputs(self.fixed, self.point(index)))
+
+    def axis_values(self, start, stop):
+        """Return the x and y values of the flat points ``start .. stop - 1``."""
+        rows, cols = np.divmod(np.arange(start, stop), self.x.size)
+        return self.x[cols], self.y[rows]
+
+
+def map_grid(builder, x, y, fixed=None, baseline=True):
+    """Return the :class:`MapGrid` of a map (axes checked as :func:`steady.grid_params`)."""
+    if isinstance(builder, (str, int)):
+        builder = cases.groups_builder(builder)
+    (x_name, x_values), (y_name, y_values) = x, y
+    if x_name == y_name:
+        raise ParameterError('y', y_name, f'two different inputs on x and y (x is '
+                             f'{x_name!r} too)')
+    x_values = steady.grid_axis(x_name, x_values)
+    y_values = steady.grid_axis(y_name, y_values)
+    fixed = {k: v for k, v in (fixed or {}).items() if k not in (x_name, y_name)}
+    return MapGrid(builder, x_name, x_values, y_name, y_values, fixed, bool(baseline))
+
+
+def _count(reasons, text, count=1):
+    """Add ``count`` rejections of ``text`` to ``reasons`` (at most REASONS_KEPT texts)."""
+    if text not in reasons and len(reasons) >= REASONS_KEPT:
+        text = OTHER_REASONS
+    reasons[text] = reasons.get(text, 0) + count
+
+
+@dataclass(frozen=True)
+class GridScan:
+    """
+    What the nonlinear map needs to know of a chunk's points before it integrates any.
+
+    Attributes
+    ----------
+    valid : int
+        Points the builder accepted.
+    reason : str
+        The first rejection text ('' if none).
+    shortest : float
+        Shortest forcing period of its valid points, s (inf if none).
+    slowest : float
+        Lowest forcing frequency of its valid points, rad/s (inf if none).
+    slowest_index : int
+        Flat index of the first valid point at that frequency (-1 if none).
+    bad : tuple or None
+        ``(index, frequency)`` of the first valid point without a positive finite frequency.
+
+    """
+
+    valid: int
+    reason: str
+    shortest: float
+    slowest: float
+    slowest_index: int
+    bad: object = None
+
+
+def scan_chunk(grid, start, stop):
+    """Return the :class:`GridScan` of the points ``start .. stop - 1`` (a chunk function)."""
+    valid, reason, bad = 0, '', None
+    shortest, slowest, slowest_index = math.inf, math.inf, -1
+    for index in range(start, stop):
+        try:
+            _, force = grid.build(index)
+        except REJECTED as exc:
+            reason = reason or str(exc)
+            continue
+        valid += 1
+        frequency = float(force.frequency)
+        if not (math.isfinite(frequency) and frequency > 0.0):
+            bad = bad or (index, frequency)
+            continue
+        shortest = min(shortest, 2.0 * math.pi / frequency)
+        if frequency < slowest:
+            slowest, slowest_index = frequency, index
+    return GridScan(valid, reason, shortest, slowest, slowest_index, bad)
+
+
+@dataclass(frozen=True)
+class MapSettings:
+    """How a chunk of a map computes its points (the same for every chunk)."""
+
+    linear: bool
+    nonlinear: bool
+    step: float = math.nan
+    periods_settle: float = math.nan
+    periods_measure: float = math.nan
+    pacer: object = None
+
+
+@dataclass(frozen=True)
+class MapPart:
+    """
+    The results of one chunk of a map: flat points ``start .. stop - 1`` (x fastest).
+
+    The fields are those of :class:`MapResult`, 1-D over the chunk's points (None where not
+    computed); ``reasons`` counts the chunk's rejections; ``t_end`` is its simulated time
+    (NaN without a nonlinear point).
+    """
+
+    start: int
+    stop: int
+    valid: np.ndarray
+    settled: np.ndarray
+    frequency: np.ndarray
+    linear_payload: object
+    linear_absorber: object
+    payload: object
+    absorber: object
+    baseline: object
+    reasons: dict
+    t_end: float = math.nan
+
+    FIELDS = ('linear_payload', 'linear_absorber', 'payload', 'absorber', 'baseline')
+
+
+def map_chunk(grid, start, stop, settings):
+    """
+    Build the points ``start .. stop - 1`` of a map and compute them: a :class:`MapPart`.
+
+    A pure function of its inputs (a chunk function: it runs where the chunk is sent). Only
+    the points the builder accepts are computed (the others are NaN and not valid); an
+    error of the package at one of them is raised with ``exc.point``, its index in the chunk.
+    """
+    size = stop - start
+    valid = np.zeros(size, dtype=bool)
+    reasons, sets, base_sets = {}, [], []
+    for k, index in enumerate(range(start, stop)):
+        try:
+            crane, force = grid.build(index)
+        except REJECTED as exc:
+            _count(reasons, str(exc))
+            continue
+        sets.append(dynamics.make_params(crane.reduce(), force))
+        if grid.baseline:
+            base_sets.append(dynamics.make_params(crane.baseline().reduce(), force))
+        valid[k] = True
+
+    def blank():
+        return np.full(size, np.nan)
+
+    out = dict.fromkeys(MapPart.FIELDS)
+    frequency, settled, t_end = blank(), valid.copy(), math.nan
+    if settings.linear:
+        out.update(linear_payload=blank(), linear_absorber=blank())
+    if grid.baseline:
+        out['baseline'] = blank()
+    if settings.nonlinear:
+        out.update(payload=blank(), absorber=blank())
+    if sets:
+        params = dynamics.stack_params(sets)
+        frequency[valid] = params.force_frequency
+        if settings.linear:
+            out['linear_payload'][valid], out['linear_absorber'][valid] = \
+                linear_amplitudes(params)
+        if grid.baseline:
+            out['baseline'][valid] = linear_amplitudes(dynamics.stack_params(base_sets))[0]
+        if settings.nonlinear:
+            try:
+                p, a, ok, t_end = nonlinear_chunk(params, settings.step,
+                                                  settings.periods_settle,
+                                                  settings.periods_measure, settings.pacer)
+            except CraneAbsorberError as exc:
+                if getattr(exc, 'point', None) is not None:
+                    exc.point = int(np.flatnonzero(valid)[exc.point])
+                raise
+            out['payload'][valid], out['absorber'][valid] = p, a
+            settled[valid] = ok
+    return MapPart(start, stop, valid, settled, frequency, reasons=reasons, t_end=t_end,
+                   **out)
+
+
+@dataclass(frozen=True)
+class MapInfo:
+    """
+    Everything of a map but its arrays (what :func:`stream_map` returns).
+
+    Attributes are those of :class:`MapResult` of the same names; ``points`` and
+    ``valid_points`` count the grid's points and the accepted ones.
+    """
+
+    case: str
+    x_name: str
+    y_name: str
+    x: np.ndarray
+    y: np.ndarray
+    fixed: dict
+    method: str
+    baseline: bool
+    reasons: dict
+    points: int
+    valid_points: int
+    step: float = math.nan
+    t_end: float = math.nan
+    periods_settle: float = math.nan
+    periods_measure: float = math.nan
+    elapsed: dict = field(default_factory=dict)
+
+    @property
+    def shape(self):
+        """(len(y), len(x))."""
+        return (self.y.size, self.x.size)
+
+
+class MapChunks(Sequence):
+    """
+    The chunks of a map, made when indexed (nothing held per chunk).
+
+    Chunk ``i`` holds the points ``i * size .. (i + 1) * size - 1`` (the last one fewer);
+    its arguments are ``(grid, start, stop) + extra``.
+    """
+
+    def __init__(self, grid, size, extra=()):
+        self.grid, self.size, self.extra = grid, int(size), tuple(extra)
+
+    def __len__(self):
+        return -(-self.grid.size // self.size)
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        if not 0 <= index < len(self):
+            raise IndexError(index)
+        start = index * self.size
+        stop = min(self.grid.size, start + self.size)
+        return execution.Chunk((self.grid, start, stop) + self.extra, stop - start, start)
+
+
+def _no_valid_point(grid, reason):
+    return ParameterError(f'{grid.x_name} x {grid.y_name}', 'grid',
+                          f'at least one point the case accepts (every point was rejected, '
+                          f'e.g. {reason or "no points"})')
+
+
+def _scan(grid, chunk, steps_per_period, executor):
+    """Return the map's step and pacer from a scan of its chunks (the builder only)."""
+    seen = {'valid': 0, 'reason': '', 'bad': None, 'shortest': math.inf,
+            'slowest': (math.inf, -1)}
+
+    def take(index, scan):          # in chunk order: the first of a tie wins
+        seen['valid'] += scan.valid
+        seen['reason'] = seen['reason'] or scan.reason
+        seen['bad'] = seen['bad'] or scan.bad
+        seen['shortest'] = min(seen['shortest'], scan.shortest)
+        if scan.valid and scan.slowest < seen['slowest'][0]:
+            seen['slowest'] = (scan.slowest, scan.slowest_index)
+
+    execution.run(scan_chunk, MapChunks(grid, chunk), executor=executor, label='map grid',
+                  on_result=take, ordered=True,
+                  where=lambda i, c, p: grid.describe(c.start + (p or 0)))
+    if not seen['valid']:
+        raise _no_valid_point(grid, seen['reason'])
+    if seen['bad'] is not None:
+        index, value = seen['bad']
+        raise ParameterError('force_frequency', value, f'a finite number > 0 rad/s for '
+                             f'every point (at {grid.describe(index)})')
+    shortest, index = seen['shortest'], seen['slowest'][1]
+    crane, force = grid.build(index)
+    pacer = pacer_params(dynamics.stack_params([dynamics.make_params(crane.reduce(), force)]))
+    return shortest / steps_per_period, pacer
+
+
+def stream_map(builder, x, y, fixed=None, *, on_part, method='both', baseline=True,
+               periods_settle=steady.DEFAULT_PERIODS_SETTLE,
+               periods_measure=steady.DEFAULT_PERIODS_MEASURE,
+               steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=DEFAULT_CHUNK,
+               progress=None, executor=None):
+    """
+    Compute a map chunk by chunk and hand each chunk's :class:`MapPart` on, in order.
+
+    Nothing of the size of the map is held here: each chunk builds its own points from the
+    axes (on the worker that runs it), and its results are handed to ``on_part`` in chunk
+    order as they arrive and then dropped, so memory is bounded by the chunk size times the
+    chunks in flight. A nonlinear map first scans its points (each chunk runs the builder
+    only) for the step and the pacer (:func:`pacer_params`) that every chunk shares: the
+    builder runs twice for each point, the price of not holding the grid.
+
+    Parameters are those of :func:`steady_map`, and ``on_part(part)``.
+
+    Returns
+    -------
+    MapInfo
+
+    """
+    check_choice('method', method, METHODS)
+    steps_per_period = int(check_positive('steps_per_period', steps_per_period))
+    chunk = int(check_positive('chunk', chunk))
+    grid = map_grid(builder, x, y, fixed, baseline)
+    nonlinear = method in ('nonlinear', 'both')
+    elapsed = {}
+    settings = MapSettings(linear=method in ('linear', 'both'), nonlinear=nonlinear)
+    if nonlinear:
+        begin = time.perf_counter()
+        step, pacer = _scan(grid, chunk, steps_per_period, executor)
+        settings = MapSettings(method == 'both', True, step,
+                               periods_settle, periods_measure, pacer)
+        elapsed['scan'] = time.perf_counter() - begin
+    reasons, counts = {}, {'valid': 0, 't_end': 0.0}
+
+    def store(index, part):
+        for text, count in part.reasons.items():
+            _count(reasons, text, count)
+        if math.isfinite(part.t_end):
+            counts['t_end'] = max(counts['t_end'], part.t_end)
+        counts['valid'] += int(np.count_nonzero(part.valid))
+        on_part(part)
+
+    begin = time.perf_counter()
+    chunks = MapChunks(grid, chunk, (settings,))
+    execution.run(map_chunk, chunks, executor=executor, label='map', on_result=store,
+                  progress=progress, ordered=True,
+                  where=lambda i, c, p: (grid.describe(c.start + int(p)) if p is not None
+                                         else f'points {c.start}..{c.start + c.size - 1}'))
+    elapsed['chunks'] = time.perf_counter() - begin
+    if not counts['valid']:
+        raise _no_valid_point(grid, next(iter(reasons), ''))
+    shown = {k: _describe(v) for k, v in grid.fixed.items()}
+    return MapInfo(case=getattr(grid.builder, 'case', ''), x_name=grid.x_name,
+                   y_name=grid.y_name, x=grid.x, y=grid.y, fixed=shown, method=method,
+                   baseline=grid.baseline, reasons=reasons, points=grid.size,
+                   valid_points=counts['valid'],
+                   step=settings.step if nonlinear else math.nan,
+                   t_end=counts['t_end'] if nonlinear else math.nan,
+                   periods_settle=float(periods_settle),
+                   periods_measure=float(periods_measure), elapsed=elapsed)
+
+
+class MapArrays:
+    """
+    An ``on_part`` of :func:`stream_map` that fills the map's arrays (for a :class:`MapResult`).
+
+    Holds the whole map: use it for maps that fit in memory (every map of the paper); a
+    command that writes a large map streams it to its file instead.
+    """
+
+    def __init__(self, shape):
+        self.shape = tuple(shape)
+        size = self.shape[0] * self.shape[1]
+        self.arrays = {'valid': np.zeros(size, dtype=bool),
+                       'settled': np.zeros(size, dtype=bool),
+                       'frequency': np.full(size, np.nan)}
+
+    def __call__(self, part):
+        """Write a :class:`MapPart` into the arrays."""
+        where = slice(part.start, part.stop)
+        for name in ('valid', 'settled', 'frequency') + MapPart.FIELDS:
+            value = getattr(part, name)
+            if value is None:
+                continue
+            if name not in self.arrays:
+                self.arrays[name] = np.full(self.shape[0] * self.shape[1], np.nan)
+            self.arrays[name][where] = value
+
+    def result(self, info):
+        """Return the :class:`MapResult` of the map ``info`` (a :class:`MapInfo`)."""
+        fields = {name: (self.arrays[name].reshape(self.shape) if name in self.arrays
+                         else None) for name in ('valid', 'settled', 'frequency')
+                  + MapPart.FIELDS}
+        return MapResult(case=info.case, x_name=info.x_name, y_name=info.y_name, x=info.x,
+                         y=info.y, fixed=info.fixed, reasons=info.reasons, step=info.step,
+                         t_end=info.t_end, periods_settle=info.periods_settle,
+                         periods_measure=info.periods_measure, elapsed=info.elapsed,
+                         **fields)
+
+
+def part_columns(part, x, y):
+    """
+    Return the CSV columns of a :class:`MapPart` (:meth:`MapResult.columns` of its rows).
+
+    ``x`` and ``y`` are the map's ``(name, values)`` axes.
+    """
+    rows, cols = np.divmod(np.arange(part.start, part.stop), np.size(x[1]))
+    return _columns(part, x[0], np.asarray(x[1], dtype=float)[cols], y[0],
+                    np.asarray(y[1], dtype=float)[rows], np.asarray)
+
+
+class MapStats:
+    """
+    An ``on_part`` of :func:`stream_map` that keeps what a map's summary needs, not the map.
+
+    Attributes
+    ----------
+    ranges : dict
+        Field name -> [min, max] of its finite values.
+    best : dict
+        ``{nonlinear: (x, y, payload)}``, the smallest payload amplitude (the first point
+        of the smallest, as :meth:`MapResult.best`).
+    invalid, diverged, over_the_top : int
+        Rejected points, valid points whose integration diverged, amplitudes > pi.
+    ratio : list or None
+        [min, max] of the nonlinear / linear payload amplitude.
+
+    """
+
+    def __init__(self, x, y):
+        self.x = np.asarray(x[1], dtype=float)
+        self.y = np.asarray(y[1], dtype=float)
+        self.ranges, self.best, self.ratio = {}, {}, None
+        self.invalid = self.diverged = self.over_the_top = 0
+
+    @staticmethod
+    def _widen(span, values):
+        values = values[np.isfinite(values)]
+        if values.size == 0:
+            return span
+        low, high = float(values.min()), float(values.max())
+        return [low, high] if span is None else [min(span[0], low), max(span[1], high)]
+
+    def __call__(self, part):
+        """Take in a :class:`MapPart` (in chunk order)."""
+        self.invalid += int(np.count_nonzero(~part.valid))
+        self.diverged += int(np.count_nonzero(part.valid & ~part.settled))
+        for name in MapPart.FIELDS:
+            value = getattr(part, name)
+            if value is None:
+                continue
+            self.ranges[name] = self._widen(self.ranges.get(name), value)
+            if name in ('payload', 'absorber'):
+                self.over_the_top += int(np.count_nonzero(value > np.pi))
+        for nonlinear, value in ((False, part.linear_payload), (True, part.payload)):
+            if value is None:
+                continue
+            self.best.setdefault(nonlinear, (math.nan, math.nan, math.nan))
+            if np.any(np.isfinite(value)):
+                at = int(np.nanargmin(value))
+                if not value[at] >= self.best[nonlinear][2]:    # NaN: none yet
+                    row, col = divmod(part.start + at, self.x.size)
+                    self.best[nonlinear] = (float(self.x[col]), float(self.y[row]),
+                                            float(value[at]))
+        if part.payload is not None and part.linear_payload is not None:
+            with np.errstate(invalid='ignore', divide='ignore'):
+                self.ratio = self._widen(self.ratio, part.payload / part.linear_payload)
+
+
+class MapPreview(MapArrays):
+    """
+    An ``on_part`` of :func:`stream_map` that keeps every k-th row and column of a map.
+
+    At most ``cells`` rows and columns (a map of up to that many per axis is kept whole):
+    what a figure of the map can show, whatever the map's size.
+    """
+
+    def __init__(self, x, y, cells=500):
+        self.nx, ny = np.size(x[1]), np.size(y[1])
+        self.kx, self.ky = -(-self.nx // cells), -(-ny // cells)
+        self.x = np.asarray(x[1], dtype=float)[::self.kx]
+        self.y = np.asarray(y[1], dtype=float)[::self.ky]
+        super().__init__((self.y.size, self.x.size))
+
+    @property
+    def whole(self):
+        """Return True when the preview is the whole map."""
+        return self.kx == self.ky == 1
+
+    def __call__(self, part):
+        """Keep the points of a :class:`MapPart` on the kept rows and columns."""
+        rows, cols = np.divmod(np.arange(part.start, part.stop), self.nx)
+        keep = (rows % self.ky == 0) & (cols % self.kx == 0)
+        if not np.any(keep):
+            return
+        where = (rows[keep] // self.ky) * self.x.size + cols[keep] // self.kx
+        for name in ('valid', 'settled', 'frequency') + MapPart.FIELDS:
+            value = getattr(part, name)
+            if value is None:
+                continue
+            if name not in self.arrays:
+                self.arrays[name] = np.full(self.shape[0] * self.shape[1], np.nan)
+            self.arrays[name][where] = value[keep]
+
+    def result(self, info, best=None):
+        """Return the preview as a :class:`MapResult` (``best``: the whole map's best)."""
+        result = super().result(info)
+        return dataclasses.replace(result, x=self.x, y=self.y, best_known=dict(best or {}))
+
+
 def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
                periods_settle=steady.DEFAULT_PERIODS_SETTLE,
                periods_measure=steady.DEFAULT_PERIODS_MEASURE,
@@ -340,11 +886,14 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
     """
     Steady swing amplitudes of the payload and the absorber over a grid of two inputs.
 
+    :func:`stream_map` into arrays (:class:`MapArrays`).
+
     Parameters
     ----------
     builder : callable or str
         ``builder(**inputs) -> (crane, force)``, or a kind (or one of the paper's case
-        numbers) for :func:`crane_absorber.cases.groups_builder`.
+        numbers) for :func:`crane_absorber.cases.groups_builder`. With a cluster it
+        travels to the workers (pickled), with the axes and ``fixed``.
     x, y : (str, array_like)
         Name and values along the columns and the rows (e.g. ``('eta', etas)``).
     fixed : dict, optional
@@ -354,12 +903,13 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
     baseline : bool
         Also compute the linear amplitude of the payload alone.
     periods_settle, periods_measure, steps_per_period, chunk :
-        Of the nonlinear map, see :func:`nonlinear_amplitudes`.
+        Of the nonlinear map, see :func:`nonlinear_amplitudes`; ``chunk`` points are built
+        and computed per task.
     progress : callable, optional
-        ``progress(done, total)``, points of the nonlinear map.
+        ``progress(done, total)``, points of the map, as chunks complete.
     executor : optional
-        Where the nonlinear chunks run (:mod:`crane_absorber.studies.execution`: in this
-        process by default, or a Dask cluster); the result is the same.
+        Where the chunks run (:mod:`crane_absorber.studies.execution`: in this process by
+        default, or a Dask cluster); the result is the same bit for bit, whatever ``chunk``.
 
     Returns
     -------
@@ -380,59 +930,14 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
 
     """
     check_choice('method', method, METHODS)
-    if isinstance(builder, (str, int)):
-        builder = cases.groups_builder(builder)
-    elapsed = {}
-    begin = time.perf_counter()
-    grid = steady.grid_params(builder, x, y, fixed, baseline=baseline, skip_invalid=True)
-    elapsed['build'] = time.perf_counter() - begin
-    valid = grid.valid
-    linear = _linear_fields(grid, method, baseline, elapsed)
-    nonlinear = {'payload': None, 'absorber': None, 'settled': valid.copy(),
-                 'step': math.nan, 't_end': math.nan}
-    if method in ('nonlinear', 'both'):
-        begin = time.perf_counter()
-        x_values, y_values = (np.asarray(axis[1], dtype=float).ravel() for axis in (x, y))
-
-        def where(index):
-            row, col = divmod(index, x_values.size)
-            return f'{x[0]} = {x_values[col]:.6g}, {y[0]} = {y_values[row]:.6g}'
-
-        p, a, ok, step, t_end = nonlinear_amplitudes(grid.params, periods_settle,
-                                                     periods_measure, steps_per_period, chunk,
-                                                     progress, executor, where)
-        nonlinear = {'payload': _masked(valid, p), 'absorber': _masked(valid, a),
-                     'settled': valid & ok, 'step': step, 't_end': t_end}
-        elapsed['nonlinear'] = time.perf_counter() - begin
-    (x_name, x_values), (y_name, y_values) = x, y
-    shown = {k: _describe(v) for k, v in (fixed or {}).items() if k not in (x_name, y_name)}
-    return MapResult(case=getattr(builder, 'case', ''), x_name=x_name, y_name=y_name,
-                     x=np.asarray(x_values, dtype=float).ravel(),
-                     y=np.asarray(y_values, dtype=float).ravel(), fixed=shown,
-                     frequency=_masked(valid, np.asarray(grid.params.force_frequency)),
-                     valid=valid, reasons=grid.reasons, periods_settle=float(periods_settle),
-                     periods_measure=float(periods_measure), elapsed=elapsed, **linear,
-                     **nonlinear)
-
-
-def _masked(valid, values):
-    """``values`` where the point is valid, NaN elsewhere."""
-    return np.where(valid, values, np.full(valid.shape, np.nan))
-
-
-def _linear_fields(grid, method, baseline, elapsed):
-    """Compute the linear fields of a :class:`MapResult` (None where not asked for), timed."""
-    out = {'linear_payload': None, 'linear_absorber': None, 'baseline': None}
-    if method in ('linear', 'both') or baseline:
-        begin = time.perf_counter()
-        if method in ('linear', 'both'):
-            lp, la = linear_amplitudes(grid.params)
-            out.update(linear_payload=_masked(grid.valid, lp),
-                       linear_absorber=_masked(grid.valid, la))
-        if baseline:
-            out['baseline'] = _masked(grid.valid, linear_amplitudes(grid.baseline)[0])
-        elapsed['linear'] = time.perf_counter() - begin
-    return out
+    grid = map_grid(builder, x, y, fixed, baseline)
+    sink = MapArrays(grid.shape)
+    info = stream_map(grid.builder, (grid.x_name, grid.x), (grid.y_name, grid.y), grid.fixed,
+                      on_part=sink, method=method, baseline=baseline,
+                      periods_settle=periods_settle, periods_measure=periods_measure,
+                      steps_per_period=steps_per_period, chunk=chunk, progress=progress,
+                      executor=executor)
+    return sink.result(info)
 
 
 def gamma_rule(rule):
@@ -492,6 +997,9 @@ def with_fixed(fixed):
     return out
 
 
-__all__ = ['AXES', 'DEFAULT_CHUNK', 'METHODS', 'MapResult', 'gamma_rule',
-           'linear_amplitudes', 'nonlinear_amplitudes', 'nonlinear_chunk', 'pacer_params',
-           'steady_map', 'with_fixed']
+__all__ = ['AXES', 'COLUMN_LABELS', 'DEFAULT_CHUNK', 'GridScan', 'METHODS', 'MapArrays',
+           'MapChunks', 'MapGrid', 'MapInfo', 'MapPart', 'MapPreview', 'MapResult',
+           'MapSettings', 'MapStats', 'OTHER_REASONS', 'REASONS_KEPT', 'REJECTED', 'gamma_rule',
+           'linear_amplitudes', 'map_chunk', 'map_grid', 'nonlinear_amplitudes',
+           'nonlinear_chunk', 'pacer_params', 'part_columns', 'scan_chunk', 'steady_map',
+           'stream_map', 'with_fixed']

@@ -24,6 +24,7 @@ import contextlib
 from dataclasses import dataclass, field
 import json
 import math
+import os
 from pathlib import Path
 
 from crane_absorber import model
@@ -556,18 +557,67 @@ def _cell(value):
     return f'{number:.10g}'
 
 
-def write_csv(path, columns):
-    """Write columns (name -> sequence, all the same length) as CSV with a header row."""
-    names = list(columns)
+def _rows(columns, names):
+    """Return the CSV lines of columns (name -> sequence, all the same length)."""
     length = {len(columns[n]) for n in names}
     if len(length) > 1:
         raise ValueError(f'columns of different lengths: {sorted(length)}')
-    rows = zip(*(columns[n] for n in names))
+    cells = [[_cell(v) for v in columns[n]] for n in names]
+    return ''.join(','.join(row) + '\n' for row in zip(*cells))
+
+
+def write_csv(path, columns):
+    """Write columns (name -> sequence, all the same length) as CSV with a header row."""
+    names = list(columns)
+    text = _rows(columns, names)
     with open(path, 'w', encoding='utf-8') as stream:
         stream.write(','.join(names) + '\n')
-        for row in rows:
-            stream.write(','.join(_cell(v) for v in row) + '\n')
+        stream.write(text)
     return path
+
+
+class CsvStream:
+    """
+    A CSV written a block of rows at a time, as :func:`write_csv` writes it at once.
+
+    The rows go to ``path`` + ``.part``, renamed to ``path`` by :meth:`finish`; a stream
+    closed without :meth:`finish` (an error, Ctrl-C) removes the partial file, so that
+    ``path`` is only ever a whole table.
+    """
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self.partial = self.path.with_name(self.path.name + '.part')
+        self.names = None
+        self.stream = open(self.partial, 'w', encoding='utf-8')
+
+    def write(self, columns):
+        """Append the rows of ``columns`` (the first block's names are the header)."""
+        if self.names is None:
+            self.names = list(columns)
+            self.stream.write(','.join(self.names) + '\n')
+        elif list(columns) != self.names:
+            raise ValueError(f'columns {list(columns)} after {self.names}')
+        self.stream.write(_rows(columns, self.names))
+
+    def finish(self):
+        """Close the file and give it its name; return the path."""
+        self.stream.close()
+        os.replace(self.partial, self.path)
+        return self.path
+
+    def close(self):
+        """Close and remove the partial file if :meth:`finish` was not called."""
+        if not self.stream.closed:
+            self.stream.close()
+            self.partial.unlink(missing_ok=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
 
 
 def clean(value):

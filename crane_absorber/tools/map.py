@@ -17,8 +17,10 @@ Usage::
     map --case 3 --payload-mass 850 --cable-length 20 --arm-mass 50 --side-arm-length 2 \
         --x cable_length 15 40 26 --y arm_length 2.2 3.2 21
 
-Writes ``map.csv`` (one row per grid point, amplitudes in rad) and ``map.png`` into
-``--out`` (default out/map/); ``--json`` prints ranges, the best point and timings.
+Writes ``map.csv`` (one row per grid point, amplitudes in rad; written as the chunks
+arrive, in order, so that no whole map is held) and ``map.png`` (of a map over 500 points
+on an axis, every k-th row and column) into ``--out`` (default out/map/); ``--json`` prints
+ranges, the best point and timings.
 """
 
 import sys
@@ -66,11 +68,8 @@ def _spec_for_axes(spec, names):
                              f'(axes: {", ".join(spec.names())})')
 
 
-def run(spec, x, y, *, method='both', gamma_rule=None, settle=steady.DEFAULT_PERIODS_SETTLE,
-        measure=steady.DEFAULT_PERIODS_MEASURE,
-        steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
-        progress=None, executor=None):
-    """Return the spec and the :class:`~crane_absorber.studies.maps.MapResult` over two axes."""
+def _inputs(spec, x, y, gamma_rule):
+    """Return the spec of the axes, its builder and the held inputs of a map."""
     spec = _spec_for_axes(spec, (x[0], y[0]))
     fixed = {k: spec.inputs[k] for k in spec.names()
              if k not in (x[0], y[0]) and spec.inputs.get(k) is not None}
@@ -82,44 +81,83 @@ def run(spec, x, y, *, method='both', gamma_rule=None, settle=steady.DEFAULT_PER
         held = {k: v for k, v in spec.inputs.items() if k in ('mu', 'eta')}
         fixed.pop('gamma', None)
         fixed['gamma'] = maps.with_fixed(dict(held, gamma=maps.gamma_rule(gamma_rule)))['gamma']
-    builder = spec.builder()
+    return spec, spec.builder(), fixed
+
+
+def run(spec, x, y, *, method='both', gamma_rule=None, settle=steady.DEFAULT_PERIODS_SETTLE,
+        measure=steady.DEFAULT_PERIODS_MEASURE,
+        steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
+        progress=None, executor=None):
+    """Return the spec and the :class:`~crane_absorber.studies.maps.MapResult` over two axes."""
+    spec, builder, fixed = _inputs(spec, x, y, gamma_rule)
     return spec, maps.steady_map(builder, x, y, fixed, method=method, periods_settle=settle,
                                  periods_measure=measure, steps_per_period=steps_per_period,
                                  chunk=chunk, progress=progress, executor=executor)
 
 
-def _title(spec, result):
+def stream(spec, x, y, csv_path, *, method='both', gamma_rule=None,
+           settle=steady.DEFAULT_PERIODS_SETTLE, measure=steady.DEFAULT_PERIODS_MEASURE,
+           steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
+           progress=None, executor=None, preview=True):
+    """
+    Compute a map over two axes, writing its CSV as the chunks arrive; hold no whole map.
+
+    Returns ``(spec, info, stats, preview)``: the spec of the axes, the
+    :class:`~crane_absorber.studies.maps.MapInfo`, the :class:`~crane_absorber.studies.maps.
+    MapStats` of the summary and the :class:`~crane_absorber.studies.maps.MapPreview` of
+    the figure (None without ``preview``).
+    """
+    spec, builder, fixed = _inputs(spec, x, y, gamma_rule)
+    stats = maps.MapStats(x, y)
+    shown = maps.MapPreview(x, y, PREVIEW_CELLS) if preview else None
+    with _common.CsvStream(csv_path) as table:
+        def on_part(part):
+            table.write(maps.part_columns(part, x, y))
+            stats(part)
+            if shown is not None:
+                shown(part)
+
+        info = maps.stream_map(builder, x, y, fixed, on_part=on_part, method=method,
+                               periods_settle=settle, periods_measure=measure,
+                               steps_per_period=steps_per_period, chunk=chunk,
+                               progress=progress, executor=executor)
+        table.finish()
+    return spec, info, stats, shown
+
+
+PREVIEW_CELLS = 500
+"""Rows and columns of a map the figure shows at most (every k-th of a larger map)."""
+
+
+def _title(spec, result, preview=None):
     held = ', '.join(f'{k} = {v:.4g}' if isinstance(v, float) else f'{k}: {v}'
                      for k, v in result.fixed.items())
+    shown = '' if preview is None or preview.whole else (
+        f'; every {preview.kx}th column and {preview.ky}th row shown')
     return (f'steady amplitudes, case {spec.case} ({spec.mode}, force '
-            f'{spec.inputs["direction"]}, damping {spec.inputs["damping_mode"]}); {held}')
+            f'{spec.inputs["direction"]}, damping {spec.inputs["damping_mode"]}); {held}'
+            f'{shown}')
 
 
-def summary(result):
-    """JSON-ready ranges, best points, counts and timings of a map."""
-    doc = {'x': {'name': result.x_name, 'values': result.x},
-           'y': {'name': result.y_name, 'values': result.y},
-           'fixed': dict(result.fixed), 'points': int(result.valid.size),
-           'invalid': int(np.sum(~result.valid)),
-           'diverged': int(np.sum(result.valid & ~result.settled)),
-           'over_the_top': int(sum(np.sum(getattr(result, name) > np.pi) for name in
-                                   ('payload', 'absorber') if getattr(result, name) is not None)),
-           'rejections': result.reasons, 'step_s': result.step, 't_end_s': result.t_end,
-           'elapsed_s': result.elapsed, 'ranges': {}}
+def summary(info, stats):
+    """JSON-ready ranges, best points, counts and timings of a map (its MapInfo, MapStats)."""
+    doc = {'x': {'name': info.x_name, 'values': info.x},
+           'y': {'name': info.y_name, 'values': info.y},
+           'fixed': dict(info.fixed), 'points': int(info.points),
+           'invalid': stats.invalid, 'diverged': stats.diverged,
+           'over_the_top': stats.over_the_top,
+           'rejections': info.reasons, 'step_s': info.step, 't_end_s': info.t_end,
+           'elapsed_s': info.elapsed, 'ranges': {}}
     for name in ('linear_payload', 'linear_absorber', 'payload', 'absorber', 'baseline'):
-        value = getattr(result, name)
-        if value is not None and np.any(np.isfinite(value)):
-            doc['ranges'][name] = {'min': float(np.nanmin(value)), 'max': float(np.nanmax(value))}
+        span = stats.ranges.get(name)
+        if span is not None:
+            doc['ranges'][name] = {'min': span[0], 'max': span[1]}
     for label, nonlinear in (('best_linear', False), ('best_nonlinear', True)):
-        if (result.payload if nonlinear else result.linear_payload) is not None:
-            bx, by, amp = result.best(nonlinear)
-            doc[label] = {result.x_name: bx, result.y_name: by, 'payload': amp}
-    if result.payload is not None and result.linear_payload is not None:
-        with np.errstate(invalid='ignore', divide='ignore'):
-            ratio = result.payload / result.linear_payload
-        if np.any(np.isfinite(ratio)):
-            doc['nonlinear_over_linear'] = {'min': float(np.nanmin(ratio)),
-                                            'max': float(np.nanmax(ratio))}
+        if nonlinear in stats.best:
+            bx, by, amp = stats.best[nonlinear]
+            doc[label] = {info.x_name: bx, info.y_name: by, 'payload': amp}
+    if stats.ratio is not None:
+        doc['nonlinear_over_linear'] = {'min': stats.ratio[0], 'max': stats.ratio[1]}
     return doc
 
 
@@ -148,25 +186,26 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
         files = [f'{name}.csv'] + ([f'{name}.png'] if plot else [])
         paths = _common.output_paths(out_dir, NAME, files, force)
         given = spec.mode
+        _common.make_directory(paths[files[0]].parent)
         with _common.executor(workers, scheduler) as runner, \
                 _common.progress_bar(NAME, progress, err) as bar:
-            spec, result = run(spec, x_axis, y_axis, method=method, gamma_rule=gamma_rule,
-                               settle=settle, measure=measure,
-                               steps_per_period=steps_per_period, chunk=chunk, progress=bar,
-                               executor=runner)
-        _common.make_directory(paths[files[0]].parent)
-        _common.write_csv(paths[f'{name}.csv'], result.columns())
+            spec, result, stats, preview = stream(
+                spec, x_axis, y_axis, paths[f'{name}.csv'], method=method,
+                gamma_rule=gamma_rule, settle=settle, measure=measure,
+                steps_per_period=steps_per_period, chunk=chunk, progress=bar,
+                executor=runner, preview=plot)
         if plot:
             from crane_absorber.plotting import studies as study_plots
 
-            study_plots.map_figure(result, paths[f'{name}.png'], _title(spec, result))
+            shown = preview.result(result, stats.best)
+            study_plots.map_figure(shown, paths[f'{name}.png'], _title(spec, shown, preview))
     except _common.STUDY_ERRORS as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
     except KeyboardInterrupt:
         print('interrupted: the chunks not yet done were cancelled', file=err)
         return _common.INTERRUPTED
-    doc = summary(result)
+    doc = summary(result, stats)
     doc.update(case=spec.case, mode=spec.mode, input_mode=given, crane=spec.describe(),
                notes=spec.notes,
                method=method, files={k: str(v) for k, v in paths.items()})
@@ -175,7 +214,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
         return 0
     lines = [spec.describe()] + [f'note: {n}' for n in spec.notes]
     lines.append(f'{result.x_name} ({result.x.size}) x {result.y_name} ({result.y.size}) = '
-                 f'{result.valid.size} points, {doc["invalid"]} rejected, {doc["diverged"]} '
+                 f'{result.points} points, {doc["invalid"]} rejected, {doc["diverged"]} '
                  'diverged; ' + ', '.join(f'{k} {v:.2f} s' for k, v in result.elapsed.items()))
     for key, label in (('best_linear', 'linear'), ('best_nonlinear', 'nonlinear')):
         if key in doc and doc[key]['payload'] == doc[key]['payload']:

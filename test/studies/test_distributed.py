@@ -166,3 +166,44 @@ def test_a_study_whose_chunks_are_cancelled_elsewhere_is_a_cluster_error():
 
         with pytest.raises(errors.ClusterError, match='was lost with the cluster'):
             small_map(chunk=1, executor=runner, progress=cancel_the_rest)
+
+
+def stamp(index, pause):
+    """Sleep ``pause`` s; return (index, start, end) on the wall clock (a chunk function)."""
+    begin = time.time()
+    time.sleep(pause)
+    return index, begin, time.time()
+
+
+def test_ordered_results_come_in_order_and_no_chunk_runs_far_ahead(two_workers):
+    """Chunk 0 is slow: the others wait for it, and none starts beyond the window."""
+    limit = execution.IN_FLIGHT_PER_THREAD * 2
+    chunks = [execution.Chunk((i, 1.5 if i == 0 else 0.01), 1, i) for i in range(12)]
+    got = []
+    execution.run(stamp, chunks, executor=two_workers, ordered=True,
+                  on_result=lambda i, r: got.append((i, r)))
+    assert [i for i, _ in got] == list(range(12)) and all(i == r[0] for i, r in got)
+    first_end = got[0][1][2]
+    assert all(r[1] >= first_end for i, r in got if i >= limit), got
+    assert any(r[1] < first_end for i, r in got if 0 < i < limit)
+
+
+def test_local_workers_run_the_kernel_on_one_thread(two_workers):
+    from crane_absorber import kernels
+
+    assert set(two_workers.client.run(kernels.default_threads).values()) == {1}
+    setting = two_workers.client.run(lambda: os.environ.get('CRANE_ABSORBER_THREADS'))
+    assert set(setting.values()) == {'1'}
+    assert execution.LOCAL_WORKER_ENV == {kernels.ENV_THREADS: '1'}
+
+
+def test_a_streamed_map_on_two_workers_is_the_serial_map(two_workers):
+    serial = small_map(chunk=1000)
+    parts = []
+    info = maps.stream_map('below', X, Y, FIXED, on_part=parts.append, periods_settle=4,
+                           periods_measure=1, chunk=7, executor=two_workers)
+    assert [p.start for p in parts] == list(range(0, 30, 7))
+    arrays = maps.MapArrays(info.shape)
+    for part in parts:
+        arrays(part)
+    assert_same_map(arrays.result(info), serial)

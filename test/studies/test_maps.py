@@ -194,3 +194,137 @@ def test_a_paper_case_number_names_its_kind():
                               method='linear')
     assert by_number.case == by_kind.case == 'tri_pendulum'
     np.testing.assert_array_equal(by_number.linear_payload, by_kind.linear_payload)
+
+
+# --------------------------------------------------------------------------------------------
+# Maps whose chunks build their own points, streamed
+
+
+def whole_grid_map(builder, x, y, fixed, periods_settle, periods_measure):
+    """Return the map as it was computed before the chunks built their points (all at once)."""
+    grid = steady.grid_params(cases.groups_builder(builder), x, y, fixed, baseline=True,
+                              skip_invalid=True)
+    lp, la = maps.linear_amplitudes(grid.params)
+    payload, absorber, ok, step, t_end = maps.nonlinear_amplitudes(
+        grid.params, periods_settle, periods_measure, chunk=grid.valid.size)
+
+    def masked(values):
+        return np.where(grid.valid, values, np.nan)
+
+    return {'linear_payload': masked(lp), 'linear_absorber': masked(la),
+            'payload': masked(payload), 'absorber': masked(absorber),
+            'baseline': masked(maps.linear_amplitudes(grid.baseline)[0]),
+            'frequency': masked(grid.params.force_frequency), 'valid': grid.valid,
+            'settled': grid.valid & ok, 'step': step, 't_end': t_end, 'reasons': grid.reasons}
+
+
+RULE_MAP = ('tri_pendulum', ('eta', [3.0, 4.0, 8.0, 12.0]), ('mu', [0.05, 0.1, 0.2]),
+            maps.with_fixed({'gamma': maps.gamma_rule('paper'), 'n': 1.1, 'd1': 0.05,
+                             'd2': 0.04, 'f1': 0.002}))
+ZERO_MAP = ('below', ('d1', [0.0, 0.02, 0.05]), ('n', [0.9, 1.0, 1.1, 1.25]),
+            {'mu': 0.05, 'eta': 1.0, 'd2': 0.1, 'lam': 0.04})
+
+
+@pytest.mark.parametrize('inputs', [RULE_MAP, ZERO_MAP], ids=['rejected points', 'zero d1'])
+def test_chunks_that_build_their_own_points_give_the_whole_grid_map(inputs):
+    """Bit for bit the map of the whole grid built at once, whatever the chunk size."""
+    builder, x, y, fixed = inputs
+    want = whole_grid_map(builder, x, y, fixed, 4, 1)
+    if builder == 'tri_pendulum':
+        assert 0 < np.count_nonzero(~want['valid']) < want['valid'].size
+    for chunk in (1, 4, 5, 1000):
+        got = maps.steady_map(builder, x, y, fixed, periods_settle=4, periods_measure=1,
+                              chunk=chunk)
+        for name, value in want.items():
+            if name == 'reasons':
+                assert got.reasons == value
+            elif name in ('step', 't_end'):
+                assert getattr(got, name) == value, name
+            else:
+                np.testing.assert_array_equal(getattr(got, name), value, err_msg=name)
+
+
+def test_a_map_without_any_valid_point_is_refused_for_every_method():
+    for method in maps.METHODS:
+        with pytest.raises(model.ParameterError, match='every point was rejected'):
+            maps.steady_map('3', ('gamma', [0.5, 0.9]), ('mu', [0.05]),
+                            {'eta': 10.0, 'n': 1.0, 'f1': 0.002}, method=method, chunk=1)
+
+
+def test_the_parts_come_in_order_and_the_stats_are_those_of_the_whole_map():
+    builder, x, y, fixed = RULE_MAP
+    whole = maps.steady_map(builder, x, y, fixed, periods_settle=4, periods_measure=1)
+    starts, stats = [], maps.MapStats(x, y)
+    preview = maps.MapPreview(x, y, cells=2)
+
+    def on_part(part):
+        starts.append(part.start)
+        stats(part)
+        preview(part)
+
+    info = maps.stream_map(builder, x, y, fixed, on_part=on_part, periods_settle=4,
+                           periods_measure=1, chunk=5)
+    assert starts == list(range(0, 12, 5))
+    assert (info.points, info.valid_points) == (12, int(np.sum(whole.valid)))
+    assert stats.invalid == int(np.sum(~whole.valid)) and stats.diverged == 0
+    for name in maps.MapPart.FIELDS:
+        values = getattr(whole, name)
+        assert stats.ranges[name] == [np.nanmin(values), np.nanmax(values)]
+    assert stats.best == {False: whole.best(False), True: whole.best(True)}
+    with np.errstate(invalid='ignore'):
+        ratio = whole.payload / whole.linear_payload
+    assert stats.ratio == [np.nanmin(ratio), np.nanmax(ratio)]
+    shown = preview.result(info, stats.best)         # every 2nd column and row
+    assert (preview.kx, preview.ky) == (2, 2) and not preview.whole
+    np.testing.assert_array_equal(shown.x, [3.0, 8.0])
+    np.testing.assert_array_equal(shown.payload, whole.payload[::2, ::2])
+    assert shown.best(True) == whole.best(True)
+
+
+def test_the_streamed_csv_is_the_csv_of_the_whole_map(tmp_path):
+    from crane_absorber.tools import _common, map as map_tool
+
+    builder, x, y, fixed = RULE_MAP
+    whole = maps.steady_map(builder, x, y, fixed, periods_settle=4, periods_measure=1)
+    _common.write_csv(tmp_path / 'whole.csv', whole.columns())
+    spec = _common.build_case({'case': '3', 'n': 1.1, 'd1': 0.05, 'd2': 0.04, 'f1': 0.002})
+    x_axis, y_axis = ('eta', np.array(x[1])), ('mu', np.array(y[1]))
+    map_tool.stream(spec, x_axis, y_axis, tmp_path / 'map.csv', gamma_rule='paper',
+                    settle=4, measure=1, chunk=5, preview=False)
+    assert (tmp_path / 'map.csv').read_bytes() == (tmp_path / 'whole.csv').read_bytes()
+    assert not (tmp_path / 'map.csv.part').exists()
+
+
+def _held_by_the_study(rows, sink=None):
+    """Return the tracemalloc peak, bytes, of a nonlinear map of 20 x ``rows``, chunk 200."""
+    import tracemalloc
+
+    x, y = ('eta', np.linspace(0.7, 1.4, 20)), ('n', np.linspace(0.9, 1.1, rows))
+    fixed = {'mu': 0.05, 'd2': 0.1, 'lam': 0.04, 'd1': 0.02}
+    run = {'periods_settle': 1, 'periods_measure': 1, 'chunk': 200, 'steps_per_period': 10}
+    maps.stream_map('below', x, ('n', [1.0]), fixed, on_part=lambda part: None, **run)
+    tracemalloc.start()
+    try:
+        if sink is None:
+            maps.stream_map('below', x, y, fixed, on_part=lambda part: None, **run)
+        else:
+            maps.steady_map('below', x, y, fixed, **run)
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def test_the_memory_a_streamed_map_holds_does_not_grow_with_its_points():
+    """
+    Eight times the points, the same chunk: less growth than one float for each new point.
+
+    Were the map (or any one of its float fields) held, the peak would grow by at least 8
+    bytes a point. The control, the same map filled into its arrays (:func:`maps.steady_map`,
+    eight fields), shows that the measure sees them.
+    """
+    added = 20 * (320 - 40)
+    small, large = _held_by_the_study(40), _held_by_the_study(320)
+    assert large - small < 8 * added, (small, large)
+    arrays_small, arrays_large = _held_by_the_study(40, 'arrays'), _held_by_the_study(
+        320, 'arrays')
+    assert arrays_large - arrays_small > 5 * 8 * added, (arrays_small, arrays_large)

@@ -167,6 +167,6 @@ def test_ctrl_c_in_a_study_command_exits_130_with_one_line(tmp_path, capsys, mon
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(maps, 'steady_map', interrupted)
+    monkeypatch.setattr(maps, 'stream_map', interrupted)
     assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path)]) == _common.INTERRUPTED == 130
     assert capsys.readouterr().err == 'interrupted: the chunks not yet done were cancelled\n'
