@@ -3,22 +3,34 @@ The studies on a Dask LocalCluster against one process: speed-up, chunk overhead
 
 Three measurements, every ratio taken in this one run:
 
-1. **Speed-up** of 2 local worker processes over the in-process default on a side x side
-   nonlinear map (default 200 x 200, the paper's Case III at resonance, eta x mu, gamma from
-   the corrected Den Hartog rule, as bench_map.py): the same
-   :func:`crane_absorber.studies.maps.nonlinear_amplitudes` call, chunk 2500, first in
-   this process, then on the cluster (its start-up timed apart). The two maps must be
-   identical bit for bit (checked; the benchmark fails otherwise).
+1. **Speed-up** on a side x side nonlinear map (default 200 x 200, the paper's Case III at
+   resonance, eta x mu, gamma from the corrected Den Hartog rule, as bench_map.py), the
+   whole :func:`crane_absorber.studies.maps.steady_map` (``method='nonlinear'``, chunk 2500,
+   as ``map --method nonlinear``: each chunk builds its own points, then integrates them),
+   three ways:
+
+   - *serial*: in this process, the compiled kernel on one thread
+     (``CRANE_ABSORBER_THREADS=1``): one process on one core, the issue's reference;
+   - *in-process, threaded*: in this process, the kernel on every core (the default
+     without options; the grid build stays on one core, it is Python);
+   - *2 local workers* (``--workers 2``): two worker processes of one thread each, each
+     worker's kernel on one thread (the executor sets ``CRANE_ABSORBER_THREADS=1`` for
+     them; checked on the workers, with the CPU time each used), timed without and with
+     the cluster's start-up.
+
+   The three maps must be identical (checked; the benchmark fails otherwise and prints the
+   largest difference).
 2. **Overhead per chunk**: 200 chunks that do nothing but carry one map chunk's parameter
    arrays (2500 points) to a worker and a result back, on the running cluster, against
    the same loop in this process.
-3. **Cost growth** 1e4 -> 1e5 -> 1e6 points on 2 workers, each size in a fresh process:
-   a 100 x 100 grid built once and tiled to the size (the grid build itself is the
-   builder's per-point Python loop, about 2 s per 1e4 points, and not what is measured),
-   integrated with 1 settling and 1 measured period (a cheap setting, the same for every
-   size). Reported: the wall time per point, the peak RSS of the client process, and the
-   peak RSS and the RSS after the run of the largest worker. The client holds the input and
-   output arrays (linear in the size); a worker holds a few chunks at a time.
+3. **Cost growth** 1e4 -> 1e5 -> 1e6 points on 2 workers, each size in a fresh process: the
+   ``map`` command's path (:func:`crane_absorber.tools.map.stream`, linear and nonlinear,
+   1 settling and 1 measured period, chunk 2500, no figure) over a square grid of the same
+   map, each chunk building its points on a worker, the CSV written as chunks arrive.
+   Reported: wall time per point (and its phases: the builder-only scan for the step and
+   the pacer, then the chunks), the peak RSS of the client process (and before the run,
+   after the imports and the cluster start-up), the largest worker's peak RSS and RSS after
+   the run.
 
 Run::
 
@@ -27,30 +39,35 @@ Run::
 """
 
 import argparse
+import contextlib
 import json
 import os
 import resource
 import subprocess
 import sys
+import tempfile
 import time
 
-from crane_absorber import cases
+from crane_absorber import kernels
 from crane_absorber.studies import execution, maps, steady
+from crane_absorber.tools import _common, map as map_tool
 import numpy as np
 
 ETA_RANGE = (6.0, 30.0)
 MU_RANGE = (0.005, 0.3)
 FIXED = {'n': 1.0, 'd1': 0.05, 'd2': 0.04, 'f1': 0.002}
 CHUNK = 2500
+FIELDS = ('payload', 'absorber', 'baseline', 'frequency', 'valid', 'settled')
 
 
-def grid(side):
-    """Return the Case III map's parameter batch over eta x mu, shape (side, side)."""
-    fixed = dict(FIXED, gamma=maps.gamma_rule('corrected'))
-    built = steady.grid_params(cases.groups_builder('tri_pendulum'),
-                               ('eta', np.linspace(*ETA_RANGE, side)),
-                               ('mu', np.linspace(*MU_RANGE, side)), fixed, skip_invalid=True)
-    return built.params
+def axes(side):
+    """Return the map's axes over eta x mu, side values each."""
+    return ('eta', np.linspace(*ETA_RANGE, side)), ('mu', np.linspace(*MU_RANGE, side))
+
+
+def fixed():
+    """Return the held inputs (gamma from the corrected rule)."""
+    return dict(FIXED, gamma=maps.gamma_rule('corrected'))
 
 
 def peak_rss_mb():
@@ -58,40 +75,117 @@ def peak_rss_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+@contextlib.contextmanager
+def kernel_threads(value):
+    """Set ``CRANE_ABSORBER_THREADS`` for the block (None: unset), then restore it."""
+    name = kernels.ENV_THREADS
+    before = os.environ.get(name)
+    if value is None:
+        os.environ.pop(name, None)
+    else:
+        os.environ[name] = str(value)
+    try:
+        yield kernels.default_threads()
+    finally:
+        if before is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = before
+
+
+def cpu_s():
+    """Return the CPU time, user + system, of this process so far, s (every thread)."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def nonlinear_map(side, executor=None):
+    """Return (wall s, MapResult, CPU s of this process) of the side x side nonlinear map."""
+    x, y = axes(side)
+    cpu = cpu_s()
+    begin = time.perf_counter()
+    result = maps.steady_map('tri_pendulum', x, y, fixed(), method='nonlinear', chunk=CHUNK,
+                             executor=executor)
+    return time.perf_counter() - begin, result, cpu_s() - cpu
+
+
+def difference(a, b):
+    """Return (identical, largest absolute difference) of two maps' fields."""
+    same, largest = True, 0.0
+    for name in FIELDS:
+        u, v = np.asarray(getattr(a, name), float), np.asarray(getattr(b, name), float)
+        same = same and np.array_equal(u, v, equal_nan=True)
+        both = np.isfinite(u) & np.isfinite(v)
+        if np.any(both):
+            largest = max(largest, float(np.max(np.abs(u[both] - v[both]))))
+        if not np.array_equal(np.isnan(u), np.isnan(v)):
+            largest = float('inf')
+    same = same and (a.step, a.t_end) == (b.step, b.t_end)
+    return bool(same), largest
+
+
+def worker_cpu():
+    """Return (user + system CPU s, threads) of this worker process (run on each worker)."""
+    import psutil   # a dependency of distributed
+
+    process = psutil.Process()
+    times = process.cpu_times()
+    return times.user + times.system, process.num_threads()
+
+
+def speedup(side, workers):
+    """Return the figures of serial, threaded and ``workers`` local workers on one map."""
+    nonlinear_map(6)                         # load the kernel here before timing
+    with kernel_threads(1) as threads:
+        t_serial, serial, cpu_serial = nonlinear_map(side)
+    out = {'side': side, 'points': side * side, 'workers': workers, 'serial_s': t_serial,
+           'serial_threads': threads, 'serial_elapsed': serial.elapsed,
+           'serial_cpu_s': cpu_serial}
+    with kernel_threads(None) as threads:
+        t_threaded, threaded, cpu_threaded = nonlinear_map(side)
+    out.update(threaded_s=t_threaded, threaded_threads=threads,
+               threaded_elapsed=threaded.elapsed, threaded_cpu_s=cpu_threaded)
+    begin = time.perf_counter()
+    runner = execution.DaskExecutor.local(workers)
+    startup = time.perf_counter() - begin
+    try:
+        client = runner.client
+        worker_threads = sorted(client.run(kernels.default_threads).values())
+        nonlinear_map(6, runner)             # each worker loads the kernel (not timed)
+        maps.steady_map('tri_pendulum', *axes(4), fixed(), method='nonlinear', chunk=2,
+                        executor=runner)
+        cpu_before = client.run(worker_cpu)
+        t_cluster, cluster, cpu_client = nonlinear_map(side, runner)
+        cpu_after = client.run(worker_cpu)
+        overhead = chunk_overhead(runner)
+    finally:
+        runner.close()
+    cpu = [cpu_after[w][0] - cpu_before[w][0] for w in cpu_after if w in cpu_before]
+    same_threaded, diff_threaded = difference(serial, threaded)
+    same_cluster, diff_cluster = difference(serial, cluster)
+    out.update(cluster_s=t_cluster, startup_s=startup, cluster_elapsed=cluster.elapsed,
+               worker_kernel_threads=worker_threads, worker_cpu_s=cpu,
+               client_cpu_s=cpu_client,
+               speedup=t_serial / t_cluster,
+               speedup_with_startup=t_serial / (t_cluster + startup),
+               threaded_speedup=t_serial / t_threaded, over_threaded=t_threaded / t_cluster,
+               over_threaded_with_startup=t_threaded / (t_cluster + startup),
+               identical=same_threaded and same_cluster,
+               max_difference=max(diff_threaded, diff_cluster), overhead=overhead)
+    return out
+
+
 def carry(params):
     """Do nothing with a chunk's arrays but return one number per point (a chunk function)."""
     return np.zeros(np.shape(params.force_frequency))
 
 
-def speedup(side, workers):
-    """Return the figures of the speed-up of ``workers`` local workers over this process."""
-    begin = time.perf_counter()
-    params = grid(side)
-    build = time.perf_counter() - begin
-    begin = time.perf_counter()
-    serial = maps.nonlinear_amplitudes(params, chunk=CHUNK)
-    t_serial = time.perf_counter() - begin
-    begin = time.perf_counter()
-    runner = execution.DaskExecutor.local(workers)
-    startup = time.perf_counter() - begin
-    try:
-        begin = time.perf_counter()
-        cluster = maps.nonlinear_amplitudes(params, chunk=CHUNK, executor=runner)
-        t_cluster = time.perf_counter() - begin
-        overhead = chunk_overhead(runner, params)
-    finally:
-        runner.close()
-    same = all(np.array_equal(a, b, equal_nan=True) for a, b in zip(serial, cluster))
-    return {'side': side, 'points': side * side, 'workers': workers, 'build_s': build,
-            'serial_s': t_serial, 'cluster_s': t_cluster, 'startup_s': startup,
-            'speedup': t_serial / t_cluster,
-            'speedup_with_startup': t_serial / (t_cluster + startup),
-            'identical': bool(same), 'overhead': overhead}
-
-
-def chunk_overhead(runner, params, count=200):
+def chunk_overhead(runner, count=200):
     """Return the wall time per chunk of ``carry`` on the cluster and in this process."""
-    flat, _ = steady.flat_params(params)
+    x, y = axes(50)
+    built = steady.grid_params(maps.cases.groups_builder('tri_pendulum'), x, y, fixed(),
+                               skip_invalid=True)
+    flat, _ = steady.flat_params(built.params)
     piece = steady.take_params(flat, slice(0, min(CHUNK, flat.force_frequency.size)))
     piece = type(piece)(*(np.array(v) for v in piece))
     chunks = [execution.Chunk((piece,), 1, i) for i in range(count)]
@@ -108,19 +202,32 @@ def chunk_overhead(runner, params, count=200):
 
 def growth_point(points, workers):
     """Run one size of the growth measurement in this process; return its figures."""
-    base, _ = steady.flat_params(grid(100))
-    reps = -(-points // base.force_frequency.size)
-    params = type(base)(*(np.tile(np.asarray(v, dtype=float), reps)[:points] for v in base))
-    rss_before = peak_rss_mb()
-    with execution.DaskExecutor.local(workers) as runner:
+    side = int(round(points ** 0.5))
+    x, y = axes(side)
+    spec = _common.build_case({'case': '3', **FIXED})
+    begin = time.perf_counter()
+    with execution.DaskExecutor.local(workers) as runner, \
+            tempfile.TemporaryDirectory() as folder:
+        startup = time.perf_counter() - begin
+        small = axes(2 * workers)      # each worker loads the kernel and scipy (the rule)
         begin = time.perf_counter()
-        payload, _, settled, _, _ = maps.nonlinear_amplitudes(
-            params, periods_settle=1, periods_measure=1, chunk=CHUNK, executor=runner)
+        map_tool.stream(spec, *small, os.path.join(folder, 'warm.csv'), gamma_rule='corrected',
+                        settle=1, measure=1, chunk=2, executor=runner, preview=False)
+        warm = time.perf_counter() - begin
+        rss_before = peak_rss_mb()
+        path = os.path.join(folder, 'map.csv')
+        begin = time.perf_counter()
+        _, info, stats, _ = map_tool.stream(spec, x, y, path, gamma_rule='corrected', settle=1,
+                                            measure=1, chunk=CHUNK, executor=runner,
+                                            preview=False)
         wall = time.perf_counter() - begin
+        csv_mb = os.path.getsize(path) / 1e6
         worker_rss = runner.client.run(worker_memory)
-    return {'points': points, 'wall_s': wall, 'per_point_us': wall / points * 1e6,
-            'settled': int(np.sum(settled)), 'client_rss_before_mb': rss_before,
-            'client_peak_rss_mb': peak_rss_mb(),
+    return {'points': info.points, 'side': side, 'wall_s': wall,
+            'per_point_us': wall / info.points * 1e6, 'elapsed': info.elapsed,
+            'valid': info.valid_points, 'diverged': stats.diverged, 'csv_mb': csv_mb,
+            'startup_s': startup, 'warm_s': warm,
+            'client_rss_before_mb': rss_before, 'client_peak_rss_mb': peak_rss_mb(),
             'worker_peak_rss_mb': max(peak for peak, _ in worker_rss.values()),
             'worker_rss_after_mb': max(now for _, now in worker_rss.values())}
 
@@ -144,12 +251,67 @@ def growth(sizes, workers):
     return rows
 
 
+def _phases(elapsed):
+    return ', '.join(f'{k} {v:.2f} s' for k, v in elapsed.items())
+
+
+def report_speedup(s, workers):
+    """Print the speed-up figures."""
+    print(f'1. {s["side"]} x {s["side"]} nonlinear map ({s["points"]} points, chunk {CHUNK}, '
+          'steady_map method=nonlinear: build + integrate in each chunk):')
+    print(f'   serial (this process, kernel on {s["serial_threads"]} thread): '
+          f'{s["serial_s"]:.2f} s ({_phases(s["serial_elapsed"])}; CPU {s["serial_cpu_s"]:.2f} s)')
+    print(f'   in-process threaded (kernel on {s["threaded_threads"]} threads): '
+          f'{s["threaded_s"]:.2f} s ({_phases(s["threaded_elapsed"])}; CPU '
+          f'{s["threaded_cpu_s"]:.2f} s) = {s["threaded_speedup"]:.2f}x serial')
+    cpu = ', '.join(f'{c:.2f}' for c in s['worker_cpu_s'])
+    print(f'   {workers} local workers (1 process, 1 thread each; kernel threads on the '
+          f'workers: {s["worker_kernel_threads"]}): {s["cluster_s"]:.2f} s '
+          f'({_phases(s["cluster_elapsed"])}); CPU s per worker {cpu} (one core each: at '
+          f'most the wall time), client {s["client_cpu_s"]:.2f} s; cluster start-up '
+          f'{s["startup_s"]:.2f} s')
+    print(f'   speed-up {workers} workers / serial: {s["speedup"]:.2f}x (goal >= 1.7x; '
+          f'{s["speedup_with_startup"]:.2f}x with the start-up); {workers} workers / '
+          f'in-process threaded: {s["over_threaded"]:.2f}x '
+          f'({s["over_threaded_with_startup"]:.2f}x with the start-up)')
+    busiest = max(s['worker_cpu_s'])
+    got = (sum(s['worker_cpu_s']) + s['client_cpu_s']) / s['cluster_s']
+    print(f'   CPU: serial {s["serial_cpu_s"]:.2f} s / busiest worker {busiest:.2f} s = '
+          f'{s["serial_cpu_s"] / busiest:.2f}x (the wall-time speed-up were each worker on a '
+          f'core of its own and the client free: not a measured speed-up); workers + client '
+          f'got {got:.2f} cores of the wall time (under load less than 2)')
+    print(f'   maps identical (serial, threaded, workers): {s["identical"]}, largest '
+          f'difference {s["max_difference"]:.3g}')
+    o = s['overhead']
+    print(f'2. overhead per chunk ({o["chunks"]} chunks carrying {o["bytes_per_chunk"] / 1e3:.0f}'
+          f' kB of parameters there and a result back): {o["cluster_ms"]:.2f} ms on the '
+          f'cluster, {o["in_process_ms"]:.3f} ms in this process')
+
+
+def report_growth(rows, workers):
+    """Print the growth figures."""
+    first = rows[0]
+    print(f'3. growth on {workers} workers (map command path: linear + nonlinear, 1 + 1 '
+          f'periods, chunk {CHUNK}, CSV streamed, each size in a fresh process):')
+    for r in rows:
+        print(f'   {r["points"]:>8d} points: {r["wall_s"]:7.2f} s = {r["per_point_us"]:6.1f} us a '
+              f'point ({r["wall_s"] / first["wall_s"]:6.1f}x the first for '
+              f'{r["points"] / first["points"]:.0f}x the points; {_phases(r["elapsed"])}); '
+              f'CSV {r["csv_mb"]:.1f} MB; not counted: cluster start-up {r["startup_s"]:.2f} s, '
+              f'first {(2 * workers) ** 2}-point map (the workers load the kernel and scipy) '
+              f'{r["warm_s"]:.2f} s; peak RSS client {r["client_peak_rss_mb"]:.0f} MB '
+              f'(before the run {r["client_rss_before_mb"]:.0f} MB), largest worker '
+              f'{r["worker_peak_rss_mb"]:.0f} MB (after the run '
+              f'{r["worker_rss_after_mb"]:.0f} MB)')
+
+
 def main(argv=None):
     """Print the three measurements (and a JSON line with --json)."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--quick', action='store_true', help='60 x 60 map, 1e3 .. 1e5 points')
     parser.add_argument('--side', type=int, default=None, help='map side (default 200)')
     parser.add_argument('--workers', type=int, default=2)
+    parser.add_argument('--skip-growth', action='store_true', help='measurements 1 and 2 only')
     parser.add_argument('--json', action='store_true', help='also print the figures as JSON')
     parser.add_argument('--growth-point', type=int, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -158,29 +320,14 @@ def main(argv=None):
         return 0
     side = args.side or (60 if args.quick else 200)
     sizes = (10 ** 3, 10 ** 4, 10 ** 5) if args.quick else (10 ** 4, 10 ** 5, 10 ** 6)
-    print(f'{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the start')
+    print(f'{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the start; numba '
+          f'{kernels.numba_version()}')
     s = speedup(side, args.workers)
-    print(f'1. {side} x {side} nonlinear map ({s["points"]} points, chunk {CHUNK}): this '
-          f'process {s["serial_s"]:.2f} s, {args.workers} local workers {s["cluster_s"]:.2f} s '
-          f'-> speed-up {s["speedup"]:.2f}x (goal >= 1.7x); cluster start-up '
-          f'{s["startup_s"]:.2f} s ({s["speedup_with_startup"]:.2f}x with it); maps '
-          f'identical: {s["identical"]} (grid build {s["build_s"]:.1f} s, not counted)')
-    o = s['overhead']
-    print(f'2. overhead per chunk ({o["chunks"]} chunks carrying {o["bytes_per_chunk"] / 1e3:.0f}'
-          f' kB of parameters there and a result back): {o["cluster_ms"]:.2f} ms on the '
-          f'cluster, {o["in_process_ms"]:.3f} ms in this process')
-    rows = growth(sizes, args.workers)
-    first = rows[0]
-    print(f'3. growth on {args.workers} workers (1 + 1 periods, chunk {CHUNK}, each size in a '
-          'fresh process):')
-    for r in rows:
-        print(f'   {r["points"]:>8d} points: {r["wall_s"]:7.2f} s = {r["per_point_us"]:6.1f} us a '
-              f'point ({r["wall_s"] / first["wall_s"]:6.1f}x the first for '
-              f'{r["points"] / first["points"]:.0f}x the points); peak RSS client '
-              f'{r["client_peak_rss_mb"]:.0f} MB (before the run '
-              f'{r["client_rss_before_mb"]:.0f} MB), largest worker '
-              f'{r["worker_peak_rss_mb"]:.0f} MB (after the run '
-              f'{r["worker_rss_after_mb"]:.0f} MB)')
+    report_speedup(s, args.workers)
+    rows = [] if args.skip_growth else growth(sizes, args.workers)
+    if rows:
+        report_growth(rows, args.workers)
+    print(f'load average {os.getloadavg()[0]:.2f} at the end')
     if args.json:
         print(json.dumps({'speedup': s, 'growth': rows}))
     return 0 if s['identical'] else 1

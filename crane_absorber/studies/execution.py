@@ -60,21 +60,25 @@ LOCAL_WORKER_ENV = {kernels.ENV_THREADS: '1'}
 has one thread; without it each worker's kernel would start a thread per core)."""
 
 CLUSTER_HELP = """\
-where it runs: in this process by default (nothing started). --workers N starts a local
-Dask cluster of N worker processes (one thread each; 2 uses both cores of a 2-core
-machine; its start-up took 1.4-4 s here). --scheduler tcp://HOST:PORT (or
-$DASK_SCHEDULER_ADDRESS) runs on an existing cluster:
+where it runs: in this process by default (nothing started; the compiled kernel on every
+core, CRANE_ABSORBER_THREADS to change). --workers N starts a local Dask cluster of N
+worker processes (one thread each, each running the kernel on one thread; 2 uses both
+cores of a 2-core machine; its start-up took 1.4-4.2 s here). --scheduler tcp://HOST:PORT
+(or $DASK_SCHEDULER_ADDRESS) runs on an existing cluster:
 
     dask scheduler --host 10.0.0.5 --port 8786 --no-dashboard       # one machine
-    dask worker tcp://10.0.0.5:8786 --nworkers 2 --nthreads 1 --no-dashboard   # each node
+    CRANE_ABSORBER_THREADS=1 dask worker tcp://10.0.0.5:8786 --nworkers 2 --nthreads 1 \\
+        --no-dashboard              # on each node: a worker a core, the kernel on 1 thread
 
 The workers need the same crane_absorber (and numpy/scipy) installed; what travels to them
-is one chunk at a time: the flat parameter arrays of its points (or its realisations or
-curves) and the settings, a few hundred kB, and its result back. The result is the same
-bit for bit whatever the chunk size and wherever it runs. Chunk size: large enough that a
-chunk runs for a second or more (the overhead was about 20 ms a chunk on a local
-cluster, bench/bench_distributed.py), small enough that there are several chunks per
-worker thread (for balance and for the progress bar).
+is one chunk at a time: for a map its builder, the two axes and the settings (each chunk
+builds its own points on the worker), for the other studies the parameter arrays of its
+realisations or curves, a few hundred kB at most, and its result back. A map's results
+come back in chunk order and its CSV is written as they arrive: no whole map is held. The
+result is the same bit for bit whatever the chunk size and wherever it runs. Chunk size:
+large enough that a chunk runs for a second or more (the overhead was about 20 ms a chunk
+on a local cluster, bench/bench_distributed.py), small enough that there are several
+chunks per worker thread (for balance and for the progress bar).
 Ctrl-C cancels the chunks on the cluster; a worker lost mid-study is replaced by Dask
 re-running its chunks."""
 """The ``--help`` text of the execution options, appended to every study command's."""
@@ -440,5 +444,5 @@ def split(total, size):
 
 __all__ = ['CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor', 'Failure',
            'IN_FLIGHT_PER_THREAD', 'InProcess', 'LOCAL_WORKER_ENV', 'REASON_LIMIT',
-           'SCHEDULER_VARIABLE',
-           'call_chunk', 'is_local', 'open_executor', 'opened', 'run', 'split']
+           'SCHEDULER_VARIABLE', 'call_chunk', 'is_local', 'open_executor', 'opened', 'run',
+           'split']

@@ -170,3 +170,4 @@ def test_ctrl_c_in_a_study_command_exits_130_with_one_line(tmp_path, capsys, mon
     monkeypatch.setattr(maps, 'stream_map', interrupted)
     assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path)]) == _common.INTERRUPTED == 130
     assert capsys.readouterr().err == 'interrupted: the chunks not yet done were cancelled\n'
+    assert list(tmp_path.iterdir()) == []        # no CSV, not even a partial one
