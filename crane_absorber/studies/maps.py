@@ -8,11 +8,17 @@ payload alone, Case I, II or III) and holds the others; for each point it gives
 - the *linear* steady amplitudes: moduli of the linearised model's harmonic response
   (:func:`linear_amplitudes`, vectorised over the whole grid, exact for the linear model);
 - the *nonlinear* steady amplitudes: max |angle| over the last forcing periods of the full
-  model, all points integrated at once by the batch RK4
-  (:func:`crane_absorber.studies.steady.steady_amplitudes`, started from the linear steady state,
-  in chunks of rows so that a progress bar can follow);
+  model, the points of a chunk integrated at once by the batch kernel
+  (:func:`crane_absorber.studies.steady.steady_amplitudes`, started from the linear steady
+  state; every chunk with the same step and simulated time, :func:`pacer_params`);
 - the linear amplitude of the payload alone under the same force (``baseline``), for the
   reduction.
+
+A map runs in chunks of points (:func:`stream_map`, through :mod:`crane_absorber.studies.
+execution`, here or on a Dask cluster): each chunk builds its own points from the two axes
+and computes them, and the chunks' results are handed on in order as they arrive, so that a
+caller can write them to a file and hold no whole map; :func:`steady_map` fills them into
+the arrays of a :class:`MapResult`.
 
 Any builder ``builder(**groups) -> (crane, force)`` works (see
 :func:`crane_absorber.cases.groups_builder` for the paper's cases; the ``map`` command also
@@ -631,6 +637,15 @@ class MapChunks(Sequence):
         return execution.Chunk((self.grid, start, stop) + self.extra, stop - start, start)
 
 
+def _where(grid):
+    """Return the ``where`` of :func:`execution.run` that names a map's failed point."""
+    def where(index, chunk, point):
+        if point is None:
+            return f'points {chunk.start}..{chunk.start + chunk.size - 1}'
+        return grid.describe(chunk.start + int(point))
+    return where
+
+
 def _no_valid_point(grid, reason):
     return ParameterError(f'{grid.x_name} x {grid.y_name}', 'grid',
                           f'at least one point the case accepts (every point was rejected, '
@@ -651,8 +666,7 @@ def _scan(grid, chunk, steps_per_period, executor):
             seen['slowest'] = (scan.slowest, scan.slowest_index)
 
     execution.run(scan_chunk, MapChunks(grid, chunk), executor=executor, label='map grid',
-                  on_result=take, ordered=True,
-                  where=lambda i, c, p: grid.describe(c.start + (p or 0)))
+                  on_result=take, ordered=True, where=_where(grid))
     if not seen['valid']:
         raise _no_valid_point(grid, seen['reason'])
     if seen['bad'] is not None:
@@ -713,9 +727,7 @@ def stream_map(builder, x, y, fixed=None, *, on_part, method='both', baseline=Tr
     begin = time.perf_counter()
     chunks = MapChunks(grid, chunk, (settings,))
     execution.run(map_chunk, chunks, executor=executor, label='map', on_result=store,
-                  progress=progress, ordered=True,
-                  where=lambda i, c, p: (grid.describe(c.start + int(p)) if p is not None
-                                         else f'points {c.start}..{c.start + c.size - 1}'))
+                  progress=progress, ordered=True, where=_where(grid))
     elapsed['chunks'] = time.perf_counter() - begin
     if not counts['valid']:
         raise _no_valid_point(grid, next(iter(reasons), ''))
