@@ -28,8 +28,9 @@ Three measurements, every ratio taken in this one run:
    1 settling and 1 measured period, chunk 2500, no figure) over a square grid of the same
    map, each chunk building its points on a worker, the CSV written as chunks arrive.
    Reported: wall time per point (and its phases: the builder-only scan for the step and
-   the pacer, then the chunks), the peak RSS of the client process (and before the run,
-   after the imports and the cluster start-up), the largest worker's peak RSS and RSS after
+   the pacer, then the chunks), the peak RSS of the client process (VmHWM; and before the
+   run, after the imports, the cluster start-up and a first small map; the scheduler of a
+   LocalCluster runs in the client process), the largest worker's peak RSS and RSS after
    the run.
 
 Run::
@@ -71,7 +72,20 @@ def fixed():
 
 
 def peak_rss_mb():
-    """Return the peak resident set size of this process, MB (Linux: ru_maxrss is in kB)."""
+    """
+    Return the peak resident set size of this process, MB.
+
+    Linux's VmHWM, the high-water mark of this program's memory. Not ``ru_maxrss``: across
+    an exec that keeps the peak of the process that forked it (the benchmark forks each
+    growth size, and Dask its workers), which is not this program's.
+    """
+    try:
+        with open('/proc/self/status', encoding='ascii') as status:
+            for line in status:
+                if line.startswith('VmHWM:'):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
@@ -236,8 +250,7 @@ def worker_memory():
     """Return (peak RSS, RSS now) of this worker process, MB (run on each worker)."""
     import psutil   # a dependency of distributed
 
-    return (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-            psutil.Process().memory_info().rss / 2.0 ** 20)
+    return peak_rss_mb(), psutil.Process().memory_info().rss / 2.0 ** 20
 
 
 def growth(sizes, workers):
@@ -312,6 +325,7 @@ def main(argv=None):
     parser.add_argument('--side', type=int, default=None, help='map side (default 200)')
     parser.add_argument('--workers', type=int, default=2)
     parser.add_argument('--skip-growth', action='store_true', help='measurements 1 and 2 only')
+    parser.add_argument('--skip-speedup', action='store_true', help='measurement 3 only')
     parser.add_argument('--json', action='store_true', help='also print the figures as JSON')
     parser.add_argument('--growth-point', type=int, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -322,15 +336,16 @@ def main(argv=None):
     sizes = (10 ** 3, 10 ** 4, 10 ** 5) if args.quick else (10 ** 4, 10 ** 5, 10 ** 6)
     print(f'{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the start; numba '
           f'{kernels.numba_version()}')
-    s = speedup(side, args.workers)
-    report_speedup(s, args.workers)
+    s = None if args.skip_speedup else speedup(side, args.workers)
+    if s is not None:
+        report_speedup(s, args.workers)
     rows = [] if args.skip_growth else growth(sizes, args.workers)
     if rows:
         report_growth(rows, args.workers)
     print(f'load average {os.getloadavg()[0]:.2f} at the end')
     if args.json:
         print(json.dumps({'speedup': s, 'growth': rows}))
-    return 0 if s['identical'] else 1
+    return 0 if s is None or s['identical'] else 1
 
 
 if __name__ == '__main__':

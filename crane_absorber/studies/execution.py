@@ -135,6 +135,11 @@ def call_chunk(function, args):
         return Failure(type(exc).__name__, cut(exc, REASON_LIMIT), getattr(exc, 'point', None))
 
 
+def call_chunk_with(function, shared, args):
+    """Return :func:`call_chunk` of ``function(*shared, *args)`` (shared: sent once)."""
+    return call_chunk(function, tuple(shared) + tuple(args))
+
+
 class InProcess:
     """Run the chunks here, one after another (the default; starts nothing)."""
 
@@ -144,10 +149,10 @@ class InProcess:
         """Return where the chunks run, as one phrase."""
         return 'in this process'
 
-    def results(self, function, chunks, label, ordered=True):
+    def results(self, function, chunks, label, ordered=True, shared=()):
         """Yield ``(index, result)`` of every chunk, in order (whatever ``ordered``)."""
         for index, chunk in enumerate(chunks):
-            yield index, call_chunk(function, chunk.args)
+            yield index, call_chunk_with(function, shared, chunk.args)
 
     def close(self):
         """Nothing to stop."""
@@ -234,13 +239,16 @@ class DaskExecutor:
         threads = self.client.nthreads()
         return f'{where}: {len(threads)} workers, {sum(threads.values())} threads'
 
-    def results(self, function, chunks, label, ordered=False):
+    def results(self, function, chunks, label, ordered=False, shared=()):
         """
         Yield ``(index, result)`` of every chunk as it completes; cancel the rest on exit.
 
         With ``ordered`` the results come in chunk order: one that completes early waits
         here for those before it, and no chunk is submitted more than the in-flight limit
         ahead of the next one to hand on, so at most that many results are held.
+        ``shared`` arguments are scattered to every worker once (each task refers to them:
+        the scheduler keeps a finished task's arguments for a while, so a copy per task
+        would cost memory per task).
         """
         from distributed import as_completed, KilledWorker
 
@@ -252,12 +260,15 @@ class DaskExecutor:
         pending = {}
         ready = {}
         queue = as_completed()
+        sent = (self.client.scatter(list(shared), broadcast=True, hash=False)
+                if shared else [])
 
         def submit():
             while state['submitted'] < len(chunks) and len(pending) < limit and (
                     not ordered or state['submitted'] < state['next'] + limit):
                 index = state['submitted']
-                future = self.client.submit(call_chunk, function, chunks[index].args,
+                future = self.client.submit(call_chunk_with, function, sent,
+                                            chunks[index].args,
                                             key=f'{label}-{token}-{index}', pure=False)
                 pending[future.key] = (index, future)
                 queue.add(future)
@@ -293,6 +304,8 @@ class DaskExecutor:
             if pending:
                 self.client.cancel([future for _, future in pending.values()], force=True)
                 pending.clear()
+            for future in sent:
+                future.release()
 
     def close(self):
         """Close the client (and stop the cluster this executor started)."""
@@ -371,7 +384,7 @@ def _where(where, index, chunk, point):
 
 
 def run(function, chunks, *, executor=None, label='study', on_result=None, progress=None,
-        where=None, ordered=False):
+        where=None, ordered=False, shared=()):
     """
     Run ``function(*chunk.args)`` for every chunk; hand back the results by chunk index.
 
@@ -396,6 +409,9 @@ def run(function, chunks, *, executor=None, label='study', on_result=None, progr
         Hand the results to ``on_result`` in chunk order (to stream them into a file); on a
         cluster at most a few chunks per worker thread are then held or submitted ahead of
         the next one in order. Otherwise in the order they complete.
+    shared : tuple
+        Leading arguments of every chunk, ``function(*shared, *chunk.args)``, sent to each
+        worker once rather than with every chunk.
 
     Returns
     -------
@@ -416,7 +432,7 @@ def run(function, chunks, *, executor=None, label='study', on_result=None, progr
     total = sum(chunk.size for chunk in chunks)
     kept = None if on_result is not None else [None] * len(chunks)
     done = 0
-    stream = executor.results(function, chunks, label, ordered=ordered)
+    stream = executor.results(function, chunks, label, ordered=ordered, shared=tuple(shared))
     try:
         for index, result in stream:
             if isinstance(result, Failure):
@@ -444,5 +460,5 @@ def split(total, size):
 
 __all__ = ['CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor', 'Failure',
            'IN_FLIGHT_PER_THREAD', 'InProcess', 'LOCAL_WORKER_ENV', 'REASON_LIMIT',
-           'SCHEDULER_VARIABLE', 'call_chunk', 'is_local', 'open_executor', 'opened', 'run',
+           'SCHEDULER_VARIABLE', 'call_chunk', 'call_chunk_with', 'is_local', 'open_executor', 'opened', 'run',
            'split']

@@ -525,7 +525,7 @@ class MapPart:
     FIELDS = ('linear_payload', 'linear_absorber', 'payload', 'absorber', 'baseline')
 
 
-def map_chunk(grid, start, stop, settings):
+def map_chunk(grid, settings, start, stop):
     """
     Build the points ``start .. stop - 1`` of a map and compute them: a :class:`MapPart`.
 
@@ -618,11 +618,12 @@ class MapChunks(Sequence):
     The chunks of a map, made when indexed (nothing held per chunk).
 
     Chunk ``i`` holds the points ``i * size .. (i + 1) * size - 1`` (the last one fewer);
-    its arguments are ``(grid, start, stop) + extra``.
+    its arguments are ``(start, stop)``, after the grid and the settings (``shared`` of
+    :func:`execution.run`: sent to each worker once, not with every chunk).
     """
 
-    def __init__(self, grid, size, extra=()):
-        self.grid, self.size, self.extra = grid, int(size), tuple(extra)
+    def __init__(self, grid, size):
+        self.grid, self.size = grid, int(size)
 
     def __len__(self):
         return -(-self.grid.size // self.size)
@@ -634,7 +635,7 @@ class MapChunks(Sequence):
             raise IndexError(index)
         start = index * self.size
         stop = min(self.grid.size, start + self.size)
-        return execution.Chunk((self.grid, start, stop) + self.extra, stop - start, start)
+        return execution.Chunk((start, stop), stop - start, start)
 
 
 def _where(grid):
@@ -666,7 +667,7 @@ def _scan(grid, chunk, steps_per_period, executor):
             seen['slowest'] = (scan.slowest, scan.slowest_index)
 
     execution.run(scan_chunk, MapChunks(grid, chunk), executor=executor, label='map grid',
-                  on_result=take, ordered=True, where=_where(grid))
+                  on_result=take, ordered=True, where=_where(grid), shared=(grid,))
     if not seen['valid']:
         raise _no_valid_point(grid, seen['reason'])
     if seen['bad'] is not None:
@@ -725,9 +726,9 @@ def stream_map(builder, x, y, fixed=None, *, on_part, method='both', baseline=Tr
         on_part(part)
 
     begin = time.perf_counter()
-    chunks = MapChunks(grid, chunk, (settings,))
-    execution.run(map_chunk, chunks, executor=executor, label='map', on_result=store,
-                  progress=progress, ordered=True, where=_where(grid))
+    execution.run(map_chunk, MapChunks(grid, chunk), executor=executor, label='map',
+                  on_result=store, progress=progress, ordered=True, where=_where(grid),
+                  shared=(grid, settings))
     elapsed['chunks'] = time.perf_counter() - begin
     if not counts['valid']:
         raise _no_valid_point(grid, next(iter(reasons), ''))
