@@ -432,7 +432,8 @@ def run(function, chunks, *, executor=None, label='study', on_result=None, progr
     total = sum(chunk.size for chunk in chunks)
     kept = None if on_result is not None else [None] * len(chunks)
     done = 0
-    stream = executor.results(function, chunks, label, ordered=ordered, shared=tuple(shared))
+    stream = executor.results(function, chunks, label, ordered=ordered,
+                              shared=tuple(shared))
     try:
         for index, result in stream:
             if isinstance(result, Failure):
@@ -460,5 +461,5 @@ def split(total, size):
 
 __all__ = ['CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor', 'Failure',
            'IN_FLIGHT_PER_THREAD', 'InProcess', 'LOCAL_WORKER_ENV', 'REASON_LIMIT',
-           'SCHEDULER_VARIABLE', 'call_chunk', 'call_chunk_with', 'is_local', 'open_executor', 'opened', 'run',
-           'split']
+           'SCHEDULER_VARIABLE', 'call_chunk', 'call_chunk_with', 'is_local', 'open_executor',
+           'opened', 'run', 'split']
