@@ -63,7 +63,7 @@ CLUSTER_HELP = """\
 where it runs: in this process by default (nothing started; the compiled kernel on every
 core, CRANE_ABSORBER_THREADS to change). --workers N starts a local Dask cluster of N
 worker processes (one thread each, each running the kernel on one thread; 2 uses both
-cores of a 2-core machine; its start-up took 1.4-4.2 s here). --scheduler tcp://HOST:PORT
+cores of a 2-core machine; its start-up took 1.1-5.8 s here). --scheduler tcp://HOST:PORT
 (or $DASK_SCHEDULER_ADDRESS) runs on an existing cluster:
 
     dask scheduler --host 10.0.0.5 --port 8786 --no-dashboard       # one machine
@@ -76,7 +76,7 @@ builds its own points on the worker), for the other studies the parameter arrays
 realisations or curves, a few hundred kB at most, and its result back. A map's results
 come back in chunk order and its CSV is written as they arrive: no whole map is held. The
 result is the same bit for bit whatever the chunk size and wherever it runs. Chunk size:
-large enough that a chunk runs for a second or more (the overhead was about 20 ms a chunk
+large enough that a chunk runs for a second or more (the overhead was 14-23 ms a chunk
 on a local cluster, bench/bench_distributed.py), small enough that there are several
 chunks per worker thread (for balance and for the progress bar).
 Ctrl-C cancels the chunks on the cluster; a worker lost mid-study is replaced by Dask
