@@ -30,6 +30,7 @@ Dask (dask + distributed) is imported only by :class:`DaskExecutor`: the in-proc
 starts nothing and needs neither. No matplotlib, no rclpy.
 """
 
+from collections.abc import Sequence
 from concurrent.futures import CancelledError
 import contextlib
 from dataclasses import dataclass
@@ -37,7 +38,7 @@ import logging
 import os
 import uuid
 
-from crane_absorber import progress as progress_mod
+from crane_absorber import kernels, progress as progress_mod
 from crane_absorber.errors import check_positive_int, ChunkDivergenceError, ChunkError
 from crane_absorber.errors import ClusterError
 from crane_absorber.errors import CraneAbsorberError, cut, ParameterError
@@ -54,22 +55,30 @@ REASON_LIMIT = 300
 SCHEDULER_VARIABLE = 'DASK_SCHEDULER_ADDRESS'
 """Environment variable read for the scheduler address when ``--scheduler`` is not given."""
 
+LOCAL_WORKER_ENV = {kernels.ENV_THREADS: '1'}
+"""Environment of the workers of a local cluster: the batch kernel on one thread (a worker
+has one thread; without it each worker's kernel would start a thread per core)."""
+
 CLUSTER_HELP = """\
-where it runs: in this process by default (nothing started). --workers N starts a local
-Dask cluster of N worker processes (one thread each; 2 uses both cores of a 2-core
-machine; its start-up took 1.4-4 s here). --scheduler tcp://HOST:PORT (or
-$DASK_SCHEDULER_ADDRESS) runs on an existing cluster:
+where it runs: in this process by default (nothing started; the compiled kernel on every
+core, CRANE_ABSORBER_THREADS to change). --workers N starts a local Dask cluster of N
+worker processes (one thread each, each running the kernel on one thread; 2 uses both
+cores of a 2-core machine; its start-up took 1.1-5.8 s here). --scheduler tcp://HOST:PORT
+(or $DASK_SCHEDULER_ADDRESS) runs on an existing cluster:
 
     dask scheduler --host 10.0.0.5 --port 8786 --no-dashboard       # one machine
-    dask worker tcp://10.0.0.5:8786 --nworkers 2 --nthreads 1 --no-dashboard   # each node
+    CRANE_ABSORBER_THREADS=1 dask worker tcp://10.0.0.5:8786 --nworkers 2 --nthreads 1 \\
+        --no-dashboard              # on each node: a worker a core, the kernel on 1 thread
 
 The workers need the same crane_absorber (and numpy/scipy) installed; what travels to them
-is one chunk at a time: the flat parameter arrays of its points (or its realisations or
-curves) and the settings, a few hundred kB, and its result back. The result is the same
-bit for bit whatever the chunk size and wherever it runs. Chunk size: large enough that a
-chunk runs for a second or more (the overhead was about 20 ms a chunk on a local
-cluster, bench/bench_distributed.py), small enough that there are several chunks per
-worker thread (for balance and for the progress bar).
+is one chunk at a time: for a map its builder, the two axes and the settings (each chunk
+builds its own points on the worker), for the other studies the parameter arrays of its
+realisations or curves, a few hundred kB at most, and its result back. A map's results
+come back in chunk order and its CSV is written as they arrive: no whole map is held. The
+result is the same bit for bit whatever the chunk size and wherever it runs. Chunk size:
+large enough that a chunk runs for a second or more (the overhead was 14-23 ms a chunk
+on a local cluster, bench/bench_distributed.py), small enough that there are several
+chunks per worker thread (for balance and for the progress bar).
 Ctrl-C cancels the chunks on the cluster; a worker lost mid-study is replaced by Dask
 re-running its chunks."""
 """The ``--help`` text of the execution options, appended to every study command's."""
@@ -126,6 +135,11 @@ def call_chunk(function, args):
         return Failure(type(exc).__name__, cut(exc, REASON_LIMIT), getattr(exc, 'point', None))
 
 
+def call_chunk_with(function, shared, args):
+    """Return :func:`call_chunk` of ``function(*shared, *args)`` (shared: sent once)."""
+    return call_chunk(function, tuple(shared) + tuple(args))
+
+
 class InProcess:
     """Run the chunks here, one after another (the default; starts nothing)."""
 
@@ -135,10 +149,10 @@ class InProcess:
         """Return where the chunks run, as one phrase."""
         return 'in this process'
 
-    def results(self, function, chunks, label):
-        """Yield ``(index, result)`` of every chunk, in order."""
+    def results(self, function, chunks, label, ordered=True, shared=()):
+        """Yield ``(index, result)`` of every chunk, in order (whatever ``ordered``)."""
         for index, chunk in enumerate(chunks):
-            yield index, call_chunk(function, chunk.args)
+            yield index, call_chunk_with(function, shared, chunk.args)
 
     def close(self):
         """Nothing to stop."""
@@ -174,7 +188,12 @@ class DaskExecutor:
 
     @classmethod
     def local(cls, workers):
-        """Start a LocalCluster of ``workers`` processes (one thread each) on 127.0.0.1."""
+        """
+        Start a LocalCluster of ``workers`` processes (one thread each) on 127.0.0.1.
+
+        Each worker runs the compiled batch kernel on one thread (:data:`LOCAL_WORKER_ENV`),
+        so that N workers use N cores and do not oversubscribe them.
+        """
         workers = check_positive_int('workers', workers)
         try:
             from distributed import Client, LocalCluster
@@ -183,7 +202,7 @@ class DaskExecutor:
         try:
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                    host='127.0.0.1', dashboard_address='127.0.0.1:0',
-                                   silence_logs=logging.ERROR)
+                                   silence_logs=logging.ERROR, env=dict(LOCAL_WORKER_ENV))
         except (OSError, RuntimeError) as exc:
             raise ClusterError(f'cannot start a local cluster of {workers} workers: '
                                f'{cut(exc)}') from None
@@ -220,27 +239,42 @@ class DaskExecutor:
         threads = self.client.nthreads()
         return f'{where}: {len(threads)} workers, {sum(threads.values())} threads'
 
-    def results(self, function, chunks, label):
-        """Yield ``(index, result)`` of every chunk as it completes; cancel the rest on exit."""
+    def results(self, function, chunks, label, ordered=False, shared=()):
+        """
+        Yield ``(index, result)`` of every chunk as it completes; cancel the rest on exit.
+
+        With ``ordered`` the results come in chunk order: one that completes early waits
+        here for those before it, and no chunk is submitted more than the in-flight limit
+        ahead of the next one to hand on, so at most that many results are held.
+        ``shared`` arguments are scattered to every worker once (each task refers to them:
+        the scheduler keeps a finished task's arguments for a while, so a copy per task
+        would cost memory per task).
+        """
         from distributed import as_completed, KilledWorker
 
         token = uuid.uuid4().hex[:12]
         threads = sum(self.client.nthreads().values())
         limit = max(2, IN_FLIGHT_PER_THREAD * threads)
-        todo = iter(enumerate(chunks))
+        chunks = chunks if isinstance(chunks, Sequence) else list(chunks)
+        state = {'submitted': 0, 'next': 0}
         pending = {}
+        ready = {}
         queue = as_completed()
+        sent = (self.client.scatter(list(shared), broadcast=True, hash=False)
+                if shared else [])
 
         def submit():
-            for index, chunk in todo:
-                future = self.client.submit(call_chunk, function, chunk.args,
+            while state['submitted'] < len(chunks) and len(pending) < limit and (
+                    not ordered or state['submitted'] < state['next'] + limit):
+                index = state['submitted']
+                future = self.client.submit(call_chunk_with, function, sent,
+                                            chunks[index].args,
                                             key=f'{label}-{token}-{index}', pure=False)
                 pending[future.key] = (index, future)
                 queue.add(future)
-                return
+                state['submitted'] += 1
 
-        for _ in range(limit):
-            submit()
+        submit()
         try:
             for future in queue:
                 index, _ = pending.pop(future.key)
@@ -255,12 +289,23 @@ class DaskExecutor:
                     raise ClusterError(f'{label}: chunk {index} was lost with the cluster '
                                        f'({type(exc).__name__}: {cut(exc)})') from None
                 future.release()
+                if not ordered:
+                    submit()
+                    yield index, result
+                    continue
+                ready[index] = result
+                while state['next'] in ready:
+                    state['next'] += 1
+                    submit()
+                    yield state['next'] - 1, ready.pop(state['next'] - 1)
                 submit()
-                yield index, result
         finally:
+            ready.clear()
             if pending:
                 self.client.cancel([future for _, future in pending.values()], force=True)
                 pending.clear()
+            for future in sent:
+                future.release()
 
     def close(self):
         """Close the client (and stop the cluster this executor started)."""
@@ -339,7 +384,7 @@ def _where(where, index, chunk, point):
 
 
 def run(function, chunks, *, executor=None, label='study', on_result=None, progress=None,
-        where=None):
+        where=None, ordered=False, shared=()):
     """
     Run ``function(*chunk.args)`` for every chunk; hand back the results by chunk index.
 
@@ -348,7 +393,8 @@ def run(function, chunks, *, executor=None, label='study', on_result=None, progr
     function : callable
         A module-level function (it travels to the workers by name).
     chunks : sequence of Chunk
-        The pieces of the study, in their order.
+        The pieces of the study, in their order (a :class:`collections.abc.Sequence` is
+        used as it is: one that makes its chunks when indexed holds none of them).
     executor : InProcess or DaskExecutor, optional
         Default: in this process.
     label : str
@@ -359,6 +405,13 @@ def run(function, chunks, *, executor=None, label='study', on_result=None, progr
         ``progress(done, total)`` in units of :attr:`Chunk.size`, after each chunk.
     where : callable, optional
         ``where(index, chunk, point) -> str``: the failed point in the study's terms.
+    ordered : bool
+        Hand the results to ``on_result`` in chunk order (to stream them into a file); on a
+        cluster at most a few chunks per worker thread are then held or submitted ahead of
+        the next one in order. Otherwise in the order they complete.
+    shared : tuple
+        Leading arguments of every chunk, ``function(*shared, *chunk.args)``, sent to each
+        worker once rather than with every chunk.
 
     Returns
     -------
@@ -375,11 +428,12 @@ def run(function, chunks, *, executor=None, label='study', on_result=None, progr
 
     """
     executor = InProcess() if executor is None else executor
-    chunks = list(chunks)
+    chunks = chunks if isinstance(chunks, Sequence) else list(chunks)
     total = sum(chunk.size for chunk in chunks)
     kept = None if on_result is not None else [None] * len(chunks)
     done = 0
-    stream = executor.results(function, chunks, label)
+    stream = executor.results(function, chunks, label, ordered=ordered,
+                              shared=tuple(shared))
     try:
         for index, result in stream:
             if isinstance(result, Failure):
@@ -406,5 +460,6 @@ def split(total, size):
 
 
 __all__ = ['CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor', 'Failure',
-           'IN_FLIGHT_PER_THREAD', 'InProcess', 'REASON_LIMIT', 'SCHEDULER_VARIABLE',
-           'call_chunk', 'is_local', 'open_executor', 'opened', 'run', 'split']
+           'IN_FLIGHT_PER_THREAD', 'InProcess', 'LOCAL_WORKER_ENV', 'REASON_LIMIT',
+           'SCHEDULER_VARIABLE', 'call_chunk', 'call_chunk_with', 'is_local', 'open_executor',
+           'opened', 'run', 'split']
