@@ -13,8 +13,9 @@ larger than the map's (both errors printed). The loop's full-grid time is **extr
 from the subset (labelled so); the batch time is measured. The map's integration is compared
 in trajectory-steps per second with a naive numpy RK4 and with a C RK4 of the same equations
 built here by the system compiler (``bench/reference_rk4.py``), on one core and on all; the
-nonlinear part of the map and the C are each timed ``--runs`` times and the best counts. Then
-the batch cost (the nonlinear part) is measured at about 10^2, 10^3 and 10^4 points.
+nonlinear map's chunks (each builds its points in Python, then integrates them in the batch
+kernel: the map command's path since the maps are streamed) and the C are each timed ``--runs``
+times and the best counts. Then that cost is measured at about 10^2, 10^3 and 10^4 points.
 
 Run::
 
@@ -59,11 +60,16 @@ def loop_point(p, x0, t_end, period, measure, rtol, atol):
 
 
 def batch_time(side, settle, measure):
-    """Time of the nonlinear part of a side x side map (as ``elapsed['nonlinear']``), s."""
+    """
+    Time of the nonlinear map's chunks (``elapsed['chunks']``), s.
+
+    Each chunk builds its own points from the axes (Python, per point) and then integrates
+    them in the batch kernel: the time includes that build, which the references do not do.
+    """
     x, y, fixed = grid(side)
     result = maps.steady_map('tri_pendulum', x, y, fixed, method='nonlinear', baseline=False,
                              periods_settle=settle, periods_measure=measure)
-    return result.elapsed['nonlinear']
+    return result.elapsed['chunks']
 
 
 def parse_args(argv=None):
@@ -143,7 +149,7 @@ def loop_check(result, params, args, log):
 def growth(nonlinear, args, log):
     """Log the batch cost at about 10^2, 10^3 (and 10^4) points and its growth exponent."""
     sides = (10, 32) if args.quick else (10, 32, 100)
-    log('batch cost growth (nonlinear map only, measured):')
+    log('cost growth of the nonlinear map chunks (build + integrate, measured):')
     rows = []
     for side in sides:
         wall = nonlinear if side == args.size else batch_time(side, args.settle, args.measure)
@@ -180,17 +186,16 @@ def main(argv=None):
     result = maps.steady_map('tri_pendulum', x, y, fixed, method='both',
                              periods_settle=args.settle, periods_measure=args.measure)
     wall = time.perf_counter() - begin
-    nonlinear = result.elapsed['nonlinear']
-    log(f'batch map (measured): {wall:.2f} s in all (build {result.elapsed["build"]:.2f} s, '
-        f'linear {result.elapsed["linear"]:.3f} s, nonlinear {nonlinear:.2f} s = '
-        f'{nonlinear / total * 1e3:.3f} ms per point); step {result.step:.4f} s, '
-        f'{result.t_end:.1f} s simulated; {int(np.sum(~result.settled))} points diverged')
-    if args.runs > 1:
-        times = [nonlinear] + [batch_time(args.size, args.settle, args.measure)
-                               for _ in range(args.runs - 1)]
-        nonlinear = min(times)
-        log(f'nonlinear part in {args.runs} runs: '
-            + ', '.join(f'{t:.2f}' for t in times) + f' s; the best, {nonlinear:.2f} s, counts')
+    log(f'batch map, linear and nonlinear (measured): {wall:.2f} s in all (scan of the points '
+        f'for the step {result.elapsed["scan"]:.2f} s, chunks {result.elapsed["chunks"]:.2f} s); '
+        f'step {result.step:.4f} s, {result.t_end:.1f} s simulated; '
+        f'{int(np.sum(~result.settled))} points diverged')
+    times = [batch_time(args.size, args.settle, args.measure) for _ in range(args.runs)]
+    nonlinear = min(times)
+    log(f'nonlinear map chunks (each builds its points, then integrates them) in {args.runs} '
+        f'run(s): ' + ', '.join(f'{t:.2f}' for t in times) + f' s; the best, {nonlinear:.2f} s '
+        f'= {nonlinear / total * 1e3:.3f} ms per point, counts (it includes the per-point '
+        f'build in Python, which the references below do not do)')
     params = steady.grid_params(cases.groups_builder('tri_pendulum'), x, y, fixed).params
     worst, per_loop = loop_check(result, params, args, log)
     extrapolated = per_loop * total
@@ -204,8 +209,8 @@ def main(argv=None):
         f'{np.nanmax(result.absorber / result.linear_absorber):.4f}')
     steps = int(round(result.t_end / result.step))
     references(params, result.t_end, result.step,
-               {'map (nonlinear part)': total * steps / nonlinear}, log, max(1, args.runs),
-               goal='map (nonlinear part)')
+               {'map chunks (build + integrate)': total * steps / nonlinear}, log,
+               max(1, args.runs), goal='map chunks (build + integrate)')
     growth(nonlinear, args, log)
     return 0 if worst < LIMIT else 2
 
