@@ -362,7 +362,8 @@ def fig13_descent(sec, crane, force, figures):
                         '20 -> 40 m descent, resonant forcing', '-', ', '.join(
                             f'{k}: {v:.2f} deg' for k, v in final.items()), 'new',
                         'descent.descent with the live node rules (corrected Den Hartog, '
-                        'masses moving at 0.05 m/s)'))
+                        'masses moving at up to 0.05 m/s and 0.5 m/s^2, their reaction in the '
+                        'equations of motion: docs/model.md, Moving absorber masses)'))
 
 
 def fig13(settings, figures):
