@@ -82,12 +82,11 @@ def run_pair(make, params_list, x0, steps_each):
 
 
 @needs_numba
-@pytest.mark.parametrize('kind, second_unit', KINDS)
+@pytest.mark.parametrize('kind, second_unit, masses',
+                         [(k, s, 'still') for k, s in KINDS]
+                         + [(k, s, 'moving') for k, s in KINDS if k != 'none'])
 @pytest.mark.parametrize('direction', ['horizontal', 'follower'])
-@pytest.mark.parametrize('masses', ['still', 'moving'])
 def test_compiled_crane_stepper_equals_the_python_stepper(kind, second_unit, direction, masses):
-    if kind == 'none' and masses == 'moving':
-        pytest.skip('the payload alone has no absorber masses')
     rng = random.Random(f'{kind} {second_unit} {direction} {masses}')
     params_list = [params_of(kind, second_unit, rng, direction) for _ in range(5)]
     if masses == 'moving':
