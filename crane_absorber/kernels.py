@@ -141,6 +141,48 @@ def _load(source, tag):
         return module
 
 
+def run_tiles(kernel, n, args, threads=None, tile=None):
+    """
+    Run ``kernel(lo, hi, *args)`` over items 0..n-1 in tiles (default :data:`TILE`), on threads.
+
+    Tile b is always items b tile .. (b + 1) tile - 1, whichever thread runs it, so every item
+    goes through the same code (vector body or remainder) at any thread count. The threads
+    take the next tile when they are done with one: a thread whose core is busy with other
+    work takes fewer tiles instead of holding up the others. The kernel must release the GIL
+    (``nogil``) and write each item's results only. The first error of a thread is raised
+    here once every thread has stopped.
+    """
+    tile = TILE if tile is None else int(tile)
+    threads = default_threads() if threads is None else int(threads)
+    tiles = -(-n // tile)
+    workers = max(1, min(threads, tiles))
+    if workers == 1:
+        kernel(0, n, *args)
+        return
+    errors = []
+    queue = iter(range(tiles))
+    lock = threading.Lock()
+
+    def run():
+        try:
+            while not errors:
+                with lock:
+                    b = next(queue, None)
+                if b is None:
+                    return
+                kernel(b * tile, min(n, (b + 1) * tile), *args)
+        except BaseException as exc:  # handed to the caller below
+            errors.append(exc)
+
+    pool = [threading.Thread(target=run) for _ in range(workers)]
+    for worker in pool:
+        worker.start()
+    for worker in pool:
+        worker.join()
+    if errors:
+        raise errors[0]
+
+
 def load(source, tag):
     """Import generated numba ``source`` through the kernel cache (for other generators)."""
     return _load(source, tag)
@@ -628,39 +670,8 @@ def steady_batch(spec, x0, fields, start, on_body2, first, steps, h, check_every
     peak = np.zeros((n, 2))
     state = np.zeros((n, 4))
     bad = np.full(n, -1, dtype=np.int64)
-    threads = default_threads() if threads is None else int(threads)
-    tiles = -(-n // TILE)
-    workers = max(1, min(threads, tiles))
     args = (x0, fields, start, on_body2, int(first), int(steps), float(h), int(check_every),
             float(max_rate), peak, state, bad)
-    if workers == 1:
-        kernel(0, n, *args)
-    else:
-        # Tile b is always cranes b TILE .. (b + 1) TILE - 1, whichever thread runs it, so
-        # every crane goes through the same code (vector body or remainder) at any thread
-        # count. The threads take the next tile when they are done with one: a thread whose
-        # core is busy with other work takes fewer tiles instead of holding up the others.
-        errors = []
-        queue = iter(range(tiles))
-        lock = threading.Lock()
-
-        def run():
-            try:
-                while not errors:
-                    with lock:
-                        b = next(queue, None)
-                    if b is None:
-                        return
-                    kernel(b * TILE, min(n, (b + 1) * TILE), *args)
-            except BaseException as exc:  # handed to the caller below
-                errors.append(exc)
-
-        kernel(0, 0, *args)  # compile (or load) once, before the threads start
-        pool = [threading.Thread(target=run) for _ in range(workers)]
-        for worker in pool:
-            worker.start()
-        for worker in pool:
-            worker.join()
-        if errors:
-            raise errors[0]
+    kernel(0, 0, *args)  # compile (or load) once, before any thread starts
+    run_tiles(kernel, n, args, threads)
     return peak, state, bad

@@ -170,7 +170,7 @@ class CraneRig:
         self.h = step
         self.set_crane(crane, force, snap=snap)
         self._main = self._new_stepper(self._p_main, state, step)
-        self._base = self._new_stepper(self._p_base, state, step) if baseline else None
+        self._base = self._new_baseline_stepper(self._p_base, state, step) if baseline else None
         self.h = self._main.step
 
     # -- the model ---------------------------------------------------------------------------
@@ -179,6 +179,10 @@ class CraneRig:
     def _new_stepper(params, state, step):
         """Return the integrator of one model (the planar RK4 stepper)."""
         return integrate.Stepper(params, state, step, 0.0)
+
+    def _new_baseline_stepper(self, params, state, step):
+        """Return the integrator of the baseline (the payload alone): the crane's kind."""
+        return self._new_stepper(params, state, step)
 
     @staticmethod
     def rest_state(angle):

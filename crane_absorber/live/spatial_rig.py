@@ -84,13 +84,15 @@ class SpatialRig(CraneRig):
         self.second_unit = second_unit
         self.force_heading = force_heading
         super().__init__(crane, force, hoist, state=state, locked=False, **kwargs)
-        if self._base is not None:       # the payload alone: its own two-coordinate stepper
-            self._base = PendulumStepper(self._p_base, state, self.h, 0.0)
 
     @staticmethod
     def _new_stepper(params, state, step):
         """Return the spatial RK4 stepper of one model."""
         return spatial_integrate.Stepper(params, state, step, 0.0)
+
+    def _new_baseline_stepper(self, params, state, step):
+        """Return the payload alone's own two-coordinate stepper."""
+        return PendulumStepper(params, state, step, 0.0)
 
     @staticmethod
     def rest_state(angle):

@@ -176,10 +176,16 @@ class Stepper:
 
     """
 
+    KERNEL = 'crane_stepper'
+    """The function of :mod:`crane_absorber.spatial.kernels` that makes the compiled step."""
+
+    rk4 = staticmethod(rk4_floats)
+    """The Python step ``rk4(t, x, h, p)`` (the compiled kernel is generated from it)."""
+
     def __init__(self, params, state=(0.0,) * 8, step=DEFAULT_STEP, t0=0.0, compiled=None):
         self.params = params
         self.step = check_positive('step', step, ' s')
-        self._advance = compiled_advance(compiled, 'crane_stepper')
+        self._advance = compiled_advance(compiled, self.KERNEL)
         self._fields_of = self._fields = None
         self.reset(state, t0)
 
@@ -195,21 +201,25 @@ class Stepper:
             raise ParameterError('duration', duration, 'a finite number >= 0 s')
         ratio = duration / self.step
         n = int(math.floor(ratio + 1e-9 * max(1.0, ratio)))
-        if self._advance is not None:
-            run_compiled(self, n)
-            return n
-        p, h = self.params, self.step
-        for _ in range(n):
-            t = self._t0 + self.steps * h
-            new = rk4_floats(t, self.state, h, p)
-            _check_floats(t + h, new)
-            self.state = new
-            self.steps += 1
+        self._take(n)
         return n
 
     def step_once(self):
         """Take one sub-step; raise :class:`DivergenceError` on a runaway state."""
-        self.advance(self.step)
+        self._take(1)
+
+    def _take(self, n):
+        """Take ``n`` sub-steps, compiled or in Python."""
+        if self._advance is not None:
+            run_compiled(self, n)
+            return
+        p, h, rk4 = self.params, self.step, self.rk4
+        for _ in range(n):
+            t = self._t0 + self.steps * h
+            new = rk4(t, self.state, h, p)
+            _check_floats(t + h, new)
+            self.state = new
+            self.steps += 1
 
     def reset(self, state=(0.0,) * 8, t0=None):
         """Restart from ``state`` at time ``t0`` (default: the current time)."""
@@ -292,8 +302,6 @@ def integrate_batch(params, x0, t_end, step, t0=0.0, record_every=None, callback
 
 def _integrate_compiled(params, comps, shape, t0, h, n, record_every, threads):
     """Run the compiled path of :func:`integrate_batch` (its arguments checked there)."""
-    import threading
-
     from crane_absorber import kernels
     from crane_absorber.spatial import kernels as spatial_kernels
 
@@ -312,27 +320,9 @@ def _integrate_compiled(params, comps, shape, t0, h, n, record_every, threads):
     args = (x0, fields, float(t0), float(h), int(n), every, BATCH_CHECK_EVERY,
             float(MAX_ANGLE_RATE), out, bad_step, bad_state)
     threads = kernels.default_threads() if threads is None else int(threads)
-    blocks = max(1, min(threads, size))
-    if blocks == 1:
-        kernel(0, size, *args)
-    else:
-        edges = [size * b // blocks for b in range(blocks + 1)]
-        errors = []
-
-        def run(lo, hi):
-            try:
-                kernel(lo, hi, *args)
-            except BaseException as exc:  # handed to the caller below
-                errors.append(exc)
-
-        workers = [threading.Thread(target=run, args=(edges[b], edges[b + 1]))
-                   for b in range(blocks)]
-        for worker in workers:
-            worker.start()
-        for worker in workers:
-            worker.join()
-        if errors:
-            raise errors[0]
+    # Each crane is integrated on its own (scalar code): any split gives the same result, so
+    # small tiles, four a thread, keep both cores busy on small batches too.
+    kernels.run_tiles(kernel, size, args, threads, tile=max(1, -(-size // (4 * threads))))
     if np.any(bad_step >= 0):
         # The numpy batch stops at the first check that finds a bad crane: the same one here.
         when = int(np.min(bad_step[bad_step >= 0]))

@@ -20,8 +20,7 @@ spatial stepper's scheme on the same stages. It agrees with the general model to
 
 import math
 
-from crane_absorber.errors import ParameterError
-from crane_absorber.spatial.integrate import _check_floats, compiled_advance, run_compiled
+from crane_absorber.spatial.integrate import Stepper
 
 
 def accelerations(t, th, ps, w, v, p):
@@ -72,45 +71,14 @@ def rk4_floats(t, x, h, p):
             v + sixth * (k1v + 2.0 * (k2v + k3v) + k4v), 0.0, 0.0)
 
 
-class PendulumStepper:
+class PendulumStepper(Stepper):
     """
-    Fixed-step RK4 of the payload alone; the interface of the spatial ``Stepper``.
+    Fixed-step RK4 of the payload alone: the spatial ``Stepper`` with this module's step.
 
     The state has the spatial model's eight components; qa and qb (placeholders) are carried
-    as they are, with zero rates.
+    as they are, with zero rates. Compiled: :func:`crane_absorber.spatial.kernels.
+    pendulum_stepper`, generated from :func:`rk4_floats`.
     """
 
-    def __init__(self, params, state=(0.0,) * 8, step=0.005, t0=0.0, compiled=None):
-        self.params = params
-        self.step = float(step)
-        self._advance = compiled_advance(compiled, 'pendulum_stepper')
-        self._fields_of = self._fields = None
-        self.reset(state, t0)
-
-    @property
-    def t(self):
-        """Return the simulated time, s: t0 + steps * step."""
-        return self._t0 + self.steps * self.step
-
-    def step_once(self):
-        """Take one RK4 sub-step; raise ``DivergenceError`` on a runaway state."""
-        if self._advance is not None:
-            run_compiled(self, 1)
-            return
-        h = self.step
-        t = self._t0 + self.steps * h
-        new = rk4_floats(t, self.state, h, self.params)
-        _check_floats(t + h, new)
-        self.state = new
-        self.steps += 1
-
-    def reset(self, state=(0.0,) * 8, t0=None):
-        """Restart from ``state`` (8 numbers) at time ``t0`` (default: the current time)."""
-        t0 = self.t if t0 is None else float(t0)
-        state = tuple(float(s) for s in state)
-        if len(state) != 8:
-            raise ParameterError('state', state, '8 numbers')
-        _check_floats(t0, state)
-        self._t0 = t0
-        self.steps = 0
-        self.state = state
+    KERNEL = 'pendulum_stepper'
+    rk4 = staticmethod(rk4_floats)
