@@ -242,9 +242,8 @@ def pendulum_source():
 
 
 def _warm(func):
-    zero = tuple(0.0 for _ in _fields())
-    params = zero[:2] + (1.0, 0.0, 1.0) + zero[5:]
-    func(0, 0.0, 0, 0.01, (0.0,) * 8, params, 1.0)
+    """Compile (or load) ``advance`` for its argument types: a call of no step."""
+    func(0, 0.0, 0, 0.01, (0.0,) * 8, (0.0,) * len(_fields()), 1.0)
     return func
 
 
