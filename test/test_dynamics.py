@@ -12,6 +12,7 @@ import math
 import zlib
 
 from crane_absorber import dynamics, integrate, linear, model
+import lagrange
 import numpy as np
 import pytest
 
@@ -155,7 +156,7 @@ class PointMasses:
         q, qd = (x[0], x[1]), (x[2], x[3])
         return self.kinetic(q, qd, t) + self.potential(q, t)
 
-    def rayleigh(self, qd):
+    def rayleigh(self, q, qd, t):
         w1, w2 = qd
         w2 = w2 - w1 if self.relative else w2
         return 0.5 * self.c1 * w1 * w1 + 0.5 * self.c2 * w2 * w2 * self.has_body2
@@ -193,32 +194,7 @@ class PointMasses:
     def accelerations(self, x, t):
         """Return q'' from d/dt dL/dq' - dL/dq = Q - dR/dq', by numerical differentiation."""
         q, qd = np.array(x[:2], float), np.array(x[2:], float)
-        n = 2 if self.has_body2 else 1
-        eye = np.eye(2)
-        big = 1.0     # T and R are quadratic in q': central differences are exact
-
-        def momentum(q_, qd_, t_):
-            return np.array([(self.kinetic(q_, qd_ + big * eye[j], t_)
-                              - self.kinetic(q_, qd_ - big * eye[j], t_)) / (2 * big)
-                             for j in range(2)])
-
-        mass = np.array([(momentum(q, qd + big * eye[k], t) - momentum(q, qd - big * eye[k], t))
-                         / (2 * big) for k in range(2)]).T
-        # Rate of change of the momentum at fixed q'': along (q', 0, 1) in (q, q', t).
-        drift = derivative(lambda h: momentum(q + h * qd, qd, t + h), 1e-3)
-        grad_q = np.array([derivative(lambda h: self.lagrangian(q + h * eye[j], qd, t), 1e-3)
-                           for j in range(2)])
-        damping = np.array([(self.rayleigh(qd + big * eye[j]) - self.rayleigh(qd - big * eye[j]))
-                            / (2 * big) for j in range(2)])
-        rhs = grad_q - drift - damping + self.generalized_force(q, t)
-        acc = np.zeros(2)
-        acc[:n] = np.linalg.solve(mass[:n, :n], rhs[:n])
-        return acc
-
-
-def derivative(fun, h):
-    """Return d fun / dh at 0 by fourth-order central differences."""
-    return (8.0 * (fun(h) - fun(-h)) - (fun(2.0 * h) - fun(-2.0 * h))) / (12.0 * h)
+        return lagrange.accelerations(self, q, qd, t, [0, 1] if self.has_body2 else [0])
 
 
 def params_for(crane, force=None, **inputs):

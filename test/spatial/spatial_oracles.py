@@ -11,6 +11,7 @@ function of the angular velocities computed from the geometry, the force by virt
 
 import math
 
+import lagrange
 import numpy as np
 # The cranes of the planar tests (one of every kind, SI units), shared.
 from test_dynamics import G, ODD_ARMS, si_cranes, THIRD  # noqa: F401
@@ -219,29 +220,4 @@ class SpatialPointMasses:
     def accelerations(self, x, t):
         """Return q'' from d/dt dL/dq' - dL/dq = Q - dR/dq'; placeholders get 0."""
         q, qd = np.array(x[:4], float), np.array(x[4:], float)
-        eye = np.eye(4)
-        big = 1.0     # T and R are quadratic in q': central differences are exact
-
-        def momentum(q_, qd_, t_):
-            return np.array([(self.kinetic(q_, qd_ + big * eye[j], t_)
-                              - self.kinetic(q_, qd_ - big * eye[j], t_)) / (2 * big)
-                             for j in range(4)])
-
-        mass = np.array([(momentum(q, qd + big * eye[k], t) - momentum(q, qd - big * eye[k], t))
-                         / (2 * big) for k in range(4)]).T
-        drift = derivative(lambda h: momentum(q + h * qd, qd, t + h), 1e-3)
-        grad_q = np.array([derivative(lambda h: self.lagrangian(q + h * eye[j], qd, t), 1e-3)
-                           for j in range(4)])
-        damping = np.array([(self.rayleigh(q, qd + big * eye[j], t)
-                             - self.rayleigh(q, qd - big * eye[j], t)) / (2 * big)
-                            for j in range(4)])
-        rhs = grad_q - drift - damping + self.generalized_force(q, t)
-        act = self.active
-        acc = np.zeros(4)
-        acc[act] = np.linalg.solve(mass[np.ix_(act, act)], rhs[act])
-        return acc
-
-
-def derivative(fun, h):
-    """Return d fun / dh at 0 by fourth-order central differences."""
-    return (8.0 * (fun(h) - fun(-h)) - (fun(2.0 * h) - fun(-2.0 * h))) / (12.0 * h)
+        return lagrange.accelerations(self, q, qd, t, self.active)
