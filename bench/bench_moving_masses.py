@@ -66,50 +66,17 @@ def torque_ratio(settle=60.0, drop=0.25):
 
 def balance_rows():
     """Rows (model, case, closure, miss) of the energy balance tests' runs."""
-    from crane_absorber.spatial import dynamics as sdyn
-    from crane_absorber.spatial import model as smod
-    import moving_oracles
-    from spatial_oracles import SpatialPointMasses, VARIANTS
-    from test_dynamics import PointMasses, si_cranes
-    from test_moving_masses import still
+    from test_moving_masses import energy_balance
+    from test_spatial_moving import energy_balance as spatial_energy_balance
 
-    rows = []
-    for case in ('case1', 'case2', 'case3'):
-        crane = si_cranes()[case]
-        motion = moving_oracles.schedule(crane)
-        ref = PointMasses(crane, motion={n: f[0] for n, f in motion.items()})
-        base = dynamics.make_params(crane.reduce())
-        out = []
-        for rates in (True, False):
-            def rhs_at(t, x, rates=rates, crane=crane, motion=motion, base=base):
-                m = moving_oracles.motion_at(crane, motion, t)
-                p = dynamics.with_motion(base._replace(t_ref=t), m if rates else still(m))
-                return dynamics.dynamics(t, x, p)
-            sol, t = moving_oracles.integrate(rhs_at, (0.3, -0.4, 0.1, 0.5), 16.0, 1601)
-            gained, work = moving_oracles.energy_balance(
-                ref, sol, t, np.array([0.0, model.GRAVITY]), motion)
-            out.append(np.max(np.abs(gained - work)) / np.max(np.abs(work)))
-        rows.append(('planar', case, *out))
-    for variant in ('case1', 'case2', 'case3_heading', 'case3_two_units'):
-        name, heading, second = VARIANTS[variant]
-        crane = si_cranes()[name]
-        motion = moving_oracles.schedule(crane)
-        ref = SpatialPointMasses(crane, heading=heading, second_unit=second,
-                                 motion={n: f[0] for n, f in motion.items()})
-        base = smod.make_params(crane, heading=heading, second_unit=second)
-        both = second or crane.kind in smod.SPHERICAL_KINDS
-        x0 = (0.3, 0.2, -0.4, 0.3 if both else 0.0, 0.1, -0.2, 0.5, 0.3 if both else 0.0)
-        out = []
-        for rates in (True, False):
-            def rhs_at(t, x, rates=rates, crane=crane, motion=motion, base=base):
-                m = moving_oracles.motion_at(crane, motion, t)
-                p = smod.with_motion(base._replace(t_ref=t), m if rates else still(m))
-                return sdyn.dynamics(t, x, p)
-            sol, t = moving_oracles.integrate(rhs_at, x0, 16.0, 1601)
-            gained, work = moving_oracles.energy_balance(
-                ref, sol, t, np.array([0.0, 0.0, model.GRAVITY]), motion)
-            out.append(np.max(np.abs(gained - work)) / np.max(np.abs(work)))
-        rows.append(('spatial', variant, *out))
+    def miss(gained, work, *_):
+        return np.max(np.abs(gained - work)) / np.max(np.abs(work))
+
+    rows = [('planar', case, *(miss(*energy_balance(case, rates)) for rates in (True, False)))
+            for case in ('case1', 'case2', 'case3')]
+    rows += [('spatial', variant, *(miss(*spatial_energy_balance(variant, rates))
+                                    for rates in (True, False)))
+             for variant in ('case1', 'case2', 'case3_heading', 'case3_two_units')]
     return rows
 
 

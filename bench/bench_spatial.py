@@ -74,11 +74,15 @@ def live(kind, duration, runs):
     return best_of(runs, planar), best_of(runs, spatial)
 
 
+def batch_params(kind, cranes):
+    """Return the planar and the spatial Params of ``cranes`` cranes of ``kind`` (mu varies)."""
+    built = [crane_of(kind, mu) for mu in np.linspace(0.01, 0.3, cranes)]
+    return (dynamics.stack_params([dynamics.make_params(c.reduce(), f) for c, f in built]),
+            spatial_model.stack_params([spatial_model.make_params(c, f) for c, f in built]))
+
+
 def batch(kind, cranes, duration, runs):
-    mus = np.linspace(0.01, 0.3, cranes)
-    built = [crane_of(kind, mu) for mu in mus]
-    planar_p = dynamics.stack_params([dynamics.make_params(c.reduce(), f) for c, f in built])
-    spatial_p = spatial_model.stack_params([spatial_model.make_params(c, f) for c, f in built])
+    planar_p, spatial_p = batch_params(kind, cranes)
 
     def planar():
         integrate.integrate_batch(planar_p, PLANAR_X0, duration, STEP)
@@ -96,10 +100,7 @@ def batch(kind, cranes, duration, runs):
 
 
 def steady_engines(kind, cranes, settle, runs):
-    mus = np.linspace(0.01, 0.3, cranes)
-    built = [crane_of(kind, mu) for mu in mus]
-    planar_p = dynamics.stack_params([dynamics.make_params(c.reduce(), f) for c, f in built])
-    spatial_p = spatial_model.stack_params([spatial_model.make_params(c, f) for c, f in built])
+    planar_p, spatial_p = batch_params(kind, cranes)
 
     def planar():
         steady.steady_amplitudes(planar_p, periods_settle=settle)

@@ -60,6 +60,31 @@ def test_moving_mass_equations_match_point_mass_lagrangian(variant, mode):
         assert np.max(np.abs(wrong - want)) > 1e-4 * np.max(np.abs(want))
 
 
+def energy_balance(variant, rates=True, t_end=16.0, samples=1601):
+    """
+    (E - E0, W, largest lateral swing) of ``variant`` under the smooth schedule.
+
+    ``rates=False``: the quasi-static update. The swing starts in both axes.
+    """
+    name, heading, second = VARIANTS[variant]
+    crane = si_cranes()[name]
+    motion = moving_oracles.schedule(crane)
+    ref = SpatialPointMasses(crane, heading=heading, second_unit=second,
+                             motion={n: f[0] for n, f in motion.items()})
+    base = smod.make_params(crane, heading=heading, second_unit=second)
+    both = second or crane.kind in smod.SPHERICAL_KINDS
+    x0 = (0.3, 0.2, -0.4, 0.3 if both else 0.0, 0.1, -0.2, 0.5, 0.3 if both else 0.0)
+
+    def rhs_at(t, x):
+        m = moving_oracles.motion_at(crane, motion, t)
+        p = smod.with_motion(base._replace(t_ref=t), m if rates else still(m))
+        return sdyn.dynamics(t, x, p)
+
+    sol, t = moving_oracles.integrate(rhs_at, x0, t_end, samples)
+    gained, work = moving_oracles.energy_balance(ref, sol, t, np.array([0.0, 0.0, G]), motion)
+    return gained, work, float(np.max(np.abs(sol.sol(t)[1])))
+
+
 @pytest.mark.parametrize('variant', ('case1', 'case2', 'case3_heading', 'case3_two_units'))
 def test_moving_mass_energy_balance_closes_in_space(variant):
     """
@@ -69,29 +94,13 @@ def test_moving_mass_energy_balance_closes_in_space(variant):
     the largest |W|; with the rate fields zeroed it misses by 0.52 to 2.29 times the largest
     |W|.
     """
-    name, heading, second = VARIANTS[variant]
-    crane = si_cranes()[name]
-    motion = moving_oracles.schedule(crane)
-    ref = SpatialPointMasses(crane, heading=heading, second_unit=second,
-                             motion={n: f[0] for n, f in motion.items()})
-    base = smod.make_params(crane, heading=heading, second_unit=second)
-    x0 = (0.3, 0.2, -0.4, 0.3 if second or crane.kind in smod.SPHERICAL_KINDS else 0.0,
-          0.1, -0.2, 0.5, 0.3 if second or crane.kind in smod.SPHERICAL_KINDS else 0.0)
-    misses = []
-    for rates in (True, False):
-        def rhs_at(t, x):
-            m = moving_oracles.motion_at(crane, motion, t)
-            p = smod.with_motion(base._replace(t_ref=t), m if rates else still(m))
-            return sdyn.dynamics(t, x, p)
-        sol, t = moving_oracles.integrate(rhs_at, x0, 16.0, 1601)
-        gained, work = moving_oracles.energy_balance(ref, sol, t, np.array([0.0, 0.0, G]),
-                                                     motion)
-        misses.append((np.max(np.abs(gained - work)), np.max(np.abs(work))))
-        assert np.max(np.abs(sol.sol(t)[1])) > 0.1          # out of the plane, really
-    (closed, scale), (missed, scale_still) = misses
+    gained, work, lateral = energy_balance(variant)
+    assert lateral > 0.1                                   # out of the plane, really
+    scale = np.max(np.abs(work))
     assert scale > 100.0
-    assert closed < 1e-6 * scale
-    assert missed > 0.2 * scale_still
+    assert np.max(np.abs(gained - work)) < 1e-6 * scale
+    gained, work, _ = energy_balance(variant, rates=False)
+    assert np.max(np.abs(gained - work)) > 0.2 * np.max(np.abs(work))
 
 
 def test_energy_function_has_the_moving_cross_terms():
