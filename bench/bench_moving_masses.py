@@ -26,7 +26,7 @@ Usage::
 import argparse
 import sys
 
-from crane_absorber import dynamics, model
+from crane_absorber import dynamics
 from crane_absorber.live import settings as live_settings
 from crane_absorber.live.hoist import HoistController
 from crane_absorber.live.rig import CraneRig, rest_state
