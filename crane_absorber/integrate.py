@@ -37,11 +37,6 @@ BATCH_CHECK_EVERY = 64
 """The batch integrator checks for divergence every this many steps (and at the end)."""
 
 
-_MOTION = slice(len(dynamics.Params._fields) - len(dynamics.MOTION_FIELDS), None)
-_STILL = (0.0,) * len(dynamics.MOTION_FIELDS)
-assert dynamics.Params._fields[_MOTION] == dynamics.MOTION_FIELDS
-
-
 def _check_step(step):
     return check_positive('step', step, ' s')
 
@@ -196,8 +191,8 @@ class Stepper:
             # Floats, always: an int or a numpy scalar would not compile a second variant.
             self._fields = tuple(map(float, p))
             self._fields_of = p
-            # The moving-mass fields close Params: all 0.0 selects the kernel without them.
-            self._advance = self._kernels[self._fields[_MOTION] != _STILL]
+            # Still masses (every moving-mass field 0.0) select the kernel without them.
+            self._advance = self._kernels[dynamics.masses_move(p)]
         out = self._advance(n, self._t0, self.steps, self.step, *self.state, self._fields,
                             MAX_ANGLE_RATE)
         taken, status = out[8], out[9]
