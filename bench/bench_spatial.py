@@ -13,7 +13,8 @@ small out-of-plane swing added for the spatial run:
   batch; the spatial one in numpy and compiled);
 - steady: the steady engines, :func:`crane_absorber.studies.steady.steady_amplitudes` and
   :func:`crane_absorber.spatial.steady.steady_amplitudes`, on the same ``--cranes`` cranes
-  (their defaults: 40 steps per period, ``--settle`` + 3 periods): grid points/s.
+  (their defaults: 40 steps per period, ``--settle`` + 3 periods): grid points/s (the spatial
+  one with its numpy tracker and compiled).
 
 Every figure is a best of ``--runs`` wall times from this run; the ratios are spatial / planar.
 The spatial model also integrates the out-of-plane axis (8 states instead of 4).
@@ -105,10 +106,12 @@ def steady_engines(kind, cranes, settle, runs):
     def planar():
         steady.steady_amplitudes(planar_p, periods_settle=settle)
 
-    def spatial():
-        spatial_steady.steady_amplitudes(spatial_p, periods_settle=settle)
+    def spatial(compiled):
+        return lambda: spatial_steady.steady_amplitudes(spatial_p, periods_settle=settle,
+                                                        compiled=compiled)
 
-    return best_of(runs, planar), best_of(runs, spatial)
+    spatial(True)()                         # the kernels compiled (or loaded) first
+    return best_of(runs, planar), best_of(runs, spatial(False)), best_of(runs, spatial(True))
 
 
 def main(argv=None):
@@ -151,11 +154,15 @@ def main(argv=None):
               f'{wp / ws:15.3f} {wp / wc:16.3f} {ws / wc:15.1f}')
     print(f'\nsteady engines, {args.cranes} cranes, {args.settle:g} + 3 periods, best of '
           f'{args.runs}')
-    print(f'{"system":10s} {"planar points/s":>16s} {"spatial points/s":>17s} '
-          f'{"spatial/planar":>15s}')
+    print('points/s: planar (compiled kernel), spatial with the numpy tracker, spatial '
+          'compiled (spatial.kernels.steady_kernel), all threads')
+    print(f'{"system":10s} {"planar":>11s} {"spatial":>11s} {"compiled":>11s} '
+          f'{"spatial/planar":>15s} {"compiled/planar":>16s} {"compiled/numpy":>15s}')
     for kind in ('case3', 'case2'):
-        wp, ws = steady_engines(kind, args.cranes, args.settle, args.runs)
-        print(f'{kind:10s} {args.cranes / wp:16.1f} {args.cranes / ws:17.1f} {wp / ws:15.3f}')
+        wp, ws, wc = steady_engines(kind, args.cranes, args.settle, args.runs)
+        n = args.cranes
+        print(f'{kind:10s} {n / wp:11.1f} {n / ws:11.1f} {n / wc:11.1f} {wp / ws:15.3f} '
+              f'{wp / wc:16.3f} {ws / wc:15.1f}')
     return 0
 
 

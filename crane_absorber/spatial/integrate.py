@@ -323,21 +323,32 @@ def _integrate_compiled(params, comps, shape, t0, h, n, record_every, threads):
     # Each crane is integrated on its own (scalar code): any split gives the same result, so
     # small tiles, four a thread, keep both cores busy on small batches too.
     kernels.run_tiles(kernel, size, args, threads, tile=max(1, -(-size // (4 * threads))))
-    if np.any(bad_step >= 0):
-        # The numpy batch stops at the first check that finds a bad crane: the same one here.
-        when = int(np.min(bad_step[bad_step >= 0]))
-        bad = np.flatnonzero(bad_step == when)
-        first = tuple(int(i) for i in np.unravel_index(int(bad[0]), shape))
-        state = bad_state[bad[0]]
-        reason = 'non-finite state' if not np.all(np.isfinite(state)) else (
-            f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
-        raise DivergenceError(t0 + when * h, state,
-                              f'{reason} for crane {first} '
-                              f'({len(bad)} of {size} in the batch diverged)')
+    raise_diverged(bad_step, bad_state, shape, t0, h)
     if every:
         times = t0 + (every * np.arange(out.shape[0])) * h
         return times, out.reshape((out.shape[0],) + tuple(shape) + (8,))
     return np.array([t0 + n * h]), out.reshape((1,) + tuple(shape) + (8,))
+
+
+def raise_diverged(bad_step, bad_state, shape, t0, h):
+    """
+    Raise the numpy batch's DivergenceError from a compiled batch's checks, if any failed.
+
+    ``bad_step`` (flat, -1 where none) and ``bad_state`` are what the compiled kernels write:
+    the numpy batch stops at the first check that finds a bad crane, so this reports the
+    first crane of that check, its state and the time, as the numpy path does.
+    """
+    if not np.any(bad_step >= 0):
+        return
+    when = int(np.min(bad_step[bad_step >= 0]))
+    bad = np.flatnonzero(bad_step == when)
+    first = tuple(int(i) for i in np.unravel_index(int(bad[0]), shape))
+    state = bad_state[bad[0]]
+    reason = 'non-finite state' if not np.all(np.isfinite(state)) else (
+        f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
+    raise DivergenceError(t0 + when * h, state,
+                          f'{reason} for crane {first} '
+                          f'({len(bad)} of {bad_step.size} in the batch diverged)')
 
 
 def _raise_non_finite(t, x):

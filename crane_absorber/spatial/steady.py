@@ -137,6 +137,12 @@ def swing_angle(th, ps):
     return np.arctan2(horizontal, ct * np.cos(ps))
 
 
+def _hermite_basis(s):
+    """Cubic Hermite basis at ``s``: value = h00 y0 + h10 h v0 + h01 y1 + h11 h v1."""
+    return (2 * s ** 3 - 3 * s ** 2 + 1, s ** 3 - 2 * s ** 2 + s,
+            -2 * s ** 3 + 3 * s ** 2, s ** 3 - s ** 2)
+
+
 class _PeakTracker:
     """Running max over the measurement of three swing magnitudes per crane."""
 
@@ -147,10 +153,7 @@ class _PeakTracker:
         self.spherical = bool(params.spherical)
         self.peaks = [np.zeros(shape) for _ in range(3)]
         self.prev = None
-        s = np.arange(1, SUB_SAMPLES + 1) / (SUB_SAMPLES + 1.0)
-        # Cubic Hermite basis at the inner points: value = h00 y0 + h10 h v0 + h01 y1 + h11 h v1
-        self.basis = (2 * s ** 3 - 3 * s ** 2 + 1, s ** 3 - 2 * s ** 2 + s,
-                      -2 * s ** 3 + 3 * s ** 2, s ** 3 - s ** 2)
+        self.basis = _hermite_basis(np.arange(1, SUB_SAMPLES + 1) / (SUB_SAMPLES + 1.0))
 
     def _magnitudes(self, q):
         """(payload, absorber, second absorber) swing angles of the angles q (4 arrays)."""
@@ -178,8 +181,45 @@ class _PeakTracker:
         self.prev = q, w
 
 
+def _compiled_peaks(params, x, start, shape, t0, t_end, span, threads):
+    """
+    Return the tracker's three peaks of the measured phase from the compiled kernel.
+
+    The same steps as ``integrate.integrate_batch(params, x, t_end, span, t0=t0,
+    callback=_PeakTracker(...))`` (its step count and step from ``t0`` to ``t_end``, the
+    interpolant between steps ``span`` wide) and the same divergence report.
+    """
+    from crane_absorber import kernels
+    from crane_absorber.spatial import kernels as spatial_kernels
+
+    n = int(math.ceil((t_end - t0) / span - 1e-9))
+    h = (t_end - t0) / n
+    size = int(np.prod(shape, dtype=int))
+    x0 = np.ascontiguousarray(np.broadcast_to(x, shape + (8,)).reshape(size, 8))
+    fields = np.ascontiguousarray(np.stack(
+        [np.broadcast_to(np.asarray(v, dtype=float), shape).reshape(size) for v in params],
+        axis=-1))
+    starts = np.ascontiguousarray(np.broadcast_to(start, shape).reshape(size), dtype=float)
+    on2 = np.ascontiguousarray(np.broadcast_to(
+        np.asarray(params.payload_on_body2) > 0.5, shape).reshape(size))
+    s = np.arange(1, SUB_SAMPLES + 1) / (SUB_SAMPLES + 1.0)
+    basis = np.ascontiguousarray(np.array(_hermite_basis(s)))
+    peaks = np.zeros((size, 3))
+    bad_step = np.full(size, -1, dtype=np.int64)
+    bad_state = np.zeros((size, 8))
+    args = (x0, fields, starts, on2, bool(params.spherical), float(t0), float(h), n,
+            integrate.BATCH_CHECK_EVERY, float(integrate.MAX_ANGLE_RATE), basis, float(span),
+            peaks, bad_step, bad_state)
+    kernel = spatial_kernels.steady_kernel()
+    threads = kernels.default_threads() if threads is None else int(threads)
+    kernels.run_tiles(kernel, size, args, threads, tile=max(1, -(-size // (4 * threads))))
+    integrate.raise_diverged(bad_step, bad_state, shape, t0, h)
+    return [peaks[:, k].reshape(shape) for k in range(3)]
+
+
 def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETTLE,
-                      periods_measure=DEFAULT_PERIODS_MEASURE, step=None):
+                      periods_measure=DEFAULT_PERIODS_MEASURE, step=None, compiled=None,
+                      threads=None):
     """
     Steady-state swing amplitudes of the payload and the absorbers of a batch of cranes.
 
@@ -198,6 +238,13 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
         Forcing periods before and during the measurement.
     step : float, optional
         Integration step, s; default the shortest period / :data:`DEFAULT_STEPS_PER_PERIOD`.
+    compiled : bool, optional
+        Measure in the compiled kernel (:func:`crane_absorber.spatial.kernels.steady_kernel`):
+        the default when numba is there. The same numbers as the numpy tracker (the same
+        operations in the same order: tested).
+    threads : int, optional
+        Threads of the compiled kernels; default
+        :func:`crane_absorber.kernels.default_threads`.
 
     Returns
     -------
@@ -229,15 +276,24 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
     h = t_end / n
     start = t_end - periods_measure * period
     first = max(0, int(math.floor(float(np.min(start)) / h)) - 1)
+    if compiled is None:
+        from crane_absorber import kernels
+
+        compiled = kernels.available()
     x = np.broadcast_to(x0, shape + (8,))
     if first > 0:
-        x = integrate.integrate_batch(params_batch, x, first * h, h)[1][-1]
-    tracker = _PeakTracker(params_batch, start, shape, h)
-    integrate.integrate_batch(params_batch, x, t_end, h, t0=first * h, callback=tracker)
+        x = integrate.integrate_batch(params_batch, x, first * h, h, compiled=compiled,
+                                      threads=threads)[1][-1]
+    if compiled:
+        peaks = _compiled_peaks(params_batch, x, start, shape, first * h, t_end, h, threads)
+    else:
+        tracker = _PeakTracker(params_batch, start, shape, h)
+        integrate.integrate_batch(params_batch, x, t_end, h, t0=first * h, callback=tracker)
+        peaks = tracker.peaks
     has_a = np.broadcast_to(np.asarray(params_batch.has_a) > 0.5, shape)
     second = np.broadcast_to((np.asarray(params_batch.has_b) > 0.5)
                              & (not params_batch.spherical), shape)
-    payload, absorber, absorber_b = tracker.peaks
+    payload, absorber, absorber_b = peaks
     return SpatialSteadyAmplitudes(payload=payload, absorber=np.where(has_a, absorber, 0.0),
                                    second_absorber=np.where(second, absorber_b, 0.0),
                                    period=np.array(period), step=h, t_end=t_end)

@@ -8,7 +8,7 @@ the linear response's elliptic orbit, sqrt((|z|^2 + |z . z|) / 2) for a complex 
 
 import math
 
-from crane_absorber import dynamics, model
+from crane_absorber import dynamics, errors, model
 from crane_absorber.errors import ParameterError
 from crane_absorber.spatial import linear as slin
 from crane_absorber.spatial import model as smod
@@ -92,3 +92,51 @@ def test_steady_inputs_are_checked():
         ssteady.steady_amplitudes(hoisting)
     with pytest.raises(ParameterError, match='x0'):
         ssteady.steady_amplitudes(smod.make_params(crane, forced(crane, 1.0)), x0=np.zeros(4))
+
+
+def mixed_batch():
+    """Batches of planar units (12 cranes) and spherical absorbers (6), winds and frequencies."""
+    cranes = si_cranes(400.0)
+    winds = ((0.85, 0.0), (1.02, 0.9), (1.3, 2.2))
+
+    def batch(variants, fraction):
+        return smod.stack_params([
+            smod.make_params(cranes[name], forced(cranes[name], n, fraction), heading=heading,
+                             second_unit=second, force_heading=wind)
+            for name, heading, second in variants for n, wind in winds])
+
+    return (batch((('case3', 0.0, False), ('case3', 0.6, True), ('arms', 0.0, False),
+                   ('baseline', 0.0, False)), 0.05),
+            batch((('case1', 0.0, False), ('case2', 0.0, False)), 0.01))
+
+
+@pytest.mark.parametrize('threads', (1, 2))
+def test_the_compiled_steady_engine_gives_the_numpy_peaks_bit_for_bit(threads):
+    """Planar units (one and two, a heading) and spherical absorbers (Case I: on2)."""
+    pytest.importorskip('numba')
+    for batch in mixed_batch():
+        want = ssteady.steady_amplitudes(batch, periods_settle=4, periods_measure=2,
+                                         compiled=False)
+        got = ssteady.steady_amplitudes(batch, periods_settle=4, periods_measure=2,
+                                        compiled=True, threads=threads)
+        for name in ('payload', 'absorber', 'second_absorber', 'period'):
+            assert np.array_equal(getattr(got, name), getattr(want, name)), name
+        assert (got.step, got.t_end) == (want.step, want.t_end)
+        assert np.max(want.payload) > 0.01                     # swinging, not at rest
+
+
+def test_the_compiled_steady_engine_reports_a_divergence_as_the_numpy_one():
+    pytest.importorskip('numba')
+    planar, _ = mixed_batch()
+    wild = planar._replace(force_amplitude=np.where(np.arange(12) == 7, 1e9,
+                                                    planar.force_amplitude))
+    reports = []
+    for compiled in (False, True):
+        with pytest.raises(errors.DivergenceError) as caught:
+            ssteady.steady_amplitudes(wild, x0=np.zeros((12, 8)), periods_settle=0,
+                                      periods_measure=2, compiled=compiled)
+        reports.append((caught.value.t, np.array(caught.value.state), str(caught.value)))
+    (t, state, text), (t_, state_, text_) = reports
+    assert (t, text) == (t_, text_)
+    assert np.array_equal(state, state_, equal_nan=True)
+    assert 'crane (7,)' in text
