@@ -65,6 +65,18 @@ def advance(n, t0, k0, h, x, p, max_rate):
     return x, x, n, 0
 """
 
+_CHECK = """
+
+@njit(cache=True, nogil=True)
+def diverged(x, max_rate):
+    # The batch's check of one crane: a non-finite state or a rate beyond max_rate.
+    for v in x:
+        if not isfinite(v):
+            return True
+    return (fabs(x[4]) > max_rate or fabs(x[5]) > max_rate or fabs(x[6]) > max_rate
+            or fabs(x[7]) > max_rate)
+"""
+
 _BATCH = """
 
 @njit(cache=True, nogil=True)
@@ -83,19 +95,11 @@ def batch(lo, hi, x0, fields, t0, h, n, record_every, check_every, max_rate, out
                 r = done // record_every
                 for c in range(8):
                     out[r, i, c] = x[c]
-            if done % check_every == 0 or done == n:
-                ok = True
-                for v in x:
-                    if not isfinite(v):
-                        ok = False
-                if ok and (fabs(x[4]) > max_rate or fabs(x[5]) > max_rate
-                           or fabs(x[6]) > max_rate or fabs(x[7]) > max_rate):
-                    ok = False
-                if not ok:
-                    bad_step[i] = done
-                    for c in range(8):
-                        bad_state[i, c] = x[c]
-                    break
+            if (done % check_every == 0 or done == n) and diverged(x, max_rate):
+                bad_step[i] = done
+                for c in range(8):
+                    bad_state[i, c] = x[c]
+                break
         if record_every == 0:
             for c in range(8):
                 out[0, i, c] = x[c]
@@ -165,19 +169,11 @@ def steady(lo, hi, x0, fields, start, on2, spherical, t0, h, n, check_every, max
                         m0 = max(m0, a)
                         m1 = max(m1, b)
                         m2 = max(m2, c)
-            if done % check_every == 0 or done == n:
-                ok = True
-                for v in x:
-                    if not isfinite(v):
-                        ok = False
-                if ok and (fabs(x[4]) > max_rate or fabs(x[5]) > max_rate
-                           or fabs(x[6]) > max_rate or fabs(x[7]) > max_rate):
-                    ok = False
-                if not ok:
-                    bad_step[i] = done
-                    for c in range(8):
-                        bad_state[i, c] = x[c]
-                    break
+            if (done % check_every == 0 or done == n) and diverged(x, max_rate):
+                bad_step[i] = done
+                for c in range(8):
+                    bad_state[i, c] = x[c]
+                break
         peaks[i, 0] = m0
         peaks[i, 1] = m1
         peaks[i, 2] = m2
@@ -336,7 +332,7 @@ def _warm(func):
 def batch_source():
     """Return the generated source of the crane batch kernel (one crane per loop pass)."""
     fields = ', '.join(f'fields[i, {k}]' for k in range(len(_fields())))
-    return crane_source() + _BATCH.format(fields=fields)
+    return crane_source() + _CHECK + _BATCH.format(fields=fields)
 
 
 @functools.lru_cache(maxsize=None)
@@ -349,7 +345,7 @@ def batch_kernel():
 def steady_source():
     """Return the generated source of the steady engine's kernel (settled cranes' peaks)."""
     fields = ', '.join(f'fields[i, {k}]' for k in range(len(_fields())))
-    return crane_source() + _STEADY.format(fields=fields)
+    return crane_source() + _CHECK + _STEADY.format(fields=fields)
 
 
 @functools.lru_cache(maxsize=None)
