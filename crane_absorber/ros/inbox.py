@@ -11,13 +11,44 @@ replaced there without costing the node anything, and the tick takes what is wai
 effect at the next tick, the latest one winning (as it did with the callbacks, through the
 :class:`~crane_absorber.ros.commands.Mailbox`), and the loop's work per tick is bounded
 whatever arrives.
+
+Arrival flags: asking each topic's history for a message every tick costs an rcl take per
+topic, nearly always for nothing. Where it can, the inbox has the middleware mark a byte per
+subscription when a message arrives (rcl's on-new-message callback, a compiled C function of
+:mod:`crane_absorber.ros.arrival`: no Python and no GIL per message, so a flood costs no more
+than before), and the tick takes only from the topics marked. The mark is cleared before the
+take, so a message that arrives during the take marks it again; a topic that still had
+messages at :data:`TAKE_LIMIT` stays marked. A message waiting when the callback is set
+(published before, even by a publisher gone since) marks it at once. Without numba, or with
+an rmw that has no such callback, every topic is polled every tick as before.
 """
+
+import ctypes
 
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.type_support import check_is_valid_msg_type
 
 TAKE_LIMIT = 64
 """Most messages taken from one topic in one tick (more than any history depth used)."""
+
+FLAG_SLOTS = 64
+"""Subscriptions of one inbox with an arrival flag (any more are polled every tick)."""
+
+_FLAG_BUFFERS = []
+"""Every flag buffer handed to the middleware: never freed (a late mark writes into it)."""
+
+
+def _set_callback(subscription, callback, flag):
+    """Set (or clear, with None) the on-new-message callback; return True on success."""
+    try:
+        rcl = ctypes.CDLL('librcl.so')        # already loaded by rclpy: found by its name
+        set_callback = rcl.rcl_subscription_set_on_new_message_callback
+    except (OSError, AttributeError):
+        return False
+    set_callback.argtypes = (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)
+    set_callback.restype = ctypes.c_int
+    with subscription:
+        return set_callback(subscription.pointer, callback, flag) == 0
 
 
 class PolledSubscription:
@@ -40,6 +71,7 @@ class PolledSubscription:
         with self.handle:
             self.topic_name = self.handle.get_topic_name()
         self.taken = 0
+        self.flagged = False
 
     def take(self, limit=TAKE_LIMIT):
         """Hand every waiting message (at most ``limit``) to the callback; return how many."""
@@ -57,21 +89,50 @@ class PolledSubscription:
 
     def destroy(self):
         """Destroy the rcl subscription (before the node is destroyed)."""
+        if self.flagged:
+            _set_callback(self.handle, None, None)
+            self.flagged = False
         self.handle.destroy_when_not_in_use()
 
 
 class Inbox:
-    """The polled command subscriptions of a node, by relative topic name."""
+    """
+    The polled command subscriptions of a node, by relative topic name.
 
-    def __init__(self, node):
+    ``flags``: True (default when numba is there) marks arrivals in :attr:`flags` (see the
+    module docstring), False polls every topic every tick.
+    """
+
+    def __init__(self, node, flags=None):
         """Start with no subscription on ``node``."""
         self.node = node
         self.subscriptions = {}
+        self._flagged = []
+        self._polled = []
+        self.flags = None
+        self._mark = None
+        if flags is None or flags:
+            from crane_absorber.ros import arrival
+
+            self._mark = arrival.mark_address()
+            if flags and self._mark is None:
+                raise RuntimeError('arrival flags need numba (crane_absorber.kernels)')
+        if self._mark is not None:
+            self.flags = bytearray(FLAG_SLOTS)
+            _FLAG_BUFFERS.append(self.flags)
+            self._base = ctypes.addressof((ctypes.c_char * FLAG_SLOTS).from_buffer(self.flags))
 
     def subscribe(self, msg_type, topic, callback, qos_profile):
         """Add a polled subscription to ``topic``; return it."""
         subscription = PolledSubscription(self.node, msg_type, topic, qos_profile, callback)
         self.subscriptions[topic] = subscription
+        slot = len(self._flagged)
+        if self.flags is not None and slot < FLAG_SLOTS and \
+                _set_callback(subscription.handle, self._mark, self._base + slot):
+            subscription.flagged = True
+            self._flagged.append(subscription)
+        else:
+            self._polled.append(subscription)
         return subscription
 
     def __getitem__(self, topic):
@@ -82,12 +143,38 @@ class Inbox:
         """Return the subscriptions."""
         return self.subscriptions.values()
 
+    @property
+    def polled(self):
+        """Return the subscriptions read every tick (those without an arrival flag)."""
+        return tuple(self._polled)
+
     def take(self, limit=TAKE_LIMIT):
-        """Take what waits on every topic (at most ``limit`` each); return the total."""
-        return sum(s.take(limit) for s in self.subscriptions.values())
+        """
+        Take what waits on every topic (at most ``limit`` each); return the total.
+
+        The flagged topics are taken in the order they were subscribed, then the polled ones.
+        """
+        total = 0
+        flags = self.flags
+        if flags is not None:
+            slot = flags.find(1)
+            if slot >= 0:
+                flagged = self._flagged
+                while slot >= 0:
+                    flags[slot] = 0               # before the take: a later arrival marks it
+                    count = flagged[slot].take(limit)
+                    if count >= limit:
+                        flags[slot] = 1           # more may wait: the next tick takes them
+                    total += count
+                    slot = flags.find(1, slot + 1)
+        for subscription in self._polled:
+            total += subscription.take(limit)
+        return total
 
     def destroy(self):
         """Destroy every subscription."""
         for subscription in self.subscriptions.values():
             subscription.destroy()
         self.subscriptions = {}
+        self._flagged = []
+        self._polled = []
