@@ -29,6 +29,7 @@ from crane_absorber.ros import inbox
 from crane_absorber.ros import parameters
 from crane_absorber.ros import recording
 from crane_absorber.ros import signals
+from crane_absorber.ros import wire
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, Twist, Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
@@ -285,9 +286,11 @@ class CraneAbsorberNode(Node):
         if 'publish.frame_id' in changes:
             self._frame_id = self._resolve_frame_id(changes['publish.frame_id'])
             self._marker_msgs = None
+            self._templates = None
         if 'publish.crane_frame_id' in changes:
             self._crane_frame_id = self._resolve_frame_id(changes['publish.crane_frame_id'],
                                                           'crane')
+            self._templates = None
 
     def _set(self, source, name, value, checked=False):
         """
@@ -346,15 +349,26 @@ class CraneAbsorberNode(Node):
         if self.sim.settings['publish_clock']:
             self._pubs['clock'] = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
         self._spatial = self.sim.spatial
-        if self._spatial:
-            self._joints_msg = JointState(name=JOINT_NAMES + LATERAL_JOINT_NAMES,
-                                          effort=ZERO_EFFORT + (0.0, 0.0))
-        else:
-            self._joints_msg = JointState(name=JOINT_NAMES, effort=ZERO_EFFORT)
-        self._axes_msgs = {'payload_axes': Vector3Stamped(), 'baseline_axes': Vector3Stamped()}
-        self._position_msg = PointStamped()
-        self._suspension_msg = PointStamped()
+        self._templates = None
         self._marker_msgs = None
+
+    def _make_templates(self):
+        """
+        Return the CDR templates of the fixed-layout messages (see :mod:`.wire`), by key.
+
+        Made again when a frame id changes. The numbers to fill are the stamp's (sec,
+        nanosec), then the message's own in the order of its fields.
+        """
+        joints = len(JOINT_NAMES) + (len(LATERAL_JOINT_NAMES) if self._spatial else 0)
+        names = JOINT_NAMES + LATERAL_JOINT_NAMES if self._spatial else JOINT_NAMES
+        effort = ZERO_EFFORT + (0.0, 0.0) if self._spatial else ZERO_EFFORT
+        return {'joint_states': wire.Template(wire.joint_state(names, effort),
+                                              'iI' + 'd' * (2 * joints)),
+                'position': wire.Template(wire.stamped_vector(self._frame_id, 3), 'iIddd'),
+                'suspension_position': wire.Template(
+                    wire.stamped_vector(self._crane_frame_id, 2), 'iIdd'),
+                'axes': wire.Template(wire.stamped_vector(self._frame_id, 2), 'iIdd'),
+                'amplitude': wire.Template(wire.float64(), 'd')}
 
     def _make_subscriptions(self):
         # Read by the tick, not called by the executor: a flood costs no executor wake-ups
@@ -481,13 +495,16 @@ class CraneAbsorberNode(Node):
 
     def _stamp(self):
         """(builtin_interfaces/Time, ns) of the messages published now."""
-        if self._publish_clock:
-            ns = int(round(self.sim.t * 1e9))
-        elif self._external_clock:
-            ns = self.get_clock().now().nanoseconds
-        else:
-            ns = time.time_ns()       # the node's ROS clock without sim time: system time
+        ns = self._stamp_ns()
         return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), ns
+
+    def _stamp_ns(self):
+        """Return the stamp of the messages published now, ns."""
+        if self._publish_clock:
+            return int(round(self.sim.t * 1e9))
+        if self._external_clock:
+            return self.get_clock().now().nanoseconds
+        return time.time_ns()       # the node's ROS clock without sim time: system time
 
     def _publish(self, key, msg, stamp_ns):
         publisher = self._pubs[key]
@@ -495,6 +512,14 @@ class CraneAbsorberNode(Node):
         recorder = self._recorder
         if recorder is not None:
             recorder.record(publisher.topic_name, msg, stamp_ns)
+
+    def _publish_cdr(self, key, data, stamp_ns):
+        """Publish (and record) the CDR bytes of a message packed from its template."""
+        publisher = self._pubs[key]
+        wire.publish(publisher, data)
+        recorder = self._recorder
+        if recorder is not None:
+            recorder.record(publisher.topic_name, data, stamp_ns)
 
     def _publish_due(self, now):
         joints = self._telemetry_due.due(now)
@@ -505,47 +530,45 @@ class CraneAbsorberNode(Node):
         clock = self._publish_clock
         if not (joints or position or amplitudes or markers or diagnostics or clock):
             return
-        stamp, stamp_ns = self._stamp()
+        stamp_ns = self._stamp_ns()
+        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        if clock or markers or diagnostics:
+            stamp = Time(sec=sec, nanosec=nanosec)
         if clock:
             self._publish('clock', ClockMsg(clock=stamp), stamp_ns)
         if joints or position or amplitudes:
             tel = self.sim.telemetry()
+            templates = self._templates
+            if templates is None:
+                templates = self._templates = self._make_templates()
+            publish = self._publish_cdr
             if joints:
-                msg = self._joints_msg     # reused: publish and record() serialise at once
-                msg.header.stamp = stamp
                 if self._spatial:
-                    msg.position = [tel.payload_angle, tel.absorber_angle, tel.cable_length,
-                                    tel.payload_lateral, tel.absorber_lateral]
-                    msg.velocity = [tel.payload_rate, tel.absorber_rate, tel.hoist_speed,
-                                    tel.payload_lateral_rate, tel.absorber_lateral_rate]
+                    data = templates['joint_states'].pack(
+                        sec, nanosec, tel.payload_angle, tel.absorber_angle, tel.cable_length,
+                        tel.payload_lateral, tel.absorber_lateral, tel.payload_rate,
+                        tel.absorber_rate, tel.hoist_speed, tel.payload_lateral_rate,
+                        tel.absorber_lateral_rate)
                 else:
-                    msg.position = [tel.payload_angle, tel.absorber_angle, tel.cable_length]
-                    msg.velocity = [tel.payload_rate, tel.absorber_rate, tel.hoist_speed]
-                self._publish('joint_states', msg, stamp_ns)
+                    data = templates['joint_states'].pack(
+                        sec, nanosec, tel.payload_angle, tel.absorber_angle, tel.cable_length,
+                        tel.payload_rate, tel.absorber_rate, tel.hoist_speed)
+                publish('joint_states', data, stamp_ns)
             if position:
-                msg = self._position_msg
-                msg.header.stamp = stamp
-                msg.header.frame_id = self._frame_id
-                msg.point.x, msg.point.z = tel.payload_position
-                msg.point.y = tel.payload_y
-                self._publish('position', msg, stamp_ns)
-                msg = self._suspension_msg
-                msg.header.stamp = stamp
-                msg.header.frame_id = self._crane_frame_id
-                msg.point.x, msg.point.y = self.sim.travel.position
-                self._publish('suspension_position', msg, stamp_ns)
+                x, z = tel.payload_position
+                publish('position', templates['position'].pack(sec, nanosec, x, tel.payload_y, z),
+                        stamp_ns)
+                x, y = self.sim.travel.position
+                publish('suspension_position',
+                        templates['suspension_position'].pack(sec, nanosec, x, y), stamp_ns)
             if amplitudes:
-                for key, value in (('payload_amplitude', tel.payload_amplitude),
-                                   ('absorber_amplitude', tel.absorber_amplitude),
-                                   ('baseline_amplitude', tel.baseline_amplitude)):
-                    self._publish(key, Float64(data=value), stamp_ns)
-                for key, (x, y) in (('payload_axes', tel.payload_axes),
-                                    ('baseline_axes', tel.baseline_axes)):
-                    msg = self._axes_msgs[key]
-                    msg.header.stamp = stamp
-                    msg.header.frame_id = self._frame_id
-                    msg.vector.x, msg.vector.y = x, y
-                    self._publish(key, msg, stamp_ns)
+                pack = templates['amplitude'].pack
+                publish('payload_amplitude', pack(tel.payload_amplitude), stamp_ns)
+                publish('absorber_amplitude', pack(tel.absorber_amplitude), stamp_ns)
+                publish('baseline_amplitude', pack(tel.baseline_amplitude), stamp_ns)
+                pack = templates['axes'].pack
+                publish('payload_axes', pack(sec, nanosec, *tel.payload_axes), stamp_ns)
+                publish('baseline_axes', pack(sec, nanosec, *tel.baseline_axes), stamp_ns)
         if markers:
             self._publish('markers', self._markers(stamp), stamp_ns)
         if diagnostics:
