@@ -79,6 +79,9 @@ TRAVEL_LIMITS = ('trolley.max_speed', 'trolley.max_acceleration', 'bridge.max_sp
                  'bridge.max_acceleration', 'travel.command_timeout')
 """Settings applied to the trolley and bridge as they are."""
 
+_RADIUS_MARGIN = 1.0 - 1e-9
+"""Below ``limits.max_swing_angle`` times this, |th1| + |ps1| clears the swing radius."""
+
 REASON_LIMIT = 400
 """Longest rejection reason kept for the diagnostics, characters (then ``...``)."""
 
@@ -498,7 +501,8 @@ class LiveSim:
 
     def _step_once(self):
         """Take one sub-step between two rounds of due commands; sample the amplitudes."""
-        if self._queue and self._queue[0][0] <= self._rig.t + EPS_T:
+        queue = self._queue
+        if queue and queue[0][0] <= self._rig.t + EPS_T:
             self._apply_due()
         rig = self._rig
         travel = self._travel
@@ -521,19 +525,25 @@ class LiveSim:
             self._est_baseline.reset()
         self.steps += 1
         t = rig.t
-        if self._queue and self._queue[0][0] <= t + EPS_T:
+        if queue and queue[0][0] <= t + EPS_T:
             self._apply_due()
             rig = self._rig
+            t = rig.t
         x = rig.state
         if self.spatial:
-            th1 = swing_radius(x[0], x[1])
+            # The swing radius is at most |th1| + |ps1| (two rotations): computed only near
+            # the limit (the margin keeps the verdict of the exact radius, rounding and all).
+            if abs(x[0]) + abs(x[1]) > self._max_swing * _RADIUS_MARGIN:
+                th1 = swing_radius(x[0], x[1])
+            else:
+                th1 = 0.0
             rate = max(abs(x[4]), abs(x[5]), abs(x[6]), abs(x[7]))
         else:
             th1 = x[0]
             rate = abs(x[2]) if abs(x[2]) > abs(x[3]) else abs(x[3])
         if abs(th1) > self._max_swing:
             self._diverged(f'cable angle {th1:.4g} rad beyond limits.max_swing_angle = '
-                           f'{self._max_swing} rad at t = {rig.t:.6g} s')
+                           f'{self._max_swing} rad at t = {t:.6g} s')
             return
         if rate > self.max_angle_rate:
             self.max_angle_rate = rate
@@ -541,7 +551,7 @@ class LiveSim:
         if self._until_sample > 0:
             return
         self._until_sample = self._sample_every
-        self._sample(rig.t, x)
+        self._sample(t, x)
 
     def _sample(self, t, x):
         """Feed the amplitude estimators with the swing angles at time ``t``."""

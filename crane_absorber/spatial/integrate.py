@@ -206,7 +206,23 @@ class Stepper:
 
     def step_once(self):
         """Take one sub-step; raise :class:`DivergenceError` on a runaway state."""
-        self._take(1)
+        advance = self._advance
+        if advance is None:
+            self._take(1)
+            return
+        # run_compiled(self, 1) written out: the live rig takes one step at a time.
+        p = self.params
+        if p is not self._fields_of:
+            self._fields = tuple(map(float, p))
+            self._fields_of = p
+        good, bad, taken, status = advance(1, self._t0, self.steps, self.step, self.state,
+                                           self._fields, MAX_ANGLE_RATE)
+        self.state = good
+        self.steps += taken
+        if status:
+            reason = ('non-finite state' if status == 1 else
+                      f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
+            raise DivergenceError(self.t + self.step, bad, reason)
 
     def _take(self, n):
         """Take ``n`` sub-steps, compiled or in Python."""
