@@ -242,3 +242,19 @@ def test_a_spatial_divergence_resets_to_rest_with_the_inputs_cleared():
     assert not sim.travel.moving
     sim.run(100)
     assert sim.divergences == 1 and sim.state[1] == 0.0
+
+
+def test_the_swing_radius_is_at_most_the_sum_of_the_two_angles():
+    """The engine skips the radius below the limit on this bound (engine._RADIUS_MARGIN)."""
+    import random
+
+    from crane_absorber.live import engine
+
+    rng = random.Random(11)
+    for _ in range(200_000):
+        th = rng.uniform(-3.2, 3.2) * rng.choice((1.0, 1e-3, 1e-9))
+        ps = rng.uniform(-3.2, 3.2) * rng.choice((1.0, 1e-3, 1e-9, 0.0))
+        bound = abs(th) + abs(ps)
+        radius = swing_radius(th, ps)
+        assert radius <= bound * (1.0 + 1e-14)       # rounding: far below the margin
+    assert engine._RADIUS_MARGIN < 1.0 - 1e-12
