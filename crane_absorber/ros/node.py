@@ -359,16 +359,29 @@ class CraneAbsorberNode(Node):
         Made again when a frame id changes. The numbers to fill are the stamp's (sec,
         nanosec), then the message's own in the order of its fields.
         """
-        joints = len(JOINT_NAMES) + (len(LATERAL_JOINT_NAMES) if self._spatial else 0)
+        def stamped(msg, frame_id):
+            msg.header.stamp = Time(sec=wire.sentinel('i', 0), nanosec=wire.sentinel('I', 1))
+            msg.header.frame_id = frame_id
+            return msg
+
+        numbers = [wire.sentinel('d', i) for i in range(2, 12)]
         names = JOINT_NAMES + LATERAL_JOINT_NAMES if self._spatial else JOINT_NAMES
         effort = ZERO_EFFORT + (0.0, 0.0) if self._spatial else ZERO_EFFORT
-        return {'joint_states': wire.Template(wire.joint_state(names, effort),
-                                              'iI' + 'd' * (2 * joints)),
-                'position': wire.Template(wire.stamped_vector(self._frame_id, 3), 'iIddd'),
-                'suspension_position': wire.Template(
-                    wire.stamped_vector(self._crane_frame_id, 2), 'iIdd'),
-                'axes': wire.Template(wire.stamped_vector(self._frame_id, 2), 'iIdd'),
-                'amplitude': wire.Template(wire.float64(), 'd')}
+        n = len(names)
+        joints = stamped(JointState(name=names, position=numbers[:n],
+                                    velocity=numbers[n:2 * n], effort=effort), '')
+        x, y, z = numbers[:3]
+        position = stamped(PointStamped(), self._frame_id)
+        position.point.x, position.point.y, position.point.z = x, y, z
+        suspension = stamped(PointStamped(), self._crane_frame_id)
+        suspension.point.x, suspension.point.y = x, y
+        axes = stamped(Vector3Stamped(), self._frame_id)
+        axes.vector.x, axes.vector.y = x, y
+        return {'joint_states': wire.Template(joints, 'iI' + 'd' * (2 * n)),
+                'position': wire.Template(position, 'iIddd'),
+                'suspension_position': wire.Template(suspension, 'iIdd'),
+                'axes': wire.Template(axes, 'iIdd'),
+                'amplitude': wire.Template(Float64(data=wire.sentinel('d', 0)), 'd')}
 
     def _make_subscriptions(self):
         # Read by the tick, not called by the executor: a flood costs no executor wake-ups
@@ -532,7 +545,7 @@ class CraneAbsorberNode(Node):
             return
         stamp_ns = self._stamp_ns()
         sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-        if clock or markers or diagnostics:
+        if clock or diagnostics:
             stamp = Time(sec=sec, nanosec=nanosec)
         if clock:
             self._publish('clock', ClockMsg(clock=stamp), stamp_ns)
@@ -570,35 +583,78 @@ class CraneAbsorberNode(Node):
                 publish('payload_axes', pack(sec, nanosec, *tel.payload_axes), stamp_ns)
                 publish('baseline_axes', pack(sec, nanosec, *tel.baseline_axes), stamp_ns)
         if markers:
-            self._publish('markers', self._markers(stamp), stamp_ns)
+            self._publish_cdr('markers', self._markers(sec, nanosec), stamp_ns)
         if diagnostics:
             self._publish('diagnostics', self._diagnostics(stamp), stamp_ns)
         if self._status_due.due(time.monotonic()):
             self.get_logger().info(self.sim.status_line(self._meter.value))
 
-    def _markers(self, stamp):
-        """Return the MarkerArray of the geometry: cable, payload, absorber masses, arms."""
+    def _markers(self, sec, nanosec):
+        """Return the CDR bytes of the MarkerArray: cable, payload, absorber masses, arms."""
         geometry = self.sim.geometry()
-        if self._marker_msgs is None:
-            self._marker_msgs = self._new_markers(geometry)
-        cable, payload, masses, links = self._marker_msgs
-        for m in (cable, payload, masses, links):
-            m.header.stamp = stamp
-        point = _point3 if self._spatial else _point2
-        cable.points = [point(p) for p in geometry.cable]
+        links = [p for link in geometry.absorber_links for p in link]
+        shape = (len(geometry.cable), len(geometry.absorber_masses), len(links))
+        if self._marker_msgs is None or self._marker_msgs[0] != shape:
+            self._marker_msgs = shape, self._marker_template(geometry, links)
+        numbers = [sec, nanosec]
+        for p in geometry.cable:
+            numbers.extend(p)
+        numbers += (sec, nanosec)
+        numbers.extend(geometry.payload)
+        if geometry.absorber_masses:
+            numbers += (sec, nanosec)
+            for p in geometry.absorber_masses:
+                numbers.extend(p)
+        if links:
+            numbers += (sec, nanosec)
+            for p in links:
+                numbers.extend(p)
+        return self._marker_msgs[1].pack(*numbers)
+
+    def _marker_template(self, geometry, links):
+        """
+        Return the :class:`.wire.Template` of the markers of ``geometry``'s shape.
+
+        Its numbers: each marker's stamp then its points' coordinates (x, z in the plane; the
+        payload's position for the payload's cube), in the order of the markers.
+        """
+        cable, payload, masses, links_marker = self._new_markers(geometry)
+        dims = 3 if self._spatial else 2
+        codes = []
+
+        def numbers(count):
+            first = len(codes)
+            codes.extend('d' * count)
+            return [wire.sentinel('d', first + i) for i in range(count)]
+
+        def stamp(marker):
+            marker.header.stamp = Time(sec=wire.sentinel('i', len(codes)),
+                                       nanosec=wire.sentinel('I', len(codes) + 1))
+            codes.extend('iI')
+
+        def points(count):
+            values = numbers(dims * count)
+            point = _point3 if self._spatial else _point2
+            return [point(values[i:i + dims]) for i in range(0, len(values), dims)]
+
+        stamp(cable)
+        cable.points = points(len(geometry.cable))
+        stamp(payload)
         position = payload.pose.position
         if self._spatial:
-            position.x, position.y, position.z = geometry.payload
+            position.x, position.y, position.z = numbers(3)
         else:
-            position.x, position.z = geometry.payload
+            position.x, position.z = numbers(2)
         array = MarkerArray(markers=[cable, payload])
         if geometry.absorber_masses:
-            masses.points = [point(p) for p in geometry.absorber_masses]
+            stamp(masses)
+            masses.points = points(len(geometry.absorber_masses))
             array.markers.append(masses)
-        if geometry.absorber_links:
-            links.points = [point(p) for link in geometry.absorber_links for p in link]
-            array.markers.append(links)
-        return array
+        if links:
+            stamp(links_marker)
+            links_marker.points = points(len(links))
+            array.markers.append(links_marker)
+        return wire.Template(array, ''.join(codes))
 
     def _new_markers(self, geometry):
         def marker(marker_id, kind, color, scale):

@@ -12,9 +12,8 @@ bytes as given. Subscribers and bags get the bytes rclpy's serialiser writes for
 except the alignment padding: zeros here, whatever the serialiser's buffer held there (it does
 not clear it). The tests compare the two byte for byte outside the padding.
 
-The encoders below write the four layouts the node publishes this way (a Header's stamp and
-frame id, strings, sequences of strings and of doubles, doubles), each number to fill set to
-its :func:`sentinel`.
+:class:`Writer` writes a message from its type description (the templates are made from
+messages whose numbers to fill are set to their :func:`sentinel`).
 """
 
 import struct
@@ -35,8 +34,20 @@ def sentinel(code, index):
     raise ValueError(f'no sentinel of struct code {code!r}')
 
 
+_BASIC = {'boolean': ('?', 1), 'octet': ('B', 1), 'byte': ('B', 1), 'uint8': ('B', 1),
+          'int8': ('b', 1), 'int16': ('h', 2), 'uint16': ('H', 2), 'int32': ('i', 4),
+          'uint32': ('I', 4), 'int64': ('q', 8), 'uint64': ('Q', 8), 'float': ('f', 4),
+          'double': ('d', 8)}
+"""struct code and alignment of the basic IDL types (``char`` and ``wstring``: not here)."""
+
+
 class Writer:
-    """Little-endian CDR, the padding zeros; :attr:`padding` marks the padding bytes."""
+    """
+    Little-endian plain CDR of rclpy messages, the padding zeros.
+
+    :meth:`message` writes a message field by field from its type description
+    (``get_fields_and_field_types``); :attr:`padding` marks the padding bytes.
+    """
 
     def __init__(self):
         """Start after the encapsulation header (alignment counts from there)."""
@@ -48,41 +59,37 @@ class Writer:
         self.padding.extend(range(len(self.body), len(self.body) + pad))
         self.body += bytes(pad) + struct.pack('<' + code, value)
 
-    def int32(self, value):
-        """Write an int32."""
-        self._put('i', 4, value)
-
-    def uint32(self, value):
-        """Write a uint32."""
-        self._put('I', 4, value)
-
-    def float64(self, value):
-        """Write a float64."""
-        self._put('d', 8, value)
-
     def string(self, text):
         """Write a string: its length with the NUL, its UTF-8 bytes, the NUL."""
         data = text.encode()
-        self.uint32(len(data) + 1)
+        self._put('I', 4, len(data) + 1)
         self.body += data + b'\x00'
 
-    def header(self, sec, nanosec, frame_id):
-        """Write a std_msgs/Header."""
-        self.int32(sec)
-        self.uint32(nanosec)
-        self.string(frame_id)
+    def value(self, kind, value):
+        """Write ``value`` of the IDL type ``kind`` (as rclpy names it)."""
+        if kind in _BASIC:
+            self._put(*_BASIC[kind], value)
+        elif kind == 'string' or kind.startswith('string<'):
+            self.string(value)
+        elif kind.startswith('sequence<'):
+            inner = kind[len('sequence<'):-1].split(',')[0].strip()
+            self._put('I', 4, len(value))
+            for item in value:
+                self.value(inner, item)
+        elif kind.endswith(']'):
+            inner = kind[:kind.index('[')]
+            for item in value:
+                self.value(inner, item)
+        elif '/' in kind:
+            self.message(value)
+        else:
+            raise ValueError(f'no CDR writer for the IDL type {kind!r}')
 
-    def strings(self, texts):
-        """Write a sequence of strings."""
-        self.uint32(len(texts))
-        for text in texts:
-            self.string(text)
-
-    def float64s(self, values):
-        """Write a sequence of float64."""
-        self.uint32(len(values))
-        for value in values:
-            self.float64(value)
+    def message(self, msg):
+        """Write an rclpy message, field by field; return self."""
+        for name, kind in msg.get_fields_and_field_types().items():
+            self.value(kind, getattr(msg, name))
+        return self
 
     def data(self):
         """Return the message's CDR bytes (with the encapsulation header)."""
@@ -93,36 +100,9 @@ class Writer:
         return [len(ENCAPSULATION) + i for i in self.padding]
 
 
-def _stamp(writer, frame_id):
-    writer.header(sentinel('i', 0), sentinel('I', 1), frame_id)
-
-
-def joint_state(names, effort, frame_id=''):
-    """Return the Writer of a JointState, its positions then velocities to fill."""
-    writer = Writer()
-    _stamp(writer, frame_id)
-    writer.strings(names)
-    n = len(names)
-    writer.float64s([sentinel('d', 2 + i) for i in range(n)])
-    writer.float64s([sentinel('d', 2 + n + i) for i in range(n)])
-    writer.float64s(effort)
-    return writer
-
-
-def stamped_vector(frame_id, count, z=0.0):
-    """Return the Writer of a PointStamped or Vector3Stamped, x, y (and z: ``count`` 3) to fill."""
-    writer = Writer()
-    _stamp(writer, frame_id)
-    for i in range(3):
-        writer.float64(sentinel('d', 2 + i) if i < count else z)
-    return writer
-
-
-def float64():
-    """Return the Writer of a std_msgs/Float64, its data to fill."""
-    writer = Writer()
-    writer.float64(sentinel('d', 0))
-    return writer
+def encode(msg):
+    """Return the :class:`Writer` that wrote ``msg``."""
+    return Writer().message(msg)
 
 
 class Template:
@@ -131,9 +111,9 @@ class Template:
 
     Parameters
     ----------
-    blob : bytes
-        The message's CDR bytes, each number to fill set to its sentinel (:func:`sentinel`),
-        the others as they will stay.
+    blob : bytes, Writer or rclpy message
+        The message (or its CDR bytes), each number to fill set to its sentinel
+        (:func:`sentinel`), the others as they will stay.
     codes : str
         The struct codes of the numbers to fill, in the order of the bytes.
 
@@ -146,6 +126,8 @@ class Template:
 
     def __init__(self, blob, codes):
         """Cut ``blob`` at the sentinels."""
+        if not isinstance(blob, (bytes, Writer)):
+            blob = encode(blob)
         if isinstance(blob, Writer):
             blob = blob.data()
         fmt, args, constants = ['<'], [], {}

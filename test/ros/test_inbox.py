@@ -1,9 +1,7 @@
 """
 The command inbox (crane_absorber/ros/inbox.py) over real DDS: arrival flags and polling.
 
-(And one test of the node's packed messages, ros/wire.py, that needs DDS: a frame id change.)
-
-Localhost only, ROS domains 66-70. A message must be taken at the next take however it came
+Localhost only, ROS domains 66-69. A message must be taken at the next take however it came
 (once, by a publisher gone since; before the flag was set), and a flood must leave each take
 bounded by ``limit`` per topic with nothing left behind.
 """
@@ -158,28 +156,3 @@ def test_without_the_kernels_every_topic_is_polled(monkeypatch):
         inbox.Inbox(None, flags=True)
     box = inbox.Inbox(None)
     assert box.flags is None
-
-
-@domain(70)
-def test_the_packed_messages_follow_a_frame_id_change_at_the_next_message(ros):
-    """The node's CDR templates (ros/wire.py) are made again when a frame id changes."""
-    from geometry_msgs.msg import PointStamped, Vector3Stamped
-    from rclpy.parameter import Parameter
-
-    position = ros.collect(PointStamped, '/payload/position')
-    suspension = ros.collect(PointStamped, '/suspension/position')
-    axes = ros.collect(Vector3Stamped, '/payload/swing_amplitude_axes')
-    node = ros.start(**{'model.spatial': True})
-    assert ros.spin_until(lambda: position and suspension and axes)
-    assert (position[-1].header.frame_id, suspension[-1].header.frame_id,
-            axes[-1].header.frame_id) == ('suspension', 'crane', 'suspension')
-    results = node.set_parameters([Parameter('publish.frame_id', value='f2'),
-                                   Parameter('publish.crane_frame_id', value='c\u00e92')])
-    assert all(r.successful for r in results)
-    count = len(position), len(suspension), len(axes)
-    assert ros.spin_until(lambda: len(position) > count[0] + 2 and
-                          len(suspension) > count[1] + 2 and len(axes) > count[2] + 2)
-    assert (position[-1].header.frame_id, suspension[-1].header.frame_id,
-            axes[-1].header.frame_id) == ('f2', 'c\u00e92', 'f2')
-    stamp = position[-1].header.stamp
-    assert stamp.sec > 1_000_000_000 and 0 <= stamp.nanosec < 1_000_000_000

@@ -72,32 +72,33 @@ def test_the_node_templates_pack_the_bytes_rclpy_serialises(spatial, frames):
         msg = stamped(JointState(name=names, position=values[:n], velocity=values[n:],
                                  effort=effort), sec, nanosec, '')
         assert same_bytes(templates['joint_states'].pack(sec, nanosec, *values),
-                          wire.joint_state(names, effort), msg)
+                          wire.encode(msg), msg)
         x, y, z = numbers(rng, 3)
         msg = stamped(PointStamped(), sec, nanosec, frames[0])
         msg.point.x, msg.point.y, msg.point.z = x, y, z
         assert same_bytes(templates['position'].pack(sec, nanosec, x, y, z),
-                          wire.stamped_vector(frames[0], 3), msg)
+                          wire.encode(msg), msg)
         msg = stamped(PointStamped(), sec, nanosec, frames[1])
         msg.point.x, msg.point.y = x, y
         assert same_bytes(templates['suspension_position'].pack(sec, nanosec, x, y),
-                          wire.stamped_vector(frames[1], 2), msg)
+                          wire.encode(msg), msg)
         msg = stamped(Vector3Stamped(), sec, nanosec, frames[0])
         msg.vector.x, msg.vector.y = x, y
         packed = templates['axes'].pack(sec, nanosec, x, y)
-        assert same_bytes(packed, wire.stamped_vector(frames[0], 2), msg)
+        assert same_bytes(packed, wire.encode(msg), msg)
         back = deserialize_message(packed, Vector3Stamped)
         assert (back.header.stamp.sec, back.header.stamp.nanosec) == (sec, nanosec)
         assert back.header.frame_id == frames[0]
         assert repr((back.vector.x, back.vector.y, back.vector.z)) == repr((x, y, 0.0))
-        assert same_bytes(templates['amplitude'].pack(z), wire.float64(), Float64(data=z))
+        assert same_bytes(templates['amplitude'].pack(z), wire.encode(Float64(data=z)),
+                          Float64(data=z))
 
 
 def test_the_padding_is_where_the_serialiser_leaves_its_buffer_as_it_was():
     """The padding mask is not empty where CDR pads (else the comparison above is weak)."""
-    writer = wire.joint_state(JOINT_NAMES, ZERO_EFFORT)
+    writer = wire.encode(JointState(name=JOINT_NAMES, position=[1.0], effort=ZERO_EFFORT))
     assert len(writer.padding_mask()) >= 3 + 2 + 1 + 2      # frame id, names, 8-byte doubles
-    assert wire.float64().padding_mask() == []
+    assert wire.encode(Float64()).padding_mask() == []
 
 
 def test_a_template_refuses_a_sentinel_it_does_not_find_once():
