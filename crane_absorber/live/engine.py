@@ -57,7 +57,7 @@ from crane_absorber.live.settings import (
     build_crane, check_consistency, check_stamp, check_value, complete_settings,
     default_settings, ESTIMATORS, Setting, SETTINGS, SETTINGS_BY_NAME, settings_for_kind,
     TUNING_MODES)
-from crane_absorber.live.spatial_rig import axis_angles, SpatialRig, swing_radius
+from crane_absorber.live.spatial_rig import radius_and_axes, SpatialRig, swing_radius
 from crane_absorber.live.travel import Travel
 from crane_absorber.spatial import model as spatial_model
 
@@ -583,11 +583,11 @@ class LiveSim:
                         t, max(abs(x[2]), abs(x[3])) if rig.second_unit else abs(x[2]))
                 else:
                     self._est_absorber.update(t, swing_radius(x[2], x[3]))
-        self._est_payload.update(t, swing_radius(*payload))
+        radius, ax, ay = radius_and_axes(*payload)
+        self._est_payload.update(t, radius)
         base = rig.baseline_state
-        self._est_baseline.update(t, swing_radius(base[0], base[1]))
-        ax, ay = axis_angles(*payload)
-        bx, by = axis_angles(base[0], base[1])
+        radius, bx, by = radius_and_axes(base[0], base[1])
+        self._est_baseline.update(t, radius)
         est = self._est_axes
         est[0].update(t, ax)
         est[1].update(t, -ay)                      # REP 103's y

@@ -56,6 +56,21 @@ def axis_angles(th, ps):
     return math.atan2(math.sin(th), down), math.atan2(c * math.sin(ps), down)
 
 
+def radius_and_axes(th, ps):
+    """
+    Return ``swing_radius(th, ps)`` and ``axis_angles(th, ps)`` as (radius, x_angle, y_angle).
+
+    The same operations as the two functions (bit for bit the same values), with the sines
+    and cosines taken once.
+    """
+    c = math.cos(th)
+    st = math.sin(th)
+    sp = math.sin(ps)
+    down = c * math.cos(ps)
+    return (math.atan2(math.sqrt(st ** 2 + c * c * sp * sp), down), math.atan2(st, down),
+            math.atan2(c * sp, down))
+
+
 class SpatialRig(CraneRig):
     """
     A crane with absorber (and its baseline) in space on one hoist, in fixed sub-steps.

@@ -258,3 +258,16 @@ def test_the_swing_radius_is_at_most_the_sum_of_the_two_angles():
         radius = swing_radius(th, ps)
         assert radius <= bound * (1.0 + 1e-14)       # rounding: far below the margin
     assert engine._RADIUS_MARGIN < 1.0 - 1e-12
+
+
+def test_radius_and_axes_are_bit_for_bit_the_two_functions():
+    import random
+
+    from crane_absorber.live.spatial_rig import radius_and_axes
+
+    rng = random.Random(12)
+    for _ in range(100_000):
+        th = rng.uniform(-3.2, 3.2) * rng.choice((1.0, 1e-3, 1e-9, 0.0))
+        ps = rng.uniform(-3.2, 3.2) * rng.choice((1.0, 1e-3, 1e-9, 0.0))
+        expected = (swing_radius(th, ps),) + axis_angles(th, ps)
+        assert repr(radius_and_axes(th, ps)) == repr(expected)
