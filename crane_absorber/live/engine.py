@@ -653,10 +653,12 @@ class LiveSim:
         hoist = rig.hoist
         length = hoist.length
         e1 = spatial_model.cable_direction(x[0], x[1])
-        position = [length * v for v in e1]
+        position = (length * e1[0], length * e1[1], length * e1[2])
         if tb.payload_on_body2:
             e2 = spatial_model.cable_direction(x[2], x[3])
-            position = [p + rig.lever * v for p, v in zip(position, e2)]
+            lever = rig.lever
+            position = (position[0] + lever * e2[0], position[1] + lever * e2[1],
+                        position[2] + lever * e2[2])
         i, j = payload
         if tb.has_body2:
             a, b = absorber

@@ -529,7 +529,9 @@ class CraneAbsorberNode(Node):
     def _publish_cdr(self, key, data, stamp_ns):
         """Publish (and record) the CDR bytes of a message packed from its template."""
         publisher = self._pubs[key]
-        wire.publish(publisher, data)
+        handle = publisher.handle            # wire.publish(publisher, data) written out
+        with handle:
+            handle.publish_raw(data)
         recorder = self._recorder
         if recorder is not None:
             recorder.record(publisher.topic_name, data, stamp_ns)

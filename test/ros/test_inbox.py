@@ -1,7 +1,7 @@
 """
 The command inbox (crane_absorber/ros/inbox.py) over real DDS: arrival flags and polling.
 
-Localhost only, ROS domains 66-69. A message must be taken at the next take however it came
+Localhost only, ROS domains 66-69 and 72. A message must be taken at the next take however it came
 (once, by a publisher gone since; before the flag was set), and a flood must leave each take
 bounded by ``limit`` per topic with nothing left behind.
 """
@@ -114,6 +114,19 @@ def test_an_idle_take_takes_from_no_topic_and_a_marked_one_from_that_topic_alone
     assert received['c'] == [1.0, 2.0]
     assert box.take() == 0
     assert [c.calls for c in calls.values()] == [0, 0, 1]
+
+
+@domain(72)
+@FLAGS
+def test_every_later_message_marks_its_topic_again_after_a_take(ros):
+    box, received = make_inbox(ros, True)
+    publisher = connected(ros, 'a')
+    for i in range(5):
+        publisher.publish(Float64(data=float(i)))
+        assert ros.spin_until(lambda: box.flags[0] == 1)
+        assert box.take() == 1
+        assert box.flags[0] == 0 and box.take() == 0
+    assert received['a'] == [0.0, 1.0, 2.0, 3.0, 4.0]
 
 
 @domain(68)
