@@ -529,7 +529,7 @@ class CraneAbsorberNode(Node):
     def _publish_cdr(self, key, data, stamp_ns):
         """Publish (and record) the CDR bytes of a message packed from its template."""
         publisher = self._pubs[key]
-        handle = publisher.handle            # wire.publish(publisher, data) written out
+        handle = publisher.handle            # rclpy's Publisher.publish, for bytes
         with handle:
             handle.publish_raw(data)
         recorder = self._recorder

@@ -1,16 +1,17 @@
 """
-CDR bytes of the node's fixed-size messages, packed from a template, and their publication.
+CDR bytes of the node's fixed-size messages, packed from a template.
 
 Building an rclpy message and publishing it converts every field to C and serialises it again
-each time; the joint states (every tick), the positions and the amplitudes have the same layout
-from one message to the next (the same names, frame id and number of values), only their
-numbers change. A :class:`Template` is the CDR bytes of one such message (little-endian plain
-CDR, what rmw_fastrtps writes for these types), cut into constant pieces and numbers:
-:meth:`Template.pack` packs new numbers in one ``struct`` call, and the bytes are published as
-they are (``rcl_publish_serialized_message``) and handed to the recorder, which stores CDR
-bytes as given. Subscribers and bags get the bytes rclpy's serialiser writes for the message,
-except the alignment padding: zeros here, whatever the serialiser's buffer held there (it does
-not clear it). The tests compare the two byte for byte outside the padding.
+each time; the joint states (every tick), the positions, the amplitudes and the markers have
+the same layout from one message to the next (the same names, frame id and number of values),
+only their numbers change. A :class:`Template` is the CDR bytes of one such message
+(little-endian plain CDR, what rmw_fastrtps writes for these types), cut into constant pieces
+and numbers: :meth:`Template.pack` packs new numbers in one ``struct`` call. The node publishes
+the bytes as they are (``publish_raw``: ``rcl_publish_serialized_message``) and hands them to
+the recorder, which stores CDR bytes as given. Subscribers and bags get the bytes rclpy's
+serialiser writes for the message, except the alignment padding: zeros here, whatever the
+serialiser's buffer held there (it does not clear it). The tests compare the two byte for
+byte outside the padding.
 
 :class:`Writer` writes a message from its type description (the templates are made from
 messages whose numbers to fill are set to their :func:`sentinel`).
@@ -156,10 +157,3 @@ class Template:
         scope = dict(constants, _pack=self.struct.pack)
         # One call per message: the constants bound, the numbers passed through.
         self.pack = eval(f'lambda {numbers}: _pack({", ".join(args)})', scope)
-
-
-def publish(publisher, data):
-    """Publish the CDR bytes ``data`` on an rclpy ``publisher``."""
-    handle = publisher.handle
-    with handle:
-        handle.publish_raw(data)
