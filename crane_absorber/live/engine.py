@@ -57,7 +57,7 @@ from crane_absorber.live.settings import (
     build_crane, check_consistency, check_stamp, check_value, complete_settings,
     default_settings, ESTIMATORS, Setting, SETTINGS, SETTINGS_BY_NAME, settings_for_kind,
     TUNING_MODES)
-from crane_absorber.live.spatial_rig import axis_angles, SpatialRig, swing_radius
+from crane_absorber.live.spatial_rig import radius_and_axes, SpatialRig, swing_radius
 from crane_absorber.live.travel import Travel
 from crane_absorber.spatial import model as spatial_model
 
@@ -78,6 +78,9 @@ HOIST_LIMITS = ('hoist.max_speed', 'hoist.max_acceleration')
 TRAVEL_LIMITS = ('trolley.max_speed', 'trolley.max_acceleration', 'bridge.max_speed',
                  'bridge.max_acceleration', 'travel.command_timeout')
 """Settings applied to the trolley and bridge as they are."""
+
+_RADIUS_MARGIN = 1.0 - 1e-9
+"""Below ``limits.max_swing_angle`` times this, |th1| + |ps1| clears the swing radius."""
 
 REASON_LIMIT = 400
 """Longest rejection reason kept for the diagnostics, characters (then ``...``)."""
@@ -498,7 +501,8 @@ class LiveSim:
 
     def _step_once(self):
         """Take one sub-step between two rounds of due commands; sample the amplitudes."""
-        if self._queue and self._queue[0][0] <= self._rig.t + EPS_T:
+        queue = self._queue
+        if queue and queue[0][0] <= self._rig.t + EPS_T:
             self._apply_due()
         rig = self._rig
         travel = self._travel
@@ -521,19 +525,25 @@ class LiveSim:
             self._est_baseline.reset()
         self.steps += 1
         t = rig.t
-        if self._queue and self._queue[0][0] <= t + EPS_T:
+        if queue and queue[0][0] <= t + EPS_T:
             self._apply_due()
             rig = self._rig
+            t = rig.t
         x = rig.state
         if self.spatial:
-            th1 = swing_radius(x[0], x[1])
+            # The swing radius is at most |th1| + |ps1| (two rotations): computed only near
+            # the limit (the margin keeps the verdict of the exact radius, rounding and all).
+            if abs(x[0]) + abs(x[1]) > self._max_swing * _RADIUS_MARGIN:
+                th1 = swing_radius(x[0], x[1])
+            else:
+                th1 = 0.0
             rate = max(abs(x[4]), abs(x[5]), abs(x[6]), abs(x[7]))
         else:
             th1 = x[0]
             rate = abs(x[2]) if abs(x[2]) > abs(x[3]) else abs(x[3])
         if abs(th1) > self._max_swing:
             self._diverged(f'cable angle {th1:.4g} rad beyond limits.max_swing_angle = '
-                           f'{self._max_swing} rad at t = {rig.t:.6g} s')
+                           f'{self._max_swing} rad at t = {t:.6g} s')
             return
         if rate > self.max_angle_rate:
             self.max_angle_rate = rate
@@ -541,7 +551,7 @@ class LiveSim:
         if self._until_sample > 0:
             return
         self._until_sample = self._sample_every
-        self._sample(rig.t, x)
+        self._sample(t, x)
 
     def _sample(self, t, x):
         """Feed the amplitude estimators with the swing angles at time ``t``."""
@@ -573,11 +583,11 @@ class LiveSim:
                         t, max(abs(x[2]), abs(x[3])) if rig.second_unit else abs(x[2]))
                 else:
                     self._est_absorber.update(t, swing_radius(x[2], x[3]))
-        self._est_payload.update(t, swing_radius(*payload))
+        radius, ax, ay = radius_and_axes(*payload)
+        self._est_payload.update(t, radius)
         base = rig.baseline_state
-        self._est_baseline.update(t, swing_radius(base[0], base[1]))
-        ax, ay = axis_angles(*payload)
-        bx, by = axis_angles(base[0], base[1])
+        radius, bx, by = radius_and_axes(base[0], base[1])
+        self._est_baseline.update(t, radius)
         est = self._est_axes
         est[0].update(t, ax)
         est[1].update(t, -ay)                      # REP 103's y
@@ -643,10 +653,12 @@ class LiveSim:
         hoist = rig.hoist
         length = hoist.length
         e1 = spatial_model.cable_direction(x[0], x[1])
-        position = [length * v for v in e1]
+        position = (length * e1[0], length * e1[1], length * e1[2])
         if tb.payload_on_body2:
             e2 = spatial_model.cable_direction(x[2], x[3])
-            position = [p + rig.lever * v for p, v in zip(position, e2)]
+            lever = rig.lever
+            position = (position[0] + lever * e2[0], position[1] + lever * e2[1],
+                        position[2] + lever * e2[2])
         i, j = payload
         if tb.has_body2:
             a, b = absorber

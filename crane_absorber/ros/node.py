@@ -29,6 +29,7 @@ from crane_absorber.ros import inbox
 from crane_absorber.ros import parameters
 from crane_absorber.ros import recording
 from crane_absorber.ros import signals
+from crane_absorber.ros import wire
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, Twist, Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
@@ -285,9 +286,11 @@ class CraneAbsorberNode(Node):
         if 'publish.frame_id' in changes:
             self._frame_id = self._resolve_frame_id(changes['publish.frame_id'])
             self._marker_msgs = None
+            self._templates = None
         if 'publish.crane_frame_id' in changes:
             self._crane_frame_id = self._resolve_frame_id(changes['publish.crane_frame_id'],
                                                           'crane')
+            self._templates = None
 
     def _set(self, source, name, value, checked=False):
         """
@@ -346,15 +349,39 @@ class CraneAbsorberNode(Node):
         if self.sim.settings['publish_clock']:
             self._pubs['clock'] = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
         self._spatial = self.sim.spatial
-        if self._spatial:
-            self._joints_msg = JointState(name=JOINT_NAMES + LATERAL_JOINT_NAMES,
-                                          effort=ZERO_EFFORT + (0.0, 0.0))
-        else:
-            self._joints_msg = JointState(name=JOINT_NAMES, effort=ZERO_EFFORT)
-        self._axes_msgs = {'payload_axes': Vector3Stamped(), 'baseline_axes': Vector3Stamped()}
-        self._position_msg = PointStamped()
-        self._suspension_msg = PointStamped()
+        self._templates = None
         self._marker_msgs = None
+
+    def _make_templates(self):
+        """
+        Return the CDR templates of the fixed-layout messages (see :mod:`.wire`), by key.
+
+        Made again when a frame id changes. The numbers to fill are the stamp's (sec,
+        nanosec), then the message's own in the order of its fields.
+        """
+        def stamped(msg, frame_id):
+            msg.header.stamp = Time(sec=wire.sentinel('i', 0), nanosec=wire.sentinel('I', 1))
+            msg.header.frame_id = frame_id
+            return msg
+
+        numbers = [wire.sentinel('d', i) for i in range(2, 12)]
+        names = JOINT_NAMES + LATERAL_JOINT_NAMES if self._spatial else JOINT_NAMES
+        effort = ZERO_EFFORT + (0.0, 0.0) if self._spatial else ZERO_EFFORT
+        n = len(names)
+        joints = stamped(JointState(name=names, position=numbers[:n],
+                                    velocity=numbers[n:2 * n], effort=effort), '')
+        x, y, z = numbers[:3]
+        position = stamped(PointStamped(), self._frame_id)
+        position.point.x, position.point.y, position.point.z = x, y, z
+        suspension = stamped(PointStamped(), self._crane_frame_id)
+        suspension.point.x, suspension.point.y = x, y
+        axes = stamped(Vector3Stamped(), self._frame_id)
+        axes.vector.x, axes.vector.y = x, y
+        return {'joint_states': wire.Template(joints, 'iI' + 'd' * (2 * n)),
+                'position': wire.Template(position, 'iIddd'),
+                'suspension_position': wire.Template(suspension, 'iIdd'),
+                'axes': wire.Template(axes, 'iIdd'),
+                'amplitude': wire.Template(Float64(data=wire.sentinel('d', 0)), 'd')}
 
     def _make_subscriptions(self):
         # Read by the tick, not called by the executor: a flood costs no executor wake-ups
@@ -481,13 +508,16 @@ class CraneAbsorberNode(Node):
 
     def _stamp(self):
         """(builtin_interfaces/Time, ns) of the messages published now."""
-        if self._publish_clock:
-            ns = int(round(self.sim.t * 1e9))
-        elif self._external_clock:
-            ns = self.get_clock().now().nanoseconds
-        else:
-            ns = time.time_ns()       # the node's ROS clock without sim time: system time
+        ns = self._stamp_ns()
         return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), ns
+
+    def _stamp_ns(self):
+        """Return the stamp of the messages published now, ns."""
+        if self._publish_clock:
+            return int(round(self.sim.t * 1e9))
+        if self._external_clock:
+            return self.get_clock().now().nanoseconds
+        return time.time_ns()       # the node's ROS clock without sim time: system time
 
     def _publish(self, key, msg, stamp_ns):
         publisher = self._pubs[key]
@@ -495,6 +525,16 @@ class CraneAbsorberNode(Node):
         recorder = self._recorder
         if recorder is not None:
             recorder.record(publisher.topic_name, msg, stamp_ns)
+
+    def _publish_cdr(self, key, data, stamp_ns):
+        """Publish (and record) the CDR bytes of a message packed from its template."""
+        publisher = self._pubs[key]
+        handle = publisher.handle            # rclpy's Publisher.publish, for bytes
+        with handle:
+            handle.publish_raw(data)
+        recorder = self._recorder
+        if recorder is not None:
+            recorder.record(publisher.topic_name, data, stamp_ns)
 
     def _publish_due(self, now):
         joints = self._telemetry_due.due(now)
@@ -505,77 +545,118 @@ class CraneAbsorberNode(Node):
         clock = self._publish_clock
         if not (joints or position or amplitudes or markers or diagnostics or clock):
             return
-        stamp, stamp_ns = self._stamp()
+        stamp_ns = self._stamp_ns()
+        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        if clock or diagnostics:
+            stamp = Time(sec=sec, nanosec=nanosec)
         if clock:
             self._publish('clock', ClockMsg(clock=stamp), stamp_ns)
         if joints or position or amplitudes:
             tel = self.sim.telemetry()
+            templates = self._templates
+            if templates is None:
+                templates = self._templates = self._make_templates()
+            publish = self._publish_cdr
             if joints:
-                msg = self._joints_msg     # reused: publish and record() serialise at once
-                msg.header.stamp = stamp
                 if self._spatial:
-                    msg.position = [tel.payload_angle, tel.absorber_angle, tel.cable_length,
-                                    tel.payload_lateral, tel.absorber_lateral]
-                    msg.velocity = [tel.payload_rate, tel.absorber_rate, tel.hoist_speed,
-                                    tel.payload_lateral_rate, tel.absorber_lateral_rate]
+                    data = templates['joint_states'].pack(
+                        sec, nanosec, tel.payload_angle, tel.absorber_angle, tel.cable_length,
+                        tel.payload_lateral, tel.absorber_lateral, tel.payload_rate,
+                        tel.absorber_rate, tel.hoist_speed, tel.payload_lateral_rate,
+                        tel.absorber_lateral_rate)
                 else:
-                    msg.position = [tel.payload_angle, tel.absorber_angle, tel.cable_length]
-                    msg.velocity = [tel.payload_rate, tel.absorber_rate, tel.hoist_speed]
-                self._publish('joint_states', msg, stamp_ns)
+                    data = templates['joint_states'].pack(
+                        sec, nanosec, tel.payload_angle, tel.absorber_angle, tel.cable_length,
+                        tel.payload_rate, tel.absorber_rate, tel.hoist_speed)
+                publish('joint_states', data, stamp_ns)
             if position:
-                msg = self._position_msg
-                msg.header.stamp = stamp
-                msg.header.frame_id = self._frame_id
-                msg.point.x, msg.point.z = tel.payload_position
-                msg.point.y = tel.payload_y
-                self._publish('position', msg, stamp_ns)
-                msg = self._suspension_msg
-                msg.header.stamp = stamp
-                msg.header.frame_id = self._crane_frame_id
-                msg.point.x, msg.point.y = self.sim.travel.position
-                self._publish('suspension_position', msg, stamp_ns)
+                x, z = tel.payload_position
+                publish('position', templates['position'].pack(sec, nanosec, x, tel.payload_y, z),
+                        stamp_ns)
+                x, y = self.sim.travel.position
+                publish('suspension_position',
+                        templates['suspension_position'].pack(sec, nanosec, x, y), stamp_ns)
             if amplitudes:
-                for key, value in (('payload_amplitude', tel.payload_amplitude),
-                                   ('absorber_amplitude', tel.absorber_amplitude),
-                                   ('baseline_amplitude', tel.baseline_amplitude)):
-                    self._publish(key, Float64(data=value), stamp_ns)
-                for key, (x, y) in (('payload_axes', tel.payload_axes),
-                                    ('baseline_axes', tel.baseline_axes)):
-                    msg = self._axes_msgs[key]
-                    msg.header.stamp = stamp
-                    msg.header.frame_id = self._frame_id
-                    msg.vector.x, msg.vector.y = x, y
-                    self._publish(key, msg, stamp_ns)
+                pack = templates['amplitude'].pack
+                publish('payload_amplitude', pack(tel.payload_amplitude), stamp_ns)
+                publish('absorber_amplitude', pack(tel.absorber_amplitude), stamp_ns)
+                publish('baseline_amplitude', pack(tel.baseline_amplitude), stamp_ns)
+                pack = templates['axes'].pack
+                publish('payload_axes', pack(sec, nanosec, *tel.payload_axes), stamp_ns)
+                publish('baseline_axes', pack(sec, nanosec, *tel.baseline_axes), stamp_ns)
         if markers:
-            self._publish('markers', self._markers(stamp), stamp_ns)
+            self._publish_cdr('markers', self._markers(sec, nanosec), stamp_ns)
         if diagnostics:
             self._publish('diagnostics', self._diagnostics(stamp), stamp_ns)
         if self._status_due.due(time.monotonic()):
             self.get_logger().info(self.sim.status_line(self._meter.value))
 
-    def _markers(self, stamp):
-        """Return the MarkerArray of the geometry: cable, payload, absorber masses, arms."""
+    def _markers(self, sec, nanosec):
+        """Return the CDR bytes of the MarkerArray: cable, payload, absorber masses, arms."""
         geometry = self.sim.geometry()
-        if self._marker_msgs is None:
-            self._marker_msgs = self._new_markers(geometry)
-        cable, payload, masses, links = self._marker_msgs
-        for m in (cable, payload, masses, links):
-            m.header.stamp = stamp
-        point = _point3 if self._spatial else _point2
-        cable.points = [point(p) for p in geometry.cable]
+        links = [p for link in geometry.absorber_links for p in link]
+        shape = (len(geometry.cable), len(geometry.absorber_masses), len(links))
+        if self._marker_msgs is None or self._marker_msgs[0] != shape:
+            self._marker_msgs = shape, self._marker_template(geometry, links)
+        numbers = [sec, nanosec]
+        for p in geometry.cable:
+            numbers.extend(p)
+        numbers += (sec, nanosec)
+        numbers.extend(geometry.payload)
+        if geometry.absorber_masses:
+            numbers += (sec, nanosec)
+            for p in geometry.absorber_masses:
+                numbers.extend(p)
+        if links:
+            numbers += (sec, nanosec)
+            for p in links:
+                numbers.extend(p)
+        return self._marker_msgs[1].pack(*numbers)
+
+    def _marker_template(self, geometry, links):
+        """
+        Return the :class:`.wire.Template` of the markers of ``geometry``'s shape.
+
+        Its numbers: each marker's stamp then its points' coordinates (x, z in the plane; the
+        payload's position for the payload's cube), in the order of the markers.
+        """
+        cable, payload, masses, links_marker = self._new_markers(geometry)
+        dims = 3 if self._spatial else 2
+        codes = []
+
+        def numbers(count):
+            first = len(codes)
+            codes.extend('d' * count)
+            return [wire.sentinel('d', first + i) for i in range(count)]
+
+        def stamp(marker):
+            marker.header.stamp = Time(sec=wire.sentinel('i', len(codes)),
+                                       nanosec=wire.sentinel('I', len(codes) + 1))
+            codes.extend('iI')
+
+        def points(count):
+            values = numbers(dims * count)
+            point = _point3 if self._spatial else _point2
+            return [point(values[i:i + dims]) for i in range(0, len(values), dims)]
+
+        stamp(cable)
+        cable.points = points(len(geometry.cable))
+        stamp(payload)
         position = payload.pose.position
         if self._spatial:
-            position.x, position.y, position.z = geometry.payload
+            position.x, position.y, position.z = numbers(3)
         else:
-            position.x, position.z = geometry.payload
+            position.x, position.z = numbers(2)
         array = MarkerArray(markers=[cable, payload])
         if geometry.absorber_masses:
-            masses.points = [point(p) for p in geometry.absorber_masses]
+            stamp(masses)
+            masses.points = points(len(geometry.absorber_masses))
             array.markers.append(masses)
-        if geometry.absorber_links:
-            links.points = [point(p) for link in geometry.absorber_links for p in link]
-            array.markers.append(links)
-        return array
+        if links:
+            stamp(links_marker)
+            links_marker.points = points(len(links))
+            array.markers.append(links_marker)
+        return wire.Template(array, ''.join(codes))
 
     def _new_markers(self, geometry):
         def marker(marker_id, kind, color, scale):
