@@ -144,6 +144,15 @@ class Inbox:
         return self.subscriptions.values()
 
     @property
+    def mode(self):
+        """Return how the tick finds its commands, for the diagnostics (a short text)."""
+        if not self._polled:
+            return 'arrival flags'
+        if not self._flagged:
+            return 'every topic polled every tick'
+        return f'arrival flags, {len(self._polled)} topic(s) polled every tick'
+
+    @property
     def polled(self):
         """Return the subscriptions read every tick (those without an arrival flag)."""
         return tuple(self._polled)

@@ -690,6 +690,7 @@ class CraneAbsorberNode(Node):
             'tick_work_mean_ms': f'{mean * 1e3:.4g}',
             'tick_work_max_ms': f'{self._work_max * 1e3:.4g}',
             'commands_taken': str(sum(sub.taken for sub in self._subs.values())),
+            'command_inbox': self._subs.mode,
             'trolley': '{:.6g} m, {:.6g} m/s'.format(self.sim.travel.trolley.position,
                                                      self.sim.travel.trolley.speed),
             'bridge': '{:.6g} m, {:.6g} m/s'.format(self.sim.travel.bridge.position,

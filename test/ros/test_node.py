@@ -20,7 +20,7 @@ rclpy = pytest.importorskip('rclpy')
 
 # After the skip (every module below needs ROS), in one alphabetical third-party group.
 from builtin_interfaces.msg import Time  # noqa: E402, I100
-from crane_absorber import cases  # noqa: E402
+from crane_absorber import cases, kernels  # noqa: E402
 from crane_absorber.live import settings as live_settings  # noqa: E402
 from crane_absorber.live.engine import LiveSim  # noqa: E402
 from crane_absorber.live.rig import CraneRig  # noqa: E402
@@ -138,6 +138,8 @@ def test_every_topic_at_its_rate_with_its_content(ros):
     assert status.level == DiagnosticStatus.OK and values['state_finite'] == 'True'
     _, values = latest_status(diagnostics, 'simulation')
     assert float(values['real_time_factor_achieved']) == pytest.approx(1.0, rel=0.3)
+    assert values['command_inbox'] == ('arrival flags' if kernels.available()
+                                       else 'every topic polled every tick')
 
     # QoS as documented: telemetry reliable, streamed inputs best effort.
     for topic in ('/joint_states', '/diagnostics', '/markers', '/payload/position'):
