@@ -759,8 +759,12 @@ def _scan(grid, chunk, steps_per_period, executor):
         if scan.valid and scan.slowest < seen['slowest'][0]:
             seen['slowest'] = (scan.slowest, scan.slowest_index)
 
-    execution.run(scan_chunk, MapChunks(grid, chunk), executor=executor, label='map grid',
-                  on_result=take, ordered=True, where=_where(grid), shared=(grid,))
+    # A builder that builds many points at once scans a chunk in a few ms: less than a
+    # round trip to a cluster and back, so it scans here (and the map's chunks start after).
+    here = _batch(grid, 0, 1) is not None
+    execution.run(scan_chunk, MapChunks(grid, chunk), executor=None if here else executor,
+                  label='map grid', on_result=take, ordered=True, where=_where(grid),
+                  shared=(grid,))
     if not seen['valid']:
         raise _no_valid_point(grid, seen['reason'])
     if seen['bad'] is not None:
@@ -786,7 +790,9 @@ def stream_map(builder, x, y, fixed=None, *, on_part, method='both', baseline=Tr
     order as they arrive and then dropped, so memory is bounded by the chunk size times the
     chunks in flight. A nonlinear map first scans its points (each chunk runs the builder
     only) for the step and the pacer (:func:`pacer_params`) that every chunk shares: the
-    builder runs twice for each point, the price of not holding the grid.
+    builder runs twice for each point, the price of not holding the grid. A builder that
+    builds many points at once (``batch``: the paper's cases) scans in this process, a few
+    ms a chunk; any other scans in chunks where the map runs.
 
     Parameters are those of :func:`steady_map`, and ``on_part(part)``.
 

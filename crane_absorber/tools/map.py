@@ -25,7 +25,7 @@ ranges, the best point and timings.
 
 import sys
 
-from crane_absorber import model
+from crane_absorber import cases, model
 from crane_absorber.errors import check_band, ParameterError
 from crane_absorber.studies import maps, steady
 from crane_absorber.tools import _common
@@ -81,7 +81,28 @@ def _inputs(spec, x, y, gamma_rule):
         held = {k: v for k, v in spec.inputs.items() if k in ('mu', 'eta')}
         fixed.pop('gamma', None)
         fixed['gamma'] = maps.with_fixed(dict(held, gamma=maps.gamma_rule(gamma_rule)))['gamma']
-    return spec, spec.builder(), fixed
+    return spec, _builder(spec), fixed
+
+
+def _builder(spec):
+    """
+    Return the spec's builder; for a crane in groups, with the batch of the paper's cases.
+
+    The batch (:func:`crane_absorber.cases.batch_from_groups`) builds a chunk's points at
+    once, with the numbers of ``spec.build(**point)``; a point it does not surely accept,
+    or inputs it does not take, are built one by one (their error texts).
+    """
+    build = spec.builder()
+    if spec.mode != 'groups':
+        return build
+
+    def batch(inputs, size):
+        if set(inputs) - set(spec.names()):
+            return None
+        values = _common._group_kwargs(spec.kind, dict(spec.inputs, **inputs))
+        return cases.batch_from_groups(spec.kind, values, size)
+    build.batch = batch
+    return build
 
 
 def run(spec, x, y, *, method='both', gamma_rule=None, settle=steady.DEFAULT_PERIODS_SETTLE,

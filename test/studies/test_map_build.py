@@ -133,10 +133,36 @@ def _one_by_one(kind):
      {'eta': 2.0, 'n': 0.95, 'd1': 0.05, 'f1': 0.002}),
 ])
 def test_map_with_the_batch_is_the_map_built_point_by_point(kind, x, y, fixed):
+    grid = maps.map_grid(kind, x, y, fixed)
+    assert maps._batch(grid, 0, grid.size) is not None
     a = maps.steady_map(kind, x, y, fixed, periods_settle=3, periods_measure=1, chunk=7)
     b = maps.steady_map(_one_by_one(kind), x, y, fixed, periods_settle=3, periods_measure=1,
                         chunk=7)
     for name in ('valid', 'settled', 'frequency') + maps.MapPart.FIELDS:
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
     assert list(a.reasons.items()) == list(b.reasons.items()) and a.reasons
+    assert (a.step, a.t_end) == (b.step, b.t_end)
+
+
+@pytest.mark.parametrize('options, x, y, rule', [
+    ({'case': '3', 'n': 1.0, 'd1': 0.05, 'd2': 0.04, 'f1': 0.002},
+     ('eta', np.linspace(3.0, 12.0, 6)), ('mu', np.linspace(0.01, 0.3, 5)), 'paper'),
+    ({'case': '2', 'mu': 0.05, 'n': 1.0, 'd2': 0.1, 'f1': 0.002, 'eta': 1.0},
+     ('length', np.linspace(5.0, 30.0, 4)), ('d1', np.linspace(-0.01, 0.05, 4)), None),
+])
+def test_the_map_command_builder_batch_is_its_per_point_builder(options, x, y, rule):
+    from crane_absorber.tools import _common, map as map_tool
+
+    spec = _common.build_case(options)
+    _, builder, fixed = map_tool._inputs(spec, x, y, rule)
+    grid = maps.map_grid(builder, x, y, fixed)
+    assert maps._batch(grid, 0, grid.size) is not None      # the batch takes these inputs
+
+    def single(**changes):
+        return builder(**changes)
+    a = maps.steady_map(builder, x, y, fixed, periods_settle=3, periods_measure=1, chunk=5)
+    b = maps.steady_map(single, x, y, fixed, periods_settle=3, periods_measure=1, chunk=5)
+    for name in ('valid', 'settled', 'frequency') + maps.MapPart.FIELDS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert list(a.reasons.items()) == list(b.reasons.items())
     assert (a.step, a.t_end) == (b.step, b.t_end)
