@@ -496,7 +496,14 @@ class Crane:
                      NoAbsorber(), self.gravity)
 
     def reduce(self):
-        """Return the :class:`TwoBody` model of this crane."""
+        """Return the :class:`TwoBody` model of this crane (made once: the crane is frozen)."""
+        reduced = self.__dict__.get('_reduced')
+        if reduced is None:
+            reduced = self._reduce()
+            object.__setattr__(self, '_reduced', reduced)
+        return reduced
+
+    def _reduce(self):
         p, a = self.payload, self.absorber
         common = dict(cable_length=p.cable_length, suspension_damping=p.damping,  # noqa: C408
                       joint_damping=a.damping, relative_damping=a.damping_mode == 'relative',
