@@ -13,9 +13,10 @@ larger than the map's (both errors printed). The loop's full-grid time is **extr
 from the subset (labelled so); the batch time is measured. The map's integration is compared
 in trajectory-steps per second with a naive numpy RK4 and with a C RK4 of the same equations
 built here by the system compiler (``bench/reference_rk4.py``), on one core and on all; the
-nonlinear map's chunks (each builds its points in Python, then integrates them in the batch
-kernel: the map command's path since the maps are streamed) and the C are each timed ``--runs``
-times and the best counts. Then that cost is measured at about 10^2, 10^3 and 10^4 points.
+nonlinear map's chunks (each builds its points, at once for the paper's cases, then integrates
+them in the batch kernel: the map command's path since the maps are streamed) and the C are
+each timed ``--runs`` times and the best counts. Then that cost is measured at about 10^2,
+10^3 and 10^4 points.
 
 Run::
 
@@ -63,8 +64,9 @@ def batch_time(side, settle, measure):
     """
     Time of the nonlinear map's chunks (``elapsed['chunks']``), s.
 
-    Each chunk builds its own points from the axes (Python, per point) and then integrates
-    them in the batch kernel: the time includes that build, which the references do not do.
+    Each chunk builds its own points from the axes (at once: cases.batch_from_groups) and then
+    integrates them in the batch kernel: the time includes that build, which the references do
+    not do.
     """
     x, y, fixed = grid(side)
     result = maps.steady_map('tri_pendulum', x, y, fixed, method='nonlinear', baseline=False,
@@ -194,8 +196,8 @@ def main(argv=None):
     nonlinear = min(times)
     log(f'nonlinear map chunks (each builds its points, then integrates them) in {args.runs} '
         f'run(s): ' + ', '.join(f'{t:.2f}' for t in times) + f' s; the best, {nonlinear:.2f} s '
-        f'= {nonlinear / total * 1e3:.3f} ms per point, counts (it includes the per-point '
-        f'build in Python, which the references below do not do)')
+        f'= {nonlinear / total * 1e3:.3f} ms per point, counts (it includes the build of the '
+        f'points, which the references below do not do)')
     params = steady.grid_params(cases.groups_builder('tri_pendulum'), x, y, fixed).params
     worst, per_loop = loop_check(result, params, args, log)
     extrapolated = per_loop * total

@@ -77,9 +77,14 @@ def linear_amplitudes(params):
 
     """
     shape = steady.batch_shape(params)
-    a = steady.linear_steady_state(params, 0.0)
-    quarter = params._replace(force_phase=np.asarray(params.force_phase) + 0.5 * math.pi)
-    b = steady.linear_steady_state(quarter, 0.0)
+    amp = steady.linear_complex_amplitude(params)     # one solve for both phases
+    freq = np.broadcast_to(np.asarray(params.force_frequency, dtype=float), shape)
+
+    def at(phase):      # the state at t = 0 of linear_steady_state with this forcing phase
+        return steady.state_at_phase(amp, freq * 0.0 + np.broadcast_to(
+            np.asarray(phase, dtype=float), shape))
+    a = at(params.force_phase)
+    b = at(np.asarray(params.force_phase) + 0.5 * math.pi)
     th1 = np.hypot(a[..., 0], b[..., 0])
     th2 = np.hypot(a[..., 1], b[..., 1])
     on_body2, has_body2 = steady.body_roles(params, shape)

@@ -119,6 +119,24 @@ def linear_steady_state(params, t=0.0):
     """
     shape = batch_shape(params)
     freq = _check_steady_inputs(params, shape)
+    return state_at_phase(linear_complex_amplitude(params),
+                          freq * t + _field(params, 'force_phase', shape))
+
+
+def state_at_phase(amp, phase):
+    """Return the state ``Im(X exp(i phase))`` of complex amplitudes ``X`` at a forcing phase."""
+    return np.imag(amp * np.exp(1j * phase)[..., None])
+
+
+def linear_complex_amplitude(params):
+    """
+    Return the complex amplitudes ``X`` of :func:`linear_steady_state`, shape (..., 4).
+
+    ``x(t) = Im(X exp(i (frequency t + phase)))``: ``X`` does not depend on the forcing
+    phase, so one ``X`` gives the state at any time and phase.
+    """
+    shape = batch_shape(params)
+    freq = _check_steady_inputs(params, shape)
     still = params._replace(force_amplitude=0.0, ext_fx=0.0, ext_fy=0.0, accel_x=0.0,
                             accel_up=0.0)
     zero = np.zeros(shape)
@@ -147,9 +165,7 @@ def linear_steady_state(params, t=0.0):
     dyn = 1j * freq[..., None, None] * np.eye(4) - system
     dyn[lone, 1, :] = dyn[lone, 3, :] = 0.0
     dyn[lone, 1, 1] = dyn[lone, 3, 3] = 1.0
-    amp = np.linalg.solve(dyn, rhs[..., None])[..., 0]
-    phase = freq * t + _field(params, 'force_phase', shape)
-    return np.imag(amp * np.exp(1j * phase)[..., None])
+    return np.linalg.solve(dyn, rhs[..., None])[..., 0]
 
 
 @dataclass(frozen=True)
