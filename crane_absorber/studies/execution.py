@@ -59,6 +59,12 @@ LOCAL_WORKER_ENV = {kernels.ENV_THREADS: '1'}
 """Environment of the workers of a local cluster: the batch kernel on one thread (a worker
 has one thread; without it each worker's kernel would start a thread per core)."""
 
+LOCAL_CLUSTER_CONFIG = {'distributed.worker.profile.enabled': False}
+"""Dask settings of a local cluster's workers: no statistical profiler (the dashboard's
+Profile page). It samples the running chunk's stack every 10 ms in each worker's event loop:
+0.16-0.22 s of a worker's CPU in a 1.5 s map here, against 0.06-0.09 s without it, on the
+cores the chunks run on (bench/bench_distributed.py's map, 2 workers on 2 cores)."""
+
 CLUSTER_HELP = """\
 where it runs: in this process by default (nothing started; the compiled kernel on every
 core, CRANE_ABSORBER_THREADS to change). --workers N starts a local Dask cluster of N
@@ -192,17 +198,21 @@ class DaskExecutor:
         Start a LocalCluster of ``workers`` processes (one thread each) on 127.0.0.1.
 
         Each worker runs the compiled batch kernel on one thread (:data:`LOCAL_WORKER_ENV`),
-        so that N workers use N cores and do not oversubscribe them.
+        so that N workers use N cores and do not oversubscribe them, and no statistical
+        profiler (:data:`LOCAL_CLUSTER_CONFIG`).
         """
         workers = check_positive_int('workers', workers)
         try:
+            import dask
             from distributed import Client, LocalCluster
         except ImportError as exc:
             raise ClusterError(f'--workers needs dask and distributed: {exc}') from None
         try:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   host='127.0.0.1', dashboard_address='127.0.0.1:0',
-                                   silence_logs=logging.ERROR, env=dict(LOCAL_WORKER_ENV))
+            with dask.config.set(LOCAL_CLUSTER_CONFIG):   # the workers take it at start
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                       processes=True, host='127.0.0.1',
+                                       dashboard_address='127.0.0.1:0',
+                                       silence_logs=logging.ERROR, env=dict(LOCAL_WORKER_ENV))
         except (OSError, RuntimeError) as exc:
             raise ClusterError(f'cannot start a local cluster of {workers} workers: '
                                f'{cut(exc)}') from None
@@ -460,6 +470,6 @@ def split(total, size):
 
 
 __all__ = ['CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor', 'Failure',
-           'IN_FLIGHT_PER_THREAD', 'InProcess', 'LOCAL_WORKER_ENV', 'REASON_LIMIT',
-           'SCHEDULER_VARIABLE', 'call_chunk', 'call_chunk_with', 'is_local', 'open_executor',
-           'opened', 'run', 'split']
+           'IN_FLIGHT_PER_THREAD', 'InProcess', 'LOCAL_CLUSTER_CONFIG', 'LOCAL_WORKER_ENV',
+           'REASON_LIMIT', 'SCHEDULER_VARIABLE', 'call_chunk', 'call_chunk_with', 'is_local',
+           'open_executor', 'opened', 'run', 'split']

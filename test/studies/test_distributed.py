@@ -197,6 +197,14 @@ def test_local_workers_run_the_kernel_on_one_thread(two_workers):
     assert execution.LOCAL_WORKER_ENV == {kernels.ENV_THREADS: '1'}
 
 
+def test_local_workers_run_no_statistical_profiler(two_workers):
+    import dask
+
+    enabled = two_workers.client.run(lambda: dask.config.get('distributed.worker.profile.enabled'))
+    assert set(enabled.values()) == {False}
+    assert dask.config.get('distributed.worker.profile.enabled') is True   # here: untouched
+
+
 def test_a_streamed_map_on_two_workers_is_the_serial_map(two_workers):
     serial = small_map(chunk=1000)
     parts = []
