@@ -32,7 +32,6 @@ every value is validated once, by the model's own dataclasses.
 
 import inspect
 import math
-import sys
 
 from crane_absorber import dynamics, model
 from crane_absorber.errors import InputError, ParameterError
@@ -247,14 +246,11 @@ def _squared(values):
 
 
 def _summed(*terms):
-    """Return the point-by-point ``sum()`` of the terms as Python adds them."""
-    if sys.version_info < (3, 12):      # one float addition after another, from 0
-        total = 0.0 + terms[0]
-        for term in terms[1:]:
-            total = total + term
-        return total
-    # From 3.12 sum() compensates its float additions (Neumaier): let it.
-    return np.array([sum(t) for t in zip(*(v.tolist() for v in terms))], dtype=float)
+    """Return the point-by-point sum of the terms as :func:`model.added` adds them."""
+    total = 0.0 + terms[0]
+    for term in terms[1:]:
+        total = total + term
+    return total
 
 
 def _inputs_of(kind, groups, size):

@@ -608,8 +608,13 @@ def batch_trig():
     return module.vsin, module.vcos
 
 
+@functools.lru_cache(maxsize=256)
 def steady_kernel(spec):
-    """Return the compiled batch kernel for ``spec`` (compiled or loaded on first use)."""
+    """
+    Return the compiled batch kernel for ``spec`` (compiled or loaded on first use).
+
+    Kept per ``spec``: generating the source again costs milliseconds, a map's every chunk.
+    """
     return _load(steady_source(spec), 'steady').steady
 
 

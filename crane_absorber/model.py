@@ -246,7 +246,7 @@ class ArmAbsorber:
 
     @property
     def mass(self):
-        return sum(arm.mass for arm in self.arms)
+        return added(arm.mass for arm in self.arms)
 
 
 ABSORBER_KINDS = {cls.kind: cls for cls in
@@ -274,10 +274,23 @@ def reduce_arms(arms):
         first-moment axis hangs vertically.
 
     """
-    sx = sum(a.mass * a.distance * math.sin(a.angle) for a in arms)
-    sy = sum(a.mass * a.distance * math.cos(a.angle) for a in arms)
-    inertia = sum(a.mass * a.distance ** 2 for a in arms)
+    sx = added(a.mass * a.distance * math.sin(a.angle) for a in arms)
+    sy = added(a.mass * a.distance * math.cos(a.angle) for a in arms)
+    inertia = added(a.mass * a.distance ** 2 for a in arms)
     return math.hypot(sx, sy), inertia, math.atan2(sx, sy)
+
+
+def added(values):
+    """
+    Return the sum of ``values``, added one after another from 0 (as ``sum()`` before 3.12).
+
+    Python 3.12's ``sum()`` compensates float additions, so the last bit of a crane's S and J
+    would depend on the Python version (3.11 here, 3.12 on Ubuntu 24.04); this does not.
+    """
+    total = 0
+    for value in values:
+        total = total + value
+    return total
 
 
 # --------------------------------------------------------------------------------------------

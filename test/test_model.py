@@ -285,3 +285,11 @@ def test_baseline_is_the_payload_alone_at_the_same_distance(absorber, distance):
     assert base.payload == Payload(1000.0, distance, 40.0)
     assert crane.reduce().payload_distance == pytest.approx(distance)
     assert base.gravity == crane.gravity
+
+
+def test_a_crane_s_sums_do_not_depend_on_the_python_version():
+    """Added one after another from 0 (Python 3.12's sum() compensates, 3.11's does not)."""
+    assert model.added([0.1] * 10) == 0.9999999999999999      # sum() on 3.12 gives 1.0
+    arms = [model.Arm(0.1, 1.0, 0.0)] * 10
+    first_moment, inertia, _ = model.reduce_arms(arms)
+    assert (first_moment, inertia) == (0.9999999999999999, 0.9999999999999999)
