@@ -19,7 +19,9 @@ Three measurements, every ratio taken in this one run:
      the cluster's start-up.
 
    The three maps must be identical (checked; the benchmark fails otherwise and prints the
-   largest difference).
+   largest difference). Also the *ceiling*: two independent processes, each running the whole
+   serial map at the same moment, no scheduler at all: 2 x serial / their wall time is what
+   this machine's two cores give on this work, the most two workers could reach.
 2. **Overhead per chunk**: 200 chunks that do nothing but carry one map chunk's parameter
    arrays (2500 points) to a worker and a result back, on the running cluster, against
    the same loop in this process.
@@ -175,6 +177,7 @@ def speedup(side, workers):
     finally:
         runner.close()
     cpu = [cpu_after[w][0] - cpu_before[w][0] for w in cpu_after if w in cpu_before]
+    out['ceiling'] = ceiling(side, t_serial, workers)
     same_threaded, diff_threaded = difference(serial, threaded)
     same_cluster, diff_cluster = difference(serial, cluster)
     out.update(cluster_s=t_cluster, startup_s=startup, cluster_elapsed=cluster.elapsed,
@@ -187,6 +190,48 @@ def speedup(side, workers):
                identical=same_threaded and same_cluster,
                max_difference=max(diff_threaded, diff_cluster), overhead=overhead)
     return out
+
+
+def serial_child(side):
+    """Child mode: warm up, say 'ready', wait for a line, run the serial map, print its s."""
+    nonlinear_map(6)
+    with kernel_threads(1):
+        print('ready', flush=True)
+        sys.stdin.readline()
+        seconds = nonlinear_map(side)[0]
+    print(json.dumps({'seconds': seconds}), flush=True)
+    return 0
+
+
+def ceiling(side, serial_s, copies=2):
+    """
+    Return what ``copies`` independent processes get here: ``copies`` x serial / their wall.
+
+    Each process runs the whole serial map (kernel on one thread), all started at once after
+    their imports and warm-up: the throughput of this machine's cores on this work with no
+    scheduler at all, the most any cluster of ``copies`` workers could reach.
+    """
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        p for p in (os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                    os.environ.get('PYTHONPATH')) if p))
+    children = [subprocess.Popen([sys.executable, os.path.abspath(__file__), '--serial-child',
+                                  '--side', str(side)], stdin=subprocess.PIPE,
+                                 stdout=subprocess.PIPE, text=True, env=env)
+                for _ in range(copies)]
+    try:
+        for child in children:
+            if child.stdout.readline().strip() != 'ready':
+                raise RuntimeError('a serial child did not start')
+        for child in children:
+            child.stdin.write('go\n')
+            child.stdin.flush()
+        seconds = [json.loads(child.stdout.readline())['seconds'] for child in children]
+    finally:
+        for child in children:
+            child.stdin.close()
+            child.wait(timeout=60)
+    return {'copies': copies, 'seconds': seconds,
+            'ceiling': copies * serial_s / max(seconds)}
 
 
 def carry(params):
@@ -293,6 +338,11 @@ def report_speedup(s, workers):
           f'{s["serial_cpu_s"] / busiest:.2f}x (the wall-time speed-up were each worker on a '
           f'core of its own and the client free: not a measured speed-up); workers + client '
           f'got {got:.2f} cores of the wall time (under load less than 2)')
+    c = s['ceiling']
+    print(f'   ceiling: {c["copies"]} independent processes, each the whole serial map at '
+          f'once, took {", ".join(f"{v:.2f}" for v in c["seconds"])} s: {c["ceiling"]:.2f}x '
+          f'the serial throughput (the most {workers} workers could reach here); the '
+          f'workers reached {s["speedup"] / c["ceiling"]:.0%} of it')
     print(f'   maps identical (serial, threaded, workers): {s["identical"]}, largest '
           f'difference {s["max_difference"]:.3g}')
     o = s['overhead']
@@ -328,7 +378,10 @@ def main(argv=None):
     parser.add_argument('--skip-speedup', action='store_true', help='measurement 3 only')
     parser.add_argument('--json', action='store_true', help='also print the figures as JSON')
     parser.add_argument('--growth-point', type=int, help=argparse.SUPPRESS)
+    parser.add_argument('--serial-child', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.serial_child:
+        return serial_child(args.side or 200)
     if args.growth_point:
         print(json.dumps(growth_point(args.growth_point, args.workers)))
         return 0
