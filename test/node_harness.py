@@ -1,12 +1,14 @@
 """
 A test-side harness for the node in-process: a fresh rclpy Context on one domain, a probe node.
 
-Shared by ``test/ros/test_node.py`` and ``test/ros/test_overrides.py``. Waiting is always
+Shared by the in-process node tests of ``test/ros`` (their ``ros`` fixture is in
+``test/ros/conftest.py``). Waiting is always
 ``spin_until_future_complete`` with a timeout, never ``time.sleep``.
 """
 
 from crane_absorber.ros.node import CraneAbsorberNode
 import domains
+import pytest
 from rcl_interfaces.srv import GetParameters, SetParameters
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -104,3 +106,8 @@ class Ros:
         self.executor.shutdown()
         self.probe.destroy_node()
         rclpy.shutdown(context=self.context)
+
+
+def domain(number):
+    """Run the test on its own ROS_DOMAIN_ID (the ``ros`` fixture of test/ros/conftest.py)."""
+    return pytest.mark.parametrize('ros', [number], indirect=True, ids=[f'domain{number}'])

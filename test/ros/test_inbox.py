@@ -16,7 +16,7 @@ rclpy = pytest.importorskip('rclpy')
 
 from crane_absorber import kernels  # noqa: E402, I100
 from crane_absorber.ros import arrival, inbox  # noqa: E402
-from node_harness import Ros  # noqa: E402 (test helper module)
+from node_harness import domain  # noqa: E402 (test helper module)
 from rclpy.duration import Duration  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
@@ -24,18 +24,6 @@ from std_msgs.msg import Float64  # noqa: E402
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 DEEP = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
 FLAGS = pytest.mark.skipif(not kernels.available(), reason='arrival flags need numba')
-
-
-@pytest.fixture
-def ros(request):
-    harness = Ros(request.param)
-    yield harness
-    harness.close()
-
-
-def domain(number):
-    """Run the test on its own ROS_DOMAIN_ID."""
-    return pytest.mark.parametrize('ros', [number], indirect=True, ids=[f'domain{number}'])
 
 
 class Counted:

@@ -28,7 +28,7 @@ from crane_absorber.ros.node import (  # noqa: E402
     COMMAND_QOS, ConfigError, JOINT_NAMES, LATERAL_JOINT_NAMES)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from geometry_msgs.msg import PointStamped, Twist, Vector3, Vector3Stamped  # noqa: E402
-from node_harness import Ros  # noqa: E402 (test helper module)
+from node_harness import domain  # noqa: E402 (test helper module)
 from rcl_interfaces.srv import DescribeParameters  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
@@ -45,18 +45,6 @@ BEST_EFFORT = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 def stamp_s(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
-
-
-@pytest.fixture
-def ros(request):
-    harness = Ros(request.param)
-    yield harness
-    harness.close()
-
-
-def domain(number):
-    """Run the test on its own ROS_DOMAIN_ID."""
-    return pytest.mark.parametrize('ros', [number], indirect=True, ids=[f'domain{number}'])
 
 
 def latest_status(diagnostics, section):

@@ -16,22 +16,10 @@ from builtin_interfaces.msg import Time  # noqa: E402, I100
 from crane_absorber import cases  # noqa: E402
 from crane_absorber.ros import node as node_module, wire  # noqa: E402
 from geometry_msgs.msg import PointStamped, Vector3Stamped  # noqa: E402
-from node_harness import Ros  # noqa: E402 (test helper module)
+from node_harness import domain  # noqa: E402 (test helper module)
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.serialization import serialize_message  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
-
-
-@pytest.fixture
-def ros(request):
-    harness = Ros(request.param)
-    yield harness
-    harness.close()
-
-
-def domain(number):
-    """Run the test on its own ROS_DOMAIN_ID."""
-    return pytest.mark.parametrize('ros', [number], indirect=True, ids=[f'domain{number}'])
 
 
 def markers_as_before(node, stamp, kept):
