@@ -147,9 +147,14 @@ def run_compiled(stepper, n):
     stepper.state = good
     stepper.steps += taken
     if status:
-        reason = ('non-finite state' if status == 1 else
-                  f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
-        raise DivergenceError(stepper.t + stepper.step, bad, reason)
+        raise _divergence(stepper, bad, status)
+
+
+def _divergence(stepper, bad, status):
+    """Return the DivergenceError of a compiled ``advance`` that stopped with ``status``."""
+    reason = ('non-finite state' if status == 1 else
+              f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
+    return DivergenceError(stepper.t + stepper.step, bad, reason)
 
 
 class Stepper:
@@ -220,9 +225,7 @@ class Stepper:
         self.state = good
         self.steps += taken
         if status:
-            reason = ('non-finite state' if status == 1 else
-                      f'angular rate beyond {MAX_ANGLE_RATE} rad/s')
-            raise DivergenceError(self.t + self.step, bad, reason)
+            raise _divergence(self, bad, status)
 
     def _take(self, n):
         """Take ``n`` sub-steps, compiled or in Python."""
