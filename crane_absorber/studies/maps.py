@@ -878,11 +878,10 @@ class MapArrays:
         fields = {name: (self.arrays[name].reshape(self.shape) if name in self.arrays
                          else None) for name in ('valid', 'settled', 'frequency')
                   + MapPart.FIELDS}
-        return MapResult(case=info.case, x_name=info.x_name, y_name=info.y_name, x=info.x,
-                         y=info.y, fixed=info.fixed, reasons=info.reasons, step=info.step,
-                         t_end=info.t_end, periods_settle=info.periods_settle,
-                         periods_measure=info.periods_measure, elapsed=info.elapsed,
-                         **fields)
+        # MapInfo.baseline is the flag, MapResult.baseline the array: the arrays win.
+        shared = {f.name: getattr(info, f.name) for f in dataclasses.fields(MapResult)
+                  if hasattr(info, f.name) and f.name not in fields}
+        return MapResult(**shared, **fields)
 
 
 def part_columns(part, x, y):
