@@ -51,17 +51,15 @@ def axis_angles(th, ps):
     while the cable hangs below the suspension point; the first equals th when ps = 0. A swing
     in the vertical plane at 45 deg gives the same two angles.
     """
-    c = math.cos(th)
-    down = c * math.cos(ps)
-    return math.atan2(math.sin(th), down), math.atan2(c * math.sin(ps), down)
+    return radius_and_axes(th, ps)[1:]
 
 
 def radius_and_axes(th, ps):
     """
     Return ``swing_radius(th, ps)`` and ``axis_angles(th, ps)`` as (radius, x_angle, y_angle).
 
-    The same operations as the two functions (bit for bit the same values), with the sines
-    and cosines taken once.
+    The radius with the same operations as :func:`swing_radius` (bit for bit the same value,
+    tested), the sines and cosines taken once; the axis angles are defined here.
     """
     c = math.cos(th)
     st = math.sin(th)
