@@ -29,7 +29,7 @@ def mark(flag, count):
 def _compiled():
     from crane_absorber import kernels
 
-    return kernels._load(SOURCE, 'arrival').mark
+    return kernels.load(SOURCE, 'arrival').mark
 
 
 def mark_address():
