@@ -700,7 +700,13 @@ def test_a_spatial_sim_takes_wind_from_45_degrees_and_travel_and_publishes_both_
                         'force.amplitude': 3000.0, 'payload.initial_angle': 0.02,
                         'travel.command_timeout': 0.0})
     drive = ros.publisher(Twist, '/suspension/cmd_vel')
-    assert ros.spin_until(lambda: drive.get_subscription_count() > 0)
+    assert ros.spin_until(lambda: drive.get_subscription_count() > 0 and len(joints) >= 100)
+    # The first second, the wind alone (from rest, 0.02 rad along x): at resonance the forced
+    # swing grows as sin(wt) - wt cos(wt) > 0 for wt < 4.49 in both axes, and the start along
+    # x stays positive for a quarter period (2.2 s): x and y in phase. Once the trolley and the
+    # bridge travel (other accelerations along x and y) and the unit damps x only, any window
+    # may show them out of phase.
+    wind_only = list(joints[:100])
     drive.publish(Twist(linear=Vector3(x=0.4, y=0.3)))
     assert ros.spin_until(lambda: node.sim.travel.trolley.speed > 0.0 and
                           node.sim.travel.bridge.speed > 0.0)
@@ -714,7 +720,7 @@ def test_a_spatial_sim_takes_wind_from_45_degrees_and_travel_and_publishes_both_
     lateral = [m.position[3] for m in joints[-200:]]
     swing = [m.position[0] for m in joints[-200:]]
     assert max(map(abs, lateral)) > 1e-3 and max(map(abs, swing)) > 1e-3
-    assert sum(a * b for a, b in zip(swing, lateral)) > 0.0      # in phase: x and y alike
+    assert sum(m.position[0] * m.position[3] for m in wind_only) > 0.0    # in phase
     assert suspension[-1].point.x > 0.0 and suspension[-1].point.y > 0.0
     point = position[-1].point
     assert math.sqrt(point.x ** 2 + point.y ** 2 + point.z ** 2) == pytest.approx(20.0)
