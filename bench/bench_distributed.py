@@ -18,10 +18,16 @@ Three measurements, every ratio taken in this one run:
      them; checked on the workers, with the CPU time each used), timed without and with
      the cluster's start-up.
 
-   The three maps must be identical (checked; the benchmark fails otherwise and prints the
+   The maps must be identical (checked; the benchmark fails otherwise and prints the
    largest difference). Also the *ceiling*: two independent processes, each running the whole
    serial map at the same moment, no scheduler at all: 2 x serial / their wall time is what
-   this machine's two cores give on this work, the most two workers could reach.
+   this machine's two cores give on this work, the most two workers could reach. The
+   serial map, the map on the workers and the ceiling run in turn, ``--rounds`` times
+   (default 5): this VM's speed on this vectorised work drifts by tens of per cent from one
+   minute to the next (its cores are shared with others on the host; a scalar dependency
+   chain keeps its speed), so each round compares runs seconds apart, and the medians over
+   the rounds are the figures. Also the CPU an idle cluster uses (its background work on
+   the cores the chunks share).
 2. **Overhead per chunk**: 200 chunks that do nothing but carry one map chunk's parameter
    arrays (2500 points) to a worker and a result back, on the running cluster, against
    the same loop in this process.
@@ -46,6 +52,7 @@ import contextlib
 import json
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -60,6 +67,10 @@ ETA_RANGE = (6.0, 30.0)
 MU_RANGE = (0.005, 0.3)
 FIXED = {'n': 1.0, 'd1': 0.05, 'd2': 0.04, 'f1': 0.002}
 CHUNK = 2500
+ROUNDS = 5
+"""Rounds of serial, workers and ceiling (the medians are the figures)."""
+IDLE_S = 5.0
+"""Seconds over which the idle cluster's CPU is measured."""
 FIELDS = ('payload', 'absorber', 'baseline', 'frequency', 'valid', 'settled')
 
 
@@ -149,89 +160,141 @@ def worker_cpu():
     return times.user + times.system, process.num_threads()
 
 
-def speedup(side, workers):
-    """Return the figures of serial, threaded and ``workers`` local workers on one map."""
+def speedup(side, workers, rounds=ROUNDS):
+    """
+    Return the figures of serial, threaded and ``workers`` local workers on one map.
+
+    The serial map, the map on the workers and the ceiling run one after another in each of
+    ``rounds`` rounds: this machine's speed drifts by tens of per cent from one minute to the
+    next (its cores are shared on the host), so each round's ratios compare runs seconds
+    apart and the medians over the rounds are the figures.
+    """
     nonlinear_map(6)                         # load the kernel here before timing
-    with kernel_threads(1) as threads:
-        t_serial, serial, cpu_serial = nonlinear_map(side)
-    out = {'side': side, 'points': side * side, 'workers': workers, 'serial_s': t_serial,
-           'serial_threads': threads, 'serial_elapsed': serial.elapsed,
-           'serial_cpu_s': cpu_serial}
     with kernel_threads(None) as threads:
         t_threaded, threaded, cpu_threaded = nonlinear_map(side)
-    out.update(threaded_s=t_threaded, threaded_threads=threads,
-               threaded_elapsed=threaded.elapsed, threaded_cpu_s=cpu_threaded)
+    out = {'side': side, 'points': side * side, 'workers': workers, 'rounds': rounds,
+           'threaded_s': t_threaded, 'threaded_threads': threads,
+           'threaded_elapsed': threaded.elapsed, 'threaded_cpu_s': cpu_threaded}
     begin = time.perf_counter()
     runner = execution.DaskExecutor.local(workers)
     startup = time.perf_counter() - begin
+    rows, identical, largest = [], True, 0.0
     try:
         client = runner.client
         worker_threads = sorted(client.run(kernels.default_threads).values())
         nonlinear_map(6, runner)             # each worker loads the kernel (not timed)
         maps.steady_map('tri_pendulum', *axes(4), fixed(), method='nonlinear', chunk=2,
                         executor=runner)
-        cpu_before = client.run(worker_cpu)
-        t_cluster, cluster, cpu_client = nonlinear_map(side, runner)
-        cpu_after = client.run(worker_cpu)
+        idle = idle_cpu(set(client.run(os.getpid).values()))
+        with SerialCopies(side, workers) as copies:
+            for _ in range(rounds):
+                with kernel_threads(1) as serial_threads:
+                    t_serial, serial, cpu_serial = nonlinear_map(side)
+                cpu_before = client.run(worker_cpu)
+                t_cluster, cluster, cpu_client = nonlinear_map(side, runner)
+                cpu_after = client.run(worker_cpu)
+                seconds = copies.run()
+                same, diff = difference(serial, cluster)
+                identical, largest = identical and same, max(largest, diff)
+                rows.append({
+                    'serial_s': t_serial, 'serial_elapsed': serial.elapsed,
+                    'serial_cpu_s': cpu_serial, 'cluster_s': t_cluster,
+                    'cluster_elapsed': cluster.elapsed, 'client_cpu_s': cpu_client,
+                    'worker_cpu_s': [cpu_after[w][0] - cpu_before[w][0]
+                                     for w in cpu_after if w in cpu_before],
+                    'copies_s': seconds, 'speedup': t_serial / t_cluster,
+                    'ceiling': workers * t_serial / max(seconds)})
         overhead = chunk_overhead(runner)
     finally:
         runner.close()
-    cpu = [cpu_after[w][0] - cpu_before[w][0] for w in cpu_after if w in cpu_before]
-    out['ceiling'] = ceiling(side, t_serial, workers)
     same_threaded, diff_threaded = difference(serial, threaded)
-    same_cluster, diff_cluster = difference(serial, cluster)
-    out.update(cluster_s=t_cluster, startup_s=startup, cluster_elapsed=cluster.elapsed,
-               worker_kernel_threads=worker_threads, worker_cpu_s=cpu,
-               client_cpu_s=cpu_client,
-               speedup=t_serial / t_cluster,
-               speedup_with_startup=t_serial / (t_cluster + startup),
-               threaded_speedup=t_serial / t_threaded, over_threaded=t_threaded / t_cluster,
-               over_threaded_with_startup=t_threaded / (t_cluster + startup),
-               identical=same_threaded and same_cluster,
-               max_difference=max(diff_threaded, diff_cluster), overhead=overhead)
+    median = {name: statistics.median(row[name] for row in rows)
+              for name in ('serial_s', 'cluster_s', 'speedup', 'ceiling', 'client_cpu_s')}
+    out.update(serial_threads=serial_threads, startup_s=startup,
+               worker_kernel_threads=worker_threads, idle=idle, round=rows, median=median,
+               reached=statistics.median(row['speedup'] / row['ceiling'] for row in rows),
+               speedup=median['speedup'],
+               speedup_with_startup=median['serial_s'] / (median['cluster_s'] + startup),
+               threaded_speedup=median['serial_s'] / t_threaded,
+               over_threaded=t_threaded / median['cluster_s'],
+               identical=identical and same_threaded,
+               max_difference=max(largest, diff_threaded), overhead=overhead)
     return out
 
 
+def idle_cpu(workers, seconds=IDLE_S):
+    """
+    Return the CPU the idle cluster uses, ms per s: this process and each worker process.
+
+    This process holds the local cluster's scheduler and nannies; ``workers`` are the
+    process ids of its workers. Measured with psutil over ``seconds`` s of sleep here.
+    """
+    import psutil   # a dependency of distributed
+
+    me = psutil.Process()
+    children = [psutil.Process(pid) for pid in sorted(workers)]
+
+    def used(process):
+        times = process.cpu_times()
+        return times.user + times.system
+
+    before = [used(p) for p in [me] + children]
+    time.sleep(seconds)
+    after = [used(p) for p in [me] + children]
+    spent = [(b - a) * 1e3 / seconds for a, b in zip(before, after)]
+    return {'seconds': seconds, 'client_ms_per_s': spent[0],
+            'children_ms_per_s': sorted(spent[1:], reverse=True)}
+
+
 def serial_child(side):
-    """Child mode: warm up, say 'ready', wait for a line, run the serial map, print its s."""
+    """Child mode: warm up, say 'ready', then run the serial map for each line read."""
     nonlinear_map(6)
     with kernel_threads(1):
         print('ready', flush=True)
-        sys.stdin.readline()
-        seconds = nonlinear_map(side)[0]
-    print(json.dumps({'seconds': seconds}), flush=True)
+        while sys.stdin.readline():
+            print(json.dumps({'seconds': nonlinear_map(side)[0]}), flush=True)
     return 0
 
 
-def ceiling(side, serial_s, copies=2):
+class SerialCopies:
     """
-    Return what ``copies`` independent processes get here: ``copies`` x serial / their wall.
+    ``copies`` independent processes, each running the whole serial map when told: the ceiling.
 
-    Each process runs the whole serial map (kernel on one thread), all started at once after
-    their imports and warm-up: the throughput of this machine's cores on this work with no
-    scheduler at all, the most any cluster of ``copies`` workers could reach.
+    Each process runs the serial map (kernel on one thread), all started at the same
+    moment after their imports and warm-up: the throughput of this machine's cores on this
+    work with no scheduler at all, the most any cluster of ``copies`` workers could reach
+    (``copies`` x serial / their wall time). The processes stay up between rounds.
     """
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        p for p in (os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                    os.environ.get('PYTHONPATH')) if p))
-    children = [subprocess.Popen([sys.executable, os.path.abspath(__file__), '--serial-child',
-                                  '--side', str(side)], stdin=subprocess.PIPE,
-                                 stdout=subprocess.PIPE, text=True, env=env)
-                for _ in range(copies)]
-    try:
-        for child in children:
+
+    def __init__(self, side, copies=2):
+        self.side, self.copies, self.children = side, copies, []
+
+    def __enter__(self):
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+            p for p in (os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                        os.environ.get('PYTHONPATH')) if p))
+        self.children = [subprocess.Popen([sys.executable, os.path.abspath(__file__),
+                                           '--serial-child', '--side', str(self.side)],
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                          text=True, env=env)
+                         for _ in range(self.copies)]
+        for child in self.children:
             if child.stdout.readline().strip() != 'ready':
                 raise RuntimeError('a serial child did not start')
-        for child in children:
+        return self
+
+    def run(self):
+        """Run the serial map in every process at once; return their wall times, s."""
+        for child in self.children:
             child.stdin.write('go\n')
             child.stdin.flush()
-        seconds = [json.loads(child.stdout.readline())['seconds'] for child in children]
-    finally:
-        for child in children:
+        return [json.loads(child.stdout.readline())['seconds'] for child in self.children]
+
+    def __exit__(self, *exc):
+        for child in self.children:
             child.stdin.close()
             child.wait(timeout=60)
-    return {'copies': copies, 'seconds': seconds,
-            'ceiling': copies * serial_s / max(seconds)}
+        return False
 
 
 def carry(params):
@@ -315,36 +378,38 @@ def _phases(elapsed):
 
 def report_speedup(s, workers):
     """Print the speed-up figures."""
+    m = s['median']
     print(f'1. {s["side"]} x {s["side"]} nonlinear map ({s["points"]} points, chunk {CHUNK}, '
-          'steady_map method=nonlinear: build + integrate in each chunk):')
-    print(f'   serial (this process, kernel on {s["serial_threads"]} thread): '
-          f'{s["serial_s"]:.2f} s ({_phases(s["serial_elapsed"])}; CPU {s["serial_cpu_s"]:.2f} s)')
+          'steady_map method=nonlinear: build + integrate in each chunk), '
+          f'{s["rounds"]} rounds of serial, {workers} workers and the ceiling:')
+    for k, r in enumerate(s['round'], 1):
+        cpu = ', '.join(f'{c:.2f}' for c in r['worker_cpu_s'])
+        copies = ', '.join(f'{c:.2f}' for c in r['copies_s'])
+        print(f'   round {k}: serial {r["serial_s"]:.2f} s ({_phases(r["serial_elapsed"])}), '
+              f'{workers} workers {r["cluster_s"]:.2f} s ({_phases(r["cluster_elapsed"])}; '
+              f'CPU s per worker {cpu}, client {r["client_cpu_s"]:.2f}): '
+              f'{r["speedup"]:.2f}x; ceiling {r["ceiling"]:.2f}x ({copies} s); reached '
+              f'{r["speedup"] / r["ceiling"]:.0%}')
+    print(f'   serial: this process, kernel on {s["serial_threads"]} thread; {workers} local '
+          f'workers: 1 process, 1 thread each, kernel threads on the workers '
+          f'{s["worker_kernel_threads"]}; ceiling: {workers} independent processes, each the '
+          f'whole serial map at the same moment, no scheduler ({workers} x serial / their '
+          f'wall time: the most {workers} workers could reach here)')
+    print(f'   median over the rounds: serial {m["serial_s"]:.2f} s, {workers} workers '
+          f'{m["cluster_s"]:.2f} s, speed-up {workers} workers / serial {m["speedup"]:.2f}x '
+          f'(goal >= 1.7x; {s["speedup_with_startup"]:.2f}x with the cluster start-up '
+          f'{s["startup_s"]:.2f} s), ceiling {m["ceiling"]:.2f}x, the workers reached '
+          f'{s["reached"]:.0%} of the ceiling (median of the rounds)')
     print(f'   in-process threaded (kernel on {s["threaded_threads"]} threads): '
           f'{s["threaded_s"]:.2f} s ({_phases(s["threaded_elapsed"])}; CPU '
-          f'{s["threaded_cpu_s"]:.2f} s) = {s["threaded_speedup"]:.2f}x serial')
-    cpu = ', '.join(f'{c:.2f}' for c in s['worker_cpu_s'])
-    print(f'   {workers} local workers (1 process, 1 thread each; kernel threads on the '
-          f'workers: {s["worker_kernel_threads"]}): {s["cluster_s"]:.2f} s '
-          f'({_phases(s["cluster_elapsed"])}); CPU s per worker {cpu} (one core each: at '
-          f'most the wall time), client {s["client_cpu_s"]:.2f} s; cluster start-up '
-          f'{s["startup_s"]:.2f} s')
-    print(f'   speed-up {workers} workers / serial: {s["speedup"]:.2f}x (goal >= 1.7x; '
-          f'{s["speedup_with_startup"]:.2f}x with the start-up); {workers} workers / '
-          f'in-process threaded: {s["over_threaded"]:.2f}x '
-          f'({s["over_threaded_with_startup"]:.2f}x with the start-up)')
-    busiest = max(s['worker_cpu_s'])
-    got = (sum(s['worker_cpu_s']) + s['client_cpu_s']) / s['cluster_s']
-    print(f'   CPU: serial {s["serial_cpu_s"]:.2f} s / busiest worker {busiest:.2f} s = '
-          f'{s["serial_cpu_s"] / busiest:.2f}x (the wall-time speed-up were each worker on a '
-          f'core of its own and the client free: not a measured speed-up); workers + client '
-          f'got {got:.2f} cores of the wall time (under load less than 2)')
-    c = s['ceiling']
-    print(f'   ceiling: {c["copies"]} independent processes, each the whole serial map at '
-          f'once, took {", ".join(f"{v:.2f}" for v in c["seconds"])} s: {c["ceiling"]:.2f}x '
-          f'the serial throughput (the most {workers} workers could reach here); the '
-          f'workers reached {s["speedup"] / c["ceiling"]:.0%} of it')
-    print(f'   maps identical (serial, threaded, workers): {s["identical"]}, largest '
-          f'difference {s["max_difference"]:.3g}')
+          f'{s["threaded_cpu_s"]:.2f} s) = {s["threaded_speedup"]:.2f}x the median serial; '
+          f'{workers} workers / threaded {s["over_threaded"]:.2f}x')
+    i = s['idle']
+    children = ', '.join(f'{c:.0f}' for c in i['children_ms_per_s'])
+    print(f'   the idle cluster over {i["seconds"]:.0f} s: this process (scheduler, nannies, '
+          f'client) {i["client_ms_per_s"]:.0f} ms of CPU a second, each worker {children}')
+    print(f'   maps identical (serial, threaded, workers, every round): {s["identical"]}, '
+          f'largest difference {s["max_difference"]:.3g}')
     o = s['overhead']
     print(f'2. overhead per chunk ({o["chunks"]} chunks carrying {o["bytes_per_chunk"] / 1e3:.0f}'
           f' kB of parameters there and a result back): {o["cluster_ms"]:.2f} ms on the '
@@ -374,6 +439,8 @@ def main(argv=None):
     parser.add_argument('--quick', action='store_true', help='60 x 60 map, 1e3 .. 1e5 points')
     parser.add_argument('--side', type=int, default=None, help='map side (default 200)')
     parser.add_argument('--workers', type=int, default=2)
+    parser.add_argument('--rounds', type=int, default=None,
+                        help=f'rounds of the speed-up (default {ROUNDS}, 2 with --quick)')
     parser.add_argument('--skip-growth', action='store_true', help='measurements 1 and 2 only')
     parser.add_argument('--skip-speedup', action='store_true', help='measurement 3 only')
     parser.add_argument('--json', action='store_true', help='also print the figures as JSON')
@@ -389,7 +456,8 @@ def main(argv=None):
     sizes = (10 ** 3, 10 ** 4, 10 ** 5) if args.quick else (10 ** 4, 10 ** 5, 10 ** 6)
     print(f'{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the start; numba '
           f'{kernels.numba_version()}')
-    s = None if args.skip_speedup else speedup(side, args.workers)
+    rounds = args.rounds or (2 if args.quick else ROUNDS)
+    s = None if args.skip_speedup else speedup(side, args.workers, rounds)
     if s is not None:
         report_speedup(s, args.workers)
     rows = [] if args.skip_growth else growth(sizes, args.workers)

@@ -59,11 +59,28 @@ LOCAL_WORKER_ENV = {kernels.ENV_THREADS: '1'}
 """Environment of the workers of a local cluster: the batch kernel on one thread (a worker
 has one thread; without it each worker's kernel would start a thread per core)."""
 
-LOCAL_CLUSTER_CONFIG = {'distributed.worker.profile.enabled': False}
-"""Dask settings of a local cluster's workers: no statistical profiler (the dashboard's
-Profile page). It samples the running chunk's stack every 10 ms in each worker's event loop:
-0.16-0.22 s of a worker's CPU in a 1.5 s map here, against 0.06-0.09 s without it, on the
-cores the chunks run on (bench/bench_distributed.py's map, 2 workers on 2 cores)."""
+LOCAL_CLUSTER_CONFIG = {
+    'distributed.worker.profile.enabled': False,
+    'distributed.admin.tick.interval': '1s',
+    'distributed.admin.system-monitor.interval': '10s',
+    'distributed.worker.memory.monitor-interval': '1s',
+    'distributed.scheduler.work-stealing-interval': '1s',
+}
+"""Dask settings of a local cluster (its scheduler, nannies and workers take them at start):
+the background work of every process on the cores the chunks run on, made rarer.
+
+- No statistical profiler (the dashboard's Profile page). It samples the running chunk's
+  stack every 10 ms in each worker's event loop: 0.16-0.22 s of a worker's CPU in a 1.5 s
+  map here, against 0.06-0.09 s without it (bench/bench_distributed.py's map, 2 workers on
+  2 cores).
+- The event-loop watchdog tick (it only warns of a blocked loop) every 1 s, not 20 ms; the
+  system monitor (the dashboard's CPU and memory plots) every 10 s, not 0.5 s; the nannies'
+  memory check of their worker every 1 s, not 0.1 s; work stealing considered every 1 s,
+  not 0.1 s (a study submits only a few chunks per thread ahead: little to steal).
+
+An idle local cluster of 2 workers used 45 ms of CPU a second in this process (the
+scheduler and the nannies run here) and 24 ms in each worker; with these settings 11 and
+3-4 ms (measured over 10 s with psutil)."""
 
 CLUSTER_HELP = """\
 where it runs: in this process by default (nothing started; the compiled kernel on every

@@ -205,6 +205,32 @@ def test_local_workers_run_no_statistical_profiler(two_workers):
     assert dask.config.get('distributed.worker.profile.enabled') is True   # here: untouched
 
 
+def test_local_workers_take_every_quieter_setting_and_this_process_keeps_its_own(two_workers):
+    import dask
+
+    names = sorted(execution.LOCAL_CLUSTER_CONFIG)
+    assert {'distributed.admin.tick.interval', 'distributed.admin.system-monitor.interval',
+            'distributed.worker.memory.monitor-interval',
+            'distributed.scheduler.work-stealing-interval'} <= set(names)
+
+    def settings():
+        return [dask.config.get(name) for name in names]
+
+    wanted = [execution.LOCAL_CLUSTER_CONFIG[name] for name in names]
+    assert all(got == wanted for got in two_workers.client.run(settings).values())
+    assert settings() != wanted                      # here: Dask's own defaults again
+    assert dask.config.get('distributed.admin.tick.interval') == '20ms'
+
+    def intervals(dask_scheduler=None, dask_worker=None):
+        server = dask_scheduler or dask_worker
+        return {k: v.callback_time for k, v in server.periodic_callbacks.items()}
+
+    scheduler = two_workers.client.run_on_scheduler(intervals)  # the scheduler runs here
+    assert (scheduler['tick'], scheduler['monitor'], scheduler['stealing']) == (1000, 10000, 1000)
+    for worker in two_workers.client.run(intervals).values():
+        assert (worker['tick'], worker['monitor'], worker['memory_monitor']) == (1000, 10000, 1000)
+
+
 def test_a_streamed_map_on_two_workers_is_the_serial_map(two_workers):
     serial = small_map(chunk=1000)
     parts = []
