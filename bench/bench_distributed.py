@@ -5,9 +5,9 @@ Three measurements, every ratio taken in this one run:
 
 1. **Speed-up** on a side x side nonlinear map (default 200 x 200, the paper's Case III at
    resonance, eta x mu, gamma from the corrected Den Hartog rule, as bench_map.py), the
-   whole :func:`crane_absorber.studies.maps.steady_map` (``method='nonlinear'``, chunk 2500,
-   as ``map --method nonlinear``: each chunk builds its own points, then integrates them),
-   three ways:
+   whole :func:`crane_absorber.studies.maps.steady_map` (``method='nonlinear'``, the
+   default chunk, as ``map --method nonlinear``: each chunk builds its own points, then
+   integrates them), three ways:
 
    - *serial*: in this process, the compiled kernel on one thread
      (``CRANE_ABSORBER_THREADS=1``): one process on one core, the issue's reference;
@@ -27,14 +27,15 @@ Three measurements, every ratio taken in this one run:
    minute to the next (its cores are shared with others on the host; a scalar dependency
    chain keeps its speed), so each round compares runs seconds apart, and the medians over
    the rounds are the figures. Also the CPU an idle cluster uses (its background work on
-   the cores the chunks share).
+   the cores the chunks share), and the map on the workers at other chunk sizes (with each
+   worker's idle time between its chunks).
 2. **Overhead per chunk**: 200 chunks that do nothing but carry one map chunk's parameter
-   arrays (2500 points) to a worker and a result back, on the running cluster, against
+   arrays (the default chunk) to a worker and a result back, on the running cluster, against
    the same loop in this process.
 3. **Cost growth** 1e4 -> 1e5 -> 1e6 points on 2 workers, each size in a fresh process: the
    ``map`` command's path (:func:`crane_absorber.tools.map.stream`, linear and nonlinear,
-   1 settling and 1 measured period, chunk 2500, no figure) over a square grid of the same
-   map, each chunk building its points on a worker, the CSV written as chunks arrive.
+   1 settling and 1 measured period, the default chunk, no figure) over a square grid of
+   the same map, each chunk building its points on a worker, the CSV written as chunks arrive.
    Reported: wall time per point (and its phases: the builder-only scan for the step and
    the pacer, then the chunks), the peak RSS of the client process (VmHWM; and before the
    run, after the imports, the cluster start-up and a first small map; the scheduler of a
@@ -66,11 +67,15 @@ import numpy as np
 ETA_RANGE = (6.0, 30.0)
 MU_RANGE = (0.005, 0.3)
 FIXED = {'n': 1.0, 'd1': 0.05, 'd2': 0.04, 'f1': 0.002}
-CHUNK = 2500
+CHUNK = maps.DEFAULT_CHUNK
 ROUNDS = 5
 """Rounds of serial, workers and ceiling (the medians are the figures)."""
 IDLE_S = 5.0
 """Seconds over which the idle cluster's CPU is measured."""
+CHUNK_SIZES = ((625, None), (625, execution.IN_FLIGHT_PER_THREAD), (2500, None), (5000, None),
+               (10000, None))
+"""Chunk sizes of the map on the workers (after the rounds, once each), and the ordered
+window (chunks per thread ahead of the next to hand on; None: AHEAD_PER_THREAD)."""
 FIELDS = ('payload', 'absorber', 'baseline', 'frequency', 'valid', 'settled')
 
 
@@ -182,10 +187,11 @@ def speedup(side, workers, rounds=ROUNDS):
     try:
         client = runner.client
         worker_threads = sorted(client.run(kernels.default_threads).values())
-        nonlinear_map(6, runner)             # each worker loads the kernel (not timed)
+        client.run(nonlinear_map, 6)         # each worker loads the kernel (not timed)
         maps.steady_map('tri_pendulum', *axes(4), fixed(), method='nonlinear', chunk=2,
                         executor=runner)
         idle = idle_cpu(set(client.run(os.getpid).values()))
+        idle['dask_defaults'] = idle_with_dask_defaults(workers)
         with SerialCopies(side, workers) as copies:
             for _ in range(rounds):
                 with kernel_threads(1) as serial_threads:
@@ -205,6 +211,7 @@ def speedup(side, workers, rounds=ROUNDS):
                     'copies_s': seconds, 'speedup': t_serial / t_cluster,
                     'ceiling': workers * t_serial / max(seconds)})
         overhead = chunk_overhead(runner)
+        sizes = chunk_sizes(side, runner)
     finally:
         runner.close()
     same_threaded, diff_threaded = difference(serial, threaded)
@@ -218,8 +225,48 @@ def speedup(side, workers, rounds=ROUNDS):
                threaded_speedup=median['serial_s'] / t_threaded,
                over_threaded=t_threaded / median['cluster_s'],
                identical=identical and same_threaded,
-               max_difference=max(largest, diff_threaded), overhead=overhead)
+               max_difference=max(largest, diff_threaded), overhead=overhead,
+               chunk_sizes=sizes)
     return out
+
+
+def chunk_sizes(side, runner, sizes=CHUNK_SIZES):
+    """
+    Return the map on the workers at other chunk sizes: wall time and each worker's idle time.
+
+    The idle time of a worker is the sum of the gaps between its chunks (Dask's task
+    stream), from its first chunk's start to its last chunk's end. A window other than
+    :data:`execution.AHEAD_PER_THREAD` is set for its run only (the shorter window of
+    before, for comparison).
+    """
+    from distributed import get_task_stream
+
+    x, y = axes(side)
+    rows = []
+    default = execution.AHEAD_PER_THREAD
+    for size, ahead in sizes:
+        execution.AHEAD_PER_THREAD = default if ahead is None else ahead
+        try:
+            with get_task_stream(client=runner.client) as stream:
+                begin = time.perf_counter()
+                maps.steady_map('tri_pendulum', x, y, fixed(), method='nonlinear',
+                                chunk=size, executor=runner)
+                wall = time.perf_counter() - begin
+        finally:
+            execution.AHEAD_PER_THREAD = default
+        spans = {}
+        for task in stream.data:
+            for part in task['startstops']:
+                if part['action'] == 'compute':
+                    spans.setdefault(task['worker'], []).append((part['start'], part['stop']))
+        idle = []
+        for items in spans.values():
+            items.sort()
+            idle.append(sum(max(0.0, b[0] - a[1]) for a, b in zip(items, items[1:])))
+        rows.append({'chunk': size, 'chunks': -(-side * side // size), 'wall_s': wall,
+                     'ahead': default if ahead is None else ahead,
+                     'idle_s': sorted(idle, reverse=True)})
+    return rows
 
 
 def idle_cpu(workers, seconds=IDLE_S):
@@ -244,6 +291,30 @@ def idle_cpu(workers, seconds=IDLE_S):
     spent = [(b - a) * 1e3 / seconds for a, b in zip(before, after)]
     return {'seconds': seconds, 'client_ms_per_s': spent[0],
             'children_ms_per_s': sorted(spent[1:], reverse=True)}
+
+
+def idle_with_dask_defaults(workers):
+    """
+    Return :func:`idle_cpu` of a second local cluster with Dask's own background intervals.
+
+    The cluster as :meth:`execution.DaskExecutor.local` starts it, but for the settings of
+    :data:`execution.LOCAL_CLUSTER_CONFIG` that only make background work rarer (the
+    profiler stays off): what those settings save.
+    """
+    import dask
+
+    quiet = dict(execution.LOCAL_CLUSTER_CONFIG)
+    defaults = {name: dask.config.get(name) for name in quiet
+                if name != 'distributed.worker.profile.enabled'}
+    execution.LOCAL_CLUSTER_CONFIG.update(defaults)
+    try:
+        with execution.DaskExecutor.local(workers) as other:
+            time.sleep(1.0)
+            return dict(idle_cpu(set(other.client.run(os.getpid).values())),
+                        settings=defaults)
+    finally:
+        execution.LOCAL_CLUSTER_CONFIG.clear()
+        execution.LOCAL_CLUSTER_CONFIG.update(quiet)
 
 
 def serial_child(side):
@@ -406,10 +477,21 @@ def report_speedup(s, workers):
           f'{workers} workers / threaded {s["over_threaded"]:.2f}x')
     i = s['idle']
     children = ', '.join(f'{c:.0f}' for c in i['children_ms_per_s'])
+    d = i['dask_defaults']
+    names = ', '.join(f'{".".join(k.split(".")[-2:])} {v}' for k, v in d['settings'].items())
+    others = ', '.join(f'{c:.0f}' for c in d['children_ms_per_s'])
     print(f'   the idle cluster over {i["seconds"]:.0f} s: this process (scheduler, nannies, '
-          f'client) {i["client_ms_per_s"]:.0f} ms of CPU a second, each worker {children}')
+          f'client) {i["client_ms_per_s"]:.0f} ms of CPU a second, each worker {children}; '
+          f"with Dask's own intervals ({names}) {d['client_ms_per_s']:.0f} ms and {others}")
     print(f'   maps identical (serial, threaded, workers, every round): {s["identical"]}, '
           f'largest difference {s["max_difference"]:.3g}')
+    median_serial = m['serial_s']
+    for row in s['chunk_sizes']:
+        idle = ', '.join(f'{v:.2f}' for v in row['idle_s'])
+        print(f'   chunk {row["chunk"]} ({row["chunks"]} chunks, ordered window {row["ahead"]} a '
+              f'thread) on the workers: '
+              f'{row["wall_s"]:.2f} s = {median_serial / row["wall_s"]:.2f}x the median '
+              f'serial; each worker idle between its chunks {idle} s')
     o = s['overhead']
     print(f'2. overhead per chunk ({o["chunks"]} chunks carrying {o["bytes_per_chunk"] / 1e3:.0f}'
           f' kB of parameters there and a result back): {o["cluster_ms"]:.2f} ms on the '

@@ -31,7 +31,6 @@ starts nothing and needs neither. No matplotlib, no rclpy.
 """
 
 from collections.abc import Sequence
-from concurrent.futures import CancelledError
 import contextlib
 from dataclasses import dataclass
 import logging
@@ -44,7 +43,14 @@ from crane_absorber.errors import ClusterError
 from crane_absorber.errors import CraneAbsorberError, cut, ParameterError
 
 IN_FLIGHT_PER_THREAD = 2
-"""Chunks submitted ahead per worker thread (bounds what waits on the cluster and here)."""
+"""Chunks submitted and not yet gathered, per worker thread (what waits on the cluster)."""
+
+AHEAD_PER_THREAD = 8
+"""How far ahead of the next result to hand on an ordered study may run, in chunks per
+worker thread: the results that arrived early wait here, so this bounds what is held
+(a few MB for a map). A window as short as the in-flight limit would stall the workers
+whenever one chunk runs late: the others finish the few after it and then idle until it
+is done (test_distributed: a slow first chunk)."""
 
 CONNECT_TIMEOUT = 10.0
 """Seconds to reach an existing scheduler."""
@@ -64,7 +70,6 @@ LOCAL_CLUSTER_CONFIG = {
     'distributed.admin.tick.interval': '1s',
     'distributed.admin.system-monitor.interval': '10s',
     'distributed.worker.memory.monitor-interval': '1s',
-    'distributed.scheduler.work-stealing-interval': '1s',
 }
 """Dask settings of a local cluster (its scheduler, nannies and workers take them at start):
 the background work of every process on the cores the chunks run on, made rarer.
@@ -75,12 +80,11 @@ the background work of every process on the cores the chunks run on, made rarer.
   2 cores).
 - The event-loop watchdog tick (it only warns of a blocked loop) every 1 s, not 20 ms; the
   system monitor (the dashboard's CPU and memory plots) every 10 s, not 0.5 s; the nannies'
-  memory check of their worker every 1 s, not 0.1 s; work stealing considered every 1 s,
-  not 0.1 s (a study submits only a few chunks per thread ahead: little to steal).
+  memory check of their worker every 1 s, not 0.1 s.
 
-An idle local cluster of 2 workers used 45 ms of CPU a second in this process (the
-scheduler and the nannies run here) and 24 ms in each worker; with these settings 11 and
-3-4 ms (measured over 10 s with psutil)."""
+An idle local cluster of 2 workers used 36-45 ms of CPU a second in this process (the
+scheduler and the nannies run here) and 12-24 ms in each worker with Dask's intervals, and
+6-11 and 2-6 ms with these (bench/bench_distributed.py: the idle cluster)."""
 
 CLUSTER_HELP = """\
 where it runs: in this process by default (nothing started; the compiled kernel on every
@@ -193,7 +197,8 @@ class DaskExecutor:
     Run the chunks on a Dask cluster through a ``distributed.Client``.
 
     Chunks are submitted a few per worker thread ahead (:data:`IN_FLIGHT_PER_THREAD`) and
-    gathered as they complete; each future is released once its result is handed on. Dask
+    gathered as they complete (in order: no more than :data:`AHEAD_PER_THREAD` a thread
+    beyond the next one to hand on); each future is released once its result is handed on. Dask
     re-runs the tasks of a worker that dies (up to its ``allowed-failures``); as the chunk
     functions are pure, the result is the same.
 
@@ -271,8 +276,9 @@ class DaskExecutor:
         Yield ``(index, result)`` of every chunk as it completes; cancel the rest on exit.
 
         With ``ordered`` the results come in chunk order: one that completes early waits
-        here for those before it, and no chunk is submitted more than the in-flight limit
-        ahead of the next one to hand on, so at most that many results are held.
+        here for those before it, and no chunk is submitted more than
+        :data:`AHEAD_PER_THREAD` chunks a worker thread ahead of the next one to hand on,
+        so at most that many results are held.
         ``shared`` arguments are scattered to every worker once (each task refers to them:
         the scheduler keeps a finished task's arguments for a while, so a copy per task
         would cost memory per task).
@@ -282,17 +288,20 @@ class DaskExecutor:
         token = uuid.uuid4().hex[:12]
         threads = sum(self.client.nthreads().values())
         limit = max(2, IN_FLIGHT_PER_THREAD * threads)
+        ahead = max(limit, AHEAD_PER_THREAD * threads)
         chunks = chunks if isinstance(chunks, Sequence) else list(chunks)
         state = {'submitted': 0, 'next': 0}
         pending = {}
         ready = {}
-        queue = as_completed()
+        # The results are fetched on the client's event loop as the chunks complete (not
+        # one blocking round trip per chunk here): half the client's CPU per chunk.
+        queue = as_completed(with_results=True, raise_errors=False)
         sent = (self.client.scatter(list(shared), broadcast=True, hash=False)
                 if shared else [])
 
         def submit():
             while state['submitted'] < len(chunks) and len(pending) < limit and (
-                    not ordered or state['submitted'] < state['next'] + limit):
+                    not ordered or state['submitted'] < state['next'] + ahead):
                 index = state['submitted']
                 future = self.client.submit(call_chunk_with, function, sent,
                                             chunks[index].args,
@@ -303,19 +312,23 @@ class DaskExecutor:
 
         submit()
         try:
-            for future in queue:
+            for future, result in queue:
                 index, _ = pending.pop(future.key)
-                try:
-                    result = future.result()
-                except KilledWorker as exc:
-                    raise ClusterError(f'{label}: chunk {index} ended the worker that ran it '
-                                       f'too often: {cut(exc)}') from None
-                except (CancelledError, OSError) as exc:
+                status = future.status
+                future.release()            # the result is here: the scheduler may forget it
+                if status == 'error':
+                    exc = result[1]
+                    if isinstance(exc, KilledWorker):
+                        raise ClusterError(f'{label}: chunk {index} ended the worker that ran '
+                                           f'it too often: {cut(exc)}') from None
+                    if not isinstance(exc, OSError):
+                        raise exc.with_traceback(result[2])     # a bug: as it is
+                    result = exc
+                if status != 'finished':
                     # Cancelled by the scheduler (e.g. the connection to it was lost) or a
                     # comm failure: not the chunk's doing.
                     raise ClusterError(f'{label}: chunk {index} was lost with the cluster '
-                                       f'({type(exc).__name__}: {cut(exc)})') from None
-                future.release()
+                                       f'({type(result).__name__}: {cut(result)})') from None
                 if not ordered:
                     submit()
                     yield index, result
@@ -486,7 +499,7 @@ def split(total, size):
     return [slice(start, min(total, start + size)) for start in range(0, total, size)]
 
 
-__all__ = ['CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor', 'Failure',
-           'IN_FLIGHT_PER_THREAD', 'InProcess', 'LOCAL_CLUSTER_CONFIG', 'LOCAL_WORKER_ENV',
-           'REASON_LIMIT', 'SCHEDULER_VARIABLE', 'call_chunk', 'call_chunk_with', 'is_local',
-           'open_executor', 'opened', 'run', 'split']
+__all__ = ['AHEAD_PER_THREAD', 'CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor',
+           'Failure', 'IN_FLIGHT_PER_THREAD', 'InProcess', 'LOCAL_CLUSTER_CONFIG',
+           'LOCAL_WORKER_ENV', 'REASON_LIMIT', 'SCHEDULER_VARIABLE', 'call_chunk',
+           'call_chunk_with', 'is_local', 'open_executor', 'opened', 'run', 'split']

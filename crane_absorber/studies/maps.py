@@ -49,8 +49,15 @@ AXES = ('mu', 'eta', 'gamma', 'n', 'd1', 'd2', 'f1', 'lam')
 METHODS = ('linear', 'nonlinear', 'both')
 """What :func:`steady_map` computes."""
 
-DEFAULT_CHUNK = 2500
-"""Points per call of the batch integrator (a progress report after each)."""
+DEFAULT_CHUNK = 5000
+"""Points per call of the batch integrator (a progress report after each; one task on a
+cluster). The result does not depend on it. In this process any size runs as fast; on a
+cluster each chunk costs the client and the scheduler a few ms of CPU on the cores the
+chunks share, so fewer, larger chunks are faster, until too few are left to balance the
+workers: a 200 x 200 nonlinear map (a chunk of 5000 points runs about 0.3 s) on 2 local
+workers ran fastest in chunks of 4000-5000 points, a few per cent faster than in chunks of
+2500 and far faster than in chunks of 625 or 10000 (bench/bench_distributed.py: the
+chunk-size rows)."""
 
 
 # --------------------------------------------------------------------------------------------

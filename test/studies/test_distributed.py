@@ -10,6 +10,7 @@ are in test/tools/test_cluster_tools.py.
 import os
 import signal
 import time
+import traceback
 
 from crane_absorber import cases
 from crane_absorber.studies import execution, maps
@@ -91,6 +92,18 @@ def _wait(condition, timeout=20.0):
             return True
         time.sleep(0.05)
     return False
+
+
+def broken(values):
+    """Fail with a bug (not an error of the package): a chunk function."""
+    return values.no_such_attribute
+
+
+def test_a_bug_in_a_chunk_on_a_worker_is_not_hidden_and_keeps_its_traceback(two_workers):
+    with pytest.raises(AttributeError, match='no_such_attribute') as info:
+        execution.run(broken, [execution.Chunk((np.zeros(2),), 2)], executor=two_workers)
+    assert 'in broken' in ''.join(traceback.format_tb(info.tb))
+    assert maps.steady_map is not None and two_workers.workers == 2     # the cluster lives on
 
 
 def test_an_interrupt_cancels_the_chunks_on_the_cluster(two_workers):
@@ -177,15 +190,20 @@ def stamp(index, pause):
 
 def test_ordered_results_come_in_order_and_no_chunk_runs_far_ahead(two_workers):
     """Chunk 0 is slow: the others wait for it, and none starts beyond the window."""
-    limit = execution.IN_FLIGHT_PER_THREAD * 2
-    chunks = [execution.Chunk((i, 1.5 if i == 0 else 0.01), 1, i) for i in range(12)]
+    ahead = execution.AHEAD_PER_THREAD * 2
+    count = ahead + 6
+    chunks = [execution.Chunk((i, 1.5 if i == 0 else 0.01), 1, i) for i in range(count)]
     got = []
     execution.run(stamp, chunks, executor=two_workers, ordered=True,
                   on_result=lambda i, r: got.append((i, r)))
-    assert [i for i, _ in got] == list(range(12)) and all(i == r[0] for i, r in got)
+    assert [i for i, _ in got] == list(range(count)) and all(i == r[0] for i, r in got)
     first_end = got[0][1][2]
-    assert all(r[1] >= first_end for i, r in got if i >= limit), got
-    assert any(r[1] < first_end for i, r in got if 0 < i < limit)
+    assert all(r[1] >= first_end for i, r in got if i >= ahead), got
+    # While chunk 0 runs the other worker goes on through the window (but for the few a
+    # worker holds queued behind chunk 0): it does not idle after the in-flight limit.
+    started = sum(r[1] < first_end for i, r in got if 0 < i < ahead)
+    queued = execution.IN_FLIGHT_PER_THREAD
+    assert started >= ahead - 1 - queued > execution.IN_FLIGHT_PER_THREAD * 2, got
 
 
 def test_local_workers_run_the_kernel_on_one_thread(two_workers):
@@ -210,8 +228,7 @@ def test_local_workers_take_every_quieter_setting_and_this_process_keeps_its_own
 
     names = sorted(execution.LOCAL_CLUSTER_CONFIG)
     assert {'distributed.admin.tick.interval', 'distributed.admin.system-monitor.interval',
-            'distributed.worker.memory.monitor-interval',
-            'distributed.scheduler.work-stealing-interval'} <= set(names)
+            'distributed.worker.memory.monitor-interval'} <= set(names)
 
     def settings():
         return [dask.config.get(name) for name in names]
@@ -226,7 +243,7 @@ def test_local_workers_take_every_quieter_setting_and_this_process_keeps_its_own
         return {k: v.callback_time for k, v in server.periodic_callbacks.items()}
 
     scheduler = two_workers.client.run_on_scheduler(intervals)  # the scheduler runs here
-    assert (scheduler['tick'], scheduler['monitor'], scheduler['stealing']) == (1000, 10000, 1000)
+    assert (scheduler['tick'], scheduler['monitor']) == (1000, 10000)
     for worker in two_workers.client.run(intervals).values():
         assert (worker['tick'], worker['monitor'], worker['memory_monitor']) == (1000, 10000, 1000)
 
