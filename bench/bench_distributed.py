@@ -191,17 +191,25 @@ def speedup(side, workers, rounds=ROUNDS):
         maps.steady_map('tri_pendulum', *axes(4), fixed(), method='nonlinear', chunk=2,
                         executor=runner)
         idle = idle_cpu(set(client.run(os.getpid).values()))
-        idle['dask_defaults'] = idle_with_dask_defaults(workers)
-        with SerialCopies(side, workers) as copies:
+        with dask_defaults_cluster(workers) as (plain, settings), \
+                SerialCopies(side, workers) as copies:
+            plain.client.run(nonlinear_map, 6)
+            # This process now holds both clusters' schedulers and nannies: the first
+            # cluster's share, measured above, is taken off.
+            other = idle_cpu(set(plain.client.run(os.getpid).values()))
+            other['client_ms_per_s'] -= idle['client_ms_per_s']
+            idle['dask_defaults'] = dict(other, settings=settings)
             for _ in range(rounds):
                 with kernel_threads(1) as serial_threads:
                     t_serial, serial, cpu_serial = nonlinear_map(side)
                 cpu_before = client.run(worker_cpu)
                 t_cluster, cluster, cpu_client = nonlinear_map(side, runner)
                 cpu_after = client.run(worker_cpu)
+                t_plain, plain_map, _ = nonlinear_map(side, plain)
                 seconds = copies.run()
-                same, diff = difference(serial, cluster)
-                identical, largest = identical and same, max(largest, diff)
+                for other in (cluster, plain_map):
+                    same, diff = difference(serial, other)
+                    identical, largest = identical and same, max(largest, diff)
                 rows.append({
                     'serial_s': t_serial, 'serial_elapsed': serial.elapsed,
                     'serial_cpu_s': cpu_serial, 'cluster_s': t_cluster,
@@ -209,6 +217,7 @@ def speedup(side, workers, rounds=ROUNDS):
                     'worker_cpu_s': [cpu_after[w][0] - cpu_before[w][0]
                                      for w in cpu_after if w in cpu_before],
                     'copies_s': seconds, 'speedup': t_serial / t_cluster,
+                    'plain_s': t_plain, 'plain_speedup': t_serial / t_plain,
                     'ceiling': workers * t_serial / max(seconds)})
         overhead = chunk_overhead(runner)
         sizes = chunk_sizes(side, runner)
@@ -216,7 +225,8 @@ def speedup(side, workers, rounds=ROUNDS):
         runner.close()
     same_threaded, diff_threaded = difference(serial, threaded)
     median = {name: statistics.median(row[name] for row in rows)
-              for name in ('serial_s', 'cluster_s', 'speedup', 'ceiling', 'client_cpu_s')}
+              for name in ('serial_s', 'cluster_s', 'speedup', 'ceiling', 'client_cpu_s',
+                           'plain_s', 'plain_speedup')}
     out.update(serial_threads=serial_threads, startup_s=startup,
                worker_kernel_threads=worker_threads, idle=idle, round=rows, median=median,
                reached=statistics.median(row['speedup'] / row['ceiling'] for row in rows),
@@ -226,7 +236,8 @@ def speedup(side, workers, rounds=ROUNDS):
                over_threaded=t_threaded / median['cluster_s'],
                identical=identical and same_threaded,
                max_difference=max(largest, diff_threaded), overhead=overhead,
-               chunk_sizes=sizes)
+               chunk_sizes=sizes,
+               ours_faster=sum(row['cluster_s'] < row['plain_s'] for row in rows))
     return out
 
 
@@ -293,28 +304,27 @@ def idle_cpu(workers, seconds=IDLE_S):
             'children_ms_per_s': sorted(spent[1:], reverse=True)}
 
 
-def idle_with_dask_defaults(workers):
+@contextlib.contextmanager
+def dask_defaults_cluster(workers):
     """
-    Return :func:`idle_cpu` of a second local cluster with Dask's own background intervals.
+    Yield ``(executor, settings)``: a second local cluster with Dask's own settings.
 
-    The cluster as :meth:`execution.DaskExecutor.local` starts it, but for the settings of
-    :data:`execution.LOCAL_CLUSTER_CONFIG` that only make background work rarer (the
-    profiler stays off): what those settings save.
+    Started as :meth:`execution.DaskExecutor.local` starts it, but for every setting of
+    :data:`execution.LOCAL_CLUSTER_CONFIG`, which are Dask's own here (``settings``): what
+    those settings change.
     """
     import dask
 
-    quiet = dict(execution.LOCAL_CLUSTER_CONFIG)
-    defaults = {name: dask.config.get(name) for name in quiet
-                if name != 'distributed.worker.profile.enabled'}
-    execution.LOCAL_CLUSTER_CONFIG.update(defaults)
+    ours = dict(execution.LOCAL_CLUSTER_CONFIG)
+    settings = {name: dask.config.get(name) for name in ours}
+    execution.LOCAL_CLUSTER_CONFIG.update(settings)
     try:
-        with execution.DaskExecutor.local(workers) as other:
-            time.sleep(1.0)
-            return dict(idle_cpu(set(other.client.run(os.getpid).values())),
-                        settings=defaults)
+        plain = execution.DaskExecutor.local(workers)
     finally:
         execution.LOCAL_CLUSTER_CONFIG.clear()
-        execution.LOCAL_CLUSTER_CONFIG.update(quiet)
+        execution.LOCAL_CLUSTER_CONFIG.update(ours)
+    with plain:
+        yield plain, settings
 
 
 def serial_child(side):
@@ -459,7 +469,8 @@ def report_speedup(s, workers):
         print(f'   round {k}: serial {r["serial_s"]:.2f} s ({_phases(r["serial_elapsed"])}), '
               f'{workers} workers {r["cluster_s"]:.2f} s ({_phases(r["cluster_elapsed"])}; '
               f'CPU s per worker {cpu}, client {r["client_cpu_s"]:.2f}): '
-              f'{r["speedup"]:.2f}x; ceiling {r["ceiling"]:.2f}x ({copies} s); reached '
+              f'{r["speedup"]:.2f}x; with Dask\'s own settings {r["plain_s"]:.2f} s: '
+              f'{r["plain_speedup"]:.2f}x; ceiling {r["ceiling"]:.2f}x ({copies} s); reached '
               f'{r["speedup"] / r["ceiling"]:.0%}')
     print(f'   serial: this process, kernel on {s["serial_threads"]} thread; {workers} local '
           f'workers: 1 process, 1 thread each, kernel threads on the workers '
@@ -470,7 +481,9 @@ def report_speedup(s, workers):
           f'{m["cluster_s"]:.2f} s, speed-up {workers} workers / serial {m["speedup"]:.2f}x '
           f'(goal >= 1.7x; {s["speedup_with_startup"]:.2f}x with the cluster start-up '
           f'{s["startup_s"]:.2f} s), ceiling {m["ceiling"]:.2f}x, the workers reached '
-          f'{s["reached"]:.0%} of the ceiling (median of the rounds)')
+          f'{s["reached"]:.0%} of the ceiling (median of the rounds); the same workers with '
+          f"Dask's own settings (not LOCAL_CLUSTER_CONFIG's) {m['plain_speedup']:.2f}x, "
+          f'faster in {s["ours_faster"]} of {s["rounds"]} rounds')
     print(f'   in-process threaded (kernel on {s["threaded_threads"]} threads): '
           f'{s["threaded_s"]:.2f} s ({_phases(s["threaded_elapsed"])}; CPU '
           f'{s["threaded_cpu_s"]:.2f} s) = {s["threaded_speedup"]:.2f}x the median serial; '
@@ -478,11 +491,12 @@ def report_speedup(s, workers):
     i = s['idle']
     children = ', '.join(f'{c:.0f}' for c in i['children_ms_per_s'])
     d = i['dask_defaults']
-    names = ', '.join(f'{".".join(k.split(".")[-2:])} {v}' for k, v in d['settings'].items())
+    names = ', '.join(f'{".".join(k.split(".")[-2:])} {v}' for k, v in d['settings'].items()
+                      if 'profile' not in k)
     others = ', '.join(f'{c:.0f}' for c in d['children_ms_per_s'])
     print(f'   the idle cluster over {i["seconds"]:.0f} s: this process (scheduler, nannies, '
           f'client) {i["client_ms_per_s"]:.0f} ms of CPU a second, each worker {children}; '
-          f"with Dask's own intervals ({names}) {d['client_ms_per_s']:.0f} ms and {others}")
+          f"with Dask's own settings ({names}) {d['client_ms_per_s']:.0f} ms and {others}")
     print(f'   maps identical (serial, threaded, workers, every round): {s["identical"]}, '
           f'largest difference {s["max_difference"]:.3g}')
     median_serial = m['serial_s']

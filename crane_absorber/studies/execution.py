@@ -70,6 +70,7 @@ LOCAL_CLUSTER_CONFIG = {
     'distributed.admin.tick.interval': '1s',
     'distributed.admin.system-monitor.interval': '10s',
     'distributed.worker.memory.monitor-interval': '1s',
+    'distributed.scheduler.worker-saturation': 1.0,
 }
 """Dask settings of a local cluster (its scheduler, nannies and workers take them at start):
 the background work of every process on the cores the chunks run on, made rarer.
@@ -81,10 +82,15 @@ the background work of every process on the cores the chunks run on, made rarer.
 - The event-loop watchdog tick (it only warns of a blocked loop) every 1 s, not 20 ms; the
   system monitor (the dashboard's CPU and memory plots) every 10 s, not 0.5 s; the nannies'
   memory check of their worker every 1 s, not 0.1 s.
+- A worker is sent its next chunk when it has finished one (worker saturation 1.0), not
+  one more to queue behind the running one (Dask's 1.1 on a one-thread worker): a chunk
+  queued behind a slow one waited there while the other worker ran out of work. A study's
+  chunks are long, so the round trip this adds (a few ms a chunk) is small.
 
-An idle local cluster of 2 workers used 36-45 ms of CPU a second in this process (the
-scheduler and the nannies run here) and 12-24 ms in each worker with Dask's intervals, and
-6-11 and 2-6 ms with these (bench/bench_distributed.py: the idle cluster)."""
+bench/bench_distributed.py runs the same map on a second cluster with Dask's own settings
+in every round, and measures both clusters idle. An idle local cluster of 2 workers
+used 36-54 ms of CPU a second in this process (the scheduler and the nannies run here) and
+12-38 ms in each worker with Dask's settings, and 6-12 and 2-6 ms with these."""
 
 CLUSTER_HELP = """\
 where it runs: in this process by default (nothing started; the compiled kernel on every
@@ -295,7 +301,9 @@ class DaskExecutor:
         ready = {}
         # The results are fetched on the client's event loop as the chunks complete (not
         # one blocking round trip per chunk here): half the client's CPU per chunk.
-        queue = as_completed(with_results=True, raise_errors=False)
+        # On this client's event loop: not on the default client's, which is the last
+        # one made in this process (a map on one of two clusters hung there).
+        queue = as_completed(loop=self.client.loop, with_results=True, raise_errors=False)
         sent = (self.client.scatter(list(shared), broadcast=True, hash=False)
                 if shared else [])
 

@@ -9,6 +9,7 @@ are in test/tools/test_cluster_tools.py.
 
 import os
 import signal
+import threading
 import time
 import traceback
 
@@ -206,6 +207,22 @@ def test_ordered_results_come_in_order_and_no_chunk_runs_far_ahead(two_workers):
     assert started >= ahead - 1 - queued > execution.IN_FLIGHT_PER_THREAD * 2, got
 
 
+def test_a_study_runs_on_its_own_cluster_when_another_client_was_made_after_it(two_workers):
+    """Dask's default client is the last one made: the study must not use that one's loop."""
+    serial = small_map(chunk=1000)
+    with execution.DaskExecutor.local(1) as later:
+        got = []
+        for executor in (two_workers, later, two_workers):
+            worker = threading.Thread(target=lambda e=executor: got.append(
+                small_map(chunk=7, executor=e)), daemon=True)
+            worker.start()
+            worker.join(120)
+            assert not worker.is_alive(), 'a map on one of two clusters did not finish'
+    assert len(got) == 3
+    for result in got:
+        assert_same_map(result, serial)
+
+
 def test_local_workers_run_the_kernel_on_one_thread(two_workers):
     from crane_absorber import kernels
 
@@ -244,6 +261,9 @@ def test_local_workers_take_every_quieter_setting_and_this_process_keeps_its_own
 
     scheduler = two_workers.client.run_on_scheduler(intervals)  # the scheduler runs here
     assert (scheduler['tick'], scheduler['monitor']) == (1000, 10000)
+    saturation = two_workers.client.run_on_scheduler(
+        lambda dask_scheduler: dask_scheduler.WORKER_SATURATION)
+    assert saturation == 1.0
     for worker in two_workers.client.run(intervals).values():
         assert (worker['tick'], worker['monitor'], worker['memory_monitor']) == (1000, 10000, 1000)
 
