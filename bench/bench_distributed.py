@@ -23,9 +23,8 @@ Three measurements, every ratio taken in this one run:
    serial map at the same moment, no scheduler at all: 2 x serial / their wall time is what
    this machine's two cores give on this work, the most two workers could reach. The
    serial map, the map on the workers and the ceiling run in turn, ``--rounds`` times
-   (default 5): this VM's speed on this vectorised work drifts by tens of per cent from one
-   minute to the next (its cores are shared with others on the host; a scalar dependency
-   chain keeps its speed), so each round compares runs seconds apart, and the medians over
+   (default 5): this VM's speed on this work drifts by tens of per cent from one minute to
+   the next, so each round compares runs seconds apart, and the medians over
    the rounds are the figures. Also the CPU an idle cluster uses (its background work on
    the cores the chunks share), and the map on the workers at other chunk sizes (with each
    worker's idle time between its chunks).
@@ -171,7 +170,7 @@ def speedup(side, workers, rounds=ROUNDS):
 
     The serial map, the map on the workers and the ceiling run one after another in each of
     ``rounds`` rounds: this machine's speed drifts by tens of per cent from one minute to the
-    next (its cores are shared on the host), so each round's ratios compare runs seconds
+    next, so each round's ratios compare runs seconds
     apart and the medians over the rounds are the figures.
     """
     nonlinear_map(6)                         # load the kernel here before timing
@@ -191,25 +190,16 @@ def speedup(side, workers, rounds=ROUNDS):
         maps.steady_map('tri_pendulum', *axes(4), fixed(), method='nonlinear', chunk=2,
                         executor=runner)
         idle = idle_cpu(set(client.run(os.getpid).values()))
-        with dask_defaults_cluster(workers) as (plain, settings), \
-                SerialCopies(side, workers) as copies:
-            plain.client.run(nonlinear_map, 6)
-            # This process now holds both clusters' schedulers and nannies: the first
-            # cluster's share, measured above, is taken off.
-            other = idle_cpu(set(plain.client.run(os.getpid).values()))
-            other['client_ms_per_s'] -= idle['client_ms_per_s']
-            idle['dask_defaults'] = dict(other, settings=settings)
+        with SerialCopies(side, workers) as copies:
             for _ in range(rounds):
                 with kernel_threads(1) as serial_threads:
                     t_serial, serial, cpu_serial = nonlinear_map(side)
                 cpu_before = client.run(worker_cpu)
                 t_cluster, cluster, cpu_client = nonlinear_map(side, runner)
                 cpu_after = client.run(worker_cpu)
-                t_plain, plain_map, _ = nonlinear_map(side, plain)
                 seconds = copies.run()
-                for other in (cluster, plain_map):
-                    same, diff = difference(serial, other)
-                    identical, largest = identical and same, max(largest, diff)
+                same, diff = difference(serial, cluster)
+                identical, largest = identical and same, max(largest, diff)
                 rows.append({
                     'serial_s': t_serial, 'serial_elapsed': serial.elapsed,
                     'serial_cpu_s': cpu_serial, 'cluster_s': t_cluster,
@@ -217,16 +207,30 @@ def speedup(side, workers, rounds=ROUNDS):
                     'worker_cpu_s': [cpu_after[w][0] - cpu_before[w][0]
                                      for w in cpu_after if w in cpu_before],
                     'copies_s': seconds, 'speedup': t_serial / t_cluster,
-                    'plain_s': t_plain, 'plain_speedup': t_serial / t_plain,
                     'ceiling': workers * t_serial / max(seconds)})
         overhead = chunk_overhead(runner)
         sizes = chunk_sizes(side, runner)
     finally:
         runner.close()
+    # The same rounds (without the ceiling) on a cluster with Dask's own settings, once the
+    # first is closed: two clusters up at once would each run the other's background work
+    # on the same cores.
+    plain_rows = []
+    with dask_defaults_cluster(workers) as (plain, settings):
+        plain.client.run(nonlinear_map, 6)
+        idle['dask_defaults'] = dict(idle_cpu(set(plain.client.run(os.getpid).values())),
+                                     settings=settings)
+        for _ in range(rounds):
+            with kernel_threads(1):
+                t_serial, serial, _ = nonlinear_map(side)
+            t_plain, plain_map, _ = nonlinear_map(side, plain)
+            same, diff = difference(serial, plain_map)
+            identical, largest = identical and same, max(largest, diff)
+            plain_rows.append({'serial_s': t_serial, 'cluster_s': t_plain,
+                               'speedup': t_serial / t_plain})
     same_threaded, diff_threaded = difference(serial, threaded)
     median = {name: statistics.median(row[name] for row in rows)
-              for name in ('serial_s', 'cluster_s', 'speedup', 'ceiling', 'client_cpu_s',
-                           'plain_s', 'plain_speedup')}
+              for name in ('serial_s', 'cluster_s', 'speedup', 'ceiling', 'client_cpu_s')}
     out.update(serial_threads=serial_threads, startup_s=startup,
                worker_kernel_threads=worker_threads, idle=idle, round=rows, median=median,
                reached=statistics.median(row['speedup'] / row['ceiling'] for row in rows),
@@ -236,8 +240,8 @@ def speedup(side, workers, rounds=ROUNDS):
                over_threaded=t_threaded / median['cluster_s'],
                identical=identical and same_threaded,
                max_difference=max(largest, diff_threaded), overhead=overhead,
-               chunk_sizes=sizes,
-               ours_faster=sum(row['cluster_s'] < row['plain_s'] for row in rows))
+               chunk_sizes=sizes, plain_round=plain_rows,
+               plain_speedup=statistics.median(row['speedup'] for row in plain_rows))
     return out
 
 
@@ -469,8 +473,7 @@ def report_speedup(s, workers):
         print(f'   round {k}: serial {r["serial_s"]:.2f} s ({_phases(r["serial_elapsed"])}), '
               f'{workers} workers {r["cluster_s"]:.2f} s ({_phases(r["cluster_elapsed"])}; '
               f'CPU s per worker {cpu}, client {r["client_cpu_s"]:.2f}): '
-              f'{r["speedup"]:.2f}x; with Dask\'s own settings {r["plain_s"]:.2f} s: '
-              f'{r["plain_speedup"]:.2f}x; ceiling {r["ceiling"]:.2f}x ({copies} s); reached '
+              f'{r["speedup"]:.2f}x; ceiling {r["ceiling"]:.2f}x ({copies} s); reached '
               f'{r["speedup"] / r["ceiling"]:.0%}')
     print(f'   serial: this process, kernel on {s["serial_threads"]} thread; {workers} local '
           f'workers: 1 process, 1 thread each, kernel threads on the workers '
@@ -481,9 +484,12 @@ def report_speedup(s, workers):
           f'{m["cluster_s"]:.2f} s, speed-up {workers} workers / serial {m["speedup"]:.2f}x '
           f'(goal >= 1.7x; {s["speedup_with_startup"]:.2f}x with the cluster start-up '
           f'{s["startup_s"]:.2f} s), ceiling {m["ceiling"]:.2f}x, the workers reached '
-          f'{s["reached"]:.0%} of the ceiling (median of the rounds); the same workers with '
-          f"Dask's own settings (not LOCAL_CLUSTER_CONFIG's) {m['plain_speedup']:.2f}x, "
-          f'faster in {s["ours_faster"]} of {s["rounds"]} rounds')
+          f'{s["reached"]:.0%} of the ceiling (median of the rounds)')
+    plain = ', '.join(f'{r["speedup"]:.2f}x ({r["serial_s"]:.2f} / {r["cluster_s"]:.2f} s)'
+                      for r in s['plain_round'])
+    print(f"   then {s['rounds']} rounds of serial and the same workers with Dask's own "
+          f"settings (not LOCAL_CLUSTER_CONFIG's; the first cluster closed): {plain}; "
+          f'median {s["plain_speedup"]:.2f}x')
     print(f'   in-process threaded (kernel on {s["threaded_threads"]} threads): '
           f'{s["threaded_s"]:.2f} s ({_phases(s["threaded_elapsed"])}; CPU '
           f'{s["threaded_cpu_s"]:.2f} s) = {s["threaded_speedup"]:.2f}x the median serial; '
