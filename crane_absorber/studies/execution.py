@@ -87,10 +87,11 @@ the background work of every process on the cores the chunks run on, made rarer.
   queued behind a slow one waited there while the other worker ran out of work. A study's
   chunks are long, so the round trip this adds (a few ms a chunk) is small.
 
-bench/bench_distributed.py runs the same map on a second cluster with Dask's own settings
-in every round, and measures both clusters idle. An idle local cluster of 2 workers
-used 36-54 ms of CPU a second in this process (the scheduler and the nannies run here) and
-12-38 ms in each worker with Dask's settings, and 6-12 and 2-6 ms with these."""
+bench/bench_distributed.py also runs the map on a cluster with Dask's own settings, and
+measures both clusters idle: in five runs an idle local cluster of 2 workers used 44-60 ms
+of CPU a second in this process (the scheduler and the nannies run here) and 18-46 ms in
+each worker with Dask's settings, 8-12 and 2-6 ms with these. The map's time did not
+differ beyond this machine's noise (medians 1.61x and 1.62x the serial map)."""
 
 CLUSTER_HELP = """\
 where it runs: in this process by default (nothing started; the compiled kernel on every
@@ -206,7 +207,7 @@ class DaskExecutor:
 
     Chunks are submitted a few per worker thread ahead (:data:`IN_FLIGHT_PER_THREAD`) and
     gathered as they complete (in order: no more than :data:`AHEAD_PER_THREAD` a thread
-    beyond the next one to hand on); each future is released once its result is handed on. Dask
+    beyond the next one to hand on); each future is released once its result is here. Dask
     re-runs the tasks of a worker that dies (up to its ``allowed-failures``); as the chunk
     functions are pure, the result is the same.
 
@@ -301,10 +302,10 @@ class DaskExecutor:
         state = {'submitted': 0, 'next': 0}
         pending = {}
         ready = {}
-        # The results are fetched on the client's event loop as the chunks complete (not
-        # one blocking round trip per chunk here): half the client's CPU per chunk.
-        # On this client's event loop: not on the default client's, which is the last
-        # one made in this process (a map on one of two clusters hung there).
+        # The results are fetched on the client's event loop as the chunks complete, not
+        # by one blocking round trip per chunk from here; on this client's loop, not the
+        # default client's (the last one made in this process: a map on the first of two
+        # clusters hung there).
         queue = as_completed(loop=self.client.loop, with_results=True, raise_errors=False)
         sent = (self.client.scatter(list(shared), broadcast=True, hash=False)
                 if shared else [])

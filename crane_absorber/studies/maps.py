@@ -55,9 +55,9 @@ cluster). The result does not depend on it. In this process any size runs as fas
 cluster each chunk costs the client and the scheduler a few ms of CPU on the cores the
 chunks share, so fewer, larger chunks are faster, until too few are left to balance the
 workers: a 200 x 200 nonlinear map (a chunk of 5000 points runs about 0.3 s) on 2 local
-workers ran fastest in chunks of 4000-5000 points, a few per cent faster than in chunks of
-2500 and far faster than in chunks of 625 or 10000 (bench/bench_distributed.py: the
-chunk-size rows)."""
+workers ran fastest in chunks of 2500-5000 points, barely faster than one process in
+chunks of 625 and a little slower in chunks of 10000, four for two workers
+(bench/bench_distributed.py: the chunk-size rows)."""
 
 
 # --------------------------------------------------------------------------------------------
