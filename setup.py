@@ -67,6 +67,9 @@ def data_files():
     return entries
 
 
+ENTRY = {'sim': 'run'}
+"""Entry functions other than ``main`` (the sim's exits without the interpreter's teardown)."""
+
 setup(
     name=PACKAGE_NAME,
     version='0.1.0',
@@ -81,7 +84,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            '{0} = {1}.tools.{0}:main'.format(name, PACKAGE_NAME) for name in existing_tools()
+            '{0} = {1}.tools.{0}:{2}'.format(name, PACKAGE_NAME, ENTRY.get(name, 'main'))
+            for name in existing_tools()
         ],
     },
 )

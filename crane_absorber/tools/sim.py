@@ -302,5 +302,36 @@ def main(argv=None):
     return command(args.config, ros_argv, args.executor)
 
 
+def run(argv=None):
+    """
+    Entry point of the ``sim`` executable: :func:`main`, then leave the process at once.
+
+    Once :func:`main` has returned, the node is destroyed (its bag finished and closed)
+    and ROS is shut down. What is left is the interpreter's teardown of its modules and the
+    middleware's C++ destructors: 0.35-0.6 s of one core here, which under load broke the
+    promise that SIGINT and SIGTERM end the process within a second. This flushes Python's
+    and C's output buffers and exits with ``main``'s status, without that teardown (about
+    0.04 s from the signal to the exit).
+    """
+    status = main(argv)
+    leave(0 if status is None else int(status))
+
+
+def leave(status):
+    """Flush stdout and stderr (Python's and C's stdio), then ``os._exit(status)``."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (AttributeError, OSError, ValueError):
+            pass
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (AttributeError, OSError):
+        pass
+    os._exit(status)
+
+
 if __name__ == '__main__':
-    sys.exit(main())
+    run()
