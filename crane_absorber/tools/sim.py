@@ -308,10 +308,10 @@ def run(argv=None):
 
     Once :func:`main` has returned, the node is destroyed (its bag finished and closed)
     and ROS is shut down. What is left is the interpreter's teardown of its modules and the
-    middleware's C++ destructors: 0.35-0.6 s of one core here, which under load broke the
+    middleware's C++ destructors: 0.4-0.6 s of one core here, which under load broke the
     promise that SIGINT and SIGTERM end the process within a second. This flushes Python's
-    and C's output buffers and exits with ``main``'s status, without that teardown (about
-    0.04 s from the signal to the exit).
+    and C's output buffers and exits with ``main``'s status, without that teardown: about
+    0.06 s from the signal to the exit (bench/bench_sim_exit.py).
     """
     status = main(argv)
     leave(0 if status is None else int(status))

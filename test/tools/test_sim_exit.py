@@ -2,7 +2,7 @@
 The sim executable leaves without the interpreter's teardown, its output and status kept.
 
 :func:`crane_absorber.tools.sim.run` ends the process with ``os._exit`` once the node is
-destroyed and ROS shut down (the teardown took 0.35-0.6 s of one core and put the
+destroyed and ROS shut down (the teardown took 0.4-0.6 s of one core and put the
 one-second exit on SIGINT at risk). What it must still do: flush what Python and C wrote
 and keep the exit status. The node's own exits are in test/ros/test_node_process.py.
 """
