@@ -124,7 +124,10 @@ def test_an_interrupt_cancels_the_chunks_on_the_cluster(two_workers):
 
 def test_a_worker_killed_mid_map_is_survived_with_the_identical_map():
     """Kill the process of a worker that is running a chunk; Dask re-runs its chunks."""
-    serial = maps.steady_map('below', X, Y, FIXED, periods_settle=16, periods_measure=1,
+    # Chunks long against a round trip (about 50 ms each here), so that a worker is busy
+    # when a result comes back: a worker is sent its next chunk only when it is free.
+    settle = 2000
+    serial = maps.steady_map('below', X, Y, FIXED, periods_settle=settle, periods_measure=1,
                              chunk=1000)
     with execution.DaskExecutor.local(2) as runner:
         client = runner.client
@@ -139,8 +142,9 @@ def test_a_worker_killed_mid_map_is_survived_with_the_identical_map():
                 killed[busy[0]] = pids[busy[0]]
                 os.kill(pids[busy[0]], signal.SIGKILL)
 
-        result = maps.steady_map('below', X, Y, FIXED, periods_settle=16, periods_measure=1,
-                                 chunk=2, executor=runner, progress=kill_once)
+        result = maps.steady_map('below', X, Y, FIXED, periods_settle=settle,
+                                 periods_measure=1, chunk=2, executor=runner,
+                                 progress=kill_once)
         assert killed, 'no worker was busy when the first chunk came back'
         (address, pid), = killed.items()
         assert pid not in client.run(os.getpid).values()     # that process is gone
