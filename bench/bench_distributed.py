@@ -313,21 +313,14 @@ def dask_defaults_cluster(workers):
     """
     Yield ``(executor, settings)``: a second local cluster with Dask's own settings.
 
-    Started as :meth:`execution.DaskExecutor.local` starts it, but for every setting of
-    :data:`execution.LOCAL_CLUSTER_CONFIG`, which are Dask's own here (``settings``): what
+    Started by :meth:`execution.DaskExecutor.local` with, for every setting of
+    :data:`execution.LOCAL_CLUSTER_CONFIG`, Dask's own value here (``settings``): what
     those settings change.
     """
     import dask
 
-    ours = dict(execution.LOCAL_CLUSTER_CONFIG)
-    settings = {name: dask.config.get(name) for name in ours}
-    execution.LOCAL_CLUSTER_CONFIG.update(settings)
-    try:
-        plain = execution.DaskExecutor.local(workers)
-    finally:
-        execution.LOCAL_CLUSTER_CONFIG.clear()
-        execution.LOCAL_CLUSTER_CONFIG.update(ours)
-    with plain:
+    settings = {name: dask.config.get(name) for name in execution.LOCAL_CLUSTER_CONFIG}
+    with execution.DaskExecutor.local(workers, config=settings) as plain:
         yield plain, settings
 
 

@@ -76,9 +76,7 @@ LOCAL_CLUSTER_CONFIG = {
 the background work of every process on the cores the chunks run on, made rarer.
 
 - No statistical profiler (the dashboard's Profile page). It samples the running chunk's
-  stack every 10 ms in each worker's event loop: 0.16-0.22 s of a worker's CPU in a 1.5 s
-  map here, against 0.06-0.09 s without it (bench/bench_distributed.py's map, 2 workers on
-  2 cores).
+  stack every 10 ms in each worker's event loop, on the cores the chunks run on.
 - The event-loop watchdog tick (it only warns of a blocked loop) every 1 s, not 20 ms; the
   system monitor (the dashboard's CPU and memory plots) every 10 s, not 0.5 s; the nannies'
   memory check of their worker every 1 s, not 0.1 s.
@@ -224,14 +222,16 @@ class DaskExecutor:
         self.cluster = cluster
 
     @classmethod
-    def local(cls, workers):
+    def local(cls, workers, config=None):
         """
         Start a LocalCluster of ``workers`` processes (one thread each) on 127.0.0.1.
 
         Each worker runs the compiled batch kernel on one thread (:data:`LOCAL_WORKER_ENV`),
-        so that N workers use N cores and do not oversubscribe them, and no statistical
-        profiler (:data:`LOCAL_CLUSTER_CONFIG`).
+        so that N workers use N cores and do not oversubscribe them. The cluster takes the
+        Dask settings ``config`` (default :data:`LOCAL_CLUSTER_CONFIG`: no statistical
+        profiler, rarer background work).
         """
+        config = LOCAL_CLUSTER_CONFIG if config is None else config
         workers = check_positive_int('workers', workers)
         try:
             import dask
@@ -239,7 +239,7 @@ class DaskExecutor:
         except ImportError as exc:
             raise ClusterError(f'--workers needs dask and distributed: {exc}') from None
         try:
-            with dask.config.set(LOCAL_CLUSTER_CONFIG):   # the workers take it at start
+            with dask.config.set(config):   # the scheduler, nannies and workers take it
                 cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                        processes=True, host='127.0.0.1',
                                        dashboard_address='127.0.0.1:0',

@@ -272,6 +272,17 @@ def test_local_workers_take_every_quieter_setting_and_this_process_keeps_its_own
         assert (worker['tick'], worker['monitor'], worker['memory_monitor']) == (1000, 10000, 1000)
 
 
+def test_a_local_cluster_takes_other_settings_when_given():
+    with execution.DaskExecutor.local(1, config={
+            'distributed.scheduler.worker-saturation': 1.1}) as runner:
+        saturation = runner.client.run_on_scheduler(
+            lambda dask_scheduler: dask_scheduler.WORKER_SATURATION)
+        tick = runner.client.run(lambda dask_worker: dask_worker.periodic_callbacks[
+            'tick'].callback_time)
+    assert saturation == 1.1
+    assert set(tick.values()) == {20}       # Dask's own: LOCAL_CLUSTER_CONFIG not applied
+
+
 def test_a_streamed_map_on_two_workers_is_the_serial_map(two_workers):
     serial = small_map(chunk=1000)
     parts = []
