@@ -2,6 +2,7 @@
 
 from bag_messages import expected_messages, T0, write_sample
 from crane_absorber import bags
+from mcap.reader import make_reader
 import pytest
 import yaml
 
@@ -71,7 +72,15 @@ def test_damaged_chunk_bytes_raise_corrupt_bag_error(tmp_path, compression):
     path = write_sample(tmp_path / 'run', ticks=100, chunk_size=2048, compression=compression)
     mcap_file = path / 'run_0.mcap'
     data = bytearray(mcap_file.read_bytes())
-    middle = len(data) // 3
+    # Inside the records of the second chunk (the file's layout moves from run to run: the
+    # serialiser's alignment padding holds leftovers, so the compressed sizes differ, and a
+    # fixed offset once fell outside every chunk).
+    with open(mcap_file, 'rb') as stream:
+        chunks = sorted(make_reader(stream).get_summary().chunk_indexes,
+                        key=lambda c: c.chunk_start_offset)
+    assert len(chunks) >= 3
+    chunk = chunks[1]
+    middle = chunk.chunk_start_offset + chunk.chunk_length // 2
     data[middle:middle + 64] = bytes(64)
     mcap_file.write_bytes(bytes(data))
     with pytest.raises(bags.CorruptBagError):
