@@ -67,7 +67,7 @@ ETA_RANGE = (6.0, 30.0)
 MU_RANGE = (0.005, 0.3)
 FIXED = {'n': 1.0, 'd1': 0.05, 'd2': 0.04, 'f1': 0.002}
 CHUNK = maps.DEFAULT_CHUNK
-ROUNDS = 5
+ROUNDS = 9
 """Rounds of serial, workers and ceiling (the medians are the figures)."""
 IDLE_S = 5.0
 """Seconds over which the idle cluster's CPU is measured."""

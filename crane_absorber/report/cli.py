@@ -99,6 +99,8 @@ def command(out, quick=False, sections=None, stream=None, workers=None, schedule
     settings = QUICK if quick else Settings()
     try:
         with execution.opened(workers, scheduler) as runner:
+            for text in runner.warnings:
+                print(f'WARNING: {text}', file=sys.stderr)
             print(f'studies run {runner.describe()}', file=stream, flush=True)
             build(out, dataclasses.replace(settings, executor=runner), chosen, stream)
     except (ParameterError, StudyError) as exc:

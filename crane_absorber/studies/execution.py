@@ -33,8 +33,13 @@ starts nothing and needs neither. No matplotlib, no rclpy.
 from collections.abc import Sequence
 import contextlib
 from dataclasses import dataclass
+import functools
+import hashlib
 import logging
 import os
+import platform
+import threading
+import time
 import uuid
 
 from crane_absorber import kernels, progress as progress_mod
@@ -54,6 +59,13 @@ is done (test_distributed: a slow first chunk)."""
 
 CONNECT_TIMEOUT = 10.0
 """Seconds to reach an existing scheduler."""
+
+WORKERS_TIMEOUT = 30.0
+"""Seconds to wait for a first worker of an existing scheduler, and that a study waits on a
+cluster that lost every worker before it gives up (its chunks would wait for ever)."""
+
+NAMED_LIMIT = 3
+"""Workers named in a message about the workers (then 'and N more')."""
 
 REASON_LIMIT = 300
 """Longest error text of a failed chunk in a :class:`ChunkError`, characters."""
@@ -102,10 +114,13 @@ cores of a 2-core machine; its start-up took 1.1-5.8 s here). --scheduler tcp://
     CRANE_ABSORBER_THREADS=1 dask worker tcp://10.0.0.5:8786 --nworkers 2 --nthreads 1 \\
         --no-dashboard              # on each node: a worker a core, the kernel on 1 thread
 
-The workers need the same crane_absorber (and numpy/scipy) installed; what travels to them
-is one chunk at a time: for a map its builder, the two axes and the settings (each chunk
-builds its own points on the worker), for the other studies the parameter arrays of its
-realisations or curves, a few hundred kB at most, and its result back. A map's results
+The workers need the same crane_absorber (and numpy/scipy) installed: --scheduler waits up
+to 30 s for a first worker, then refuses workers without crane_absorber or with other code
+(a digest of its source) and warns of other numpy/scipy/numba; a study stops when its
+cluster has had no worker for 30 s. What travels to them is one chunk at a time: for a
+map its builder, the two axes and the settings (each chunk builds its own points on the
+worker), for the other studies the parameter arrays of its realisations or curves, a few
+hundred kB at most, and its result back. A map's results
 come back in chunk order and its CSV is written as they arrive: no whole map is held. The
 result is the same bit for bit whatever the chunk size and wherever it runs. Chunk size:
 large enough that the few ms of client and scheduler CPU a chunk costs are small against
@@ -174,10 +189,123 @@ def call_chunk_with(function, shared, args):
     return call_chunk(function, tuple(shared) + tuple(args))
 
 
+def tree_digest(root):
+    """
+    Return a digest of the Python source under the folder ``root`` (16 hex digits).
+
+    The relative path and the bytes of every ``.py`` file, in path order: two copies of the
+    same code give the same digest wherever they lie.
+    """
+    files = []
+    for folder, dirs, names in os.walk(root):
+        dirs[:] = sorted(d for d in dirs if d != '__pycache__')
+        files += [os.path.join(folder, n) for n in names if n.endswith('.py')]
+    digest = hashlib.sha256()
+    for path in sorted(files, key=lambda f: os.path.relpath(f, root)):
+        digest.update(os.path.relpath(path, root).replace(os.sep, '/').encode() + b'\0')
+        with open(path, 'rb') as stream:
+            digest.update(stream.read() + b'\0')
+    return digest.hexdigest()[:16]
+
+
+@functools.lru_cache(maxsize=1)
+def source_digest():
+    """Return :func:`tree_digest` of crane_absorber as imported in this process (once)."""
+    import crane_absorber
+
+    return tree_digest(os.path.dirname(os.path.abspath(crane_absorber.__file__)))
+
+
+def worker_identity():
+    """
+    Return what a study's results depend on in this process (run on every worker at connect).
+
+    crane_absorber's version, source digest (:func:`source_digest`) and folder, and the
+    versions of Python and of the numeric libraries (numba None when it is missing or the
+    kernels are off: the numpy path runs).
+    """
+    import crane_absorber
+    import numpy
+    import scipy
+
+    return {'crane_absorber': crane_absorber.__version__, 'source': source_digest(),
+            'folder': os.path.dirname(os.path.abspath(crane_absorber.__file__)),
+            'python': platform.python_version(), 'numpy': numpy.__version__,
+            'scipy': scipy.__version__,
+            'numba': kernels.numba_version() if kernels.available() else None}
+
+
+IDENTITY_WARNED = ('python', 'numpy', 'scipy', 'numba')
+"""Parts of :func:`worker_identity` that may differ between here and a worker, with a
+warning: the results may then differ from this process's in the last bits."""
+
+
+def _reason(exc):
+    """Return an exception as ``Kind: text`` (only the text of Dask's plain Exception)."""
+    kind = type(exc).__name__
+    return cut(exc) if kind == 'Exception' else f'{kind}: {cut(exc)}'
+
+
+def _named(workers):
+    """Return up to :data:`NAMED_LIMIT` worker addresses, then how many more."""
+    workers = sorted(workers)
+    shown = ', '.join(workers[:NAMED_LIMIT])
+    more = len(workers) - NAMED_LIMIT
+    return shown + (f' and {more} more' if more > 0 else '')
+
+
+def compare_workers(here, identities):
+    """
+    Return the warnings about the workers' :func:`worker_identity` against ``here``.
+
+    Parameters
+    ----------
+    here : dict
+        :func:`worker_identity` of this process.
+    identities : dict
+        Worker address -> its identity, or the exception its call raised (a worker that
+        cannot import crane_absorber cannot even load the function).
+
+    Raises
+    ------
+    ClusterError
+        A worker cannot run crane_absorber's chunks, or runs other crane_absorber code.
+
+    """
+    broken = {w: r for w, r in identities.items() if not isinstance(r, dict)}
+    if broken:
+        worker, reason = sorted(broken.items())[0]
+        raise ClusterError(f'{len(broken)} of {len(identities)} workers cannot run '
+                           f"crane_absorber's chunks ({_named(broken)}): "
+                           f'{_reason(reason)}; install the same '
+                           f'crane_absorber {here["crane_absorber"]} on every worker')
+    other = {w: r for w, r in identities.items()
+             if (r.get('crane_absorber'), r.get('source')) !=
+             (here['crane_absorber'], here['source'])}
+    if other:
+        worker, theirs = sorted(other.items())[0]
+        raise ClusterError(
+            f'{len(other)} of {len(identities)} workers run other crane_absorber code than '
+            f'this process ({_named(other)}): {worker} has {theirs.get("crane_absorber")} '
+            f'(source {theirs.get("source")}) in {cut(theirs.get("folder"), 120)}, here '
+            f'{here["crane_absorber"]} (source {here["source"]}) in '
+            f'{cut(here["folder"], 120)}: install the same code on every worker')
+    notes = []
+    for part in IDENTITY_WARNED:
+        differ = {w: r.get(part) for w, r in identities.items() if r.get(part) != here[part]}
+        if differ:
+            seen = ', '.join(sorted({str(v) for v in differ.values()}))
+            notes.append(f'{len(differ)} of {len(identities)} workers have {part} {seen}, '
+                         f'this process {here[part]} ({_named(differ)}): results may differ '
+                         "from this process's in the last bits")
+    return notes
+
+
 class InProcess:
     """Run the chunks here, one after another (the default; starts nothing)."""
 
     workers = 1
+    warnings = ()
 
     def describe(self):
         """Return where the chunks run, as one phrase."""
@@ -199,6 +327,49 @@ class InProcess:
         return False
 
 
+class _Watchdog:
+    """
+    Cancel a study's chunks once its cluster has had no worker for ``timeout`` seconds.
+
+    Dask keeps a task waiting while no worker can run it, and the study would wait for ever
+    (e.g. every worker died on what it was sent). This thread asks the scheduler for its
+    workers every second; the chunks it cancels come back to the study as cancelled.
+    """
+
+    def __init__(self, client, pending, lock, timeout):
+        self.client, self.pending, self.lock = client, pending, lock
+        self.timeout = float(timeout)
+        self.every = min(1.0, self.timeout / 4.0)
+        self.fired = False
+        self.stopping = threading.Event()
+        self.thread = threading.Thread(target=self._watch, daemon=True,
+                                       name='crane_absorber-no-worker-watchdog')
+        self.thread.start()
+
+    def _watch(self):
+        since = None
+        while not self.stopping.wait(self.every):
+            try:
+                workers = self.client.nthreads()
+            except Exception:  # noqa: BLE001 - a lost scheduler: the study's futures tell
+                continue
+            if workers:
+                since = None
+                continue
+            since = time.monotonic() if since is None else since
+            if time.monotonic() - since >= self.timeout:
+                self.fired = True
+                with self.lock:
+                    futures = [future for _, future in self.pending.values()]
+                self.client.cancel(futures, force=True)
+                return
+
+    def stop(self):
+        """Stop watching (and wait for the thread)."""
+        self.stopping.set()
+        self.thread.join()
+
+
 class DaskExecutor:
     """
     Run the chunks on a Dask cluster through a ``distributed.Client``.
@@ -217,9 +388,11 @@ class DaskExecutor:
 
     """
 
-    def __init__(self, client, cluster=None):
+    def __init__(self, client, cluster=None, workers_timeout=None):
         self.client = client
         self.cluster = cluster
+        self.warnings = []
+        self.workers_timeout = WORKERS_TIMEOUT if workers_timeout is None else workers_timeout
 
     @classmethod
     def local(cls, workers, config=None):
@@ -250,9 +423,17 @@ class DaskExecutor:
         return cls(Client(cluster), cluster)
 
     @classmethod
-    def connect(cls, address, timeout=None):
-        """Connect to the scheduler at ``address`` (``tcp://HOST:PORT``) within ``timeout`` s."""
+    def connect(cls, address, timeout=None, workers_timeout=None):
+        """
+        Connect to the scheduler at ``address`` (``tcp://HOST:PORT``) and check its workers.
+
+        The scheduler must answer within ``timeout`` s (:data:`CONNECT_TIMEOUT`) and have a
+        worker within ``workers_timeout`` s (:data:`WORKERS_TIMEOUT`); every worker must run
+        the same crane_absorber code as this process (:func:`compare_workers`; differing
+        numeric libraries go to :attr:`warnings`).
+        """
         timeout = CONNECT_TIMEOUT if timeout is None else timeout
+        workers_timeout = WORKERS_TIMEOUT if workers_timeout is None else workers_timeout
         address = str(address).strip()
         if not address:
             raise ParameterError('scheduler', address, 'a scheduler address such as '
@@ -266,7 +447,34 @@ class DaskExecutor:
         except (OSError, ValueError, TypeError) as exc:
             raise ClusterError(f'cannot reach the Dask scheduler at {cut(address)} within '
                                f'{timeout:g} s: {cut(exc)}') from None
-        return cls(client)
+        runner = cls(client, workers_timeout=workers_timeout)
+        try:
+            runner.check_workers(workers_timeout)
+        except BaseException:
+            client.close()
+            raise
+        return runner
+
+    def check_workers(self, timeout=None):
+        """
+        Wait up to ``timeout`` s for a first worker, then check every worker's code.
+
+        Raises
+        ------
+        ClusterError
+            No worker in time, or one that cannot run or runs other crane_absorber code.
+
+        """
+        timeout = WORKERS_TIMEOUT if timeout is None else timeout
+        address = self.client.scheduler.address
+        try:
+            self.client.wait_for_workers(1, timeout=timeout)
+        except (TimeoutError, OSError):
+            raise ClusterError(f'the Dask scheduler at {address} has no workers after '
+                               f'{timeout:g} s: start some, e.g. dask worker {address} '
+                               '--nthreads 1') from None
+        identities = self.client.run(worker_identity, on_error='return')
+        self.warnings = compare_workers(worker_identity(), identities)
 
     @property
     def workers(self):
@@ -301,14 +509,20 @@ class DaskExecutor:
         chunks = chunks if isinstance(chunks, Sequence) else list(chunks)
         state = {'submitted': 0, 'next': 0}
         pending = {}
+        lock = threading.Lock()
         ready = {}
         # The results are fetched on the client's event loop as the chunks complete, not
         # by one blocking round trip per chunk from here; on this client's loop, not the
         # default client's (the last one made in this process: a map on the first of two
         # clusters hung there).
         queue = as_completed(loop=self.client.loop, with_results=True, raise_errors=False)
-        sent = (self.client.scatter(list(shared), broadcast=True, hash=False)
-                if shared else [])
+        try:
+            sent = (self.client.scatter(list(shared), broadcast=True, hash=False)
+                    if shared else [])
+        except Exception as exc:  # noqa: BLE001 - Dask sends a worker's failure as text
+            raise ClusterError(f'{label}: the workers did not take the arguments every chunk '
+                               f'shares ({_reason(exc)}); every worker needs the same '
+                               'crane_absorber as this process') from None
 
         def submit():
             while state['submitted'] < len(chunks) and len(pending) < limit and (
@@ -317,14 +531,17 @@ class DaskExecutor:
                 future = self.client.submit(call_chunk_with, function, sent,
                                             chunks[index].args,
                                             key=f'{label}-{token}-{index}', pure=False)
-                pending[future.key] = (index, future)
+                with lock:
+                    pending[future.key] = (index, future)
                 queue.add(future)
                 state['submitted'] += 1
 
         submit()
+        watchdog = _Watchdog(self.client, pending, lock, self.workers_timeout)
         try:
             for future, result in queue:
-                index, _ = pending.pop(future.key)
+                with lock:
+                    index, _ = pending.pop(future.key)
                 status = future.status
                 future.release()            # the result is here: the scheduler may forget it
                 if status == 'error':
@@ -335,6 +552,11 @@ class DaskExecutor:
                     if not isinstance(exc, OSError):
                         raise exc.with_traceback(result[2])     # a bug: as it is
                     result = exc
+                if status != 'finished' and watchdog.fired:
+                    raise ClusterError(f'{label}: the cluster had no worker for '
+                                       f'{watchdog.timeout:g} s (the last one left or died; '
+                                       f'its log tells why), so chunk {index} and the others '
+                                       'not done were cancelled') from None
                 if status != 'finished':
                     # Cancelled by the scheduler (e.g. the connection to it was lost) or a
                     # comm failure: not the chunk's doing.
@@ -351,6 +573,7 @@ class DaskExecutor:
                     yield state['next'] - 1, ready.pop(state['next'] - 1)
                 submit()
         finally:
+            watchdog.stop()
             ready.clear()
             if pending:
                 self.client.cancel([future for _, future in pending.values()], force=True)
@@ -511,6 +734,8 @@ def split(total, size):
 
 
 __all__ = ['AHEAD_PER_THREAD', 'CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor',
-           'Failure', 'IN_FLIGHT_PER_THREAD', 'InProcess', 'LOCAL_CLUSTER_CONFIG',
-           'LOCAL_WORKER_ENV', 'REASON_LIMIT', 'SCHEDULER_VARIABLE', 'call_chunk',
-           'call_chunk_with', 'is_local', 'open_executor', 'opened', 'run', 'split']
+           'Failure', 'IDENTITY_WARNED', 'IN_FLIGHT_PER_THREAD', 'InProcess',
+           'LOCAL_CLUSTER_CONFIG', 'LOCAL_WORKER_ENV', 'NAMED_LIMIT', 'REASON_LIMIT',
+           'SCHEDULER_VARIABLE', 'WORKERS_TIMEOUT', 'call_chunk', 'call_chunk_with',
+           'compare_workers', 'is_local', 'open_executor', 'opened', 'run', 'source_digest',
+           'split', 'tree_digest', 'worker_identity']

@@ -26,6 +26,7 @@ import json
 import math
 import os
 from pathlib import Path
+import sys
 
 from crane_absorber import model
 from crane_absorber.cases import DESIGN_FORCE_FRACTION, from_groups, from_physical, GROUPS
@@ -253,9 +254,12 @@ def add_execution_options(parser, chunk_default=None, chunk_unit=None):
 
 
 @contextlib.contextmanager
-def executor(workers=None, scheduler=None, environ=None):
+def executor(workers=None, scheduler=None, environ=None, err=None):
     """
     Yield the executor of --workers / --scheduler (in-process without either); stop it after.
+
+    What the executor found odd about the cluster's workers (:attr:`~crane_absorber.studies.
+    execution.DaskExecutor.warnings`) is printed to ``err`` (default stderr) first.
 
     Raises
     ------
@@ -269,6 +273,8 @@ def executor(workers=None, scheduler=None, environ=None):
         raise InputError(f'--workers {workers} and --scheduler {scheduler}: give one (the '
                          "scheduler's own workers run the study)")
     with execution.opened(workers, scheduler, environ) as runner:
+        for text in runner.warnings:
+            print(f'WARNING: {text}', file=err or sys.stderr)
         yield runner
 
 

@@ -208,7 +208,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
         paths = _common.output_paths(out_dir, NAME, files, force)
         given = spec.mode
         _common.make_directory(paths[files[0]].parent)
-        with _common.executor(workers, scheduler) as runner, \
+        with _common.executor(workers, scheduler, err=err) as runner, \
                 _common.progress_bar(NAME, progress, err) as bar:
             spec, result, stats, preview = stream(
                 spec, x_axis, y_axis, paths[f'{name}.csv'], method=method,

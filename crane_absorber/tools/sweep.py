@@ -142,7 +142,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
         files = [f'{name}.csv'] + ([f'{name}.png'] if plot else [])
         paths = _common.output_paths(out_dir, NAME, files, force)
         bar = _common.progress_bar(NAME, progress, err)
-        with _common.executor(workers, scheduler) as runner, bar:
+        with _common.executor(workers, scheduler, err=err) as runner, bar:
             result = run(spec, vary=vary, baseline=baseline, n_range=n_range,
                          omega_range=omega_range, points=points, settle=settle,
                          measure=measure, steps_per_period=steps_per_period,

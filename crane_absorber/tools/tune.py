@@ -238,7 +238,7 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
                                      overwrite)
         rules = CURVE_RULES if optimal else CURVE_RULES[:3]
         workers, scheduler, chunk = where_to_run or (None, None, None)
-        with _common.executor(workers, scheduler) as runner, \
+        with _common.executor(workers, scheduler, err=err) as runner, \
                 _common.progress_bar('tune', progress, err) as bar:
             curves = gamma_curves(mus, np.linspace(low, high, points), d1=d1, d2=d2, f1=f1,
                                   band=(n_low, n_high), rules=rules,

@@ -268,3 +268,79 @@ def test_a_diverging_chunk_is_still_a_divergence_for_its_callers():
 
     again = pickle.loads(pickle.dumps(info.value))
     assert type(again) is errors.ChunkDivergenceError and str(again) == str(info.value)
+
+
+def test_the_source_digest_follows_the_code_not_where_it_lies(tmp_path):
+    import shutil
+
+    import crane_absorber
+
+    here = execution.source_digest()
+    assert len(here) == 16 and int(here, 16) >= 0
+    root = tmp_path / 'copy' / 'crane_absorber'
+    shutil.copytree(crane_absorber.__path__[0], root,
+                    ignore=shutil.ignore_patterns('__pycache__'))
+    assert execution.tree_digest(root) == here            # another folder, the same code
+    (root / '__pycache__').mkdir(exist_ok=True)
+    (root / '__pycache__' / 'stale.py').write_text('x = 1\n')
+    (root / 'notes.txt').write_text('not code\n')
+    assert execution.tree_digest(root) == here            # neither caches nor other files
+    with open(root / 'studies' / 'maps.py', 'a') as stream:
+        stream.write('\n')
+    changed = execution.tree_digest(root)
+    assert changed != here
+    (root / 'studies' / 'maps.py').rename(root / 'studies' / 'maps2.py')
+    assert execution.tree_digest(root) not in (here, changed)    # a renamed file counts
+
+
+def test_a_worker_identity_names_the_code_and_the_numeric_libraries():
+    import crane_absorber
+    import numpy
+
+    identity = execution.worker_identity()
+    assert identity['crane_absorber'] == crane_absorber.__version__
+    assert identity['source'] == execution.source_digest()
+    assert identity['numpy'] == numpy.__version__
+    assert set(execution.IDENTITY_WARNED) <= set(identity)
+
+
+def _identity(**changed):
+    here = {'crane_absorber': '0.1.0', 'source': 'a' * 16, 'folder': '/here',
+            'python': '3.12.3', 'numpy': '1.26.4', 'scipy': '1.11.4', 'numba': '0.58.1'}
+    return dict(here, **changed)
+
+
+def test_workers_like_this_process_give_no_warning():
+    workers = {f'tcp://10.0.0.{i}:1': _identity(folder=f'/w{i}') for i in range(3)}
+    assert execution.compare_workers(_identity(), workers) == []
+
+
+def test_workers_with_other_numeric_libraries_are_warned_of_by_name():
+    workers = {'tcp://b:1': _identity(numpy='2.1.0'), 'tcp://a:1': _identity(numpy='2.1.0'),
+               'tcp://c:1': _identity(), 'tcp://d:1': _identity(numba=None)}
+    notes = execution.compare_workers(_identity(), workers)
+    assert notes == [
+        '2 of 4 workers have numpy 2.1.0, this process 1.26.4 (tcp://a:1, tcp://b:1): results '
+        "may differ from this process's in the last bits",
+        '1 of 4 workers have numba None, this process 0.58.1 (tcp://d:1): results may differ '
+        "from this process's in the last bits"]
+
+
+def test_workers_with_other_code_or_none_are_a_cluster_error_naming_a_few():
+    workers = {f'tcp://w{i}:1': _identity(source='b' * 16, folder='/old') for i in range(5)}
+    workers['tcp://ok:1'] = _identity()
+    with pytest.raises(errors.ClusterError, match=r'^5 of 6 workers run other crane_absorber '
+                       r'code than this process \(tcp://w0:1, tcp://w1:1, tcp://w2:1 and 2 '
+                       r'more\): tcp://w0:1 has 0\.1\.0 \(source b{16}\) in /old, here 0\.1\.0 '
+                       r'\(source a{16}\) in /here: install the same code on every worker$'):
+        execution.compare_workers(_identity(), workers)
+    workers = {'tcp://w:1': _identity(crane_absorber='0.2.0'), 'tcp://x:1': _identity()}
+    with pytest.raises(errors.ClusterError, match=r'1 of 2 workers run other .* has 0\.2\.0'):
+        execution.compare_workers(_identity(), workers)
+    workers = {'tcp://w:1': ModuleNotFoundError("No module named 'crane_absorber'"),
+               'tcp://x:1': _identity()}
+    with pytest.raises(errors.ClusterError, match=r"^1 of 2 workers cannot run crane_absorber's "
+                       r'chunks \(tcp://w:1\): ModuleNotFoundError: No module named '
+                       r"'crane_absorber'; install the same crane_absorber 0\.1\.0 on every "
+                       r'worker$'):
+        execution.compare_workers(_identity(), workers)

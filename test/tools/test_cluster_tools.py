@@ -10,11 +10,14 @@ tree (PYTHONPATH), as the test process does.
 import json
 import os
 from pathlib import Path
+import re
+import shutil
 import signal
 import subprocess
 import sys
 import time
 
+from crane_absorber import errors
 from crane_absorber.studies import execution, maps
 from crane_absorber.tools import _common, map as map_tool
 import numpy as np
@@ -41,6 +44,44 @@ def _stop(process):
             process.wait(10)
 
 
+def _dask_env(pythonpath):
+    """Return the environment of a dask process importing first from ``pythonpath``."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        p for p in (str(pythonpath), os.environ.get('PYTHONPATH', '')) if p))
+    env.pop(_common.SCHEDULER_VARIABLE, None)
+    return env
+
+
+def _launch(processes, folder, *args, log, pythonpath=ROOT):
+    """Start ``dask *args`` in its own session, its output to ``folder / log``."""
+    with open(folder / log, 'w') as stream:
+        processes.append(subprocess.Popen([str(DASK), *args], cwd=folder,
+                                          env=_dask_env(pythonpath), stdout=stream,
+                                          stderr=subprocess.STDOUT, start_new_session=True))
+    return processes[-1]
+
+
+def _start_scheduler(processes, folder):
+    """Start ``dask scheduler`` on 127.0.0.1 with a free port; return its address."""
+    file = folder / 'scheduler.json'
+    _launch(processes, folder, 'scheduler', '--host', '127.0.0.1', '--port', '0',
+            '--no-dashboard', '--scheduler-file', str(file), log='scheduler.log')
+    end = time.monotonic() + 60
+    while not file.exists() and time.monotonic() < end:
+        assert processes[0].poll() is None, (folder / 'scheduler.log').read_text()
+        time.sleep(0.1)
+    address = json.loads(file.read_text())['address']
+    assert address.startswith('tcp://127.0.0.1:')
+    return address
+
+
+def _start_worker(processes, folder, address, name, pythonpath=ROOT):
+    """Start one ``dask worker`` of one thread for the scheduler at ``address``."""
+    return _launch(processes, folder, 'worker', address, '--host', '127.0.0.1', '--nthreads',
+                   '1', '--no-dashboard', '--death-timeout', '60', '--name', name,
+                   log=f'{name}.log', pythonpath=pythonpath)
+
+
 @pytest.fixture(scope='module')
 def scheduler_address(tmp_path_factory, request):
     """Start ``dask scheduler`` and two ``dask worker`` on 127.0.0.1; return the address."""
@@ -49,9 +90,6 @@ def scheduler_address(tmp_path_factory, request):
     from distributed import Client
 
     folder = tmp_path_factory.mktemp('dask')
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        p for p in (str(ROOT), os.environ.get('PYTHONPATH', '')) if p))
-    env.pop(_common.SCHEDULER_VARIABLE, None)
     processes = []
 
     def stop_all():
@@ -59,24 +97,9 @@ def scheduler_address(tmp_path_factory, request):
             _stop(process)
     request.addfinalizer(stop_all)
 
-    def start(*args, log):
-        with open(folder / log, 'w') as stream:
-            processes.append(subprocess.Popen([str(DASK), *args], cwd=folder, env=env,
-                                              stdout=stream, stderr=subprocess.STDOUT,
-                                              start_new_session=True))
-
-    file = folder / 'scheduler.json'
-    start('scheduler', '--host', '127.0.0.1', '--port', '0', '--no-dashboard',
-          '--scheduler-file', str(file), log='scheduler.log')
-    end = time.monotonic() + 60
-    while not file.exists() and time.monotonic() < end:
-        assert processes[0].poll() is None, (folder / 'scheduler.log').read_text()
-        time.sleep(0.1)
-    address = json.loads(file.read_text())['address']
-    assert address.startswith('tcp://127.0.0.1:')
+    address = _start_scheduler(processes, folder)
     for i in range(2):
-        start('worker', address, '--host', '127.0.0.1', '--nthreads', '1', '--no-dashboard',
-              '--death-timeout', '60', '--name', f'test-worker-{i}', log=f'worker{i}.log')
+        _start_worker(processes, folder, address, f'test-worker-{i}')
     with Client(address, timeout=30) as client:
         client.wait_for_workers(2, timeout=90)
     return address
@@ -88,7 +111,9 @@ def test_map_command_on_the_real_cluster_writes_the_serial_map(scheduler_address
     serial = json.loads(capsys.readouterr().out)
     assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path / 'cluster'), '--chunk', '4',
                                      '--scheduler', scheduler_address]) == 0
-    cluster = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    cluster = json.loads(captured.out)
+    assert 'WARNING' not in captured.err        # the workers run this very code and libraries
     assert (tmp_path / 'serial' / 'map.csv').read_bytes() == \
         (tmp_path / 'cluster' / 'map.csv').read_bytes()
     assert cluster['ranges'] == serial['ranges'] and cluster['best_nonlinear'] == \
@@ -171,3 +196,85 @@ def test_ctrl_c_in_a_study_command_exits_130_with_one_line(tmp_path, capsys, mon
     assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path)]) == _common.INTERRUPTED == 130
     assert capsys.readouterr().err == 'interrupted: the chunks not yet done were cancelled\n'
     assert list(tmp_path.iterdir()) == []        # no CSV, not even a partial one
+
+
+def _wait_for_no_workers(address):
+    """Wait until the scheduler at ``address`` knows no worker (one was just stopped)."""
+    from distributed import Client
+
+    with Client(address, timeout=30) as client:
+        end = time.monotonic() + 30
+        while client.nthreads() and time.monotonic() < end:
+            time.sleep(0.1)
+        assert not client.nthreads()
+
+
+def test_workers_that_cannot_run_a_study_are_one_clear_error(tmp_path, request):
+    if not DASK.exists():
+        pytest.skip(f'{DASK} is not installed')
+    from distributed import Client
+
+    processes = []
+    request.addfinalizer(lambda: [_stop(p) for p in reversed(processes)])
+    address = _start_scheduler(processes, tmp_path)
+    # No worker at all: the study would wait for ever.
+    with pytest.raises(errors.ClusterError, match=rf'the Dask scheduler at {re.escape(address)} '
+                       r'has no workers after 1 s: start some, e\.g\. dask worker'):
+        execution.DaskExecutor.connect(address, workers_timeout=1.0)
+    # A worker whose crane_absorber cannot be imported.
+    stand_in = tmp_path / 'stand_in' / 'crane_absorber'
+    stand_in.mkdir(parents=True)
+    (stand_in / '__init__.py').write_text("raise ImportError('a stand-in crane_absorber')\n")
+    worker = _start_worker(processes, tmp_path, address, 'no-package',
+                           pythonpath=stand_in.parent)
+    with pytest.raises(errors.ClusterError, match=r"1 of 1 workers cannot run crane_absorber's "
+                       r'chunks \(tcp://127\.0\.0\.1:\d+\): .*a stand-in crane_absorber.*; '
+                       'install the same crane_absorber 0.1.0 on every worker'):
+        execution.DaskExecutor.connect(address)
+    # The same worker joining after the check: what a study sends it fails as clearly.
+    with Client(address, timeout=30) as client:
+        runner = execution.DaskExecutor(client)
+        with pytest.raises(errors.ClusterError, match='map: the workers did not take the '
+                           'arguments every chunk shares .*a stand-in crane_absorber.*; every '
+                           'worker needs the same crane_absorber as this process'):
+            maps.steady_map('below', ('eta', [0.8, 1.0]), ('n', [0.9, 1.0]),
+                            {'mu': 0.05, 'd2': 0.1, 'lam': 0.04, 'd1': 0.02},
+                            executor=runner, periods_settle=2, periods_measure=1)
+        # A chunk's own function cannot be loaded: the worker dies of it, none is left, and
+        # the study gives up after the workers' timeout instead of waiting for ever.
+        runner = execution.DaskExecutor(client, workers_timeout=2.0)
+        begin = time.monotonic()
+        with pytest.raises(errors.ClusterError, match='cut: the cluster had no worker for 2 s '
+                           r'\(the last one left or died; its log tells why\), so chunk 0 '
+                           'and the others not done were cancelled'):
+            execution.run(errors.cut, [execution.Chunk(('text',))] * 3, executor=runner,
+                          label='cut')
+        assert time.monotonic() - begin < 30
+    assert 'ImportError: a stand-in crane_absorber' in (tmp_path / 'no-package.log').read_text()
+    _stop(worker)
+    _wait_for_no_workers(address)
+    # A worker that runs a changed copy of the code.
+    copy = tmp_path / 'changed' / 'crane_absorber'
+    shutil.copytree(ROOT / 'crane_absorber', copy,
+                    ignore=shutil.ignore_patterns('__pycache__'))
+    with open(copy / 'model.py', 'a') as stream:
+        stream.write('# changed on the worker only\n')
+    assert execution.tree_digest(copy) != execution.source_digest()
+    _start_worker(processes, tmp_path, address, 'changed', pythonpath=copy.parent)
+    with pytest.raises(errors.ClusterError, match=r'1 of 1 workers run other crane_absorber '
+                       r'code than this process \(tcp://127\.0\.0\.1:\d+\): .* has 0\.1\.0 '
+                       rf'\(source {execution.tree_digest(copy)}\) in .*changed.*, here 0\.1\.0 '
+                       rf'\(source {execution.source_digest()}\)'):
+        execution.DaskExecutor.connect(address)
+
+
+def test_what_the_executor_found_odd_about_the_workers_is_printed_first(
+        tmp_path, capsys, monkeypatch):
+    class Noted(execution.InProcess):
+        warnings = ('2 of 2 workers have numpy 2.1.0, this process 1.26.4 (a, b): results '
+                    "may differ from this process's in the last bits",)
+
+    monkeypatch.setattr(execution, 'open_executor', lambda workers, scheduler: Noted())
+    assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith(f'WARNING: {Noted.warnings[0]}\n')
