@@ -23,7 +23,7 @@ Three measurements, every ratio taken in this one run:
    serial map at the same moment, no scheduler at all: 2 x serial / their wall time is what
    this machine's two cores give on this work, the most two workers could reach. The
    serial map, the map on the workers and the ceiling run in turn, ``--rounds`` times
-   (default 5): this VM's speed on this work drifts by tens of per cent from one minute to
+   (default 9): this VM's speed on this work drifts by tens of per cent from one minute to
    the next, so each round compares runs seconds apart, and the medians over
    the rounds are the figures. Also the CPU an idle cluster uses (its background work on
    the cores the chunks share), and the map on the workers at other chunk sizes (with each
