@@ -250,7 +250,8 @@ def chunk_sizes(side, runner, sizes=CHUNK_SIZES):
     Return the map on the workers at other chunk sizes: wall time and each worker's idle time.
 
     The idle time of a worker is the sum of the gaps between its chunks (Dask's task
-    stream), from its first chunk's start to its last chunk's end. A window other than
+    stream), from its first chunk's start to its last chunk's end. One map at the first size
+    runs first, not counted. A window other than
     :data:`execution.AHEAD_PER_THREAD` is set for its run only (the shorter window of
     before, for comparison).
     """
@@ -259,6 +260,13 @@ def chunk_sizes(side, runner, sizes=CHUNK_SIZES):
     x, y = axes(side)
     rows = []
     default = execution.AHEAD_PER_THREAD
+    # Not counted: a first map at the first size. The first of these maps idled its workers
+    # most whatever came first (ad hoc, chunks of 625 with window 2 and 8 alternating, 4 x 4
+    # runs: the first run's idle 0.22-0.24 s, the others 0.10-0.23 s, window 8 as low or
+    # lower than window 2 in each pair).
+    with get_task_stream(client=runner.client):
+        maps.steady_map('tri_pendulum', x, y, fixed(), method='nonlinear', chunk=sizes[0][0],
+                        executor=runner)
     for size, ahead in sizes:
         execution.AHEAD_PER_THREAD = default if ahead is None else ahead
         try:
