@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import functools
 import hashlib
 import logging
+import math
 import os
 import platform
 import threading
@@ -63,6 +64,10 @@ CONNECT_TIMEOUT = 10.0
 WORKERS_TIMEOUT = 30.0
 """Seconds to wait for a first worker of an existing scheduler, and that a study waits on a
 cluster that lost every worker before it gives up (its chunks would wait for ever)."""
+
+WORKERS_TIMEOUT_VARIABLE = 'CRANE_ABSORBER_WORKERS_TIMEOUT'
+"""Environment variable: seconds for :data:`WORKERS_TIMEOUT` (e.g. on a cluster whose
+workers come from a batch queue, or one that scales to zero and back)."""
 
 NAMED_LIMIT = 3
 """Workers named in a message about the workers (then 'and N more')."""
@@ -115,16 +120,16 @@ cores of a 2-core machine; its start-up took 1.1-5.8 s here). --scheduler tcp://
         --no-dashboard              # on each node: a worker a core, the kernel on 1 thread
 
 The workers need the same crane_absorber (and numpy/scipy) installed: --scheduler waits up
-to 30 s for a first worker, then refuses workers without crane_absorber or with other code
-(a digest of its source) and warns of other numpy/scipy/numba; a study stops when its
-cluster has had no worker for 30 s. What travels to them is one chunk at a time: for a
-map its builder, the two axes and the settings (each chunk builds its own points on the
-worker), for the other studies the parameter arrays of its realisations or curves, a few
-hundred kB at most, and its result back. A map's results
-come back in chunk order and its CSV is written as they arrive: no whole map is held. The
-result is the same bit for bit whatever the chunk size and wherever it runs. Chunk size:
-large enough that the few ms of client and scheduler CPU a chunk costs are small against
-its own time (a round trip with data took 8-12 ms on a local cluster,
+to 30 s for a first worker ($CRANE_ABSORBER_WORKERS_TIMEOUT to change), then refuses workers
+without crane_absorber or with other code (a digest of its source) and warns of other
+numpy/scipy/numba; a study stops when its cluster has had no worker for as long. What
+travels to them is one chunk at a time: for a map its builder, the two axes and the
+settings (each chunk builds its own points on the worker), for the other studies the
+parameter arrays of its realisations or curves, a few hundred kB at most, and its result
+back. A map's results come back in chunk order and its CSV is written as they arrive: no
+whole map is held. The result is the same bit for bit whatever the chunk size and wherever
+it runs. Chunk size: large enough that the few ms of client and scheduler CPU a chunk costs
+are small against its own time (a round trip with data took 8-13 ms on a local cluster,
 bench/bench_distributed.py), small enough that there are several chunks per worker thread
 (for balance and for the progress bar); a 200 x 200 map on 2 local workers ran fastest in
 chunks of 2500-5000 points (0.15-0.3 s each).
@@ -395,7 +400,7 @@ class DaskExecutor:
         self.workers_timeout = WORKERS_TIMEOUT if workers_timeout is None else workers_timeout
 
     @classmethod
-    def local(cls, workers, config=None):
+    def local(cls, workers, config=None, workers_timeout=None):
         """
         Start a LocalCluster of ``workers`` processes (one thread each) on 127.0.0.1.
 
@@ -420,7 +425,7 @@ class DaskExecutor:
         except (OSError, RuntimeError) as exc:
             raise ClusterError(f'cannot start a local cluster of {workers} workers: '
                                f'{cut(exc)}') from None
-        return cls(Client(cluster), cluster)
+        return cls(Client(cluster), cluster, workers_timeout)
 
     @classmethod
     def connect(cls, address, timeout=None, workers_timeout=None):
@@ -596,7 +601,30 @@ class DaskExecutor:
         return False
 
 
-def open_executor(workers=None, scheduler=None):
+def workers_timeout_of(environ=None):
+    """
+    Return the seconds of :data:`WORKERS_TIMEOUT_VARIABLE` in ``environ``, or None if unset.
+
+    Raises
+    ------
+    ParameterError
+        Not a number of seconds > 0.
+
+    """
+    environ = os.environ if environ is None else environ
+    text = environ.get(WORKERS_TIMEOUT_VARIABLE, '').strip()
+    if not text:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0.0):
+        raise ParameterError(WORKERS_TIMEOUT_VARIABLE, text, 'a number of seconds > 0')
+    return value
+
+
+def open_executor(workers=None, scheduler=None, workers_timeout=None):
     """
     Return the executor of the options: in-process, a local cluster, or a scheduler.
 
@@ -606,6 +634,8 @@ def open_executor(workers=None, scheduler=None):
         Start a local cluster of this many worker processes.
     scheduler : str, optional
         Connect to this scheduler (``tcp://HOST:PORT``).
+    workers_timeout : float, optional
+        Seconds to wait for a worker (default :data:`WORKERS_TIMEOUT`).
 
     Raises
     ------
@@ -619,9 +649,9 @@ def open_executor(workers=None, scheduler=None):
         raise ParameterError('workers', workers, 'no worker count with a scheduler (the '
                              "scheduler's workers run the study)")
     if scheduler:
-        return DaskExecutor.connect(scheduler)
+        return DaskExecutor.connect(scheduler, workers_timeout=workers_timeout)
     if workers is not None:
-        return DaskExecutor.local(workers)
+        return DaskExecutor.local(workers, workers_timeout=workers_timeout)
     return InProcess()
 
 
@@ -636,12 +666,14 @@ def opened(workers=None, scheduler=None, environ=None):
     Yield :func:`open_executor` of the options and close it after.
 
     Without ``workers`` and ``scheduler`` the scheduler address comes from
-    :data:`SCHEDULER_VARIABLE` in ``environ`` (default ``os.environ``) when it is set.
+    :data:`SCHEDULER_VARIABLE` in ``environ`` (default ``os.environ``) when it is set; the
+    seconds to wait for a worker from :data:`WORKERS_TIMEOUT_VARIABLE` when it is set.
     """
     environ = os.environ if environ is None else environ
     if workers is None and not scheduler:
         scheduler = environ.get(SCHEDULER_VARIABLE) or None
-    runner = open_executor(workers, scheduler)
+    timeout = workers_timeout_of(environ) if (workers is not None or scheduler) else None
+    runner = open_executor(workers, scheduler, workers_timeout=timeout)
     try:
         yield runner
     finally:
@@ -736,6 +768,6 @@ def split(total, size):
 __all__ = ['AHEAD_PER_THREAD', 'CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor',
            'Failure', 'IDENTITY_WARNED', 'IN_FLIGHT_PER_THREAD', 'InProcess',
            'LOCAL_CLUSTER_CONFIG', 'LOCAL_WORKER_ENV', 'NAMED_LIMIT', 'REASON_LIMIT',
-           'SCHEDULER_VARIABLE', 'WORKERS_TIMEOUT', 'call_chunk', 'call_chunk_with',
-           'compare_workers', 'is_local', 'open_executor', 'opened', 'run', 'source_digest',
-           'split', 'tree_digest', 'worker_identity']
+           'SCHEDULER_VARIABLE', 'WORKERS_TIMEOUT', 'WORKERS_TIMEOUT_VARIABLE', 'call_chunk',
+           'call_chunk_with', 'compare_workers', 'is_local', 'open_executor', 'opened', 'run',
+           'source_digest', 'split', 'tree_digest', 'worker_identity', 'workers_timeout_of']

@@ -344,3 +344,20 @@ def test_workers_with_other_code_or_none_are_a_cluster_error_naming_a_few():
                        r"'crane_absorber'; install the same crane_absorber 0\.1\.0 on every "
                        r'worker$'):
         execution.compare_workers(_identity(), workers)
+
+
+@pytest.mark.parametrize('text', ['0', '-3', 'nan', 'inf', 'soon', '1e999'])
+def test_a_bad_workers_timeout_in_the_environment_names_the_variable(text):
+    environ = {execution.WORKERS_TIMEOUT_VARIABLE: text}
+    with pytest.raises(errors.ParameterError, match=r'CRANE_ABSORBER_WORKERS_TIMEOUT.*'
+                       + text.replace('.', r'\.') + r'.*a number of seconds > 0'):
+        execution.workers_timeout_of(environ)
+    # Read only for a cluster: the in-process default starts nothing and waits for no one.
+    with execution.opened(environ=environ) as runner:
+        assert isinstance(runner, execution.InProcess)
+
+
+def test_a_workers_timeout_in_the_environment_is_read():
+    assert execution.workers_timeout_of({}) is None
+    assert execution.workers_timeout_of({execution.WORKERS_TIMEOUT_VARIABLE: ' '}) is None
+    assert execution.workers_timeout_of({execution.WORKERS_TIMEOUT_VARIABLE: '600'}) == 600.0

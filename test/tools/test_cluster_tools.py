@@ -219,8 +219,10 @@ def test_workers_that_cannot_run_a_study_are_one_clear_error(tmp_path, request):
     address = _start_scheduler(processes, tmp_path)
     # No worker at all: the study would wait for ever.
     with pytest.raises(errors.ClusterError, match=rf'the Dask scheduler at {re.escape(address)} '
-                       r'has no workers after 1 s: start some, e\.g\. dask worker'):
-        execution.DaskExecutor.connect(address, workers_timeout=1.0)
+                       r'has no workers after 1\.5 s: start some, e\.g\. dask worker'):
+        with execution.opened(environ={execution.SCHEDULER_VARIABLE: address,
+                                       execution.WORKERS_TIMEOUT_VARIABLE: ' 1.5 '}):
+            pass
     # A worker whose crane_absorber cannot be imported.
     stand_in = tmp_path / 'stand_in' / 'crane_absorber'
     stand_in.mkdir(parents=True)
@@ -274,7 +276,7 @@ def test_what_the_executor_found_odd_about_the_workers_is_printed_first(
         warnings = ('2 of 2 workers have numpy 2.1.0, this process 1.26.4 (a, b): results '
                     "may differ from this process's in the last bits",)
 
-    monkeypatch.setattr(execution, 'open_executor', lambda workers, scheduler: Noted())
+    monkeypatch.setattr(execution, 'open_executor', lambda *args, **kwargs: Noted())
     assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path)]) == 0
     err = capsys.readouterr().err
     assert err.startswith(f'WARNING: {Noted.warnings[0]}\n')
