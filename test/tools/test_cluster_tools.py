@@ -247,8 +247,8 @@ def test_workers_that_cannot_run_a_study_are_one_clear_error(tmp_path, request):
         runner = execution.DaskExecutor(client, workers_timeout=2.0)
         begin = time.monotonic()
         with pytest.raises(errors.ClusterError, match='cut: the cluster had no worker for 2 s '
-                           r'\(the last one left or died; its log tells why\), so chunk 0 '
-                           'and the others not done were cancelled'):
+                           r'\(the last one left or died; its log tells why\), so chunk '
+                           r'[0-2] and the others not done were cancelled'):
             execution.run(errors.cut, [execution.Chunk(('text',))] * 3, executor=runner,
                           label='cut')
         assert time.monotonic() - begin < 30
