@@ -279,7 +279,7 @@ def compare_workers(here, identities):
     """
     broken = {w: r for w, r in identities.items() if not isinstance(r, dict)}
     if broken:
-        worker, reason = sorted(broken.items())[0]
+        reason = broken[min(broken)]
         raise ClusterError(f'{len(broken)} of {len(identities)} workers cannot run '
                            f"crane_absorber's chunks ({_named(broken)}): "
                            f'{_reason(reason)}; install the same '
