@@ -121,8 +121,9 @@ cores of a 2-core machine; its start-up took 1.1-5.8 s here). --scheduler tcp://
 
 The workers need the same crane_absorber (and numpy/scipy) installed: --scheduler waits up
 to 30 s for a first worker ($CRANE_ABSORBER_WORKERS_TIMEOUT to change), then refuses workers
-without crane_absorber or with other code (a digest of its source) and warns of other
-numpy/scipy/numba; a study stops when its cluster has had no worker for as long. What
+without crane_absorber or with other code (a digest of its source, also sent back with every
+chunk's result) and warns of other numpy/scipy/numba; a study stops when its cluster has had
+no worker for as long. What
 travels to them is one chunk at a time: for a map its builder, the two axes and the
 settings (each chunk builds its own points on the worker), for the other studies the
 parameter arrays of its realisations or curves, a few hundred kB at most, and its result
@@ -192,6 +193,24 @@ def call_chunk(function, args):
 def call_chunk_with(function, shared, args):
     """Return :func:`call_chunk` of ``function(*shared, *args)`` (shared: sent once)."""
     return call_chunk(function, tuple(shared) + tuple(args))
+
+
+def call_chunk_on_worker(function, shared, args):
+    """
+    Return ``(source, worker, result)``: :func:`call_chunk_with` and who computed it.
+
+    ``source`` is :func:`source_digest` of the crane_absorber that ran the chunk and
+    ``worker`` the address of the Dask worker (None outside one): a chunk computed by other
+    code, e.g. on a worker that joined after :meth:`DaskExecutor.check_workers`, is caught
+    by the result it sends back.
+    """
+    try:
+        from distributed import get_worker
+
+        worker = get_worker().address
+    except (ImportError, ValueError):
+        worker = None
+    return source_digest(), worker, call_chunk_with(function, shared, args)
 
 
 def tree_digest(root):
@@ -508,6 +527,7 @@ class DaskExecutor:
         from distributed import as_completed, KilledWorker
 
         token = uuid.uuid4().hex[:12]
+        here = source_digest()
         threads = sum(self.client.nthreads().values())
         limit = max(2, IN_FLIGHT_PER_THREAD * threads)
         ahead = max(limit, AHEAD_PER_THREAD * threads)
@@ -533,7 +553,7 @@ class DaskExecutor:
             while state['submitted'] < len(chunks) and len(pending) < limit and (
                     not ordered or state['submitted'] < state['next'] + ahead):
                 index = state['submitted']
-                future = self.client.submit(call_chunk_with, function, sent,
+                future = self.client.submit(call_chunk_on_worker, function, sent,
                                             chunks[index].args,
                                             key=f'{label}-{token}-{index}', pure=False)
                 with lock:
@@ -567,6 +587,13 @@ class DaskExecutor:
                     # comm failure: not the chunk's doing.
                     raise ClusterError(f'{label}: chunk {index} was lost with the cluster '
                                        f'({type(result).__name__}: {cut(result)})') from None
+                source, worker, result = result
+                if source != here:
+                    raise ClusterError(f'{label}: chunk {index} was computed by other '
+                                       f"crane_absorber code than this process's, on the "
+                                       f'worker {worker} (source {source}, here {here}; one '
+                                       'that joined after the check?): install the same code '
+                                       'on every worker') from None
                 if not ordered:
                     submit()
                     yield index, result
@@ -769,5 +796,6 @@ __all__ = ['AHEAD_PER_THREAD', 'CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'Dask
            'Failure', 'IDENTITY_WARNED', 'IN_FLIGHT_PER_THREAD', 'InProcess',
            'LOCAL_CLUSTER_CONFIG', 'LOCAL_WORKER_ENV', 'NAMED_LIMIT', 'REASON_LIMIT',
            'SCHEDULER_VARIABLE', 'WORKERS_TIMEOUT', 'WORKERS_TIMEOUT_VARIABLE', 'call_chunk',
-           'call_chunk_with', 'compare_workers', 'is_local', 'open_executor', 'opened', 'run',
-           'source_digest', 'split', 'tree_digest', 'worker_identity', 'workers_timeout_of']
+           'call_chunk_on_worker', 'call_chunk_with', 'compare_workers', 'is_local',
+           'open_executor', 'opened', 'run', 'source_digest', 'split', 'tree_digest',
+           'worker_identity', 'workers_timeout_of']

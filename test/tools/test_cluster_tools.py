@@ -280,3 +280,36 @@ def test_what_the_executor_found_odd_about_the_workers_is_printed_first(
     assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path)]) == 0
     err = capsys.readouterr().err
     assert err.startswith(f'WARNING: {Noted.warnings[0]}\n')
+
+
+def test_a_chunk_computed_by_a_worker_that_joined_with_other_code_stops_the_study(
+        tmp_path, request):
+    if not DASK.exists():
+        pytest.skip(f'{DASK} is not installed')
+    processes = []
+    request.addfinalizer(lambda: [_stop(p) for p in reversed(processes)])
+    address = _start_scheduler(processes, tmp_path)
+    _start_worker(processes, tmp_path, address, 'same')
+    copy = tmp_path / 'changed' / 'crane_absorber'
+    shutil.copytree(ROOT / 'crane_absorber', copy,
+                    ignore=shutil.ignore_patterns('__pycache__'))
+    with open(copy / 'errors.py', 'a') as stream:
+        stream.write('# changed on the late worker only\n')
+    changed = execution.tree_digest(copy)
+    seen = []
+
+    def on_result(index, result):
+        if not seen:    # the study runs on the checked worker: now one with other code joins
+            _start_worker(processes, tmp_path, address, 'late', pythonpath=copy.parent)
+        seen.append(index)
+
+    with execution.DaskExecutor.connect(address) as runner:
+        assert runner.workers == 1 and runner.warnings == []
+        with pytest.raises(errors.ClusterError, match=r'^slow: chunk \d+ was computed by other '
+                           r"crane_absorber code than this process's, on the worker "
+                           rf'tcp://127\.0\.0\.1:\d+ \(source {changed}, here '
+                           rf'{execution.source_digest()}; one that joined after the check\?\): '
+                           'install the same code on every worker$'):
+            execution.run(time.sleep, [execution.Chunk((0.25,))] * 200, executor=runner,
+                          label='slow', on_result=on_result)
+    assert 0 < len(seen) < 200
