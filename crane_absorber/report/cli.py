@@ -98,9 +98,7 @@ def command(out, quick=False, sections=None, stream=None, workers=None, schedule
         return 1
     settings = QUICK if quick else Settings()
     try:
-        with execution.opened(workers, scheduler) as runner:
-            for text in runner.warnings:
-                print(f'WARNING: {text}', file=sys.stderr)
+        with execution.opened(workers, scheduler, err=sys.stderr) as runner:
             print(f'studies run {runner.describe()}', file=stream, flush=True)
             build(out, dataclasses.replace(settings, executor=runner), chosen, stream)
     except (ParameterError, StudyError) as exc:

@@ -457,7 +457,6 @@ class DaskExecutor:
         numeric libraries go to :attr:`warnings`).
         """
         timeout = CONNECT_TIMEOUT if timeout is None else timeout
-        workers_timeout = WORKERS_TIMEOUT if workers_timeout is None else workers_timeout
         address = str(address).strip()
         if not address:
             raise ParameterError('scheduler', address, 'a scheduler address such as '
@@ -473,7 +472,7 @@ class DaskExecutor:
                                f'{timeout:g} s: {cut(exc)}') from None
         runner = cls(client, workers_timeout=workers_timeout)
         try:
-            runner.check_workers(workers_timeout)
+            runner.check_workers()
         except BaseException:
             client.close()
             raise
@@ -483,13 +482,15 @@ class DaskExecutor:
         """
         Wait up to ``timeout`` s for a first worker, then check every worker's code.
 
+        ``timeout`` defaults to this executor's :attr:`workers_timeout`.
+
         Raises
         ------
         ClusterError
             No worker in time, or one that cannot run or runs other crane_absorber code.
 
         """
-        timeout = WORKERS_TIMEOUT if timeout is None else timeout
+        timeout = self.workers_timeout if timeout is None else timeout
         address = self.client.scheduler.address
         try:
             self.client.wait_for_workers(1, timeout=timeout)
@@ -688,13 +689,15 @@ def is_local(executor):
 
 
 @contextlib.contextmanager
-def opened(workers=None, scheduler=None, environ=None):
+def opened(workers=None, scheduler=None, environ=None, err=None):
     """
     Yield :func:`open_executor` of the options and close it after.
 
     Without ``workers`` and ``scheduler`` the scheduler address comes from
     :data:`SCHEDULER_VARIABLE` in ``environ`` (default ``os.environ``) when it is set; the
-    seconds to wait for a worker from :data:`WORKERS_TIMEOUT_VARIABLE` when it is set.
+    seconds to wait for a worker from :data:`WORKERS_TIMEOUT_VARIABLE` when it is set. With
+    a stream ``err`` (a command's), what the executor found odd about the workers
+    (``runner.warnings``) is written there first, a ``WARNING:`` line each.
     """
     environ = os.environ if environ is None else environ
     if workers is None and not scheduler:
@@ -702,6 +705,8 @@ def opened(workers=None, scheduler=None, environ=None):
     timeout = workers_timeout_of(environ) if (workers is not None or scheduler) else None
     runner = open_executor(workers, scheduler, workers_timeout=timeout)
     try:
+        for text in (runner.warnings if err is not None else ()):
+            print(f'WARNING: {text}', file=err)
         yield runner
     finally:
         runner.close()

@@ -272,9 +272,7 @@ def executor(workers=None, scheduler=None, environ=None, err=None):
     if workers is not None and scheduler:
         raise InputError(f'--workers {workers} and --scheduler {scheduler}: give one (the '
                          "scheduler's own workers run the study)")
-    with execution.opened(workers, scheduler, environ) as runner:
-        for text in runner.warnings:
-            print(f'WARNING: {text}', file=err or sys.stderr)
+    with execution.opened(workers, scheduler, environ, err or sys.stderr) as runner:
         yield runner
 
 
