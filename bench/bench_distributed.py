@@ -250,24 +250,18 @@ def chunk_sizes(side, runner, sizes=CHUNK_SIZES):
     Return the map on the workers at other chunk sizes: wall time and each worker's idle time.
 
     The idle time of a worker is the sum of the gaps between its chunks (Dask's task
-    stream), from its first chunk's start to its last chunk's end. One map at the first size
-    runs first, not counted. A window other than
+    stream), from its first chunk's start to its last chunk's end. A window other than
     :data:`execution.AHEAD_PER_THREAD` is set for its run only (the shorter window of
-    before, for comparison).
+    before, for comparison). One map at the first size and window runs first, reported but
+    not counted (``'first': True``): the first of these maps idled the workers most, whatever
+    its window.
     """
     from distributed import get_task_stream
 
     x, y = axes(side)
-    rows = []
     default = execution.AHEAD_PER_THREAD
-    # Not counted: a first map at the first size. The first of these maps idled its workers
-    # most whatever came first (ad hoc, chunks of 625 with window 2 and 8 alternating, 4 x 4
-    # runs: the first run's idle 0.22-0.24 s, the others 0.10-0.23 s, window 8 as low or
-    # lower than window 2 in each pair).
-    with get_task_stream(client=runner.client):
-        maps.steady_map('tri_pendulum', x, y, fixed(), method='nonlinear', chunk=sizes[0][0],
-                        executor=runner)
-    for size, ahead in sizes:
+
+    def timed(size, ahead, first=False):
         execution.AHEAD_PER_THREAD = default if ahead is None else ahead
         try:
             with get_task_stream(client=runner.client) as stream:
@@ -286,10 +280,11 @@ def chunk_sizes(side, runner, sizes=CHUNK_SIZES):
         for items in spans.values():
             items.sort()
             idle.append(sum(max(0.0, b[0] - a[1]) for a, b in zip(items, items[1:])))
-        rows.append({'chunk': size, 'chunks': -(-side * side // size), 'wall_s': wall,
-                     'ahead': default if ahead is None else ahead,
-                     'idle_s': sorted(idle, reverse=True)})
-    return rows
+        return {'chunk': size, 'chunks': -(-side * side // size), 'wall_s': wall,
+                'ahead': default if ahead is None else ahead, 'first': first,
+                'idle_s': sorted(idle, reverse=True)}
+
+    return [timed(*sizes[0], first=True)] + [timed(size, ahead) for size, ahead in sizes]
 
 
 def idle_cpu(workers, seconds=IDLE_S):
@@ -509,8 +504,9 @@ def report_speedup(s, workers):
     median_serial = m['serial_s']
     for row in s['chunk_sizes']:
         idle = ', '.join(f'{v:.2f}' for v in row['idle_s'])
+        first = ' (the first of these maps, not counted)' if row['first'] else ''
         print(f'   chunk {row["chunk"]} ({row["chunks"]} chunks, ordered window {row["ahead"]} a '
-              f'thread) on the workers: '
+              f'thread){first} on the workers: '
               f'{row["wall_s"]:.2f} s = {median_serial / row["wall_s"]:.2f}x the median '
               f'serial; each worker idle between its chunks {idle} s')
     o = s['overhead']

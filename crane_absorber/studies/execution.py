@@ -130,7 +130,7 @@ parameter arrays of its realisations or curves, a few hundred kB at most, and it
 back. A map's results come back in chunk order and its CSV is written as they arrive: no
 whole map is held. The result is the same bit for bit whatever the chunk size and wherever
 it runs. Chunk size: large enough that the few ms of client and scheduler CPU a chunk costs
-are small against its own time (a round trip with data took 8-13 ms on a local cluster,
+are small against its own time (a round trip with data took 7-13 ms on a local cluster,
 bench/bench_distributed.py), small enough that there are several chunks per worker thread
 (for balance and for the progress bar); a 200 x 200 map on 2 local workers ran fastest in
 chunks of 2500-5000 points (0.15-0.3 s each).
