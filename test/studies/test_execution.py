@@ -6,7 +6,7 @@ every study uses without options, and the map's chunking (which must not change 
 """
 
 from crane_absorber import cases, errors, integrate
-from crane_absorber.studies import execution, maps, steady
+from crane_absorber.studies import execution, map_chunks, maps, steady
 import numpy as np
 import pytest
 import study_runs
@@ -155,7 +155,7 @@ def test_steady_map_names_the_axis_values_of_a_failing_point(monkeypatch):
             raise exc
         return real(params, *rest)
 
-    monkeypatch.setattr(maps, 'nonlinear_chunk', refuse)
+    monkeypatch.setattr(map_chunks, 'nonlinear_chunk', refuse)     # what map_chunk calls
     with pytest.raises(errors.ChunkError, match=r'chunk 2 failed at eta = 0\.8, n = 1\.1: '
                        'ParameterError'):
         maps.steady_map('below', ('eta', [0.8, 1.0]), ('n', [0.9, 1.1]),
