@@ -22,6 +22,19 @@ import scipy.linalg
 
 _STEP = 1e-6
 
+SMALL_ANGLE_LIMIT = math.radians(30.0)
+"""Largest swing amplitude, rad, that a linear result is read at (30 deg: there sin(theta)
+is 4.5 % below theta). A linear amplitude beyond it is outside the small-angle model: the
+figures draw it dashed or clip it and the commands print :data:`BEYOND_SMALL_ANGLE` by it."""
+
+BEYOND_SMALL_ANGLE = 'beyond the small-angle model'
+"""The flag by a linear amplitude above :data:`SMALL_ANGLE_LIMIT`, in text and JSON."""
+
+
+def beyond_small_angle(amplitude):
+    """Return whether linear amplitudes (rad, any shape) exceed :data:`SMALL_ANGLE_LIMIT`."""
+    return np.abs(np.asarray(amplitude, dtype=float)) > SMALL_ANGLE_LIMIT
+
 
 @dataclass(frozen=True)
 class LinearModel:
