@@ -176,6 +176,10 @@ class UnfinishedBagError(CorruptBagError):
     """The MCAP file has no footer: the recorder was killed; ``salvage`` repairs it."""
 
 
+class BagInUseError(BagError):
+    """A live process still writes the bag (it holds the bag's lock); ``salvage`` refuses it."""
+
+
 class UnsupportedBagError(BagError):
     """The file is valid MCAP but not a rosbag2 recording this package can read."""
 

@@ -11,6 +11,7 @@ Modules, by what they hold:
 * :mod:`~crane_absorber.bags.records`: MCAP record-level helpers (footer check, scan of a
   truncated file);
 * :mod:`~crane_absorber.bags.writer`: :class:`BagWriter` and its crash bound;
+* :mod:`~crane_absorber.bags.lock`: the lock a writer holds while it writes;
 * :mod:`~crane_absorber.bags.reader`: :func:`open_bag`, :class:`BagReader`;
 * :mod:`~crane_absorber.bags.repair`: :func:`salvage` of killed recordings;
 * :mod:`~crane_absorber.bags.recorder`: the node's non-blocking :class:`Recorder`;
@@ -26,7 +27,7 @@ The recorder, the player and the analysis (numpy) are imported from their module
 """
 
 from crane_absorber.bags.metadata import (
-    BagLocation, locate_bag, METADATA_FILE, move_bag, write_metadata,
+    BagLocation, BagWarning, locate_bag, METADATA_FILE, move_bag, write_metadata,
 )
 from crane_absorber.bags.qos import DEFAULT_QOS, qos_profile_dict
 from crane_absorber.bags.reader import BagMessage, BagReader, open_bag, TopicInfo
@@ -37,15 +38,16 @@ from crane_absorber.bags.schema import (
 )
 from crane_absorber.bags.writer import BagWriter, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD
 from crane_absorber.errors import (
-    BagError, BagExistsError, BagNotFoundError, BagWriteError, CorruptBagError,
+    BagError, BagExistsError, BagInUseError, BagNotFoundError, BagWriteError, CorruptBagError,
     CorruptMetadataError, MessageTypeError, MissingMetadataError, RecorderError, TopicError,
     UnfinishedBagError, UnsupportedBagError,
 )
 
 __all__ = [
-    'BagError', 'BagExistsError', 'BagLocation', 'BagMessage', 'BagNotFoundError',
-    'BagReader', 'BagWriteError', 'BagWriter', 'CorruptBagError', 'CorruptMetadataError',
-    'DEFAULT_CHUNK_SIZE', 'DEFAULT_FLUSH_PERIOD', 'DEFAULT_QOS', 'MessageTypeError',
+    'BagError', 'BagExistsError', 'BagInUseError', 'BagLocation', 'BagMessage',
+    'BagNotFoundError', 'BagReader', 'BagWarning', 'BagWriteError', 'BagWriter',
+    'CorruptBagError', 'CorruptMetadataError', 'DEFAULT_CHUNK_SIZE', 'DEFAULT_FLUSH_PERIOD',
+    'DEFAULT_QOS', 'MessageTypeError',
     'METADATA_FILE', 'MissingMetadataError', 'RecorderError', 'SalvageReport', 'TopicError',
     'TopicInfo', 'UnfinishedBagError', 'UnsupportedBagError', 'error_message', 'locate_bag',
     'message_class', 'message_definition', 'move_bag', 'normalize_type_name', 'open_bag',

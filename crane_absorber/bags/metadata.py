@@ -4,7 +4,8 @@ The ``metadata.yaml`` of a bag (rosbag2 version 9, Jazzy) and finding a bag's MC
 :func:`locate_bag` is the one place that turns a user's path (a bag directory with or without
 ``metadata.yaml``, the ``metadata.yaml`` itself or a bare ``.mcap``) into the bag directory,
 its MCAP file and its metadata; the reader, :func:`~crane_absorber.bags.salvage` and the tools
-all go through it.
+all go through it.  :func:`metadata_mismatches` compares a ``metadata.yaml`` with what its MCAP
+file holds.
 """
 
 import os
@@ -111,6 +112,85 @@ def load_metadata(path):
     if not isinstance(version, int) or version < 1:
         raise CorruptMetadataError(f'{path}: version {version!r} is not a positive integer')
     return information
+
+
+class BagWarning(str):
+    """
+    A sentence about a bag that a tool prints as a ``WARNING:`` line (and keeps as a note).
+
+    Made by :func:`metadata_mismatches` and for a bag still being recorded; a ``str``, so it
+    goes wherever notes go (tables, JSON).
+    """
+
+
+#: Topics named one by one in a count mismatch; the others are counted.
+_SHOWN_TOPICS = 6
+
+
+def metadata_mismatches(information, metadata_name, mcap_name, counts, start_ns, end_ns):
+    """
+    Compare ``metadata.yaml`` with what the MCAP file holds; return :class:`BagWarning` s.
+
+    Parameters
+    ----------
+    information : dict
+        The ``rosbag2_bagfile_information`` mapping.
+    metadata_name, mcap_name : str
+        Names for the messages.
+    counts : dict or None
+        ``{topic: messages in the file}`` from its summary statistics (or as read, for a file
+        without footer); None where the file states no counts (they are then not compared).
+    start_ns, end_ns : int
+        Log times of the first and last message in the file (with ``counts`` only).
+
+    """
+    warnings = []
+    listed = {}
+    entries = information.get('topics_with_message_count')
+    for item in entries if isinstance(entries, list) else []:
+        try:
+            listed[item['topic_metadata']['name']] = item.get('message_count')
+        except (KeyError, TypeError):
+            continue
+    if counts is None:
+        return warnings
+    unlisted = sorted(set(counts) - set(listed))
+    if isinstance(entries, list) and unlisted:
+        warnings.append(BagWarning(
+            f'{metadata_name} does not match {mcap_name}: it does not list the recorded '
+            f'topic(s) {", ".join(unlisted)}'))
+    total = sum(counts.values())
+    stated = information.get('message_count')
+    differing = [f'{name} {listed[name]!r}/{counts.get(name, 0)}'
+                 for name in sorted(listed) if listed[name] != counts.get(name, 0)]
+    if stated != total or differing:
+        by_topic = ''
+        if differing:
+            more = len(differing) - _SHOWN_TOPICS
+            by_topic = ('; by topic (listed/in the file): ' +
+                        ', '.join(differing[:_SHOWN_TOPICS]) +
+                        (f' and {more} more' if more > 0 else ''))
+        warnings.append(BagWarning(
+            f'{metadata_name} does not match {mcap_name}: it lists {stated!r} messages, the '
+            f'file holds {total}{by_topic}'))
+    if total:
+        start = _nanoseconds(information, 'starting_time', 'nanoseconds_since_epoch')
+        duration = _nanoseconds(information, 'duration', 'nanoseconds')
+        if start != start_ns or duration != end_ns - start_ns:
+            warnings.append(BagWarning(
+                f'{metadata_name} does not match {mcap_name}: it gives starting time '
+                f'{start!r} ns and duration {_seconds(duration)}, the messages in the file '
+                f'start at {start_ns} ns and span {_seconds(end_ns - start_ns)}'))
+    return warnings
+
+
+def _nanoseconds(information, key, field):
+    value = information.get(key)
+    return value.get(field) if isinstance(value, dict) else None
+
+
+def _seconds(nanoseconds):
+    return f'{nanoseconds / 1e9:.9g} s' if isinstance(nanoseconds, int) else repr(nanoseconds)
 
 
 class BagLocation(NamedTuple):

@@ -8,6 +8,11 @@ under the original name plus ``metadata.yaml``, so the bag directory works as if
 closed.  It needs free space for the rewritten copy.  What a crash can lose at most is stated
 in :mod:`crane_absorber.bags.writer` ("Crash bound").
 
+A recording whose process is still alive is refused
+(:class:`~crane_absorber.errors.BagInUseError`, nothing written): its writer holds the bag's
+lock (:mod:`crane_absorber.bags.lock`), which salvage takes without waiting for as long as it
+works; the lock file a killed recorder left is removed once salvage holds the lock.
+
 (The module is named ``repair`` so that :func:`salvage`, exported by
 :mod:`crane_absorber.bags`, is never shadowed by a sub-module of the same name.)
 """
@@ -15,13 +20,16 @@ in :mod:`crane_absorber.bags.writer` ("Crash bound").
 from pathlib import Path
 from typing import Dict, NamedTuple, Optional
 
+from crane_absorber.bags import lock as bag_lock
 from crane_absorber.bags.metadata import bag_metadata, locate_bag, METADATA_FILE, write_metadata
 from crane_absorber.bags.reader import BagReader
 from crane_absorber.bags.records import (
     has_footer, recovered_messages, scan_records, scanned_topics,
 )
 from crane_absorber.bags.writer import replace_with_rewrite
-from crane_absorber.errors import CorruptBagError, MissingMetadataError, UnfinishedBagError
+from crane_absorber.errors import (
+    BagError, CorruptBagError, MissingMetadataError, UnfinishedBagError,
+)
 
 
 class SalvageReport(NamedTuple):
@@ -56,6 +64,8 @@ def salvage(path, keep_original=True):
 
     Raises
     ------
+    BagInUseError
+        The recording is still being written by a live process (it holds the bag's lock).
     BagError
         Nothing could be recovered, or the input is not an MCAP recording.
 
@@ -66,9 +76,18 @@ def salvage(path, keep_original=True):
     if directory is None and len(list(mcap_path.parent.glob('*.mcap'))) <= 1:
         directory = mcap_path.parent
     # directory None: a bare .mcap among others is no bag directory; write no metadata.yaml
-    if has_footer(mcap_path):
-        return _complete_metadata(mcap_path, directory)
-    return _rewrite_killed(mcap_path, directory, keep_original)
+    try:
+        lock = bag_lock.take(mcap_path, f'bag {path}')
+    except OSError as exc:
+        raise BagError(f'cannot lock {bag_lock.lock_path(mcap_path)}: '
+                       f'{exc.strerror or exc}') from None
+    try:
+        if has_footer(mcap_path):
+            return _complete_metadata(mcap_path, directory)
+        return _rewrite_killed(mcap_path, directory, keep_original)
+    finally:
+        if lock is not None:
+            lock.release()
 
 
 def _complete_metadata(mcap_path, directory):

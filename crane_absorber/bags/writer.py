@@ -23,6 +23,11 @@ messages** (plus what a :class:`~crane_absorber.bags.recorder.Recorder` still he
 Everything before is in complete chunks that :func:`~crane_absorber.bags.salvage` turns back
 into a finished bag.
 
+While it writes, :class:`BagWriter` holds an exclusive ``flock`` on ``<file>.mcap.lock`` next to
+the file (:mod:`crane_absorber.bags.lock`), released by the kernel however the process ends;
+:func:`~crane_absorber.bags.salvage` refuses a bag whose lock is held, and a clean close
+removes the lock file.
+
 Write failures (``ENOSPC``, ``EIO`` ...) never leave a half record behind: the file is cut back
 to its last complete record and nothing more is written.  :meth:`BagWriter.close` then tries
 once to finish the bag properly, rewriting the complete chunks plus the messages of the chunk
@@ -36,6 +41,7 @@ from pathlib import Path
 import time
 from typing import Dict, Optional
 
+from crane_absorber.bags import lock as bag_lock
 from crane_absorber.bags.metadata import (
     bag_metadata, dump_yaml, load_yaml, ROS_DISTRO, write_metadata,
 )
@@ -199,6 +205,10 @@ class BagWriter:
     file_name, exist_ok, metadata_file :
         Used by :func:`rewrite_mcap` (salvage) to rewrite a file inside an existing
         directory, with or without writing ``metadata.yaml`` next to it.
+    lock : bool
+        Hold the bag's lock (``<file>.lock``, :mod:`crane_absorber.bags.lock`) from before
+        the file exists until :meth:`close`, so that :func:`salvage` refuses the bag while
+        this process writes it; False for the rewrites of a process that holds it already.
 
     Examples
     --------
@@ -211,7 +221,7 @@ class BagWriter:
     def __init__(self, path, *, chunk_size=DEFAULT_CHUNK_SIZE,
                  flush_period=DEFAULT_FLUSH_PERIOD, compression=None, fsync=True,
                  clock=time.monotonic, custom_data=None, file_name=None, exist_ok=False,
-                 metadata_file=True):
+                 metadata_file=True, lock=True):
         if not isinstance(chunk_size, int) or chunk_size < 1024:
             raise ValueError(f'chunk_size {chunk_size!r} must be an integer >= 1024 bytes')
         if not flush_period > 0:
@@ -241,8 +251,9 @@ class BagWriter:
         self.mcap_path = self.path / (file_name or f'{self.path.name}_0.mcap')
         self._created_dir = False
         self._file = None
+        self._lock = None
         try:
-            self._create_file(fsync)
+            self._create_file(fsync, lock)
         except OSError as exc:
             self._remove_leftovers()
             raise write_error('cannot create bag', self.mcap_path, exc) from exc
@@ -266,8 +277,8 @@ class BagWriter:
         self._closed = True
         self._remove_leftovers()
 
-    def _create_file(self, fsync):
-        """Create the directory (noting whether it is ours) and the MCAP file, exclusively."""
+    def _create_file(self, fsync, lock):
+        """Create the directory (noting whether it is ours), the lock, the MCAP file."""
         self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
             self.path.mkdir()
@@ -275,6 +286,8 @@ class BagWriter:
         except FileExistsError:
             if not self.path.is_dir():
                 raise
+        if lock:  # before the file: no moment with a file being written and no lock held
+            self._lock = bag_lock.create(self.mcap_path)
         self._file = _DurableFile(self.mcap_path, fsync=fsync)
 
     def _remove_leftovers(self):
@@ -285,6 +298,7 @@ class BagWriter:
                 self.mcap_path.unlink()
             except OSError:
                 pass
+        self._release_lock()
         if self._created_dir:
             try:
                 self.path.rmdir()  # only if empty: never another writer's files
@@ -537,6 +551,16 @@ class BagWriter:
         """
         if self._closed:
             return
+        try:
+            self._close()
+        finally:
+            self._release_lock()  # this process writes no more, whatever the outcome
+
+    def _release_lock(self):
+        if self._lock is not None:
+            self._lock.release()
+
+    def _close(self):
         self._closed = True
         if self._file.deleted():
             if self._failure is None or self._failure.errno != errno.ENOENT:
@@ -662,7 +686,7 @@ def rewrite_mcap(mcap_path, topics, messages, metadata_file, custom_data=None):
     """
     writer = BagWriter(mcap_path.parent, file_name=mcap_path.name, exist_ok=True,
                        metadata_file=metadata_file, flush_period=3600.0,
-                       custom_data=custom_data)
+                       custom_data=custom_data, lock=False)
     writer._recoverable = False
     try:
         for name, type_name, schema_encoding, schema_data, qos_yaml, type_hash, encoding \

@@ -85,6 +85,8 @@ def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=
     except bags.BagError as exc:
         return fail(bags.error_message(exc, path, 'replay'))
     with reader:
+        for warning in reader.warnings:  # still being recorded, metadata.yaml not matching
+            print(f'WARNING: {warning}', file=err)
         problem = _selection_problem(reader, path, topics, start_offset)
         if problem:
             return fail(problem)

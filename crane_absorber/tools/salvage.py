@@ -5,7 +5,9 @@ A crashed or killed recorder leaves an MCAP file without its summary and footer 
 ``metadata.yaml``; ``ros2 bag play`` and most viewers refuse it.  This tool keeps the damaged
 file as ``<file>.mcap.corrupt`` and writes a finished MCAP with every message of its complete
 chunks under the original name, plus ``metadata.yaml``.  Bags that are already complete are
-left alone; a finished MCAP that only lacks ``metadata.yaml`` gets one.
+left alone; a finished MCAP that only lacks ``metadata.yaml`` gets one. A recording whose
+process is still alive (it holds the bag's lock file ``<file>.mcap.lock``) is refused with an
+ERROR naming that process, and nothing is changed.
 
 Usage::
 
