@@ -26,7 +26,8 @@ from crane_absorber.bags.metrics import (
 from crane_absorber.bags.telemetry import (
     ABSORBER_JOINT, AMPLITUDE_TOPICS, BASELINE_JOINT, Command, COMMAND_TOPICS,
     DIAGNOSTICS_TYPE, FLOAT64_TYPE, HOIST_JOINT, JOINT_ROLES, JOINT_STATE_TYPE, JointSeries,
-    load, PAYLOAD_JOINT, PAYLOAD_LATERAL_JOINT, Rejection, ScalarSeries, Telemetry,
+    load, PARAMETER_EVENTS_TOPIC, ParameterChange, PAYLOAD_JOINT, PAYLOAD_LATERAL_JOINT,
+    Rejection, ScalarSeries, Telemetry,
 )
 from crane_absorber.errors import AnalysisError, NoJointStateError
 
@@ -35,8 +36,8 @@ __all__ = [
     'BASELINE_JOINT', 'BodyMetrics', 'COMMAND_TOPICS', 'CSV_FILES', 'Command',
     'DIAGNOSTICS_TYPE', 'FINAL_SHARE', 'FLOAT64_TYPE', 'FrequencyPeak', 'HOIST_JOINT',
     'HOIST_MOVING_SPEED', 'HoistProfile', 'JOINT_ROLES', 'JOINT_STATE_TYPE', 'JointSeries',
-    'LENGTH_SPAN_MIN', 'NoJointStateError', 'Orbit', 'PAYLOAD_JOINT', 'PAYLOAD_LATERAL_JOINT',
-    'Reduction', 'Rejection', 'orbit',
+    'LENGTH_SPAN_MIN', 'NoJointStateError', 'Orbit', 'PARAMETER_EVENTS_TOPIC',
+    'ParameterChange', 'PAYLOAD_JOINT', 'PAYLOAD_LATERAL_JOINT', 'Reduction', 'Rejection', 'orbit',
     'ScalarSeries', 'Spectrum', 'Telemetry', 'analyze', 'analyze_bag', 'dominant_frequencies',
     'load', 'parse_joint_state', 'spectrum', 'write_csv',
 ]

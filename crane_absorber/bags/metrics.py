@@ -16,7 +16,8 @@ from typing import Dict, List, Optional
 
 from crane_absorber import amplitude
 from crane_absorber.bags.telemetry import (
-    Command, HOIST_JOINT, JOINT_ROLES, load, PAYLOAD_JOINT, PAYLOAD_LATERAL_JOINT, Rejection,
+    Command, HOIST_JOINT, JOINT_ROLES, load, ParameterChange, PAYLOAD_JOINT,
+    PAYLOAD_LATERAL_JOINT, Rejection,
 )
 from crane_absorber.errors import AnalysisError
 import numpy as np
@@ -387,6 +388,8 @@ class Analysis:
     diagnostics: Dict[str, Dict[str, str]]
     notes: List[str]
     orbit: Optional[Orbit] = None
+    #: The recorded parameter changes (``/parameter_events``), by time.
+    parameter_changes: List[ParameterChange] = field(default_factory=list)
 
     def body(self, name_or_role):
         """Return the :class:`BodyMetrics` with this name or role (first match), or None."""
@@ -408,6 +411,13 @@ class Analysis:
         counts = {}
         for command in self.commands:
             counts[command.topic] = counts.get(command.topic, 0) + 1
+        return counts
+
+    def parameter_counts(self):
+        """``{parameter name: number of recorded changes}``."""
+        counts = {}
+        for change in self.parameter_changes:
+            counts[change.name] = counts.get(change.name, 0) + 1
         return counts
 
     def to_dict(self):
@@ -451,6 +461,11 @@ class Analysis:
             'commands': {'received': self.command_counts(), 'total': len(self.commands),
                          'list': [{'t': c.t, 'topic': c.topic, 'type': c.type,
                                    'value': c.value} for c in self.commands]},
+            'parameter_changes': {
+                'changed': self.parameter_counts(), 'total': len(self.parameter_changes),
+                'list': [{'t': p.t, 'node': p.node, 'name': p.name, 'kind': p.kind,
+                          'old': p.old, 'old_known': p.old_known, 'value': p.value}
+                         for p in self.parameter_changes]},
             'rejected': {'total': self.rejected_total,
                          'reports': [{'t': r.t, 'count': r.count, 'total': r.total,
                                       'sources': r.sources, 'last': r.last}
@@ -694,7 +709,8 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
         time_base=telemetry.time_base, bodies=bodies, hoist=hoist,
         amplitude_vs_length=_amplitude_vs_length(hoist, bodies, length_bins),
         commands=list(telemetry.commands), rejections=list(telemetry.rejections),
-        diagnostics=dict(telemetry.diagnostics), notes=notes, orbit=sway)
+        diagnostics=dict(telemetry.diagnostics), notes=notes, orbit=sway,
+        parameter_changes=list(telemetry.parameter_changes))
 
 
 def _baseline_channel(series, window):

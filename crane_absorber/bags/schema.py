@@ -184,12 +184,117 @@ def type_description_hash(type_name):
 
 
 @functools.lru_cache(maxsize=None)
-def serializer():
+def rclpy_serializer():
     """Return ``rclpy.serialization.serialize_message`` (imported on first use)."""
     from rclpy.serialization import serialize_message
     return serialize_message
 
 
+def serializer():
+    """Return the serialiser of the bags, :func:`serialize` (rclpy imported on first use)."""
+    rclpy_serializer()
+    return serialize
+
+
 def serialize(message):
-    """Return the CDR bytes of an rclpy message (rclpy's own serializer)."""
-    return serializer()(message)
+    """
+    Return the CDR bytes of an rclpy message (rclpy's own serializer), cut to their length.
+
+    ``rclpy.serialization`` with Fast DDS returns the buffer of its size estimate, which
+    counts alignment for empty sequences of 8-byte numbers that the data does not have:
+    a ``rcl_interfaces/msg/ParameterEvent`` comes out 8 bytes per parameter too long, the
+    tail uninitialised. Readers that check the length (rosbags) refuse such a message, and
+    what rosbag2 records from the wire has no tail; so for types with such sequences the
+    bytes are cut to the length their fields take (:func:`cdr_length`).
+    """
+    data = rclpy_serializer()(message)
+    if _has_wide_sequences(type(message)):
+        length = cdr_length(message)
+        if length is not None and length < len(data):
+            return data[:length]
+    return data
+
+
+_WIDE = 8
+"""Element size, bytes, of the sequences whose alignment the size estimate counts when empty."""
+_BASIC_SIZES = {
+    'boolean': 1, 'octet': 1, 'char': 1, 'uint8': 1, 'int8': 1, 'uint16': 2, 'int16': 2,
+    'wchar': 2, 'uint32': 4, 'int32': 4, 'float': 4, 'uint64': 8, 'int64': 8, 'double': 8,
+    'long double': 16}
+
+
+def _fields(cls):
+    return zip(cls.get_fields_and_field_types(), cls.SLOT_TYPES)
+
+
+def _nested_class(slot):
+    module = importlib.import_module('.'.join(slot.namespaces))
+    return getattr(module, slot.name)
+
+
+@functools.lru_cache(maxsize=None)
+def _has_wide_sequences(cls):
+    """Return True if a message class holds (at any depth) a sequence of 8-byte numbers."""
+    from rosidl_parser import definition
+    if not hasattr(cls, 'SLOT_TYPES'):
+        return False
+    for _, slot in _fields(cls):
+        element = slot.value_type if isinstance(slot, definition.AbstractNestedType) else slot
+        if isinstance(slot, definition.AbstractSequence) and \
+                isinstance(element, definition.BasicType) and \
+                _BASIC_SIZES.get(element.typename) == _WIDE:
+            return True
+        if isinstance(element, definition.NamespacedType) and \
+                _has_wide_sequences(_nested_class(element)):
+            return True
+    return False
+
+
+def cdr_length(message):
+    """
+    Return the length of a message's CDR bytes (4-byte encapsulation header included).
+
+    Plain CDR: every number aligned to its size from the start of the data, strings and
+    sequences with a 4-byte length first. None for what this does not measure (wide strings).
+    """
+    end = _struct_end(message, 0)
+    return None if end is None else 4 + end
+
+
+def _aligned(offset, size):
+    return offset + (-offset % size)
+
+
+def _struct_end(message, offset):
+    for name, slot in _fields(type(message)):
+        offset = _field_end(slot, getattr(message, name), offset)
+        if offset is None:
+            return None
+    return offset
+
+
+def _field_end(slot, value, offset):
+    from rosidl_parser import definition
+    if isinstance(slot, definition.AbstractNestedType):
+        if isinstance(slot, definition.Array):
+            count = slot.size
+        else:
+            offset = _aligned(offset, 4) + 4
+            count = len(value)
+        element = slot.value_type
+        if count and isinstance(element, definition.BasicType):
+            size = _BASIC_SIZES[element.typename]
+            return _aligned(offset, size) + size * count
+        for item in value:
+            offset = _field_end(element, item, offset)
+            if offset is None:
+                return None
+        return offset
+    if isinstance(slot, definition.BasicType):
+        size = _BASIC_SIZES[slot.typename]
+        return _aligned(offset, size) + size
+    if isinstance(slot, definition.AbstractWString):
+        return None
+    if isinstance(slot, definition.AbstractString):
+        return _aligned(offset, 4) + 4 + len(value.encode('utf-8')) + 1
+    return _struct_end(value, offset)

@@ -5,9 +5,10 @@ Works on the bags of the ``crane_absorber`` node and on any rosbag2 MCAP that ho
 ``sensor_msgs/msg/JointState`` topic, without a running ROS graph: :func:`load` reads the
 JointState topic into one array per joint name (position and velocity), the node's
 ``*/swing_amplitude`` Float64 topics, the commands it received (``hoist_length``,
-``tuning/*``, ``external_force``, ``suspension/acceleration``) and its ``diagnostics``
-(rejected commands), all on one time axis: seconds since the first message of the bag (log
-time; ``time_base='header'`` uses the JointState header stamps instead).
+``tuning/*``, ``external_force``, ``suspension/acceleration``), its ``diagnostics``
+(rejected commands) and the parameter changes of ``/parameter_events``, all on one time
+axis: seconds since the first message of the bag (log time; ``time_base='header'`` uses the
+JointState header stamps instead).
 
 The JointState and Float64 topics are read by :mod:`crane_absorber.bags.fast_reader` and
 decoded by :mod:`crane_absorber.bags.cdr`; rclpy's deserializer is imported lazily, and only to
@@ -27,6 +28,9 @@ import numpy as np
 JOINT_STATE_TYPE = 'sensor_msgs/msg/JointState'
 FLOAT64_TYPE = 'std_msgs/msg/Float64'
 DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
+PARAMETER_EVENT_TYPE = 'rcl_interfaces/msg/ParameterEvent'
+#: Where rclpy publishes every parameter change (``ros2 param set`` included); absolute.
+PARAMETER_EVENTS_TOPIC = '/parameter_events'
 
 #: Joint names of the node and the role of each.
 PAYLOAD_JOINT = 'payload_swing'
@@ -95,6 +99,38 @@ class Command:
 
 
 @dataclass
+class ParameterChange:
+    """
+    One parameter of a recorded ``rcl_interfaces/msg/ParameterEvent``.
+
+    Attributes
+    ----------
+    t : float
+        s on the telemetry's time axis (the event's log time, as for the commands).
+    node : str
+        The node whose parameter it is (fully qualified, e.g. ``/crane_absorber``).
+    name : str
+    value : object
+        The new value, JSON-friendly (bool, int, float, str, list; None when deleted).
+    kind : str
+        ``'new'``, ``'changed'`` or ``'deleted'``, as the event lists it.
+    old : object
+        The value before, from an earlier event of the bag (None when not known).
+    old_known : bool
+        True when ``old`` comes from an earlier event.
+
+    """
+
+    t: float
+    node: str
+    name: str
+    value: object
+    kind: str
+    old: object = None
+    old_known: bool = False
+
+
+@dataclass
 class Rejection:
     """Rejections reported by the node's diagnostics between two reports."""
 
@@ -121,6 +157,8 @@ class Telemetry:
     namespace: str
     time_base: str
     notes: List[str] = field(default_factory=list)
+    #: The parameter changes of ``/parameter_events``, by time (see :class:`ParameterChange`).
+    parameter_changes: List[ParameterChange] = field(default_factory=list)
 
 
 def _pick_joint_topic(topics, wanted, path):
@@ -212,8 +250,7 @@ def load(path, joint_topic=None, time_base='log'):
     notes = []
     with open_bag(path) as reader:
         topics = reader.topics
-        notes.extend(reader.warnings)  # still being recorded, metadata.yaml not matching
-        if reader.metadata is None and reader.recording is None:
+        if reader.metadata is None:
             notes.append('the bag has no metadata.yaml (read from the MCAP summary)')
         joint_topic, note = _pick_joint_topic(topics, joint_topic, path)
         if note:
@@ -221,7 +258,10 @@ def load(path, joint_topic=None, time_base='log'):
         namespace = _namespace_of(joint_topic)
         node_topics = _node_topics(topics, namespace)
         amplitude_topics, command_topics, diagnostics_topic = node_topics
+        events_topic = PARAMETER_EVENTS_TOPIC if PARAMETER_EVENTS_TOPIC in topics and \
+            topics[PARAMETER_EVENTS_TOPIC].type == PARAMETER_EVENT_TYPE else None
         raw = read_topics(reader, [joint_topic, *amplitude_topics.values(), *command_topics,
+                                   *([events_topic] if events_topic else []),
                                    *([diagnostics_topic] if diagnostics_topic else [])])
         start_ns = reader.start_time_ns
         duration = (reader.end_time_ns - start_ns) / 1e9
@@ -238,9 +278,11 @@ def load(path, joint_topic=None, time_base='log'):
             notes.append(f'{name} skipped: {exc}')
     commands, rejections, diagnostics = _commands_and_diagnostics(
         raw, command_topics, diagnostics_topic, type_names, start_ns, notes)
+    parameter_changes = _parameter_changes(raw[events_topic], start_ns, notes) \
+        if events_topic else []
     return Telemetry(str(path), int(start_ns), float(duration), type_names, joints,
                      amplitudes, commands, rejections, diagnostics, namespace, time_base,
-                     notes)
+                     notes, parameter_changes=parameter_changes)
 
 
 def _node_topics(topics, namespace):
@@ -305,6 +347,63 @@ def _commands_and_diagnostics(raw, command_topics, diagnostics_topic, type_names
                             for t, m in zip(times.tolist(), messages))
     commands.sort(key=lambda c: (c.t, c.topic))
     return commands, rejections, diagnostics
+
+
+def _parameter_value(value):
+    """Return a JSON-friendly value of an ``rcl_interfaces/msg/ParameterValue``."""
+    from rclpy.parameter import parameter_value_to_python
+    python = parameter_value_to_python(value)
+    if python is None or isinstance(python, (bool, int, float, str)):
+        return python
+    return [int.from_bytes(v, 'little') if isinstance(v, bytes) else v for v in python]
+
+
+def _parameter_changes(series, start_ns, notes):
+    """Decode the ParameterEvent messages: one :class:`ParameterChange` per parameter."""
+    if not len(series):
+        return []
+    deserialize = _deserializer()
+    if deserialize is None:
+        notes.append(f'{PARAMETER_EVENTS_TOPIC} not decoded: rclpy is not installed')
+        return []
+    cls = message_class(PARAMETER_EVENT_TYPE)
+    changes, last = [], {}
+    times = _seconds(series.log_time, start_ns).tolist()
+    for t, data in sorted(zip(times, series.items), key=lambda item: item[0]):
+        try:
+            event = deserialize(data, cls)
+        except Exception as exc:  # rclpy raises bare exceptions on bad CDR
+            notes.append(f'{PARAMETER_EVENTS_TOPIC}: a message does not deserialise ({exc}); '
+                         f'topic skipped')
+            return []
+        for kind, parameters in (('new', event.new_parameters),
+                                 ('changed', event.changed_parameters),
+                                 ('deleted', event.deleted_parameters)):
+            for parameter in parameters:
+                key = (event.node, parameter.name)
+                value = None if kind == 'deleted' else _parameter_value(parameter.value)
+                changes.append(ParameterChange(float(t), event.node, parameter.name, value,
+                                               kind, last.get(key), key in last))
+                if kind == 'deleted':
+                    last.pop(key, None)
+                else:
+                    last[key] = value
+    return changes
+
+
+def _decode_joints(topic, raw, path):
+    """Return ``(stamp_ns, names, fields)`` of a JointState topic."""
+    if len(raw) == 0:
+        raise AnalysisError(f'{topic} in {path} holds no message')
+    decoded = cdr.decode_joint_rows(raw)
+    if decoded is None:
+        try:
+            decoded = cdr.decode_joint_items(raw)
+        except ValueError as exc:
+            raise AnalysisError(f'{topic} in {path}: {exc}') from None
+    if not decoded[1]:
+        raise AnalysisError(f'{topic} in {path}: the JointState messages name no joint')
+    return decoded
 
 
 def _joint_series(topic, raw, start_ns, time_base, notes, path):

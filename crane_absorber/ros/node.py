@@ -32,12 +32,14 @@ from crane_absorber.ros import signals
 from crane_absorber.ros import wire
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, Twist, Vector3Stamped
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (
+    FloatingPointRange, ParameterDescriptor, ParameterEvent, SetParametersResult,
+)
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, qos_profile_parameter_events, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Float64, String
@@ -62,6 +64,9 @@ STREAM_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
 TUNABLE_FIELDS = ('mass', 'payload_drop', 'length', 'arm_mass', 'arm_length',
                   'side_arm_length', 'damping')
 """Absorber fields with a ``tuning/<field>`` topic (when the kind has them)."""
+
+PARAMETER_EVENTS = '/parameter_events'
+"""The topic on which rclpy publishes every parameter change of the node (recorded too)."""
 
 SPIN_TIMEOUT = 0.05
 """Longest wait of one ``spin_once``, s: how late a signal may end the spin loop."""
@@ -148,6 +153,7 @@ class CraneAbsorberNode(Node):
         self._prechecked = ()             # names whose value a topic command checked
         self._verdict = None          # (parameters, (checked, reason)) of the pre-set hook
         self._accepted = None         # (parameters, checked) of the on-set callback
+        self._event = None            # (parameters, ParameterEvent) to record after the set
         self._rejections = commands.RejectionLog()
         self._recorder = None
         self._stopped_recorder = None
@@ -269,10 +275,40 @@ class CraneAbsorberNode(Node):
         if reason is not None:
             return SetParametersResult(successful=False, reason=reason)
         self._accepted = (parameters, checked)
+        if self._recorder is not None:
+            self._event = (parameters, self._parameter_event(parameters))
         return SetParametersResult(successful=True)
 
+    def _parameter_event(self, parameters):
+        """
+        Return the ParameterEvent that rclpy publishes for an accepted change.
+
+        Built as rclpy builds it, from the values stored before the change: a parameter
+        without a value is new, one set to no value is deleted, any other is changed.
+        """
+        event = ParameterEvent(node=self.get_fully_qualified_name())
+        for p in parameters:
+            if p.type_ == Parameter.Type.NOT_SET:
+                event.deleted_parameters.append(p.to_parameter_msg())
+            elif self.get_parameter_or(p.name).type_ == Parameter.Type.NOT_SET:
+                event.new_parameters.append(p.to_parameter_msg())
+            else:
+                event.changed_parameters.append(p.to_parameter_msg())
+        return event
+
+    def _record_parameter_event(self, parameters):
+        """Record the event of a change just stored (the bag's copy of /parameter_events)."""
+        event, self._event = self._event, None
+        recorder = self._recorder
+        if event is None or recorder is None or not _same(event[0], parameters):
+            return
+        message = event[1]
+        message.stamp = self.get_clock().now().to_msg()     # rclpy's stamp: the node's clock
+        recorder.record(PARAMETER_EVENTS, message, self._stamp_ns())
+
     def _apply_parameters(self, parameters):
-        """Post-set callback: queue the checked changes; refresh what the node itself uses."""
+        """Post-set callback: record the change, queue it; refresh what the node itself uses."""
+        self._record_parameter_event(parameters)
         accepted, self._accepted = self._accepted, None
         if accepted is not None and _same(accepted[0], parameters):
             changes = accepted[1]
@@ -859,6 +895,7 @@ class CraneAbsorberNode(Node):
         for subscription in self._subs.values():
             recorder.add_topic(subscription.topic_name, subscription.msg_type,
                                subscription.qos_profile)
+        recorder.add_topic(PARAMETER_EVENTS, ParameterEvent, qos_profile_parameter_events)
         try:
             os.makedirs(directory, exist_ok=True)
             self._record_path = str(recorder.start(directory))

@@ -5,7 +5,8 @@ Reads a bag of the crane_absorber node, or any rosbag2 MCAP that holds a
 sensor_msgs/msg/JointState topic, without a running ROS graph, and prints per body (every
 joint but the hoist, plus the baseline channel) the peak and RMS swing, the envelope, the
 dominant frequencies, the reduction of the payload swing against the baseline, the hoist
-profile, the amplitude against the cable length and the commands received and rejected.
+profile, the amplitude against the cable length, the commands received and rejected and the
+parameter changes (``/parameter_events``: time, name, old value where the bag knows it -> new).
 
 Usage::
 
@@ -24,9 +25,13 @@ from pathlib import Path
 import sys
 
 from crane_absorber import bags
+from crane_absorber import errors
 from crane_absorber.bags import analysis
 
 _TABLE_COMMANDS = 20
+#: The node's read-only mirrors of the absorber fields in use (``ros/parameters.py``): the
+#: simulation sets them itself, up to twice a second, so the table counts them apart.
+_MIRRORS = 'tuning.active.'
 
 
 def _positive_float(text):
@@ -78,6 +83,7 @@ def format_table(result):
     lines += _orbit_lines(result)
     lines += _hoist_lines(result)
     lines += _command_lines(result)
+    lines += _parameter_lines(result)
     for note in result.notes:
         lines.append(f'Note: {note}')
     return '\n'.join(lines)
@@ -164,6 +170,36 @@ def _command_lines(result):
     return lines
 
 
+def _parameter_lines(result):
+    """Return the report lines of the parameter changes (``/parameter_events``)."""
+    changes = result.parameter_changes
+    if not changes:
+        return ['Parameter changes: none recorded']
+    counts = result.parameter_counts()
+    lines = [f'Parameter changes: {len(changes)} (' + ', '.join(
+        f'{name} {n}' for name, n in sorted(counts.items())) + ')']
+    several = len({c.node for c in changes}) > 1
+    listed = [c for c in changes if not c.name.startswith(_MIRRORS)]
+    for c in listed[:_TABLE_COMMANDS]:
+        name = f'{c.node} {c.name}' if several else c.name
+        old = errors.shown(c.old) if c.old_known else '?'
+        if c.kind == 'new':
+            text = f'{errors.shown(c.value)} (new)'
+        elif c.kind == 'deleted':
+            text = f'{old} -> (deleted)'
+        else:
+            text = f'{old} -> {errors.shown(c.value)}'
+        lines.append(f'  {c.t:9.3f} s  {name}: {text}')
+    more = len(listed) - _TABLE_COMMANDS
+    mirrored = len(changes) - len(listed)
+    if more > 0 or mirrored:
+        left = [f'{more} more'] if more > 0 else []
+        if mirrored:
+            left.append(f'{mirrored} of the read-only {_MIRRORS}* mirrors')
+        lines.append(f'  ... {" and ".join(left)} (see --json)')
+    return lines
+
+
 def _taken(directory, names):
     """Return the files among ``names`` that already exist in ``directory``."""
     directory = Path(directory)
@@ -206,9 +242,6 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
         return fail(str(exc))
     except (ValueError, OSError) as exc:
         return fail(f'cannot analyse {path}: {exc}')
-    for note in result.notes:
-        if isinstance(note, bags.BagWarning):  # also a note of the table and the JSON
-            print(f'WARNING: {note}', file=err)
     try:
         if json_path == '-':
             json.dump(result.to_dict(), out, indent=2, allow_nan=False)

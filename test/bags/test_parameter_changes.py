@@ -1,0 +1,164 @@
+"""
+Tests of the parameter changes of a bag (``/parameter_events``) in load, analyze and the table.
+
+The bags are written here with :class:`~crane_absorber.bags.BagWriter`: a JointState topic, a
+command topic and ParameterEvent messages of two nodes, as rclpy publishes them.
+"""
+
+import contextlib
+import io
+import json
+
+from crane_absorber import bags
+from crane_absorber.bags import analysis
+import pytest
+
+pytest.importorskip('rclpy.serialization')
+from crane_absorber.tools import analyze as analyze_tool  # noqa: E402,I100
+from rcl_interfaces.msg import ParameterEvent  # noqa: E402,I100
+from rclpy.parameter import Parameter  # noqa: E402,I100
+from sensor_msgs.msg import JointState  # noqa: E402,I100
+from std_msgs.msg import Float64  # noqa: E402,I100
+
+T0 = 1_700_000_000_000_000_000
+NODE = '/crane_absorber'
+
+
+def event(node, new=(), changed=(), deleted=()):
+    """Return a ParameterEvent listing ``(name, value)`` pairs as rclpy builds it."""
+    message = ParameterEvent(node=node)
+    for target, pairs in ((message.new_parameters, new),
+                          (message.changed_parameters, changed)):
+        target.extend(Parameter(n, value=v).to_parameter_msg() for n, v in pairs)
+    message.deleted_parameters.extend(Parameter(n).to_parameter_msg() for n in deleted)
+    return message
+
+
+#: (s after the start, ParameterEvent) written to /parameter_events.
+EVENTS = (
+    (1.0, event(NODE, changed=[('tuning.mode', 'den_hartog')])),
+    (2.0, event('/other', new=[('gain', 3)])),
+    (3.0, event(NODE, changed=[('tuning.mode', 'optimal'), ('absorber.damping', 250.0)])),
+    (4.0, event('/other', changed=[('gain', 4)], deleted=['limits'])),
+    (4.5, event(NODE, changed=[('tuning.active.arm_length', 2.5)])),
+    (5.0, event(NODE, changed=[('publish.frame_id', 'x' * 300)])),
+)
+
+
+def write_bag(path, events=EVENTS):
+    """Write 6 s of JointState at 10 Hz, one hoist_length command at 2.5 s and ``events``."""
+    with bags.BagWriter(path, flush_period=3600.0) as writer:
+        writer.add_topic('/joint_states', JointState)
+        writer.add_topic('/hoist_length', Float64)
+        writer.add_topic('/parameter_events', ParameterEvent)
+        for i in range(61):
+            msg = JointState(name=['payload_swing', 'hoist'], position=[0.01 * i, 10.0],
+                             velocity=[0.0, 0.0])
+            writer.write('/joint_states', msg, T0 + i * 100_000_000)
+        writer.write('/hoist_length', Float64(data=12.0), T0 + 2_500_000_000)
+        for t, message in events:
+            writer.write('/parameter_events', message, T0 + int(t * 1e9))
+    return path
+
+
+def run(*args):
+    """Run ``analyze ARGS``; return (status, stdout, stderr)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        status = analyze_tool.main([str(a) for a in args])
+    return status, out.getvalue(), err.getvalue()
+
+
+def test_load_lists_every_parameter_with_its_kind_and_the_old_value_it_knows(tmp_path):
+    tel = analysis.load(write_bag(tmp_path / 'bag'))
+    got = [(c.t, c.node, c.name, c.kind, c.old_known, c.old, c.value)
+           for c in tel.parameter_changes]
+    assert got[:6] == [
+        (1.0, NODE, 'tuning.mode', 'changed', False, None, 'den_hartog'),
+        (2.0, '/other', 'gain', 'new', False, None, 3),
+        (3.0, NODE, 'tuning.mode', 'changed', True, 'den_hartog', 'optimal'),
+        (3.0, NODE, 'absorber.damping', 'changed', False, None, 250.0),
+        (4.0, '/other', 'gain', 'changed', True, 3, 4),
+        (4.0, '/other', 'limits', 'deleted', False, None, None),
+    ]
+    assert len(got) == 8
+    # The same time axis as the commands: seconds since the first message of the bag.
+    assert [c.t for c in tel.commands] == [2.5]
+
+
+def test_analyze_prints_and_writes_the_changes(tmp_path):
+    path = write_bag(tmp_path / 'bag')
+    status, out, err = run(path, '--json', tmp_path / 'result.json')
+    assert status == 0, err
+    lines = out.splitlines()
+    start = lines.index(next(x for x in lines if x.startswith('Parameter changes:')))
+    assert lines[start] == ('Parameter changes: 8 (absorber.damping 1, gain 2, limits 1, '
+                            'publish.frame_id 1, tuning.active.arm_length 1, tuning.mode 2)')
+    # Two nodes: each line names its node; an unknown old value is '?'.
+    assert lines[start + 1] == "      1.000 s  /crane_absorber tuning.mode: ? -> 'den_hartog'"
+    assert lines[start + 2] == '      2.000 s  /other gain: 3 (new)'
+    assert lines[start + 3] == \
+        "      3.000 s  /crane_absorber tuning.mode: 'den_hartog' -> 'optimal'"
+    assert '      4.000 s  /other limits: ? -> (deleted)' in lines
+    # A long value is echoed bounded (errors.shown: 80 characters).
+    frame = next(x for x in lines if 'publish.frame_id' in x and ' s  ' in x)
+    assert frame.endswith('...') and len(frame) < 140
+    # The read-only mirrors the simulation sets itself are counted, not listed.
+    assert not any('tuning.active.arm_length:' in x for x in lines)
+    assert lines[start + 8] == '  ... 1 of the read-only tuning.active.* mirrors (see --json)'
+    document = json.loads((tmp_path / 'result.json').read_text())
+    changes = document['parameter_changes']
+    assert changes['total'] == 8 and changes['changed']['tuning.mode'] == 2
+    assert changes['list'][2] == {'t': 3.0, 'node': NODE, 'name': 'tuning.mode',
+                                  'kind': 'changed', 'old': 'den_hartog', 'old_known': True,
+                                  'value': 'optimal'}
+    assert changes['list'][6]['name'] == 'tuning.active.arm_length'
+
+
+def test_a_bag_without_parameter_events_says_none_recorded(tmp_path):
+    path = write_bag(tmp_path / 'bag', events=())
+    assert analysis.load(path).parameter_changes == []
+    status, out, _ = run(path, '--json', '-')
+    assert status == 0
+    assert json.loads(out)['parameter_changes'] == {'changed': {}, 'total': 0, 'list': []}
+    status, out, _ = run(path)
+    assert 'Parameter changes: none recorded' in out.splitlines()
+
+
+def test_rosbags_and_mcap_ros2_decode_the_events_from_the_embedded_schema(tmp_path):
+    highlevel = pytest.importorskip('rosbags.highlevel')
+    mcap_ros2_reader = pytest.importorskip('mcap_ros2.reader')
+    path = write_bag(tmp_path / 'bag')
+    with highlevel.AnyReader([path]) as reader:    # types from the bag's schemas alone
+        connections = [c for c in reader.connections if c.topic == '/parameter_events']
+        assert [c.msgtype for c in connections] == ['rcl_interfaces/msg/ParameterEvent']
+        decoded = [reader.deserialize(raw, c.msgtype)
+                   for c, _, raw in reader.messages(connections=connections)]
+    assert [m.node for m in decoded] == [m.node for _, m in EVENTS]
+    assert decoded[0].changed_parameters[0].name == 'tuning.mode'
+    assert decoded[0].changed_parameters[0].value.string_value == 'den_hartog'
+    assert decoded[2].changed_parameters[1].value.double_value == 250.0
+    assert decoded[3].deleted_parameters[0].name == 'limits'
+    (mcap_file,) = path.glob('*.mcap')
+    messages = [m.ros_msg for m in mcap_ros2_reader.read_ros2_messages(
+        str(mcap_file), topics=['/parameter_events'])]
+    assert [m.node for m in messages] == [m.node for _, m in EVENTS]
+    assert messages[1].new_parameters[0].value.integer_value == 3
+    assert messages[2].changed_parameters[0].value.string_value == 'optimal'
+
+
+def test_serialize_cuts_rclpy_s_estimate_to_the_bytes_the_fields_take():
+    from crane_absorber.bags import schema
+    from rclpy.serialization import deserialize_message, serialize_message
+    _, message = EVENTS[2]
+    data = schema.serialize(message)
+    # rclpy's buffer is longer than the data (the size estimate counts alignment for the
+    # empty int64[] and float64[] of each ParameterValue); the cut bytes decode the same.
+    assert len(serialize_message(message)) > len(data) == schema.cdr_length(message)
+    assert deserialize_message(data, ParameterEvent) == message
+    joints = JointState(name=['hoist'], position=[1.0], velocity=[], effort=[])
+    data = schema.serialize(joints)
+    assert len(data) == schema.cdr_length(joints) <= len(serialize_message(joints))
+    assert deserialize_message(data, JointState) == joints
+    # Types without sequences of 8-byte numbers keep rclpy's bytes unchanged.
+    assert schema.serialize(Float64(data=2.0)) == serialize_message(Float64(data=2.0))
