@@ -250,7 +250,8 @@ def load(path, joint_topic=None, time_base='log'):
     notes = []
     with open_bag(path) as reader:
         topics = reader.topics
-        if reader.metadata is None:
+        notes.extend(reader.warnings)  # still being recorded, metadata.yaml not matching
+        if reader.metadata is None and reader.recording is None:
             notes.append('the bag has no metadata.yaml (read from the MCAP summary)')
         joint_topic, note = _pick_joint_topic(topics, joint_topic, path)
         if note:

@@ -242,6 +242,9 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
         return fail(str(exc))
     except (ValueError, OSError) as exc:
         return fail(f'cannot analyse {path}: {exc}')
+    for note in result.notes:
+        if isinstance(note, bags.BagWarning):  # also a note of the table and the JSON
+            print(f'WARNING: {note}', file=err)
     try:
         if json_path == '-':
             json.dump(result.to_dict(), out, indent=2, allow_nan=False)
