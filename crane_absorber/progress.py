@@ -25,7 +25,10 @@ MIN_INTERVAL = 0.2
 
 class ProgressBar:
     """
-    ``label [#######.......]  42/100  12.3 s`` redrawn in place on a stream.
+    ``label [#######.......] 42/100   12.3 s, 17 s left`` redrawn in place on a stream.
+
+    The time left is the time so far scaled by the work left (``elapsed (total - done) /
+    done``); it is not shown before the first unit of work is done.
 
     Parameters
     ----------
@@ -51,6 +54,7 @@ class ProgressBar:
         self._start = clock()
         self._last = None
         self._drawn = False
+        self._width = 0
         self.done = 0
         self.total = 0
 
@@ -67,7 +71,15 @@ class ProgressBar:
         fraction = min(1.0, self.done / self.total) if self.total > 0 else 0.0
         filled = int(round(fraction * BAR_WIDTH))
         bar = '#' * filled + '.' * (BAR_WIDTH - filled)
-        text = f'\r{self.label} [{bar}] {self.done}/{self.total} {now - self._start:6.1f} s'
+        elapsed = now - self._start
+        text = f'\r{self.label} [{bar}] {self.done}/{self.total} {elapsed:6.1f} s'
+        left = time_left(elapsed, self.done, self.total)
+        if left is not None:
+            text += f', {format_seconds(left)} left'
+        # Pad to the longest line so far: a shorter redraw leaves no tail of the last one.
+        width = len(text)
+        text = text.ljust(self._width)
+        self._width = max(self._width, width)
         self.stream.write(text)
         self.stream.flush()
         self._drawn = True
@@ -85,6 +97,25 @@ class ProgressBar:
     def __exit__(self, *exc):
         self.close()
         return False
+
+
+def time_left(elapsed, done, total):
+    """Return the seconds left at the rate so far (None before any work or after the end)."""
+    if done <= 0 or total <= 0 or done >= total:
+        return None
+    return elapsed * (total - done) / done
+
+
+def format_seconds(seconds):
+    """Return a duration as '42 s', '3 min 5 s' or '2 h 4 min'."""
+    seconds = max(0, int(round(seconds)))
+    if seconds < 60:
+        return f'{seconds} s'
+    minutes, seconds = divmod(seconds, 60)
+    if minutes < 60:
+        return f'{minutes} min {seconds} s'
+    hours, minutes = divmod(minutes, 60)
+    return f'{hours} h {minutes} min'
 
 
 def report(progress, done, total):

@@ -21,7 +21,9 @@ It writes
 - ``<out>/figures/*.png`` and ``<out>/reproduction_numbers.json`` (the table and the key
   results as data).
 
-Each section is timed; the total is printed and written into the reports. The computation is
+Each section is timed; the total is printed and written into the reports. Inside a section
+each study that runs in chunks draws a progress bar with the time left on stderr (on a
+terminal, or always with ``--progress``). The computation is
 in the studies (:mod:`~crane_absorber.studies.maps`, :mod:`~crane_absorber.studies.continuation`,
 :mod:`~crane_absorber.studies.descent`, :mod:`~crane_absorber.studies.broadband`,
 :mod:`~crane_absorber.studies.design`) and :mod:`~crane_absorber.tuning`; the report chooses
@@ -38,6 +40,7 @@ import sys
 import time
 
 from crane_absorber.errors import ParameterError, StudyError
+from crane_absorber.progress import ProgressBar
 from crane_absorber.report import beyond, beyond_spatial, markdown, paper, reproduction_numbers
 from crane_absorber.report.settings import QUICK, SECTIONS, Settings
 from crane_absorber.studies import execution
@@ -52,9 +55,53 @@ BUILDERS = dict(paper.BUILDERS, conventions=beyond.conventions,
 """Every section of :data:`SECTIONS` and its function ``(settings, figures) -> Section``."""
 
 
-def build(out, settings=Settings(), sections=SECTIONS, stream=sys.stdout):
+class SectionProgress:
+    """
+    The progress of the studies inside the sections: a bar per study run in chunks.
+
+    :meth:`watch` makes an executor's ``results`` draw ``[5/16] fig08 map 2 [###...] 3/8
+    4.1 s, 7 s left`` while a study runs: the section among the sections, the study's own
+    label and its number in the section, its chunks done (drawn at the start too; a study
+    in one chunk, as small ones are in this process, shows 0/1 until it ends).
+    """
+
+    def __init__(self, stream=None, enabled=None):
+        self.stream = sys.stderr if stream is None else stream
+        self.enabled = enabled
+        self.section = ''
+        self.studies = 0
+
+    def start(self, name, index, count):
+        """Say that section ``name``, number ``index`` of ``count`` (from 1), begins."""
+        self.section = f'[{index}/{count}] {name}'
+        self.studies = 0
+
+    def watch(self, runner):
+        """Wrap ``runner.results`` (in place) to draw the bar of each study; return it."""
+        inner = runner.results
+
+        def results(function, chunks, label, **options):
+            self.studies += 1
+            bar = ProgressBar(f'{self.section} {label} {self.studies}'.strip(),
+                              stream=self.stream, enabled=self.enabled)
+            total, done = len(chunks), 0
+            bar(done, total)
+            try:
+                for item in inner(function, chunks, label, **options):
+                    done += 1
+                    bar(done, total)
+                    yield item
+            finally:
+                bar.close()
+        runner.results = results
+        return runner
+
+
+def build(out, settings=Settings(), sections=SECTIONS, stream=sys.stdout, progress=None):
     """
     Compute every section, draw the figures and write the reports into ``out``.
+
+    ``progress``: a :class:`SectionProgress` told which section runs (its executor watched).
 
     Returns
     -------
@@ -67,8 +114,10 @@ def build(out, settings=Settings(), sections=SECTIONS, stream=sys.stdout):
     figures.mkdir(parents=True, exist_ok=True)
     done = []
     begin = time.perf_counter()
-    for name in sections:
+    for index, name in enumerate(sections, start=1):
         start = time.perf_counter()
+        if progress is not None:
+            progress.start(name, index, len(sections))
         sec = BUILDERS[name](settings, figures)
         sec.seconds = time.perf_counter() - start
         done.append(sec)
@@ -82,8 +131,13 @@ def build(out, settings=Settings(), sections=SECTIONS, stream=sys.stdout):
     return {'sections': done, 'total': total, 'files': files}
 
 
-def command(out, quick=False, sections=None, stream=None, workers=None, scheduler=None):
-    """Check the inputs, build the reports; 0 on success, 1 on bad input (ERROR: printed)."""
+def command(out, quick=False, sections=None, stream=None, workers=None, scheduler=None,
+            progress=False):
+    """
+    Check the inputs, build the reports; 0 on success, 1 on bad input (ERROR: printed).
+
+    ``progress``: draw the studies' progress bars on stderr even when it is not a terminal.
+    """
     stream = sys.stdout if stream is None else stream
 
     chosen = list(SECTIONS) if not sections else list(sections)
@@ -100,7 +154,9 @@ def command(out, quick=False, sections=None, stream=None, workers=None, schedule
     try:
         with execution.opened(workers, scheduler, err=sys.stderr) as runner:
             print(f'studies run {runner.describe()}', file=stream, flush=True)
-            build(out, dataclasses.replace(settings, executor=runner), chosen, stream)
+            bars = SectionProgress(enabled=True if progress else None)
+            build(out, dataclasses.replace(settings, executor=bars.watch(runner)), chosen,
+                  stream, bars)
     except (ParameterError, StudyError) as exc:
         print(f'ERROR: {exc}', file=sys.stderr)
         return 1
@@ -127,9 +183,12 @@ def main(argv=None):
     parser.add_argument('--scheduler', metavar='ADDRESS',
                         help='run the studies on an existing Dask cluster, tcp://HOST:PORT '
                              f'(default ${execution.SCHEDULER_VARIABLE} when set)')
+    parser.add_argument('--progress', action='store_true',
+                        help="draw the studies' progress bars on stderr even when it is not a "
+                             'terminal')
     args = parser.parse_args(argv)
     return command(args.out, args.quick, args.sections, workers=args.workers,
-                   scheduler=args.scheduler)
+                   scheduler=args.scheduler, progress=args.progress)
 
 
 if __name__ == '__main__':

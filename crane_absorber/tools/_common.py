@@ -15,8 +15,17 @@ the outputs print the case number as before (:data:`CASE_LABELS`).
 
 Mixing the two is an error. :func:`build_case` returns a :class:`CaseSpec` with the crane,
 its side force and a builder that rebuilds it with some inputs changed (what ``--vary`` and
-the map axes use). Outputs go to ``--out DIR`` (default ``out/<command>/``) as
-``<name>.csv`` and ``<name>.png``; an existing output is only replaced with ``--force``.
+the map axes use). The absorber damping is in the hub bearing (relative, what a real device
+has, as the node and the README take it) by default with physical units, on the absorber's
+own angle (absolute, the paper's) with paper groups; ``--damping-mode`` chooses, and every
+header says which is in use.
+
+Every argument is checked before the output directory is touched. Outputs go to ``--out
+DIR`` (default ``out/<command>/``) as ``<name>.csv`` and ``<name>.png``. In the default
+directory a command replaces what it wrote there itself before (recorded in
+:data:`MANIFEST`, with each file's size and time, so a file changed since is not one of
+them); any other existing output, and any existing output in an explicit ``--out``, is
+only replaced with ``--force``.
 """
 
 import argparse
@@ -32,7 +41,7 @@ from crane_absorber import model
 from crane_absorber.cases import DESIGN_FORCE_FRACTION, from_groups, from_physical, GROUPS
 from crane_absorber.cases import kind_of, KINDS, PHYSICAL_ALLOWED, SCALE, TITLES
 from crane_absorber.errors import check_band, check_finite, check_positive_int
-from crane_absorber.errors import InputError, ParameterError, StudyError
+from crane_absorber.errors import InputError, ParameterError, shown, StudyError
 from crane_absorber.studies import execution
 
 SCHEDULER_VARIABLE = execution.SCHEDULER_VARIABLE
@@ -209,13 +218,35 @@ def add_case_options(parser, default_case='3', cases=KINDS):
                    help=f'side force, N (default {DESIGN_FORCE_FRACTION} m_t g)')
     p.add_argument('--force-frequency', type=finite_float,
                    help='side-force frequency, rad/s (default Omega)')
-    parser.add_argument('--damping-mode', default='absolute', choices=model.DAMPING_MODES,
-                        help="absorber damping on its absolute angle (the paper's, default) or "
-                             'in the hub bearing (relative)')
+    parser.add_argument('--damping-mode', choices=model.DAMPING_MODES,
+                        help=DAMPING_HELP)
     parser.add_argument('--direction', choices=model.FORCE_DIRECTIONS,
                         help='side force perpendicular to the cable (follower, the paper; '
                              'default with groups) or horizontal (wind; default with physical '
                              'units)')
+
+
+DAMPING_DEFAULTS = {'physical': 'relative', 'groups': 'absolute'}
+"""The absorber damping of each way of giving the crane when --damping-mode is not given."""
+
+DAMPING_HELP = ("absorber damping in the hub bearing, on th2' - th1' (relative: a real "
+                "device's damper; the default with physical units) or on the absorber's "
+                "absolute angle (absolute: the paper's; the default with paper groups)")
+"""The ``--help`` text of ``--damping-mode`` (the study commands and ``tune``)."""
+
+DAMPING_WORDS = {'relative': 'relative (hub bearing)', 'absolute': "absolute (the paper's)"}
+
+
+def damping_text(mode, defaulted, physical):
+    """
+    Return how a header names the absorber damping in use.
+
+    ``defaulted``: the mode was not given (then the text says whose default it is).
+    """
+    text = 'damping ' + DAMPING_WORDS[mode]
+    if defaulted:
+        text += ', the default with ' + ('physical units' if physical else 'paper groups')
+    return text
 
 
 def add_output_options(parser, command, plot_option=False):
@@ -225,7 +256,9 @@ def add_output_options(parser, command, plot_option=False):
                             help='write the CSV only')
     parser.add_argument('--out', default=None, metavar='DIR',
                         help=f'output directory (default out/{command}/)')
-    parser.add_argument('--force', action='store_true', help='replace existing outputs')
+    parser.add_argument('--force', action='store_true',
+                        help='replace existing outputs (without it only those the command '
+                             'wrote itself in its default directory are replaced)')
     parser.add_argument('--json', dest='json_output', action='store_true',
                         help='print a JSON result on stdout')
     parser.add_argument('--progress', action='store_true',
@@ -253,6 +286,21 @@ def add_execution_options(parser, chunk_default=None, chunk_unit=None):
     parser.epilog = (parser.epilog or '').rstrip() + '\n\n' + CLUSTER_HELP
 
 
+def check_execution(workers=None, scheduler=None):
+    """
+    Check --workers and --scheduler together (before any output is touched).
+
+    Raises
+    ------
+    InputError
+        Both options given.
+
+    """
+    if workers is not None and scheduler:
+        raise InputError(f'--workers {workers} and --scheduler {shown(scheduler)}: give one '
+                         "(the scheduler's own workers run the study)")
+
+
 @contextlib.contextmanager
 def executor(workers=None, scheduler=None, environ=None, err=None):
     """
@@ -269,9 +317,7 @@ def executor(workers=None, scheduler=None, environ=None, err=None):
         The cluster cannot be started or reached.
 
     """
-    if workers is not None and scheduler:
-        raise InputError(f'--workers {workers} and --scheduler {scheduler}: give one (the '
-                         "scheduler's own workers run the study)")
+    check_execution(workers, scheduler)
     with execution.opened(workers, scheduler, environ, err or sys.stderr) as runner:
         yield runner
 
@@ -315,6 +361,12 @@ class CaseSpec:
     force : SideForce
     notes : list of str
         What was chosen for the user (e.g. gamma from the corrected rule).
+    damping_default : bool
+        The damping mode is the default of the way the crane was given
+        (:data:`DAMPING_DEFAULTS`), not ``--damping-mode``.
+    given : str
+        How the crane was given on the command line ('groups' or 'physical'; a physical
+        crane mapped over group axes keeps 'physical' here).
 
     """
 
@@ -324,6 +376,26 @@ class CaseSpec:
     crane: model.Crane = None
     force: model.SideForce = None
     notes: list = field(default_factory=list)
+    damping_default: bool = False
+    given: str = None
+
+    def __post_init__(self):
+        if self.given is None:
+            self.given = self.mode
+
+    @property
+    def damping_mode(self):
+        """Return the absorber damping mode in use ('relative' or 'absolute')."""
+        return self.inputs['damping_mode']
+
+    def damping(self):
+        """Return the header's words for the absorber damping in use (and whose default)."""
+        return damping_text(self.damping_mode, self.damping_default,
+                            self.given == 'physical')
+
+    def warnings(self):
+        """Return what is out of the model or infeasible in the crane (:func:`absorber_fit`)."""
+        return absorber_fit(self.crane)
 
     @property
     def case(self):
@@ -382,7 +454,8 @@ class CaseSpec:
                       direction=self.inputs['direction'])
         if self.kind == 'none':
             inputs.update(length=self.crane.payload.cable_length)
-        spec = CaseSpec(self.kind, 'groups', inputs, notes=list(self.notes))
+        spec = CaseSpec(self.kind, 'groups', inputs, notes=list(self.notes),
+                        damping_default=self.damping_default, given=self.given)
         spec.crane, spec.force = spec.build()
         return spec
 
@@ -395,8 +468,12 @@ class CaseSpec:
         r = self.crane.reduce()
         return (f'{TITLES[self.kind]}: {text} (L = {g["length"]:.4g} m, m_t = '
                 f'{r.hub_mass:.4g} kg, Omega = {g["omega"]:.4g} rad/s, force '
-                f'{self.force.amplitude:.4g} N {self.force.direction}, damping '
-                f'{self.inputs["damping_mode"]})')
+                f'{self.force.amplitude:.4g} N {self.force.direction}, {self.damping()})')
+
+    def summary(self):
+        """Return the JSON entries every study prints about its crane and its warnings."""
+        return {'damping_mode': self.damping_mode, 'damping_default': self.damping_default,
+                'warnings': self.warnings()}
 
 
 def _group_kwargs(kind, values):
@@ -414,7 +491,9 @@ def build_case(options, allow_physical=True):
     """
     Return a :class:`CaseSpec` from parsed options (a dict of dest names).
 
-    ``options['case']`` is a kind or a paper case number (default '3').
+    ``options['case']`` is a kind or a paper case number (default '3'). Without
+    ``options['damping_mode']`` the absorber damping is :data:`DAMPING_DEFAULTS` of the way
+    the crane is given: relative (the hub bearing) in physical units, absolute in groups.
 
     Raises
     ------
@@ -432,11 +511,17 @@ def build_case(options, allow_physical=True):
     if physical and [n for n in groups if n != 'n']:
         raise InputError(f'give either paper groups ({_names(groups)}) or physical units '
                          f'({_names(physical)}), not both')
-    mode = options.get('damping_mode') or 'absolute'
+    mode = options.get('damping_mode')
+    defaulted = mode is None
+    if defaulted:
+        mode = DAMPING_DEFAULTS['physical' if physical else 'groups']
     model.check_choice('damping_mode', mode, model.DAMPING_MODES)
     if physical:
-        return _physical_spec(kind, options, physical, mode)
-    return _groups_spec(kind, options, groups, mode)
+        spec = _physical_spec(kind, options, physical, mode)
+    else:
+        spec = _groups_spec(kind, options, groups, mode)
+    spec.damping_default = defaulted
+    return spec
 
 
 def _physical_spec(kind, options, given, mode):
@@ -501,6 +586,37 @@ def _corrected_gamma(mu, eta):
     return roots[0]
 
 
+def absorber_fit(crane):
+    """
+    Return a warning (text) for each way the absorber does not fit the crane it hangs on.
+
+    The criterion is the model's geometry (docs/model.md). A tri-pendulum (Case III) turns on
+    a bearing at the hub H, which hangs the cable length l below the suspension point O: its
+    lower arm h1 points down along th2, its side arms h2 point 120 degrees from it, their
+    tips h2 cos 60 = h2/2 above H. Side arms with h2/2 >= l reach O: the absorber cannot
+    hang there at all. An absorber taller than its cable, h1 + h2/2 > l, is not the
+    cage-mounted device of the model (eta = l/h2 is the paper's ratio of the cable to the
+    absorber's size): it is flagged too. Case I puts the absorber on the cable, L1 + L2 =
+    L, and Case II hangs it below the payload (its best length is about the cable's): the
+    cable bounds neither.
+    """
+    a = crane.absorber
+    if crane.kind != 'tri_pendulum':
+        return []
+    length = crane.payload.cable_length
+    top = a.side_arm_length / 2.0
+    if top >= length:
+        return [f'the side arms (h2 = {a.side_arm_length:.4g} m) reach {top:.4g} m above the '
+                f'cage, at or above the suspension point {length:.4g} m up the cable: this '
+                'tri-pendulum cannot hang there']
+    if a.arm_length + top > length:
+        return [f'the tri-pendulum is taller than its cable: h1 + h2/2 = '
+                f'{a.arm_length + top:.4g} m (arm h1 = {a.arm_length:.4g} m below the cage, '
+                f'the side arms {top:.4g} m above it) > l = {length:.4g} m: out of the '
+                "model's cage-mounted absorber (raise eta = l/h2 or shorten the arms)"]
+    return []
+
+
 def parse_values(text_values, name):
     """Return the floats of a --vary list (InputError naming the option and the value)."""
     out = []
@@ -517,26 +633,131 @@ def parse_values(text_values, name):
 # Outputs
 
 
+MANIFEST = '.written.json'
+"""
+The file in a command's default output directory that records what each command wrote
+there: ``{command: {file name: {"size": bytes, "mtime_ns": ns}}}``.
+"""
+
+
+class OutputPaths(dict):
+    """
+    The paths of a command's outputs by file name (a dict), and where they go.
+
+    ``managed``: the default directory, where :func:`record_outputs` keeps the
+    :data:`MANIFEST`.
+    """
+
+    def __init__(self, paths, directory, command, managed):
+        super().__init__(paths)
+        self.directory, self.command, self.managed = directory, command, managed
+
+
+def _manifest(directory):
+    """Return the manifest of ``directory`` ({} when it is missing or unreadable)."""
+    try:
+        doc = json.loads((Path(directory) / MANIFEST).read_text(encoding='utf-8'))
+    except (OSError, ValueError):
+        return {}
+    return doc if isinstance(doc, dict) else {}
+
+
+def _stamp(path):
+    """Return what the manifest records of a file: its size and modification time."""
+    info = Path(path).stat()
+    return {'size': info.st_size, 'mtime_ns': info.st_mtime_ns}
+
+
+def _written_here(path, recorded):
+    """Return True if ``path`` is the file the manifest entry ``recorded`` describes."""
+    try:
+        return isinstance(recorded, dict) and _stamp(path) == {
+            k: recorded.get(k) for k in ('size', 'mtime_ns')}
+    except OSError:
+        return False
+
+
 def output_paths(directory, command, names, force):
     """
     Paths of the outputs ``names`` (file names) in ``directory``; refuse to overwrite.
 
+    ``directory`` None is the command's default, ``out/<command>/``: there an output the
+    same command wrote before (its :data:`MANIFEST` entry, unchanged since) is replaced
+    without ``force``. Call this after every other check of the arguments.
+
+    Returns
+    -------
+    OutputPaths
+
     Raises
     ------
     InputError
-        An output exists and ``force`` is False, or the directory cannot be created.
+        An output exists, is not the command's own in its default directory and ``force``
+        is False; or ``directory`` is not a directory.
 
     """
+    managed = directory is None
     directory = Path(directory if directory is not None else Path('out') / command)
-    paths = {name: directory / name for name in names}
-    existing = [str(p) for p in paths.values() if p.exists()]
-    if existing and not force:
-        what = 'exists' if len(existing) == 1 else 'exist'
-        raise InputError(f'{", ".join(existing)} {what} already: use --force to replace '
-                         'or --out DIR for another directory')
     if directory.exists() and not directory.is_dir():
         raise InputError(f'--out {directory}: exists and is not a directory')
+    paths = OutputPaths({name: directory / name for name in names}, directory, command,
+                        managed)
+    own = _manifest(directory).get(command, {}) if managed else {}
+    own = own if isinstance(own, dict) else {}
+    existing = [str(p) for name, p in paths.items()
+                if p.exists() and not _written_here(p, own.get(name))]
+    if existing and not force:
+        what = 'exists' if len(existing) == 1 else 'exist'
+        whose = (f' (not written by {command} here, or changed since)' if managed else '')
+        raise InputError(f'{", ".join(existing)} {what} already{whose}: use --force to '
+                         'replace or --out DIR for another directory')
     return paths
+
+
+def record_outputs(paths):
+    """
+    Record the written files of ``paths`` (an :class:`OutputPaths`) in the :data:`MANIFEST`.
+
+    Only in the command's default directory; files not (yet) written are left out. A
+    manifest that cannot be written leaves the outputs as they are (the next run then asks
+    for ``--force``).
+    """
+    if not getattr(paths, 'managed', False):
+        return
+    doc = _manifest(paths.directory)
+    own = doc.get(paths.command)
+    own = dict(own) if isinstance(own, dict) else {}
+    for name, path in paths.items():
+        if Path(path).is_file():
+            own[name] = _stamp(path)
+    doc[paths.command] = own
+    target = Path(paths.directory) / MANIFEST
+    partial = target.with_name(target.name + '.part')
+    try:
+        partial.write_text(json.dumps(doc, indent=1, sort_keys=True) + '\n', encoding='utf-8')
+        os.replace(partial, target)
+    except OSError:
+        partial.unlink(missing_ok=True)
+
+
+def warning_lines(warnings):
+    """Return the ``WARNING:`` lines of a study's warnings (texts)."""
+    return [f'WARNING: {text}' for text in warnings]
+
+
+def unsteady_warning(count, settle, measure):
+    """
+    Return the warning of a sweep's unsteady steps with its remedy (None for none).
+
+    A step is unsteady when its per-period peaks or its state still drift after the
+    settling and the re-measurements (:mod:`crane_absorber.studies.continuation`): its
+    amplitude is a transient's. More settling periods per step cure it.
+    """
+    if not count:
+        return None
+    return (f'{count} unsteady steps: their amplitudes are still settling after {settle:g} '
+            f'periods and the re-measurements; raise --settle (e.g. --settle {2 * settle:g}) '
+            f'or --measure (now {measure}); a lightly damped crane needs more')
 
 
 def make_directory(path):

@@ -45,6 +45,37 @@ def _end_length(spec, to_length, to_eta):
     return to_eta * unit
 
 
+def check(spec, *, to_length=None, to_eta=None, mode='den_hartog', forcing='resonant',
+          speed=descent.DEFAULT_SPEED, acceleration=descent.DEFAULT_ACCELERATION,
+          mass_speed=descent.DEFAULT_MASS_SPEED, length_step=descent.DEFAULT_LENGTH_STEP,
+          hold_before=0.0, hold_after=None, step=integrate.DEFAULT_STEP, start=None,
+          initial_angle=0.05, tune_start=True, window=None):
+    """
+    Check the options of :func:`run` as the study checks them, before any output.
+
+    Raises the errors :func:`~crane_absorber.studies.descent.descent` raises for bad options
+    (what only the run finds, e.g. no tuning at the start length, it raises then).
+    """
+    if spec.kind not in ('below', 'tri_pendulum'):
+        raise _common.InputError(f'--case {spec.case}: a descent retunes Case II (absorber '
+                                 'below the payload) or Case III (tri-pendulum)')
+    end = _end_length(spec, to_length, to_eta)
+    if start is None:
+        start = 'rest' if forcing == 'free' else 'steady'
+    descent._check_crane(spec.crane)
+    descent._check_inputs(spec.force, {
+        'mode': mode, 'forcing': forcing, 'start': start,
+        'start_length': spec.crane.payload.cable_length, 'end_length': end, 'speed': speed,
+        'acceleration': acceleration, 'mass_speed': mass_speed, 'length_step': length_step,
+        'length_origin': descent.DEFAULT_LENGTH_ORIGIN, 'hold_before': hold_before,
+        'step': step, 'record_every': descent.GEOMETRY_EVERY, 'initial_angle': initial_angle,
+        'tune_start': tune_start})
+    if hold_after is not None:
+        model.check_non_negative('hold_after', hold_after)
+    if window is not None:
+        model.check_positive('window', window)
+
+
 def run(spec, *, to_length=None, to_eta=None, mode='den_hartog', forcing='resonant',
         speed=descent.DEFAULT_SPEED, acceleration=descent.DEFAULT_ACCELERATION,
         mass_speed=descent.DEFAULT_MASS_SPEED, length_step=descent.DEFAULT_LENGTH_STEP,
@@ -99,6 +130,11 @@ def command(out_dir=None, force=False, json_output=False, progress=False, to_len
     err = sys.stderr if err is None else err
     try:
         spec = _common.build_case(case_options)
+        check(spec, to_length=to_length, to_eta=to_eta, mode=mode, forcing=forcing,
+              speed=speed, acceleration=acceleration, mass_speed=mass_speed,
+              length_step=length_step, hold_before=hold_before, hold_after=hold_after,
+              step=step, start=start, initial_angle=initial_angle, tune_start=tune_start,
+              window=window)
         files = [f'{name}.csv', f'{name}_quasi_static.csv'] + ([f'{name}.png'] if plot else [])
         paths = _common.output_paths(out_dir, NAME, files, force)
         with _common.progress_bar(NAME, progress, err) as bar:
@@ -119,6 +155,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, to_len
             from crane_absorber.plotting import studies as study_plots
 
             study_plots.descent_figure(result, paths[f'{name}.png'])
+        _common.record_outputs(paths)
     except (_common.InputError, model.ModelError) as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
@@ -126,12 +163,14 @@ def command(out_dir=None, force=False, json_output=False, progress=False, to_len
         print(f'ERROR: {exc}', file=err)
         return 1
     doc = result.summary()
+    doc.update(spec.summary())
     doc.update(case=spec.case, crane=spec.describe(), notes=spec.notes + list(result.notes),
                elapsed_s=result.elapsed, files={k: str(v) for k, v in paths.items()})
     if json_output:
         _common.print_json(doc, out)
         return 0
     lines = [spec.describe()] + [f'note: {n}' for n in doc['notes']]
+    lines += _common.warning_lines(doc['warnings'])
     lines.append(f'cable {result.start_length:g} -> {result.end_length:g} m at '
                  f'{result.speed:g} m/s (reached at t = {result.t_hoist_end:.1f} s), retune '
                  f'mode {result.mode}, forcing {result.forcing}, {result.retunes} retunes, '

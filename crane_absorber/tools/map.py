@@ -25,8 +25,8 @@ ranges, the best point and timings.
 
 import sys
 
-from crane_absorber import cases, model
-from crane_absorber.errors import check_band, ParameterError
+from crane_absorber import cases, linear, model
+from crane_absorber.errors import check_band, check_non_negative, check_positive, ParameterError
 from crane_absorber.studies import maps, steady
 from crane_absorber.tools import _common
 import numpy as np
@@ -160,6 +160,54 @@ def _title(spec, result, preview=None):
             f'{shown}')
 
 
+def edge_warnings(info, stats):
+    """
+    Return a warning for each smallest payload amplitude on the edge of the grid.
+
+    An axis of three values or more whose smallest amplitude lies at its first or last value
+    has its minimum there or beyond: the map does not show the optimum. (Of one or two values
+    every point is an edge: not flagged.)
+    """
+    found = {}
+    for nonlinear, label in ((False, 'linear'), (True, 'nonlinear')):
+        if nonlinear not in stats.best:
+            continue
+        bx, by, amp = stats.best[nonlinear]
+        if not amp == amp:
+            continue
+        edges = []
+        for name, values, at in ((info.x_name, info.x, bx), (info.y_name, info.y, by)):
+            values = np.asarray(values, dtype=float)
+            if values.size >= 3 and at in (values[0], values[-1]):
+                side = 'lowest' if at == values[0] else 'highest'
+                edges.append(f'{name} = {at:.4g} ({side} of its axis)')
+        if edges:
+            found.setdefault(' and '.join(edges), []).append(label)
+    return [f'the smallest {" and ".join(labels)} payload amplitude is on the edge of the '
+            f'grid, at {where}: the optimum may lie beyond; widen that axis'
+            for where, labels in found.items()]
+
+
+def amplitude_warnings(doc, limit=linear.SMALL_ANGLE_LIMIT):
+    """Return a warning when the linear amplitudes of a map exceed ``limit`` rad."""
+    out = []
+    for name in ('linear_payload', 'linear_absorber'):
+        span = doc['ranges'].get(name)
+        if span is not None and span['max'] is not None and span['max'] > limit:
+            out.append(f'{name.replace("_", " ")} amplitudes up to '
+                       f'{np.degrees(span["max"]):.3g} deg, over {np.degrees(limit):.3g} '
+                       f'deg: {linear.BEYOND_SMALL_ANGLE}; trust the nonlinear columns there')
+    return out
+
+
+def _check_run_options(settle, measure, steps_per_period, chunk):
+    """Check the integration and chunk options as the study will (before any output)."""
+    check_non_negative('periods_settle', settle)
+    check_positive('periods_measure', measure)
+    check_positive('steps_per_period', steps_per_period)
+    check_positive('chunk', chunk)
+
+
 def summary(info, stats):
     """JSON-ready ranges, best points, counts and timings of a map (its MapInfo, MapStats)."""
     doc = {'x': {'name': info.x_name, 'values': info.x},
@@ -204,6 +252,9 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
         if x_axis[0] == y_axis[0]:
             raise _common.InputError(f'--x and --y are both {x_axis[0]}')
         model.check_choice('method', method, maps.METHODS)
+        _inputs(spec, x_axis, y_axis, gamma_rule)        # the axes of the case, the rule
+        _check_run_options(settle, measure, steps_per_period, chunk)
+        _common.check_execution(workers, scheduler)
         files = [f'{name}.csv'] + ([f'{name}.png'] if plot else [])
         paths = _common.output_paths(out_dir, NAME, files, force)
         given = spec.mode
@@ -215,11 +266,13 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
                 gamma_rule=gamma_rule, settle=settle, measure=measure,
                 steps_per_period=steps_per_period, chunk=chunk, progress=bar,
                 executor=runner, preview=plot)
+        _common.record_outputs(paths)
         if plot:
             from crane_absorber.plotting import studies as study_plots
 
             shown = preview.result(result, stats.best)
             study_plots.map_figure(shown, paths[f'{name}.png'], _title(spec, shown, preview))
+            _common.record_outputs(paths)
     except _common.STUDY_ERRORS as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
@@ -227,6 +280,11 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
         print('interrupted: the chunks not yet done were cancelled', file=err)
         return _common.INTERRUPTED
     doc = summary(result, stats)
+    doc.update(spec.summary())
+    doc['warnings'] += edge_warnings(result, stats) + amplitude_warnings(doc)
+    if doc['over_the_top']:
+        doc['warnings'].append(f"{doc['over_the_top']} amplitudes over the top (|angle| > pi): "
+                               'those bodies rotate')
     doc.update(case=spec.case, mode=spec.mode, input_mode=given, crane=spec.describe(),
                notes=spec.notes,
                method=method, files={k: str(v) for k, v in paths.items()})
@@ -246,9 +304,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
     if 'nonlinear_over_linear' in doc:
         r = doc['nonlinear_over_linear']
         lines.append(f'nonlinear / linear payload amplitude: {r["min"]:.4f} .. {r["max"]:.4f}')
-    if doc['over_the_top']:
-        lines.append(f"WARNING: {doc['over_the_top']} amplitudes over the top (|angle| > pi): "
-                     'those bodies rotate')
+    lines += _common.warning_lines(doc['warnings'])
     for text, count in list(result.reasons.items())[:3]:
         lines.append(f'rejected {count} points: {text}')
     lines += [f'wrote {p}' for p in paths.values()]

@@ -69,6 +69,21 @@ def _frequency_rows(curves, n_range, omega_range, points):
     return np.array(rows)
 
 
+def check(spec, *, vary=None, baseline=False, n_range=(0.5, 1.5), omega_range=None,
+          points=51, settle=continuation.DEFAULT_PERIODS_SETTLE,
+          measure=continuation.DEFAULT_PERIODS_MEASURE,
+          steps_per_period=continuation.DEFAULT_STEPS_PER_PERIOD,
+          settle_tol=continuation.DEFAULT_SETTLE_TOL, band_tol=continuation.DEFAULT_BAND_TOL,
+          backend='auto'):
+    """Check the options of :func:`run` as it and the study check them (before any output)."""
+    if points < 2:
+        raise _common.InputError(f'--points {points}: at least 2')
+    curves = _curves(spec, vary, baseline)
+    _frequency_rows(curves, n_range, omega_range, points)
+    continuation._check_options(settle, measure, steps_per_period, settle_tol, band_tol,
+                                continuation.DEFAULT_MAX_EXTRA, backend, len(curves))
+
+
 def run(spec, *, vary=None, baseline=False, n_range=(0.5, 1.5), omega_range=None, points=51,
         settle=continuation.DEFAULT_PERIODS_SETTLE, measure=continuation.DEFAULT_PERIODS_MEASURE,
         steps_per_period=continuation.DEFAULT_STEPS_PER_PERIOD,
@@ -139,6 +154,11 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
     err = sys.stderr if err is None else err
     try:
         spec = _common.build_case(case_options)
+        check(spec, vary=vary, baseline=baseline, n_range=n_range, omega_range=omega_range,
+              points=points, settle=settle, measure=measure,
+              steps_per_period=steps_per_period, settle_tol=settle_tol, band_tol=band_tol,
+              backend=backend)
+        _common.check_execution(workers, scheduler)
         files = [f'{name}.csv'] + ([f'{name}.png'] if plot else [])
         paths = _common.output_paths(out_dir, NAME, files, force)
         bar = _common.progress_bar(NAME, progress, err)
@@ -154,6 +174,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
             from crane_absorber.plotting import studies as study_plots
 
             study_plots.sweep_figure(result, paths[f'{name}.png'], spec.describe())
+        _common.record_outputs(paths)
     except integrate.DivergenceError as exc:
         print(f'ERROR: a swing ran away (reduce the force or the range): {exc}', file=err)
         return 1
@@ -164,6 +185,9 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
         print('interrupted: the chunks not yet done were cancelled', file=err)
         return _common.INTERRUPTED
     doc = summary(result)
+    doc.update(spec.summary())
+    unsteady = _common.unsteady_warning(result.unsteady(), settle, measure)
+    doc['warnings'] += [unsteady] if unsteady else []
     doc.update(case=spec.case, mode=spec.mode, crane=spec.describe(), groups=spec.groups(),
                notes=spec.notes, files={k: str(v) for k, v in paths.items()})
     if json_output:
@@ -173,6 +197,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
     lines.append(f'{result.curves} curves x {result.frequency.shape[1]} frequencies, '
                  f'{result.backend} backend, {result.elapsed:.1f} s; unsteady steps: '
                  f'{result.unsteady()}')
+    lines += _common.warning_lines(doc['warnings'])
     if doc['over_the_top_steps']:
         lines.append(f"WARNING: {doc['over_the_top_steps']} steps swing over the top (|angle| > "
                      'pi): their amplitudes only say that the body rotates')

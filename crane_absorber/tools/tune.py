@@ -21,7 +21,14 @@ Groups (--mu --eta --gamma --d1 --d2) are the paper's, rates in units of Omega =
 physical options are SI. --d2 / --absorber-damping is the damping of the rows that keep it
 (the paper's rule, which prescribes none, and the numerical optimum).
 
+Without ``--damping-mode`` the absorber damping is in the hub bearing (relative) with
+physical units and the paper's absolute damping with groups; the header says which.
+
 The table is printed; files are written only with ``--out DIR`` (``tune.csv``, ``tune.png``).
+A tuning out of the model or not an optimum is flagged by its row (``flags``: ``bound``, the
+optimum at the edge of its search; ``height``, a tri-pendulum taller than its cable;
+``angle``, a linear peak beyond the small-angle model) and explained in a ``WARNING:``
+line below the table (JSON ``warnings``).
 ``--curves`` computes gamma(eta) for several mu (the paper's Fig 10 with the corrected rule,
 the numerical optimum at omega = Omega and the H-infinity optimum beside Eq 27), the eta_lim
 region and the absorber stroke of each, and writes ``tune_curves.csv`` and
@@ -34,6 +41,7 @@ import math
 import sys
 
 from crane_absorber import cases
+from crane_absorber import linear
 from crane_absorber import model
 from crane_absorber import tuning
 from crane_absorber.errors import (
@@ -42,6 +50,7 @@ from crane_absorber.errors import (
 from crane_absorber.tools import _common
 from crane_absorber.tuning.compare import compare_tunings, frequency_responses
 from crane_absorber.tuning.curves import CURVE_RULES, gamma_curves
+from crane_absorber.tuning.geometry import DAMPING_SPAN, damping_unit, geometry_bounds
 from crane_absorber.tuning.rules import corrected_gamma
 
 import numpy as np
@@ -133,28 +142,102 @@ def _build(kind, options, damping_mode):
     return _crane_from_groups(kind, options, damping_mode) + ('d2',)
 
 
-def _header(crane, band, force, kind):
-    """Return the lines above the table: the crane, the eta limits, the band and force."""
+def _header(crane, band, force, kind, damping=None):
+    """
+    Return the lines above the table: the crane, the eta limits, the band and force.
+
+    ``damping``: the header's words for the damping in use (default: its mode).
+    """
     groups = crane.groups()
     omega, mu, d1 = groups['omega'], groups['mu'], groups['d1']
     length, hub_mass = crane.payload.cable_length, crane.reduce().hub_mass
-    mode = crane.absorber.damping_mode
+    mode = damping or 'damping ' + crane.absorber.damping_mode
     if kind == 'tri_pendulum':
         lines = [f'Case III tri-pendulum: mu = {mu:.4g}, eta = l/h2 = {groups["eta"]:.4g}, '
                  f'd1 = {d1:.4g} (l = {length:.4g} m, h2 = '
                  f'{crane.absorber.side_arm_length:.4g} m, arm mass '
-                 f'{crane.absorber.arm_mass:.4g} kg, m + 3M = {hub_mass:.4g} kg, damping '
-                 f'{mode})',
+                 f'{crane.absorber.arm_mass:.4g} kg, m + 3M = {hub_mass:.4g} kg, {mode})',
                  f'eta_lim: paper (Eq 27) {tuning.eta_limit(mu):.4f}, corrected '
                  f'{tuning.corrected_eta_limit(mu):.4f}']
     else:
         lines = [f'Case II absorber below the payload: mu = {mu:.4g}, d1 = {d1:.4g} '
                  f'(l = {length:.4g} m, absorber {crane.absorber.mass:.4g} kg, m_t = '
-                 f'{hub_mass:.4g} kg, damping {mode})']
+                 f'{hub_mass:.4g} kg, {mode})']
     lines.append(f'band {band[0] / omega:.3g}-{band[1] / omega:.3g} Omega '
                  f'({band[0]:.4g}-{band[1]:.4g} rad/s, Omega = {omega:.4g} rad/s), '
                  f'design force {force:.4g} N')
     return lines
+
+
+SEARCHED = ('numerical', 'optimal')
+"""The rows found by a search within :func:`~crane_absorber.tuning.geometry.geometry_bounds`."""
+
+BOUND_TOLERANCE = 1e-4
+"""A searched value this close to a bound (relative) is at the bound, not an optimum."""
+
+
+def _at_bound(value, low, high):
+    """Return 'lower' or 'upper' if ``value`` sits on that bound, else None."""
+    for bound, side in ((low, 'lower'), (high, 'upper')):
+        if abs(value - bound) <= BOUND_TOLERANCE * abs(bound):
+            return side
+    return None
+
+
+def _row_warnings(name, result):
+    """
+    Return [(flag, text)] of what is wrong with one tuning (empty: nothing).
+
+    'bound': a searched row at the edge of its search (:data:`SEARCHED`; the geometry within
+    :func:`~crane_absorber.tuning.geometry.geometry_bounds`, the H-infinity damping within
+    :data:`~crane_absorber.tuning.geometry.DAMPING_SPAN` Omega J), so no optimum inside it;
+    'height': the absorber does not fit its cable (:func:`~crane_absorber.tools._common.
+    absorber_fit`); 'angle': a linear peak beyond :data:`~crane_absorber.linear.
+    SMALL_ANGLE_LIMIT`.
+    """
+    out = []
+    crane = result.crane
+    if name in SEARCHED:
+        low, high = geometry_bounds(crane)
+        side = _at_bound(result.value, low, high)
+        if side is not None:
+            if side == 'upper' and result.geometry == 'arm_length':
+                edge = (f'h2 (1 + sqrt 3) = {high:.4g} m, where the arms give the absorber '
+                        'its highest frequency')
+            else:
+                edge = f'{low if side == "lower" else high:.4g} m'
+            out.append(('bound', f'{name}: {result.geometry} = {result.value:.4g} m is the '
+                                 f'{side} bound of its search, {edge}; not an optimum'))
+        if name == 'optimal':
+            d = result.damping / damping_unit(crane)
+            side = _at_bound(d, *DAMPING_SPAN)
+            if side is not None:
+                out.append(('bound', f'{name}: damping c2 = {result.damping:.4g} N m s/rad is '
+                                     f'the {side} bound of its search ({d:.3g} Omega J)'))
+    out += [('height', f'{name}: {text}') for text in _common.absorber_fit(crane)]
+    p = result.performance
+    for what, peak in (('payload', p.payload_peak), ('absorber', p.absorber_peak)):
+        if linear.beyond_small_angle(peak):
+            out.append(('angle', f'{name}: linear {what} peak {math.degrees(peak):.3g} deg, '
+                                 f'{linear.BEYOND_SMALL_ANGLE} '
+                                 f'({math.degrees(linear.SMALL_ANGLE_LIMIT):g} deg)'))
+    return out
+
+
+def _warnings(rows):
+    """Return {row name: [(flag, text)]} of the rows with something to flag."""
+    found = {}
+    for name, result in rows:
+        if not isinstance(result, str):
+            flagged = _row_warnings(name, result)
+            if flagged:
+                found[name] = flagged
+    return found
+
+
+def _flags(flagged):
+    """Return the row's flags as one cell: 'bound,height' ('' for none)."""
+    return ','.join(dict.fromkeys(flag for flag, _ in flagged))
 
 
 def _group_name(kind):
@@ -162,8 +245,9 @@ def _group_name(kind):
     return 'gamma' if kind == 'tri_pendulum' else 'eta'
 
 
-def _table(rows, kind):
-    """Return the lines of the table of tunings."""
+def _table(rows, kind, flagged=None):
+    """Return the lines of the table of tunings (``flagged``: :func:`_warnings`)."""
+    flagged = flagged or {}
     group = _group_name(kind)
     geometry = 'h1 [m]' if kind == 'tri_pendulum' else 'L2 [m]'
     head = (f"{'rule':<10} {group:>7} {geometry:>8} {'eps':>8} {'d2':>7} {'c2 [N m s]':>11} "
@@ -179,21 +263,25 @@ def _table(rows, kind):
             f'{name:<10} {g[group]:7.4f} {result.value:8.4f} {result.effective_mass_ratio:8.5f} '
             f"{g['d2']:7.4f} {result.damping:11.4g} {math.degrees(p.payload_peak):8.3f} "
             f'{math.degrees(p.absorber_peak):9.3f} {math.degrees(p.relative_peak):8.3f} '
-            f'{p.stroke_ratio:7.2f} {p.reduction:7.3f}')
+            f'{p.stroke_ratio:7.2f} {p.reduction:7.3f}'
+            + (f'  {_flags(flagged[name])}' if name in flagged else ''))
     return lines
 
 
-def _table_columns(rows, kind):
+def _table_columns(rows, kind, flagged=None):
     """Return the columns of tune.csv: one row per tuning, the error where it has none."""
+    flagged = flagged or {}
     group = _group_name(kind)
     cols = {k: [] for k in ('rule', group, 'geometry_m', 'eps', 'd2', 'c2_N_m_s',
                             'payload_peak_rad', 'absorber_peak_rad', 'bearing_peak_rad',
-                            'stroke_ratio', 'reduction', 'baseline_peak_rad', 'error')}
+                            'stroke_ratio', 'reduction', 'baseline_peak_rad', 'error',
+                            'flags')}
     for name, result in rows:
         cols['rule'].append(name)
+        cols['flags'].append(_flags(flagged.get(name, ())))
         if isinstance(result, str):
             for k in cols:
-                if k != 'rule':
+                if k not in ('rule', 'flags'):
                     cols[k].append(result if k == 'error' else math.nan)
             continue
         g, p = result.groups, result.performance
@@ -234,10 +322,15 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
     try:
         mus, (low, high), (n_low, n_high), d1, d2, f1 = _curves_inputs(
             mus, eta_range, points, d1, d2, f1, band)
+        damping_mode = damping_mode or _common.DAMPING_DEFAULTS['groups']
+        check_choice('damping_mode', damping_mode, model.DAMPING_MODES)
+        workers, scheduler, chunk = where_to_run or (None, None, None)
+        _common.check_execution(workers, scheduler)
+        if chunk is not None:
+            check_positive('chunk', chunk)
         paths = _common.output_paths(out_dir, 'tune', ['tune_curves.csv', 'tune_curves.png'],
                                      overwrite)
         rules = CURVE_RULES if optimal else CURVE_RULES[:3]
-        workers, scheduler, chunk = where_to_run or (None, None, None)
         with _common.executor(workers, scheduler, err=err) as runner, \
                 _common.progress_bar('tune', progress, err) as bar:
             curves = gamma_curves(mus, np.linspace(low, high, points), d1=d1, d2=d2, f1=f1,
@@ -252,6 +345,7 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
                                        f'Case III: d1 = {d1:g}, d2 = {d2:g} (paper rule, '
                                        f'numerical), f1 = {f1:g}, band {n_low:g}-{n_high:g} '
                                        f'Omega, damping {damping_mode}')
+        _common.record_outputs(paths)
     except _common.STUDY_ERRORS as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
@@ -279,6 +373,19 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
     return 0
 
 
+def _damping_mode(damping_mode, options):
+    """
+    Return (mode, defaulted): --damping-mode, or the default of the way the crane is given.
+
+    Physical units: relative (the hub bearing's damper); paper groups: absolute (the
+    paper's); see :data:`crane_absorber.tools._common.DAMPING_DEFAULTS`.
+    """
+    if damping_mode is not None:
+        return damping_mode, False
+    physical = any(options.get(n) is not None for n in PHYSICAL_OPTIONS)
+    return _common.DAMPING_DEFAULTS['physical' if physical else 'groups'], True
+
+
 def _tune_inputs(case, damping_mode, f1, band, frequency):
     """Return the checked (kind, design force fraction, (n_low, n_high), frequency)."""
     kind = _kind(case)
@@ -294,47 +401,56 @@ def _tune_command(case, options, damping_mode, f1, band, frequency, out_dir, ove
                   json_output, out, err):
     """Tune, write the files with ``out_dir``, print the table or JSON; return the status."""
     try:
+        damping_mode, defaulted = _damping_mode(damping_mode, options)
         kind, fraction, (n_low, n_high), frequency = _tune_inputs(case, damping_mode, f1,
                                                                   band, frequency)
+        crane, given, hold = _build(kind, options, damping_mode)
+        damping = _common.damping_text(damping_mode, defaulted, hold == 'c2')
         paths = None
         if out_dir is not None:
             paths = _common.output_paths(out_dir, 'tune', ['tune.csv', 'tune.png'], overwrite)
-        crane, given, hold = _build(kind, options, damping_mode)
         omega = crane.groups()['omega']
         band_rad = (n_low * omega, n_high * omega)
         design = fraction * crane.reduce().hub_mass * crane.gravity
+        header = _header(crane, band_rad, design, kind, damping)
         rows = compare_tunings(crane, given, band_rad, frequency * omega, design, hold)
+        flagged = _warnings(rows)
         if paths is not None:
             _common.make_directory(out_dir)
-            _common.write_csv(paths['tune.csv'], _table_columns(rows, kind))
+            _common.write_csv(paths['tune.csv'], _table_columns(rows, kind, flagged))
             from crane_absorber.plotting import studies as study_plots
 
             n, responses = frequency_responses(rows, crane, band_rad, design)
-            study_plots.tunings_figure(n, responses, paths['tune.png'],
-                                       ' '.join(_header(crane, band_rad, design, kind)[:1]))
+            study_plots.tunings_figure(n, responses, paths['tune.png'], header[0])
     except (ModelError, InputError) as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
+    warnings = [text for found in flagged.values() for _, text in found]
     if json_output:
         groups = crane.groups()
-        doc = {'case': CASE_NUMBER[kind], 'groups': groups, 'band': list(band_rad),
+        doc = {'case': CASE_NUMBER[kind], 'damping_mode': damping_mode,
+               'damping_default': defaulted, 'warnings': warnings,
+               'groups': groups, 'band': list(band_rad),
                'frequency': frequency * omega, 'force': design,
                'eta_limit': {'paper': tuning.eta_limit(groups['mu']),
                              'corrected': tuning.corrected_eta_limit(groups['mu'])}
                if kind == 'tri_pendulum' else None,
-               'tunings': [dict(r.to_dict(), name=n) if isinstance(r, tuning.Tuning)
+               'tunings': [dict(r.to_dict(), name=n,
+                                flags=[f for f, _ in flagged.get(n, ())])
+                           if isinstance(r, tuning.Tuning)
                            else {'name': n, 'error': r} for n, r in rows]}
         if paths is not None:
             doc['files'] = {k: str(v) for k, v in paths.items()}
         _common.print_json(doc, out)
         return 0
-    lines = _header(crane, band_rad, design, kind)
+    lines = list(header)
     base = next((r.performance.baseline_peak for _, r in rows
                  if isinstance(r, tuning.Tuning)), math.nan)
     lines.append(f'payload alone: peak {math.degrees(base):.3f} deg; numerical optimum at '
                  f'omega = {frequency:g} Omega')
     lines.append('')
-    lines += _table(rows, kind)
+    lines += _table(rows, kind, flagged)
+    lines += _common.warning_lines(warnings)
     if paths is not None:
         lines += [f'wrote {p}' for p in paths.values()]
     print('\n'.join(lines), file=out)
@@ -352,7 +468,7 @@ def _is_case3(case):
 def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
             payload_mass=None, cable_length=None, arm_mass=None, arm_length=None,
             side_arm_length=None, absorber_mass=None, absorber_length=None,
-            payload_damping=None, absorber_damping=None, damping_mode='absolute',
+            payload_damping=None, absorber_damping=None, damping_mode=None,
             band=tuning.DEFAULT_BAND, frequency=1.0, json_output=False, out_dir=None,
             force=False, progress=False, curves=False, mus=None, eta_range=(4.0, 30.0),
             points=27, optimal=True, out=None, err=None, workers=None, scheduler=None,
@@ -425,9 +541,8 @@ def main(argv=None):
     physical.add_argument('--absorber-length', type=_float, help='Case II L2 given, m')
     physical.add_argument('--payload-damping', type=_float, help='c1, N m s/rad')
     physical.add_argument('--absorber-damping', type=_float, help='c2, N m s/rad')
-    parser.add_argument('--damping-mode', default='absolute', choices=model.DAMPING_MODES,
-                        help='absorber damping on its absolute angle (paper) or in the '
-                             'bearing (relative)')
+    parser.add_argument('--damping-mode', choices=model.DAMPING_MODES,
+                        help=_common.DAMPING_HELP)
     parser.add_argument('--f1', type=_float,
                         help='design side force as a fraction of the suspended weight '
                              f'(default {tuning.DESIGN_FORCE_FRACTION})')

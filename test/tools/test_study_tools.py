@@ -90,8 +90,8 @@ def test_map_command_groups_and_physical_units_agree(tmp_path):
                           cable_length=20.0, arm_mass=50.0, arm_length=2.8,
                           side_arm_length=2.0, payload_damping=0.05 * omega * 1000 * 400,
                           absorber_damping=0.04 * omega * inertia, force_amplitude=19.62,
-                          direction='follower', x=('n', 0.8, 1.2, 3),
-                          y=('d2', 0.02, 0.06, 2), **common)
+                          direction='follower', damping_mode='absolute',
+                          x=('n', 0.8, 1.2, 3), y=('d2', 0.02, 0.06, 2), **common)
     assert code == 0, err
     si = json.loads(out)
     # A physical crane over group axes is mapped in groups with its scale kept.
