@@ -28,6 +28,8 @@ PAYLOAD_FREQUENCY = 0.25
 ABSORBER_AMPLITUDE = 0.2
 ABSORBER_FREQUENCY = 0.4
 BASELINE_AMPLITUDE = 0.125
+#: The baseline's amplitude along x and y (spatial bags): a radius of BASELINE_AMPLITUDE.
+BASELINE_AXES = (0.1, 0.075)
 LENGTH_START = 10.0
 LENGTH_END = 20.0
 RAMP_START = 20.0
@@ -134,18 +136,26 @@ def _markers(ns, x, length):
 
 def write_bag(path, namespace='/', duration=DURATION, rate=RATE, commands=True,
               diagnostics=True, baseline=True, amplitude_topics=True, markers=True,
-              joint_topic='joint_states', heading=None, **writer_options):
+              joint_topic='joint_states', heading=None, axes=True, **writer_options):
     """
     Write the synthetic recording; return the number of JointState messages.
 
     Samples are at ``i / rate`` for ``i = 0 .. duration * rate`` (both ends included, so a
     whole number of swing periods). ``heading`` (deg): the spatial node's five joints, the
-    payload swinging in the vertical plane at that heading (:func:`spatial_angles`).
+    payload swinging in the vertical plane at that heading (:func:`spatial_angles`), and
+    with ``axes`` the per-axis amplitude topics: the payload's PAYLOAD_AMPLITUDE along the
+    heading, projected on x and y, the baseline's BASELINE_AXES.
     """
     ns_prefix = namespace if namespace.endswith('/') else namespace + '/'
     topics = {'joints': ns_prefix + joint_topic}
     writer_options.setdefault('flush_period', 3600.0)
     count = int(round(duration * rate)) + 1
+    axes = axes and heading is not None and amplitude_topics and baseline
+    if axes:
+        h = math.radians(heading)
+        axis_values = {'payload': (PAYLOAD_AMPLITUDE * abs(math.cos(h)),
+                                   PAYLOAD_AMPLITUDE * abs(math.sin(h)), 0.0),
+                       'baseline': (*BASELINE_AXES, 0.0)}
     with bags.BagWriter(path, **writer_options) as writer:
         writer.add_topic(topics['joints'], JointState)
         if amplitude_topics:
@@ -153,6 +163,9 @@ def write_bag(path, namespace='/', duration=DURATION, rate=RATE, commands=True,
                 writer.add_topic(f'{ns_prefix}{body}/swing_amplitude', Float64)
         if baseline:
             writer.add_topic(f'{ns_prefix}baseline/swing_amplitude', Float64)
+        if axes:
+            for body in axis_values:
+                writer.add_topic(f'{ns_prefix}{body}/swing_amplitude_axes', Vector3Stamped)
         writer.add_topic(f'{ns_prefix}payload/position', PointStamped)
         if markers:
             writer.add_topic(f'{ns_prefix}markers', MarkerArray)
@@ -178,6 +191,11 @@ def write_bag(path, namespace='/', duration=DURATION, rate=RATE, commands=True,
             if baseline:
                 writer.write(f'{ns_prefix}baseline/swing_amplitude',
                              Float64(data=BASELINE_AMPLITUDE), ns)
+            if axes:
+                for body, vector in axis_values.items():
+                    msg = _vector(*vector)
+                    msg.header = js.header
+                    writer.write(f'{ns_prefix}{body}/swing_amplitude_axes', msg, ns)
             length = js.position[2]
             position = PointStamped()
             position.header = js.header

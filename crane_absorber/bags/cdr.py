@@ -1,6 +1,8 @@
 """
 CDR decoding of ``sensor_msgs/msg/JointState`` and ``std_msgs/msg/Float64`` without ROS.
 
+The vector of ``geometry_msgs/msg/Vector3Stamped`` is read by :func:`decode_vector3_stamped`.
+
 Plain CDR (XCDR1, either byte order) as rmw writes it.  :func:`decode_joint_rows` decodes a
 whole topic read by :mod:`crane_absorber.bags.fast_reader` in one vectorised numpy step when
 every message has the same byte layout (a fixed set of joints); :func:`decode_joint_items`
@@ -209,4 +211,24 @@ def decode_float64(raw):
         if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
             raise ValueError('not a plain CDR Float64 message')
         values[i] = struct.unpack_from('<d' if data[1] == 1 else '>d', data, 4)[0]
+    return values
+
+
+def decode_vector3_stamped(raw):
+    """
+    Return the vectors of a geometry_msgs/msg/Vector3Stamped topic as an ``(n, 3)`` array.
+
+    The header (stamp and frame id) is skipped; the vector follows it, 8-byte aligned.
+    """
+    values = np.empty((len(raw), 3))
+    for i, data in enumerate(raw.items):
+        cursor = _Cdr(data)
+        try:
+            cursor.int32()
+            cursor.uint32()
+            cursor.string()
+            cursor.align(8)
+            values[i] = struct.unpack_from(cursor.end + '3d', data, cursor.pos)
+        except struct.error:
+            raise ValueError('not a plain CDR Vector3Stamped message (too short)') from None
     return values

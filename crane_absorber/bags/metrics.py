@@ -161,7 +161,8 @@ class Reduction:
     ``peak``, ``mean`` and ``final`` are ``1 - payload / baseline`` of the largest, the
     time-averaged and the final (last :data:`FINAL_SHARE` of the record) amplitude; 0.6 means
     the absorber removes 60 % of the swing. ``compared`` and ``reference`` name the two
-    amplitude sources.
+    amplitude sources; ``t``, ``compared_values`` and ``reference_values`` are the two
+    amplitudes as compared (the reference interpolated onto ``t``), for the plots.
     """
 
     peak: float
@@ -169,6 +170,15 @@ class Reduction:
     final: float
     compared: str
     reference: str
+    t: Optional[np.ndarray] = field(default=None, repr=False)
+    compared_values: Optional[np.ndarray] = field(default=None, repr=False)
+    reference_values: Optional[np.ndarray] = field(default=None, repr=False)
+
+    def to_dict(self):
+        """JSON-ready summary (no arrays)."""
+        return {'peak': self.peak, 'mean': self.mean, 'final': self.final,
+                'peak_db': self.peak_db, 'mean_db': self.mean_db, 'compared': self.compared,
+                'reference': self.reference}
 
     @property
     def peak_db(self):
@@ -388,6 +398,9 @@ class Analysis:
     diagnostics: Dict[str, Dict[str, str]]
     notes: List[str]
     orbit: Optional[Orbit] = None
+    #: Spatial bags: ``{'x': Reduction, 'y': Reduction}``, the payload's swing along each
+    #: axis against the baseline's along the same axis (``*/swing_amplitude_axes``).
+    axis_reductions: Dict[str, Reduction] = field(default_factory=dict)
     #: The recorded parameter changes (``/parameter_events``), by time.
     parameter_changes: List[ParameterChange] = field(default_factory=list)
 
@@ -431,11 +444,7 @@ class Analysis:
             item['dominant_frequencies'] = [
                 {'frequency': p.frequency, 'period': p.period, 'amplitude': p.amplitude}
                 for p in b.dominant]
-            item['reduction'] = None if b.reduction is None else {
-                'peak': b.reduction.peak, 'mean': b.reduction.mean,
-                'final': b.reduction.final, 'peak_db': b.reduction.peak_db,
-                'mean_db': b.reduction.mean_db, 'compared': b.reduction.compared,
-                'reference': b.reduction.reference}
+            item['reduction'] = None if b.reduction is None else b.reduction.to_dict()
             bodies.append(item)
         hoist = None
         if self.hoist is not None:
@@ -472,6 +481,7 @@ class Analysis:
                                      for r in self.rejections]},
             'diagnostics': self.diagnostics,
             'orbit': None if self.orbit is None else self.orbit.to_dict(),
+            'axis_reductions': {k: r.to_dict() for k, r in self.axis_reductions.items()},
             'notes': self.notes,
         }
         return _clean(document)
@@ -557,9 +567,16 @@ def _reduction(payload, baseline, telemetry, window):
         t, compared, name = compared_series.t, compared_series.value, compared_series.topic
     else:
         t, compared, name = payload.t, payload.envelope, f'envelope of {payload.source}'
+    reference = baseline.source if baseline.angle is None else \
+        f'envelope of {baseline.source}'
+    return _compare(t, compared, name, baseline.t, baseline.envelope, reference, window)
+
+
+def _compare(t, compared, name, base_t, base, reference, window):
+    """Return the :class:`Reduction` of one amplitude against a reference one, or None."""
     keep = np.isfinite(compared)
     t, compared = t[keep], compared[keep]
-    base = np.interp(t, baseline.t, baseline.envelope, left=np.nan, right=np.nan)
+    base = np.interp(t, base_t, base, left=np.nan, right=np.nan)
     inside = np.isfinite(base) & (base > 0)
     if np.count_nonzero(inside) < 2:
         return None
@@ -569,13 +586,40 @@ def _reduction(payload, baseline, telemetry, window):
     def ratio(a, b):
         return 1.0 - a / b if b > 0 else math.nan
 
-    reference = baseline.source if baseline.angle is None else \
-        f'envelope of {baseline.source}'
     return Reduction(
         peak=ratio(float(np.max(compared)), float(np.max(base))),
         mean=ratio(_time_mean(t, compared), _time_mean(t, base)),
         final=ratio(_time_mean(t[final], compared[final]), _time_mean(t[final], base[final])),
-        compared=name, reference=reference)
+        compared=name, reference=reference, t=t, compared_values=compared,
+        reference_values=base)
+
+
+def _axis_reductions(telemetry, bodies, window):
+    """
+    Per axis, the payload's swing against the baseline's along the same axis.
+
+    The node's ``baseline/swing_amplitude_axes`` is the reference; the payload's
+    ``payload/swing_amplitude_axes`` is compared with it (the same estimator), else the
+    envelope of the payload's joint of that axis. Empty without a per-axis baseline.
+    """
+    base = telemetry.amplitude_axes.get('baseline')
+    if base is None:
+        return {}
+    compared = telemetry.amplitude_axes.get('payload')
+    out = {}
+    for axis, role in (('x', 'payload'), ('y', 'payload_lateral')):
+        if compared is not None:
+            t, values, name = compared.t, getattr(compared, axis), f'{compared.topic}.{axis}'
+        else:
+            body = next((b for b in bodies if b.role == role), None)
+            if body is None:
+                continue
+            t, values, name = body.t, body.envelope, f'envelope of {body.source}'
+        reduction = _compare(t, values, name, base.t, getattr(base, axis),
+                             f'{base.topic}.{axis}', window)
+        if reduction is not None:
+            out[axis] = reduction
+    return out
 
 
 def _hoist_profile(joint, t, length, velocity):
@@ -694,6 +738,10 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
     payload = next((b for b in bodies if b.role == 'payload'), None)
     if payload is not None and baseline is not None:
         payload.reduction = _reduction(payload, baseline, telemetry, payload.envelope_window)
+    axis_reductions = {}
+    if PAYLOAD_LATERAL_JOINT in joints.position:
+        axis_reductions = _axis_reductions(telemetry, bodies, payload.envelope_window
+                                           if payload is not None else 0.0)
     hoist = None
     if hoist_joint in joints.position:
         hoist = _hoist_profile(hoist_joint, joints.t, joints.position[hoist_joint],
@@ -710,7 +758,7 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
         amplitude_vs_length=_amplitude_vs_length(hoist, bodies, length_bins),
         commands=list(telemetry.commands), rejections=list(telemetry.rejections),
         diagnostics=dict(telemetry.diagnostics), notes=notes, orbit=sway,
-        parameter_changes=list(telemetry.parameter_changes))
+        axis_reductions=axis_reductions, parameter_changes=list(telemetry.parameter_changes))
 
 
 def _baseline_channel(series, window):

@@ -31,6 +31,7 @@ DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
 PARAMETER_EVENT_TYPE = 'rcl_interfaces/msg/ParameterEvent'
 #: Where rclpy publishes every parameter change (``ros2 param set`` included); absolute.
 PARAMETER_EVENTS_TOPIC = '/parameter_events'
+VECTOR3_STAMPED_TYPE = 'geometry_msgs/msg/Vector3Stamped'
 
 #: Joint names of the node and the role of each.
 PAYLOAD_JOINT = 'payload_swing'
@@ -48,6 +49,9 @@ JOINT_ROLES = {PAYLOAD_JOINT: 'payload', ABSORBER_JOINT: 'absorber',
 AMPLITUDE_TOPICS = {'payload': 'payload/swing_amplitude',
                     'absorber': 'absorber/swing_amplitude',
                     'baseline': 'baseline/swing_amplitude'}
+#: The node's per-axis amplitude topics (Vector3Stamped: x along x, y along y, rad).
+AXES_TOPICS = {'payload': 'payload/swing_amplitude_axes',
+               'baseline': 'baseline/swing_amplitude_axes'}
 
 #: Command topics of the node, relative to its namespace; a trailing '/' is a prefix.
 COMMAND_TOPICS = ('hoist_length', 'tuning/', 'external_force', 'suspension/acceleration',
@@ -86,6 +90,16 @@ class ScalarSeries:
     topic: str
     t: np.ndarray
     value: np.ndarray
+
+
+@dataclass
+class AxesSeries:
+    """A per-axis amplitude topic (Vector3Stamped): ``t`` (s), ``x`` and ``y`` (rad)."""
+
+    topic: str
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
 
 
 @dataclass
@@ -157,6 +171,8 @@ class Telemetry:
     namespace: str
     time_base: str
     notes: List[str] = field(default_factory=list)
+    #: ``{'payload' | 'baseline': AxesSeries}`` of the node's ``*/swing_amplitude_axes``.
+    amplitude_axes: Dict[str, AxesSeries] = field(default_factory=dict)
     #: The parameter changes of ``/parameter_events``, by time (see :class:`ParameterChange`).
     parameter_changes: List[ParameterChange] = field(default_factory=list)
 
@@ -261,8 +277,10 @@ def load(path, joint_topic=None, time_base='log'):
         amplitude_topics, command_topics, diagnostics_topic = node_topics
         events_topic = PARAMETER_EVENTS_TOPIC if PARAMETER_EVENTS_TOPIC in topics and \
             topics[PARAMETER_EVENTS_TOPIC].type == PARAMETER_EVENT_TYPE else None
+        axes_topics = _axes_topics(topics, namespace)
         raw = read_topics(reader, [joint_topic, *amplitude_topics.values(), *command_topics,
                                    *([events_topic] if events_topic else []),
+                                   *axes_topics.values(),
                                    *([diagnostics_topic] if diagnostics_topic else [])])
         start_ns = reader.start_time_ns
         duration = (reader.end_time_ns - start_ns) / 1e9
@@ -277,13 +295,31 @@ def load(path, joint_topic=None, time_base='log'):
                                             cdr.decode_float64(series))
         except ValueError as exc:
             notes.append(f'{name} skipped: {exc}')
+    amplitude_axes = {}
+    for role, name in axes_topics.items():
+        series = raw[name]
+        try:
+            vectors = cdr.decode_vector3_stamped(series)
+        except ValueError as exc:
+            notes.append(f'{name} skipped: {exc}')
+            continue
+        amplitude_axes[role] = AxesSeries(name, _seconds(series.log_time, start_ns),
+                                          vectors[:, 0], vectors[:, 1])
     commands, rejections, diagnostics = _commands_and_diagnostics(
         raw, command_topics, diagnostics_topic, type_names, start_ns, notes)
     parameter_changes = _parameter_changes(raw[events_topic], start_ns, notes) \
         if events_topic else []
     return Telemetry(str(path), int(start_ns), float(duration), type_names, joints,
                      amplitudes, commands, rejections, diagnostics, namespace, time_base,
-                     notes, parameter_changes=parameter_changes)
+                     notes, amplitude_axes=amplitude_axes,
+                     parameter_changes=parameter_changes)
+
+
+def _axes_topics(topics, namespace):
+    """Return ``{role: topic}`` of the node's per-axis amplitude topics in the bag."""
+    named = {role: namespace + relative for role, relative in AXES_TOPICS.items()}
+    return {role: name for role, name in named.items()
+            if name in topics and topics[name].type == VECTOR3_STAMPED_TYPE}
 
 
 def _node_topics(topics, namespace):

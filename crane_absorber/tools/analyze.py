@@ -60,28 +60,46 @@ def _db(value):
     return '-' if not math.isfinite(value) else f'{value:+.1f} dB'
 
 
-def format_table(result):
-    """Return the human-readable report of an :class:`~crane_absorber.bags.analysis.Analysis`."""
+class _Angles:
+    """How the table shows angles: rad (SI, the default) or deg (``--degrees``)."""
+
+    def __init__(self, degrees=False):
+        self.unit = 'deg' if degrees else 'rad'
+        self.scale = 180.0 / math.pi if degrees else 1.0
+
+    def __call__(self, value, digits=4):
+        return _number(None if value is None else value * self.scale, digits)
+
+
+def format_table(result, degrees=False):
+    """
+    Return the human-readable report of an :class:`~crane_absorber.bags.analysis.Analysis`.
+
+    ``degrees`` shows the angles in degrees (the analysis itself stays in radians).
+    """
+    angle = _Angles(degrees)
     lines = [f'Bag {result.path}: JointState {result.joint_topic}, {result.duration:.2f} s '
              f'({result.time_base} time)', '']
     header = (f'{"body":<26} {"role":<16} {"samples":>8} {"peak":>9} {"rms":>9} '
               f'{"env max":>9} {"env mean":>9} {"env final":>9}  dominant Hz (amplitude)')
-    lines += ['Swing (rad; envelope = sliding peak of |angle|)', header, '-' * len(header)]
+    lines += [f'Swing ({angle.unit}; envelope = sliding peak of |angle|)', header,
+              '-' * len(header)]
     for body in result.bodies:
-        dominant = ', '.join(f'{p.frequency:.4g} ({p.amplitude:.3g})' for p in body.dominant)
+        dominant = ', '.join(f'{p.frequency:.4g} ({angle(p.amplitude, 3)})'
+                             for p in body.dominant)
         lines.append(
-            f'{body.name[:26]:<26} {body.role:<16} {body.samples:>8} {_number(body.peak):>9} '
-            f'{_number(body.rms):>9} {_number(body.envelope_max):>9} '
-            f'{_number(body.envelope_mean):>9} {_number(body.envelope_final):>9}  '
+            f'{body.name[:26]:<26} {body.role:<16} {body.samples:>8} {angle(body.peak):>9} '
+            f'{angle(body.rms):>9} {angle(body.envelope_max):>9} '
+            f'{angle(body.envelope_mean):>9} {angle(body.envelope_final):>9}  '
             f'{dominant or "-"}')
         recorded = body.recorded_amplitude
         if recorded and body.angle is not None:
             lines.append(f'{"":<26} recorded {recorded["topic"]}: max '
-                         f'{_number(recorded["max"])}, mean {_number(recorded["mean"])}, '
-                         f'final {_number(recorded["final"])}')
+                         f'{angle(recorded["max"])}, mean {angle(recorded["mean"])}, '
+                         f'final {angle(recorded["final"])}')
     lines += _reduction_lines(result)
-    lines += _orbit_lines(result)
-    lines += _hoist_lines(result)
+    lines += _orbit_lines(result, angle)
+    lines += _hoist_lines(result, angle)
     lines += _command_lines(result)
     lines += _parameter_lines(result)
     for note in result.notes:
@@ -101,25 +119,31 @@ def _reduction_lines(result):
                      f'({_db(r.mean_db)}), final {_percent(r.final)}')
     else:
         lines.append('Reduction: no baseline channel (or no payload joint) in this bag')
+    for axis, r in sorted(result.axis_reductions.items()):
+        lines.append(f'  along {axis} ({r.compared} vs {r.reference}): peak {_percent(r.peak)} '
+                     f'({_db(r.peak_db)}), mean {_percent(r.mean)} ({_db(r.mean_db)}), final '
+                     f'{_percent(r.final)}')
     return lines
 
 
-def _orbit_lines(result):
+def _orbit_lines(result, angle):
     """Return the report lines of the sway in both axes (spatial bags only)."""
     sway = result.orbit
     if sway is None:
         return []
-    headings = ', '.join(f'{h:.0f}: {_number(a)}' for h, a in sway.by_heading)
+    unit = angle.unit
+    headings = ', '.join(f'{h:.0f}: {angle(a)}' for h, a in sway.by_heading)
     return ['', 'Sway in both axes (payload; swing radius = the cable angle from the vertical):',
-            f'  radius peak {_number(sway.radius_peak)} rad, final {_number(sway.radius_final)}'
-            f' rad; principal axis {sway.heading:.1f} deg from x towards y, ellipticity '
-            f'{sway.ellipticity:.3f} (0: one plane, 1: a circular whirl)',
-            f'  final peak along x {_number(sway.axis_peak["x"])} rad, along y '
-            f'{_number(sway.axis_peak["y"])} rad',
-            f'  final peak by heading (deg: rad): {headings}']
+            f'  radius peak {angle(sway.radius_peak)} {unit}, final '
+            f'{angle(sway.radius_final)} {unit}; principal axis {sway.heading:.1f} deg from x '
+            f'towards y, ellipticity {sway.ellipticity:.3f} (0: one plane, 1: a circular '
+            f'whirl)',
+            f'  final peak along x {angle(sway.axis_peak["x"])} {unit}, along y '
+            f'{angle(sway.axis_peak["y"])} {unit}',
+            f'  final peak by heading (deg: {unit}): {headings}']
 
 
-def _hoist_lines(result):
+def _hoist_lines(result, angle):
     """Return the report lines of the hoist profile and the amplitude against length."""
     hoist = result.hoist
     lines = ['']
@@ -133,13 +157,13 @@ def _hoist_lines(result):
             lines.append(f'  {t0:9.2f} s - {t1:9.2f} s: {l0:.3f} m -> {l1:.3f} m')
         if result.amplitude_vs_length and len(result.amplitude_vs_length) > 1:
             names = [b.name for b in result.bodies]
-            lines += ['', 'Mean envelope against cable length (rad)',
+            lines += ['', f'Mean envelope against cable length ({angle.unit})',
                       f'{"length (m)":<17} {"samples":>8} ' +
                       ' '.join(f'{n[:16]:>16}' for n in names)]
             for item in result.amplitude_vs_length:
                 lines.append(f'{item.length_low:7.3f}-{item.length_high:<9.3f} '
                              f'{item.samples:>8} ' + ' '.join(
-                                 f'{_number(item.amplitude.get(n)):>16}' for n in names))
+                                 f'{angle(item.amplitude.get(n)):>16}' for n in names))
     else:
         lines.append('Hoist: no hoist joint in this bag')
     return lines
@@ -210,8 +234,12 @@ def _taken(directory, names):
 
 def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, force=False,
             window=None, peaks=3, length_bins=20, time_base='log', hoist_joint='hoist',
-            out=None, err=None):
-    """Analyse one bag and write the requested outputs; return 0, or 1 after ``ERROR:``."""
+            out=None, err=None, degrees=False):
+    """
+    Analyse one bag and write the requested outputs; return 0, or 1 after ``ERROR:``.
+
+    ``degrees`` shows angles in degrees in the table and the plots; JSON and CSV stay SI.
+    """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
 
@@ -250,7 +278,7 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
             json.dump(result.to_dict(), out, indent=2, allow_nan=False)
             out.write('\n')
         else:
-            print(format_table(result), file=out)
+            print(format_table(result, degrees=degrees), file=out)
         if json_path not in (None, '-'):
             Path(json_path).parent.mkdir(parents=True, exist_ok=True)
             with open(json_path, 'w', encoding='utf-8') as stream:
@@ -262,9 +290,11 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
             print(f'wrote {len(written)} CSV files to {csv_dir}', file=err)
         if plots_dir is not None:
             from crane_absorber.plotting import telemetry as plots
-            written = plots.save_all(result, plots_dir)
+            written = plots.save_all(result, plots_dir, degrees=degrees)
             print(f'wrote {len(written)} plots to {plots_dir}: ' +
                   ', '.join(p.name for p in written), file=err)
+            for note in plots.not_drawn(result):
+                print(f'Note: {note}', file=err)
     except OSError as exc:
         return fail(f'cannot write the output: {exc}')
     return 0
@@ -274,8 +304,9 @@ def main(argv=None):
     """Entry point of ``analyze``."""
     parser = argparse.ArgumentParser(
         prog='analyze', description=__doc__.strip().split('\n\n')[0],
-        epilog='Angles are in rad, lengths in m, frequencies in Hz, times in s since the '
-               'first message of the bag.',
+        epilog='Angles are in rad (--degrees: deg in the table and plots; JSON and CSV stay '
+               'in rad), lengths in m, frequencies in Hz, times in s since the first message '
+               'of the bag.',
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('bag', help='bag directory or .mcap file')
     parser.add_argument('--topic', help='JointState topic (default: found automatically)')
@@ -300,11 +331,15 @@ def main(argv=None):
                              'stamps')
     parser.add_argument('--hoist-joint', default='hoist', metavar='NAME',
                         help="joint whose position is the cable length (default 'hoist')")
+    parser.add_argument('--degrees', action='store_true',
+                        help='angles in degrees in the table and the plots (JSON and CSV keep '
+                             'radians)')
     args = parser.parse_args(argv)
     return command(args.bag, topic=args.topic, json_path=args.json_path,
                    csv_dir=args.csv_dir, plots_dir=args.plots_dir, force=args.force,
                    window=args.window, peaks=args.peaks, length_bins=args.length_bins,
-                   time_base=args.time_base, hoist_joint=args.hoist_joint)
+                   time_base=args.time_base, hoist_joint=args.hoist_joint,
+                   degrees=args.degrees)
 
 
 if __name__ == '__main__':
