@@ -19,9 +19,11 @@ def sweep_cranes():
 def assert_same_sweep(a, b):
     """Assert that two continuation sweeps are equal, bit for bit."""
     for name in ('frequency', 'up_payload', 'down_payload', 'up_absorber', 'down_absorber',
-                 'up_spread', 'down_spread', 'linear_payload', 'linear_absorber', 'band'):
+                 'up_spread', 'down_spread', 'linear_payload', 'linear_absorber', 'band',
+                 'fine_frequency', 'fine_payload', 'fine_absorber'):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
     assert a.jumps == b.jumps and a.labels == b.labels and a.backend == b.backend
+    assert a.zones == b.zones
 
 
 def monte_carlo_inputs():

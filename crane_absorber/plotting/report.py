@@ -10,16 +10,21 @@ Panel dictionaries
 ------------------
 Line panel: ``{'title', 'xlabel', 'ylabel', 'curves': [...], 'logx', 'logy', 'vlines',
 'hlines', 'legend', 'ylim', 'fill'}``; each curve ``{'x', 'y', 'label', 'style', 'color',
-'marker', 'width'}`` (``style`` a matplotlib line style; ``marker`` alone draws points).
+'marker', 'width', 'linear'}`` (``style`` a matplotlib line style; ``marker`` alone draws
+points; ``linear``: a linear amplitude in degrees, drawn dashed and faint beyond the
+small-angle limit, with a legend entry saying so, and the axis clipped above the other
+curves when only it goes beyond).
 
 Map panel: ``{'title', 'x', 'y', 'z', 'xlabel', 'ylabel', 'zlabel', 'log', 'levels',
-'contours', 'points'}``; ``z`` of shape (len(y), len(x)); ``contours`` a list of
-``(z, levels, color)`` line contours drawn on top; ``points`` a list of ``(x, y, marker,
-label)``.
-
-Surface panel: ``{'title', 'x', 'y', 'z', 'xlabel', 'ylabel', 'zlabel'}``.
+'contours', 'points', 'share', 'labels', 'linear'}``; ``z`` of shape (len(y), len(x));
+``contours`` a list of ``(z, levels, color)`` line contours drawn on top; ``points`` a list
+of ``(x, y, marker, label)``; panels with the same ``share`` key have one colour scale;
+``labels`` (default True) draws a few contour lines with their values; ``linear`` (z a
+linear amplitude in degrees) hatches the region beyond the small-angle limit.
 
 """
+
+import math
 
 from crane_absorber import plotting
 from matplotlib import colors as mcolors
@@ -30,7 +35,7 @@ plt = plotting.pyplot()
 DPI = plotting.DPI
 """Resolution of the report's figures (the package's one DPI)."""
 
-__all__ = ['line_figure', 'map_figure', 'surface_figure']
+__all__ = ['line_figure', 'map_figure', 'polar_figure']
 
 
 def _grid(count, ncols, width, height, **kw):
@@ -44,10 +49,27 @@ def _grid(count, ncols, width, height, **kw):
     return figure, flat[:count]
 
 
+def _draw_linear(axis, x, y, curve):
+    """Draw a linear amplitude curve (deg): as asked within the limit, dashed beyond it."""
+    within, beyond = plotting.split_small_angle(y)
+    axis.plot(x, within, ls=curve.get('style', ':'), color=curve.get('color'),
+              lw=curve.get('width', 1.0), label=curve.get('label'))
+    if beyond is not None:
+        axis.plot(x, beyond, ls='--', color=curve.get('color'), lw=0.7, alpha=0.5)
+    return beyond is not None
+
+
 def _draw_lines(axis, panel):
+    beyond_any = False
+    readable, linear_values = [], []
     for curve in panel.get('curves', ()):
         x = np.asarray(curve['x'], dtype=float)
         y = np.asarray(curve['y'], dtype=float)
+        if curve.get('linear'):
+            beyond_any |= _draw_linear(axis, x, y, curve)
+            linear_values.append(y)
+            continue
+        readable.append(y)
         kwargs = {'label': curve.get('label'), 'color': curve.get('color'),
                   'lw': curve.get('width', 1.4)}
         if curve.get('marker') and not curve.get('style'):
@@ -72,6 +94,10 @@ def _draw_lines(axis, panel):
                                        if panel.get('minor_labels') else ticker.NullFormatter())
     if panel.get('logy'):
         axis.set_yscale('log')
+    if beyond_any:
+        axis.plot([], [], ls='--', color='k', lw=0.7, alpha=0.5, label=plotting.BEYOND_LABEL)
+        if not panel.get('ylim') and not panel.get('logy'):
+            axis.set_ylim(0.0, plotting.readable_top(readable, np.concatenate(linear_values)))
     if panel.get('ylim'):
         axis.set_ylim(*panel['ylim'])
     if panel.get('xlim'):
@@ -94,27 +120,85 @@ def line_figure(panels, path, ncols=2, width=5.2, height=3.8, title=None):
     return plotting.save(figure, path, make_parent=True)
 
 
+def _shared_scales(panels):
+    """Return {share key: (smallest, smallest positive, largest)} of the panels' finite z."""
+    scales = {}
+    for panel in panels:
+        key = panel.get('share')
+        if key is None:
+            continue
+        z = np.asarray(panel['z'], dtype=float)
+        z = z[np.isfinite(z)]
+        if not z.size:
+            continue
+        low, low_pos, high = scales.get(key, (math.inf, math.inf, -math.inf))
+        positive = z[z > 0]
+        scales[key] = (min(low, float(z.min())),
+                       min(low_pos, float(positive.min())) if positive.size else low_pos,
+                       max(high, float(z.max())))
+    return scales
+
+
+def _labelled_contours(axis, x, y, z, low, high, log):
+    """Draw a few contour lines between ``low`` and ``high`` with their values."""
+    if log:
+        levels = ticker.LogLocator(subs=(1.0, 2.0, 5.0)).tick_values(low, high)
+    else:
+        levels = ticker.MaxNLocator(6).tick_values(low, high)
+    zmin, zmax = float(np.ma.min(z)), float(np.ma.max(z))
+    levels = np.asarray([v for v in levels if zmin < v < zmax], dtype=float)
+    if len(levels) > 7:
+        levels = levels[::int(math.ceil(len(levels) / 7))]
+    if levels.size:
+        lines = axis.contour(x, y, z, levels=levels, colors='w', linewidths=0.6, alpha=0.85)
+        axis.clabel(lines, fmt='%g', fontsize=7)
+
+
 def map_figure(panels, path, ncols=2, width=4.8, height=3.8, title=None):
-    """Draw filled contour maps (see the module docstring)."""
+    """Draw filled contour maps with labelled contour lines (see the module docstring)."""
     figure, axes = _grid(len(panels), ncols, width, height)
+    scales = _shared_scales(panels)
     for axis, panel in zip(axes, panels):
         x = np.asarray(panel['x'], dtype=float)
         y = np.asarray(panel['y'], dtype=float)
         z = np.ma.masked_invalid(np.asarray(panel['z'], dtype=float))
         levels = panel.get('levels', 20)
-        if panel.get('log'):
+        cmap = panel.get('cmap', 'viridis')
+        shared = scales.get(panel.get('share'))
+        log = bool(panel.get('log'))
+        low = high = None
+        if log:
             positive = z[z > 0]
             if positive.size:
-                low = float(panel.get('zmin', positive.min()))
-                high = float(panel.get('zmax', positive.max()))
+                low = float(panel.get('zmin', shared[1] if shared else positive.min()))
+                high = float(panel.get('zmax', shared[2] if shared else positive.max()))
                 z = np.ma.masked_less_equal(np.clip(z, low, high), 0.0)
                 levels = np.geomspace(low, high * 1.0001, 21)
                 mesh = axis.contourf(x, y, z, levels=levels, norm=mcolors.LogNorm(low, high),
-                                     cmap=panel.get('cmap', 'viridis'))
+                                     cmap=cmap)
             else:
-                mesh = axis.contourf(x, y, z, levels=levels, cmap=panel.get('cmap', 'viridis'))
+                log = False
+                mesh = axis.contourf(x, y, z, levels=levels, cmap=cmap)
+        elif shared is not None and shared[2] > shared[0]:
+            bounds = ticker.MaxNLocator(20).tick_values(shared[0], shared[2])
+            low, high = float(bounds[0]), float(bounds[-1])
+            mesh = axis.contourf(x, y, z, levels=bounds, vmin=low, vmax=high, cmap=cmap)
         else:
-            mesh = axis.contourf(x, y, z, levels=levels, cmap=panel.get('cmap', 'viridis'))
+            mesh = axis.contourf(x, y, z, levels=levels, cmap=cmap)
+        if low is None and np.ma.count(z):
+            low, high = float(np.ma.min(z)), float(np.ma.max(z))
+        if panel.get('labels', True) and low is not None and high > low \
+                and np.ma.count(z) > 4 and min(z.shape) > 2:
+            _labelled_contours(axis, x, y, z, low, high, log)
+        if panel.get('linear') and np.ma.count(z) and \
+                float(np.ma.max(z)) > plotting.SMALL_ANGLE_DEG:
+            top = float(np.ma.max(z))
+            axis.contourf(x, y, z, levels=[plotting.SMALL_ANGLE_DEG, top * 1.001],
+                          colors='none', hatches=['///'])
+            axis.contour(x, y, z, levels=[plotting.SMALL_ANGLE_DEG], colors='r',
+                         linewidths=1.0, linestyles='--')
+            axis.plot([], [], 'r--', lw=1.0, label=plotting.BEYOND_LABEL + ' (hatched)')
+            axis.legend(fontsize=6, loc='lower right')
         bar = figure.colorbar(mesh, ax=axis)
         bar.set_label(panel.get('zlabel', ''))
         if panel.get('log') and isinstance(mesh.norm, mcolors.LogNorm):
@@ -137,27 +221,6 @@ def map_figure(panels, path, ncols=2, width=4.8, height=3.8, title=None):
         axis.set_title(panel.get('title', ''), fontsize=10)
         axis.set_xlabel(panel.get('xlabel', ''))
         axis.set_ylabel(panel.get('ylabel', ''))
-    if title:
-        figure.suptitle(title, fontsize=11)
-    return plotting.save(figure, path, make_parent=True)
-
-
-def surface_figure(panels, path, ncols=3, width=4.6, height=4.0, title=None):
-    """3-D surfaces z(x, y), one per panel (the paper's Fig 12)."""
-    figure = plt.figure(figsize=(width * min(ncols, len(panels)),
-                                 height * int(np.ceil(len(panels) / ncols))))
-    for index, panel in enumerate(panels):
-        axis = figure.add_subplot(int(np.ceil(len(panels) / ncols)), min(ncols, len(panels)),
-                                  index + 1, projection='3d')
-        xx, yy = np.meshgrid(np.asarray(panel['x'], float), np.asarray(panel['y'], float))
-        z = np.asarray(panel['z'], dtype=float)
-        axis.plot_surface(xx, yy, np.where(np.isfinite(z), z, np.nan), cmap='viridis',
-                          linewidth=0, antialiased=True, rstride=1, cstride=1)
-        axis.set_title(panel.get('title', ''), fontsize=10)
-        axis.set_xlabel(panel.get('xlabel', ''), fontsize=8)
-        axis.set_ylabel(panel.get('ylabel', ''), fontsize=8)
-        axis.set_zlabel(panel.get('zlabel', ''), fontsize=8)
-        axis.view_init(elev=28, azim=-125)
     if title:
         figure.suptitle(title, fontsize=11)
     return plotting.save(figure, path, make_parent=True)

@@ -38,8 +38,9 @@ def sweep_figure(result, path, title=''):
     """
     Draw payload and absorber amplitude against omega/Omega of a frequency sweep.
 
-    The linear FRF dashed, the up sweep with triangles up, the down sweep with triangles
-    down, hysteresis bands shaded, jumps as arrows.
+    The linear FRF thin on its fine grid (dashed beyond the small-angle limit, where the
+    axis is clipped if the nonlinear curves stay below it), the up sweep with triangles up,
+    the down sweep with triangles down, hysteresis bands shaded, jumps as arrows.
 
     Parameters
     ----------
@@ -57,21 +58,30 @@ def sweep_figure(result, path, title=''):
                                 squeeze=False)
     axes = axes[:, 0]
     n = result.n
+    fine_n, fine = _fine_linear(result)
     colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    beyond_any = False
+    shown = {0: ([], []), 1: ([], [])}
     for c in range(result.curves):
         colour = colours[c % len(colours)]
         label = result.labels[c] if result.labels else f'curve {c}'
         ref = result.reference_frequency[c]
-        series = [(axes[0], result.linear_payload[c], result.up_payload[c],
-                   result.down_payload[c], 'payload')]
+        series = [(0, fine[0][c], result.up_payload[c], result.down_payload[c], 'payload')]
         if with_absorber:
-            series.append((axes[1], result.linear_absorber[c], result.up_absorber[c],
-                           result.down_absorber[c], 'absorber'))
-        for ax, lin, up, down, body in series:
-            ax.plot(n[c], _deg(lin), '--', color=colour, lw=1.0, alpha=0.8)
+            series.append((1, fine[1][c], result.up_absorber[c], result.down_absorber[c],
+                           'absorber'))
+        for panel, lin, up, down, body in series:
+            ax = axes[panel]
+            within, beyond = plotting.split_small_angle(_deg(lin))
+            ax.plot(fine_n[c], within, '-', color=colour, lw=0.9, alpha=0.7)
+            if beyond is not None:
+                beyond_any = True
+                ax.plot(fine_n[c], beyond, '--', color=colour, lw=0.9, alpha=0.7)
             ax.plot(n[c], _deg(up), '-^', color=colour, ms=3.5, lw=1.3,
                     label=f'{label}' if body == 'payload' else None)
             ax.plot(n[c], _deg(down), ':v', color=colour, ms=3.5, lw=1.3)
+            shown[panel][0].extend([_deg(up), _deg(down)])
+            shown[panel][1].append(_deg(lin))
             for low, high in result.bands(c):
                 ax.axvspan(low / ref, high / ref, color=colour, alpha=0.12, lw=0)
         for jump in result.jumps:
@@ -85,12 +95,16 @@ def sweep_figure(result, path, title=''):
     if with_absorber:
         axes[1].set_ylabel('absorber amplitude [deg]')
     axes[-1].set_xlabel(r'$n = \omega / \Omega$')
-    for ax in axes:
+    for panel, ax in enumerate(axes):
         ax.grid(True, alpha=0.3)
-        ax.set_ylim(bottom=0.0)
-    handles = [plt.Line2D([], [], color='k', ls='--', lw=1.0, label='linear FRF'),
-               plt.Line2D([], [], color='k', ls='-', marker='^', ms=3.5, label='sweep up'),
-               plt.Line2D([], [], color='k', ls=':', marker='v', ms=3.5, label='sweep down')]
+        top = plotting.readable_top(shown[panel][0], np.concatenate(shown[panel][1]))
+        ax.set_ylim(0.0, top)
+    handles = [plt.Line2D([], [], color='k', ls='-', lw=0.9, alpha=0.7, label='linear FRF')]
+    if beyond_any:
+        handles.append(plt.Line2D([], [], color='k', ls='--', lw=0.9, alpha=0.7,
+                                  label=plotting.BEYOND_LABEL))
+    handles += [plt.Line2D([], [], color='k', ls='-', marker='^', ms=3.5, label='sweep up'),
+                plt.Line2D([], [], color='k', ls=':', marker='v', ms=3.5, label='sweep down')]
     first = axes[0].legend(handles=handles, loc='upper left', fontsize=8)
     axes[0].add_artist(first)
     if result.curves > 1:
@@ -98,6 +112,13 @@ def sweep_figure(result, path, title=''):
     axes[0].set_title(_title(title or 'frequency response: linear and quasi-static '
                              'continuation'), fontsize=9)
     return plotting.save(figure, path)
+
+
+def _fine_linear(result):
+    """Return (n, (payload, absorber)) of the sweep's fine linear FRF (its grid if none)."""
+    if getattr(result, 'fine_frequency', None) is None:
+        return result.n, (result.linear_payload, result.linear_absorber)
+    return result.fine_n, (result.fine_payload, result.fine_absorber)
 
 
 # --------------------------------------------------------------------------------------------
@@ -121,8 +142,10 @@ def map_figure(result, path, title=''):
     """
     Colour maps of the steady amplitudes (degrees) over the two axes of a map.
 
-    Panels: payload and absorber, linear and nonlinear (those computed); invalid points
-    blank; the smallest payload amplitude marked with a cross.
+    Panels: payload and absorber, linear and nonlinear (those computed); the linear and the
+    nonlinear panel of one body share one colour scale, and their contours carry their
+    values; invalid points blank; the smallest payload amplitude marked with a cross; in a
+    linear panel the region beyond the small-angle limit hatched behind a dashed contour.
 
     Parameters
     ----------
@@ -144,15 +167,30 @@ def map_figure(result, path, title=''):
     rows = int(math.ceil(len(fields) / cols))
     figure, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 4.2 * rows), squeeze=False)
     xe, ye = _edges(result.x), _edges(result.y)
+    scales = {}
+    for name, _ in fields:
+        body = name.replace('linear_', '')
+        values = _deg(getattr(result, name))
+        if np.any(np.isfinite(values)):
+            low, high = scales.get(body, (math.inf, -math.inf))
+            scales[body] = (min(low, float(np.nanmin(values))),
+                            max(high, float(np.nanmax(values))))
     for ax, (name, label) in zip(axes.ravel(), fields):
         data = np.ma.masked_invalid(_deg(getattr(result, name)))
-        mesh = ax.pcolormesh(xe, ye, data, shading='flat', cmap='viridis')
+        vmin, vmax = scales.get(name.replace('linear_', ''), (None, None))
+        mesh = ax.pcolormesh(xe, ye, data, shading='flat', cmap='viridis', vmin=vmin,
+                             vmax=vmax)
         figure.colorbar(mesh, ax=ax, label='amplitude [deg]')
-        if result.x.size > 2 and result.y.size > 2 and data.count() > 4:
-            try:
-                ax.contour(result.x, result.y, data, colors='w', linewidths=0.5, alpha=0.6)
-            except (ValueError, TypeError):
-                pass
+        if result.x.size > 2 and result.y.size > 2 and data.count() > 4 and vmax is not None \
+                and vmax > vmin:
+            levels = _contour_levels(vmin, vmax)
+            inside = levels[(levels > float(data.min())) & (levels < float(data.max()))]
+            if inside.size:
+                lines = ax.contour(result.x, result.y, data, levels=inside, colors='w',
+                                   linewidths=0.6, alpha=0.8)
+                ax.clabel(lines, fmt='%g', fontsize=7)
+            if name.startswith('linear') and float(data.max()) > plotting.SMALL_ANGLE_DEG:
+                _hatch_beyond(ax, result.x, result.y, data)
         if 'payload' in name:
             bx, by, _ = result.best(nonlinear=(name == 'payload'))
             if math.isfinite(bx):
@@ -170,6 +208,27 @@ def map_figure(result, path, title=''):
     return plotting.save(figure, path)
 
 
+def _contour_levels(low, high, count=6):
+    """Return round contour values spread over (low, high), about ``count`` of them."""
+    from matplotlib import ticker
+
+    return np.asarray(ticker.MaxNLocator(count).tick_values(low, high), dtype=float)
+
+
+def _hatch_beyond(ax, x, y, data):
+    """Hatch where a linear map exceeds the small-angle limit, behind a dashed contour."""
+    limit = plotting.SMALL_ANGLE_DEG
+    top = float(data.max())
+    ax.contourf(x, y, data, levels=[limit, max(top, limit) * 1.001 + 1e-9], colors='none',
+                hatches=['///'])
+    ax.contour(x, y, data, levels=[limit], colors='r', linewidths=1.0, linestyles='--')
+    from matplotlib.patches import Patch
+
+    ax.legend(handles=[Patch(facecolor='none', edgecolor='r', hatch='///', ls='--',
+                             label=plotting.BEYOND_LABEL)], fontsize=6, loc='lower right',
+              framealpha=0.8)
+
+
 # --------------------------------------------------------------------------------------------
 # Descent
 
@@ -177,6 +236,9 @@ def map_figure(result, path, title=''):
 def descent_figure(result, path, title=''):
     """
     Hoist and geometry, payload envelopes over time, and amplitude against cable length.
+
+    The linear steady state along the length dashed, dotted and faint beyond the small-angle
+    limit (the axis then clipped above the time-domain envelopes).
 
     Parameters
     ----------
@@ -226,10 +288,21 @@ def descent_figure(result, path, title=''):
                 color=colour, lw=1.6, label=f'{name} (during the descent)')
     qs = result.quasi_static
     if qs is not None:
+        beyond_any, linear_values = False, []
         for name, values in (('baseline', qs.baseline), ('frozen', qs.frozen),
                              ('retuned', qs.retuned)):
-            ax.plot(qs.cable_length, _deg(values), '--', color=_VARIANT_COLOURS[name], lw=1.0,
+            within, beyond = plotting.split_small_angle(_deg(values))
+            linear_values.append(_deg(values))
+            ax.plot(qs.cable_length, within, '--', color=_VARIANT_COLOURS[name], lw=1.0,
                     label=f'{name}, linear steady state')
+            if beyond is not None:
+                beyond_any = True
+                ax.plot(qs.cable_length, beyond, ':', color=_VARIANT_COLOURS[name], lw=1.0,
+                        alpha=0.5)
+        if beyond_any:
+            ax.plot([], [], 'k:', lw=1.0, alpha=0.5, label=plotting.BEYOND_LABEL)
+            readable = [_deg(result.payload_envelope[i][moving]) for i in range(len(VARIANTS))]
+            ax.set_ylim(0.0, plotting.readable_top(readable, np.concatenate(linear_values)))
     ax.set_xlabel('cable length [m]')
     ax.set_ylabel('payload amplitude [deg]')
     ax.legend(fontsize=7)
@@ -248,7 +321,7 @@ def _rule_legend(ax, styles, mus, colours):
     handles = [plt.Line2D([], [], color='k', ls=ls or 'none', marker=marker, ms=4, label=rule)
                for rule, (ls, marker) in styles.items()]
     handles += [plt.Line2D([], [], color=colours[i % len(colours)], lw=4,
-                           label=f'mu = {mu:g}') for i, mu in enumerate(mus)]
+                           label=rf'$\mu$ = {mu:g}') for i, mu in enumerate(mus)]
     ax.legend(handles=handles, fontsize=7, ncol=2)
 
 
@@ -286,7 +359,7 @@ def tune_curves_figure(curves, path, title=''):
     ax.set_ylim(1.0, 1.0 + math.sqrt(3.0) + 0.2)
     ax.set_xlabel(r'$\eta = l_1 / h_2$')
     ax.set_ylabel(r'$\gamma = h_1 / h_2$')
-    ax.set_title('tuned arm ratio (dotted: paper eta_lim)', fontsize=9)
+    ax.set_title(r'tuned arm ratio (dotted: paper $\eta_{lim}$)', fontsize=9)
     _rule_legend(ax, styles, curves.mu, colours)
     ax.grid(True, alpha=0.3)
     ax = axes[1]
@@ -302,19 +375,32 @@ def tune_curves_figure(curves, path, title=''):
     ax.set_xlabel(r'$\mu$')
     ax.set_ylabel(r'$\eta$')
     ax.set_ylim(0.0, top)
-    ax.set_title(r'$\eta_{lim}$: the shortest cable an absorber of arm h2 can be tuned for',
-                 fontsize=9)
+    ax.set_title(r'$\eta_{lim}$: the shortest cable an absorber of arm $h_2$ can be tuned '
+                 'for', fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3)
     ax = axes[2]
+    beyond_any = False
     for i, mu in enumerate(curves.mu):
         colour = colours[i % len(colours)]
         for rule, (ls, marker) in styles.items():
-            ax.plot(curves.eta, _deg(curves.absorber_peak[rule][i]), ls=ls or 'none',
-                    marker=marker, ms=4, color=colour)
+            peak = _deg(curves.absorber_peak[rule][i])
+            within, beyond = plotting.split_small_angle(peak)
+            ax.plot(curves.eta, within, ls=ls or 'none', marker=marker, ms=4, color=colour)
+            if beyond is not None:
+                beyond_any = True
+                ax.plot(curves.eta, beyond, ls=ls or 'none', marker=marker, ms=4,
+                        color=colour, alpha=0.3)
+    if beyond_any:
+        ax.axhspan(plotting.SMALL_ANGLE_DEG, 1e4, color='tab:red', alpha=0.07, lw=0)
+        ax.axhline(plotting.SMALL_ANGLE_DEG, color='tab:red', lw=0.8, ls='--')
+        everything = np.concatenate([_deg(v).ravel() for v in curves.absorber_peak.values()])
+        ax.set_ylim(0.0, min(float(np.nanmax(everything)) * 1.05,
+                             3.0 * plotting.SMALL_ANGLE_DEG))
     ax.set_xlabel(r'$\eta$')
     ax.set_ylabel('absorber peak swing [deg] (linear)')
-    ax.set_title(f'absorber stroke over the band at f1 = {curves.f1:g}', fontsize=9)
+    ax.set_title(f'absorber stroke over the band at $f_1$ = {curves.f1:g}' + (
+        f'\nfaint, shaded: {plotting.BEYOND_LABEL}' if beyond_any else ''), fontsize=9)
     _rule_legend(ax, styles, curves.mu, colours)
     ax.grid(True, alpha=0.3)
     if title:

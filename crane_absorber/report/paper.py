@@ -72,7 +72,7 @@ FIGURE_TEXT = {
               'mu = 0.95 a minor resonance shift and almost no reduction whatever eta; for '
               'an absorber as heavy as the payload (eta = 1) a clear shift and reduction.',
               'up sweeps by quasi-static continuation of the full model (continuation.sweep; '
-              'dotted: the down branch where it differs, dots: linear).'),
+              'dash-dotted: the down branch where it differs, dotted: the linear response).'),
     'fig05': ('Fig 5 — Case I, nonlinear maps',
               'absorber and payload amplitudes over (eta, mu) at n = 1, and over (eta, n) for '
               'mu = 0.75 and 0.95.',
@@ -102,8 +102,9 @@ FIGURE_TEXT = {
               'surfaces A1(omega, d2) for eta = 10, 15, 20 at optimal gamma: two peaks at '
               'light damping, one at heavy, a flat response at the transition, which moves '
               'to smaller d2 as eta grows.',
-              "linear (top row: the paper's smooth surfaces) and nonlinear (bottom row, "
-              'batch integrator) steady amplitudes over (n, d2).'),
+              'contour maps in one colour scale, with labelled contours: linear (top row, '
+              "the paper's smooth surfaces) and nonlinear (bottom row, batch integrator) "
+              'steady amplitudes over (n, d2).'),
     'fig13': ('Fig 13 — frequency responses over d2 and over the descent',
               '(a) eta = 10 and varying d2, nearly flat at d2 = 0.08; (b) d2 = 0.04 and '
               'eta from 10 to 20.',

@@ -147,7 +147,7 @@ def fig04(settings, figures):
                                runs.frc_curves(res, 3, labels[3], runs.COLORS[3]) + alone)]
     path = runs.plots().line_figure(panels, figures / 'paper_fig04.png',
                                     title=f'Fig 4 analogue: {case_name(CABLE)}, nonlinear up '
-                                    'sweeps (dots: linear)')
+                                    'sweeps (dotted: linear)')
     sec.figures.append(path)
     peak_base = float(np.nanmax(res.up_payload[4]))
     peaks = [float(np.nanmax(res.up_payload[i])) for i in range(4)]
@@ -271,7 +271,7 @@ def fig06(settings, figures):
                                + alone)]
     path = runs.plots().line_figure(panels, figures / 'paper_fig06.png',
                                     title=f'Fig 6 analogue: {case_name(BELOW)}, nonlinear up '
-                                    'sweeps (dots: linear)')
+                                    'sweeps (dotted: linear)')
     sec.figures.append(path)
     peak_base = float(np.nanmax(res.up_payload[b]))
     red = [peak_base / float(np.nanmax(res.up_payload[i])) for i in range(b)]

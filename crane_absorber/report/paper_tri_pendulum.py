@@ -194,7 +194,7 @@ def fig11(settings, figures):
               runs.sweep_panel(f'frequency response, d2 = {d2:g}', right, 'n = omega / Omega1')]
     path = runs.plots().line_figure(panels, figures / 'paper_fig11.png',
                                     title=f'Fig 11 analogue: {case_name(TRI_PENDULUM)} tuning '
-                                    '(right: nonlinear sweeps, dots linear)')
+                                    '(right: nonlinear sweeps, dotted linear)')
     sec.figures.append(path)
     gain_at, gain_peak, peak_ratio = tuning_gains(eta, g_paper, g_num, d2)
     eps = tuning.case3_coupling(mu, g_corr, eta)[2]
@@ -234,11 +234,11 @@ def fig11(settings, figures):
 
 
 # --------------------------------------------------------------------------------------------
-# Figure 12: surfaces over omega and d2
+# Figure 12: the payload amplitude over omega and d2
 
 
 def fig12(settings, figures):
-    """Return Fig 12: payload amplitude surfaces over (n, d2), linear and nonlinear."""
+    """Return Fig 12: payload amplitude maps over (n, d2), linear and nonlinear (contours)."""
     sec = Section('fig12')
     pn, pd = settings.surface_points
     n = np.linspace(0.8, 1.2, pn)
@@ -249,10 +249,10 @@ def fig12(settings, figures):
         fixed = {'mu': SECTION5['mu'], 'gamma': gamma, 'eta': eta, 'd1': SECTION5['d1'],
                  'f1': SECTION5['f1']}
         res = runs.steady_map(TRI_PENDULUM, ('n', n), ('d2', d2), fixed, settings)
-        common = {'x': n, 'y': np.log10(d2), 'xlabel': 'n = omega / Omega1',
-                  'ylabel': 'log10 d2', 'zlabel': 'A1, deg'}
+        common = {'x': n, 'y': d2, 'logy': True, 'xlabel': r'$n = \omega / \Omega_1$',
+                  'ylabel': r'$d_2$', 'zlabel': r'$A_1$, deg', 'share': 'A1'}
         linear_panels.append(dict(common, title=f'linear: eta = {eta:g}, gamma = {gamma:.4f}',
-                                  z=res.linear_payload * DEG))
+                                  z=res.linear_payload * DEG, linear=True))
         crane, _ = case3(gamma, eta, 0.04)
         critical[eta] = tuning.critical_damping(crane).groups['d2']
         if res.payload is None:
@@ -267,10 +267,10 @@ def fig12(settings, figures):
         kept = res.absorber[ok][~over]
         strokes[eta] = (float(np.max(kept)) * DEG if kept.size else math.nan,
                         int(np.sum(over)), int(over.size))
-    path = runs.plots().surface_figure(linear_panels + nonlinear_panels,
-                                       figures / 'paper_fig12.png',
-                                       title='Fig 12 analogue: payload amplitude A1 (deg), '
-                                       'f1 = 0.002, mu = 0.05, d1 = 0.05')
+    path = runs.plots().map_figure(linear_panels + nonlinear_panels,
+                                   figures / 'paper_fig12.png', ncols=3, width=4.6,
+                                   height=3.6, title='Fig 12 analogue: payload amplitude A1 '
+                                   '(deg, one colour scale), f1 = 0.002, mu = 0.05, d1 = 0.05')
     sec.figures.append(path)
     values = [critical[e] for e in (10.0, 15.0, 20.0)]
     sec.rows += [
@@ -279,13 +279,13 @@ def fig12(settings, figures):
             verdict(values[0] > values[1] > values[2]),
             'critical: where the two linear payload peaks merge (tuning.critical_damping)'),
         Row('Fig 12', 'nonlinear against linear payload amplitude (f1 = 0.002)', '-',
-            'largest |nonlinear - linear| over the surface, in units of its linear maximum: '
+            'largest |nonlinear - linear| over the map, in units of its linear maximum: '
             + ', '.join(f'eta = {e:g}: {100 * d:.0f} %' for e, d in diffs.items())
             + '; largest absorber swing: ' + ', '.join(
                 f'{v[0]:.0f} deg' + (f' (over the top at {v[1]} of {v[2]} points)' if v[1]
                                      else '') for v in strokes.values()), 'new',
             'at light absorber damping the absorber swings tens of degrees at this force: '
-            'the tuned absorber is nonlinear (softening) where the linear surface has its '
+            'the tuned absorber is nonlinear (softening) where the linear map has its '
             'notch'),
     ]
     sec.data.update(critical_d2=critical, nonlinear_difference=diffs)
@@ -373,14 +373,14 @@ def fig13(settings, figures):
     g0 = numerical_gamma(eta0)
     res_a, res_b, panels = fig13_sweeps(settings, g0, eta0)
     path = runs.plots().line_figure(panels, figures / 'paper_fig13.png',
-                                    title='Fig 13 analogue: nonlinear sweeps (dots: linear)')
+                                    title='Fig 13 analogue: nonlinear sweeps (dotted: linear)')
     sec.figures.append(path)
     crit = tuning.critical_damping(case3(g0, eta0, 0.04)[0]).groups['d2']
     i08 = FIG13_D2.index(0.08)
     peak08 = float(np.nanmax(res_a.up_payload[i08])) * DEG
     i04 = FIG13_D2.index(0.04)
     absorber04 = float(np.nanmax(res_a.up_absorber[i04])) * DEG
-    linear04 = float(np.nanmax(res_a.linear_payload[i04])) * DEG
+    linear04 = float(np.nanmax(res_a.fine_payload[i04])) * DEG
     sweep04 = float(np.nanmax(res_a.up_payload[i04])) * DEG
     base_peak = float(np.nanmax(res_a.up_payload[5])) * DEG
     base_linear = SECTION5['f1'] / SECTION5['d1'] * DEG

@@ -25,7 +25,8 @@ MIN_STEPS = 40
 COLORS = ('tab:blue', 'tab:orange', 'tab:green', 'tab:red', 'tab:purple')
 """Colours of a family of curves, in order."""
 
-AXIS_LABELS = {'eta': 'eta', 'mu': 'mu', 'n': 'n = omega / Omega', 'd2': 'd2'}
+AXIS_LABELS = {'eta': r'$\eta$', 'mu': r'$\mu$', 'n': r'$n = \omega / \Omega$',
+               'd2': r'$d_2$'}
 """Axis labels of the map inputs."""
 
 
@@ -76,22 +77,25 @@ def sweep(pairs, n, settings, labels, spp=None):
     spp = spp or steps_per_period(cranes, float(np.min(n)))
     return continuation.sweep(pairs, n, labels=labels, periods_settle=settings.sweep_settle,
                               steps_per_period=spp, max_extra=settings.sweep_extra,
-                              backend='scalar', executor=settings.executor)
+                              backend='scalar', executor=settings.executor,
+                              zone_points=settings.sweep_zone_points or None)
 
 
 class Joined:
     """
     Several one-curve continuation results seen as one.
 
-    Each crane swept with its own step (:func:`sweep_each`); the arrays are those of a
-    :class:`~crane_absorber.studies.continuation.Continuation`, one row per crane.
+    Each crane swept with its own step (:func:`sweep_each`) and grid (refined where its own
+    zones need it); the attributes are those of a
+    :class:`~crane_absorber.studies.continuation.Continuation`, one row per crane (a list of
+    rows: their lengths may differ).
     """
 
     def __init__(self, results):
         self.parts = results
         for name in ('n', 'up_payload', 'down_payload', 'linear_payload', 'band',
-                     'up_absorber'):
-            setattr(self, name, np.concatenate([getattr(r, name) for r in results]))
+                     'up_absorber', 'fine_n', 'fine_payload', 'fine_absorber'):
+            setattr(self, name, [row for r in results for row in getattr(r, name)])
         self.jumps = tuple(j for r in results for j in r.jumps)
 
     def unsteady(self):
@@ -114,7 +118,8 @@ def frc_curves(result, index, label, color, style='-', linear_too=True):
     Return the curves of sweep ``index`` of ``result``, in degrees.
 
     The up branch; the down branch dash-dotted where the sweep found hysteresis; the linear
-    amplitude as dots (unless ``linear_too`` is false).
+    amplitude dotted on its fine grid (faint and dashed beyond the small-angle limit), unless
+    ``linear_too`` is false.
     """
     n = result.n[index]
     curves = [{'x': n, 'y': result.up_payload[index] * DEG, 'label': label, 'color': color,
@@ -123,8 +128,9 @@ def frc_curves(result, index, label, color, style='-', linear_too=True):
         curves.append({'x': n, 'y': result.down_payload[index] * DEG, 'label': None,
                        'color': color, 'style': '-.', 'width': 0.9})
     if linear_too:
-        curves.append({'x': n, 'y': result.linear_payload[index] * DEG, 'label': None,
-                       'color': color, 'style': 'none', 'marker': '.', 'size': 2})
+        curves.append({'x': result.fine_n[index], 'y': result.fine_payload[index] * DEG,
+                       'label': None, 'color': color, 'style': ':', 'width': 1.0,
+                       'linear': True})
     return curves
 
 
@@ -139,7 +145,7 @@ def payload_alone_curves(result, index, style):
     return frc_curves(result, index, 'payload alone', 'k', style)
 
 
-def sweep_panel(title, curves, xlabel='n = omega / Omega'):
+def sweep_panel(title, curves, xlabel=r'$n = \omega / \Omega$'):
     """Return a line panel of payload amplitudes against the frequency ratio."""
     return {'title': title, 'curves': curves, 'xlabel': xlabel,
             'ylabel': 'payload amplitude, deg'}
@@ -194,10 +200,11 @@ def amplitude(result, which):
 
 def map_panel(result, which, title, log=True):
     """Return the colour panel of the ``which`` amplitude of a map, deg (nonlinear if any)."""
+    linear_only = getattr(result, which) is None
     return {'title': title, 'x': result.x, 'y': result.y, 'z': amplitude(result, which) * DEG,
             'log': log, 'xlabel': AXIS_LABELS.get(result.x_name, result.x_name),
             'ylabel': AXIS_LABELS.get(result.y_name, result.y_name),
-            'zlabel': f'{which} amplitude, deg'}
+            'zlabel': f'{which} amplitude, deg', 'share': which, 'linear': linear_only}
 
 
 def amplitude_maps(kind, eta, mu, n, fixed, mus, settings):

@@ -51,6 +51,7 @@ class Settings:
     design_sizes: tuple = (1.5, 2.5, 4.0)
     descent: bool = True
     sweep_extra: int = continuation.DEFAULT_MAX_EXTRA
+    sweep_zone_points: int = continuation.DEFAULT_ZONE_POINTS
     map_method: str = 'both'
     executor: object = field(default=None, compare=False, repr=False)
     """Where the studies' chunks run (:mod:`crane_absorber.studies.execution`; None: here).
@@ -60,7 +61,8 @@ class Settings:
 QUICK = Settings(quick=True, map_points=5, sweep_points=6, sweep_settle=3, map_settle=4,
                  surface_points=(6, 4), gamma_points=21, mc_duration=45.0, mc_count=3,
                  mc_scales=(1.0,), design_lengths=3, design_masses=(500.0,),
-                 design_sizes=(2.5,), descent=False, sweep_extra=0, map_method='linear')
+                 design_sizes=(2.5,), descent=False, sweep_extra=0, map_method='linear',
+                 sweep_zone_points=0)
 """Tiny grids: every file is produced, in seconds; the numbers are coarse."""
 
 

@@ -52,7 +52,7 @@ Angles are absolute swing angles from the downward vertical (rad); the payload i
 (th1) in Cases II and III and the baseline, body 2 (th2) in Case I. No matplotlib, no rclpy.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import math
 import time
 
@@ -80,6 +80,21 @@ DEFAULT_BAND_TOL = 0.05
 
 BATCH_MIN_BRANCHES = 16
 """The 'auto' backend uses the batch integrator from this many branches on."""
+
+LINEAR_POINTS = 1201
+"""Frequencies of the fine linear FRF of every curve (over its sweep's span): the linear
+response is cheap, so it is drawn smooth whatever the sweep's grid."""
+
+DEFAULT_ZONE_POINTS = 15
+"""Fewest sweep frequencies :func:`refined_continuation` gives every zone (see :class:`Zone`)."""
+
+DEFAULT_REFINE_PASSES = 4
+"""Most sweeps :func:`refined_continuation` runs (the first and up to three refinements)."""
+
+PEAK_SIGNIFICANCE = 0.05
+"""A local maximum of the linear payload FRF below this fraction of its largest is no peak."""
+
+ZONE_KINDS = ('peaks', 'peak', 'hysteresis')
 
 BACKENDS = ('auto', 'batch', 'scalar')
 DIRECTIONS = ('up', 'down')
@@ -118,6 +133,38 @@ class Jump:
 
 
 @dataclass(frozen=True)
+class Zone:
+    """
+    A stretch of one curve's frequencies that a sweep must resolve.
+
+    Attributes
+    ----------
+    curve : int
+        Index of the curve.
+    kind : {'peaks', 'peak', 'hysteresis'}
+        'peaks': between the two largest resonance peaks of the linear payload FRF (the
+        two-peak zone of a tuned absorber); 'peak': the half-power band of a lone linear
+        peak; 'hysteresis': a run of the hysteresis band (both branches steady and apart).
+    low, high : float
+        Its ends, rad/s: the peaks of the fine linear FRF, the half-power frequencies, the
+        first and last sweep frequency of the band.
+    points : int
+        Sweep frequencies in [low, high].
+
+    """
+
+    curve: int
+    kind: str
+    low: float
+    high: float
+    points: int
+
+    def to_dict(self):
+        """Plain numbers for JSON."""
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
 class Continuation:
     """
     Up and down sweeps of a set of curves (arrays of shape (curves, frequencies)).
@@ -137,6 +184,12 @@ class Continuation:
         last period; below ``settle_tol`` the step was steady.
     linear_payload, linear_absorber : ndarray
         Linear steady amplitudes at the same frequencies and force, rad.
+    fine_frequency, fine_payload, fine_absorber : ndarray, shape (curves, LINEAR_POINTS)
+        The linear FRF on a fine grid over each curve's span (rad/s, rad): what a figure
+        draws.
+    zones : tuple of Zone
+        The two-peak zones (or lone peaks) and hysteresis runs of every curve, with the
+        sweep frequencies in each.
     band : ndarray of bool
         Frequencies where both branches were steady and differ by more than ``band_tol``.
     jumps : tuple of Jump
@@ -171,11 +224,20 @@ class Continuation:
     backend: str = 'scalar'
     elapsed: float = math.nan
     extra: dict = field(default_factory=dict)
+    fine_frequency: np.ndarray = None
+    fine_payload: np.ndarray = None
+    fine_absorber: np.ndarray = None
+    zones: tuple = ()
 
     @property
     def n(self):
         """Frequency ratio omega / Omega, same shape as ``frequency``."""
         return self.frequency / self.reference_frequency[:, None]
+
+    @property
+    def fine_n(self):
+        """Frequency ratio of the fine linear FRF, same shape as ``fine_frequency``."""
+        return self.fine_frequency / self.reference_frequency[:, None]
 
     @property
     def curves(self):
@@ -673,6 +735,8 @@ def _assemble(flat, freq, amp, spread, labels, opts, elapsed):
     steady_steps = (up_s <= opts['settle_tol']) & (down_s <= opts['settle_tol'])
     band, jumps = jumps_and_band(freq, up_p, down_p, up_a, down_a, opts['band_tol'],
                                  steady_steps)
+    fine_f, fine_p, fine_a = fine_linear(flat, freq)
+    zones = linear_zones(fine_f, fine_p, freq) + band_zones(freq, band)
     return Continuation(
         frequency=freq, reference_frequency=_reference_frequency(flat), up_payload=up_p,
         up_absorber=up_a, down_payload=down_p, down_absorber=down_a,
@@ -680,10 +744,191 @@ def _assemble(flat, freq, amp, spread, labels, opts, elapsed):
         linear_absorber=lin_a, band=band, jumps=jumps, labels=labels,
         periods_settle=opts['periods_settle'], periods_measure=opts['periods_measure'],
         steps_per_period=opts['steps_per_period'], settle_tol=opts['settle_tol'],
-        band_tol=opts['band_tol'], backend=opts['backend'], elapsed=elapsed)
+        band_tol=opts['band_tol'], backend=opts['backend'], elapsed=elapsed,
+        fine_frequency=fine_f, fine_payload=fine_p, fine_absorber=fine_a,
+        zones=tuple(sorted(zones, key=lambda z: (z.curve, z.low))))
 
 
-def sweep(cranes, n, *, labels=None, **options):
+# --------------------------------------------------------------------------------------------
+# The fine linear FRF and the zones a sweep must resolve
+
+
+def fine_linear(flat, freq, points=LINEAR_POINTS):
+    """
+    Return the linear FRF of every curve on ``points`` frequencies over its sweep's span.
+
+    ``flat`` one parameter set per curve (1-D fields), ``freq`` (curves, grid) rad/s.
+    Returns (frequency, payload, absorber), each (curves, points), rad/s and rad.
+    """
+    fine = np.linspace(freq[:, 0], freq[:, -1], points, axis=1)
+    grid = dynamics.Params(*(np.broadcast_to(np.asarray(v, dtype=float)[:, None], fine.shape)
+                             for v in flat))
+    payload, absorber = maps.linear_amplitudes(grid._replace(
+        force_frequency=fine, force_phase=np.zeros(fine.shape)))
+    has_body2 = np.asarray(flat.first_moment) > 0.0
+    return fine, payload, np.where(has_body2[:, None], absorber, 0.0)
+
+
+def _peak_indices(values):
+    """Return the significant interior local maxima of a 1-D array, largest first."""
+    values = np.asarray(values, dtype=float)
+    if values.size < 3 or not np.any(np.isfinite(values)):
+        return []
+    top = np.nanmax(values)
+    mid = values[1:-1]
+    found = np.flatnonzero((mid > values[:-2]) & (mid >= values[2:])
+                           & (mid >= PEAK_SIGNIFICANCE * top)) + 1
+    return sorted(found.tolist(), key=lambda i: -values[i])
+
+
+def _count(grid, low, high):
+    """Sweep frequencies in [low, high] (ends within rounding of the grid)."""
+    tol = 1e-9 * max(abs(high), 1.0)
+    return int(np.sum((grid >= low - tol) & (grid <= high + tol)))
+
+
+def linear_zones(fine_frequency, fine_payload, freq):
+    """
+    Return the peak zones of every curve (see :class:`Zone`) from its fine linear FRF.
+
+    Two or more peaks: the zone between the two largest ('peaks'); one peak: its half-power
+    band ('peak'); none inside the span (a monotonic response): no zone.
+    """
+    zones = []
+    for c in range(freq.shape[0]):
+        f, a = fine_frequency[c], fine_payload[c]
+        peaks = _peak_indices(a)
+        if len(peaks) >= 2:
+            i, j = sorted(peaks[:2])
+            kind = 'peaks'
+        elif len(peaks) == 1:
+            k = peaks[0]
+            above = a >= a[k] / math.sqrt(2.0)
+            i = j = k
+            while i > 0 and above[i - 1]:
+                i -= 1
+            while j < a.size - 1 and above[j + 1]:
+                j += 1
+            kind = 'peak'
+        else:
+            continue
+        low, high = float(f[i]), float(f[j])
+        zones.append(Zone(c, kind, low, high, _count(freq[c], low, high)))
+    return zones
+
+
+def band_zones(freq, band):
+    """Return one 'hysteresis' :class:`Zone` per run of the band of every curve."""
+    return [Zone(c, 'hysteresis', float(freq[c, i]), float(freq[c, j]), j - i + 1)
+            for c in range(freq.shape[0]) for i, j in _runs(band[c])]
+
+
+def _zone_frequencies(zone, grid, points):
+    """
+    Return the frequencies to add so that ``zone`` holds ``points`` of the curve's grid.
+
+    A peak zone gets ``points`` + 1 frequencies from end to end. A hysteresis run is
+    spread with the spacing that puts ``points`` in it, from the grid frequency below it to
+    the one above it (where its jumps are), at most 4 ``points`` + 1 frequencies: the band
+    measured again may be wider than the run.
+    """
+    if zone.kind != 'hysteresis':
+        return np.linspace(zone.low, zone.high, points + 1)
+    i = int(np.searchsorted(grid, zone.low))
+    j = int(np.searchsorted(grid, zone.high))
+    below, above = grid[max(i - 1, 0)], grid[min(j + 1, grid.size - 1)]
+    inner = (zone.high - zone.low) if j > i else (above - below)
+    spacing = inner / points
+    count = min(4 * points + 1, int(math.ceil((above - below) / spacing)) + 1)
+    return np.linspace(below, above, max(count, 2))
+
+
+def _merge(grid, extra):
+    """Return the union of two ascending grids, no points within rounding of each other."""
+    merged = np.unique(np.concatenate([grid, extra]))
+    keep = np.concatenate([[True], np.diff(merged) > 1e-9 * (merged[-1] - merged[0])])
+    return merged[keep]
+
+
+def refined_continuation(params, grid, scale=None, *, zone_points=DEFAULT_ZONE_POINTS,
+                         passes=DEFAULT_REFINE_PASSES, progress=None, **options):
+    """
+    :func:`continuation` over ``grid`` x ``scale``, refined until every zone is resolved.
+
+    Before the first sweep, each peak zone of the fine linear FRF (:func:`linear_zones`) is
+    given ``zone_points`` frequencies; after it, each hysteresis run with fewer is spread
+    (:func:`_zone_frequencies`) and the whole grid is swept again, up and down, each point
+    continuing from its neighbour as in any sweep, until every zone has ``zone_points`` or
+    ``passes`` sweeps ran. The grid is a function of the results only, so the refined
+    sweep is the same wherever its chunks run.
+
+    Parameters
+    ----------
+    params : dynamics.Params
+        As :func:`continuation`.
+    grid : array_like, shape (points,)
+        The starting grid, ascending; curve c sweeps ``grid * scale[c]`` rad/s.
+    scale : array_like, shape (curves,), optional
+        Per-curve factor (e.g. each curve's Omega for a grid of omega / Omega); default 1.
+    zone_points : int
+        Fewest frequencies per zone, >= 0 (0: the grid as given, one sweep).
+    passes : int
+        Most sweeps, >= 1.
+    progress : callable, optional
+        ``progress(done, total)`` over every sweep run so far.
+    **options
+        Passed to :func:`continuation`.
+
+    Returns
+    -------
+    Continuation
+        The last sweep; ``extra['passes']`` the sweeps run, ``elapsed`` their total.
+
+    """
+    begin = time.perf_counter()
+    grid = np.asarray(grid, dtype=float).ravel()
+    zone_points = int(model.check_range('zone_points', zone_points, 0, 10000))
+    passes = int(model.check_range('passes', passes, 1, 100))
+    flat, freq = _check_inputs(params, grid if scale is None else
+                               np.asarray(scale, dtype=float).reshape(-1, 1) * grid)
+    factor = np.ones(freq.shape[0]) if scale is None else \
+        np.broadcast_to(np.asarray(scale, dtype=float).ravel(), (freq.shape[0],))
+    low, high = grid[0], grid[-1]
+
+    def refine(zones):
+        # Zone by zone against the grid as it grows: curves with zones in the same place
+        # (a family of similar cranes) share the frequencies added for the first of them.
+        new = grid
+        for zone in zones:
+            rows = new * factor[zone.curve]
+            if _count(rows, zone.low, zone.high) >= zone_points:
+                continue
+            extra = _zone_frequencies(zone, rows, zone_points) / factor[zone.curve]
+            new = _merge(new, extra[(extra > low) & (extra < high)])
+        return None if new.size == grid.size else new
+
+    if zone_points:
+        first = refine(linear_zones(*fine_linear(flat, freq)[:2], freq))
+        grid = grid if first is None else first
+    offset, last = [0], [0]
+
+    def report(done, total):
+        last[0] = total
+        progress(offset[0] + done, offset[0] + total)
+
+    for sweep_pass in range(1, passes + 1):
+        result = continuation(params, factor[:, None] * grid,
+                              progress=None if progress is None else report, **options)
+        offset[0] += last[0]
+        new = refine(result.zones) if zone_points else None
+        if new is None:
+            break
+        grid = new
+    return replace(result, elapsed=time.perf_counter() - begin,
+                   extra=dict(result.extra, passes=sweep_pass))
+
+
+def sweep(cranes, n, *, labels=None, zone_points=None, **options):
     """
     :func:`continuation` of several cranes over one grid of frequency ratios.
 
@@ -697,6 +942,10 @@ def sweep(cranes, n, *, labels=None, **options):
         (sqrt(g / l1) for Case III, sqrt(g / L) for Cases I and II): the paper's n.
     labels : sequence of str, optional
         One name per crane.
+    zone_points : int, optional
+        Refine the grid until every zone holds this many frequencies
+        (:func:`refined_continuation`, e.g. :data:`DEFAULT_ZONE_POINTS`); default: ``n`` as
+        given, one sweep.
     **options
         Passed to :func:`continuation`.
 
@@ -713,10 +962,16 @@ def sweep(cranes, n, *, labels=None, **options):
         sets.append(dynamics.make_params(crane.reduce(), force))
         rows.append(n * crane.groups()['omega'])
     params = dynamics.stack_params(sets)
+    if zone_points is not None:
+        scale = [crane.groups()['omega'] for crane, _ in cranes]
+        return refined_continuation(params, n, scale, zone_points=zone_points,
+                                    labels=labels, **options)
     return continuation(params, np.array(rows), labels=labels, **options)
 
 
 __all__ = ['BACKENDS', 'BATCH_MIN_BRANCHES', 'Continuation', 'DEFAULT_BAND_TOL',
            'DEFAULT_MAX_EXTRA', 'DEFAULT_PERIODS_MEASURE', 'DEFAULT_PERIODS_SETTLE',
-           'DEFAULT_SETTLE_TOL', 'DEFAULT_STEPS_PER_PERIOD', 'Jump', 'continuation',
-           'continue_curves', 'jumps_and_band', 'peak_spread', 'poincare_residual', 'sweep']
+           'DEFAULT_REFINE_PASSES', 'DEFAULT_SETTLE_TOL', 'DEFAULT_STEPS_PER_PERIOD',
+           'DEFAULT_ZONE_POINTS', 'Jump', 'LINEAR_POINTS', 'Zone', 'band_zones', 'continuation',
+           'continue_curves', 'fine_linear', 'jumps_and_band', 'linear_zones', 'peak_spread',
+           'poincare_residual', 'refined_continuation', 'sweep']

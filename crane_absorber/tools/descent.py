@@ -25,7 +25,7 @@ out/descent/); ``--json`` prints peak and final amplitudes per crane.
 import math
 import sys
 
-from crane_absorber import integrate, model, tuning
+from crane_absorber import integrate, linear, model, tuning
 from crane_absorber.studies import descent
 from crane_absorber.tools import _common
 
@@ -119,6 +119,24 @@ def quasi_static_columns(qs):
             'retuned_payload_rad': qs.retuned, 'retuned_absorber_rad': qs.retuned_absorber}
 
 
+def linear_steady_state(qs):
+    """
+    Return the JSON of the linear steady state at the end length, with its small-angle flags.
+
+    None without the quasi-static reference; else the cable length, each variant's payload
+    amplitude (rad) and ``beyond_small_angle_model`` (the variants whose amplitude exceeds
+    :data:`crane_absorber.linear.SMALL_ANGLE_LIMIT`, where the linear model does not hold).
+    """
+    if qs is None:
+        return None
+    values = {'baseline': float(qs.baseline[-1]), 'frozen': float(qs.frozen[-1]),
+              'retuned': float(qs.retuned[-1])}
+    return {'cable_length': float(qs.cable_length[-1]), 'payload_rad': values,
+            'small_angle_limit_rad': linear.SMALL_ANGLE_LIMIT,
+            'beyond_small_angle_model': [k for k, v in values.items()
+                                         if linear.beyond_small_angle(v)]}
+
+
 def command(out_dir=None, force=False, json_output=False, progress=False, to_length=None,
             to_eta=None, mode='den_hartog', forcing='resonant', speed=descent.DEFAULT_SPEED,
             acceleration=descent.DEFAULT_ACCELERATION, mass_speed=descent.DEFAULT_MASS_SPEED,
@@ -163,6 +181,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, to_len
         print(f'ERROR: {exc}', file=err)
         return 1
     doc = result.summary()
+    doc['linear_steady_state'] = linear_steady_state(result.quasi_static)
     doc.update(spec.summary())
     doc.update(case=spec.case, crane=spec.describe(), notes=spec.notes + list(result.notes),
                elapsed_s=result.elapsed, files={k: str(v) for k, v in paths.items()})
@@ -188,10 +207,13 @@ def command(out_dir=None, force=False, json_output=False, progress=False, to_len
                      f'{math.degrees(v["absorber_peak"]):.2f} deg{extra}')
     qs = result.quasi_static
     if qs is not None:
-        lines.append(f'linear steady state at {qs.cable_length[-1]:g} m: baseline '
-                     f'{math.degrees(qs.baseline[-1]):.3f}, frozen '
-                     f'{math.degrees(qs.frozen[-1]):.3f}, retuned '
-                     f'{math.degrees(qs.retuned[-1]):.3f} deg')
+        lines.append(f'linear steady state at {qs.cable_length[-1]:g} m: ' + ', '.join(
+            f'{variant} {math.degrees(value):.3f}' + (
+                f' deg ({linear.BEYOND_SMALL_ANGLE})' if linear.beyond_small_angle(value)
+                else '') for variant, value in (('baseline', qs.baseline[-1]),
+                                                ('frozen', qs.frozen[-1]),
+                                                ('retuned', qs.retuned[-1])))
+            + ('' if linear.beyond_small_angle(qs.retuned[-1]) else ' deg'))
     lines += [f'wrote {p}' for p in paths.values()]
     print('\n'.join(lines), file=out)
     return 0

@@ -22,14 +22,18 @@ Writes ``sweep.csv`` (one row per curve and frequency; amplitudes in rad) and ``
 into ``--out`` (default out/sweep/); ``--json`` prints the bands, jumps and peaks.
 """
 
+import math
 import sys
 
-from crane_absorber import dynamics, integrate
+from crane_absorber import dynamics, integrate, linear
 from crane_absorber.studies import continuation
 from crane_absorber.tools import _common
 import numpy as np
 
 NAME = 'sweep'
+
+ZONE_NAMES = {'peaks': 'between the peaks', 'peak': 'around the peak',
+              'hysteresis': 'hysteresis band'}
 
 
 def _curves(spec, vary, baseline):
@@ -52,21 +56,17 @@ def _curves(spec, vary, baseline):
     return out
 
 
-def _frequency_rows(curves, n_range, omega_range, points):
+def _frequency_grid(curves, n_range, omega_range, points):
+    """Return (grid, scale): curve c sweeps grid * scale[c] rad/s."""
     if omega_range is not None:
         low, high = _common.check_band_option(
             '--omega-range', *omega_range,
             f'--omega-range {omega_range[0]:g} {omega_range[1]:g}: expected 0 < LO < HI rad/s')
-        grid = np.linspace(low, high, points)
-        return np.array([grid for _ in curves])
+        return np.linspace(low, high, points), np.ones(len(curves))
     low, high = _common.check_band_option(
         '--n-range', *n_range, f'--n-range {n_range[0]:g} {n_range[1]:g}: expected 0 < LO < HI')
-    n = np.linspace(low, high, points)
-    rows = []
-    for _, crane, _ in curves:
-        omega = crane.groups()['omega']
-        rows.append(n * omega)
-    return np.array(rows)
+    return (np.linspace(low, high, points),
+            np.array([crane.groups()['omega'] for _, crane, _ in curves]))
 
 
 def check(spec, *, vary=None, baseline=False, n_range=(0.5, 1.5), omega_range=None,
@@ -74,12 +74,14 @@ def check(spec, *, vary=None, baseline=False, n_range=(0.5, 1.5), omega_range=No
           measure=continuation.DEFAULT_PERIODS_MEASURE,
           steps_per_period=continuation.DEFAULT_STEPS_PER_PERIOD,
           settle_tol=continuation.DEFAULT_SETTLE_TOL, band_tol=continuation.DEFAULT_BAND_TOL,
-          backend='auto'):
+          zone_points=continuation.DEFAULT_ZONE_POINTS, backend='auto'):
     """Check the options of :func:`run` as it and the study check them (before any output)."""
     if points < 2:
         raise _common.InputError(f'--points {points}: at least 2')
+    if zone_points < 0:
+        raise _common.InputError(f'--zone-points {zone_points}: 0 (none added) or more')
     curves = _curves(spec, vary, baseline)
-    _frequency_rows(curves, n_range, omega_range, points)
+    _frequency_grid(curves, n_range, omega_range, points)
     continuation._check_options(settle, measure, steps_per_period, settle_tol, band_tol,
                                 continuation.DEFAULT_MAX_EXTRA, backend, len(curves))
 
@@ -88,19 +90,28 @@ def run(spec, *, vary=None, baseline=False, n_range=(0.5, 1.5), omega_range=None
         settle=continuation.DEFAULT_PERIODS_SETTLE, measure=continuation.DEFAULT_PERIODS_MEASURE,
         steps_per_period=continuation.DEFAULT_STEPS_PER_PERIOD,
         settle_tol=continuation.DEFAULT_SETTLE_TOL, band_tol=continuation.DEFAULT_BAND_TOL,
-        backend='auto', progress=None, executor=None, chunk=None):
-    """Return the :class:`~crane_absorber.studies.continuation.Continuation` of the curves."""
+        zone_points=continuation.DEFAULT_ZONE_POINTS, backend='auto', progress=None,
+        executor=None, chunk=None):
+    """
+    Return the :class:`~crane_absorber.studies.continuation.Continuation` of the curves.
+
+    ``points`` frequencies evenly spread, more where a zone (the two resonance peaks, a
+    lone peak, a hysteresis band) holds fewer than ``zone_points``
+    (:func:`~crane_absorber.studies.continuation.refined_continuation`; 0: none added).
+    """
     if points < 2:
         raise _common.InputError(f'--points {points}: at least 2')
+    if zone_points < 0:
+        raise _common.InputError(f'--zone-points {zone_points}: 0 (none added) or more')
     curves = _curves(spec, vary, baseline)
-    rows = _frequency_rows(curves, n_range, omega_range, points)
+    grid, scale = _frequency_grid(curves, n_range, omega_range, points)
     params = [c[1:] for c in curves]
     stacked = dynamics.stack_params([dynamics.make_params(c.reduce(), f) for c, f in params])
-    return continuation.continuation(
-        stacked, rows, periods_settle=settle, periods_measure=measure,
-        steps_per_period=steps_per_period, settle_tol=settle_tol, band_tol=band_tol,
-        backend=backend, labels=[c[0] for c in curves], progress=progress, executor=executor,
-        chunk=chunk)
+    return continuation.refined_continuation(
+        stacked, grid, scale, zone_points=zone_points, periods_settle=settle,
+        periods_measure=measure, steps_per_period=steps_per_period, settle_tol=settle_tol,
+        band_tol=band_tol, backend=backend, labels=[c[0] for c in curves], progress=progress,
+        executor=executor, chunk=chunk)
 
 
 def columns(result):
@@ -121,6 +132,8 @@ def columns(result):
 def summary(result):
     """JSON-ready description: per curve peaks, bands, jumps; totals."""
     doc = {'backend': result.backend, 'elapsed_s': result.elapsed,
+           'frequencies': int(result.frequency.shape[1]),
+           'passes': int(result.extra.get('passes', 1)),
            'periods_settle': result.periods_settle, 'periods_measure': result.periods_measure,
            'steps_per_period': result.steps_per_period, 'unsteady_steps': result.unsteady(),
            'over_the_top_steps': int(sum(np.sum(getattr(result, name) > np.pi) for name in
@@ -137,7 +150,12 @@ def summary(result):
             'hysteresis_bands': [{'low': lo, 'high': hi, 'n_low': lo / ref, 'n_high': hi / ref}
                                  for lo, hi in result.bands(c)],
             'jumps': [dict(j.to_dict(), n_from=j.frequency_from / ref,
-                           n_to=j.frequency_to / ref) for j in result.jumps if j.curve == c]})
+                           n_to=j.frequency_to / ref) for j in result.jumps if j.curve == c],
+            'zones': [dict(z.to_dict(), n_low=z.low / ref, n_high=z.high / ref)
+                      for z in result.zones if z.curve == c],
+            'linear_beyond_small_angle_model': bool(
+                np.nanmax(result.fine_payload[c]) > linear.SMALL_ANGLE_LIMIT
+                or np.nanmax(result.fine_absorber[c]) > linear.SMALL_ANGLE_LIMIT)})
     return doc
 
 
@@ -147,8 +165,9 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
             measure=continuation.DEFAULT_PERIODS_MEASURE,
             steps_per_period=continuation.DEFAULT_STEPS_PER_PERIOD,
             settle_tol=continuation.DEFAULT_SETTLE_TOL, band_tol=continuation.DEFAULT_BAND_TOL,
-            backend='auto', name=NAME, plot=True, out=None, err=None, workers=None,
-            scheduler=None, chunk=None, **case_options):
+            zone_points=continuation.DEFAULT_ZONE_POINTS, backend='auto', name=NAME,
+            plot=True, out=None, err=None, workers=None, scheduler=None, chunk=None,
+            **case_options):
     """Check the inputs, sweep, write CSV/PNG, print a summary (or JSON); 0 or 1."""
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
@@ -157,7 +176,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
         check(spec, vary=vary, baseline=baseline, n_range=n_range, omega_range=omega_range,
               points=points, settle=settle, measure=measure,
               steps_per_period=steps_per_period, settle_tol=settle_tol, band_tol=band_tol,
-              backend=backend)
+              zone_points=zone_points, backend=backend)
         _common.check_execution(workers, scheduler)
         files = [f'{name}.csv'] + ([f'{name}.png'] if plot else [])
         paths = _common.output_paths(out_dir, NAME, files, force)
@@ -166,8 +185,8 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
             result = run(spec, vary=vary, baseline=baseline, n_range=n_range,
                          omega_range=omega_range, points=points, settle=settle,
                          measure=measure, steps_per_period=steps_per_period,
-                         settle_tol=settle_tol, band_tol=band_tol, backend=backend,
-                         progress=bar, executor=runner, chunk=chunk)
+                         settle_tol=settle_tol, band_tol=band_tol, zone_points=zone_points,
+                         backend=backend, progress=bar, executor=runner, chunk=chunk)
         _common.make_directory(paths[files[0]].parent)
         _common.write_csv(paths[f'{name}.csv'], columns(result))
         if plot:
@@ -194,9 +213,9 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
         _common.print_json(doc, out)
         return 0
     lines = [spec.describe()] + [f'note: {n}' for n in spec.notes]
-    lines.append(f'{result.curves} curves x {result.frequency.shape[1]} frequencies, '
-                 f'{result.backend} backend, {result.elapsed:.1f} s; unsteady steps: '
-                 f'{result.unsteady()}')
+    lines.append(f'{result.curves} curves x {result.frequency.shape[1]} frequencies '
+                 f"({doc['passes']} sweeps), {result.backend} backend, "
+                 f'{result.elapsed:.1f} s; unsteady steps: {result.unsteady()}')
     lines += _common.warning_lines(doc['warnings'])
     if doc['over_the_top_steps']:
         lines.append(f"WARNING: {doc['over_the_top_steps']} steps swing over the top (|angle| > "
@@ -207,6 +226,12 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
                      f"{np.degrees(peak['linear_payload']):.3f} deg, up "
                      f"{np.degrees(peak['up_payload']):.3f}, down "
                      f"{np.degrees(peak['down_payload']):.3f} deg")
+        if curve['linear_beyond_small_angle_model']:
+            lines.append(f'    linear FRF beyond {math.degrees(linear.SMALL_ANGLE_LIMIT):g} deg: '
+                         f'{linear.BEYOND_SMALL_ANGLE}')
+        for zone in curve['zones']:
+            lines.append(f"    {ZONE_NAMES[zone['kind']]} n = {zone['n_low']:.4g} .. "
+                         f"{zone['n_high']:.4g}: {zone['points']} frequencies")
         for band in curve['hysteresis_bands']:
             lines.append(f"    hysteresis n = {band['n_low']:.4g} .. {band['n_high']:.4g}")
         for jump in curve['jumps']:
@@ -230,6 +255,11 @@ def build_parser():
                       metavar=('LO', 'HI'), help='frequency range in rad/s instead')
     s.add_argument('--points', type=_common.positive_int, default=51,
                    help='frequencies per curve (default %(default)s)')
+    s.add_argument('--zone-points', type=int, default=continuation.DEFAULT_ZONE_POINTS,
+                   help='fewest frequencies between the two resonance peaks (or around a lone '
+                        'one) and in every hysteresis band: added there, and the sweep run '
+                        'again, up to %d times (default %%(default)s; 0: the even grid '
+                        'only)' % (continuation.DEFAULT_REFINE_PASSES - 1))
     s.add_argument('--vary', nargs='+', metavar=('NAME', 'VALUE'),
                    help='one curve per value of an input, e.g. --vary eta 5 10 20 or '
                         '--vary cable-length 20 30 40')

@@ -357,6 +357,7 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
                'gamma': curves.gamma, 'gamma_upper': curves.gamma_upper, 'd2': curves.d2,
                'payload_peak': curves.payload_peak, 'absorber_peak': curves.absorber_peak,
                'bearing_peak': curves.relative_peak, 'reduction': curves.reduction,
+               'absorber_peak_beyond_small_angle_model': curves.beyond_small_angle(),
                'files': {k: str(v) for k, v in paths.items()}}
         _common.print_json(doc, out)
         return 0
@@ -368,6 +369,7 @@ def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_m
         j = int(np.argmin(np.abs(curves.eta - 10.0)))
         cells = ', '.join(f'{r} {curves.gamma[r][i, j]:.4f}' for r in rules)
         lines.append(f'  at eta = {curves.eta[j]:.4g}: gamma {cells}')
+    lines += curves.small_angle_notes()
     lines += [f'wrote {p}' for p in paths.values()]
     print('\n'.join(lines), file=out)
     return 0

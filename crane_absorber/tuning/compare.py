@@ -71,7 +71,7 @@ def _outcome(make):
         return str(exc)
 
 
-def frequency_responses(rows, crane, band, force, points=400):
+def frequency_responses(rows, crane, band, force, points=1201):
     """
     Return (omega / Omega grid, {name: (payload, absorber) amplitudes, rad}) of the tunings.
 

@@ -7,8 +7,9 @@ H-infinity optimum beside Eq 27, and the eta_lim of each rule: the library of
 """
 
 from dataclasses import dataclass
+import math
 
-from crane_absorber import model
+from crane_absorber import linear, model
 from crane_absorber.errors import check_choice, CraneAbsorberError
 from crane_absorber.tuning.hinf import hinf_optimum
 from crane_absorber.tuning.numerical import numerical_optimum
@@ -69,6 +70,32 @@ class GammaCurves:
     d2_held: float
     f1: float
     band: tuple
+
+    def beyond_small_angle(self):
+        """
+        Return {rule: bool array}: where the linear absorber peak is beyond small angles.
+
+        The peak swing is a linear result: above :data:`crane_absorber.linear.
+        SMALL_ANGLE_LIMIT` the model that computed it no longer holds.
+        """
+        return {rule: linear.beyond_small_angle(np.nan_to_num(peak))
+                for rule, peak in self.absorber_peak.items()}
+
+    def small_angle_notes(self):
+        """Return one line per mu whose linear absorber peak goes beyond the small angles."""
+        limit = math.degrees(linear.SMALL_ANGLE_LIMIT)
+        out = []
+        beyond = self.beyond_small_angle()
+        for i, mu in enumerate(self.mu):
+            over = {rule: mask[i] for rule, mask in beyond.items() if np.any(mask[i])}
+            if not over:
+                continue
+            top = max(float(np.nanmax(self.absorber_peak[r][i])) for r in over)
+            cells = '; '.join(f'{rule} at eta = {self.eta[mask].min():.4g}..'
+                              f'{self.eta[mask].max():.4g}' for rule, mask in over.items())
+            out.append(f'mu = {mu:g}: linear absorber peak up to {math.degrees(top):.0f} deg, '
+                       f'over {limit:g} deg ({linear.BEYOND_SMALL_ANGLE}): {cells}')
+        return out
 
     def columns(self):
         """Return the CSV columns, one row per (mu, eta)."""

@@ -162,6 +162,12 @@ def test_a_sweep_a_monte_carlo_and_a_design_chart_are_the_same_on_two_workers(tw
     kw = {'periods_settle': 2, 'periods_measure': 1, 'backend': 'scalar'}
     here.assert_same_sweep(continuation.sweep(cranes, n, executor=two_workers, **kw),
                            continuation.sweep(cranes, n, **kw))
+    # Refined where a zone is thin: the grid is decided from the results, the same here.
+    refined = dict(kw, zone_points=6)
+    here_refined = continuation.sweep(cranes, n, **refined)
+    assert here_refined.frequency.shape[1] > n.size
+    here.assert_same_sweep(continuation.sweep(cranes, n, executor=two_workers, **refined),
+                           here_refined)
     serial, cluster = here.run_monte_carlo(), here.run_monte_carlo(executor=two_workers,
                                                                    chunk=2)
     for name in here.MC_FIELDS:

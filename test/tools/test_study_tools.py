@@ -31,7 +31,7 @@ def _read_csv(path):
 
 
 SMALL_SWEEP = {'case': 'none', 'd1': 0.1, 'f1': 0.01, 'n_range': (0.8, 1.2), 'points': 5,
-               'settle': 8, 'steps_per_period': 24}
+               'settle': 8, 'steps_per_period': 24, 'zone_points': 0}
 
 
 def test_sweep_writes_csv_png_and_json(tmp_path):
@@ -64,7 +64,7 @@ def test_sweep_family_with_baseline_in_physical_units(tmp_path):
                           absorber_length=20.0, payload_damping=14000.0,
                           absorber_damping=3000.0, vary=['absorber_length', '18', '22'],
                           baseline=True, omega_range=(0.5, 0.9), points=4, settle=6,
-                          steps_per_period=20, plot=False)
+                          steps_per_period=20, plot=False, zone_points=0)
     assert code == 0, err
     doc = json.loads(out)
     labels = [c['label'] for c in doc['curves']]
