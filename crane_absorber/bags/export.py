@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 CSV_FILES = ('summary.csv', 'timeseries.csv', 'spectrum.csv', 'amplitude_vs_length.csv',
-             'commands.csv')
+             'commands.csv', 'parameter_changes.csv')
 
 
 def _csv_number(value):
@@ -46,7 +46,8 @@ def write_csv(result, directory):
     ``summary.csv``: one row per body; ``timeseries.csv``: time, every angle, envelope and
     amplitude channel and the cable length on the JointState time axis (NaN empty);
     ``spectrum.csv``: frequency and each body's amplitude; ``amplitude_vs_length.csv``;
-    ``commands.csv``: received commands and rejection reports. Returns the paths.
+    ``commands.csv``: received commands and rejection reports; ``parameter_changes.csv``:
+    the parameters' initial values and recorded changes. Returns the paths.
     """
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
@@ -54,7 +55,8 @@ def write_csv(result, directory):
             _write_timeseries(directory / 'timeseries.csv', result),
             _write_spectrum(directory / 'spectrum.csv', result),
             _write_amplitude_vs_length(directory / 'amplitude_vs_length.csv', result),
-            _write_commands(directory / 'commands.csv', result)]
+            _write_commands(directory / 'commands.csv', result),
+            _write_parameter_changes(directory / 'parameter_changes.csv', result)]
 
 
 def _write_summary(path, result):
@@ -146,4 +148,41 @@ def _write_commands(path, result):
                 value = ' '.join(repr(float(v)) for v in value)
             stream.write(f'{_csv_number(float(t))},{kind},{_csv_text(topic)},'
                          f'{_csv_text(value)}\n')
+    return path
+
+
+def _parameter_text(value):
+    """Return a parameter value as text: bool true/false, floats exact, lists spaced."""
+    if value is None:
+        return ''
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, list):
+        return ' '.join(_parameter_text(v) for v in value)
+    return str(value)
+
+
+def _parameter_cell(value):
+    """Return a parameter value as a CSV cell (quoted when it holds , " or a newline)."""
+    return _csv_text(_parameter_text(value))
+
+
+def _write_parameter_changes(path, result):
+    """
+    Write the parameters' initial values, then their recorded changes, by time.
+
+    ``kind`` is 'initial' (the value at the start of the recording), 'new', 'changed' or
+    'deleted'; ``old`` is the value before the change when the bag holds it
+    (``old_known``), else empty.
+    """
+    rows = list(getattr(result, 'initial_parameters', ())) + list(result.parameter_changes)
+    with open(path, 'w', encoding='utf-8') as stream:
+        stream.write('t,node,name,kind,old_known,old,value\n')
+        for p in sorted(rows, key=lambda p: p.t):
+            old = _parameter_cell(p.old) if p.old_known else ''
+            stream.write(f'{_csv_number(float(p.t))},{_csv_text(p.node)},{_csv_text(p.name)},'
+                         f'{p.kind},{_parameter_cell(p.old_known)},{old},'
+                         f'{_parameter_cell(p.value)}\n')
     return path

@@ -403,6 +403,9 @@ class Analysis:
     axis_reductions: Dict[str, Reduction] = field(default_factory=dict)
     #: The recorded parameter changes (``/parameter_events``), by time.
     parameter_changes: List[ParameterChange] = field(default_factory=list)
+    #: The parameters' values at the start of the recording (not changes; see
+    #: :attr:`crane_absorber.bags.telemetry.Telemetry.initial_parameters`).
+    initial_parameters: List[ParameterChange] = field(default_factory=list)
 
     def body(self, name_or_role):
         """Return the :class:`BodyMetrics` with this name or role (first match), or None."""
@@ -474,7 +477,10 @@ class Analysis:
                 'changed': self.parameter_counts(), 'total': len(self.parameter_changes),
                 'list': [{'t': p.t, 'node': p.node, 'name': p.name, 'kind': p.kind,
                           'old': p.old, 'old_known': p.old_known, 'value': p.value}
-                         for p in self.parameter_changes]},
+                         for p in self.parameter_changes],
+                'initial': {'total': len(self.initial_parameters),
+                            'list': [{'t': p.t, 'node': p.node, 'name': p.name,
+                                      'value': p.value} for p in self.initial_parameters]}},
             'rejected': {'total': self.rejected_total,
                          'reports': [{'t': r.t, 'count': r.count, 'total': r.total,
                                       'sources': r.sources, 'last': r.last}
@@ -758,7 +764,8 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
         amplitude_vs_length=_amplitude_vs_length(hoist, bodies, length_bins),
         commands=list(telemetry.commands), rejections=list(telemetry.rejections),
         diagnostics=dict(telemetry.diagnostics), notes=notes, orbit=sway,
-        axis_reductions=axis_reductions, parameter_changes=list(telemetry.parameter_changes))
+        axis_reductions=axis_reductions, parameter_changes=list(telemetry.parameter_changes),
+        initial_parameters=list(getattr(telemetry, 'initial_parameters', ())))
 
 
 def _baseline_channel(series, window):

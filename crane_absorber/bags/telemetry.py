@@ -127,7 +127,8 @@ class ParameterChange:
     value : object
         The new value, JSON-friendly (bool, int, float, str, list; None when deleted).
     kind : str
-        ``'new'``, ``'changed'`` or ``'deleted'``, as the event lists it.
+        ``'new'``, ``'changed'`` or ``'deleted'``, as the event lists it; ``'initial'`` for
+        the initial values (:attr:`Telemetry.initial_parameters`).
     old : object
         The value before, from an earlier event of the bag (None when not known).
     old_known : bool
@@ -175,6 +176,9 @@ class Telemetry:
     amplitude_axes: Dict[str, AxesSeries] = field(default_factory=dict)
     #: The parameter changes of ``/parameter_events``, by time (see :class:`ParameterChange`).
     parameter_changes: List[ParameterChange] = field(default_factory=list)
+    #: The values of the parameters at the start of the recording (``kind`` 'initial'; see
+    #: :func:`_parameter_events`): not changes, the old values of the first changes.
+    initial_parameters: List[ParameterChange] = field(default_factory=list)
 
 
 def _pick_joint_topic(topics, wanted, path):
@@ -307,12 +311,14 @@ def load(path, joint_topic=None, time_base='log'):
                                           vectors[:, 0], vectors[:, 1])
     commands, rejections, diagnostics = _commands_and_diagnostics(
         raw, command_topics, diagnostics_topic, type_names, start_ns, notes)
-    parameter_changes = _parameter_changes(raw[events_topic], start_ns, notes) \
-        if events_topic else []
+    parameter_changes, initial_parameters = _parameter_events(
+        raw[events_topic], start_ns, raw[joint_topic].log_time, notes) \
+        if events_topic else ([], [])
     return Telemetry(str(path), int(start_ns), float(duration), type_names, joints,
                      amplitudes, commands, rejections, diagnostics, namespace, time_base,
                      notes, amplitude_axes=amplitude_axes,
-                     parameter_changes=parameter_changes)
+                     parameter_changes=parameter_changes,
+                     initial_parameters=initial_parameters)
 
 
 def _axes_topics(topics, namespace):
@@ -395,24 +401,46 @@ def _parameter_value(value):
     return [int.from_bytes(v, 'little') if isinstance(v, bytes) else v for v in python]
 
 
-def _parameter_changes(series, start_ns, notes):
-    """Decode the ParameterEvent messages: one :class:`ParameterChange` per parameter."""
+def _parameter_events(series, start_ns, joint_log_ns, notes):
+    """
+    Decode the ParameterEvent messages: ``(changes, initial)``, one ParameterChange each.
+
+    A node's events that list only new parameters, logged no later than the first
+    JointState message (``joint_log_ns``: its log times) and before any other event of that
+    node, hold its initial values: the snapshot of every parameter the crane_absorber node
+    records when a recording starts, or rclpy's declaration events when the recording
+    started before the node. They are ``initial`` (kind 'initial'), not changes, and give
+    the old values of the first changes.
+    """
     if not len(series):
-        return []
+        return [], []
     deserialize = _deserializer()
     if deserialize is None:
         notes.append(f'{PARAMETER_EVENTS_TOPIC} not decoded: rclpy is not installed')
-        return []
+        return [], []
     cls = message_class(PARAMETER_EVENT_TYPE)
-    changes, last = [], {}
-    times = _seconds(series.log_time, start_ns).tolist()
-    for t, data in sorted(zip(times, series.items), key=lambda item: item[0]):
+    changes, initial, last, changed_nodes = [], [], {}, set()
+    telemetry_ns = int(np.min(joint_log_ns)) if len(joint_log_ns) else None
+    stamps = np.asarray(series.log_time, dtype=np.int64)
+    times = _seconds(stamps, start_ns).tolist()
+    for ns, t, data in sorted(zip(stamps.tolist(), times, series.items),
+                              key=lambda item: item[0]):
         try:
             event = deserialize(data, cls)
         except Exception as exc:  # rclpy raises bare exceptions on bad CDR
             notes.append(f'{PARAMETER_EVENTS_TOPIC}: a message does not deserialise ({exc}); '
                          f'topic skipped')
-            return []
+            return [], []
+        if event.node not in changed_nodes and telemetry_ns is not None and \
+                ns <= telemetry_ns and not event.changed_parameters and \
+                not event.deleted_parameters:
+            for parameter in event.new_parameters:
+                value = _parameter_value(parameter.value)
+                initial.append(ParameterChange(float(t), event.node, parameter.name, value,
+                                               'initial'))
+                last[(event.node, parameter.name)] = value
+            continue
+        changed_nodes.add(event.node)
         for kind, parameters in (('new', event.new_parameters),
                                  ('changed', event.changed_parameters),
                                  ('deleted', event.deleted_parameters)):
@@ -425,7 +453,7 @@ def _parameter_changes(series, start_ns, notes):
                     last.pop(key, None)
                 else:
                     last[key] = value
-    return changes
+    return changes, initial
 
 
 def _decode_joints(topic, raw, path):

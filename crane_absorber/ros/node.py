@@ -904,8 +904,25 @@ class CraneAbsorberNode(Node):
         self._recorder = recorder
         self._stopped_recorder = None
         self._record_error = ''
+        self._record_parameter_snapshot(recorder)
         self.get_logger().info(f'recording into {self._record_path}')
         return None
+
+    def _record_parameter_snapshot(self, recorder):
+        """
+        Record every current parameter as one ParameterEvent (all ``new_parameters``).
+
+        The first message of a bag, stamped at the recording start: the node's parameters
+        as a recording sees them appear when it starts before the node, so the bag holds
+        the value each one had before its first recorded change. A recording started by a
+        ``record.enabled`` change holds the values before that change, then the change.
+        """
+        names = sorted(self.list_parameters([], 0).names)
+        event = ParameterEvent(node=self.get_fully_qualified_name(),
+                               stamp=self.get_clock().now().to_msg(),
+                               new_parameters=[p.to_parameter_msg()
+                                               for p in self.get_parameters(names)])
+        recorder.record(PARAMETER_EVENTS, event, self._stamp_ns())
 
     def _stop_recording(self):
         """

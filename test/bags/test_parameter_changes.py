@@ -2,10 +2,12 @@
 Tests of the parameter changes of a bag (``/parameter_events``) in load, analyze and the table.
 
 The bags are written here with :class:`~crane_absorber.bags.BagWriter`: a JointState topic, a
-command topic and ParameterEvent messages of two nodes, as rclpy publishes them.
+command topic and ParameterEvent messages of two nodes, as rclpy publishes them, with or
+without the snapshot of the initial values the node records when a recording starts.
 """
 
 import contextlib
+import csv
 import io
 import json
 
@@ -120,7 +122,8 @@ def test_a_bag_without_parameter_events_says_none_recorded(tmp_path):
     assert analysis.load(path).parameter_changes == []
     status, out, _ = run(path, '--json', '-')
     assert status == 0
-    assert json.loads(out)['parameter_changes'] == {'changed': {}, 'total': 0, 'list': []}
+    assert json.loads(out)['parameter_changes'] == {
+        'changed': {}, 'total': 0, 'list': [], 'initial': {'total': 0, 'list': []}}
     status, out, _ = run(path)
     assert 'Parameter changes: none recorded' in out.splitlines()
 
@@ -162,3 +165,122 @@ def test_serialize_cuts_rclpy_s_estimate_to_the_bytes_the_fields_take():
     assert deserialize_message(data, JointState) == joints
     # Types without sequences of 8-byte numbers keep rclpy's bytes unchanged.
     assert schema.serialize(Float64(data=2.0)) == serialize_message(Float64(data=2.0))
+
+
+#: The node's snapshot at the recording start: every parameter as new (at the first message).
+SNAPSHOT = (0.0, event(NODE, new=[('tuning.mode', 'manual'), ('absorber.damping', 200.0),
+                                  ('record.enabled', True), ('publish.frame_id', ''),
+                                  ('tuning.active.arm_length', 2.0)]))
+
+
+def test_the_snapshot_gives_the_old_values_and_is_not_listed_as_changes(tmp_path):
+    tel = analysis.load(write_bag(tmp_path / 'bag', events=(SNAPSHOT,) + EVENTS))
+    assert [(p.t, p.node, p.name, p.kind, p.value) for p in tel.initial_parameters] == [
+        (0.0, NODE, 'tuning.mode', 'initial', 'manual'),
+        (0.0, NODE, 'absorber.damping', 'initial', 200.0),
+        (0.0, NODE, 'record.enabled', 'initial', True),
+        (0.0, NODE, 'publish.frame_id', 'initial', ''),
+        (0.0, NODE, 'tuning.active.arm_length', 'initial', 2.0)]
+    got = [(c.t, c.node, c.name, c.kind, c.old_known, c.old, c.value)
+           for c in tel.parameter_changes]
+    assert len(got) == 8                                # the changes only, as without it
+    assert got[0] == (1.0, NODE, 'tuning.mode', 'changed', True, 'manual', 'den_hartog')
+    assert got[3] == (3.0, NODE, 'absorber.damping', 'changed', True, 200.0, 250.0)
+    # A node's new-only event after the telemetry started is a change (declared mid-run).
+    assert got[1] == (2.0, '/other', 'gain', 'new', False, None, 3)
+
+    status, out, err = run(tmp_path / 'bag', '--json', tmp_path / 'result.json')
+    assert status == 0, err
+    lines = out.splitlines()
+    start = lines.index(next(x for x in lines if x.startswith('Parameter changes:')))
+    assert lines[start] == ('Parameter changes: 8 (absorber.damping 1, gain 2, limits 1, '
+                            'publish.frame_id 1, tuning.active.arm_length 1, tuning.mode 2)')
+    assert lines[start + 1] == \
+        '  initial values: 5 parameters at 0.000 s (not changes; see --json)'
+    assert lines[start + 2] == \
+        "      1.000 s  /crane_absorber tuning.mode: 'manual' -> 'den_hartog'"
+    assert not any('(initial' in x or "tuning.mode: 'manual' (new)" in x for x in lines)
+    document = json.loads((tmp_path / 'result.json').read_text())
+    changes = document['parameter_changes']
+    assert changes['total'] == 8 and changes['changed']['tuning.mode'] == 2
+    assert changes['initial']['total'] == 5
+    assert changes['initial']['list'][0] == {'t': 0.0, 'node': NODE, 'name': 'tuning.mode',
+                                             'value': 'manual'}
+    assert changes['list'][0]['old'] == 'manual' and changes['list'][0]['old_known']
+
+
+def test_only_a_node_s_new_only_events_before_the_telemetry_and_its_changes_are_initial(
+        tmp_path):
+    """The declaration events of a node started after the recording are initial values."""
+    late = '/late'
+    events = ((-0.3, event(late, new=[('a', 1)])),       # declared one by one
+              (-0.2, event(late, new=[('b', 2)])),
+              (-0.1, event(late, changed=[('a', 5)])),   # a change before the telemetry
+              (-0.05, event(late, new=[('c', 3)])),      # new after a change: listed
+              (0.0, event(NODE, new=[('tuning.mode', 'manual')])),
+              (1.0, event(NODE, changed=[('tuning.mode', 'optimal')])))
+    tel = analysis.load(write_bag(tmp_path / 'bag', events=events))
+    # The bag starts at the first event: -0.3 s is 0.0 on its time axis.
+    assert [(p.node, p.name, p.value, round(p.t, 9)) for p in tel.initial_parameters] == [
+        (late, 'a', 1, 0.0), (late, 'b', 2, 0.1), (NODE, 'tuning.mode', 'manual', 0.3)]
+    assert [(c.node, c.name, c.kind, c.old_known, c.old, c.value)
+            for c in tel.parameter_changes] == [
+        (late, 'a', 'changed', True, 1, 5), (late, 'c', 'new', False, None, 3),
+        (NODE, 'tuning.mode', 'changed', True, 'manual', 'optimal')]
+    status, out, _ = run(tmp_path / 'bag')
+    assert status == 0
+    assert '  initial values: 3 parameters of 2 nodes at 0.000 s (not changes; see --json)' \
+        in out.splitlines()
+
+
+def test_a_bag_with_only_the_snapshot_counts_it_and_lists_no_change(tmp_path):
+    status, out, _ = run(write_bag(tmp_path / 'bag', events=(SNAPSHOT,)), '--json', '-')
+    assert status == 0
+    document = json.loads(out)['parameter_changes']
+    assert (document['total'], document['list'], document['initial']['total']) == (0, [], 5)
+    status, out, _ = run(tmp_path / 'bag')
+    lines = out.splitlines()
+    start = lines.index('Parameter changes: none recorded')
+    assert lines[start + 1] == \
+        '  initial values: 5 parameters at 0.000 s (not changes; see --json)'
+
+
+def read_csv(path):
+    """Return the rows of a CSV file as dictionaries."""
+    with open(path, newline='', encoding='utf-8') as stream:
+        return list(csv.DictReader(stream))
+
+
+def test_csv_lists_the_initial_values_then_the_changes_by_time(tmp_path):
+    events = (SNAPSHOT,) + EVENTS + (
+        (5.5, event(NODE, changed=[('publish.frame_id', 'a,"b"')])),
+        (5.6, event('/other', changed=[('weights', [0.5, 1.25])])))
+    path = write_bag(tmp_path / 'bag', events=events)
+    status, out, err = run(path, '--csv', tmp_path / 'csv')
+    assert status == 0, err
+    assert 'parameter_changes.csv' in analysis.CSV_FILES
+    rows = read_csv(tmp_path / 'csv' / 'parameter_changes.csv')
+    assert list(rows[0]) == ['t', 'node', 'name', 'kind', 'old_known', 'old', 'value']
+    assert [(r['kind'], r['name'], r['value']) for r in rows[:5]] == [
+        ('initial', 'tuning.mode', 'manual'), ('initial', 'absorber.damping', '200.0'),
+        ('initial', 'record.enabled', 'true'), ('initial', 'publish.frame_id', ''),
+        ('initial', 'tuning.active.arm_length', '2.0')]
+    assert all(r['t'] == '0.0' and r['old_known'] == 'false' and r['old'] == ''
+               for r in rows[:5])
+    changes = rows[5:]
+    assert len(changes) == 10
+    assert [float(r['t']) for r in changes] == sorted(float(r['t']) for r in changes)
+    assert changes[0] == {'t': '1.0', 'node': NODE, 'name': 'tuning.mode', 'kind': 'changed',
+                          'old_known': 'true', 'old': 'manual', 'value': 'den_hartog'}
+    assert changes[1] == {'t': '2.0', 'node': '/other', 'name': 'gain', 'kind': 'new',
+                          'old_known': 'false', 'old': '', 'value': '3'}
+    assert (changes[5]['name'], changes[5]['kind'], changes[5]['old'], changes[5]['value']) \
+        == ('limits', 'deleted', '', '')
+    assert changes[7]['value'] == 'x' * 300                 # the CSV holds the whole value
+    assert (changes[8]['old'], changes[8]['value']) == ('x' * 300, 'a,"b"')
+    assert changes[9]['value'] == '0.5 1.25'
+    # A bag without /parameter_events: the header alone.
+    status, _, err = run(write_bag(tmp_path / 'none', events=()), '--csv', tmp_path / 'c2')
+    assert status == 0, err
+    assert (tmp_path / 'c2' / 'parameter_changes.csv').read_text() == \
+        't,node,name,kind,old_known,old,value\n'
