@@ -8,6 +8,12 @@ the reduction of the payload swing against the baseline (the same crane without 
 under the same inputs), the hoist profile, the swing amplitude against the cable length, and
 the commands received and rejected.  Results are dataclasses holding numpy arrays (for plots
 and CSV) with ``to_dict()`` giving the JSON-ready summary.
+
+Every time-based figure (durations, spectra and dominant frequencies, envelope windows, the
+final windows, hoist speeds and moves, the reduction windows) is on the telemetry's time
+axis: the recording's simulated time when it differs from the log time
+(:mod:`crane_absorber.bags.timebase`), so a run at ``real_time_factor`` 5 shows its swing
+at the pendulum's frequency, not at five times it.
 """
 
 from dataclasses import dataclass, field
@@ -403,9 +409,14 @@ class Analysis:
     axis_reductions: Dict[str, Reduction] = field(default_factory=dict)
     #: The recorded parameter changes (``/parameter_events``), by time.
     parameter_changes: List[ParameterChange] = field(default_factory=list)
-    #: The parameters' values at the start of the recording (not changes; see
-    #: :attr:`crane_absorber.bags.telemetry.Telemetry.initial_parameters`).
-    initial_parameters: List[ParameterChange] = field(default_factory=list)
+    #: The time axis of every time, duration and frequency here, and why
+    #: (:class:`crane_absorber.bags.timebase.TimeBase`); None for a hand-made telemetry.
+    time: Optional[object] = None
+
+    @property
+    def time_description(self):
+        """Describe the time axis in words (``'simulated, from /clock'``, ``'log time'``)."""
+        return self.time.summary() if self.time is not None else f'{self.time_base} time'
 
     def body(self, name_or_role):
         """Return the :class:`BodyMetrics` with this name or role (first match), or None."""
@@ -462,6 +473,7 @@ class Analysis:
             'joint_topic': self.joint_topic,
             'duration': self.duration,
             'time_base': self.time_base,
+            'time': None if self.time is None else self.time.to_dict(),
             'units': {'angle': 'rad', 'length': 'm', 'speed': 'm/s', 'time': 's',
                       'frequency': 'Hz'},
             'bodies': bodies,
@@ -477,10 +489,7 @@ class Analysis:
                 'changed': self.parameter_counts(), 'total': len(self.parameter_changes),
                 'list': [{'t': p.t, 'node': p.node, 'name': p.name, 'kind': p.kind,
                           'old': p.old, 'old_known': p.old_known, 'value': p.value}
-                         for p in self.parameter_changes],
-                'initial': {'total': len(self.initial_parameters),
-                            'list': [{'t': p.t, 'node': p.node, 'name': p.name,
-                                      'value': p.value} for p in self.initial_parameters]}},
+                         for p in self.parameter_changes]},
             'rejected': {'total': self.rejected_total,
                          'reports': [{'t': r.t, 'count': r.count, 'total': r.total,
                                       'sources': r.sources, 'last': r.last}
@@ -765,7 +774,7 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
         commands=list(telemetry.commands), rejections=list(telemetry.rejections),
         diagnostics=dict(telemetry.diagnostics), notes=notes, orbit=sway,
         axis_reductions=axis_reductions, parameter_changes=list(telemetry.parameter_changes),
-        initial_parameters=list(getattr(telemetry, 'initial_parameters', ())))
+        time=getattr(telemetry, 'time', None))
 
 
 def _baseline_channel(series, window):
@@ -802,6 +811,6 @@ def _notes(telemetry, bodies):
     return notes
 
 
-def analyze_bag(path, joint_topic=None, time_base='log', **options):
+def analyze_bag(path, joint_topic=None, time_base='auto', **options):
     """:func:`load` then :func:`analyze`; ``options`` go to :func:`analyze`."""
     return analyze(load(path, joint_topic=joint_topic, time_base=time_base), **options)

@@ -4,16 +4,22 @@ Republishing a bag with its original timing, and /clock: the engine of the ``rep
 :class:`Replay` publishes the recorded topics of an open
 :class:`~crane_absorber.bags.reader.BagReader` on an rclpy node under their recorded names
 and types, with QoS derived from the recorded offered profiles (:func:`replay_qos`), at the
-spacing of the recorded log times divided by ``rate``; /clock carries the log time of the
-messages as they go out (and, during gaps, the bag time reached).  rclpy and the message
-types are imported when a :class:`Replay` is made.
+spacing of the recorded log times divided by ``rate``; /clock carries the time of the
+messages as they go out (and, during gaps, the bag time reached): the recording's simulated
+time where it differs from the log time (:func:`time_base`), else the log time.  The pacing
+stays on the log time: a run recorded at real_time_factor 5 replayed at rate 1 goes out as
+fast as it was recorded, its /clock advancing 5 simulated seconds per second, as the
+recorded nodes saw it.  rclpy and the message types are imported when a :class:`Replay` is
+made.
 """
 
 import threading
 import time
 
+from crane_absorber.bags import telemetry, timebase
+from crane_absorber.bags.fast_reader import read_topics
 from crane_absorber.bags.schema import message_class
-from crane_absorber.errors import MessageTypeError
+from crane_absorber.errors import MessageTypeError, NoJointStateError
 
 #: QoS of the /clock publisher: reliable (a best-effort subscriber, like rclpy's time source,
 #: receives it too), keep last 10.
@@ -45,6 +51,69 @@ def replay_qos(profiles):
                     else DurabilityPolicy.VOLATILE))
 
 
+def time_base(reader, mode='auto'):
+    """
+    Return the :class:`~crane_absorber.bags.timebase.TimeBase` of an open bag.
+
+    Chosen as :func:`crane_absorber.bags.telemetry.load` chooses it (``/clock``, the header
+    stamps of the JointState topic, the node's ``simulation`` diagnostics); a bag without a
+    JointState topic has only ``/clock``.
+
+    Raises
+    ------
+    crane_absorber.errors.AnalysisError
+        A bad ``mode``, or ``mode='sim'`` and no simulated time in the bag.
+
+    """
+    topics = reader.topics
+    try:
+        joint_topic, _ = telemetry._pick_joint_topic(topics, None, reader.path)
+    except NoJointStateError:
+        joint_topic = None
+    diagnostics_topic = None
+    if joint_topic is not None:
+        diagnostics_topic = telemetry._node_topics(
+            topics, telemetry._namespace_of(joint_topic))[2]
+    clock_topic = telemetry._clock_topic(topics)
+    wanted = [t for t in (joint_topic, diagnostics_topic, *clock_topic) if t]
+    raw = read_topics(reader, wanted) if wanted else {}
+    clock = stamps = reports = None
+    if clock_topic:
+        try:
+            clock = (raw[clock_topic[0]].log_time, timebase.clock_values(raw[clock_topic[0]]))
+        except ValueError:
+            clock = None
+    joint_log = None
+    if joint_topic is not None:
+        joint_log = raw[joint_topic].log_time
+        try:
+            stamps = timebase.header_stamps(raw[joint_topic])
+        except ValueError:
+            stamps = None
+    if diagnostics_topic is not None:
+        reports = timebase.simulation_reports(raw[diagnostics_topic])
+    return timebase.choose(mode, reader.start_time_ns, reader.end_time_ns, clock=clock,
+                           joint_log_ns=joint_log, joint_stamp_ns=stamps, reports=reports,
+                           simulated=diagnostics_topic is not None,
+                           joint_topic=joint_topic or 'the JointState topic')
+
+
+def clock_time(reader, mode='auto'):
+    """
+    Return the time a /clock made for this bag carries (a ``TimeBase``).
+
+    :func:`time_base`, except that with ``mode='auto'`` a simulated time known only from
+    the diagnostics that runs with the log time (``differs`` False) gives way to the log
+    time: it would differ from the log time by an offset only, and the replayed header
+    stamps (the node's, without ``publish_clock``) are log times.
+    """
+    time = time_base(reader, mode)
+    if mode == 'auto' and time.source == 'diagnostics' and not time.differs:
+        return timebase.log_time(mode, reader.start_time_ns, reader.end_time_ns,
+                                 'log time (the simulated time runs with it)')
+    return time
+
+
 class Replay:
     """
     Publishes one bag on a node; :meth:`run` blocks until done or ``stop`` is set.
@@ -62,16 +131,19 @@ class Replay:
         Selection in bag time, s after the first message; duration None is to the end.
     clock : bool
         Publish /clock: the bag's own /clock topic if it has one (also when ``topics`` does
-        not list it), else one from the log times. False: no /clock at all, unless ``topics``
-        lists the recorded one.
+        not list it), else one in the recording's time (``time``). False: no /clock at all,
+        unless ``topics`` lists the recorded one.
     clock_period : float
         Largest wall-clock gap, s, between two /clock messages while waiting.
     stop : threading.Event
+    time : crane_absorber.bags.timebase.TimeBase or str
+        The time a derived /clock carries: a :func:`clock_time` of this bag, or the mode to
+        find it with (:data:`crane_absorber.bags.timebase.MODES`).
 
     """
 
     def __init__(self, node, reader, topics=None, rate=1.0, loop=False, start_offset=0.0,
-                 duration=None, clock=True, clock_period=0.02, stop=None):
+                 duration=None, clock=True, clock_period=0.02, stop=None, time='auto'):
         from rosgraph_msgs.msg import Clock
         self.node = node
         self.reader = reader
@@ -105,7 +177,10 @@ class Replay:
                 cls, name, replay_qos(info.offered_qos_profiles))
         self.topics = [t for t in self.topics if t in self.publishers]
         self.clock_publisher = None
+        self.time = None
         if clock and '/clock' not in recorded:
+            self.time = time if isinstance(time, timebase.TimeBase) else \
+                clock_time(reader, time)
             self.clock_publisher = node.create_publisher(Clock, '/clock', CLOCK_DEPTH)
         self.published = dict.fromkeys(self.topics, 0)
         self.clock_messages = 0
@@ -163,7 +238,7 @@ class Replay:
         if self.clock_publisher is None:
             return
         msg = self._clock_cls()
-        msg.clock.sec, msg.clock.nanosec = divmod(int(ns), 1_000_000_000)
+        msg.clock.sec, msg.clock.nanosec = divmod(self.time.ns(ns), 1_000_000_000)
         self.clock_publisher.publish(msg)
         self.clock_messages += 1
 

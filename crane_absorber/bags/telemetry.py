@@ -7,8 +7,10 @@ JointState topic into one array per joint name (position and velocity), the node
 ``*/swing_amplitude`` Float64 topics, the commands it received (``hoist_length``,
 ``tuning/*``, ``external_force``, ``suspension/acceleration``), its ``diagnostics``
 (rejected commands) and the parameter changes of ``/parameter_events``, all on one time
-axis: seconds since the first message of the bag (log time; ``time_base='header'`` uses the
-JointState header stamps instead).
+axis: seconds since the first message of the bag, in the recording's simulated time when it
+differs from the log time (from ``/clock``, the JointState header stamps or the node's
+``simulation`` diagnostics, :mod:`crane_absorber.bags.timebase`), else the log time;
+``time_base`` forces one.
 
 The JointState and Float64 topics are read by :mod:`crane_absorber.bags.fast_reader` and
 decoded by :mod:`crane_absorber.bags.cdr`; rclpy's deserializer is imported lazily, and only to
@@ -16,9 +18,9 @@ decode the few command and diagnostics messages (without it those are skipped wi
 """
 
 from dataclasses import dataclass, field
-from typing import Dict, List
+from typing import Dict, List, Optional
 
-from crane_absorber.bags import cdr
+from crane_absorber.bags import cdr, timebase
 from crane_absorber.bags.fast_reader import read_topics
 from crane_absorber.bags.reader import open_bag
 from crane_absorber.bags.schema import message_class
@@ -127,8 +129,7 @@ class ParameterChange:
     value : object
         The new value, JSON-friendly (bool, int, float, str, list; None when deleted).
     kind : str
-        ``'new'``, ``'changed'`` or ``'deleted'``, as the event lists it; ``'initial'`` for
-        the initial values (:attr:`Telemetry.initial_parameters`).
+        ``'new'``, ``'changed'`` or ``'deleted'``, as the event lists it.
     old : object
         The value before, from an earlier event of the bag (None when not known).
     old_known : bool
@@ -176,9 +177,9 @@ class Telemetry:
     amplitude_axes: Dict[str, AxesSeries] = field(default_factory=dict)
     #: The parameter changes of ``/parameter_events``, by time (see :class:`ParameterChange`).
     parameter_changes: List[ParameterChange] = field(default_factory=list)
-    #: The values of the parameters at the start of the recording (``kind`` 'initial'; see
-    #: :func:`_parameter_events`): not changes, the old values of the first changes.
-    initial_parameters: List[ParameterChange] = field(default_factory=list)
+    #: The time axis of every ``t`` and of ``duration``, and why (``time_base`` is its
+    #: ``base``: 'sim', 'log' or 'header').
+    time: Optional[timebase.TimeBase] = None
 
 
 def _pick_joint_topic(topics, wanted, path):
@@ -240,7 +241,7 @@ def _seconds(log_time, start_ns):
     return (np.asarray(log_time, dtype=np.int64) - start_ns) / 1e9
 
 
-def load(path, joint_topic=None, time_base='log'):
+def load(path, joint_topic=None, time_base='auto'):
     """
     Read a bag into :class:`Telemetry`.
 
@@ -251,9 +252,12 @@ def load(path, joint_topic=None, time_base='log'):
     joint_topic : str, optional
         The JointState topic; by default the only one, or the one named ``*joint_states``
         with the most messages (a note says so).
-    time_base : {'log', 'header'}
-        Time of the JointState samples: the log (receive) time, as for every other topic, or
-        the message header stamps (falls back to the log time when the stamps are zero).
+    time_base : {'auto', 'sim', 'log', 'header'}
+        The time axis of every topic (:func:`crane_absorber.bags.timebase.choose`): 'auto'
+        the simulated time where the bag gives it (``/clock``, else JointState header stamps
+        that are not the log times, else the ``simulation`` diagnostics), else the log time;
+        'sim' the simulated time or an error; 'log' the log (receive) time; 'header' the
+        JointState header stamps (the log time when they are zero).
 
     Raises
     ------
@@ -265,8 +269,9 @@ def load(path, joint_topic=None, time_base='log'):
         The JointState topic holds no decodable message.
 
     """
-    if time_base not in ('log', 'header'):
-        raise AnalysisError(f"time_base must be 'log' or 'header', got {time_base!r}")
+    if time_base not in timebase.MODES:
+        raise AnalysisError(f'time_base must be one of {", ".join(timebase.MODES)}, got '
+                            f'{time_base!r}')
     notes = []
     with open_bag(path) as reader:
         topics = reader.topics
@@ -285,12 +290,15 @@ def load(path, joint_topic=None, time_base='log'):
         raw = read_topics(reader, [joint_topic, *amplitude_topics.values(), *command_topics,
                                    *([events_topic] if events_topic else []),
                                    *axes_topics.values(),
-                                   *([diagnostics_topic] if diagnostics_topic else [])])
-        start_ns = reader.start_time_ns
-        duration = (reader.end_time_ns - start_ns) / 1e9
+                                   *([diagnostics_topic] if diagnostics_topic else []),
+                                   *_clock_topic(topics)])
+        start_ns, end_ns = reader.start_time_ns, reader.end_time_ns
         type_names = {name: info.type for name, info in topics.items()}
 
-    joints = _joint_series(joint_topic, raw[joint_topic], start_ns, time_base, notes, path)
+    decoded = _decode_joints(joint_topic, raw[joint_topic], path)
+    time = _time_base(time_base, raw, joint_topic, decoded, diagnostics_topic, start_ns,
+                      end_ns, notes)
+    joints = _joint_series(joint_topic, raw[joint_topic], decoded, time, notes)
     amplitudes = {}
     for role, name in amplitude_topics.items():
         series = raw[name]
@@ -311,14 +319,60 @@ def load(path, joint_topic=None, time_base='log'):
                                           vectors[:, 0], vectors[:, 1])
     commands, rejections, diagnostics = _commands_and_diagnostics(
         raw, command_topics, diagnostics_topic, type_names, start_ns, notes)
-    parameter_changes, initial_parameters = _parameter_events(
-        raw[events_topic], start_ns, raw[joint_topic].log_time, notes) \
-        if events_topic else ([], [])
-    return Telemetry(str(path), int(start_ns), float(duration), type_names, joints,
-                     amplitudes, commands, rejections, diagnostics, namespace, time_base,
-                     notes, amplitude_axes=amplitude_axes,
-                     parameter_changes=parameter_changes,
-                     initial_parameters=initial_parameters)
+    parameter_changes = _parameter_changes(raw[events_topic], start_ns, notes) \
+        if events_topic else []
+    telemetry = Telemetry(str(path), int(start_ns), time.duration, type_names, joints,
+                          amplitudes, commands, rejections, diagnostics, namespace, time.base,
+                          notes, amplitude_axes=amplitude_axes,
+                          parameter_changes=parameter_changes, time=time)
+    _put_on_axis(telemetry, time)
+    return telemetry
+
+
+def _clock_topic(topics):
+    """``['/clock']`` when the bag recorded it with its type, else ``[]``."""
+    info = topics.get(timebase.CLOCK_TOPIC)
+    return [timebase.CLOCK_TOPIC] if info is not None and info.type == timebase.CLOCK_TYPE \
+        else []
+
+
+def _time_base(mode, raw, joint_topic, decoded, diagnostics_topic, start_ns, end_ns, notes):
+    """Return the :class:`~crane_absorber.bags.timebase.TimeBase` of the bag (notes added)."""
+    clock = None
+    if timebase.CLOCK_TOPIC in raw and timebase.CLOCK_TOPIC != joint_topic:
+        series = raw[timebase.CLOCK_TOPIC]
+        try:
+            clock = (series.log_time, timebase.clock_values(series))
+        except ValueError as exc:
+            notes.append(f'{timebase.CLOCK_TOPIC} not used as the time base: {exc}')
+    reports = timebase.simulation_reports(raw[diagnostics_topic]) if diagnostics_topic \
+        else None
+    stamp_ns, names = decoded[0], decoded[1]
+    time = timebase.choose(mode, start_ns, end_ns, clock=clock,
+                           joint_log_ns=raw[joint_topic].log_time, joint_stamp_ns=stamp_ns,
+                           reports=reports,
+                           simulated=PAYLOAD_JOINT in names or diagnostics_topic is not None,
+                           joint_topic=joint_topic)
+    notes.extend(time.notes)
+    return time
+
+
+def _put_on_axis(telemetry, time):
+    """Move every time but the joints' (already there) from log seconds onto ``time``."""
+    if time.log_s is None:
+        return
+    for name in telemetry.__dataclass_fields__:
+        value = getattr(telemetry, name)
+        if name == 'joints':
+            continue
+        items = value.values() if isinstance(value, dict) else value \
+            if isinstance(value, list) else ()
+        for item in items:
+            t = getattr(item, 't', None)
+            if isinstance(t, np.ndarray):
+                item.t = time.from_log_seconds(t)
+            elif isinstance(t, float):
+                item.t = float(time.from_log_seconds(t))
 
 
 def _axes_topics(topics, namespace):
@@ -401,46 +455,24 @@ def _parameter_value(value):
     return [int.from_bytes(v, 'little') if isinstance(v, bytes) else v for v in python]
 
 
-def _parameter_events(series, start_ns, joint_log_ns, notes):
-    """
-    Decode the ParameterEvent messages: ``(changes, initial)``, one ParameterChange each.
-
-    A node's events that list only new parameters, logged no later than the first
-    JointState message (``joint_log_ns``: its log times) and before any other event of that
-    node, hold its initial values: the snapshot of every parameter the crane_absorber node
-    records when a recording starts, or rclpy's declaration events when the recording
-    started before the node. They are ``initial`` (kind 'initial'), not changes, and give
-    the old values of the first changes.
-    """
+def _parameter_changes(series, start_ns, notes):
+    """Decode the ParameterEvent messages: one :class:`ParameterChange` per parameter."""
     if not len(series):
-        return [], []
+        return []
     deserialize = _deserializer()
     if deserialize is None:
         notes.append(f'{PARAMETER_EVENTS_TOPIC} not decoded: rclpy is not installed')
-        return [], []
+        return []
     cls = message_class(PARAMETER_EVENT_TYPE)
-    changes, initial, last, changed_nodes = [], [], {}, set()
-    telemetry_ns = int(np.min(joint_log_ns)) if len(joint_log_ns) else None
-    stamps = np.asarray(series.log_time, dtype=np.int64)
-    times = _seconds(stamps, start_ns).tolist()
-    for ns, t, data in sorted(zip(stamps.tolist(), times, series.items),
-                              key=lambda item: item[0]):
+    changes, last = [], {}
+    times = _seconds(series.log_time, start_ns).tolist()
+    for t, data in sorted(zip(times, series.items), key=lambda item: item[0]):
         try:
             event = deserialize(data, cls)
         except Exception as exc:  # rclpy raises bare exceptions on bad CDR
             notes.append(f'{PARAMETER_EVENTS_TOPIC}: a message does not deserialise ({exc}); '
                          f'topic skipped')
-            return [], []
-        if event.node not in changed_nodes and telemetry_ns is not None and \
-                ns <= telemetry_ns and not event.changed_parameters and \
-                not event.deleted_parameters:
-            for parameter in event.new_parameters:
-                value = _parameter_value(parameter.value)
-                initial.append(ParameterChange(float(t), event.node, parameter.name, value,
-                                               'initial'))
-                last[(event.node, parameter.name)] = value
-            continue
-        changed_nodes.add(event.node)
+            return []
         for kind, parameters in (('new', event.new_parameters),
                                  ('changed', event.changed_parameters),
                                  ('deleted', event.deleted_parameters)):
@@ -453,7 +485,7 @@ def _parameter_events(series, start_ns, joint_log_ns, notes):
                     last.pop(key, None)
                 else:
                     last[key] = value
-    return changes, initial
+    return changes
 
 
 def _decode_joints(topic, raw, path):
@@ -471,7 +503,8 @@ def _decode_joints(topic, raw, path):
     return decoded
 
 
-def _joint_series(topic, raw, start_ns, time_base, notes, path):
+def _decode_joints(topic, raw, path):
+    """Return ``(stamp_ns, names, fields)`` of a JointState topic."""
     if len(raw) == 0:
         raise AnalysisError(f'{topic} in {path} holds no message')
     decoded = cdr.decode_joint_rows(raw)
@@ -480,15 +513,14 @@ def _joint_series(topic, raw, start_ns, time_base, notes, path):
             decoded = cdr.decode_joint_items(raw)
         except ValueError as exc:
             raise AnalysisError(f'{topic} in {path}: {exc}') from None
-    stamp_ns, names, fields = decoded
-    if not names:
+    if not decoded[1]:
         raise AnalysisError(f'{topic} in {path}: the JointState messages name no joint')
-    if time_base == 'header' and np.any(stamp_ns != 0):
-        t = _seconds(stamp_ns, start_ns)
-    else:
-        if time_base == 'header':
-            notes.append(f'{topic}: header stamps are zero; using log times')
-        t = _seconds(raw.log_time, start_ns)
+    return decoded
+
+
+def _joint_series(topic, raw, decoded, time, notes):
+    stamp_ns, names, fields = decoded
+    t = time.joint_seconds(raw.log_time, stamp_ns)
     if t.size > 1 and np.any(np.diff(t) < 0):
         order = np.argsort(t, kind='stable')
         t = t[order]

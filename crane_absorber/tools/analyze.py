@@ -79,7 +79,7 @@ def format_table(result, degrees=False):
     """
     angle = _Angles(degrees)
     lines = [f'Bag {result.path}: JointState {result.joint_topic}, {result.duration:.2f} s '
-             f'({result.time_base} time)', '']
+             f'(time: {result.time_description})', '']
     header = (f'{"body":<26} {"role":<16} {"samples":>8} {"peak":>9} {"rms":>9} '
               f'{"env max":>9} {"env mean":>9} {"env final":>9}  dominant Hz (amplitude)')
     lines += [f'Swing ({angle.unit}; envelope = sliding peak of |angle|)', header,
@@ -197,12 +197,11 @@ def _command_lines(result):
 def _parameter_lines(result):
     """Return the report lines of the parameter changes (``/parameter_events``)."""
     changes = result.parameter_changes
-    initial = _initial_lines(result.initial_parameters)
     if not changes:
-        return ['Parameter changes: none recorded'] + initial
+        return ['Parameter changes: none recorded']
     counts = result.parameter_counts()
     lines = [f'Parameter changes: {len(changes)} (' + ', '.join(
-        f'{name} {n}' for name, n in sorted(counts.items())) + ')'] + initial
+        f'{name} {n}' for name, n in sorted(counts.items())) + ')']
     several = len({c.node for c in changes}) > 1
     listed = [c for c in changes if not c.name.startswith(_MIRRORS)]
     for c in listed[:_TABLE_COMMANDS]:
@@ -225,16 +224,6 @@ def _parameter_lines(result):
     return lines
 
 
-def _initial_lines(initial):
-    """Return the line counting the parameters' values at the start of the recording."""
-    if not initial:
-        return []
-    nodes = len({p.node for p in initial})
-    of = f' of {nodes} nodes' if nodes > 1 else ''
-    return [f'  initial values: {len(initial)} parameters{of} at {initial[0].t:.3f} s '
-            f'(not changes; see --json)']
-
-
 def _taken(directory, names):
     """Return the files among ``names`` that already exist in ``directory``."""
     directory = Path(directory)
@@ -244,7 +233,7 @@ def _taken(directory, names):
 
 
 def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, force=False,
-            window=None, peaks=3, length_bins=20, time_base='log', hoist_joint='hoist',
+            window=None, peaks=3, length_bins=20, time_base='auto', hoist_joint='hoist',
             out=None, err=None, degrees=False):
     """
     Analyse one bag and write the requested outputs; return 0, or 1 after ``ERROR:``.
@@ -317,7 +306,8 @@ def main(argv=None):
         prog='analyze', description=__doc__.strip().split('\n\n')[0],
         epilog='Angles are in rad (--degrees: deg in the table and plots; JSON and CSV stay '
                'in rad), lengths in m, frequencies in Hz, times in s since the first message '
-               'of the bag.',
+               'of the bag, in the simulated time of the recording when it differs from the '
+               'log time (see --time-base).',
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('bag', help='bag directory or .mcap file')
     parser.add_argument('--topic', help='JointState topic (default: found automatically)')
@@ -337,9 +327,13 @@ def main(argv=None):
                         help='dominant frequencies per body (default 3)')
     parser.add_argument('--length-bins', type=int, default=20, metavar='N',
                         help='cable-length intervals of the amplitude table (default 20)')
-    parser.add_argument('--time', choices=('log', 'header'), default='log', dest='time_base',
-                        help='time of the JointState samples: log time (default) or header '
-                             'stamps')
+    parser.add_argument('--time-base', '--time', choices=('auto', 'sim', 'log', 'header'),
+                        default='auto', dest='time_base',
+                        help='time axis: auto (default) the simulated time when the bag gives '
+                             'it (/clock, else JointState header stamps that are not the log '
+                             'times, else the simulation diagnostics), else the log time; sim: '
+                             'the simulated time or an error; log: the log time; header: the '
+                             'JointState header stamps')
     parser.add_argument('--hoist-joint', default='hoist', metavar='NAME',
                         help="joint whose position is the cable length (default 'hoist')")
     parser.add_argument('--degrees', action='store_true',

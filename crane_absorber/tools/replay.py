@@ -3,11 +3,15 @@ Replay a recorded run: republish a bag's topics with their original timing, and 
 
 Every recorded topic (or those given with --topics) is published under its recorded name and
 type, with the QoS it was recorded with, at the spacing of the recorded log times divided by
---rate. /clock carries the log time of the messages as they go out (and, during gaps, the
-bag time reached), so nodes started with use_sim_time:=true and Foxglove follow the replayed
-time. A bag that recorded /clock itself is replayed as it is, without a second /clock: the
-replay keeps /clock by default, also with a --topics selection that does not list it;
---no-clock drops it (the recorded /clock too, unless --topics lists it).
+--rate. /clock carries the time of the messages as they go out (and, during gaps, the bag
+time reached), so nodes started with use_sim_time:=true and Foxglove follow the replayed
+time: the recording's simulated time where it differs from the log time (a run at
+real_time_factor 5 without /clock: from the JointState header stamps or the simulation
+diagnostics, as analyze finds it), else the log time; --time-base log keeps the log time.
+The pacing stays on the log time divided by --rate. A bag that recorded /clock itself is
+replayed as it is, without a second /clock: the replay keeps /clock by default, also with a
+--topics selection that does not list it; --no-clock drops it (the recorded /clock too,
+unless --topics lists it).
 
 Usage::
 
@@ -28,7 +32,8 @@ import threading
 import time
 
 from crane_absorber import bags
-from crane_absorber.bags.player import Replay
+from crane_absorber import errors
+from crane_absorber.bags.player import clock_time, Replay
 
 NODE_NAME = 'crane_absorber_replay'
 #: Default --wait-for-acks: seconds the replay waits at the end for subscribers to
@@ -56,7 +61,10 @@ def _positive_float(text):
 
 def _clock_note(player, clock):
     if player.clock_publisher is not None:
-        return ', /clock from the log times'
+        time = player.time
+        if time.base == 'log':
+            return f', /clock from the log times ({time.description})'
+        return f", /clock in the recording's time ({time.summary()})"
     if player.clock_kept:
         return ', /clock as recorded (kept with the --topics selection; --no-clock drops it)'
     if '/clock' in player.topics:
@@ -66,7 +74,7 @@ def _clock_note(player, clock):
 
 def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=None,
             clock=True, delay=0.0, wait_for_subscribers=0.0, wait_for_acks=ACK_TIMEOUT,
-            ros_args=None, stop=None, out=None, err=None):
+            ros_args=None, stop=None, out=None, err=None, time_base='auto'):
     """Check the inputs, replay the bag, print a summary; return 0, or 1 after ``ERROR:``."""
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
@@ -90,6 +98,16 @@ def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=
         problem = _selection_problem(reader, path, topics, start_offset)
         if problem:
             return fail(problem)
+        time = None
+        if clock and '/clock' not in reader.topics:
+            try:
+                time = clock_time(reader, time_base)
+            except errors.AnalysisError as exc:
+                return fail(str(exc))
+            except bags.BagError as exc:
+                return fail(bags.error_message(exc, path, 'replay'))
+            for note in time.notes:
+                print(f'note: {note}', file=err)
         import rclpy
         from rclpy.signals import SignalHandlerOptions
         context = rclpy.Context()
@@ -100,7 +118,7 @@ def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=
             node = rclpy.create_node(NODE_NAME, context=context)
             player = Replay(node, reader, topics=topics or None, rate=rate, loop=loop,
                             start_offset=start_offset, duration=duration, clock=clock,
-                            stop=stop)
+                            stop=stop, time=time or time_base)
             for name, reason in player.skipped.items():
                 print(f'warning: {name} is not replayed: {reason}', file=err)
             if not player.topics:
@@ -198,6 +216,14 @@ def main(argv=None):
                         "bag's own, also when --topics does not list it, else one from the "
                         'log times); with --no-clock a recorded /clock goes out only if '
                         '--topics lists it')
+    parser.add_argument('--time-base', choices=('auto', 'sim', 'log', 'header'),
+                        default='auto',
+                        help='time of a /clock made for a bag without one: auto (default) the '
+                             'simulated time when the bag gives it (JointState header stamps '
+                             'that are not the log times, else the simulation diagnostics), '
+                             'else the log time; sim: the simulated time or an error; log: the '
+                             'log time; header: the JointState header stamps. The pacing is '
+                             'the log time / --rate in every case')
     parser.add_argument('--delay', type=_non_negative_float, default=0.0, metavar='S',
                         help='wait S wall-clock seconds before the first message')
     parser.add_argument('--wait-for-subscribers', type=_non_negative_float, default=0.0,
@@ -220,7 +246,8 @@ def main(argv=None):
                        start_offset=args.start_offset, duration=args.duration,
                        clock=args.clock, delay=args.delay,
                        wait_for_subscribers=args.wait_for_subscribers,
-                       wait_for_acks=args.wait_for_acks, ros_args=['replay'] + argv, stop=stop)
+                       wait_for_acks=args.wait_for_acks, ros_args=['replay'] + argv, stop=stop,
+                       time_base=args.time_base)
     finally:
         for signum, handler in previous.items():
             signal.signal(signum, handler)

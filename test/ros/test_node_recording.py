@@ -282,7 +282,7 @@ def test_kill_9_then_salvage_then_analysis(tmp_path):
     assert payload is not None and result.body('absorber_swing') is not None
     assert payload.samples == counts['/joint_states']
     assert 0.0 < payload.peak <= 0.05 + 1e-6
-    assert result.duration == pytest.approx(
+    assert result.time.log_duration == pytest.approx(       # simulated time: 2x as long
         (last_ns - min(t for _, t, _ in recovered)) * 1e-9, abs=1e-6)
 
 

@@ -18,6 +18,7 @@ import time
 from crane_absorber import bags
 from crane_absorber.bags import player
 import domains
+import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
@@ -347,3 +348,50 @@ def test_a_topic_selection_keeps_the_recorded_clock_unless_no_clock(localhost):
     help_text = subprocess.run([sys.executable, '-m', 'crane_absorber.tools.replay', '--help'],
                                capture_output=True, text=True, cwd=ROOT).stdout
     assert 'keeps /clock' in ' '.join(help_text.split()), help_text
+
+
+# --------------------------------------------------------------------------------------------
+# /clock in simulated time for a bag without one (a run at real_time_factor 5)
+
+
+def test_a_bag_without_clock_gets_its_simulated_time_on_clock(tmp_path, localhost):
+    import sim_time_bag as run5
+    path = run5.write_run(tmp_path / 'rtf5', diagnostics=True, rtf_value='5')
+    log_times = bag_stamps(path, '/joint_states')
+    probe = Probe(59, {'/joint_states': JointState, '/clock': Clock})
+    try:
+        process = start_replay(path, 59, '--rate', 6, '--wait-for-subscribers', 20)
+        out, err = process.communicate(timeout=60)
+        assert process.returncode == 0, err
+        assert probe.wait_for({'/joint_states': len(log_times)}, 10), (out, err)
+        clocks = [clock_ns(m) for _, m in probe.received['/clock']]
+    finally:
+        probe.close()
+    assert "/clock in the recording's time (simulated, from the simulation diagnostics" in out
+    assert clocks == sorted(clocks)
+    # Every message goes out with /clock at its simulated time (5 s per s of log time).
+    simulated = [run5.SIM0_NS + round((ns - run5.WALL0_NS) * run5.RTF) for ns in log_times]
+    assert clocks[0] == simulated[0] and abs(clocks[-1] - simulated[-1]) <= 1000
+    published = np.array(clocks)
+    nearest = np.abs(published[:, None] - np.array(simulated)[None, :]).min(axis=0)
+    assert nearest.max() <= 1000, nearest.max()
+    assert f'/joint_states: {len(log_times)}' in out
+
+
+def test_the_clock_time_base_of_a_bag(tmp_path):
+    import sim_time_bag as run5
+    path = run5.write_run(tmp_path / 'stamped', header='sim')
+    with bags.open_bag(path) as reader:
+        auto = player.clock_time(reader)
+        log = player.clock_time(reader, 'log')
+    assert auto.source == 'header'
+    assert auto.ns(run5.wall_ns(10.0)) == run5.sim_ns(10.0)
+    assert log.base == 'log' and log.ns(run5.wall_ns(10.0)) == run5.wall_ns(10.0)
+    syn.write_bag(tmp_path / 'real_time', duration=5.0)  # sim_time at the log time's pace
+    with bags.open_bag(tmp_path / 'real_time') as reader:
+        assert player.time_base(reader).source == 'diagnostics'
+        assert player.clock_time(reader).base == 'log'
+        assert player.clock_time(reader, 'sim').ns(reader.start_time_ns) == 0
+    none = run5.write_run(tmp_path / 'none')
+    status, _, err = run(none, time_base='sim')
+    assert status == 1 and err.startswith('ERROR: no simulated time'), err
