@@ -185,11 +185,11 @@ def map_figure(panels, path, ncols=2, width=4.8, height=3.8, title=None):
             mesh = axis.contourf(x, y, z, levels=bounds, vmin=low, vmax=high, cmap=cmap)
         else:
             mesh = axis.contourf(x, y, z, levels=levels, cmap=cmap)
-        if low is None and np.ma.count(z):
-            low, high = float(np.ma.min(z)), float(np.ma.max(z))
-        if panel.get('labels', True) and low is not None and high > low \
-                and np.ma.count(z) > 4 and min(z.shape) > 2:
-            _labelled_contours(axis, x, y, z, low, high, log)
+        if panel.get('labels', True) and np.ma.count(z) > 4 and min(z.shape) > 2 \
+                and float(np.ma.max(z)) > float(np.ma.min(z)):
+            # Values of the panel's own range: a panel that a shared scale shows nearly
+            # flat still tells its values.
+            _labelled_contours(axis, x, y, z, float(np.ma.min(z)), float(np.ma.max(z)), log)
         if panel.get('linear') and np.ma.count(z) and \
                 float(np.ma.max(z)) > plotting.SMALL_ANGLE_DEG:
             top = float(np.ma.max(z))

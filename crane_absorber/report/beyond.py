@@ -286,8 +286,9 @@ def design_section(settings, figures):
     if worst_r.size > 1:
         panels = [{'title': f'{strategy}: worst peak reduction over 10-60 m',
                    'x': chart.sizes, 'y': chart.absorber_masses, 'z': w, 'log': False,
-                   'xlabel': 'size h1 allowed, m', 'ylabel': 'absorber mass, kg',
-                   'zlabel': 'reduction', 'levels': 12}
+                   'xlabel': r'size $h_1$ allowed, m', 'ylabel': 'absorber mass, kg',
+                   'zlabel': 'reduction (one scale: compare the two)', 'levels': 12,
+                   'share': 'reduction'}
                   for strategy, w in (('retuned', worst_r), ('frozen', worst_f))]
         path = plots.map_figure(panels, figures / 'beyond_design_worst.png')
         sec.figures.append(path)

@@ -23,6 +23,9 @@ TRI_PENDULUM = 'tri_pendulum'
 SECTION5 = tuning.PAPER_SECTION5
 """The paper's Section 5 design point (mu, d1, f1)."""
 
+OMEGA1_AXIS = r'$n = \omega / \Omega_1$'
+"""The frequency axis of the Case III sweeps."""
+
 NARROW = (0.75, 1.25, (0.85, 1.15))
 """Range and dense part of the Case III sweeps (its tuning band is narrow)."""
 
@@ -191,7 +194,7 @@ def fig11(settings, figures):
     panels = [{'title': 'payload amplitude at omega = Omega1 (mu = 0.05, eta = 10)',
                'curves': curves, 'vlines': vlines, 'xlabel': 'gamma = h1 / h2',
                'ylabel': 'payload amplitude, deg', 'logy': True},
-              runs.sweep_panel(f'frequency response, d2 = {d2:g}', right, 'n = omega / Omega1')]
+              runs.sweep_panel(f'frequency response, d2 = {d2:g}', right, OMEGA1_AXIS)]
     path = runs.plots().line_figure(panels, figures / 'paper_fig11.png',
                                     title=f'Fig 11 analogue: {case_name(TRI_PENDULUM)} tuning '
                                     '(right: nonlinear sweeps, dotted linear)')
@@ -249,7 +252,7 @@ def fig12(settings, figures):
         fixed = {'mu': SECTION5['mu'], 'gamma': gamma, 'eta': eta, 'd1': SECTION5['d1'],
                  'f1': SECTION5['f1']}
         res = runs.steady_map(TRI_PENDULUM, ('n', n), ('d2', d2), fixed, settings)
-        common = {'x': n, 'y': d2, 'logy': True, 'xlabel': r'$n = \omega / \Omega_1$',
+        common = {'x': n, 'y': d2, 'logy': True, 'xlabel': OMEGA1_AXIS,
                   'ylabel': r'$d_2$', 'zlabel': r'$A_1$, deg', 'share': 'A1'}
         linear_panels.append(dict(common, title=f'linear: eta = {eta:g}, gamma = {gamma:.4f}',
                                   z=res.linear_payload * DEG, linear=True))
@@ -329,9 +332,9 @@ def fig13_sweeps(settings, g0, eta0):
         right += runs.frc_curves(res_b, i, f'eta = {e:g}', runs.COLORS[i])
         right += runs.frc_curves(res_b, 5 + i, None, runs.COLORS[i], '--', linear_too=False)
     right += runs.payload_alone_curves(res_b, 10, ':')
-    panels = [runs.sweep_panel(f'eta = 10, gamma = {g0:.4f}', left, 'n = omega / Omega1'),
+    panels = [runs.sweep_panel(f'eta = 10, gamma = {g0:.4f}', left, OMEGA1_AXIS),
               runs.sweep_panel('d2 = 0.04, gamma retuned (solid) / frozen at eta = 10 (dashed)',
-                               right, 'n = omega / Omega1')]
+                               right, OMEGA1_AXIS)]
     return res_a, res_b, panels
 
 
