@@ -409,6 +409,9 @@ class Analysis:
     axis_reductions: Dict[str, Reduction] = field(default_factory=dict)
     #: The recorded parameter changes (``/parameter_events``), by time.
     parameter_changes: List[ParameterChange] = field(default_factory=list)
+    #: The parameters' values at the start of the recording (not changes; see
+    #: :attr:`crane_absorber.bags.telemetry.Telemetry.initial_parameters`).
+    initial_parameters: List[ParameterChange] = field(default_factory=list)
     #: The time axis of every time, duration and frequency here, and why
     #: (:class:`crane_absorber.bags.timebase.TimeBase`); None for a hand-made telemetry.
     time: Optional[object] = None
@@ -489,7 +492,10 @@ class Analysis:
                 'changed': self.parameter_counts(), 'total': len(self.parameter_changes),
                 'list': [{'t': p.t, 'node': p.node, 'name': p.name, 'kind': p.kind,
                           'old': p.old, 'old_known': p.old_known, 'value': p.value}
-                         for p in self.parameter_changes]},
+                         for p in self.parameter_changes],
+                'initial': {'total': len(self.initial_parameters),
+                            'list': [{'t': p.t, 'node': p.node, 'name': p.name,
+                                      'value': p.value} for p in self.initial_parameters]}},
             'rejected': {'total': self.rejected_total,
                          'reports': [{'t': r.t, 'count': r.count, 'total': r.total,
                                       'sources': r.sources, 'last': r.last}
@@ -774,6 +780,7 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
         commands=list(telemetry.commands), rejections=list(telemetry.rejections),
         diagnostics=dict(telemetry.diagnostics), notes=notes, orbit=sway,
         axis_reductions=axis_reductions, parameter_changes=list(telemetry.parameter_changes),
+        initial_parameters=list(getattr(telemetry, 'initial_parameters', ())),
         time=getattr(telemetry, 'time', None))
 
 

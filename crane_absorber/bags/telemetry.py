@@ -129,7 +129,8 @@ class ParameterChange:
     value : object
         The new value, JSON-friendly (bool, int, float, str, list; None when deleted).
     kind : str
-        ``'new'``, ``'changed'`` or ``'deleted'``, as the event lists it.
+        ``'new'``, ``'changed'`` or ``'deleted'``, as the event lists it; ``'initial'`` for
+        the initial values (:attr:`Telemetry.initial_parameters`).
     old : object
         The value before, from an earlier event of the bag (None when not known).
     old_known : bool
@@ -177,6 +178,9 @@ class Telemetry:
     amplitude_axes: Dict[str, AxesSeries] = field(default_factory=dict)
     #: The parameter changes of ``/parameter_events``, by time (see :class:`ParameterChange`).
     parameter_changes: List[ParameterChange] = field(default_factory=list)
+    #: The values of the parameters at the start of the recording (``kind`` 'initial'; see
+    #: :func:`_parameter_events`): not changes, the old values of the first changes.
+    initial_parameters: List[ParameterChange] = field(default_factory=list)
     #: The time axis of every ``t`` and of ``duration``, and why (``time_base`` is its
     #: ``base``: 'sim', 'log' or 'header').
     time: Optional[timebase.TimeBase] = None
@@ -284,9 +288,9 @@ def load(path, joint_topic=None, time_base='auto'):
         namespace = _namespace_of(joint_topic)
         node_topics = _node_topics(topics, namespace)
         amplitude_topics, command_topics, diagnostics_topic = node_topics
+        axes_topics = _axes_topics(topics, namespace)
         events_topic = PARAMETER_EVENTS_TOPIC if PARAMETER_EVENTS_TOPIC in topics and \
             topics[PARAMETER_EVENTS_TOPIC].type == PARAMETER_EVENT_TYPE else None
-        axes_topics = _axes_topics(topics, namespace)
         raw = read_topics(reader, [joint_topic, *amplitude_topics.values(), *command_topics,
                                    *([events_topic] if events_topic else []),
                                    *axes_topics.values(),
@@ -319,12 +323,14 @@ def load(path, joint_topic=None, time_base='auto'):
                                           vectors[:, 0], vectors[:, 1])
     commands, rejections, diagnostics = _commands_and_diagnostics(
         raw, command_topics, diagnostics_topic, type_names, start_ns, notes)
-    parameter_changes = _parameter_changes(raw[events_topic], start_ns, notes) \
-        if events_topic else []
+    parameter_changes, initial_parameters = _parameter_events(
+        raw[events_topic], start_ns, raw[joint_topic].log_time, notes) \
+        if events_topic else ([], [])
     telemetry = Telemetry(str(path), int(start_ns), time.duration, type_names, joints,
                           amplitudes, commands, rejections, diagnostics, namespace, time.base,
                           notes, amplitude_axes=amplitude_axes,
-                          parameter_changes=parameter_changes, time=time)
+                          parameter_changes=parameter_changes,
+                          initial_parameters=initial_parameters, time=time)
     _put_on_axis(telemetry, time)
     return telemetry
 
@@ -455,24 +461,46 @@ def _parameter_value(value):
     return [int.from_bytes(v, 'little') if isinstance(v, bytes) else v for v in python]
 
 
-def _parameter_changes(series, start_ns, notes):
-    """Decode the ParameterEvent messages: one :class:`ParameterChange` per parameter."""
+def _parameter_events(series, start_ns, joint_log_ns, notes):
+    """
+    Decode the ParameterEvent messages: ``(changes, initial)``, one ParameterChange each.
+
+    A node's events that list only new parameters, logged no later than the first
+    JointState message (``joint_log_ns``: its log times) and before any other event of that
+    node, hold its initial values: the snapshot of every parameter the crane_absorber node
+    records when a recording starts, or rclpy's declaration events when the recording
+    started before the node. They are ``initial`` (kind 'initial'), not changes, and give
+    the old values of the first changes.
+    """
     if not len(series):
-        return []
+        return [], []
     deserialize = _deserializer()
     if deserialize is None:
         notes.append(f'{PARAMETER_EVENTS_TOPIC} not decoded: rclpy is not installed')
-        return []
+        return [], []
     cls = message_class(PARAMETER_EVENT_TYPE)
-    changes, last = [], {}
-    times = _seconds(series.log_time, start_ns).tolist()
-    for t, data in sorted(zip(times, series.items), key=lambda item: item[0]):
+    changes, initial, last, changed_nodes = [], [], {}, set()
+    telemetry_ns = int(np.min(joint_log_ns)) if len(joint_log_ns) else None
+    stamps = np.asarray(series.log_time, dtype=np.int64)
+    times = _seconds(stamps, start_ns).tolist()
+    for ns, t, data in sorted(zip(stamps.tolist(), times, series.items),
+                              key=lambda item: item[0]):
         try:
             event = deserialize(data, cls)
         except Exception as exc:  # rclpy raises bare exceptions on bad CDR
             notes.append(f'{PARAMETER_EVENTS_TOPIC}: a message does not deserialise ({exc}); '
                          f'topic skipped')
-            return []
+            return [], []
+        if event.node not in changed_nodes and telemetry_ns is not None and \
+                ns <= telemetry_ns and not event.changed_parameters and \
+                not event.deleted_parameters:
+            for parameter in event.new_parameters:
+                value = _parameter_value(parameter.value)
+                initial.append(ParameterChange(float(t), event.node, parameter.name, value,
+                                               'initial'))
+                last[(event.node, parameter.name)] = value
+            continue
+        changed_nodes.add(event.node)
         for kind, parameters in (('new', event.new_parameters),
                                  ('changed', event.changed_parameters),
                                  ('deleted', event.deleted_parameters)):
@@ -485,22 +513,7 @@ def _parameter_changes(series, start_ns, notes):
                     last.pop(key, None)
                 else:
                     last[key] = value
-    return changes
-
-
-def _decode_joints(topic, raw, path):
-    """Return ``(stamp_ns, names, fields)`` of a JointState topic."""
-    if len(raw) == 0:
-        raise AnalysisError(f'{topic} in {path} holds no message')
-    decoded = cdr.decode_joint_rows(raw)
-    if decoded is None:
-        try:
-            decoded = cdr.decode_joint_items(raw)
-        except ValueError as exc:
-            raise AnalysisError(f'{topic} in {path}: {exc}') from None
-    if not decoded[1]:
-        raise AnalysisError(f'{topic} in {path}: the JointState messages name no joint')
-    return decoded
+    return changes, initial
 
 
 def _decode_joints(topic, raw, path):

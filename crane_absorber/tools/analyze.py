@@ -197,11 +197,12 @@ def _command_lines(result):
 def _parameter_lines(result):
     """Return the report lines of the parameter changes (``/parameter_events``)."""
     changes = result.parameter_changes
+    initial = _initial_lines(result.initial_parameters)
     if not changes:
-        return ['Parameter changes: none recorded']
+        return ['Parameter changes: none recorded'] + initial
     counts = result.parameter_counts()
     lines = [f'Parameter changes: {len(changes)} (' + ', '.join(
-        f'{name} {n}' for name, n in sorted(counts.items())) + ')']
+        f'{name} {n}' for name, n in sorted(counts.items())) + ')'] + initial
     several = len({c.node for c in changes}) > 1
     listed = [c for c in changes if not c.name.startswith(_MIRRORS)]
     for c in listed[:_TABLE_COMMANDS]:
@@ -222,6 +223,16 @@ def _parameter_lines(result):
             left.append(f'{mirrored} of the read-only {_MIRRORS}* mirrors')
         lines.append(f'  ... {" and ".join(left)} (see --json)')
     return lines
+
+
+def _initial_lines(initial):
+    """Return the line counting the parameters' values at the start of the recording."""
+    if not initial:
+        return []
+    nodes = len({p.node for p in initial})
+    of = f' of {nodes} nodes' if nodes > 1 else ''
+    return [f'  initial values: {len(initial)} parameters{of} at {initial[0].t:.3f} s '
+            f'(not changes; see --json)']
 
 
 def _taken(directory, names):
