@@ -463,6 +463,7 @@ class CraneAbsorberNode(Node):
         self._meter = RateMeter()
         self._work_sum = self._work_max = 0.0
         self._work_ticks = 0
+        self._ticks = 0                          # timer ticks since the start
         self._last_overruns = 0
         self._steps_last_tick = 0
         self._commands = commands.Mailbox()      # the latest command of each topic
@@ -522,6 +523,7 @@ class CraneAbsorberNode(Node):
         work = time.perf_counter() - start
         self._work_sum += work
         self._work_ticks += 1
+        self._ticks += 1
         if work > self._work_max:
             self._work_max = work
 
@@ -722,6 +724,7 @@ class CraneAbsorberNode(Node):
             'dropped_time': f'{pacer.dropped_time:.6g}',
             'clock_jumps_back': str(pacer.clock_jumps),
             'loop_rate': f"{s['loop_rate']:g}",
+            'ticks': str(self._ticks),
             'steps_last_tick': str(self._steps_last_tick),
             'tick_work_mean_ms': f'{mean * 1e3:.4g}',
             'tick_work_max_ms': f'{self._work_max * 1e3:.4g}',

@@ -117,7 +117,7 @@ def test_every_topic_at_its_rate_with_its_content(ros):
         assert status.hardware_id == '/crane_absorber'
         keys[status.name.split(': ')[1]] = {kv.key for kv in status.values}
     assert {'simulation', 'inputs', 'amplitude', 'numerics', 'tuning', 'recording'} <= set(keys)
-    assert {'real_time_factor_achieved', 'overruns', 'sim_time'} <= keys['simulation']
+    assert {'real_time_factor_achieved', 'overruns', 'sim_time', 'ticks'} <= keys['simulation']
     assert {'rejected_commands'} <= keys['inputs']
     assert {'limit.payload_amplitude', 'limit.absorber_amplitude'} <= keys['amplitude']
     assert {'divergences', 'state_finite'} <= keys['numerics']
@@ -126,6 +126,8 @@ def test_every_topic_at_its_rate_with_its_content(ros):
     assert status.level == DiagnosticStatus.OK and values['state_finite'] == 'True'
     _, values = latest_status(diagnostics, 'simulation')
     assert float(values['real_time_factor_achieved']) == pytest.approx(1.0, rel=0.3)
+    _, before = status_values(diagnostics[-2], 'simulation')
+    assert 0 < int(before['ticks']) < int(values['ticks'])     # counted since the start
     assert values['command_inbox'] == ('arrival flags' if kernels.available()
                                        else 'every topic polled every tick')
 
