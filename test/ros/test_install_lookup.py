@@ -26,7 +26,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 PACKAGE = 'crane_absorber'
 # Only for a tool that would touch DDS before parsing --help; keeps it off other tests' domains.
-ROS_DOMAIN_ID = '229'
+ROS_DOMAIN_ID = '9'
 HELP_TIMEOUT_S = 60.0
 COLCON_TIMEOUT_S = 120.0
 

@@ -2,7 +2,7 @@
 Start-up overrides and the parameter views of the node (issue 9, items 3 and 12).
 
 The checks of ``crane_absorber.ros.overrides`` run without ROS; the node tests run in-process
-on their own ROS domains (90-92, shifted by CRANE_TEST_DOMAIN_SHIFT), localhost only.
+on their own ROS domains (74-75, see ``domains``), localhost only.
 """
 
 import os
@@ -131,7 +131,7 @@ def get(ros, names):
 
 
 def test_undeclared_overrides_stop_the_node(ros_on):
-    ros = ros_on(90)
+    ros = ros_on(74)
     with pytest.raises(ConfigError, match=r'^parameter paylod\.mass: not a parameter'):
         ros.start(**{'paylod.mass': 6000.0})
     with pytest.raises(ConfigError, match=r'^parameter absorber\.mass: '):
@@ -139,7 +139,7 @@ def test_undeclared_overrides_stop_the_node(ros_on):
 
 
 def test_tuning_active_parameters_show_the_absorber_in_use(ros_on):
-    ros = ros_on(91)
+    ros = ros_on(75)
     node = ros.start(**{'tuning.mode': 'den_hartog', 'tuning.mass_speed': 10.0,
                         'hoist.target_length': 30.0, 'hoist.max_speed': 10.0,
                         'hoist.max_acceleration': 10.0, 'real_time_factor': 20.0})

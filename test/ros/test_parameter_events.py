@@ -1,5 +1,5 @@
 """
-Parameter changes in the node's bag, from a real recording (domain 84).
+Parameter changes in the node's bag, from a real recording (domain 73).
 
 A ``tuning.mode`` change by the SetParameters service (what ``ros2 param set`` calls) while
 the node records is in its bag as the ``rcl_interfaces/msg/ParameterEvent`` that rclpy
@@ -32,7 +32,7 @@ def analyze(*args):
     return status, out.getvalue(), err.getvalue()
 
 
-@domain(84)
+@domain(73)
 def test_a_parameter_set_while_recording_is_in_the_bag_and_in_analyze(ros, tmp_path):
     events = ros.collect(ParameterEvent, '/parameter_events')
     node = ros.start(real_time_factor=5.0, **{'record.enabled': True,

@@ -1,5 +1,5 @@
 """
-A real recording at real_time_factor 5 analysed in simulated time (domain 93, localhost only).
+A real recording at real_time_factor 5 analysed in simulated time (domain 76, localhost only).
 
 ``sim --ros-args -p record.enabled:=true -p real_time_factor:=5.0`` (the default 20 m crane,
 no /clock: its messages are stamped and logged with the wall clock) records until its
@@ -28,7 +28,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 import domains  # noqa: E402 (test helper module)
 
 REPO = Path(__file__).resolve().parents[2]
-DOMAIN = 93
+DOMAIN = 76
 RTF = 5.0
 SIMULATED = 90.0          # s of simulated time recorded: 10 swing periods
 TIMEOUT = 120.0           # guards against hangs only
