@@ -7,7 +7,9 @@ that wants "any refusal of crane_absorber" catches that one class. The tree::
     CraneAbsorberError
     ├── ModelError (ValueError)              an invalid crane, absorber or study input
     │   ├── ParameterError                   one named value outside what is allowed
-    │   └── TuningError                      a tuning rule that has no answer here
+    │   │   └── BagOptionError               ... of the bag layer (a BagError too)
+    │   ├── TuningError                      a tuning rule that has no answer here
+    │   └── SignalError                      a sampled record an estimator cannot use
     ├── IntegrationError (RuntimeError)
     │   └── DivergenceError                  non-finite or runaway state
     ├── BagError                             the bag layer (reading, writing, salvage)
@@ -15,16 +17,25 @@ that wants "any refusal of crane_absorber" catches that one class. The tree::
     │   ├── CorruptBagError
     │   │   └── UnfinishedBagError           no footer: the recorder was killed; salvage it
     │   ├── UnsupportedBagError, MessageTypeError, TopicError
+    │   ├── CdrError (ValueError)            a message that is not plain CDR, or cut short
     │   ├── BagWriteError                    disk full, I/O error (``errno`` kept)
     │   └── RecorderError                    the recorder cannot start or go on
     ├── AnalysisError                        a bag that holds nothing to analyse
     │   └── NoJointStateError
     ├── ConfigError                          the node or a command cannot start with its settings
+    │   ├── OverrideError, ConfigFileError (ValueError)   a parameter or config file refused
+    │   └── MissingDependencyError (RuntimeError)         an optional package not installed
     ├── StudyError                           a study that cannot run to its end
     │   ├── ChunkError                       one chunk of a study failed (names the point)
     │   │   └── ChunkDivergenceError         ... by a divergence (a DivergenceError too)
     │   └── ClusterError                     no Dask cluster to run on (start or connect)
-    └── InputError                           a command-line input that cannot be used
+    ├── InputError                           a command-line input that cannot be used
+    ├── ChildDied                            the retune child process ended before answering
+    └── RetunePending                        a background retune value not ready yet (no failure)
+
+Every exception class of the package is defined here (the modules that raise one import it,
+and the old names, e.g. ``crane_absorber.live.child.ChildDied``, are these same classes);
+``test/test_error_tree.py`` checks that, and that nothing public raises a builtin exception.
 
 The command-line tools print every one of them as one ``ERROR: <message>`` line and exit
 with status 1 (2 for argument syntax, from argparse); see ``crane_absorber.tools``.
@@ -116,6 +127,15 @@ class TuningError(ModelError):
     def __reduce__(self):
         """Pickle with the constructor's arguments (raised in a worker process)."""
         return type(self), (self.name, self.value, self.reason)
+
+
+class SignalError(ModelError):
+    """
+    A sampled record (times and values) that an amplitude estimator cannot use.
+
+    Mismatched shapes, a non-finite sample, time going back, too few samples, or a part
+    missing (the swing rate, the span to select); the message names the samples.
+    """
 
 
 # --- integration --------------------------------------------------------------------------
@@ -212,6 +232,23 @@ class RecorderError(BagError):
     """A recorder request is not possible in its current state."""
 
 
+class BagOptionError(ParameterError, BagError):
+    """
+    An option of the bag layer outside what is allowed: a QoS profile, a chunk size, a time.
+
+    A :class:`ParameterError` (so a ``ValueError``, with ``name``, ``value`` and ``allowed``)
+    and a :class:`BagError`.
+    """
+
+
+class CdrError(BagError, ValueError):
+    """
+    A message that cannot be read or written as plain CDR.
+
+    Not CDR (a bad encapsulation header), cut short, or a field type without a CDR writer.
+    """
+
+
 # --- analysis, configuration, command line -----------------------------------------------
 
 
@@ -229,6 +266,22 @@ class ConfigError(CraneAbsorberError):
 
 class InputError(CraneAbsorberError):
     """A command-line input that cannot be used (printed as ``ERROR: ...``, exit 1)."""
+
+
+class OverrideError(ConfigError, ValueError):
+    """
+    A parameter override that cannot apply; the message starts with ``parameter NAME:``.
+
+    Raised by :mod:`crane_absorber.ros.overrides` (also importable from there).
+    """
+
+
+class ConfigFileError(ConfigError, ValueError):
+    """A config file of ``sim`` that cannot be used; the message says why."""
+
+
+class MissingDependencyError(ConfigError, RuntimeError):
+    """An optional package that an asked-for feature needs is not installed (e.g. numba)."""
 
 
 # --- studies on many cores ----------------------------------------------------------------
@@ -279,6 +332,17 @@ class ChunkDivergenceError(ChunkError, DivergenceError):
 
 class ClusterError(StudyError):
     """No Dask cluster to run on: it cannot be started, reached, or lost every worker."""
+
+
+# --- the live loop's background work ------------------------------------------------------
+
+
+class ChildDied(CraneAbsorberError):
+    """The child process ended (or could not start) before it answered."""
+
+
+class RetunePending(CraneAbsorberError):
+    """A grid value is being computed in the background: ask again later (not a failure)."""
 
 
 # --- validators ---------------------------------------------------------------------------
