@@ -18,12 +18,7 @@ import struct
 import subprocess
 import sys
 
-from crane_absorber.errors import CraneAbsorberError, ModelError
-
-
-class ChildDied(CraneAbsorberError):
-    """The child process ended (or could not start) before it answered."""
-
+from crane_absorber.errors import ChildDied, ModelError
 
 _LENGTH = struct.Struct('>Q')
 

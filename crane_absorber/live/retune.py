@@ -15,7 +15,7 @@ import sys
 import threading
 
 from crane_absorber import cases
-from crane_absorber.errors import CraneAbsorberError, ModelError
+from crane_absorber.errors import ModelError, RetunePending
 from crane_absorber.live.child import Child, ChildDied
 
 RETUNE_FAILURES = (ModelError, ValueError, ArithmeticError)
@@ -32,10 +32,6 @@ PREFETCH_LIMIT = 200
 
 CHILD_PROCESS = True
 """Whether a :class:`RetuneWorker` computes in a child process by default (else its thread)."""
-
-
-class RetunePending(CraneAbsorberError):
-    """A grid value is being computed in the background: ask again later (not a failure)."""
 
 
 class RetuneWorker:

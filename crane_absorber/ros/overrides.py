@@ -17,7 +17,7 @@ import math
 import re
 
 from crane_absorber import cases
-from crane_absorber.errors import ConfigError, ParameterError, shown
+from crane_absorber.errors import ConfigError, OverrideError, ParameterError, shown
 from crane_absorber.live import settings as table
 import yaml
 
@@ -42,10 +42,6 @@ class Override(namedtuple('Override', 'name value ros_type source')):
     ``DOUBLE_ARRAY``, ...), ``source`` where it comes from, for a message (``the command line
     (-p payload.mass:=abc)``, ``parameters file ./x.yaml``, ``config .../default.yaml``).
     """
-
-
-class OverrideError(ConfigError, ValueError):
-    """An override that cannot apply; the message starts with ``parameter NAME:``."""
 
 
 class RosArguments(namedtuple('RosArguments', 'params namespace node_name')):
