@@ -31,7 +31,7 @@ import sys
 import tempfile
 
 from crane_absorber import cases
-from crane_absorber.errors import ConfigError
+from crane_absorber.errors import ConfigError, ConfigFileError
 from crane_absorber.live import settings as live_settings
 from crane_absorber.ros import overrides
 import yaml
@@ -39,10 +39,6 @@ import yaml
 
 PACKAGE = 'crane_absorber'
 DEFAULT_CONFIG = 'default'
-
-
-class ConfigFileError(ConfigError, ValueError):
-    """A config file that cannot be used; the message says why."""
 
 
 def config_dirs():
