@@ -42,6 +42,8 @@ def figure(output, key):
     return found.group(1)
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_a_short_soak_reports_its_figures_and_a_complete_bag(tmp_path):
     done = soak('--sim-duration', '20', '--warm-up', '5', '--sample-period', '1',
                 '--out', str(tmp_path / 'bags'))
@@ -85,6 +87,7 @@ def test_bad_options_are_refused_with_one_error_line(args, says):
     assert says in line, done.stderr
 
 
+@pytest.mark.dds
 def test_a_node_that_does_not_start_is_a_fail(tmp_path):
     config = tmp_path / 'bad.yaml'
     config.write_text('/**:\n  ros__parameters:\n    step: -1.0\n')
