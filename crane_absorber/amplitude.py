@@ -25,8 +25,9 @@ one peak finder of the steady-state studies.
 
 Non-finite samples are skipped and counted by the streaming estimators (``skipped``), so a
 glitch never poisons a running estimate; the offline functions reject them with a
-`ValueError` (a :class:`crane_absorber.errors.ParameterError` for a bad argument) naming the
-first bad index or the value. Only numpy is needed.
+:class:`crane_absorber.errors.SignalError` (a :class:`crane_absorber.errors.ParameterError`
+for a bad argument; both are ``ValueError``) naming the first bad index or the value. Only
+numpy is needed.
 """
 
 from collections import deque
@@ -34,7 +35,7 @@ import math
 import operator
 
 from crane_absorber.errors import check_choice, check_positive, check_positive_int
-from crane_absorber.errors import ParameterError
+from crane_absorber.errors import ParameterError, SignalError
 import numpy as np
 
 #: Default bound on the samples a windowed estimator keeps (about 110 bytes each).
@@ -128,7 +129,7 @@ class _Estimator:
             self.skipped += 1
             return None
         if t < self._t_last:
-            raise ValueError(
+            raise SignalError(
                 f'sample time t = {t!r} s is before the previous sample time '
                 f'{self._t_last!r} s; call reset() when the simulation time restarts')
         if self._t_last == -math.inf:
@@ -328,7 +329,7 @@ class EnergyEnvelope(_Estimator):
     def update_many(self, t, angle, rate=None):
         """Feed samples and return the estimate after each one, rad (vectorised)."""
         if rate is None:
-            raise ValueError('EnergyEnvelope needs the swing rate, got rate=None')
+            raise SignalError('EnergyEnvelope needs the swing rate, got rate=None')
         t, angle, rate = np.broadcast_arrays(*(np.asarray(a, float) for a in (t, angle, rate)))
         t, angle, rate = t.ravel(), angle.ravel(), rate.ravel()
         valid = np.isfinite(t) & np.isfinite(angle) & np.isfinite(rate)
@@ -344,10 +345,10 @@ class EnergyEnvelope(_Estimator):
 
 
 def _finite(name, values):
-    """Raise ValueError naming the first non-finite element of values."""
+    """Raise SignalError naming the first non-finite element of values."""
     bad = np.flatnonzero(~np.isfinite(values))
     if bad.size:
-        raise ValueError(f'{name}[{bad[0]}] = {float(values[bad[0]])!r} is not finite')
+        raise SignalError(f'{name}[{bad[0]}] = {float(values[bad[0]])!r} is not finite')
 
 
 def _record(t, x, min_samples=1):
@@ -355,17 +356,17 @@ def _record(t, x, min_samples=1):
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
     if t.ndim != 1 or x.shape != t.shape:
-        raise ValueError(f't and x must be 1-D of the same length, got shapes {t.shape} and '
-                         f'{x.shape}')
+        raise SignalError(f't and x must be 1-D of the same length, got shapes {t.shape} and '
+                          f'{x.shape}')
     if t.size < min_samples:
-        raise ValueError(f'need at least {min_samples} samples, got {t.size}')
+        raise SignalError(f'need at least {min_samples} samples, got {t.size}')
     _finite('t', t)
     _finite('x', x)
     back = np.flatnonzero(np.diff(t) < 0.0)
     if back.size:
         i = back[0] + 1
-        raise ValueError(f't must not decrease, got t[{i}] = {float(t[i])!r} s after '
-                         f't[{i - 1}] = {float(t[i - 1])!r} s')
+        raise SignalError(f't must not decrease, got t[{i}] = {float(t[i])!r} s after '
+                          f't[{i - 1}] = {float(t[i - 1])!r} s')
     return t, x
 
 
@@ -413,8 +414,8 @@ def _select(t, x, t_start):
     """Return the samples at or after t_start (s), at least two of them."""
     keep = t >= t_start
     if np.count_nonzero(keep) < 2 or t[keep][-1] <= t[keep][0]:
-        raise ValueError(f't_start = {t_start!r} s leaves fewer than two distinct sample '
-                         f'times of the record [{float(t[0])!r}, {float(t[-1])!r}] s')
+        raise SignalError(f't_start = {t_start!r} s leaves fewer than two distinct sample '
+                          f'times of the record [{float(t[0])!r}, {float(t[-1])!r}] s')
     return t[keep], x[keep]
 
 
@@ -482,18 +483,16 @@ def steady_amplitude(t, x, period=None, periods=3, t_start=None, method='max_abs
     whole periods.
 
     """
-    methods = ('max_abs', 'half_range', 'rms')
-    if method not in methods:
-        raise ValueError(f'method must be one of {methods}, got {method!r}')
+    check_choice('method', method, ('max_abs', 'half_range', 'rms'))
     t, x = _record(t, x, min_samples=2)
     if (t_start is None) == (period is None):
-        raise ValueError(f'give either t_start or period, got t_start={t_start!r} and '
-                         f'period={period!r}')
+        raise SignalError(f'give either t_start or period, got t_start={t_start!r} and '
+                          f'period={period!r}')
     if t_start is None:
         span = check_positive('period', period) * check_positive('periods', periods)
         if t[-1] - t[0] < span * (1.0 - _AGE_TOLERANCE):
-            raise ValueError(f'record of {float(t[-1] - t[0])!r} s is shorter than '
-                             f'periods * period = {span!r} s')
+            raise SignalError(f'record of {float(t[-1] - t[0])!r} s is shorter than '
+                              f'periods * period = {span!r} s')
         t_start = t[-1] - span * (1.0 + _AGE_TOLERANCE)
     t, x = _select(t, x, float(t_start))
     if method == 'max_abs':
@@ -528,7 +527,7 @@ def hilbert_envelope(x):
     """
     x = np.asarray(x, dtype=float)
     if x.ndim != 1 or x.size == 0:
-        raise ValueError(f'x must be 1-D with at least one sample, got shape {x.shape}')
+        raise SignalError(f'x must be 1-D with at least one sample, got shape {x.shape}')
     _finite('x', x)
     n = x.size
     weight = np.zeros(n)
