@@ -12,6 +12,7 @@ those of ``rclpy.serialization.deserialize_message`` (checked in the tests).
 
 import struct
 
+from crane_absorber.errors import CdrError
 import numpy as np
 
 
@@ -22,7 +23,7 @@ class _Cdr:
 
     def __init__(self, data):
         if len(data) < 4 or data[0] != 0 or data[1] not in (0, 1):
-            raise ValueError('not a plain CDR message (bad encapsulation header)')
+            raise CdrError('not a plain CDR message (bad encapsulation header)')
         self.data = data
         self.pos = 4
         self.end = '<' if data[1] == 1 else '>'
@@ -72,8 +73,8 @@ def parse_joint_state(data):
 
     Raises
     ------
-    ValueError
-        The bytes are not a JointState in plain CDR.
+    crane_absorber.errors.CdrError
+        The bytes are not a JointState in plain CDR (a ``ValueError`` too).
 
     """
     try:
@@ -86,7 +87,7 @@ def parse_joint_state(data):
         velocity = cursor.float64s()
         effort = cursor.float64s()
     except (struct.error, IndexError) as exc:
-        raise ValueError(f'truncated JointState message: {exc}') from None
+        raise CdrError(f'truncated JointState message: {exc}') from None
     return sec * 1_000_000_000 + nanosec, frame_id, names, position, velocity, effort
 
 
@@ -209,7 +210,7 @@ def decode_float64(raw):
     values = np.empty(len(raw))
     for i, data in enumerate(raw.items):
         if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
-            raise ValueError('not a plain CDR Float64 message')
+            raise CdrError('not a plain CDR Float64 message')
         values[i] = struct.unpack_from('<d' if data[1] == 1 else '>d', data, 4)[0]
     return values
 
@@ -230,5 +231,5 @@ def decode_vector3_stamped(raw):
             cursor.align(8)
             values[i] = struct.unpack_from(cursor.end + '3d', data, cursor.pos)
         except struct.error:
-            raise ValueError('not a plain CDR Vector3Stamped message (too short)') from None
+            raise CdrError('not a plain CDR Vector3Stamped message (too short)') from None
     return values

@@ -3,8 +3,11 @@ QoS profiles as rosbag2 version 9 writes them (``offered_qos_profiles``).
 
 A profile is a dict of the policy names (``keep_last``, ``reliable`` ...), the depth and
 the durations as ``{'sec', 'nsec'}``; rmw's 'unspecified' duration 0 is written as infinite,
-as DDS offers it.
+as DDS offers it. A value outside what rosbag2 writes raises
+:class:`~crane_absorber.errors.BagOptionError` (a ``ValueError``).
 """
+
+from crane_absorber.errors import BagOptionError
 
 #: rmw's RMW_DURATION_INFINITE, as rosbag2 writes it.
 _INFINITE_NS = 0x7FFFFFFFFFFFFFFF
@@ -34,7 +37,7 @@ def _policy_name(value, names, policy):
         if isinstance(number, int) and 0 <= number < len(names) and names[number]:
             return names[number]
     allowed = [n for n in names if n]
-    raise ValueError(f'QoS {policy} {value!r} is not one of {allowed}')
+    raise BagOptionError(f'QoS {policy}', value, f'one of {allowed}')
 
 
 def _duration_dict(value, policy):
@@ -43,13 +46,14 @@ def _duration_dict(value, policy):
         try:
             nanoseconds = int(value['sec']) * 1_000_000_000 + int(value['nsec'])
         except (KeyError, TypeError, ValueError):
-            raise ValueError(f'QoS {policy} {value!r} needs integer sec and nsec') from None
+            raise BagOptionError(f'QoS {policy}', value,
+                                 "a duration {'sec': integer, 'nsec': integer}") from None
     else:
         nanoseconds = getattr(value, 'nanoseconds', value)
         if not isinstance(nanoseconds, int):
-            raise ValueError(f'QoS {policy} {value!r} is not a duration')
+            raise BagOptionError(f'QoS {policy}', value, 'a duration (integer ns or a Duration)')
     if nanoseconds < 0:
-        raise ValueError(f'QoS {policy} {value!r} is negative')
+        raise BagOptionError(f'QoS {policy}', value, 'a duration >= 0')
     if nanoseconds == 0 or nanoseconds >= _INFINITE_NS:
         nanoseconds = _INFINITE_NS
     return {'sec': nanoseconds // 1_000_000_000, 'nsec': nanoseconds % 1_000_000_000}
@@ -72,7 +76,8 @@ def qos_profile_dict(profile=None):
     if isinstance(profile, dict):
         unknown = set(profile) - set(DEFAULT_QOS)
         if unknown:
-            raise ValueError(f'unknown QoS keys {sorted(unknown)}; allowed: {list(DEFAULT_QOS)}')
+            raise BagOptionError('QoS profile keys', sorted(unknown),
+                                 f'keys among {list(DEFAULT_QOS)}')
         merged = dict(DEFAULT_QOS, **profile)
 
         def get(key):
@@ -82,7 +87,7 @@ def qos_profile_dict(profile=None):
             return getattr(profile, key)
     depth = int(get('depth'))
     if depth < 0:
-        raise ValueError(f'QoS depth {depth} is negative')
+        raise BagOptionError('QoS depth', depth, 'an integer >= 0')
     return {
         'history': _policy_name(get('history'), _HISTORY, 'history'),
         'depth': depth,

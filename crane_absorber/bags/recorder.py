@@ -39,7 +39,7 @@ from crane_absorber.bags.qos import qos_profile_dict
 from crane_absorber.bags.schema import normalize_type_name, serialize, type_name_of
 from crane_absorber.bags.writer import BagWriter, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD
 from crane_absorber.errors import (  # noqa: F401 (RecorderError re-exported)
-    BagError, BagExistsError, BagWriteError, RecorderError, TopicError,
+    BagError, BagExistsError, BagOptionError, BagWriteError, RecorderError, TopicError,
 )
 
 __all__ = ['Recorder', 'RecorderError', 'RecorderStats', 'IDLE', 'RECORDING', 'ERROR']
@@ -123,7 +123,7 @@ class Recorder:
                  chunk_size=DEFAULT_CHUNK_SIZE, flush_period=DEFAULT_FLUSH_PERIOD,
                  compression=None, writer_factory=BagWriter, min_free_bytes=None):
         if not isinstance(queue_size, int) or queue_size < 1:
-            raise ValueError(f'queue_size {queue_size!r} must be an integer >= 1')
+            raise BagOptionError('queue_size', queue_size, 'an integer >= 1')
         self._queue_size = queue_size
         self._name_prefix = re.sub(r'[^A-Za-z0-9_-]', '_', str(name_prefix)).strip('_') or 'bag'
         self._min_free = MIN_FREE_BYTES if min_free_bytes is None else int(min_free_bytes)
@@ -278,7 +278,7 @@ class Recorder:
 
     def _serialize(self, topic, msg, stamp_ns):
         if not isinstance(stamp_ns, int) or stamp_ns < 0:
-            raise ValueError(f'stamp_ns {stamp_ns!r} must be an integer >= 0 ns')
+            raise BagOptionError('stamp_ns', stamp_ns, 'an integer >= 0 ns')
         declared = self._topics.get(topic)
         if isinstance(msg, (bytes, bytearray)):
             if declared is None:

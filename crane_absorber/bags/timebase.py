@@ -32,7 +32,7 @@ import math
 import struct
 from typing import List, Optional
 
-from crane_absorber.errors import AnalysisError, shown
+from crane_absorber.errors import AnalysisError, CdrError, shown
 import numpy as np
 
 MODES = ('auto', 'sim', 'log', 'header')
@@ -390,8 +390,8 @@ def clock_values(raw):
 
     Raises
     ------
-    ValueError
-        A message is not a plain CDR Clock.
+    crane_absorber.errors.CdrError
+        A message is not a plain CDR Clock (a ``ValueError`` too).
 
     """
     values = np.empty(len(raw), dtype=np.int64)
@@ -408,7 +408,7 @@ def header_stamps(raw):
 def _stamp(data):
     """Return the builtin_interfaces/Time at the start of a plain CDR message, ns."""
     if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
-        raise ValueError('not a plain CDR message with a time first')
+        raise CdrError('not a plain CDR message with a time first')
     sec, nanosec = struct.unpack_from('<iI' if data[1] == 1 else '>iI', data, 4)
     return sec * 1_000_000_000 + nanosec
 
@@ -507,5 +507,5 @@ def _string(data, pos, order):
     if length == 0:
         return pos, ''
     if pos + length > len(data):
-        raise ValueError('string past the end')
+        raise CdrError('string past the end')
     return pos + length, data[pos:pos + length - 1].decode('utf-8', 'replace')

@@ -53,7 +53,8 @@ from crane_absorber.bags.schema import (
     message_definition, MESSAGE_ENCODING, normalize_type_name, PROFILE, SCHEMA_ENCODING,
     serializer, type_description_hash, type_name_of,
 )
-from crane_absorber.errors import BagError, BagExistsError, BagWriteError, TopicError
+from crane_absorber.errors import BagError, BagExistsError, BagOptionError, BagWriteError
+from crane_absorber.errors import TopicError
 import mcap
 from mcap.writer import CompressionType, Writer
 import yaml
@@ -178,7 +179,7 @@ def _compression(name):
     choices = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
                'none': CompressionType.NONE}
     if name not in choices:
-        raise ValueError(f'compression {name!r} is not one of {sorted(choices)}')
+        raise BagOptionError('compression', name, f'one of {sorted(choices)}')
     return choices[name]
 
 
@@ -223,9 +224,9 @@ class BagWriter:
                  clock=time.monotonic, custom_data=None, file_name=None, exist_ok=False,
                  metadata_file=True, lock=True):
         if not isinstance(chunk_size, int) or chunk_size < 1024:
-            raise ValueError(f'chunk_size {chunk_size!r} must be an integer >= 1024 bytes')
+            raise BagOptionError('chunk_size', chunk_size, 'an integer >= 1024 bytes')
         if not flush_period > 0:
-            raise ValueError(f'flush_period {flush_period!r} must be > 0 s')
+            raise BagOptionError('flush_period', flush_period, 'a number > 0 s')
         self.path = Path(path)
         self.flush_period = float(flush_period)
         self.custom_data = dict(custom_data or {})
@@ -463,7 +464,7 @@ class BagWriter:
         if entry is None:
             raise TopicError(f'topic {topic!r} is not registered; call add_topic first')
         if not isinstance(log_time_ns, int) or log_time_ns < 0:
-            raise ValueError(f'log_time_ns {log_time_ns!r} must be an integer >= 0 ns')
+            raise BagOptionError('log_time_ns', log_time_ns, 'an integer >= 0 ns')
         if isinstance(message, (bytes, bytearray, memoryview)):
             data = bytes(message)
         else:

@@ -62,5 +62,6 @@ def test_qos_profile_from_rclpy_and_dict():
     assert bags.qos_profile_dict({'depth': 1})['depth'] == 1
     with pytest.raises(ValueError, match='reliability'):
         bags.qos_profile_dict({'reliability': 'sometimes'})
-    with pytest.raises(ValueError, match='unknown QoS keys'):
+    with pytest.raises(ValueError, match=r"QoS profile keys = \['speed'\]") as refused:
         bags.qos_profile_dict({'speed': 1})
+    assert isinstance(refused.value, bags.BagError)
