@@ -25,6 +25,7 @@ an rmw that has no such callback, every topic is polled every tick as before.
 
 import ctypes
 
+from crane_absorber.errors import MissingDependencyError
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.type_support import check_is_valid_msg_type
 
@@ -116,7 +117,7 @@ class Inbox:
 
             self._mark = arrival.mark_address()
             if flags and self._mark is None:
-                raise RuntimeError('arrival flags need numba (crane_absorber.kernels)')
+                raise MissingDependencyError('arrival flags need numba (crane_absorber.kernels)')
         if self._mark is not None:
             self.flags = bytearray(FLAG_SLOTS)
             _FLAG_BUFFERS.append(self.flags)

@@ -14,10 +14,13 @@ serialiser's buffer held there (it does not clear it). The tests compare the two
 byte outside the padding.
 
 :class:`Writer` writes a message from its type description (the templates are made from
-messages whose numbers to fill are set to their :func:`sentinel`).
+messages whose numbers to fill are set to their :func:`sentinel`). What cannot be written
+or cut into a template raises :class:`~crane_absorber.errors.CdrError` (a ``ValueError``).
 """
 
 import struct
+
+from crane_absorber.errors import CdrError
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
 """The CDR encapsulation header: plain CDR, little-endian."""
@@ -32,7 +35,7 @@ def sentinel(code, index):
         return struct.unpack('<d', bytes((0x11 + index,)) + _SENTINEL_TAIL)[0]
     if code in ('i', 'I'):
         return struct.unpack('<' + code, bytes((0x11 + index, 0x00, 0x5a, 0x23)))[0]
-    raise ValueError(f'no sentinel of struct code {code!r}')
+    raise CdrError(f'no sentinel of struct code {code!r}')
 
 
 _BASIC = {'boolean': ('?', 1), 'octet': ('B', 1), 'byte': ('B', 1), 'uint8': ('B', 1),
@@ -84,7 +87,7 @@ class Writer:
         elif '/' in kind:
             self.message(value)
         else:
-            raise ValueError(f'no CDR writer for the IDL type {kind!r}')
+            raise CdrError(f'no CDR writer for the IDL type {kind!r}')
 
     def message(self, msg):
         """Write an rclpy message, field by field; return self."""
@@ -120,7 +123,7 @@ class Template:
 
     Notes
     -----
-    :meth:`pack` takes the numbers in that order and returns the bytes. Raises ValueError
+    :meth:`pack` takes the numbers in that order and returns the bytes. Raises CdrError
     when a sentinel is not found exactly once, in order.
 
     """
@@ -137,7 +140,7 @@ class Template:
             packed = struct.pack('<' + code, sentinel(code, index))
             where = blob.find(packed, at)
             if where < 0 or blob.find(packed) != where or blob.find(packed, where + 1) >= 0:
-                raise ValueError(f'number {index} ({code}) not found once in the bytes')
+                raise CdrError(f'number {index} ({code}) not found once in the bytes')
             if where > at:
                 name = f'c{len(constants)}'
                 constants[name] = blob[at:where]

@@ -10,6 +10,7 @@ import dataclasses
 from dataclasses import dataclass, field
 import math
 
+from crane_absorber.errors import ModelError
 from crane_absorber.studies.map_chunks import MapPart
 import numpy as np
 
@@ -87,7 +88,7 @@ class MapResult:
         """Return baseline / payload amplitude (> 1: the absorber helps), over the grid."""
         payload = self.payload if nonlinear else self.linear_payload
         if payload is None or self.baseline is None:
-            raise ValueError('this map has no ' + ('nonlinear' if nonlinear else 'linear')
+            raise ModelError('this map has no ' + ('nonlinear' if nonlinear else 'linear')
                              + ' payload amplitudes or no baseline')
         with np.errstate(divide='ignore', invalid='ignore'):
             return self.baseline / payload
