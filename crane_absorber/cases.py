@@ -34,7 +34,7 @@ import inspect
 import math
 
 from crane_absorber import dynamics, model
-from crane_absorber.errors import InputError, ParameterError
+from crane_absorber.errors import check_non_negative, check_range, InputError, ParameterError
 import numpy as np
 
 KINDS = ('none', 'cable', 'below', 'tri_pendulum')
@@ -179,8 +179,8 @@ def from_groups(kind, **groups):
         if g.get('f1') is not None:
             if g.get('lam') is not None:
                 raise ParameterError('f1', g['f1'], 'either f1 or lam, not both')
-            mu = model.check_range('mu', g.get('mu'), 0.0, 1.0, True, True)
-            g['lam'] = model.check_non_negative('f1', g['f1']) / mu
+            mu = check_range('mu', g.get('mu'), 0.0, 1.0, True, True)
+            g['lam'] = check_non_negative('f1', g['f1']) / mu
         g.pop('f1', None)
         g.pop('gamma', None)
         maker = model.case1_from_groups if kind == 'cable' else model.case2_from_groups

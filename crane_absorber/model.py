@@ -38,7 +38,7 @@ from dataclasses import dataclass, field, replace
 import math
 from typing import NamedTuple
 
-from crane_absorber.errors import (  # noqa: F401 (re-exported: model.check_* and the errors)
+from crane_absorber.errors import (  # noqa: F401 (ModelError re-exported; validators: errors)
 
     check_choice, check_finite, check_non_negative, check_positive, check_range, ModelError,
     ParameterError,

@@ -57,6 +57,7 @@ import math
 
 from crane_absorber import dynamics, integrate, linear, model
 from crane_absorber.errors import check_band, check_non_negative, check_positive_int
+from crane_absorber.errors import check_choice, check_positive
 from crane_absorber.studies import execution
 from crane_absorber.studies.spectra import (  # noqa: F401 (re-exported: broadband's inputs)
     AIR_DENSITY, check_spectrum, DavenportGust, INPUTS, JonswapSea, WhiteNoise)
@@ -121,7 +122,7 @@ def input_model(crane, source='force'):
     :func:`crane_absorber.dynamics.dynamics` by a difference quotient at rest, like
     :func:`crane_absorber.linear.linearize` takes B.
     """
-    model.check_choice('input', source, INPUTS)
+    check_choice('input', source, INPUTS)
     lm = linear.linearize_crane(crane)
     if source == 'force':
         return lm
@@ -219,7 +220,7 @@ class SpectralResult:
 
     def rms(self, output):
         """RMS of one output of :data:`OUTPUTS`, rad."""
-        model.check_choice('output', output, OUTPUTS)
+        check_choice('output', output, OUTPUTS)
         return math.sqrt(getattr(self, f'{output}_variance'))
 
 
@@ -350,9 +351,9 @@ def realise(spectrum, band, duration, step, count, seed=None, amplitudes='determ
     """
     check_spectrum(spectrum)
     band = _check_band(band)
-    duration = model.check_positive('duration', duration)
-    step = model.check_positive('step', step)
-    model.check_choice('amplitudes', amplitudes, AMPLITUDES)
+    duration = check_positive('duration', duration)
+    step = check_positive('step', step)
+    check_choice('amplitudes', amplitudes, AMPLITUDES)
     count = check_positive_int('count', count)
     n = int(math.ceil(duration / step - 1e-9))
     h = duration / n
@@ -448,7 +449,7 @@ class MonteCarloResult:
 
     def mean_square(self, output):
         """Ensemble mean of the mean square, ``batch`` shape, rad^2."""
-        model.check_choice('output', output, OUTPUTS)
+        check_choice('output', output, OUTPUTS)
         return getattr(self, f'{output}_mean_square').mean(axis=-1)
 
     def mean_square_error(self, output):
@@ -544,7 +545,7 @@ def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band
     check_spectrum(spectrum)
     crane_list, crane_shape = _as_batch(cranes)
     scale_values, scale_shape = _scale_axis(scales)
-    settle = model.check_non_negative('settle', settle)
+    settle = check_non_negative('settle', settle)
     keep_history = check_positive_int('keep_history', keep_history, minimum=0)
     if realisations is None:
         band = _check_band(default_band(crane_list[0]) if band is None else band)

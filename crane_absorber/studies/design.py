@@ -39,6 +39,7 @@ import math
 
 from crane_absorber import model, tuning
 from crane_absorber.cases import RETUNED_FIELDS
+from crane_absorber.errors import check_choice, check_non_negative, check_positive
 from crane_absorber.errors import CraneAbsorberError
 from crane_absorber.studies import broadband, execution
 import numpy as np
@@ -157,12 +158,12 @@ def absorber_crane(kind, payload_mass, length, absorber_mass, size, *, side_arm_
         Shortest cable length of the range, m, for the default side arm.
 
     """
-    model.check_choice('kind', kind, DESIGN_KINDS)
-    payload_mass = model.check_positive('payload_mass', payload_mass)
-    length = model.check_positive('length', length)
-    absorber_mass = model.check_positive('absorber_mass', absorber_mass)
-    size = model.check_positive('size', size)
-    model.check_non_negative('damping_ratio', damping_ratio)
+    check_choice('kind', kind, DESIGN_KINDS)
+    payload_mass = check_positive('payload_mass', payload_mass)
+    length = check_positive('length', length)
+    absorber_mass = check_positive('absorber_mass', absorber_mass)
+    size = check_positive('size', size)
+    check_non_negative('damping_ratio', damping_ratio)
     payload = model.Payload(payload_mass, length,
                             payload_damping(payload_mass, length, damping_ratio, gravity))
     if kind == 'below':
@@ -173,7 +174,7 @@ def absorber_crane(kind, payload_mass, length, absorber_mass, size, *, side_arm_
             side_arm_length = side_arm_for_size(payload_mass, arm_mass, size,
                                                 length if shortest_length is None
                                                 else shortest_length)
-        side_arm_length = model.check_positive('side_arm_length', side_arm_length)
+        side_arm_length = check_positive('side_arm_length', side_arm_length)
         if side_arm_length >= size:
             raise model.ParameterError('side_arm_length', side_arm_length,
                                        f'< size = {size} m (h2 < h1)')
@@ -398,8 +399,8 @@ def design_point(payload_mass, lengths, absorber_mass, size, *, kind='tri_pendul
 
     """
     lengths = _check_lengths(lengths)
-    model.check_choice('damping_mode', damping_mode, DAMPING_MODES)
-    model.check_choice('mode', mode, tuning.RETUNE_MODES)
+    check_choice('damping_mode', damping_mode, DAMPING_MODES)
+    check_choice('mode', mode, tuning.RETUNE_MODES)
     start = absorber_crane(kind, payload_mass, lengths[0], absorber_mass, size,
                            side_arm_length=side_arm_length, damping_ratio=damping_ratio,
                            damping_mode=damping_mode, gravity=gravity,
@@ -418,7 +419,7 @@ def design_point(payload_mass, lengths, absorber_mass, size, *, kind='tri_pendul
         best = int(picks[int(np.argmax(scores))])
         design_length, frozen_tuned, frozen_flag = lengths[best], retuned[best], limited[best]
     else:
-        design_length = model.check_positive('design_length', design_length)
+        design_length = check_positive('design_length', design_length)
         frozen_tuned, frozen_flag = tuned_within_size(
             _at_length(start, design_length, damping_ratio), size, mode)
     frozen = [_at_length(frozen_tuned, length, damping_ratio) for length in lengths]
@@ -462,8 +463,8 @@ class DesignChart:
 
     def worst(self, strategy='retuned', metric='peak'):
         """Smallest reduction over the cable range, shape (masses, sizes)."""
-        model.check_choice('strategy', strategy, ('retuned', 'frozen'))
-        model.check_choice('metric', metric, ('peak', 'rms'))
+        check_choice('strategy', strategy, ('retuned', 'frozen'))
+        check_choice('metric', metric, ('peak', 'rms'))
         return np.array([[getattr(p, strategy).worst(metric) for p in row]
                          for row in self.points])
 

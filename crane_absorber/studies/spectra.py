@@ -19,6 +19,7 @@ import functools
 import math
 
 from crane_absorber import model
+from crane_absorber.errors import check_choice, check_non_negative, check_positive, check_range
 import numpy as np
 
 INPUTS = ('force', 'suspension')
@@ -54,11 +55,11 @@ class WhiteNoise:
     input: str = 'force'  # noqa: A003 (the spectra's public attribute)
 
     def __post_init__(self):
-        model.check_non_negative('level', self.level)
-        model.check_non_negative('low', self.low)
+        check_non_negative('level', self.level)
+        check_non_negative('low', self.low)
         if not (self.high > self.low):
             raise model.ParameterError('high', self.high, f'a number > low = {self.low} rad/s')
-        model.check_choice('input', self.input, INPUTS)
+        check_choice('input', self.input, INPUTS)
 
     def density(self, omega):
         """S(omega), input units^2 per rad/s."""
@@ -113,11 +114,11 @@ class DavenportGust:
     input = 'force'  # noqa: A003 (the spectra's public attribute)
 
     def __post_init__(self):
-        model.check_positive('mean_wind_speed', self.mean_wind_speed)
-        model.check_non_negative('drag_area', self.drag_area)
-        model.check_positive('surface_drag', self.surface_drag)
-        model.check_positive('length_scale', self.length_scale)
-        model.check_positive('air_density', self.air_density)
+        check_positive('mean_wind_speed', self.mean_wind_speed)
+        check_non_negative('drag_area', self.drag_area)
+        check_positive('surface_drag', self.surface_drag)
+        check_positive('length_scale', self.length_scale)
+        check_positive('air_density', self.air_density)
 
     @property
     def gust_std(self):
@@ -218,10 +219,10 @@ class JonswapSea:
     input = 'suspension'  # noqa: A003 (the spectra's public attribute)
 
     def __post_init__(self):
-        model.check_non_negative('significant_height', self.significant_height)
-        model.check_positive('peak_period', self.peak_period)
-        model.check_range('peak_enhancement', self.peak_enhancement, 1.0, 20.0)
-        model.check_non_negative('motion_gain', self.motion_gain)
+        check_non_negative('significant_height', self.significant_height)
+        check_positive('peak_period', self.peak_period)
+        check_range('peak_enhancement', self.peak_enhancement, 1.0, 20.0)
+        check_non_negative('motion_gain', self.motion_gain)
 
     @property
     def peak_frequency(self):

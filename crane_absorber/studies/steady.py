@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import math
 
 from crane_absorber import amplitude, dynamics, integrate, kernels, model, rhs
+from crane_absorber.errors import check_non_negative, check_positive
 import numpy as np
 
 DEFAULT_PERIODS_SETTLE = 30
@@ -274,8 +275,8 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
         If any crane's integration diverges.
 
     """
-    periods_settle = model.check_non_negative('periods_settle', periods_settle)
-    periods_measure = model.check_positive('periods_measure', periods_measure)
+    periods_settle = check_non_negative('periods_settle', periods_settle)
+    periods_measure = check_positive('periods_measure', periods_measure)
     shape = batch_shape(params_batch)
     if x0 is not None:
         shape = np.broadcast_shapes(shape, np.shape(x0)[:-1])
@@ -283,7 +284,7 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
     period = 2.0 * math.pi / freq
     if step is None:
         step = float(np.min(period)) / DEFAULT_STEPS_PER_PERIOD
-    step = model.check_positive('step', step)
+    step = check_positive('step', step)
     t_end = (periods_settle + periods_measure) * float(np.max(period))
     if x0 is None:
         x0 = linear_steady_state(params_batch, 0.0)
