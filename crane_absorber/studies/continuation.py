@@ -57,6 +57,7 @@ import math
 import time
 
 from crane_absorber import amplitude, dynamics, integrate, model, progress as progress_mod, rhs
+from crane_absorber.errors import check_choice, check_non_negative, check_positive, check_range
 from crane_absorber.studies import execution, maps, steady
 import numpy as np
 
@@ -655,15 +656,13 @@ def _check_options(periods_settle, periods_measure, steps_per_period, settle_tol
                    max_extra, backend, branches):
     """Check the options of :func:`continuation`; return them as a dict ('auto' resolved)."""
     opts = {
-        'periods_settle': model.check_non_negative('periods_settle', periods_settle),
-        'periods_measure': int(model.check_range('periods_measure', periods_measure, 1,
-                                                 1000)),
-        'steps_per_period': int(model.check_range('steps_per_period', steps_per_period, 8,
-                                                  10000)),
-        'settle_tol': model.check_positive('settle_tol', settle_tol),
-        'band_tol': model.check_positive('band_tol', band_tol),
-        'max_extra': int(model.check_range('max_extra', max_extra, 0, 1000))}
-    model.check_choice('backend', backend, BACKENDS)
+        'periods_settle': check_non_negative('periods_settle', periods_settle),
+        'periods_measure': int(check_range('periods_measure', periods_measure, 1, 1000)),
+        'steps_per_period': int(check_range('steps_per_period', steps_per_period, 8, 10000)),
+        'settle_tol': check_positive('settle_tol', settle_tol),
+        'band_tol': check_positive('band_tol', band_tol),
+        'max_extra': int(check_range('max_extra', max_extra, 0, 1000))}
+    check_choice('backend', backend, BACKENDS)
     if backend == 'auto':
         backend = 'batch' if branches >= BATCH_MIN_BRANCHES else 'scalar'
     opts['backend'] = backend
@@ -887,8 +886,8 @@ def refined_continuation(params, grid, scale=None, *, zone_points=DEFAULT_ZONE_P
     """
     begin = time.perf_counter()
     grid = np.asarray(grid, dtype=float).ravel()
-    zone_points = int(model.check_range('zone_points', zone_points, 0, 10000))
-    passes = int(model.check_range('passes', passes, 1, 100))
+    zone_points = int(check_range('zone_points', zone_points, 0, 10000))
+    passes = int(check_range('passes', passes, 1, 100))
     flat, freq = _check_inputs(params, grid if scale is None else
                                np.asarray(scale, dtype=float).reshape(-1, 1) * grid)
     factor = np.ones(freq.shape[0]) if scale is None else \

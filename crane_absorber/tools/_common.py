@@ -41,6 +41,7 @@ from crane_absorber import model
 from crane_absorber.cases import DESIGN_FORCE_FRACTION, from_groups, from_physical, GROUPS
 from crane_absorber.cases import kind_of, KINDS, PHYSICAL_ALLOWED, SCALE, TITLES
 from crane_absorber.errors import check_band, check_finite, check_positive_int
+from crane_absorber.errors import check_choice, check_positive, check_range
 from crane_absorber.errors import InputError, ParameterError, shown, StudyError
 from crane_absorber.studies import execution
 
@@ -515,7 +516,7 @@ def build_case(options, allow_physical=True):
     defaulted = mode is None
     if defaulted:
         mode = DAMPING_DEFAULTS['physical' if physical else 'groups']
-    model.check_choice('damping_mode', mode, model.DAMPING_MODES)
+    check_choice('damping_mode', mode, model.DAMPING_MODES)
     if physical:
         spec = _physical_spec(kind, options, physical, mode)
     else:
@@ -576,8 +577,8 @@ def _corrected_gamma(mu, eta):
     """Return the compact root gamma of the corrected Den Hartog rule (Case III)."""
     from crane_absorber import tuning   # scipy: only when the default is needed
 
-    mu = model.check_range('mu', mu, 0.0, 1.0 / 3.0, True, True)
-    eta = model.check_positive('eta', eta)
+    mu = check_range('mu', mu, 0.0, 1.0 / 3.0, True, True)
+    eta = check_positive('eta', eta)
     roots = tuning.gamma_roots('corrected', mu, eta)
     if not roots:
         raise InputError(f'--gamma is needed: the corrected Den Hartog rule has no real '

@@ -26,6 +26,7 @@ import math
 import sys
 
 from crane_absorber import integrate, linear, model, tuning
+from crane_absorber.errors import check_non_negative, check_positive
 from crane_absorber.studies import descent
 from crane_absorber.tools import _common
 
@@ -38,8 +39,8 @@ def _end_length(spec, to_length, to_eta):
             return 2.0 * spec.crane.payload.cable_length
         raise _common.InputError('give --to-length or --to-eta, not both')
     if to_length is not None:
-        return model.check_positive('to_length', to_length)
-    to_eta = model.check_positive('to_eta', to_eta)
+        return check_positive('to_length', to_length)
+    to_eta = check_positive('to_eta', to_eta)
     a = spec.crane.absorber
     unit = a.side_arm_length if spec.kind == 'tri_pendulum' else a.length
     return to_eta * unit
@@ -71,9 +72,9 @@ def check(spec, *, to_length=None, to_eta=None, mode='den_hartog', forcing='reso
         'step': step, 'record_every': descent.GEOMETRY_EVERY, 'initial_angle': initial_angle,
         'tune_start': tune_start})
     if hold_after is not None:
-        model.check_non_negative('hold_after', hold_after)
+        check_non_negative('hold_after', hold_after)
     if window is not None:
-        model.check_positive('window', window)
+        check_positive('window', window)
 
 
 def run(spec, *, to_length=None, to_eta=None, mode='den_hartog', forcing='resonant',

@@ -25,8 +25,9 @@ ranges, the best point and timings.
 
 import sys
 
-from crane_absorber import cases, linear, model
+from crane_absorber import cases, linear
 from crane_absorber.errors import check_band, check_non_negative, check_positive, ParameterError
+from crane_absorber.errors import check_choice
 from crane_absorber.studies import maps, steady
 from crane_absorber.tools import _common
 import numpy as np
@@ -251,7 +252,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
         x_axis, y_axis = _axis(x, 'x'), _axis(y, 'y')
         if x_axis[0] == y_axis[0]:
             raise _common.InputError(f'--x and --y are both {x_axis[0]}')
-        model.check_choice('method', method, maps.METHODS)
+        check_choice('method', method, maps.METHODS)
         _inputs(spec, x_axis, y_axis, gamma_rule)        # the axes of the case, the rule
         _check_run_options(settle, measure, steps_per_period, chunk)
         _common.check_execution(workers, scheduler)
