@@ -15,7 +15,8 @@ that wants "any refusal of crane_absorber" catches that one class. The tree::
     ├── BagError                             the bag layer (reading, writing, salvage)
     │   ├── BagNotFoundError, BagExistsError, MissingMetadataError, CorruptMetadataError
     │   ├── CorruptBagError
-    │   │   └── UnfinishedBagError           no footer: the recorder was killed; salvage it
+    │   │   ├── UnfinishedBagError           no footer: the recorder was killed; salvage it
+    │   │   └── ChunkDamageError             a chunk that does not decompress or fails its CRC
     │   ├── UnsupportedBagError, MessageTypeError, TopicError
     │   ├── CdrError (ValueError)            a message that is not plain CDR, or cut short
     │   ├── BagWriteError                    disk full, I/O error (``errno`` kept)
@@ -194,6 +195,20 @@ class CorruptBagError(BagError):
 
 class UnfinishedBagError(CorruptBagError):
     """The MCAP file has no footer: the recorder was killed; ``salvage`` repairs it."""
+
+
+class ChunkDamageError(CorruptBagError):
+    """A chunk does not decompress or fails its CRC; ``reason`` says how, ``offset`` where."""
+
+    def __init__(self, path, offset, reason):
+        super().__init__(f'{path}: the chunk at byte {offset} is damaged: {reason}')
+        self.path = path
+        self.offset = offset
+        self.reason = reason
+
+    def __reduce__(self):
+        """Pickle with the constructor's arguments (raised in a worker process)."""
+        return type(self), (self.path, self.offset, self.reason)
 
 
 class BagInUseError(BagError):
