@@ -52,7 +52,7 @@ def full_disk(monkeypatch, after=0, times=None, partial=False):
     return calls
 
 
-def wait_for(predicate, timeout=10.0):
+def wait_for(predicate, timeout=60.0):            # bounds a hang only
     """Poll until ``predicate()``; a guard against hangs, not a timing assertion."""
     deadline = time.monotonic() + timeout
     while not predicate():

@@ -2,11 +2,12 @@
 ROS domain IDs of the DDS tests: a block of IDs per test run, so that concurrent runs never meet.
 
 Every test that touches DDS names a fixed domain number ``1 .. BLOCK - 1`` (documented per
-file). At the start of the pytest session (test/conftest.py) the run claims a free block of
-``BLOCK`` consecutive ROS domain IDs in ``1 .. 232``: one lock file per ID,
+file). At the start of the pytest session (test/conftest.py) the run claims a block of
+``BLOCK`` free ROS domain IDs in ``1 .. 232``, the lowest free ones: one lock file per ID,
 ``/tmp/crane_absorber-ros-domain-<id>.lock``, locked with ``fcntl.flock`` for the whole session.
 The kernel drops the locks when the process ends, however it ends, so a killed run frees its
-block. Test number ``n`` runs on ROS domain ``base + n``; number 0 is the session's own
+block. Test number ``n`` runs on the block's ``n``-th ID (``base + n`` when the block is
+consecutive, as it is when no other run holds IDs in between); number 0 is the session's own
 ROS_DOMAIN_ID, inherited by every process a test starts without naming a domain. Three runs fit
 at once (3 x 77 IDs); a fourth stops at the start with one line naming the IDs held. ROS domain
 0, every ROS user's default, is never claimed.
@@ -55,8 +56,7 @@ class Block:
 
     def describe(self):
         """Return one line for the session header."""
-        first, last = self.ids[0], self.ids[-1]
-        span = f'{first}-{last}' if last == first + self.size - 1 else f'{first}..{last} mod 233'
+        span = compact(self.ids) if self.shift is None else f'{self.ids[0]}..{self.ids[-1]}'
         if self.shift is None:
             return f'ROS domains {span} (test numbers 0-{self.size - 1}, locked for this run)'
         text = f'ROS domains {span} ({SHIFT_VARIABLE}={self.shift})'
@@ -106,34 +106,31 @@ def try_lock(domain_id, lock_dir=LOCK_DIR):
 
 def claim(size=BLOCK, lock_dir=LOCK_DIR, first=FIRST_ID, last=MAX_DOMAIN_ID):
     """
-    Lock the first free block of ``size`` consecutive domain IDs in ``first .. last``.
+    Lock the ``size`` lowest free domain IDs in ``first .. last``; return them as a Block.
 
     Claims are serialised by a scan lock (held for the scan only), so two runs starting
-    together take the blocks one after the other. Raises :class:`NoFreeBlock` naming the IDs
-    held when no block is free.
+    together take their IDs one after the other. Raises :class:`NoFreeBlock` naming the IDs
+    held when fewer than ``size`` are free.
     """
     scan = os.open(os.path.join(lock_dir, SCAN_LOCK), os.O_RDWR | os.O_CREAT, 0o666)
     try:
         fcntl.flock(scan, fcntl.LOCK_EX)
-        held = []
-        base = first
-        while base + size - 1 <= last:
-            fds = []
-            for domain_id in range(base, base + size):
-                fd = try_lock(domain_id, lock_dir)
-                if fd is None:
-                    held.append(domain_id)
-                    break
-                fds.append(fd)
-            else:
-                return Block(range(base, base + size), fds)
-            for fd in fds:
-                os.close(fd)
-            base = domain_id + 1
-        raise NoFreeBlock(f'no {size} consecutive free ROS domain IDs in {first}..{last} for '
-                          f'the DDS tests (IDs held by other test runs include '
-                          f'{compact(held)}; lock files {lock_path("<id>", lock_dir)}); '
-                          f'wait for a run to end or set {SHIFT_VARIABLE}')
+        ids, fds, held = [], [], []
+        for domain_id in range(first, last + 1):
+            fd = try_lock(domain_id, lock_dir)
+            if fd is None:
+                held.append(domain_id)
+                continue
+            ids.append(domain_id)
+            fds.append(fd)
+            if len(ids) == size:
+                return Block(ids, fds)
+        for fd in fds:
+            os.close(fd)
+        raise NoFreeBlock(f'only {len(ids)} of the {size} ROS domain IDs the DDS tests need are '
+                          f'free in {first}..{last} (held by other test runs: {compact(held)}; '
+                          f'lock files {lock_path("<id>", lock_dir)}); wait for a run to end '
+                          f'or set {SHIFT_VARIABLE}')
     finally:
         os.close(scan)
 

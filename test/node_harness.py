@@ -16,7 +16,7 @@ from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
-TIMEOUT = 10.0
+TIMEOUT = 60.0            # guards against hangs only (every wait ends on its condition)
 RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -110,4 +110,5 @@ class Ros:
 
 def domain(number):
     """Run the test on its own ROS_DOMAIN_ID (the ``ros`` fixture of test/ros/conftest.py)."""
-    return pytest.mark.parametrize('ros', [number], indirect=True, ids=[f'domain{number}'])
+    on_domain = pytest.mark.parametrize('ros', [number], indirect=True, ids=[f'domain{number}'])
+    return lambda test: pytest.mark.dds(on_domain(test))

@@ -3,7 +3,8 @@ The ROS domain blocks of concurrent test runs (test/domains.py), with locks in a
 
 Each claim runs in its own process, as concurrent suites do: two live claims get disjoint
 blocks, a killed process's block is taken by the next claim, a full range is refused with a
-line naming the IDs held, and a CRANE_TEST_DOMAIN_SHIFT run's IDs are kept off.
+line naming the IDs held, a held ID is stepped over, and a CRANE_TEST_DOMAIN_SHIFT run's IDs
+are kept off.
 """
 
 import os
@@ -83,15 +84,17 @@ def test_a_full_range_is_refused_naming_the_held_ids(holders, tmp_path):
     holders(size=10, last=20)
     refused = holders(size=10, last=20)
     assert refused.process.wait(timeout=60) == 3
-    assert refused.line.startswith('none no 10 consecutive free ROS domain IDs in 1..20')
-    assert 'include 1-11;' in refused.line and domains.SHIFT_VARIABLE in refused.line
+    assert refused.line.startswith('none only 0 of the 10 ROS domain IDs the DDS tests need '
+                                   'are free in 1..20 (held by other test runs: 1-20;')
+    assert domains.SHIFT_VARIABLE in refused.line
 
 
-def test_one_held_id_moves_the_block_past_it(tmp_path):
+def test_a_block_takes_the_lowest_free_ids_around_a_held_one(tmp_path):
     fd = domains.try_lock(3, tmp_path)
     try:
         block = domains.claim(size=4, lock_dir=tmp_path, first=1, last=20)
-        assert block.ids == [4, 5, 6, 7]
+        assert block.ids == [1, 2, 4, 5]
+        assert 'ROS domains 1-2, 4-5 (test numbers 0-3' in block.describe()
         assert domains.try_lock(5, tmp_path) is None      # held by this process's block
         block.release()
         again = domains.try_lock(5, tmp_path)
@@ -108,7 +111,8 @@ def test_a_shifted_run_locks_its_ids_and_names_those_held_elsewhere(tmp_path):
         assert block.ids == [231, 232, 0, 1, 2]
         assert block.held == [1, 2]
         assert 'held by another run: 1-2' in block.describe()
-        with pytest.raises(domains.NoFreeBlock):
+        with pytest.raises(domains.NoFreeBlock, match=r'only 17 of the 20 .*held by other '
+                           r'test runs: 1-3;'):
             domains.claim(size=20, lock_dir=tmp_path, first=1, last=20)
         block.release()
     finally:
@@ -127,8 +131,8 @@ def test_this_session_holds_its_block_and_its_children_inherit_it():
     assert os.environ['ROS_DOMAIN_ID'] == str(block.domain(0))
     assert domains.shifted(domains.BLOCK - 1) == block.ids[-1]
     if block.shift is None:
-        assert block.ids == list(range(block.ids[0], block.ids[0] + domains.BLOCK))
-        assert 1 <= block.ids[0] and block.ids[-1] <= domains.MAX_DOMAIN_ID
+        assert len(set(block.ids)) == domains.BLOCK == len(block.ids)
+        assert 1 <= min(block.ids) and max(block.ids) <= domains.MAX_DOMAIN_ID
         assert all(domains.try_lock(i) is None for i in block.ids)
     child = subprocess.run([sys.executable, '-c', 'import os; print(os.environ["ROS_DOMAIN_ID"])'],
                            capture_output=True, text=True, timeout=60)

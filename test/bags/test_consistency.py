@@ -105,6 +105,7 @@ def test_unlisted_topics_and_shifted_times_are_reported(honest_bag, tmp_path):
                                 f'file start at {start} ns and span {(end - start) / 1e9:.9g} s')
 
 
+@pytest.mark.dds
 def test_replay_warns_of_edited_counts(honest_bag, tmp_path, monkeypatch):
     from crane_absorber.tools import replay as replay_tool
     total, _ = counts_of(honest_bag)

@@ -157,6 +157,7 @@ def test_moved_bag_names_its_file_in_the_embedded_record_too(tmp_path):
         'metadata.yaml', 'sample_0.mcap']
 
 
+@pytest.mark.dds
 def test_type_hash_matches_a_publishers_reported_hash(tmp_path):
     rclpy = pytest.importorskip('rclpy')
     from rclpy.context import Context

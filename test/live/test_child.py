@@ -25,7 +25,7 @@ def only_here():
     """Do nothing; the child cannot import this (the test directory is not on its path)."""
 
 
-def wait_gone(pid, timeout=10.0):
+def wait_gone(pid, timeout=60.0):            # bounds a hang only
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         try:

@@ -183,6 +183,7 @@ def test_venv_installs_the_tools_of_the_source_tree(venv_distribution):
         'the venv is stale: run bash .ci/setup')
 
 
+@pytest.mark.slow
 def test_venv_executables_where_ros2_run_looks(venv_distribution, monkeypatch):
     prefix = ament_lookup([sys.prefix], monkeypatch)
     names = console_scripts(venv_distribution)
@@ -239,6 +240,7 @@ def _colcon_site_packages(install_prefix):
     return found[0]
 
 
+@pytest.mark.slow
 def test_colcon_install_layout(colcon_install, monkeypatch):
     prefix = ament_lookup([colcon_install], monkeypatch)
     assert prefix.resolve() == colcon_install.resolve()
@@ -254,6 +256,7 @@ def test_colcon_install_layout(colcon_install, monkeypatch):
     assert console_scripts(distributions[0]) == expected_tools()
 
 
+@pytest.mark.slow
 def test_colcon_executables_where_ros2_run_looks(colcon_install, monkeypatch):
     prefix = ament_lookup([colcon_install], monkeypatch)
     site_packages = _colcon_site_packages(colcon_install)

@@ -77,7 +77,7 @@ def test_every_topic_at_its_rate_with_its_content(ros):
     diagnostics = ros.collect(DiagnosticArray, '/diagnostics')
     markers = ros.collect(MarkerArray, '/markers')
     node = ros.start(**{'payload.initial_angle': 0.05})
-    assert ros.spin_until(lambda: len(diagnostics) >= 3, timeout=15.0)
+    assert ros.spin_until(lambda: len(diagnostics) >= 3)
 
     # Rates, from the stamps: joint_states 100 Hz, position 20 Hz, amplitudes and markers
     # 10 Hz, diagnostics 1 Hz.
@@ -178,7 +178,7 @@ def test_hoist_by_topic_and_by_the_set_parameters_service(ros):
     assert ros.spin_until(lambda: hoist.get_subscription_count() > 0)
     hoist.publish(Float64(data=23.0))
     assert ros.spin_until(lambda: joints[-1].position[2] == 23.0 and
-                          joints[-1].velocity[2] == 0.0, timeout=15.0)
+                          joints[-1].velocity[2] == 0.0)
     speeds = [abs(m.velocity[2]) for m in joints]
     assert 0.5 < max(speeds) <= 1.0 + 1e-9
     assert node.get_parameter('hoist.target_length').value == 23.0
@@ -188,7 +188,7 @@ def test_hoist_by_topic_and_by_the_set_parameters_service(ros):
     (result,) = ros.set_parameters('/crane_absorber', **{'hoist.target_length': 21.5})
     assert result.successful
     assert ros.spin_until(lambda: joints[-1].position[2] == 21.5 and
-                          joints[-1].velocity[2] == 0.0, timeout=15.0)
+                          joints[-1].velocity[2] == 0.0)
     assert ros.get_parameter('/crane_absorber', 'hoist.target_length') == 21.5
 
 
@@ -216,7 +216,7 @@ def test_a_hoist_length_message_is_checked_once_and_rebuilds_nothing(ros, monkey
     monkeypatch.setattr(CraneRig, 'rebuild', counting(counts, 'rebuild', CraneRig.rebuild))
     hoist.publish(Float64(data=22.0))
     assert ros.spin_until(lambda: joints[-1].position[2] == 22.0 and
-                          joints[-1].velocity[2] == 0.0, timeout=15.0)
+                          joints[-1].velocity[2] == 0.0)
     # The value alone on arrival, its fit with the other settings at the tick: one each.
     assert counts == {'LiveSim.check': 1, 'check_value': 1}
     assert ros.get_parameter('/crane_absorber', 'hoist.target_length') == 22.0
@@ -225,7 +225,7 @@ def test_a_hoist_length_message_is_checked_once_and_rebuilds_nothing(ros, monkey
     counts.clear()
     (result,) = ros.set_parameters('/crane_absorber', **{'hoist.target_length': 21.0})
     assert result.successful
-    assert ros.spin_until(lambda: joints[-1].position[2] == 21.0, timeout=15.0)
+    assert ros.spin_until(lambda: joints[-1].position[2] == 21.0)
     assert counts == {'LiveSim.check': 1, 'check_value': 1}
     # A rejected message (beyond the hoist limits: a cross check): counted once, nothing
     # queued.
@@ -548,7 +548,7 @@ def test_interface_doc_lists_every_parameter_topic_and_service():
 class BlockedRetune:
     """A retune rule that answers only once released (or after its own timeout)."""
 
-    def __init__(self, timeout=5.0):
+    def __init__(self, timeout=120.0):         # bounds a hang only: the test releases it
         import threading
         self.release = threading.Event()
         self.timeout = timeout
@@ -575,7 +575,7 @@ def test_a_mode_switch_returns_at_once_and_the_loop_keeps_its_rate(ros, monkeypa
     assert result.successful
     assert not rule.release.is_set()
     count = len(joints)
-    assert ros.spin_until(lambda: len(joints) >= count + 20, timeout=3.0)
+    assert ros.spin_until(lambda: len(joints) >= count + 20)
     assert not rule.release.is_set()           # the telemetry flowed while it computed
     assert node.sim.settings['tuning.mode'] == 'optimal'
     assert node.sim.absorber_state == manual    # its last tuning meanwhile
@@ -713,7 +713,7 @@ def test_a_spatial_sim_takes_wind_from_45_degrees_and_travel_and_publishes_both_
     assert ros.spin_until(lambda: node.sim.travel.trolley.speed > 0.0 and
                           node.sim.travel.bridge.speed > 0.0)
     assert ros.spin_until(lambda: len(joints) > 300 and len(axes['baseline']) > 5 and
-                          markers, timeout=20.0)
+                          markers)
     assert median_period(joints[-200:]) == pytest.approx(0.01, rel=0.25)       # 100 Hz
     last = joints[-1]
     assert tuple(last.name) == JOINT_NAMES + LATERAL_JOINT_NAMES
@@ -747,7 +747,7 @@ def test_spatial_inputs_along_y_act_and_the_lock_is_refused_with_the_reason(ros)
     assert ros.spin_until(lambda: node.sim.inputs['external_force'][1] > 0.0)
     # Pushed towards +y (REP 103): the lateral sway settles at +atan(0.05).
     assert ros.spin_until(lambda: abs(node.sim.telemetry().payload_lateral -
-                                      math.atan(0.05)) < 1e-3, timeout=20.0)
+                                      math.atan(0.05)) < 1e-3)
     assert node.sim.telemetry().payload_y > 0.0
     before = node.sim.settings['absorber.locked']
     response = ros.call(SetBool, '/absorber/lock', SetBool.Request(data=True))

@@ -62,6 +62,7 @@ from std_msgs.msg import Float64  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
+pytestmark = pytest.mark.dds
 REPO = Path(__file__).resolve().parents[2]
 PACKAGE = 'crane_absorber'
 TIMEOUT = 30.0            # guards against hangs only
@@ -163,6 +164,7 @@ def check_counts(directory):
 
 # --- SIGKILL -----------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_kill_9_then_salvage_then_analysis(tmp_path):
     """
     Kill a recording node, salvage its bag and analyse it, checking the loss bound.
@@ -288,6 +290,7 @@ def test_kill_9_then_salvage_then_analysis(tmp_path):
 
 # --- SIGTERM -----------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_sigterm_while_recording_finishes_the_bag(tmp_path):
     domain = 62
     probe = Probe(domain)

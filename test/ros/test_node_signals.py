@@ -20,7 +20,8 @@ from dds_probe import Probe  # noqa: E402, I100
 from sensor_msgs.msg import JointState  # noqa: E402
 from test_node_process import assert_clean_exit, child_env, Sim, source_sim  # noqa: E402
 
-SHUTDOWN_TIMEOUT = 10.0
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+SHUTDOWN_TIMEOUT = 60.0   # bounds a hang only
 
 
 def recording_sim(tmp_path, domain, name):

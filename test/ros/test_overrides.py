@@ -130,6 +130,7 @@ def get(ros, names):
     return {n: parameter_value_to_python(v) for n, v in zip(names, response.values)}
 
 
+@pytest.mark.dds
 def test_undeclared_overrides_stop_the_node(ros_on):
     ros = ros_on(74)
     with pytest.raises(ConfigError, match=r'^parameter paylod\.mass: not a parameter'):
@@ -138,6 +139,7 @@ def test_undeclared_overrides_stop_the_node(ros_on):
         ros.start(**{'absorber.mass': 5.0})
 
 
+@pytest.mark.dds
 def test_tuning_active_parameters_show_the_absorber_in_use(ros_on):
     ros = ros_on(75)
     node = ros.start(**{'tuning.mode': 'den_hartog', 'tuning.mass_speed': 10.0,

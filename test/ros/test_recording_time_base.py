@@ -27,6 +27,7 @@ from dds_probe import Probe  # noqa: E402, I100
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 import domains  # noqa: E402 (test helper module)
 
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[2]
 DOMAIN = 76
 RTF = 5.0

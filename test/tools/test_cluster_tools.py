@@ -26,6 +26,7 @@ import study_runs as here
 
 pytest.importorskip('distributed')
 
+pytestmark = [pytest.mark.cluster, pytest.mark.slow]
 ROOT = Path(__file__).resolve().parents[2]
 DASK = Path(sys.executable).parent / 'dask'
 MAP_ARGS = ['--case', '2', '--x', 'eta', '0.7', '1.4', '6', '--y', 'n', '0.85', '1.2', '5',

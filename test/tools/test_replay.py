@@ -9,6 +9,7 @@ Timing is checked through the /clock values against arrival order, with loose bo
 import io
 import os
 from pathlib import Path
+import queue
 import signal
 import subprocess
 import sys
@@ -34,6 +35,7 @@ ROOT = Path(__file__).resolve().parents[2]
 JOINTS = '/crane/joint_states'
 AMPLITUDE = '/crane/payload/swing_amplitude'
 DURATION = 4.0
+WAIT = 120.0              # s; bounds a hang only (every wait ends on its condition)
 
 
 @pytest.fixture(scope='module')
@@ -121,6 +123,7 @@ def stamp_ns(msg):
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
+@pytest.mark.dds
 def test_replay_at_double_rate_keeps_order_and_publishes_clock(small_bag, localhost):
     probe = Probe(51, {JOINTS: JointState, AMPLITUDE: Float64, '/clock': Clock})
     try:
@@ -129,7 +132,7 @@ def test_replay_at_double_rate_keeps_order_and_publishes_clock(small_bag, localh
         out, err = process.communicate(timeout=60)
         assert process.returncode == 0, err
         expected = bag_stamps(small_bag, JOINTS)
-        received = probe.wait_for({JOINTS: len(expected), AMPLITUDE: len(expected)}, 10)
+        received = probe.wait_for({JOINTS: len(expected), AMPLITUDE: len(expected)}, WAIT)
         assert received, (probe.count(JOINTS), probe.count(AMPLITUDE), len(expected), out)
         joints = [m for _, m in probe.received[JOINTS]]
         clocks = [(arrival, clock_ns(m)) for arrival, m in probe.received['/clock']]
@@ -149,6 +152,7 @@ def test_replay_at_double_rate_keeps_order_and_publishes_clock(small_bag, localh
     assert 'published 402 messages' in out
 
 
+@pytest.mark.dds
 def test_selection_by_offset_and_duration_without_clock(small_bag, localhost):
     probe = Probe(52, {JOINTS: JointState, '/clock': Clock})
     try:
@@ -160,7 +164,7 @@ def test_selection_by_offset_and_duration_without_clock(small_bag, localhost):
         start = syn.T0_NS
         expected = [ns for ns in bag_stamps(small_bag, JOINTS)
                     if start + 10**9 <= ns <= start + 3 * 10**9]
-        assert probe.wait_for({JOINTS: len(expected)}, 10), err
+        assert probe.wait_for({JOINTS: len(expected)}, WAIT), err
         time.sleep(0.2)
         stamps = [stamp_ns(m) for _, m in probe.received[JOINTS]]
         clocks = probe.count('/clock')
@@ -171,13 +175,14 @@ def test_selection_by_offset_and_duration_without_clock(small_bag, localhost):
     assert clocks == 0
 
 
+@pytest.mark.dds
 def test_loop_until_sigint_exits_cleanly(small_bag, localhost):
     probe = Probe(53, {JOINTS: JointState, '/clock': Clock})
     per_pass = int(syn.RATE) + 1  # one second of joint states
     try:
         process = start_replay(small_bag, 53, '--rate', 4, '--topics', JOINTS, '--loop',
                                '--duration', 1.0, '--wait-for-subscribers', 20)
-        reached = probe.wait_for({JOINTS: 2 * per_pass + 5}, 30)
+        reached = probe.wait_for({JOINTS: 2 * per_pass + 5}, WAIT)
         process.send_signal(signal.SIGINT)
         out, err = process.communicate(timeout=20)
         stamps = [stamp_ns(m) for _, m in probe.received[JOINTS]]
@@ -193,6 +198,7 @@ def test_loop_until_sigint_exits_cleanly(small_bag, localhost):
     assert any(b < a for a, b in zip(clocks, clocks[1:]))  # /clock jumps back per pass
 
 
+@pytest.mark.dds
 def test_sigterm_during_the_delay(small_bag, localhost):
     process = start_replay(small_bag, 54, '--delay', 60)
     first_line = process.stdout.readline()  # printed once the node is up, before the delay
@@ -241,12 +247,17 @@ from sensor_msgs.msg import JointState
 rclpy.init()
 node = rclpy.create_node('stalled_subscriber')
 qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-node.create_subscription(JointState, sys.argv[1], lambda msg: None, qos)
+subscription = node.create_subscription(JointState, sys.argv[1], lambda msg: None, qos)
 print('ready', flush=True)
+while subscription.get_publisher_count() == 0:
+    rclpy.spin_once(node, timeout_sec=0.05)
+print('matched', flush=True)
 rclpy.spin(node)
 """
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_the_end_waits_for_acknowledgements_and_says_when_they_do_not_come(small_bag,
                                                                            localhost):
     """A subscriber frozen (SIGSTOP) after matching acknowledges nothing: reported, not hidden."""
@@ -256,18 +267,22 @@ def test_the_end_waits_for_acknowledgements_and_says_when_they_do_not_come(small
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domains.shifted(58))
     node = rclpy.create_node('replay_under_test', context=context)
+    lines = queue.Queue()
+    threading.Thread(target=lambda: [lines.put(line.strip()) for line in subscriber.stdout],
+                     daemon=True).start()
     try:
-        assert subscriber.stdout.readline().strip() == 'ready'
+        assert lines.get(timeout=WAIT) == 'ready'
         with bags.open_bag(small_bag) as reader:
             replay = player.Replay(node, reader, topics=[JOINTS], rate=20.0, duration=1.0,
                                    clock=False)
-            assert replay.wait_for_subscribers(20)
-            time.sleep(1.0)                     # the subscriber side matches as well
+            assert replay.wait_for_subscribers(WAIT)
+            # The subscriber side matches as well before it is frozen.
+            assert lines.get(timeout=WAIT) == 'matched'
             subscriber.send_signal(signal.SIGSTOP)
             assert replay.run() == int(syn.RATE) + 1
             assert replay.wait_for_acks(1.0) == [JOINTS]
             subscriber.send_signal(signal.SIGCONT)
-            assert replay.wait_for_acks(20.0) == []
+            assert replay.wait_for_acks(WAIT) == []
     finally:
         subscriber.send_signal(signal.SIGCONT)
         subscriber.terminate()
@@ -294,6 +309,8 @@ def test_replay_qos_follows_the_recorded_profiles():
 SAMPLE = ROOT / 'bags' / 'sample'
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 @pytest.mark.skipif(not SAMPLE.is_dir(), reason='bags/sample not generated yet')
 def test_sample_with_recorded_clock_replays_that_clock(localhost):
     with bags.open_bag(SAMPLE) as reader:
@@ -307,7 +324,7 @@ def test_sample_with_recorded_clock_replays_that_clock(localhost):
                                '/joint_states', '/clock', '--wait-for-subscribers', 20)
         out, err = process.communicate(timeout=60)
         assert process.returncode == 0, err
-        assert probe.wait_for({'/clock': len(recorded)}, 10), err
+        assert probe.wait_for({'/clock': len(recorded)}, WAIT), err
         clocks = [clock_ns(m) for _, m in probe.received['/clock']]
     finally:
         probe.close()
@@ -315,6 +332,8 @@ def test_sample_with_recorded_clock_replays_that_clock(localhost):
     assert clocks == recorded  # the bag's own /clock, not a second one
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 @pytest.mark.skipif(not SAMPLE.is_dir(), reason='bags/sample not generated yet')
 def test_a_topic_selection_keeps_the_recorded_clock_unless_no_clock(localhost):
     with bags.open_bag(SAMPLE) as reader:
@@ -327,7 +346,7 @@ def test_a_topic_selection_keeps_the_recorded_clock_unless_no_clock(localhost):
                                '/joint_states', '--wait-for-subscribers', 20)
         out, err = process.communicate(timeout=60)
         assert process.returncode == 0, err
-        assert probe.wait_for({'/clock': len(recorded)}, 10), (out, err)
+        assert probe.wait_for({'/clock': len(recorded)}, WAIT), (out, err)
         clocks = [clock_ns(m) for _, m in probe.received['/clock']]
     finally:
         probe.close()
@@ -336,10 +355,10 @@ def test_a_topic_selection_keeps_the_recorded_clock_unless_no_clock(localhost):
     probe = Probe(57, {'/joint_states': JointState, '/clock': Clock})
     try:
         process = start_replay(SAMPLE, 57, '--rate', 4, '--duration', 1.0, '--no-clock',
-                               '--wait-for-subscribers', 5)
+                               '--wait-for-subscribers', 20)
         out, err = process.communicate(timeout=60)
         assert process.returncode == 0, err
-        assert probe.wait_for({'/joint_states': 10}, 10), (out, err)
+        assert probe.wait_for({'/joint_states': 10}, WAIT), (out, err)
         time.sleep(0.5)
         assert probe.count('/clock') == 0, out
     finally:
@@ -354,6 +373,8 @@ def test_a_topic_selection_keeps_the_recorded_clock_unless_no_clock(localhost):
 # /clock in simulated time for a bag without one (a run at real_time_factor 5)
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_a_bag_without_clock_gets_its_simulated_time_on_clock(tmp_path, localhost):
     import sim_time_bag as run5
     path = run5.write_run(tmp_path / 'rtf5', diagnostics=True, rtf_value='5')
@@ -363,7 +384,7 @@ def test_a_bag_without_clock_gets_its_simulated_time_on_clock(tmp_path, localhos
         process = start_replay(path, 59, '--rate', 6, '--wait-for-subscribers', 20)
         out, err = process.communicate(timeout=60)
         assert process.returncode == 0, err
-        assert probe.wait_for({'/joint_states': len(log_times)}, 10), (out, err)
+        assert probe.wait_for({'/joint_states': len(log_times)}, WAIT), (out, err)
         clocks = [clock_ns(m) for _, m in probe.received['/clock']]
     finally:
         probe.close()
