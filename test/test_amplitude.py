@@ -173,6 +173,7 @@ def test_rms_lag_to_amplitude_step_is_one_window():
 
 # Bounded memory, O(1) work --------------------------------------------------------------
 
+@pytest.mark.slow
 def test_memory_stays_bounded_over_a_million_samples():
     n, bound, chunk = 10 ** 6, 1000, 10 ** 4
     t = np.arange(n) / FS
@@ -224,6 +225,7 @@ class CountingDeque(deque):
         return super().popleft()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('estimator_type', [amplitude.PeakEnvelope, amplitude.RmsEnvelope])
 def test_work_per_sample_is_constant_and_independent_of_the_window(
         monkeypatch, estimator_type):

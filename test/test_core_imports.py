@@ -88,6 +88,7 @@ def test_core_module_imports_neither_ros_nor_matplotlib(name):
     assert not loaded & set(FORBIDDEN), sorted(loaded & set(FORBIDDEN))
 
 
+@pytest.mark.slow
 def test_whole_library_together_imports_neither_ros_nor_matplotlib():
     """The named core and every other non-glue, non-plotting module, in one interpreter."""
     present, _ = present_core()

@@ -522,6 +522,7 @@ def conserved_drift(rhs, crane, x0, t_end):
     return np.max(np.abs(energies - energies[0])) / swing_energy_scale(p)
 
 
+@pytest.mark.slow
 def test_printed_eq19_does_not_conserve_energy_ours_does():
     """Erratum 4: Eq 19 line 2 prints +M l1 (h1-h2) th1'^2 sin(th1-th2); it must be minus."""
     g = {'mu': 0.05, 'gamma': 1.39, 'eta': 10.0, 'f1': 0.0, 'n': 1.0, 'd1': 0.0, 'd2': 0.0}
@@ -612,6 +613,7 @@ def test_cases_1_and_2_dynamics_is_paper_eq8(case):
         assert dynamics.dynamics(t, x, p)[2:] == pytest.approx(want, rel=1e-9, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_printed_eq10_does_not_conserve_energy():
     """Erratum 1: Eq 10 prints eta th1' cos(th2 - th1) where eta th1'' is meant."""
     mu, eta = 0.75, 1.5
@@ -627,6 +629,7 @@ def test_printed_eq10_does_not_conserve_energy():
     assert conserved_drift(rhs(True), crane, x0, 40.0) > 1e-3
 
 
+@pytest.mark.slow
 def test_printed_eq18_damping_pumps_energy_in():
     """
     Erratum 3: Eq 18 adds +d1 th1' and +d2 th2' on the right-hand side (negative damping).

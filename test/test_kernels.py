@@ -35,6 +35,7 @@ def _mixed_batch():
     return dynamics.stack_params([dynamics.make_params(c.reduce(), f) for c, f in cranes])
 
 
+@pytest.mark.slow
 @needs_numba
 def test_compiled_stepper_equals_python_stepper_while_inputs_change():
     rng = np.random.default_rng(3)

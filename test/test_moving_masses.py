@@ -92,6 +92,7 @@ def energy_balance(case, rates=True, t_end=16.0, samples=1601):
     return moving_oracles.energy_balance(ref, sol, t, np.array([0.0, model.GRAVITY]), motion)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('case', MOVING_CASES)
 def test_moving_mass_energy_balance_closes_with_the_actuator_work(case):
     """

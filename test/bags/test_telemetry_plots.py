@@ -146,6 +146,7 @@ def test_every_body_and_axis_has_its_own_colour_in_every_figure(spatial, figures
     assert in_series == in_spectrum == in_length
 
 
+@pytest.mark.slow
 def test_a_body_at_zero_throughout_gets_no_panel_and_no_curve(spatial, spatial_bag, figures,
                                                               tmp_path):
     assert spatial.body('absorber_swing_lateral').peak == 0.0
@@ -161,6 +162,7 @@ def test_a_body_at_zero_throughout_gets_no_panel_and_no_curve(spatial, spatial_b
     assert 'absorber_swing_lateral' in out            # the table still reports it
 
 
+@pytest.mark.slow
 def test_a_constant_cable_gets_no_amplitude_against_length_plot(tmp_path, figures):
     bag = tmp_path / 'still_cable'
     syn.write_bag(bag, duration=15.0)                  # the hoist ramp starts at 20 s

@@ -65,6 +65,7 @@ def test_the_child_returns_raises_and_is_replaced_when_it_dies():
     assert child.pid is None and wait_gone(pid)
 
 
+@pytest.mark.slow
 def test_a_background_grid_computes_in_the_child_exactly_what_the_foreground_computes():
     model = crane()
     here = RetuneGrid()

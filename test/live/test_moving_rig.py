@@ -19,6 +19,7 @@ import pytest
 from test_dynamics import PointMasses, si_cranes
 
 
+@pytest.mark.slow
 def test_a_retune_moves_the_masses_smoothly_and_the_rig_follows_the_point_masses():
     crane, force = crane_and_force()
     x0 = (0.2, 0.15, 0.0, 0.1)

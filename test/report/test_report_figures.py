@@ -14,6 +14,8 @@ from crane_absorber.report import cli
 from crane_absorber.report import settings
 import pytest
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope='module')
 def drawn(tmp_path_factory):

@@ -33,6 +33,7 @@ def quick(tmp_path_factory):
     return out, numbers, log.getvalue()
 
 
+@pytest.mark.slow
 def test_quick_run_writes_every_file(quick):
     out, numbers, log = quick
     for name in ('paper_reproduction.md', 'beyond_the_paper.md', 'reproduction_numbers.json'):
@@ -51,6 +52,7 @@ def test_quick_run_writes_every_file(quick):
     assert 'total' in log and numbers['total_seconds'] > 0.0
 
 
+@pytest.mark.slow
 def test_every_row_has_a_verdict_and_is_in_the_table(quick):
     out, numbers, _ = quick
     rows = numbers['rows']
@@ -76,6 +78,7 @@ def _row(numbers, where, contains):
     return found[0]
 
 
+@pytest.mark.slow
 def test_closed_form_rows(quick):
     _, numbers, _ = quick
     mu, eta = 0.05, 10.0
@@ -98,6 +101,7 @@ def test_closed_form_rows(quick):
     assert f'{b_root:.4f}' in row['ours'] and row['verdict'] == 'new'
 
 
+@pytest.mark.slow
 def test_the_spatial_sections_carry_their_verdicts(quick):
     out, numbers, _ = quick
     text = (out / 'beyond_the_paper.md').read_text()

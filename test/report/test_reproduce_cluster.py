@@ -26,6 +26,7 @@ def _numbers(folder):
     return strip(json.loads((folder / 'reproduction_numbers.json').read_text()))
 
 
+@pytest.mark.slow
 @pytest.mark.cluster
 def test_the_quick_report_on_two_workers_has_the_numbers_of_one_process(tmp_path, capsys):
     args = ['--quick', '--sections'] + SECTIONS

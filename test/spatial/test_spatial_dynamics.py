@@ -228,6 +228,7 @@ def orbit_orientation(xy):
     return 0.5 * math.atan2(2.0 * sxy, sxx - syy)
 
 
+@pytest.mark.slow
 def test_spherical_pendulum_orbit_precesses_at_three_eighths_omega_a_b():
     """Small elliptic orbit with angular semi-axes a, b: the axes turn at (3/8) w0 a b."""
     crane = model.Crane(model.Payload(800.0, 12.0))

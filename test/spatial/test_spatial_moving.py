@@ -85,6 +85,7 @@ def energy_balance(variant, rates=True, t_end=16.0, samples=1601):
     return gained, work, float(np.max(np.abs(sol.sol(t)[1])))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('variant', ('case1', 'case2', 'case3_heading', 'case3_two_units'))
 def test_moving_mass_energy_balance_closes_in_space(variant):
     """
@@ -171,6 +172,7 @@ def test_still_spatial_parameters_skip_the_moving_terms():
     assert smod.stack_params([p, moving]).moving == 1.0
 
 
+@pytest.mark.slow
 def test_the_spatial_rig_follows_the_point_masses_while_the_masses_move():
     crane, force = crane_and_force()
     x0 = (0.2, -0.1, 0.15, 0.1, 0.0, 0.05, 0.1, -0.2)

@@ -110,6 +110,7 @@ def mixed_batch():
             batch((('case1', 0.0, False), ('case2', 0.0, False)), 0.01))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('threads', (1, 2))
 def test_the_compiled_steady_engine_gives_the_numpy_peaks_bit_for_bit(threads):
     """Planar units (one and two, a heading) and spherical absorbers (Case I: on2)."""

@@ -21,7 +21,7 @@ import study_runs as here
 
 pytest.importorskip('distributed')
 
-pytestmark = pytest.mark.cluster
+pytestmark = [pytest.mark.cluster, pytest.mark.slow]
 FIXED = {'mu': 0.05, 'd2': 0.1, 'lam': 0.04, 'd1': 0.02}
 X = ('eta', np.linspace(0.7, 1.4, 6))
 Y = ('n', np.linspace(0.85, 1.2, 5))

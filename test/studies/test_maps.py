@@ -314,6 +314,7 @@ def _held_by_the_study(rows, sink=None):
         tracemalloc.stop()
 
 
+@pytest.mark.slow
 def test_the_memory_a_streamed_map_holds_does_not_grow_with_its_points():
     """
     Eight times the points, the same chunk: less growth than one float for each new point.

@@ -65,6 +65,7 @@ def _linear_peaks(doc):
     return n[two[0]], n[two[1]]
 
 
+@pytest.mark.slow
 def test_the_default_sweep_resolves_the_two_peak_zone(tmp_path, figures):
     code, out, err = _run(sweep_tool, out_dir=tmp_path, json_output=True)
     assert code == 0, err
@@ -87,6 +88,7 @@ def test_the_default_sweep_resolves_the_two_peak_zone(tmp_path, figures):
     assert sizes[-1] >= 1000 and n.size in sizes
 
 
+@pytest.mark.slow
 def test_the_default_sweep_resolves_the_hysteresis_band(tmp_path):
     code, out, err = _run(sweep_tool, out_dir=tmp_path, json_output=True, plot=False,
                           case='none', d1=0.05, f1=0.06)
@@ -142,6 +144,7 @@ def test_map_panels_share_one_scale_and_label_their_contours(tmp_path, figures):
         assert labels and all(float(v) > 0.0 for v in labels)      # contour values drawn
 
 
+@pytest.mark.slow
 def test_descent_flags_a_linear_state_beyond_the_small_angle_model(tmp_path):
     common = {'out_dir': tmp_path, 'plot': False, 'to_length': 200.0, 'speed': 2.0}
     code, out, err = _run(descent_tool, json_output=True, **common)
@@ -156,6 +159,7 @@ def test_descent_flags_a_linear_state_beyond_the_small_angle_model(tmp_path):
     assert line.count(linear.BEYOND_SMALL_ANGLE) == len(beyond)
 
 
+@pytest.mark.slow
 def test_tune_curves_flag_absorber_peaks_beyond_the_small_angle_model(tmp_path, figures):
     common = {'out_dir': tmp_path, 'curves': True, 'mus': [0.01, 0.1], 'eta_range': (6.0, 30.0),
               'points': 5, 'optimal': False}

@@ -50,6 +50,7 @@ def test_hinf_with_an_undamped_payload_is_den_hartog():
     assert peak == pytest.approx(max(heights), rel=1e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('case', [3, 2])
 @pytest.mark.parametrize('mode', ['absolute', 'relative'])
 def test_warm_started_optimum_is_the_global_one(case, mode):

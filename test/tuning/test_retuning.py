@@ -64,6 +64,7 @@ def test_retune_optimal_is_the_hinf_optimum_and_cached():
     assert first == best.crane
 
 
+@pytest.mark.slow
 def test_live_engine_retunes_optimal_warm_while_hoisting(monkeypatch):
     # The live engine in 'optimal' mode: one global search at the first grid length, then
     # local ones seeded from the neighbour; each grid value is the global optimum there.
