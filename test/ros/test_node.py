@@ -77,7 +77,9 @@ def test_every_topic_at_its_rate_with_its_content(ros):
     diagnostics = ros.collect(DiagnosticArray, '/diagnostics')
     markers = ros.collect(MarkerArray, '/markers')
     node = ros.start(**{'payload.initial_angle': 0.05})
-    assert ros.spin_until(lambda: len(diagnostics) >= 3)
+    # Six reports: the median of five periods, so one report delayed by a loaded machine's
+    # start-up (seen: 1.33 s) does not decide the rate.
+    assert ros.spin_until(lambda: len(diagnostics) >= 6)
 
     # Rates, from the stamps: joint_states 100 Hz, position 20 Hz, amplitudes and markers
     # 10 Hz, diagnostics 1 Hz.

@@ -142,7 +142,7 @@ def test_bad_execution_options_are_one_error_line(tmp_path, capsys, monkeypatch)
     assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path), '--workers', '2',
                                      '--scheduler', 'tcp://127.0.0.1:1']) == 1
     err = capsys.readouterr().err
-    assert err.startswith('ERROR: --workers 2 and --scheduler tcp://127.0.0.1:1: give one')
+    assert err.startswith("ERROR: --workers 2 and --scheduler 'tcp://127.0.0.1:1': give one")
     assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path), '--scheduler',
                                      'tcp://127.0.0.1:1']) == 1
     err = capsys.readouterr().err
