@@ -13,7 +13,7 @@ payload/position at ``publish.rate``, markers at ``publish.marker_rate``, diagno
 * ``AnyReader JointState``: rosbags reading and deserialising only the JointState topic,
   the least a rosbags-based analysis must do;
 * ``BagReader raw``: this package's :class:`crane_absorber.bags.reader.BagReader` iterating
-  every message (the mcap library's reader);
+  every message (its own walk through the chunk indexes);
 * ``fast reader JointState``: :func:`crane_absorber.bags.fast_reader.read_topics` and
   :func:`crane_absorber.bags.cdr.decode_joint_rows` on the JointState topic, the same job as
   ``AnyReader JointState`` (the speed-up over it is printed; it is the figure quoted in

@@ -13,7 +13,10 @@ Modules, by what they hold:
 * :mod:`~crane_absorber.bags.writer`: :class:`BagWriter` and its crash bound;
 * :mod:`~crane_absorber.bags.lock`: the lock a writer holds while it writes;
 * :mod:`~crane_absorber.bags.reader`: :func:`open_bag`, :class:`BagReader`;
-* :mod:`~crane_absorber.bags.repair`: :func:`salvage` of killed recordings;
+* :mod:`~crane_absorber.bags.chunks`: the chunks of a finished file, read and checked through
+  their indexes, a damaged one named;
+* :mod:`~crane_absorber.bags.repair`: :func:`salvage` of killed recordings and of finished files
+  with damaged chunks;
 * :mod:`~crane_absorber.bags.recorder`: the node's non-blocking :class:`Recorder`;
 * :mod:`~crane_absorber.bags.player`: republishing a bag (the ``replay`` tool);
 * :mod:`~crane_absorber.bags.fast_reader` and :mod:`~crane_absorber.bags.cdr`: fast reading of

@@ -17,18 +17,23 @@ the sample bag (``bags/sample``) and on a bag recorded in the test.  Measured wi
 telemetry, 1.84 M messages, 68 MB; best of 3, 2 shared cores): reading and decoding the
 JointState topic (360 000 messages) takes 0.98 s, against 11.2 s for ``rosbags``'
 ``AnyReader`` reading and deserialising the same topic: **11.5 times as fast** (iterating
-every message with the mcap library's reader, as :class:`BagReader` does: 36.7 s).
+every message with :class:`BagReader`, which makes a Python object of each: ``BagReader raw``
+in the same table).
+
+A damaged chunk (it does not decompress or fails its CRC, :mod:`crane_absorber.bags.chunks`)
+raises :class:`~crane_absorber.errors.CorruptBagError` naming it, or, for a reader opened with
+``skip_damaged``, is skipped and listed in the reader's warnings.  A damaged message index of a
+whole chunk costs nothing: the chunk's records are walked instead.
 """
 
 import mmap
 import struct
-import zlib
 
-from crane_absorber.errors import CorruptBagError, UnsupportedBagError
+from crane_absorber.bags import chunks
+from crane_absorber.errors import ChunkDamageError, CorruptBagError
 import numpy as np
 
 _MESSAGE_OPCODE = 0x05
-_CHUNK_OPCODE = 0x06
 _MESSAGE_INDEX_OPCODE = 0x07
 # Bytes of a message record before its data: opcode 1, length 8, channel 2, sequence 4,
 # log time 8, publish time 8.
@@ -85,40 +90,18 @@ def join_raw(parts):
     return RawSeries(log_time, rows=rows, items=items)
 
 
-def _u64(buffer, offset):
-    return struct.unpack_from('<Q', buffer, offset)[0]
-
-
-def _decompress(compression, data, size, path):
-    if compression == '':
-        return bytes(data)
-    try:
-        if compression == 'zstd':
-            import zstandard
-            return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
-        if compression == 'lz4':
-            import lz4.frame
-            return lz4.frame.decompress(data)
-    except ImportError:
-        raise UnsupportedBagError(
-            f'{path} uses {compression} chunk compression, whose Python module is not '
-            f'installed') from None
-    except Exception as exc:  # zstandard and lz4 raise their own error types
-        raise CorruptBagError(f'{path}: a {compression} chunk does not decompress: '
-                              f'{exc}') from None
-    raise UnsupportedBagError(f'{path}: unknown chunk compression {compression!r}')
-
-
 class _IndexUnusable(Exception):
     """The file lacks the indexes the fast path needs; read it message by message."""
 
 
-def _read_indexed(mcap_path, summary, channel_topics):
+def _read_indexed(mcap_path, summary, channel_topics, damaged=None):
     """
     Read the wanted channels through the chunk and message indexes of ``summary``.
 
     ``channel_topics`` maps channel id to topic. Returns ``{topic: RawSeries}``; raises
-    ``_IndexUnusable`` where the file lacks the indexes.
+    ``_IndexUnusable`` where the file lacks the indexes.  A chunk that does not decompress or
+    fails its CRC raises :class:`~crane_absorber.errors.ChunkDamageError`, or, with
+    ``damaged(view, index, error)`` given, is handed to it (which may raise) and skipped.
     """
     if summary is None or not summary.chunk_indexes:
         raise _IndexUnusable()
@@ -132,41 +115,34 @@ def _read_indexed(mcap_path, summary, channel_topics):
                     if index.message_index_length == 0 and index.uncompressed_size > 0:
                         raise _IndexUnusable()  # no message indexes written at all
                     continue
-                chunk = _chunk_records(view, index, mcap_path)
+                try:
+                    chunk = chunks.chunk_records(view, index, mcap_path)
+                except ChunkDamageError as exc:
+                    if damaged is None:
+                        raise
+                    damaged(view, index, exc)
+                    continue
                 data = np.frombuffer(chunk, dtype=np.uint8)
                 for channel_id in wanted:
-                    entries = _message_index(view, index.message_index_offsets[channel_id],
-                                             channel_id, mcap_path)
-                    if entries.shape[0]:
-                        parts[channel_topics[channel_id]].append(
-                            _gather(chunk, data, entries, channel_id, mcap_path))
+                    try:
+                        entries = _message_index(view, index.message_index_offsets[channel_id],
+                                                 channel_id, mcap_path)
+                        part = _gather(chunk, data, entries, channel_id, mcap_path) \
+                            if entries.shape[0] else None
+                    except CorruptBagError:  # a damaged message index: the chunk is whole
+                        part = _walk(chunk, channel_id)
+                    if part is not None:
+                        parts[channel_topics[channel_id]].append(part)
     return {topic: join_raw(pieces) for topic, pieces in parts.items()}
 
 
-def _chunk_records(view, index, path):
-    """Return the uncompressed records of the chunk a ChunkIndex points to, CRC checked."""
-    offset = index.chunk_start_offset
-    if offset + 9 > len(view) or view[offset] != _CHUNK_OPCODE:
-        raise CorruptBagError(f'{path}: no chunk record at byte {offset}')
-    body = offset + 9
-    try:
-        size = _u64(view, body + 16)
-        crc = struct.unpack_from('<I', view, body + 24)[0]
-        name_length = struct.unpack_from('<I', view, body + 28)[0]
-        compression = bytes(view[body + 32:body + 32 + name_length]).decode('ascii')
-        start = body + 32 + name_length
-        length = _u64(view, start)
-    except (struct.error, UnicodeDecodeError):
-        raise CorruptBagError(f'{path}: the chunk at byte {offset} is truncated') from None
-    if start + 8 + length > len(view):
-        raise CorruptBagError(f'{path}: the chunk at byte {offset} is truncated')
-    records = _decompress(compression, view[start + 8:start + 8 + length], size, path)
-    if len(records) != size:
-        raise CorruptBagError(f'{path}: the chunk at byte {offset} holds {len(records)} '
-                              f'bytes, its header says {size}')
-    if crc and zlib.crc32(records) != crc:
-        raise CorruptBagError(f'{path}: the chunk at byte {offset} fails its CRC check')
-    return records
+def _walk(chunk, channel_id):
+    """Return one channel's messages in a chunk's records, walked record by record, or None."""
+    found = [(m.log_time, m.data) for _, m in chunks.messages_in(chunk)
+             if m.channel_id == channel_id]
+    if not found:
+        return None
+    return np.array([t for t, _ in found], dtype=np.int64), None, [d for _, d in found]
 
 
 def _message_index(view, offset, channel_id, path):
@@ -241,6 +217,7 @@ def read_topics(reader, topics):
     try:
         if len(set(channels.values())) != len(channels):
             raise _IndexUnusable()  # one topic on several channels: let the reader merge
-        return _read_indexed(reader.mcap_path, summary, channels)
+        return _read_indexed(reader.mcap_path, summary, channels,
+                             getattr(reader, 'chunk_damaged', None))
     except _IndexUnusable:
         return read_sequential(reader, topics)

@@ -15,20 +15,30 @@ says so.  :attr:`BagReader.warnings` also holds every disagreement of ``metadata
 the file (message counts in total and per topic, topics, start and duration), taken from the
 MCAP summary statistics (or, for a file still being recorded, from the messages read): the
 tools print them as ``WARNING:`` lines.
+
+A chunk of a finished file that does not decompress or fails its CRC
+(:mod:`crane_absorber.bags.chunks`) raises :class:`~crane_absorber.errors.CorruptBagError`
+naming the chunk (number, byte offset, log-time range, message count) and the remedy
+(``salvage``), when it is read.  A reader opened with ``skip_damaged=True`` (what ``analyze``
+does) skips such chunks instead and reads the others; each skipped chunk is then one of its
+:attr:`BagReader.warnings` (the list grows as the chunks are read: the check costs nothing
+beyond the reading).
 """
 
+import heapq
+import mmap
 from pathlib import Path
 from typing import Any, Dict, List, NamedTuple
 
-from crane_absorber.bags import lock as bag_lock
+from crane_absorber.bags import chunks, lock as bag_lock
 from crane_absorber.bags.metadata import (
     BagWarning, load_metadata, load_yaml, locate_bag, METADATA_FILE, metadata_mismatches,
 )
 from crane_absorber.bags.records import DAMAGED_INPUT_ERRORS, has_footer, scan_records
 from crane_absorber.bags.schema import message_class, PROFILE
 from crane_absorber.errors import (
-    BagError, CorruptBagError, CorruptMetadataError, MissingMetadataError, TopicError,
-    UnfinishedBagError, UnsupportedBagError,
+    BagError, ChunkDamageError, CorruptBagError, CorruptMetadataError, MissingMetadataError,
+    TopicError, UnfinishedBagError, UnsupportedBagError,
 )
 from mcap.reader import SeekingReader
 import yaml
@@ -63,10 +73,12 @@ class BagReader:
     ``rosbag2_bagfile_information`` mapping or None), ``recording`` (who still records the
     file, e.g. ``'process 123 (recording)'``, or None), ``warnings`` (a list of
     :class:`~crane_absorber.bags.metadata.BagWarning`: the bag is still being recorded,
-    ``metadata.yaml`` does not match the file).
+    ``metadata.yaml`` does not match the file, a damaged chunk was skipped),
+    ``skipped_chunks`` (the :class:`~crane_absorber.bags.chunks.DamagedChunk` s skipped so
+    far, with ``skip_damaged``).
     """
 
-    def __init__(self, path, require_metadata=False):
+    def __init__(self, path, require_metadata=False, skip_damaged=False):
         self.path = Path(path)
         self.directory, self.mcap_path, self.metadata_path = locate_bag(self.path)
         if require_metadata and self.metadata_path is None:
@@ -76,7 +88,9 @@ class BagReader:
         self.metadata = (load_metadata(self.metadata_path)
                          if self.metadata_path is not None else None)
         self.recording = None
-        self.warnings = []
+        self.skip_damaged = bool(skip_damaged)
+        self._warnings = []
+        self._skipped = {}  # chunk offset: DamagedChunk
         self._live = None
         self._stream = None
         if not has_footer(self.mcap_path):
@@ -115,7 +129,7 @@ class BagReader:
                           key=lambda m: m.log_time)
         self._live = (schemas, channels, messages)
         self._stream = open(self.mcap_path, 'rb')  # kept open as for a finished file
-        self.warnings.append(BagWarning(
+        self._warnings.append(BagWarning(
             f'{self.mcap_path} is still being recorded by {self.recording}: read the '
             f'{len(messages)} messages of its {chunks} complete chunk(s) so far; the bag is '
             f'finished (MCAP footer, {METADATA_FILE}) when that recording stops'))
@@ -181,7 +195,7 @@ class BagReader:
                     f'{self.metadata_path} lists topic {name}, which is not in '
                     f'{self.mcap_path.name}')
         if self.metadata is not None:
-            self.warnings += metadata_mismatches(
+            self._warnings += metadata_mismatches(
                 self.metadata, str(self.metadata_path), self.mcap_path.name,
                 {name: t.message_count for name, t in topics.items()} if counted else None,
                 self._start_end()[0], self._start_end()[1])
@@ -195,6 +209,43 @@ class BagReader:
         statistics = self._summary.statistics if self._summary is not None else None
         return ((statistics.message_start_time, statistics.message_end_time) if statistics
                 else (0, 0))
+
+    @property
+    def warnings(self):
+        """Return the :class:`BagWarning` s so far (a new list; see the class docstring)."""
+        warnings = list(self._warnings)
+        skipped = [self._skipped[offset] for offset in sorted(self._skipped)]
+        origin = self._start_end()[0]
+        for damage in skipped[:_LISTED_CHUNKS]:
+            warnings.append(BagWarning(
+                f'{self.mcap_path} is damaged: skipped {damage.text(origin)}; the other '
+                f'chunks were read (`salvage {self.path}` writes a bag of them)'))
+        if len(skipped) > _LISTED_CHUNKS:
+            more = skipped[_LISTED_CHUNKS:]
+            warnings.append(BagWarning(
+                f'{self.mcap_path} is damaged: skipped {len(more)} more damaged chunk(s) '
+                f'(numbers {", ".join(str(d.number) for d in more[:20])}'
+                f'{", ..." if len(more) > 20 else ""})'))
+        return warnings
+
+    @property
+    def skipped_chunks(self):
+        """Return the damaged chunks skipped so far, in file order (``skip_damaged``)."""
+        return [self._skipped[offset] for offset in sorted(self._skipped)]
+
+    def chunk_damaged(self, view, index, error):
+        """
+        Deal with a chunk that does not read (``error``, a ``ChunkDamageError``).
+
+        Raises :class:`CorruptBagError` naming the chunk and the remedy, or, with
+        ``skip_damaged``, records it (a warning) and returns so that the caller skips it.
+        """
+        damage = chunks.describe(view, self._summary, index, error.reason)
+        if not self.skip_damaged:
+            raise CorruptBagError(
+                f'{self.mcap_path} is damaged: {damage.text(self._start_end()[0])}; `salvage '
+                f'{self.path}` writes a bag of the readable chunks') from None
+        self._skipped.setdefault(damage.offset, damage)
 
     @property
     def topics(self):
@@ -275,16 +326,61 @@ class BagReader:
     def _iter_records(self, topics):
         """Iterate ``(schema, channel, message record)`` in log-time order."""
         if self._live is None:
+            if self._summary is not None and self._summary.chunk_indexes:
+                return self._iter_chunks(topics)
             return self._reader.iter_messages(topics=topics, log_time_order=True)
         schemas, channels, messages = self._live
         wanted = None if topics is None else set(topics)
         return ((schemas.get(channels[m.channel_id].schema_id), channels[m.channel_id], m)
                 for m in messages if wanted is None or channels[m.channel_id].topic in wanted)
 
+    def _iter_chunks(self, topics):
+        """
+        Iterate the messages of the chunks through the chunk indexes, in log-time order.
 
-def open_bag(path, require_metadata=False):
+        The order of the mcap library's reader (log time, then chunk offset, then the place in
+        the chunk), a chunk read only once the messages before its first are out; a damaged
+        chunk goes to :meth:`chunk_damaged`.
+        """
+        summary = self._summary
+        wanted = None if topics is None else {
+            cid for cid, channel in summary.channels.items() if channel.topic in topics}
+        queue = []
+        for index in summary.chunk_indexes:
+            if wanted is not None and index.message_index_offsets and \
+                    not wanted.intersection(index.message_index_offsets):
+                continue
+            queue.append((index.message_start_time, index.chunk_start_offset, -1, index))
+        heapq.heapify(queue)
+        with mmap.mmap(self._stream.fileno(), 0, access=mmap.ACCESS_READ) as view:
+            while queue:
+                log_time, offset, position, item = heapq.heappop(queue)
+                if position >= 0:
+                    channel = summary.channels[item.channel_id]
+                    yield summary.schemas.get(channel.schema_id), channel, item
+                    continue
+                try:
+                    records = chunks.chunk_records(view, item, self.mcap_path)
+                except ChunkDamageError as exc:
+                    self.chunk_damaged(view, item, exc)
+                    continue
+                for position, message in chunks.messages_in(records):
+                    if message.channel_id not in summary.channels or \
+                            (wanted is not None and message.channel_id not in wanted):
+                        continue
+                    heapq.heappush(queue, (message.log_time, offset, position, message))
+
+
+#: Skipped chunks named one by one in the warnings; the others are counted.
+_LISTED_CHUNKS = 5
+
+
+def open_bag(path, require_metadata=False, skip_damaged=False):
     """
     Open a bag directory (with or without ``metadata.yaml``) or a bare ``.mcap``.
+
+    ``skip_damaged`` reads around the damaged chunks of a finished file (see the module
+    docstring) instead of raising at the first.
 
     Raises
     ------
@@ -293,4 +389,4 @@ def open_bag(path, require_metadata=False):
         With a message naming the file and, for killed recordings, the remedy.
 
     """
-    return BagReader(path, require_metadata=require_metadata)
+    return BagReader(path, require_metadata=require_metadata, skip_damaged=skip_damaged)

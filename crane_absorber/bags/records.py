@@ -15,7 +15,7 @@ import zlib
 
 from crane_absorber.errors import BagError, BagWriteError, CorruptBagError
 from mcap.exceptions import EndOfFile, McapError
-from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
+from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Metadata, Schema
 from mcap.stream_reader import breakup_chunk, StreamReader
 
 try:  # the mcap package depends on zstandard; keep working without it.
@@ -71,7 +71,8 @@ def scan_records(path):
     Read the complete records of a possibly truncated MCAP.
 
     Returns ``(schemas, channels, messages, metadata, chunks, skipped, note)``; messages are
-    in file order.  Reading stops at the first incomplete or invalid record.
+    in file order.  Reading stops at the first incomplete or invalid record, or at the end of
+    the data section (a finished file's summary is not read).
     """
     schemas: Dict[int, Schema] = {}
     channels: Dict[int, Channel] = {}
@@ -108,8 +109,8 @@ def scan_records(path):
                     messages.append(item)
                 elif isinstance(item, Metadata):
                     metadata.append(item)
-            if isinstance(record, Footer):
-                break
+            if isinstance(record, (DataEnd, Footer)):
+                break  # the summary that follows repeats schemas and channels, unchecked
     return schemas, channels, messages, metadata, chunks, skipped, note
 
 

@@ -277,9 +277,8 @@ def load(path, joint_topic=None, time_base='auto'):
         raise AnalysisError(f'time_base must be one of {", ".join(timebase.MODES)}, got '
                             f'{time_base!r}')
     notes = []
-    with open_bag(path) as reader:
+    with open_bag(path, skip_damaged=True) as reader:  # damaged chunks: skipped, warned
         topics = reader.topics
-        notes.extend(reader.warnings)  # still being recorded, metadata.yaml not matching
         if reader.metadata is None and reader.recording is None:
             notes.append('the bag has no metadata.yaml (read from the MCAP summary)')
         joint_topic, note = _pick_joint_topic(topics, joint_topic, path)
@@ -298,6 +297,8 @@ def load(path, joint_topic=None, time_base='auto'):
                                    *_clock_topic(topics)])
         start_ns, end_ns = reader.start_time_ns, reader.end_time_ns
         type_names = {name: info.type for name, info in topics.items()}
+        # still being recorded, metadata.yaml not matching, damaged chunks skipped
+        notes[:0] = reader.warnings
 
     decoded = _decode_joints(joint_topic, raw[joint_topic], path)
     time = _time_base(time_base, raw, joint_topic, decoded, diagnostics_topic, start_ns,

@@ -1,13 +1,16 @@
 """
-Repair recordings that were killed before they were closed.
+Repair recordings that were killed before they were closed, and damaged finished files.
 
 A crashed or killed recorder leaves an MCAP file without its summary and footer and no
 ``metadata.yaml``; ``ros2 bag play`` and most viewers refuse it.  This tool keeps the damaged
 file as ``<file>.mcap.corrupt`` and writes a finished MCAP with every message of its complete
-chunks under the original name, plus ``metadata.yaml``.  Bags that are already complete are
-left alone; a finished MCAP that only lacks ``metadata.yaml`` gets one. A recording whose
-process is still alive (it holds the bag's lock file ``<file>.mcap.lock``) is refused with an
-ERROR naming that process, and nothing is changed.
+chunks under the original name, plus ``metadata.yaml``.  A finished file is checked chunk by
+chunk (decompression and CRC); one with damaged chunks is rewritten the same way with the
+messages of its readable chunks, the line naming each chunk skipped.  Bags whose chunks all
+read are left alone; a finished MCAP that only lacks ``metadata.yaml`` gets one.  The exit
+status is 0 when every bag is readable afterwards (recovered bags included), else 1.  A
+recording whose process is still alive (it holds the bag's lock file ``<file>.mcap.lock``) is
+refused with an ERROR naming that process, and nothing is changed.
 
 Usage::
 
@@ -42,6 +45,11 @@ def command(paths, keep_original=True, out=None, err=None):
             print(f'{report.mcap_path}: recovered {report.messages} messages from '
                   f'{report.chunks} complete chunks ({report.skipped_chunks} damaged chunks '
                   f'skipped; {report.note}){kept}', file=out)
+        elif report.action == 'recovered':
+            kept = (f'; damaged original kept as {report.original_path}'
+                    if report.original_path else '')
+            print(f'{report.mcap_path}: damaged; recovered {report.messages} messages from '
+                  f'{report.chunks} readable chunks ({report.note}){kept}', file=out)
         else:
             print(f'{report.mcap_path}: {report.action} ({report.note}), '
                   f'{report.messages} messages', file=out)

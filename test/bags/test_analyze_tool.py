@@ -138,7 +138,11 @@ def test_damaged_chunk(crane_bag, tmp_path):
     middle = len(data) // 2
     data[middle:middle + 64] = bytes(64)  # zero 64 bytes inside a chunk
     mcap_file.write_bytes(bytes(data))
-    assert_error(*run(copy))
+    # The other chunks are analysed; the skipped one is a WARNING (and a note of the table).
+    status, out, err = run(copy)
+    assert status == 0, err
+    assert err.startswith('WARNING: ') and 'is damaged: skipped chunk ' in err, err
+    assert 'salvage' in err and 'is damaged: skipped chunk ' in out
 
 
 def test_no_joint_state(tmp_path):

@@ -1,5 +1,7 @@
 """Tests of the bag reader (crane_absorber.bags.reader): damaged input gives typed errors."""
 
+from pathlib import Path
+
 from bag_messages import expected_messages, T0, write_sample
 from crane_absorber import bags
 from mcap.reader import make_reader
@@ -136,3 +138,83 @@ def test_random_damage_gives_only_typed_errors(tmp_path):
             except bags.BagError:
                 outcomes.add('typed error')
     assert 'typed error' in outcomes  # the damage was noticed at least sometimes
+
+
+def zero_second_chunk(path):
+    """Zero 64 bytes inside the second chunk of the bag's file; return its chunk index."""
+    mcap_file = next(Path(path).glob('*.mcap'))
+    with open(mcap_file, 'rb') as stream:
+        chunks = sorted(make_reader(stream).get_summary().chunk_indexes,
+                        key=lambda c: c.chunk_start_offset)
+    data = bytearray(mcap_file.read_bytes())
+    middle = chunks[1].chunk_start_offset + chunks[1].chunk_length // 2
+    data[middle:middle + 64] = bytes(64)
+    mcap_file.write_bytes(bytes(data))
+    return chunks[1], len(chunks)
+
+
+def test_a_damaged_chunk_is_named_or_skipped_with_a_warning(tmp_path):
+    from crane_absorber.bags.fast_reader import read_topics
+    path = write_sample(tmp_path / 'run', ticks=100, chunk_size=2048)
+    with bags.open_bag(path) as reader:
+        intact = [(m.topic, m.log_time_ns) for m in reader.messages(raw=True)]
+    chunk, total = zero_second_chunk(path)
+    inside = [m for m in intact if chunk.message_start_time <= m[1] <= chunk.message_end_time]
+    named = f'chunk 2 of {total} at byte {chunk.chunk_start_offset} (log time '
+    with bags.open_bag(path) as reader:
+        with pytest.raises(bags.CorruptBagError, match='salvage') as raised:
+            list(reader.messages(raw=True))
+        assert named in str(raised.value)
+        with pytest.raises(bags.CorruptBagError) as raised:
+            read_topics(reader, ['/crane/joint_states'])
+        assert named in str(raised.value)
+    with bags.open_bag(path, skip_damaged=True) as reader:
+        assert reader.warnings == []  # nothing read yet
+        got = [(m.topic, m.log_time_ns) for m in reader.messages(raw=True)]
+        joints = read_topics(reader, ['/crane/joint_states'])['/crane/joint_states']
+        (warning,) = reader.warnings
+        (skipped,) = reader.skipped_chunks
+    # The chunk's messages are missing, every other message is there.
+    assert set(intact) - set(got) <= set(inside) and len(got) == len(intact) - skipped.messages
+    assert got == [m for m in intact if m in set(got)]
+    assert len(joints) == sum(1 for m in got if m[0] == '/crane/joint_states') < 100
+    assert isinstance(warning, bags.BagWarning)
+    assert named in warning and f', {skipped.messages} messages)' in warning
+    assert 'salvage' in warning
+
+
+def test_analyze_reads_around_a_damaged_chunk_and_names_it(tmp_path, capsys):
+    import json
+    import shutil
+    from crane_absorber.tools import analyze
+    sample = Path(__file__).resolve().parents[2] / 'bags' / 'sample'
+    shutil.copytree(sample, tmp_path / 'sample')
+    chunk, total = zero_second_chunk(tmp_path / 'sample')
+    assert analyze.main([str(tmp_path / 'sample'), '--json', str(tmp_path / 'a.json')]) == 0
+    captured = capsys.readouterr()
+    named = f'skipped chunk 2 of {total} at byte {chunk.chunk_start_offset} (log time '
+    warnings = [line for line in captured.err.splitlines() if line.startswith('WARNING: ')]
+    assert len(warnings) == 1 and named in warnings[0], captured.err
+    assert 'does not decompress' in warnings[0]
+    notes = json.loads((tmp_path / 'a.json').read_text())['notes']
+    assert any(named in note for note in notes)
+    assert 'Traceback' not in captured.err
+
+
+def test_a_damaged_message_index_is_read_around(tmp_path):
+    from crane_absorber.bags.fast_reader import read_topics
+    path = write_sample(tmp_path / 'run', ticks=100, chunk_size=2048)
+    topic = '/crane/joint_states'
+    with bags.open_bag(path) as reader:
+        intact = read_topics(reader, [topic])[topic]
+        channel = next(c for c, ch in reader.summary.channels.items() if ch.topic == topic)
+        index = sorted(reader.summary.chunk_indexes, key=lambda c: c.chunk_start_offset)[1]
+    mcap_file = path / 'run_0.mcap'
+    data = bytearray(mcap_file.read_bytes())
+    offset = index.message_index_offsets[channel]
+    data[offset:offset + 15] = bytes(15)  # the record's opcode, length, channel and size
+    mcap_file.write_bytes(bytes(data))
+    with bags.open_bag(path) as reader:
+        got = read_topics(reader, [topic])[topic]
+        assert reader.warnings == []
+    assert got.log_time.tolist() == intact.log_time.tolist() and got.items == intact.items

@@ -6,6 +6,7 @@ from bag_messages import DT, expected_messages, joint_state, metadata_of, T0, wr
 from crane_absorber import bags
 from crane_absorber.bags.records import MCAP_MAGIC
 from crane_absorber.tools import salvage as salvage_tool
+from mcap.reader import make_reader
 import pytest
 
 rclpy_serialization = pytest.importorskip('rclpy.serialization')
@@ -78,7 +79,7 @@ def test_chunk_size_bounds_the_loss(tmp_path):
 def test_salvage_of_every_truncation_recovers_the_complete_chunks(tmp_path):
     path = write_sample(tmp_path / 'run', ticks=120, chunk_size=2048)
     data = (path / 'run_0.mcap').read_bytes()
-    from mcap.reader import make_reader
+
     with open(path / 'run_0.mcap', 'rb') as stream:
         chunk_indexes = make_reader(stream).get_summary().chunk_indexes
     expected = expected_messages(120)
@@ -159,3 +160,160 @@ def test_salvage_always_says_why_the_scan_stopped(tmp_path, capsys):
     assert salvage_tool.command([str(cut)]) == 0
     line = capsys.readouterr().out.splitlines()[0]
     assert ': )' not in line and 'stopped at byte' in line, line
+
+
+# -- salvage of finished files with damaged chunks -------------------------------------------
+
+
+def chunk_indexes_and_messages(mcap_file):
+    """
+    Return the chunk indexes in file order and, per chunk, its ``(topic, log time)`` keys.
+
+    Read with the mcap library alone (not this package's chunk reader).
+    """
+    from mcap.data_stream import ReadDataStream
+    from mcap.records import Chunk, Message
+    from mcap.stream_reader import breakup_chunk
+    with open(mcap_file, 'rb') as stream:
+        summary = make_reader(stream).get_summary()
+        ordered = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+        keys = []
+        for index in ordered:
+            stream.seek(index.chunk_start_offset + 1 + 8)
+            chunk = Chunk.read(ReadDataStream(stream))
+            keys.append({(summary.channels[r.channel_id].topic, r.log_time)
+                         for r in breakup_chunk(chunk, validate_crc=True)
+                         if isinstance(r, Message)})
+    return ordered, keys
+
+
+def damage(mcap_file, index, how):
+    """Zero 64 bytes in the middle of a chunk ('zero') or flip one of its bytes ('flip')."""
+    data = bytearray(mcap_file.read_bytes())
+    middle = index.chunk_start_offset + index.chunk_length // 2
+    if how == 'zero':
+        data[middle:middle + 64] = bytes(64)
+    else:
+        data[middle] ^= 0x10
+    mcap_file.write_bytes(bytes(data))
+    return bytes(data)
+
+
+def raw_messages(path):
+    with bags.open_bag(path) as reader:
+        return [(m.topic, m.log_time_ns, m.message) for m in reader.messages(raw=True)]
+
+
+@pytest.mark.parametrize('compression, how, reason', [
+    ('zstd', 'zero', 'its zstd data does not decompress'),
+    ('none', 'flip', 'its records fail their CRC check'),
+])
+def test_salvage_of_a_finished_bag_recovers_every_readable_chunk(tmp_path, compression, how,
+                                                                 reason):
+    from mcap.reader import make_reader as mcap_reader
+    from rosbags.highlevel import AnyReader
+    path = write_sample(tmp_path / 'run', ticks=100, chunk_size=2048, compression=compression)
+    mcap_file = path / 'run_0.mcap'
+    custom = {'note': 'kept'}
+    information = metadata_of(path)
+    information['custom_data'] = custom
+    bags.write_metadata(path, information)
+    intact = raw_messages(path)
+    ordered, keys = chunk_indexes_and_messages(mcap_file)
+    assert len(ordered) >= 4
+    hit = ordered[2]
+    damaged = damage(mcap_file, hit, how)
+    expected = [m for m in intact if (m[0], m[1]) not in keys[2]]
+    assert len(expected) == len(intact) - len(keys[2]) and keys[2]
+
+    report = bags.salvage(path)
+    assert report.action == 'recovered'
+    assert (report.chunks, report.skipped_chunks) == (len(ordered) - 1, 1)
+    (chunk,) = report.damaged
+    assert (chunk.number, chunk.total, chunk.offset) == (3, len(ordered), hit.chunk_start_offset)
+    assert (chunk.start_ns, chunk.end_ns) == (hit.message_start_time, hit.message_end_time)
+    assert chunk.messages == len(keys[2])
+    assert chunk.reason.startswith(reason)
+    assert report.messages == len(expected) == sum(report.topics.values())
+    assert report.original_path == path / 'run_0.mcap.corrupt'
+    assert report.original_path.read_bytes() == damaged  # the original, kept as it was
+    assert not (path / 'run_0.mcap.lock').exists()
+
+    assert raw_messages(path) == expected  # every other message, exactly
+    rebuilt = metadata_of(path)
+    assert rebuilt['message_count'] == len(expected)
+    assert rebuilt['custom_data'] == custom
+    with bags.open_bag(path, require_metadata=True) as reader:
+        assert reader.warnings == []  # the fresh metadata.yaml matches the file
+    with AnyReader([path]) as reader:
+        assert [(c.topic, t, bytes(d)) for c, t, d in reader.messages()] == expected
+    with open(mcap_file, 'rb') as stream:
+        assert [(c.topic, m.log_time, m.data) for _, c, m in
+                mcap_reader(stream, validate_crcs=True).iter_messages()] == expected
+    # The recovered bag is finished and undamaged: a second salvage leaves it alone.
+    again = bags.salvage(path)
+    assert again.action == 'already-complete' and again.messages == len(expected)
+    rewritten, _ = chunk_indexes_and_messages(mcap_file)
+    assert f'its {len(rewritten)} chunk(s) decompress' in again.note
+
+
+def test_salvage_leaves_an_undamaged_finished_bag_and_the_committed_sample(tmp_path):
+    from pathlib import Path
+    sample = Path(__file__).resolve().parents[2] / 'bags' / 'sample'
+    copy = tmp_path / 'sample'
+    shutil.copytree(sample, copy)
+    before = {p.name: p.read_bytes() for p in copy.iterdir()}
+    report = bags.salvage(copy)
+    assert report.action == 'already-complete' and report.skipped_chunks == 0
+    assert {p.name: p.read_bytes() for p in copy.iterdir()} == before
+
+
+def test_salvage_of_a_finished_bag_whose_every_chunk_is_damaged_changes_nothing(tmp_path):
+    path = write_sample(tmp_path / 'run', ticks=30, chunk_size=2048)
+    mcap_file = path / 'run_0.mcap'
+    ordered, _ = chunk_indexes_and_messages(mcap_file)
+    for index in ordered:
+        damaged = damage(mcap_file, index, 'zero')
+    with pytest.raises(bags.CorruptBagError, match='nothing can be recovered'):
+        bags.salvage(path)
+    assert mcap_file.read_bytes() == damaged
+    assert not (path / 'run_0.mcap.corrupt').exists()
+
+
+def test_salvage_tool_reports_the_recovered_chunks(tmp_path, capsys):
+    path = write_sample(tmp_path / 'run', ticks=100, chunk_size=2048)
+    mcap_file = path / 'run_0.mcap'
+    ordered, keys = chunk_indexes_and_messages(mcap_file)
+    damage(mcap_file, ordered[1], 'zero')
+    damage(mcap_file, ordered[3], 'zero')
+    total = len(expected_messages(100))
+    assert salvage_tool.main([str(path)]) == 0
+    line = capsys.readouterr().out.splitlines()[0]
+    recovered = total - len(keys[1]) - len(keys[3])
+    assert line.startswith(f'{mcap_file}: damaged; recovered {recovered} messages from '
+                           f'{len(ordered) - 2} readable chunks (skipped 2 damaged chunk(s) '
+                           f'of {len(ordered)}: chunk 2 of {len(ordered)} at byte '
+                           f'{ordered[1].chunk_start_offset} (log time '), line
+    assert f'chunk 4 of {len(ordered)} at byte {ordered[3].chunk_start_offset}' in line
+    assert f', {len(keys[3])} messages): its zstd data does not decompress' in line
+    assert line.endswith(f'; damaged original kept as {mcap_file}.corrupt'), line
+    assert salvage_tool.main([str(path)]) == 0
+    assert 'already-complete' in capsys.readouterr().out
+
+
+def test_salvage_of_a_finished_bag_with_a_damaged_summary_reads_its_records(tmp_path):
+    path = write_sample(tmp_path / 'run', ticks=60, chunk_size=2048)
+    mcap_file = path / 'run_0.mcap'
+    intact = raw_messages(path)
+    data = bytearray(mcap_file.read_bytes())
+    footer = data[-8 - 29:-8]  # opcode, length, summary start, summary offset start, CRC
+    summary_start = int.from_bytes(footer[9:17], 'little')
+    data[summary_start + 40] ^= 0x01  # inside the summary's first schema record
+    mcap_file.write_bytes(bytes(data))
+    report = bags.salvage(path)
+    assert report.action == 'rewritten'
+    assert report.note.startswith('the summary of the finished file is unreadable (it fails its '
+                                  'CRC check), so its records were read one by one; read to '
+                                  'the end of the data section'), report.note
+    assert raw_messages(path) == intact
+    assert (path / 'run_0.mcap.corrupt').read_bytes() == bytes(data)
