@@ -26,6 +26,12 @@ comes back as a :class:`Failure` (on a worker too, without pickling the exceptio
 the point. Any other exception is a bug and propagates with its traceback. When the caller
 stops (an error, Ctrl-C), the chunks not yet gathered are cancelled on the cluster.
 
+Every wait on a cluster is bounded (:data:`CONNECT_TIMEOUT` on the scheduler,
+:data:`WORKERS_TIMEOUT` on the workers): a scheduler address where something else listens,
+a scheduler that dies or stops answering mid-study, a cluster without workers and a hung
+worker holding a chunk (no heartbeat) each end the study with a
+:class:`~crane_absorber.errors.ClusterError`, Dask's own log lines silenced meanwhile.
+
 Dask (dask + distributed) is imported only by :class:`DaskExecutor`: the in-process default
 starts nothing and needs neither. No matplotlib, no rclpy.
 """
@@ -59,15 +65,29 @@ whenever one chunk runs late: the others finish the few after it and then idle u
 is done (test_distributed: a slow first chunk)."""
 
 CONNECT_TIMEOUT = 10.0
-"""Seconds to reach an existing scheduler."""
+"""Seconds for every wait on the scheduler itself: to reach it (the connection is tried
+again until then), for its Dask handshake (as long again), and for each of its answers
+later, while a study runs (a scheduler silent that long is given up)."""
+
+CONNECT_TIMEOUT_VARIABLE = 'CRANE_ABSORBER_CONNECT_TIMEOUT'
+"""Environment variable: seconds for :data:`CONNECT_TIMEOUT`."""
 
 WORKERS_TIMEOUT = 30.0
-"""Seconds to wait for a first worker of an existing scheduler, and that a study waits on a
-cluster that lost every worker before it gives up (its chunks would wait for ever)."""
+"""Seconds for every wait on the workers: for a first worker of an existing scheduler, for
+the workers' answers to the check of their code and to the arguments a study shares, that
+a study waits on a cluster that lost every worker, and that a worker holding one of its
+chunks may go without a heartbeat to the scheduler (hung, stopped or cut off) before the
+study gives up (its chunks would wait for ever). A chunk on a worker that keeps sending
+heartbeats has no time limit: a long chunk is not a hung one."""
 
 WORKERS_TIMEOUT_VARIABLE = 'CRANE_ABSORBER_WORKERS_TIMEOUT'
 """Environment variable: seconds for :data:`WORKERS_TIMEOUT` (e.g. on a cluster whose
 workers come from a batch queue, or one that scales to zero and back)."""
+
+QUIET_LOGGERS = ('distributed', 'tornado')
+"""Loggers (and the ones under them that have a level of their own) raised to CRITICAL
+while a :class:`DaskExecutor` is open: a failure of the cluster is the study's one error
+(:class:`~crane_absorber.errors.ClusterError`), not also Dask's log lines and tracebacks."""
 
 NAMED_LIMIT = 3
 """Workers named in a message about the workers (then 'and N more')."""
@@ -120,10 +140,15 @@ cores of a 2-core machine; its start-up took 1.1-5.8 s here). --scheduler tcp://
         --no-dashboard              # on each node: a worker a core, the kernel on 1 thread
 
 The workers need the same crane_absorber (and numpy/scipy) installed: --scheduler waits up
-to 30 s for a first worker ($CRANE_ABSORBER_WORKERS_TIMEOUT to change), then refuses workers
-without crane_absorber or with other code (a digest of its source, also sent back with every
-chunk's result) and warns of other numpy/scipy/numba; a study stops when its cluster has had
-no worker for as long. What
+to 30 s for a first worker, then refuses workers without crane_absorber or with other code
+(a digest of its source, also sent back with every chunk's result) and warns of other
+numpy/scipy/numba. Every wait on a cluster is bounded, and ends the study with one ERROR
+line (exit status 1): on the scheduler 10 s ($CRANE_ABSORBER_CONNECT_TIMEOUT) to reach it,
+as long again for its Dask handshake (what listens there may be something else), and for
+each of its answers during the study; on the workers 30 s ($CRANE_ABSORBER_WORKERS_TIMEOUT)
+for a first one, for their answers to the checks, with no worker at all, or with no
+heartbeat from a worker that holds one of the study's chunks (a hung worker; a chunk that
+merely runs long has no time limit). Dask's own log lines are silenced meanwhile. What
 travels to them is one chunk at a time: for a map its builder, the two axes and the
 settings (each chunk builds its own points on the worker), for the other studies the
 parameter arrays of its realisations or curves, a few hundred kB at most, and its result
@@ -351,42 +376,216 @@ class InProcess:
         return False
 
 
+def _within(seconds, call, *args, **kwargs):
+    """
+    Return ``call(*args, **kwargs)`` made on a helper thread, waiting at most ``seconds``.
+
+    For the client's calls that take no timeout of their own. The exception of the call is
+    raised here; after ``seconds`` a TimeoutError is (the call is left to end with the
+    client).
+    """
+    box = {}
+
+    def target():
+        try:
+            box['value'] = call(*args, **kwargs)
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller as it is
+            box['error'] = exc
+
+    thread = threading.Thread(target=target, daemon=True, name='crane_absorber-bounded-call')
+    thread.start()
+    thread.join(seconds)
+    if thread.is_alive():
+        raise TimeoutError(f'no answer within {seconds:g} s')
+    if 'error' in box:
+        raise box['error']
+    return box['value']
+
+
+@contextlib.contextmanager
+def _quiet_loggers(names=QUIET_LOGGERS):
+    """Raise the loggers ``names`` and those under them with a level to CRITICAL, then back."""
+    loggers = [logging.getLogger(name) for name in names]
+    loggers += [logger for name, logger in list(logging.root.manager.loggerDict.items())
+                if isinstance(logger, logging.Logger) and logger.level != logging.NOTSET
+                and any(name.startswith(root + '.') for root in names)]
+    saved = [(logger, logger.level) for logger in loggers]
+    for logger, level in saved:
+        logger.setLevel(max(level, logging.CRITICAL))
+    try:
+        yield
+    finally:
+        for logger, level in saved:
+            logger.setLevel(level)
+
+
+def _heartbeat_every(workers):
+    """Return the seconds between a worker's heartbeats that a Dask scheduler asks for."""
+    return 0.5 if workers <= 10 else 1.0 if workers < 50 else 2.0 if workers < 200 \
+        else workers / 200.0 + 1.0
+
+
+class _NoHandshake(Exception):
+    """What listens at the address sent no Dask handshake, or something else."""
+
+
+def _handshake(address, timeout):
+    """
+    Open one connection to ``address`` and read its Dask handshake; close it.
+
+    The connection is tried again until ``timeout`` s have passed (OSError then); the
+    handshake must come within ``timeout`` s more (else :class:`_NoHandshake`). Dask's own
+    connect waits for the handshake for ever: a silent listener (or one that answers a
+    little of something else) would hang the client.
+    """
+    import asyncio
+
+    from distributed.comm.addressing import parse_address
+    from distributed.comm.registry import get_backend
+    from distributed.security import Security
+
+    scheme, location = parse_address(address)
+    connector = get_backend(scheme).get_connector()
+    arguments = Security().get_connection_args('client')
+
+    async def probe():
+        end = time.monotonic() + timeout
+        wait = 0.01
+        while True:
+            try:
+                comm = await asyncio.wait_for(
+                    connector.connect(location, deserialize=True, **arguments),
+                    max(0.01, end - time.monotonic()))
+                break
+            except (OSError, asyncio.TimeoutError) as exc:
+                left = end - time.monotonic()
+                if left <= 0.0:
+                    cause = exc.__cause__ or exc       # Dask's CommClosedError wraps it
+                    raise OSError(_reason(cause) if str(cause)
+                                  else 'no connection in time') from None
+                await asyncio.sleep(min(wait, left))
+                wait = min(1.0, 2.0 * wait)
+        try:
+            await comm.write(comm.handshake_info())
+            answer = await asyncio.wait_for(comm.read(), timeout)
+        except asyncio.TimeoutError:
+            raise _NoHandshake(f'it accepted the connection but sent nothing in {timeout:g} '
+                               's') from None
+        except Exception as exc:  # noqa: BLE001 - anything but a Dask message
+            raise _NoHandshake(f'it sent something else, not a Dask message '
+                               f'({_reason(exc)})') from None
+        finally:
+            comm.abort()
+        if not (isinstance(answer, dict) and 'compression' in answer):
+            raise _NoHandshake(f'it sent something else, not a Dask handshake '
+                               f'({cut(answer)})')
+
+    _within(3.0 * timeout + 5.0, asyncio.run, probe())
+
+
 class _Watchdog:
     """
-    Cancel a study's chunks once its cluster has had no worker for ``timeout`` seconds.
+    Cancel a study's chunks when its cluster cannot finish them; say why in :attr:`reason`.
 
-    Dask keeps a task waiting while no worker can run it, and the study would wait for ever
-    (e.g. every worker died on what it was sent). This thread asks the scheduler for its
-    workers every second; the chunks it cancels come back to the study as cancelled.
+    Dask keeps a task waiting while no worker can run it, waits on a worker that holds a
+    chunk until the scheduler drops it (``distributed.scheduler.worker-ttl``, 5 minutes by
+    default), and on a scheduler that does not answer for as long as it does not; the study
+    would wait as long. This thread asks the scheduler for its workers every second (each
+    answer within :attr:`DaskExecutor.timeout`) and gives up when
+
+    - the client lost its connection to the scheduler;
+    - the scheduler did not answer for :attr:`DaskExecutor.timeout`;
+    - the cluster had no worker for :attr:`DaskExecutor.workers_timeout`;
+    - a worker that holds one of the pending chunks (running it, or its result) sent the
+      scheduler no heartbeat for :attr:`DaskExecutor.workers_timeout` (a hung worker: one
+      whose chunk merely runs long goes on sending them).
+
+    The chunks it cancels come back to the study as cancelled, and the study reads
+    :attr:`reason` (None while all is well) and :attr:`chunk` (the chunk index concerned,
+    or None).
     """
 
-    def __init__(self, client, pending, lock, timeout):
-        self.client, self.pending, self.lock = client, pending, lock
-        self.timeout = float(timeout)
-        self.every = min(1.0, self.timeout / 4.0)
-        self.fired = False
+    def __init__(self, runner, pending, lock):
+        self.client, self.pending, self.lock = runner.client, pending, lock
+        self.address = runner.client.scheduler.address
+        self.timeout = float(runner.timeout)
+        self.workers_timeout = float(runner.workers_timeout)
+        self.every = min(1.0, self.timeout / 4.0, self.workers_timeout / 4.0)
+        self.reason = None
+        self.chunk = None
         self.stopping = threading.Event()
         self.thread = threading.Thread(target=self._watch, daemon=True,
-                                       name='crane_absorber-no-worker-watchdog')
+                                       name='crane_absorber-cluster-watchdog')
         self.thread.start()
 
+    @property
+    def fired(self):
+        """Return True once the study's chunks were given up (:attr:`reason` says why)."""
+        return self.reason is not None
+
+    def _fire(self, reason, chunk=None):
+        self.reason, self.chunk = reason, chunk
+        with self.lock:
+            futures = [future for _, future in self.pending.values()]
+        with contextlib.suppress(Exception):
+            self.client.cancel(futures, force=True)
+
     def _watch(self):
-        since = None
+        empty = None
+        heard = {}          # worker -> (its last heartbeat, when that value was first seen)
         while not self.stopping.wait(self.every):
-            try:
-                workers = self.client.nthreads()
-            except Exception:  # noqa: BLE001 - a lost scheduler: the study's futures tell
-                continue
-            if workers:
-                since = None
-                continue
-            since = time.monotonic() if since is None else since
-            if time.monotonic() - since >= self.timeout:
-                self.fired = True
-                with self.lock:
-                    futures = [future for _, future in self.pending.values()]
-                self.client.cancel(futures, force=True)
+            if self.client.status != 'running':
+                self._fire(f'the connection to the scheduler at {self.address} was lost '
+                           '(the scheduler stopped or the network failed)')
                 return
+            try:
+                workers = _within(self.timeout, self.client.scheduler_info,
+                                  n_workers=-1)['workers']
+            except TimeoutError:
+                self._fire(f'the scheduler at {self.address} did not answer for '
+                           f'{self.timeout:g} s (stopped, overloaded or cut off)')
+                return
+            except Exception:  # noqa: BLE001 - a lost scheduler: the status above tells
+                continue
+            now = time.monotonic()
+            if not workers:
+                empty = now if empty is None else empty
+                if now - empty >= self.workers_timeout:
+                    self._fire(f'the cluster had no worker for {self.workers_timeout:g} s '
+                               '(the last one left or died; its log tells why)')
+                    return
+                continue
+            empty = None
+            heard = {w: (info.get('last_seen'), now) if heard.get(w, (None,))[0] !=
+                     info.get('last_seen') else heard[w] for w, info in workers.items()}
+            allowed = max(self.workers_timeout, 5.0 * _heartbeat_every(len(workers)))
+            silent = sorted(w for w, (_, since) in heard.items() if now - since >= allowed)
+            if silent and self._held(silent, allowed):
+                return
+
+    def _held(self, silent, allowed):
+        """Fire and return True if a silent worker holds one of the pending chunks."""
+        with self.lock:
+            chunks = {key: index for key, (index, _) in self.pending.items()}
+            futures = [future for _, future in self.pending.values()]
+        try:
+            running = _within(self.timeout, self.client.processing, silent)
+            stored = _within(self.timeout, self.client.who_has, futures)
+        except Exception:  # noqa: BLE001 - asked again in a second
+            return False
+        holds = {w: {chunks[k] for k in running.get(w, ()) if k in chunks} for w in silent}
+        for key, where in stored.items():
+            for worker in set(where) & set(silent):
+                holds[worker].add(chunks.get(key))
+        holds = {w: sorted(i for i in held if i is not None) for w, held in holds.items()}
+        for worker in silent:
+            if holds[worker]:
+                self._fire(f'the worker {worker} sent the scheduler no heartbeat for '
+                           f'{allowed:g} s while it held chunk '
+                           f'{holds[worker][0]} (hung, stopped or cut off; its log may tell '
+                           'why)', holds[worker][0])
+                return True
+        return False
 
     def stop(self):
         """Stop watching (and wait for the thread)."""
@@ -404,22 +603,34 @@ class DaskExecutor:
     re-runs the tasks of a worker that dies (up to its ``allowed-failures``); as the chunk
     functions are pure, the result is the same.
 
+    Every wait on the cluster is bounded: on the scheduler by :attr:`timeout`, on the
+    workers by :attr:`workers_timeout` (:data:`CONNECT_TIMEOUT`, :data:`WORKERS_TIMEOUT`);
+    what does not come in time is a :class:`~crane_absorber.errors.ClusterError`. While the
+    executor is open, Dask's loggers print only what is critical (:data:`QUIET_LOGGERS`).
+
     Parameters
     ----------
     client : distributed.Client
     cluster : distributed.LocalCluster, optional
         A cluster this executor started and stops in :meth:`close`.
+    workers_timeout : float, optional
+        Seconds of :data:`WORKERS_TIMEOUT`.
+    timeout : float, optional
+        Seconds of :data:`CONNECT_TIMEOUT`.
 
     """
 
-    def __init__(self, client, cluster=None, workers_timeout=None):
+    def __init__(self, client, cluster=None, workers_timeout=None, timeout=None):
         self.client = client
         self.cluster = cluster
         self.warnings = []
         self.workers_timeout = WORKERS_TIMEOUT if workers_timeout is None else workers_timeout
+        self.timeout = CONNECT_TIMEOUT if timeout is None else timeout
+        self._quiet = contextlib.ExitStack()
+        self._quiet.enter_context(_quiet_loggers())
 
     @classmethod
-    def local(cls, workers, config=None, workers_timeout=None):
+    def local(cls, workers, config=None, workers_timeout=None, timeout=None):
         """
         Start a LocalCluster of ``workers`` processes (one thread each) on 127.0.0.1.
 
@@ -444,17 +655,19 @@ class DaskExecutor:
         except (OSError, RuntimeError) as exc:
             raise ClusterError(f'cannot start a local cluster of {workers} workers: '
                                f'{cut(exc)}') from None
-        return cls(Client(cluster), cluster, workers_timeout)
+        return cls(Client(cluster), cluster, workers_timeout, timeout)
 
     @classmethod
     def connect(cls, address, timeout=None, workers_timeout=None):
         """
         Connect to the scheduler at ``address`` (``tcp://HOST:PORT``) and check its workers.
 
-        The scheduler must answer within ``timeout`` s (:data:`CONNECT_TIMEOUT`) and have a
-        worker within ``workers_timeout`` s (:data:`WORKERS_TIMEOUT`); every worker must run
-        the same crane_absorber code as this process (:func:`compare_workers`; differing
-        numeric libraries go to :attr:`warnings`).
+        The scheduler must be reached within ``timeout`` s (:data:`CONNECT_TIMEOUT`), send
+        its Dask handshake within as long again (:func:`_handshake`: what listens there may
+        be something else) and have a worker within ``workers_timeout`` s
+        (:data:`WORKERS_TIMEOUT`); every worker must run the same crane_absorber code as
+        this process (:func:`compare_workers`; differing numeric libraries go to
+        :attr:`warnings`).
         """
         timeout = CONNECT_TIMEOUT if timeout is None else timeout
         address = str(address).strip()
@@ -465,12 +678,27 @@ class DaskExecutor:
             from distributed import Client
         except ImportError as exc:
             raise ClusterError(f'--scheduler needs dask and distributed: {exc}') from None
-        try:
-            client = Client(address, timeout=timeout)
-        except (OSError, ValueError, TypeError) as exc:
-            raise ClusterError(f'cannot reach the Dask scheduler at {cut(address)} within '
-                               f'{timeout:g} s: {cut(exc)}') from None
-        runner = cls(client, workers_timeout=workers_timeout)
+        with _quiet_loggers():
+            try:
+                _handshake(address, timeout)
+            except (OSError, ValueError, TypeError) as exc:
+                raise ClusterError(f'cannot reach the Dask scheduler at {cut(address)} within '
+                                   f'{timeout:g} s: {cut(exc)}') from None
+            except _NoHandshake as exc:
+                raise ClusterError(f'no Dask scheduler answered at {cut(address)} within '
+                                   f'{timeout:g} s: {exc}; is it the address and port of a '
+                                   f'dask scheduler? (${CONNECT_TIMEOUT_VARIABLE} to wait '
+                                   'longer)') from None
+            try:
+                client = Client(address, timeout=timeout)
+            except OSError as exc:
+                raise ClusterError(f'cannot reach the Dask scheduler at {cut(address)} within '
+                                   f'{timeout:g} s: {cut(exc)}') from None
+            except Exception as exc:  # noqa: BLE001 - what answers is not a scheduler
+                raise ClusterError(f'what answers at {cut(address)} speaks Dask but is no '
+                                   f'scheduler that takes a client (a worker?): '
+                                   f'{_reason(exc)}') from None
+        runner = cls(client, workers_timeout=workers_timeout, timeout=timeout)
         try:
             runner.check_workers()
         except BaseException:
@@ -492,25 +720,58 @@ class DaskExecutor:
         """
         timeout = self.workers_timeout if timeout is None else timeout
         address = self.client.scheduler.address
+        end = time.monotonic() + timeout
+        while not self._threads():
+            if time.monotonic() >= end:
+                raise ClusterError(f'the Dask scheduler at {address} has no workers after '
+                                   f'{timeout:g} s: start some, e.g. dask worker {address} '
+                                   '--nthreads 1')
+            time.sleep(min(0.1, timeout / 10.0))
         try:
-            self.client.wait_for_workers(1, timeout=timeout)
-        except (TimeoutError, OSError):
-            raise ClusterError(f'the Dask scheduler at {address} has no workers after '
-                               f'{timeout:g} s: start some, e.g. dask worker {address} '
-                               '--nthreads 1') from None
-        identities = self.client.run(worker_identity, on_error='return')
+            identities = self.client.run(worker_identity, on_error='return',
+                                         callback_timeout=timeout)
+        except TimeoutError:
+            raise ClusterError(f'the workers of the Dask scheduler at {address} did not all '
+                               f'answer the check of their code within {timeout:g} s (a hung '
+                               f'worker? ${WORKERS_TIMEOUT_VARIABLE} to wait longer)') from None
+        except OSError:
+            raise ClusterError(f'the connection to the scheduler at {address} was lost (the '
+                               'scheduler stopped or the network failed)') from None
         self.warnings = compare_workers(worker_identity(), identities)
+
+    def _threads(self):
+        """
+        Return the scheduler's worker -> threads, asked within :attr:`timeout`.
+
+        Raises
+        ------
+        ClusterError
+            The connection to the scheduler is lost, or it did not answer in time.
+
+        """
+        address = self.client.scheduler.address
+        lost = ClusterError(f'the connection to the scheduler at {address} was lost (the '
+                            'scheduler stopped or the network failed)')
+        if self.client.status != 'running':
+            raise lost
+        try:
+            return self.client.nthreads(callback_timeout=self.timeout)
+        except TimeoutError:
+            raise ClusterError(f'the scheduler at {address} did not answer for '
+                               f'{self.timeout:g} s (stopped, overloaded or cut off)') from None
+        except OSError:
+            raise lost from None
 
     @property
     def workers(self):
         """Return the number of workers the scheduler knows now."""
-        return len(self.client.nthreads())
+        return len(self._threads())
 
     def describe(self):
         """Return where the chunks run, as one phrase."""
         where = ('a local cluster' if self.cluster is not None
                  else f'the scheduler {self.client.scheduler.address}')
-        threads = self.client.nthreads()
+        threads = self._threads()
         return f'{where}: {len(threads)} workers, {sum(threads.values())} threads'
 
     def results(self, function, chunks, label, ordered=False, shared=()):
@@ -529,7 +790,7 @@ class DaskExecutor:
 
         token = uuid.uuid4().hex[:12]
         here = source_digest()
-        threads = sum(self.client.nthreads().values())
+        threads = sum(self._threads().values())
         limit = max(2, IN_FLIGHT_PER_THREAD * threads)
         ahead = max(limit, AHEAD_PER_THREAD * threads)
         chunks = chunks if isinstance(chunks, Sequence) else list(chunks)
@@ -543,8 +804,12 @@ class DaskExecutor:
         # clusters hung there).
         queue = as_completed(loop=self.client.loop, with_results=True, raise_errors=False)
         try:
-            sent = (self.client.scatter(list(shared), broadcast=True, hash=False)
-                    if shared else [])
+            sent = (_within(self.workers_timeout, self.client.scatter, list(shared),
+                            broadcast=True, hash=False) if shared else [])
+        except TimeoutError:
+            raise ClusterError(f'{label}: the workers did not take the arguments every chunk '
+                               f'shares within {self.workers_timeout:g} s (a hung worker? '
+                               f'${WORKERS_TIMEOUT_VARIABLE} to wait longer)') from None
         except Exception as exc:  # noqa: BLE001 - Dask sends a worker's failure as text
             raise ClusterError(f'{label}: the workers did not take the arguments every chunk '
                                f'shares ({_reason(exc)}); every worker needs the same '
@@ -563,9 +828,29 @@ class DaskExecutor:
                 state['submitted'] += 1
 
         submit()
-        watchdog = _Watchdog(self.client, pending, lock, self.workers_timeout)
+        watchdog = _Watchdog(self, pending, lock)
+
+        def gave_up(index=None):
+            if watchdog.chunk is not None:
+                return ClusterError(f'{label}: {watchdog.reason}, so that chunk and the '
+                                    'others not done were cancelled')
+            with lock:
+                index = min((i for i, _ in pending.values()), default=index)
+            return ClusterError(f'{label}: {watchdog.reason}, so chunk {index} and the others '
+                                'not done were cancelled')
+
         try:
-            for future, result in queue:
+            while True:
+                # As as_completed's own iteration, but it also stops when the watchdog gave
+                # up: a result fetched from a hung worker would not come back cancelled.
+                while not (queue.has_ready() or queue.is_empty() or watchdog.fired):
+                    with queue.thread_condition:
+                        queue.thread_condition.wait(0.1)
+                if watchdog.fired:
+                    raise gave_up()
+                if not queue.has_ready():
+                    break
+                future, result = next(queue)
                 with lock:
                     index, _ = pending.pop(future.key)
                 status = future.status
@@ -579,10 +864,12 @@ class DaskExecutor:
                         raise exc.with_traceback(result[2])     # a bug: as it is
                     result = exc
                 if status != 'finished' and watchdog.fired:
-                    raise ClusterError(f'{label}: the cluster had no worker for '
-                                       f'{watchdog.timeout:g} s (the last one left or died; '
-                                       f'its log tells why), so chunk {index} and the others '
-                                       'not done were cancelled') from None
+                    raise gave_up(index)
+                if status != 'finished' and self.client.status != 'running':
+                    raise ClusterError(f'{label}: the connection to the scheduler at '
+                                       f'{watchdog.address} was lost (the scheduler stopped '
+                                       f'or the network failed), so chunk {index} and the '
+                                       'others not done were cancelled') from None
                 if status != 'finished':
                     # Cancelled by the scheduler (e.g. the connection to it was lost) or a
                     # comm failure: not the chunk's doing.
@@ -615,11 +902,20 @@ class DaskExecutor:
                 future.release()
 
     def close(self):
-        """Close the client (and stop the cluster this executor started)."""
-        self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
-            self.cluster = None
+        """
+        Close the client (and stop the cluster this executor started); Dask's loggers back.
+
+        The client waits at most :attr:`timeout` for the scheduler to take note (a lost
+        scheduler does not).
+        """
+        try:
+            with contextlib.suppress(Exception):     # lost with the cluster: nothing to do
+                self.client.close(timeout=self.timeout)
+            if self.cluster is not None:
+                self.cluster.close()
+                self.cluster = None
+        finally:
+            self._quiet.close()
 
     def __enter__(self):
         return self
@@ -629,9 +925,9 @@ class DaskExecutor:
         return False
 
 
-def workers_timeout_of(environ=None):
+def seconds_of(variable, environ=None):
     """
-    Return the seconds of :data:`WORKERS_TIMEOUT_VARIABLE` in ``environ``, or None if unset.
+    Return the seconds of the environment variable ``variable``, or None if unset.
 
     Raises
     ------
@@ -640,7 +936,7 @@ def workers_timeout_of(environ=None):
 
     """
     environ = os.environ if environ is None else environ
-    text = environ.get(WORKERS_TIMEOUT_VARIABLE, '').strip()
+    text = environ.get(variable, '').strip()
     if not text:
         return None
     try:
@@ -648,11 +944,21 @@ def workers_timeout_of(environ=None):
     except ValueError:
         value = math.nan
     if not (math.isfinite(value) and value > 0.0):
-        raise ParameterError(WORKERS_TIMEOUT_VARIABLE, text, 'a number of seconds > 0')
+        raise ParameterError(variable, text, 'a number of seconds > 0')
     return value
 
 
-def open_executor(workers=None, scheduler=None, workers_timeout=None):
+def workers_timeout_of(environ=None):
+    """Return :func:`seconds_of` :data:`WORKERS_TIMEOUT_VARIABLE` (None if unset)."""
+    return seconds_of(WORKERS_TIMEOUT_VARIABLE, environ)
+
+
+def connect_timeout_of(environ=None):
+    """Return :func:`seconds_of` :data:`CONNECT_TIMEOUT_VARIABLE` (None if unset)."""
+    return seconds_of(CONNECT_TIMEOUT_VARIABLE, environ)
+
+
+def open_executor(workers=None, scheduler=None, workers_timeout=None, connect_timeout=None):
     """
     Return the executor of the options: in-process, a local cluster, or a scheduler.
 
@@ -663,7 +969,9 @@ def open_executor(workers=None, scheduler=None, workers_timeout=None):
     scheduler : str, optional
         Connect to this scheduler (``tcp://HOST:PORT``).
     workers_timeout : float, optional
-        Seconds to wait for a worker (default :data:`WORKERS_TIMEOUT`).
+        Seconds to wait for the workers (default :data:`WORKERS_TIMEOUT`).
+    connect_timeout : float, optional
+        Seconds to wait for the scheduler (default :data:`CONNECT_TIMEOUT`).
 
     Raises
     ------
@@ -677,9 +985,11 @@ def open_executor(workers=None, scheduler=None, workers_timeout=None):
         raise ParameterError('workers', workers, 'no worker count with a scheduler (the '
                              "scheduler's workers run the study)")
     if scheduler:
-        return DaskExecutor.connect(scheduler, workers_timeout=workers_timeout)
+        return DaskExecutor.connect(scheduler, timeout=connect_timeout,
+                                    workers_timeout=workers_timeout)
     if workers is not None:
-        return DaskExecutor.local(workers, workers_timeout=workers_timeout)
+        return DaskExecutor.local(workers, workers_timeout=workers_timeout,
+                                  timeout=connect_timeout)
     return InProcess()
 
 
@@ -695,15 +1005,19 @@ def opened(workers=None, scheduler=None, environ=None, err=None):
 
     Without ``workers`` and ``scheduler`` the scheduler address comes from
     :data:`SCHEDULER_VARIABLE` in ``environ`` (default ``os.environ``) when it is set; the
-    seconds to wait for a worker from :data:`WORKERS_TIMEOUT_VARIABLE` when it is set. With
+    seconds to wait for the workers from :data:`WORKERS_TIMEOUT_VARIABLE` and for the
+    scheduler from :data:`CONNECT_TIMEOUT_VARIABLE` when they are set. With
     a stream ``err`` (a command's), what the executor found odd about the workers
     (``runner.warnings``) is written there first, a ``WARNING:`` line each.
     """
     environ = os.environ if environ is None else environ
     if workers is None and not scheduler:
         scheduler = environ.get(SCHEDULER_VARIABLE) or None
-    timeout = workers_timeout_of(environ) if (workers is not None or scheduler) else None
-    runner = open_executor(workers, scheduler, workers_timeout=timeout)
+    cluster = workers is not None or bool(scheduler)
+    timeout = workers_timeout_of(environ) if cluster else None
+    connect_timeout = connect_timeout_of(environ) if cluster else None
+    runner = open_executor(workers, scheduler, workers_timeout=timeout,
+                           connect_timeout=connect_timeout)
     try:
         for text in (runner.warnings if err is not None else ()):
             print(f'WARNING: {text}', file=err)
@@ -797,10 +1111,11 @@ def split(total, size):
     return [slice(start, min(total, start + size)) for start in range(0, total, size)]
 
 
-__all__ = ['AHEAD_PER_THREAD', 'CLUSTER_HELP', 'CONNECT_TIMEOUT', 'Chunk', 'DaskExecutor',
-           'Failure', 'IDENTITY_WARNED', 'IN_FLIGHT_PER_THREAD', 'InProcess',
-           'LOCAL_CLUSTER_CONFIG', 'LOCAL_WORKER_ENV', 'NAMED_LIMIT', 'REASON_LIMIT',
-           'SCHEDULER_VARIABLE', 'WORKERS_TIMEOUT', 'WORKERS_TIMEOUT_VARIABLE', 'call_chunk',
-           'call_chunk_on_worker', 'call_chunk_with', 'compare_workers', 'is_local',
-           'open_executor', 'opened', 'run', 'source_digest', 'split', 'tree_digest',
-           'worker_identity', 'workers_timeout_of']
+__all__ = ['AHEAD_PER_THREAD', 'CLUSTER_HELP', 'CONNECT_TIMEOUT', 'CONNECT_TIMEOUT_VARIABLE',
+           'Chunk', 'DaskExecutor', 'Failure', 'IDENTITY_WARNED', 'IN_FLIGHT_PER_THREAD',
+           'InProcess', 'LOCAL_CLUSTER_CONFIG', 'LOCAL_WORKER_ENV', 'NAMED_LIMIT',
+           'QUIET_LOGGERS', 'REASON_LIMIT', 'SCHEDULER_VARIABLE', 'WORKERS_TIMEOUT',
+           'WORKERS_TIMEOUT_VARIABLE', 'call_chunk', 'call_chunk_on_worker', 'call_chunk_with',
+           'compare_workers', 'connect_timeout_of', 'is_local', 'open_executor', 'opened',
+           'run', 'seconds_of', 'source_digest', 'split', 'tree_digest', 'worker_identity',
+           'workers_timeout_of']
