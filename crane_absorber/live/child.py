@@ -14,6 +14,7 @@ Started as ``python -m crane_absorber.live.child``; the package it imports is th
 
 import os
 import pickle
+import signal
 import struct
 import subprocess
 import sys
@@ -42,13 +43,31 @@ def read_message(stream):
     return data
 
 
+def exit_reason(returncode):
+    """Return how a process ended, from its return code: 'killed by SIGKILL', 'exited ...'."""
+    if returncode is None:
+        return 'still running'
+    if returncode < 0:
+        try:
+            return f'killed by {signal.Signals(-returncode).name}'
+        except ValueError:
+            return f'killed by signal {-returncode}'
+    return f'exited with status {returncode}'
+
+
 class Child:
-    """The parent's side: :meth:`call` starts the child when needed and waits for its answer."""
+    """
+    The parent's side: :meth:`call` starts the child when needed and waits for its answer.
+
+    :attr:`last_exit` says how the last child that ended unasked ended ('' while none did):
+    its exit signal or status, or why it could not start.
+    """
 
     def __init__(self):
         """Start with no child process."""
         self._process = None
         self.starts = 0
+        self.last_exit = ''
 
     @property
     def pid(self):
@@ -68,11 +87,26 @@ class Child:
             write_message(process.stdin, (function, args))
             status, value = pickle.loads(read_message(process.stdout))
         except (EOFError, OSError, pickle.UnpicklingError) as exc:
-            self.stop()
-            raise ChildDied(f'the retune process ended before it answered: {exc!r}') from None
+            ended = exit_reason(self.stop())
+            self.last_exit = ended if isinstance(exc, EOFError) else f'{exc!r}, then {ended}'
+            raise ChildDied('the retune process ended before it answered '
+                            f'({self.last_exit})') from None
         if status == 'raised':
             raise value
         return value
+
+    def ended(self):
+        """
+        Return how the child ended if it ended by itself since the last call, else ''.
+
+        Its pipes are closed then (the next call starts a new one); :attr:`last_exit` says the
+        same.
+        """
+        process = self._process
+        if process is None or process.poll() is None:
+            return ''
+        self.last_exit = exit_reason(self.stop())
+        return self.last_exit
 
     def _start(self):
         if self._process is not None and self._process.poll() is None:
@@ -86,15 +120,21 @@ class Child:
                 [sys.executable, '-m', 'crane_absorber.live.child'], env=env,
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, start_new_session=True)
         except OSError as exc:
+            self._process = None
+            self.last_exit = f'could not start: {exc}'
             raise ChildDied(f'cannot start the retune process: {exc}') from None
         self.starts += 1
         return self._process
 
     def stop(self, timeout=2.0):
-        """End the child: close its stdin, then terminate it if it does not end in time."""
+        """
+        End the child: close its stdin, then kill it if it does not end in time.
+
+        Return its return code (negative: the signal that ended it; None: there was none).
+        """
         process, self._process = self._process, None
         if process is None:
-            return
+            return None
         try:
             process.stdin.close()
         except OSError:
@@ -105,6 +145,7 @@ class Child:
             process.kill()
             process.wait()
         process.stdout.close()
+        return process.returncode
 
 
 def serve(requests, answers):

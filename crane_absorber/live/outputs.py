@@ -7,8 +7,10 @@ node turns these tuples into messages.
 """
 
 import math
+import os
 from typing import NamedTuple
 
+from crane_absorber import kernels
 from crane_absorber.live.rig import ERROR, OK, WARN
 
 
@@ -79,14 +81,38 @@ def crane_points(crane, two_body, state, cable_length):
     return Geometry(((0.0, 0.0), hub), hub, hub, (), ())
 
 
+def kernels_fallback():
+    """
+    Return why the crane is stepped without the compiled kernels ('' when it has them).
+
+    Without numba (or with ``CRANE_ABSORBER_JIT=0``) the live stepper is the generated
+    Python RK4 (:mod:`crane_absorber.integrate`), several times slower per sub-step.
+    """
+    if kernels.available():
+        return ''
+    value = os.environ.get(kernels.ENV_JIT, '').strip()
+    cause = f'{kernels.ENV_JIT}={value}' if value else 'numba is not installed'
+    return f'no compiled kernels ({cause}): the Python RK4 steps the crane, slower'
+
+
 def simulation_status(sim, tel, loop):
-    """Return the 'simulation' status: time, steps, and the loop figures of the driver."""
+    """
+    Return the 'simulation' status: time, steps, and the loop figures of the driver.
+
+    WARN (at least) without the compiled kernels (:func:`kernels_fallback`), the reason
+    added to the message.
+    """
     loop = dict(loop or {})
     level = loop.pop('level', OK)
     message = loop.pop('message', 'running')
+    fallback = kernels_fallback()
     values = [('sim_time', f'{tel.t:.6f}'), ('steps', str(sim.steps)),
-              ('step', f"{sim.settings['step']:g}"), ('absorber_kind', sim.kind)]
+              ('step', f"{sim.settings['step']:g}"), ('absorber_kind', sim.kind),
+              ('compiled_kernels', fallback or f'numba {kernels.numba_version()}')]
     values += [(k, str(v)) for k, v in loop.items()]
+    if fallback:
+        message = fallback if level == OK else f'{message}; {fallback}'
+        level = max(level, WARN)
     return ('simulation', level, message, values)
 
 
@@ -140,18 +166,32 @@ def numerics_status(sim, recent):
 
 
 def tuning_status(sim):
-    """Return the 'tuning' status: the mode, the absorber in use and its target."""
+    """
+    Return the 'tuning' status: the mode, the absorber in use and its target.
+
+    WARN when the last retune failed, and while the background worker's child process is
+    degraded (:meth:`~crane_absorber.live.retune.RetuneWorker.degraded`: it died, how, and
+    what happens instead).
+    """
     mode = sim.settings['tuning.mode']
     values = [('mode', mode), ('locked', str(sim.locked)),
               ('moving', str(sim.geometry_moving)), ('retunes', str(sim.retunes)),
               ('retune_failures', str(sim.retune_failures)),
               ('last_retune_error', sim.last_retune_error),
               ('computing', str(sim.retune_waiting))]
+    notes = [sim.last_retune_error] if sim.last_retune_error and mode != 'manual' else []
+    worker = sim.retune_worker
+    if worker is not None:
+        values += [('retune_process', worker.fallback),
+                   ('retune_process_deaths', str(worker.process_failures)),
+                   ('retune_process_last_death', worker.last_death)]
+        if worker.degraded():
+            notes.append(worker.last_death)
     values += [(f'absorber.{k}', f'{v:.6g}' if isinstance(v, float) else str(v))
                for k, v in sim.absorber_state.items()]
     values += [(f'target.{k}', f'{v:.6g}') for k, v in sim.target_geometry.items()]
-    level = WARN if sim.last_retune_error and mode != 'manual' else OK
-    return ('tuning', level, sim.last_retune_error if level else f'mode {mode}', values)
+    return ('tuning', WARN if notes else OK, '; '.join(notes) if notes else f'mode {mode}',
+            values)
 
 
 def _to_rep(point):

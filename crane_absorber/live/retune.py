@@ -9,10 +9,12 @@ each next one, warm-started from its neighbour. The live engine and the offline 
 one :class:`RetuneGrid` each; no ROS in here.
 """
 
+import collections
 import math
 import queue
 import sys
 import threading
+import time
 
 from crane_absorber import cases
 from crane_absorber.errors import ModelError, RetunePending
@@ -33,6 +35,21 @@ PREFETCH_LIMIT = 200
 CHILD_PROCESS = True
 """Whether a :class:`RetuneWorker` computes in a child process by default (else its thread)."""
 
+RESTART_DELAYS = (0.0, 1.0, 2.0, 4.0, 8.0, 16.0, 30.0)
+"""Wait before a new child after the n-th death in a row, s (the last value repeats)."""
+
+THREAD_AFTER = 4
+"""Deaths in a row after which a job that would wait for a new child runs in the thread."""
+
+THREAD_PAUSE = 0.002
+"""Sleep of the thread's tuning search before each frequency response it builds, s."""
+
+WATCH_INTERVAL = 0.5
+"""How often an idle worker checks that its child is alive, s."""
+
+DEATH_HOLD = 60.0
+"""How long after a death of the child :meth:`RetuneWorker.degraded` stays True, s."""
+
 
 class RetuneWorker:
     """
@@ -48,9 +65,18 @@ class RetuneWorker:
     against 0.15 ms with the search in the child (``bench/bench_retune_child.py``). The
     child (:mod:`crane_absorber.live.child`) is started with the first job (about a second,
     to import scipy) and ends with :meth:`close` or with the parent. It computes exactly
-    what the thread would (the same function on the same arguments); if it dies, the job is
-    tried once more in a new one, and after a second death the jobs are computed in the
-    thread from then on.
+    what the thread would (the same function on the same arguments).
+
+    A child that dies (during a job, or idle: checked every :data:`WATCH_INTERVAL`) is
+    reported at once: counted (:attr:`process_failures`), described (:attr:`last_death`: the
+    exit signal or status and what happens next) and queued as one line in :attr:`events`
+    for the log (one per death; the restart delays bound their rate). A new child is started
+    after :data:`RESTART_DELAYS` (at once after a first death, then 1, 2, 4 ... 30 s while it
+    keeps dying); the job in hand waits for it (the live loop never waits for a retune).
+    After :data:`THREAD_AFTER` deaths in a row, a job that would wait is computed in the
+    thread instead, its search sleeping :data:`THREAD_PAUSE` before each frequency response
+    so that it never holds the GIL long; the next job after the delay tries a new child
+    again, and an answer from a child ends the run of deaths.
     """
 
     def __init__(self, processes=None):
@@ -66,30 +92,107 @@ class RetuneWorker:
         self._jobs = queue.Queue()
         self._thread = None
         self._closed = False
+        self._closing = threading.Event()
         self.busy = False
         self.processes = CHILD_PROCESS if processes is None else processes
         self._child = Child()
         self.process_jobs = 0
         self.process_failures = 0
+        self.thread_jobs = 0
+        self.pauses = 0
+        self.deaths_in_a_row = 0
+        self.last_death = ''
+        self.events = collections.deque(maxlen=20)
+        self._next_start = -math.inf
+        self._died_at = -math.inf
 
     def run(self, function, *args):
         """
         Return ``function(*args)``, computed in the child process when there is one.
 
         Called on the worker thread; ``function`` and its arguments must pickle. What
-        ``function`` raises is raised here.
+        ``function`` raises is raised here. Raises :class:`ChildDied` when the worker is
+        closed while the job waits for a new child.
         """
-        if self.processes:
-            for _ in range(2):
-                try:
-                    result = self._child.call(function, *args)
-                except ChildDied:
-                    self.process_failures += 1
-                    continue
-                self.process_jobs += 1
-                return result
-            self.processes = False              # twice in a row: the thread from now on
-        return function(*args)
+        while self.processes:
+            if self._child.ended():
+                self._died(idle=True)
+            wait = self._next_start - time.monotonic()
+            if wait > 0.0:
+                if self.deaths_in_a_row >= THREAD_AFTER:
+                    break                   # the thread, until a new child may start
+                if self._closing.wait(wait):
+                    raise ChildDied('the retune worker closed while waiting for a new process')
+            try:
+                result = self._child.call(function, *args)
+            except ChildDied:
+                self._died()
+                continue
+            except Exception:
+                self.deaths_in_a_row = 0        # it answered: what the function raised
+                raise
+            self.process_jobs += 1
+            self.deaths_in_a_row = 0
+            return result
+        self.thread_jobs += 1
+        if not self.processes:
+            return function(*args)          # the thread by choice: no pause
+        from crane_absorber.tuning import spectrum
+        with spectrum.paced(self._pause):
+            return function(*args)
+
+    def _pause(self):
+        """Let the live loop have the GIL for a while (between two frequency responses)."""
+        self.pauses += 1
+        time.sleep(THREAD_PAUSE)
+
+    def _died(self, idle=False):
+        """Count, describe and report a death of the child; set when the next may start."""
+        self.process_failures += 1
+        self.deaths_in_a_row += 1
+        n = self.deaths_in_a_row
+        delay = RESTART_DELAYS[min(n, len(RESTART_DELAYS)) - 1]
+        now = time.monotonic()
+        self._died_at = now
+        self._next_start = now + delay
+        start = self._child.starts + 1
+        if idle:
+            then = 'a new one starts with the next retune' + \
+                (f', in {delay:g} s at the earliest' if delay else '')
+        elif not delay:
+            then = f'restarted at once (start {start})'
+        elif n < THREAD_AFTER:
+            then = f'the retune waits for a new one in {delay:g} s (start {start})'
+        else:
+            then = f'{n} deaths in a row: searching in a thread (paced) until a new one ' \
+                f'in {delay:g} s'
+        self.last_death = (f'retune process {self._child.last_exit} '
+                           f'{"while idle" if idle else "during a retune"} '
+                           f'(death {self.process_failures}); {then}')
+        self.events.append(self.last_death)
+
+    @property
+    def fallback(self):
+        """Return where the next job is computed, for the diagnostics (a short text)."""
+        if not self.processes:
+            return 'in a thread'
+        wait = self._next_start - time.monotonic()
+        if wait > 0.0:
+            if self.deaths_in_a_row >= THREAD_AFTER:
+                return f'in a thread (paced), a new process in {math.ceil(wait)} s'
+            return f'a new process in {math.ceil(wait)} s'
+        pid = self._child.pid
+        return f'child process {pid}' if pid is not None else 'child process (not started)'
+
+    def degraded(self):
+        """
+        Return True from a death of the child until a child answered and :data:`DEATH_HOLD`.
+
+        That is: while no child has answered since the last death, and for
+        :data:`DEATH_HOLD` s after it whatever happened since.
+        """
+        return bool(self.processes) and (
+            self.deaths_in_a_row > 0 or time.monotonic() - self._died_at < DEATH_HOLD)
 
     @property
     def child_pid(self):
@@ -108,7 +211,12 @@ class RetuneWorker:
 
     def _run(self):
         while True:
-            job = self._jobs.get()
+            try:
+                job = self._jobs.get(timeout=WATCH_INTERVAL if self._child.pid else None)
+            except queue.Empty:
+                if self._child.ended():     # died while idle: reported now, not at the next job
+                    self._died(idle=True)
+                continue
             if job is None:
                 self._child.stop()
                 return
@@ -133,6 +241,7 @@ class RetuneWorker:
         """Stop taking jobs; the thread (and the child) end after the job in hand."""
         if not self._closed:
             self._closed = True
+            self._closing.set()
             self._jobs.put(None)
             if self._thread is None:
                 self._child.stop()

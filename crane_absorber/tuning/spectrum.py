@@ -10,8 +10,10 @@ alone beside it. The numerical and H-infinity tunings search on these peaks.
 Amplitudes are magnitudes of the linear FRF (the sign of the paper's -F does not matter).
 """
 
+import contextlib
 from dataclasses import dataclass
 import math
+import threading
 
 from crane_absorber import cases
 from crane_absorber import linear
@@ -28,6 +30,25 @@ DEFAULT_BAND = (0.5, 1.5)
 """Default frequency band for peaks, in units of the reference frequency Omega = sqrt(g/l)."""
 
 _REAL_TOL = 1e-7       # a root of the FRF's derivative polynomial counts as real below this
+
+_PACE = threading.local()   # .pause: called before each Spectrum is built, in this thread
+
+
+@contextlib.contextmanager
+def paced(pause):
+    """
+    Call ``pause()`` before each frequency response this thread builds, within the block.
+
+    A tuning search in a thread of a live process pauses (sleeps) between its frequency
+    responses so that it never holds the GIL for long (the retune worker's last resort,
+    :class:`crane_absorber.live.retune.RetuneWorker`). Other threads are not affected.
+    """
+    before = getattr(_PACE, 'pause', None)
+    _PACE.pause = pause
+    try:
+        yield
+    finally:
+        _PACE.pause = before
 
 
 @dataclass(frozen=True)
@@ -129,6 +150,9 @@ class Spectrum:
     """
 
     def __init__(self, lm, w0):
+        pause = getattr(_PACE, 'pause', None)
+        if pause is not None:
+            pause()
         n = lm.dof
         m, c, k = lm.mass[:n, :n], lm.damping[:n, :n], lm.stiffness[:n, :n]
         scale = 1.0 / np.diag(k)
