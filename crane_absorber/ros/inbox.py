@@ -20,7 +20,8 @@ than before), and the tick takes only from the topics marked. The mark is cleare
 take, so a message that arrives during the take marks it again; a topic that still had
 messages at :data:`TAKE_LIMIT` stays marked. A message waiting when the callback is set
 (published before, even by a publisher gone since) marks it at once. Without numba, or with
-an rmw that has no such callback, every topic is polled every tick as before.
+an rmw that has no such callback, every topic is polled every tick as before; that fallback is
+no secret (:attr:`Inbox.fallback`: the node logs it once and its diagnostics warn).
 """
 
 import ctypes
@@ -101,7 +102,8 @@ class Inbox:
     The polled command subscriptions of a node, by relative topic name.
 
     ``flags``: True (default when numba is there) marks arrivals in :attr:`flags` (see the
-    module docstring), False polls every topic every tick.
+    module docstring), False polls every topic every tick. With the default, a topic that
+    falls back to polling is a :attr:`fallback` (the diagnostics warn, the node logs it).
     """
 
     def __init__(self, node, flags=None):
@@ -110,9 +112,11 @@ class Inbox:
         self.subscriptions = {}
         self._flagged = []
         self._polled = []
+        self._why = {}                  # topic -> why it is polled although flags were wanted
         self.flags = None
         self._mark = None
-        if flags is None or flags:
+        self._wanted = flags is None or bool(flags)
+        if self._wanted:
             from crane_absorber.ros import arrival
 
             self._mark = arrival.mark_address()
@@ -128,13 +132,34 @@ class Inbox:
         subscription = PolledSubscription(self.node, msg_type, topic, qos_profile, callback)
         self.subscriptions[topic] = subscription
         slot = len(self._flagged)
-        if self.flags is not None and slot < FLAG_SLOTS and \
-                _set_callback(subscription.handle, self._mark, self._base + slot):
+        if self.flags is None:
+            why = 'no compiled kernels (numba missing or CRANE_ABSORBER_JIT=0)'
+        elif slot >= FLAG_SLOTS:
+            why = f'more than {FLAG_SLOTS} command topics'
+        elif _set_callback(subscription.handle, self._mark, self._base + slot):
             subscription.flagged = True
             self._flagged.append(subscription)
+            return subscription
         else:
-            self._polled.append(subscription)
+            why = 'the rmw has no on-new-message callback'
+        self._polled.append(subscription)
+        if self._wanted:
+            self._why[topic] = why
         return subscription
+
+    @property
+    def fallback(self):
+        """
+        Return why topics are polled every tick although arrival flags were wanted ('': none).
+
+        One short text for the diagnostics and the log: how many topics, and the reasons.
+        """
+        if not self._why:
+            return ''
+        reasons = '; '.join(sorted(set(self._why.values())))
+        return (f'{len(self._why)} of {len(self.subscriptions)} command topic(s) polled every '
+                f'tick, no arrival flags: {reasons}')
+
 
     def __getitem__(self, topic):
         """Return the subscription of the relative ``topic``."""
@@ -188,3 +213,4 @@ class Inbox:
         self.subscriptions = {}
         self._flagged = []
         self._polled = []
+        self._why = {}

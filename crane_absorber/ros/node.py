@@ -20,6 +20,7 @@ import time
 
 from builtin_interfaces.msg import Time
 from crane_absorber.errors import ConfigError, cut, ModelError, ParameterError, shown
+from crane_absorber.live import outputs
 from crane_absorber.live import settings as table
 from crane_absorber.live.engine import LiveSim
 from crane_absorber.live.pacing import Pacer, RateMeter
@@ -189,6 +190,11 @@ class CraneAbsorberNode(Node):
             reason = self._start_recording(values['record.directory'])
             if reason:
                 raise ConfigError(f'record.enabled = true: {reason}')
+        for fallback in (outputs.kernels_fallback(), self._subs.fallback):
+            if fallback:                         # once here; the diagnostics warn meanwhile
+                self.get_logger().warning(fallback)
+        worker = self.sim.retune_worker          # its child's deaths: logged by the tick
+        self._worker_events = () if worker is None else worker.events
         self.get_logger().info(
             f"simulating {self.sim.kind} absorber, cable {values['payload.cable_length']} m, "
             f"loop {values['loop_rate']} Hz, step {self.sim.step} s, "
@@ -514,7 +520,7 @@ class CraneAbsorberNode(Node):
             if recorder is not None and recorder.state == 'error':
                 self._recording_failed(recorder)
             self._publish_due(now)
-            if sim.events or sim.changed_by_sim:
+            if sim.events or sim.changed_by_sim or self._worker_events:
                 self._drain_sim()
         except Exception:
             if self.context.ok():
@@ -543,6 +549,8 @@ class CraneAbsorberNode(Node):
         while self.sim.changed_by_sim:
             name, value = self.sim.changed_by_sim.popitem()
             self._set('simulation', name, value)
+        while self._worker_events:
+            logger.warning(self._worker_events.popleft())
 
     def _stamp(self):
         """(builtin_interfaces/Time, ns) of the messages published now."""
@@ -753,6 +761,10 @@ class CraneAbsorberNode(Node):
             wanted = s['real_time_factor']
             figures['message'] = f'real-time factor {achieved:.3g} below the requested ' \
                                  f'{wanted:g}'
+        if self._subs.fallback:
+            figures['message'] = '; '.join(
+                m for m in (figures.get('message'), self._subs.fallback) if m)
+            figures['level'] = WARN
         return figures
 
     def _retune_queue(self):
