@@ -20,6 +20,14 @@ Typical use from a node::
     recorder.stats()                        # for diagnostics
     recorder.stop()                         # finishes the MCAP and metadata.yaml
 
+Budget: a topic declared with a :class:`RecordBudget` (the node gives one to each command
+topic it subscribes to) is stored at most at that rate, :data:`BUDGET_MESSAGES` messages and
+:data:`BUDGET_BYTES` bytes per second by default, with a burst of one second of it; the excess
+is not stored, counted per topic in ``budget_dropped`` (not in ``dropped``, which counts what
+should have been stored). Topics without a budget (the node's own telemetry) are never held
+back by one. The disk rate of a recording is then bounded by its telemetry and the budgets
+whatever arrives on the command topics.
+
 Crash bound: what :class:`~crane_absorber.bags.writer.BagWriter` states (at most ``flush_period``
 seconds and ``chunk_size`` bytes of messages) plus the messages still queued, which the
 writer thread drains within milliseconds at telemetry rates.
@@ -32,6 +40,7 @@ from pathlib import Path
 import queue
 import re
 import threading
+import time
 from typing import NamedTuple, Optional
 
 from crane_absorber.bags import writer as bag_writer
@@ -42,7 +51,8 @@ from crane_absorber.errors import (  # noqa: F401 (RecorderError re-exported)
     BagError, BagExistsError, BagOptionError, BagWriteError, RecorderError, TopicError,
 )
 
-__all__ = ['Recorder', 'RecorderError', 'RecorderStats', 'IDLE', 'RECORDING', 'ERROR']
+__all__ = ['Recorder', 'RecorderError', 'RecorderStats', 'RecordBudget', 'IDLE', 'RECORDING',
+           'ERROR']
 
 IDLE = 'idle'
 RECORDING = 'recording'
@@ -55,6 +65,66 @@ MIN_FREE_BYTES = 4 * DEFAULT_CHUNK_SIZE
 _MAX_SUFFIX = 1000
 _STOP = object()
 
+BUDGET_MESSAGES = 1000
+"""Messages per second a budgeted topic stores at most by default (10 a tick at 100 Hz)."""
+
+BUDGET_BYTES = 256 * 1024
+"""Serialised bytes per second a budgeted topic stores at most by default."""
+
+
+class RecordBudget:
+    """
+    How much of one topic a recording stores: a token bucket of messages and bytes.
+
+    Parameters
+    ----------
+    messages_per_s, bytes_per_s : float
+        The rates stored at most, > 0.
+    burst : float
+        Seconds of those rates that may be stored at once after a quiet spell, > 0.
+    clock : callable
+        Monotonic clock, s (tests hand in their own).
+
+    """
+
+    def __init__(self, messages_per_s=BUDGET_MESSAGES, bytes_per_s=BUDGET_BYTES, burst=1.0,
+                 clock=time.monotonic):
+        for name, value in (('messages_per_s', messages_per_s), ('bytes_per_s', bytes_per_s),
+                            ('burst', burst)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                    not value > 0 or value == float('inf'):
+                raise BagOptionError(name, value, 'a finite number > 0')
+        self.messages_per_s = float(messages_per_s)
+        self.bytes_per_s = float(bytes_per_s)
+        self.burst = float(burst)
+        self.clock = clock
+        self._messages = self.messages_per_s * self.burst
+        self._bytes = self.bytes_per_s * self.burst
+        self._last = clock()
+
+    def _refill(self):
+        now = self.clock()
+        elapsed = max(now - self._last, 0.0)
+        self._last = now
+        self._messages = min(self._messages + elapsed * self.messages_per_s,
+                             self.messages_per_s * self.burst)
+        self._bytes = min(self._bytes + elapsed * self.bytes_per_s,
+                          self.bytes_per_s * self.burst)
+
+    def has_room(self):
+        """Return True if a message may fit now (checked before serialising it)."""
+        self._refill()
+        return self._messages >= 1.0 and self._bytes > 0.0
+
+    def admit(self, size):
+        """Return True and count a message of ``size`` bytes if it fits, else False."""
+        self._refill()
+        if self._messages < 1.0 or self._bytes < size:
+            return False
+        self._messages -= 1.0
+        self._bytes -= size
+        return True
+
 
 class RecorderStats(NamedTuple):
     """
@@ -66,7 +136,10 @@ class RecorderStats(NamedTuple):
     ``chunk_size`` bytes or ``flush_period`` seconds of them), ``dropped`` messages lost
     because the queue was full or recording had failed, ``rejected`` messages that could not
     be serialised or had the wrong type (``last_error`` says why), ``bytes`` the bytes of
-    complete records in the MCAP file, ``queued`` messages waiting for the writer thread.
+    complete records in the MCAP file, ``queued`` messages waiting for the writer thread,
+    ``budget_dropped`` messages of budgeted topics not stored because they were over their
+    :class:`RecordBudget`, ``budget_dropped_by_topic`` those counts as ``((topic, count),
+    ...)``.
     """
 
     state: str
@@ -78,6 +151,8 @@ class RecorderStats(NamedTuple):
     queued: int
     last_error: str
     buffered: int = 0
+    budget_dropped: int = 0
+    budget_dropped_by_topic: tuple = ()
 
 
 class _Session:
@@ -92,6 +167,7 @@ class _Session:
         self.dropped = 0
         self.rejected = 0
         self.rejection = ''
+        self.over_budget = {}
         self.thread = None
 
 
@@ -133,6 +209,7 @@ class Recorder:
         self._topics = {}
         self._classes = {}  # topic -> message class seen and checked by record()
         self._recorded_types = {}  # topic -> type name of undeclared topics
+        self._budgets = {}  # topic -> RecordBudget
         self._lock = threading.Lock()  # start/stop/add_topic; never held during I/O
         self._count_lock = threading.Lock()  # counters shared by producers
         self._session: Optional[_Session] = None
@@ -142,9 +219,12 @@ class Recorder:
 
     # -- topics ------------------------------------------------------------------------------
 
-    def add_topic(self, name, msg_type, qos_profiles=None, type_hash=None):
+    def add_topic(self, name, msg_type, qos_profiles=None, type_hash=None, budget=None):
         """
         Declare a topic's type and offered QoS; call before its first :meth:`record`.
+
+        ``budget``: a :class:`RecordBudget` of its own (one per topic), or None to store
+        everything recorded on it.
 
         Topics persist across recordings.  A topic recorded without being declared is
         registered with its message's type and :data:`~crane_absorber.bags.qos.DEFAULT_QOS`.
@@ -160,6 +240,10 @@ class Recorder:
         with self._lock:
             self._topics[name] = (type_name, profiles, type_hash)
             self._classes.pop(name, None)
+            if budget is None:
+                self._budgets.pop(name, None)
+            else:
+                self._budgets[name] = budget
 
     # -- recording ---------------------------------------------------------------------------
 
@@ -253,19 +337,27 @@ class Recorder:
         Returns
         -------
         bool
-            True if queued; False if not recording, dropped or rejected (both counted).
+            True if queued; False if not recording, dropped, over the topic's budget or
+            rejected (each counted).
 
         """
         session = self._session
         if session is None or session.stopped:
             return False
         if session.accepting:
+            budget = self._budgets.get(topic)
+            if budget is not None and not budget.has_room():
+                self._count_over_budget(session, topic)
+                return False
             try:
                 data = self._serialize(topic, msg, stamp_ns)
             except (BagError, TypeError, ValueError, RuntimeError) as exc:
                 with self._count_lock:
                     session.rejected += 1
                     session.rejection = f'rejected a message on {topic!r}: {exc}'
+                return False
+            if budget is not None and not budget.admit(len(data)):
+                self._count_over_budget(session, topic)
                 return False
             try:
                 session.queue.put_nowait((topic, data, stamp_ns))
@@ -275,6 +367,10 @@ class Recorder:
         with self._count_lock:
             session.dropped += 1
         return False
+
+    def _count_over_budget(self, session, topic):
+        with self._count_lock:
+            session.over_budget[topic] = session.over_budget.get(topic, 0) + 1
 
     def _serialize(self, topic, msg, stamp_ns):
         if not isinstance(stamp_ns, int) or stamp_ns < 0:
@@ -344,10 +440,13 @@ class Recorder:
         writer = session.writer
         on_disk = writer.messages_on_disk
         buffered = 0 if session.error else max(writer.message_count - on_disk, 0)
+        with self._count_lock:
+            over_budget = tuple(sorted(session.over_budget.items()))
         return RecorderStats(
             self._state, str(self._last_path), on_disk, session.dropped,
             session.rejected, writer.bytes_written, session.queue.qsize(),
-            session.error or self._last_error or session.rejection, buffered)
+            session.error or self._last_error or session.rejection, buffered,
+            sum(count for _, count in over_budget), over_budget)
 
     @property
     def state(self):

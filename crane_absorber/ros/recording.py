@@ -59,7 +59,8 @@ def recording_status(recorder, active, failure, failures):
     counted = ('failures', str(failures))
     if recorder is None:
         return ('recording', OK, 'not recording',
-                [('state', 'idle'), ('written', '0'), ('dropped', '0'), counted])
+                [('state', 'idle'), ('written', '0'), ('dropped', '0'), counted,
+                 ('budget_dropped', '0')])
     stats = recorder.stats()
     if active:
         state = stats.state
@@ -68,11 +69,17 @@ def recording_status(recorder, active, failure, failures):
     values = [('state', state), ('path', stats.path or ''),
               ('written', str(stats.written)), ('buffered', str(stats.buffered)),
               ('dropped', str(stats.dropped)), ('bytes', str(stats.bytes)),
-              ('queued', str(stats.queued)), ('last_error', stats.last_error), counted]
+              ('queued', str(stats.queued)), ('last_error', stats.last_error), counted,
+              ('budget_dropped', str(stats.budget_dropped))]
+    values += [(f'budget_dropped.{topic}', str(count))
+               for topic, count in stats.budget_dropped_by_topic]
     if not active and failure:
         return ('recording', ERROR, failure, values)
     if active and stats.state == 'error':
         return ('recording', ERROR, stats.last_error, values)
     if stats.dropped:
         return ('recording', WARN, f'{stats.dropped} message(s) dropped', values)
+    if stats.budget_dropped:
+        return ('recording', WARN, f'{stats.budget_dropped} command message(s) over the '
+                'recording budget not stored', values)
     return ('recording', OK, state, values)
