@@ -22,12 +22,19 @@ messages at :data:`TAKE_LIMIT` stays marked. A message waiting when the callback
 (published before, even by a publisher gone since) marks it at once. Without numba, or with
 an rmw that has no such callback, every topic is polled every tick as before; that fallback is
 no secret (:attr:`Inbox.fallback`: the node logs it once and its diagnostics warn).
+
+Oversized messages: a subscription made with ``max_bytes`` takes its messages as CDR bytes
+and hands one longer than that to ``oversized(data)`` without deserialising it (a flood of
+1 MB strings then costs a copy of the bytes per message, not a Python string each); the
+others are deserialised and handed to the callback as usual. Only types whose size has no
+bound of their own (a string field) need it.
 """
 
 import ctypes
 
 from crane_absorber.errors import MissingDependencyError
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.serialization import deserialize_message
 from rclpy.type_support import check_is_valid_msg_type
 
 TAKE_LIMIT = 64
@@ -58,10 +65,13 @@ class PolledSubscription:
     One subscription of ``node`` that :meth:`take` reads; ``callback(msg)`` per message.
 
     It has what the recorder reads of an rclpy subscription: ``topic_name``, ``msg_type``
-    and ``qos_profile``.
+    and ``qos_profile``. With ``max_bytes``, messages are taken as CDR bytes and one longer
+    than ``max_bytes`` goes to ``oversized(data)`` instead, not deserialised (counted in
+    :attr:`oversized_count`).
     """
 
-    def __init__(self, node, msg_type, topic, qos_profile, callback):
+    def __init__(self, node, msg_type, topic, qos_profile, callback, max_bytes=None,
+                 oversized=None):
         """Create the subscription on ``node``'s rcl handle (not in ``node.subscriptions``)."""
         check_is_valid_msg_type(msg_type)
         with node.handle:
@@ -74,9 +84,14 @@ class PolledSubscription:
             self.topic_name = self.handle.get_topic_name()
         self.taken = 0
         self.flagged = False
+        self.max_bytes = max_bytes
+        self.oversized = oversized
+        self.oversized_count = 0
 
     def take(self, limit=TAKE_LIMIT):
         """Hand every waiting message (at most ``limit``) to the callback; return how many."""
+        if self.max_bytes is not None:
+            return self._take_bytes(limit)
         count = 0
         handle, msg_type, callback = self.handle, self.msg_type, self.callback
         while count < limit:
@@ -86,6 +101,27 @@ class PolledSubscription:
                 break
             count += 1
             callback(taken[0])
+        self.taken += count
+        return count
+
+    def _take_bytes(self, limit):
+        """Take as CDR bytes: the oversized ones to ``oversized``, the others deserialised."""
+        count = 0
+        handle, msg_type, callback = self.handle, self.msg_type, self.callback
+        max_bytes = self.max_bytes
+        while count < limit:
+            with handle:
+                taken = handle.take_message(msg_type, True)
+            if taken is None:
+                break
+            count += 1
+            data = taken[0]
+            if len(data) > max_bytes:
+                self.oversized_count += 1
+                if self.oversized is not None:
+                    self.oversized(data)
+            else:
+                callback(deserialize_message(data, msg_type))
         self.taken += count
         return count
 
@@ -127,9 +163,10 @@ class Inbox:
             _FLAG_BUFFERS.append(self.flags)
             self._base = ctypes.addressof((ctypes.c_char * FLAG_SLOTS).from_buffer(self.flags))
 
-    def subscribe(self, msg_type, topic, callback, qos_profile):
-        """Add a polled subscription to ``topic``; return it."""
-        subscription = PolledSubscription(self.node, msg_type, topic, qos_profile, callback)
+    def subscribe(self, msg_type, topic, callback, qos_profile, max_bytes=None, oversized=None):
+        """Add a polled subscription to ``topic``; return it (``max_bytes``: see above)."""
+        subscription = PolledSubscription(self.node, msg_type, topic, qos_profile, callback,
+                                          max_bytes, oversized)
         self.subscriptions[topic] = subscription
         slot = len(self._flagged)
         if self.flags is None:
@@ -159,7 +196,6 @@ class Inbox:
         reasons = '; '.join(sorted(set(self._why.values())))
         return (f'{len(self._why)} of {len(self.subscriptions)} command topic(s) polled every '
                 f'tick, no arrival flags: {reasons}')
-
 
     def __getitem__(self, topic):
         """Return the subscription of the relative ``topic``."""

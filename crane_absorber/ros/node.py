@@ -19,7 +19,7 @@ import sys
 import time
 
 from builtin_interfaces.msg import Time
-from crane_absorber.errors import ConfigError, cut, ModelError, ParameterError, shown
+from crane_absorber.errors import CdrError, ConfigError, cut, ModelError, ParameterError, shown
 from crane_absorber.live import outputs
 from crane_absorber.live import settings as table
 from crane_absorber.live.engine import LiveSim
@@ -65,6 +65,10 @@ STREAM_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
 TUNABLE_FIELDS = ('mass', 'payload_drop', 'length', 'arm_mass', 'arm_length',
                   'side_arm_length', 'damping')
 """Absorber fields with a ``tuning/<field>`` topic (when the kind has them)."""
+
+MAX_COMMAND_BYTES = {String: commands.MAX_BYTES['std_msgs/msg/String'],
+                     Vector3Stamped: commands.MAX_BYTES['geometry_msgs/msg/Vector3Stamped']}
+"""CDR bytes beyond which a command of these types is rejected unread (see ros/commands.py)."""
 
 PARAMETER_EVENTS = '/parameter_events'
 """The topic on which rclpy publishes every parameter change of the node (recorded too)."""
@@ -431,7 +435,9 @@ class CraneAbsorberNode(Node):
         self._subs = inbox.Inbox(self)
 
         def subscribe(msg_type, topic, callback, qos=COMMAND_QOS):
-            self._subs.subscribe(msg_type, topic, callback, qos)
+            bound = MAX_COMMAND_BYTES.get(msg_type)      # oversized: rejected by its length
+            self._subs.subscribe(msg_type, topic, callback, qos, bound,
+                                 lambda data: self._on_oversized(topic, data))
 
         subscribe(Float64, 'hoist_length', self._on_hoist_length)
         subscribe(String, 'tuning/mode', self._on_tuning_mode)
@@ -797,8 +803,44 @@ class CraneAbsorberNode(Node):
         self._command('hoist_length', 'hoist.target_length', msg.data)
 
     def _on_tuning_mode(self, msg):
-        self._record_input('tuning/mode', msg)
-        self._command('tuning/mode', 'tuning.mode', msg.data)
+        text = msg.data
+        if len(text) > table.MAX_STRING_LENGTH:      # rejected below: recorded cut, its size
+            self._record_input('tuning/mode', String(
+                data=commands.truncated(text, len(text.encode('utf-8')))))
+        else:
+            self._record_input('tuning/mode', msg)
+        self._command('tuning/mode', 'tuning.mode', text)
+
+    def _on_oversized(self, topic, data):
+        """
+        Reject a command longer than any valid one, unread; record it cut, with its size.
+
+        The recorded copy is a valid message of its type whose long string is cut with
+        :func:`.commands.truncated`'s marker (the string's true size in bytes); the rejection
+        reason names that size too.
+        """
+        msg_type = self._subs[topic].msg_type
+        limit = f'at most {table.MAX_STRING_LENGTH} characters'
+        try:
+            if msg_type is String:
+                size, prefix = commands.string_parts(data)
+                name = 'tuning.mode'
+                allowed = f'{table.SETTINGS_BY_NAME[name].allowed()}, {limit}'
+                copy = String(data=commands.truncated(prefix, size))
+            else:
+                sec, nanosec, size, prefix, vector = commands.stamped_vector_parts(data)
+                name, allowed = f'{topic}.header.frame_id', limit
+                copy = Vector3Stamped()
+                copy.header.stamp = Time(sec=sec, nanosec=nanosec)
+                copy.header.frame_id = commands.truncated(prefix, size)
+                copy.vector.x, copy.vector.y, copy.vector.z = vector
+        except CdrError as exc:
+            self._reject(topic, f'a message of {len(data)} bytes that is not a valid '
+                                f'{msg_type.__name__}: {exc}')
+            return
+        self._record_input(topic, copy)
+        self._reject(topic, f'{name} = {shown(prefix[:50])} + ... (a string of {size} bytes, '
+                            f'not read) is not allowed: expected {allowed}')
 
     def _on_tunable(self, msg, field, name):
         self._record_input('tuning/' + field, msg)
@@ -907,9 +949,9 @@ class CraneAbsorberNode(Node):
             name_prefix=recording.bag_name_prefix(self.get_fully_qualified_name()))
         for publisher in self._pubs.values():
             recorder.add_topic(publisher.topic_name, publisher.msg_type, publisher.qos_profile)
-        for subscription in self._subs.values():
+        for subscription in self._subs.values():          # each its own budget
             recorder.add_topic(subscription.topic_name, subscription.msg_type,
-                               subscription.qos_profile)
+                               subscription.qos_profile, budget=recorder_module.RecordBudget())
         recorder.add_topic(PARAMETER_EVENTS, ParameterEvent, qos_profile_parameter_events)
         try:
             os.makedirs(directory, exist_ok=True)
