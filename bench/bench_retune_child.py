@@ -5,8 +5,10 @@ A 10 ms loop in the main thread (a sleep to the next period, a little numpy work
 runs beside a :class:`~crane_absorber.live.retune.RetuneWorker` that retunes 'optimal' over a
 grid of cable lengths without pause, once with the search in the worker's thread
 (``processes=False``, the GIL shared with the loop) and once in its child process (the
-default), and idle as the reference; all three in this one run. Printed: p50 / p99 / max of
-how late the loop woke, ms, and the ratio thread / child of the p99.
+default), once in the thread as the worker's last resort after its child kept dying (the
+search sleeping ``THREAD_PAUSE`` before each frequency response), and idle as the reference;
+all four in this one run. Printed: p50 / p99 / max of how late the loop woke, ms, and the
+ratios thread / child and paced thread / child of the p99.
 
 Usage::
 
@@ -17,6 +19,7 @@ import argparse
 import sys
 import time
 
+from crane_absorber.live import retune
 from crane_absorber.live import settings as live_settings
 from crane_absorber.live.retune import default_retune, RetuneWorker
 import numpy as np
@@ -43,7 +46,10 @@ def measure(processes, ticks):
     if processes is None:
         return loop_lag(ticks), True
     crane = live_settings.build_crane(live_settings.default_settings())[0]
-    worker = RetuneWorker(processes=processes)
+    worker = RetuneWorker(processes=bool(processes))
+    if processes == 'paced':                # as after THREAD_AFTER deaths, with no new child
+        worker.deaths_in_a_row = retune.THREAD_AFTER
+        worker._next_start = float('inf')
     stop = []
 
     def job(length):
@@ -67,7 +73,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     p99 = {}
     for label, processes in (('idle (no retune)', None), ('search in the thread', False),
-                             ('search in the child process', True)):
+                             ('search in the child process', True),
+                             ('search in the paced thread', 'paced')):
         lags, busy = measure(processes, args.ticks)
         ms = lags * 1e3
         p99[processes] = float(np.percentile(ms, 99))
@@ -75,7 +82,8 @@ def main(argv=None):
               f'{p99[processes]:.3f} ms, max {ms.max():.2f} ms'
               f'{"" if busy else " (the worker ran out of work: figures too low)"}',
               flush=True)
-    print(f'p99 thread / child: {p99[False] / p99[True]:.1f}x')
+    print(f'p99 thread / child: {p99[False] / p99[True]:.1f}x, paced thread / child: '
+          f"{p99['paced'] / p99[True]:.1f}x")
     return 0
 
 

@@ -11,12 +11,19 @@ p50 / p99 / max, in three windows, each against the goal p99 <= 3 ms:
 2. 10 000 ``hoist_length`` messages published as fast as possible (reliable, depth 10, like
    ``ros2 topic pub``), alternating 20.0 / 20.5 m.
 3. 10 000 ``tuning/damping`` messages as fast as possible (manual mode).
+4. The retune child killed (``--kills`` SIGKILLs, default 2, each of a new child, while the
+   hoist goes back to 20 m in ``den_hartog``), then window 1 again towards 12 m: the p99
+   after the kills beside the p99 of window 1 before them (and the quiet reference); the
+   ``tuning`` diagnostic's level, death count and message are printed after the kills.
+   With ``--only child-killed``: the quiet reference, window 1 (the "before") and this.
 
-Also printed: the overruns and dropped simulated time the node reports in its diagnostics.
+Also printed: the overruns and dropped simulated time the node reports in its diagnostics,
+and the p99 of the stamp intervals themselves (``period p99``).
 
 Usage::
 
     PYTHONPATH=. python3 bench/bench_stalls.py [--executor events|single]
+        [--only child-killed] [--kills 2]
 
 Domain 27, localhost only, shifted by CRANE_TEST_DOMAIN_SHIFT (modulo 233) when it is set.
 """
@@ -24,6 +31,7 @@ Domain 27, localhost only, shifted by CRANE_TEST_DOMAIN_SHIFT (modulo 233) when 
 import argparse
 import os
 from pathlib import Path
+import signal
 import subprocess
 import sys
 import time
@@ -54,6 +62,32 @@ def loop_figures(diagnostics):
         if status.name.endswith(': simulation'):
             return {kv.key: kv.value for kv in status.values}
     return {}
+
+
+def tuning_figures(diagnostics):
+    """Return (level, message, {key: value}) of the 'tuning' status in the latest diagnostics."""
+    for status in diagnostics[-1].status:
+        if status.name.endswith(': tuning'):
+            level = status.level[0] if isinstance(status.level, bytes) else status.level
+            return level, status.message, {kv.key: kv.value for kv in status.values}
+    return None, '', {}
+
+
+def retune_children(parent):
+    """Return the process ids of the retune children of process ``parent`` (from /proc)."""
+    found = []
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / 'stat').read_text()
+            command = (entry / 'cmdline').read_bytes()
+        except OSError:
+            continue
+        if int(stat.rsplit(')', 1)[1].split()[1]) == parent and \
+                b'crane_absorber.live.child' in command:
+            found.append(int(entry.name))
+    return found
 
 
 def set_parameter(probe, name, value):
@@ -89,10 +123,13 @@ def figures(stamps, label, diagnostics, before):
     overruns = int(after.get('overruns', 0)) - int(before.get('overruns', 0))
     dropped = float(after.get('dropped_time', 0)) - float(before.get('dropped_time', 0))
     p50, p99, worst = (percentile(errors, 50), percentile(errors, 99), max(errors))
+    intervals = [b - a for a, b in zip(stamps, stamps[1:])]
     verdict = 'PASS' if p99 <= GOAL_P99 else 'FAIL'
     print(f'{label}: {len(stamps)} joint_states, period error p50 {p50 * 1e3:.3f} ms, '
-          f'p99 {p99 * 1e3:.3f} ms, max {worst * 1e3:.2f} ms; {overruns} overrun(s), '
-          f'{dropped:.3f} s dropped (goal p99 <= 3 ms: {verdict})', flush=True)
+          f'p99 {p99 * 1e3:.3f} ms, max {worst * 1e3:.2f} ms (period p99 '
+          f'{percentile(intervals, 99) * 1e3:.2f} ms, max {max(intervals) * 1e3:.2f} ms); '
+          f'{overruns} overrun(s), {dropped:.3f} s dropped (goal p99 <= 3 ms: {verdict})',
+          flush=True)
     return p99 <= GOAL_P99
 
 
@@ -106,19 +143,60 @@ def window(probe, stamps, diagnostics, label, action, settle):
     return figures(list(stamps), label, diagnostics, before)
 
 
-def retune_scenario(probe, stamps, diagnostics, hoist):
+def retune_scenario(probe, stamps, diagnostics, hoist, target=30.0, label=''):
     def switch_and_hoist():
         ok, took = set_parameter(probe, 'tuning.mode', 'optimal')
         print(f'set tuning.mode optimal: successful {ok}, the call took {took * 1e3:.1f} ms',
               flush=True)
         spin_both([probe], 3.0)
-        hoist.publish(hoist.msg_type(data=30.0))
+        hoist.publish(hoist.msg_type(data=target))
         spin_both([probe], 14.0)
         ok, took = set_parameter(probe, 'tuning.mode', 'den_hartog')
         print(f'set tuning.mode den_hartog: successful {ok}, the call took '
               f'{took * 1e3:.1f} ms', flush=True)
-    return window(probe, stamps, diagnostics, 'mode switch + hoist 20 -> 30 m in optimal',
+    start = get_parameter(probe, 'hoist.target_length')
+    return window(probe, stamps, diagnostics,
+                  f'{label}mode switch + hoist {start:g} -> {target:g} m in optimal',
                   switch_and_hoist, 3.0)
+
+
+def print_tuning(diagnostics, when):
+    level, message, values = tuning_figures(diagnostics)
+    names = {0: 'OK', 1: 'WARN', 2: 'ERROR'}
+    print(f'  tuning diagnostic {when}: level {names.get(level, level)}, retune_process_deaths '
+          f"{values.get('retune_process_deaths')}, retune_process "
+          f"{values.get('retune_process')!r}, message {message!r}", flush=True)
+
+
+def killed_scenario(probe, stamps, diagnostics, hoist, node_pid, kills, before=None):
+    """
+    Run window 1 with the child alive, ``kills`` SIGKILLs of the child, window 1 again.
+
+    ``before``: the verdict of window 1 when it ran already (it is not run again).
+    """
+    if before is None:
+        before = retune_scenario(probe, stamps, diagnostics, hoist, 30.0,
+                                 'child killed, before: ')
+    hoist.publish(hoist.msg_type(data=20.0))    # den_hartog grid lengths: new children
+    killed = []
+    for _ in range(kills):
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline:
+            alive = [pid for pid in retune_children(node_pid) if pid not in killed]
+            if alive:
+                os.kill(alive[0], signal.SIGKILL)
+                killed.append(alive[0])
+                break
+            spin_both([probe], 0.01)
+        spin_both([probe], 0.2)
+    print(f'  killed the retune child {len(killed)} time(s) (pids {killed})', flush=True)
+    spin_both([probe], 2.0)
+    print_tuning(diagnostics, 'after the kills')
+    spin_both([probe], 10.0)                    # the hoist back at 20 m
+    after = retune_scenario(probe, stamps, diagnostics, hoist, 12.0,
+                            f'child killed, after {len(killed)} SIGKILLs: ')
+    print_tuning(diagnostics, 'at the end')
+    return before and after
 
 
 def flood_scenario(probe, stamps, diagnostics, publisher, values, label, parameter):
@@ -141,7 +219,7 @@ def flood_scenario(probe, stamps, diagnostics, publisher, values, label, paramet
     return passed and now == last
 
 
-def run(executor_kind):
+def run(executor_kind, only=None, kills=2):
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -165,12 +243,15 @@ def run(executor_kind):
                    damping.get_subscription_count()) and time.monotonic() - start < 60.0:
             spin_both([probe], 0.1)
         spin_both([probe], 3.0)                      # warm-up
-        results = [window(probe, stamps, diagnostics, 'quiet (reference)', lambda: None, 5.0),
-                   flood_scenario(probe, stamps, diagnostics, hoist, (20.0, 20.5),
-                                  'hoist_length', 'hoist.target_length'),
-                   flood_scenario(probe, stamps, diagnostics, damping, (150.0, 160.0),
-                                  'tuning/damping', 'absorber.damping'),
-                   retune_scenario(probe, stamps, diagnostics, hoist)]
+        results = [window(probe, stamps, diagnostics, 'quiet (reference)', lambda: None, 5.0)]
+        if only is None:
+            results += [flood_scenario(probe, stamps, diagnostics, hoist, (20.0, 20.5),
+                                       'hoist_length', 'hoist.target_length'),
+                        flood_scenario(probe, stamps, diagnostics, damping, (150.0, 160.0),
+                                       'tuning/damping', 'absorber.damping'),
+                        retune_scenario(probe, stamps, diagnostics, hoist)]
+        results.append(killed_scenario(probe, stamps, diagnostics, hoist, node.pid, kills,
+                                       results[-1] if only is None else None))
     finally:
         node.terminate()
         try:
@@ -184,8 +265,11 @@ def run(executor_kind):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--executor', choices=('events', 'single'), default='events')
+    parser.add_argument('--only', choices=('child-killed',), default=None,
+                        help='only the quiet reference and the child-killed case')
+    parser.add_argument('--kills', type=int, default=2, help='SIGKILLs of the retune child')
     args = parser.parse_args(argv)
-    return run(args.executor)
+    return run(args.executor, args.only, args.kills)
 
 
 if __name__ == '__main__':

@@ -8,6 +8,7 @@ node turns these tuples into messages.
 
 import math
 import os
+import time
 from typing import NamedTuple
 
 from crane_absorber import kernels
@@ -186,7 +187,8 @@ def tuning_status(sim):
                    ('retune_process_deaths', str(worker.process_failures)),
                    ('retune_process_last_death', worker.last_death)]
         if worker.degraded():
-            notes.append(worker.last_death)
+            ago = time.monotonic() - worker.died_at
+            notes.append(f'{worker.last_death} ({ago:.0f} s ago; now: {worker.fallback})')
     values += [(f'absorber.{k}', f'{v:.6g}' if isinstance(v, float) else str(v))
                for k, v in sim.absorber_state.items()]
     values += [(f'target.{k}', f'{v:.6g}') for k, v in sim.target_geometry.items()]

@@ -41,8 +41,13 @@ RESTART_DELAYS = (0.0, 1.0, 2.0, 4.0, 8.0, 16.0, 30.0)
 THREAD_AFTER = 4
 """Deaths in a row after which a job that would wait for a new child runs in the thread."""
 
-THREAD_PAUSE = 0.002
-"""Sleep of the thread's tuning search before each frequency response it builds, s."""
+THREAD_PAUSE = 0.005
+"""
+Sleep of the thread's tuning search before each frequency response it builds, s.
+
+One response costs about 1 ms, so the search holds the GIL about a sixth of its time (and
+takes about six times as long); ``bench/bench_retune_child.py`` measures the loop beside it.
+"""
 
 WATCH_INTERVAL = 0.5
 """How often an idle worker checks that its child is alive, s."""
@@ -104,7 +109,7 @@ class RetuneWorker:
         self.last_death = ''
         self.events = collections.deque(maxlen=20)
         self._next_start = -math.inf
-        self._died_at = -math.inf
+        self.died_at = -math.inf
 
     def run(self, function, *args):
         """
@@ -153,7 +158,7 @@ class RetuneWorker:
         n = self.deaths_in_a_row
         delay = RESTART_DELAYS[min(n, len(RESTART_DELAYS)) - 1]
         now = time.monotonic()
-        self._died_at = now
+        self.died_at = now
         self._next_start = now + delay
         start = self._child.starts + 1
         if idle:
@@ -192,7 +197,7 @@ class RetuneWorker:
         :data:`DEATH_HOLD` s after it whatever happened since.
         """
         return bool(self.processes) and (
-            self.deaths_in_a_row > 0 or time.monotonic() - self._died_at < DEATH_HOLD)
+            self.deaths_in_a_row > 0 or time.monotonic() - self.died_at < DEATH_HOLD)
 
     @property
     def child_pid(self):

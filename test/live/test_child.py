@@ -167,6 +167,7 @@ def test_a_child_that_keeps_dying_leaves_the_work_to_the_paced_thread(monkeypatc
         raise ChildDied('killed in the test')
     monkeypatch.setattr(Child, 'call', dies)
     monkeypatch.setattr(retune, 'RESTART_DELAYS', (0.0, 0.01, 0.01, 30.0))
+    monkeypatch.setattr(retune, 'THREAD_PAUSE', 1e-4)
     worker = RetuneWorker()
     model = crane()
     expected = default_retune(model, 'optimal', 25.0)

@@ -83,8 +83,8 @@ def test_a_killed_retune_child_is_logged_once_warned_and_the_retune_completes(ro
 
 
 @domain(48)
-def test_without_compiled_kernels_each_fallback_is_one_line_and_a_warn(ros, warnings,
-                                                                         monkeypatch):
+def test_without_compiled_kernels_each_fallback_is_one_line_and_a_warn(
+        ros, warnings, monkeypatch):
     monkeypatch.setenv(kernels.ENV_JIT, '0')
     diagnostics = ros.collect(DiagnosticArray, '/diagnostics')
     ros.start(**{'publish.diagnostics_rate': 10.0})
@@ -104,8 +104,8 @@ def test_without_compiled_kernels_each_fallback_is_one_line_and_a_warn(ros, warn
 
 @pytest.mark.skipif(not kernels.available(), reason='arrival flags need numba')
 @domain(49)
-def test_an_rmw_without_the_arrival_callback_is_one_line_and_a_warn(ros, warnings,
-                                                                     monkeypatch):
+def test_an_rmw_without_the_arrival_callback_is_one_line_and_a_warn(
+        ros, warnings, monkeypatch):
     monkeypatch.setattr(inbox, '_set_callback', lambda *args: False)
     diagnostics = ros.collect(DiagnosticArray, '/diagnostics')
     node = ros.start(**{'publish.diagnostics_rate': 10.0})
