@@ -41,28 +41,57 @@ and the old names, e.g. ``crane_absorber.live.child.ChildDied``, are these same 
 The command-line tools print every one of them as one ``ERROR: <message>`` line and exit
 with status 1 (2 for argument syntax, from argparse); see ``crane_absorber.tools``.
 
-Messages echo the rejected value through :func:`shown`, bounded to :data:`ECHO_LIMIT`
-characters, so that a hostile 1 MB string never turns into a 1 MB log line.
+Messages echo the rejected value through :func:`shown` (a name or text through :func:`cut`),
+bounded to :data:`ECHO_LIMIT` characters with the true length of what was cut, so that a
+hostile 1 MB string never turns into a 1 MB log line: ``'aaaa...' (1000000 characters)``.
 """
 
 import math
 
 ECHO_LIMIT = 80
-"""Longest echo of a rejected value in a message, in characters (then ``...``)."""
+"""Longest echo of a rejected value in a message, in characters, its true length included."""
 
 
-def cut(text, limit=ECHO_LIMIT):
-    """Return ``str(text)`` cut to ``limit`` characters with a trailing ``...``."""
+def _size_note(size):
+    return f' ({size} characters)'
+
+
+def cut(text, limit=ECHO_LIMIT, size=None):
+    """
+    Return ``str(text)`` whole if it has at most ``limit`` characters, else cut to ``limit``.
+
+    A cut text ends with ``...`` and its true length, e.g. ``'aaaa... (100000 characters)'``,
+    all within ``limit`` characters (a ``limit`` too small for the length note gives
+    ``text[:limit - 3] + '...'``). ``size``: the length to report when it is not the text's
+    own (the value whose escaped form ``text`` is).
+    """
     text = str(text)
-    return text if len(text) <= limit else text[:max(limit - 3, 0)] + '...'
+    if len(text) <= limit:
+        return text
+    note = _size_note(len(text) if size is None else size)
+    if limit - len(note) < 4:
+        return text[:max(limit - 3, 0)] + '...'
+    return text[:limit - len(note) - 3] + '...' + note
 
 
 def shown(value, limit=ECHO_LIMIT):
-    """``repr(value)`` for a message, cut to ``limit`` characters with a trailing ``...``."""
+    """
+    ``repr(value)`` for a message, at most ``limit`` characters (see :func:`cut`).
+
+    A cut string keeps its closing quote and gives its own length:
+    ``"'aaaa...' (100000 characters)"``; any other value the length of its ``repr``.
+    """
     try:
         text = repr(value)
     except Exception:  # noqa: BLE001 - a broken __repr__ must not hide the real error
         text = '<{} without a usable repr>'.format(type(value).__name__)
+    if len(text) <= limit:
+        return text
+    if isinstance(value, str) and text[:1] in '\'"' and text[-1:] == text[:1]:
+        note = _size_note(len(value))
+        keep = limit - len(note) - 4
+        if keep >= 1:
+            return text[:keep] + '...' + text[0] + note
     return cut(text, limit)
 
 
@@ -97,7 +126,7 @@ class ParameterError(ModelError):
         self.name = name
         self.value = value
         self.allowed = allowed
-        super().__init__(f'{name} = {shown(value)} is not allowed: expected {allowed}')
+        super().__init__(f'{cut(name)} = {shown(value)} is not allowed: expected {allowed}')
 
     def __reduce__(self):
         """Pickle with the constructor's arguments (raised in a worker process)."""
@@ -123,7 +152,7 @@ class TuningError(ModelError):
         self.name = name
         self.value = value
         self.reason = reason
-        super().__init__(f'{name} = {shown(value)}: {reason}')
+        super().__init__(f'{cut(name)} = {shown(value)}: {reason}')
 
     def __reduce__(self):
         """Pickle with the constructor's arguments (raised in a worker process)."""

@@ -52,8 +52,16 @@ def test_echo_of_a_huge_value_is_bounded():
     exc = errors.ParameterError('tuning.mode', huge, 'one of a, b')
     assert len(str(exc)) < 200
     assert exc.value is huge                      # the value itself is kept whole
-    assert errors.shown(huge).endswith('...') and len(errors.shown(huge)) == errors.ECHO_LIMIT
+    # Cut within the bound, the closing quote kept, the true length given.
+    assert errors.shown(huge).endswith("...' (1000000 characters)")
+    assert len(errors.shown(huge)) == errors.ECHO_LIMIT
     assert errors.shown('short') == "'short'"
+    assert errors.shown('x' * 78) == repr('x' * 78)              # 80 with its quotes: whole
+    assert errors.cut('y' * 1000) == 'y' * 59 + '... (1000 characters)'
+    assert errors.cut('y' * 80) == 'y' * 80 and errors.cut('abcdefgh', 5) == 'ab...'
+    assert errors.shown([0.5] * 1000).endswith('... (5000 characters)')  # its repr's length
+    name = errors.ParameterError('n' * 100_000, 1.0, 'a known setting')
+    assert len(str(name)) < 200 and '(100000 characters) = 1.0' in str(name)
 
 
 @pytest.mark.parametrize('value', [math.nan, math.inf, -math.inf, 'abc', None, [1.0], True])

@@ -102,9 +102,9 @@ def test_analyze_prints_and_writes_the_changes(tmp_path):
     assert lines[start + 3] == \
         "      3.000 s  /crane_absorber tuning.mode: 'den_hartog' -> 'optimal'"
     assert '      4.000 s  /other limits: ? -> (deleted)' in lines
-    # A long value is echoed bounded (errors.shown: 80 characters).
+    # A long value is echoed bounded (errors.shown: 80 characters, the true length given).
     frame = next(x for x in lines if 'publish.frame_id' in x and ' s  ' in x)
-    assert frame.endswith('...') and len(frame) < 140
+    assert frame.endswith("...' (300 characters)") and len(frame) < 140
     # The read-only mirrors the simulation sets itself are counted, not listed.
     assert not any('tuning.active.arm_length:' in x for x in lines)
     assert lines[start + 8] == '  ... 1 of the read-only tuning.active.* mirrors (see --json)'
