@@ -225,14 +225,15 @@ SETTINGS = (
     # -- outputs -----------------------------------------------------------------------------
     _s('publish.rate', 100.0, 'Hz',
        'Rate of joint_states (wall clock; ROS time with use_sim_time). Topics are published '
-       'from the loop, so rates above loop_rate are capped at it.', 0.1, 1000.0),
+       'from the loop, so every rate is at most loop_rate.', 0.1, 1000.0),
     _s('publish.position_rate', 20.0, 'Hz', 'Rate of payload/position.', 0.1, 1000.0),
     _s('publish.amplitude_rate', 10.0, 'Hz',
        'Rate of payload/, absorber/ and baseline/swing_amplitude (slow envelopes).',
        0.1, 1000.0),
     _s('publish.marker_rate', 10.0, 'Hz', 'Rate of the markers topic (0: off).', 0.0, 100.0),
     _s('publish.diagnostics_rate', 1.0, 'Hz', 'Rate of the diagnostics topic.', 1.0, 100.0),
-    _s('publish.status_period', 5.0, 's', 'Period of the console status line (0: off).',
+    _s('publish.status_period', 5.0, 's',
+       'Period of the console status line (0: off); at least one tick (1 / loop_rate).',
        0.0, 3600.0),
     _s('publish.frame_id', '', '',
        "Frame of positions and markers, at the suspension point; '' gives "
@@ -393,6 +394,7 @@ def check_consistency(settings, changed=None):
             raise ParameterError(name, settings[name],
                                  f'a length within the hoist limits [{low}, {high}] m')
     check_model(settings)
+    check_periods(settings)
     mode = settings['tuning.mode']
     kind = settings['absorber.kind']
     if mode != 'manual' and kind not in cases.RETUNED_FIELDS:
@@ -400,6 +402,40 @@ def check_consistency(settings, changed=None):
                              f"'manual' for absorber.kind {kind!r} (retuning moves the "
                              "absorber of 'tri_pendulum' and 'below' only)")
     return built
+
+
+PUBLISH_RATES = ('publish.rate', 'publish.position_rate', 'publish.amplitude_rate',
+                 'publish.marker_rate', 'publish.diagnostics_rate')
+"""The output rates (Hz) that the loop's ticks carry: at most ``loop_rate`` each."""
+
+
+def check_periods(settings):
+    """
+    Raise :class:`ParameterError` for an output period shorter than one tick of the loop.
+
+    Every output leaves from the timer's tick (``1 / loop_rate``): a topic rate above
+    ``loop_rate`` cannot be kept (:data:`PUBLISH_RATES`), and a ``publish.status_period``
+    below one tick would print the status line every tick. 0 (off) stays allowed where the
+    setting has it.
+    """
+    loop_rate = settings['loop_rate']
+    tick = 1.0 / loop_rate
+    for name in PUBLISH_RATES:
+        rate = settings[name]
+        if rate > loop_rate * (1.0 + 1e-12):
+            raise ParameterError(name, rate, f'at most loop_rate = {loop_rate:g} Hz (one '
+                                             f'message a tick of {tick:g} s){_off(name)}')
+    period = settings['publish.status_period']
+    if 0.0 < period < tick * (1.0 - 1e-12):
+        raise ParameterError('publish.status_period', period,
+                             f'0 (off) or at least one tick of the loop, 1 / loop_rate = '
+                             f'{tick:g} s (loop_rate {loop_rate:g} Hz), up to '
+                             f"{SETTINGS_BY_NAME['publish.status_period'].high:g} s")
+
+
+def _off(name):
+    """Return the note of a rate whose 0 turns its output off."""
+    return ', or 0 (off)' if SETTINGS_BY_NAME[name].low == 0.0 else ''
 
 
 SPATIAL_ONLY = ('force.heading', 'absorber.heading', 'absorber.second_unit')

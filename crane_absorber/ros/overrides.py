@@ -17,7 +17,7 @@ import math
 import re
 
 from crane_absorber import cases
-from crane_absorber.errors import ConfigError, OverrideError, ParameterError, shown
+from crane_absorber.errors import ConfigError, cut, OverrideError, ParameterError, shown
 from crane_absorber.live import settings as table
 import yaml
 
@@ -191,6 +191,11 @@ def _flatten(tree, prefix=''):
     return flat
 
 
+def _bare(text):
+    """Return ``text`` as its ``repr`` without the quotes, bounded (:func:`errors.cut`)."""
+    return cut(repr(text)[1:-1], size=len(text))
+
+
 def parse_param_argument(text):
     """
     Return ``(name, value)`` of a ``-p NAME:=VALUE`` argument, or raise :class:`OverrideError`.
@@ -206,13 +211,13 @@ def parse_param_argument(text):
         raise OverrideError(f'parameter {shown(text)}: expected NAME:=VALUE after -p')
     if raw.strip() == '':
         raise OverrideError(
-            f"parameter {name}: no value after ':=' on the command line (-p "
-            f'{shown(text)[1:-1]}); an empty string is written {name}:="\'\'"')
+            f"parameter {cut(name)}: no value after ':=' on the command line (-p "
+            f'{_bare(text)}); an empty string is written {cut(name)}:="\'\'"')
     try:
         node = yaml.compose(raw)
     except yaml.YAMLError as exc:
-        raise OverrideError(f'parameter {name}: cannot read the value {shown(raw)}: '
-                            f'{str(exc).splitlines()[0]}') from None
+        raise OverrideError(f'parameter {cut(name)}: cannot read the value {shown(raw)}: '
+                            f'{cut(str(exc).splitlines()[0], 200)}') from None
     return name, _value(node)
 
 
@@ -235,23 +240,27 @@ def read_params_file(path, fully_qualified_name):
         with open(path) as stream:
             document = yaml.compose(stream)
     except (OSError, yaml.YAMLError) as exc:
-        raise ConfigError(f'cannot read parameters file {path!r}: {exc}') from None
+        raise ConfigError(f'cannot read parameters file {shown(path)}: '
+                          f'{cut(" ".join(str(exc).split()), 300)}') from None
     tree = _value(document) if document is not None else {}
     if not isinstance(tree, dict):
-        raise ConfigError(f"parameters file {path!r}: expected a mapping 'NODE: "
+        raise ConfigError(f"parameters file {shown(path)}: expected a mapping 'NODE: "
                           "ros__parameters: {...}'")
     matching = [k for k in tree if node_key_matches(k, fully_qualified_name)]
     if not matching:
-        keys = ', '.join(repr(k) for k in tree) or 'none'
+        keys = ', '.join(shown(k) for k in list(tree)[:10]) or 'none'
+        if len(tree) > 10:
+            keys += f' and {len(tree) - 10} more'
         raise ConfigError(
-            f'parameters file {path!r} has no section for the node {fully_qualified_name} '
+            f'parameters file {shown(path)} has no section for the node '
+            f'{cut(fully_qualified_name)} '
             f"(its keys: {keys}); key it '/**' to apply it in any namespace")
     values = {}
     for key in matching:
         section = tree[key]
         params = section.get('ros__parameters') if isinstance(section, dict) else None
         if not isinstance(params, dict):
-            raise ConfigError(f'parameters file {path!r}: section {key!r} has no '
+            raise ConfigError(f'parameters file {shown(path)}: section {shown(key)} has no '
                               "'ros__parameters' mapping")
         values.update(_flatten(params))
     return values
@@ -274,19 +283,20 @@ def collect(config_path, config_params, ros_argv):
     arguments = parse_ros_arguments(ros_argv)
     overrides = {}
     for name, value in config_params.items():
-        overrides[name] = Override(name, value, ros_type(value), f'config {config_path}')
+        overrides[name] = Override(name, value, ros_type(value), _config_source(config_path))
     for kind, text in arguments.params:
         if kind == 'param':
             name, value = parse_param_argument(text)
             node, colon, bare = name.rpartition(':')
             if colon and node != arguments.node_name:
-                raise OverrideError(f'parameter {name}: for the node {node!r}; this node is '
-                                    f'{arguments.node_name!r} (write -p {bare}:=...)')
+                raise OverrideError(f'parameter {cut(name)}: for the node {shown(node)}; this '
+                                    f'node is {shown(arguments.node_name)} (write -p '
+                                    f'{cut(bare)}:=...)')
             found = {bare if colon else name: value}
-            source = f'the command line (-p {shown(text)[1:-1]})'
+            source = f'the command line (-p {_bare(text)})'
         else:
             found = read_params_file(text, arguments.fully_qualified_name)
-            source = f'parameters file {text}'
+            source = f'parameters file {cut(text)}'
         for name, value in found.items():
             overrides[name] = Override(name, value, ros_type(value), source)
     return overrides, arguments
@@ -300,7 +310,12 @@ def kind_of(overrides):
 
 def from_config_only(overrides, config_path):
     """Return the names whose value comes from the ``--config`` file (not from the user)."""
-    return {o.name for o in overrides.values() if o.source == f'config {config_path}'}
+    return {o.name for o in overrides.values() if o.source == _config_source(config_path)}
+
+
+def _config_source(config_path):
+    """Return the source of the values of the ``--config`` file, for a message."""
+    return f'config {cut(config_path)}'
 
 
 def check(overrides):
@@ -333,7 +348,7 @@ def check(overrides):
             continue
         spec = known.get(name)
         if spec is None:
-            raise OverrideError(f'parameter {name}: {_unknown(name, kind)}; from '
+            raise OverrideError(f'parameter {cut(name)}: {_unknown(name, kind)}; from '
                                 f'{override.source}')
         _check_one(spec, override)
 

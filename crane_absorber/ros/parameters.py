@@ -14,7 +14,7 @@ Start-up checks and read-only views of the node's parameters.
 import time
 
 from crane_absorber import cases
-from crane_absorber.errors import ConfigError, shown
+from crane_absorber.errors import ConfigError, cut, shown
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
@@ -49,9 +49,9 @@ def check_undeclared(node):
         name = unknown[0]
         kind = node.get_parameter('absorber.kind').value
         raise ConfigError(
-            f'parameter {name}: not a parameter of this node (absorber.kind {kind!r}); '
+            f'parameter {cut(name)}: not a parameter of this node (absorber.kind {kind!r}); '
             f'given {shown(overrides[name].value)}' +
-            (f' (and {len(unknown) - 1} more: {", ".join(unknown[1:6])})'
+            (f' (and {len(unknown) - 1} more: {", ".join(cut(n) for n in unknown[1:6])})'
              if len(unknown) > 1 else ''))
 
 

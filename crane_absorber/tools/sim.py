@@ -31,7 +31,7 @@ import sys
 import tempfile
 
 from crane_absorber import cases
-from crane_absorber.errors import ConfigError, ConfigFileError
+from crane_absorber.errors import ConfigError, ConfigFileError, cut, ParameterError, shown
 from crane_absorber.live import settings as live_settings
 from crane_absorber.ros import overrides
 import yaml
@@ -67,14 +67,14 @@ def find_config(name):
     if os.sep in name or '/' in name or name.endswith(('.yaml', '.yml')):
         path = Path(name).expanduser()
         if not path.is_file():
-            raise ConfigFileError(f'config file {str(path)!r} does not exist')
+            raise ConfigFileError(f'config file {shown(str(path))} does not exist')
         return path
     for directory in config_dirs():
         path = directory / (name + '.yaml')
         if path.is_file():
             return path
     known = ', '.join(available_configs()) or 'none found'
-    raise ConfigFileError(f'no config named {name!r} (available: {known})')
+    raise ConfigFileError(f'no config named {shown(name)} (available: {known})')
 
 
 def load_config(path):
@@ -90,13 +90,13 @@ def load_config(path):
         raise ConfigFileError(f'config: {exc}') from None
     kind = params.get('absorber.kind', live_settings.SETTINGS_BY_NAME['absorber.kind'].default)
     if kind not in cases.KINDS:
-        raise ConfigFileError(f'config {str(path)!r}: absorber.kind = {kind!r} is not allowed: '
-                              f'expected one of {", ".join(cases.KINDS)}')
+        raise ConfigFileError(f'config {shown(str(path))}: absorber.kind = {shown(kind)} is not '
+                              f'allowed: expected one of {", ".join(cases.KINDS)}')
     known = {s.name for s in live_settings.settings_for_kind(kind)} | {'use_sim_time'}
     unknown = sorted(set(params) - known)
     if unknown:
-        raise ConfigFileError(f'config {str(path)!r}: unknown parameter(s) for absorber.kind '
-                              f'{kind!r}: {", ".join(unknown)}')
+        raise ConfigFileError(f'config {shown(str(path))}: unknown parameter(s) for '
+                              f'absorber.kind {kind!r}: {_names(unknown)}')
     return params
 
 
@@ -176,7 +176,7 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
         rclpy.init(args=['sim', '--ros-args', '--params-file', params_file, '--']
                    + list(ros_argv))
     except Exception as exc:    # rclpy's RCLError: arguments that rcl cannot parse
-        print(f'ERROR: invalid ROS arguments: {str(exc).splitlines()[0]}', file=err)
+        print(f'ERROR: invalid ROS arguments: {cut(str(exc).splitlines()[0], 300)}', file=err)
         return 2
     finally:
         os.unlink(params_file)
@@ -188,7 +188,7 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
             print(f'ERROR: {exc}{_source_note(str(exc), given, path)}', file=err)
             return 1
         except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
-            print(f'ERROR: parameter {_exception_name(exc)}: {exc}', file=err)
+            print(f'ERROR: parameter {cut(_exception_name(exc))}: {cut(exc, 300)}', file=err)
             return 1
         node.get_logger().info(_start_line(path, arguments, given))
         if executor == 'events':
@@ -234,7 +234,30 @@ def _checked_overrides(path, params, ros_argv):
         for name in overrides.from_config_only(given, path) - names - {'use_sim_time'}:
             del given[name]
     overrides.check(given)
+    _check_periods(given, kind)
     return given, arguments
+
+
+def _check_periods(given, kind):
+    """
+    Raise :class:`ConfigError` for an output period shorter than one tick of the loop.
+
+    :func:`crane_absorber.live.settings.check_periods` on the start's values (the defaults
+    filled in), before ROS starts; the message names the source of the value.
+    """
+    names = {s.name for s in live_settings.settings_for_kind(kind)}
+    values = live_settings.complete_settings(
+        {n: o.value for n, o in given.items() if n in names}, checked=True)
+    try:
+        live_settings.check_periods(values)
+    except ParameterError as exc:
+        where = [f'from {given[exc.name].source}'] if exc.name in given else []
+        loop = given.get('loop_rate')
+        if loop is not None and (exc.name not in given or
+                                 loop.source != given[exc.name].source):
+            where.append(f'loop_rate from {loop.source}')
+        raise ConfigError(f'parameter {exc.name}: {exc}' +
+                          ''.join(f'; {w}' for w in where)) from None
 
 
 def _source_note(message, given, path):
@@ -263,7 +286,7 @@ def _source_note(message, given, path):
     users = [n for _, n in named if not given[n].source.startswith('config ')]
     if users:
         return f' (from {given[users[0]].source})'
-    return f' (config {path})'
+    return f' (config {cut(path)})'
 
 
 def _exception_name(exc):
@@ -273,14 +296,21 @@ def _exception_name(exc):
 
 def _start_line(path, arguments, given):
     """Return the start log line: the config, the user's parameters files and -p values."""
-    parts = [f'config {path}']
+    parts = [f'config {cut(path)}']
     if arguments.files:
-        parts.append('parameters files ' + ', '.join(arguments.files))
+        parts.append('parameters files ' + _names(arguments.files))
     command_line = sorted(name for name, o in given.items()
                           if o.source.startswith('the command line'))
     if command_line:
-        parts.append('command-line parameters ' + ', '.join(command_line))
+        parts.append('command-line parameters ' + _names(command_line))
     return '; '.join(parts)
+
+
+def _names(names, most=10):
+    """Return ``names`` joined by commas, each bounded (:func:`cut`), at most ``most`` of them."""
+    names = list(names)
+    text = ', '.join(cut(n) for n in names[:most])
+    return text + (f' and {len(names) - most} more' if len(names) > most else '')
 
 
 def main(argv=None):

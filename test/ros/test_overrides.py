@@ -175,3 +175,81 @@ def test_a_config_is_read_like_a_params_file(tmp_path):
     path.write_text('/**/crane_absorber:\n  ros__parameters:\n    payload:\n      mass: 5e3\n')
     assert sim.load_config(path) == {'payload.mass': 5000.0}
     assert overrides.read_params_file(str(path), '/crane_absorber') == {'payload.mass': 5000.0}
+
+
+# --- bounded echoes and the periods of one tick (issue 25 items 4 and 5) ---------------------
+
+HUGE = 'a' * 100_000
+
+
+@pytest.mark.parametrize('argument', [f'{HUGE}:=1', f'payload.{HUGE}:=1.0', f'{HUGE}:=',
+                                      f'other:{HUGE}:=1'])
+def test_a_huge_parameter_name_is_one_bounded_error_line(argument, capsys):
+    from crane_absorber.tools import sim
+    with pytest.raises(ConfigError) as caught:
+        checked(['--ros-args', '-p', argument])
+    message = str(caught.value)
+    assert message.startswith('parameter ') and len(message) < 400, message[:400]
+    assert '... (100' in message and ' characters)' in message
+    # Through the command: one ERROR line, exit 1, before ROS starts.
+    assert sim.main(['--ros-args', '-p', argument]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith('ERROR: parameter ') and err.count('\n') == 1 and len(err) < 400, \
+        err[:400]
+
+
+def test_a_huge_name_in_a_params_file_is_bounded(tmp_path):
+    path = tmp_path / 'huge.yaml'
+    path.write_text(f'/**:\n  ros__parameters:\n    ? {HUGE}\n    : 1.0\n')  # a long key
+    with pytest.raises(ConfigError) as caught:
+        checked(['--ros-args', '--params-file', str(path)])
+    message = str(caught.value)
+    assert message.startswith('parameter aaa') and len(message) < 400, message[:400]
+    assert '(100000 characters)' in message
+    path.write_text(f'? {HUGE}\n:\n  ros__parameters:\n    payload:\n      mass: 1.0\n')
+    with pytest.raises(ConfigError) as caught:
+        checked(['--ros-args', '--params-file', str(path)])
+    assert len(str(caught.value)) < 400 and 'has no section' in str(caught.value)
+    # YAML's own error (a plain key of more than 1024 characters): one bounded line.
+    path.write_text(f'/**:\n  ros__parameters:\n    {HUGE}: 1.0\n')
+    with pytest.raises(ConfigError) as caught:
+        checked(['--ros-args', '--params-file', str(path)])
+    message = str(caught.value)
+    assert message.startswith('cannot read parameters file ') and '\n' not in message
+    assert len(message) < 500
+
+
+@pytest.mark.parametrize('argument, name, words', [
+    ('publish.status_period:=1e-9', 'publish.status_period',
+     ['1e-09', '0 (off) or at least one tick', '0.01 s', 'loop_rate 100 Hz',
+      'the command line (-p publish.status_period:=1e-9)']),
+    ('publish.diagnostics_rate:=100.0', None, []),          # 100 Hz: one a tick, allowed
+    ('publish.rate:=200.0', 'publish.rate', ['200.0', 'at most loop_rate = 100 Hz']),
+    ('publish.marker_rate:=60.0 -p loop_rate:=50.0 -p publish.rate:=50.0',
+     'publish.marker_rate', ['60.0', 'at most loop_rate = 50 Hz', 'or 0 (off)',
+                             'loop_rate from the command line']),
+    ('publish.status_period:=0.01', None, []),              # exactly one tick
+    ('publish.status_period:=0.0', None, []),               # off
+])
+def test_output_periods_are_at_least_one_tick(argument, name, words):
+    argv = ['--ros-args', '-p', *argument.split(' ')]
+    if name is None:
+        checked(argv)
+        return
+    with pytest.raises(ConfigError) as caught:
+        checked(argv)
+    message = str(caught.value)
+    assert message.startswith(f'parameter {name}: {name} = '), message
+    for word in words:
+        assert word in message, (word, message)
+
+
+def test_a_slower_loop_blames_the_rate_and_names_the_loop_rate():
+    with pytest.raises(ConfigError) as caught:
+        checked(['--ros-args', '-p', 'loop_rate:=10.0'])
+    message = str(caught.value)
+    assert message.startswith('parameter publish.rate: publish.rate = 100.0 is not allowed: '
+                              'expected at most loop_rate = 10 Hz'), message
+    assert 'from config ' in message and 'loop_rate from the command line' in message
+    checked(['--ros-args', '-p', 'loop_rate:=10.0', '-p', 'publish.rate:=10.0', '-p',
+             'publish.position_rate:=10.0'])
