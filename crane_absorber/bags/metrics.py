@@ -25,7 +25,7 @@ from crane_absorber.bags.telemetry import (
     Command, HOIST_JOINT, JOINT_ROLES, load, ParameterChange, PAYLOAD_JOINT,
     PAYLOAD_LATERAL_JOINT, Rejection,
 )
-from crane_absorber.errors import AnalysisError
+from crane_absorber.errors import AnalysisError, cut
 import numpy as np
 
 #: Speed above which the hoist counts as moving, m/s.
@@ -34,6 +34,11 @@ HOIST_MOVING_SPEED = 1e-3
 LENGTH_SPAN_MIN = 1e-3
 #: Share of the record (at least one envelope window) that the 'final' values average.
 FINAL_SHARE = 0.1
+#: Longest text (characters) or list (items) the JSON summary holds of what a bag recorded:
+#: a longer command or parameter value is cut with its true length beside it (``value_size``,
+#: ``old_size``), any other longer text (a topic, a diagnostic value, a note) ends with
+#: ``... (N characters)``. The CSV files keep every value whole.
+JSON_VALUE_LIMIT = 1000
 
 
 @dataclass
@@ -486,16 +491,17 @@ class Analysis:
                  'samples': b.samples, 'amplitude': b.amplitude}
                 for b in self.amplitude_vs_length],
             'commands': {'received': self.command_counts(), 'total': len(self.commands),
-                         'list': [{'t': c.t, 'topic': c.topic, 'type': c.type,
-                                   'value': c.value} for c in self.commands]},
+                         'list': [_bounded({'t': c.t, 'topic': c.topic, 'type': c.type},
+                                           value=c.value) for c in self.commands]},
             'parameter_changes': {
                 'changed': self.parameter_counts(), 'total': len(self.parameter_changes),
-                'list': [{'t': p.t, 'node': p.node, 'name': p.name, 'kind': p.kind,
-                          'old': p.old, 'old_known': p.old_known, 'value': p.value}
+                'list': [_bounded({'t': p.t, 'node': p.node, 'name': p.name, 'kind': p.kind},
+                                  old=p.old, old_known=p.old_known, value=p.value)
                          for p in self.parameter_changes],
                 'initial': {'total': len(self.initial_parameters),
-                            'list': [{'t': p.t, 'node': p.node, 'name': p.name,
-                                      'value': p.value} for p in self.initial_parameters]}},
+                            'list': [_bounded({'t': p.t, 'node': p.node, 'name': p.name},
+                                              value=p.value)
+                                     for p in self.initial_parameters]}},
             'rejected': {'total': self.rejected_total,
                          'reports': [{'t': r.t, 'count': r.count, 'total': r.total,
                                       'sources': r.sources, 'last': r.last}
@@ -508,11 +514,31 @@ class Analysis:
         return _clean(document)
 
 
+def _bounded(item, **values):
+    """
+    Add ``values`` to the JSON ``item``, each cut to :data:`JSON_VALUE_LIMIT` when longer.
+
+    A cut text keeps its first characters and ends with ``...``, a cut list its first items;
+    ``<key>_size`` then gives the true length (characters or items).
+    """
+    for key, value in values.items():
+        size = len(value) if isinstance(value, (str, list, tuple)) else 0
+        if size > JSON_VALUE_LIMIT:
+            value = (value[:JSON_VALUE_LIMIT - 3] + '...' if isinstance(value, str)
+                     else list(value[:JSON_VALUE_LIMIT]))
+        item[key] = value
+        if size > JSON_VALUE_LIMIT:
+            item[key + '_size'] = size
+    return item
+
+
 def _clean(value):
     if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
+        return {cut(k, JSON_VALUE_LIMIT): _clean(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_clean(v) for v in value]
+    if isinstance(value, str) and len(value) > JSON_VALUE_LIMIT:
+        return cut(value, JSON_VALUE_LIMIT)
     if isinstance(value, (float, np.floating)):
         value = float(value)
         return value if math.isfinite(value) else None

@@ -24,7 +24,7 @@ from crane_absorber.bags import cdr, timebase
 from crane_absorber.bags.fast_reader import read_topics
 from crane_absorber.bags.reader import open_bag
 from crane_absorber.bags.schema import message_class
-from crane_absorber.errors import AnalysisError, MessageTypeError, NoJointStateError
+from crane_absorber.errors import AnalysisError, cut, MessageTypeError, NoJointStateError, shown
 import numpy as np
 
 JOINT_STATE_TYPE = 'sensor_msgs/msg/JointState'
@@ -186,26 +186,34 @@ class Telemetry:
     time: Optional[timebase.TimeBase] = None
 
 
+def _listed(names, most=10):
+    """Return ``names`` joined by commas, each bounded, at most ``most`` (then a count)."""
+    names = list(names)
+    text = ', '.join(cut(n) for n in names[:most])
+    return text + (f' and {len(names) - most} more' if len(names) > most else '')
+
+
 def _pick_joint_topic(topics, wanted, path):
     candidates = sorted(name for name, info in topics.items() if info.type == JOINT_STATE_TYPE)
     if wanted is not None:
         if wanted not in topics:
             raise NoJointStateError(
-                f'topic {wanted!r} is not in {path}; JointState topics: {candidates}')
+                f'topic {shown(wanted)} is not in {path}; JointState topics: '
+                f'{_listed(candidates) or "none"}')
         if topics[wanted].type != JOINT_STATE_TYPE:
             raise NoJointStateError(
-                f'topic {wanted!r} in {path} is {topics[wanted].type}, not {JOINT_STATE_TYPE}; '
-                f'JointState topics: {candidates}')
+                f'topic {shown(wanted)} in {path} is {cut(topics[wanted].type)}, not '
+                f'{JOINT_STATE_TYPE}; JointState topics: {_listed(candidates) or "none"}')
         return wanted, None
     if not candidates:
-        listed = ', '.join(f'{n} ({i.type})' for n, i in sorted(topics.items())) or 'none'
+        listed = _listed(f'{n} ({cut(i.type)})' for n, i in sorted(topics.items())) or 'none'
         raise NoJointStateError(f'{path} holds no {JOINT_STATE_TYPE} topic; topics: {listed}')
     if len(candidates) == 1:
         return candidates[0], None
     named = [c for c in candidates if c.rstrip('/').endswith('joint_states')] or candidates
     chosen = max(named, key=lambda c: (topics[c].message_count, c))
-    return chosen, (f'{len(candidates)} JointState topics ({", ".join(candidates)}): '
-                    f'using {chosen}; choose another with --topic')
+    return chosen, (f'{len(candidates)} JointState topics ({_listed(candidates)}): '
+                    f'using {cut(chosen)}; choose another with --topic')
 
 
 def _namespace_of(joint_topic):

@@ -29,6 +29,8 @@ from crane_absorber import errors
 from crane_absorber.bags import analysis
 
 _TABLE_COMMANDS = 20
+#: Longest echo of a node's message (the last rejection of a report) in the table.
+_TABLE_MESSAGE = 200
 #: The node's read-only mirrors of the absorber fields in use (``ros/parameters.py``): the
 #: simulation sets them itself, up to twice a second, so the table counts them apart.
 _MIRRORS = 'tuning.active.'
@@ -78,7 +80,8 @@ def format_table(result, degrees=False):
     ``degrees`` shows the angles in degrees (the analysis itself stays in radians).
     """
     angle = _Angles(degrees)
-    lines = [f'Bag {result.path}: JointState {result.joint_topic}, {result.duration:.2f} s '
+    lines = [f'Bag {result.path}: JointState {errors.cut(result.joint_topic)}, '
+             f'{result.duration:.2f} s '
              f'(time: {result.time_description})', '']
     header = (f'{"body":<26} {"role":<16} {"samples":>8} {"peak":>9} {"rms":>9} '
               f'{"env max":>9} {"env mean":>9} {"env final":>9}  dominant Hz (amplitude)')
@@ -94,7 +97,7 @@ def format_table(result, degrees=False):
             f'{dominant or "-"}')
         recorded = body.recorded_amplitude
         if recorded and body.angle is not None:
-            lines.append(f'{"":<26} recorded {recorded["topic"]}: max '
+            lines.append(f'{"":<26} recorded {errors.cut(recorded["topic"])}: max '
                          f'{angle(recorded["max"])}, mean {angle(recorded["mean"])}, '
                          f'final {angle(recorded["final"])}')
     lines += _reduction_lines(result)
@@ -174,10 +177,9 @@ def _command_lines(result):
     lines = ['']
     counts = result.command_counts()
     if counts:
-        lines.append(f'Commands received: {len(result.commands)} (' + ', '.join(
-            f'{topic} {n}' for topic, n in sorted(counts.items())) + ')')
+        lines.append(f'Commands received: {len(result.commands)} ({_counted(counts)})')
         for c in result.commands[:_TABLE_COMMANDS]:
-            lines.append(f'  {c.t:9.3f} s  {c.topic}: {c.value}')
+            lines.append(f'  {c.t:9.3f} s  {errors.cut(c.topic)}: {errors.shown(c.value)}')
         if len(result.commands) > _TABLE_COMMANDS:
             lines.append(f'  ... {len(result.commands) - _TABLE_COMMANDS} more (see --json '
                          f'or --csv)')
@@ -186,12 +188,19 @@ def _command_lines(result):
     if result.rejections:
         lines.append(f'Commands rejected: {result.rejected_total}')
         for r in result.rejections[:_TABLE_COMMANDS]:
-            sources = ', '.join(f'{k} {v}' for k, v in sorted(r.sources.items()))
+            sources = ', '.join(f'{errors.cut(k)} {v}' for k, v in sorted(r.sources.items()))
             lines.append(f'  {r.t:9.3f} s  {r.count} rejected ({sources or "?"}); last: '
-                         f'{r.last}')
+                         f'{errors.cut(r.last, _TABLE_MESSAGE)}')
     else:
         lines.append('Commands rejected: none reported')
     return lines
+
+
+def _counted(counts, most=_TABLE_COMMANDS):
+    """Return ``name n, ...`` of a ``{name: count}``, sorted, each name bounded, ``most`` shown."""
+    listed = ', '.join(f'{errors.cut(name)} {n}' for name, n in sorted(counts.items())[:most])
+    more = len(counts) - most
+    return listed + (f' and {more} more' if more > 0 else '')
 
 
 def _parameter_lines(result):
@@ -201,12 +210,11 @@ def _parameter_lines(result):
     if not changes:
         return ['Parameter changes: none recorded'] + initial
     counts = result.parameter_counts()
-    lines = [f'Parameter changes: {len(changes)} (' + ', '.join(
-        f'{name} {n}' for name, n in sorted(counts.items())) + ')'] + initial
+    lines = [f'Parameter changes: {len(changes)} ({_counted(counts)})'] + initial
     several = len({c.node for c in changes}) > 1
     listed = [c for c in changes if not c.name.startswith(_MIRRORS)]
     for c in listed[:_TABLE_COMMANDS]:
-        name = f'{c.node} {c.name}' if several else c.name
+        name = f'{errors.cut(c.node)} {errors.cut(c.name)}' if several else errors.cut(c.name)
         old = errors.shown(c.old) if c.old_known else '?'
         if c.kind == 'new':
             text = f'{errors.shown(c.value)} (new)'
@@ -255,7 +263,7 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
     err = sys.stderr if err is None else err
 
     def fail(message):
-        print(f'ERROR: {message}', file=err)
+        print(_exits.one_line(f'ERROR: {message}'), file=err)
         return 1
 
     if not Path(path).exists():
