@@ -4,7 +4,8 @@ Benchmark of the live node under a flood of oversized commands, next to a bare r
 Three processes on one domain, started by this script: ``sim`` (config/default.yaml, real
 time, recording on into a temporary directory), a bare rclpy node that subscribes to
 ``/tuning/mode`` like the node does (reliable, depth 10; its callback only measures the
-string) and publishes a stamped ``std_msgs/Header`` from a 100 Hz steady-clock timer, and a
+string) and publishes a stamped ``std_msgs/Header`` from a 100 Hz steady-clock timer (its
+``frame_id`` the number of ticks so far, so that its rate needs no message to arrive), and a
 flood publisher that sends ``std_msgs/String`` messages of ``--size`` characters (default
 1 MB) on ``/tuning/mode`` as fast as it can for ``--duration`` s. Both nodes see the same
 flood at the same time.
@@ -63,6 +64,7 @@ def bare_node(executor_kind):
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     publisher = node.create_publisher(Header, 'bare/ticks', qos)
     received = [0]
+    ticks = [0]
 
     def on_mode(msg):
         if len(msg.data) > 1024:        # what the node checks first
@@ -71,8 +73,8 @@ def bare_node(executor_kind):
     node.create_subscription(String, 'tuning/mode', on_mode, qos)
 
     def tick():
-        publisher.publish(Header(stamp=node.get_clock().now().to_msg(),
-                                 frame_id=str(received[0])))
+        ticks[0] += 1
+        publisher.publish(Header(stamp=node.get_clock().now().to_msg(), frame_id=str(ticks[0])))
 
     node.create_timer(PERIOD, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
     if executor_kind == 'events':
@@ -163,12 +165,13 @@ def loop_rate(diagnostics):
     return ticks / (t1 - t0), int(last['overruns']) - int(first['overruns'])
 
 
-def stamp_figures(stamps):
-    """Return (rate Hz, p50 s, p99 s) of a list of publication stamps."""
+def stamp_figures(stamps, counts=None):
+    """Return (rate Hz, p50 s, p99 s) of publication stamps (and the publisher's counts)."""
     if len(stamps) < 3:
         return float('nan'), float('nan'), float('nan')
     errors = period_errors(stamps, PERIOD)
-    rate = (len(stamps) - 1) / (stamps[-1] - stamps[0])
+    ticks = len(stamps) - 1 if counts is None else counts[-1] - counts[0]
+    rate = ticks / (stamps[-1] - stamps[0])
     return rate, percentile(errors, 50), percentile(errors, 99)
 
 
@@ -192,7 +195,8 @@ def measure(probe, sim, bags, joints, bare, diagnostics, label, duration, action
     rss_end, disk_end = rss_mb(sim.pid), tree_bytes(bags)
     rate, overruns = loop_rate(diagnostics)
     _, p50, p99 = stamp_figures([stamp(m.header.stamp) for m in joints])
-    bare_rate, bare_p50, bare_p99 = stamp_figures([stamp(m.stamp) for m in bare])
+    bare_rate, bare_p50, bare_p99 = stamp_figures([stamp(m.stamp) for m in bare],
+                                                  [int(m.frame_id) for m in bare])
     recording = statuses(diagnostics, 'recording')
     dropped = recording[-1][1].get('budget_dropped', '?') if recording else '?'
     inputs = statuses(diagnostics, 'inputs')

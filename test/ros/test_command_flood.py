@@ -32,7 +32,7 @@ from geometry_msgs.msg import Vector3Stamped  # noqa: E402
 from node_harness import domain  # noqa: E402 (test helper module)
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
-from std_msgs.msg import String  # noqa: E402
+from std_msgs.msg import Header, String  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 BIG = 1_000_000                      # characters of a flood's strings
@@ -162,13 +162,16 @@ FLOOD_RSS_GROWTH = 30 * 2**20
 @pytest.mark.dds
 def test_a_flood_of_1_mb_strings_leaves_the_bag_the_memory_and_the_loop_bounded(tmp_path):
     """
-    400 strings of 1 MB on tuning/mode while recording.
+    800 strings of 1 MB on tuning/mode while recording.
 
     The bag stores each cut (about 1 kB) and the topic at most at its budget; the node's RSS
     stays flat after the first ones (the middleware's buffers grown to the size); the loop
-    keeps ticking: its tick count over the flood against its own clock (the diagnostics'
-    stamps) at the loop rate, generously (a quarter, on a shared machine); before the bound
-    a flood held it at 12-24 Hz with the RSS growing by hundreds of MB.
+    keeps a rate near a bare rclpy node's (``bench/bench_flood.py --bare``: a subscription to
+    tuning/mode and a 100 Hz timer) under the same flood: each rate is its own count of ticks
+    against its own clock (the stamps of what it publishes, the counts in them), over the
+    flood, so the machine's load weighs on both. The goal is 2x (the bench's); the test asks
+    4x: with a load of 10 on two cores the node, which does more per tick, came to 0.49 of the
+    bare node's rate once in four runs, and before the bound it was at 0.2-0.3.
     """
     number = 56
     bag_dir = tmp_path / 'bags'
@@ -177,6 +180,8 @@ def test_a_flood_of_1_mb_strings_leaves_the_bag_the_memory_and_the_loop_bounded(
                PYTHONPATH=os.pathsep.join(
                    p for p in (str(REPO), os.environ.get('PYTHONPATH', '')) if p))
     probe = Probe(number)
+    bare = subprocess.Popen([sys.executable, str(REPO / 'bench' / 'bench_flood.py'), '--bare'],
+                            env=env, stdin=subprocess.DEVNULL)
     with open(tmp_path / 'sim.err', 'w') as err:
         sim = subprocess.Popen(
             [sys.executable, '-m', 'crane_absorber.tools.sim', '--ros-args',
@@ -185,6 +190,7 @@ def test_a_flood_of_1_mb_strings_leaves_the_bag_the_memory_and_the_loop_bounded(
             env=env, stdout=subprocess.DEVNULL, stderr=err, stdin=subprocess.DEVNULL)
     try:
         diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+        bare_ticks = probe.collect(Header, '/bare/ticks')
         mode = probe.node.create_publisher(String, '/tuning/mode', COMMAND_QOS)
 
         def rejected():
@@ -202,7 +208,8 @@ def test_a_flood_of_1_mb_strings_leaves_the_bag_the_memory_and_the_loop_bounded(
             return peak
 
         assert probe.spin_until(lambda: sim.poll() is not None or (
-            diagnostics and mode.get_subscription_count())), (tmp_path / 'sim.err').read_text()
+            diagnostics and bare_ticks and mode.get_subscription_count() >= 2)), \
+            (tmp_path / 'sim.err').read_text()
         text = hardly_compressible(BIG)
         flood(40)                                     # the middleware's buffers grow here
         assert probe.spin_until(lambda: rejected() >= 1)
@@ -210,28 +217,37 @@ def test_a_flood_of_1_mb_strings_leaves_the_bag_the_memory_and_the_loop_bounded(
         seen = len(diagnostics)
         assert probe.spin_until(lambda: len(diagnostics) > seen)
         first = diagnostics[-1]
-        rss_peak = flood(400)
+        rss_peak = flood(800)
         seen = len(diagnostics)
         assert probe.spin_until(lambda: len(diagnostics) > seen)
         last = diagnostics[-1]
         rss_peak = max(rss_peak, rss_bytes(sim.pid))
+        assert probe.spin_until(lambda: stamp_ns(bare_ticks[-1].stamp) >=
+                                stamp_ns(last.header.stamp))       # the bare node's count then
         sim.send_signal(signal.SIGINT)
         assert sim.wait(timeout=60) == 0, (tmp_path / 'sim.err').read_text()
     finally:
-        if sim.poll() is None:
-            sim.kill()
-            sim.wait()
+        for process in (sim, bare):
+            if process.poll() is None:
+                process.kill()
+                process.wait()
         probe.close()
     print(f'RSS {rss_start / 2**20:.1f} MB, at most {rss_peak / 2**20:.1f} MB over the flood')
     assert rss_peak - rss_start < FLOOD_RSS_GROWTH
     loop = statuses(first, 'simulation')[1], statuses(last, 'simulation')[1]
     ticks = int(loop[1]['ticks']) - int(loop[0]['ticks'])
     span = (stamp_ns(last.header.stamp) - stamp_ns(first.header.stamp)) * 1e-9
-    rate = float(loop[1]['loop_rate'])
-    print(f'{ticks} ticks in {span:.2f} s of the node clock ({ticks / span:.1f} Hz)')
-    assert ticks >= 0.25 * rate * span
-    taken = int(statuses(last, 'inputs')[1]['rejected.tuning/mode'])
-    assert taken > 40
+    start, end = stamp_ns(first.header.stamp), stamp_ns(last.header.stamp)
+    before = [m for m in bare_ticks if stamp_ns(m.stamp) <= start][-1]     # around the flood
+    after = [m for m in bare_ticks if stamp_ns(m.stamp) >= end][0]
+    bare_rate = (int(after.frame_id) - int(before.frame_id)) / (
+        (stamp_ns(after.stamp) - stamp_ns(before.stamp)) * 1e-9)
+    print(f'over the flood: the node {ticks / span:.1f} Hz, the bare rclpy node '
+          f'{bare_rate:.1f} Hz')
+    assert ticks > 0 and ticks / span >= 0.25 * bare_rate
+    taken = [int(statuses(report, 'inputs')[1]['rejected.tuning/mode'])
+             for report in (first, last)]
+    assert taken[1] - taken[0] >= 10                  # the flood reached the node's loop
     (bag,) = bag_dir.iterdir()
     with bags.open_bag(bag) as reader:
         stored = [(m.log_time_ns, len(m.message)) for m in reader.messages(raw=True)
