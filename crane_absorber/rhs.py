@@ -37,6 +37,7 @@ import textwrap
 from typing import NamedTuple
 
 from crane_absorber import dynamics
+from crane_absorber.errors import DivergenceError
 
 FLAGS = ('relative', 'payload_on_body2', 'follower', 'locked')
 """Fields that hold 0.0 / 1.0 switches: baked in with either value."""
@@ -419,12 +420,33 @@ def rk4_lines(spec):
 
 
 def rk4_step_source(spec, name='rk4_step'):
-    """Python source of ``name(t, th1, th2, w1, w2, h, p)`` -> new state, on floats."""
+    """
+    Python source of ``name(t, th1, th2, w1, w2, h, p)`` -> new state, on floats.
+
+    A float operation that fails inside the step (``math.sin`` of an infinite angle, an
+    overflowing power, a division by zero) raises the
+    :class:`~crane_absorber.errors.DivergenceError` of the state the step started from (the
+    ``try`` costs nothing while no exception is raised).
+    """
     _, _, used = acceleration_lines(spec)
     body = ([f'p_{f} = p.{f}' for f in used] + list(rk4_lines(spec))
             + ['return th1, th2, w1, w2'])
-    return (f'def {name}(t, th1, th2, w1, w2, h, p):\n'
-            + ''.join(f'    {line}\n' for line in body))
+    return (f'def {name}(t, th1, th2, w1, w2, h, p):\n    try:\n'
+            + ''.join(f'        {line}\n' for line in body)
+            + '    except (ArithmeticError, ValueError) as exc:\n'
+            + '        raise _diverged(t, (th1, th2, w1, w2), exc) from None\n')
+
+
+def float_failure(t, state, exc):
+    """
+    Return the :class:`~crane_absorber.errors.DivergenceError` of a failed float step.
+
+    ``exc``: what a float operation of a step from ``state`` at ``t`` raised (``ValueError:
+    math domain error`` for the sine of an infinite angle, ``OverflowError``,
+    ``ZeroDivisionError``): the state ran away within the step.
+    """
+    return DivergenceError(t, state, f'the state ran away within one step '
+                                     f'({type(exc).__name__}: {exc})')
 
 
 @functools.lru_cache(maxsize=None)
@@ -436,6 +458,6 @@ def rk4_step(spec):
     :func:`crane_absorber.integrate.rk4_components` computes, without a function call per
     stage nor the terms of absent inputs.
     """
-    namespace = {'sin': math.sin, 'cos': math.cos}
+    namespace = {'sin': math.sin, 'cos': math.cos, '_diverged': float_failure}
     exec(compile(rk4_step_source(spec), f'<rk4 {spec_label(spec)}>', 'exec'), namespace)
     return namespace['rk4_step']

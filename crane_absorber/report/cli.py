@@ -39,7 +39,7 @@ from pathlib import Path
 import sys
 import time
 
-from crane_absorber.errors import ParameterError, StudyError
+from crane_absorber.errors import ParameterError, shown, StudyError
 from crane_absorber.progress import ProgressBar
 from crane_absorber.report import beyond, beyond_spatial, markdown, paper, reproduction_numbers
 from crane_absorber.report.settings import QUICK, SECTIONS, Settings
@@ -143,7 +143,7 @@ def command(out, quick=False, sections=None, stream=None, workers=None, schedule
     chosen = list(SECTIONS) if not sections else list(sections)
     unknown = [s for s in chosen if s not in SECTIONS]
     if unknown:
-        print(f'ERROR: unknown section(s) {", ".join(unknown)}: expected some of '
+        print(f'ERROR: unknown section(s) {", ".join(map(shown, unknown))}: expected some of '
               f'{", ".join(SECTIONS)}', file=sys.stderr)
         return 1
     out = Path(out)

@@ -19,6 +19,7 @@ from crane_absorber.errors import (
 )
 from crane_absorber.integrate import (
     BATCH_CHECK_EVERY, check_batch_span, DEFAULT_STEP, MAX_ANGLE_RATE)
+from crane_absorber.rhs import float_failure
 from crane_absorber.spatial import dynamics
 import numpy as np
 
@@ -235,7 +236,10 @@ class Stepper:
         p, h, rk4 = self.params, self.step, self.rk4
         for _ in range(n):
             t = self._t0 + self.steps * h
-            new = rk4(t, self.state, h, p)
+            try:
+                new = rk4(t, self.state, h, p)
+            except (ArithmeticError, ValueError) as exc:   # math.sin(inf), overflow
+                raise float_failure(t, self.state, exc) from None
             _check_floats(t + h, new)
             self.state = new
             self.steps += 1

@@ -376,7 +376,7 @@ def _period_peaks_scalar(p, x, period, spp, periods_settle, periods_measure, spe
     The RK4 step is :func:`crane_absorber.rhs.rk4_step` specialised to ``p`` (or the general
     :func:`crane_absorber.integrate.rk4_step`).
     """
-    h = period / spp
+    h = float(period / spp)   # a Python float: numpy scalars would warn, not raise
     settle_steps = int(round(periods_settle * spp))
     count = int(math.ceil(periods_measure - 1e-9))
     if specialised:
@@ -387,7 +387,7 @@ def _period_peaks_scalar(p, x, period, spp, periods_settle, periods_measure, spe
     else:
         step = integrate.rk4_step
     t = 0.0
-    x = tuple(x)
+    x = tuple(float(v) for v in x)     # Python floats: a runaway raises, numpy's would warn
     for i in range(settle_steps):
         x = step(i * h, x, h, p)
     if not all(math.isfinite(v) for v in x) or max(abs(x[2]), abs(x[3])) > \
@@ -706,8 +706,13 @@ def _measure_step(p, x, phase, f, opts):
         else:
             for j, b in enumerate(todo):
                 pb = dynamics.Params(*(float(v[j]) for v in sub))
-                pk, xb, t_end, res = _period_peaks_scalar(pb, x[b], 2.0 * math.pi / f[b], spp,
-                                                          settle, count, specialised)
+                try:
+                    pk, xb, t_end, res = _period_peaks_scalar(
+                        pb, x[b], 2.0 * math.pi / f[b], spp, settle, count, specialised)
+                except integrate.DivergenceError as exc:
+                    raise integrate.DivergenceError(
+                        exc.t, exc.state, f'branch {b} at {f[b]:.6g} rad/s, {exc.reason}'
+                    ) from None
                 peaks[:, :, b] = pk
                 x[b] = xb
                 residual[b] = res

@@ -83,7 +83,7 @@ def finite_float(text):
     try:
         return check_finite('value', text)
     except ParameterError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a finite number') from None
+        raise argparse.ArgumentTypeError(f'{shown(text)} is not a finite number') from None
 
 
 def positive_int(text):
@@ -95,7 +95,47 @@ def positive_int(text):
     try:
         return check_positive_int('value', int(text))
     except ValueError:      # a ParameterError is a ValueError too
-        raise argparse.ArgumentTypeError(f'{text!r} is not an integer >= 1') from None
+        raise argparse.ArgumentTypeError(f'{shown(text)} is not an integer >= 1') from None
+
+
+MAX_POINTS = 10 ** 7
+"""
+Most points a command takes along one axis (--points, a map axis' COUNT): beyond, the arrays
+alone would not fit in memory, so the value is refused before anything is allocated.
+"""
+
+MAX_PERIODS = 1e6
+"""Most forcing periods of settling (--settle) a study command takes."""
+
+
+def check_points(option, count):
+    """
+    Return ``count`` if it is at most :data:`MAX_POINTS`, else raise :class:`InputError`.
+
+    ``option``: the option that gave it (for the message).
+    """
+    if count > MAX_POINTS:
+        raise InputError(f'{option} {count}: at most {MAX_POINTS:,} points per axis (the '
+                         'arrays would not fit in memory)')
+    return count
+
+
+def point_count(text):
+    """Return the argparse value ``text`` as a point count, 1 .. :data:`MAX_POINTS`."""
+    count = positive_int(text)
+    if count > MAX_POINTS:
+        raise argparse.ArgumentTypeError(f'{count} is more than {MAX_POINTS:,} points per '
+                                         'axis (the arrays would not fit in memory)')
+    return count
+
+
+def periods(text):
+    """Return the argparse value ``text`` as a number of periods, 0 .. :data:`MAX_PERIODS`."""
+    value = finite_float(text)
+    if not 0.0 <= value <= MAX_PERIODS:
+        raise argparse.ArgumentTypeError(f'{shown(text)} is not a number of periods from 0 to '
+                                         f'{MAX_PERIODS:g}')
+    return value
 
 
 def case_type(kinds=KINDS):
@@ -114,7 +154,7 @@ def case_type(kinds=KINDS):
             kind = None
         if kind not in kinds:
             raise argparse.ArgumentTypeError(
-                f'invalid case {text!r}: expected one of '
+                f'invalid case {shown(text)}: expected one of '
                 + ', '.join(CASE_LABELS[k] for k in kinds) + ' (or '
                 + ', '.join(k for k in kinds if k != 'none') + ')')
         return kind
@@ -332,7 +372,7 @@ INTERRUPTED = 130
 
 def add_integration_options(parser, settle, measure, steps):
     """Add --settle, --measure and --steps-per-period."""
-    parser.add_argument('--settle', type=finite_float, default=settle,
+    parser.add_argument('--settle', type=periods, default=settle,
                         help='forcing periods of settling (default %(default)s)')
     parser.add_argument('--measure', type=positive_int, default=measure,
                         help='forcing periods measured (default %(default)s)')
@@ -759,6 +799,26 @@ def unsteady_warning(count, settle, measure):
     return (f'{count} unsteady steps: their amplitudes are still settling after {settle:g} '
             f'periods and the re-measurements; raise --settle (e.g. --settle {2 * settle:g}) '
             f'or --measure (now {measure}); a lightly damped crane needs more')
+
+
+OVER_THE_TOP = math.pi
+"""A swing amplitude beyond this (180 deg, rad) went over the top of its pivot."""
+
+
+def over_the_top_warning(body, count, cure, what='steps'):
+    """
+    Return the warning of amplitudes beyond :data:`OVER_THE_TOP` (None for none).
+
+    A pendulum that swings more than 180 degrees went over the top: it rotates about its
+    pivot, and its "amplitude" (many revolutions, in the thousands of degrees) is no swing.
+    ``body``: 'payload' or 'absorber'; ``count``: how many of the command's ``what``;
+    ``cure``: the command's remedy (e.g. 'a smaller --f1').
+    """
+    if not count:
+        return None
+    return (f'the {body} went over the top ({count} {what} beyond 180 deg): the force is '
+            f"beyond what the model can carry and these amplitudes only count the {body}'s "
+            f'revolutions; {cure}')
 
 
 def make_directory(path):

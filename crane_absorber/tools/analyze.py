@@ -27,6 +27,7 @@ import sys
 from crane_absorber import bags
 from crane_absorber import errors
 from crane_absorber.bags import analysis
+from crane_absorber.tools import _exits
 
 _TABLE_COMMANDS = 20
 #: Longest echo of a node's message (the last rejection of a report) in the table.
@@ -319,6 +320,7 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
     return 0
 
 
+@_exits.guarded
 def main(argv=None):
     """Entry point of ``analyze``."""
     parser = argparse.ArgumentParser(

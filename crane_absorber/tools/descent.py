@@ -29,8 +29,13 @@ from crane_absorber import integrate, linear, model, tuning
 from crane_absorber.errors import check_non_negative, check_positive
 from crane_absorber.studies import descent
 from crane_absorber.tools import _common
+from crane_absorber.tools import _exits
 
 NAME = 'descent'
+
+CURE = ('a smaller --f1 (or --force-amplitude) or a smaller --step keeps the swing '
+        'bounded')
+"""What a runaway swing's ``ERROR:`` line suggests."""
 
 
 def _end_length(spec, to_length, to_eta):
@@ -179,7 +184,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, to_len
         print(f'ERROR: {exc}', file=err)
         return 1
     except integrate.DivergenceError as exc:
-        print(f'ERROR: {exc}', file=err)
+        print(_exits.divergence_line(exc, CURE), file=err)
         return 1
     doc = result.summary()
     doc['linear_steady_state'] = linear_steady_state(result.quasi_static)
@@ -264,6 +269,7 @@ def build_parser():
     return parser
 
 
+@_exits.guarded(cure=CURE)
 def main(argv=None):
     """Entry point of ``descent``."""
     args = _common.parse_command_args(build_parser(), argv)

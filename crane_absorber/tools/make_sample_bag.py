@@ -31,6 +31,7 @@ import tempfile
 import time
 
 from crane_absorber import bags
+from crane_absorber.tools import _exits
 
 DEFAULT_OUTPUT = 'bags/sample'
 DEFAULT_DURATION = 30.0
@@ -139,7 +140,7 @@ def command(output=DEFAULT_OUTPUT, duration=DEFAULT_DURATION, domain_id=DEFAULT_
     err = sys.stderr if err is None else err
 
     def fail(message):
-        print(f'ERROR: {message}', file=err)
+        print(_exits.one_line(f'ERROR: {message}'), file=err)
         return 1
 
     output = Path(output)
@@ -223,6 +224,7 @@ def _record(scratch, duration, domain_id, config, out):
             os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = previous_domain
 
 
+@_exits.guarded
 def main(argv=None):
     """Entry point: ``python3 -m crane_absorber.tools.make_sample_bag [--output DIR]``."""
     parser = argparse.ArgumentParser(prog='make_sample',

@@ -30,9 +30,14 @@ from crane_absorber.errors import check_band, check_non_negative, check_positive
 from crane_absorber.errors import check_choice
 from crane_absorber.studies import maps, steady
 from crane_absorber.tools import _common
+from crane_absorber.tools import _exits
 import numpy as np
 
 NAME = 'map'
+
+CURE = ('a smaller --f1 (or --force-amplitude) or more --steps-per-period keeps the swing '
+        'bounded')
+"""What a runaway swing's ``ERROR:`` line suggests."""
 
 
 def _axis(spec_text, label):
@@ -44,6 +49,7 @@ def _axis(spec_text, label):
                                  'HI COUNT') from None
     if count < 1 or not (np.isfinite(low) and np.isfinite(high)):
         raise _common.InputError(f'--{label}: COUNT >= 1 and finite LO, HI')
+    _common.check_points(f'--{label} COUNT', count)
     if count > 1:
         try:
             check_band(f'--{label}', (low, high), positive=False)
@@ -284,8 +290,13 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
     doc.update(spec.summary())
     doc['warnings'] += edge_warnings(result, stats) + amplitude_warnings(doc)
     if doc['over_the_top']:
-        doc['warnings'].append(f"{doc['over_the_top']} amplitudes over the top (|angle| > pi): "
-                               'those bodies rotate')
+        doc['warnings'].append(f"{doc['over_the_top']} amplitudes over the top (beyond 180 "
+                               'deg): those bodies rotate, the force is beyond what the model '
+                               'can carry there; a smaller --f1 (or --force-amplitude)')
+    if doc['diverged']:
+        doc['warnings'].append(f"{doc['diverged']} of {result.points} points diverged (a swing "
+                               'ran away: their nonlinear amplitudes are empty, NaN in the CSV); '
+                               + CURE)
     doc.update(case=spec.case, mode=spec.mode, input_mode=given, crane=spec.describe(),
                notes=spec.notes,
                method=method, files={k: str(v) for k, v in paths.items()})
@@ -334,6 +345,7 @@ def build_parser():
     return parser
 
 
+@_exits.guarded(cure=CURE)
 def main(argv=None):
     """Entry point of ``map``."""
     args = _common.parse_command_args(build_parser(), argv)

@@ -34,6 +34,7 @@ import time
 from crane_absorber import bags
 from crane_absorber import errors
 from crane_absorber.bags.player import clock_time, Replay
+from crane_absorber.tools import _exits
 
 NODE_NAME = 'crane_absorber_replay'
 #: Default --wait-for-acks: seconds the replay waits at the end for subscribers to
@@ -80,7 +81,7 @@ def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=
     err = sys.stderr if err is None else err
 
     def fail(message):
-        print(f'ERROR: {message}', file=err)
+        print(_exits.one_line(f'ERROR: {message}'), file=err)
         return 1
 
     problem = _option_problem(rate=rate, start_offset=start_offset, duration=duration,
@@ -193,6 +194,7 @@ def _play(player, path, start_offset, clock, delay, wait_for_subscribers, wait_f
     return 0
 
 
+@_exits.guarded
 def main(argv=None):
     """Entry point of ``replay``."""
     from rclpy.utilities import remove_ros_args

@@ -21,6 +21,7 @@ import argparse
 import sys
 
 from crane_absorber.bags import BagError, salvage
+from crane_absorber.tools import _exits
 
 
 def command(paths, keep_original=True, out=None, err=None):
@@ -35,7 +36,7 @@ def command(paths, keep_original=True, out=None, err=None):
         try:
             report = salvage(path, keep_original=keep_original)
         except BagError as exc:
-            print(f'ERROR: {exc}', file=err)
+            print(_exits.one_line(f'ERROR: {exc}'), file=err)
             status = 1
             continue
         counts = ', '.join(f'{topic} {n}' for topic, n in sorted(report.topics.items()))
@@ -58,6 +59,7 @@ def command(paths, keep_original=True, out=None, err=None):
     return status
 
 
+@_exits.guarded
 def main(argv=None):
     """Entry point: ``salvage [--delete-original] PATH [PATH ...]``."""
     parser = argparse.ArgumentParser(

@@ -28,9 +28,14 @@ import sys
 from crane_absorber import dynamics, integrate, linear
 from crane_absorber.studies import continuation
 from crane_absorber.tools import _common
+from crane_absorber.tools import _exits
 import numpy as np
 
 NAME = 'sweep'
+
+CURE = ('a smaller --f1 (or --lam, --force-amplitude) or more --steps-per-period keeps the '
+        'swing bounded')
+"""What a runaway swing's ``ERROR:`` line suggests."""
 
 ZONE_NAMES = {'peaks': 'between the peaks', 'peak': 'around the peak',
               'hysteresis': 'hysteresis band'}
@@ -80,6 +85,7 @@ def check(spec, *, vary=None, baseline=False, n_range=(0.5, 1.5), omega_range=No
         raise _common.InputError(f'--points {points}: at least 2')
     if zone_points < 0:
         raise _common.InputError(f'--zone-points {zone_points}: 0 (none added) or more')
+    _common.check_points('--zone-points', zone_points)
     curves = _curves(spec, vary, baseline)
     _frequency_grid(curves, n_range, omega_range, points)
     continuation._check_options(settle, measure, steps_per_period, settle_tol, band_tol,
@@ -136,9 +142,13 @@ def summary(result):
            'passes': int(result.extra.get('passes', 1)),
            'periods_settle': result.periods_settle, 'periods_measure': result.periods_measure,
            'steps_per_period': result.steps_per_period, 'unsteady_steps': result.unsteady(),
-           'over_the_top_steps': int(sum(np.sum(getattr(result, name) > np.pi) for name in
-                                         ('up_payload', 'down_payload', 'up_absorber',
-                                          'down_absorber'))),
+           'over_the_top_steps': int(sum(np.sum(getattr(result, name) > _common.OVER_THE_TOP)
+                                         for name in ('up_payload', 'down_payload',
+                                                      'up_absorber', 'down_absorber'))),
+           'over_the_top': {body: int(sum(np.sum(getattr(result, f'{way}_{body}')
+                                                 > _common.OVER_THE_TOP)
+                                          for way in ('up', 'down')))
+                            for body in ('payload', 'absorber')},
            'curves': []}
     for c in range(result.curves):
         ref = float(result.reference_frequency[c])
@@ -159,6 +169,14 @@ def summary(result):
     return doc
 
 
+def _force_point(spec):
+    """Return the force of the crane in the groups, as a divergence names it (or None)."""
+    if spec is None:
+        return None
+    g = spec.groups()
+    return f"f1 = {g['f1']:.4g} ({spec.force.amplitude:.4g} N)"
+
+
 def command(out_dir=None, force=False, json_output=False, progress=False, vary=None,
             baseline=False, n_range=(0.5, 1.5), omega_range=None, points=51,
             settle=continuation.DEFAULT_PERIODS_SETTLE,
@@ -171,6 +189,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
     """Check the inputs, sweep, write CSV/PNG, print a summary (or JSON); 0 or 1."""
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
+    spec = None
     try:
         spec = _common.build_case(case_options)
         check(spec, vary=vary, baseline=baseline, n_range=n_range, omega_range=omega_range,
@@ -195,7 +214,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
             study_plots.sweep_figure(result, paths[f'{name}.png'], spec.describe())
         _common.record_outputs(paths)
     except integrate.DivergenceError as exc:
-        print(f'ERROR: a swing ran away (reduce the force or the range): {exc}', file=err)
+        print(_exits.divergence_line(exc, CURE, _force_point(spec)), file=err)
         return 1
     except _common.STUDY_ERRORS as exc:
         print(f'ERROR: {exc}', file=err)
@@ -207,6 +226,10 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
     doc.update(spec.summary())
     unsteady = _common.unsteady_warning(result.unsteady(), settle, measure)
     doc['warnings'] += [unsteady] if unsteady else []
+    for body, count in doc['over_the_top'].items():
+        flag = _common.over_the_top_warning(body, count, 'a smaller --f1 (or --lam, '
+                                            '--force-amplitude)')
+        doc['warnings'] += [flag] if flag else []
     doc.update(case=spec.case, mode=spec.mode, crane=spec.describe(), groups=spec.groups(),
                notes=spec.notes, files={k: str(v) for k, v in paths.items()})
     if json_output:
@@ -217,9 +240,6 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
                  f"({doc['passes']} sweeps), {result.backend} backend, "
                  f'{result.elapsed:.1f} s; unsteady steps: {result.unsteady()}')
     lines += _common.warning_lines(doc['warnings'])
-    if doc['over_the_top_steps']:
-        lines.append(f"WARNING: {doc['over_the_top_steps']} steps swing over the top (|angle| > "
-                     'pi): their amplitudes only say that the body rotates')
     for curve in doc['curves']:
         peak = curve['peak']
         lines.append(f"  {curve['label']}: payload peak linear "
@@ -253,7 +273,7 @@ def build_parser():
                       default=(0.5, 1.5), help='omega/Omega range (default 0.5 1.5)')
     grid.add_argument('--omega-range', type=_common.finite_float, nargs=2,
                       metavar=('LO', 'HI'), help='frequency range in rad/s instead')
-    s.add_argument('--points', type=_common.positive_int, default=51,
+    s.add_argument('--points', type=_common.point_count, default=51,
                    help='frequencies per curve (default %(default)s)')
     s.add_argument('--zone-points', type=int, default=continuation.DEFAULT_ZONE_POINTS,
                    help='fewest frequencies between the two resonance peaks (or around a lone '
@@ -283,6 +303,7 @@ def build_parser():
     return parser
 
 
+@_exits.guarded(cure=CURE)
 def main(argv=None):
     """Entry point of ``sweep``."""
     args = _common.parse_command_args(build_parser(), argv)

@@ -48,6 +48,7 @@ from crane_absorber.errors import (
     check_choice, check_non_negative, check_positive, check_range, InputError, ModelError,
     ParameterError)
 from crane_absorber.tools import _common
+from crane_absorber.tools import _exits
 from crane_absorber.tuning.compare import compare_tunings, frequency_responses
 from crane_absorber.tuning.curves import CURVE_RULES, gamma_curves
 from crane_absorber.tuning.geometry import DAMPING_SPAN, damping_unit, geometry_bounds
@@ -518,6 +519,7 @@ def _case_option(text):
 _float = _common.finite_float
 
 
+@_exits.guarded
 def main(argv=None):
     """Entry point: ``tune [--case 2|3|below|tri_pendulum] [groups | physical] [--json]``."""
     parser = argparse.ArgumentParser(prog='tune', description=__doc__.strip().split('\n\n')[0],
@@ -561,7 +563,8 @@ def main(argv=None):
     c.add_argument('--mus', type=_float, nargs='+', help='mass ratios (default 0.01 0.05 0.1)')
     c.add_argument('--eta-range', type=_float, nargs=2, metavar=('LO', 'HI'),
                    default=(4.0, 30.0), help='eta range (default 4 30)')
-    c.add_argument('--points', type=int, default=27, help='etas (default %(default)s)')
+    c.add_argument('--points', type=_common.point_count, default=27,
+                   help='etas (default %(default)s)')
     c.add_argument('--no-optimal', dest='optimal', action='store_false',
                    help='skip the H-infinity optimum (about 0.5 s per point)')
     parser.add_argument('--out', dest='out_dir', metavar='DIR',
