@@ -30,6 +30,10 @@ BUILTIN_EXCEPTIONS = frozenset(
 ALLOWED_RAISES = {
     ('bags/writer.py', '_DurableFile.write', 'OSError'):
         'the private file of BagWriter: the writer turns its OSError into BagWriteError',
+    ('execution.py', '_within', 'TimeoutError'):
+        'private bounded call: every caller catches it (ClusterError or asks again)',
+    ('execution.py', '_handshake.probe', 'OSError'):
+        'private: connect catches it and raises ClusterError',
     ('live/child.py', 'read_message', 'EOFError'):
         "the end of the child's pipe: Child.call and the child's loop catch it",
     ('live/rig.py', 'with_hoist', 'TypeError'):
@@ -38,10 +42,6 @@ ALLOWED_RAISES = {
         "guards the package's own source while specialising it: a bug, never an input",
     ('reproduce.py', '<module>', 'SystemExit'):
         'the exit status of python -m crane_absorber.reproduce',
-    ('studies/execution.py', '_within', 'TimeoutError'):
-        'private bounded call: every caller catches it (ClusterError or asks again)',
-    ('studies/execution.py', '_handshake.probe', 'OSError'):
-        'private: connect catches it and raises ClusterError',
     ('studies/map_chunks.py', 'MapChunks.__getitem__', 'IndexError'):
         'the sequence protocol: IndexError ends the iteration over the chunks',
     ('tools/_common.py', '_rows', 'ValueError'):
@@ -56,7 +56,7 @@ ALLOWED_RAISES = {
 ALLOWED_CLASSES = {
     ('bags/fast_reader.py', '_IndexUnusable'):
         'private: the fast reader falls back to the plain reader on it, in the same function',
-    ('studies/execution.py', '_NoHandshake'):
+    ('execution.py', '_NoHandshake'):
         'private: connect catches it and raises ClusterError',
 }
 """``(file under crane_absorber/, class) -> why``: the only exception classes outside errors."""

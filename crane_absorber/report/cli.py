@@ -8,7 +8,7 @@ One command rebuilds everything from the code (no number is typed in by hand)::
 
 With ``--workers N`` (a local Dask cluster) or ``--scheduler tcp://HOST:PORT`` (or
 $DASK_SCHEDULER_ADDRESS) the maps, sweeps, Monte Carlo runs and the design chart run their
-chunks there (:mod:`crane_absorber.studies.execution`); every number is the same.
+chunks there (:mod:`crane_absorber.execution`); every number is the same.
 
 It writes
 
@@ -39,11 +39,11 @@ from pathlib import Path
 import sys
 import time
 
+from crane_absorber import execution
 from crane_absorber.errors import ParameterError, shown, StudyError
 from crane_absorber.progress import ProgressBar
 from crane_absorber.report import beyond, beyond_spatial, markdown, paper, reproduction_numbers
 from crane_absorber.report.settings import QUICK, SECTIONS, Settings
-from crane_absorber.studies import execution
 
 INTERRUPTED = 130
 """Exit status after Ctrl-C (the chunks on a cluster cancelled, the cluster stopped)."""

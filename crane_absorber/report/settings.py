@@ -54,7 +54,7 @@ class Settings:
     sweep_zone_points: int = continuation.DEFAULT_ZONE_POINTS
     map_method: str = 'both'
     executor: object = field(default=None, compare=False, repr=False)
-    """Where the studies' chunks run (:mod:`crane_absorber.studies.execution`; None: here).
+    """Where the studies' chunks run (:mod:`crane_absorber.execution`; None: here).
     Not a resolution: left out of the numbers JSON, and no number depends on it."""
 
 

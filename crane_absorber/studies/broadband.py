@@ -55,10 +55,9 @@ Everything is in SI; angles in rad. No rclpy, no matplotlib.
 from dataclasses import dataclass, replace
 import math
 
-from crane_absorber import dynamics, integrate, linear, model
+from crane_absorber import dynamics, execution, integrate, linear, model
 from crane_absorber.errors import check_band, check_non_negative, check_positive_int
 from crane_absorber.errors import check_choice, check_positive
-from crane_absorber.studies import execution
 from crane_absorber.studies.spectra import (  # noqa: F401 (re-exported: broadband's inputs)
     AIR_DENSITY, check_spectrum, DavenportGust, INPUTS, JonswapSea, WhiteNoise)
 import numpy as np
@@ -520,7 +519,7 @@ def monte_carlo(cranes, spectrum, *, duration, count, seed=None, step=None, band
         Reuse these histories (then ``duration``, ``step``, ``band``, ``count``, ``seed``
         and ``amplitudes`` come from them).
     executor : optional
-        Where the chunks of realisations run (:mod:`crane_absorber.studies.execution`);
+        Where the chunks of realisations run (:mod:`crane_absorber.execution`);
         default here. The histories are drawn here, once; each chunk integrates its own
         realisations for every crane and scale, so the result is the same bit for bit
         whatever ``chunk`` and wherever it runs.

@@ -56,9 +56,10 @@ from dataclasses import dataclass, field, replace
 import math
 import time
 
-from crane_absorber import amplitude, dynamics, integrate, model, progress as progress_mod, rhs
+from crane_absorber import amplitude, dynamics, execution, integrate, model
+from crane_absorber import progress as progress_mod, rhs
 from crane_absorber.errors import check_choice, check_non_negative, check_positive, check_range
-from crane_absorber.studies import execution, maps, steady
+from crane_absorber.studies import maps, steady
 import numpy as np
 
 DEFAULT_PERIODS_SETTLE = 20
@@ -553,7 +554,7 @@ def continuation(params, frequencies, *, periods_settle=DEFAULT_PERIODS_SETTLE,
         ``progress(done, total)``: in frequency steps when every curve runs here in one
         chunk (the default); else in curves x frequency steps, as chunks complete.
     executor : optional
-        Where the chunks of curves run (:mod:`crane_absorber.studies.execution`); default
+        Where the chunks of curves run (:mod:`crane_absorber.execution`); default
         here. The curves are independent: the result does not depend on where nor on
         ``chunk`` (bit for bit; the backend is chosen for the whole sweep).
     chunk : int, optional

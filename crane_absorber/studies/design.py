@@ -37,11 +37,11 @@ All in SI; no rclpy, no matplotlib.
 from dataclasses import dataclass
 import math
 
-from crane_absorber import model, tuning
+from crane_absorber import execution, model, tuning
 from crane_absorber.cases import RETUNED_FIELDS
 from crane_absorber.errors import check_choice, check_non_negative, check_positive
 from crane_absorber.errors import CraneAbsorberError
-from crane_absorber.studies import broadband, execution
+from crane_absorber.studies import broadband
 import numpy as np
 
 DESIGN_KINDS = ('tri_pendulum', 'below')
@@ -485,7 +485,7 @@ def design_chart(payload_mass, lengths, absorber_masses, sizes, *, kind='tri_pen
 
     Parameters as :func:`design_point`; ``absorber_masses`` (kg) and ``sizes`` (m) are 1-D.
     The side arm of each tri-pendulum is the default of :func:`side_arm_for_size`.
-    ``executor`` (:mod:`crane_absorber.studies.execution`) runs chunks of ``chunk``
+    ``executor`` (:mod:`crane_absorber.execution`) runs chunks of ``chunk``
     (mass, size) points (default: all here, one per chunk on a cluster); each point is
     independent, so the chart is the same wherever it runs. ``progress(done, total)``
     counts points.

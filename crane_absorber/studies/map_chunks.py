@@ -10,9 +10,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 import math
 
-from crane_absorber import dynamics, integrate
+from crane_absorber import dynamics, execution, integrate
 from crane_absorber.errors import check_positive, CraneAbsorberError, ParameterError
-from crane_absorber.studies import execution, steady
+from crane_absorber.studies import steady
 from crane_absorber.studies.map_build import build_points
 import numpy as np
 
@@ -157,7 +157,7 @@ def nonlinear_amplitudes(params, periods_settle=steady.DEFAULT_PERIODS_SETTLE,
     progress : callable, optional
         ``progress(done, total)`` in points, as chunks complete.
     executor : optional
-        Where the chunks run (:mod:`crane_absorber.studies.execution`); default here.
+        Where the chunks run (:mod:`crane_absorber.execution`); default here.
     where : callable, optional
         ``where(index) -> str``: a flat point index in the caller's terms (for the message
         of a point that fails).

@@ -14,8 +14,8 @@ payload alone, Case I, II or III) and holds the others; for each point it gives
 - the linear amplitude of the payload alone under the same force (``baseline``), for the
   reduction.
 
-A map runs in chunks of points (:func:`stream_map`, through :mod:`crane_absorber.studies.
-execution`, here or on a Dask cluster): each chunk builds its own points from the two axes
+A map runs in chunks of points (:func:`stream_map`, through :mod:`crane_absorber.execution`,
+here or on a Dask cluster): each chunk builds its own points from the two axes
 and computes them, and the chunks' results are handed on in order as they arrive, so that a
 caller can write them to a file and hold no whole map; :func:`steady_map` fills them into
 the arrays of a :class:`MapResult`.
@@ -43,8 +43,9 @@ import math
 import time
 
 from crane_absorber import cases, dynamics  # noqa: F401 (maps.cases, as callers use it)
+from crane_absorber import execution
 from crane_absorber.errors import check_choice, check_positive, ParameterError
-from crane_absorber.studies import execution, steady
+from crane_absorber.studies import steady
 from crane_absorber.studies.map_build import _batch, build_points, gamma_rule, with_fixed
 from crane_absorber.studies.map_chunks import DEFAULT_CHUNK, GridScan, linear_amplitudes
 from crane_absorber.studies.map_chunks import map_chunk, MapChunks, MapPart, MapSettings
@@ -236,7 +237,7 @@ def steady_map(builder, x, y, fixed=None, *, method='both', baseline=True,
     progress : callable, optional
         ``progress(done, total)``, points of the map, as chunks complete.
     executor : optional
-        Where the chunks run (:mod:`crane_absorber.studies.execution`: in this process by
+        Where the chunks run (:mod:`crane_absorber.execution`: in this process by
         default, or a Dask cluster); the result is the same bit for bit, whatever ``chunk``.
 
     Returns

@@ -9,7 +9,7 @@ H-infinity optimum beside Eq 27, and the eta_lim of each rule: the library of
 from dataclasses import dataclass
 import math
 
-from crane_absorber import linear, model
+from crane_absorber import execution, linear, model
 from crane_absorber.errors import check_choice, CraneAbsorberError
 from crane_absorber.tuning.hinf import hinf_optimum
 from crane_absorber.tuning.numerical import numerical_optimum
@@ -201,7 +201,7 @@ def gamma_curves(mus=(0.01, 0.05, 0.1), etas=None, *, d1=PAPER_SECTION5['d1'],
     progress : callable, optional
         ``progress(done, total)`` in points.
     executor : optional
-        Where chunks of (mu, eta) points run (:mod:`crane_absorber.studies.execution`);
+        Where chunks of (mu, eta) points run (:mod:`crane_absorber.execution`);
         default here. Each point is independent: the curves are the same wherever they run.
     chunk : int, optional
         Points per chunk (default: all in one chunk here, :data:`CLUSTER_CHUNK` on a
@@ -226,7 +226,6 @@ def gamma_curves(mus=(0.01, 0.05, 0.1), etas=None, *, d1=PAPER_SECTION5['d1'],
     upper = blank(rule for rule in ('paper', 'corrected') if rule in rules)
     limits = {'paper': np.array([eta_limit(m) for m in mus]),
               'corrected': np.array([corrected_eta_limit(m) for m in mus])}
-    from crane_absorber.studies import execution   # the chunks; imports no dask itself
 
     index = [(i, j) for i in range(mus.size) for j in range(etas.size)]
     pairs = [(float(mus[i]), float(etas[j])) for i, j in index]

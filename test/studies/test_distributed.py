@@ -13,8 +13,8 @@ import threading
 import time
 import traceback
 
-from crane_absorber import cases
-from crane_absorber.studies import execution, maps
+from crane_absorber import cases, execution
+from crane_absorber.studies import maps
 import numpy as np
 import pytest
 import study_runs as here

@@ -1,12 +1,12 @@
 """
-Tests of crane_absorber.studies.execution in this process: chunks, order, failures, progress.
+Tests of crane_absorber.execution in this process: chunks, order, failures, progress.
 
 The Dask executors are tested in test_distributed.py; here the in-process default, which
 every study uses without options, and the map's chunking (which must not change a bit).
 """
 
-from crane_absorber import cases, errors, integrate
-from crane_absorber.studies import execution, map_chunks, maps, steady
+from crane_absorber import cases, errors, execution, integrate
+from crane_absorber.studies import map_chunks, maps, steady
 import numpy as np
 import pytest
 import study_runs
@@ -187,7 +187,8 @@ def test_the_in_process_default_imports_no_dask():
     import subprocess
     import sys
 
-    code = ('import sys; from crane_absorber.studies import execution, maps; '
+    code = ('import sys; from crane_absorber import execution; '
+            'from crane_absorber.studies import maps; '
             "maps.steady_map('below', ('eta', [1.0]), ('n', [1.0]), {'mu': 0.05}, "
             'periods_settle=1, periods_measure=1); '
             "print(sorted(m for m in sys.modules if m.split('.')[0] in "

@@ -21,7 +21,7 @@ import sys
 import threading
 import time
 
-from crane_absorber.studies import execution
+from crane_absorber import execution
 import pytest
 
 pytest.importorskip('distributed')

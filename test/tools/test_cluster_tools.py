@@ -17,8 +17,8 @@ import subprocess
 import sys
 import time
 
-from crane_absorber import errors
-from crane_absorber.studies import execution, maps
+from crane_absorber import errors, execution
+from crane_absorber.studies import maps
 from crane_absorber.tools import _common, map as map_tool
 import numpy as np
 import pytest

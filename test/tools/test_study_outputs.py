@@ -4,9 +4,8 @@ import io
 import json
 import os
 
-from crane_absorber import model, progress
+from crane_absorber import execution, model, progress
 from crane_absorber.report import cli as report_cli
-from crane_absorber.studies import execution
 from crane_absorber.tools import _common
 from crane_absorber.tools import descent as descent_tool
 from crane_absorber.tools import map as map_tool
