@@ -17,16 +17,18 @@ command line (``--case``) and the docs use. The paper's case numbers are accepte
 aliases on input (``1``/``2``/``3``, ``I``/``II``/``III``, ``0``/``baseline`` for the payload
 alone) and turned into the kind by :func:`kind_of`; nothing downstream sees a number.
 
-A crane is built from loose inputs in exactly one of three ways, all here:
+A crane is built from loose inputs in exactly one of three ways, two of them here:
 
 * :func:`from_groups` -- the paper's nondimensional groups (mu, eta, gamma, n, d1, d2, f1 or
   lam) plus the scale (``length``, ``total_mass``);
 * :func:`from_fields` -- flat SI fields as the live settings hold them (``payload.mass``,
   ``absorber.arm_length`` ...);
-* :func:`from_physical` -- SI values as the study commands take them, with the absorber's
-  free geometry chosen by the corrected Den Hartog rule where it is not given.
+* :func:`crane_absorber.tuning.physical.from_physical` -- SI values as the study commands
+  take them (:data:`PHYSICAL_REQUIRED`, :data:`PHYSICAL_ALLOWED`), with the absorber's free
+  geometry chosen by the corrected Den Hartog rule where it is not given: in ``tuning``,
+  since that choice is a tuning rule (this core module imports nothing above it).
 
-Each returns ``(crane, force)`` (and :func:`from_physical` also the notes of what it chose);
+Each returns ``(crane, force)`` (and ``from_physical`` also the notes of what it chose);
 every value is validated once, by the model's own dataclasses.
 """
 
@@ -34,7 +36,7 @@ import inspect
 import math
 
 from crane_absorber import dynamics, model
-from crane_absorber.errors import check_non_negative, check_range, InputError, ParameterError
+from crane_absorber.errors import check_non_negative, check_range, ParameterError
 import numpy as np
 
 KINDS = ('none', 'cable', 'below', 'tri_pendulum')
@@ -91,7 +93,7 @@ PHYSICAL_REQUIRED = {
     'below': ('payload_mass', 'cable_length', 'absorber_mass'),
     'tri_pendulum': ('payload_mass', 'cable_length', 'arm_mass', 'side_arm_length'),
 }
-"""SI inputs :func:`from_physical` needs for each kind."""
+"""SI inputs ``tuning.physical.from_physical`` needs for each kind."""
 
 PHYSICAL_ALLOWED = {
     'none': ('payload_mass', 'cable_length', 'payload_damping', 'force_amplitude',
@@ -104,7 +106,7 @@ PHYSICAL_ALLOWED = {
                      'arm_length', 'side_arm_length', 'absorber_damping', 'force_amplitude',
                      'force_frequency'),
 }
-"""SI inputs :func:`from_physical` accepts for each kind."""
+"""SI inputs ``tuning.physical.from_physical`` accepts for each kind."""
 
 DESIGN_FORCE_FRACTION = 0.002
 """Default design side force as a fraction of the suspended weight m_t g (the paper's f1)."""
@@ -469,104 +471,3 @@ def from_fields(kind, payload_mass, cable_length, payload_damping=0.0, *, gravit
     crane = model.Crane(payload, absorber_of(kind, **absorber_fields), gravity)
     force = model.SideForce(force_amplitude, force_frequency, force_phase, force_direction)
     return crane, force
-
-
-# --------------------------------------------------------------------------------------------
-# From SI values with tuned defaults (the study commands)
-
-
-def _tuned_default(crane, name):
-    """Corrected Den Hartog value of the absorber's geometry field, and its damping."""
-    from crane_absorber import tuning   # scipy: only when a default is needed
-
-    tuned = tuning.den_hartog_tuning(crane, 'corrected').crane
-    return getattr(tuned.absorber, name), tuned.absorber.damping
-
-
-def _option(name):
-    return '--' + name.replace('_', '-')
-
-
-def from_physical(kind, values):
-    """
-    ``(crane, force, notes)`` from SI values, with the free geometry chosen where missing.
-
-    Parameters
-    ----------
-    kind : str
-        A kind or an alias.
-    values : dict
-        SI inputs by name (:data:`PHYSICAL_ALLOWED`), ``damping_mode``, ``direction`` and
-        optionally ``n`` (forcing frequency in units of Omega, instead of
-        ``force_frequency``). A missing absorber length of Case II or arm length of Case III
-        comes from the corrected Den Hartog rule (and its damping with it, when that is
-        missing too); a missing force amplitude is :data:`DESIGN_FORCE_FRACTION` of the
-        suspended weight; a missing frequency is the payload's Omega.
-
-    Returns
-    -------
-    crane : Crane
-    force : SideForce
-    notes : list of str
-        What was chosen for the user.
-
-    Raises
-    ------
-    InputError
-        A required input is missing, or both ``n`` and ``force_frequency`` are given.
-
-    """
-    kind = kind_of(kind, 'case')
-    v = values
-    notes = []
-    for name in PHYSICAL_REQUIRED[kind]:
-        if v.get(name) is None:
-            raise InputError(f'missing {_option(name)} (physical units for {TITLES[kind]} '
-                             f'need {", ".join(_option(n) for n in PHYSICAL_REQUIRED[kind])})')
-    payload = model.Payload(v['payload_mass'], v['cable_length'], v.get('payload_damping') or 0.0)
-    mode = v.get('damping_mode') or 'absolute'
-    c2 = v.get('absorber_damping')
-    if kind == 'none':
-        crane = model.Crane(payload)
-    elif kind == 'cable':
-        crane = model.Crane(payload, model.CableAbsorber(v['absorber_mass'], v['payload_drop'],
-                                                         c2 or 0.0, mode))
-    elif kind == 'below':
-        length = v.get('absorber_length')
-        start = length if length is not None else v['cable_length']
-        crane = model.Crane(payload, model.HangingAbsorber(v['absorber_mass'], start,
-                                                           c2 or 0.0, mode))
-        if length is None:
-            length, tuned_c2 = _tuned_default(crane, 'length')
-            notes.append(f'absorber length L2 = {length:.4g} m from the corrected Den Hartog '
-                         'rule')
-            if c2 is None:
-                c2 = tuned_c2
-                notes.append(f'absorber damping c2 = {c2:.4g} N m s/rad from Den Hartog')
-            crane = crane.with_absorber(length=length, damping=c2)
-    else:
-        h2 = v['side_arm_length']
-        h1 = v.get('arm_length')
-        start = h1 if h1 is not None else h2 * (1.0 + math.sqrt(3.0))
-        crane = model.Crane(payload, model.TriPendulum(v['arm_mass'], start, h2, c2 or 0.0,
-                                                       mode))
-        if h1 is None:
-            h1, tuned_c2 = _tuned_default(crane, 'arm_length')
-            notes.append(f'arm length h1 = {h1:.4g} m from the corrected Den Hartog rule')
-            if c2 is None:
-                c2 = tuned_c2
-                notes.append(f'absorber damping c2 = {c2:.4g} N m s/rad from Den Hartog')
-            crane = crane.with_absorber(arm_length=h1, damping=c2)
-    omega = crane.groups()['omega']
-    amplitude = v.get('force_amplitude')
-    if amplitude is None:
-        amplitude = DESIGN_FORCE_FRACTION * crane.reduce().hub_mass * crane.gravity
-    frequency = v.get('force_frequency')
-    if v.get('n') is not None:
-        if frequency is not None:
-            raise InputError('give --n or --force-frequency, not both')
-        frequency = v['n'] * omega
-    if frequency is None:
-        frequency = omega
-    force = model.SideForce(amplitude, frequency, 0.0, v.get('direction') or 'horizontal')
-    return crane, force, notes

@@ -2,6 +2,7 @@
 
 from crane_absorber import cases, model
 from crane_absorber.errors import InputError, ParameterError
+from crane_absorber.tuning.physical import from_physical
 import pytest
 
 
@@ -62,15 +63,15 @@ def test_from_fields_builds_each_kind_and_ignores_fields_of_other_kinds():
 def test_from_physical_fills_the_free_geometry_by_the_corrected_rule():
     values = {'payload_mass': 5000.0, 'cable_length': 20.0, 'arm_mass': 100.0,
               'side_arm_length': 2.0}
-    crane, force, notes = cases.from_physical('3', values)
+    crane, force, notes = from_physical('3', values)
     assert crane.absorber.arm_length > crane.absorber.side_arm_length
     assert any('Den Hartog' in note for note in notes)
     assert force.amplitude == pytest.approx(cases.DESIGN_FORCE_FRACTION * 5300.0 * model.GRAVITY)
     with pytest.raises(InputError, match='--arm-mass'):
-        cases.from_physical('tri_pendulum', {'payload_mass': 5000.0, 'cable_length': 20.0})
+        from_physical('tri_pendulum', {'payload_mass': 5000.0, 'cable_length': 20.0})
     with pytest.raises(InputError, match='not both'):
-        cases.from_physical('none', {'payload_mass': 1.0, 'cable_length': 1.0, 'n': 1.0,
-                                     'force_frequency': 1.0})
+        from_physical('none', {'payload_mass': 1.0, 'cable_length': 1.0, 'n': 1.0,
+                               'force_frequency': 1.0})
 
 
 def test_absorber_of_picks_its_own_fields():
@@ -83,8 +84,8 @@ def test_absorber_of_picks_its_own_fields():
 def test_from_physical_refuses_an_explicit_zero_geometry():
     base = {'payload_mass': 5000.0, 'cable_length': 20.0, 'absorber_mass': 100.0}
     with pytest.raises(ParameterError, match='absorber.length'):
-        cases.from_physical('below', dict(base, absorber_length=0.0))
+        from_physical('below', dict(base, absorber_length=0.0))
     base = {'payload_mass': 5000.0, 'cable_length': 20.0, 'arm_mass': 100.0,
             'side_arm_length': 1.0}
     with pytest.raises(ParameterError, match='arm_length'):
-        cases.from_physical('tri_pendulum', dict(base, arm_length=0.0))
+        from_physical('tri_pendulum', dict(base, arm_length=0.0))

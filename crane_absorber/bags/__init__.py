@@ -30,7 +30,7 @@ The recorder, the player and the analysis (numpy) are imported from their module
 """
 
 from crane_absorber.bags.metadata import (
-    BagLocation, BagWarning, locate_bag, METADATA_FILE, move_bag, write_metadata,
+    BagLocation, BagWarning, locate_bag, METADATA_FILE, write_metadata,
 )
 from crane_absorber.bags.qos import DEFAULT_QOS, qos_profile_dict
 from crane_absorber.bags.reader import BagMessage, BagReader, open_bag, TopicInfo
@@ -40,6 +40,7 @@ from crane_absorber.bags.schema import (
     type_name_of,
 )
 from crane_absorber.bags.writer import BagWriter, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD
+from crane_absorber.bags.writer import move_bag
 from crane_absorber.errors import (
     BagError, BagExistsError, BagInUseError, BagNotFoundError, BagWriteError, CorruptBagError,
     CorruptMetadataError, MessageTypeError, MissingMetadataError, RecorderError, TopicError,

@@ -10,13 +10,12 @@ file holds.
 
 import os
 from pathlib import Path
-import shutil
 from typing import NamedTuple, Optional
 
 from crane_absorber.bags.records import write_error
 from crane_absorber.bags.schema import MESSAGE_ENCODING
 from crane_absorber.errors import (
-    BagError, BagNotFoundError, CorruptMetadataError, UnsupportedBagError,
+    BagNotFoundError, CorruptMetadataError, UnsupportedBagError,
 )
 import yaml
 
@@ -245,33 +244,3 @@ def locate_bag(path, for_salvage=False):
             if for_salvage else
             f'{path} has no {METADATA_FILE} and {len(candidates)} .mcap files; open one file')
     return BagLocation(path, candidates[0], None)
-
-
-def move_bag(directory, target):
-    """
-    Move a finished bag directory to ``target`` and name its MCAP file after it.
-
-    The file becomes ``<target>/<target name>_0.mcap``; it is rewritten (same messages) so
-    that the ``rosbag2`` metadata record embedded in it names the new file, as
-    ``metadata.yaml`` does.  Returns the new MCAP path.
-
-    Raises
-    ------
-    BagError
-        ``directory`` is not a finished single-file bag (exactly one ``.mcap`` and a
-        ``metadata.yaml``).
-
-    """
-    directory, target = Path(directory), Path(target)
-    mcap_files = list(directory.glob('*.mcap'))
-    if len(mcap_files) != 1 or not (directory / METADATA_FILE).is_file():
-        raise BagError(f'{directory} is not a finished bag (files: '
-                       f'{sorted(p.name for p in directory.iterdir())})')
-    target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.move(str(directory), str(target))
-    new = target / f'{target.name}_0.mcap'
-    (target / mcap_files[0].name).rename(new)
-    information = load_metadata(target / METADATA_FILE)
-    from crane_absorber.bags.writer import rewrite_in_place  # the writer imports this module
-    rewrite_in_place(new, custom_data=information.get('custom_data'))
-    return new

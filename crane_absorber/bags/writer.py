@@ -38,12 +38,14 @@ that failed; if that fails too (the disk is still full) the file stays a clean p
 import errno
 import os
 from pathlib import Path
+import shutil
 import time
 from typing import Dict, Optional
 
 from crane_absorber.bags import lock as bag_lock
 from crane_absorber.bags.metadata import (
-    bag_metadata, dump_yaml, load_yaml, ROS_DISTRO, write_metadata,
+    bag_metadata, dump_yaml, load_metadata, load_yaml, METADATA_FILE, ROS_DISTRO,
+    write_metadata,
 )
 from crane_absorber.bags.qos import qos_profile_dict
 from crane_absorber.bags.records import (
@@ -739,3 +741,32 @@ def rewrite_in_place(mcap_path, custom_data=None):
     counts, _ = replace_with_rewrite(mcap_path, topics, recovered_messages(names, messages),
                                      True, keep_original=False, custom_data=custom_data)
     return counts
+
+
+def move_bag(directory, target):
+    """
+    Move a finished bag directory to ``target`` and name its MCAP file after it.
+
+    The file becomes ``<target>/<target name>_0.mcap``; it is rewritten (same messages) so
+    that the ``rosbag2`` metadata record embedded in it names the new file, as
+    ``metadata.yaml`` does.  Returns the new MCAP path.
+
+    Raises
+    ------
+    BagError
+        ``directory`` is not a finished single-file bag (exactly one ``.mcap`` and a
+        ``metadata.yaml``).
+
+    """
+    directory, target = Path(directory), Path(target)
+    mcap_files = list(directory.glob('*.mcap'))
+    if len(mcap_files) != 1 or not (directory / METADATA_FILE).is_file():
+        raise BagError(f'{directory} is not a finished bag (files: '
+                       f'{sorted(p.name for p in directory.iterdir())})')
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.move(str(directory), str(target))
+    new = target / f'{target.name}_0.mcap'
+    (target / mcap_files[0].name).rename(new)
+    information = load_metadata(target / METADATA_FILE)
+    rewrite_in_place(new, custom_data=information.get('custom_data'))
+    return new

@@ -4,7 +4,7 @@ The studies beyond the paper in both horizontal axes: wind from any heading, whi
 - :func:`directional_section`: the payload's peak reduction against the heading of the wind
   for one planar tri-pendulum, two orthogonal units of half the mass, and a hanging
   (spherical) absorber of the same mass, at the paper's Case III design point and over the
-  cable length (the linear spatial model, :mod:`crane_absorber.spatial.directional`);
+  cable length (the linear spatial model, :mod:`crane_absorber.studies.directional`);
 - :func:`whirling_section`: the payload forced in one plane near resonance, nonlinear, with
   a tiny out-of-plane disturbance: where the planar swing turns into a whirl (the coupling of
   the two axes at large swing), without absorber and with one or two units.
@@ -13,13 +13,13 @@ The studies beyond the paper in both horizontal axes: wind from any heading, whi
 import dataclasses
 import math
 
+from crane_absorber import execution
 from crane_absorber.model import case3_from_groups
 from crane_absorber.report import runs
 from crane_absorber.report.settings import DEG, Section
-from crane_absorber.spatial import directional
 from crane_absorber.spatial import integrate as spatial_integrate
 from crane_absorber.spatial import model as spatial_model
-from crane_absorber.studies import execution
+from crane_absorber.studies import directional
 from crane_absorber.tuning.rules import corrected_gamma
 import numpy as np
 

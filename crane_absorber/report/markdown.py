@@ -276,7 +276,7 @@ def directional_text(sec):
              'rule, relative damper) the payload peak over 0.6-1.4 Omega for a horizontal '
              "harmonic force, divided by the bare payload's, against the heading of the "
              "wind (0 deg: the unit's plane); the linear spatial model "
-             '(`crane_absorber.spatial.directional`):', '',
+             '(`crane_absorber.studies.directional`):', '',
              '| configuration | along (0 deg) | 45 deg | across (90 deg) | worst heading '
              '| worst heading and length, 10-30 m |', '|---|---|---|---|---|---|']
     for r in d['rows']:

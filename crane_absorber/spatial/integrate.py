@@ -21,6 +21,7 @@ from crane_absorber.integrate import (
     BATCH_CHECK_EVERY, check_batch_span, DEFAULT_STEP, MAX_ANGLE_RATE)
 from crane_absorber.rhs import float_failure
 from crane_absorber.spatial import dynamics
+from crane_absorber.spatial.steps import rk4_floats  # noqa: F401 (the Stepper's step)
 import numpy as np
 
 
@@ -78,34 +79,6 @@ def rk4_components(t, x, h, p, sin, cos):
                   for qi, wi, a, b, c in zip(q, w, u1, u2, u3))
             + tuple(wi + sixth * (a + 2.0 * (b + c) + d)
                     for wi, a, b, c, d in zip(w, k1, k2, k3, k4)))
-
-
-def rk4_floats(t, x, h, p):
-    """
-    One RK4 step on a state of eight Python floats: :func:`rk4_components` written out.
-
-    The same operations in the same order (so bit for bit the same result), without the
-    generators and lists of the general form; the live stepper's step.
-    """
-    acc = dynamics.accelerations_components
-    sin, cos = math.sin, math.cos
-    hh = 0.5 * h
-    q0, q1, q2, q3, w0, w1, w2, w3 = x
-    a0, a1, a2, a3 = acc(t, q0, q1, q2, q3, w0, w1, w2, w3, p, sin, cos)
-    u0, u1, u2, u3 = w0 + hh * a0, w1 + hh * a1, w2 + hh * a2, w3 + hh * a3
-    b0, b1, b2, b3 = acc(t + hh, q0 + hh * w0, q1 + hh * w1, q2 + hh * w2, q3 + hh * w3,
-                         u0, u1, u2, u3, p, sin, cos)
-    v0, v1, v2, v3 = w0 + hh * b0, w1 + hh * b1, w2 + hh * b2, w3 + hh * b3
-    c0, c1, c2, c3 = acc(t + hh, q0 + hh * u0, q1 + hh * u1, q2 + hh * u2, q3 + hh * u3,
-                         v0, v1, v2, v3, p, sin, cos)
-    z0, z1, z2, z3 = w0 + h * c0, w1 + h * c1, w2 + h * c2, w3 + h * c3
-    d0, d1, d2, d3 = acc(t + h, q0 + h * v0, q1 + h * v1, q2 + h * v2, q3 + h * v3,
-                         z0, z1, z2, z3, p, sin, cos)
-    sixth = h / 6.0
-    return (q0 + sixth * (w0 + 2.0 * (u0 + v0) + z0), q1 + sixth * (w1 + 2.0 * (u1 + v1) + z1),
-            q2 + sixth * (w2 + 2.0 * (u2 + v2) + z2), q3 + sixth * (w3 + 2.0 * (u3 + v3) + z3),
-            w0 + sixth * (a0 + 2.0 * (b0 + c0) + d0), w1 + sixth * (a1 + 2.0 * (b1 + c1) + d1),
-            w2 + sixth * (a2 + 2.0 * (b2 + c2) + d2), w3 + sixth * (a3 + 2.0 * (b3 + c3) + d3))
 
 
 def rk4_step(t, x, h, p):

@@ -4,11 +4,12 @@ Compiled (numba) live steppers of the spatial model, generated from its one defi
 The planar kernels (:mod:`crane_absorber.kernels`) are generated from the planar equations;
 these are generated the same way from the spatial ones, so no equation is written twice:
 
-- :func:`crane_stepper`: the RK4 of :func:`crane_absorber.spatial.integrate.rk4_floats` on
+- :func:`crane_stepper`: the RK4 of :func:`crane_absorber.spatial.steps.rk4_floats` on
   :func:`crane_absorber.spatial.dynamics.system` and
   :func:`~crane_absorber.spatial.dynamics.solve_symmetric` (the crane with its absorber);
-- :func:`pendulum_stepper`: the RK4 of :func:`crane_absorber.spatial.pendulum.rk4_floats` on
-  :func:`crane_absorber.spatial.pendulum.accelerations` (the baseline, the payload alone);
+- :func:`pendulum_stepper`: the RK4 of :func:`crane_absorber.spatial.steps.payload_rk4_floats`
+  on :func:`~crane_absorber.spatial.steps.payload_accelerations` (the baseline, the payload
+  alone);
 - :func:`batch_kernel`: the same crane RK4 over a batch of cranes, one after another, on
   threads over blocks of cranes (:func:`crane_absorber.spatial.integrate.integrate_batch`
   without a per-step callback: the settling of the steady engine, the whirling study). Each
@@ -309,17 +310,17 @@ def _fields():
 @functools.lru_cache(maxsize=None)
 def crane_source():
     """Return the generated source of the crane's (general spatial model's) kernel."""
-    from crane_absorber.spatial import dynamics, integrate
+    from crane_absorber.spatial import dynamics, steps
 
-    return generated_source(integrate.rk4_floats, (integrate, dynamics), _fields())
+    return generated_source(steps.rk4_floats, (steps, dynamics), _fields())
 
 
 @functools.lru_cache(maxsize=None)
 def pendulum_source():
     """Return the generated source of the baseline's (payload alone's) kernel."""
-    from crane_absorber.spatial import pendulum
+    from crane_absorber.spatial import steps
 
-    return generated_source(pendulum.rk4_floats, (pendulum,), _fields())
+    return generated_source(steps.payload_rk4_floats, (steps,), _fields())
 
 
 def _warm(func):

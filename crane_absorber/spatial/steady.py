@@ -18,13 +18,13 @@ of itself (5e-5 at 40 steps per period).
 from dataclasses import dataclass
 import math
 
+# The batch conventions shared with the planar engine (one definition of each).
+from crane_absorber.batch import (  # noqa: F401 - re-exported
+    batch_shape, DEFAULT_PERIODS_MEASURE, DEFAULT_PERIODS_SETTLE, DEFAULT_STEPS_PER_PERIOD,
+    JACOBIAN_STEP)
 from crane_absorber.errors import check_non_negative, check_positive, ParameterError
 from crane_absorber.spatial import dynamics
 from crane_absorber.spatial import integrate
-# The batch conventions of the planar engine, shared (one definition of each).
-from crane_absorber.studies.steady import (  # noqa: F401 - re-exported
-    _JACOBIAN_STEP, batch_shape, DEFAULT_PERIODS_MEASURE, DEFAULT_PERIODS_SETTLE,
-    DEFAULT_STEPS_PER_PERIOD)
 import numpy as np
 
 SUB_SAMPLES = 7
@@ -54,10 +54,10 @@ def linearized_batch(params):
     jac = np.empty(shape + (4, 8))
     for j in range(8):
         dx = np.zeros(8)
-        dx[j] = _JACOBIAN_STEP
+        dx[j] = JACOBIAN_STEP
         plus = dynamics.equations(0.0, zero + dx, base)[1]
         minus = dynamics.equations(0.0, zero - dx, base)[1]
-        jac[..., j] = (plus - minus) / (2.0 * _JACOBIAN_STEP)
+        jac[..., j] = (plus - minus) / (2.0 * JACOBIAN_STEP)
     b = np.stack([dynamics.equations(0.0, zero, base._replace(ext_fx=1.0))[1] - f0,
                   dynamics.equations(0.0, zero, base._replace(ext_fy=1.0))[1] - f0], axis=-1)
     return mass, -jac[..., 4:], -jac[..., :4], b

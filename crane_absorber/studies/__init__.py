@@ -1,1 +1,1 @@
-"""Studies: steady state, maps, continuation, broadband, design, descent."""
+"""Studies: steady state, maps, continuation, broadband, design, descent, wind heading."""

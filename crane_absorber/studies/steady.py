@@ -24,24 +24,12 @@ from dataclasses import dataclass
 import math
 
 from crane_absorber import amplitude, dynamics, integrate, kernels, model, rhs
+# The batch conventions, shared with the spatial engine (re-exported: steady.batch_shape, ...).
+from crane_absorber.batch import (  # noqa: F401
+    batch_shape, DEFAULT_PERIODS_MEASURE, DEFAULT_PERIODS_SETTLE, DEFAULT_STEPS_PER_PERIOD,
+    JACOBIAN_STEP)
 from crane_absorber.errors import check_non_negative, check_positive
 import numpy as np
-
-DEFAULT_PERIODS_SETTLE = 30
-"""Forcing periods integrated before the measurement by default (see steady_amplitudes)."""
-
-DEFAULT_PERIODS_MEASURE = 3
-"""Forcing periods over which the steady amplitude is measured by default."""
-
-DEFAULT_STEPS_PER_PERIOD = 40
-"""Steps per (shortest) forcing period when :func:`steady_amplitudes` chooses the step."""
-
-_JACOBIAN_STEP = 1e-6
-
-
-def batch_shape(params):
-    """Return the broadcast shape of the fields of a :class:`dynamics.Params` batch."""
-    return np.broadcast_shapes(*(np.shape(v) for v in params))
 
 
 def flat_params(params):
@@ -141,7 +129,7 @@ def linear_complex_amplitude(params):
     still = params._replace(force_amplitude=0.0, ext_fx=0.0, ext_fy=0.0, accel_x=0.0,
                             accel_up=0.0)
     zero = np.zeros(shape)
-    h = _JACOBIAN_STEP
+    h = JACOBIAN_STEP
 
     def acc(state, p):
         a1, a2 = dynamics.accelerations(0.0, *state, p, np.sin, np.cos)

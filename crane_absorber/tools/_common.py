@@ -7,7 +7,7 @@ Every command describes a crane in one of two ways:
   reference frequency Omega, with the scale ``--length`` m and ``--total-mass`` kg), built
   by :func:`crane_absorber.cases.from_groups`;
 - **physical units** (``--payload-mass --cable-length --absorber-mass --arm-mass ...``, SI),
-  built by :func:`crane_absorber.cases.from_physical`.
+  built by :func:`crane_absorber.tuning.physical.from_physical`.
 
 ``--case`` names the absorber kind by the paper's case number (``none|1|2|3``) or by its
 kind name (``cable``, ``below``, ``tri_pendulum``); inside, a case is always the kind, and
@@ -37,13 +37,13 @@ import os
 from pathlib import Path
 import sys
 
-from crane_absorber import model
-from crane_absorber.cases import DESIGN_FORCE_FRACTION, from_groups, from_physical, GROUPS
+from crane_absorber import execution, model
+from crane_absorber.cases import DESIGN_FORCE_FRACTION, from_groups, GROUPS
 from crane_absorber.cases import kind_of, KINDS, PHYSICAL_ALLOWED, SCALE, TITLES
 from crane_absorber.errors import check_band, check_finite, check_positive_int
 from crane_absorber.errors import check_choice, check_positive, check_range
 from crane_absorber.errors import InputError, ParameterError, shown, StudyError
-from crane_absorber.studies import execution
+from crane_absorber.tuning.physical import from_physical
 
 SCHEDULER_VARIABLE = execution.SCHEDULER_VARIABLE
 CLUSTER_HELP = execution.CLUSTER_HELP

@@ -126,7 +126,7 @@ def _crane_from_physics(kind, options, damping_mode):
         values[name] = values['cable_length']
     elif values['side_arm_length'] is not None:
         values[name] = values['side_arm_length'] * (1.0 + math.sqrt(3.0))
-    crane, _, _ = cases.from_physical(kind, values)
+    crane, _, _ = tuning.from_physical(kind, values)
     return crane, given
 
 

@@ -18,7 +18,9 @@ The public API is exported here (``tuning.den_hartog_tuning``, ``tuning.gamma_ro
 * :mod:`~crane_absorber.tuning.retuning` -- :func:`retune` to a new cable length and its
   :func:`schedule`;
 * :mod:`~crane_absorber.tuning.curves` and :mod:`~crane_absorber.tuning.compare` -- the
-  gamma(eta) curves and the side-by-side table of the ``tune`` command.
+  gamma(eta) curves and the side-by-side table of the ``tune`` command;
+* :mod:`~crane_absorber.tuning.physical` -- :func:`from_physical`, a crane from SI values
+  with the free geometry the corrected rule chooses where it is not given.
 
 Only scipy, numpy and the core are used: no rclpy, no matplotlib.
 """
@@ -27,6 +29,7 @@ from crane_absorber.errors import TuningError
 from crane_absorber.tuning.geometry import coupling, HOLDS, TUNABLE_KINDS
 from crane_absorber.tuning.hinf import hinf_optimum
 from crane_absorber.tuning.numerical import numerical_optimum
+from crane_absorber.tuning.physical import from_physical
 from crane_absorber.tuning.results import evaluate, Tuning
 from crane_absorber.tuning.retuning import retune, RETUNE_MODES, Schedule, schedule
 from crane_absorber.tuning.rules import (
@@ -40,5 +43,6 @@ __all__ = ['DEFAULT_BAND', 'DESIGN_FORCE_FRACTION', 'PAPER_D2', 'PAPER_SECTION5'
            'RETUNE_MODES', 'RULES', 'TUNABLE_KINDS', 'Performance', 'Schedule', 'Tuning',
            'TuningError', 'corrected_den_hartog', 'corrected_eta_limit', 'coupling',
            'case3_coupling', 'critical_damping', 'den_hartog_d2', 'den_hartog_tuning',
-           'eta_limit', 'evaluate', 'gamma_roots', 'HOLDS', 'hinf_optimum', 'numerical_optimum',
-           'paper_den_hartog', 'performance', 'replace_groups', 'retune', 'schedule']
+           'eta_limit', 'evaluate', 'from_physical', 'gamma_roots', 'HOLDS', 'hinf_optimum',
+           'numerical_optimum', 'paper_den_hartog', 'performance', 'replace_groups', 'retune',
+           'schedule']

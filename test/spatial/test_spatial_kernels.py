@@ -178,7 +178,8 @@ def test_the_generated_kernels_are_the_model_functions_rewritten():
     assert f'p[{fields.index("force_heading")}]' in source
     compile(source, '<spatial kernel>', 'exec')
     baseline = spatial_kernels.pendulum_source()
-    assert 'def accelerations(' in baseline and 'def rk4_floats(' in baseline
+    assert 'def payload_accelerations(' in baseline and 'def payload_rk4_floats(' in baseline
+    assert 'def rk4_floats(' not in baseline
     assert 'def system(' not in baseline
     compile(baseline, '<baseline kernel>', 'exec')
 

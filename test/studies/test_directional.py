@@ -11,8 +11,8 @@ import math
 
 from crane_absorber import linear, model
 from crane_absorber.errors import ParameterError
-from crane_absorber.spatial import directional
 from crane_absorber.spatial import model as smod
+from crane_absorber.studies import directional
 import numpy as np
 import pytest
 
