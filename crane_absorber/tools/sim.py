@@ -34,7 +34,6 @@ from crane_absorber import cases
 from crane_absorber.errors import ConfigError, ConfigFileError, cut, ParameterError, shown
 from crane_absorber.live import settings as live_settings
 from crane_absorber.ros import overrides
-from crane_absorber.tools import _exits
 import yaml
 
 
@@ -167,6 +166,7 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
+    from crane_absorber.ros import callback_reports
     from crane_absorber.ros.node import CraneAbsorberNode, spin
 
     kind = overrides.kind_of(given)
@@ -191,6 +191,9 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
         except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
             print(f'ERROR: parameter {cut(_exception_name(exc))}: {cut(exc, 300)}', file=err)
             return 1
+        # An exception in a callback is the package's to report (spin, tools._exits): rclpy's
+        # FATAL line and traceback of it go to DEBUG.
+        callback_reports.quiet(node)
         node.get_logger().info(_start_line(path, arguments, given))
         if executor == 'events':
             from rclpy.experimental import EventsExecutor
@@ -314,7 +317,6 @@ def _names(names, most=10):
     return text + (f' and {len(names) - most} more' if len(names) > most else '')
 
 
-@_exits.guarded
 def main(argv=None):
     """Entry point of ``ros2 run crane_absorber sim``."""
     argv = list(sys.argv[1:] if argv is None else argv)
