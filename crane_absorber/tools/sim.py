@@ -34,6 +34,7 @@ from crane_absorber import cases
 from crane_absorber.errors import ConfigError, ConfigFileError, cut, ParameterError, shown
 from crane_absorber.live import settings as live_settings
 from crane_absorber.ros import overrides
+from crane_absorber.tools import _exits
 import yaml
 
 
@@ -317,6 +318,7 @@ def _names(names, most=10):
     return text + (f' and {len(names) - most} more' if len(names) > most else '')
 
 
+@_exits.guarded
 def main(argv=None):
     """Entry point of ``ros2 run crane_absorber sim``."""
     argv = list(sys.argv[1:] if argv is None else argv)
