@@ -332,7 +332,7 @@ class MissingDependencyError(ConfigError, RuntimeError):
 
 
 class StudyError(CraneAbsorberError):
-    """A study that cannot run to its end (see :mod:`crane_absorber.studies.execution`)."""
+    """A study that cannot run to its end (see :mod:`crane_absorber.execution`)."""
 
 
 class ChunkError(StudyError):
