@@ -15,7 +15,7 @@ from typing import NamedTuple, Optional
 from crane_absorber.bags.records import write_error
 from crane_absorber.bags.schema import MESSAGE_ENCODING
 from crane_absorber.errors import (
-    BagNotFoundError, CorruptMetadataError, UnsupportedBagError,
+    BagNotFoundError, CorruptMetadataError, cut, UnsupportedBagError,
 )
 import yaml
 
@@ -157,10 +157,12 @@ def metadata_mismatches(information, metadata_name, mcap_name, counts, start_ns,
     if isinstance(entries, list) and unlisted:
         warnings.append(BagWarning(
             f'{metadata_name} does not match {mcap_name}: it does not list the recorded '
-            f'topic(s) {", ".join(unlisted)}'))
+            f'topic(s) {", ".join(cut(n) for n in unlisted[:_SHOWN_TOPICS])}' +
+            (f' and {len(unlisted) - _SHOWN_TOPICS} more' if len(unlisted) > _SHOWN_TOPICS
+             else '')))
     total = sum(counts.values())
     stated = information.get('message_count')
-    differing = [f'{name} {listed[name]!r}/{counts.get(name, 0)}'
+    differing = [f'{cut(name)} {cut(repr(listed[name]))}/{counts.get(name, 0)}'
                  for name in sorted(listed) if listed[name] != counts.get(name, 0)]
     if stated != total or differing:
         by_topic = ''

@@ -37,8 +37,8 @@ from crane_absorber.bags.metadata import (
 from crane_absorber.bags.records import DAMAGED_INPUT_ERRORS, has_footer, scan_records
 from crane_absorber.bags.schema import message_class, PROFILE
 from crane_absorber.errors import (
-    BagError, ChunkDamageError, CorruptBagError, CorruptMetadataError, MissingMetadataError,
-    TopicError, UnfinishedBagError, UnsupportedBagError,
+    BagError, ChunkDamageError, CorruptBagError, CorruptMetadataError, cut,
+    MissingMetadataError, TopicError, UnfinishedBagError, UnsupportedBagError,
 )
 from mcap.reader import SeekingReader
 import yaml
@@ -192,7 +192,7 @@ class BagReader:
         for name, item in recorded.items():
             if name not in topics:
                 raise CorruptMetadataError(
-                    f'{self.metadata_path} lists topic {name}, which is not in '
+                    f'{self.metadata_path} lists topic {cut(name)}, which is not in '
                     f'{self.mcap_path.name}')
         if self.metadata is not None:
             self._warnings += metadata_mismatches(
@@ -316,8 +316,8 @@ class BagReader:
                     payload = deserialize(record.data, cls)
                 except (RuntimeError, ValueError, TypeError, MemoryError) as exc:  # rmw's error
                     raise CorruptBagError(
-                        f'{self.mcap_path}: a {type_name} message on {channel.topic} at '
-                        f'{record.log_time} ns does not deserialise: {exc}') from None
+                        f'{self.mcap_path}: a {cut(type_name)} message on {cut(channel.topic)} '
+                        f'at {record.log_time} ns does not deserialise: {cut(exc, 300)}') from None
             yield BagMessage(channel.topic, type_name, record.log_time, payload)
 
     def __iter__(self):

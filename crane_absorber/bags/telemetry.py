@@ -319,14 +319,14 @@ def load(path, joint_topic=None, time_base='auto'):
             amplitudes[role] = ScalarSeries(name, _seconds(series.log_time, start_ns),
                                             cdr.decode_float64(series))
         except ValueError as exc:
-            notes.append(f'{name} skipped: {exc}')
+            notes.append(f'{cut(name)} skipped: {cut(exc, 300)}')
     amplitude_axes = {}
     for role, name in axes_topics.items():
         series = raw[name]
         try:
             vectors = cdr.decode_vector3_stamped(series)
         except ValueError as exc:
-            notes.append(f'{name} skipped: {exc}')
+            notes.append(f'{cut(name)} skipped: {cut(exc, 300)}')
             continue
         amplitude_axes[role] = AxesSeries(name, _seconds(series.log_time, start_ns),
                                           vectors[:, 0], vectors[:, 1])
@@ -438,7 +438,7 @@ def _commands_and_diagnostics(raw, command_topics, diagnostics_topic, type_names
         try:
             cls = message_class(type_names[name])
         except MessageTypeError as exc:
-            notes.append(f'{name} not decoded: {exc}')
+            notes.append(f'{cut(name)} not decoded: {cut(exc, 300)}')
             continue
         series = raw[name]
         times = _seconds(series.log_time, start_ns)
@@ -447,7 +447,8 @@ def _commands_and_diagnostics(raw, command_topics, diagnostics_topic, type_names
             try:
                 messages.append(deserialize(data, cls))
             except Exception as exc:  # rclpy raises bare exceptions on bad CDR
-                notes.append(f'{name}: a message does not deserialise ({exc}); topic skipped')
+                notes.append(f'{cut(name)}: a message does not deserialise ({cut(exc, 300)}); '
+                             'topic skipped')
                 messages = None
                 break
         if messages is None:
@@ -528,15 +529,16 @@ def _parameter_events(series, start_ns, joint_log_ns, notes):
 def _decode_joints(topic, raw, path):
     """Return ``(stamp_ns, names, fields)`` of a JointState topic."""
     if len(raw) == 0:
-        raise AnalysisError(f'{topic} in {path} holds no message')
+        raise AnalysisError(f'{cut(topic)} in {path} holds no message')
     decoded = cdr.decode_joint_rows(raw)
     if decoded is None:
         try:
             decoded = cdr.decode_joint_items(raw)
         except ValueError as exc:
-            raise AnalysisError(f'{topic} in {path}: {exc}') from None
+            raise AnalysisError(f'{cut(topic)} in {path}: {cut(exc, 300)}') from None
     if not decoded[1]:
-        raise AnalysisError(f'{topic} in {path}: the JointState messages name no joint')
+        raise AnalysisError(f'{cut(topic)} in {path}: the JointState messages name no '
+                            'joint')
     return decoded
 
 
@@ -547,7 +549,7 @@ def _joint_series(topic, raw, decoded, time, notes):
         order = np.argsort(t, kind='stable')
         t = t[order]
         fields = {k: (v[order] if v is not None else None) for k, v in fields.items()}
-        notes.append(f'{topic}: samples reordered by time')
+        notes.append(f'{cut(topic)}: samples reordered by time')
     per_field = {}
     for name in ('position', 'velocity', 'effort'):
         block = fields.get(name)

@@ -41,9 +41,9 @@ def _positive_float(text):
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+        raise argparse.ArgumentTypeError(f'{errors.shown(text)} is not a number') from None
     if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f'{text!r} must be a finite number > 0')
+        raise argparse.ArgumentTypeError(f'{errors.shown(text)} must be a finite number > 0')
     return value
 
 
@@ -268,7 +268,7 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
         return 1
 
     if not Path(path).exists():
-        return fail(f'no bag at {path}')
+        return fail(f'no bag at {errors.cut(path, 300)}')
     if not force:
         taken = []
         if json_path not in (None, '-') and Path(json_path).exists():
@@ -289,7 +289,7 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
     except analysis.AnalysisError as exc:
         return fail(str(exc))
     except (ValueError, OSError) as exc:
-        return fail(f'cannot analyse {path}: {exc}')
+        return fail(f'cannot analyse {errors.cut(path, 300)}: {errors.cut(exc, 300)}')
     for note in result.notes:
         if isinstance(note, bags.BagWarning):  # also a note of the table and the JSON
             print(f'WARNING: {note}', file=err)
