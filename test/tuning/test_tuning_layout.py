@@ -7,6 +7,7 @@ import crane_absorber
 
 PACKAGE = pathlib.Path(crane_absorber.__file__).parent
 FILES = sorted((PACKAGE / 'tuning').glob('*.py')) + [PACKAGE / 'tools' / 'tune.py']
+TOOLS_SHARED = {p.stem for p in (PACKAGE / 'tools').glob('_*.py') if p.stem != '__init__'}
 
 
 def _crane_imports(tree):
@@ -31,9 +32,10 @@ def test_no_private_name_crosses_a_module():
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom) and (node.module or '').startswith(
                     'crane_absorber'):
-                # tools._common is the tools' shared module (not of this package).
+                # tools._common, _exits, ... are the tools' shared modules (not names of
+                # another module).
                 crossing += [f'{path.name}: {a.name}' for a in node.names
-                             if a.name.startswith('_') and a.name != '_common']
+                             if a.name.startswith('_') and a.name not in TOOLS_SHARED]
             if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
                     and node.value.id in modules and node.attr.startswith('_')
                     and not node.attr.startswith('__')):
