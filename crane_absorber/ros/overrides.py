@@ -17,11 +17,16 @@ import math
 import re
 
 from crane_absorber import cases
-from crane_absorber.errors import ConfigError, cut, OverrideError, ParameterError, shown
+from crane_absorber.errors import (
+    ConfigError, cut, ECHO_LIMIT, OverrideError, ParameterError, shown,
+)
 from crane_absorber.live import settings as table
 import yaml
 
 NODE_NAME = 'crane_absorber'
+
+PATH_LIMIT = 4 * ECHO_LIMIT
+"""Longest echo of a file path, in characters: a real path stays whole, a hostile one is cut."""
 
 RCL_PARAMETERS = {'use_sim_time': bool, 'start_type_description_service': bool}
 """Parameters that rclpy declares on every node, with their types."""
@@ -32,6 +37,11 @@ _TRUE = ('Y', 'y', 'yes', 'Yes', 'YES', 'true', 'True', 'TRUE', 'on', 'On', 'ON'
 _FALSE = ('N', 'n', 'no', 'No', 'NO', 'false', 'False', 'FALSE', 'off', 'Off', 'OFF')
 _ROS_TYPE = {bool: 'BOOL', int: 'INTEGER', float: 'DOUBLE', str: 'STRING'}
 _EXPECTED = {float: 'DOUBLE, e.g. 5.0 not 5', bool: 'BOOL', str: 'STRING'}
+
+
+def shown_path(path):
+    """Return a file path quoted for a message, bounded to :data:`PATH_LIMIT` characters."""
+    return shown(str(path), PATH_LIMIT)
 
 
 class Override(namedtuple('Override', 'name value ros_type source')):
@@ -240,11 +250,11 @@ def read_params_file(path, fully_qualified_name):
         with open(path) as stream:
             document = yaml.compose(stream)
     except (OSError, yaml.YAMLError) as exc:
-        raise ConfigError(f'cannot read parameters file {shown(path)}: '
+        raise ConfigError(f'cannot read parameters file {shown_path(path)}: '
                           f'{cut(" ".join(str(exc).split()), 300)}') from None
     tree = _value(document) if document is not None else {}
     if not isinstance(tree, dict):
-        raise ConfigError(f"parameters file {shown(path)}: expected a mapping 'NODE: "
+        raise ConfigError(f"parameters file {shown_path(path)}: expected a mapping 'NODE: "
                           "ros__parameters: {...}'")
     matching = [k for k in tree if node_key_matches(k, fully_qualified_name)]
     if not matching:
@@ -252,7 +262,7 @@ def read_params_file(path, fully_qualified_name):
         if len(tree) > 10:
             keys += f' and {len(tree) - 10} more'
         raise ConfigError(
-            f'parameters file {shown(path)} has no section for the node '
+            f'parameters file {shown_path(path)} has no section for the node '
             f'{cut(fully_qualified_name)} '
             f"(its keys: {keys}); key it '/**' to apply it in any namespace")
     values = {}
@@ -260,7 +270,7 @@ def read_params_file(path, fully_qualified_name):
         section = tree[key]
         params = section.get('ros__parameters') if isinstance(section, dict) else None
         if not isinstance(params, dict):
-            raise ConfigError(f'parameters file {shown(path)}: section {shown(key)} has no '
+            raise ConfigError(f'parameters file {shown_path(path)}: section {shown(key)} has no '
                               "'ros__parameters' mapping")
         values.update(_flatten(params))
     return values
@@ -296,7 +306,7 @@ def collect(config_path, config_params, ros_argv):
             source = f'the command line (-p {_bare(text)})'
         else:
             found = read_params_file(text, arguments.fully_qualified_name)
-            source = f'parameters file {cut(text)}'
+            source = f'parameters file {cut(text, PATH_LIMIT)}'
         for name, value in found.items():
             overrides[name] = Override(name, value, ros_type(value), source)
     return overrides, arguments
@@ -315,7 +325,7 @@ def from_config_only(overrides, config_path):
 
 def _config_source(config_path):
     """Return the source of the values of the ``--config`` file, for a message."""
-    return f'config {cut(config_path)}'
+    return f'config {cut(config_path, PATH_LIMIT)}'
 
 
 def check(overrides):

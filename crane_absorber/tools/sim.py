@@ -68,7 +68,7 @@ def find_config(name):
     if os.sep in name or '/' in name or name.endswith(('.yaml', '.yml')):
         path = Path(name).expanduser()
         if not path.is_file():
-            raise ConfigFileError(f'config file {shown(str(path))} does not exist')
+            raise ConfigFileError(f'config file {overrides.shown_path(path)} does not exist')
         return path
     for directory in config_dirs():
         path = directory / (name + '.yaml')
@@ -91,12 +91,13 @@ def load_config(path):
         raise ConfigFileError(f'config: {exc}') from None
     kind = params.get('absorber.kind', live_settings.SETTINGS_BY_NAME['absorber.kind'].default)
     if kind not in cases.KINDS:
-        raise ConfigFileError(f'config {shown(str(path))}: absorber.kind = {shown(kind)} is not '
-                              f'allowed: expected one of {", ".join(cases.KINDS)}')
+        raise ConfigFileError(f'config {overrides.shown_path(path)}: absorber.kind = '
+                              f'{shown(kind)} is not allowed: expected one of '
+                              f'{", ".join(cases.KINDS)}')
     known = {s.name for s in live_settings.settings_for_kind(kind)} | {'use_sim_time'}
     unknown = sorted(set(params) - known)
     if unknown:
-        raise ConfigFileError(f'config {shown(str(path))}: unknown parameter(s) for '
+        raise ConfigFileError(f'config {overrides.shown_path(path)}: unknown parameter(s) for '
                               f'absorber.kind {kind!r}: {_names(unknown)}')
     return params
 
@@ -291,7 +292,7 @@ def _source_note(message, given, path):
     users = [n for _, n in named if not given[n].source.startswith('config ')]
     if users:
         return f' (from {given[users[0]].source})'
-    return f' (config {cut(path)})'
+    return f' (config {cut(path, overrides.PATH_LIMIT)})'
 
 
 def _exception_name(exc):
@@ -301,9 +302,9 @@ def _exception_name(exc):
 
 def _start_line(path, arguments, given):
     """Return the start log line: the config, the user's parameters files and -p values."""
-    parts = [f'config {cut(path)}']
+    parts = [f'config {cut(path, overrides.PATH_LIMIT)}']
     if arguments.files:
-        parts.append('parameters files ' + _names(arguments.files))
+        parts.append('parameters files ' + _names(arguments.files, limit=overrides.PATH_LIMIT))
     command_line = sorted(name for name, o in given.items()
                           if o.source.startswith('the command line'))
     if command_line:
@@ -311,10 +312,10 @@ def _start_line(path, arguments, given):
     return '; '.join(parts)
 
 
-def _names(names, most=10):
+def _names(names, most=10, limit=None):
     """Return ``names`` joined by commas, each bounded (:func:`cut`), at most ``most`` of them."""
     names = list(names)
-    text = ', '.join(cut(n) for n in names[:most])
+    text = ', '.join(cut(n) if limit is None else cut(n, limit) for n in names[:most])
     return text + (f' and {len(names) - most} more' if len(names) > most else '')
 
 

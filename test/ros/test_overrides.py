@@ -253,3 +253,18 @@ def test_a_slower_loop_blames_the_rate_and_names_the_loop_rate():
     assert 'from config ' in message and 'loop_rate from the command line' in message
     checked(['--ros-args', '-p', 'loop_rate:=10.0', '-p', 'publish.rate:=10.0', '-p',
              'publish.position_rate:=10.0'])
+
+
+def test_a_long_real_path_is_echoed_whole(tmp_path):
+    deep = tmp_path / ('d' * 60) / ('e' * 60)
+    deep.mkdir(parents=True)
+    missing = deep / 'nonexistent.yaml'                  # over 80 characters, under 320
+    assert 80 < len(str(missing)) < overrides.PATH_LIMIT
+    with pytest.raises(ConfigError) as caught:
+        checked(['--ros-args', '--params-file', str(missing)])
+    assert repr(str(missing)) in str(caught.value)
+    typo = deep / 'typo.yaml'
+    typo.write_text('/**:\n  ros__parameters:\n    payload:\n      mas: 5.0\n')
+    with pytest.raises(ConfigError) as caught:
+        checked(['--ros-args', '--params-file', str(typo)])
+    assert str(caught.value).endswith(f'from parameters file {typo}')
