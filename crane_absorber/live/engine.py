@@ -45,13 +45,14 @@ import time
 from crane_absorber import amplitude
 from crane_absorber import cases
 from crane_absorber import dynamics
-from crane_absorber.errors import cut, DivergenceError, ParameterError
+from crane_absorber.errors import DivergenceError, ParameterError
 from crane_absorber.live import outputs
 from crane_absorber.live import settings as table
+from crane_absorber.live.checks import CommandChecks, REASON_LIMIT  # noqa: F401 (re-exported)
 from crane_absorber.live.hoist import HoistController
 from crane_absorber.live.outputs import Geometry, Telemetry
 from crane_absorber.live.pacing import Pacer, RateMeter
-from crane_absorber.live.retune import RETUNE_FAILURES, RetuneGrid, RetuneWorker
+from crane_absorber.live.retune import RetuneGrid, RetuneWorker
 from crane_absorber.live.rig import CraneRig, ERROR, GEOMETRY_EVERY, OK, rest_state, WARN
 from crane_absorber.live.settings import (
     build_crane, check_consistency, check_stamp, check_value, complete_settings,
@@ -82,9 +83,6 @@ TRAVEL_LIMITS = ('trolley.max_speed', 'trolley.max_acceleration', 'bridge.max_sp
 _RADIUS_MARGIN = 1.0 - 1e-9
 """Below ``limits.max_swing_angle`` times this, |th1| + |ps1| clears the swing radius."""
 
-REASON_LIMIT = 400
-"""Longest rejection reason kept for the diagnostics, characters (then ``...``)."""
-
 
 def _estimator(kind, window):
     """Return a fresh amplitude estimator of ``kind`` ('peak' or 'rms') over ``window`` s."""
@@ -93,7 +91,7 @@ def _estimator(kind, window):
     return amplitude.PeakEnvelope(window)
 
 
-class LiveSim:
+class LiveSim(CommandChecks):
     """
     A crane with absorber, its baseline and their inputs, advanced in fixed sub-steps.
 
@@ -173,83 +171,6 @@ class LiveSim:
     def retune_worker(self):
         """Return the :class:`~crane_absorber.live.retune.RetuneWorker` (None: none)."""
         return self._grid.worker
-
-    # -- validation --------------------------------------------------------------------------
-
-    def check(self, changes, checked=()):
-        """
-        Validate setting changes against the settings as they will be (:attr:`pending`).
-
-        That is, once every queued change has been applied. Returns the changes with values
-        converted to their types; raises :class:`ParameterError` naming the first offending
-        value. Nothing changes. The crane is built only for changes that can change it.
-        ``checked`` names changes whose value alone was already checked (by
-        :func:`~crane_absorber.live.settings.check_value`, e.g. a topic command on arrival):
-        only their fit with the other settings is checked here.
-        """
-        out = {}
-        for name, value in changes.items():
-            spec = SETTINGS_BY_NAME.get(name)
-            if spec is None or name not in self.pending:
-                raise ParameterError(name, value,
-                                     f'a setting of absorber.kind {self.kind!r} '
-                                     '(this name is not one)')
-            if name not in checked:
-                value = table.check_value(name, value)
-            if spec.read_only and value != self.pending[name]:
-                raise ParameterError(name, value,
-                                     f'{self.pending[name]!r}: it is read-only (set it in '
-                                     'the parameters file and restart)')
-            out[name] = value
-        merged = dict(self.pending, **out)
-        try:
-            table.check_consistency(merged, changed=out)
-        except ParameterError as exc:
-            if exc.name in out or not out:
-                raise
-            name = next(iter(out))
-            raise ParameterError(name, out[name], f'a value that fits the other settings, '
-                                                  f'but then {exc}') from None
-        mode = merged['tuning.mode']
-        if mode != 'manual':
-            self._check_retune(out, merged, mode)
-        return out
-
-    def _check_retune(self, out, merged, mode):
-        """Refuse hand changes of what ``mode`` sets, and a crane that ``mode`` cannot tune."""
-        controlled = table.controlled_by(self.kind, mode)
-        for name in out:
-            if name in controlled and out[name] != self.pending[name]:
-                raise ParameterError(name, out[name],
-                                     f'no change while tuning.mode is {mode!r}, which '
-                                     'sets it; set tuning.mode to manual first')
-        if any(n.startswith(table.CRANE_PREFIXES) for n in out):
-            crane = table.build_crane(merged)[0]
-            length = self.hoist.length
-            grid, step = self._grid, self.settings['tuning.length_step']
-            origin = self.settings['hoist.min_length']
-            if grid.background and not grid.cached(crane, mode, length, step, origin):
-                grid.prefetch(crane, mode, length, length, step, origin)   # never waits
-                return
-            try:
-                self._grid.target(crane, mode, length, self.settings['tuning.length_step'],
-                                  self.settings['hoist.min_length'])
-            except ParameterError:
-                raise
-            except RETUNE_FAILURES as exc:
-                raise ParameterError('tuning.mode', mode,
-                                     f'a mode that can tune this absorber at cable length '
-                                     f'{length:.3f} m ({exc})') from None
-
-    def note_rejection(self, source, reason):
-        """Count a rejected command or parameter from ``source`` (a topic or parameter)."""
-        reason = cut(reason, REASON_LIMIT)
-        source = cut(source, REASON_LIMIT)
-        self.rejected[source] += 1
-        if len(self.last_reasons) > 100 and source not in self.last_reasons:
-            self.last_reasons.clear()
-        self.last_reasons[source] = reason
-        self.last_rejection = f'{source}: {reason}'
 
     # -- commands ----------------------------------------------------------------------------
 
