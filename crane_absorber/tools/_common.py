@@ -20,21 +20,15 @@ has, as the node and the README take it) by default with physical units, on the 
 own angle (absolute, the paper's) with paper groups; ``--damping-mode`` chooses, and every
 header says which is in use.
 
-Every argument is checked before the output directory is touched. Outputs go to ``--out
-DIR`` (default ``out/<command>/``) as ``<name>.csv`` and ``<name>.png``. In the default
-directory a command replaces what it wrote there itself before (recorded in
-:data:`MANIFEST`, with each file's size and time, so a file changed since is not one of
-them); any other existing output, and any existing output in an explicit ``--out``, is
-only replaced with ``--force``.
+Every argument is checked before the output directory is touched; where the outputs go
+and how they are written is :mod:`crane_absorber.tools._outputs` (its names re-exported
+here).
 """
 
 import argparse
 import contextlib
 from dataclasses import dataclass, field
-import json
 import math
-import os
-from pathlib import Path
 import sys
 
 from crane_absorber import execution, model
@@ -43,6 +37,9 @@ from crane_absorber.cases import kind_of, KINDS, PHYSICAL_ALLOWED, SCALE, TITLES
 from crane_absorber.errors import check_band, check_finite, check_positive_int
 from crane_absorber.errors import check_choice, check_positive, check_range
 from crane_absorber.errors import InputError, ParameterError, shown, StudyError
+from crane_absorber.tools._outputs import clean, CsvStream, make_directory  # noqa: F401
+from crane_absorber.tools._outputs import MANIFEST, output_paths, OutputPaths  # noqa: F401
+from crane_absorber.tools._outputs import print_json, record_outputs, write_csv  # noqa: F401
 from crane_absorber.tuning.physical import from_physical
 
 SCHEDULER_VARIABLE = execution.SCHEDULER_VARIABLE
@@ -98,43 +95,97 @@ def positive_int(text):
         raise argparse.ArgumentTypeError(f'{shown(text)} is not an integer >= 1') from None
 
 
-MAX_POINTS = 10 ** 7
+TIME_LIMIT_S = 3600.0
 """
-Most points a command takes along one axis (--points, a map axis' COUNT): beyond, the arrays
-alone would not fit in memory, so the value is refused before anything is allocated.
+Longest estimated run a study command starts without ``--force-size``, s (one hour).
+
+The estimate is the command's integration steps times its measured cost of one step (an
+order of magnitude, stated in each command): a run refused here would take hours at least.
 """
 
-MAX_PERIODS = 1e6
-"""Most forcing periods of settling (--settle) a study command takes."""
+MEMORY_SHARE = 0.5
+"""Share of the available memory (``MemAvailable``) a command's arrays may fill."""
+
+MEMORY_FALLBACK = 4 * 2 ** 30
+"""The memory limit, bytes, where ``/proc/meminfo`` cannot be read."""
 
 
-def check_points(option, count):
+def memory_limit(meminfo='/proc/meminfo'):
+    """Return the most bytes of arrays a command holds: half of ``MemAvailable``."""
+    try:
+        with open(meminfo, encoding='ascii') as stream:
+            for line in stream:
+                if line.startswith('MemAvailable:'):
+                    return MEMORY_SHARE * int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return float(MEMORY_FALLBACK)
+
+
+def count(value):
+    """Return ``value`` (an int of any size) as a float for an estimate (inf when too big)."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf
+
+
+def bytes_text(number):
+    """'8.6 GB' (decimal units)."""
+    for unit, size in (('TB', 1e12), ('GB', 1e9), ('MB', 1e6), ('kB', 1e3)):
+        if number >= size:
+            return f'{number / size:.3g} {unit}'
+    return f'{number:.3g} B'
+
+
+def duration_text(seconds):
+    """'2.5 h', '40 min', '3.2e+05 days'."""
+    for unit, size in (('days', 86400.0), ('h', 3600.0), ('min', 60.0)):
+        if seconds >= size:
+            return f'{seconds / size:.3g} {unit}'
+    return f'{seconds:.3g} s'
+
+
+def check_size(what, memory, seconds, force_size=False, cure=''):
     """
-    Return ``count`` if it is at most :data:`MAX_POINTS`, else raise :class:`InputError`.
+    Refuse a run whose estimate exceeds the machine or :data:`TIME_LIMIT_S` (one ERROR line).
 
-    ``option``: the option that gave it (for the message).
+    ``what``: the run in the user's words (its options and sizes); ``memory``: bytes of the
+    arrays it will hold; ``seconds``: its estimated time; ``cure``: how to make it smaller.
+    ``force_size`` (``--force-size``) lifts both limits. Called before anything is
+    allocated or written.
+
+    Raises
+    ------
+    InputError
+        The estimate is over a limit.
+
     """
-    if count > MAX_POINTS:
-        raise InputError(f'{option} {count}: at most {MAX_POINTS:,} points per axis (the '
-                         'arrays would not fit in memory)')
-    return count
+    if force_size:
+        return
+    over = []
+    limit = memory_limit()
+    if not memory <= limit:
+        over.append(f'about {bytes_text(memory)} of arrays, over the limit of '
+                    f'{bytes_text(limit)} (half the available memory)')
+    if not seconds <= TIME_LIMIT_S:
+        over.append(f'about {duration_text(seconds)} estimated, over the limit of '
+                    f'{duration_text(TIME_LIMIT_S)}')
+    if over:
+        raise InputError(f'{what}: {" and ".join(over)}{"; " + cure if cure else ""}; '
+                         '--force-size runs it anyway (an estimate, an order of magnitude)')
 
 
 def point_count(text):
-    """Return the argparse value ``text`` as a point count, 1 .. :data:`MAX_POINTS`."""
-    count = positive_int(text)
-    if count > MAX_POINTS:
-        raise argparse.ArgumentTypeError(f'{count} is more than {MAX_POINTS:,} points per '
-                                         'axis (the arrays would not fit in memory)')
-    return count
+    """Return the argparse value ``text`` as a point count >= 1 (the estimate bounds it)."""
+    return positive_int(text)
 
 
 def periods(text):
-    """Return the argparse value ``text`` as a number of periods, 0 .. :data:`MAX_PERIODS`."""
+    """Return the argparse value ``text`` as a number of periods >= 0."""
     value = finite_float(text)
-    if not 0.0 <= value <= MAX_PERIODS:
-        raise argparse.ArgumentTypeError(f'{shown(text)} is not a number of periods from 0 to '
-                                         f'{MAX_PERIODS:g}')
+    if not value >= 0.0:
+        raise argparse.ArgumentTypeError(f'{shown(text)} is not a number of periods >= 0')
     return value
 
 
@@ -304,6 +355,14 @@ def add_output_options(parser, command, plot_option=False):
                         help='print a JSON result on stdout')
     parser.add_argument('--progress', action='store_true',
                         help='draw the progress bar on stderr even when it is not a terminal')
+    add_force_size_option(parser)
+
+
+def add_force_size_option(parser):
+    """Add --force-size (run although the size estimate is over a limit)."""
+    parser.add_argument('--force-size', action='store_true',
+                        help='run even when the estimated memory (half the available) or '
+                             f'time ({TIME_LIMIT_S / 3600:g} h) is over its limit')
 
 
 def add_execution_options(parser, chunk_default=None, chunk_unit=None):
@@ -671,114 +730,7 @@ def parse_values(text_values, name):
 
 
 # --------------------------------------------------------------------------------------------
-# Outputs
-
-
-MANIFEST = '.written.json'
-"""
-The file in a command's default output directory that records what each command wrote
-there: ``{command: {file name: {"size": bytes, "mtime_ns": ns}}}``.
-"""
-
-
-class OutputPaths(dict):
-    """
-    The paths of a command's outputs by file name (a dict), and where they go.
-
-    ``managed``: the default directory, where :func:`record_outputs` keeps the
-    :data:`MANIFEST`.
-    """
-
-    def __init__(self, paths, directory, command, managed):
-        super().__init__(paths)
-        self.directory, self.command, self.managed = directory, command, managed
-
-
-def _manifest(directory):
-    """Return the manifest of ``directory`` ({} when it is missing or unreadable)."""
-    try:
-        doc = json.loads((Path(directory) / MANIFEST).read_text(encoding='utf-8'))
-    except (OSError, ValueError):
-        return {}
-    return doc if isinstance(doc, dict) else {}
-
-
-def _stamp(path):
-    """Return what the manifest records of a file: its size and modification time."""
-    info = Path(path).stat()
-    return {'size': info.st_size, 'mtime_ns': info.st_mtime_ns}
-
-
-def _written_here(path, recorded):
-    """Return True if ``path`` is the file the manifest entry ``recorded`` describes."""
-    try:
-        return isinstance(recorded, dict) and _stamp(path) == {
-            k: recorded.get(k) for k in ('size', 'mtime_ns')}
-    except OSError:
-        return False
-
-
-def output_paths(directory, command, names, force):
-    """
-    Paths of the outputs ``names`` (file names) in ``directory``; refuse to overwrite.
-
-    ``directory`` None is the command's default, ``out/<command>/``: there an output the
-    same command wrote before (its :data:`MANIFEST` entry, unchanged since) is replaced
-    without ``force``. Call this after every other check of the arguments.
-
-    Returns
-    -------
-    OutputPaths
-
-    Raises
-    ------
-    InputError
-        An output exists, is not the command's own in its default directory and ``force``
-        is False; or ``directory`` is not a directory.
-
-    """
-    managed = directory is None
-    directory = Path(directory if directory is not None else Path('out') / command)
-    if directory.exists() and not directory.is_dir():
-        raise InputError(f'--out {directory}: exists and is not a directory')
-    paths = OutputPaths({name: directory / name for name in names}, directory, command,
-                        managed)
-    own = _manifest(directory).get(command, {}) if managed else {}
-    own = own if isinstance(own, dict) else {}
-    existing = [str(p) for name, p in paths.items()
-                if p.exists() and not _written_here(p, own.get(name))]
-    if existing and not force:
-        what = 'exists' if len(existing) == 1 else 'exist'
-        whose = (f' (not written by {command} here, or changed since)' if managed else '')
-        raise InputError(f'{", ".join(existing)} {what} already{whose}: use --force to '
-                         'replace or --out DIR for another directory')
-    return paths
-
-
-def record_outputs(paths):
-    """
-    Record the written files of ``paths`` (an :class:`OutputPaths`) in the :data:`MANIFEST`.
-
-    Only in the command's default directory; files not (yet) written are left out. A
-    manifest that cannot be written leaves the outputs as they are (the next run then asks
-    for ``--force``).
-    """
-    if not getattr(paths, 'managed', False):
-        return
-    doc = _manifest(paths.directory)
-    own = doc.get(paths.command)
-    own = dict(own) if isinstance(own, dict) else {}
-    for name, path in paths.items():
-        if Path(path).is_file():
-            own[name] = _stamp(path)
-    doc[paths.command] = own
-    target = Path(paths.directory) / MANIFEST
-    partial = target.with_name(target.name + '.part')
-    try:
-        partial.write_text(json.dumps(doc, indent=1, sort_keys=True) + '\n', encoding='utf-8')
-        os.replace(partial, target)
-    except OSError:
-        partial.unlink(missing_ok=True)
+# Warnings
 
 
 def warning_lines(warnings):
@@ -819,118 +771,6 @@ def over_the_top_warning(body, count, cure, what='steps'):
     return (f'the {body} went over the top ({count} {what} beyond 180 deg): the force is '
             f"beyond what the model can carry and these amplitudes only count the {body}'s "
             f'revolutions; {cure}')
-
-
-def make_directory(path):
-    """Create the output directory (parents too)."""
-    try:
-        Path(path).mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f'cannot create the output directory {path}: {exc}') from None
-
-
-def _cell(value):
-    if isinstance(value, str):
-        return value if ',' not in value and '"' not in value else '"' + value.replace(
-            '"', '""') + '"'
-    if isinstance(value, (bool,)):
-        return str(int(value))
-    if isinstance(value, int):
-        return str(value)
-    number = float(value)
-    if not math.isfinite(number):
-        return 'nan' if math.isnan(number) else ('inf' if number > 0 else '-inf')
-    return f'{number:.10g}'
-
-
-def _rows(columns, names):
-    """Return the CSV lines of columns (name -> sequence, all the same length)."""
-    length = {len(columns[n]) for n in names}
-    if len(length) > 1:
-        raise ValueError(f'columns of different lengths: {sorted(length)}')
-    cells = [[_cell(v) for v in columns[n]] for n in names]
-    return ''.join(','.join(row) + '\n' for row in zip(*cells))
-
-
-def write_csv(path, columns):
-    """Write columns (name -> sequence, all the same length) as CSV with a header row."""
-    names = list(columns)
-    text = _rows(columns, names)
-    with open(path, 'w', encoding='utf-8') as stream:
-        stream.write(','.join(names) + '\n')
-        stream.write(text)
-    return path
-
-
-class CsvStream:
-    """
-    A CSV written a block of rows at a time, as :func:`write_csv` writes it at once.
-
-    The rows go to ``path`` + ``.part``, renamed to ``path`` by :meth:`finish`; a stream
-    closed without :meth:`finish` (an error, Ctrl-C) removes the partial file, so that
-    ``path`` is only ever a whole table.
-    """
-
-    def __init__(self, path):
-        self.path = Path(path)
-        self.partial = self.path.with_name(self.path.name + '.part')
-        self.names = None
-        self.stream = open(self.partial, 'w', encoding='utf-8')
-
-    def write(self, columns):
-        """Append the rows of ``columns`` (the first block's names are the header)."""
-        if self.names is None:
-            self.names = list(columns)
-            self.stream.write(','.join(self.names) + '\n')
-        elif list(columns) != self.names:
-            raise ValueError(f'columns {list(columns)} after {self.names}')
-        self.stream.write(_rows(columns, self.names))
-
-    def finish(self):
-        """Close the file and give it its name; return the path."""
-        self.stream.close()
-        os.replace(self.partial, self.path)
-        return self.path
-
-    def close(self):
-        """Close and remove the partial file if :meth:`finish` was not called."""
-        if not self.stream.closed:
-            self.stream.close()
-            self.partial.unlink(missing_ok=True)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
-
-
-def clean(value):
-    """Return a JSON-safe copy: NaN/inf -> None, numpy -> Python, tuples -> lists."""
-    try:
-        import numpy as np
-    except ImportError:   # pragma: no cover - numpy is a dependency
-        np = None
-    if np is not None:
-        if isinstance(value, np.ndarray):
-            return clean(value.tolist())
-        if isinstance(value, np.generic):
-            return clean(value.item())
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {str(k): clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [clean(v) for v in value]
-    if isinstance(value, Path):
-        return str(value)
-    return value
-
-
-def print_json(doc, out):
-    """Print a JSON document (NaN as null)."""
-    print(json.dumps(clean(doc), indent=2), file=out)
 
 
 def progress_bar(label, forced, stream):

@@ -51,11 +51,54 @@ def _end_length(spec, to_length, to_eta):
     return to_eta * unit
 
 
+STEP_COST_S = 1e-4
+"""
+Seconds one sub-step of a descent costs: the three cranes on the live engine (about 9e-5 s
+measured on the default descent; an order of magnitude for the estimate).
+"""
+
+ROW_BYTES = 600
+"""
+Bytes one recorded row (every ``GEOMETRY_EVERY`` sub-steps) holds: a tuple of 13 Python
+floats while running, then its float64 array and CSV columns (an estimate).
+"""
+
+
+def check_size(spec, end, speed, acceleration, hold_before, hold_after, step,
+               force_size=False):
+    """
+    Refuse a descent whose estimated sub-steps (time) or recorded rows (memory) are too many.
+
+    The sub-steps: (hold before + the hoist's travel + hold after) / step, the travel at
+    ``speed`` with ramps of ``acceleration``, the hold after by default three swing periods
+    at the end length (as :func:`~crane_absorber.studies.descent.descent` takes them). With
+    the limit of :data:`_common.TIME_LIMIT_S` and :data:`STEP_COST_S` this bounds the hold
+    times, the travel (--to-length over --speed) and --step alike.
+    """
+    distance = abs(end - spec.crane.payload.cable_length)
+    ramp = speed / acceleration
+    travel = (distance / speed + ramp) if distance > speed * ramp else 2.0 * math.sqrt(
+        distance / acceleration)
+    if hold_after is None:
+        r = spec.crane.reduce()
+        lever = r.payload_lever if r.payload_on_body2 else 0.0
+        hold_after = 3.0 * 2.0 * math.pi * math.sqrt((end + lever) / spec.crane.gravity)
+    seconds = hold_before + travel + hold_after
+    steps = seconds / step
+    limit = _common.TIME_LIMIT_S / STEP_COST_S
+    _common.check_size(
+        f'a descent of {seconds:.3g} s simulated (--hold-before {hold_before:g} s, the hoist '
+        f'{travel:.3g} s, --hold-after {hold_after:.3g} s) at --step {step:g} s = {steps:.3g} '
+        'sub-steps', steps / descent.GEOMETRY_EVERY * ROW_BYTES, steps * STEP_COST_S,
+        force_size, f'at most about {limit:.3g} sub-steps, {limit * step:.3g} s simulated at '
+        'this --step')
+
+
 def check(spec, *, to_length=None, to_eta=None, mode='den_hartog', forcing='resonant',
           speed=descent.DEFAULT_SPEED, acceleration=descent.DEFAULT_ACCELERATION,
           mass_speed=descent.DEFAULT_MASS_SPEED, length_step=descent.DEFAULT_LENGTH_STEP,
           hold_before=0.0, hold_after=None, step=integrate.DEFAULT_STEP, start=None,
-          initial_angle=0.05, tune_start=True, window=None):
+          initial_angle=0.05, tune_start=True, window=None, force_size=False):
     """
     Check the options of :func:`run` as the study checks them, before any output.
 
@@ -80,6 +123,7 @@ def check(spec, *, to_length=None, to_eta=None, mode='den_hartog', forcing='reso
         check_non_negative('hold_after', hold_after)
     if window is not None:
         check_positive('window', window)
+    check_size(spec, end, speed, acceleration, hold_before, hold_after, step, force_size)
 
 
 def run(spec, *, to_length=None, to_eta=None, mode='den_hartog', forcing='resonant',
@@ -148,7 +192,8 @@ def command(out_dir=None, force=False, json_output=False, progress=False, to_len
             acceleration=descent.DEFAULT_ACCELERATION, mass_speed=descent.DEFAULT_MASS_SPEED,
             length_step=descent.DEFAULT_LENGTH_STEP, hold_before=0.0, hold_after=None,
             step=integrate.DEFAULT_STEP, start=None, initial_angle=0.05, tune_start=True,
-            window=None, name=NAME, plot=True, out=None, err=None, **case_options):
+            window=None, name=NAME, plot=True, out=None, err=None, force_size=False,
+            **case_options):
     """Check the inputs, run the descent, write CSV/PNG, print a summary (or JSON); 0 or 1."""
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
@@ -158,7 +203,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, to_len
               speed=speed, acceleration=acceleration, mass_speed=mass_speed,
               length_step=length_step, hold_before=hold_before, hold_after=hold_after,
               step=step, start=start, initial_angle=initial_angle, tune_start=tune_start,
-              window=window)
+              window=window, force_size=force_size)
         files = [f'{name}.csv', f'{name}_quasi_static.csv'] + ([f'{name}.png'] if plot else [])
         paths = _common.output_paths(out_dir, NAME, files, force)
         with _common.progress_bar(NAME, progress, err) as bar:

@@ -40,7 +40,21 @@ CURE = ('a smaller --f1 (or --force-amplitude) or more --steps-per-period keeps 
 """What a runaway swing's ``ERROR:`` line suggests."""
 
 
-def _axis(spec_text, label):
+STEP_COST_S = 1e-6
+"""
+Seconds one RK4 step of one grid point costs in the batch integration (about 1e-6 s, the
+baseline included, measured on a 400-point map; an order of magnitude for the estimate).
+"""
+
+LINEAR_COST_S = 2e-5
+"""Seconds of the linear steady amplitudes of one grid point (an order of magnitude)."""
+
+POINT_BYTES = 8 * 2 * 16
+"""Bytes a grid point in a chunk holds (two 16-float states, float64; an estimate)."""
+
+
+def _axis_parts(spec_text, label):
+    """Return the checked ``(name, low, high, count)`` of an axis (nothing allocated)."""
     try:
         name, low, high, count = spec_text
         low, high, count = float(low), float(high), int(count)
@@ -49,14 +63,36 @@ def _axis(spec_text, label):
                                  'HI COUNT') from None
     if count < 1 or not (np.isfinite(low) and np.isfinite(high)):
         raise _common.InputError(f'--{label}: COUNT >= 1 and finite LO, HI')
-    _common.check_points(f'--{label} COUNT', count)
     if count > 1:
         try:
             check_band(f'--{label}', (low, high), positive=False)
         except ParameterError:
             raise _common.InputError(f'--{label} {name}: expected LO < HI, got {low:g} '
                                      f'{high:g}') from None
-    return name.replace('-', '_'), np.linspace(low, high, count)
+    return name.replace('-', '_'), low, high, count
+
+
+def _axis(spec_text, label):
+    name, low, high, count = _axis_parts(spec_text, label)
+    return name, np.linspace(low, high, count)
+
+
+def check_size(x_count, y_count, method, settle, measure, steps_per_period, chunk,
+               force_size=False):
+    """
+    Refuse a map whose estimated memory or time is over the limits (:func:`_common.check_size`).
+
+    Memory: the two axes and a chunk of points; time: every point's linear amplitudes and,
+    unless ``method`` is 'linear', its (settle + measure) * steps_per_period RK4 steps.
+    """
+    nx, ny = _common.count(x_count), _common.count(y_count)
+    points = nx * ny
+    steps = 0.0 if method == 'linear' else points * (settle + measure) * steps_per_period
+    seconds = steps * STEP_COST_S + (points * LINEAR_COST_S if method != 'nonlinear' else 0.0)
+    memory = 8.0 * (nx + ny) + POINT_BYTES * min(points, _common.count(chunk))
+    _common.check_size(f'a map of {x_count} x {y_count} = {points:.3g} points'
+                       + (f', {steps:.3g} RK4 steps' if steps else ''), memory, seconds,
+                       force_size, 'fewer points, --settle, --measure or --steps-per-period')
 
 
 def _spec_for_axes(spec, names):
@@ -242,7 +278,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
             measure=steady.DEFAULT_PERIODS_MEASURE,
             steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
             name=NAME, plot=True, out=None, err=None, workers=None, scheduler=None,
-            **case_options):
+            force_size=False, **case_options):
     """Check the inputs, compute the map, write CSV/PNG, print a summary (or JSON); 0 or 1."""
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
@@ -255,12 +291,15 @@ def command(out_dir=None, force=False, json_output=False, progress=False, x=None
                 x = ('n', 0.5, 1.5, 41)
         if y is None:
             y = ('mu', 0.01, 0.3, 20) if spec.kind != 'none' else ('d1', 0.01, 0.1, 10)
+        x_parts, y_parts = _axis_parts(x, 'x'), _axis_parts(y, 'y')
+        check_choice('method', method, maps.METHODS)
+        _check_run_options(settle, measure, steps_per_period, chunk)
+        check_size(x_parts[3], y_parts[3], method, settle, measure, steps_per_period, chunk,
+                   force_size)
         x_axis, y_axis = _axis(x, 'x'), _axis(y, 'y')
         if x_axis[0] == y_axis[0]:
             raise _common.InputError(f'--x and --y are both {x_axis[0]}')
-        check_choice('method', method, maps.METHODS)
         _inputs(spec, x_axis, y_axis, gamma_rule)        # the axes of the case, the rule
-        _check_run_options(settle, measure, steps_per_period, chunk)
         _common.check_execution(workers, scheduler)
         files = [f'{name}.csv'] + ([f'{name}.png'] if plot else [])
         paths = _common.output_paths(out_dir, NAME, files, force)

@@ -74,19 +74,48 @@ def _frequency_grid(curves, n_range, omega_range, points):
             np.array([crane.groups()['omega'] for _, crane, _ in curves]))
 
 
+STEP_COST_S = 4e-5
+"""
+Seconds one RK4 step of the continuation costs (about 4e-5 s measured on the default sweep;
+an order of magnitude for the estimate).
+"""
+
+STEP_BYTES = 8 * 32
+"""Bytes the result holds per frequency step of a curve (float64 fields; an estimate)."""
+
+ZONES = 3
+"""Most zones (two peaks, a hysteresis band) a curve adds --zone-points to (the estimate)."""
+
+
+def check_size(curves, points, zone_points, settle, measure, steps_per_period,
+               force_size=False):
+    """
+    Refuse a sweep whose estimated memory or time is over the limits.
+
+    Each curve's ``points`` (and up to :data:`ZONES` times ``zone_points`` more) frequency
+    steps of (settle + measure) * steps_per_period RK4 steps (:func:`_common.check_size`).
+    """
+    frequencies = curves * (_common.count(points) + ZONES * _common.count(zone_points))
+    steps = frequencies * (settle + measure) * steps_per_period
+    _common.check_size(f'a sweep of {curves} curves x {points} points (with --zone-points '
+                       f'{zone_points}), {steps:.3g} RK4 steps', frequencies * STEP_BYTES,
+                       steps * STEP_COST_S, force_size,
+                       'fewer --points, --settle, --measure or --steps-per-period')
+
+
 def check(spec, *, vary=None, baseline=False, n_range=(0.5, 1.5), omega_range=None,
           points=51, settle=continuation.DEFAULT_PERIODS_SETTLE,
           measure=continuation.DEFAULT_PERIODS_MEASURE,
           steps_per_period=continuation.DEFAULT_STEPS_PER_PERIOD,
           settle_tol=continuation.DEFAULT_SETTLE_TOL, band_tol=continuation.DEFAULT_BAND_TOL,
-          zone_points=continuation.DEFAULT_ZONE_POINTS, backend='auto'):
+          zone_points=continuation.DEFAULT_ZONE_POINTS, backend='auto', force_size=False):
     """Check the options of :func:`run` as it and the study check them (before any output)."""
     if points < 2:
         raise _common.InputError(f'--points {points}: at least 2')
     if zone_points < 0:
         raise _common.InputError(f'--zone-points {zone_points}: 0 (none added) or more')
-    _common.check_points('--zone-points', zone_points)
     curves = _curves(spec, vary, baseline)
+    check_size(len(curves), points, zone_points, settle, measure, steps_per_period, force_size)
     _frequency_grid(curves, n_range, omega_range, points)
     continuation._check_options(settle, measure, steps_per_period, settle_tol, band_tol,
                                 continuation.DEFAULT_MAX_EXTRA, backend, len(curves))
@@ -185,7 +214,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
             settle_tol=continuation.DEFAULT_SETTLE_TOL, band_tol=continuation.DEFAULT_BAND_TOL,
             zone_points=continuation.DEFAULT_ZONE_POINTS, backend='auto', name=NAME,
             plot=True, out=None, err=None, workers=None, scheduler=None, chunk=None,
-            **case_options):
+            force_size=False, **case_options):
     """Check the inputs, sweep, write CSV/PNG, print a summary (or JSON); 0 or 1."""
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
@@ -195,7 +224,7 @@ def command(out_dir=None, force=False, json_output=False, progress=False, vary=N
         check(spec, vary=vary, baseline=baseline, n_range=n_range, omega_range=omega_range,
               points=points, settle=settle, measure=measure,
               steps_per_period=steps_per_period, settle_tol=settle_tol, band_tol=band_tol,
-              zone_points=zone_points, backend=backend)
+              zone_points=zone_points, backend=backend, force_size=force_size)
         _common.check_execution(workers, scheduler)
         files = [f'{name}.csv'] + ([f'{name}.png'] if plot else [])
         paths = _common.output_paths(out_dir, NAME, files, force)

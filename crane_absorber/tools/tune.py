@@ -317,12 +317,33 @@ def _curves_inputs(mus, eta_range, points, d1, d2, f1, band):
     return mus, (low, high), (n_low, n_high), d1, d2, f1
 
 
+CURVE_POINT_COST_S = {True: 0.5, False: 0.01}
+"""
+Seconds one (mu, eta) point of ``--curves`` costs with and without the H-infinity optimum
+(an order of magnitude for the estimate).
+"""
+
+CURVE_POINT_BYTES = 8 * 64
+"""Bytes the curves hold per (mu, eta) point (float64 fields of every rule; an estimate)."""
+
+
+def check_curves_size(mus, points, optimal, force_size=False):
+    """Refuse ``--curves`` whose estimated memory or time is over the limits."""
+    count = len(mus) * _common.count(points)
+    cure = 'fewer --points or --mus' + (', or --no-optimal' if optimal else '')
+    _common.check_size(f'--curves over {len(mus)} mus x {points} points', count
+                       * CURVE_POINT_BYTES, count * CURVE_POINT_COST_S[bool(optimal)],
+                       force_size, cure)
+
+
 def _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band, damping_mode,
-                    out_dir, overwrite, progress, json_output, out, err, where_to_run=None):
+                    out_dir, overwrite, progress, json_output, out, err, where_to_run=None,
+                    force_size=False):
     """Compute, write and print the gamma(eta) curves; return the exit status."""
     try:
         mus, (low, high), (n_low, n_high), d1, d2, f1 = _curves_inputs(
             mus, eta_range, points, d1, d2, f1, band)
+        check_curves_size(mus, points, optimal, force_size)
         damping_mode = damping_mode or _common.DAMPING_DEFAULTS['groups']
         check_choice('damping_mode', damping_mode, model.DAMPING_MODES)
         workers, scheduler, chunk = where_to_run or (None, None, None)
@@ -475,7 +496,7 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
             band=tuning.DEFAULT_BAND, frequency=1.0, json_output=False, out_dir=None,
             force=False, progress=False, curves=False, mus=None, eta_range=(4.0, 30.0),
             points=27, optimal=True, out=None, err=None, workers=None, scheduler=None,
-            chunk=None):
+            chunk=None, force_size=False):
     """
     Check the inputs, tune, print the table (or JSON), write files with ``out_dir``.
 
@@ -499,7 +520,7 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
             return 1
         return _curves_command(mus, eta_range, points, optimal, d1, d2, f1, band,
                                damping_mode, out_dir, force, progress, json_output, out, err,
-                               (workers, scheduler, chunk))
+                               (workers, scheduler, chunk), force_size)
     if workers is not None or scheduler or chunk is not None:
         print('ERROR: --workers, --scheduler and --chunk apply to --curves (one tuning runs '
               'here)', file=err)
@@ -572,6 +593,7 @@ def main(argv=None):
     parser.add_argument('--force', action='store_true', help='replace existing outputs')
     parser.add_argument('--progress', action='store_true',
                         help='draw the progress bar even when stderr is not a terminal')
+    _common.add_force_size_option(c)
     _common.add_execution_options(parser, None, '--curves: (mu, eta) points')
     return command(**vars(parser.parse_args(argv)))
 

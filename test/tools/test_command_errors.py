@@ -46,7 +46,7 @@ hostile_number = st.one_of(
 cost_number = st.one_of(
     st.sampled_from(NUMBER_TEXTS),
     st.integers(min_value=-10 ** 12, max_value=0).map(str),
-    st.integers(min_value=_common.MAX_POINTS + 1, max_value=10 ** 12).map(str),
+    st.integers(min_value=10 ** 7 + 1, max_value=10 ** 12).map(str),
     st.integers(min_value=1, max_value=4).map(str))
 """Hostile values of an option that sets the work (points, periods, steps): refused or tiny."""
 
@@ -305,7 +305,7 @@ def test_ctrl_c_is_130_and_no_traceback(monkeypatch):
 
 def test_huge_point_counts_are_refused_before_anything_is_allocated(tmp_path):
     status, _, err = _sweep_status(tmp_path, '--points', str(10 ** 9))
-    assert status == 2 and 'at most' not in err and '10,000,000 points' in err
+    assert status == 1 and '1000000000 points' in err and 'over the limit' in err
     status, _, err = check_end(map_tool.main, ['--x', 'eta', '5', '10', str(10 ** 8), '--out',
                                                str(tmp_path / 'map'), '--no-plot'])
-    assert status == 1 and 'at most 10,000,000 points per axis' in err
+    assert status == 1 and '100000000 x 20' in err and 'over the limit' in err
