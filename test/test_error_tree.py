@@ -30,9 +30,9 @@ BUILTIN_EXCEPTIONS = frozenset(
 ALLOWED_RAISES = {
     ('bags/writer.py', '_DurableFile.write', 'OSError'):
         'the private file of BagWriter: the writer turns its OSError into BagWriteError',
-    ('execution.py', '_within', 'TimeoutError'):
+    ('cluster.py', '_within', 'TimeoutError'):
         'private bounded call: every caller catches it (ClusterError or asks again)',
-    ('execution.py', '_handshake.probe', 'OSError'):
+    ('cluster.py', '_handshake.probe', 'OSError'):
         'private: connect catches it and raises ClusterError',
     ('live/child.py', 'read_message', 'EOFError'):
         "the end of the child's pipe: Child.call and the child's loop catch it",
@@ -56,7 +56,7 @@ ALLOWED_RAISES = {
 ALLOWED_CLASSES = {
     ('bags/fast_reader.py', '_IndexUnusable'):
         'private: the fast reader falls back to the plain reader on it, in the same function',
-    ('execution.py', '_NoHandshake'):
+    ('cluster.py', '_NoHandshake'):
         'private: connect catches it and raises ClusterError',
 }
 """``(file under crane_absorber/, class) -> why``: the only exception classes outside errors."""

@@ -18,8 +18,8 @@ import pytest
 PACKAGE_ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGE = PACKAGE_ROOT / 'crane_absorber'
 
-CORE_MODULES = ('', 'amplitude', 'batch', 'cases', 'dynamics', 'errors', 'execution',
-                'integrate', 'kernels', 'linear', 'model', 'progress', 'rhs')
+CORE_MODULES = ('', 'amplitude', 'batch', 'cases', 'cluster', 'dynamics', 'errors', 'execution',
+                'integrate', 'kernels', 'linear', 'model', 'progress', 'rhs', 'worker_calls')
 """The top-level modules of the core ('': the package's own ``__init__``); ``spatial/`` too."""
 
 LAYERS = ('core', 'tuning', 'studies', 'live', 'bags', 'plotting', 'report', 'ros', 'tools')

@@ -17,7 +17,7 @@ import subprocess
 import sys
 import time
 
-from crane_absorber import errors, execution
+from crane_absorber import cluster, errors, execution
 from crane_absorber.studies import maps
 from crane_absorber.tools import _common, map as map_tool
 import numpy as np
@@ -138,7 +138,7 @@ def test_the_scheduler_address_may_come_from_the_environment(scheduler_address):
 
 
 def test_bad_execution_options_are_one_error_line(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(execution, 'CONNECT_TIMEOUT', 1.0)
+    monkeypatch.setattr(cluster, 'CONNECT_TIMEOUT', 1.0)      # read there
     assert map_tool.main(MAP_ARGS + ['--out', str(tmp_path), '--workers', '2',
                                      '--scheduler', 'tcp://127.0.0.1:1']) == 1
     err = capsys.readouterr().err
