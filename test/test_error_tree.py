@@ -44,9 +44,9 @@ ALLOWED_RAISES = {
         'the exit status of python -m crane_absorber.reproduce',
     ('studies/map_chunks.py', 'MapChunks.__getitem__', 'IndexError'):
         'the sequence protocol: IndexError ends the iteration over the chunks',
-    ('tools/_common.py', '_rows', 'ValueError'):
+    ('tools/_outputs.py', '_rows', 'ValueError'):
         "the commands' own tables (private module): a bug, never an input",
-    ('tools/_common.py', 'CsvStream.write', 'ValueError'):
+    ('tools/_outputs.py', 'CsvStream.write', 'ValueError'):
         "the commands' own tables (private module): a bug, never an input",
     ('tools/sim.py', '_defer_interrupt.handler', 'KeyboardInterrupt'):
         'a second Ctrl-C forces the exit while the node is being built',
