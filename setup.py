@@ -29,6 +29,7 @@ TOOL_NAMES = [
     'map',
     'descent',
     'make_sample_bag',
+    'description',
 ]
 
 HERE = os.path.dirname(os.path.abspath(__file__))

@@ -1,0 +1,48 @@
+"""
+Write the robot description (URDF) of a configured crane.
+
+Usage::
+
+    description                                   # config/default.yaml, to stdout
+    description --config spatial --out crane.urdf
+
+The URDF is the one the node publishes on ``robot_description`` for the same config
+(crane_absorber/live/description.py: joints, links, frames). ``--config`` takes a name or a
+path as ``sim --config`` does.
+"""
+
+import argparse
+import sys
+
+from crane_absorber.live import description
+from crane_absorber.tools import _exits
+from crane_absorber.tools import sim
+
+
+def command(config, out_path=None, out=None):
+    """Write the URDF of ``config`` to ``out_path`` (``out``, stdout, when None); return 0."""
+    text = description.urdf(sim.load_config(sim.find_config(config)))
+    if out_path is None:
+        (sys.stdout if out is None else out).write(text)
+    else:
+        with open(out_path, 'w', encoding='utf-8') as stream:
+            stream.write(text)
+    return 0
+
+
+@_exits.guarded
+def main(argv=None):
+    """Entry point: ``description [--config NAME|PATH] [--out FILE]``."""
+    parser = argparse.ArgumentParser(
+        prog='description', description=__doc__.strip().split('\n\n')[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--config', default=sim.DEFAULT_CONFIG, metavar='NAME|PATH',
+                        help='config/NAME.yaml of the package, or a parameters file '
+                             '(default: %(default)s)')
+    parser.add_argument('--out', metavar='FILE', help='write the URDF here (default: stdout)')
+    args = parser.parse_args(argv)
+    return command(args.config, args.out)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
