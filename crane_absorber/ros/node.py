@@ -20,6 +20,7 @@ import time
 
 from builtin_interfaces.msg import Time
 from crane_absorber.errors import CdrError, ConfigError, cut, ModelError, ParameterError, shown
+from crane_absorber.live import description
 from crane_absorber.live import outputs
 from crane_absorber.live import settings as table
 from crane_absorber.live.engine import LiveSim
@@ -40,7 +41,10 @@ from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, qos_profile_parameter_events, QoSProfile, ReliabilityPolicy
+from rclpy.qos import (
+    DurabilityPolicy, HistoryPolicy, qos_profile_parameter_events, QoSProfile,
+    ReliabilityPolicy,
+)
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Float64, String
@@ -59,6 +63,9 @@ TELEMETRY_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 MARKER_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+DESCRIPTION_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""robot_description's, as robot_state_publisher's: a late subscriber gets the URDF."""
 STREAM_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
                         history=HistoryPolicy.KEEP_LAST)
 
@@ -394,6 +401,10 @@ class CraneAbsorberNode(Node):
             self._pubs[key] = self.create_publisher(msg_type, topic, qos)
         if self.sim.settings['publish_clock']:
             self._pubs['clock'] = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
+        # The crane as configured at start (live/description.py), published once.
+        self._pubs['description'] = self.create_publisher(String, 'robot_description',
+                                                          DESCRIPTION_QOS)
+        self._pubs['description'].publish(String(data=description.urdf(self.sim.settings)))
         self._spatial = self.sim.spatial
         self._templates = None
         self._marker_msgs = None
