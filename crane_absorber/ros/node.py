@@ -5,13 +5,8 @@ Parameters come from :data:`crane_absorber.live.settings.SETTINGS` (one descript
 unit and range); topics, services and diagnostics are described in ``docs/ros_interface.md``.
 Every name is relative, so ``-r __ns:=/crane1`` gives one simulator per crane.
 
-All changes, whether from ``ros2 param set`` (the SetParameters service), a ``tuning/`` or
-``hoist_length`` topic, or a service, go through the same path, :meth:`Node.set_parameters`,
-so that ``ros2 param get`` reports them. The change is checked once, in the pre-set hook, by
-:meth:`LiveSim.check` against the settings as they will be (a rejection is counted and logged
-there, whoever rejects it); the on-set callback returns that verdict and the post-set callback
-queues the checked values with :meth:`LiveSim.queue`. The simulation applies them at the next
-sub-step boundary, changing only what they touch.
+Every parameter change, from ``ros2 param set``, a topic or a service, goes through the node's
+:class:`.parameter_gate.ParameterGate` (checked once, then queued to the simulation).
 """
 
 import os
@@ -28,19 +23,16 @@ from crane_absorber.live.pacing import Pacer, RateMeter
 from crane_absorber.live.rig import ERROR, OK, WARN
 from crane_absorber.ros import commands
 from crane_absorber.ros import inbox
+from crane_absorber.ros import parameter_gate
 from crane_absorber.ros import parameters
 from crane_absorber.ros import recording
 from crane_absorber.ros import signals
 from crane_absorber.ros import wire
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, Twist, Vector3Stamped
-from rcl_interfaces.msg import (
-    FloatingPointRange, ParameterDescriptor, ParameterEvent, SetParametersResult,
-)
+from rcl_interfaces.msg import ParameterEvent
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import (
     DurabilityPolicy, HistoryPolicy, qos_profile_parameter_events, QoSProfile,
     ReliabilityPolicy,
@@ -77,46 +69,13 @@ MAX_COMMAND_BYTES = {String: commands.MAX_BYTES['std_msgs/msg/String'],
                      Vector3Stamped: commands.MAX_BYTES['geometry_msgs/msg/Vector3Stamped']}
 """CDR bytes beyond which a command of these types is rejected unread (see ros/commands.py)."""
 
-PARAMETER_EVENTS = '/parameter_events'
-"""The topic on which rclpy publishes every parameter change of the node (recorded too)."""
+PARAMETER_EVENTS = parameter_gate.PARAMETER_EVENTS
 
 SPIN_TIMEOUT = 0.05
 """Longest wait of one ``spin_once``, s: how late a signal may end the spin loop."""
 
 _LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,
            ERROR: DiagnosticStatus.ERROR}
-
-
-def _descriptor(spec):
-    """Return the ParameterDescriptor of a :class:`table.Setting`."""
-    unit = f' [{spec.unit}]' if spec.unit else ''
-    descriptor = ParameterDescriptor(
-        name=spec.name, description=spec.description + unit,
-        additional_constraints=spec.allowed(), read_only=spec.read_only)
-    if spec.value_type is float:
-        descriptor.floating_point_range = [
-            FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
-    return descriptor
-
-
-_ROS_TYPES = {float: Parameter.Type.DOUBLE, bool: Parameter.Type.BOOL,
-              str: Parameter.Type.STRING}
-_ROS_TYPE_NAMES = {float: 'DOUBLE, e.g. 5.0 not 5', bool: 'BOOL', str: 'STRING'}
-
-
-def _ros_type_matches(spec, parameter):
-    """Return True if a Parameter has the ROS type of its :class:`table.Setting`."""
-    return parameter.type_ == _ROS_TYPES[spec.value_type]
-
-
-def _same(first, second):
-    """
-    Return True if two parameter lists hold the very same Parameter objects.
-
-    rclpy hands the on-set and post-set callbacks a new list of the objects that the pre-set
-    hook returned: this is how a callback finds the verdict of the same change.
-    """
-    return len(first) == len(second) and all(a is b for a, b in zip(first, second))
 
 
 def _point2(p):
@@ -160,21 +119,14 @@ class CraneAbsorberNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        self._declaring = True
-        self._source = None
-        self._prechecked = ()             # names whose value a topic command checked
-        self._verdict = None          # (parameters, (checked, reason)) of the pre-set hook
-        self._accepted = None         # (parameters, checked) of the on-set callback
-        self._event = None            # (parameters, ParameterEvent) to record after the set
         self._rejections = commands.RejectionLog()
         self._recorder = None
         self._stopped_recorder = None
         self._record_path = None
         self._record_error = ''       # why the last recording stopped by itself, until acted on
         self._record_failures = 0
-        self.add_pre_set_parameters_callback(self._observe_parameters)
-        self.add_on_set_parameters_callback(self._check_parameters)
-        values = self._declare_settings()
+        self._gate = parameter_gate.ParameterGate(self)     # pre-set and on-set callbacks
+        values = self._gate.declare_settings()
         try:
             # Retunes on a worker thread on the wall clock; with /clock the loop may wait for
             # them (no wall-clock deadline, and the trajectory stays deterministic).
@@ -187,8 +139,7 @@ class CraneAbsorberNode(Node):
         if self._external_clock and values['publish_clock']:
             raise ConfigError('publish_clock = true is not allowed with use_sim_time = true: '
                               'the simulator would follow its own clock')
-        self._declaring = False
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._gate.start(self.sim, self._external_clock, self._use_settings)   # post-set too
         self._frame_id = self._resolve_frame_id()
         self._crane_frame_id = self._resolve_frame_id(
             self.sim.settings['publish.crane_frame_id'], 'crane')
@@ -213,125 +164,8 @@ class CraneAbsorberNode(Node):
 
     # -- parameters --------------------------------------------------------------------------
 
-    def _declare_settings(self):
-        kind_spec = table.SETTINGS_BY_NAME['absorber.kind']
-        kind = self._declare(kind_spec, kind_spec.default)
-        values = {}
-        for spec in table.settings_for_kind(kind):
-            default = spec.default
-            if spec.name == 'hoist.target_length':
-                default = values['payload.cable_length']
-            values[spec.name] = kind if spec is kind_spec else self._declare(spec, default)
-        return values
-
-    def _declare(self, spec, default):
-        try:
-            return self.declare_parameter(spec.name, default, _descriptor(spec)).value
-        except InvalidParameterValueException as exc:
-            raise ConfigError(f'parameter {spec.name}: {exc}') from None
-        except InvalidParameterTypeException as exc:
-            raise ConfigError(f'parameter {spec.name}: {exc}; expected {spec.allowed()} '
-                              f'({spec.value_type.__name__})') from None
-
-    def _changes(self, parameters):
-        """Return {name: value} of the parameters that are settings of the simulation."""
-        return {p.name: p.value for p in parameters if p.name in table.SETTINGS_BY_NAME}
-
-    def _validate(self, parameters):
-        """
-        Check a parameter change once; return ``(checked, reason)``.
-
-        ``checked``: the settings changes converted to their types (as :meth:`LiveSim.check`
-        returns them), or None when the change is refused; ``reason``: None, or why.
-        """
-        for p in parameters:
-            spec = table.SETTINGS_BY_NAME.get(p.name)
-            if spec is not None and not _ros_type_matches(spec, p):
-                expected = _ROS_TYPE_NAMES[spec.value_type]
-                return None, (f'{p.name} = {shown(p.value)} ({p.type_.name}) is not allowed: '
-                              f'expected {spec.allowed()} ({expected})')
-            if p.name == 'use_sim_time' and not self._declaring and \
-                    p.value != self._external_clock:
-                return None, 'use_sim_time cannot change while running: restart the node'
-        changes = self._changes(parameters)
-        try:
-            if self._declaring:
-                return {name: table.check_value(name, value)
-                        for name, value in changes.items()}, None
-            return self.sim.check(changes, checked=self._prechecked), None
-        except ModelError as exc:
-            return None, str(exc)
-
-    def _observe_parameters(self, parameters):
-        """
-        Pre-set hook: check the change (the one check) and report a rejection.
-
-        Every rejected value is counted and logged here, whoever rejects it later (rclpy's
-        descriptor check or the on-set callback); the verdict is kept for the on-set callback,
-        which receives the same Parameter objects.
-        """
-        if not self._declaring:
-            verdict = self._validate(parameters)
-            self._verdict = (parameters, verdict)
-            if verdict[1] is not None:
-                self._reject(self._source or ', '.join(p.name for p in parameters),
-                             verdict[1])
-        return parameters
-
-    def _check_parameters(self, parameters):
-        """On-set callback: accept or refuse with the pre-set verdict; start/stop recording."""
-        kept, self._verdict = self._verdict, None
-        if kept is not None and _same(kept[0], parameters):
-            checked, reason = kept[1]
-        else:                                # declaration: no pre-set hook ran
-            checked, reason = self._validate(parameters)
-        if reason is None and not self._declaring:
-            reason = self._recording_change(parameters)
-            if reason is not None:
-                self._reject(self._source or 'record.enabled', reason)
-        if reason is not None:
-            return SetParametersResult(successful=False, reason=reason)
-        self._accepted = (parameters, checked)
-        if self._recorder is not None:
-            self._event = (parameters, self._parameter_event(parameters))
-        return SetParametersResult(successful=True)
-
-    def _parameter_event(self, parameters):
-        """
-        Return the ParameterEvent that rclpy publishes for an accepted change.
-
-        Built as rclpy builds it, from the values stored before the change: a parameter
-        without a value is new, one set to no value is deleted, any other is changed.
-        """
-        event = ParameterEvent(node=self.get_fully_qualified_name())
-        for p in parameters:
-            if p.type_ == Parameter.Type.NOT_SET:
-                event.deleted_parameters.append(p.to_parameter_msg())
-            elif self.get_parameter_or(p.name).type_ == Parameter.Type.NOT_SET:
-                event.new_parameters.append(p.to_parameter_msg())
-            else:
-                event.changed_parameters.append(p.to_parameter_msg())
-        return event
-
-    def _record_parameter_event(self, parameters):
-        """Record the event of a change just stored (the bag's copy of /parameter_events)."""
-        event, self._event = self._event, None
-        recorder = self._recorder
-        if event is None or recorder is None or not _same(event[0], parameters):
-            return
-        message = event[1]
-        message.stamp = self.get_clock().now().to_msg()     # rclpy's stamp: the node's clock
-        recorder.record(PARAMETER_EVENTS, message, self._stamp_ns())
-
-    def _apply_parameters(self, parameters):
-        """Post-set callback: record the change, queue it; refresh what the node itself uses."""
-        self._record_parameter_event(parameters)
-        accepted, self._accepted = self._accepted, None
-        if accepted is not None and _same(accepted[0], parameters):
-            changes = accepted[1]
-            self.sim.queue(changes)
-        else:
-            changes = self.sim.submit(self._changes(parameters))
+    def _use_settings(self, changes):
+        """After a change is stored and queued: refresh what the node itself uses."""
         if changes:
             self._configure_loop(self.sim.pending)
         if any(name.startswith('publish.') for name in changes):
@@ -346,20 +180,8 @@ class CraneAbsorberNode(Node):
             self._templates = None
 
     def _set(self, source, name, value, checked=False):
-        """
-        Set one parameter on behalf of a topic or service; return (ok, reason).
-
-        ``checked``: the value alone was already checked (a topic command on arrival), so the
-        pre-set check only checks its fit with the other settings.
-        """
-        self._source = source
-        self._prechecked = (name,) if checked else ()
-        try:
-            result = self.set_parameters([Parameter(name, value=value)])[0]
-        finally:
-            self._source = None
-            self._prechecked = ()
-        return result.successful, result.reason
+        """Set one parameter on behalf of a topic or service; return (ok, reason)."""
+        return self._gate.change(source, name, value, checked)
 
     def _reject(self, source, reason):
         """
@@ -934,9 +756,8 @@ class CraneAbsorberNode(Node):
 
     # -- recording ---------------------------------------------------------------------------
 
-    def _recording_change(self, parameters):
+    def _recording_change(self, changes):
         """Start or stop recording for a record.enabled change; return None or the reason."""
-        changes = self._changes(parameters)
         if 'record.enabled' not in changes:
             return None
         wanted = changes['record.enabled']
@@ -972,25 +793,9 @@ class CraneAbsorberNode(Node):
         self._recorder = recorder
         self._stopped_recorder = None
         self._record_error = ''
-        self._record_parameter_snapshot(recorder)
+        self._gate.record_snapshot(recorder)
         self.get_logger().info(f'recording into {self._record_path}')
         return None
-
-    def _record_parameter_snapshot(self, recorder):
-        """
-        Record every current parameter as one ParameterEvent (all ``new_parameters``).
-
-        The first message of a bag, stamped at the recording start: the node's parameters
-        as a recording sees them appear when it starts before the node, so the bag holds
-        the value each one had before its first recorded change. A recording started by a
-        ``record.enabled`` change holds the values before that change, then the change.
-        """
-        names = sorted(self.list_parameters([], 0).names)
-        event = ParameterEvent(node=self.get_fully_qualified_name(),
-                               stamp=self.get_clock().now().to_msg(),
-                               new_parameters=[p.to_parameter_msg()
-                                               for p in self.get_parameters(names)])
-        recorder.record(PARAMETER_EVENTS, event, self._stamp_ns())
 
     def _stop_recording(self):
         """
