@@ -865,9 +865,12 @@ class CraneAbsorberNode(Node):
         return super().destroy_node()
 
 
-def spin(node, executor):
+def spin(node, executor, pending=()):
     """
     Spin until shutdown: SIGINT, SIGTERM and SIGHUP end it (see :mod:`.signals`).
+
+    ``pending``: the signals the process took before (a live list its earlier handler
+    appends to, ``tools.sim``); one there ends the loop as a signal here does.
 
     The first of them ends the loop between callbacks (within :data:`SPIN_TIMEOUT`, sooner
     when a callback runs);
@@ -876,7 +879,7 @@ def spin(node, executor):
     EventsExecutor's ``spin`` does not return on a signal, its ``spin_once`` does.
     """
     context = node.context
-    stop = signals.ShutdownSignals(node.get_name())
+    stop = signals.ShutdownSignals(node.get_name(), pending=pending)
     while context.ok() and not stop.requested:
         try:
             executor.spin_once(timeout_sec=SPIN_TIMEOUT)

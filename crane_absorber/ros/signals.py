@@ -30,14 +30,21 @@ class ShutdownSignals:
         Who is shutting down, for the stderr note of an ignored signal.
     err : file, optional
         Where the note goes (default ``sys.stderr``).
+    pending : list, optional
+        The signals an earlier handler of the process took, as a list it appends to (the
+        ``sim`` command's, from before ``rclpy.init``): one there counts as received, also
+        when it comes while these handlers replace rclpy's.
 
     """
 
-    def __init__(self, name='crane_absorber', err=None):
+    def __init__(self, name='crane_absorber', err=None, pending=()):
         """Install the handlers when called from the main thread."""
         self.name = name
         self.err = err
         self.received = []
+        # The signals an earlier handler took (a live list): one of them, also one that came
+        # while rclpy's handlers were being replaced, counts as received.
+        self.pending = pending
         self.installed = threading.current_thread() is threading.main_thread()
         if self.installed:
             try:
@@ -57,7 +64,7 @@ class ShutdownSignals:
     @property
     def requested(self):
         """Return True once a shutdown signal arrived."""
-        return bool(self.received)
+        return bool(self.received) or bool(self.pending)
 
     def _handle(self, signum, frame):
         self.received.append(signum)

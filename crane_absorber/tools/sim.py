@@ -124,8 +124,11 @@ def _defer_interrupt():
 
     rclpy's signal handler (installed by ``rclpy.init``) shuts ROS down and then calls the
     previous handler; Python's default one would raise KeyboardInterrupt inside whatever
-    callback is running. This one does nothing the first time (the spin loop then ends on
-    the shutdown) and raises KeyboardInterrupt on a second SIGINT, to force the exit.
+    callback is running. This one notes the first (the spin loop then ends on it, and on the
+    shutdown) and raises KeyboardInterrupt on a second SIGINT, to force the exit. Returns the
+    list of the SIGINTs it took, which :func:`crane_absorber.ros.node.spin` reads: one that
+    came while the spin loop was taking the signals over from rclpy reached this handler
+    alone and would otherwise be lost.
     """
     interrupts = []
 
@@ -135,6 +138,7 @@ def _defer_interrupt():
             raise KeyboardInterrupt
 
     signal.signal(signal.SIGINT, handler)
+    return interrupts
 
 
 def build_parser():
@@ -174,7 +178,7 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
     kind = overrides.kind_of(given)
     names = {s.name for s in live_settings.settings_for_kind(kind)} | {'use_sim_time'}
     params_file = write_params_file({k: v for k, v in params.items() if k in names})
-    _defer_interrupt()
+    interrupts = _defer_interrupt()
     try:
         rclpy.init(args=['sim', '--ros-args', '--params-file', params_file, '--']
                    + list(ros_argv))
@@ -203,7 +207,7 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
         else:
             spinner = SingleThreadedExecutor()
         spinner.add_node(node)
-        spin(node, spinner)
+        spin(node, spinner, pending=interrupts)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
