@@ -41,14 +41,17 @@ Usage::
 
 By default the node is the source tree's (``python -m crane_absorber.tools.sim`` with the
 repository on PYTHONPATH); ``--sim PATH`` runs an executable instead (its ``analyze`` beside
-it checks the bag). Domain 28, localhost only, shifted by CRANE_TEST_DOMAIN_SHIFT (modulo
-233) when it is set; ``--domain`` sets it exactly.
+it checks the bag). Localhost only, on the highest ROS domain ID that no test run or other
+soak holds (the test suite's lock files, ``/tmp/crane_absorber-ros-domain-<id>.lock``, held
+for the whole soak; test runs claim the lowest free IDs); ``--domain`` names one, taken as
+given (the caller answers for it, as a test does with an ID of its own block).
 
 ``--foxglove`` is where the node's Foxglove server joins the soak once it exists
 (:data:`FOXGLOVE_PARAMETERS`); until then the option is refused.
 """
 
 import argparse
+import fcntl
 import json
 import math
 import os
@@ -61,7 +64,8 @@ import tempfile
 import time
 
 REPO = Path(__file__).resolve().parents[1]
-DOMAIN = (28 + int(os.environ.get('CRANE_TEST_DOMAIN_SHIFT', '0') or 0)) % 233
+MAX_DOMAIN_ID = 232
+DOMAIN_LOCK = '/tmp/crane_absorber-ros-domain-{}.lock'   # the test suite's (test/domains.py)
 MB = 1e6
 GOAL_GROWTH_MB = 10.0
 START_TIMEOUT = 60.0       # s of wall time for the node's first diagnostics
@@ -513,8 +517,9 @@ def parse(argv):
                         help="the sim executable to soak (default: the source tree's)")
     parser.add_argument('--config', default='default', metavar='NAME|PATH',
                         help="the node's config (default: default)")
-    parser.add_argument('--domain', type=_domain, default=DOMAIN, metavar='ID',
-                        help=f'ROS_DOMAIN_ID (default {DOMAIN})')
+    parser.add_argument('--domain', type=_domain, default=None, metavar='ID',
+                        help='ROS_DOMAIN_ID, taken as given (default: the highest one no test '
+                        'run or soak holds, locked for the soak)')
     parser.add_argument('--foxglove', action='store_true',
                         help="soak with the node's Foxglove server on (refused: the node has "
                         'none yet)')
@@ -550,8 +555,32 @@ def diagnostics_rate(config):
                  else rate)
 
 
+def lock_domain(domain_id):
+    """Hold the lock file of ROS domain ``domain_id``; return its descriptor, None if held."""
+    fd = os.open(DOMAIN_LOCK.format(domain_id), os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def claim_domain(wanted):
+    """Return ``(domain, fd)``: ``wanted`` as given (no lock), else the highest free ID."""
+    if wanted is not None:
+        return wanted, None
+    for domain_id in range(MAX_DOMAIN_ID, 0, -1):
+        fd = lock_domain(domain_id)
+        if fd is not None:
+            return domain_id, fd
+    sys.exit(f'ERROR: every ROS domain ID is held by a test run or another soak '
+             f'({DOMAIN_LOCK.format("<id>")}); wait for one to end or name a --domain')
+
+
 def main(argv=None):
     args = parse(argv)
+    args.domain, _domain_lock = claim_domain(args.domain)   # held until the process ends
     args.diagnostics_rate = diagnostics_rate(args.config)
     print(f'soak: {args.sim_duration:g} s simulated at real_time_factor {args.rtf:g} '
           f'(about {args.sim_duration / args.rtf:.0f} s of wall time), recording; RSS every '
