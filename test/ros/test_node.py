@@ -91,8 +91,10 @@ def test_every_topic_at_its_rate_with_its_content(ros):
     assert median_period(position) == pytest.approx(0.05, rel=0.25)
     assert median_period([m.markers[0] for m in markers]) == pytest.approx(0.1, rel=0.25)
     assert median_period(diagnostics) == pytest.approx(1.0, rel=0.25)
-    for name, received in amplitudes.items():          # 10 Hz: a tenth of joint_states
-        assert len(received) == pytest.approx(len(joints) / 10, abs=3), name
+    # 10 Hz: a tenth of joint_states, within what a loaded machine's subscriber drops of
+    # either (seen: 51 amplitudes beside 412 joint states).
+    for name, received in amplitudes.items():
+        assert len(received) == pytest.approx(len(joints) / 10, rel=0.3, abs=3), name
 
     # Content.
     last = joints[-1]
