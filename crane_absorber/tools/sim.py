@@ -200,6 +200,9 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
         # An exception in a callback is the package's to report (spin, tools._exits): rclpy's
         # FATAL line and traceback of it go to DEBUG.
         callback_reports.quiet(node)
+        if interrupts or not rclpy.ok():      # Ctrl-C while the node was being built
+            print('[crane_absorber] interrupted during start-up', file=err, flush=True)
+            return 0
         node.get_logger().info(_start_line(path, arguments, given))
         if executor == 'events':
             from rclpy.experimental import EventsExecutor
@@ -210,6 +213,13 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
         spin(node, spinner, pending=interrupts)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # A SIGINT while the node is being built: rclpy's handler shut ROS down, so what the
+        # construction does next (a publisher, a timer) fails on the invalid context. That is
+        # the asked-for end, not an error; anything else is.
+        if not (interrupts or not rclpy.ok()):
+            raise
+        print('[crane_absorber] interrupted during start-up', file=err, flush=True)
     finally:
         if node is not None:
             node.destroy_node()
