@@ -51,7 +51,9 @@ def test_the_defaults_are_the_documented_budget():
 def test_a_flood_on_a_budgeted_topic_is_stored_at_its_rate_and_telemetry_is_not(tmp_path):
     """10 s of a 1 kHz flood of 1 kB strings against a 2 kB/s budget, on a clock of the test."""
     clock = Clock()
-    recorder = Recorder()
+    # A queue for the whole run: the loop posts far faster than a real node, and the writer
+    # thread of a loaded machine must not decide what this test is about (the budget).
+    recorder = Recorder(queue_size=25_000)
     recorder.add_topic('/tuning/mode', 'std_msgs/msg/String',
                        budget=RecordBudget(messages_per_s=100, bytes_per_s=2000, clock=clock))
     recorder.add_topic('/joint_states', 'std_msgs/msg/Float64')

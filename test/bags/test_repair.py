@@ -205,8 +205,10 @@ def raw_messages(path):
 
 
 @pytest.mark.parametrize('compression, how, reason', [
-    ('zstd', 'zero', 'its zstd data does not decompress'),
-    ('none', 'flip', 'its records fail their CRC check'),
+    # Zeroed zstd data mostly fails to decompress; a stretch inside a raw block decompresses
+    # to other bytes, which the CRC then catches (seen in one run of a fresh clone).
+    ('zstd', 'zero', ('its zstd data does not decompress', 'its records fail their CRC check')),
+    ('none', 'flip', ('its records fail their CRC check',)),
 ])
 def test_salvage_of_a_finished_bag_recovers_every_readable_chunk(tmp_path, compression, how,
                                                                  reason):
