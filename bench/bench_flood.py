@@ -36,7 +36,7 @@ import time
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_node import percentile, period_errors, Probe, spin_both, stamp  # noqa: E402
+from bench_node import percentile, period_errors, Probe, spin_bare, spin_both, stamp  # noqa: E402, E501
 
 DOMAIN = (29 + int(os.environ.get('CRANE_TEST_DOMAIN_SHIFT', '0') or 0)) % 233
 PERIOD = 0.01
@@ -53,11 +53,8 @@ def bare_node(executor_kind):
     """Child mode: subscribe to /tuning/mode as the node does; publish a Header at 100 Hz."""
     import rclpy
     from rclpy.clock import Clock, ClockType
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Header, String
-
-    from crane_absorber.ros.node import spin
 
     rclpy.init()
     node = rclpy.create_node('bare_flood_node')
@@ -77,20 +74,7 @@ def bare_node(executor_kind):
         publisher.publish(Header(stamp=node.get_clock().now().to_msg(), frame_id=str(ticks[0])))
 
     node.create_timer(PERIOD, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
-    if executor_kind == 'events':
-        from rclpy.experimental import EventsExecutor
-        executor = EventsExecutor()
-    else:
-        executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        spin(node, executor)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_bare(node, executor_kind)
 
 
 def flooder(duration, size):

@@ -40,26 +40,13 @@ NODE_DOMAIN, BARE_DOMAIN = (25 + DOMAIN_SHIFT) % 233, (26 + DOMAIN_SHIFT) % 233
 TELEMETRY_RATE = 100.0         # Hz, the default publish.rate (joint_states) and loop_rate
 
 
-def bare_publisher(rate, executor_kind):
-    """Child mode: a node that only publishes a std_msgs/Header at ``rate`` Hz."""
+def spin_bare(node, executor_kind):
+    """Spin a bare child node on the chosen executor until a signal; return 0."""
     import rclpy
-    from rclpy.clock import Clock, ClockType
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from std_msgs.msg import Header
 
-    sys.path.insert(0, str(REPO))
     from crane_absorber.ros.node import spin
 
-    rclpy.init()
-    node = rclpy.create_node('bare_publisher')
-    publisher = node.create_publisher(
-        Header, 'joint_states', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-
-    def tick():
-        publisher.publish(Header(stamp=node.get_clock().now().to_msg()))
-
-    node.create_timer(1.0 / rate, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
     if executor_kind == 'events':
         from rclpy.experimental import EventsExecutor
         executor = EventsExecutor()
@@ -74,6 +61,26 @@ def bare_publisher(rate, executor_kind):
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def bare_publisher(rate, executor_kind):
+    """Child mode: a node that only publishes a std_msgs/Header at ``rate`` Hz."""
+    import rclpy
+    from rclpy.clock import Clock, ClockType
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Header
+
+    sys.path.insert(0, str(REPO))
+    rclpy.init()
+    node = rclpy.create_node('bare_publisher')
+    publisher = node.create_publisher(
+        Header, 'joint_states', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+
+    def tick():
+        publisher.publish(Header(stamp=node.get_clock().now().to_msg()))
+
+    node.create_timer(1.0 / rate, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    return spin_bare(node, executor_kind)
 
 
 def cpu_seconds(pid):
