@@ -20,7 +20,7 @@ from crane_absorber.live import outputs
 from crane_absorber.live import settings as table
 from crane_absorber.live.engine import LiveSim
 from crane_absorber.live.pacing import Pacer, RateMeter
-from crane_absorber.live.rig import ERROR, OK, WARN
+from crane_absorber.live.rig import ERROR
 from crane_absorber.ros import commands
 from crane_absorber.ros import inbox
 from crane_absorber.ros import parameter_gate
@@ -28,8 +28,10 @@ from crane_absorber.ros import parameters
 from crane_absorber.ros import recording
 from crane_absorber.ros import signals
 from crane_absorber.ros import wire
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PointStamped, Twist, Vector3Stamped
+from crane_absorber.ros.diagnostics import diagnostic_array
+from crane_absorber.ros.markers import Markers
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped, Twist, Vector3Stamped
 from rcl_interfaces.msg import ParameterEvent
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -39,9 +41,9 @@ from rclpy.qos import (
 )
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
-from std_msgs.msg import ColorRGBA, Float64, String
+from std_msgs.msg import Float64, String
 from std_srvs.srv import SetBool, Trigger
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
 NODE_NAME = 'crane_absorber'
 JOINT_NAMES = ('payload_swing', 'absorber_swing', 'hoist')
@@ -73,19 +75,6 @@ PARAMETER_EVENTS = parameter_gate.PARAMETER_EVENTS
 
 SPIN_TIMEOUT = 0.05
 """Longest wait of one ``spin_once``, s: how late a signal may end the spin loop."""
-
-_LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,
-           ERROR: DiagnosticStatus.ERROR}
-
-
-def _point2(p):
-    """Return the Point of a planar marker point (x, z)."""
-    return Point(x=p[0], z=p[1])
-
-
-def _point3(p):
-    """Return the Point of a spatial marker point (x, y, z)."""
-    return Point(x=p[0], y=p[1], z=p[2])
 
 
 class _Every:
@@ -172,7 +161,7 @@ class CraneAbsorberNode(Node):
             self._make_schedules()
         if 'publish.frame_id' in changes:
             self._frame_id = self._resolve_frame_id(changes['publish.frame_id'])
-            self._marker_msgs = None
+            self._markers.frame_id = self._frame_id
             self._templates = None
         if 'publish.crane_frame_id' in changes:
             self._crane_frame_id = self._resolve_frame_id(changes['publish.crane_frame_id'],
@@ -229,7 +218,7 @@ class CraneAbsorberNode(Node):
         self._pubs['description'].publish(String(data=description.urdf(self.sim.settings)))
         self._spatial = self.sim.spatial
         self._templates = None
-        self._marker_msgs = None
+        self._markers = Markers(self._spatial, self._frame_id)
 
     def _make_templates(self):
         """
@@ -470,159 +459,12 @@ class CraneAbsorberNode(Node):
                 publish('payload_axes', pack(sec, nanosec, *tel.payload_axes), stamp_ns)
                 publish('baseline_axes', pack(sec, nanosec, *tel.baseline_axes), stamp_ns)
         if markers:
-            self._publish_cdr('markers', self._markers(sec, nanosec), stamp_ns)
+            self._publish_cdr('markers', self._markers.pack(self.sim.geometry(), sec, nanosec),
+                              stamp_ns)
         if diagnostics:
-            self._publish('diagnostics', self._diagnostics(stamp), stamp_ns)
+            self._publish('diagnostics', diagnostic_array(self, stamp), stamp_ns)
         if self._status_due.due(time.monotonic()):
             self.get_logger().info(self.sim.status_line(self._meter.value))
-
-    def _markers(self, sec, nanosec):
-        """Return the CDR bytes of the MarkerArray: cable, payload, absorber masses, arms."""
-        geometry = self.sim.geometry()
-        links = [p for link in geometry.absorber_links for p in link]
-        shape = (len(geometry.cable), len(geometry.absorber_masses), len(links))
-        if self._marker_msgs is None or self._marker_msgs[0] != shape:
-            self._marker_msgs = shape, self._marker_template(geometry, links)
-        numbers = [sec, nanosec]
-        for p in geometry.cable:
-            numbers.extend(p)
-        numbers += (sec, nanosec)
-        numbers.extend(geometry.payload)
-        if geometry.absorber_masses:
-            numbers += (sec, nanosec)
-            for p in geometry.absorber_masses:
-                numbers.extend(p)
-        if links:
-            numbers += (sec, nanosec)
-            for p in links:
-                numbers.extend(p)
-        return self._marker_msgs[1].pack(*numbers)
-
-    def _marker_template(self, geometry, links):
-        """
-        Return the :class:`.wire.Template` of the markers of ``geometry``'s shape.
-
-        Its numbers: each marker's stamp then its points' coordinates (x, z in the plane; the
-        payload's position for the payload's cube), in the order of the markers.
-        """
-        cable, payload, masses, links_marker = self._new_markers(geometry)
-        dims = 3 if self._spatial else 2
-        codes = []
-
-        def numbers(count):
-            first = len(codes)
-            codes.extend('d' * count)
-            return [wire.sentinel('d', first + i) for i in range(count)]
-
-        def stamp(marker):
-            marker.header.stamp = Time(sec=wire.sentinel('i', len(codes)),
-                                       nanosec=wire.sentinel('I', len(codes) + 1))
-            codes.extend('iI')
-
-        def points(count):
-            values = numbers(dims * count)
-            point = _point3 if self._spatial else _point2
-            return [point(values[i:i + dims]) for i in range(0, len(values), dims)]
-
-        stamp(cable)
-        cable.points = points(len(geometry.cable))
-        stamp(payload)
-        position = payload.pose.position
-        if self._spatial:
-            position.x, position.y, position.z = numbers(3)
-        else:
-            position.x, position.z = numbers(2)
-        array = MarkerArray(markers=[cable, payload])
-        if geometry.absorber_masses:
-            stamp(masses)
-            masses.points = points(len(geometry.absorber_masses))
-            array.markers.append(masses)
-        if links:
-            stamp(links_marker)
-            links_marker.points = points(len(links))
-            array.markers.append(links_marker)
-        return wire.Template(array, ''.join(codes))
-
-    def _new_markers(self, geometry):
-        def marker(marker_id, kind, color, scale):
-            m = Marker(id=marker_id, type=kind, action=Marker.ADD, ns='crane_absorber')
-            m.header.frame_id = self._frame_id
-            m.pose.orientation.w = 1.0
-            m.scale.x = m.scale.y = m.scale.z = scale
-            m.color = ColorRGBA(r=color[0], g=color[1], b=color[2], a=1.0)
-            return m
-
-        return (marker(0, Marker.LINE_STRIP, (0.8, 0.8, 0.8), 0.05),
-                marker(1, Marker.CUBE, (0.95, 0.6, 0.1), 1.2),
-                marker(2, Marker.SPHERE_LIST, (0.2, 0.5, 0.95), 0.4),
-                marker(3, Marker.LINE_LIST, (0.3, 0.3, 0.9), 0.06))
-
-    def _loop_figures(self):
-        s = self.sim.settings
-        pacer = self._pacer
-        achieved = self._meter.value
-        mean = self._work_sum / self._work_ticks if self._work_ticks else 0.0
-        figures = {
-            'time_source': self._time_mode,
-            'real_time_factor': 'as fast as possible' if s['as_fast_as_possible']
-            else f"{s['real_time_factor']:g}",
-            'real_time_factor_achieved': f'{achieved:.4g}',
-            'overruns': str(pacer.overruns),
-            'dropped_time': f'{pacer.dropped_time:.6g}',
-            'clock_jumps_back': str(pacer.clock_jumps),
-            'loop_rate': f"{s['loop_rate']:g}",
-            'ticks': str(self._ticks),
-            'steps_last_tick': str(self._steps_last_tick),
-            'tick_work_mean_ms': f'{mean * 1e3:.4g}',
-            'tick_work_max_ms': f'{self._work_max * 1e3:.4g}',
-            'commands_taken': str(sum(sub.taken for sub in self._subs.values())),
-            'command_inbox': self._subs.mode,
-            'trolley': '{:.6g} m, {:.6g} m/s'.format(self.sim.travel.trolley.position,
-                                                     self.sim.travel.trolley.speed),
-            'bridge': '{:.6g} m, {:.6g} m/s'.format(self.sim.travel.bridge.position,
-                                                    self.sim.travel.bridge.speed),
-            'travel_commands_clamped': str(self.sim.travel_clamped),
-            'travel_timeouts': str(self.sim.travel.timeouts),
-            'commands_coalesced': str(self._commands.coalesced),
-            'retune_queue': str(self._retune_queue()),
-        }
-        self._work_sum = self._work_max = 0.0
-        self._work_ticks = 0
-        fresh = pacer.overruns - self._last_overruns
-        self._last_overruns = pacer.overruns
-        if fresh:
-            figures['level'] = WARN
-            figures['message'] = f'{fresh} overrun(s) since the last report: the loop could ' \
-                                 'not keep up and dropped simulated time'
-        elif not self._afap and not self._external_clock and \
-                achieved < 0.9 * s['real_time_factor']:
-            figures['level'] = WARN
-            wanted = s['real_time_factor']
-            figures['message'] = f'real-time factor {achieved:.3g} below the requested ' \
-                                 f'{wanted:g}'
-        if self._subs.fallback:
-            figures['message'] = '; '.join(
-                m for m in (figures.get('message'), self._subs.fallback) if m)
-            figures['level'] = WARN
-        return figures
-
-    def _retune_queue(self):
-        """Return the grid lengths the background retune worker still has to compute."""
-        worker = self.sim.retune_worker
-        return 0 if worker is None else worker.queued + int(worker.busy)
-
-    def _diagnostics(self, stamp):
-        hardware = self.get_fully_qualified_name()
-        array = DiagnosticArray()
-        array.header.stamp = stamp
-        statuses = self.sim.diagnostics(self._loop_figures())
-        statuses.append(self._recording_status())
-        for name, level, message, values in statuses:
-            array.status.append(DiagnosticStatus(
-                level=_LEVELS[level], name=f'{hardware}: {name}', message=message,
-                hardware_id=hardware,
-                values=[KeyValue(key=k, value=v) for k, v in values]))
-        return array
 
     # -- commands ----------------------------------------------------------------------------
 

@@ -14,7 +14,7 @@ rclpy = pytest.importorskip('rclpy')
 
 from builtin_interfaces.msg import Time  # noqa: E402, I100
 from crane_absorber import cases  # noqa: E402
-from crane_absorber.ros import node as node_module, wire  # noqa: E402
+from crane_absorber.ros import markers, wire  # noqa: E402
 from geometry_msgs.msg import PointStamped, Vector3Stamped  # noqa: E402
 from node_harness import domain  # noqa: E402 (test helper module)
 from rclpy.parameter import Parameter  # noqa: E402
@@ -26,11 +26,11 @@ def markers_as_before(node, stamp, kept):
     """Return the MarkerArray as the node built it before the templates (one object each)."""
     geometry = node.sim.geometry()
     if not kept:
-        kept.extend(node._new_markers(geometry))
+        kept.extend(node._markers.new_markers())
     cable, payload, masses, links = kept
     for m in kept:
         m.header.stamp = stamp
-    point = node_module._point3 if node._spatial else node_module._point2
+    point = markers.point3 if node._spatial else markers.point2
     cable.points = [point(p) for p in geometry.cable]
     position = payload.pose.position
     if node._spatial:
@@ -58,7 +58,7 @@ def test_the_markers_are_the_bytes_of_the_marker_array_built_field_by_field(ros,
         for i in range(6):
             node.sim.run(37)
             sec, nanosec = 1_700_000_000 + i, 123_456_789 * i
-            packed = node._markers(sec, nanosec)
+            packed = node._markers.pack(node.sim.geometry(), sec, nanosec)
             msg = markers_as_before(node, Time(sec=sec, nanosec=nanosec), kept)
             expected = bytearray(serialize_message(msg))
             for j in wire.encode(msg).padding_mask():
