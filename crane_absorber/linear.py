@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import math
 
 from crane_absorber import dynamics
+from crane_absorber import model
+from crane_absorber.errors import ParameterError
 import numpy as np
 import scipy.linalg
 
@@ -114,16 +116,19 @@ class LinearModel:
         return eig[np.argsort(np.abs(eig.imag))]
 
 
-def linearize(two_body, force_direction='horizontal', length=None):
+def linearize(crane, force=None, length=None):
     """
-    Linearise the two-body model about the hanging equilibrium.
+    Linearise a crane about the hanging equilibrium.
 
     Parameters
     ----------
-    two_body : TwoBody
-        The reduced model of the crane.
-    force_direction : {'horizontal', 'follower'}
-        Both give the same B; kept so that the choice is explicit.
+    crane : Crane, (Crane, SideForce) or TwoBody
+        The crane (reduced here), the pair the ``*_from_groups`` constructors and
+        :func:`crane_absorber.cases.from_fields` return, or the reduced model itself
+        (:meth:`~crane_absorber.model.Crane.reduce`).
+    force : SideForce or {'horizontal', 'follower'}, optional
+        The side force, or only its direction (the two give the same B; kept so that the
+        choice is explicit); default: the pair's force, else 'horizontal'.
     length : float, optional
         Cable length, m (defaults to the model's).
 
@@ -131,9 +136,16 @@ def linearize(two_body, force_direction='horizontal', length=None):
     -------
     LinearModel
 
+    Raises
+    ------
+    ParameterError
+        ``crane`` is none of the three forms, or ``force`` neither a SideForce nor a
+        direction.
+
     """
+    two_body, direction = _linear_input(crane, force)
     base = dynamics.make_params(two_body, length=length)
-    base = base._replace(follower=1.0 if force_direction == 'follower' else 0.0)
+    base = base._replace(follower=1.0 if direction == 'follower' else 0.0)
     m = dynamics.mass_matrix((0.0, 0.0, 0.0, 0.0), base)
 
     def forces(state, p):
@@ -158,7 +170,29 @@ def linearize(two_body, force_direction='horizontal', length=None):
     return LinearModel(m, damping, stiffness, b, two_body.has_body2, two_body.payload_on_body2)
 
 
+_FORMS = ('a Crane, a (Crane, SideForce) pair (what the *_from_groups constructors return) '
+          'or a TwoBody (Crane.reduce())')
+
+
+def _linear_input(crane, force):
+    """Return ``(TwoBody, direction)`` of :func:`linearize`'s inputs (ParameterError)."""
+    if isinstance(crane, model.TwoBody):
+        two_body = crane
+    else:
+        crane, force = model.crane_and_force(crane, force, forms=_FORMS)
+        two_body = crane.reduce()
+    if force is None:
+        return two_body, 'horizontal'
+    if isinstance(force, model.SideForce):
+        return two_body, force.direction
+    if isinstance(force, str) and force in model.FORCE_DIRECTIONS:
+        return two_body, force
+    allowed = 'a SideForce or a direction: ' + ' or '.join(map(repr, model.FORCE_DIRECTIONS))
+    if not isinstance(force, str):
+        allowed += f', not {model.described(force)}'
+    raise ParameterError('force', force, allowed)
+
+
 def linearize_crane(crane, force=None, length=None):
-    """:func:`linearize` for a :class:`~crane_absorber.model.Crane`."""
-    direction = force.direction if force is not None else 'horizontal'
-    return linearize(crane.reduce(), direction, length)
+    """:func:`linearize` (its older name, kept for callers)."""
+    return linearize(crane, force, length)

@@ -574,6 +574,42 @@ class Crane:
         return out
 
 
+CRANE_FORMS = 'a Crane or a (Crane, SideForce) pair (what the *_from_groups constructors return)'
+"""What the API's functions of a crane accept, in words (the refusal's text)."""
+
+
+def described(value):
+    """Return the type of ``value`` in words for a refusal: 'a tuple of 3 items', 'a float'."""
+    if isinstance(value, tuple):
+        return f'a tuple of {len(value)} items'
+    return f'a {type(value).__name__}'
+
+
+def crane_and_force(value, force=None, name='crane', forms=CRANE_FORMS):
+    """
+    Return ``(crane, force)`` from a :class:`Crane` or a ``(Crane, SideForce)`` pair.
+
+    The pair's force is returned when ``force`` is None. Anything else is refused with what
+    it is and what is allowed (a ``(crane, force, notes)`` triple of
+    :func:`crane_absorber.tuning.physical.from_physical` with the cure: unpack it).
+
+    Raises
+    ------
+    ParameterError
+        ``value`` is neither form.
+
+    """
+    if isinstance(value, Crane):
+        return value, force
+    if (isinstance(value, tuple) and len(value) == 2 and isinstance(value[0], Crane)
+            and isinstance(value[1], SideForce)):
+        return value[0], value[1] if force is None else force
+    hint = ''
+    if isinstance(value, tuple) and len(value) == 3 and isinstance(value[0], Crane):
+        hint = ' (from_physical returns (crane, force, notes): pass its first two)'
+    raise ParameterError(name, value, f'{forms}, not {described(value)}{hint}')
+
+
 # --------------------------------------------------------------------------------------------
 # The paper's nondimensional constructors
 
