@@ -24,7 +24,7 @@ from crane_absorber.tuning.minimax import local_failure, minimax_step, positive_
 from crane_absorber.tuning.results import make_tuning, Tuning
 from crane_absorber.tuning.rules import den_hartog_d2, den_hartog_start, quadratic_roots
 from crane_absorber.tuning.spectrum import (
-    design_band, design_force, payload_output, payload_peak, Spectrum)
+    design_band, design_force, payload_output, payload_peak, Spectrum, tuning_input)
 
 import numpy as np
 import scipy.optimize
@@ -311,8 +311,9 @@ def hinf_optimum(crane, band=None, *, force=None, start=None):
 
     Parameters
     ----------
-    crane : Crane
-        Case II ('below') or Case III ('tri_pendulum').
+    crane : Crane or (Crane, SideForce)
+        Case II ('below') or Case III ('tri_pendulum'); a pair as
+        :func:`~crane_absorber.tuning.spectrum.tuning_input` takes it.
     band : (float, float), optional
         rad/s; default :data:`~crane_absorber.tuning.spectrum.DEFAULT_BAND` times Omega.
     force : float or SideForce, optional
@@ -336,6 +337,7 @@ def hinf_optimum(crane, band=None, *, force=None, start=None):
         Invalid band, force or start.
 
     """
+    crane, force = tuning_input(crane, force)
     band = design_band(crane, band)
     amplitude = design_force(crane, force)
     if start is not None:

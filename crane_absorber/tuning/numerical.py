@@ -12,7 +12,8 @@ from crane_absorber.errors import check_positive
 from crane_absorber.tuning.geometry import (
     from_search, geometry_bounds, mover, reference_frequency, to_search, tuned_field)
 from crane_absorber.tuning.results import make_tuning
-from crane_absorber.tuning.spectrum import design_force, payload_output, Spectrum
+from crane_absorber.tuning.spectrum import (
+    design_force, payload_output, Spectrum, tuning_input)
 
 import numpy as np
 import scipy.optimize
@@ -29,8 +30,9 @@ def numerical_optimum(crane, frequency, *, band=None, force=None, hold='c2'):
 
     Parameters
     ----------
-    crane : Crane
-        Case II ('below') or Case III ('tri_pendulum').
+    crane : Crane or (Crane, SideForce)
+        Case II ('below') or Case III ('tri_pendulum'); a pair as
+        :func:`~crane_absorber.tuning.spectrum.tuning_input` takes it.
     frequency : float
         Forcing frequency, rad/s.
     band, force : see :func:`~crane_absorber.tuning.spectrum.performance` (for the
@@ -44,6 +46,7 @@ def numerical_optimum(crane, frequency, *, band=None, force=None, hold='c2'):
         ``objective`` is the payload amplitude at ``frequency`` and the design force, rad.
 
     """
+    crane, force = tuning_input(crane, force)
     frequency = check_positive('frequency', frequency)
     name, _ = tuned_field(crane)
     moved = mover(crane, hold)

@@ -10,7 +10,7 @@ import math
 
 from crane_absorber import model
 from crane_absorber.tuning.geometry import coupling, tuned_field
-from crane_absorber.tuning.spectrum import design_band, Performance, performance
+from crane_absorber.tuning.spectrum import design_band, Performance, performance, tuning_input
 
 
 @dataclass(frozen=True)
@@ -94,4 +94,5 @@ def make_tuning(rule, crane, roots, band, force, objective=math.nan, search='',
 
 def evaluate(crane, *, band=None, force=None, rule='given'):
     """Return the crane as it is, as a :class:`Tuning` (rule ``rule``), to compare with tunings."""
+    crane, force = tuning_input(crane, force)
     return make_tuning(rule, crane, (), design_band(crane, band), force)

@@ -16,7 +16,7 @@ from crane_absorber.tuning import hinf
 from crane_absorber.tuning.geometry import coupling, tuned_field
 from crane_absorber.tuning.results import Tuning
 from crane_absorber.tuning.rules import rule_geometry
-from crane_absorber.tuning.spectrum import design_band, performance
+from crane_absorber.tuning.spectrum import design_band, performance, tuning_input
 
 import numpy as np
 
@@ -90,9 +90,9 @@ def retune(crane, mode, cable_length=None, *, band=None, start=None):
 
     Parameters
     ----------
-    crane : Crane
+    crane : Crane or (Crane, SideForce)
         Case II ('below': the absorber length L2 changes) or Case III ('tri_pendulum': the
-        arm mass h1 moves along its arm, h2 is kept).
+        arm mass h1 moves along its arm, h2 is kept); of a pair only the crane is used.
     mode : {'den_hartog', 'optimal', 'paper_den_hartog'}
         'den_hartog': corrected rule, geometry and damping, closed form (microseconds).
         'optimal': :func:`~crane_absorber.tuning.hinf.hinf_optimum` over ``band``: the
@@ -122,6 +122,7 @@ def retune(crane, mode, cable_length=None, *, band=None, start=None):
         Invalid mode or length.
 
     """
+    crane, _ = tuning_input(crane)
     check_choice('mode', mode, RETUNE_MODES)
     if cable_length is not None:
         crane = crane.with_payload(cable_length=cable_length)
@@ -177,6 +178,7 @@ def schedule(crane, mode, lengths, *, force=None):
         NaN (and ``feasible`` False) where the mode has no solution.
 
     """
+    crane, force = tuning_input(crane, force)
     check_choice('mode', mode, RETUNE_MODES)
     lengths = [check_positive('lengths', v) for v in np.atleast_1d(lengths)]
     rows, cranes = [], []

@@ -69,7 +69,8 @@ from crane_absorber.errors import (
 from crane_absorber.tuning.geometry import (
     coupling, DAMPING_SPAN, damping_unit, GAMMA_BRANCH_END, geometry_bounds, mover, tuned_field)
 from crane_absorber.tuning.results import make_tuning
-from crane_absorber.tuning.spectrum import DEFAULT_BAND, design_band, payload_peak
+from crane_absorber.tuning.spectrum import (
+    DEFAULT_BAND, design_band, payload_peak, tuning_input)
 
 PAPER_SECTION5 = {'mu': 0.05, 'eta': 10.0, 'd1': 0.05, 'f1': 0.002}
 """The paper's Case III design point of section 5 (Figs 11-13), rates in units of Omega1."""
@@ -305,8 +306,9 @@ def den_hartog_tuning(crane, rule='corrected', *, band=None, force=None, hold='c
 
     Parameters
     ----------
-    crane : Crane
-        Case II ('below') or Case III ('tri_pendulum').
+    crane : Crane or (Crane, SideForce)
+        Case II ('below') or Case III ('tri_pendulum'); a pair as
+        :func:`~crane_absorber.tuning.spectrum.tuning_input` takes it.
     rule : {'corrected', 'paper'}
         'corrected' sets the geometry (b = 1 - eps) and the damping (:func:`den_hartog_d2`);
         'paper' sets only the geometry (Eq 27, raw mu) and keeps the damping.
@@ -326,6 +328,7 @@ def den_hartog_tuning(crane, rule='corrected', *, band=None, force=None, hold='c
         Another absorber kind, or no real root at this cable length.
 
     """
+    crane, force = tuning_input(crane, force)
     check_choice('rule', rule, RULES)
     moved = mover(crane, hold)
     value, roots, damping = rule_geometry(crane, rule)
@@ -354,6 +357,7 @@ def critical_damping(crane, band=None, *, force=None):
         The band does not hold two peaks at light damping, or still two at heavy damping.
 
     """
+    crane, force = tuning_input(crane, force)
     band = design_band(crane, band)
     tuned_field(crane)
     unit = damping_unit(crane)

@@ -306,6 +306,25 @@ def design_band(crane, band):
     return (low, high)
 
 
+def tuning_input(crane, force=None):
+    """
+    Return ``(crane, force)`` of a tuning function's inputs: a Crane or a (Crane, SideForce) pair.
+
+    The pair's force is the design force when ``force`` is None and its amplitude is above
+    zero (the group constructors' default ``lam = 0`` leaves the default design force).
+
+    Raises
+    ------
+    ParameterError
+        Neither form (:func:`crane_absorber.model.crane_and_force`).
+
+    """
+    crane, given = model.crane_and_force(crane)
+    if force is None and given is not None and given.amplitude > 0.0:
+        force = given
+    return crane, force
+
+
 def design_force(crane, force):
     """
     Return the side-force amplitude, N, of ``force`` (a number or a SideForce).
@@ -324,8 +343,9 @@ def performance(crane, band=None, force=None):
 
     Parameters
     ----------
-    crane : Crane
-        Any kind (the payload alone gives zero absorber amplitudes).
+    crane : Crane or (Crane, SideForce)
+        Any kind (the payload alone gives zero absorber amplitudes); a pair as
+        :func:`tuning_input` takes it.
     band : (float, float), optional
         rad/s; default :data:`DEFAULT_BAND` times Omega = sqrt(g / payload distance).
     force : float or SideForce, optional
@@ -336,6 +356,7 @@ def performance(crane, band=None, force=None):
     Performance
 
     """
+    crane, force = tuning_input(crane, force)
     band = design_band(crane, band)
     amplitude = design_force(crane, force)
     spec, w0 = spectrum_of(crane)
