@@ -7,7 +7,10 @@ the earlier value), a parameters file whose node key does not match the node. ``
 the same arguments first -- ``-p NAME:=VALUE`` and ``--params-file PATH`` after ``--ros-args``,
 in order, after the ``--config`` file -- with rcl's rules for values and node keys, and stops
 the start on every override that would not apply (:func:`check`), naming the parameter, the
-value and where it came from (:class:`Override`).
+value and where it came from (:class:`Override`). A ``ros2 param dump`` of the node applies as
+it is: its read-only views of the node's state (``tuning.active.*``, :func:`is_view`) are
+skipped and rclpy's own parameters (``use_sim_time``, ``start_type_description_service``)
+accepted.
 
 ROS-free apart from the ROS argument syntax: no rclpy import.
 """
@@ -31,12 +34,24 @@ PATH_LIMIT = 4 * ECHO_LIMIT
 RCL_PARAMETERS = {'use_sim_time': bool, 'start_type_description_service': bool}
 """Parameters that rclpy declares on every node, with their types."""
 
+READ_ONLY_VIEWS = ('tuning.active.',)
+"""Prefixes of the read-only parameters that show the node's state (``tuning.active.*``).
+
+The node sets them itself: a ``ros2 param dump`` of the node carries them, and a start from
+that dump skips them (the node logs one INFO line naming them) instead of refusing it."""
+
 _VALUE_OPTIONS = ('-r', '--remap', '-p', '--param', '--params-file', '--log-level',
                   '--log-file-name', '-e', '--enclave', '--log-config-file')
 _TRUE = ('Y', 'y', 'yes', 'Yes', 'YES', 'true', 'True', 'TRUE', 'on', 'On', 'ON')
 _FALSE = ('N', 'n', 'no', 'No', 'NO', 'false', 'False', 'FALSE', 'off', 'Off', 'OFF')
 _ROS_TYPE = {bool: 'BOOL', int: 'INTEGER', float: 'DOUBLE', str: 'STRING'}
-_EXPECTED = {float: 'DOUBLE, e.g. 5.0 not 5', bool: 'BOOL', str: 'STRING'}
+_EXPECTED = {float: 'DOUBLE, e.g. 5.0 not 5', bool: 'BOOL', str: 'STRING',
+             int: 'INTEGER, e.g. 8765 not 8765.0'}
+
+
+def is_view(name):
+    """Return True if ``name`` is a read-only view of the node's state (``tuning.active.*``)."""
+    return str(name).startswith(READ_ONLY_VIEWS)
 
 
 def shown_path(path):
@@ -312,6 +327,11 @@ def collect(config_path, config_params, ros_argv):
     return overrides, arguments
 
 
+def views(names):
+    """Return, sorted, those of the given names that :func:`is_view` takes for read-only views."""
+    return sorted(name for name in names if is_view(name))
+
+
 def kind_of(overrides):
     """Return the absorber kind the overrides start (the default when none is given)."""
     given = overrides.get('absorber.kind')
@@ -334,7 +354,8 @@ def check(overrides):
 
     An override applies when its name is a parameter of the node for the absorber kind it
     starts (or one rclpy declares, like ``use_sim_time``) and its value has the parameter's
-    type and lies in its range.
+    type and lies in its range. A read-only view of the node's state (``tuning.active.*``,
+    :func:`is_view`: in a ``ros2 param dump`` of the node) is skipped, whatever its value.
 
     Parameters
     ----------
@@ -348,6 +369,8 @@ def check(overrides):
     kind = kind_of(overrides)
     known = {s.name: s for s in table.settings_for_kind(kind)}
     for name, override in overrides.items():
+        if is_view(name):
+            continue
         if name in RCL_PARAMETERS:
             wanted = RCL_PARAMETERS[name]
             if type(override.value) is not wanted:
@@ -394,6 +417,6 @@ def _check_one(spec, override):
         raise OverrideError(f'parameter {spec.name}: {exc}; from {override.source}') from None
 
 
-__all__ = ['OverrideError', 'Override', 'RCL_PARAMETERS', 'check', 'collect',
-           'from_config_only', 'kind_of', 'node_key_matches', 'parse_param_argument',
-           'parse_ros_arguments', 'read_params_file', 'ros_type']
+__all__ = ['OverrideError', 'Override', 'RCL_PARAMETERS', 'READ_ONLY_VIEWS', 'check', 'collect',
+           'from_config_only', 'is_view', 'kind_of', 'node_key_matches', 'parse_param_argument',
+           'parse_ros_arguments', 'read_params_file', 'ros_type', 'views']

@@ -3,7 +3,9 @@ Start-up checks and read-only views of the node's parameters.
 
 * :func:`check_undeclared`: an override given to the node (``-p``, a parameters file, the
   ``parameter_overrides`` of the constructor) for a name the node does not declare is an
-  error, not silently dropped as rclpy does.
+  error, not silently dropped as rclpy does. An override of a read-only view
+  (``tuning.active.*``, as a ``ros2 param dump`` of the node has them) is skipped with one
+  INFO line naming them (:func:`skip_views`).
 * :class:`ActiveTuning`: read-only ``tuning.active.<field>`` parameters with the absorber
   fields in use now (a retune mode moves them away from the ``absorber.<field>`` values the
   user set), refreshed twice a second from a steady-clock timer.
@@ -15,6 +17,7 @@ import time
 
 from crane_absorber import cases
 from crane_absorber.errors import ConfigError, cut, shown
+from crane_absorber.ros import overrides as start_overrides
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
@@ -44,7 +47,8 @@ def check_undeclared(node):
     """
     overrides = getattr(node, '_parameter_overrides', {}) or {}
     unknown = sorted(name for name in overrides
-                     if not node.has_parameter(name) and name not in RCLPY_DECLARED)
+                     if not node.has_parameter(name) and name not in RCLPY_DECLARED
+                     and not start_overrides.is_view(name))
     if unknown:
         name = unknown[0]
         kind = node.get_parameter('absorber.kind').value
@@ -53,6 +57,31 @@ def check_undeclared(node):
             f'given {shown(overrides[name].value)}' +
             (f' (and {len(unknown) - 1} more: {", ".join(cut(n) for n in unknown[1:6])})'
              if len(unknown) > 1 else ''))
+
+
+def skip_views(node):
+    """
+    Log one INFO line naming the overrides of read-only views the node skips; return them.
+
+    A ``ros2 param dump`` of the node has its ``tuning.active.*`` values: a start from the dump
+    (``--params-file``, ``--config``) hands them over, and the node, which sets them itself
+    from the simulation (:class:`ActiveTuning` ignores the overrides), skips them.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node.
+
+    """
+    overrides = getattr(node, '_parameter_overrides', {}) or {}
+    skipped = start_overrides.views(overrides)
+    if skipped:
+        shown_names = ', '.join(cut(name) for name in skipped[:10])
+        more = f' and {len(skipped) - 10} more' if len(skipped) > 10 else ''
+        node.get_logger().info(
+            f'skipped {len(skipped)} read-only value{"s" if len(skipped) > 1 else ""} given at '
+            f'start-up (the node sets them itself): {shown_names}{more}')
+    return skipped
 
 
 def _set_read_only(node, parameters, descriptors):
@@ -91,7 +120,7 @@ class ActiveTuning:
         values = self._values()
         for field, value in values.items():
             name = ACTIVE_PREFIX + field
-            node.declare_parameter(name, value, self._descriptors[name])
+            node.declare_parameter(name, value, self._descriptors[name], ignore_override=True)
         self._last = values
         self.timer = None
         if self.fields:
@@ -172,6 +201,7 @@ def attach(node):
     """
     helpers = {'active': ActiveTuning(node)}
     check_undeclared(node)
+    skip_views(node)
     if node.get_parameter('use_sim_time').value:
         def publish():
             stamp, stamp_ns = node._stamp()
@@ -180,4 +210,5 @@ def attach(node):
     return helpers
 
 
-__all__ = ['ACTIVE_PREFIX', 'ActiveTuning', 'ClockWatch', 'attach', 'check_undeclared']
+__all__ = ['ACTIVE_PREFIX', 'ActiveTuning', 'ClockWatch', 'attach', 'check_undeclared',
+           'skip_views']

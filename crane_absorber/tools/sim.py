@@ -15,7 +15,9 @@ config file, in their order. The config files are keyed ``/**`` (``/**: ros__par
 passed with ``--params-file`` they apply in any namespace too. Every override must apply: a name
 the node does not have (a typo, a parameter of another absorber kind), a value of the wrong
 type or out of range, a parameters file without a section for the node stop the start with
-``ERROR: parameter NAME: ...`` naming where the value came from.
+``ERROR: parameter NAME: ...`` naming where the value came from. A ``ros2 param dump`` of the
+node starts it again, as ``--config`` or ``--params-file``: its read-only ``tuning.active.*``
+values are skipped (one INFO line names them), rclpy's own parameters are accepted.
 
 Exit status: 0 after SIGINT, SIGTERM or SIGHUP (any recording finished; further signals during
 the shutdown are ignored), 1 for an invalid configuration (the message names the parameter) or
@@ -83,7 +85,10 @@ def load_config(path):
     Return the parameters of a config file, checked for known names; a dict.
 
     The file is read as ``--params-file`` files are (:func:`overrides.read_params_file`: rcl's
-    typing of values and its matching of node keys), for the node ``/crane_absorber``.
+    typing of values and its matching of node keys), for the node ``/crane_absorber``. A
+    ``ros2 param dump`` of the node is a config too: rclpy's own parameters
+    (``use_sim_time``, ``start_type_description_service``) are accepted and its read-only
+    views (``tuning.active.*``) handed to the node, which skips them with one INFO line.
     """
     try:
         params = overrides.read_params_file(str(path), '/crane_absorber')
@@ -94,12 +99,18 @@ def load_config(path):
         raise ConfigFileError(f'config {overrides.shown_path(path)}: absorber.kind = '
                               f'{shown(kind)} is not allowed: expected one of '
                               f'{", ".join(cases.KINDS)}')
-    known = {s.name for s in live_settings.settings_for_kind(kind)} | {'use_sim_time'}
+    known = _start_names(kind, params)
     unknown = sorted(set(params) - known)
     if unknown:
         raise ConfigFileError(f'config {overrides.shown_path(path)}: unknown parameter(s) for '
                               f'absorber.kind {kind!r}: {_names(unknown)}')
     return params
+
+
+def _start_names(kind, params):
+    """Return the names a start of ``kind`` takes: its settings, rclpy's, the views given."""
+    return ({s.name for s in live_settings.settings_for_kind(kind)} |
+            set(overrides.RCL_PARAMETERS) | set(overrides.views(params)))
 
 
 def write_params_file(params, directory=None):
@@ -176,7 +187,7 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
     from crane_absorber.ros.node import CraneAbsorberNode, spin
 
     kind = overrides.kind_of(given)
-    names = {s.name for s in live_settings.settings_for_kind(kind)} | {'use_sim_time'}
+    names = _start_names(kind, params)
     params_file = write_params_file({k: v for k, v in params.items() if k in names})
     interrupts = _defer_interrupt()
     try:
@@ -250,8 +261,8 @@ def _checked_overrides(path, params, ros_argv):
     given, arguments = overrides.collect(path, params, ros_argv)
     kind = overrides.kind_of(given)
     if kind in cases.KINDS:
-        names = {s.name for s in live_settings.settings_for_kind(kind)}
-        for name in overrides.from_config_only(given, path) - names - {'use_sim_time'}:
+        names = _start_names(kind, given)
+        for name in overrides.from_config_only(given, path) - names:
             del given[name]
     overrides.check(given)
     _check_periods(given, kind)
