@@ -28,6 +28,8 @@ BUILTIN_EXCEPTIONS = frozenset(
     if inspect.isclass(value) and issubclass(value, BaseException))
 
 ALLOWED_RAISES = {
+    ('__init__.py', '__getattr__', 'AttributeError'):
+        "the package's lazy names (PEP 562): hasattr and from-imports of submodules need it",
     ('bags/writer.py', '_DurableFile.write', 'OSError'):
         'the private file of BagWriter: the writer turns its OSError into BagWriteError',
     ('cluster.py', '_within', 'TimeoutError'):
