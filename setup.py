@@ -59,6 +59,7 @@ def data_files():
         ('share/' + PACKAGE_NAME + '/config', 'config/*.yaml'),
         ('share/' + PACKAGE_NAME + '/layouts', 'docs/layouts/*'),
         ('share/' + PACKAGE_NAME + '/launch', 'launch/*.launch.py'),
+        ('share/' + PACKAGE_NAME + '/rviz', 'rviz/*.rviz'),
         ('share/' + PACKAGE_NAME + '/bags/sample', 'bags/sample/*'),
     ]
     for destination, pattern in optional:
