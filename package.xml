@@ -27,9 +27,17 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numba</exec_depend>
-  <exec_depend>python3-mcap-pip</exec_depend>
-  <exec_depend>python3-dask</exec_depend>
-  <exec_depend>python3-distributed</exec_depend>
+  <!-- The pip key of the rosdep database that installs mcap-ros2-support and, with it, mcap. -->
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- Dask, for the cluster options of the study commands, is optional and has no rosdep key:
+       sudo apt install python3-dask python3-distributed, or pip install dask distributed. -->
+
+  <!-- launch/sim.launch.py: the node, robot_state_publisher, RViz and the Foxglove bridge. -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>
+  <exec_depend>rviz2</exec_depend>
+  <exec_depend>foxglove_bridge</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

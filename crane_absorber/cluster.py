@@ -65,6 +65,19 @@ QUIET_LOGGERS = ('distributed', 'tornado')
 while a :class:`DaskExecutor` is open: a failure of the cluster is the study's one error
 (:class:`~crane_absorber.errors.ClusterError`), not also Dask's log lines and tracebacks."""
 
+DASK_INSTALL = ('sudo apt install python3-dask python3-distributed (Ubuntu 24.04), or '
+                'pip install dask distributed')
+"""How to install Dask, an optional dependency (no rosdep key): what --workers and --scheduler
+say when it is missing. The cluster tests run with the versions of .ci/requirements.txt and,
+in .ci/compat, with Ubuntu 24.04's (2023.12.1)."""
+
+
+def missing_dask(option, exc):
+    """Return the :class:`ClusterError` of ``option`` (--workers, --scheduler) without Dask."""
+    return ClusterError(f'{option} needs dask and distributed, which are not installed '
+                        f'({cut(exc)}): install them with {DASK_INSTALL}')
+
+
 LOCAL_WORKER_ENV = {kernels.ENV_THREADS: '1'}
 """Environment of the workers of a local cluster: the batch kernel on one thread (a worker
 has one thread; without it each worker's kernel would start a thread per core)."""
@@ -365,7 +378,7 @@ class DaskExecutor:
             import dask
             from distributed import Client, LocalCluster
         except ImportError as exc:
-            raise ClusterError(f'--workers needs dask and distributed: {exc}') from None
+            raise missing_dask('--workers', exc) from None
         try:
             with dask.config.set(config):   # the scheduler, nannies and workers take it
                 cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
@@ -397,7 +410,7 @@ class DaskExecutor:
         try:
             from distributed import Client
         except ImportError as exc:
-            raise ClusterError(f'--scheduler needs dask and distributed: {exc}') from None
+            raise missing_dask('--scheduler', exc) from None
         with _quiet_loggers():
             try:
                 _handshake(address, timeout)
@@ -645,6 +658,6 @@ class DaskExecutor:
         return False
 
 
-__all__ = ['AHEAD_PER_THREAD', 'CONNECT_TIMEOUT', 'CONNECT_TIMEOUT_VARIABLE', 'DaskExecutor',
-           'IN_FLIGHT_PER_THREAD', 'LOCAL_CLUSTER_CONFIG', 'LOCAL_WORKER_ENV', 'QUIET_LOGGERS',
-           'WORKERS_TIMEOUT', 'WORKERS_TIMEOUT_VARIABLE']
+__all__ = ['AHEAD_PER_THREAD', 'CONNECT_TIMEOUT', 'CONNECT_TIMEOUT_VARIABLE', 'DASK_INSTALL',
+           'DaskExecutor', 'IN_FLIGHT_PER_THREAD', 'LOCAL_CLUSTER_CONFIG', 'LOCAL_WORKER_ENV',
+           'QUIET_LOGGERS', 'WORKERS_TIMEOUT', 'WORKERS_TIMEOUT_VARIABLE', 'missing_dask']

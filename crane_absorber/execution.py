@@ -63,39 +63,9 @@ SCHEDULER_VARIABLE = 'DASK_SCHEDULER_ADDRESS'
 """Environment variable read for the scheduler address when ``--scheduler`` is not given."""
 
 CLUSTER_HELP = """\
-where it runs: in this process by default (nothing started; the compiled kernel on every
-core, CRANE_ABSORBER_THREADS to change). --workers N starts a local Dask cluster of N
-worker processes (one thread each, each running the kernel on one thread; 2 uses both
-cores of a 2-core machine; its start-up took 1.1-5.8 s here). --scheduler tcp://HOST:PORT
-(or $DASK_SCHEDULER_ADDRESS) runs on an existing cluster:
-
-    dask scheduler --host 10.0.0.5 --port 8786 --no-dashboard       # one machine
-    CRANE_ABSORBER_THREADS=1 dask worker tcp://10.0.0.5:8786 --nworkers 2 --nthreads 1 \\
-        --no-dashboard              # on each node: a worker a core, the kernel on 1 thread
-
-The workers need the same crane_absorber (and numpy/scipy) installed: --scheduler waits up
-to 30 s for a first worker, then refuses workers without crane_absorber or with other code
-(a digest of its source, also sent back with every chunk's result) and warns of other
-numpy/scipy/numba. Every wait on a cluster is bounded, and ends the study with one ERROR
-line (exit status 1): on the scheduler 10 s ($CRANE_ABSORBER_CONNECT_TIMEOUT) to reach it,
-as long again for its Dask handshake (what listens there may be something else), and for
-each of its answers during the study; on the workers 30 s ($CRANE_ABSORBER_WORKERS_TIMEOUT)
-for a first one, for their answers to the checks, with no worker at all, or with no
-heartbeat from a worker that holds one of the study's chunks (a hung worker; a chunk that
-merely runs long has no time limit). Dask's own log lines are silenced meanwhile. What
-travels to them is one chunk at a time: for a map its builder, the two axes and the
-settings (each chunk builds its own points on the worker), for the other studies the
-parameter arrays of its realisations or curves, a few hundred kB at most, and its result
-back. A map's results come back in chunk order and its CSV is written as they arrive: no
-whole map is held. The result is the same bit for bit whatever the chunk size and wherever
-it runs. Chunk size: large enough that the few ms of client and scheduler CPU a chunk costs
-are small against its own time (a round trip with data took 7-13 ms on a local cluster,
-bench/bench_distributed.py), small enough that there are several chunks per worker thread
-(for balance and for the progress bar); a 200 x 200 map on 2 local workers ran fastest in
-chunks of 2500-5000 points (0.15-0.3 s each).
-Ctrl-C cancels the chunks on the cluster; a worker lost mid-study is replaced by Dask
-re-running its chunks."""
-"""The ``--help`` text of the execution options, appended to every study command's."""
+Cluster use: --workers N or --scheduler ADDR (they need dask and distributed, an optional
+install); see docs/cluster.md: setting up a cluster, the checks and time limits, chunk sizes."""
+"""The two lines that end every study command's ``--help``: where cluster use is described."""
 
 
 @dataclass(frozen=True)

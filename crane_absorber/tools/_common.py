@@ -30,13 +30,16 @@ import contextlib
 from dataclasses import dataclass, field
 import math
 import sys
+import textwrap
 
-from crane_absorber import execution, model
+from crane_absorber import cluster, execution, model
 from crane_absorber.cases import DESIGN_FORCE_FRACTION, from_groups, GROUPS
 from crane_absorber.cases import kind_of, KINDS, PHYSICAL_ALLOWED, SCALE, TITLES
 from crane_absorber.errors import check_band, check_finite, check_positive_int
 from crane_absorber.errors import check_choice, check_positive, check_range
-from crane_absorber.errors import InputError, ParameterError, shown, StudyError
+from crane_absorber.errors import check_non_negative, InputError, ParameterError, shown
+from crane_absorber.errors import StudyError
+from crane_absorber.tools import _args
 from crane_absorber.tools._outputs import clean, CsvStream, make_directory  # noqa: F401
 from crane_absorber.tools._outputs import MANIFEST, output_paths, OutputPaths  # noqa: F401
 from crane_absorber.tools._outputs import print_json, record_outputs, write_csv  # noqa: F401
@@ -71,16 +74,19 @@ GROUP_DEFAULTS = {
 """Default groups per kind (Case III: the paper's section 5; gamma from the corrected rule)."""
 
 
+_FINITE = _args.number(check_finite)
+_POSITIVE_INT = _args.number(check_positive_int)
+_PERIODS = _args.number(check_non_negative, note='forcing periods')
+
+
 def finite_float(text):
     """
     Return the argparse value ``text`` as a finite float.
 
-    A thin argparse wrapper of :func:`crane_absorber.errors.check_finite`.
+    A thin argparse wrapper of :func:`crane_absorber.errors.check_finite`
+    (:func:`crane_absorber.tools._args.number`: the one wording of a refused value).
     """
-    try:
-        return check_finite('value', text)
-    except ParameterError:
-        raise argparse.ArgumentTypeError(f'{shown(text)} is not a finite number') from None
+    return _FINITE(text)
 
 
 def positive_int(text):
@@ -89,10 +95,7 @@ def positive_int(text):
 
     A thin argparse wrapper of :func:`crane_absorber.errors.check_positive_int`.
     """
-    try:
-        return check_positive_int('value', int(text))
-    except ValueError:      # a ParameterError is a ValueError too
-        raise argparse.ArgumentTypeError(f'{shown(text)} is not an integer >= 1') from None
+    return _POSITIVE_INT(text)
 
 
 TIME_LIMIT_S = 3600.0
@@ -183,10 +186,7 @@ def point_count(text):
 
 def periods(text):
     """Return the argparse value ``text`` as a number of periods >= 0."""
-    value = finite_float(text)
-    if not value >= 0.0:
-        raise argparse.ArgumentTypeError(f'{shown(text)} is not a number of periods >= 0')
-    return value
+    return _PERIODS(text)
 
 
 def case_type(kinds=KINDS):
@@ -239,10 +239,7 @@ def option_name(dest):
 
 def new_parser(name, doc):
     """Return the argparse parser of command ``name``, its help the module docstring ``doc``."""
-    doc = doc.strip()
-    return argparse.ArgumentParser(prog=name, description=doc.split('\n\n')[0],
-                                   epilog=doc.split('\n\n', 1)[1],
-                                   formatter_class=argparse.RawDescriptionHelpFormatter)
+    return _args.parser(name, doc)
 
 
 def parse_command_args(parser, argv):
@@ -372,7 +369,10 @@ def add_execution_options(parser, chunk_default=None, chunk_unit=None):
     ``chunk_default`` None: the study's own default (all in one chunk here, small chunks on
     a cluster). Appends :data:`CLUSTER_HELP` to the parser's epilog.
     """
-    g = parser.add_argument_group('where the study runs (default: in this process)')
+    g = parser.add_argument_group(
+        'where the study runs (default: in this process)',
+        textwrap.fill('both cluster options need dask and distributed, an optional install: '
+                      + cluster.DASK_INSTALL, 88))
     g.add_argument('--workers', type=positive_int, metavar='N',
                    help='start a local Dask cluster of N worker processes and run on it')
     g.add_argument('--scheduler', metavar='ADDRESS',
