@@ -11,6 +11,7 @@ The same file serves both install paths:
 
 from glob import glob
 import os
+import xml.etree.ElementTree as ElementTree
 
 from setuptools import find_packages
 from setuptools import setup
@@ -33,6 +34,11 @@ TOOL_NAMES = [
 ]
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def manifest_version():
+    """Return package.xml's <version>: the package's version, kept in that one place."""
+    return ElementTree.parse(os.path.join(HERE, 'package.xml')).getroot().findtext('version')
 
 
 def existing_tools():
@@ -74,7 +80,7 @@ ENTRY = {'sim': 'run'}
 
 setup(
     name=PACKAGE_NAME,
-    version='0.1.0',
+    version=manifest_version(),
     packages=find_packages(where=HERE, exclude=['test', 'test.*']),
     data_files=data_files(),
     install_requires=['setuptools'],

@@ -118,18 +118,14 @@ def test_every_tool_module_is_registered():
 
 
 def test_versions_agree():
+    # package.xml holds the version; setup.py and __version__ read it (test/test_version.py).
     manifest = ElementTree.parse(str(REPO / 'package.xml')).getroot()
     assert manifest.findtext('name') == PACKAGE
     setup_call = next(
         node for node in ast.walk(_setup_py_tree())
         if isinstance(node, ast.Call) and getattr(node.func, 'id', None) == 'setup')
     keywords = {kw.arg: kw.value for kw in setup_call.keywords}
-    setup_version = ast.literal_eval(keywords['version'])
-    init_text = (REPO / PACKAGE / '__init__.py').read_text()
-    init_version = next(
-        ast.literal_eval(node.value) for node in ast.parse(init_text).body
-        if isinstance(node, ast.Assign) and getattr(node.targets[0], 'id', '') == '__version__')
-    assert setup_version == manifest.findtext('version') == init_version
+    assert ast.unparse(keywords['version']) == 'manifest_version()'
 
 
 def test_at_least_one_tool_exists():
