@@ -73,6 +73,9 @@
       status_period: 5.0              # s, console status line (0: off)
       frame_id: ''                    # '' gives <namespace>/suspension
       crane_frame_id: ''              # '' gives <namespace>/crane (suspension/position)
+    foxglove:
+      port: 0                         # Foxglove WebSocket server (needs foxglove-sdk); 0: off
+      host: 127.0.0.1                 # 0.0.0.0: every interface
     record:
       enabled: false                  # true: record a bag from the start
       directory: ''                   # '' gives ./bags

@@ -40,8 +40,9 @@ class Setting:
     """
     One setting of the live simulation (a ROS parameter of the node).
 
-    ``default`` fixes the type (:attr:`value_type`: float, bool or str). Numbers must lie
-    in the closed range [``low``, ``high``]; strings with ``choices`` must be one of them.
+    ``default`` fixes the type (:attr:`value_type`: float, int, bool or str). Numbers must
+    lie in the closed range [``low``, ``high``] (an int setting takes integers only); strings
+    with ``choices`` must be one of them.
     ``read_only`` settings are fixed at start-up. ``kinds``: the absorber kinds that have the
     setting (None: all).
     """
@@ -58,7 +59,7 @@ class Setting:
 
     @property
     def value_type(self):
-        """Return the Python type of the value: float, bool or str."""
+        """Return the Python type of the value: float, int, bool or str."""
         return type(self.default)
 
     def allowed(self):
@@ -69,6 +70,8 @@ class Setting:
             return 'one of ' + ', '.join(repr(c) for c in self.choices)
         if self.value_type is str:
             return 'a string'
+        if self.value_type is int:
+            return f'an integer in [{self.low}, {self.high}]'
         return f'a finite number in [{self.low:g}, {self.high:g}]' + (
             f' {self.unit}' if self.unit else '')
 
@@ -241,6 +244,14 @@ SETTINGS = (
     _s('publish.crane_frame_id', '', '',
        'Frame of suspension/position, fixed to the crane where the suspension point starts; '
        "'' gives '<namespace>/crane' ('crane' in the root namespace)."),
+    # -- live view in the Foxglove app -------------------------------------------------------
+    _s('foxglove.port', 0, '',
+       'TCP port of the Foxglove WebSocket server: the crane in 3-D, telemetry, parameters and '
+       'commands in the Foxglove app (docs/ros_interface.md, Foxglove). 0: off. Needs the '
+       'optional foxglove-sdk.', 0, 65535, read_only=True),
+    _s('foxglove.host', '127.0.0.1', '',
+       "Address the Foxglove server listens on; '0.0.0.0' for every interface (whoever "
+       'reaches it can drive the crane).', read_only=True),
     # -- recording ---------------------------------------------------------------------------
     _s('record.enabled', False, '',
        'Record every published topic and every received command into a bag; the record '
@@ -291,6 +302,11 @@ def check_value(name, value):
                                               f'characters (got {len(value)})')
         if spec.choices is not None:
             errors.check_choice(name, value, spec.choices)
+        return value
+    if spec.value_type is int:
+        if isinstance(value, bool) or not isinstance(value, int) or \
+                not spec.low <= value <= spec.high:
+            raise ParameterError(name, value, spec.allowed())
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(name, value, spec.allowed())

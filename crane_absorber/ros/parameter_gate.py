@@ -15,7 +15,7 @@ simulation applies them at the next sub-step boundary, changing only what they t
 from crane_absorber.errors import ConfigError, ModelError, shown
 from crane_absorber.live import settings as table
 from rcl_interfaces.msg import (
-    FloatingPointRange, ParameterDescriptor, ParameterEvent, SetParametersResult,
+    FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterEvent, SetParametersResult,
 )
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.parameter import Parameter
@@ -24,8 +24,9 @@ PARAMETER_EVENTS = '/parameter_events'
 """The topic on which rclpy publishes every parameter change of the node (recorded too)."""
 
 _ROS_TYPES = {float: Parameter.Type.DOUBLE, bool: Parameter.Type.BOOL,
-              str: Parameter.Type.STRING}
-_ROS_TYPE_NAMES = {float: 'DOUBLE, e.g. 5.0 not 5', bool: 'BOOL', str: 'STRING'}
+              str: Parameter.Type.STRING, int: Parameter.Type.INTEGER}
+_ROS_TYPE_NAMES = {float: 'DOUBLE, e.g. 5.0 not 5', bool: 'BOOL', str: 'STRING',
+                   int: 'INTEGER, e.g. 8765 not 8765.0'}
 
 
 def descriptor(spec):
@@ -37,6 +38,8 @@ def descriptor(spec):
     if spec.value_type is float:
         result.floating_point_range = [
             FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    elif spec.value_type is int:
+        result.integer_range = [IntegerRange(from_value=spec.low, to_value=spec.high, step=1)]
     return result
 
 
