@@ -50,8 +50,6 @@ ALLOWED_RAISES = {
         "the commands' own tables (private module): a bug, never an input",
     ('tools/_outputs.py', 'CsvStream.write', 'ValueError'):
         "the commands' own tables (private module): a bug, never an input",
-    ('tools/sim.py', '_defer_interrupt.handler', 'KeyboardInterrupt'):
-        'a second Ctrl-C forces the exit while the node is being built',
 }
 """``(file under crane_absorber/, function, builtin) -> why``: the only builtin raises."""
 

@@ -37,6 +37,7 @@ from crane_absorber.errors import ConfigError, ConfigFileError, cut, ParameterEr
 from crane_absorber.live import settings as live_settings
 from crane_absorber.ros import overrides
 from crane_absorber.tools import _exits
+from crane_absorber.tools import _start_signals
 import yaml
 
 
@@ -126,30 +127,46 @@ def write_params_file(params, directory=None):
     return path
 
 
-def _defer_interrupt():
+def _stopped_line(start, err):
+    """Print the one line of a start that a signal (or a shut-down ROS) stopped."""
+    line = (_start_signals.start_line(start.received[0]) if start.received
+            else '[crane_absorber] ROS shut down during start-up: stopped')
+    print(line, file=err, flush=True)
+
+
+KERNEL_COMPILE_S = 5
+"""About how long the first run's compilation of the live kernels takes, s (order of)."""
+
+
+def _warm_kernels(kind, given, err):
     """
-    Let SIGINT end the node like SIGTERM does, between callbacks, without a traceback.
+    Compile or load the live stepper's kernels now, before ROS starts (a signal ends it).
 
-    In force from before ``rclpy.init`` until :func:`crane_absorber.ros.node.spin` takes the
-    signals over (:mod:`crane_absorber.ros.signals`), i.e. while the node is being built.
-
-    rclpy's signal handler (installed by ``rclpy.init``) shuts ROS down and then calls the
-    previous handler; Python's default one would raise KeyboardInterrupt inside whatever
-    callback is running. This one notes the first (the spin loop then ends on it, and on the
-    shutdown) and raises KeyboardInterrupt on a second SIGINT, to force the exit. Returns the
-    list of the SIGINTs it took, which :func:`crane_absorber.ros.node.spin` reads: one that
-    came while the spin loop was taking the signals over from rclpy reached this handler
-    alone and would otherwise be lost.
+    When numba's cache does not hold them yet (:func:`crane_absorber.kernels.cached`: the
+    first run on a machine, a new numba) one line says that this is the first run's
+    compilation and about how long it takes; loading them is quiet.
     """
-    interrupts = []
+    from crane_absorber import kernels, rhs
 
-    def handler(signum, frame):
-        interrupts.append(signum)
-        if len(interrupts) > 1:
-            raise KeyboardInterrupt
+    if not kernels.available():
+        return
+    spatial = given.get('model.spatial')
+    if spatial is not None and spatial.value:
+        from crane_absorber.spatial import kernels as spatial_kernels
 
-    signal.signal(signal.SIGINT, handler)
-    return interrupts
+        parts = ((spatial_kernels.crane_source(), 'spatial'),
+                 (spatial_kernels.pendulum_source(), 'pendulum'))
+        warm = (spatial_kernels.crane_stepper, spatial_kernels.pendulum_stepper)
+    else:
+        parts = ((kernels.stepper_source(rhs.STILL), 'stepper'),
+                 (kernels.stepper_source(), 'stepper'))
+        warm = (lambda: kernels.warm_stepper(rhs.STILL), kernels.warm_stepper)
+    if not all(kernels.cached(source, tag) for source, tag in parts):
+        print(f'[crane_absorber] compiling the simulation kernels: the first run on this '
+              f'machine does this once, about {KERNEL_COMPILE_S} s (numba cache in '
+              f'{kernels.ENV_CACHE}, default ~/.cache/crane_absorber)', file=err, flush=True)
+    for function in warm:
+        function()
 
 
 def build_parser():
@@ -179,8 +196,13 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
     except ConfigError as exc:
         print(f'ERROR: {exc}', file=err)
         return 1
+    start = _start_signals.current()
+    if start is None:           # main() called in a process of its own (a test, a bench)
+        start = _start_signals.StartSignals(immediate=False).install()
+    _warm_kernels(overrides.kind_of(given), given, err)
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
     from crane_absorber.ros import callback_reports
@@ -189,15 +211,21 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
     kind = overrides.kind_of(given)
     names = _start_names(kind, params)
     params_file = write_params_file({k: v for k, v in params.items() if k in names})
-    interrupts = _defer_interrupt()
+    start.paths.add(params_file)
+    recording = given.get('record.enabled')
+    if recording is not None and recording.value:
+        start.defer()           # the node opens a bag: a signal ends it as a shutdown does
     try:
+        # No rclpy signal handlers: they would shut ROS down under the node being built; the
+        # start's handlers, then the spin loop's (ros/signals.py), end the process.
         rclpy.init(args=['sim', '--ros-args', '--params-file', params_file, '--']
-                   + list(ros_argv))
+                   + list(ros_argv), signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:    # rclpy's RCLError: arguments that rcl cannot parse
         print(f'ERROR: invalid ROS arguments: {cut(str(exc).splitlines()[0], 300)}', file=err)
         return 2
     finally:
         os.unlink(params_file)
+        start.paths.discard(params_file)
     node = None
     try:
         try:
@@ -211,8 +239,8 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
         # An exception in a callback is the package's to report (spin, tools._exits): rclpy's
         # FATAL line and traceback of it go to DEBUG.
         callback_reports.quiet(node)
-        if interrupts or not rclpy.ok():      # Ctrl-C while the node was being built
-            print('[crane_absorber] interrupted during start-up', file=err, flush=True)
+        if start.requested or not rclpy.ok():      # a signal while the node was being built
+            _stopped_line(start, err)
             return 0
         node.get_logger().info(_start_line(path, arguments, given))
         if executor == 'events':
@@ -221,16 +249,19 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
         else:
             spinner = SingleThreadedExecutor()
         spinner.add_node(node)
-        spin(node, spinner, pending=interrupts)
+        stop = spin(node, spinner, pending=start.received)
+        signals = stop.received or stop.pending
+        if signals:
+            print(f'[crane_absorber] {signal.Signals(signals[0]).name}: stopping', file=err,
+                  flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
-        # A SIGINT while the node is being built: rclpy's handler shut ROS down, so what the
-        # construction does next (a publisher, a timer) fails on the invalid context. That is
-        # the asked-for end, not an error; anything else is.
-        if not (interrupts or not rclpy.ok()):
+        # ROS shut down under the node being built (by another owner of the context): that
+        # is an end, not an error; anything else is.
+        if not (start.requested or not rclpy.ok()):
             raise
-        print('[crane_absorber] interrupted during start-up', file=err, flush=True)
+        _stopped_line(start, err)
     finally:
         if node is not None:
             node.destroy_node()
@@ -371,6 +402,8 @@ def run(argv=None):
     and C's output buffers and exits with ``main``'s status, without that teardown: about
     0.06 s from the signal to the exit (bench/bench_sim_exit.py).
     """
+    if _start_signals.current() is None:    # crane_absorber.tools installs them first
+        _start_signals.install()
     status = main(argv)
     leave(0 if status is None else int(status))
 

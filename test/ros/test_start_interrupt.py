@@ -1,17 +1,23 @@
 """
-Ctrl-C while the node is being built ends the sim cleanly (domain 34, localhost only).
+SIGINT and SIGTERM at any instant of the sim's start end it cleanly (domain 34, localhost only).
 
-rclpy's SIGINT handler shuts ROS down at once; what the node's construction does next (a
-publisher, a timer) then fails on the invalid context. The sim must take that for the end
-the user asked for: status 0, no traceback and no "internal error". (A log line the node
-writes after the shutdown still makes rcl print that it could not publish it to /rosout.)
+From the moment the start's handlers are in place (``crane_absorber/tools/__init__.py``, before
+the heavy imports; seen from outside in ``/proc/<pid>/status``: SIGTERM caught) through the
+imports, the kernels' compilation (a cold kernel cache), ROS's start, the node's construction
+and the first ticks: status 0, exactly one line naming the signal, no traceback, no rcl
+complaint about /rosout. A start that records (``record.enabled``) builds the node to the end
+and finishes the bag.
 """
 
 import os
 from pathlib import Path
+import queue
+import shutil
 import signal
 import subprocess
 import sys
+import threading
+import time
 
 import domains  # test helper module
 import pytest
@@ -23,8 +29,8 @@ DOMAIN = 34
 HANG_LIMIT = 120.0           # s: a hang only; every wait ends on its condition
 
 
-def _env():
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domains.shifted(DOMAIN)),
+def _env(**extra):
+    env = dict(os.environ, **extra, ROS_DOMAIN_ID=str(domains.shifted(DOMAIN)),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     env['PYTHONPATH'] = os.pathsep.join(p for p in (str(REPO), env.get('PYTHONPATH', '')) if p)
     return env
@@ -52,3 +58,142 @@ def test_sigint_while_the_node_is_built_exits_0_without_a_traceback(after_lines)
     assert process.returncode == 0, text[-3000:]
     for sign in ('Traceback', 'internal error', 'RCLError', 'FATAL'):
         assert sign not in text, text[-3000:]
+
+
+MODULE = [sys.executable, '-m', 'crane_absorber.tools.sim']
+BAD_SIGNS = ('Traceback', 'internal error', 'RCLError', 'FATAL', 'Failed to publish',
+             'KeyboardInterrupt')
+
+
+def _default_signals():
+    """Return the command prefix that starts the child with SIGINT and SIGTERM at default."""
+    env = shutil.which('env')
+    if env and subprocess.run([env, '--default-signal=INT,TERM', 'true']).returncode == 0:
+        return [env, '--default-signal=INT,TERM']
+    return []   # a background job's ignored SIGINT stays ignored until the handlers replace it
+
+
+def _caught(pid):
+    """Return the signal numbers ``pid`` catches (its SigCgt), or None once it has ended."""
+    try:
+        with open(f'/proc/{pid}/status') as stream:
+            for line in stream:
+                if line.startswith('SigCgt:'):
+                    mask = int(line.split()[1], 16)
+                    return {n for n in range(1, 65) if mask >> (n - 1) & 1}
+    except OSError:
+        return None
+    return set()
+
+
+class Child:
+    """The sim in a process of its own, its output read by a thread, line by line."""
+
+    def __init__(self, args=(), **env):
+        self.process = subprocess.Popen(
+            _default_signals() + MODULE + list(args), env=_env(**env),
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.lines = []
+        self._queue = queue.Queue()
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self):
+        for line in self.process.stdout:
+            self._queue.put(line)
+        self._queue.put(None)
+
+    def wait_line(self, text):
+        """Wait for a line holding ``text`` (every line kept); False if the output ended."""
+        deadline = time.monotonic() + HANG_LIMIT
+        while time.monotonic() < deadline:
+            try:
+                line = self._queue.get(timeout=1.0)
+            except queue.Empty:
+                continue
+            if line is None:
+                return False
+            self.lines.append(line)
+            if text in line:
+                return True
+        return False
+
+    def wait_handlers(self):
+        """Wait until the start's handlers are in place: SIGTERM caught (Python never does)."""
+        deadline = time.monotonic() + HANG_LIMIT
+        while time.monotonic() < deadline:
+            caught = _caught(self.process.pid)
+            if caught is None or signal.SIGTERM in caught:
+                return caught is not None
+            time.sleep(0.002)
+        return False
+
+    def end(self, signum):
+        """Send ``signum``; return (status, output) once the process ended."""
+        self.process.send_signal(signum)
+        try:
+            status = self.process.wait(timeout=HANG_LIMIT)
+        finally:
+            if self.process.poll() is None:
+                self.process.kill()
+                self.process.wait()
+        self._reader.join(timeout=HANG_LIMIT)
+        while True:
+            try:
+                line = self._queue.get_nowait()
+            except queue.Empty:
+                break
+            if line is not None:
+                self.lines.append(line)
+        return status, ''.join(self.lines)
+
+
+def _check_end(status, text, signum):
+    name = signal.Signals(signum).name
+    assert status == 0, text[-3000:]
+    about = [line for line in text.splitlines() if name in line]
+    assert len(about) == 1 and 'stop' in about[0], text[-3000:]
+    for sign in BAD_SIGNS:
+        assert sign not in text, text[-3000:]
+
+
+INSTANTS = [0.0, 0.05, 0.2, 0.5, 1.0, 2.0]
+"""Delays after the handlers are in place, s: imports, config, kernels, ROS, node, ticks."""
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+@pytest.mark.parametrize('delay', INSTANTS)
+def test_a_signal_at_an_instant_of_the_start_ends_it_with_status_0_and_one_line(signum, delay):
+    child = Child()
+    assert child.wait_handlers(), 'the sim ended before its handlers were in place'
+    time.sleep(delay)
+    _check_end(*child.end(signum), signum)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+@pytest.mark.parametrize('moment', ['compiling', 'simulating', 'running'])
+def test_a_signal_at_a_stage_of_the_start_ends_it_with_status_0_and_one_line(
+        signum, moment, tmp_path):
+    # A cold kernel cache: the start says it compiles, and the signal comes then.
+    child = Child(CRANE_ABSORBER_CACHE=str(tmp_path / 'cache'))
+    if moment == 'running':
+        assert child.wait_line('config '), ''.join(child.lines)   # the last line before spin
+        time.sleep(1.0)             # ticks at 100 Hz
+    else:
+        assert child.wait_line(moment), ''.join(child.lines)
+    status, text = child.end(signum)
+    _check_end(status, text, signum)
+    if moment == 'compiling':
+        assert 'simulating' not in text, text       # it did not go on to build the node
+
+
+def test_a_signal_while_a_recording_start_is_built_finishes_the_bag(tmp_path):
+    # The node opened its bag while it was being built: the start defers the signal, builds
+    # the node to the end and ends it as a shutdown does.
+    child = Child(['--ros-args', '-p', 'record.enabled:=true',
+                   '-p', f'record.directory:={tmp_path}'])
+    assert child.wait_line('recording into'), ''.join(child.lines)
+    status, text = child.end(signal.SIGINT)
+    _check_end(status, text, signal.SIGINT)
+    bags = [p for p in tmp_path.iterdir() if p.is_dir()]
+    assert len(bags) == 1 and (bags[0] / 'metadata.yaml').is_file(), text
