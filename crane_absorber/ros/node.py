@@ -22,6 +22,7 @@ from crane_absorber.live.engine import LiveSim
 from crane_absorber.live.pacing import Pacer, RateMeter
 from crane_absorber.live.rig import ERROR
 from crane_absorber.ros import commands
+from crane_absorber.ros import foxglove_live
 from crane_absorber.ros import inbox
 from crane_absorber.ros import parameter_gate
 from crane_absorber.ros import parameters
@@ -150,6 +151,7 @@ class CraneAbsorberNode(Node):
             f"simulating {self.sim.kind} absorber, cable {values['payload.cable_length']} m, "
             f"loop {values['loop_rate']} Hz, step {self.sim.step} s, "
             f'time source: {self._time_mode}')
+        self._foxglove = foxglove_live.start(self)     # None: foxglove.port 0, or no SDK
 
     # -- parameters --------------------------------------------------------------------------
 
@@ -333,6 +335,9 @@ class CraneAbsorberNode(Node):
         start = time.perf_counter()
         sim = self.sim
         self._subs.take()
+        foxglove = self._foxglove
+        if foxglove is not None:
+            foxglove.take()        # client commands: into the same callbacks
         if self._commands:
             self._apply_commands()
         now = self._loop_now()
@@ -348,6 +353,8 @@ class CraneAbsorberNode(Node):
             if recorder is not None and recorder.state == 'error':
                 self._recording_failed(recorder)
             self._publish_due(now)
+            if foxglove is not None:
+                foxglove.publish(now)
             if sim.events or sim.changed_by_sim or self._worker_events:
                 self._drain_sim()
         except Exception:
@@ -698,6 +705,9 @@ class CraneAbsorberNode(Node):
     def destroy_node(self):
         """Finish any recording (a complete bag), stop the retune worker, destroy the node."""
         self._stop_recording()
+        foxglove, self._foxglove = getattr(self, '_foxglove', None), None
+        if foxglove is not None:
+            foxglove.stop()
         sim = getattr(self, 'sim', None)     # None when the start failed before it existed
         if sim is not None:
             sim.close()

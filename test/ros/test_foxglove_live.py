@@ -1,0 +1,355 @@
+"""
+Live Foxglove (crane_absorber/ros/foxglove_live.py): a Foxglove WebSocket client against the node.
+
+The client speaks the Foxglove WebSocket protocol itself (subprotocol ``foxglove.sdk.v1``,
+over the ``websockets`` package): serverInfo and advertise in, subscribe, binary messageData
+frames, getParameters / setParameters, a client advertise and binary clientMessageData out.
+The scene and the transforms are protobuf: a few lines below read the fields used.
+Domains 56 and 57 (test/domains.py).
+"""
+
+import json
+import math
+import socket
+import struct
+import sys
+import threading
+
+from crane_absorber.ros import foxglove_live
+from geometry_msgs.msg import Twist
+from node_harness import domain
+import pytest
+from std_msgs.msg import Float64
+
+try:
+    import foxglove  # noqa: F401 - only whether it imports
+    HAVE_SDK = True
+except ImportError:
+    HAVE_SDK = False
+try:
+    from websockets.sync.client import connect
+    HAVE_WEBSOCKETS = True
+except ImportError:
+    HAVE_WEBSOCKETS = False
+
+needs_server = pytest.mark.skipif(
+    not (HAVE_SDK and HAVE_WEBSOCKETS),
+    reason=f'needs the optional {foxglove_live.SDK_PIN} and websockets (.ci/requirements.txt)')
+
+WAIT = 30.0           # guards against hangs only: every wait ends on its condition
+
+
+def free_port():
+    """Return a TCP port free on 127.0.0.1 now."""
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+# --- protobuf, as far as the scene and the transforms need it ----------------------------------
+
+def _varint(buf, i):
+    shift = result = 0
+    while True:
+        byte = buf[i]
+        i += 1
+        result |= (byte & 0x7f) << shift
+        if not byte & 0x80:
+            return result, i
+        shift += 7
+
+
+def pb_fields(buf):
+    """Return {field number: [values]} of a protobuf message (doubles, varints, bytes)."""
+    out, i = {}, 0
+    while i < len(buf):
+        key, i = _varint(buf, i)
+        number, wire = key >> 3, key & 7
+        if wire == 0:
+            value, i = _varint(buf, i)
+        elif wire == 1:
+            value = struct.unpack_from('<d', buf, i)[0]
+            i += 8
+        elif wire == 2:
+            size, i = _varint(buf, i)
+            value = bytes(buf[i:i + size])
+            i += size
+        elif wire == 5:
+            value = struct.unpack_from('<f', buf, i)[0]
+            i += 4
+        else:
+            raise AssertionError(f'wire type {wire}')
+        out.setdefault(number, []).append(value)
+    return out
+
+
+def pb_vector(buf):
+    """Return (x, y, z) of a foxglove.Vector3 or Point3 (zeros are not on the wire)."""
+    f = pb_fields(buf)
+    return tuple(f.get(n, [0.0])[0] for n in (1, 2, 3))
+
+
+def transforms(payload):
+    """Return {child frame: (parent, translation)} of a foxglove.FrameTransforms."""
+    out = {}
+    for item in pb_fields(payload).get(1, []):
+        f = pb_fields(item)
+        out[f[3][0].decode()] = (f[2][0].decode(), pb_vector(f.get(4, [b''])[0]))
+    return out
+
+
+def entities(payload):
+    """Return {id: fields} of the entities of a foxglove.SceneUpdate."""
+    return {pb_fields(e)[3][0].decode(): pb_fields(e) for e in pb_fields(payload).get(2, [])}
+
+
+# --- the client ---------------------------------------------------------------------------------
+
+class Client:
+    """A Foxglove WebSocket protocol client; a thread files what the server sends."""
+
+    def __init__(self, port):
+        options = {'subprotocols': ['foxglove.sdk.v1'], 'max_size': None, 'open_timeout': WAIT}
+        try:
+            self.ws = connect(f'ws://127.0.0.1:{port}', legacy=True, **options)
+        except TypeError:         # websockets before 16 has no legacy flag (and needs none)
+            self.ws = connect(f'ws://127.0.0.1:{port}', **options)
+        self.texts = []
+        self.data = []            # (subscription id, log time, payload)
+        self.subscriptions = {}   # id -> topic
+        self._thread = threading.Thread(target=self._read, daemon=True)
+        self._thread.start()
+
+    def _read(self):
+        try:
+            for message in self.ws:
+                if isinstance(message, str):
+                    self.texts.append(json.loads(message))
+                elif message[0] == 1:
+                    sub, stamp = struct.unpack_from('<IQ', message, 1)
+                    self.data.append((sub, stamp, message[13:]))
+        except Exception:         # noqa: BLE001 - the connection closed
+            pass
+
+    def ops(self, op):
+        return [m for m in list(self.texts) if m['op'] == op]
+
+    def channels(self):
+        return {c['topic']: c for m in self.ops('advertise') for c in m['channels']}
+
+    def send(self, **message):
+        self.ws.send(json.dumps(message))
+
+    def subscribe(self, *topics):
+        channels = self.channels()
+        subscriptions = []
+        for topic in topics:
+            sub = len(self.subscriptions) + 1
+            self.subscriptions[sub] = topic
+            subscriptions.append({'id': sub, 'channelId': channels[topic]['id']})
+        self.send(op='subscribe', subscriptions=subscriptions)
+
+    def messages(self, topic):
+        return [p for sub, _, p in list(self.data) if self.subscriptions.get(sub) == topic]
+
+    def json_messages(self, topic):
+        return [json.loads(p) for p in self.messages(topic)]
+
+    def answer(self, request_id):
+        found = [m for m in self.ops('parameterValues') if m.get('id') == request_id]
+        return {p['name']: p.get('value') for p in found[0]['parameters']} if found else None
+
+    def publish(self, channel_id, payload):
+        self.ws.send(b'\x01' + struct.pack('<I', channel_id) + payload)
+
+    def close(self):
+        self.ws.close()
+        self._thread.join(WAIT)
+
+
+# --- without a server ----------------------------------------------------------------------------
+
+class _Logger:
+    def __init__(self):
+        self.lines = []
+
+    def error(self, text):
+        self.lines.append(('ERROR', text))
+
+    def info(self, text):
+        self.lines.append(('INFO', text))
+
+
+class _Sim:
+    def __init__(self, port):
+        self.settings = {'foxglove.port': port, 'foxglove.host': '127.0.0.1'}
+
+
+class _Node:
+    def __init__(self, port):
+        self.sim = _Sim(port)
+        self.logger = _Logger()
+
+    def get_logger(self):
+        return self.logger
+
+
+def test_port_zero_serves_nothing():
+    node = _Node(0)
+    assert foxglove_live.start(node) is None
+    assert node.logger.lines == []
+
+
+def test_without_the_sdk_one_error_line_says_what_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, 'foxglove', None)     # import foxglove: ImportError
+    node = _Node(8765)
+    assert foxglove_live.start(node) is None
+    (level, text), = node.logger.lines
+    assert level == 'ERROR'
+    assert 'foxglove.port = 8765' in text and 'pip install foxglove-sdk==0.30.3' in text
+
+
+@pytest.mark.parametrize('direction', [(0.0, 0.0, -1.0), (0.3, 0.0, -0.95), (-0.2, 0.4, -0.89),
+                                       (0.5, -0.5, -0.7)])
+def test_the_payload_frame_points_down_the_cable(direction):
+    top = (1.0, 2.0, 3.0)
+    x, y, z, w = foxglove_live.cable_rotation(top, tuple(t + 2.0 * d
+                                                         for t, d in zip(top, direction)))
+    assert math.isclose(x * x + y * y + z * z + w * w, 1.0, rel_tol=1e-12)
+    # the rotated -z axis: -(third column of the rotation matrix)
+    down = (-2.0 * (x * z + w * y), -2.0 * (y * z - w * x), -(1.0 - 2.0 * (x * x + y * y)))
+    norm = math.sqrt(sum(d * d for d in direction))
+    for got, want in zip(down, direction):
+        assert got == pytest.approx(want / norm, abs=1e-12)
+
+
+def test_client_json_fills_the_topics_message_or_is_refused_by_field():
+    msg = foxglove_live.fill_message(Twist(), {'linear': {'x': 1, 'y': -0.5}}, 'cmd')
+    assert (msg.linear.x, msg.linear.y, msg.angular.z) == (1.0, -0.5, 0.0)
+    assert foxglove_live.fill_message(Float64(), {'data': 23}, 'hoist_length').data == 23.0
+    for values, where in (({'dat': 1.0}, 'hoist_length.dat'),
+                          ({'data': True}, 'hoist_length.data'),
+                          ({'data': '1'}, 'hoist_length.data'), ([1.0], 'hoist_length')):
+        with pytest.raises(foxglove_live.ParameterError, match=where.replace('.', r'\.')):
+            foxglove_live.fill_message(Float64(), values, 'hoist_length')
+
+
+# --- the node's server ---------------------------------------------------------------------------
+
+@needs_server
+@domain(56)
+def test_a_foxglove_client_sees_sets_and_drives_the_crane(ros):
+    port = free_port()
+    node = ros.start(**{'foxglove.port': port, 'real_time_factor': 5.0})
+    client = Client(port)
+    try:
+        assert ros.spin_until(lambda: len(client.channels()) == 5, WAIT)
+        info, = client.ops('serverInfo')
+        assert {'clientPublish', 'parameters'} <= set(info['capabilities'])
+        assert set(client.channels()) == {'/scene', '/tf', '/telemetry', '/swing_amplitude',
+                                          '/status'}
+        client.subscribe('/scene', '/tf', '/telemetry', '/swing_amplitude')
+        assert ros.spin_until(lambda: all(len(client.messages(t)) >= 2 for t in (
+            '/scene', '/tf', '/telemetry', '/swing_amplitude')), WAIT)
+
+        # the scene: the crane's parts in the URDF's frames, the payload a cable length down
+        seen = {}
+        for payload in client.messages('/scene'):
+            seen.update(entities(payload))
+        assert {'girder', 'trolley', 'cable', 'payload'} <= set(seen)
+        assert seen['cable'][2][0] == b'suspension' and 11 in seen['cable'] and 9 in seen['cable']
+        tree = transforms(client.messages('/tf')[-1])
+        assert tree['bridge_carriage'][0] == 'crane'
+        assert tree['suspension'][0] == 'bridge_carriage'
+        parent, (x, y, z) = tree['payload']
+        assert parent == 'suspension' and z == pytest.approx(-20.0, abs=0.05)
+        assert client.json_messages('/telemetry')[0]['cable_length'] == 20.0
+
+        # parameters: read; set through the node's checks; a refused one stays, with a reason
+        client.send(op='getParameters', parameterNames=['hoist.max_speed', 'foxglove.port'],
+                    id='get')
+        assert ros.spin_until(lambda: client.answer('get') is not None, WAIT)
+        assert client.answer('get') == {'hoist.max_speed': 0.5, 'foxglove.port': port}
+        client.send(op='setParameters', id='fast',
+                    parameters=[{'name': 'hoist.max_speed', 'value': 1.0, 'type': 'float64'}])
+        assert ros.spin_until(lambda: client.answer('fast') is not None, WAIT)
+        assert client.answer('fast') == {'hoist.max_speed': 1.0}
+        assert node.get_parameter('hoist.max_speed').value == 1.0
+        for request, name, value, reason in (
+                ('far', 'hoist.target_length', 400.0, 'within the hoist limits'),
+                ('port', 'foxglove.port', 1, 'read-only')):
+            client.send(op='setParameters', id=request,
+                        parameters=[{'name': name, 'value': value}])
+            assert ros.spin_until(lambda: client.answer(request) is not None, WAIT)
+            kept = node.get_parameter(name).value
+            assert client.answer(request) == {name: kept} and kept != value
+            assert any(reason in m['message'] for m in client.ops('status')), reason
+
+        # a hoist command published by the client changes the cable length
+        client.send(op='advertise', channels=[
+            {'id': 1, 'topic': 'hoist_length', 'encoding': 'json',
+             'schemaName': 'std_msgs/msg/Float64'},
+            {'id': 2, 'topic': '/bogus', 'encoding': 'json',
+             'schemaName': 'std_msgs/msg/Float64'}])
+        assert ros.spin_until(lambda: len(node._foxglove._inbox.channels) == 2, WAIT)
+        client.publish(1, b'{"data": 23.0}')
+        assert ros.spin_until(
+            lambda: client.json_messages('/telemetry')[-1]['cable_length'] > 21.0, WAIT)
+        assert node.get_parameter('hoist.target_length').value == 23.0
+
+        # malformed, oversized, unknown: rejected and counted; the loop goes on
+        ticks, before = node._ticks, dict(node.sim.rejected)
+        reasons = node.sim.last_reasons
+
+        def counted(source):
+            return node.sim.rejected.get(source, 0) - before.get(source, 0)
+
+        for n, (channel, payload, source, reason) in enumerate((
+                (1, b'{"data": ' + b'9' * 100_000 + b'}', 'foxglove hoist_length',
+                 'client message of 100010 bytes, longer than any valid command'),
+                (1, b'not json', 'foxglove hoist_length', 'is not JSON (Expecting value'),
+                (1, b'{"data": 21.0, "x": 1}', 'foxglove hoist_length',
+                 'hoist_length.x = 1 is not allowed: expected a field of std_msgs/msg/Float64'),
+                (2, b'{"data": 30.0}', 'foxglove', "'/bogus' (14 bytes): not a command topic"))):
+            client.publish(channel, payload)
+            assert ros.spin_until(lambda: reason in reasons.get(source, ''), WAIT), reason
+        assert counted('foxglove hoist_length') == 3 and counted('foxglove') == 1
+        assert ros.spin_until(lambda: node._ticks > ticks + 20, WAIT)
+        assert node.get_parameter('hoist.target_length').value == 23.0
+    finally:
+        client.close()
+
+
+@needs_server
+@domain(57)
+def test_a_client_drives_the_trolley_and_the_tuning_in_a_namespace(ros):
+    port = free_port()
+    node = ros.start(namespace='crane1', **{'foxglove.port': port, 'model.spatial': True,
+                                            'travel.command_timeout': 0.0})
+    client = Client(port)
+    try:
+        assert ros.spin_until(lambda: '/crane1/tf' in client.channels(), WAIT)
+        client.subscribe('/crane1/tf', '/crane1/status')
+        client.send(op='advertise', channels=[
+            {'id': 5, 'topic': '/crane1/suspension/cmd_vel', 'encoding': 'json',
+             'schemaName': 'geometry_msgs/msg/Twist'},
+            {'id': 6, 'topic': 'tuning/mode', 'encoding': 'json',
+             'schemaName': 'std_msgs/msg/String'}])
+        assert ros.spin_until(lambda: len(node._foxglove._inbox.channels) == 2, WAIT)
+        client.publish(5, b'{"linear": {"x": 0.5, "y": -0.3}}')
+        client.publish(6, b'{"data": "optimal"}')
+        assert ros.spin_until(lambda: node.get_parameter('tuning.mode').value == 'optimal', WAIT)
+
+        def travelled():
+            messages = client.messages('/crane1/tf')
+            if not messages:
+                return False
+            tree = transforms(messages[-1])
+            return tree['crane1/suspension'][1][0] > 0.1 and \
+                tree['crane1/bridge_carriage'][1][1] < -0.05
+
+        assert ros.spin_until(travelled, WAIT)
+        assert ros.spin_until(lambda: any(m['tuning_mode'] == 'optimal'
+                                          for m in client.json_messages('/crane1/status')), WAIT)
+    finally:
+        client.close()
