@@ -10,7 +10,7 @@ parameter changes (``/parameter_events``: time, name, old value where the bag kn
 
 Usage::
 
-    analyze bags/sample                          # table on stdout
+    analyze sample                               # the sample bag installed with the package
     analyze bags/sample --json result.json       # also the summary as JSON ('-': stdout only)
     analyze bags/sample --csv out/csv --plots out/plots [--force]
 
@@ -18,7 +18,6 @@ Existing output files are not overwritten without --force. A recording that was 
 before it was closed must be repaired first: ``salvage BAG``.
 """
 
-import argparse
 import json
 import math
 from pathlib import Path
@@ -27,7 +26,8 @@ import sys
 from crane_absorber import bags
 from crane_absorber import errors
 from crane_absorber.bags import analysis
-from crane_absorber.tools import _exits
+from crane_absorber.tools import _args, _exits, _share
+from crane_absorber.tools._share import BAG_HELP
 
 _TABLE_COMMANDS = 20
 #: Longest echo of a node's message (the last rejection of a report) in the table.
@@ -35,16 +35,6 @@ _TABLE_MESSAGE = 200
 #: The node's read-only mirrors of the absorber fields in use (``ros/parameters.py``): the
 #: simulation sets them itself, up to twice a second, so the table counts them apart.
 _MIRRORS = 'tuning.active.'
-
-
-def _positive_float(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{errors.shown(text)} is not a number') from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f'{errors.shown(text)} must be a finite number > 0')
-    return value
 
 
 def _number(value, digits=4):
@@ -267,6 +257,10 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
         print(_exits.one_line(f'ERROR: {message}'), file=err)
         return 1
 
+    try:
+        path = _share.find_bag(path)
+    except bags.BagError as exc:
+        return fail(str(exc))
     if not Path(path).exists():
         return fail(f'no bag at {errors.cut(path, 300)}')
     if not force:
@@ -323,14 +317,13 @@ def command(path, topic=None, json_path=None, csv_dir=None, plots_dir=None, forc
 @_exits.guarded
 def main(argv=None):
     """Entry point of ``analyze``."""
-    parser = argparse.ArgumentParser(
-        prog='analyze', description=__doc__.strip().split('\n\n')[0],
+    parser = _args.parser(
+        'analyze', __doc__,
         epilog='Angles are in rad (--degrees: deg in the table and plots; JSON and CSV stay '
                'in rad), lengths in m, frequencies in Hz, times in s since the first message '
                'of the bag, in the simulated time of the recording when it differs from the '
-               'log time (see --time-base).',
-        formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('bag', help='bag directory or .mcap file')
+               'log time (see --time-base).')
+    parser.add_argument('bag', help=BAG_HELP)
     parser.add_argument('--topic', help='JointState topic (default: found automatically)')
     parser.add_argument('--json', nargs='?', const='-', metavar='FILE', dest='json_path',
                         help="write the summary as JSON to FILE; without FILE (or '-') print "
@@ -342,7 +335,8 @@ def main(argv=None):
                         help='write PNG plots (time series with envelope, spectrum, amplitude '
                              'against cable length) to DIR')
     parser.add_argument('--force', action='store_true', help='overwrite existing outputs')
-    parser.add_argument('--window', type=_positive_float, metavar='S',
+    parser.add_argument('--window', type=_args.number(errors.check_positive, note='s'),
+                        metavar='S',
                         help='envelope window, s (default: the period of the strongest line)')
     parser.add_argument('--peaks', type=int, default=3, metavar='N',
                         help='dominant frequencies per body (default 3)')

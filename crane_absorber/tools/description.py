@@ -11,11 +11,10 @@ The URDF is the one the node publishes on ``robot_description`` for the same con
 path as ``sim --config`` does.
 """
 
-import argparse
 import sys
 
 from crane_absorber.live import description
-from crane_absorber.tools import _exits
+from crane_absorber.tools import _args, _exits
 from crane_absorber.tools import sim
 
 
@@ -33,9 +32,7 @@ def command(config, out_path=None, out=None):
 @_exits.guarded
 def main(argv=None):
     """Entry point: ``description [--config NAME|PATH] [--out FILE]``."""
-    parser = argparse.ArgumentParser(
-        prog='description', description=__doc__.strip().split('\n\n')[0],
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _args.parser('description', __doc__, epilog='')
     parser.add_argument('--config', default=sim.DEFAULT_CONFIG, metavar='NAME|PATH',
                         help='config/NAME.yaml of the package, or a parameters file '
                              '(default: %(default)s)')

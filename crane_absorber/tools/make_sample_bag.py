@@ -16,11 +16,10 @@ of wall-clock time)::
     .venv/bin/make_sample_bag --output /tmp/sample --force
 
 The scenario: default crane (``config/default.yaml``) on a 10 m cable with the absorber tuned
-for it, released from 0.06 rad without the harmonic side force; see :data:`SCRIPT`.
+for it, released from 0.06 rad without the harmonic side force; see :data:`SCRIPT` in
+crane_absorber/tools/make_sample_bag.py.
 """
 
-import argparse
-import math
 import os
 from pathlib import Path
 import shutil
@@ -31,7 +30,8 @@ import tempfile
 import time
 
 from crane_absorber import bags
-from crane_absorber.tools import _exits
+from crane_absorber.errors import check_finite, check_positive_int, ParameterError
+from crane_absorber.tools import _args, _exits
 
 DEFAULT_OUTPUT = 'bags/sample'
 DEFAULT_DURATION = 30.0
@@ -133,6 +133,32 @@ def finish(recorded_dir, output):
     return new
 
 
+LONGEST_DURATION = 600.0
+"""Longest run, simulated s."""
+DURATION_NOTE = 'simulated s, after the last scripted command'
+
+
+def check_duration(name, value):
+    """Return ``value`` as float if it is a duration in (last command, 600] s, else raise."""
+    allowed = f'a finite number in ({SCRIPT[-1][0]:g}, {LONGEST_DURATION:g}]'
+    number = check_finite(name, value, allowed)
+    if not SCRIPT[-1][0] < number <= LONGEST_DURATION:
+        raise ParameterError(name, value, allowed)
+    return number
+
+
+def check_domain_id(name, value):
+    """Return ``value`` as int if it is a ROS domain id in [0, 101], else raise."""
+    allowed = 'an integer in [0, 101]'
+    try:
+        number = check_positive_int(name, value, minimum=0)
+    except ParameterError:
+        raise ParameterError(name, value, allowed) from None
+    if number > 101:
+        raise ParameterError(name, value, allowed)
+    return number
+
+
 def command(output=DEFAULT_OUTPUT, duration=DEFAULT_DURATION, domain_id=DEFAULT_DOMAIN_ID,
             config='default', force=False, out=None, err=None):
     """Record the sample; return 0, or 1 after ``ERROR: ...``."""
@@ -144,11 +170,10 @@ def command(output=DEFAULT_OUTPUT, duration=DEFAULT_DURATION, domain_id=DEFAULT_
         return 1
 
     output = Path(output)
-    if not (math.isfinite(duration) and SCRIPT[-1][0] < duration <= 600):
-        return fail(f'duration must be in ({SCRIPT[-1][0]}, 600] s (after the last command), '
-                    f'got {duration!r}')
-    if not 0 <= domain_id <= 101:
-        return fail(f'domain id must be in [0, 101], got {domain_id}')
+    problem = (_args.problem('--duration', duration, check_duration, note=DURATION_NOTE)
+               or _args.problem('--domain-id', domain_id, check_domain_id))
+    if problem:
+        return fail(problem)
     if output.exists() and not force:
         return fail(f'{output} already exists; use --force to replace it')
     scratch = Path(tempfile.mkdtemp(prefix='crane_absorber_sample_'))
@@ -227,13 +252,14 @@ def _record(scratch, duration, domain_id, config, out):
 @_exits.guarded
 def main(argv=None):
     """Entry point: ``python3 -m crane_absorber.tools.make_sample_bag [--output DIR]``."""
-    parser = argparse.ArgumentParser(prog='make_sample',
-                                     description=__doc__.strip().split('\n\n')[0])
+    parser = _args.parser('make_sample_bag', __doc__)
     parser.add_argument('--output', default=DEFAULT_OUTPUT,
                         help=f'bag directory to write (default {DEFAULT_OUTPUT})')
-    parser.add_argument('--duration', type=float, default=DEFAULT_DURATION,
+    parser.add_argument('--duration', type=_args.number(check_duration, note=DURATION_NOTE),
+                        default=DEFAULT_DURATION,
                         help=f'simulated seconds (default {DEFAULT_DURATION:g})')
-    parser.add_argument('--domain-id', type=int, default=DEFAULT_DOMAIN_ID,
+    parser.add_argument('--domain-id', type=_args.number(check_domain_id),
+                        default=DEFAULT_DOMAIN_ID,
                         help=f'ROS domain of the run (default {DEFAULT_DOMAIN_ID})')
     parser.add_argument('--config', default='default', help='sim config (default: default)')
     parser.add_argument('--force', action='store_true', help='replace an existing output')

@@ -15,7 +15,7 @@ unless --topics lists it).
 
 Usage::
 
-    replay bags/sample                       # once, real time
+    replay sample                            # the sample bag installed with the package
     replay bags/sample --rate 2 --loop       # twice as fast, over and over (Ctrl-C stops)
     replay bags/sample --topics /joint_states /markers --start-offset 5 --duration 10
     replay bags/sample --ros-args -r /joint_states:=/replayed/joint_states
@@ -24,8 +24,6 @@ With --loop, /clock jumps back to the start of the selection at every pass, as t
 stamps do. SIGINT and SIGTERM stop the replay between two messages and exit with status 0.
 """
 
-import argparse
-import math
 import signal
 import sys
 import threading
@@ -34,7 +32,9 @@ import time
 from crane_absorber import bags
 from crane_absorber import errors
 from crane_absorber.bags.player import clock_time, Replay
-from crane_absorber.tools import _exits
+from crane_absorber.errors import check_non_negative, check_positive
+from crane_absorber.tools import _args, _exits, _share
+from crane_absorber.tools._share import BAG_HELP
 
 NODE_NAME = 'crane_absorber_replay'
 #: Default --wait-for-acks: seconds the replay waits at the end for subscribers to
@@ -43,21 +43,23 @@ NODE_NAME = 'crane_absorber_replay'
 ACK_TIMEOUT = 3.0
 
 
-def _non_negative_float(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f'{text!r} must be a finite number >= 0')
-    return value
+RATE_NOTE = 'bag seconds per wall-clock second'
+"""What --rate counts, after its range in a refusal."""
+
+_NUMBER_OPTIONS = {
+    'rate': (check_positive, RATE_NOTE),
+    'start_offset': (check_non_negative, 's'),
+    'duration': (check_non_negative, 's'),
+    'delay': (check_non_negative, 's'),
+    'wait_for_subscribers': (check_non_negative, 's'),
+    'wait_for_acks': (check_non_negative, 's'),
+}
+"""The numeric options: the validator of each and its unit (one refusal for each range)."""
 
 
-def _positive_float(text):
-    value = _non_negative_float(text)
-    if value == 0:
-        raise argparse.ArgumentTypeError(f'{text!r} must be > 0')
-    return value
+def _option_type(key):
+    check, note = _NUMBER_OPTIONS[key]
+    return _args.number(check, note=note)
 
 
 def _clock_note(player, clock):
@@ -89,6 +91,10 @@ def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=
                               wait_for_acks=wait_for_acks)
     if problem:
         return fail(problem)
+    try:
+        path = _share.find_bag(path)
+    except bags.BagError as exc:
+        return fail(str(exc))
     try:
         reader = bags.open_bag(path)
     except bags.BagError as exc:
@@ -135,12 +141,10 @@ def command(path, topics=None, rate=1.0, loop=False, start_offset=0.0, duration=
 def _option_problem(**options):
     """Return why a numeric option cannot be used (rate > 0, the others >= 0), or None."""
     for key, value in options.items():
-        if value is None:
-            continue
-        strict = key == 'rate'
-        if not math.isfinite(value) or value < 0 or (strict and value <= 0):
-            bound = '> 0' if strict else '>= 0'
-            return f'{key.replace("_", " ")} must be a finite number {bound}, got {value!r}'
+        check, note = _NUMBER_OPTIONS[key]
+        text = _args.problem('--' + key.replace('_', '-'), value, check, note=note)
+        if text:
+            return text
     return None
 
 
@@ -199,19 +203,17 @@ def main(argv=None):
     """Entry point of ``replay``."""
     from rclpy.utilities import remove_ros_args
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = argparse.ArgumentParser(
-        prog='replay', description=__doc__.strip().split('\n\n')[0],
-        epilog='ROS arguments (remapping, namespace) follow --ros-args.',
-        formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('bag', help='bag directory or .mcap file')
-    parser.add_argument('--rate', type=_positive_float, default=1.0,
+    parser = _args.parser('replay', __doc__,
+                          epilog='ROS arguments (remapping, namespace) follow --ros-args.')
+    parser.add_argument('bag', help=BAG_HELP)
+    parser.add_argument('--rate', type=_option_type('rate'), default=1.0,
                         help='playback speed: bag seconds per wall-clock second (default 1)')
     parser.add_argument('--loop', action='store_true', help='start over at the end')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC',
                         help='replay only these recorded topics (default: all)')
-    parser.add_argument('--start-offset', type=_non_negative_float, default=0.0,
+    parser.add_argument('--start-offset', type=_option_type('start_offset'), default=0.0,
                         metavar='S', help='start S seconds after the first message')
-    parser.add_argument('--duration', type=_non_negative_float, metavar='S',
+    parser.add_argument('--duration', type=_option_type('duration'), metavar='S',
                         help='replay S seconds of bag time (default: to the end)')
     parser.add_argument('--no-clock', dest='clock', action='store_false',
                         help='publish no /clock: by default the replay keeps /clock (the '
@@ -226,12 +228,14 @@ def main(argv=None):
                              'else the log time; sim: the simulated time or an error; log: the '
                              'log time; header: the JointState header stamps. The pacing is '
                              'the log time / --rate in every case')
-    parser.add_argument('--delay', type=_non_negative_float, default=0.0, metavar='S',
+    parser.add_argument('--delay', type=_option_type('delay'), default=0.0, metavar='S',
                         help='wait S wall-clock seconds before the first message')
-    parser.add_argument('--wait-for-subscribers', type=_non_negative_float, default=0.0,
+    parser.add_argument('--wait-for-subscribers', type=_option_type('wait_for_subscribers'),
+                        default=0.0,
                         metavar='S', help='wait up to S seconds until every replayed topic '
                                           'has a subscriber')
-    parser.add_argument('--wait-for-acks', type=_non_negative_float, default=ACK_TIMEOUT,
+    parser.add_argument('--wait-for-acks', type=_option_type('wait_for_acks'),
+                        default=ACK_TIMEOUT,
                         metavar='S', help='at the end, wait up to S seconds until every '
                         'subscriber of a reliable topic acknowledged every message, so the '
                         f'tail is not lost when the replay exits (default {ACK_TIMEOUT:g}; '

@@ -17,11 +17,10 @@ Usage::
     python3 -m crane_absorber.tools.salvage bags/crane_absorber_20260101_120000 [...]
 """
 
-import argparse
 import sys
 
 from crane_absorber.bags import BagError, salvage
-from crane_absorber.tools import _exits
+from crane_absorber.tools import _args, _exits
 
 
 def command(paths, keep_original=True, out=None, err=None):
@@ -62,9 +61,7 @@ def command(paths, keep_original=True, out=None, err=None):
 @_exits.guarded
 def main(argv=None):
     """Entry point: ``salvage [--delete-original] PATH [PATH ...]``."""
-    parser = argparse.ArgumentParser(
-        prog='salvage', description=__doc__.strip().split('\n\n')[0],
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _args.parser('salvage', __doc__, epilog='')
     parser.add_argument('paths', nargs='+', metavar='PATH',
                         help='bag directory or .mcap file')
     parser.add_argument('--delete-original', action='store_true',

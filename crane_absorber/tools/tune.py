@@ -47,7 +47,7 @@ from crane_absorber import tuning
 from crane_absorber.errors import (
     check_choice, check_non_negative, check_positive, check_range, InputError, ModelError,
     ParameterError)
-from crane_absorber.tools import _common
+from crane_absorber.tools import _args, _common
 from crane_absorber.tools import _exits
 from crane_absorber.tuning.compare import compare_tunings, frequency_responses
 from crane_absorber.tuning.curves import CURVE_RULES, gamma_curves
@@ -543,8 +543,7 @@ _float = _common.finite_float
 @_exits.guarded
 def main(argv=None):
     """Entry point: ``tune [--case 2|3|below|tri_pendulum] [groups | physical] [--json]``."""
-    parser = argparse.ArgumentParser(prog='tune', description=__doc__.strip().split('\n\n')[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _args.parser('tune', __doc__, epilog='')
     parser.add_argument('--case', type=_case_option, default='tri_pendulum',
                         metavar='{2,3,below,tri_pendulum}',
                         help='3 or tri_pendulum: tri-pendulum on the cage (default); 2 or '

@@ -226,9 +226,10 @@ def test_errors(small_bag, tmp_path):
     status, _, err = run(small_bag, topics=['/nope'])
     assert status == 1 and '/nope' in err and JOINTS in err
     status, _, err = run(small_bag, rate=0.0)
-    assert status == 1 and 'rate must be' in err
+    assert status == 1 and '--rate: 0.0 is not allowed: expected a finite number > 0' in err
     status, _, err = run(small_bag, wait_for_acks=-1.0)
-    assert status == 1 and 'wait for acks must be a finite number >= 0, got -1.0' in err
+    assert status == 1
+    assert '--wait-for-acks: -1.0 is not allowed: expected a finite number >= 0' in err
     status, _, err = run(small_bag, start_offset=DURATION + 1)
     assert status == 1 and 'beyond the end' in err
     killed = tmp_path / 'killed'
