@@ -465,8 +465,17 @@ def from_fields(kind, payload_mass, cable_length, payload_damping=0.0, *, gravit
     """
     ``(crane, force)`` from flat SI fields: the payload, the absorber fields, the force.
 
-    ``absorber_fields`` are the kind's :data:`ABSORBER_FIELDS`; other names are ignored.
+    ``absorber_fields`` are the kind's :data:`ABSORBER_FIELDS`; those of other kinds are
+    ignored (flat settings hold every kind's), and a name that is no kind's field (a typo such
+    as ``absorber_mass``) is a :class:`ParameterError` naming it and the kind's fields.
     """
+    allowed = ABSORBER_FIELDS[kind_of(kind)]
+    known = {f for fields in ABSORBER_FIELDS.values() for f in fields}
+    unknown = sorted(set(absorber_fields) - known)
+    if unknown:
+        raise ParameterError(
+            'absorber field', unknown[0], 'a field of the absorber kind {!r}: {}'.format(
+                kind_of(kind), ', '.join(allowed) or 'none (the payload alone)'))
     payload = model.Payload(payload_mass, cable_length, payload_damping)
     crane = model.Crane(payload, absorber_of(kind, **absorber_fields), gravity)
     force = model.SideForce(force_amplitude, force_frequency, force_phase, force_direction)

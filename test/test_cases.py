@@ -60,6 +60,11 @@ def test_from_fields_builds_each_kind_and_ignores_fields_of_other_kinds():
         cases.from_fields('below', 5000.0, -20.0, mass=100.0, length=2.0)
 
 
+def test_from_fields_refuses_a_name_that_is_no_absorber_field():
+    with pytest.raises(ParameterError, match="'absorber_mass'.*'below': mass, length"):
+        cases.from_fields('below', 5000.0, 20.0, absorber_mass=50.0)
+
+
 def test_from_physical_fills_the_free_geometry_by_the_corrected_rule():
     values = {'payload_mass': 5000.0, 'cable_length': 20.0, 'arm_mass': 100.0,
               'side_arm_length': 2.0}

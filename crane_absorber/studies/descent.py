@@ -61,7 +61,7 @@ from crane_absorber.errors import (
 from crane_absorber.live.hoist import HoistController
 from crane_absorber.live.retune import RETUNE_FAILURES, RetuneGrid
 from crane_absorber.live.rig import CraneRig, GEOMETRY_EVERY, rest_state
-from crane_absorber.model import SideForce
+from crane_absorber.model import Crane, described, SideForce
 from crane_absorber.studies import steady
 import numpy as np
 
@@ -280,6 +280,10 @@ def quasi_static(crane, frozen, mode, force, lengths, forcing, frequency=None):
 
 def _check_crane(crane):
     """Return the field that retuning moves on ``crane`` (ParameterError if none)."""
+    if not isinstance(crane, Crane):
+        raise ParameterError('crane', crane, 'a Crane (a constructor\'s (crane, force) pair '
+                             'goes in as descent(crane, force, ...)), not {}'.format(
+                                 described(crane)))
     if crane.kind not in cases.RETUNED_FIELDS:
         raise ParameterError('crane.kind', crane.kind,
                              "'tri_pendulum' (Case III) or 'below' (Case II): the "

@@ -11,6 +11,7 @@ import subprocess
 import sys
 
 from crane_absorber import model, tuning
+from crane_absorber.errors import ParameterError
 from crane_absorber.live import settings as live_settings
 from crane_absorber.live.engine import LiveSim
 from crane_absorber.studies import descent
@@ -178,3 +179,9 @@ def test_untunable_cranes_and_impossible_starts_are_rejected():
     with pytest.raises(tuning.TuningError):
         descent.descent(tri, force, 8.0, 30.0)           # eta = 4 < eta_lim at the start
     assert math.isfinite(tuning.corrected_eta_limit(0.05))
+
+
+def test_a_constructor_pair_in_place_of_the_crane_is_refused_with_the_cure():
+    pair = model.case3_from_groups(0.05, 10.0, 1.4)
+    with pytest.raises(ParameterError, match=r'descent\(crane, force'):
+        descent.descent(pair, pair[1], 30.0, 10.0)
