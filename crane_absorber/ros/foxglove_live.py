@@ -76,6 +76,9 @@ as they are; the change still applies at the next tick)."""
 COMMAND_TOPICS = ('hoist_length', 'tuning/mode', 'suspension/cmd_vel')
 """The command topics a client may publish on, besides ``tuning/<field>``."""
 
+CHANNELS = ('scene', 'tf', 'telemetry', 'swing_amplitude', 'status')
+"""The channels served, under the node's namespace."""
+
 SOURCE = 'foxglove'
 """The source of the changes and rejections of Foxglove clients (log lines, diagnostics)."""
 
@@ -268,8 +271,7 @@ class FoxgloveLive:
         self._msg = messages
         self._inbox = _Inbox()
         namespace = node.get_namespace().rstrip('/')
-        self.topics = {key: f'{namespace}/{key}'
-                       for key in ('scene', 'tf', 'telemetry', 'swing_amplitude', 'status')}
+        self.topics = {key: f'{namespace}/{key}' for key in CHANNELS}
         prefix = namespace.strip('/')
         prefix = f'{prefix}/' if prefix else ''
         self.frames = {name: prefix + name
@@ -721,5 +723,6 @@ STATUS_SCHEMA = {
 """JSON schema of the ``status`` channel."""
 
 
-__all__ = ['AMPLITUDE_SCHEMA', 'COMMAND_TOPICS', 'FoxgloveLive', 'MAX_CLIENT_BYTES', 'SDK_PIN',
-           'STATUS_SCHEMA', 'TELEMETRY_SCHEMA', 'cable_rotation', 'fill_message', 'start']
+__all__ = ['AMPLITUDE_SCHEMA', 'CHANNELS', 'COMMAND_TOPICS', 'FoxgloveLive', 'MAX_CLIENT_BYTES',
+           'SDK_PIN', 'STATUS_SCHEMA', 'TELEMETRY_SCHEMA', 'cable_rotation', 'fill_message',
+           'start']

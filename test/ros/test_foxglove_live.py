@@ -8,8 +8,10 @@ The scene and the transforms are protobuf: a few lines below read the fields use
 Domains 56 and 57 (test/domains.py).
 """
 
+import collections
 import json
 import math
+from pathlib import Path
 import socket
 import struct
 import sys
@@ -36,6 +38,7 @@ needs_server = pytest.mark.skipif(
     not (HAVE_SDK and HAVE_WEBSOCKETS),
     reason=f'needs the optional {foxglove_live.SDK_PIN} and websockets (.ci/requirements.txt)')
 
+LAYOUT = Path(__file__).resolve().parents[2] / 'docs' / 'layouts' / 'foxglove_live.json'
 WAIT = 30.0           # guards against hangs only: every wait ends on its condition
 
 
@@ -232,6 +235,37 @@ def test_client_json_fills_the_topics_message_or_is_refused_by_field():
                           ({'data': '1'}, 'hoist_length.data'), ([1.0], 'hoist_length')):
         with pytest.raises(foxglove_live.ParameterError, match=where.replace('.', r'\.')):
             foxglove_live.fill_message(Float64(), values, 'hoist_length')
+
+
+def test_the_live_layout_names_the_served_channels_and_fields():
+    config = json.loads((LAYOUT).read_text())
+    schemas = {'/telemetry': foxglove_live.TELEMETRY_SCHEMA,
+               '/swing_amplitude': foxglove_live.AMPLITUDE_SCHEMA,
+               '/status': foxglove_live.STATUS_SCHEMA}
+    assert {'/' + c for c in foxglove_live.CHANNELS} == set(schemas) | {'/scene', '/tf'}
+    kinds = collections.Counter(key.split('!')[0] for key in config['configById'])
+    assert kinds['3D'] == 1 and kinds['Parameters'] == 1 and kinds['Publish'] >= 1
+    for key, panel in config['configById'].items():
+        if key.startswith('3D!'):
+            assert set(panel['topics']) == {'/scene', '/tf'}
+        for item in panel.get('paths', []):
+            topic, _, path = item['value'].partition('.')
+            schema = schemas[topic]
+            for field in path.split('.'):
+                schema = schema['properties'][field]
+        if key.startswith('Publish!'):
+            topic = panel['topicName'].strip('/')
+            assert topic in foxglove_live.COMMAND_TOPICS, topic
+            json.loads(panel['value'])
+        if key.startswith('RawMessages!'):
+            assert panel['topicPath'] in schemas
+    assert any(p['topicName'] == '/hoist_length' for k, p in config['configById'].items()
+               if k.startswith('Publish!'))
+
+    def leaves(node):
+        return {node} if isinstance(node, str) else leaves(node['first']) | leaves(node['second'])
+
+    assert leaves(config['layout']) == set(config['configById'])
 
 
 # --- the node's server ---------------------------------------------------------------------------
