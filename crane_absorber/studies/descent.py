@@ -281,7 +281,7 @@ def quasi_static(crane, frozen, mode, force, lengths, forcing, frequency=None):
 def _check_crane(crane):
     """Return the field that retuning moves on ``crane`` (ParameterError if none)."""
     if not isinstance(crane, Crane):
-        raise ParameterError('crane', crane, 'a Crane (a constructor\'s (crane, force) pair '
+        raise ParameterError('crane', crane, 'a Crane (the (crane, force) pair of a constructor '
                              'goes in as descent(crane, force, ...)), not {}'.format(
                                  described(crane)))
     if crane.kind not in cases.RETUNED_FIELDS:
