@@ -89,10 +89,10 @@ def conventions(settings, figures):
 
 def realistic_crane():
     """
-    Return the live node's default crane, H-infinity tuned.
+    Return the live node's default payload and absorber size, H-infinity tuned.
 
     5000 kg payload on 20 m, tri-pendulum 3 x 300 kg, h2 = 2 m, relative damping, with the
-    payload alone damped at zeta = 0.025.
+    payload alone damped at zeta = 0.025 (the node's config/default.yaml: about 0.01).
     """
     payload = model.Payload(5000.0, 20.0, design.payload_damping(5000.0, 20.0, 0.025))
     crane = model.Crane(payload, model.TriPendulum(300.0, 2.79, 2.0, 180.0, 'relative'))

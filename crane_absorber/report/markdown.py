@@ -191,11 +191,12 @@ def broadband_text(sec):
     """Return the lines of the broadband study: crane, inputs, both spectra, intensity."""
     crane = sec.data['crane']
     parts = ['## Broadband excitation: wind gusts and a sea state', '',
-             "Crane: the live node's default (payload {payload_mass_kg:g} kg on "
-             '{cable_length_m:g} m, payload damping ratio 2.5 %, tri-pendulum 3 x '
-             '{arm_mass_kg:g} kg, h2 = {h2_m:g} m, h1 = {h1_m:.3f} m, c2 = {c2_Nms:.1f} '
-             'N m s/rad, {damping_mode} damper: H-infinity tuned, gamma = {gamma:.4f}, '
-             'd2 = {d2:.4f}).'.format(**crane), '',
+             "Crane: the live node's default payload and absorber size (payload "
+             '{payload_mass_kg:g} kg on {cable_length_m:g} m, tri-pendulum 3 x '
+             '{arm_mass_kg:g} kg, h2 = {h2_m:g} m), with the payload damped at 2.5 % of '
+             "critical (the node's config/default.yaml has about 1 %) and the absorber "
+             'H-infinity tuned for it: h1 = {h1_m:.3f} m, c2 = {c2_Nms:.1f} N m s/rad, '
+             '{damping_mode} damper, gamma = {gamma:.4f}, d2 = {d2:.4f}.'.format(**crane), '',
              'Inputs (`crane_absorber.studies.broadband`): a Davenport gust spectrum (U10 = 15 '
              'm/s, kappa = 0.005) acting as the fluctuating drag rho Cd A U10 u on a '
              'payload of Cd A = 10 m^2; and a JONSWAP sea state (Hs = 2 m, Tp = 8 s, '

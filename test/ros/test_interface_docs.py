@@ -12,7 +12,8 @@ from the ROS graph and the parameter services, as ``ros2 topic list``, ``ros2 se
   Services section;
 * parameters (the Parameters table, the ``tuning.active.*`` table and rclpy's): name, type,
   range or choices, unit, read-only flag, the kinds that have them, and the default on a node
-  of the kind started with nothing else.
+  of the kind started with nothing else;
+* docs/bags.md's table of recorded topics against the topics of a real recording (domain 32).
 """
 
 import collections
@@ -299,3 +300,46 @@ def test_the_tables_are_read_whole():
             if doc_tables.code_names(row[table.header[0]])]
     assert collections.Counter(listed) - collections.Counter(read) == collections.Counter()
     assert {'payload.mass', 'joint_states', 'reset'} <= set(listed)
+
+
+# -- docs/bags.md: the recorded topics ----------------------------------------------------------
+
+BAGS_DOC = REPO / 'docs' / 'bags.md'
+
+
+def recorded_rows():
+    """Return the rows of bags.md's table of recorded topics."""
+    for table in doc_tables.tables(BAGS_DOC.read_text()):
+        if table.header[:2] == ['topic', 'type'] and any(
+                'rate' in h for h in table.header):
+            return table.rows
+    raise AssertionError('docs/bags.md has no table of the recorded topics')
+
+
+@pytest.mark.dds
+@pytest.mark.slow
+def test_the_recorded_topics_table_is_what_a_recording_holds(tmp_path):
+    from crane_absorber import bags
+    ros = Ros(DOMAIN + 1)
+    try:
+        ros.start(**{'record.enabled': True, 'record.directory': str(tmp_path),
+                     'publish_clock': True})
+        subscribed = sorted(dict(ros.probe.get_subscriber_names_and_types_by_node(
+            'crane_absorber', '/')))
+        ros.spin_for(0.5)
+        ros.set_parameters('/crane_absorber', **{'record.enabled': False})
+        (path,) = [p for p in tmp_path.iterdir() if p.is_dir()]
+        with bags.open_bag(path, require_metadata=True) as reader:
+            recorded = set(reader.topics)
+    finally:
+        ros.close()
+    documented = set()
+    for row in recorded_rows():
+        for name in doc_tables.code_names(row['topic']):
+            if name.endswith('/*'):
+                documented |= {t for t in subscribed if t.startswith('/' + name[:-1])}
+            else:
+                documented.add(name if name.startswith('/') else '/' + name)
+    assert len(recorded) >= 15 and '/tuning/damping' in recorded, recorded
+    assert documented - recorded == set(), 'in docs/bags.md, not in a recording'
+    assert recorded - documented == set(), 'in a recording, not in docs/bags.md'
