@@ -26,7 +26,7 @@ from crane_absorber.bags.spectrum import dominant_frequencies, FrequencyPeak, sp
 from crane_absorber.bags.spectrum import Spectrum
 from crane_absorber.bags.telemetry import (
     Command, HOIST_JOINT, JOINT_ROLES, load, ParameterChange, PAYLOAD_JOINT,
-    PAYLOAD_LATERAL_JOINT, Rejection,
+    PAYLOAD_LATERAL_JOINT, Rejection, TRAVEL_JOINTS,
 )
 from crane_absorber.errors import AnalysisError, cut
 import numpy as np
@@ -611,6 +611,9 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
     """
     Compute the swing metrics of every body of a :class:`Telemetry`.
 
+    Every joint but the hoist is a body; in a bag of the node (a ``payload_swing`` joint) its
+    travel joints ``trolley`` and ``bridge`` (m) are not.
+
     Parameters
     ----------
     telemetry : Telemetry
@@ -644,8 +647,9 @@ def analyze(telemetry, window=None, peaks=3, length_bins=20, hoist_joint=HOIST_J
                             f'{length_bins!r}')
     joints = telemetry.joints
     bodies = []
+    travel = TRAVEL_JOINTS if PAYLOAD_JOINT in joints.names else ()   # the node's bags
     for name in joints.names:
-        if name == hoist_joint or name not in joints.position:
+        if name == hoist_joint or name in travel or name not in joints.position:
             continue
         role = JOINT_ROLES.get(name, 'joint')
         recorded = _recorded(telemetry.amplitudes.get(role), window or 0.0)

@@ -43,6 +43,11 @@ PAYLOAD_LATERAL_JOINT = 'payload_swing_lateral'
 ABSORBER_LATERAL_JOINT = 'absorber_swing_lateral'
 BASELINE_JOINT = 'baseline_swing'
 HOIST_JOINT = 'hoist'
+#: The trolley's and the bridge's travel (prismatic: m, m/s), last in the node's joint_states
+#: since the robot description; not swing angles. Bags without them read as before.
+TROLLEY_JOINT = 'trolley'
+BRIDGE_JOINT = 'bridge'
+TRAVEL_JOINTS = (TROLLEY_JOINT, BRIDGE_JOINT)
 JOINT_ROLES = {PAYLOAD_JOINT: 'payload', ABSORBER_JOINT: 'absorber',
                BASELINE_JOINT: 'baseline', PAYLOAD_LATERAL_JOINT: 'payload_lateral',
                ABSORBER_LATERAL_JOINT: 'absorber_lateral'}

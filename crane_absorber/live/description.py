@@ -2,10 +2,12 @@
 The robot description (URDF) of the configured crane, for robot_state_publisher and RViz.
 
 :func:`urdf` turns settings (a config file's values, or the node's complete settings) into a
-URDF whose joints are the node's ``joint_states`` names, with the values it publishes:
+URDF whose movable joints are exactly the node's ``joint_states`` names (:func:`joint_names`),
+with the values it publishes (:data:`JOINT_TELEMETRY`):
 
 - ``bridge`` (y) and ``trolley`` (x): prismatic, from the link ``crane`` to ``suspension``
-  (the frames of ``suspension/position`` and of ``payload/position``, REP 103 axes);
+  (the frames of ``suspension/position`` and of ``payload/position``, REP 103 axes); their
+  values are the travel's position (m) and speed (m/s);
 - the cable from the suspension point: ``<body>_swing`` about -y (positive towards +x), in
   space after ``<body>_swing_lateral`` about +x (positive towards +y): the model's Cardan
   pair, the cable direction (sin th, cos th sin ps, -cos th cos ps); ``<body>`` is the
@@ -20,12 +22,20 @@ URDF whose joints are the node's ``joint_states`` names, with the values it publ
   deg, ``absorber_swing_lateral`` positive towards the heading + 90 deg);
 - a link ``payload`` at the point ``payload/position`` publishes.
 
-The geometry is the configured one at start: a retune that moves the absorber's masses, or a
-new ``payload_drop``, is not in it. The visuals are sized from the configuration (payload and
-masses as solids of a nominal density). No ROS in here.
+Without absorber (``none``) there is no ``absorber_swing``; with one tri-pendulum unit in
+space, no ``absorber_swing_lateral``: a joint the crane lacks is neither in the URDF nor in
+``joint_states``.
+
+The geometry is the crane's given (``crane``: the node passes the crane in use, its absorber
+retuned or moved), else the one the settings configure (the ``description`` command's). The
+node publishes the URDF again when the geometry changes and comes to rest (a retune applied,
+an absorber length or mass, ``payload_drop``; see :func:`geometry_key`). The visuals are sized
+from the configuration (payload and masses as solids of a nominal density). No ROS in here.
 """
 
+import dataclasses
 import math
+import operator
 import xml.etree.ElementTree as ET
 
 from crane_absorber.live.settings import build_crane, complete_settings
@@ -41,6 +51,28 @@ TRAVEL_LIMIT = 1.0e6
 DOWN = (0.0, 0.0, -1.0)
 SWING_AXIS = (0.0, -1.0, 0.0)       # a positive angle swings the body towards +x
 LATERAL_AXIS = (1.0, 0.0, 0.0)      # a positive angle swings the body towards +y
+
+PLANAR_JOINTS = ('payload_swing', 'absorber_swing', 'hoist')
+"""The swing and hoist joints of the plane, in ``joint_states`` order."""
+LATERAL_JOINTS = ('payload_swing_lateral', 'absorber_swing_lateral')
+"""The out-of-plane angles of the spatial model (positive towards +y), after the planar."""
+TRAVEL_JOINTS = ('trolley', 'bridge')
+"""The prismatic travel joints (x, y), last in ``joint_states``."""
+JOINT_TELEMETRY = {
+    'payload_swing': ('payload_angle', 'payload_rate'),
+    'absorber_swing': ('absorber_angle', 'absorber_rate'),
+    'hoist': ('cable_length', 'hoist_speed'),
+    'payload_swing_lateral': ('payload_lateral', 'payload_lateral_rate'),
+    'absorber_swing_lateral': ('absorber_lateral', 'absorber_lateral_rate'),
+}
+"""The :class:`~crane_absorber.live.outputs.Telemetry` fields (position, velocity) of each
+swing and hoist joint; ``trolley`` and ``bridge``: ``LiveSim.travel.position`` and
+``.velocity``."""
+DESCRIBED_SETTINGS = ('model.spatial', 'payload.cable_length', 'trolley.max_speed',
+                      'bridge.max_speed', 'hoist.min_length', 'hoist.max_length',
+                      'hoist.max_speed', 'absorber.heading', 'absorber.second_unit')
+"""The settings the URDF reads besides the crane (the two absorber ones where the kind has
+them): with the crane's geometry, what :func:`geometry_key` compares."""
 
 COLORS = {'steel': (0.55, 0.57, 0.6, 1.0), 'cable': (0.15, 0.15, 0.15, 1.0),
           'payload': (0.9, 0.6, 0.1, 1.0), 'absorber': (0.1, 0.4, 0.85, 1.0)}
@@ -157,7 +189,53 @@ def _units(settings, spatial):
     return units
 
 
-def urdf(settings):
+def joint_names(settings):
+    """
+    Return the movable (non-mimic) joints of the URDF of ``settings``, in ``joint_states`` order.
+
+    ``payload_swing``, ``absorber_swing`` (with an absorber), ``hoist``; with ``model.spatial``
+    then ``payload_swing_lateral`` and ``absorber_swing_lateral`` (``cable``, ``below``, or two
+    tri-pendulum units); last ``trolley`` and ``bridge``. Fixed for a run: the settings it
+    reads (``absorber.kind``, ``model.spatial``, ``absorber.second_unit``) are read-only.
+    """
+    settings = complete_settings(settings)
+    kind = settings['absorber.kind']
+    names = [n for n in PLANAR_JOINTS if kind != 'none' or n != 'absorber_swing']
+    if settings['model.spatial']:
+        names.append('payload_swing_lateral')
+        if kind in ('cable', 'below') or settings.get('absorber.second_unit', False):
+            names.append('absorber_swing_lateral')
+    return tuple(names) + TRAVEL_JOINTS
+
+
+def telemetry_getters(names):
+    """
+    Return ``(positions, velocities)``: each maps a Telemetry to the tuple of its joints' values.
+
+    ``names``: :func:`joint_names` (at least ``payload_swing`` and ``hoist``); the swing and
+    hoist joints' (:data:`JOINT_TELEMETRY`), in that order, without ``trolley`` and ``bridge``
+    (last in ``names``: their values follow, from the travel).
+    """
+    fields = [JOINT_TELEMETRY[n] for n in names if n not in TRAVEL_JOINTS]
+    return (operator.attrgetter(*(p for p, _ in fields)),
+            operator.attrgetter(*(v for _, v in fields)))
+
+
+def geometry_key(settings, crane):
+    """
+    Return what :func:`urdf` of ``settings`` and ``crane`` reads: equal keys, equal URDFs.
+
+    The :data:`DESCRIBED_SETTINGS`, the payload's mass and cable length, the absorber's fields
+    but its damping (a new damping moves nothing).
+    """
+    absorber = crane.absorber
+    fields = tuple((f.name, getattr(absorber, f.name)) for f in dataclasses.fields(absorber)
+                   if not f.name.startswith('damping'))
+    return (tuple(settings.get(n) for n in DESCRIBED_SETTINGS), crane.kind,
+            crane.payload.mass, crane.payload.cable_length, type(absorber), fields)
+
+
+def urdf(settings, crane=None):
     """
     Return the URDF (text) of the crane of ``settings``.
 
@@ -166,11 +244,17 @@ def urdf(settings):
     settings : dict
         Settings by name (``absorber.kind``, ``payload.cable_length``, ...), as a config file
         gives them; the missing ones take their defaults. Checked as the node checks them
-        (:class:`~crane_absorber.errors.ParameterError` for a bad one).
+        (:class:`~crane_absorber.errors.ParameterError` for a bad one). With ``crane``: the
+        complete settings (only the :data:`DESCRIBED_SETTINGS` are read).
+    crane : crane_absorber.model.Crane, optional
+        The crane to describe (the node's in use: its absorber possibly retuned); by default
+        the one the settings configure.
 
     """
-    settings = complete_settings(settings)
-    crane, _ = build_crane(settings)
+    if crane is None:
+        settings = complete_settings(settings)
+        crane, _ = build_crane(settings)
+    settings = {n: settings[n] for n in DESCRIBED_SETTINGS if n in settings}
     spatial = bool(settings['model.spatial'])
     kind = crane.kind
     absorber = crane.absorber

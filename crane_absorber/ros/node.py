@@ -27,6 +27,7 @@ from crane_absorber.ros import inbox
 from crane_absorber.ros import parameter_gate
 from crane_absorber.ros import parameters
 from crane_absorber.ros import recording
+from crane_absorber.ros import robot_description
 from crane_absorber.ros import signals
 from crane_absorber.ros import wire
 from crane_absorber.ros.diagnostics import diagnostic_array
@@ -47,9 +48,12 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
 NODE_NAME = 'crane_absorber'
-JOINT_NAMES = ('payload_swing', 'absorber_swing', 'hoist')
-LATERAL_JOINT_NAMES = ('payload_swing_lateral', 'absorber_swing_lateral')
+JOINT_NAMES = description.PLANAR_JOINTS
+LATERAL_JOINT_NAMES = description.LATERAL_JOINTS
 """Joints appended with ``model.spatial``: the out-of-plane angles, positive towards +y."""
+TRAVEL_JOINT_NAMES = description.TRAVEL_JOINTS
+"""``trolley``, ``bridge`` (m, m/s), last. joint_states: ``description.joint_names``, these
+in this order without the joints the crane lacks (the URDF's movable joints)."""
 ZERO_EFFORT = (0.0, 0.0, 0.0)     # the joints are not driven: no effort is modelled
 
 # Telemetry and commands from tools like `ros2 topic pub` are reliable; a best-effort
@@ -214,11 +218,12 @@ class CraneAbsorberNode(Node):
             self._pubs[key] = self.create_publisher(msg_type, topic, qos)
         if self.sim.settings['publish_clock']:
             self._pubs['clock'] = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
-        # The crane as configured at start (live/description.py), published once.
-        self._pubs['description'] = self.create_publisher(String, 'robot_description',
-                                                          DESCRIPTION_QOS)
-        self._pubs['description'].publish(String(data=description.urdf(self.sim.settings)))
+        # The URDF of the crane in use (live/description.py), again when its geometry changes.
+        self._description = robot_description.DescriptionPublisher(self, self.sim,
+                                                                   DESCRIPTION_QOS)
         self._spatial = self.sim.spatial
+        self._joint_names = description.joint_names(self.sim.settings)    # fixed per run
+        self._joint_values = description.telemetry_getters(self._joint_names)
         self._templates = None
         self._markers = Markers(self._spatial, self._frame_id)
 
@@ -234,12 +239,11 @@ class CraneAbsorberNode(Node):
             msg.header.frame_id = frame_id
             return msg
 
-        numbers = [wire.sentinel('d', i) for i in range(2, 12)]
-        names = JOINT_NAMES + LATERAL_JOINT_NAMES if self._spatial else JOINT_NAMES
-        effort = ZERO_EFFORT + (0.0, 0.0) if self._spatial else ZERO_EFFORT
+        names = self._joint_names
         n = len(names)
+        numbers = [wire.sentinel('d', i) for i in range(2, 2 + max(2 * n, 3))]
         joints = stamped(JointState(name=names, position=numbers[:n],
-                                    velocity=numbers[n:2 * n], effort=effort), '')
+                                    velocity=numbers[n:2 * n], effort=(0.0,) * n), '')
         x, y, z = numbers[:3]
         position = stamped(PointStamped(), self._frame_id)
         position.point.x, position.point.y, position.point.z = x, y, z
@@ -355,6 +359,7 @@ class CraneAbsorberNode(Node):
             self._publish_due(now)
             if foxglove is not None:
                 foxglove.publish(now)
+            self._description.check(sim)            # identities; a new URDF off the loop
             if sim.events or sim.changed_by_sim or self._worker_events:
                 self._drain_sim()
         except Exception:
@@ -439,16 +444,11 @@ class CraneAbsorberNode(Node):
                 templates = self._templates = self._make_templates()
             publish = self._publish_cdr
             if joints:
-                if self._spatial:
-                    data = templates['joint_states'].pack(
-                        sec, nanosec, tel.payload_angle, tel.absorber_angle, tel.cable_length,
-                        tel.payload_lateral, tel.absorber_lateral, tel.payload_rate,
-                        tel.absorber_rate, tel.hoist_speed, tel.payload_lateral_rate,
-                        tel.absorber_lateral_rate)
-                else:
-                    data = templates['joint_states'].pack(
-                        sec, nanosec, tel.payload_angle, tel.absorber_angle, tel.cable_length,
-                        tel.payload_rate, tel.absorber_rate, tel.hoist_speed)
+                positions, velocities = self._joint_values    # the layout of _joint_names
+                travel = self.sim.travel
+                data = templates['joint_states'].pack(
+                    sec, nanosec, *positions(tel), *travel.position, *velocities(tel),
+                    *travel.velocity)
                 publish('joint_states', data, stamp_ns)
             if position:
                 x, z = tel.payload_position
@@ -708,6 +708,9 @@ class CraneAbsorberNode(Node):
         foxglove, self._foxglove = getattr(self, '_foxglove', None), None
         if foxglove is not None:
             foxglove.stop()
+        published = getattr(self, '_description', None)
+        if published is not None:
+            published.close()
         sim = getattr(self, 'sim', None)     # None when the start failed before it existed
         if sim is not None:
             sim.close()
@@ -745,4 +748,4 @@ def spin(node, executor, pending=()):
 
 
 __all__ = ['ConfigError', 'CraneAbsorberNode', 'JOINT_NAMES', 'LATERAL_JOINT_NAMES', 'NODE_NAME',
-           'spin']
+           'spin', 'TRAVEL_JOINT_NAMES']

@@ -4,7 +4,7 @@ Write the robot description (URDF) of a configured crane.
 Usage::
 
     description                                   # config/default.yaml, to stdout
-    description --config spatial --out crane.urdf
+    description --config spatial -o crane.urdf    # or --output / --out
 
 The URDF is the one the node publishes on ``robot_description`` for the same config
 (crane_absorber/live/description.py: joints, links, frames). ``--config`` takes a name or a
@@ -31,12 +31,13 @@ def command(config, out_path=None, out=None):
 
 @_exits.guarded
 def main(argv=None):
-    """Entry point: ``description [--config NAME|PATH] [--out FILE]``."""
+    """Entry point: ``description [--config NAME|PATH] [-o|--output FILE]``."""
     parser = _args.parser('description', __doc__, epilog='')
     parser.add_argument('--config', default=sim.DEFAULT_CONFIG, metavar='NAME|PATH',
                         help='config/NAME.yaml of the package, or a parameters file '
                              '(default: %(default)s)')
-    parser.add_argument('--out', metavar='FILE', help='write the URDF here (default: stdout)')
+    parser.add_argument('-o', '--output', '--out', dest='out', metavar='FILE',
+                        help='write the URDF here (default: stdout)')
     args = parser.parse_args(argv)
     return command(args.config, args.out)
 

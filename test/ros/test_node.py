@@ -25,7 +25,7 @@ from crane_absorber.live import settings as live_settings  # noqa: E402
 from crane_absorber.live.engine import LiveSim  # noqa: E402
 from crane_absorber.live.rig import CraneRig  # noqa: E402
 from crane_absorber.ros.node import (  # noqa: E402
-    COMMAND_QOS, ConfigError, JOINT_NAMES, LATERAL_JOINT_NAMES)
+    COMMAND_QOS, ConfigError, JOINT_NAMES, LATERAL_JOINT_NAMES, TRAVEL_JOINT_NAMES)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from geometry_msgs.msg import PointStamped, Twist, Vector3, Vector3Stamped  # noqa: E402
 from node_harness import domain  # noqa: E402 (test helper module)
@@ -98,8 +98,9 @@ def test_every_topic_at_its_rate_with_its_content(ros):
 
     # Content.
     last = joints[-1]
-    assert tuple(last.name) == JOINT_NAMES
-    assert len(last.position) == len(last.velocity) == len(last.effort) == 3
+    assert tuple(last.name) == JOINT_NAMES + TRAVEL_JOINT_NAMES
+    assert len(last.position) == len(last.velocity) == len(last.effort) == 5
+    assert tuple(last.position[3:]) == tuple(last.velocity[3:]) == (0.0, 0.0)   # no travel
     assert last.position[2] == pytest.approx(20.0)
     assert last.velocity[2] == 0.0
     assert all(math.isfinite(v) for v in list(last.position) + list(last.velocity))
@@ -720,8 +721,11 @@ def test_a_spatial_sim_takes_wind_from_45_degrees_and_travel_and_publishes_both_
                           markers)
     assert median_period(joints[-200:]) == pytest.approx(0.01, rel=0.25)       # 100 Hz
     last = joints[-1]
-    assert tuple(last.name) == JOINT_NAMES + LATERAL_JOINT_NAMES
-    assert len(last.position) == len(last.velocity) == len(last.effort) == 5
+    # One unit: no absorber_swing_lateral (not a joint of the crane's URDF).
+    assert tuple(last.name) == JOINT_NAMES + LATERAL_JOINT_NAMES[:1] + TRAVEL_JOINT_NAMES
+    assert len(last.position) == len(last.velocity) == len(last.effort) == 6
+    assert last.position[4] > 0.0 and last.position[5] > 0.0       # trolley and bridge
+    assert last.velocity[4] > 0.0 and last.velocity[5] > 0.0
     # Both sway angles move: the wind at 45 deg and the travel along +x and +y.
     lateral = [m.position[3] for m in joints[-200:]]
     swing = [m.position[0] for m in joints[-200:]]
@@ -771,7 +775,7 @@ def test_the_planar_node_publishes_its_axis_amplitudes_along_x_only(ros):
     radius = ros.collect(Float64, '/payload/swing_amplitude')
     node = ros.start(**{'payload.initial_angle': 0.05})
     assert ros.spin_until(lambda: len(axes) > 3 and len(radius) > 3)
-    assert tuple(joints[-1].name) == JOINT_NAMES and not node.sim.spatial
+    assert tuple(joints[-1].name) == JOINT_NAMES + TRAVEL_JOINT_NAMES and not node.sim.spatial
     assert axes[-1].vector.y == 0.0 and axes[-1].vector.x == pytest.approx(0.05, rel=0.02)
     (result,) = ros.set_parameters('/crane_absorber', **{'force.heading': 0.5})
     assert not result.successful and 'model.spatial false' in result.reason

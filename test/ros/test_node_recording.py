@@ -46,7 +46,8 @@ pytest.importorskip('mcap')
 from crane_absorber import bags as bag  # noqa: E402, I100
 from crane_absorber.bags import analysis  # noqa: E402
 from crane_absorber.bags import writer as bag_writer  # noqa: E402
-from crane_absorber.ros.node import CraneAbsorberNode, JOINT_NAMES  # noqa: E402
+from crane_absorber.ros.node import (  # noqa: E402
+    CraneAbsorberNode, JOINT_NAMES, TRAVEL_JOINT_NAMES)
 from dds_probe import Probe  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from disk_faults import full_disk  # noqa: E402
@@ -274,7 +275,7 @@ def test_kill_9_then_salvage_then_analysis(tmp_path):
 
     # The salvaged bag is analysed like any finished one.
     telemetry = analysis.load(directory)
-    assert telemetry.joints.names == list(JOINT_NAMES)
+    assert telemetry.joints.names == list(JOINT_NAMES + TRAVEL_JOINT_NAMES)
     assert telemetry.joints.t.size == counts['/joint_states']
     assert set(telemetry.amplitudes) == {'payload', 'absorber', 'baseline'}
     assert not any('metadata' in note for note in telemetry.notes)
@@ -436,7 +437,7 @@ def test_full_disk_stops_recording_with_an_error_and_the_sim_goes_on(tmp_path, m
     assert kept[-1] <= injected_ns          # complete chunks from before the disk filled up
     published = {stamp_ns(m.header.stamp) for m in joints}
     assert {t for t in kept if t >= stamp_ns(joints[0].header.stamp)} <= published
-    assert analysis.load(first).joints.names == list(JOINT_NAMES)
+    assert analysis.load(first).joints.names == list(JOINT_NAMES + TRAVEL_JOINT_NAMES)
     assert check_counts(second)['/joint_states'] >= 30
 
 

@@ -15,9 +15,9 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 
 from builtin_interfaces.msg import Time  # noqa: E402, I100
+from crane_absorber.live import description  # noqa: E402
 from crane_absorber.ros import wire  # noqa: E402
-from crane_absorber.ros.node import (  # noqa: E402
-    CraneAbsorberNode, JOINT_NAMES, LATERAL_JOINT_NAMES, ZERO_EFFORT)
+from crane_absorber.ros.node import CraneAbsorberNode, JOINT_NAMES, ZERO_EFFORT  # noqa: E402
 from geometry_msgs.msg import PointStamped, Vector3Stamped  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
@@ -55,17 +55,21 @@ def stamped(msg, sec, nanosec, frame_id):
     return msg
 
 
-@pytest.mark.parametrize('spatial', [False, True], ids=['planar', 'spatial'])
+@pytest.mark.parametrize('kind, spatial', [('none', False), ('tri_pendulum', False),
+                                           ('tri_pendulum', True), ('cable', True)],
+                         ids=['payload_only', 'planar', 'spatial', 'spatial_cable'])
 @pytest.mark.parametrize('frames', [('suspension', 'crane'), ('', 'x' * 37),
                                     ('crane1/susp\u00e9nsion', 'a/b/c')])
-def test_the_node_templates_pack_the_bytes_rclpy_serialises(spatial, frames):
+def test_the_node_templates_pack_the_bytes_rclpy_serialises(kind, spatial, frames):
     """Every template against the message built field by field, as the node built them."""
-    rng = random.Random(f'{spatial}{frames}')
-    fake = SimpleNamespace(_spatial=spatial, _frame_id=frames[0], _crane_frame_id=frames[1])
+    rng = random.Random(f'{kind}{spatial}{frames}')
+    names = description.joint_names({'absorber.kind': kind, 'model.spatial': spatial})
+    fake = SimpleNamespace(_spatial=spatial, _frame_id=frames[0], _crane_frame_id=frames[1],
+                           _joint_names=names)
     templates = CraneAbsorberNode._make_templates(fake)
-    names = JOINT_NAMES + LATERAL_JOINT_NAMES if spatial else JOINT_NAMES
-    effort = ZERO_EFFORT + (0.0, 0.0) if spatial else ZERO_EFFORT
     n = len(names)
+    assert 4 <= n <= 7
+    effort = (0.0,) * n
     for _ in range(200):
         sec, nanosec = stamps(rng)
         values = numbers(rng, 2 * n)
