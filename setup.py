@@ -31,6 +31,8 @@ TOOL_NAMES = [
     'descent',
     'make_sample_bag',
     'description',
+    'crane',
+    'teleop',
 ]
 
 HERE = os.path.dirname(os.path.abspath(__file__))
