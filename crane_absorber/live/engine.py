@@ -690,14 +690,27 @@ class LiveSim(CommandChecks):
         return 1.0 - tel.payload_amplitude / tel.baseline_amplitude
 
     def status_line(self, achieved_rtf=math.nan):
-        """Return one line for the console: amplitudes, reduction, cable, real-time factor."""
+        """
+        Return one line for the console: amplitudes, reduction, cable, real-time factor.
+
+        Then the tuning mode and the absorber's tuning in use, and, while the baseline
+        still builds up (:func:`.outputs.baseline_note`), a note saying so.
+        """
         tel = self.telemetry()
         deg = 180.0 / math.pi
         reduction = self.reduction()
-        return (f't = {tel.t:8.1f} s | payload swing {tel.payload_amplitude * deg:6.2f} deg '
-                f'(no absorber {tel.baseline_amplitude * deg:6.2f} deg, reduction '
-                f'{reduction * 100.0:5.1f} %) | absorber {tel.absorber_amplitude * deg:6.2f} '
-                f'deg | cable {tel.cable_length:6.2f} m | RTF {achieved_rtf:6.2f}')
+        s = self.settings
+        parts = [f't = {tel.t:8.1f} s | payload swing {tel.payload_amplitude * deg:6.2f} deg '
+                 f'(no absorber {tel.baseline_amplitude * deg:6.2f} deg, reduction '
+                 f'{reduction * 100.0:5.1f} %) | absorber {tel.absorber_amplitude * deg:6.2f} '
+                 f'deg | cable {tel.cable_length:6.2f} m | RTF {achieved_rtf:6.2f}']
+        if self.kind != 'none':
+            parts.append(outputs.tuning_text(s['tuning.mode'], self.absorber_state))
+        parts.append(outputs.baseline_note(
+            outputs.baseline_time_constant(self._rig.crane), tel.t,
+            s['force.amplitude'] > 0.0 and s['force.frequency'] > 0.0,
+            s['real_time_factor']))
+        return ' | '.join(p for p in parts if p)
 
     def diagnostics(self, loop=None):
         """

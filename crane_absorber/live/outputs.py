@@ -196,6 +196,59 @@ def tuning_status(sim):
             values)
 
 
+BASELINE_SETTLED = 5.0
+"""Time constants of the baseline's build-up after which the status line drops its note."""
+
+TUNED_FIELDS = ('length', 'payload_drop', 'arm_length', 'side_arm_length', 'damping')
+"""The absorber fields the status line shows (those a retune changes), when the kind has them."""
+
+
+def baseline_time_constant(crane):
+    """
+    Return the time constant of the payload-alone baseline's swing, s (inf when undamped).
+
+    ``1 / (zeta omega) = 2 m d^2 / c``: the pendulum of the payload's mass ``m`` at its
+    distance ``d`` below the suspension (:meth:`crane_absorber.model.Crane.baseline`), damped
+    by the suspension damping ``c``. A forced swing builds up (and a transient dies out) as
+    ``exp(-t / tau)``: within 1 % after :data:`BASELINE_SETTLED` of them.
+    """
+    payload = crane.baseline().payload
+    if payload.damping <= 0.0:
+        return math.inf
+    return 2.0 * payload.mass * payload.cable_length ** 2 / payload.damping
+
+
+def baseline_note(tau, t, forced, real_time_factor):
+    """
+    Return the status line's note while the baseline builds up, or ''.
+
+    Parameters
+    ----------
+    tau : float
+        :func:`baseline_time_constant`, s.
+    t : float
+        Simulated time since the start (or the last reset), s.
+    forced : bool
+        A harmonic force drives the payload (without it nothing builds up).
+    real_time_factor : float
+        Simulated seconds per wall-clock second.
+
+    """
+    settled = BASELINE_SETTLED * tau
+    if not forced or not math.isfinite(settled) or t >= settled:
+        return ''
+    minutes = (settled - t) / max(real_time_factor, 1e-9) / 60.0
+    return (f'baseline building up: time constant ~{tau:.0f} s simulated, steady in '
+            f'~{minutes:.0f} min at real_time_factor {real_time_factor:g}; raise '
+            'real_time_factor to get there sooner')
+
+
+def tuning_text(mode, absorber):
+    """Return ``tuning <mode>: field value, ...`` of the absorber fields in use (or '')."""
+    shown = [f'{k} {absorber[k]:.4g}' for k in TUNED_FIELDS if k in absorber]
+    return f'tuning {mode}: ' + ', '.join(shown) if shown else ''
+
+
 def _to_rep(point):
     """Return a model point (x, y, z down) in REP 103 axes (x, y left, z up)."""
     return (point[0], 0.0 - point[1], 0.0 - point[2])

@@ -22,6 +22,7 @@ from crane_absorber.live.engine import LiveSim
 from crane_absorber.live.pacing import Pacer, RateMeter
 from crane_absorber.live.rig import ERROR
 from crane_absorber.ros import commands
+from crane_absorber.ros import console
 from crane_absorber.ros import foxglove_live
 from crane_absorber.ros import inbox
 from crane_absorber.ros import parameter_gate
@@ -134,6 +135,7 @@ class CraneAbsorberNode(Node):
             raise ConfigError('publish_clock = true is not allowed with use_sim_time = true: '
                               'the simulator would follow its own clock')
         self._gate.start(self.sim, self._external_clock, self._use_settings)   # post-set too
+        self._gate.changes = console.ChangeLog(self.get_logger().info)   # a line per change
         self._frame_id = self._resolve_frame_id()
         self._crane_frame_id = self._resolve_frame_id(
             self.sim.settings['publish.crane_frame_id'], 'crane')
@@ -154,7 +156,9 @@ class CraneAbsorberNode(Node):
         self.get_logger().info(
             f"simulating {self.sim.kind} absorber, cable {values['payload.cable_length']} m, "
             f"loop {values['loop_rate']} Hz, step {self.sim.step} s, "
-            f'time source: {self._time_mode}')
+            f'time source: {self._time_mode}; {console.forcing_text(values)}')
+        self.get_logger().info(console.served_text(
+            self._pubs.values(), self._subs.values(), self._service_handles))
         self._foxglove = foxglove_live.start(self)     # None: foxglove.port 0, or no SDK
 
     # -- parameters --------------------------------------------------------------------------
@@ -344,6 +348,8 @@ class CraneAbsorberNode(Node):
             foxglove.take()        # client commands: into the same callbacks
         if self._commands:
             self._apply_commands()
+        if self._gate.changes.pending:
+            self._gate.changes.flush()
         now = self._loop_now()
         if self._afap:
             steps = sim.run_budget(self._afap_budget)

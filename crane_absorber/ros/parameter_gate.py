@@ -91,6 +91,8 @@ class ParameterGate:
         self._verdict = None          # (parameters, (checked, reason)) of the pre-set hook
         self._accepted = None         # (parameters, checked) of the on-set callback
         self._event = None            # (parameters, ParameterEvent) to record after the set
+        self._before = None           # (parameters, {name: value before}) of an accepted set
+        self.changes = None           # the console's ChangeLog (ros/console.py), or None
         node.add_pre_set_parameters_callback(self.pre_set)
         node.add_on_set_parameters_callback(self.on_set)
 
@@ -191,6 +193,11 @@ class ParameterGate:
         if reason is not None:
             return SetParametersResult(successful=False, reason=reason)
         self._accepted = (parameters, checked)
+        if self.changes is not None and not self.declaring:
+            stored = (self.node.get_parameter_or(p.name) for p in parameters)
+            self._before = (parameters, {p.name: p.value for p in stored    # no views
+                                         if p.type_ != Parameter.Type.NOT_SET and
+                                         p.name in table.SETTINGS_BY_NAME})
         if self.node._recorder is not None:
             self._event = (parameters, self._parameter_event(parameters))
         return SetParametersResult(successful=True)
@@ -241,7 +248,7 @@ class ParameterGate:
         recorder.record(PARAMETER_EVENTS, event, node._stamp_ns())
 
     def post_set(self, parameters):
-        """Post-set callback: record the change, queue it; the node refreshes what it uses."""
+        """Post-set callback: record the change, queue it, refresh the node's, log it."""
         self._record_parameter_event(parameters)
         accepted, self._accepted = self._accepted, None
         if accepted is not None and _same(accepted[0], parameters):
@@ -250,6 +257,10 @@ class ParameterGate:
         else:
             changes = self.sim.submit(settings_changes(parameters))
         self._applied(changes)
+        before, self._before = self._before, None
+        if before is not None and _same(before[0], parameters):   # a new parameter: none
+            self.changes.changed(self._source, {p.name: p.value for p in parameters
+                                                if p.name in before[1]}, before[1])
 
     def change(self, source, name, value, checked=False):
         """
