@@ -20,7 +20,9 @@ from crane_absorber.tools import sim
 
 def command(config, out_path=None, out=None):
     """Write the URDF of ``config`` to ``out_path`` (``out``, stdout, when None); return 0."""
-    text = description.urdf(sim.load_config(sim.find_config(config)))
+    settings = sim.load_config(sim.find_config(config))
+    settings.pop('use_sim_time', None)          # rclpy's, not the crane's (a param dump has it)
+    text = description.urdf(settings)
     if out_path is None:
         (sys.stdout if out is None else out).write(text)
     else:

@@ -81,20 +81,38 @@ def find_config(name):
     raise ConfigFileError(f'no config named {shown(name)} (available: {known})')
 
 
-def load_config(path):
+def load_config(path, node_name=None, whole=False):
     """
     Return the parameters of a config file, checked for known names; a dict.
 
     The file is read as ``--params-file`` files are (:func:`overrides.read_params_file`: rcl's
-    typing of values and its matching of node keys), for the node ``/crane_absorber``. A
-    ``ros2 param dump`` of the node is a config too: rclpy's own parameters
-    (``use_sim_time``, ``start_type_description_service``) are accepted and its read-only
-    views (``tuning.active.*``) handed to the node, which skips them with one INFO line.
+    typing of values and its matching of node keys). A ``ros2 param dump`` of the node is a
+    config too: rclpy's own parameters (``use_sim_time``, ``start_type_description_service``)
+    are accepted, and so are its read-only views (``tuning.active.*``), which the node skips
+    with one INFO line.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The config file.
+    node_name : str, optional
+        The node's fully qualified name (``/crane1/crane_absorber`` under ``-r
+        __ns:=/crane1``: a dump of that node is keyed so); a file without a section for it is
+        read for ``/crane_absorber``, as is every file without ``node_name``.
+    whole : bool
+        Also return what only the start hands on to the node: rclpy's
+        ``start_type_description_service`` and the read-only views. By default the result
+        holds the settings and ``use_sim_time`` only.
+
     """
-    try:
-        params = overrides.read_params_file(str(path), '/crane_absorber')
-    except ConfigError as exc:
-        raise ConfigFileError(f'config: {exc}') from None
+    names = list(dict.fromkeys(n for n in (node_name, '/' + PACKAGE) if n))
+    for number, name in enumerate(names, 1):
+        try:
+            params = overrides.read_params_file(str(path), name)
+            break
+        except ConfigError as exc:
+            if number == len(names):
+                raise ConfigFileError(f'config: {exc}') from None
     kind = params.get('absorber.kind', live_settings.SETTINGS_BY_NAME['absorber.kind'].default)
     if kind not in cases.KINDS:
         raise ConfigFileError(f'config {overrides.shown_path(path)}: absorber.kind = '
@@ -105,7 +123,10 @@ def load_config(path):
     if unknown:
         raise ConfigFileError(f'config {overrides.shown_path(path)}: unknown parameter(s) for '
                               f'absorber.kind {kind!r}: {_names(unknown)}')
-    return params
+    if whole:
+        return params
+    settings = {s.name for s in live_settings.settings_for_kind(kind)} | {'use_sim_time'}
+    return {name: value for name, value in params.items() if name in settings}
 
 
 def _start_names(kind, params):
@@ -191,7 +212,8 @@ def command(config, ros_argv=(), executor='events', out=None, err=None):
     err = sys.stderr if err is None else err
     try:
         path = find_config(config)
-        params = load_config(path)
+        params = load_config(path, overrides.parse_ros_arguments(list(ros_argv))
+                             .fully_qualified_name, whole=True)
         given, arguments = _checked_overrides(path, params, list(ros_argv))
     except ConfigError as exc:
         print(f'ERROR: {exc}', file=err)

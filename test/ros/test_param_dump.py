@@ -64,7 +64,7 @@ def test_a_dump_passes_the_start_up_checks(tmp_path, how):
     path = tmp_path / 'd.yaml'
     path.write_text(DUMP)
     if how == 'config':
-        params = sim.load_config(path)
+        params = sim.load_config(path, whole=True)        # as sim.command reads it
         given, _ = sim._checked_overrides(path, params, [])
     else:
         config = REPO / 'config' / 'default.yaml'
@@ -82,7 +82,7 @@ def test_the_views_are_skipped_but_nothing_else(tmp_path):
     below = DUMP.replace('kind: tri_pendulum', 'kind: below')
     path.write_text(below.replace('      arm_length: 2.787\n      damping: 250.0',
                                   '      damping: 250.0'))
-    given, _ = sim._checked_overrides(path, sim.load_config(path), [])
+    given, _ = sim._checked_overrides(path, sim.load_config(path, whole=True), [])
     assert overrides.kind_of(given) == 'below' and 'tuning.active.arm_length' in given
     path.write_text(DUMP.replace('use_sim_time: false', 'use_sim_time: 0'))
     with pytest.raises(ConfigError, match='^parameter use_sim_time: 0 .INTEGER'):
@@ -92,6 +92,32 @@ def test_the_views_are_skipped_but_nothing_else(tmp_path):
     path.write_text(DUMP.replace('      active:\n', '      activ:\n'))
     with pytest.raises(ConfigError, match='tuning.activ.arm_length'):
         sim.load_config(path)
+
+
+def test_a_dump_of_a_namespaced_node_is_read_for_that_node(tmp_path):
+    path = tmp_path / 'd.yaml'
+    path.write_text(DUMP.replace('/crane_absorber:', '/crane1/crane_absorber:'))
+    assert sim.load_config(path, '/crane1/crane_absorber')['absorber.damping'] == DAMPING
+    with pytest.raises(ConfigError, match='no section for the node /crane_absorber'):
+        sim.load_config(path)
+    # A file keyed for the root namespace is still read under a namespace, as before.
+    config = REPO / 'config' / 'default.yaml'
+    assert sim.load_config(config, '/crane1/crane_absorber') == sim.load_config(config)
+
+
+def test_the_other_readers_of_a_config_take_a_dump(tmp_path):
+    """The description and launch tools read the crane's settings of a dump, nothing else."""
+    from crane_absorber.tools import _launch_plan, description
+    path = tmp_path / 'd.yaml'
+    path.write_text(DUMP)
+    settings = sim.load_config(path)
+    assert set(settings) == {'absorber.arm_length', 'absorber.damping', 'absorber.kind',
+                             'use_sim_time'}
+    out = tmp_path / 'crane.urdf'
+    assert description.command(str(path), str(out)) == 0
+    assert '<robot name="crane_absorber">' in out.read_text()
+    plan = _launch_plan.make_plan(str(path))
+    assert plan.use_sim_time is False and 'tuning.active.damping' not in plan.settings
 
 
 @pytest.mark.dds
