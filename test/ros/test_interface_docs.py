@@ -13,7 +13,9 @@ from the ROS graph and the parameter services, as ``ros2 topic list``, ``ros2 se
 * parameters (the Parameters table, the ``tuning.active.*`` table and rclpy's): name, type,
   range or choices, unit, read-only flag, the kinds that have them, and the default on a node
   of the kind started with nothing else;
-* docs/bags.md's table of recorded topics against the topics of a real recording (domain 32).
+* docs/bags.md's table of recorded topics against the topics of a real recording (domain 32);
+* the Diagnostics table: every status the node reports (named ``<node>: <status>``) with its
+  keys, while recording and after (domain 33); a key written with ``<...>`` is a pattern.
 """
 
 import collections
@@ -343,3 +345,49 @@ def test_the_recorded_topics_table_is_what_a_recording_holds(tmp_path):
     assert len(recorded) >= 15 and '/tuning/damping' in recorded, recorded
     assert documented - recorded == set(), 'in docs/bags.md, not in a recording'
     assert recorded - documented == set(), 'in a recording, not in docs/bags.md'
+
+
+# -- the diagnostics table ------------------------------------------------------------------------
+
+def key_matches(key, documented):
+    """Return True if ``key`` is a documented key or fits a pattern (``rejected.<source>``)."""
+    for name in documented:
+        if '<' in name:
+            pattern = re.escape(name[:name.index('<')]) + r'.+'
+            if re.fullmatch(pattern, key):
+                return True
+        elif name == key:
+            return True
+    return False
+
+
+@pytest.mark.dds
+@pytest.mark.slow
+def test_the_diagnostics_table_is_what_the_node_reports(tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray
+    rows = doc_tables_by('status', 'Diagnostics')
+    documented = {row_name(row, 'status'): [k for k in doc_tables.code_names(row['keys'])
+                                            if re.fullmatch(r'[\w.<>]+', k)]   # not examples
+                  for row in rows}
+    ros = Ros(DOMAIN + 2)
+    reported = {}
+    try:
+        arrays = ros.collect(DiagnosticArray, '/diagnostics')
+        ros.start(**{'record.enabled': True, 'record.directory': str(tmp_path),
+                     'publish.diagnostics_rate': 10.0})
+        assert ros.spin_until(lambda: len(arrays) >= 2)
+        ros.set_parameters('/crane_absorber', **{'record.enabled': False})
+        count = len(arrays)
+        assert ros.spin_until(lambda: len(arrays) >= count + 2)
+        for array in arrays:
+            for status in array.status:
+                node, _, name = status.name.partition(': ')
+                assert node == '/crane_absorber' and status.hardware_id == node, status.name
+                reported.setdefault(name, set()).update(v.key for v in status.values)
+    finally:
+        ros.close()
+    assert set(reported) == set(documented)
+    for name, keys in reported.items():
+        assert [k for k in sorted(keys) if not key_matches(k, documented[name])] == [], name
+        exact = {k for k in documented[name] if '<' not in k}
+        assert exact - keys == set(), (name, 'documented, never reported')
