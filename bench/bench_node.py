@@ -23,6 +23,12 @@ Usage::
 ``--config spatial`` measures the node with the spatial model (config/spatial.yaml: wind from
 45 deg, both sway angles, the extra joints and axis topics) against the same bare publisher.
 
+``--foxglove PORT`` runs the node with its Foxglove server on (``foxglove.port``, needs
+foxglove-sdk) and a Foxglove WebSocket client in the benchmark subscribed to every channel it
+serves (scene, transforms, telemetry, amplitudes, status); the CPU figure is then the node's
+with Foxglove on, reported against the same goal for comparison (the goal is for Foxglove
+off).
+
 Domains 25 (node) and 26 (bare publisher), localhost only; both shifted by
 CRANE_TEST_DOMAIN_SHIFT (modulo 233) when it is set, as the DDS tests are.
 """
@@ -136,7 +142,7 @@ def stamp(msg_stamp):
     return msg_stamp.sec + msg_stamp.nanosec * 1e-9
 
 
-def start_processes(executor_kind, config='default'):
+def start_processes(executor_kind, config='default', foxglove_port=0):
     """Start the node (``config``) and the bare publisher, each on its domain."""
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONPATH=os.pathsep.join(p for p in (str(REPO), os.environ.get('PYTHONPATH'))
@@ -144,6 +150,8 @@ def start_processes(executor_kind, config='default'):
     node_cmd = [sys.executable, '-m', 'crane_absorber.tools.sim', '--executor', executor_kind,
                 '--config', config, '--ros-args', '-p', 'publish.status_period:=0.0',
                 '--log-level', 'warn']
+    if foxglove_port:
+        node_cmd[-2:-2] = ['-p', f'foxglove.port:={foxglove_port}']
     bare_cmd = [sys.executable, __file__, '--bare-publisher', '--executor', executor_kind]
     node_proc = subprocess.Popen(node_cmd, env=dict(env, ROS_DOMAIN_ID=str(NODE_DOMAIN)),
                                  stdin=subprocess.DEVNULL)
@@ -200,6 +208,50 @@ def cpu_and_period(procs, probes, streams, duration):
             'node_err': period_errors(joint_stamps, period),
             'bare_err': period_errors(bare_stamps, period),
             'counts': (len(joint_stamps), len(bare_stamps)), 'wall': wall}
+
+
+class FoxgloveClient:
+    """A Foxglove WebSocket client subscribed to every channel; a thread counts messages."""
+
+    def __init__(self, port, timeout=60.0):
+        import json
+        import threading
+        from websockets.sync.client import connect
+
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                self.ws = connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1'],
+                                  max_size=None, open_timeout=5.0)
+                break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.5)
+        self.count = 0
+        self.topics = []
+        channels = []
+        while len(channels) < 5 and time.monotonic() < deadline:
+            message = self.ws.recv(timeout=5.0)
+            if isinstance(message, str) and json.loads(message)['op'] == 'advertise':
+                channels += json.loads(message)['channels']
+        self.topics = sorted(c['topic'] for c in channels)
+        self.ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+            {'id': i, 'channelId': c['id']} for i, c in enumerate(channels)]}))
+        self._thread = threading.Thread(target=self._read, daemon=True)
+        self._thread.start()
+
+    def _read(self):
+        try:
+            for message in self.ws:
+                if isinstance(message, bytes):
+                    self.count += 1
+        except Exception:       # noqa: BLE001 - the node ended the connection
+            pass
+
+    def close(self):
+        self.ws.close()
+        self._thread.join(10.0)
 
 
 def rtf_sweep(node_probe, diagnostics):
@@ -261,7 +313,7 @@ def rtf_sweep(node_probe, diagnostics):
     return passed, afap
 
 
-def report(executor_kind, figures, passed, afap, config='default'):
+def report(executor_kind, figures, passed, afap, config='default', foxglove=None):
     """Print the three figures against their goals; return the exit status."""
     node_cpu, bare_cpu = figures['node_cpu'], figures['bare_cpu']
     ratio = node_cpu / bare_cpu if bare_cpu > 0 else float('inf')
@@ -273,6 +325,10 @@ def report(executor_kind, figures, passed, afap, config='default'):
     print(f'config: {config}; executor: {executor_kind}; '
           f'measurement window {figures["wall"]:.1f} s; {counts[0]} joint_states, '
           f'{counts[1]} bare messages')
+    if foxglove is not None:
+        print(f'Foxglove on: a client subscribed to {", ".join(foxglove["topics"])} received '
+              f'{foxglove["messages"]} messages in the window '
+              f'({foxglove["messages"] / figures["wall"]:.0f} per s)')
     print(f'CPU: node {node_cpu * 100:.2f} %, bare publisher {bare_cpu * 100:.2f} % of one '
           f'core at {TELEMETRY_RATE:g} Hz -> ratio {ratio:.2f} (goal <= 2)  '
           f'{"PASS" if ratio <= 2.0 else "FAIL"}')
@@ -285,21 +341,30 @@ def report(executor_kind, figures, passed, afap, config='default'):
     return 0 if ratio <= 2.0 and p99 <= 3.0 and passed >= 50 else 1
 
 
-def run(duration, executor_kind, config='default'):
+def run(duration, executor_kind, config='default', foxglove_port=0):
     """Measure the three figures (see the module docstring); return the exit status."""
     import rclpy
 
-    node_proc, bare_proc = start_processes(executor_kind, config)
+    node_proc, bare_proc = start_processes(executor_kind, config, foxglove_port)
     node_probe = Probe(rclpy, NODE_DOMAIN)
     bare_probe = Probe(rclpy, BARE_DOMAIN)
+    client, foxglove = None, None
     try:
         streams = subscribe_all(node_probe, bare_probe)
+        if foxglove_port:
+            client = FoxgloveClient(foxglove_port)
+            spin_both([node_probe, bare_probe], 2.0)        # the subscriptions settle
+        before = client.count if client else 0
         figures = cpu_and_period((node_proc, bare_proc), [node_probe, bare_probe], streams,
                                  duration)
+        if client:
+            foxglove = {'topics': client.topics, 'messages': client.count - before}
         bare_proc.terminate()
         passed, afap = rtf_sweep(node_probe, streams['diagnostics'])
         node_proc.terminate()
     finally:
+        if client is not None:
+            client.close()
         for proc in (node_proc, bare_proc):
             if proc.poll() is None:
                 proc.terminate()
@@ -309,7 +374,7 @@ def run(duration, executor_kind, config='default'):
                 proc.kill()
         node_probe.close()
         bare_probe.close()
-    return report(executor_kind, figures, passed, afap, config)
+    return report(executor_kind, figures, passed, afap, config, foxglove)
 
 
 def main(argv=None):
@@ -320,12 +385,15 @@ def main(argv=None):
     parser.add_argument('--config', default='default',
                         help="the node's config: a name in config/ or a parameters file "
                              '(default %(default)s)')
+    parser.add_argument('--foxglove', type=int, default=0, metavar='PORT',
+                        help="the node's Foxglove server on this port, with a client "
+                             'subscribed to every channel (default: off)')
     parser.add_argument('--bare-publisher', action='store_true', help=argparse.SUPPRESS)
     parser.add_argument('--rate', type=float, default=TELEMETRY_RATE, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.bare_publisher:
         return bare_publisher(args.rate, args.executor)
-    return run(args.duration, args.executor, args.config)
+    return run(args.duration, args.executor, args.config, args.foxglove)
 
 
 if __name__ == '__main__':
