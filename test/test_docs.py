@@ -12,6 +12,8 @@ The README and docs/*.md cannot drift from the repository: links, paths and figu
   a table with a ``command`` column names an existing ``bench/`` script; a table without one
   stands in a section that names exactly one; so does every paragraph with a measured figure
   (``12 ms``, ``1.3×``, ``5 %``, ``4.4 MB``), unless it names its script itself.
+* In the README and every doc, a table with a ``figure`` column (headline figures) names an
+  existing bench script in every row.
 
 What is not checked here: whether a figure in docs/performance.md is what its bench prints now
 (the benches measure the machine, not a test's business); the beyond report's design-chart
@@ -175,3 +177,11 @@ def test_every_benchmark_figure_names_its_command():
                 continue
             assert bench_scripts(paragraph) or len(own) == 1, \
                 ('a figure without its bench', title, paragraph[:300])
+
+
+@pytest.mark.parametrize('doc', DOCS, ids=lambda d: d.name)
+def test_every_table_of_figures_names_its_bench(doc):
+    for table in doc_tables.tables(doc.read_text()):
+        if any('figure' in h.lower() for h in table.header):
+            for row in table.rows:
+                assert bench_scripts(' '.join(row.values())), (doc.name, 'no bench', row)
