@@ -198,3 +198,15 @@ def test_sample_bag_is_current():
     values = {kv.key: kv.value for status in last.status if status.name.endswith(
         ': simulation') for kv in status.values}
     assert values['overruns'] == '0'
+
+
+def test_the_foxglove_indices_are_those_of_every_shipped_config_with_an_absorber():
+    """Foxglove plots joint_states by index: 0-2 must be the same joints in every config."""
+    from crane_absorber.live import description
+    from crane_absorber.tools import sim
+    for path in sorted((ROOT / 'config').glob('*.yaml')):
+        settings = sim.load_config(sim.find_config(path.stem))
+        names = description.joint_names(settings)
+        if settings.get('absorber.kind', 'tri_pendulum') != 'none':
+            assert names[:3] == JOINT_NAMES, path.stem
+        assert names[-2:] == ('trolley', 'bridge'), path.stem
