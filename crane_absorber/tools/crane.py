@@ -24,7 +24,6 @@ Exit status: 0 when the node accepted (or, for ``travel`` and ``gust``, took the
 usage error.
 """
 
-import argparse
 import difflib
 import math
 import os
@@ -32,8 +31,9 @@ import re
 import sys
 import time
 
-from crane_absorber.errors import ConfigError, cut, InputError, MissingDependencyError, shown
-from crane_absorber.tools import _exits
+from crane_absorber.errors import check_positive, ConfigError, cut, InputError
+from crane_absorber.errors import MissingDependencyError, shown
+from crane_absorber.tools import _args, _exits
 
 DEFAULT_NODE = 'crane_absorber'
 DEFAULT_TIMEOUT = 5.0
@@ -579,7 +579,8 @@ def add_target_options(parser):
                         help="the simulator's namespace, e.g. /crane1 (default: the root)")
     parser.add_argument('--node', default=DEFAULT_NODE, metavar='NAME',
                         help="the simulator's node name (default: %(default)s)")
-    parser.add_argument('--timeout', type=float, default=DEFAULT_TIMEOUT, metavar='S',
+    parser.add_argument('--timeout', type=_args.number(check_positive, note='s'),
+                        default=DEFAULT_TIMEOUT, metavar='S',
                         help='seconds to wait for the node before giving up '
                              '(default: %(default)s)')
 
@@ -593,10 +594,7 @@ def target_of(args):
 
 def parser():
     """Return the argument parser of ``crane``."""
-    main_parser = argparse.ArgumentParser(
-        prog='crane', description=__doc__.strip().split('\n\n')[0],
-        epilog='\n\n'.join(__doc__.strip().split('\n\n')[1:]),
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+    main_parser = _args.parser('crane', __doc__)
     add_target_options(main_parser)
     sub = main_parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
 

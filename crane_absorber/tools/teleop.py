@@ -29,7 +29,6 @@ teleop``); the end of the input quits as ``q`` does. On a terminal, the tool put
 cbreak mode (keys unbuffered, not echoed) and restores it on every way out.
 """
 
-import argparse
 import contextlib
 import os
 import select
@@ -39,9 +38,9 @@ import termios
 import time
 import tty
 
-from crane_absorber.errors import InputError, shown
+from crane_absorber.errors import check_finite, check_positive, shown
 from crane_absorber.live.settings import TUNING_MODES
-from crane_absorber.tools import _exits
+from crane_absorber.tools import _args, _exits
 from crane_absorber.tools import crane
 
 SPEED_STEP = 0.25
@@ -330,38 +329,27 @@ def run(teleop, fd, decoder=None, spin=None, period=0.02):
         teleop.finish()
 
 
-def positive(text, what):
-    """Return ``text`` as a float > 0 or raise :class:`InputError`."""
-    value = crane.number(text, what)
-    if value <= 0:
-        raise InputError(f'{what} {shown(text)} is not allowed: expected a number > 0')
-    return value
-
-
 @_exits.guarded
 def main(argv=None, out=None):
     """Entry point: ``teleop [--namespace NS] [--node NAME] [--speed-step V] ...``."""
     out = sys.stdout if out is None else out
-    parser = argparse.ArgumentParser(
-        prog='teleop', description=__doc__.strip().split('\n\n')[0],
-        epilog='\n\n'.join(__doc__.strip().split('\n\n')[1:]),
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _args.parser('teleop', __doc__)
     crane.add_target_options(parser)
-    parser.add_argument('--speed-step', default=str(SPEED_STEP), metavar='M/S',
+    positive = _args.number(check_positive)
+    parser.add_argument('--speed-step', type=positive, default=SPEED_STEP, metavar='M/S',
                         help='trolley / bridge speed change per key (default: %(default)s)')
-    parser.add_argument('--hoist-step', default=str(HOIST_STEP), metavar='M',
+    parser.add_argument('--hoist-step', type=positive, default=HOIST_STEP, metavar='M',
                         help='hoist target change per key (default: %(default)s)')
-    parser.add_argument('--gust-force', metavar='N',
+    parser.add_argument('--gust-force', type=_args.number(check_finite), metavar='N',
                         help='force of a gust (default: 2 %% of the payload weight)')
-    parser.add_argument('--gust-duration', default=str(GUST_DURATION), metavar='S',
+    parser.add_argument('--gust-duration', type=positive, default=GUST_DURATION, metavar='S',
                         help='seconds of a gust, wall clock (default: %(default)s)')
     args = parser.parse_args(argv)
     namespace, node, timeout = crane.target_of(args)
-    options = {'speed_step': positive(args.speed_step, '--speed-step'),
-               'hoist_step': positive(args.hoist_step, '--hoist-step'),
-               'gust_duration': positive(args.gust_duration, '--gust-duration')}
+    options = {'speed_step': args.speed_step, 'hoist_step': args.hoist_step,
+               'gust_duration': args.gust_duration}
     if args.gust_force is not None:
-        options['gust_force'] = crane.number(args.gust_force, '--gust-force')
+        options['gust_force'] = args.gust_force
     fd = sys.stdin.fileno()
     with crane.Link(namespace, node, timeout) as link:
         link.wait_for_node()

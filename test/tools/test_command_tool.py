@@ -213,6 +213,10 @@ def test_usage_errors_exit_2_before_any_dds():
         assert stop.value.code == 2
 
 
-def test_bad_timeout_is_one_error_line(capsys):
-    assert crane.main(['--timeout', '0', 'status']) == 1
-    assert capsys.readouterr().err == 'ERROR: --timeout 0.0 is not allowed: expected seconds > 0\n'
+def test_bad_timeout_is_one_sentence(capsys):
+    with pytest.raises(SystemExit) as stop:
+        crane.main(['--timeout', '0', 'status'])
+    assert stop.value.code == 2
+    assert capsys.readouterr().err.endswith(
+        "crane: error: argument --timeout: '0' is not allowed: expected a finite number > 0 "
+        '(s)\n')

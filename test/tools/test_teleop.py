@@ -198,10 +198,13 @@ def test_the_loop_reads_a_pipe_until_the_end_of_the_input():
     assert 'q             quit (the crane stops)' in out.getvalue()   # ? printed the key map
 
 
-def test_bad_steps_are_one_error_line(capsys):
-    assert teleop.main(['--speed-step', '0']) == 1
-    assert capsys.readouterr().err == (
-        "ERROR: --speed-step '0' is not allowed: expected a number > 0\n")
+def test_bad_steps_are_one_sentence(capsys):
+    with pytest.raises(SystemExit) as stop:
+        teleop.main(['--speed-step', '0'])
+    assert stop.value.code == 2
+    assert capsys.readouterr().err.endswith(
+        "teleop: error: argument --speed-step: '0' is not allowed: expected a finite "
+        'number > 0\n')
 
 
 # -- against a running sim ---------------------------------------------------------------------
