@@ -297,9 +297,9 @@ def test_the_tables_are_read_whole():
     """The parser sees every row: each `| `name` |` line of the doc is a row it read."""
     text = DOC.read_text()
     listed = re.findall(r'^\| `([^`]+)` \|', text, flags=re.M)
-    read = [doc_tables.code_names(row[table.header[0]])[0]
-            for table in doc_tables.tables(text) for row in table.rows
-            if doc_tables.code_names(row[table.header[0]])]
+    read = [doc_tables.code_names(first)[0] for table in doc_tables.tables(text)
+            for first in [table.header[0]] + [row[table.header[0]] for row in table.rows]
+            if doc_tables.code_names(first)]
     assert collections.Counter(listed) - collections.Counter(read) == collections.Counter()
     assert {'payload.mass', 'joint_states', 'reset'} <= set(listed)
 
