@@ -18,6 +18,7 @@ import time
 from crane_absorber import cases
 from crane_absorber.errors import ConfigError, cut, shown
 from crane_absorber.ros import overrides as start_overrides
+from crane_absorber.ros.diagnostics import diagnostic_array
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
@@ -205,7 +206,7 @@ def attach(node):
     if node.get_parameter('use_sim_time').value:
         def publish():
             stamp, stamp_ns = node._stamp()
-            node._publish('diagnostics', node._diagnostics(stamp), stamp_ns)
+            node._publish('diagnostics', diagnostic_array(node, stamp), stamp_ns)
         helpers['clock'] = ClockWatch(node, publish)
     return helpers
 
