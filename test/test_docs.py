@@ -14,6 +14,8 @@ The README and docs/*.md cannot drift from the repository: links, paths and figu
   (``12 ms``, ``1.3×``, ``5 %``, ``4.4 MB``), unless it names its script itself.
 * In the README and every doc, a table with a ``figure`` column (headline figures) names an
   existing bench script in every row.
+* The sample bag (a generated file, bags/sample) has the size, JointState count, duration,
+  overruns and largest gap docs/bags.md states.
 
 What is not checked here: whether a figure in docs/performance.md is what its bench prints now
 (the benches measure the machine, not a test's business); the beyond report's design-chart
@@ -185,3 +187,28 @@ def test_every_table_of_figures_names_its_bench(doc):
         if any('figure' in h.lower() for h in table.header):
             for row in table.rows:
                 assert bench_scripts(' '.join(row.values())), (doc.name, 'no bench', row)
+
+
+# -- docs/bags.md: the sample bag -----------------------------------------------------------------
+
+def test_the_sample_bag_is_as_bags_md_says():
+    """Size, JointState count, largest gap and overruns of bags/sample as docs/bags.md states."""
+    pytest.importorskip('rclpy.serialization')
+    from crane_absorber import bags
+    sample = REPO / 'bags' / 'sample'
+    text = ' '.join((REPO / 'docs' / 'bags.md').read_text().split())
+    size = re.search(r'`bags/sample/` \(about ([\d.]+) MB\)', text)
+    counts = re.search(r'`joint_states` every 10 ms: (\d+) messages in (\d+) s, (\d+) overruns in '
+                       r'its diagnostics, largest gap (\d+) ms', text)
+    assert size and counts, 'the sample bag paragraph of docs/bags.md changed its wording'
+    total = sum(p.stat().st_size for p in sample.iterdir())
+    assert f'{total / 1e6:.1f}' == size.group(1), total
+    with bags.open_bag(sample, require_metadata=True) as reader:
+        times = [m.log_time_ns for m in reader.messages(['/joint_states'], raw=True)]
+        overruns = [int(v.value) for m in reader.messages(['/diagnostics'])
+                    for s in m.message.status for v in s.values if v.key == 'overruns']
+    assert len(times) == int(counts.group(1))
+    assert round((times[-1] - times[0]) * 1e-9) == int(counts.group(2))
+    assert overruns and overruns[-1] == int(counts.group(3))     # a count since the start
+    gap = max(b - a for a, b in zip(times, times[1:])) * 1e-6
+    assert round(gap) == int(counts.group(4)), gap
