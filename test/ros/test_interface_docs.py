@@ -101,7 +101,7 @@ def nodes():
     try:
         for namespace, values in NODES.items():
             node = ros.start(namespace=namespace, **values)
-            ros.spin_for(0.2)
+            assert ros.spin_until(lambda: in_graph(ros.probe, namespace)), namespace
             found[namespace] = read_node(ros, node, namespace, values)
             ros.executor.remove_node(node)
             node.destroy_node()
@@ -109,6 +109,16 @@ def nodes():
         yield found
     finally:
         ros.close()
+
+
+def in_graph(probe, namespace):
+    """Return True once the graph shows the node's publishers, subscriptions and services."""
+    where = ('crane_absorber', f'/{namespace}')
+    return (f'/{namespace}/joint_states' in dict(
+        probe.get_publisher_names_and_types_by_node(*where))
+        and f'/{namespace}/hoist_length' in dict(
+            probe.get_subscriber_names_and_types_by_node(*where))
+        and f'/{namespace}/reset' in dict(probe.get_service_names_and_types_by_node(*where)))
 
 
 def read_node(ros, node, namespace, values):
