@@ -45,7 +45,9 @@ GUST_WEIGHT_FRACTION = 0.02
 GUST_DURATION = 2.0
 GRAVITY = 9.81
 RESEND_PERIOD = 0.1
-"""Period of the repeated velocity command of ``travel --for`` (s, wall clock)."""
+"""Longest period of a repeated velocity command (``travel --for``, teleop), s of wall clock."""
+
+SHORTEST_RESEND = 0.005
 
 REPEATS = 3
 """A zero command (the end of a gust, of ``travel --for``) is sent this many times."""
@@ -115,6 +117,20 @@ def typed(text, type_name, name):
     if type_name == 'bool':
         return switch(text, name)
     return text
+
+
+def resend_period(command_timeout, real_time_factor):
+    """
+    Return the wall-clock period of a repeated velocity command, s (None: no need to repeat).
+
+    Three commands in every ``travel.command_timeout`` (simulated s, ``real_time_factor``
+    simulated s a wall-clock second), at most one every :data:`RESEND_PERIOD` s and at least
+    every :data:`SHORTEST_RESEND` s.
+    """
+    if not command_timeout:
+        return None
+    period = command_timeout / (real_time_factor or 1.0) / 3.0
+    return max(SHORTEST_RESEND, min(RESEND_PERIOD, period))
 
 
 def shown_value(value):
@@ -462,7 +478,8 @@ def do_travel(link, args, out, err):
     duration = None if args.duration is None else number(args.duration, '--for')
     if duration is not None and duration < 0:
         raise InputError(f'--for {shown(args.duration)} is not allowed: expected seconds >= 0')
-    limits = link.get(['trolley.max_speed', 'bridge.max_speed', 'travel.command_timeout'])
+    limits = link.get(['trolley.max_speed', 'bridge.max_speed', 'travel.command_timeout',
+                       'real_time_factor'])
     notes = []
     for axis, speed, name in (('trolley', vx, 'trolley.max_speed'),
                               ('bridge', vy, 'bridge.max_speed')):
@@ -476,9 +493,11 @@ def do_travel(link, args, out, err):
                f'it holds for travel.command_timeout = {hold:g} s of simulated time, then the '
                'crane brakes (--for S keeps it going)')
     else:
+        period = resend_period(limits['travel.command_timeout'][1],
+                               limits['real_time_factor'][1]) or RESEND_PERIOD
         end = time.monotonic() + duration
         while time.monotonic() < end:
-            link.spin(min(RESEND_PERIOD, max(0.0, end - time.monotonic())))
+            link.spin(min(period, max(0.0, end - time.monotonic())))
             link.travel(vx, vy)
         for _ in range(REPEATS):
             link.travel(0.0, 0.0)

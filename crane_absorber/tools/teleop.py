@@ -133,10 +133,8 @@ class Teleop:
         self.gust_duration = float(gust_duration)
         self.max_speed = (link.value('trolley.max_speed', 1.0),
                           link.value('bridge.max_speed', 1.0))
-        timeout = link.value('travel.command_timeout', 0.5)
-        # Three commands in every command timeout (s of simulated time, at most 10 a second).
-        rate = link.value('real_time_factor', 1.0) or 1.0
-        self.resend_period = min(0.1, timeout / rate / 3.0) if timeout > 0 else None
+        self.resend_period = crane.resend_period(link.value('travel.command_timeout', 0.5),
+                                                 link.value('real_time_factor', 1.0))
         if gust_force is None:
             gust_force = crane.GUST_WEIGHT_FRACTION * crane.GRAVITY * link.value('payload.mass',
                                                                                  0.0)

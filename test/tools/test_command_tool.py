@@ -75,6 +75,7 @@ def test_a_refused_value_exits_1_with_the_node_reason(sim):
 
 
 @pytest.mark.dds
+@pytest.mark.slow
 def test_mode_and_set_are_accepted_and_typed_as_declared(sim):
     answer = sim.crane('mode', 'optimal')
     assert answer.returncode == 0, answer.stderr
@@ -102,6 +103,7 @@ def test_mode_and_set_are_accepted_and_typed_as_declared(sim):
 
 
 @pytest.mark.dds
+@pytest.mark.slow
 def test_record_on_into_a_directory_and_off(sim, tmp_path):
     answer = sim.crane('record', 'on', str(tmp_path / 'bags'))
     assert answer.returncode == 0, answer.stderr
@@ -131,6 +133,7 @@ def test_status_prints_the_state(sim):
 
 
 @pytest.mark.dds
+@pytest.mark.slow
 def test_travel_moves_the_trolley_and_a_gust_is_taken(sim):
     def trolley():
         return float(status_values(sim)['simulation.trolley'].split()[0])

@@ -140,6 +140,7 @@ def test_the_resend_period_follows_the_command_timeout_in_wall_time():
     assert make(**{'travel.command_timeout': 0.15})[0].resend_period == pytest.approx(0.05)
     assert make(**{'real_time_factor': 10.0})[0].resend_period == pytest.approx(0.5 / 30)
     assert make(**{'travel.command_timeout': 0.0})[0].resend_period is None
+    assert make(**{'real_time_factor': 1000.0})[0].resend_period == 0.005     # the floor
 
 
 def test_hoist_keys_step_the_target_and_print_the_node_answer():
