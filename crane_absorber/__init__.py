@@ -60,9 +60,10 @@ def _version():
         return '0+unknown'
 
 
-__version__ = _version()
-"""The version: package.xml's ``<version>``, its one place (setup.py reads it there too)."""
-del _version
+# ``__version__`` (package.xml's <version>, its one place: setup.py reads it there too) is
+# computed on first use, like the exported names: the bare import stays free of pathlib, re
+# and importlib.metadata (the sim's start-up signal hook imports this package while the
+# interpreter starts).
 
 HOMES = {
     # build a crane
@@ -95,6 +96,9 @@ __all__ = sorted(HOMES)
 
 def __getattr__(name):
     """Import an exported name from its home module on first use (PEP 562)."""
+    if name == '__version__':
+        globals()[name] = value = _version()
+        return value
     home = HOMES.get(name)
     if home is None:
         raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
@@ -106,4 +110,4 @@ def __getattr__(name):
 
 def __dir__():
     """List the exported names with what the module holds already (PEP 562)."""
-    return sorted(set(globals()) | set(__all__))
+    return sorted(set(globals()) | set(__all__) | {'__version__'})

@@ -89,9 +89,9 @@ def _caught(pid):
 class Child:
     """The sim in a process of its own, its output read by a thread, line by line."""
 
-    def __init__(self, args=(), **env):
+    def __init__(self, args=(), command=None, **env):
         self.process = subprocess.Popen(
-            _default_signals() + MODULE + list(args), env=_env(**env),
+            _default_signals() + (command or MODULE) + list(args), env=_env(**env),
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.lines = []
         self._queue = queue.Queue()
@@ -197,3 +197,52 @@ def test_a_signal_while_a_recording_start_is_built_finishes_the_bag(tmp_path):
     _check_end(status, text, signal.SIGINT)
     bags = [p for p in tmp_path.iterdir() if p.is_dir()]
     assert len(bags) == 1 and (bags[0] / 'metadata.yaml').is_file(), text
+
+
+INSTALLED_SIM = Path(sys.prefix) / 'bin' / 'sim'
+HOOK = 'crane_absorber_start_signals.pth'
+"""The venv's start-up hook (written by .ci/setup): the handlers while the interpreter starts."""
+
+
+def _hook_installed():
+    import site
+    return INSTALLED_SIM.is_file() and any(
+        (Path(p) / HOOK).is_file() for p in site.getsitepackages())
+
+
+needs_hook = pytest.mark.skipif(
+    not _hook_installed(), reason='no venv start-up hook (.ci/setup writes it; a colcon or '
+    'system install gets the handlers with the package import, tested above)')
+
+PROBE = (
+    'import signal, sys\n'
+    'print(*(getattr(signal.getsignal(s), "__qualname__", "default") '
+    'for s in (signal.SIGINT, signal.SIGTERM)), "crane_absorber" in sys.modules)\n')
+
+
+@needs_hook
+def test_the_venv_hook_puts_the_handlers_in_before_the_first_line_of_a_sim_script(tmp_path):
+    # A script named sim finds the start's handlers in place on its first line, through the
+    # ROS wheels' re-execution of the interpreter; any other program finds Python's own and
+    # no crane_absorber imported.
+    for name, expected in (('sim', ['StartSignals._handle'] * 2 + ['True']),
+                           ('other', ['default_int_handler', 'default', 'False'])):
+        script = tmp_path / name
+        script.write_text(f'#!{sys.executable}\n' + PROBE)
+        script.chmod(0o755)
+        done = subprocess.run([str(script)], capture_output=True, text=True, env=_env(),
+                              timeout=HANG_LIMIT)
+        assert done.stdout.split() == expected, done.stdout + done.stderr
+
+
+@needs_hook
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+@pytest.mark.parametrize('delay', [0.0, 0.01, 0.03])
+def test_a_signal_as_the_installed_sim_starts_ends_it_with_status_0_and_one_line(
+        signum, delay):
+    # The first handler is the hook's (site is still reading the .pth files): from then on,
+    # before the package, numpy or rclpy are imported, a signal is one line and status 0.
+    child = Child(command=[str(INSTALLED_SIM)])
+    assert child.wait_handlers(), 'the sim ended before its handlers were in place'
+    time.sleep(delay)
+    _check_end(*child.end(signum), signum)
