@@ -23,6 +23,7 @@ that wants "any refusal of crane_absorber" catches that one class. The tree::
     │   └── RecorderError                    the recorder cannot start or go on
     ├── AnalysisError                        a bag that holds nothing to analyse
     │   └── NoJointStateError
+    ├── IdentificationError                  a sway record modes cannot be identified from
     ├── ConfigError                          the node or a command cannot start with its settings
     │   ├── OverrideError, ConfigFileError (ValueError)   a parameter or config file refused
     │   └── MissingDependencyError (RuntimeError)         an optional package not installed
@@ -302,6 +303,16 @@ class AnalysisError(CraneAbsorberError):
 
 class NoJointStateError(AnalysisError):
     """The bag holds no ``sensor_msgs/msg/JointState`` topic (or not the one asked for)."""
+
+
+class IdentificationError(CraneAbsorberError):
+    """
+    A measured sway record that modes cannot be identified from.
+
+    Too short, NaNs, gaps, clipped, no oscillation, a forced harmonic only, or an option
+    outside what the method allows (:mod:`crane_absorber.identification`); the message names
+    what is wrong and what record would do.
+    """
 
 
 class ConfigError(CraneAbsorberError):

@@ -9,7 +9,8 @@ import sys
 
 import pytest
 
-CORE = ('model', 'dynamics', 'integrate', 'linear', 'tuning', 'amplitude', 'studies.steady')
+CORE = ('model', 'dynamics', 'integrate', 'linear', 'tuning', 'amplitude', 'studies.steady',
+        'identification')
 """The named core (docs/architecture.md): every one of them must exist."""
 GLUE_PACKAGES = ('ros', 'bags', 'tools')
 """Sub-packages allowed to import rclpy (the node, the bag layer, the commands)."""

@@ -22,18 +22,20 @@ CORE_MODULES = ('', 'amplitude', 'batch', 'cases', 'cluster', 'dynamics', 'error
                 'integrate', 'kernels', 'linear', 'model', 'progress', 'rhs', 'worker_calls')
 """The top-level modules of the core ('': the package's own ``__init__``); ``spatial/`` too."""
 
-LAYERS = ('core', 'tuning', 'studies', 'live', 'bags', 'plotting', 'report', 'ros', 'tools')
+LAYERS = ('core', 'identification', 'tuning', 'studies', 'live', 'bags', 'plotting', 'report',
+          'ros', 'tools')
 """The layers of the picture, from the bottom up (docs/architecture.md, *Layers*)."""
 
 MAY_IMPORT = {
     'core': {'core'},
+    'identification': {'core'},
     'tuning': {'core'},
     'studies': {'core', 'tuning'},
-    'live': {'core', 'tuning'},
+    'live': {'core', 'identification', 'tuning'},
     'bags': {'core'},
-    'plotting': {'core', 'tuning', 'studies', 'bags'},
+    'plotting': {'core', 'identification', 'tuning', 'studies', 'bags'},
     'report': {'core', 'tuning', 'studies', 'plotting'},
-    'ros': {'core', 'live', 'bags'},
+    'ros': {'core', 'identification', 'live', 'bags'},
     'tools': set(LAYERS),
 }
 """The layers each layer's modules may import besides their own (the paragraph *Imports only
