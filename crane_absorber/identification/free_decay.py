@@ -51,7 +51,9 @@ def esprit(y, rate, order, rows=None):
     z = np.linalg.eigvals(shift)
     z = z[np.abs(z) > 1e-12]
     vander = z[None, :] ** np.arange(n)[:, None]
-    amplitudes = np.linalg.lstsq(vander, y.astype(complex), rcond=None)[0]
+    # Columns scaled to unit norm: a growing noise pole must not drown the others.
+    norms = np.linalg.norm(vander, axis=0)
+    amplitudes = np.linalg.lstsq(vander / norms, y.astype(complex), rcond=None)[0] / norms
     return np.log(z) * rate, amplitudes
 
 
@@ -59,18 +61,22 @@ def initial_modes(y, rate, max_modes):
     """``[(amplitude, phase, frequency, damping_ratio)]`` of the largest physical poles."""
     poles, amplitudes = esprit(y - y.mean(), rate, 2 * max_modes + EXTRA_ORDER)
     out = []
+    steps = np.arange(len(y))
     for lam, amp in zip(poles, amplitudes):
         freq = abs(lam) / (2.0 * math.pi)
         if lam.imag <= 0 or not 0 < freq < 0.45 * rate:
             continue
         zeta = -lam.real / abs(lam)
         if -0.05 < zeta < 0.5:
-            out.append((2.0 * abs(amp), float(np.angle(amp)), freq, max(zeta, 1e-4)))
+            # Ranked by the energy of the pole's part of the record, not by its starting
+            # amplitude: a spurious, quickly decaying pole may start large.
+            energy = abs(amp) ** 2 * float(np.sum(np.exp(2.0 * lam.real * steps / rate)))
+            out.append((energy, 2.0 * abs(amp), float(np.angle(amp)), freq, max(zeta, 1e-4)))
     out.sort(key=lambda m: -m[0])
     if not out:
         return out
     biggest = out[0][0]
-    return [m for m in out if m[0] > 0.02 * biggest][:max_modes]
+    return [m[1:] for m in out if m[0] > 1e-3 * biggest][:max_modes]
 
 
 def _model(p, tau):

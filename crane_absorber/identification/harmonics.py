@@ -8,8 +8,10 @@ linearly when f0 is a little off. A mode does not keep both: excited by broadban
 amplitude and phase wander from part to part (a narrow-band random process, amplitude
 spread ~0.5 of its mean once a part is longer than its decay time 1/(zeta omega)); after a
 stop or a push its amplitude falls from part to part. So a line is a *harmonic* when the
-spread of |z_k| is below :data:`AMPLITUDE_SPREAD` of its mean and the phase, after its
-linear trend, spreads less than :data:`PHASE_SPREAD` rad. A harmonic is reported with its
+spread of |z_k| is below :data:`AMPLITUDE_SPREAD` of its mean, its amplitude changes by less
+than :data:`AMPLITUDE_TREND` over the record (the trend of log |z_k|: a lightly damped free
+decay changes by zeta omega T, a steady forcing not at all) and the phase, after its linear
+trend, spreads less than :data:`PHASE_SPREAD` rad. A harmonic is reported with its
 frequency (f0 corrected by the phase trend) and amplitude, and subtracted from the record
 before any mode is identified: it is never a mode. Limit: a mode whose decay time exceeds
 a part (``duration / segments``) and that is excited by a forcing narrower than its own
@@ -29,6 +31,9 @@ AMPLITUDE_SPREAD = 0.1
 PHASE_SPREAD = 0.1
 """Largest std (rad) of a harmonic's phase over the parts, its linear trend removed."""
 
+AMPLITUDE_TREND = 0.05
+"""Largest change of a harmonic's amplitude over the record (trend of log amplitude)."""
+
 SEGMENTS = 8
 """Parts of the record the test compares."""
 
@@ -39,6 +44,7 @@ class Harmonic:
     A forced line: frequency (Hz), amplitude (the record's units) and its spreads.
 
     ``amplitude_spread`` is std/mean of the amplitude over the parts of the record,
+    ``amplitude_trend`` its relative change from the first part to the last (fitted),
     ``phase_spread`` the std of the phase (rad) after its linear trend.
     """
 
@@ -46,6 +52,7 @@ class Harmonic:
     amplitude: float
     amplitude_spread: float
     phase_spread: float
+    amplitude_trend: float = 0.0
 
     def to_dict(self):
         """Return the fields as a JSON-ready dict."""
@@ -75,7 +82,9 @@ def line_test(t, y, f0, segments=SEGMENTS):
     residual = phase - (slope * centres + offset)
     mean = float(amplitude.mean())
     spread = float(amplitude.std() / mean) if mean > 0 else math.inf
-    return Harmonic(f0 + slope / (2.0 * math.pi), mean, spread, float(residual.std()))
+    trend = np.polyfit(centres, np.log(np.maximum(amplitude, 1e-300)), 1)[0]
+    change = float(np.expm1(trend * (centres[-1] - centres[0])))
+    return Harmonic(f0 + slope / (2.0 * math.pi), mean, spread, float(residual.std()), change)
 
 
 def candidate_lines(freq, psd, floor_ratio, count=6):
@@ -113,7 +122,8 @@ def detect(t, y, freq, psd, floor_ratio, segments=SEGMENTS):
         if k < 1 or k >= len(freq) - 1:
             continue
         line = line_test(t, rest, refine_peak(freq, psd, k), segments)
-        if line.amplitude_spread < AMPLITUDE_SPREAD and line.phase_spread < PHASE_SPREAD:
+        if (line.amplitude_spread < AMPLITUDE_SPREAD and line.phase_spread < PHASE_SPREAD
+                and abs(line.amplitude_trend) < AMPLITUDE_TREND):
             if any(abs(line.frequency - h.frequency) < 2.0 * (freq[1] - freq[0])
                    for h in found):
                 continue

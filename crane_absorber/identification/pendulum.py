@@ -25,8 +25,9 @@ unknowns. One more is needed:
 - or the payload's Omega1 (a known cable length): Omega2^2 = Omega1^2 P / (S Omega1^2 - P);
 - or kappa: Omega1^2, Omega2^2 are the roots of x^2 - S (1 - kappa) x + P (1 - kappa); the
   payload's is taken as the one nearer the dominant mode;
-- or nothing: the absorber is assumed tuned (Omega2 = Omega1); kappa is then its least
-  value 1 - 4 P / S^2 that the two frequencies allow, whatever the tuning.
+- or nothing: the absorber is assumed tuned (Omega2 = Omega1); kappa is then the largest
+  value 1 - 4 P / S^2 that the two frequencies allow (real Omega1^2, Omega2^2 need
+  S^2 (1 - kappa)^2 >= 4 P (1 - kappa)): a detuned absorber has less coupling.
 
 In every case kappa = 1 - Omega1^2 Omega2^2 / P and the tuning is Omega2 / Omega1. Intervals
 come from the modes' frequency intervals (normal, 4000 draws, fixed seed: reproducible).
@@ -141,7 +142,7 @@ def two_mode(modes, gravity, absorber_frequency=None, payload_frequency=None,
     wa2, wb2 = (2.0 * math.pi * fa) ** 2, (2.0 * math.pi * fb) ** 2
     o1, o2 = _solve(wa2, wb2, known, value, dominant2)
     kappa = 1.0 - o1 * o2 / (wa2 * wb2)
-    least = 1.0 - 4.0 * wa2 * wb2 / (wa2 + wb2) ** 2
+    largest = 1.0 - 4.0 * wa2 * wb2 / (wa2 + wb2) ** 2
     tuning = np.sqrt(o2 / o1)
     length = gravity / o1
     if not math.isfinite(o1[0]):
@@ -163,9 +164,9 @@ def two_mode(modes, gravity, absorber_frequency=None, payload_frequency=None,
                    'nearer the dominant mode')
     else:
         assumed = ('the absorber tuned to the payload (Omega2 = Omega1): the mass ratio is '
-                   'then the least the two frequencies allow; give the absorber frequency '
+                   'then the largest the two frequencies allow; give the absorber frequency '
                    '(from its length) to measure the detuning')
     return TwoMode(float(math.sqrt(o1[0]) / (2 * math.pi)),
                    float(math.sqrt(o2[0]) / (2 * math.pi)), float(tuning[0]),
-                   float(kappa[0]), float(least[0]), float(length[0]), ci(tuning), ci(kappa),
+                   float(kappa[0]), float(largest[0]), float(length[0]), ci(tuning), ci(kappa),
                    ci(length), assumed)

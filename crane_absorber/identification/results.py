@@ -116,8 +116,8 @@ class TwoMode:
     mass_ratio : float
         kappa = M12^2 / (M11 M22); for the hanging absorber (Case II) the absorber's share
         M2 / (M1 + M2).
-    least_mass_ratio : float
-        The least kappa the two frequencies allow (at tuning 1), whatever is assumed.
+    largest_mass_ratio : float
+        The largest kappa the two frequencies allow (reached at tuning 1), whatever is assumed.
     cable_length : float
         g / Omega1^2, m: the payload's own pendulum length.
     tuning_ci, mass_ratio_ci, cable_length_ci : (float, float)
@@ -131,7 +131,7 @@ class TwoMode:
     absorber_frequency: float
     tuning: float
     mass_ratio: float
-    least_mass_ratio: float
+    largest_mass_ratio: float
     cable_length: float
     tuning_ci: tuple
     mass_ratio_ci: tuple
