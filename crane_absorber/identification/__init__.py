@@ -16,7 +16,7 @@ estimate (:mod:`.pendulum`).
 from crane_absorber.errors import IdentificationError
 from crane_absorber.identification.harmonics import Harmonic
 from crane_absorber.identification.pipeline import identify, METHODS
-from crane_absorber.identification.record import Prepared, prepare, Record
+from crane_absorber.identification.record import prepare, Prepared, Record
 from crane_absorber.identification.results import CableLength, Identification, Mode, TwoMode
 
 __all__ = ['CableLength', 'Harmonic', 'Identification', 'IdentificationError', 'METHODS',

@@ -23,7 +23,6 @@ import math
 
 from crane_absorber.identification.record import lines, refine_peak
 import numpy as np
-import scipy.signal
 
 AMPLITUDE_SPREAD = 0.1
 """Largest std/mean of a harmonic's amplitude over the parts of the record."""
@@ -88,7 +87,7 @@ def line_test(t, y, f0, segments=SEGMENTS):
 
 
 def candidate_lines(freq, psd, floor_ratio, count=6):
-    """Indices of the ``count`` largest spectral lines (:func:`record.lines`)."""
+    """Return the indices of the ``count`` largest spectral lines (:func:`record.lines`)."""
     peaks = lines(freq, psd, floor_ratio)
     return peaks[np.argsort(psd[peaks])[::-1][:count]]
 

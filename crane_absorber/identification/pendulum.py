@@ -51,7 +51,7 @@ def small_amplitude(omega, amplitude):
 
 def cable_length(mode, amplitude, gravity):
     """
-    The :class:`CableLength` of ``mode`` swinging at ``amplitude`` rad (None: uncorrected).
+    Return the :class:`CableLength` of ``mode`` swinging at ``amplitude`` rad (None: uncorrected).
 
     Raises
     ------

@@ -222,7 +222,7 @@ def identify(record, method='auto', max_modes=2, gravity=GRAVITY, band=None,
 
 
 def _swing(mode, method, fit, prep):
-    """The swing amplitude (rad) the cable length is corrected for; None for no angle."""
+    """Return the swing amplitude (rad) the cable length is corrected for; None for no angle."""
     if prep.to_rad is None:
         return None
     if method == 'free_decay':

@@ -61,7 +61,7 @@ class Record:
 
     @property
     def label(self):
-        """The channel's name for a message."""
+        """Return the channel's name for a message."""
         return cut(self.name, 40) if self.name else 'the record'
 
 
@@ -103,7 +103,7 @@ class Prepared:
 
     @property
     def label(self):
-        """The channel's name for a message."""
+        """Return the channel's name for a message."""
         return cut(self.name, 40) if self.name else 'the record'
 
 
@@ -120,7 +120,7 @@ def welch(values, rate, segments=8, pad=4):
 
 
 def segment_length(n, segments=8):
-    """Samples per Welch segment of :func:`welch` for ``n`` samples."""
+    """Return the samples per Welch segment of :func:`welch` for ``n`` samples."""
     return int(min(n, max(64, 2 * n // (segments + 1))))
 
 
@@ -142,9 +142,11 @@ def dominant_peak(freq, psd, low=0.0):
 
 def lines(freq, psd, floor_ratio=PEAK_TO_FLOOR, share=0.0):
     """
-    Indices of the spectral lines: local maxima more than ``floor_ratio`` x the median PSD,
-    at least ``share`` of the largest and a factor 3 above the valleys on either side (the
-    ripple of a Welch estimate over a broad peak is not a line).
+    Return the indices of the spectral lines.
+
+    A line is a local maximum more than ``floor_ratio`` x the median PSD, at least ``share``
+    of the largest and a factor 3 above the valleys on either side (the ripple of a Welch
+    estimate over a broad peak is not a line).
     """
     floor = float(np.median(psd[1:]))
     logp = np.log(np.maximum(psd, 1e-300))
@@ -216,7 +218,7 @@ def _uniform(record, t, y, dt, gap_factor, jitter, notes):
 
 
 def _runs(mask):
-    """``(starts, lengths)`` of the runs of True in a boolean array."""
+    """Return ``(starts, lengths)`` of the runs of True in a boolean array."""
     padded = np.concatenate(([False], mask, [False])).astype(np.int8)
     change = np.flatnonzero(np.diff(padded))
     return change[::2], change[1::2] - change[::2]

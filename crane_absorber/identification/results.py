@@ -52,7 +52,7 @@ class Mode:
 
     @property
     def frequency_sigma(self):
-        """Standard deviation of the frequency implied by its 95 % interval, Hz."""
+        """Return the standard deviation of the frequency implied by its 95 % interval, Hz."""
         return (self.frequency_ci[1] - self.frequency_ci[0]) / (2.0 * 1.959964)
 
     def to_dict(self):

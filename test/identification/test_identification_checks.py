@@ -1,4 +1,4 @@
-"""Every bad record of the identification gets one message naming what is wrong and what would do."""
+"""Every bad record of the identification: one message, what is wrong and what would do."""
 
 import math
 
@@ -9,7 +9,7 @@ import pytest
 
 
 def sway(t, f=0.11, zeta=0.01, amplitude=0.1):
-    """A free decay at ``f`` Hz."""
+    """Return a free decay at ``f`` Hz."""
     w = 2 * math.pi * f
     return amplitude * np.exp(-zeta * w * t) * np.cos(w * t)
 
@@ -25,7 +25,7 @@ def test_a_good_record_passes_without_notes():
 
 def test_too_short():
     t = np.arange(0.0, 25.0, 0.1)
-    with pytest.raises(IdentificationError, match=r'periods of its dominant .* at least 5 periods'):
+    with pytest.raises(IdentificationError, match=r'periods of its .* at least 5 periods'):
         prepare(Record(t, sway(t), 'payload_swing'))
 
 
@@ -62,7 +62,7 @@ def test_time_going_back():
 
 def test_clipping():
     y = np.clip(sway(T), -0.06, 0.06)
-    with pytest.raises(IdentificationError, match=r"clipped: it stays at its largest value 0\.06"):
+    with pytest.raises(IdentificationError, match=r'clipped: it stays at its largest value 0\.06'):
         prepare(Record(T, y, 'payload_swing'))
 
 

@@ -20,7 +20,7 @@ import scipy.signal
 
 
 def decaying(t, amplitude, frequency, zeta, phase):
-    """A free mode: amplitude exp(-zeta w t) cos(w sqrt(1 - zeta^2) t + phase)."""
+    """Return a free mode: amplitude exp(-zeta w t) cos(w sqrt(1 - zeta^2) t + phase)."""
     w = 2 * math.pi * frequency
     return amplitude * np.exp(-zeta * w * t) * np.cos(w * math.sqrt(1 - zeta ** 2) * t + phase)
 
@@ -48,7 +48,7 @@ def wind_record(lin, rate, hours, seed, noise=0.05):
 
 
 def case2():
-    """A hanging absorber of 10 % of the mass, 20 m cable, L1 / L2 = 0.8."""
+    """Return a hanging absorber of 10 % of the mass, 20 m cable, L1 / L2 = 0.8."""
     return linear.linearize(model.case2_from_groups(0.1, 0.8, d1=0.004, d2=0.05, length=20.0))
 
 
