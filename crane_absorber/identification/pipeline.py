@@ -11,8 +11,13 @@ chosen; the modes; the cable length of the dominant mode; the two-mode estimate.
 ``method='auto'`` chooses the free-decay fit when the envelope (the RMS over each period of
 the dominant sway) falls after its peak steadily (Spearman rank correlation with time at most
 :data:`DECAY_RANK`) to at most :data:`DECAY_DROP` of the peak and stays below that for the
-rest of the record: a decay after a stop, a push, or at the start. Otherwise, when the sway
-keeps being excited (wind, operation), it chooses SSI-cov.
+rest of the record: a decay after a stop, a push, or at the start. It also chooses it when
+the envelope from its largest value on is *smooth*: its logarithm departs from a straight line
+(an exponential decay, however slow) by an RMS of at most :data:`SMOOTH_LOG` over at least
+:data:`SMOOTH_PERIODS` periods, as a lightly damped free swing's does while it barely decays.
+A randomly excited sway's envelope fluctuates instead (Rayleigh-like: its logarithm spreads by
+about 0.5 once the record is longer than the decay time 1 / (zeta omega)). Otherwise, when
+the sway keeps being excited (wind, operation), it chooses SSI-cov.
 """
 
 import math
@@ -31,6 +36,14 @@ SAMPLES_PER_PERIOD = 8
 """Least samples per period of the highest spectral peak kept by the decimation."""
 DECAY_RANK = -0.7
 DECAY_DROP = 0.5
+SMOOTH_LOG = 0.05
+"""Largest RMS of the log envelope about its straight line for a smooth (free) envelope."""
+SMOOTH_PERIODS = 10
+"""Fewest periods the smooth-envelope rule judges an envelope over."""
+RESIDUAL_SHARE = 0.02
+"""Least share of the variance a free-decay fit leaves, in a line at the mode, for 'auto' to
+take the sway as randomly excited (and use SSI) after all.
+"""
 LINE_SHARE = 1e-3
 """A spectral peak counts for the band when its PSD is at least this share of the largest."""
 GRAVITY = 9.81
@@ -92,9 +105,23 @@ def decay_span(y, rate, dominant):
         return start, min(len(y), (peak + end) * win), (
             f'the envelope decays {where} to {drop:.2g} of it in {len(span)} periods (rank '
             f'correlation {rank:.2f}) and stays down: a free decay')
+    first = int(np.argmax(env))
+    smooth = env[first:]
+    rough = math.inf
+    if len(smooth) >= SMOOTH_PERIODS and smooth.min() > 0:
+        logs = np.log(smooth)
+        steps = np.arange(len(logs))
+        rough = float(np.std(logs - np.polyval(np.polyfit(steps, logs, 1), steps)))
+        if rough <= SMOOTH_LOG:
+            return (first * win, len(y), (
+                f'the envelope is smooth from t = {first * win / rate:.4g} s on (its log '
+                f'departs from a straight line by an RMS of {rough:.2g} over {len(smooth)} '
+                f'periods; it falls to {smooth[-1] / smooth[0]:.2g} of its start): a free '
+                'swing that decays slowly'))
     return None, None, (
         f'the envelope does not decay and stay down {where} (to {drop:.2g} of it, rank '
-        f'correlation {rank:.2f}, later {later:.2g}): a sway that keeps being excited')
+        f'correlation {rank:.2f}, later {later:.2g}) and is not smooth (log RMS about a '
+        f'straight line {rough:.2g}, above {SMOOTH_LOG:g}): a sway that keeps being excited')
 
 
 def _check_options(method, max_modes, gravity, band):
@@ -176,7 +203,8 @@ def identify(record, method='auto', max_modes=2, gravity=GRAVITY, band=None,
         dominant = prep.dominant_frequency
     lo, hi = band if band is not None else (0.0, 0.45 * rate)
     start, stop, why = decay_span(rest, rate, dominant)
-    if method == 'auto':
+    auto = method == 'auto'
+    if auto:
         method = 'free_decay' if start is not None else 'ssi'
         reason = 'auto: ' + why
     else:
@@ -185,13 +213,19 @@ def identify(record, method='auto', max_modes=2, gravity=GRAVITY, band=None,
     if method == 'free_decay':
         if start is None:
             start, stop = 0, len(rest)
-        if start > 0:
-            notes.append(f'the free decay is fitted from t = {t[start]:.6g} s (the envelope '
-                         'peak); the samples before it are not used')
         span = slice(start, stop)
-        modes, model = free_decay.fit(t[span], rest[span], rate, max_modes)
-        fit = {'time': t[span], 'values': rest[span], 'model': model}
-    else:
+        refits = []
+        modes, model = _free_decay(t[span], rest[span], rate, max_modes, refits)
+        excited = _still_excited(rest[span], model, rate, modes) if auto and modes else None
+        if excited:
+            method, reason = 'ssi', f'{reason}; but {excited}: SSI instead'
+        else:
+            notes += refits
+            if start > 0:
+                notes.append(f'the free decay is fitted from t = {t[start]:.6g} s (the '
+                             'envelope peak); the samples before it are not used')
+            fit = {'time': t[span], 'values': rest[span], 'model': model}
+    if method == 'ssi':
         rest_lines = _lines(*welch(rest, rate), share=1e-2)
         low_line = float(rest_lines.min()) if len(rest_lines) else dominant
         # Block rows: correlations over 6 periods of the slowest line (fewer split a weak
@@ -219,6 +253,49 @@ def identify(record, method='auto', max_modes=2, gravity=GRAVITY, band=None,
                          'mass_ratio is not between what they allow: no two-mode estimate')
     return Identification(kept, found, length, pair, method, reason, notes, rate,
                           {'frequency': freq, 'psd': psd}, stabilisation, fit)
+
+
+def _free_decay(t, y, rate, max_modes, notes):
+    """Fit the free decay; fewer modes while two are closer than the span resolves."""
+    modes, model = free_decay.fit(t, y, rate, max_modes)
+    resolution = 1.0 / (t[-1] - t[0])
+    while len(modes) >= 2 and _unresolved(modes, resolution):
+        notes.append(f'{len(modes)} modes within {resolution:.3g} Hz (1 / the '
+                     'fitted span) of each other cannot be told apart in this record (a '
+                     'frequency that drifts with the amplitude, or one mode split): fitted '
+                     f'again with {len(modes) - 1}')
+        modes, model = free_decay.fit(t, y, rate, len(modes) - 1)
+    return modes, model
+
+
+def _still_excited(y, model, rate, modes):
+    """
+    Return why the residual of a free-decay fit shows a sway that keeps being excited, or None.
+
+    A free decay's residual is the sensor noise (no line at the mode); a randomly excited
+    sway's holds what the decaying sinusoids cannot follow, its random amplitude and phase: a
+    spectral line at the mode (at least PEAK_TO_FLOOR times the residual's median) that
+    carries at least :data:`RESIDUAL_SHARE` of the span's variance.
+    """
+    residual = y - model
+    share = float(np.var(residual) / np.var(y)) if np.var(y) > 0 else 0.0
+    if share < RESIDUAL_SHARE:
+        return None
+    freq, psd = welch(residual, rate)
+    floor = float(np.median(psd[1:]))
+    k = int(np.argmin(np.abs(freq - modes[0].frequency)))
+    peak = float(psd[max(k - 2, 0):k + 3].max())
+    if floor > 0 and peak >= PEAK_TO_FLOOR * floor:
+        return (f'the fit leaves {share:.0%} of the variance, a line at the mode '
+                f'{peak / floor:.3g} times the median of its spectrum (a free decay leaves '
+                'noise)')
+    return None
+
+
+def _unresolved(modes, resolution):
+    """Return True if two of ``modes`` are closer in frequency than ``resolution`` Hz."""
+    freqs = sorted(m.frequency for m in modes)
+    return any(b - a < resolution for a, b in zip(freqs, freqs[1:]))
 
 
 def _swing(mode, method, fit, prep):
