@@ -72,6 +72,8 @@
       status_period: 5.0              # s, console status line (0: off)
       frame_id: ''                    # '' gives <namespace>/suspension
       crane_frame_id: ''              # '' gives <namespace>/crane (suspension/position)
+    description:
+      state_publisher: ''             # node whose robot_description follows the URDF; '': none
     foxglove:
       port: 0                         # Foxglove WebSocket server (needs foxglove-sdk); 0: off
       host: 127.0.0.1                 # 0.0.0.0: every interface

@@ -12,6 +12,7 @@ be built, lengths within the hoist limits, a retune mode for an absorber it can 
 
 from dataclasses import dataclass
 import math
+import re
 
 from crane_absorber import cases
 from crane_absorber import errors
@@ -56,6 +57,8 @@ class Setting:
     choices: tuple = None
     read_only: bool = False
     kinds: tuple = None
+    form: tuple = None
+    """Strings: ``(regular expression the whole value matches, its description)``."""
 
     @property
     def value_type(self):
@@ -68,6 +71,8 @@ class Setting:
             return 'true or false'
         if self.choices:
             return 'one of ' + ', '.join(repr(c) for c in self.choices)
+        if self.form:
+            return self.form[1]
         if self.value_type is str:
             return 'a string'
         if self.value_type is int:
@@ -80,6 +85,10 @@ def _s(name, default, unit, description, low=None, high=None, **kw):
     """Shorthand of :class:`Setting` for the table below."""
     return Setting(name, default, unit, description, low, high, **kw)
 
+
+NODE_NAME_FORM = r'(/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*)?'
+NODE_NAME_TEXT = ("'' or a node name: letters, digits and '_', tokens separated by '/' (e.g. "
+                  'robot_state_publisher or /crane1/robot_state_publisher)')
 
 _TRI = ('tri_pendulum',)
 _MASSIVE = ('cable', 'below')
@@ -244,6 +253,12 @@ SETTINGS = (
     _s('publish.crane_frame_id', '', '',
        'Frame of suspension/position, fixed to the crane where the suspension point starts; '
        "'' gives '<namespace>/crane' ('crane' in the root namespace)."),
+    # -- robot_state_publisher ---------------------------------------------------------------
+    _s('description.state_publisher', '', '',
+       'Node whose robot_description parameter follows every URDF the node publishes on '
+       'robot_description (robot_state_publisher: its TF follows a retune); relative names '
+       "are in the node's namespace. '': none. launch/sim.launch.py sets it.",
+       read_only=True, form=(NODE_NAME_FORM, NODE_NAME_TEXT)),
     # -- live view in the Foxglove app -------------------------------------------------------
     _s('foxglove.port', 0, '',
        'TCP port of the Foxglove WebSocket server: the crane in 3-D, telemetry, parameters and '
@@ -302,6 +317,8 @@ def check_value(name, value):
                                               f'characters (got {len(value)})')
         if spec.choices is not None:
             errors.check_choice(name, value, spec.choices)
+        if spec.form is not None and not re.fullmatch(spec.form[0], value):
+            raise ParameterError(name, value, spec.allowed())
         return value
     if spec.value_type is int:
         if isinstance(value, bool) or not isinstance(value, int) or \

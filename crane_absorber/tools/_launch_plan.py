@@ -7,10 +7,13 @@ that a plain venv (no ``launch``, no ``launch_ros``) can test it:
 
 - the config is found and read as ``sim --config`` does (:func:`crane_absorber.tools.sim.
   find_config` and ``load_config``), and handed to the node as ``--config <absolute path>``;
-- robot_state_publisher gets ``robot_description`` = :func:`crane_absorber.live.description.
-  urdf` of the same config's settings: the very text the node publishes at start on its
-  ``robot_description`` topic. The node stays the one publisher of that topic (it publishes
-  the URDF again when a retune moves the absorber): robot_state_publisher's own copy of its
+- robot_state_publisher starts with ``robot_description`` = :func:`crane_absorber.live.
+  description.urdf` of the same config's settings. The node is given
+  ``description.state_publisher`` = :data:`RSP_NODE` (relative: the robot_state_publisher of
+  its namespace), so it sets that parameter to every URDF it publishes, at start (the crane in
+  use: a retune mode's start geometry is the retuned one) and after each change that moves
+  the absorber; robot_state_publisher's fixed-joint TF follows. The node stays the one
+  publisher of the ``robot_description`` topic: robot_state_publisher's own copy of its
   parameter goes to ``robot_state_publisher/robot_description`` (:data:`RSP_DESCRIPTION`);
 - every node runs in ``namespace``. TF stays on the global ``/tf`` and ``/tf_static``
   (robot_state_publisher's default); in a namespace its ``frame_prefix`` is
@@ -38,7 +41,9 @@ PACKAGE = 'crane_absorber'
 RVIZ_CONFIG = 'crane.rviz'
 RVIZ_TOPICS = ('/robot_description', '/markers')
 """The topics crane.rviz names (absolute): remapped into the namespace for rviz2."""
-RSP_DESCRIPTION = ('robot_description', 'robot_state_publisher/robot_description')
+RSP_NODE = 'robot_state_publisher'
+"""robot_state_publisher's node name (its default), the node's ``description.state_publisher``."""
+RSP_DESCRIPTION = ('robot_description', f'{RSP_NODE}/robot_description')
 """robot_state_publisher's remapping: its latched copy of its parameter off the node's topic."""
 DEFAULT_PORT = 8765
 """foxglove_bridge's default WebSocket port."""
@@ -84,7 +89,7 @@ class Plan:
     namespace: str
     """'' (the root namespace) or ``/a/b``."""
     robot_description: str
-    """The URDF: ``description.urdf(settings)``, the node's own."""
+    """The URDF robot_state_publisher starts with: ``description.urdf(settings)``."""
     use_sim_time: bool
     rviz: bool
     foxglove: bool
@@ -192,16 +197,18 @@ def nodes(plan):
     """
     Return the nodes to start, each as the keyword arguments of ``launch_ros.actions.Node``.
 
-    In this order: the simulator (``sim --config <path>``), robot_state_publisher, then
-    rviz2 and foxglove_bridge when asked for. Every one in ``plan.namespace`` (None, launch's
-    default, in the root namespace: a namespace pushed by an including launch file applies).
+    In this order: the simulator (``sim --config <path>``, its ``description.state_publisher``
+    the robot_state_publisher started next, which launch passes as a parameters file after the
+    config: it wins), robot_state_publisher, then rviz2 and foxglove_bridge when asked for.
+    Every one in ``plan.namespace`` (None, launch's default, in the root namespace: a namespace
+    pushed by an including launch file applies).
     """
     time = {'use_sim_time': plan.use_sim_time}
     common = {'namespace': plan.namespace or None, 'output': 'screen'}
     started = [
         dict(package=PACKAGE, executable='sim', arguments=['--config', plan.config_path],
-             **common),
-        dict(package='robot_state_publisher', executable='robot_state_publisher',
+             parameters=[{'description.state_publisher': RSP_NODE}], **common),
+        dict(package='robot_state_publisher', executable='robot_state_publisher', name=RSP_NODE,
              parameters=[{'robot_description': plan.robot_description,
                           'frame_prefix': plan.frame_prefix, **time}],
              remappings=[RSP_DESCRIPTION], **common),

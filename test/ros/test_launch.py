@@ -84,6 +84,10 @@ def test_robot_state_publisher_gets_the_description_command_s_urdf(config):
         ('rviz2', 'rviz2')]
     node, publisher = started[0], started[1]
     assert node['arguments'] == ['--config', str(sim.find_config(config).resolve())]
+    # The node sets robot_state_publisher's parameter to each URDF it publishes (a params file
+    # after the config: it wins over the config's '').
+    assert node['parameters'] == [{'description.state_publisher': 'robot_state_publisher'}]
+    assert publisher['name'] == 'robot_state_publisher'
     assert publisher['parameters'] == [{'robot_description': out.getvalue(), 'frame_prefix': '',
                                         'use_sim_time': False}]
     assert node['namespace'] is None and publisher['namespace'] is None
