@@ -109,6 +109,12 @@ class Ros:
 
 
 def domain(number):
-    """Run the test on its own ROS_DOMAIN_ID (the ``ros`` fixture of test/ros/conftest.py)."""
+    """
+    Run the test on its own ROS_DOMAIN_ID (the ``ros`` fixture of test/ros/conftest.py).
+
+    ``number`` must be one of the decorated test's file in ``domains.NUMBERS``: any other is
+    refused here, while the file is collected (:class:`domains.NotOwned`).
+    """
+    domains.check_owner(number, domains.calling_test_file())
     on_domain = pytest.mark.parametrize('ros', [number], indirect=True, ids=[f'domain{number}'])
     return lambda test: pytest.mark.dds(on_domain(test))

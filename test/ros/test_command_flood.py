@@ -3,7 +3,7 @@ Oversized commands: rejected unread by their length, recorded cut with their tru
 
 A flood of them leaves the recording, the memory and the loop bounded.
 
-Localhost only, ROS domains 55 (in-process) and 56 (a ``sim`` process from the source tree).
+Localhost only, ROS domain 2 (in-process, then a ``sim`` process from the source tree).
 """
 
 import os
@@ -96,7 +96,7 @@ def statuses(array, suffix):
     raise KeyError(suffix)
 
 
-@domain(55)
+@domain(2)
 def test_oversized_commands_are_rejected_unread_and_recorded_cut(ros, tmp_path):
     node = ros.start(**{'record.enabled': True, 'record.directory': str(tmp_path)})
     mode = ros.publisher(String, '/tuning/mode', COMMAND_QOS)
@@ -173,7 +173,7 @@ def test_a_flood_of_1_mb_strings_leaves_the_bag_the_memory_and_the_loop_bounded(
     4x: with a load of 10 on two cores the node, which does more per tick, came to 0.49 of the
     bare node's rate once in four runs, and before the bound it was at 0.2-0.3.
     """
-    number = 56
+    number = 2
     bag_dir = tmp_path / 'bags'
     env = dict(os.environ, ROS_DOMAIN_ID=str(domains.shifted(number)),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1',

@@ -1,5 +1,5 @@
 """
-The node's console story (crane_absorber/ros/console.py, live/outputs.py), domain 58.
+The node's console story (crane_absorber/ros/console.py, live/outputs.py), domain 4.
 
 One INFO line per accepted change, at most one a second per source under a flood, with the
 count of the others; the status line's tuning and its note while the baseline builds up.
@@ -137,7 +137,7 @@ def infos(monkeypatch):
     return lines
 
 
-@domain(58)
+@domain(4)
 def test_the_node_logs_each_accepted_change_once_and_a_flood_bounded(ros, infos):
     node = ros.start()
     assert any('harmonic force 80 N' in line for line in infos), infos

@@ -15,7 +15,8 @@ from the ROS graph and the parameter services, as ``ros2 topic list``, ``ros2 se
   of the kind started with nothing else;
 * docs/bags.md's table of recorded topics against the topics of a real recording (domain 32);
 * the Diagnostics table: every status the node reports (named ``<node>: <status>``) with its
-  keys, while recording and after (domain 33); a key written with ``<...>`` is a pattern.
+  keys, while recording and after (domain 32 too: each of the two closes its node before it
+  ends); a key written with ``<...>`` is a pattern.
 """
 
 import collections
@@ -379,7 +380,7 @@ def test_the_diagnostics_table_is_what_the_node_reports(tmp_path):
     documented = {row_name(row, 'status'): [k for k in doc_tables.code_names(row['keys'])
                                             if re.fullmatch(r'[\w.<>]+', k)]   # not examples
                   for row in rows}
-    ros = Ros(DOMAIN + 2)
+    ros = Ros(DOMAIN + 1)
     reported = {}
     try:
         arrays = ros.collect(DiagnosticArray, '/diagnostics')

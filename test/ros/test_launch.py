@@ -4,7 +4,7 @@ launch/sim.launch.py, its plan (crane_absorber/tools/_launch_plan.py) and rviz/c
 ``launch`` and ``launch_ros`` are not on the package index: the tests of the launch
 description itself skip without them (they run on a ROS install). Everything else runs in a
 plain venv: the plan of every config (the URDF robot_state_publisher gets is the node's own,
-compared over DDS with what the node publishes in a namespace, domain 63), the RViz config
+compared over DDS with what the node publishes in a namespace, domain 24), the RViz config
 against the URDF and the node's topics, and the install of the launch file and the RViz config
 (a wheel of a copy of the sources; a colcon build, slow).
 """
@@ -361,11 +361,11 @@ def test_the_launch_file_needs_no_rclpy_and_holds_no_logic():
 
 @pytest.fixture
 def ros(request):
-    """Yield the in-process node harness on domain 63 (after a skip without rclpy)."""
+    """Yield the in-process node harness on domain 24 (after a skip without rclpy)."""
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     pytest.importorskip('rclpy')
     from node_harness import Ros
-    harness = Ros(63)
+    harness = Ros(24)
     yield harness
     harness.close()
 

@@ -2,7 +2,7 @@
 Start-up overrides and the parameter views of the node (issue 9, items 3 and 12).
 
 The checks of ``crane_absorber.ros.overrides`` run without ROS; the node tests run in-process
-on their own ROS domains (74-75, see ``domains``), localhost only.
+on ROS domain 75 (see ``domains``), one after the other, localhost only.
 """
 
 import os
@@ -132,7 +132,7 @@ def get(ros, names):
 
 @pytest.mark.dds
 def test_undeclared_overrides_stop_the_node(ros_on):
-    ros = ros_on(74)
+    ros = ros_on(75)
     with pytest.raises(ConfigError, match=r'^parameter paylod\.mass: not a parameter'):
         ros.start(**{'paylod.mass': 6000.0})
     with pytest.raises(ConfigError, match=r'^parameter absorber\.mass: '):

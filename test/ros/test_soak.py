@@ -1,5 +1,5 @@
 """
-The soak benchmark (bench/soak.py) itself, at a tiny duration (domain 53, localhost only).
+The soak benchmark (bench/soak.py) itself, at a tiny duration (domain 1, localhost only).
 
 ``soak.py --sim-duration 20`` starts the source tree's ``sim`` with recording on at
 real_time_factor 10 (about 2 s of wall time, some 10 s with start-up and analyze), and must
@@ -23,7 +23,7 @@ import domains  # noqa: E402, I100 (test helper module)
 
 REPO = Path(__file__).resolve().parents[2]
 SOAK = REPO / 'bench' / 'soak.py'
-DOMAIN = 53
+DOMAIN = 1
 TIMEOUT = 180.0           # guards against hangs only
 
 

@@ -1,5 +1,5 @@
 """
-``crane``, the one-shot command tool, against a running sim over DDS (localhost, domains 61-62).
+``crane``, the one-shot command tool, against a running sim over DDS (localhost, domains 5-6).
 
 One sim (``python -m crane_absorber.tools.sim`` from the source tree) serves the module. The
 tests run ``crane`` as a process, as a shell user would (``process=True``; the no-node case),
@@ -23,8 +23,8 @@ from shell_sim import Sim, tool, tool_env  # noqa: E402
 from crane_absorber.errors import InputError  # noqa: E402, I100
 from crane_absorber.tools import crane  # noqa: E402
 
-DOMAIN = 61
-EMPTY_DOMAIN = 62           # no node at all
+DOMAIN = 5
+EMPTY_DOMAIN = 6           # no node at all
 
 
 @pytest.fixture(scope='module')

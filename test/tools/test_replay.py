@@ -1,5 +1,5 @@
 """
-Tests of the replay tool over real DDS (localhost only, ROS domain IDs 50-59).
+Tests of the replay tool over real DDS (localhost only, ROS domains 51-59).
 
 The replay runs as a subprocess (``python -m crane_absorber.tools.replay``); the test
 subscribes from a fresh rclpy Context and checks counts, order, the selection and /clock.

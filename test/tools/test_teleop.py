@@ -1,7 +1,7 @@
 """
 ``teleop``, the keyboard tool: its key decoding and key -> action logic, then against a sim.
 
-The logic runs on a fake link (no DDS, a fake clock). The DDS tests (localhost, domain 63) run
+The logic runs on a fake link (no DDS, a fake clock). The DDS tests (localhost, domain 50) run
 ``python -m crane_absorber.tools.teleop`` as a process with its keys fed through a pipe,
 against a sim in the namespace /crane7, and watch the crane move.
 """
@@ -18,7 +18,7 @@ from crane_absorber.tools import teleop
 from crane_absorber.tools.teleop import KeyDecoder, Teleop
 import pytest
 
-DOMAIN = 63
+DOMAIN = 50
 NAMESPACE = '/crane7'
 
 
