@@ -46,12 +46,18 @@ soak holds (the test suite's lock files, ``/tmp/crane_absorber-ros-domain-<id>.l
 for the whole soak; test runs claim the lowest free IDs); ``--domain`` names one, taken as
 given (the caller answers for it, as a test does with an ID of its own block).
 
-``--foxglove`` is where the node's Foxglove server joins the soak once it exists
-(:data:`FOXGLOVE_PARAMETERS`); until then the option is refused.
+``--foxglove`` soaks the node with its Foxglove server on (:func:`foxglove_parameters`: a free
+port; needs foxglove-sdk and websockets, .ci/requirements.txt) and a Foxglove WebSocket client
+(bench/foxglove_client.py) connected from the node's first diagnostics report to its exit,
+subscribed to every channel: the server's memory, its CPU and its load on the loop are in the
+figures. It also prints the messages the client received per channel, and FAILs when the
+server closed the connection before the stop, a channel sent nothing, or a channel's latest
+message is older than :data:`FOXGLOVE_STALE` s of wall time at the stop.
 """
 
 import argparse
 import fcntl
+import importlib.util
 import json
 import math
 import os
@@ -72,14 +78,19 @@ START_TIMEOUT = 60.0       # s of wall time for the node's first diagnostics
 STOP_TIMEOUT = 60.0        # s of wall time from SIGINT to the node's exit
 ANALYZE_TIMEOUT = 600.0
 
-FOXGLOVE_PARAMETERS = None
-"""
-The node parameters that start its Foxglove server, as ``{name: value}``, once it exists.
+FOXGLOVE_STALE = 5.0       # s of wall time: the oldest a channel's latest message may be
+FOXGLOVE_NEEDS = {'foxglove': 'foxglove-sdk', 'websockets': 'websockets'}
+"""The modules ``--foxglove`` needs (the node's server, the soak's client) and their packages."""
 
-``--foxglove`` passes them to the node (``-p name:=value``), so that the server's memory and
-its load on the loop are in the figures. None: the node has no Foxglove server yet, and
-``--foxglove`` is refused.
-"""
+
+def foxglove_parameters(port):
+    """
+    Return the node parameters that start its Foxglove server on ``port``, ``{name: text}``.
+
+    ``--foxglove`` passes them to the node (``-p name:=value``), the port a free one
+    (:func:`foxglove_client.free_port`, taken when the soak starts).
+    """
+    return {'foxglove.port': str(int(port))}
 
 
 # --- the node's process ------------------------------------------------------------------------
@@ -89,7 +100,7 @@ def node_command(args, record_dir):
     parameters = {'real_time_factor': repr(float(args.rtf)), 'record.enabled': 'true',
                   'record.directory': str(record_dir)}
     if args.foxglove:
-        parameters.update(FOXGLOVE_PARAMETERS)
+        parameters.update(foxglove_parameters(args.foxglove_port))
     ros_args = ['--ros-args'] + [a for name, value in parameters.items()
                                  for a in ('-p', f'{name}:={value}')]
     env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain),
@@ -238,6 +249,7 @@ class Run:
         self.stopped_at_sim = math.nan
         self.bag = None
         self.bag_figures = {}
+        self.foxglove = None        # the Foxglove client's figures (--foxglove)
 
 
 def sample(run, pid, started, sim_time):
@@ -254,6 +266,62 @@ def sample(run, pid, started, sim_time):
                                 sum(proc_status(k).get('VmRSS', 0) for k in kids))
 
 
+class Foxglove:
+    """The soak's Foxglove client: connected once the node reports, subscribed to every channel."""
+
+    def __init__(self, port):
+        self.port = port
+        self.client = None
+        self.subscribed = None      # time.monotonic() of the subscription
+        self.failed = ''
+
+    def connect(self, probe):
+        """Connect, wait for every channel's advertisement (the probe spinning), subscribe."""
+        import foxglove_client
+        sys.path.insert(0, str(REPO))
+        from crane_absorber.ros.foxglove_live import CHANNELS
+        try:
+            self.client = foxglove_client.Client(self.port, keep=False, timeout=START_TIMEOUT)
+        except OSError as exc:
+            self.failed = f'foxglove: no connection to port {self.port}: {exc}'
+            return
+        deadline = time.monotonic() + START_TIMEOUT
+        while len(self.client.channels()) < len(CHANNELS):
+            if time.monotonic() > deadline:
+                self.failed = (f'foxglove: {len(self.client.channels())} of '
+                               f'{len(CHANNELS)} channels advertised in {START_TIMEOUT:g} s')
+                return
+            probe.spin(0.05)
+        self.client.subscribe(*sorted(self.client.channels()))
+        self.subscribed = time.monotonic()
+
+    def at_stop(self, run):
+        """Take the client's figures just before the SIGINT; failures into ``run``."""
+        if self.failed:
+            run.failures.append(self.failed)
+            return
+        if self.client is None:
+            run.failures.append('foxglove: the client never connected (no diagnostics report)')
+            return
+        now = time.monotonic()
+        topics = sorted(self.client.subscriptions.values())
+        counts = {t: self.client.count(t) for t in topics}
+        run.foxglove = {'port': self.port, 'counts': counts, 'wall': now - self.subscribed}
+        if self.client.closed_by_server:
+            run.failures.append('foxglove: the server closed the connection before the stop')
+        for topic in topics:
+            latest = self.client.latest(topic)
+            if latest is None:
+                run.failures.append(f'foxglove: no message on {topic}')
+            elif now - latest > FOXGLOVE_STALE:
+                run.failures.append(f'foxglove: the latest message on {topic} is '
+                                    f'{now - latest:.1f} s old at the stop')
+
+    def close(self):
+        if self.client is not None:
+            self.client.close()
+
+
 def soak(args, record_dir, work_dir):
     """Run the node to ``args.sim_duration`` s of simulated time; return the :class:`Run`."""
     run = Run()
@@ -264,6 +332,7 @@ def soak(args, record_dir, work_dir):
     probe = Probe(args.domain, diagnostics)
     err_path = work_dir / 'sim.err'
     node = None
+    foxglove = Foxglove(args.foxglove_port) if args.foxglove else None
     try:
         with open(work_dir / 'sim.out', 'w') as out, open(err_path, 'w') as err:
             node = subprocess.Popen(command, env=env, stdout=out, stderr=err,
@@ -284,6 +353,8 @@ def soak(args, record_dir, work_dir):
                 next_sample += args.sample_period
             if diagnostics.reports != reports:
                 reports = diagnostics.reports
+                if foxglove is not None and foxglove.client is None and not foxglove.failed:
+                    foxglove.connect(probe)        # the node is up: so is its server
                 if run.start is None and diagnostics.sim_time >= args.warm_up:
                     sample(run, node.pid, started, diagnostics.sim_time)
                     run.start = len(run.samples) - 1
@@ -297,6 +368,8 @@ def soak(args, record_dir, work_dir):
         if node.poll() is None:
             sample(run, node.pid, started, diagnostics.sim_time)
             run.cpu = cpu_seconds(node.pid)
+            if foxglove is not None:
+                foxglove.at_stop(run)    # the client stays connected through the SIGINT
             node.send_signal(signal.SIGINT)
             try:
                 run.exit_status = node.wait(timeout=STOP_TIMEOUT)
@@ -309,6 +382,8 @@ def soak(args, record_dir, work_dir):
         if node is not None and node.poll() is None:
             node.kill()
             node.wait()
+        if foxglove is not None:
+            foxglove.close()
     run.stopped_at_sim = diagnostics.sim_time
     run.diagnostics = diagnostics
     stderr = err_path.read_text(errors='replace')
@@ -444,6 +519,13 @@ def verdict(run, args):
              ('load average (1 min)', f'start {run.loads[0]:.2f}, max {max(run.loads):.2f}, mean '
               f'{sum(run.loads) / len(run.loads):.2f}, end {run.loads[-1]:.2f} on '
               f'{os.cpu_count()} CPUs')]
+    if run.foxglove is not None:
+        counts = run.foxglove['counts']
+        total = sum(counts.values())
+        rows.append(('foxglove client', f"port {run.foxglove['port']}, subscribed to "
+                     f"{len(counts)} channels for {run.foxglove['wall']:.0f} s: {total} "
+                     f"messages ({total / run.foxglove['wall']:.0f} per s; "
+                     + ', '.join(f'{t} {n}' for t, n in counts.items()) + ')'))
     b = run.bag_figures
     if run.bag is not None:
         rows.append(('bag', str(run.bag)))
@@ -521,15 +603,18 @@ def parse(argv):
                         help='ROS_DOMAIN_ID, taken as given (default: the highest one no test '
                         'run or soak holds, locked for the soak)')
     parser.add_argument('--foxglove', action='store_true',
-                        help="soak with the node's Foxglove server on (refused: the node has "
-                        'none yet)')
+                        help="soak with the node's Foxglove server on (a free port) and a "
+                        'client subscribed to every channel')
     args = parser.parse_args(argv)
     if args.warm_up >= args.sim_duration:
         parser.error(f'--warm-up {args.warm_up:g}: must be below --sim-duration '
                      f'{args.sim_duration:g}')
-    if args.foxglove and FOXGLOVE_PARAMETERS is None:
-        parser.error('--foxglove: the node has no Foxglove server yet, so there is nothing to '
-                     'soak with it; run without --foxglove')
+    missing = [package for module, package in FOXGLOVE_NEEDS.items()
+               if importlib.util.find_spec(module) is None]
+    if args.foxglove and missing:
+        parser.error(f'--foxglove: needs {" and ".join(missing)} in {sys.executable} (pip '
+                     'install -r .ci/requirements.txt)')
+    args.foxglove_port = None
     if args.sim is not None and not (args.sim.is_file() and os.access(args.sim, os.X_OK)):
         parser.error(f'--sim {str(args.sim)[:80]!r}: not an executable file')
     if args.sim is not None:
@@ -582,9 +667,14 @@ def main(argv=None):
     args = parse(argv)
     args.domain, _domain_lock = claim_domain(args.domain)   # held until the process ends
     args.diagnostics_rate = diagnostics_rate(args.config)
+    if args.foxglove:
+        import foxglove_client
+        args.foxglove_port = foxglove_client.free_port()
     print(f'soak: {args.sim_duration:g} s simulated at real_time_factor {args.rtf:g} '
           f'(about {args.sim_duration / args.rtf:.0f} s of wall time), recording; RSS every '
-          f'{args.sample_period:g} s, warm-up {args.warm_up:g} s simulated', flush=True)
+          f'{args.sample_period:g} s, warm-up {args.warm_up:g} s simulated'
+          + (f'; Foxglove server on port {args.foxglove_port}, a client on every channel'
+             if args.foxglove else ''), flush=True)
     work_dir = Path(tempfile.mkdtemp(prefix='crane_soak_'))
     record_dir = args.out if args.out is not None else work_dir / 'bags'
     try:

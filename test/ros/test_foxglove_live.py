@@ -1,9 +1,10 @@
 """
 Live Foxglove (crane_absorber/ros/foxglove_live.py): a Foxglove WebSocket client against the node.
 
-The client speaks the Foxglove WebSocket protocol itself (subprotocol ``foxglove.sdk.v1``,
-over the ``websockets`` package): serverInfo and advertise in, subscribe, binary messageData
-frames, getParameters / setParameters, a client advertise and binary clientMessageData out.
+The client (bench/foxglove_client.py, shared with the soak) speaks the Foxglove WebSocket
+protocol itself (subprotocol ``foxglove.sdk.v1``, over the ``websockets`` package): serverInfo
+and advertise in, subscribe, binary messageData frames, getParameters / setParameters, a client
+advertise and binary clientMessageData out.
 The scene and the transforms are protobuf: a few lines below read the fields used.
 Domain 3 (test/domains.py), one test after the other.
 """
@@ -12,10 +13,8 @@ import collections
 import json
 import math
 from pathlib import Path
-import socket
 import struct
 import sys
-import threading
 
 from crane_absorber.ros import foxglove_live
 from geometry_msgs.msg import Twist
@@ -29,24 +28,19 @@ try:
 except ImportError:
     HAVE_SDK = False
 try:
-    from websockets.sync.client import connect
+    import websockets.sync.client  # noqa: F401 - only whether it imports
     HAVE_WEBSOCKETS = True
 except ImportError:
     HAVE_WEBSOCKETS = False
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'bench'))
+from foxglove_client import Client, free_port, WAIT  # noqa: E402, I100 (bench helper module)
 
 needs_server = pytest.mark.skipif(
     not (HAVE_SDK and HAVE_WEBSOCKETS),
     reason=f'needs the optional {foxglove_live.SDK_PIN} and websockets (.ci/requirements.txt)')
 
 LAYOUT = Path(__file__).resolve().parents[2] / 'docs' / 'layouts' / 'foxglove_live.json'
-WAIT = 30.0           # guards against hangs only: every wait ends on its condition
-
-
-def free_port():
-    """Return a TCP port free on 127.0.0.1 now."""
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 # --- protobuf, as far as the scene and the transforms need it ----------------------------------
@@ -104,70 +98,6 @@ def transforms(payload):
 def entities(payload):
     """Return {id: fields} of the entities of a foxglove.SceneUpdate."""
     return {pb_fields(e)[3][0].decode(): pb_fields(e) for e in pb_fields(payload).get(2, [])}
-
-
-# --- the client ---------------------------------------------------------------------------------
-
-class Client:
-    """A Foxglove WebSocket protocol client; a thread files what the server sends."""
-
-    def __init__(self, port):
-        options = {'subprotocols': ['foxglove.sdk.v1'], 'max_size': None, 'open_timeout': WAIT}
-        try:
-            self.ws = connect(f'ws://127.0.0.1:{port}', legacy=True, **options)
-        except TypeError:         # websockets before 16 has no legacy flag (and needs none)
-            self.ws = connect(f'ws://127.0.0.1:{port}', **options)
-        self.texts = []
-        self.data = []            # (subscription id, log time, payload)
-        self.subscriptions = {}   # id -> topic
-        self._thread = threading.Thread(target=self._read, daemon=True)
-        self._thread.start()
-
-    def _read(self):
-        try:
-            for message in self.ws:
-                if isinstance(message, str):
-                    self.texts.append(json.loads(message))
-                elif message[0] == 1:
-                    sub, stamp = struct.unpack_from('<IQ', message, 1)
-                    self.data.append((sub, stamp, message[13:]))
-        except Exception:         # noqa: BLE001 - the connection closed
-            pass
-
-    def ops(self, op):
-        return [m for m in list(self.texts) if m['op'] == op]
-
-    def channels(self):
-        return {c['topic']: c for m in self.ops('advertise') for c in m['channels']}
-
-    def send(self, **message):
-        self.ws.send(json.dumps(message))
-
-    def subscribe(self, *topics):
-        channels = self.channels()
-        subscriptions = []
-        for topic in topics:
-            sub = len(self.subscriptions) + 1
-            self.subscriptions[sub] = topic
-            subscriptions.append({'id': sub, 'channelId': channels[topic]['id']})
-        self.send(op='subscribe', subscriptions=subscriptions)
-
-    def messages(self, topic):
-        return [p for sub, _, p in list(self.data) if self.subscriptions.get(sub) == topic]
-
-    def json_messages(self, topic):
-        return [json.loads(p) for p in self.messages(topic)]
-
-    def answer(self, request_id):
-        found = [m for m in self.ops('parameterValues') if m.get('id') == request_id]
-        return {p['name']: p.get('value') for p in found[0]['parameters']} if found else None
-
-    def publish(self, channel_id, payload):
-        self.ws.send(b'\x01' + struct.pack('<I', channel_id) + payload)
-
-    def close(self):
-        self.ws.close()
-        self._thread.join(WAIT)
 
 
 # --- without a server ----------------------------------------------------------------------------

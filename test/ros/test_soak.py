@@ -3,10 +3,13 @@ The soak benchmark (bench/soak.py) itself, at a tiny duration (domain 1, localho
 
 ``soak.py --sim-duration 20`` starts the source tree's ``sim`` with recording on at
 real_time_factor 10 (about 2 s of wall time, some 10 s with start-up and analyze), and must
-print its figures and find the bag complete. Its options are refused with one ``error:``
-line, and a node that cannot start makes it print FAIL and exit 1.
+print its figures and find the bag complete; with ``--foxglove`` (where foxglove-sdk and
+websockets import) the node's Foxglove server is on and the soak's client receives every
+channel up to the stop. Its options are refused with one ``error:`` line, and a node that
+cannot start makes it print FAIL and exit 1.
 """
 
+import importlib.util
 import os
 from pathlib import Path
 import re
@@ -25,6 +28,7 @@ REPO = Path(__file__).resolve().parents[2]
 SOAK = REPO / 'bench' / 'soak.py'
 DOMAIN = 1
 TIMEOUT = 180.0           # guards against hangs only
+FOXGLOVE = all(importlib.util.find_spec(m) for m in ('foxglove', 'websockets'))
 
 
 def soak(*args):
@@ -44,9 +48,12 @@ def figure(output, key):
 
 @pytest.mark.dds
 @pytest.mark.slow
-def test_a_short_soak_reports_its_figures_and_a_complete_bag(tmp_path):
+@pytest.mark.parametrize('foxglove', [False, pytest.param(True, marks=pytest.mark.skipif(
+    not FOXGLOVE, reason='needs foxglove-sdk and websockets (.ci/requirements.txt)'))],
+    ids=['plain', 'foxglove'])
+def test_a_short_soak_reports_its_figures_and_a_complete_bag(tmp_path, foxglove):
     done = soak('--sim-duration', '20', '--warm-up', '5', '--sample-period', '1',
-                '--out', str(tmp_path / 'bags'))
+                '--out', str(tmp_path / 'bags'), *(['--foxglove'] if foxglove else []))
     output = done.stdout
     print(output)
     verdicts = [line for line in output.splitlines() if line.startswith(('PASS', 'FAIL'))]
@@ -73,12 +80,19 @@ def test_a_short_soak_reports_its_figures_and_a_complete_bag(tmp_path):
     (bag,) = (tmp_path / 'bags').iterdir()          # --out keeps the bag
     assert (bag / 'metadata.yaml').is_file()
     assert figure(output, 'bag') == str(bag)
+    if not foxglove:
+        assert not re.search('^foxglove client', output, re.MULTILINE)
+        return
+    client = figure(output, 'foxglove client')
+    counts = dict(re.findall(r'(/\w+) (\d+)', client))
+    assert set(counts) == {'/scene', '/tf', '/telemetry', '/swing_amplitude', '/status'}, client
+    assert all(int(n) > 0 for n in counts.values()), client
+    assert 'subscribed to 5 channels' in client
 
 
 @pytest.mark.parametrize('args, says', [
     (['--sim-duration', '20', '--warm-up', '20'], '--warm-up 20: must be below --sim-duration'),
     (['--sim-duration', '-1'], "'-1': a positive number"),
-    (['--foxglove'], '--foxglove: the node has no Foxglove server yet'),
 ])
 def test_bad_options_are_refused_with_one_error_line(args, says):
     done = soak(*args)
