@@ -9,15 +9,19 @@ on the fly over the last forcing periods, with no stored history.
 A swing in two axes has no single Cardan angle: the amplitude of a cable or link is its largest
 *swing angle* from the vertical (:func:`swing_angle`: independent of the heading; about
 sqrt(th^2 + ps^2) for small swings, |th| in the plane), and of a tri-pendulum unit its largest
-|angle| in its plane. Between two steps the
-magnitude is taken on the cubic Hermite interpolant of angles and rates at
-:data:`SUB_SAMPLES` inner points, so the peak is found to about (pi / (8 steps per period))^2 / 2
-of itself (5e-5 at 40 steps per period).
+|angle| in its plane. A cable's or link's swing is tracked by its *swing key*
+(:func:`swing_key`: sin^2 of the swing angle, a monotone function of it that needs only the
+sin and cos the equations of motion evaluate anyway) and its rate; between two steps, where a
+tracked rate turns, the crest of the cubic Hermite interpolant of value and rate is taken, as
+the planar engine does with the angles (error of order (2 pi / steps per period)^4 / 384 of
+the peak); :func:`key_angle` turns the largest key back into an angle. The compiled path
+(:mod:`crane_absorber.spatial.vector`) measures the same from the same function.
 """
 
 from dataclasses import dataclass
 import math
 
+from crane_absorber import amplitude
 # The batch conventions shared with the planar engine (one definition of each).
 from crane_absorber.batch import (  # noqa: F401 - re-exported
     batch_shape, DEFAULT_PERIODS_MEASURE, DEFAULT_PERIODS_SETTLE, DEFAULT_STEPS_PER_PERIOD,
@@ -26,9 +30,6 @@ from crane_absorber.errors import check_non_negative, check_positive, ParameterE
 from crane_absorber.spatial import dynamics
 from crane_absorber.spatial import integrate
 import numpy as np
-
-SUB_SAMPLES = 7
-"""Inner points of each step at which the Hermite interpolant is evaluated."""
 
 
 def linearized_batch(params):
@@ -137,84 +138,115 @@ def swing_angle(th, ps):
     return np.arctan2(horizontal, ct * np.cos(ps))
 
 
-def _hermite_basis(s):
-    """Cubic Hermite basis at ``s``: value = h00 y0 + h10 h v0 + h01 y1 + h11 h v1."""
-    return (2 * s ** 3 - 3 * s ** 2 + 1, s ** 3 - 2 * s ** 2 + s,
-            -2 * s ** 3 + 3 * s ** 2, s ** 3 - s ** 2)
+def swing_key(th, ps, w, v, sin, cos):
+    """
+    Swing key of a cable (or link) at Cardan angles (th, ps) and rates (w, v), and its rate.
+
+    The key is sin^2 of the swing angle while the cable points below the suspension, 2 minus
+    that above it: monotone in the swing angle (:func:`key_angle` inverts it), accurate to
+    rounding for small swings, and made of the sin and cos of the two angles alone. Its rate
+    is -2 |e_z| e_z' (e_z = cos th cos ps). Floats with ``math`` or arrays with numpy; the
+    spatial steady kernel is generated from this source.
+    """
+    st, ct, sp, cp = sin(th), cos(th), sin(ps), cos(ps)
+    side = ct * sp
+    hor = st * st + side * side
+    ez = ct * cp
+    key = hor + (ez < 0.0) * (2.0 - 2.0 * hor)
+    ez_rate = -(st * cp * w) - side * v
+    return key, -2.0 * abs(ez) * ez_rate
+
+
+def key_angle(key):
+    """Return the swing angle, rad, of a swing key (:func:`swing_key`), arrays or floats."""
+    key = np.asarray(key, dtype=float)
+    low = np.arcsin(np.sqrt(np.clip(key, 0.0, 1.0)))
+    high = np.pi - np.arcsin(np.sqrt(np.clip(2.0 - key, 0.0, 1.0)))
+    return np.where(key <= 1.0, low, high)
+
+
+def measures(comps, spherical, on2):
+    """
+    Return the tracked (value, rate) pairs of the eight state components ``comps`` (arrays).
+
+    Payload and absorber (swing keys of the cable and of the spherical body 2, ``on2`` the
+    crane's payload on body 2), or payload key, unit a's angle and unit b's angle.
+    """
+    q, w = comps[:4], comps[4:]
+    cable = swing_key(q[0], q[1], w[0], w[1], np.sin, np.cos)
+    if spherical:
+        body = swing_key(q[2], q[3], w[2], w[3], np.sin, np.cos)
+        return ([np.where(on2, b, c) for b, c in zip(body, cable)],
+                [np.where(on2, c, b) for b, c in zip(body, cable)])
+    return cable, (q[2], w[2]), (q[3], w[3])
 
 
 class _PeakTracker:
-    """Running max over the measurement of three swing magnitudes per crane."""
+    """
+    Running max over the measurement of the tracked values per crane (:func:`measures`).
+
+    Each crane is measured from its own start time on; between two steps the crest of the
+    cubic Hermite interpolant is taken wherever a tracked rate turns (the planar tracker's).
+    """
 
     def __init__(self, params, start, shape, h):
         self.start = start
         self.h = h
         self.on2 = np.broadcast_to(np.asarray(params.payload_on_body2) > 0.5, shape)
         self.spherical = bool(params.spherical)
-        self.peaks = [np.zeros(shape) for _ in range(3)]
+        self.peaks = [np.zeros(shape) for _ in range(2 if self.spherical else 3)]
         self.prev = None
-        self.basis = _hermite_basis(np.arange(1, SUB_SAMPLES + 1) / (SUB_SAMPLES + 1.0))
-
-    def _magnitudes(self, q):
-        """(payload, absorber, second absorber) swing angles of the angles q (4 arrays)."""
-        hub = swing_angle(q[0], q[1])
-        if self.spherical:
-            body = swing_angle(q[2], q[3])
-            return (np.where(self.on2, body, hub), np.where(self.on2, hub, body),
-                    np.zeros_like(hub))
-        return hub, np.abs(q[2]), np.abs(q[3])
 
     def __call__(self, t, comps):
         active = t >= self.start - 1e-9 * max(1.0, abs(t))
-        q, w = comps[:4], comps[4:]
-        candidates = [self._magnitudes(q)]
-        if self.prev is not None:
-            q0, w0 = self.prev
-            h00, h10, h01, h11 = self.basis
-            for k in range(SUB_SAMPLES):
-                inner = [h00[k] * a + h10[k] * self.h * b + h01[k] * c + h11[k] * self.h * d
-                         for a, b, c, d in zip(q0, w0, q, w)]
-                candidates.append(self._magnitudes(inner))
-        for values in candidates:
-            for peak, value in zip(self.peaks, values):
-                np.maximum(peak, np.where(active, value, 0.0), out=peak)
-        self.prev = q, w
+        values = [np.broadcast_arrays(value, rate)
+                  for value, rate in measures(comps, self.spherical, self.on2)]
+        for m, (value, rate) in enumerate(values):
+            peak = self.peaks[m]
+            np.maximum(peak, np.where(active, np.abs(value), 0.0), out=peak)
+            if self.prev is not None:
+                (value_a, rate_a), active_a = self.prev[0][m], self.prev[1]
+                turn = active_a & (rate_a * rate <= 0.0)
+                if np.any(turn):
+                    inner = amplitude.hermite_peak(value_a[turn], rate_a[turn], value[turn],
+                                                   rate[turn], self.h)
+                    peak[turn] = np.maximum(peak[turn], inner)
+        self.prev = values, np.broadcast_to(active, self.peaks[0].shape)
+
+    def angles(self):
+        """(payload, absorber, second absorber) peaks, rad: keys turned into angles."""
+        if self.spherical:
+            return key_angle(self.peaks[0]), key_angle(self.peaks[1]), np.zeros_like(
+                self.peaks[0])
+        return key_angle(self.peaks[0]), self.peaks[1], self.peaks[2]
 
 
-def _compiled_peaks(params, x, start, shape, t0, t_end, span, threads):
+def _compiled_peaks(params, x0, start, shape, first, n, h, threads):
     """
-    Return the tracker's three peaks of the measured phase from the compiled kernel.
+    Return the three peaks (rad) by the vectorised kernel, or None if a crane diverged.
 
-    The same steps as ``integrate.integrate_batch(params, x, t_end, span, t0=t0,
-    callback=_PeakTracker(...))`` (its step count and step from ``t0`` to ``t_end``, the
-    interpolant between steps ``span`` wide) and the same divergence report.
+    The kernel runs from t = 0 through all ``n`` steps (the settling too), tracking from the
+    sample after step ``first`` on, as the numpy path does.
     """
-    from crane_absorber import kernels
-    from crane_absorber.spatial import kernels as spatial_kernels
+    from crane_absorber.spatial import vector
 
-    n = int(math.ceil((t_end - t0) / span - 1e-9))
-    h = (t_end - t0) / n
+    spec = vector.spec_of(params)
     size = int(np.prod(shape, dtype=int))
-    x0 = np.ascontiguousarray(np.broadcast_to(x, shape + (8,)).reshape(size, 8))
-    fields = np.ascontiguousarray(np.stack(
-        [np.broadcast_to(np.asarray(v, dtype=float), shape).reshape(size) for v in params],
-        axis=-1))
-    starts = np.ascontiguousarray(np.broadcast_to(start, shape).reshape(size), dtype=float)
-    on2 = np.ascontiguousarray(np.broadcast_to(
-        np.asarray(params.payload_on_body2) > 0.5, shape).reshape(size))
-    s = np.arange(1, SUB_SAMPLES + 1) / (SUB_SAMPLES + 1.0)
-    basis = np.ascontiguousarray(np.array(_hermite_basis(s)))
-    peaks = np.zeros((size, 3))
-    bad_step = np.full(size, -1, dtype=np.int64)
-    bad_state = np.zeros((size, 8))
-    args = (x0, fields, starts, on2, bool(params.spherical), float(t0), float(h), n,
-            integrate.BATCH_CHECK_EVERY, float(integrate.MAX_ANGLE_RATE), basis, float(span),
-            peaks, bad_step, bad_state)
-    kernel = spatial_kernels.steady_kernel()
-    threads = kernels.default_threads() if threads is None else int(threads)
-    kernels.run_tiles(kernel, size, args, threads, tile=max(1, -(-size // (4 * threads))))
-    integrate.raise_diverged(bad_step, bad_state, shape, t0, h)
-    return [peaks[:, k].reshape(shape) for k in range(3)]
+    fields = np.empty((len(spec.variables), size))
+    for row, name in enumerate(spec.variables):
+        fields[row] = np.broadcast_to(np.asarray(getattr(params, name), dtype=float),
+                                      shape).reshape(size)
+    x = np.broadcast_to(x0, shape + (8,)).reshape(size, 8)
+    starts = np.broadcast_to(start, shape).reshape(size)
+    peak, _, bad = vector.steady_batch(spec, x, fields, starts, first, n, h,
+                                       integrate.BATCH_CHECK_EVERY,
+                                       integrate.MAX_ANGLE_RATE, threads)
+    if np.any(bad >= 0):
+        return None
+    peaks = [peak[:, k].reshape(shape) for k in range(peak.shape[1])]
+    if params.spherical:
+        return key_angle(peaks[0]), key_angle(peaks[1]), np.zeros(shape)
+    return key_angle(peaks[0]), peaks[1], peaks[2]
 
 
 def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETTLE,
@@ -239,9 +271,10 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
     step : float, optional
         Integration step, s; default the shortest period / :data:`DEFAULT_STEPS_PER_PERIOD`.
     compiled : bool, optional
-        Measure in the compiled kernel (:func:`crane_absorber.spatial.kernels.steady_kernel`):
-        the default when numba is there. The same numbers as the numpy tracker (the same
-        operations in the same order: tested).
+        Run the vectorised kernel (:mod:`crane_absorber.spatial.vector`: the settling and
+        the measurement, the cranes in SIMD lanes, on every thread): the default when numba
+        is there. The numpy tracker's numbers to rounding (tested to 1e-12); a divergence
+        is reported by the numpy path.
     threads : int, optional
         Threads of the compiled kernels; default
         :func:`crane_absorber.kernels.default_threads`.
@@ -280,16 +313,16 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
         from crane_absorber import kernels
 
         compiled = kernels.available()
-    x = np.broadcast_to(x0, shape + (8,))
-    if first > 0:
-        x = integrate.integrate_batch(params_batch, x, first * h, h, compiled=compiled,
-                                      threads=threads)[1][-1]
+    peaks = None
     if compiled:
-        peaks = _compiled_peaks(params_batch, x, start, shape, first * h, t_end, h, threads)
-    else:
+        peaks = _compiled_peaks(params_batch, x0, start, shape, first, n, h, threads)
+    if peaks is None:       # numpy, or a divergence reported by the numpy path
+        x = np.broadcast_to(x0, shape + (8,))
+        if first > 0:
+            x = integrate.integrate_batch(params_batch, x, first * h, h, compiled=False)[1][-1]
         tracker = _PeakTracker(params_batch, start, shape, h)
         integrate.integrate_batch(params_batch, x, t_end, h, t0=first * h, callback=tracker)
-        peaks = tracker.peaks
+        peaks = tracker.angles()
     has_a = np.broadcast_to(np.asarray(params_batch.has_a) > 0.5, shape)
     second = np.broadcast_to((np.asarray(params_batch.has_b) > 0.5)
                              & (not params_batch.spherical), shape)

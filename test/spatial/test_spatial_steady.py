@@ -36,7 +36,7 @@ def test_in_the_plane_the_spatial_engine_gives_the_planar_amplitudes():
             [dynamics.make_params(c.reduce(), f) for c, f in items]), periods_settle=10)
         spatial = ssteady.steady_amplitudes(smod.stack_params(
             [smod.make_params(c, f) for c, f in items]), periods_settle=10)
-        # (the planar engine takes the exact Hermite peak)
+        # (the planar engine interpolates the angle, the spatial one the swing key)
         assert spatial.payload == pytest.approx(planar.payload, rel=2e-4)
         assert spatial.absorber == pytest.approx(planar.absorber, rel=2e-4, abs=1e-12)
         assert np.all(spatial.second_absorber == 0.0)
@@ -112,7 +112,7 @@ def mixed_batch():
 
 @pytest.mark.slow
 @pytest.mark.parametrize('threads', (1, 2))
-def test_the_compiled_steady_engine_gives_the_numpy_peaks_bit_for_bit(threads):
+def test_the_compiled_steady_engine_gives_the_numpy_peaks(threads):
     """Planar units (one and two, a heading) and spherical absorbers (Case I: on2)."""
     pytest.importorskip('numba')
     for batch in mixed_batch():
@@ -120,8 +120,10 @@ def test_the_compiled_steady_engine_gives_the_numpy_peaks_bit_for_bit(threads):
                                          compiled=False)
         got = ssteady.steady_amplitudes(batch, periods_settle=4, periods_measure=2,
                                         compiled=True, threads=threads)
-        for name in ('payload', 'absorber', 'second_absorber', 'period'):
-            assert np.array_equal(getattr(got, name), getattr(want, name)), name
+        for name in ('payload', 'absorber', 'second_absorber'):
+            assert getattr(got, name) == pytest.approx(getattr(want, name), rel=1e-12,
+                                                       abs=0.0), name
+        assert np.array_equal(got.period, want.period)
         assert (got.step, got.t_end) == (want.step, want.t_end)
         assert np.max(want.payload) > 0.01                     # swinging, not at rest
 
