@@ -33,6 +33,7 @@ TOOL_NAMES = [
     'description',
     'crane',
     'teleop',
+    'identify',
 ]
 
 HERE = os.path.dirname(os.path.abspath(__file__))
