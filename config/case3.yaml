@@ -46,6 +46,7 @@
       command_timeout: 0.5            # s, then trolley and bridge brake to a stop (0: never)
     tuning:
       mode: manual                    # manual | den_hartog | optimal | paper_den_hartog
+      source: commanded               # commanded | measured (the estimator's effective length)
       mass_speed: 0.05                # m/s, how fast the arm mass moves when retuning
       mass_acceleration: 0.5          # m/s^2, its acceleration limit
       length_step: 0.5                # m, retune grid: evaluated every 0.5 m, interpolated between
@@ -59,6 +60,14 @@
       external_force: 1.0e+6          # N, largest accepted on external_force
       suspension_acceleration: 20.0   # m/s^2, largest accepted on suspension/acceleration
       future_stamp: 0.5               # s, how far a command stamp may lie in the future
+    estimator:                        # the measured sway of a real crane (docs/identification.md)
+      enabled: false                  # true: subscribe to topic, publish estimator/estimate
+      topic: measured/sway            # the measured payload swing
+      message_type: JointState        # JointState | Imu (orientation: rotation about y)
+      joint: payload_swing            # JointState: the joint holding the swing angle
+      sample_period: 0.5              # s, bins averaged before the fit
+      window: 600.0                   # s, forgetting time constant of the fit
+      publish_rate: 2.0               # Hz, estimator/estimate
     step: 0.005                       # s, RK4 sub-step (integrate.DEFAULT_STEP)
     loop_rate: 100.0                  # Hz, timer that advances the simulation (2 sub-steps a tick)
     real_time_factor: 1.0             # 1.0: live

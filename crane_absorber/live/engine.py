@@ -45,6 +45,7 @@ import time
 from crane_absorber import amplitude
 from crane_absorber import cases
 from crane_absorber import dynamics
+from crane_absorber import errors
 from crane_absorber.errors import DivergenceError, ParameterError
 from crane_absorber.live import outputs
 from crane_absorber.live import settings as table
@@ -253,6 +254,20 @@ class LiveSim(CommandChecks):
             self.travel_clamped += 1
         self._push(at, 'travel', tuple(speeds))
 
+    def set_measured_length(self, length, at=None):
+        """
+        Queue a measured effective cable length (m), the source of ``tuning.source: measured``.
+
+        Raises :class:`ParameterError` for a length that is not finite and positive.
+        """
+        self._push(at, 'measured_length', errors.check_positive('measured length', length,
+                                                                'm'))
+
+    @property
+    def measured_length(self):
+        """Return the measured effective cable length in use, m (None: none yet)."""
+        return self._rig.measured_length
+
     def reset(self, at=None):
         """Queue a restart from the initial state (t = 0, settings kept)."""
         self._push(at, 'reset', None)
@@ -276,6 +291,8 @@ class LiveSim(CommandChecks):
                 rig.set_inputs(suspension_accel=self._suspension_total())
             elif kind == 'travel':
                 self._travel.command(data[0], data[1], t)
+            elif kind == 'measured_length':
+                rig.set_measured_length(data)
             elif kind == 'reset':
                 self._restart()
                 return
@@ -310,6 +327,7 @@ class LiveSim(CommandChecks):
         """Hand the retune mode, its grid and the mass speed of the settings to the rig."""
         s, rig = self.settings, self._rig
         rig.mode = s['tuning.mode']
+        rig.source = s['tuning.source']
         rig.length_step = s['tuning.length_step']
         rig.length_origin = s['hoist.min_length']
         rig.mass_speed = s['tuning.mass_speed']
@@ -350,7 +368,8 @@ class LiveSim(CommandChecks):
                   'length_step': s['tuning.length_step'],
                   'length_origin': s['hoist.min_length'],
                   'mass_speed': s['tuning.mass_speed'],
-                  'mass_acceleration': s['tuning.mass_acceleration'], 'events': self.events}
+                  'mass_acceleration': s['tuning.mass_acceleration'], 'events': self.events,
+                  'source': s['tuning.source']}
         if self.spatial:                 # headings: REP 103 (towards +y) to the model's
             self._rig = SpatialRig(
                 crane, force, hoist, heading=-s.get('absorber.heading', 0.0),
@@ -362,6 +381,8 @@ class LiveSim(CommandChecks):
                 crane, force, hoist, state=rest_state(s['payload.initial_angle']),
                 locked=s.get('absorber.locked', False), **common)
         self._rig.set_inputs(suspension_accel=self._suspension_total())
+        if old is not None and old.measured_length is not None:   # a measurement outlives
+            self._rig.set_measured_length(old.measured_length)       # a reset
         if old is not None:          # the counts run over restarts
             self._rig.retune_failures += old.retune_failures
             self._rig.geometry_stalls += old.geometry_stalls

@@ -124,6 +124,9 @@ class CraneRig:
         move towards the target (a retuned damping applies at once either way).
     events : list or deque, optional
         Where (level, message) events go: a retune failure, a geometry that is not valid.
+    source : {'commanded', 'measured'}
+        The cable length a retune mode tunes for: the hoist's, or :attr:`measured_length`
+        (the effective length of a measured sway; the hoist's while it is None).
 
     Raises
     ------
@@ -138,9 +141,11 @@ class CraneRig:
     def __init__(self, crane, force, hoist, *, step=integrate.DEFAULT_STEP, mode='manual',
                  grid=None, length_step=0.5, length_origin=5.0, mass_speed=0.05,
                  mass_acceleration=MASS_ACCELERATION, state=(0.0, 0.0, 0.0, 0.0),
-                 baseline=True, locked=False, snap=True, events=None):
+                 baseline=True, locked=False, snap=True, events=None, source='commanded'):
         """Build the model at the hoist's length and time 0."""
         self.events = [] if events is None else events
+        self.source = source
+        self.measured_length = None
         self.grid = grid
         self.retune_failures = 0
         self.last_retune_error = ''
@@ -225,7 +230,7 @@ class CraneRig:
         Return True on success, False on a failure or while a background grid computes the
         value (:attr:`waiting`: the target is kept and asked for again later).
         """
-        length = self.hoist.length
+        length = self.tuning_length()
         grid = self.grid
         if grid.background:
             self._prefetch()
@@ -253,6 +258,19 @@ class CraneRig:
             if rebuild:
                 self.rebuild()
         return True
+
+    def tuning_length(self):
+        """Return the cable length a retune mode tunes for now (see ``source``), m."""
+        measured = self.measured_length
+        if self.source == 'measured' and measured is not None:
+            return measured
+        return self.hoist.length
+
+    def set_measured_length(self, length):
+        """Take a measured effective cable length (m); retune from it when that is the source."""
+        self.measured_length = float(length)
+        if self.source == 'measured' and self.mode != 'manual':
+            self.retune()
 
     def _prefetch(self):
         """Queue the grid lengths from here to the hoist's target, once per target."""

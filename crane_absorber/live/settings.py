@@ -23,6 +23,12 @@ from crane_absorber.errors import ParameterError
 TUNING_MODES = ('manual', 'den_hartog', 'optimal', 'paper_den_hartog')
 """'manual' keeps the absorber as set; the others retune it from the current cable length."""
 
+TUNING_SOURCES = ('commanded', 'measured')
+"""Where a retune mode takes the cable length: the hoist's, or the sway estimator's."""
+
+SWAY_MESSAGES = ('JointState', 'Imu')
+"""Message types of the measured sway topic (sensor_msgs)."""
+
 ESTIMATORS = ('peak', 'rms')
 """Amplitude estimators: sliding-window peak of |angle| or sqrt(2) times the window RMS."""
 
@@ -187,6 +193,11 @@ SETTINGS = (
        "'manual': the absorber as set; 'den_hartog' (corrected rule), 'optimal' (H-infinity) "
        "or 'paper_den_hartog' (the paper's Eq 27): retune the absorber from the current cable "
        'length while hoisting (tri_pendulum and below only).', choices=TUNING_MODES),
+    _s('tuning.source', 'commanded', '',
+       "Where a retune mode takes the cable length: 'commanded' (the hoist's), or "
+       "'measured' (the effective length g / omega0^2 of the measured sway, from the "
+       'estimator: rigging and hook block included; the commanded length until its first '
+       'usable estimate). Needs estimator.enabled.', choices=TUNING_SOURCES),
     _s('tuning.mass_speed', 0.05, 'm/s',
        'Speed at which absorber masses move along their arms (or the absorber length '
        'changes) towards a new geometry.', 1e-4, 10.0),
@@ -217,6 +228,27 @@ SETTINGS = (
        'Largest magnitude accepted on the suspension/acceleration topic.', 0.0, 100.0),
     _s('limits.future_stamp', 0.5, 's',
        'How far a command stamp may lie in the future before it is rejected.', 0.0, 60.0),
+    # -- sway estimator ----------------------------------------------------------------------
+    _s('estimator.enabled', False, '',
+       'Track the frequency, damping and effective length of a measured payload sway '
+       '(estimator.topic) and publish them on estimator/estimate (docs/identification.md, '
+       'Online estimator).', read_only=True),
+    _s('estimator.topic', 'measured/sway', '',
+       "Topic of the measured sway (relative names resolve in the node's namespace).",
+       read_only=True),
+    _s('estimator.message_type', 'JointState', '',
+       "'JointState' (the position of estimator.joint, rad) or 'Imu' (the rotation about "
+       "the IMU's y axis from its orientation).", choices=SWAY_MESSAGES, read_only=True),
+    _s('estimator.joint', 'payload_swing', '',
+       'JointState: the joint whose position is the payload swing angle.', read_only=True),
+    _s('estimator.sample_period', 0.5, 's',
+       'Bins the samples are averaged into before the fit (a tenth of the swing period or '
+       'less).', 0.01, 10.0, read_only=True),
+    _s('estimator.window', 600.0, 's',
+       'Forgetting time constant of the fit (several swing periods; at least 20 bins).',
+       1.0, 86400.0, read_only=True),
+    _s('estimator.publish_rate', 2.0, 'Hz', 'Rate of estimator/estimate (wall clock).',
+       0.1, 100.0, read_only=True),
     # -- numerics and loop -------------------------------------------------------------------
     _s('step', integrate.DEFAULT_STEP, 's', 'Fixed integration sub-step (RK4).', 1e-4, 0.05,
        read_only=True),
@@ -428,6 +460,7 @@ def check_consistency(settings, changed=None):
                                  f'a length within the hoist limits [{low}, {high}] m')
     check_model(settings)
     check_periods(settings)
+    check_estimator(settings)
     mode = settings['tuning.mode']
     kind = settings['absorber.kind']
     if mode != 'manual' and kind not in cases.RETUNED_FIELDS:
@@ -437,8 +470,20 @@ def check_consistency(settings, changed=None):
     return built
 
 
+def check_estimator(settings):
+    """Raise :class:`ParameterError` for a tuning source or estimator that cannot work."""
+    if settings['tuning.source'] == 'measured' and not settings['estimator.enabled']:
+        raise ParameterError('tuning.source', 'measured',
+                             "'commanded' with estimator.enabled false (the measured length "
+                             'comes from the sway estimator: set estimator.enabled true)')
+    period, window = settings['estimator.sample_period'], settings['estimator.window']
+    if window < 20.0 * period:
+        raise ParameterError('estimator.window', window,
+                             f'at least 20 estimator.sample_period ({20.0 * period:g} s)')
+
+
 PUBLISH_RATES = ('publish.rate', 'publish.position_rate', 'publish.amplitude_rate',
-                 'publish.marker_rate', 'publish.diagnostics_rate')
+                 'publish.marker_rate', 'publish.diagnostics_rate', 'estimator.publish_rate')
 """The output rates (Hz) that the loop's ticks carry: at most ``loop_rate`` each."""
 
 
