@@ -201,6 +201,9 @@ BASELINE_SETTLED = 5.0
 
 TUNED_FIELDS = ('length', 'payload_drop', 'arm_length', 'side_arm_length', 'damping')
 """The absorber fields the status line shows (those a retune changes), when the kind has them."""
+TUNED_UNITS = {'length': 'm', 'payload_drop': 'm', 'arm_length': 'm', 'side_arm_length': 'm',
+               'damping': 'N m s/rad'}
+"""Their units, as the settings table gives them."""
 
 
 def baseline_time_constant(crane):
@@ -237,15 +240,16 @@ def baseline_note(tau, t, forced, real_time_factor):
     settled = BASELINE_SETTLED * tau
     if not forced or not math.isfinite(settled) or t >= settled:
         return ''
-    minutes = (settled - t) / max(real_time_factor, 1e-9) / 60.0
+    wall = (settled - t) / max(real_time_factor, 1e-9)
+    left = f'~{wall:.0f} s' if wall < 90.0 else f'~{wall / 60.0:.0f} min'
     return (f'baseline building up: time constant ~{tau:.0f} s simulated, steady in '
-            f'~{minutes:.0f} min at real_time_factor {real_time_factor:g}; raise '
+            f'{left} at real_time_factor {real_time_factor:g}; raise '
             'real_time_factor to get there sooner')
 
 
 def tuning_text(mode, absorber):
     """Return ``tuning <mode>: field value, ...`` of the absorber fields in use (or '')."""
-    shown = [f'{k} {absorber[k]:.4g}' for k in TUNED_FIELDS if k in absorber]
+    shown = [f'{k} {absorber[k]:.4g} {TUNED_UNITS[k]}' for k in TUNED_FIELDS if k in absorber]
     return f'tuning {mode}: ' + ', '.join(shown) if shown else ''
 
 

@@ -93,7 +93,8 @@ def test_the_status_line_shows_the_tuning_and_the_baseline_note_until_it_settles
         line = sim.status_line(4.0)
         assert 'tuning manual: ' in line
         for field in ('arm_length', 'damping'):
-            assert f'{field} {sim.absorber_state[field]:.4g}' in line
+            assert f'{field} {sim.absorber_state[field]:.4g} {outputs.TUNED_UNITS[field]}' in line
+        assert outputs.TUNED_UNITS['damping'] == table.SETTINGS_BY_NAME['absorber.damping'].unit
         assert f'baseline building up: time constant ~{tau:.0f} s simulated' in line
         assert 'at real_time_factor 4' in line and 'raise real_time_factor' in line
     finally:
@@ -101,7 +102,7 @@ def test_the_status_line_shows_the_tuning_and_the_baseline_note_until_it_settles
     settled = outputs.BASELINE_SETTLED * tau
     assert 3.0 <= outputs.BASELINE_SETTLED <= 5.0
     assert outputs.baseline_note(tau, settled - 60.0, True, 2.0).startswith(
-        f'baseline building up: time constant ~{tau:.0f} s simulated, steady in ~0 min')
+        f'baseline building up: time constant ~{tau:.0f} s simulated, steady in ~30 s')
     assert outputs.baseline_note(tau, 0.0, True, 1.0).count(f'~{settled / 60:.0f} min') == 1
     assert outputs.baseline_note(tau, settled, True, 1.0) == ''
     assert outputs.baseline_note(tau, 0.0, False, 1.0) == ''      # nothing forces it
