@@ -37,7 +37,9 @@ region and the absorber stroke of each, and writes ``tune_curves.csv`` and
 """
 
 import argparse
+import json
 import math
+from pathlib import Path
 import sys
 
 from crane_absorber import cases
@@ -45,8 +47,8 @@ from crane_absorber import linear
 from crane_absorber import model
 from crane_absorber import tuning
 from crane_absorber.errors import (
-    check_choice, check_non_negative, check_positive, check_range, InputError, ModelError,
-    ParameterError)
+    check_choice, check_non_negative, check_positive, check_range, cut, InputError, ModelError,
+    ParameterError, shown)
 from crane_absorber.tools import _args, _common
 from crane_absorber.tools import _exits
 from crane_absorber.tuning.compare import compare_tunings, frequency_responses
@@ -422,8 +424,13 @@ def _tune_inputs(case, damping_mode, f1, band, frequency):
 
 
 def _tune_command(case, options, damping_mode, f1, band, frequency, out_dir, overwrite,
-                  json_output, out, err):
-    """Tune, write the files with ``out_dir``, print the table or JSON; return the status."""
+                  json_output, out, err, identified=None):
+    """
+    Tune, write the files with ``out_dir``, print the table or JSON; return the status.
+
+    ``identified``: ``(Measured, the user's c1 or None)`` of ``--identified``: the H-infinity
+    row's uncertainty is propagated from the identification's intervals.
+    """
     try:
         damping_mode, defaulted = _damping_mode(damping_mode, options)
         kind, fraction, (n_low, n_high), frequency = _tune_inputs(case, damping_mode, f1,
@@ -439,6 +446,7 @@ def _tune_command(case, options, damping_mode, f1, band, frequency, out_dir, ove
         header = _header(crane, band_rad, design, kind, damping)
         rows = compare_tunings(crane, given, band_rad, frequency * omega, design, hold)
         flagged = _warnings(rows)
+        spread = _identified_spread(rows, identified, (n_low, n_high))
         if paths is not None:
             _common.make_directory(out_dir)
             _common.write_csv(paths['tune.csv'], _table_columns(rows, kind, flagged))
@@ -465,9 +473,13 @@ def _tune_command(case, options, damping_mode, f1, band, frequency, out_dir, ove
                            else {'name': n, 'error': r} for n, r in rows]}
         if paths is not None:
             doc['files'] = {k: str(v) for k, v in paths.items()}
+        if identified is not None:
+            doc['identified'] = dict(identified[0].to_dict(), uncertainty=spread)
         _common.print_json(doc, out)
         return 0
     lines = list(header)
+    if identified is not None:
+        lines += _identified_lines(identified[0], spread)
     base = next((r.performance.baseline_peak for _, r in rows
                  if isinstance(r, tuning.Tuning)), math.nan)
     lines.append(f'payload alone: peak {math.degrees(base):.3f} deg; numerical optimum at '
@@ -479,6 +491,63 @@ def _tune_command(case, options, damping_mode, f1, band, frequency, out_dir, ove
         lines += [f'wrote {p}' for p in paths.values()]
     print('\n'.join(lines), file=out)
     return 0
+
+
+def _identified_spread(rows, identified, band_n):
+    """Return the propagated uncertainty of the H-infinity row (None without one)."""
+    if identified is None:
+        return None
+    optimal = dict(rows).get('optimal')
+    if not isinstance(optimal, tuning.Tuning):
+        return None
+    from crane_absorber.tuning.identified import propagate
+    return propagate(optimal, identified[0], band_n, identified[1])
+
+
+def _identified_lines(measured, spread):
+    """Return the lines of what the identification gave and the design's uncertainty."""
+    m = measured
+    zeta = (f'damping ratio {m.zeta:.4g} +- {m.zeta_sigma:.2g} (c1 = '
+            f'{m.payload_damping():.4g} N m s/rad)' if m.zeta is not None else
+            'payload damping not identified')
+    lines = [f'identified ({m.source}): cable length {m.length:.4g} +- {m.length_sigma:.2g} m, '
+             f'{zeta}, payload mass {m.payload_mass:.4g}'
+             + (f' +- {m.mass_sigma:.2g}' if m.mass_sigma else '') + ' kg (1 sigma)']
+    lines += [f'  {note}' for note in m.notes]
+    if spread is None:
+        return lines + ['  no H-infinity optimum: no uncertainty propagated', '']
+    low, high = (spread['reduction_of_the_design'][k] for k in ('low', 'high'))
+    lines += [f'optimal: {spread["geometry"]} {spread["value"]:.4g} +- '
+              f'{spread["value_sigma"]:.2g} m, damping c2 {spread["damping"]:.4g} +- '
+              f'{spread["damping_sigma"]:.2g} N m s/rad, predicted reduction '
+              f'{spread["reduction"]:.3g} x +- {spread["reduction_sigma"]:.2g} (1 sigma, '
+              'linearised)',
+              f'  the design on the crane as it may be (95 %, Monte Carlo over the '
+              f'intervals): reduction {low:.3g} .. {high:.3g} x', '']
+    return lines
+
+
+def _identified_options(path, case, options):
+    """Return ``(options, (Measured, user c1))`` with the crane from ``--identified`` FILE."""
+    from crane_absorber.tuning.identified import measured
+    given = [k for k in GROUP_OPTIONS + ('cable_length',) if options.get(k) is not None]
+    if given:
+        raise InputError('--identified gives the cable length (and the damping): not with --'
+                         + ', --'.join(g.replace('_', '-') for g in given))
+    try:
+        doc = json.loads(Path(path).read_text(encoding='utf-8'))
+    except OSError as exc:
+        raise InputError(f'--identified {shown(str(path))}: {cut(exc, 200)}') from None
+    except ValueError as exc:
+        raise InputError(f'--identified {shown(str(path))}: not JSON ({cut(exc, 200)}); the '
+                         'identify.json that identify writes would do') from None
+    kind = _kind(case)
+    m = measured(doc, kind, options.get('payload_mass'), options.get('absorber_mass'),
+                 where=f'--identified {cut(str(path), 80)}')
+    user = options.get('payload_damping')
+    options = dict(options, cable_length=m.length, payload_mass=m.payload_mass,
+                   payload_damping=user if user is not None else m.payload_damping())
+    return options, (m, user)
 
 
 def _is_case3(case):
@@ -496,7 +565,7 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
             band=tuning.DEFAULT_BAND, frequency=1.0, json_output=False, out_dir=None,
             force=False, progress=False, curves=False, mus=None, eta_range=(4.0, 30.0),
             points=27, optimal=True, out=None, err=None, workers=None, scheduler=None,
-            chunk=None, force_size=False):
+            chunk=None, force_size=False, identified=None):
     """
     Check the inputs, tune, print the table (or JSON), write files with ``out_dir``.
 
@@ -505,11 +574,18 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
     :func:`~crane_absorber.tuning.curves.gamma_curves` instead (Case III groups: mus,
     eta_range, points, d1, d2, f1, band) and write tune_curves.csv/png (default out/tune/).
     ``workers``, ``scheduler`` and ``chunk`` say where the curves' chunks run (with
-    ``curves`` only). Returns 0 on success, 1 on bad input.
+    ``curves`` only). ``identified``: the JSON file of ``identify``: the crane's cable length
+    and payload damping (and the payload mass, see :mod:`crane_absorber.tuning.identified`)
+    come from it, and the uncertainty of the H-infinity design is propagated from its
+    intervals. Returns 0 on success, 1 on bad input.
     """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     options = {k: v for k, v in locals().items() if k in GROUP_OPTIONS + PHYSICAL_OPTIONS}
+    if curves and identified is not None:
+        print('ERROR: --identified designs one absorber; --curves maps the paper groups',
+              file=err)
+        return 1
     if curves:
         given = [k for k in PHYSICAL_OPTIONS + ('mu', 'eta', 'gamma') if options.get(k)
                  is not None]
@@ -525,8 +601,15 @@ def command(case=3, mu=None, eta=None, gamma=None, d1=None, d2=None, f1=None,
         print('ERROR: --workers, --scheduler and --chunk apply to --curves (one tuning runs '
               'here)', file=err)
         return 1
+    measured = None
+    if identified is not None:
+        try:
+            options, measured = _identified_options(identified, case, options)
+        except InputError as exc:
+            print(_exits.one_line(f'ERROR: {exc}'), file=err)
+            return 1
     return _tune_command(case, options, damping_mode, f1, band, frequency, out_dir, force,
-                         json_output, out, err)
+                         json_output, out, err, measured)
 
 
 def _case_option(text):
@@ -565,6 +648,10 @@ def main(argv=None):
     physical.add_argument('--absorber-length', type=_float, help='Case II L2 given, m')
     physical.add_argument('--payload-damping', type=_float, help='c1, N m s/rad')
     physical.add_argument('--absorber-damping', type=_float, help='c2, N m s/rad')
+    parser.add_argument('--identified', metavar='FILE.json',
+                        help='design for an identified crane: the cable length and payload '
+                             'damping from the JSON of identify (with --payload-mass and the '
+                             "absorber's options), the uncertainty from its intervals")
     parser.add_argument('--damping-mode', choices=model.DAMPING_MODES,
                         help=_common.DAMPING_HELP)
     parser.add_argument('--f1', type=_float,
