@@ -14,7 +14,13 @@ small out-of-plane swing added for the spatial run:
 - steady: the steady engines, :func:`crane_absorber.studies.steady.steady_amplitudes` and
   :func:`crane_absorber.spatial.steady.steady_amplitudes`, on the same ``--cranes`` cranes
   (their defaults: 40 steps per period, ``--settle`` + 3 periods): grid points/s (the spatial
-  one with its numpy tracker and compiled).
+  one with its numpy tracker and compiled: the vectorised kernel of
+  :mod:`crane_absorber.spatial.vector`);
+- the spatial kernel against the spatial C reference (``bench/reference_spatial_rk4.py``: C
+  emitted from the kernel's own generated RK4 lines, OpenMP over blocks, ``omp simd`` over the
+  cranes, compiled here by the system compiler; skipped with a note without one): the same
+  cranes, start and steps as the steady engine, crane-steps/s on all threads, the kernel with
+  its measurement and checks, the C with neither.
 
 Every figure is a best of ``--runs`` wall times from this run; the ratios are spatial / planar.
 The spatial model also integrates the out-of-plane axis (8 states instead of 4).
@@ -29,12 +35,14 @@ import argparse
 import sys
 import time
 
-from crane_absorber import dynamics, integrate, model
+from crane_absorber import dynamics, integrate, kernels, model
 from crane_absorber.spatial import integrate as spatial_integrate
 from crane_absorber.spatial import model as spatial_model
 from crane_absorber.spatial import steady as spatial_steady
+from crane_absorber.spatial import vector
 from crane_absorber.studies import steady
 import numpy as np
+import reference_spatial_rk4
 
 STEP = integrate.DEFAULT_STEP
 
@@ -114,6 +122,46 @@ def steady_engines(kind, cranes, settle, runs):
     return best_of(runs, planar), best_of(runs, spatial(False)), best_of(runs, spatial(True))
 
 
+def kernel_and_c(kind, cranes, settle, runs):
+    """
+    Time the spatial steady kernel and the C reference on the steady engine's run.
+
+    Returns ``(steps, kernel wall, [(label, wall or None, text, max |x_C - x_kernel|)])``.
+    """
+    _, params = batch_params(kind, cranes)
+    out = spatial_steady.steady_amplitudes(params, periods_settle=settle, periods_measure=3)
+    steps = int(round(out.t_end / out.step))
+    h = out.step
+    spec = vector.spec_of(params)
+    x0 = np.ascontiguousarray(spatial_steady.linear_steady_state(params, 0.0))
+    fields = np.array([np.broadcast_to(np.asarray(getattr(params, f), dtype=float), (cranes,))
+                       for f in spec.variables])
+    start = out.t_end - 3.0 * out.period
+    first = max(0, int(np.floor(float(np.min(start)) / h)) - 1)
+    threads = kernels.default_threads()
+    state = []
+
+    def kernel():
+        state[:] = [vector.steady_batch(spec, x0, fields, start, first, steps, h,
+                                        integrate.BATCH_CHECK_EVERY, integrate.MAX_ANGLE_RATE,
+                                        threads)[1]]
+
+    kernel()
+    wk = best_of(runs, kernel)
+    rows = []
+    for label, flags in (('C', reference_spatial_rk4.C_FLAGS),
+                         ('C SIMD', reference_spatial_rk4.SIMD_FLAGS)):
+        lib, text = reference_spatial_rk4.build(spec, flags)
+        if lib is None:
+            rows.append((label, None, text, None))
+            continue
+        final = reference_spatial_rk4.run(lib, spec, params, x0, steps, h, threads)
+        wall = best_of(runs, lambda: reference_spatial_rk4.run(lib, spec, params, x0, steps, h,
+                                                               threads))
+        rows.append((label, wall, text, float(np.max(np.abs(final - state[0])))))
+    return steps, wk, rows
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
     parser.add_argument('--duration', type=float, default=20.0, help='live, simulated s')
@@ -155,7 +203,7 @@ def main(argv=None):
     print(f'\nsteady engines, {args.cranes} cranes, {args.settle:g} + 3 periods, best of '
           f'{args.runs}')
     print('points/s: planar (compiled kernel), spatial with the numpy tracker, spatial '
-          'compiled (spatial.kernels.steady_kernel), all threads')
+          'compiled (spatial.vector kernel), all threads')
     print(f'{"system":10s} {"planar":>11s} {"spatial":>11s} {"compiled":>11s} '
           f'{"spatial/planar":>15s} {"compiled/planar":>16s} {"compiled/numpy":>15s}')
     for kind in ('case3', 'case2'):
@@ -163,6 +211,28 @@ def main(argv=None):
         n = args.cranes
         print(f'{kind:10s} {n / wp:11.1f} {n / ws:11.1f} {n / wc:11.1f} {wp / ws:15.3f} '
               f'{wp / wc:16.3f} {ws / wc:15.1f}')
+    threads = kernels.default_threads()
+    print(f'\nspatial kernel vs spatial C reference, {args.cranes} cranes, the steady run '
+          f'({args.settle:g} + 3 periods), {threads} threads, best of {args.runs}')
+    print('crane-steps/s: the kernel (RK4, measurement, checks), the C RK4 of the same '
+          'generated lines (no measurement, no checks)')
+    notes = []
+    for kind in ('case3', 'case2'):
+        steps, wk, rows = kernel_and_c(kind, args.cranes, args.settle, args.runs)
+        work = args.cranes * steps
+        parts = [f'{kind:10s} kernel {work / wk:11.3e}']
+        for label, wall, text, diff in rows:
+            if wall is None:
+                parts.append(f'{label}: skipped')
+            else:
+                parts.append(f'{label} {work / wall:11.3e} kernel/{label} {wall / wk:6.2f}')
+                notes.append(f'{kind} {label}: {text}; final states within {diff:.1e} of '
+                             'those of the kernel')
+            if wall is None and text not in notes:
+                notes.append(text)
+        print('  '.join(parts))
+    for note in notes:
+        print(f'  {note}')
     return 0
 
 
