@@ -49,7 +49,7 @@ _CONDITION = re.compile(r'only with `([\w.]+): true`')
 NODES = {                           # namespace: parameters of the start
     'tri': {},                      # the default config: tri_pendulum, planar
     'none': {'absorber.kind': 'none'},
-    'cable': {'absorber.kind': 'cable'},
+    'cable': {'absorber.kind': 'cable', 'estimator.enabled': True},
     'below': {'absorber.kind': 'below', 'use_sim_time': True},
     'spatial': {'model.spatial': True, 'publish_clock': True},
 }
