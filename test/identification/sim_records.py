@@ -48,7 +48,7 @@ def _stamp(ns):
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
-def write_swing(path, settings=None, duration=120.0, rate=50.0, hoist=(), sensors=True):
+def write_swing(path, settings=None, duration=120.0, rate=20.0, hoist=(), sensors=True):
     """
     Run the sim for ``duration`` s and record it at ``rate`` Hz; return the settings used.
 

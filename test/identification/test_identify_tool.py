@@ -18,7 +18,7 @@ import pytest
 from std_msgs.msg import Float64
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import sim_records  # noqa: E402
+import sim_records  # noqa: E402,I100
 
 F0 = math.sqrt(9.81 / sim_records.LENGTH) / (2 * math.pi)
 
@@ -230,3 +230,36 @@ def test_option_conflicts_are_one_error_line(swing_bag, capsys, tmp_path):
     assert '--column' in line
     line = one_error(capsys, swing_bag, '--start', 500, '--out', tmp_path / 'out')
     assert '--start 500' in line and 'overlaps the record' in line
+
+
+DOC = Path(__file__).resolve().parents[2] / 'docs' / 'identification.md'
+
+
+def _doc_blocks():
+    """Return the code blocks of the worked example of docs/identification.md."""
+    text = DOC.read_text(encoding='utf-8')
+    example = text.split('## Worked example from a bag', 1)[1].split('\n## ', 1)[0]
+    return [b.split('\n', 1)[1] for b in example.split('```')[1::2]]
+
+
+def test_the_worked_example_of_the_docs_is_what_the_commands_print(swing_bag, capsys,
+                                                                    tmp_path):
+    # swing_bag is the example's bag: write_swing with its defaults (120 s at 20 Hz).
+    blocks = _doc_blocks()
+    assert 'identify /tmp/swing20 --out /tmp/id' in blocks[0]
+    status, out, err = run(capsys, swing_bag, '--out', tmp_path / 'id')
+    assert status == 0, err
+    shown_lines = [line for line in blocks[1].splitlines() if line.strip()]
+    assert len(shown_lines) >= 5
+    for line in shown_lines:
+        assert line in out.splitlines(), line
+    from crane_absorber.tools import tune
+    argv = blocks[2].split()[1:]
+    assert argv[:2] == ['--identified', '/tmp/id/identify.json']
+    argv[1] = str(tmp_path / 'id' / 'identify.json')
+    assert tune.main(argv) == 0
+    out = capsys.readouterr().out
+    shown_lines = [line for line in blocks[3].splitlines() if line.strip()]
+    assert len(shown_lines) == 4
+    for line in shown_lines:
+        assert line in out.splitlines(), line
