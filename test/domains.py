@@ -19,11 +19,11 @@ off them); IDs already held by another run are named in the session header.
 Each test number belongs to one test file: :data:`NUMBERS` is the one table of them. A test
 file may use its numbers as often as it likes (its tests run one after the other); no other
 file may use them, so that a node one file's test leaves running never meets another file's
-test. :func:`shifted` (and ``node_harness.domain``) find the test file that asks, the first
-``test/**/test_*.py`` frame on the call stack (helpers such as ``node_harness``, ``shell_sim``
-and ``dds_probe`` pass through; a fixture of a ``conftest.py`` is named by PYTEST_CURRENT_TEST),
-and refuse a number that file does not own with one line naming the number, the file and the
-owner. test/test_domains.py checks the table and scans ``test/`` for literal numbers not in it.
+test. :func:`shifted` (and ``node_harness.domain``) find the test file that asks on the call
+stack, the outermost ``test/**/test_*.py`` frame (helpers such as ``node_harness``,
+``shell_sim``, ``dds_probe`` or another test file's functions pass through; a fixture of a
+``conftest.py`` is named by PYTEST_CURRENT_TEST), and refuse a number that file does not own
+with one line naming the number, the file and the owner. test/test_domains.py checks the table and scans ``test/`` for literal numbers not in it.
 """
 
 import errno
@@ -284,14 +284,22 @@ def _current_test_file():
 
 
 def calling_test_file():
-    """Return the test file that asks: the innermost test_*.py frame, else PYTEST_CURRENT_TEST."""
-    frame = sys._getframe(1)
+    """
+    Return the test file that asks, from the call stack, else from PYTEST_CURRENT_TEST.
+
+    That is the outermost test_*.py frame (the running test's, when it calls a helper of
+    another test file), but a test module's own body (its decorators) counts for that module
+    even when another test module imports it.
+    """
+    frame, owner = sys._getframe(1), None
     while frame is not None:
         path = _test_file_of(frame.f_code.co_filename)
         if path:
-            return path
+            owner = path
+            if frame.f_code.co_name == '<module>':
+                break
         frame = frame.f_back
-    return _current_test_file()
+    return owner or _current_test_file()
 
 
 def check_owner(number, test_file, table=None):

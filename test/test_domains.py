@@ -152,11 +152,11 @@ def test_this_session_holds_its_block_and_its_children_inherit_it():
 
 # --- the test numbers of each file ---------------------------------------------------------------
 
-def asked_from(test_file, number):
+def asked_from(test_file, number, helper_file='test/shell_sim.py'):
     """Return ``domains.shifted(number)`` asked by ``test_file``'s code through a helper's."""
     helper = {'domains': domains}
     exec(compile('def ask(number):\n    return domains.shifted(number)\n',
-                 str(TEST_DIR / 'shell_sim.py'), 'exec'), helper)
+                 str(REPO / helper_file), 'exec'), helper)
     caller = {'ask': helper['ask']}
     exec(compile(f'result = ask({number!r})\n', str(REPO / test_file), 'exec'), caller)
     return caller['result']
@@ -181,6 +181,8 @@ def test_a_number_is_given_to_its_file_only_named_through_the_helpers(monkeypatc
                                              'test/tools/test_teleop.py': (13,)})
     assert asked_from('test/ros/test_node.py', 11) == block.domain(11)
     assert asked_from('test/ros/test_node.py', '10') == block.domain(10)   # ROS_DOMAIN_ID text
+    # The running test's file, when it calls a helper function of another test file.
+    assert asked_from('test/ros/test_soak.py', 12, 'test/ros/test_node.py') == block.domain(12)
     with pytest.raises(domains.NotOwned) as refused:
         asked_from('test/ros/test_node.py', 12)
     assert str(refused.value) == (
