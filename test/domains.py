@@ -23,7 +23,8 @@ test. :func:`shifted` (and ``node_harness.domain``) find the test file that asks
 stack, the outermost ``test/**/test_*.py`` frame (helpers such as ``node_harness``,
 ``shell_sim``, ``dds_probe`` or another test file's functions pass through; a fixture of a
 ``conftest.py`` is named by PYTEST_CURRENT_TEST), and refuse a number that file does not own
-with one line naming the number, the file and the owner. test/test_domains.py checks the table and scans ``test/`` for literal numbers not in it.
+with one line naming the number, the file and the owner. test/test_domains.py checks the table
+and scans ``test/`` for literal numbers not in it.
 """
 
 import errno
