@@ -242,8 +242,7 @@ def _doc_blocks():
     return [b.split('\n', 1)[1] for b in example.split('```')[1::2]]
 
 
-def test_the_worked_example_of_the_docs_is_what_the_commands_print(swing_bag, capsys,
-                                                                    tmp_path):
+def test_the_worked_example_of_the_docs_is_what_the_commands_print(swing_bag, capsys, tmp_path):
     # swing_bag is the example's bag: write_swing with its defaults (120 s at 20 Hz).
     blocks = _doc_blocks()
     assert 'identify /tmp/swing20 --out /tmp/id' in blocks[0]
