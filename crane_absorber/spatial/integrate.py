@@ -111,17 +111,15 @@ def run_compiled(stepper, n):
 
     On a runaway the stepper keeps the last good state and counts the steps before it.
     """
-    p = stepper.params
-    if p is not stepper._fields_of:
-        # Floats, always: an int or a numpy scalar would compile a second variant.
-        stepper._fields = tuple(map(float, p))
-        stepper._fields_of = p
-    good, bad, taken, status = stepper._advance(n, stepper._t0, stepper.steps, stepper.step,
-                                                stepper.state, stepper._fields, MAX_ANGLE_RATE)
+    if stepper.params is not stepper._fields_of:
+        stepper._pack()
+    good, taken, status = stepper._advance(n, stepper._t0, stepper.steps, stepper.step,
+                                           stepper.state, stepper._fields, MAX_ANGLE_RATE,
+                                           stepper._bad)
     stepper.state = good
     stepper.steps += taken
     if status:
-        raise _divergence(stepper, bad, status)
+        raise _divergence(stepper, tuple(stepper._bad.tolist()), status)
 
 
 def _divergence(stepper, bad, status):
@@ -165,7 +163,11 @@ class Stepper:
         self.params = params
         self.step = check_positive('step', step, ' s')
         self._advance = compiled_advance(compiled, self.KERNEL)
-        self._fields_of = self._fields = None
+        # The compiled step's buffers: the parameters as floats (packed when params is
+        # replaced, not every step) and the state a runaway stopped at.
+        self._fields = np.zeros(len(params))
+        self._bad = np.zeros(8)
+        self._fields_of = None
         self.reset(state, t0)
 
     @property
@@ -190,16 +192,20 @@ class Stepper:
             self._take(1)
             return
         # run_compiled(self, 1) written out: the live rig takes one step at a time.
-        p = self.params
-        if p is not self._fields_of:
-            self._fields = tuple(map(float, p))
-            self._fields_of = p
-        good, bad, taken, status = advance(1, self._t0, self.steps, self.step, self.state,
-                                           self._fields, MAX_ANGLE_RATE)
+        if self.params is not self._fields_of:
+            self._pack()
+        good, taken, status = advance(1, self._t0, self.steps, self.step, self.state,
+                                      self._fields, MAX_ANGLE_RATE, self._bad)
         self.state = good
         self.steps += taken
         if status:
-            raise _divergence(self, bad, status)
+            raise _divergence(self, tuple(self._bad.tolist()), status)
+
+    def _pack(self):
+        """Copy :attr:`params` into the compiled step's array of floats (once per change)."""
+        p = self.params
+        self._fields[:] = p
+        self._fields_of = p
 
     def _take(self, n):
         """Take ``n`` sub-steps, compiled or in Python."""
