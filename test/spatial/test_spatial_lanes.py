@@ -53,8 +53,17 @@ CASES = [('case1', False), ('case2', False), ('case3', False), ('case3', True)]
 
 
 @pytest.mark.parametrize('kind, second_unit', CASES)
-def test_the_generated_accelerations_are_the_models(kind, second_unit):
+@pytest.mark.parametrize('masses', ('still', 'moving'))
+def test_the_generated_accelerations_are_the_models(kind, second_unit, masses):
     params = random_cranes(kind, 8, 1, second_unit)
+    if masses == 'moving':              # absorber masses moving along their arms
+        rng = np.random.default_rng(11)
+        params = params._replace(moving=1.0, t_ref=0.4, **{
+            f: rng.uniform(-0.05, 0.05, 8) * getattr(params, base) for f, base in (
+                ('first_moment_rate', 'first_moment'), ('first_moment_accel', 'first_moment'),
+                ('inertia_rate', 'inertia'), ('inertia_accel', 'inertia'),
+                ('second_moment_rate', 'second_moment'),
+                ('second_inertia_rate', 'second_inertia'))})
     spec = vector.spec_of(params)
     namespace = {}
     exec(vector.acceleration_source(spec), namespace)
