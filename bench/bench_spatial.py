@@ -8,6 +8,10 @@ small out-of-plane swing added for the spatial run:
 - live: one ``Stepper`` each, the paper's Case III at resonance (mu 0.05, gamma 1.39, eta 10,
   f1 0.002, d1 0.05, d2 0.04, l1 20 m) and Case II (mu 0.05, eta 1), at the live default step,
   over ``--duration`` simulated seconds: steps/s and the real-time factor;
+- live sub-step: what the live loop calls once a sub-step, in µs a call, on the same cranes:
+  ``Stepper.step_once`` and the rig's sub-step (``CraneRig.step`` / ``SpatialRig.step``: the
+  crane, its payload-alone baseline and the rig's own work), with the hoist still and with
+  the hoist moving (new parameters, packed again, every sub-step);
 - batch: ``integrate_batch`` over ``--cranes`` cranes of each kind (mu swept over 0.01...0.3),
   ``--batch-duration`` simulated seconds at the live step: crane-steps/s (the planar numpy
   batch; the spatial one in numpy and compiled);
@@ -36,6 +40,9 @@ import sys
 import time
 
 from crane_absorber import dynamics, integrate, kernels, model
+from crane_absorber.live.hoist import HoistController
+from crane_absorber.live.rig import CraneRig
+from crane_absorber.live.spatial_rig import SpatialRig
 from crane_absorber.spatial import integrate as spatial_integrate
 from crane_absorber.spatial import model as spatial_model
 from crane_absorber.spatial import steady as spatial_steady
@@ -81,6 +88,46 @@ def live(kind, duration, runs):
         spatial_integrate.Stepper(spatial_p, x0, STEP).advance(duration)
 
     return best_of(runs, planar), best_of(runs, spatial)
+
+
+def per_call(runs, calls, func):
+    """Smallest wall time of ``calls`` calls of ``func`` (best of ``runs``), µs a call."""
+    def many():
+        for _ in range(calls):
+            func()
+    return best_of(runs, many) / calls * 1e6
+
+
+def live_substep(kind, calls, runs):
+    """
+    µs a call of step_once and of the rig's sub-step, planar and spatial.
+
+    Returns ((planar, spatial) step_once, (planar, spatial) rig still, (planar, spatial) rig
+    hoisting). The hoisting rigs go down and up between 15 and 25 m, a new target at each end.
+    """
+    crane, force = crane_of(kind, 0.05)
+    x0 = SPATIAL_X0 if kind == 'case3' else SPATIAL_X0[:3] + (0.01,) + SPATIAL_X0[4:]
+    planar = integrate.Stepper(dynamics.make_params(crane.reduce(), force), PLANAR_X0, STEP)
+    spatial = spatial_integrate.Stepper(spatial_model.make_params(crane, force), x0, STEP)
+    once = (per_call(runs, calls, planar.step_once), per_call(runs, calls, spatial.step_once))
+
+    def rig_step(rig, hoisting):
+        hoist = rig.hoist
+        if not hoisting:
+            return rig.step
+
+        def step():
+            if not hoist.moving:
+                hoist.target = 15.0 if hoist.length > 20.0 else 25.0
+            rig.step()
+        return step
+
+    rigs = []
+    for hoisting in (False, True):
+        pair = (CraneRig(crane, force, HoistController(20.0, 0.5, 0.3), state=PLANAR_X0),
+                SpatialRig(crane, force, HoistController(20.0, 0.5, 0.3), state=x0))
+        rigs.append(tuple(per_call(runs, calls, rig_step(r, hoisting)) for r in pair))
+    return once, rigs[0], rigs[1]
 
 
 def batch_params(kind, cranes):
@@ -188,6 +235,14 @@ def main(argv=None):
         wp, ws = live(kind, args.duration, args.runs)
         print(f'{kind:10s} {steps / wp:15.0f} {args.duration / wp:11.0f} {steps / ws:16.0f} '
               f'{args.duration / ws:11.0f} {wp / ws:15.3f}')
+    print(f'\nlive sub-step, one call a sub-step, µs a call ({steps} calls), best of '
+          f'{args.runs}; the ratio is planar / spatial time (speed spatial/planar)')
+    print(f'{"system":10s} {"call":22s} {"planar":>8s} {"spatial":>8s} {"spatial/planar":>15s}')
+    for kind in ('case3', 'case2'):
+        rows = live_substep(kind, steps, args.runs)
+        for label, (tp, ts) in zip(('Stepper.step_once', 'rig step, hoist still',
+                                    'rig step, hoisting'), rows):
+            print(f'{kind:10s} {label:22s} {tp:8.2f} {ts:8.2f} {tp / ts:15.3f}')
     bsteps = int(round(args.batch_duration / STEP))
     print(f'\nbatch integrate_batch, {args.cranes} cranes x {bsteps} steps, best of '
           f'{args.runs}')

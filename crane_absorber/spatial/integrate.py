@@ -12,6 +12,7 @@ out-of-plane rate grows without bound near it and the runaway guard stops the in
 """
 
 import math
+import struct
 
 from crane_absorber.errors import (
     check_finite, check_positive, DivergenceError, IntegrationError,
@@ -164,8 +165,10 @@ class Stepper:
         self.step = check_positive('step', step, ' s')
         self._advance = compiled_advance(compiled, self.KERNEL)
         # The compiled step's buffers: the parameters as floats (packed when params is
-        # replaced, not every step) and the state a runaway stopped at.
+        # replaced, not every step; struct writes 40 floats into the array faster than numpy
+        # converts a tuple) and the state a runaway stopped at.
         self._fields = np.zeros(len(params))
+        self._pack_into = struct.Struct(f'{len(params)}d').pack_into
         self._bad = np.zeros(8)
         self._fields_of = None
         self.reset(state, t0)
@@ -204,7 +207,7 @@ class Stepper:
     def _pack(self):
         """Copy :attr:`params` into the compiled step's array of floats (once per change)."""
         p = self.params
-        self._fields[:] = p
+        self._pack_into(self._fields, 0, *p)
         self._fields_of = p
 
     def _take(self, n):
