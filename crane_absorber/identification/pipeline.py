@@ -17,7 +17,10 @@ the envelope from its largest value on is *smooth*: its logarithm departs from a
 :data:`SMOOTH_PERIODS` periods, as a lightly damped free swing's does while it barely decays.
 A randomly excited sway's envelope fluctuates instead (Rayleigh-like: its logarithm spreads by
 about 0.5 once the record is longer than the decay time 1 / (zeta omega)). Otherwise, when
-the sway keeps being excited (wind, operation), it chooses SSI-cov.
+the sway keeps being excited (wind, operation), it fits a free decay to the whole record and
+keeps it when the fit leaves noise only (modes that beat and barely decay), else it chooses
+SSI-cov. A free-decay fit whose residual still holds a line at the mode with
+:data:`RESIDUAL_SHARE` of the variance is refused for SSI in every case.
 """
 
 import math
@@ -210,6 +213,14 @@ def identify(record, method='auto', max_modes=2, gravity=GRAVITY, band=None,
     else:
         reason = 'asked for'
     fit = stabilisation = None
+    if auto and start is None:
+        # Neither envelope rule: modes that beat and barely decay still fit as free ones.
+        refits = []
+        modes, model = _free_decay(t, rest, rate, max_modes, refits)
+        if modes and _still_excited(rest, model, rate, modes) is None:
+            method, start, stop = 'free_decay', 0, len(rest)
+            reason += ('; but a free-decay fit of the whole record leaves no line at the mode '
+                       '(noise only): a free swing of beating modes')
     if method == 'free_decay':
         if start is None:
             start, stop = 0, len(rest)

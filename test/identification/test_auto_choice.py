@@ -11,9 +11,10 @@ import sys
 
 from crane_absorber import dynamics, integrate, linear, model
 from crane_absorber.identification import identify, Record
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_identification_methods import wind_record  # noqa: E402
+from test_identification_methods import decaying, wind_record  # noqa: E402
 
 
 def test_a_lightly_damped_nonlinear_swing_at_30_degrees_is_a_free_decay():
@@ -42,3 +43,17 @@ def test_wind_whose_envelope_happens_to_fall_is_not_taken_for_a_free_decay():
     assert 'SSI instead' in result.reason
     f0 = math.sqrt(9.81 / 20.0) / (2 * math.pi)
     assert abs(result.modes[0].frequency / f0 - 1) < 0.02
+
+
+def test_two_beating_modes_that_barely_decay_are_a_free_swing():
+    # Neither envelope rule holds (the beats are no straight line, nothing falls to half),
+    # but two decaying sinusoids fit the record to its noise.
+    rng = np.random.default_rng(5)
+    t = np.arange(0.0, 600.0, 0.1)
+    y = (decaying(t, 0.04, 0.102, 0.0005, 0.2) + decaying(t, 0.01, 0.142, 0.0004, 1.0)
+         + 2e-4 * rng.standard_normal(len(t)))
+    result = identify(Record(t, y, 'payload_swing'))
+    assert result.method == 'free_decay', result.reason
+    assert 'beating modes' in result.reason
+    found = sorted(m.frequency for m in result.modes)
+    assert abs(found[0] / 0.102 - 1) < 0.02 and abs(found[1] / 0.142 - 1) < 0.02

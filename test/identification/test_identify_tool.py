@@ -122,6 +122,26 @@ def test_the_hoisting_record_is_identified_per_stretch_of_constant_length(hoist_
     assert 'segments' not in whole
 
 
+def test_a_payload_with_a_hanging_absorber_gives_two_modes_and_the_pair(capsys, tmp_path):
+    # Case II in the sim: 500 kg hung 16 m below a 5000 kg payload on 20 m; the absorber's
+    # own frequency (from its length) is the known value of the two-mode estimate.
+    bag = tmp_path / 'below'
+    sim_records.write_swing(bag, settings={
+        'absorber.kind': 'below', 'payload.mass': 5000.0, 'payload.cable_length': 20.0,
+        'payload.damping': 2000.0, 'absorber.mass': 500.0, 'absorber.length': 16.0,
+        'absorber.damping': 20.0, 'absorber.damping_mode': 'absolute',
+        'payload.initial_angle': 0.05, 'force.amplitude': 0.0}, duration=600.0, rate=10.0,
+        sensors=False)
+    absorber = math.sqrt(9.81 / 16.0) / (2 * math.pi)
+    doc = run_json(capsys, tmp_path, bag, '--absorber-frequency', absorber)
+    assert doc['method'] == 'free_decay', doc['reason']
+    assert len(doc['modes']) == 2
+    pair = doc['two_mode']
+    assert abs(pair['mass_ratio'] / (500.0 / 5500.0) - 1) < 0.1, pair
+    assert abs(pair['cable_length'] / 20.0 - 1) < 0.03, pair
+    assert abs(pair['payload_frequency'] / F0 - 1) < 0.02, pair
+
+
 def test_a_window_of_the_hoisting_record_holds_one_length(hoist_bag, capsys, tmp_path):
     doc = run_json(capsys, tmp_path, hoist_bag, '--start', 120, '--end', 220)
     assert 'segments' not in doc
