@@ -219,8 +219,9 @@ def test_no_modules_import_each_other_in_a_cycle():
 
 
 def test_lazy_imports_count_and_a_lazy_import_back_is_a_cycle():
-    # spatial.steady imports the kernels inside its functions only.
-    assert {'kernels', 'spatial.kernels'} <= set(graph()['spatial.steady'])
+    # spatial.steady imports the kernels (the vectorised spatial one included) inside its
+    # functions only.
+    assert {'kernels', 'spatial.vector'} <= set(graph()['spatial.steady'])
     edges = {name: dict(out) for name, out in graph().items()}
     edges['cases']['tuning.rules'] = 0     # what cases once did in a function
     assert any({'cases', 'tuning.rules', 'tuning.geometry'} <= c for c in cycles(edges))

@@ -5,7 +5,7 @@ The planar batch kernel (:func:`crane_absorber.kernels.steady_batch`) made for t
 equations: the source of :func:`crane_absorber.spatial.dynamics.system`,
 :func:`~crane_absorber.spatial.dynamics.solve_symmetric` (the 4x4 mass matrix solved by the
 symmetric elimination the model itself uses, unrolled per lane) and the measurement
-:func:`crane_absorber.spatial.steady.swing_key` is read and executed symbolically for a
+:func:`crane_absorber.spatial.swing.swing_key` is read and executed symbolically for a
 :class:`Spec` (the fields uniform at 0, and the 0/1 flags, become constants; the branches on
 ``spherical`` and ``moving`` are taken; helpers are inlined; constants folded and dead code
 removed with the rules of :mod:`crane_absorber.rhs`), into straight-line code of one RK4 step:
@@ -33,7 +33,7 @@ import textwrap
 from typing import NamedTuple
 
 from crane_absorber import kernels, rhs
-from crane_absorber.spatial import dynamics, model
+from crane_absorber.spatial import dynamics, model, swing
 
 FIELDS = model.SpatialParams._fields
 
@@ -209,12 +209,10 @@ def _accelerations(flat, t, q, w):
 
 def _measure(flat, spec, q, w):
     """Return the trackers' (value, rate) exprs at (q, w): payload, absorber, second unit."""
-    from crane_absorber.spatial import steady
-
     known = dict(spec.constants)
-    cable = flat.run(steady.swing_key, {'th': q[0], 'ps': q[1], 'w': w[0], 'v': w[1]})
+    cable = flat.run(swing.swing_key, {'th': q[0], 'ps': q[1], 'w': w[0], 'v': w[1]})
     if known['spherical']:
-        body = flat.run(steady.swing_key, {'th': q[2], 'ps': q[3], 'w': w[2], 'v': w[3]})
+        body = flat.run(swing.swing_key, {'th': q[2], 'ps': q[3], 'w': w[2], 'v': w[3]})
         on2 = known.get('payload_on_body2')
         if on2 is not None:
             return (body, cable) if on2 else (cable, body)
