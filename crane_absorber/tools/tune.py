@@ -16,6 +16,8 @@ Usage::
 
     tune --out out/tune                    # also tune.csv (the table) and tune.png (FRFs)
     tune --curves --mus 0.01 0.05 0.1      # gamma(eta) of every rule, eta_lim, strokes
+    tune --identified out/identify/identify.json --payload-mass 850 --arm-mass 50 \
+         --side-arm-length 2               # for the crane identify measured, with uncertainty
 
 Groups (--mu --eta --gamma --d1 --d2) are the paper's, rates in units of Omega = sqrt(g/l);
 physical options are SI. --d2 / --absorber-damping is the damping of the rows that keep it
