@@ -53,8 +53,8 @@ FIELDS = {
     IMU: dict({'pitch': 'rad', 'roll': 'rad'},
               **{f'angular_velocity.{a}': 'rad/s' for a in _AXES},
               **{f'linear_acceleration.{a}': 'm/s^2' for a in _AXES}),
-    POINT_STAMPED: {a: 'm' for a in _AXES},
-    VECTOR3_STAMPED: {a: 'rad' for a in _AXES},
+    POINT_STAMPED: dict.fromkeys(_AXES, 'm'),
+    VECTOR3_STAMPED: dict.fromkeys(_AXES, 'rad'),
     FLOAT64: {'data': 'rad'},
 }
 """The readable types, their fields (the first the default) and the units of each."""

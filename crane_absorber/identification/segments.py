@@ -102,4 +102,3 @@ def moves(segments, time):
     edges = [(float(time[0]), float(time[0]))] + [(s.start, s.end) for s in segments] + \
         [(float(time[-1]), float(time[-1]))]
     return [(a[1], b[0]) for a, b in zip(edges, edges[1:]) if b[0] - a[1] > 0]
-

@@ -1,7 +1,9 @@
 """
-The figure of ``identify``: the spectrum with the fitted modes and the forced harmonics, and
-the SSI stabilisation diagram (SSI) or the free-decay fit over the record (free decay); with
-a hoisting record, the identified effective length of each stretch against its commanded one.
+The figure of ``identify``: the spectrum with the fitted modes and the forced harmonics.
+
+Below it the SSI stabilisation diagram (SSI) or the free-decay fit over the record (free
+decay); with a hoisting record, the identified effective length of each stretch against its
+commanded one.
 """
 
 import math

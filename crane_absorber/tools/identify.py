@@ -45,7 +45,7 @@ from crane_absorber.tools import _args, _common, _exits, _share
 COMMAND = 'identify'
 FILES = ('identify.json', 'identify.csv', 'identify.png')
 UNITS_HELP = ("units of the values: rad or deg (an angle: the cable length's amplitude "
-              'correction), or any other text (no correction); default: the field\'s (rad '
+              "correction), or any other text (no correction); default: the field's (rad "
               'for angles and JointState positions, m for PointStamped) and rad for a CSV')
 CSV_LIMIT = 20_000_000
 """Largest CSV read, bytes."""
@@ -359,9 +359,10 @@ def _command(source, topic, joint, field, column, units, method, max_modes, band
     if window:
         notes.append(window)
     paths = _common.output_paths(out_dir, COMMAND, FILES, force)
-    options = dict(method=method, max_modes=max_modes, gravity=gravity, band=band,
-                   absorber_frequency=absorber_frequency, payload_frequency=payload_frequency,
-                   mass_ratio=mass_ratio, min_periods=min_periods)
+    options = {'method': method, 'max_modes': max_modes, 'gravity': gravity, 'band': band,
+               'absorber_frequency': absorber_frequency,
+               'payload_frequency': payload_frequency, 'mass_ratio': mass_ratio,
+               'min_periods': min_periods}
     stretches, segment_notes = _segments(channel, min_periods, gravity) if segment else \
         (None, [])
     notes += segment_notes

@@ -96,8 +96,8 @@ def measured(doc, kind, payload_mass=None, absorber_mass=None, where='the identi
     """
     if not isinstance(doc, dict) or not isinstance(doc.get('modes'), list):
         raise InputError(f'{where}: not the JSON identify writes (no "modes" list)')
-    detail = doc.get('cable_length_detail') if isinstance(doc.get('cable_length_detail'),
-                                                           dict) else {}
+    detail = doc.get('cable_length_detail')
+    detail = detail if isinstance(detail, dict) else {}
     gravity = float(detail.get('gravity') or model.GRAVITY)
     pair = doc.get('two_mode')
     notes = []
