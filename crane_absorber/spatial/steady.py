@@ -29,7 +29,8 @@ from crane_absorber.batch import (  # noqa: F401 - re-exported
 from crane_absorber.errors import check_non_negative, check_positive, ParameterError
 from crane_absorber.spatial import dynamics
 from crane_absorber.spatial import integrate
-from crane_absorber.spatial.swing import key_angle, swing_angle, swing_key  # noqa: F401
+from crane_absorber.spatial.swing import axis_measure, key_angle  # noqa: F401
+from crane_absorber.spatial.swing import swing_angle, swing_key  # noqa: F401
 import numpy as np
 
 
@@ -116,6 +117,10 @@ class SpatialSteadyAmplitudes:
         Integration step used, s.
     t_end : float
         Simulated time at the end, s.
+    payload_x, payload_y : ndarray or None
+        With ``axes``: the payload's largest swing along x (its largest |th|, the planar
+        model's angle) and along y (the asin of its direction's largest |y component|),
+        rad, each at most ``payload`` (to the crest interpolation's error); else None.
 
     """
 
@@ -125,22 +130,38 @@ class SpatialSteadyAmplitudes:
     period: np.ndarray
     step: float
     t_end: float
+    payload_x: object = None
+    payload_y: object = None
 
 
-def measures(comps, spherical, on2):
+def measures(comps, spherical, on2, axes=False):
     """
     Return the tracked (value, rate) pairs of the eight state components ``comps`` (arrays).
 
     Payload and absorber (swing keys of the cable and of the spherical body 2, ``on2`` the
-    crane's payload on body 2), or payload key, unit a's angle and unit b's angle.
+    crane's payload on body 2), or payload key, unit a's angle and unit b's angle; with
+    ``axes`` then the payload's measures along x and along y (:func:`axis_measure` of the
+    cable, or of body 2 where the payload is on it).
     """
     q, w = comps[:4], comps[4:]
     cable = swing_key(q[0], q[1], w[0], w[1], np.sin, np.cos)
+    extra = []
+    if axes:
+        along = axis_measure(q[0], q[1], w[0], w[1], np.sin, np.cos)
+        if spherical:
+            link = axis_measure(q[2], q[3], w[2], w[3], np.sin, np.cos)
+            along = [np.where(on2, b, c) for b, c in zip(link, along)]
+        extra = [tuple(along[:2]), tuple(along[2:])]
     if spherical:
         body = swing_key(q[2], q[3], w[2], w[3], np.sin, np.cos)
-        return ([np.where(on2, b, c) for b, c in zip(body, cable)],
-                [np.where(on2, c, b) for b, c in zip(body, cable)])
-    return cable, (q[2], w[2]), (q[3], w[3])
+        return [[np.where(on2, b, c) for b, c in zip(body, cable)],
+                [np.where(on2, c, b) for b, c in zip(body, cable)]] + extra
+    return [cable, (q[2], w[2]), (q[3], w[3])] + extra
+
+
+def _axis_angles(peak_x, peak_y):
+    """Return the per-axis amplitudes, rad, of the peaks of :func:`axis_measure`."""
+    return peak_x, np.arcsin(np.clip(peak_y, 0.0, 1.0))
 
 
 class _PeakTracker:
@@ -151,18 +172,20 @@ class _PeakTracker:
     cubic Hermite interpolant is taken wherever a tracked rate turns (the planar tracker's).
     """
 
-    def __init__(self, params, start, shape, h):
+    def __init__(self, params, start, shape, h, axes=False):
         self.start = start
         self.h = h
+        self.axes = axes
         self.on2 = np.broadcast_to(np.asarray(params.payload_on_body2) > 0.5, shape)
         self.spherical = bool(params.spherical)
-        self.peaks = [np.zeros(shape) for _ in range(2 if self.spherical else 3)]
+        self.peaks = [np.zeros(shape)
+                      for _ in range((2 if self.spherical else 3) + (2 if axes else 0))]
         self.prev = None
 
     def __call__(self, t, comps):
         active = t >= self.start - 1e-9 * max(1.0, abs(t))
         values = [np.broadcast_arrays(value, rate)
-                  for value, rate in measures(comps, self.spherical, self.on2)]
+                  for value, rate in measures(comps, self.spherical, self.on2, self.axes)]
         for m, (value, rate) in enumerate(values):
             peak = self.peaks[m]
             np.maximum(peak, np.where(active, np.abs(value), 0.0), out=peak)
@@ -177,13 +200,14 @@ class _PeakTracker:
 
     def angles(self):
         """(payload, absorber, second absorber) peaks, rad: keys turned into angles."""
+        axes = _axis_angles(*self.peaks[-2:]) if self.axes else ()
         if self.spherical:
-            return key_angle(self.peaks[0]), key_angle(self.peaks[1]), np.zeros_like(
-                self.peaks[0])
-        return key_angle(self.peaks[0]), self.peaks[1], self.peaks[2]
+            return (key_angle(self.peaks[0]), key_angle(self.peaks[1]),
+                    np.zeros_like(self.peaks[0])) + axes
+        return (key_angle(self.peaks[0]), self.peaks[1], self.peaks[2]) + axes
 
 
-def _compiled_peaks(params, x0, start, shape, first, n, h, threads):
+def _compiled_peaks(params, x0, start, shape, first, n, h, threads, axes=False):
     """
     Return the three peaks (rad) by the vectorised kernel, or None if a crane diverged.
 
@@ -202,18 +226,19 @@ def _compiled_peaks(params, x0, start, shape, first, n, h, threads):
     starts = np.broadcast_to(start, shape).reshape(size)
     peak, _, bad = vector.steady_batch(spec, x, fields, starts, first, n, h,
                                        integrate.BATCH_CHECK_EVERY,
-                                       integrate.MAX_ANGLE_RATE, threads)
+                                       integrate.MAX_ANGLE_RATE, threads, axes)
     if np.any(bad >= 0):
         return None
     peaks = [peak[:, k].reshape(shape) for k in range(peak.shape[1])]
+    extra = _axis_angles(*peaks[-2:]) if axes else ()
     if params.spherical:
-        return key_angle(peaks[0]), key_angle(peaks[1]), np.zeros(shape)
-    return key_angle(peaks[0]), peaks[1], peaks[2]
+        return (key_angle(peaks[0]), key_angle(peaks[1]), np.zeros(shape)) + extra
+    return (key_angle(peaks[0]), peaks[1], peaks[2]) + extra
 
 
 def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETTLE,
                       periods_measure=DEFAULT_PERIODS_MEASURE, step=None, compiled=None,
-                      threads=None):
+                      threads=None, axes=False):
     """
     Steady-state swing amplitudes of the payload and the absorbers of a batch of cranes.
 
@@ -240,6 +265,8 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
     threads : int, optional
         Threads of the compiled kernels; default
         :func:`crane_absorber.kernels.default_threads`.
+    axes : bool
+        Also measure the payload's swing along x and along y (``payload_x``, ``payload_y``).
 
     Returns
     -------
@@ -277,18 +304,19 @@ def steady_amplitudes(params_batch, x0=None, periods_settle=DEFAULT_PERIODS_SETT
         compiled = kernels.available()
     peaks = None
     if compiled:
-        peaks = _compiled_peaks(params_batch, x0, start, shape, first, n, h, threads)
+        peaks = _compiled_peaks(params_batch, x0, start, shape, first, n, h, threads, axes)
     if peaks is None:       # numpy, or a divergence reported by the numpy path
         x = np.broadcast_to(x0, shape + (8,))
         if first > 0:
             x = integrate.integrate_batch(params_batch, x, first * h, h, compiled=False)[1][-1]
-        tracker = _PeakTracker(params_batch, start, shape, h)
+        tracker = _PeakTracker(params_batch, start, shape, h, axes)
         integrate.integrate_batch(params_batch, x, t_end, h, t0=first * h, callback=tracker)
         peaks = tracker.angles()
     has_a = np.broadcast_to(np.asarray(params_batch.has_a) > 0.5, shape)
     second = np.broadcast_to((np.asarray(params_batch.has_b) > 0.5)
                              & (not params_batch.spherical), shape)
-    payload, absorber, absorber_b = peaks
+    payload, absorber, absorber_b = peaks[:3]
+    along = {'payload_x': peaks[3], 'payload_y': peaks[4]} if axes else {}
     return SpatialSteadyAmplitudes(payload=payload, absorber=np.where(has_a, absorber, 0.0),
                                    second_absorber=np.where(second, absorber_b, 0.0),
-                                   period=np.array(period), step=h, t_end=t_end)
+                                   period=np.array(period), step=h, t_end=t_end, **along)

@@ -5,7 +5,8 @@ The angle is measured from the vertical; the key is what the steady engines trac
 
 Both steady engines measure from here: the numpy tracker of :mod:`.steady` calls these
 functions, and the vectorised kernel (:mod:`.vector`) is generated from the source of
-:func:`swing_key`. ``steady`` re-exports the three names.
+:func:`swing_key` (and of :func:`axis_measure`, the per-axis measures of a spatial map).
+``steady`` re-exports the names.
 """
 
 import numpy as np
@@ -40,6 +41,20 @@ def swing_key(th, ps, w, v, sin, cos):
     key = hor + (ez < 0.0) * (2.0 - 2.0 * hor)
     ez_rate = -(st * cp * w) - side * v
     return key, -2.0 * abs(ez) * ez_rate
+
+
+def axis_measure(th, ps, w, v, sin, cos):
+    """
+    The measures along x and along y of a cable (or link) at (th, ps), rates (w, v).
+
+    Returns ``(x, x_rate, y, y_rate)``: along x the angle th itself (the asin of the cable
+    direction's x component: the planar model's angle), along y the direction's y component
+    cos th sin ps (its asin is the angle of the horizontal excursion along y over the cable
+    length). Neither is above the swing angle. Floats with ``math`` or arrays with numpy; the
+    spatial steady kernel is generated from this source.
+    """
+    st, ct, sp, cp = sin(th), cos(th), sin(ps), cos(ps)
+    return th, w, ct * sp, ct * cp * v - st * sp * w
 
 
 def key_angle(key):

@@ -207,23 +207,36 @@ def _accelerations(flat, t, q, w):
     return flat.run(dynamics.solve_symmetric, {'mass': mass, 'rhs': rhs_})
 
 
-def _measure(flat, spec, q, w):
-    """Return the trackers' (value, rate) exprs at (q, w): payload, absorber, second unit."""
+def _pick(on2, body, cable):
+    """Return ``body`` where the payload is on body 2, else ``cable`` (exprs, elementwise)."""
+    if on2 is not None:
+        return list(body) if on2 else list(cable)
+    return [ast.IfExp(ast.Compare(_name('p_payload_on_body2'), [ast.Gt()],
+                                  [ast.Constant(0.5)]), b, c) for b, c in zip(body, cable)]
+
+
+def _measure(flat, spec, q, w, axes=False):
+    """
+    Return the trackers' (value, rate) exprs at (q, w): payload, absorber, second unit.
+
+    With ``axes``, two more: the payload's measures along x and along y
+    (:func:`crane_absorber.spatial.swing.axis_measure`).
+    """
     known = dict(spec.constants)
     cable = flat.run(swing.swing_key, {'th': q[0], 'ps': q[1], 'w': w[0], 'v': w[1]})
+    extra = []
+    if axes:
+        along = flat.run(swing.axis_measure, {'th': q[0], 'ps': q[1], 'w': w[0], 'v': w[1]})
+        extra = [list(along[:2]), list(along[2:])]
     if known['spherical']:
         body = flat.run(swing.swing_key, {'th': q[2], 'ps': q[3], 'w': w[2], 'v': w[3]})
         on2 = known.get('payload_on_body2')
-        if on2 is not None:
-            return (body, cable) if on2 else (cable, body)
-        pick = [ast.IfExp(ast.Compare(_name('p_payload_on_body2'), [ast.Gt()],
-                                      [ast.Constant(0.5)]), b, c)
-                for b, c in zip(body, cable)]
-        unpick = [ast.IfExp(ast.Compare(_name('p_payload_on_body2'), [ast.Gt()],
-                                        [ast.Constant(0.5)]), c, b)
-                  for b, c in zip(body, cable)]
-        return pick, unpick
-    return cable, [q[2], w[2]], [q[3], w[3]]
+        if axes:
+            link = flat.run(swing.axis_measure, {'th': q[2], 'ps': q[3], 'w': w[2], 'v': w[3]})
+            picked = _pick(on2, link, along)
+            extra = [picked[:2], picked[2:]]
+        return [_pick(on2, body, cable), _pick(on2, cable, body)] + extra
+    return [cable, [q[2], w[2]], [q[3], w[3]]] + extra
 
 
 class _Code(NamedTuple):
@@ -255,13 +268,14 @@ def _text(name, expr, trig='v'):
 
 
 @functools.lru_cache(maxsize=None)
-def generated(spec, measure=True):
+def generated(spec, measure=True, axes=False):
     """
     Return the straight-line code of one RK4 step of ``spec`` (a :class:`_Code`).
 
     The stages as :func:`crane_absorber.spatial.integrate.rk4_components` (the same
     operations in the same order); with ``measure``, the trackers' values ``mv<k>`` of the
-    state at the step's start from the first stage's sin/cos.
+    state at the step's start from the first stage's sin/cos (with ``axes``, the payload's
+    per-axis trackers too).
     """
     flat = _Flat(spec)
     t, h, hh = _name('t'), _name('h'), _name('hh')
@@ -276,7 +290,7 @@ def generated(spec, measure=True):
     outs = []
     tracked = 0
     if measure:
-        trackers = _measure(flat, spec, q, w)
+        trackers = _measure(flat, spec, q, w, axes)
         tracked = len(trackers)
         for m, (value, rate) in enumerate(trackers):
             flat.code += [(f'mv{2 * m}', value), (f'mv{2 * m + 1}', rate)]
@@ -313,7 +327,7 @@ def generated(spec, measure=True):
     only = _Flat(spec)
     meas = []
     if measure:
-        for m, (value, rate) in enumerate(_measure(only, spec, q, w)):
+        for m, (value, rate) in enumerate(_measure(only, spec, q, w, axes)):
             only.code += [(f'mv{2 * m}', value), (f'mv{2 * m + 1}', rate)]
             meas += [_name(f'mv{2 * m}'), _name(f'mv{2 * m + 1}')]
     return _Code(tuple(const), tuple(step),
@@ -356,9 +370,9 @@ def _indent(lines, depth):
     return ''.join(f'{pad}{line}\n' for line in lines)
 
 
-def steady_source(spec):
+def steady_source(spec, axes=False):
     """Return the generated numba source of the spatial steady kernel for ``spec``."""
-    code = generated(spec)
+    code = generated(spec, True, axes)
     fields = spec.variables
     step, rotations = kernels._phase_rotations(list(code.step))
     const = list(code.const)
@@ -463,13 +477,13 @@ def steady(lo, hi, x0, fields, start, first, steps, h, check_every, max_rate, ou
 
 
 @functools.lru_cache(maxsize=64)
-def steady_kernel(spec):
+def steady_kernel(spec, axes=False):
     """Return the compiled spatial steady kernel for ``spec`` (compiled or loaded once)."""
-    return kernels.load(steady_source(spec), 'spatial_lanes').steady
+    return kernels.load(steady_source(spec, axes), 'spatial_lanes').steady
 
 
 def steady_batch(spec, x0, fields, start, first, steps, h, check_every, max_rate,
-                 threads=None):
+                 threads=None, axes=False):
     """
     Run the spatial steady kernel of ``spec`` over every crane, on ``threads`` threads.
 
@@ -493,11 +507,14 @@ def steady_batch(spec, x0, fields, start, first, steps, h, check_every, max_rate
         Runaway rate, rad/s.
     threads : int, optional
         Default :func:`crane_absorber.kernels.default_threads`.
+    axes : bool
+        Also track the payload's per-axis measures (two more trackers, last).
 
     Returns
     -------
     peak : ndarray, shape (n, trackers)
-        The trackers' largest |value| (swing keys of cables and links, unit angles).
+        The trackers' largest |value| (swing keys of cables and links, unit angles; with
+        ``axes`` the payload's |angle| along x and |y component| of its direction).
     state : ndarray, shape (n, 8)
         Final state (the state at the failed check for a diverged crane).
     bad : ndarray of int, shape (n,)
@@ -506,9 +523,9 @@ def steady_batch(spec, x0, fields, start, first, steps, h, check_every, max_rate
     """
     import numpy as np
 
-    kernel = steady_kernel(spec)
+    kernel = steady_kernel(spec, axes)
     n = x0.shape[0]
-    peak = np.zeros((n, generated(spec).trackers))
+    peak = np.zeros((n, generated(spec, True, axes).trackers))
     state = np.zeros((n, 8))
     bad = np.full(n, -1, dtype=np.int64)
     args = (np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(fields, dtype=float),
