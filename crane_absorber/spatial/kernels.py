@@ -27,12 +27,12 @@ a tuple of floats) and a module function bound to a local name is called by its 
 Nothing else changes, so the compiled steps perform the Python steps' operations in the same
 order with libm's sin and cos: the tests compare them on trajectories with inputs changing.
 
-The live steppers' ``advance`` runs the RK4 step written out as one function (``flat_``
-and the step's name: every call of a model function inlined, its locals renamed apart, see
-:func:`_written_out`), so that a step makes no call but libm's and the compiler optimises
-the four stages together (what they share, such as a parameter's sin and cos, is computed
-once): the same operations, bit for bit the Python step's results, faster than the functions called
-stage by stage (``bench/bench_spatial.py``).
+The live steppers' ``advance`` runs the RK4 step written out in its loop (every call of a
+model function inlined, its locals renamed apart, see :func:`_written_out`), so that a step
+makes no call but libm's and the compiler optimises the four stages together (what they
+share, such as a parameter's sin and cos, is computed once): the same operations, bit for bit
+the Python step's results, faster than the functions called stage by stage
+(``bench/bench_spatial.py``).
 
 ``advance(n, t0, k0, h, x, p, max_rate, bad)`` takes ``n`` steps from step ``k0``
 (t = t0 + k h), the parameters ``p`` an array of floats (the stepper packs it when its
@@ -60,13 +60,15 @@ from numba import njit
 
 _ADVANCE = """
 
-@njit(cache=True, nogil=True)
+# No exception from a division: a zero divisor gives the non-finite state reported below.
+@njit(cache=True, nogil=True, error_model='numpy')
 def advance(n, t0, k0, h, x, p, max_rate, bad):
     # n RK4 steps from step k0 (t = t0 + k h), the parameters an array of floats; stops at
     # the first non-finite or runaway state, which it writes to bad.
     for j in range(n):
         t = t0 + (k0 + j) * h
-        new = {step}(t, x, h, p)
+        # new = {name}(t, x, h, p), written out:
+{step}
         status = 0
         for v in new:
             if not isfinite(v):
@@ -314,10 +316,12 @@ def generated_source(step, modules, fields):
         parts.append(ast.unparse(tree))
         defs[func.__name__] = tree.body[0]
     flat = _written_out(defs[step.__name__], defs)
+    *body, last = flat.body
+    body.append(ast.Assign([ast.Name('new', ast.Store())], last.value, lineno=0))
     origin = ', '.join(f'{f.__module__}.{f.__name__}' for f in order)
     return (_HEADER.format(origin=origin) + '\n\n' + '\n\n\n'.join(parts) + '\n'
-            + '\n\n' + ast.unparse(flat) + '\n'
-            + _ADVANCE.format(step=flat.name))
+            + _ADVANCE.format(name=step.__name__, step=textwrap.indent(
+                '\n'.join(ast.unparse(ast.fix_missing_locations(s)) for s in body), ' ' * 8)))
 
 
 class _Renamed(ast.NodeTransformer):
@@ -336,7 +340,9 @@ def _written_out(top, defs):
     """
     Return ``top`` (a function definition) with every call of a function of ``defs`` inlined.
 
-    The live step as one function: each call (an assignment's or a return's value, a
+    The live step as one body (``advance`` runs it in its loop, the value of the one
+    ``return`` as the new state; the step's own locals renamed too): each call (an
+    assignment's or a return's value, a
     starred argument of another such call) becomes its body with its parameters bound to the
     arguments and its locals renamed apart, the value of its one ``return`` at the end in the
     call's place. The operations are those of the functions, in their order, with libm's
@@ -401,11 +407,14 @@ def _written_out(top, defs):
         return out
 
     flat = ast.parse(ast.unparse(top)).body[0]
-    flat.name = 'flat_' + top.name
-    # No exception from a division: a zero divisor gives the non-finite state advance reports.
-    flat.decorator_list = [ast.parse(
-        "njit(cache=True, nogil=True, error_model='numpy')").body[0].value]
-    flat.body = _versioned(_one_by_one(statements(flat.body)), {a.arg for a in flat.args.args})
+    params = {a.arg for a in flat.args.args}
+    own = {n.id for n in ast.walk(flat) if isinstance(n, ast.Name)
+           and isinstance(n.ctx, ast.Store)} - params
+    # The step's own locals renamed too, apart from the loop it is written into.
+    flat.body = [_Renamed({n: f'_{top.name}_{n}' for n in own}).visit(s) for s in flat.body]
+    flat.body = _versioned(_one_by_one(statements(flat.body)), params)
+    if not isinstance(flat.body[-1], ast.Return):
+        raise TypeError(f'{top.name}: one return, at the end')
     return ast.fix_missing_locations(flat)
 
 

@@ -67,22 +67,17 @@ def test_the_compiled_step_is_the_python_step_bit_for_bit(kind, second_unit, dir
         assert max(abs(v) for v in slow.state[:2]) > 0.01          # it swung
 
 
-def flat_of(source):
-    tree = ast.parse(source)
-    return [f for f in tree.body if isinstance(f, ast.FunctionDef)
-            and f.name.startswith('flat_')]
-
-
 def test_the_written_out_step_calls_no_model_function():
-    for source, name in ((spatial_kernels.crane_source(), 'flat_rk4_floats'),
-                         (spatial_kernels.pendulum_source(), 'flat_payload_rk4_floats')):
-        flat = flat_of(source)
-        assert [f.name for f in flat] == [name]
-        called = {n.func.id for stmt in flat[0].body for n in ast.walk(stmt)
+    for source, name in ((spatial_kernels.crane_source(), 'rk4_floats'),
+                         (spatial_kernels.pendulum_source(), 'payload_rk4_floats')):
+        advance = [f for f in ast.parse(source).body
+                   if isinstance(f, ast.FunctionDef) and f.name == 'advance']
+        assert len(advance) == 1
+        called = {n.func.id for stmt in advance[0].body for n in ast.walk(stmt)
                   if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
-        assert called <= {'sin', 'cos'}, called
-        assert not called & set(MODEL_CALLS)
-        assert f'new = {name}(t, x, h, p)' in source            # what advance steps
+        assert called == {'range', 'isfinite', 'fabs', 'sin', 'cos'}, called
+        assert f'# new = {name}(t, x, h, p), written out:' in source
+        assert f'def {name}(' in source                          # what it is written from
 
 
 def test_what_cannot_be_written_out_is_refused():
