@@ -53,6 +53,7 @@ free mode decays slower than that is reported as forced too.
 No ROS in here: the node (``ros/estimator.py``) feeds it and publishes what it returns.
 """
 
+import copy
 from dataclasses import dataclass
 import math
 
@@ -83,6 +84,13 @@ class _Fit:
         self.theta = [0.0] * size
         self.P = [[P_START if i == j else 0.0 for j in range(size)] for i in range(size)]
         self.sigma2 = 0.0
+
+    def copy(self):
+        """Return an independent copy (the coefficients and P)."""
+        other = _Fit.__new__(_Fit)
+        other.n, other.theta, other.sigma2 = self.n, list(self.theta), self.sigma2
+        other.P = [list(row) for row in self.P]
+        return other
 
     def step(self, phi, y, lam):
         """Update with regressors ``phi`` and value ``y``; return the a-posteriori residual."""
@@ -290,6 +298,18 @@ class SwayEstimator:
         es.insert(0, post)
         es.pop()
         self.samples += 1
+
+    def snapshot(self):
+        """
+        Return a copy to estimate from on another thread (the fits copied: microseconds).
+
+        The copy's :meth:`estimate` is that of this estimator now; samples added here later
+        do not reach it.
+        """
+        other = copy.copy(self)
+        other._arma, other._ar = self._arma.copy(), self._ar.copy()
+        other._ys, other._es = list(self._ys), list(self._es)
+        return other
 
     # -- the estimate ------------------------------------------------------------------------
 

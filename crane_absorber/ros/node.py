@@ -23,6 +23,7 @@ from crane_absorber.live.pacing import Pacer, RateMeter
 from crane_absorber.live.rig import ERROR
 from crane_absorber.ros import commands
 from crane_absorber.ros import console
+from crane_absorber.ros import estimator as sway_estimator
 from crane_absorber.ros import foxglove_live
 from crane_absorber.ros import inbox
 from crane_absorber.ros import parameter_gate
@@ -141,6 +142,7 @@ class CraneAbsorberNode(Node):
             self.sim.settings['publish.crane_frame_id'], 'crane')
         self._make_publishers()
         self._make_subscriptions()
+        self._estimator = sway_estimator.start(self)     # None: estimator.enabled false
         self._make_services()
         self._start_loop()
         self._parameter_views = parameters.attach(self)   # checks the overrides too
@@ -343,6 +345,8 @@ class CraneAbsorberNode(Node):
         start = time.perf_counter()
         sim = self.sim
         self._subs.take()
+        if self._estimator is not None:
+            self._estimator.tick()     # samples taken above; an estimate off the loop
         foxglove = self._foxglove
         if foxglove is not None:
             foxglove.take()        # client commands: into the same callbacks
@@ -717,6 +721,9 @@ class CraneAbsorberNode(Node):
         published = getattr(self, '_description', None)
         if published is not None:
             published.close()
+        link = getattr(self, '_estimator', None)
+        if link is not None:
+            link.close()
         sim = getattr(self, 'sim', None)     # None when the start failed before it existed
         if sim is not None:
             sim.close()

@@ -1,7 +1,7 @@
 """
 The crane_absorber node in-process, over real DDS (localhost only, one domain per test).
 
-Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 30, 35-37, 40, 42-45), a
+Each test makes a fresh rclpy Context on its own ROS_DOMAIN_ID (10-19, 30, 35-37, 40, 42-44), a
 node that subscribes, publishes and calls services the way ``ros2 topic`` / ``ros2 param set``
 do, and waits with ``spin_until_future_complete(timeout_sec=...)``. Rates are checked on the
 message stamps (median interval), not on the test's own timing.
@@ -768,7 +768,7 @@ def test_spatial_inputs_along_y_act_and_the_lock_is_refused_with_the_reason(ros)
     assert not result.successful and 'force.heading' in result.reason
 
 
-@domain(45)
+@domain(44)
 def test_the_planar_node_publishes_its_axis_amplitudes_along_x_only(ros):
     joints = ros.collect(JointState, '/joint_states')
     axes = ros.collect(Vector3Stamped, '/payload/swing_amplitude_axes')
