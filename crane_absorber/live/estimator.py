@@ -86,7 +86,7 @@ class _Fit:
         self.sigma2 = 0.0
 
     def copy(self):
-        """Return an independent copy (the coefficients and P)."""
+        """Return an independent duplicate of the fit (its coefficients and P)."""
         other = _Fit.__new__(_Fit)
         other.n, other.theta, other.sigma2 = self.n, list(self.theta), self.sigma2
         other.P = [list(row) for row in self.P]
