@@ -8,7 +8,8 @@ tick takes what waits (the history keeps 50 messages: half a second of a 100 Hz 
 hands each sample to :class:`crane_absorber.live.estimator.SwayEstimator` (a bin update,
 microseconds). A sample that is not finite, not after the last one, or without the joint is
 counted and rejected with the node's rejection warning (one a second at most); the
-estimator's state is unchanged. The time of a sample is its header stamp (the node's clock when the stamp is zero).
+estimator's state is unchanged. The time of a sample is its header stamp (the node's clock
+when the stamp is zero).
 
 At ``estimator.publish_rate`` the tick copies the estimator (:meth:`SwayEstimator.snapshot`)
 and a worker thread computes the estimate from the copy (and, with an absorber, its own
