@@ -79,6 +79,9 @@ class MapResult:
     elapsed: dict = field(default_factory=dict)
     best_known: dict = field(default_factory=dict)
 
+    FIELDS = MapPart.FIELDS
+    """The amplitude fields (those of its parts)."""
+
     @property
     def shape(self):
         """(len(y), len(x))."""
@@ -111,14 +114,16 @@ class MapResult:
 
 
 COLUMN_LABELS = {'payload': 'nonlinear_payload', 'absorber': 'nonlinear_absorber',
-                 'baseline': 'baseline_linear_payload'}
+                 'baseline': 'baseline_linear_payload', 'payload_x': 'nonlinear_payload_x',
+                 'payload_y': 'nonlinear_payload_y',
+                 'second_absorber': 'nonlinear_second_absorber'}
 """CSV column names of the amplitude fields (plus ``_rad``), where not the field's name."""
 
 
 def _columns(fields, x_name, x, y_name, y, flat):
     """Return the CSV columns of a map or a part of one (``flat``: a field as 1-D)."""
     out = {x_name: x, y_name: y, 'frequency_rad_s': flat(fields.frequency)}
-    for name in ('linear_payload', 'linear_absorber', 'payload', 'absorber', 'baseline'):
+    for name in fields.FIELDS:
         value = getattr(fields, name)
         if value is not None:
             out[COLUMN_LABELS.get(name, name) + '_rad'] = flat(value)
@@ -132,8 +137,12 @@ class MapArrays:
     An ``on_part`` of :func:`stream_map` that fills the map's arrays (for a :class:`MapResult`).
 
     Holds the whole map: use it for maps that fit in memory (every map of the paper); a
-    command that writes a large map streams it to its file instead.
+    command that writes a large map streams it to its file instead. A subclass sets the
+    types of its parts and result (a spatial map's).
     """
+
+    part_type = MapPart
+    result_type = MapResult
 
     def __init__(self, shape):
         self.shape = tuple(shape)
@@ -145,7 +154,7 @@ class MapArrays:
     def __call__(self, part):
         """Write a :class:`MapPart` into the arrays."""
         where = slice(part.start, part.stop)
-        for name in ('valid', 'settled', 'frequency') + MapPart.FIELDS:
+        for name in ('valid', 'settled', 'frequency') + part.FIELDS:
             value = getattr(part, name)
             if value is None:
                 continue
@@ -157,11 +166,11 @@ class MapArrays:
         """Return the :class:`MapResult` of the map ``info`` (a :class:`MapInfo`)."""
         fields = {name: (self.arrays[name].reshape(self.shape) if name in self.arrays
                          else None) for name in ('valid', 'settled', 'frequency')
-                  + MapPart.FIELDS}
+                  + self.part_type.FIELDS}
         # MapInfo.baseline is the flag, MapResult.baseline the array: the arrays win.
-        shared = {f.name: getattr(info, f.name) for f in dataclasses.fields(MapResult)
+        shared = {f.name: getattr(info, f.name) for f in dataclasses.fields(self.result_type)
                   if hasattr(info, f.name) and f.name not in fields}
-        return MapResult(**shared, **fields)
+        return self.result_type(**shared, **fields)
 
 
 def part_columns(part, x, y):
@@ -211,7 +220,7 @@ class MapStats:
         """Take in a :class:`MapPart` (in chunk order)."""
         self.invalid += int(np.count_nonzero(~part.valid))
         self.diverged += int(np.count_nonzero(part.valid & ~part.settled))
-        for name in MapPart.FIELDS:
+        for name in part.FIELDS:
             value = getattr(part, name)
             if value is None:
                 continue
@@ -260,7 +269,7 @@ class MapPreview(MapArrays):
         if not np.any(keep):
             return
         where = (rows[keep] // self.ky) * self.x.size + cols[keep] // self.kx
-        for name in ('valid', 'settled', 'frequency') + MapPart.FIELDS:
+        for name in ('valid', 'settled', 'frequency') + part.FIELDS:
             value = getattr(part, name)
             if value is None:
                 continue

@@ -113,6 +113,19 @@ def _no_valid_point(grid, reason):
 
 def _scan(grid, chunk, steps_per_period, executor):
     """Return the map's step and pacer from a scan of its chunks (the builder only)."""
+    shortest, index = scan_grid(grid, chunk, executor)
+    crane, force = grid.build(index)
+    pacer = pacer_params(dynamics.stack_params([dynamics.make_params(crane.reduce(), force)]))
+    return shortest / steps_per_period, pacer
+
+
+def scan_grid(grid, chunk, executor):
+    """
+    Return the shortest forcing period of a map's valid points, s, and its slowest point.
+
+    A scan of its chunks (the builder only); the slowest point is the flat index of the
+    first valid point at the lowest forcing frequency, whose time every chunk simulates.
+    """
     seen = {'valid': 0, 'reason': '', 'bad': None, 'shortest': math.inf,
             'slowest': (math.inf, -1)}
 
@@ -136,10 +149,7 @@ def _scan(grid, chunk, steps_per_period, executor):
         index, value = seen['bad']
         raise ParameterError('force_frequency', value, f'a finite number > 0 rad/s for '
                              f'every point (at {grid.describe(index)})')
-    shortest, index = seen['shortest'], seen['slowest'][1]
-    crane, force = grid.build(index)
-    pacer = pacer_params(dynamics.stack_params([dynamics.make_params(crane.reduce(), force)]))
-    return shortest / steps_per_period, pacer
+    return seen['shortest'], seen['slowest'][1]
 
 
 def stream_map(builder, x, y, fixed=None, *, on_part, method='both', baseline=True,
@@ -273,5 +283,5 @@ __all__ = ['AXES', 'COLUMN_LABELS', 'DEFAULT_CHUNK', 'GridScan', 'METHODS', 'Map
            'MapChunks', 'MapGrid', 'MapInfo', 'MapPart', 'MapPreview', 'MapResult',
            'MapSettings', 'MapStats', 'OTHER_REASONS', 'REASONS_KEPT', 'REJECTED', 'build_points',
            'gamma_rule', 'linear_amplitudes', 'map_chunk', 'map_grid', 'nonlinear_amplitudes',
-           'nonlinear_chunk', 'pacer_params', 'part_columns', 'scan_chunk', 'steady_map',
-           'stream_map', 'with_fixed']
+           'nonlinear_chunk', 'pacer_params', 'part_columns', 'scan_chunk', 'scan_grid',
+           'steady_map', 'stream_map', 'with_fixed']
