@@ -42,6 +42,16 @@ ALLOWED_RAISES = {
         "guards the package's own parameter tuples: a bug, never an input",
     ('rhs.py', '_straight_line', 'TypeError'):
         "guards the package's own source while specialising it: a bug, never an input",
+    ('spatial/vector.py', '_Flat.assign', 'TypeError'):
+        "guards the package's own source while generating the spatial kernel: a bug",
+    ('spatial/vector.py', '_Flat.block', 'TypeError'):
+        "guards the package's own source while generating the spatial kernel: a bug",
+    ('spatial/vector.py', '_Flat.expr.Sub.visit_Name', 'TypeError'):
+        "guards the package's own source while generating the spatial kernel: a bug",
+    ('spatial/vector.py', '_Flat.run', 'TypeError'):
+        "guards the package's own source while generating the spatial kernel: a bug",
+    ('spatial/vector.py', '_c_expr', 'TypeError'):
+        'guards the generated expressions while writing the C reference: a bug',
     ('reproduce.py', '<module>', 'SystemExit'):
         'the exit status of python -m crane_absorber.reproduce',
     ('studies/map_chunks.py', 'MapChunks.__getitem__', 'IndexError'):

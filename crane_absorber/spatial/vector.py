@@ -33,6 +33,7 @@ import textwrap
 from typing import NamedTuple
 
 from crane_absorber import kernels, rhs
+from crane_absorber.errors import ParameterError
 from crane_absorber.spatial import dynamics, model, swing
 
 FIELDS = model.SpatialParams._fields
@@ -83,7 +84,8 @@ def spec_of(params):
         first = float(values.flat[0])
         if not np.all(values == first):
             if name == 'spherical':
-                raise TypeError('a batch mixes spherical and planar bodies 2')
+                raise ParameterError('spherical', 'mixed', 'one kind of body 2 in a batch: '
+                                     'all spherical or all planar')
             if name != 'moving':
                 continue
             first = 1.0             # some crane's masses move: their terms are evaluated
