@@ -351,9 +351,16 @@ def _joined(params, pacer):
 
 
 def spatial_pacer(point):
-    """Return the pacer of a spatial map from its slowest point (see ``maps.pacer_params``)."""
+    """
+    Return the pacer of a spatial map from its slowest point (see ``maps.pacer_params``).
+
+    Unforced, it rests where it starts whatever its headings: they are set to 1 rad so that
+    the headings are variables of the compiled kernel in every chunk (a chunk whose points
+    all had a heading 0 would have it folded in: another rounding).
+    """
     return point._replace(force_amplitude=0.0, ext_fx=0.0, ext_fy=0.0, ext_fz=0.0,
-                          accel_x=0.0, accel_y=0.0, accel_up=0.0)
+                          accel_x=0.0, accel_y=0.0, accel_up=0.0, heading=1.0,
+                          force_heading=1.0)
 
 
 def spatial_nonlinear_chunk(params, h, periods_settle, periods_measure, pacer):
