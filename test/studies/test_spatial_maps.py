@@ -184,8 +184,9 @@ def test_the_command_writes_a_spatial_map_with_its_axes(tmp_path):
                                 '--out', str(tmp_path), '--json'])
     assert status == 0, err
     header = (tmp_path / 'map.csv').read_text().splitlines()[0].split(',')
-    for column in ('nonlinear_payload_rad', 'nonlinear_payload_x_rad', 'nonlinear_payload_y_rad',
-                   'linear_payload_x_rad', 'linear_payload_y_rad', 'nonlinear_second_absorber_rad'):
+    for column in ('nonlinear_payload_rad', 'nonlinear_payload_x_rad',
+                   'nonlinear_payload_y_rad', 'linear_payload_x_rad', 'linear_payload_y_rad',
+                   'nonlinear_second_absorber_rad'):
         assert column in header
     assert (tmp_path / 'map.png').stat().st_size > 0
     assert '"spatial": true' in out
