@@ -45,7 +45,7 @@ def swing_key(th, ps, w, v, sin, cos):
 
 def axis_measure(th, ps, w, v, sin, cos):
     """
-    The measures along x and along y of a cable (or link) at (th, ps), rates (w, v).
+    Return the measures along x and along y of a cable (or link) at (th, ps), rates (w, v).
 
     Returns ``(x, x_rate, y, y_rate)``: along x the angle th itself (the asin of the cable
     direction's x component: the planar model's angle), along y the direction's y component
