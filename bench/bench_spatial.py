@@ -9,6 +9,7 @@ small out-of-plane swing added for the spatial run:
   f1 0.002, d1 0.05, d2 0.04, l1 20 m) and Case II (mu 0.05, eta 1), at the live default step,
   over ``--duration`` simulated seconds: steps/s and the real-time factor;
 - live sub-step: what the live loop calls once a sub-step, in µs a call, on the same cranes:
+  the parts of the live line (making a ``Stepper``; ``advance`` a sub-step, the steps alone),
   ``Stepper.step_once`` and the rig's sub-step (``CraneRig.step`` / ``SpatialRig.step``: the
   crane, its payload-alone baseline and the rig's own work), with the hoist still and with
   the hoist moving (new parameters, packed again, every sub-step);
@@ -102,13 +103,26 @@ def live_substep(kind, calls, runs):
     """
     µs a call of step_once and of the rig's sub-step, planar and spatial.
 
-    Returns ((planar, spatial) step_once, (planar, spatial) rig still, (planar, spatial) rig
-    hoisting). The hoisting rigs go down and up between 15 and 25 m, a new target at each end.
+    Returns (planar, spatial) pairs: a Stepper made, advance a sub-step (the steps alone, an
+    existing Stepper), step_once, the rig's sub-step with the hoist still and hoisting. The
+    hoisting rigs go down and up between 15 and 25 m, a new target at each end.
     """
     crane, force = crane_of(kind, 0.05)
     x0 = SPATIAL_X0 if kind == 'case3' else SPATIAL_X0[:3] + (0.01,) + SPATIAL_X0[4:]
-    planar = integrate.Stepper(dynamics.make_params(crane.reduce(), force), PLANAR_X0, STEP)
-    spatial = spatial_integrate.Stepper(spatial_model.make_params(crane, force), x0, STEP)
+    planar_p = dynamics.make_params(crane.reduce(), force)
+    spatial_p = spatial_model.make_params(crane, force)
+    planar = integrate.Stepper(planar_p, PLANAR_X0, STEP)
+    spatial = spatial_integrate.Stepper(spatial_p, x0, STEP)
+    made = (per_call(runs, 20, lambda: integrate.Stepper(planar_p, PLANAR_X0, STEP)),
+            per_call(runs, 20, lambda: spatial_integrate.Stepper(spatial_p, x0, STEP)))
+
+    def advance(stepper, start):
+        def run():
+            stepper.reset(start, 0.0)
+            stepper.advance(calls * STEP)
+        return lambda: best_of(runs, run) / calls * 1e6
+
+    alone = (advance(planar, PLANAR_X0)(), advance(spatial, x0)())
     once = (per_call(runs, calls, planar.step_once), per_call(runs, calls, spatial.step_once))
 
     def rig_step(rig, hoisting):
@@ -127,7 +141,7 @@ def live_substep(kind, calls, runs):
         pair = (CraneRig(crane, force, HoistController(20.0, 0.5, 0.3), state=PLANAR_X0),
                 SpatialRig(crane, force, HoistController(20.0, 0.5, 0.3), state=x0))
         rigs.append(tuple(per_call(runs, calls, rig_step(r, hoisting)) for r in pair))
-    return once, rigs[0], rigs[1]
+    return made, alone, once, rigs[0], rigs[1]
 
 
 def batch_params(kind, cranes):
@@ -240,8 +254,8 @@ def main(argv=None):
     print(f'{"system":10s} {"call":22s} {"planar":>8s} {"spatial":>8s} {"spatial/planar":>15s}')
     for kind in ('case3', 'case2'):
         rows = live_substep(kind, steps, args.runs)
-        for label, (tp, ts) in zip(('Stepper.step_once', 'rig step, hoist still',
-                                    'rig step, hoisting'), rows):
+        for label, (tp, ts) in zip(('Stepper made', 'advance, a sub-step', 'Stepper.step_once',
+                                    'rig step, hoist still', 'rig step, hoisting'), rows):
             print(f'{kind:10s} {label:22s} {tp:8.2f} {ts:8.2f} {tp / ts:15.3f}')
     bsteps = int(round(args.batch_duration / STEP))
     print(f'\nbatch integrate_batch, {args.cranes} cranes x {bsteps} steps, best of '
