@@ -19,6 +19,7 @@ Usage::
 
     PYTHONPATH=. python3 bench/bench_node.py [--duration 15] [--executor events|single]
                                              [--config default|spatial|NAME|PATH]
+                                             [--foxglove PORT] [--estimator]
 
 ``--config spatial`` measures the node with the spatial model (config/spatial.yaml: wind from
 45 deg, both sway angles, the extra joints and axis topics) against the same bare publisher.
@@ -29,11 +30,21 @@ serves (scene, transforms, telemetry, amplitudes, status); the CPU figure is the
 with Foxglove on, reported against the same goal for comparison (the goal is for Foxglove
 off).
 
+``--estimator`` runs the node with its sway estimator on (``estimator.enabled:=true``) and
+retuning from the measurement (``tuning.source:=measured``, ``tuning.mode:=den_hartog``), fed
+by the benchmark at 100 Hz on ``measured/sway`` (sensor_msgs/JointState stamped when sent):
+the payload swing of a second engine, the "real" crane (6000 kg on an effective 22 m where the
+node believes 5000 kg on 20 m), started at 0.03 rad and pushed by random gusts. The CPU figure
+is then the node's with the estimator on (samples taken by the tick, an estimate on a worker
+at 2 Hz), against the same bare publisher and the same goal. Also printed: the samples the
+node accepted, the estimates it published and the last one.
+
 Domains 25 (node) and 26 (bare publisher), localhost only; both shifted by
 CRANE_TEST_DOMAIN_SHIFT (modulo 233) when it is set, as the DDS tests are.
 """
 
 import argparse
+import math
 import os
 from pathlib import Path
 import subprocess
@@ -142,7 +153,7 @@ def stamp(msg_stamp):
     return msg_stamp.sec + msg_stamp.nanosec * 1e-9
 
 
-def start_processes(executor_kind, config='default', foxglove_port=0):
+def start_processes(executor_kind, config='default', foxglove_port=0, with_estimator=False):
     """Start the node (``config``) and the bare publisher, each on its domain."""
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONPATH=os.pathsep.join(p for p in (str(REPO), os.environ.get('PYTHONPATH'))
@@ -152,6 +163,9 @@ def start_processes(executor_kind, config='default', foxglove_port=0):
                 '--log-level', 'warn']
     if foxglove_port:
         node_cmd[-2:-2] = ['-p', f'foxglove.port:={foxglove_port}']
+    if with_estimator:
+        node_cmd[-2:-2] = ['-p', 'estimator.enabled:=true', '-p', 'tuning.source:=measured',
+                           '-p', 'tuning.mode:=den_hartog']
     bare_cmd = [sys.executable, __file__, '--bare-publisher', '--executor', executor_kind]
     node_proc = subprocess.Popen(node_cmd, env=dict(env, ROS_DOMAIN_ID=str(NODE_DOMAIN)),
                                  stdin=subprocess.DEVNULL)
@@ -208,6 +222,69 @@ def cpu_and_period(procs, probes, streams, duration):
             'node_err': period_errors(joint_stamps, period),
             'bare_err': period_errors(bare_stamps, period),
             'counts': (len(joint_stamps), len(bare_stamps)), 'wall': wall}
+
+
+SWAY_RATE = 100.0          # Hz, the measured sway the benchmark feeds to the estimator
+REAL_CRANE = {'payload.mass': 6000.0, 'payload.cable_length': 22.0,
+              'hoist.target_length': 22.0, 'payload.initial_angle': 0.03,
+              'force.amplitude': 0.0, 'tuning.mode': 'manual'}
+
+
+def real_sway(duration, seed=7):
+    """Return ``duration`` s of the real crane's payload swing at SWAY_RATE, rad (gusts)."""
+    import random
+
+    from crane_absorber.live.engine import LiveSim
+
+    real = LiveSim(REAL_CRANE)
+    rng = random.Random(seed)
+    steps = int(round(1.0 / (SWAY_RATE * real.step)))
+    gust_every = int(round(0.25 * SWAY_RATE))           # a new gust force every 0.25 s
+    angles = []
+    for k in range(int(duration * SWAY_RATE)):
+        if k % gust_every == 0:
+            real.submit_input('external_force', (rng.gauss(0.0, 1200.0), 0.0, 0.0))
+        real.run(steps)
+        angles.append(float(real.state[0]))
+    return angles
+
+
+class SwayFeeder:
+    """Publish the real crane's swing on measured/sway at SWAY_RATE from the probe node."""
+
+    def __init__(self, probe, angles):
+        from rclpy.clock import Clock, ClockType
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+
+        self.node, self.angles, self.sent = probe.node, angles, 0
+        self.estimates = []
+        self._msg_type = JointState
+        self._start = None
+        self._publisher = self.node.create_publisher(
+            JointState, '/measured/sway', QoSProfile(depth=50,
+                                                     reliability=ReliabilityPolicy.BEST_EFFORT))
+        probe.subscribe(Float64MultiArray, '/estimator/estimate', self.estimates.append)
+        self.node.create_timer(1.0 / SWAY_RATE, self._send,
+                               clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _send(self):
+        now = self.node.get_clock().now()
+        if self._start is None:
+            self._start = now.nanoseconds
+        k = int(round((now.nanoseconds - self._start) * 1e-9 * SWAY_RATE))   # the sway's own
+        msg = self._msg_type(name=['payload_swing'],                          # time line: a
+                             position=[self.angles[k % len(self.angles)]])    # late send is
+        msg.header.stamp = now.to_msg()                                       # not stretched
+        self._publisher.publish(msg)
+        self.sent += 1
+
+    def summary(self):
+        """Return what the node made of the sway: a dict of counts and the last estimate."""
+        from crane_absorber.ros.estimator import FIELDS
+        last = dict(zip(FIELDS, self.estimates[-1].data)) if self.estimates else {}
+        return {'sent': self.sent, 'estimates': len(self.estimates), 'last': last}
 
 
 class FoxgloveClient:
@@ -313,7 +390,8 @@ def rtf_sweep(node_probe, diagnostics):
     return passed, afap
 
 
-def report(executor_kind, figures, passed, afap, config='default', foxglove=None):
+def report(executor_kind, figures, passed, afap, config='default', foxglove=None,
+           sway=None):
     """Print the three figures against their goals; return the exit status."""
     node_cpu, bare_cpu = figures['node_cpu'], figures['bare_cpu']
     ratio = node_cpu / bare_cpu if bare_cpu > 0 else float('inf')
@@ -329,6 +407,15 @@ def report(executor_kind, figures, passed, afap, config='default', foxglove=None
         print(f'Foxglove on: a client subscribed to {", ".join(foxglove["topics"])} received '
               f'{foxglove["messages"]} messages in the window '
               f'({foxglove["messages"] / figures["wall"]:.0f} per s)')
+    if sway is not None:
+        last = sway['last']
+        print(f'estimator on: {sway["window_sent"]} sway samples sent at {SWAY_RATE:g} Hz in the '
+              f'window, {sway["window_estimates"]} estimates published; in all '
+              f'{sway["sent"]} sent, {sway["estimates"]} estimates, the last: '
+              f'{last.get("samples", 0):.0f} bins, cable length '
+              f'{last.get("cable_length_m", float("nan")):.2f} m '
+              f'(sd {math.sqrt(last.get("cable_length_var", float("nan"))):.2f} m, '
+              f'real crane 22 m)')
     print(f'CPU: node {node_cpu * 100:.2f} %, bare publisher {bare_cpu * 100:.2f} % of one '
           f'core at {TELEMETRY_RATE:g} Hz -> ratio {ratio:.2f} (goal <= 2)  '
           f'{"PASS" if ratio <= 2.0 else "FAIL"}')
@@ -341,24 +428,33 @@ def report(executor_kind, figures, passed, afap, config='default', foxglove=None
     return 0 if ratio <= 2.0 and p99 <= 3.0 and passed >= 50 else 1
 
 
-def run(duration, executor_kind, config='default', foxglove_port=0):
+def run(duration, executor_kind, config='default', foxglove_port=0, with_estimator=False):
     """Measure the three figures (see the module docstring); return the exit status."""
     import rclpy
 
-    node_proc, bare_proc = start_processes(executor_kind, config, foxglove_port)
+    angles = real_sway(duration + 240.0) if with_estimator else None   # before the node
+    node_proc, bare_proc = start_processes(executor_kind, config, foxglove_port,
+                                           with_estimator)
     node_probe = Probe(rclpy, NODE_DOMAIN)
     bare_probe = Probe(rclpy, BARE_DOMAIN)
-    client, foxglove = None, None
+    client, foxglove, feeder, sway = None, None, None, None
     try:
+        if with_estimator:
+            feeder = SwayFeeder(node_probe, angles)
         streams = subscribe_all(node_probe, bare_probe)
         if foxglove_port:
             client = FoxgloveClient(foxglove_port)
             spin_both([node_probe, bare_probe], 2.0)        # the subscriptions settle
         before = client.count if client else 0
+        fed = feeder.summary() if feeder else None
         figures = cpu_and_period((node_proc, bare_proc), [node_probe, bare_probe], streams,
                                  duration)
         if client:
             foxglove = {'topics': client.topics, 'messages': client.count - before}
+        if feeder:
+            sway = feeder.summary()
+            sway['window_sent'] = sway['sent'] - fed['sent']
+            sway['window_estimates'] = sway['estimates'] - fed['estimates']
         bare_proc.terminate()
         passed, afap = rtf_sweep(node_probe, streams['diagnostics'])
         node_proc.terminate()
@@ -374,7 +470,7 @@ def run(duration, executor_kind, config='default', foxglove_port=0):
                 proc.kill()
         node_probe.close()
         bare_probe.close()
-    return report(executor_kind, figures, passed, afap, config, foxglove)
+    return report(executor_kind, figures, passed, afap, config, foxglove, sway)
 
 
 def main(argv=None):
@@ -388,12 +484,15 @@ def main(argv=None):
     parser.add_argument('--foxglove', type=int, default=0, metavar='PORT',
                         help="the node's Foxglove server on this port, with a client "
                              'subscribed to every channel (default: off)')
+    parser.add_argument('--estimator', action='store_true',
+                        help="the node's sway estimator on, fed the measured sway of a second "
+                             'engine at 100 Hz, retuning from it (default: off)')
     parser.add_argument('--bare-publisher', action='store_true', help=argparse.SUPPRESS)
     parser.add_argument('--rate', type=float, default=TELEMETRY_RATE, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.bare_publisher:
         return bare_publisher(args.rate, args.executor)
-    return run(args.duration, args.executor, args.config, args.foxglove)
+    return run(args.duration, args.executor, args.config, args.foxglove, args.estimator)
 
 
 if __name__ == '__main__':
