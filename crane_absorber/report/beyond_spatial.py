@@ -58,12 +58,12 @@ def directional_section(settings, figures):
     headings = np.radians(np.arange(0.0, 361.0, 30.0 if settings.quick else 5.0))
     points = 201 if settings.quick else 2001
     at_design = directional.directional_reduction(configurations, baseline, headings, band,
-                                                  points=points)
+                                                  points=points, executor=settings.executor)
     lengths = np.linspace(10.0, 30.0, 3 if settings.quick else 21)
     quarter = np.radians(np.arange(0.0, 91.0, 45.0 if settings.quick else 15.0))
     over_length = directional.directional_reduction(
         configurations, baseline, quarter, (0.3 * omega, 2.0 * omega), lengths=lengths,
-        points=points)
+        points=points, executor=settings.executor)
     colours = {'one unit': 'tab:blue', 'two units': 'tab:orange', 'spherical': 'tab:green'}
     plots = runs.plots()
     polar = [{'title': f'payload peak / bare peak at l = {DESIGN["length"]:g} m',

@@ -10,7 +10,10 @@ over a frequency band, divided by the same peak of the payload alone (``Crane.ba
 same payload and cable damping), is the *reduction* (below 1: the absorber helps).
 
 :func:`directional_reduction` evaluates that for any set of spatial configurations, at one or
-several cable lengths (a frozen absorber detunes as the cable pays out);
+several cable lengths (a frozen absorber detunes as the cable pays out), each configuration
+and length a linear spatial map (:mod:`crane_absorber.studies.spatial_maps`) over the wind
+heading and the force frequency (:class:`UnitForcePoints`: the map's chunks and execution
+layer, so in process, on local workers or on a cluster alike);
 :func:`design_configurations` builds the three compared at a design point: the crane's
 tri-pendulum as one unit, as two orthogonal units of half the mass each (the same total
 absorber mass, the same unit frequency and damping ratio), and a hanging spherical absorber of
@@ -19,11 +22,13 @@ the same total mass tuned by Den Hartog's classical rule.
 
 from dataclasses import dataclass
 import math
+from typing import ClassVar
 
 from crane_absorber.errors import check_band, check_positive_int, ParameterError
-from crane_absorber.model import Crane, HangingAbsorber
+from crane_absorber.model import Crane, HangingAbsorber, SideForce
 from crane_absorber.spatial import linear
 from crane_absorber.spatial import model as spatial_model
+from crane_absorber.studies import spatial_maps
 import numpy as np
 
 
@@ -62,9 +67,75 @@ class DirectionalReduction:
         return np.max(self.reduction[name], axis=1)
 
 
+@dataclass(frozen=True)
+class UnitForcePoints:
+    """
+    A spatial map's builder: one spatial crane under a horizontal force of 1 N.
+
+    Called with ``force_frequency`` (rad/s) it returns ``(params, force)``: the crane as
+    given (its units' headings its own) and the force at that frequency; the map's
+    ``wind_heading_deg`` (and ``follower``) turn it. :meth:`spatial_batch` builds a whole
+    chunk's points at once, the same numbers.
+    """
+
+    params: spatial_model.SpatialParams
+    case: ClassVar[str] = ''
+
+    def __call__(self, force_frequency):
+        """Return ``(params, SideForce(1 N, force_frequency))`` of one point."""
+        return self.params, SideForce(1.0, float(force_frequency), 0.0, 'horizontal')
+
+    def spatial_batch(self, inputs, size, baseline):
+        """
+        Return ``(valid, reasons, params, None)`` of ``size`` points (inputs: arrays).
+
+        As :func:`crane_absorber.studies.spatial_maps.build_spatial_points` one by one.
+        """
+        given = [n for n in spatial_maps.UNIT_INPUTS if n in inputs]
+        if given or baseline:
+            name = given[0] if given else 'baseline'
+            raise ParameterError(name, inputs[name] if given else baseline,
+                                 'none for a builder of spatial cranes (its units are its '
+                                 'own; no payload alone to compare with)')
+
+        def column(name, default):
+            value = np.asarray(inputs.get(name, default), dtype=float)
+            return np.array(np.broadcast_to(value, (size,)))
+
+        fields = {f: np.full(size, float(v))
+                  for f, v in zip(spatial_model.SpatialParams._fields, self.params)}
+        fields.update(force_amplitude=np.ones(size),
+                      force_frequency=column('force_frequency', math.nan),
+                      force_phase=np.zeros(size), follower=column('follower', 0.0),
+                      force_heading=np.radians(column('wind_heading_deg', 0.0)),
+                      spherical=float(self.params.spherical),
+                      moving=1.0 if self.params.moving else 0.0)
+        return (np.ones(size, dtype=bool), {}, spatial_model.SpatialParams(**fields), None)
+
+
+def map_peaks(params, headings, omega, executor=None):
+    """
+    Peak over ``omega`` of the payload amplitude for a unit force at each heading, rad/N.
+
+    As :func:`payload_peaks`, through a linear spatial map over the wind heading and the
+    force frequency (the map's execution layer: ``executor``); the payload's amplitude is
+    the length of its two angles' complex amplitudes, ``hypot(payload_x, payload_y)``.
+    """
+    headings = np.atleast_1d(np.asarray(headings, dtype=float))
+    result = spatial_maps.spatial_map(UnitForcePoints(params),
+                                      ('wind_heading_deg', np.degrees(headings)),
+                                      ('force_frequency', omega), method='linear',
+                                      baseline=False, executor=executor)
+    amplitude = np.sqrt(result.linear_payload_x ** 2 + result.linear_payload_y ** 2)
+    return np.max(amplitude, axis=0)
+
+
 def payload_peaks(params, headings, omega):
     """
     Peak over ``omega`` of the payload amplitude for a unit force at each heading, rad/N.
+
+    Directly from the linearised model's receptances (:func:`map_peaks` is the same through
+    a map).
 
     Parameters
     ----------
@@ -91,7 +162,7 @@ def payload_peaks(params, headings, omega):
 
 
 def directional_reduction(configurations, baseline, headings, band, lengths=None,
-                          points=2001):
+                          points=2001, executor=None):
     """
     Peak payload reduction against the wind heading for several spatial configurations.
 
@@ -109,6 +180,8 @@ def directional_reduction(configurations, baseline, headings, band, lengths=None
         Cable lengths, m (default: each configuration's own, which must then agree).
     points : int
         Frequencies in the band (uniform).
+    executor : optional
+        Where the maps' chunks run (:mod:`crane_absorber.execution`; default: here).
 
     Returns
     -------
@@ -128,10 +201,10 @@ def directional_reduction(configurations, baseline, headings, band, lengths=None
     if lengths.ndim != 1 or not np.all(np.isfinite(lengths)) or np.any(lengths <= 0):
         raise ParameterError('lengths', lengths, 'cable lengths > 0, m')
     omega = np.linspace(low, high, points)
-    base = np.array([payload_peaks(baseline._replace(length=float(cable)), [0.0], omega)[0]
-                     for cable in lengths])
-    peaks = {name: np.array([payload_peaks(p._replace(length=float(cable)), headings, omega)
-                             for cable in lengths])
+    base = np.array([map_peaks(baseline._replace(length=float(cable)), [0.0], omega,
+                               executor)[0] for cable in lengths])
+    peaks = {name: np.array([map_peaks(p._replace(length=float(cable)), headings, omega,
+                                       executor) for cable in lengths])
              for name, p in configurations.items()}
     reduction = {name: value / base[:, None] for name, value in peaks.items()}
     return DirectionalReduction(headings, lengths, omega, peaks, base, reduction)

@@ -123,6 +123,8 @@ class PlanarPart:
         self.case = getattr(planar, 'case', '')
         if getattr(planar, 'batch', None) is not None:
             self.batch = self._batch
+        if getattr(planar, 'spatial_batch', None) is not None:
+            self.spatial_batch = planar.spatial_batch
 
     def __call__(self, **inputs):
         """Return ``planar(**inputs)`` without the spatial inputs: ``(crane, force)``."""
@@ -186,6 +188,24 @@ class SpatialMapResult(MapResult):
                                    best_known={})
 
 
+START_STATES = ('linear', 'rest')
+"""Where the nonlinear points start: the linear steady state (the default), or at rest."""
+
+
+@dataclass(frozen=True)
+class SpatialMapSettings(MapSettings):
+    """
+    :class:`MapSettings` of a spatial map and its start.
+
+    ``start`` (:data:`START_STATES`) and ``lateral_start``, an angle (rad) added to the
+    cable's out-of-plane angle ps1 of every point at the start (not of the pacer): a
+    disturbance that lets a swing in one plane leave it.
+    """
+
+    start: str = 'linear'
+    lateral_start: float = 0.0
+
+
 class SpatialMapArrays(MapArrays):
     """:class:`MapArrays` of a spatial map."""
 
@@ -205,11 +225,26 @@ class SpatialMapPreview(MapPreview):
 
 
 def _spatial(crane, force, spatial, memo, baseline):
-    """Return the SpatialParams of a point and of its payload alone (memo: by crane)."""
+    """
+    Return the SpatialParams of a point and of its payload alone (memo: by crane).
+
+    ``crane`` is a :class:`~crane_absorber.model.Crane`, or a spatial crane itself (a
+    :class:`~crane_absorber.spatial.model.SpatialParams`: its unit headings and second unit
+    are its own, and a map of such points has no baseline), forced by ``force``.
+    """
     heading = math.radians(spatial.get('absorber_heading_deg', 0.0))
     second = bool(spatial.get('second_unit', 0.0))
     key = (crane, heading, second)
     made = memo.get(key)
+    if made is None and isinstance(crane, spatial_model.SpatialParams):
+        given = [n for n in UNIT_INPUTS if n in spatial]
+        if given or baseline:
+            name = given[0] if given else 'baseline'
+            raise ParameterError(name, spatial[name] if given else baseline,
+                                 'none for a builder of spatial cranes (its units are its '
+                                 'own; no payload alone to compare with)')
+        made = (crane, None)
+        memo[key] = made
     if made is None:
         made = (spatial_model.make_params(crane, heading=heading, second_unit=second),
                 spatial_model.make_params(crane.baseline()) if baseline else None)
@@ -230,8 +265,18 @@ def build_spatial_points(grid, start, stop):
     Returns ``(valid, reasons, params, baseline)``: the points the builders accepted, the
     rejection texts and counts, and the stacked SpatialParams of the valid points (and of
     their payloads alone; None without ``grid.baseline`` or without a valid point).
+
+    A builder with ``spatial_batch(inputs, size, baseline)`` builds them all at once (the
+    inputs as arrays over the points, the spatial ones too) and returns the same four: the
+    numbers of its points one by one (so a map of many linear points is not a Python loop).
     """
     size = stop - start
+    batch = getattr(grid.builder, 'spatial_batch', None)
+    if batch is not None:
+        xs, ys = grid.axis_values(start, stop)
+        inputs = dict(grid.fixed)
+        inputs.update({grid.x_name: xs, grid.y_name: ys})
+        return batch(inputs, size, grid.baseline)
     valid = np.zeros(size, dtype=bool)
     reasons, points, bases, memo = {}, [], [], {}
     for k in range(size):
@@ -259,6 +304,10 @@ _FORCING = ('force_amplitude', 'force_frequency', 'force_phase', 'follower', 'fo
 _SCALARS = ('spherical', 'moving')
 
 
+_ONE_CRANE = {}
+"""Linearisations of the one-crane chunks seen in this process, by crane (at most 64)."""
+
+
 def _linearised(params):
     """Return M, C, K, B of every crane of a flat batch, each distinct crane linearised once."""
     size = steady.batch_shape(params)[0]
@@ -266,11 +315,22 @@ def _linearised(params):
              if f not in _FORCING and f not in _SCALARS]
     rows = np.stack([np.broadcast_to(np.asarray(getattr(params, f), dtype=float), (size,))
                      for f in names], axis=1)
-    distinct, inverse = np.unique(rows, axis=0, return_inverse=True)
+    one = bool(np.all(rows == rows[:1]))
+    key = (rows[0].tobytes(),) + tuple(float(getattr(params, f)) for f in _SCALARS)
+    if one and key in _ONE_CRANE:       # the same one-crane batch as before: its numbers
+        return [np.broadcast_to(part, (size,) + part.shape[1:]) for part in _ONE_CRANE[key]]
+    if one:                             # one crane under many forcings (no sort)
+        distinct, inverse = rows[:1], np.zeros(size, dtype=int)
+    else:
+        distinct, inverse = np.unique(rows, axis=0, return_inverse=True)
     fields = dict(zip(names, distinct.T))
     fields.update({f: np.zeros(distinct.shape[0]) for f in _FORCING})
     fields.update({f: getattr(params, f) for f in _SCALARS})
     parts = spatial_steady.linearized_batch(spatial_model.SpatialParams(**fields))
+    if one:
+        if len(_ONE_CRANE) >= 64:
+            _ONE_CRANE.clear()
+        _ONE_CRANE[key] = parts
     inverse = np.ravel(inverse)
     return [part[inverse] for part in parts]
 
@@ -363,17 +423,23 @@ def spatial_pacer(point):
                           force_heading=1.0)
 
 
-def spatial_nonlinear_chunk(params, h, periods_settle, periods_measure, pacer):
+def spatial_nonlinear_chunk(params, h, periods_settle, periods_measure, pacer, x0=None):
     """
     Return the nonlinear amplitudes of one flat chunk of spatial cranes (divergence bisected).
 
     As :func:`crane_absorber.studies.maps.nonlinear_chunk`: ``(amplitudes, settled,
     t_end)``, amplitudes a dict of ``payload``, ``payload_x``, ``payload_y``, ``absorber``,
-    ``second_absorber`` (NaN where a crane diverged).
+    ``second_absorber`` (NaN where a crane diverged). ``x0``: the start states of the
+    cranes, shape (size, 8) (default their linear steady states; the pacer's is its own).
     """
     size = steady.batch_shape(params)[0]
+    joined = _joined(params, pacer)
+    start = None
+    if x0 is not None:
+        start = np.concatenate([x0, spatial_steady.linear_steady_state(pacer, 0.0).reshape(
+            -1, 8)])
     try:
-        res = spatial_steady.steady_amplitudes(_joined(params, pacer),
+        res = spatial_steady.steady_amplitudes(joined, x0=start,
                                                periods_settle=periods_settle,
                                                periods_measure=periods_measure, step=h,
                                                axes=True)
@@ -393,7 +459,8 @@ def spatial_nonlinear_chunk(params, h, periods_settle, periods_measure, pacer):
     for offset, part in ((0, slice(0, half)), (half, slice(half, size))):
         try:
             parts.append(spatial_nonlinear_chunk(_take(params, part), h, periods_settle,
-                                                 periods_measure, pacer))
+                                                 periods_measure, pacer,
+                                                 None if x0 is None else x0[part]))
         except CraneAbsorberError as exc:
             exc.point = offset + getattr(exc, 'point', 0)
             raise
@@ -437,7 +504,8 @@ def spatial_map_chunk(grid, settings, start, stop):
                 got, ok, t_end = spatial_nonlinear_chunk(params, settings.step,
                                                          settings.periods_settle,
                                                          settings.periods_measure,
-                                                         settings.pacer)
+                                                         settings.pacer,
+                                                         _start_states(params, settings))
             except CraneAbsorberError as exc:
                 if getattr(exc, 'point', None) is not None:
                     exc.point = int(np.flatnonzero(valid)[exc.point])
@@ -447,6 +515,19 @@ def spatial_map_chunk(grid, settings, start, stop):
             settled[valid] = ok
     return SpatialMapPart(start, stop, valid, settled, frequency, reasons=reasons, t_end=t_end,
                           **out)
+
+
+def _start_states(params, settings):
+    """Return the start states of a chunk's cranes (None: their linear steady states)."""
+    start = getattr(settings, 'start', 'linear')
+    lateral = getattr(settings, 'lateral_start', 0.0)
+    if start == 'linear' and lateral == 0.0:
+        return None
+    size = steady.batch_shape(params)[0]
+    x0 = (np.zeros((size, 8)) if start == 'rest'
+          else np.array(spatial_steady.linear_steady_state(params, 0.0)).reshape(size, 8))
+    x0[:, 1] += lateral
+    return x0
 
 
 # --------------------------------------------------------------------------------------------
@@ -473,15 +554,19 @@ def stream_spatial_map(builder, x, y, fixed=None, *, on_part, method='both', bas
                        periods_settle=steady.DEFAULT_PERIODS_SETTLE,
                        periods_measure=steady.DEFAULT_PERIODS_MEASURE,
                        steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD,
-                       chunk=maps.DEFAULT_CHUNK, progress=None, executor=None):
+                       chunk=maps.DEFAULT_CHUNK, progress=None, executor=None,
+                       start='linear', lateral_start=0.0):
     """
     Compute a spatial map chunk by chunk, each :class:`SpatialMapPart` to ``on_part``, in order.
 
     As :func:`crane_absorber.studies.maps.stream_map` (the same scan for the step and the
     pacer, the same chunks and execution layer); returns a
-    :class:`~crane_absorber.studies.maps.MapInfo`.
+    :class:`~crane_absorber.studies.maps.MapInfo`. ``start`` and ``lateral_start``: see
+    :class:`SpatialMapSettings`.
     """
     check_choice('method', method, maps.METHODS)
+    check_choice('start', start, START_STATES)
+    lateral_start = check_finite('lateral_start', lateral_start, 'a finite angle, rad')
     steps_per_period = int(check_positive('steps_per_period', steps_per_period))
     chunk = int(check_positive('chunk', chunk))
     grid = spatial_grid(builder, x, y, fixed, baseline)
@@ -492,8 +577,9 @@ def stream_spatial_map(builder, x, y, fixed=None, *, on_part, method='both', bas
         begin = time.perf_counter()
         shortest, index = maps.scan_grid(grid, chunk, executor)
         slowest = build_spatial_points(grid, index, index + 1)[2]
-        settings = MapSettings(method == 'both', True, shortest / steps_per_period,
-                               periods_settle, periods_measure, spatial_pacer(slowest))
+        settings = SpatialMapSettings(method == 'both', True, shortest / steps_per_period,
+                                      periods_settle, periods_measure, spatial_pacer(slowest),
+                                      start, lateral_start)
         elapsed['scan'] = time.perf_counter() - begin
     reasons, counts = {}, {'valid': 0, 't_end': 0.0}
 
@@ -527,12 +613,14 @@ def spatial_map(builder, x, y, fixed=None, *, method='both', baseline=True,
                 periods_settle=steady.DEFAULT_PERIODS_SETTLE,
                 periods_measure=steady.DEFAULT_PERIODS_MEASURE,
                 steps_per_period=steady.DEFAULT_STEPS_PER_PERIOD, chunk=maps.DEFAULT_CHUNK,
-                progress=None, executor=None):
+                progress=None, executor=None, start='linear', lateral_start=0.0):
     """
     Steady amplitudes of the spatial crane over a grid of two inputs: a :class:`SpatialMapResult`.
 
     Parameters are those of :func:`crane_absorber.studies.maps.steady_map`; ``x``, ``y`` and
     ``fixed`` may name the spatial inputs (:data:`SPATIAL_INPUTS`) besides the builder's.
+    ``start``, ``lateral_start``: where the nonlinear points start
+    (:class:`SpatialMapSettings`).
     The result does not depend on ``chunk`` nor on ``executor``.
 
     Examples
@@ -552,12 +640,14 @@ def spatial_map(builder, x, y, fixed=None, *, method='both', baseline=True,
                               grid.fixed, on_part=sink, method=method, baseline=baseline,
                               periods_settle=periods_settle, periods_measure=periods_measure,
                               steps_per_period=steps_per_period, chunk=chunk,
-                              progress=progress, executor=executor)
+                              progress=progress, executor=executor, start=start,
+                              lateral_start=lateral_start)
     return sink.result(info)
 
 
 __all__ = ['COST_FACTOR', 'FLAG_INPUTS', 'MEASURES', 'PlanarPart', 'SPATIAL_INPUTS',
-           'SpatialMapArrays', 'SpatialMapPart', 'SpatialMapPreview', 'SpatialMapResult',
-           'UNIT_INPUTS', 'build_spatial_points', 'check_spatial', 'is_spatial',
-           'linear_spatial_amplitudes', 'spatial_grid', 'spatial_map', 'spatial_map_chunk',
-           'spatial_nonlinear_chunk', 'spatial_pacer', 'stream_spatial_map']
+           'START_STATES', 'SpatialMapArrays', 'SpatialMapPart', 'SpatialMapPreview',
+           'SpatialMapResult', 'SpatialMapSettings', 'UNIT_INPUTS', 'build_spatial_points',
+           'check_spatial', 'is_spatial', 'linear_spatial_amplitudes', 'spatial_grid',
+           'spatial_map', 'spatial_map_chunk', 'spatial_nonlinear_chunk', 'spatial_pacer',
+           'stream_spatial_map']

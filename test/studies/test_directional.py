@@ -110,3 +110,70 @@ def test_bad_inputs_are_named():
     with pytest.raises(ParameterError, match='configurations'):
         directional.directional_reduction({}, baseline, HEADINGS, BAND)
     assert isinstance(baseline, smod.SpatialParams)
+
+
+def test_the_study_through_the_spatial_map_is_the_direct_computation():
+    """The map's batch path and its point-by-point path, and both against the receptances."""
+    from crane_absorber.studies import spatial_maps
+
+    configurations, baseline = directional.design_configurations(design_crane())
+    omega = np.linspace(*BAND, 41)
+    result = directional.directional_reduction(configurations, baseline, HEADINGS, BAND,
+                                               lengths=[15.0, LENGTH], points=41)
+    for i, length in enumerate((15.0, LENGTH)):
+        base = directional.payload_peaks(baseline._replace(length=length), [0.0], omega)[0]
+        assert result.baseline_peak[i] == pytest.approx(base, rel=1e-9)
+        for name, params in configurations.items():
+            direct = directional.payload_peaks(params._replace(length=length), HEADINGS, omega)
+            np.testing.assert_allclose(result.peaks[name][i], direct, rtol=1e-9, atol=0.0)
+    # The builder's batch gives the points one by one would, bit for bit.
+    builder = directional.UnitForcePoints(configurations['two units'])
+    grid = spatial_maps.spatial_grid(builder, ('wind_heading_deg', np.degrees(HEADINGS)),
+                                     ('force_frequency', omega[:5]), baseline=False)
+    one_by_one = spatial_maps.spatial_grid(lambda force_frequency: builder(force_frequency),
+                                           (grid.x_name, grid.x), (grid.y_name, grid.y),
+                                           baseline=False)
+    batch = spatial_maps.build_spatial_points(grid, 3, grid.size - 2)
+    single = spatial_maps.build_spatial_points(one_by_one, 3, grid.size - 2)
+    assert np.array_equal(batch[0], single[0]) and batch[1] == single[1] == {}
+    for field, a, b in zip(batch[2]._fields, batch[2], single[2]):
+        assert np.array_equal(a, b), field
+    a, b = (spatial_maps.linear_spatial_amplitudes(p) for p in (batch[2], single[2]))
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
+
+
+def test_a_builder_of_spatial_cranes_has_no_baseline_nor_unit_inputs():
+    from crane_absorber.errors import CraneAbsorberError
+    from crane_absorber.studies import spatial_maps
+
+    configurations, _ = directional.design_configurations(design_crane())
+    builder = directional.UnitForcePoints(configurations['one unit'])
+    with pytest.raises(CraneAbsorberError, match='baseline = True is not allowed'):
+        spatial_maps.spatial_map(builder, ('wind_heading_deg', [0.0]),
+                                 ('force_frequency', [0.7]), method='linear')
+    with pytest.raises(CraneAbsorberError, match='second_unit = 1.0 is not allowed'):
+        spatial_maps.spatial_map(builder, ('wind_heading_deg', [0.0]),
+                                 ('force_frequency', [0.7]), {'second_unit': 1.0},
+                                 method='linear', baseline=False)
+
+
+@pytest.mark.cluster
+@pytest.mark.slow
+def test_the_study_is_the_same_on_two_local_workers():
+    pytest.importorskip('distributed')
+    from crane_absorber import execution
+
+    configurations, baseline = directional.design_configurations(design_crane())
+    serial = directional.directional_reduction(configurations, baseline, HEADINGS, BAND,
+                                               lengths=[15.0, LENGTH], points=41)
+    runner = execution.DaskExecutor.local(2)
+    try:
+        spread = directional.directional_reduction(configurations, baseline, HEADINGS, BAND,
+                                                   lengths=[15.0, LENGTH], points=41,
+                                                   executor=runner)
+    finally:
+        runner.close()
+    assert np.array_equal(spread.baseline_peak, serial.baseline_peak)
+    for name in configurations:
+        assert np.array_equal(spread.peaks[name], serial.peaks[name]), name
