@@ -52,6 +52,14 @@ ALLOWED_RAISES = {
         "guards the package's own source while generating the spatial kernel: a bug",
     ('spatial/vector.py', '_c_expr', 'TypeError'):
         'guards the generated expressions while writing the C reference: a bug',
+    ('spatial/kernels.py', '_written_out', 'TypeError'):
+        "guards the package's own source while writing out the live step: a bug",
+    ('spatial/kernels.py', '_written_out.inlined', 'TypeError'):
+        "guards the package's own source while writing out the live step: a bug",
+    ('spatial/kernels.py', '_written_out.statements', 'TypeError'):
+        "guards the package's own source while writing out the live step: a bug",
+    ('spatial/kernels.py', '_versioned', 'TypeError'):
+        "guards the package's own source while writing out the live step: a bug",
     ('reproduce.py', '<module>', 'SystemExit'):
         'the exit status of python -m crane_absorber.reproduce',
     ('studies/map_chunks.py', 'MapChunks.__getitem__', 'IndexError'):
