@@ -19,6 +19,13 @@ layout dimension whose label lists :data:`FIELDS`, hands the absorber values to 
 estimator and, with ``tuning.source: measured``, a usable length (no forced line, standard
 deviation at most 1 %: :func:`~crane_absorber.live.estimator.usable_length`) to
 :meth:`LiveSim.set_measured_length`, which retunes the absorber the way a hoist command does.
+
+A locked absorber (``absorber.locked``, the ``absorber/lock`` service) leaves the payload one
+mode, so the two-mode model does not describe the crane then: while it is locked the samples
+are set aside (counted, not fitted), the estimates published are NaN with ``locked`` 1.0 and
+no measured length reaches the retune; an estimate under way when the lock came is dropped.
+Locking and unlocking each restart the estimator: after the unlock its history starts afresh
+(the bins from before the unlock are of another system).
 """
 
 from concurrent.futures import ThreadPoolExecutor
@@ -31,8 +38,8 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 FIELDS = ('frequency_hz', 'frequency_var', 'damping_ratio', 'damping_var', 'cable_length_m',
-          'cable_length_var', 'forced', 'samples')
-"""The values of ``estimator/estimate``, in order (forced: 1.0 or 0.0; nan: no answer yet)."""
+          'cable_length_var', 'forced', 'samples', 'locked')
+"""The values of ``estimator/estimate``, in order (forced, locked: 1.0 or 0.0; nan: no answer)."""
 
 SWAY_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT,
                       history=HistoryPolicy.KEEP_LAST)
@@ -62,6 +69,10 @@ class SwayLink:
         self.accepted = 0
         self.published = 0
         self.used = 0                   # estimates handed to the retune
+        self.locked = False             # the absorber locked: samples set aside, no estimate
+        self.set_aside = 0              # samples that came while it was locked
+        self.restarts = 0               # lock or unlock: the estimator started afresh
+        self._generation = 0            # of the estimator the estimate under way came from
         self.last = estimator.nothing()
         self._crane = None
         self._coupling = None
@@ -83,7 +94,27 @@ class SwayLink:
             return self.node.get_clock().now().nanoseconds * 1e-9
         return stamp.sec + stamp.nanosec * 1e-9
 
+    def _locked_now(self):
+        """Return whether the absorber is locked; restart the estimator when that changed."""
+        locked = bool(self.sim.settings.get('absorber.locked', False))
+        if locked != self.locked:
+            self.locked = locked
+            self._restart()
+        return locked
+
+    def _restart(self):
+        """Start the estimator afresh (no bin kept) with the absorber values known."""
+        self.estimator = estimator.for_settings(self.sim.settings, self.sim.kind)
+        self._generation += 1
+        self.restarts += 1
+        self.last = estimator.nothing()
+        if self.estimator.modes == 2 and self._coupling is not None:
+            self._set_coupling(*self._coupling)
+
     def _add(self, stamp, angle):
+        if self._locked_now():
+            self.set_aside += 1
+            return
         reason = self.estimator.add(self._time(stamp), angle)
         if not reason:
             self.accepted += 1
@@ -121,35 +152,45 @@ class SwayLink:
         if omega2 > 0.0 and 0.0 <= kappa < 1.0 and 0.0 <= zeta2 < 1.0:
             self.estimator.set_absorber(omega2, kappa, zeta2)
 
-    def _compute(self, snapshot, crane):
+    def _compute(self, snapshot, crane, generation):
         coupling = self._coupling_of(crane) if snapshot.modes == 2 else None
-        return snapshot.estimate(), coupling
+        return snapshot.estimate(), coupling, generation
 
     def tick(self, now=None):
         """Publish a finished estimate; start the next one when due (never waits)."""
+        locked = self._locked_now()
         future = self._future
         if future is not None and future.done():
             self._future = None
-            self._finish(*future.result())
+            estimate, coupling, generation = future.result()
+            if coupling is not None:
+                self._set_coupling(*coupling)
+            if generation == self._generation:      # else: from before a lock or an unlock
+                self._finish(estimate)
         now = time.monotonic() if now is None else now
         if self._future is None and now >= self._next:
             self._next = max(self._next + self.period, now)
-            self._future = self._pool.submit(self._compute, self.estimator.snapshot(),
-                                             self.sim.rig.crane)
+            if locked:
+                self._publish(self.last, locked=True)
+            else:
+                self._future = self._pool.submit(self._compute, self.estimator.snapshot(),
+                                                 self.sim.rig.crane, self._generation)
 
-    def _finish(self, estimate, coupling):
-        if coupling is not None:
-            self._set_coupling(*coupling)
-        self.last = estimate
+    def _publish(self, estimate, locked=False):
         values = (estimate.frequency, estimate.frequency_var, estimate.damping_ratio,
                   estimate.damping_var, estimate.cable_length, estimate.cable_length_var,
-                  1.0 if estimate.forced else 0.0, float(estimate.samples))
+                  1.0 if estimate.forced else 0.0, float(estimate.samples),
+                  1.0 if locked else 0.0)
         msg = Float64MultiArray()
         msg.layout.dim = [MultiArrayDimension(label=','.join(FIELDS), size=len(FIELDS),
                                               stride=len(FIELDS))]
         msg.data = [float(v) for v in values]
         self.publisher.publish(msg)
         self.published += 1
+
+    def _finish(self, estimate):
+        self.last = estimate
+        self._publish(estimate)
         if self.sim.settings['tuning.source'] != 'measured':
             return
         length = estimator.usable_length(estimate)

@@ -5,8 +5,11 @@ A second engine, the "real" crane (a LiveSim of 6000 kg on an effective 22 m, dr
 random gusts), makes the measured sway; the test publishes it as JointState messages stamped
 with their simulated times (faster than real time: the estimator takes the stamps) to a node
 that believes 5000 kg on 20 m and retunes from the measurement (``tuning.source: measured``).
+The same sway fed while the absorber is locked (one mode: the model does not hold) retunes
+nothing; after the unlock the estimator starts afresh and retunes again.
 """
 
+import functools
 import math
 import os
 
@@ -25,6 +28,7 @@ from node_harness import domain  # noqa: E402 (test helper module)
 import numpy as np  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
+from std_srvs.srv import SetBool  # noqa: E402
 
 REAL = {'payload.mass': 6000.0, 'payload.cable_length': 22.0, 'hoist.target_length': 22.0,
         'force.amplitude': 0.0, 'tuning.mode': 'manual'}
@@ -36,6 +40,7 @@ RATE = 4.0            # Hz of the measured samples
 DURATION = 1500.0     # s of measured sway
 
 
+@functools.lru_cache(maxsize=1)
 def measured_sway():
     """Return (t, angle) of the real crane's payload under gusts, RATE samples a second."""
     real = LiveSim(REAL)
@@ -54,6 +59,17 @@ def joint_state(t, angle, name='payload_swing'):
     msg = JointState(name=[name], position=[angle])
     msg.header.stamp = Time(sec=int(t), nanosec=int(round((t - int(t)) * 1e9)) % 1_000_000_000)
     return msg
+
+
+def feed(ros, sway, link, t, angle, offset, count):
+    """Publish the sway stamped ``t + offset`` in bursts; wait until ``count()`` took each."""
+    burst = 40                              # within the subscription's history of 50
+    before = count()
+    for start in range(0, len(t), burst):
+        for k in range(start, min(start + burst, len(t))):
+            sway.publish(joint_state(t[k] + offset, angle[k]))
+        sent = min(start + burst, len(t))
+        assert ros.spin_until(lambda: count() >= before + sent - 2, timeout=20.0)
 
 
 def arm_length_at(length):
@@ -107,3 +123,43 @@ def test_a_measured_sway_gives_estimates_and_retunes_towards_the_measured_length
         return abs(active - target) < 0.25 * abs(arm_length_at(20.0) - target)
 
     assert ros.spin_until(moved, timeout=30.0)
+
+
+@pytest.mark.slow
+@domain(45)
+def test_a_locked_absorber_sets_the_sway_aside_and_the_estimator_restarts_on_unlock(ros):
+    estimates = ros.collect(Float64MultiArray, '/estimator/estimate')
+    sway = ros.publisher(JointState, '/measured/sway')
+    node = ros.start(**NODE)
+    link = node._estimator
+    arm_20 = arm_length_at(20.0)
+    assert ros.call(SetBool, '/absorber/lock', SetBool.Request(data=True)).success
+    assert ros.spin_until(lambda: link.locked)
+    assert link.restarts == 1
+    # Locked: the sway that retunes the free absorber (the test above) is set aside.
+    t, angle = measured_sway()
+    feed(ros, sway, link, t, angle, 1000.0, lambda: link.set_aside)
+    count = len(estimates)
+    assert ros.spin_until(lambda: len(estimates) >= count + 3)
+    assert link.accepted == 0 and link.estimator.samples == 0
+    assert link.used == 0 and node.sim.measured_length is None
+    locked = [dict(zip(FIELDS, m.data)) for m in estimates[count:]]
+    assert all(v['locked'] == 1.0 and math.isnan(v['cable_length_m']) and v['samples'] == 0
+               for v in locked)
+    active = node.get_parameter('tuning.active.arm_length').value
+    assert active == pytest.approx(arm_20, rel=1e-6)
+    # Unlocked: a fresh estimator (no bin of the locked record), estimates and a retune again.
+    assert ros.call(SetBool, '/absorber/lock', SetBool.Request(data=False)).success
+    assert ros.spin_until(lambda: not link.locked)
+    assert link.restarts == 2 and link.estimator.samples == 0
+    set_aside = link.set_aside
+    feed(ros, sway, link, t, angle, 1000.0 + t[-1] + 10.0, lambda: link.accepted)
+    assert link.set_aside == set_aside
+    bins = DURATION / node.sim.settings['estimator.sample_period']
+    assert link.estimator.samples <= bins + 1                  # this record's bins only
+    count = len(estimates)
+    assert ros.spin_until(lambda: len(estimates) >= count + 3)
+    values = dict(zip(FIELDS, estimates[-1].data))
+    assert values['locked'] == 0.0
+    assert values['cable_length_m'] == pytest.approx(22.0, rel=0.05)
+    assert link.used > 0 and node.sim.measured_length == pytest.approx(22.0, rel=0.05)
