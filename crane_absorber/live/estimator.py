@@ -438,19 +438,26 @@ def absorber_coupling(crane):
 
 LENGTH_SPREAD = 0.01
 """A measured length is used when its standard deviation is at most this fraction of it."""
+MIN_PERIODS = 10.0
+"""...and when the bins fitted span at least this many swing periods: the delta-method
+variance of a record of one or two periods is optimistic (16 s of a 22 m swing gave
+20.3 +- 0.09 m), and a wrong length would retune the absorber away from its crane."""
 
 
-def usable_length(estimate):
+def usable_length(estimate, sample_period):
     """
     Return the estimate's cable length if it may retune the absorber, else None.
 
-    Usable: no forced line, finite, and a standard deviation of at most
-    :data:`LENGTH_SPREAD` of the length (about 0.2 m at 20 m).
+    Usable: no forced line, finite, a standard deviation of at most :data:`LENGTH_SPREAD` of
+    the length (about 0.2 m at 20 m), and ``estimate.samples`` bins of ``sample_period`` s
+    spanning at least :data:`MIN_PERIODS` periods of the estimated frequency.
     """
     if not estimate.usable:
         return None
     length, var = estimate.cable_length, estimate.cable_length_var
     if not (var >= 0.0 and math.sqrt(var) <= LENGTH_SPREAD * length):
+        return None
+    if not estimate.samples * sample_period * estimate.frequency >= MIN_PERIODS:
         return None
     return length
 

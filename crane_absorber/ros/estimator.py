@@ -193,7 +193,7 @@ class SwayLink:
         self._publish(estimate)
         if self.sim.settings['tuning.source'] != 'measured':
             return
-        length = estimator.usable_length(estimate)
+        length = estimator.usable_length(estimate, self.estimator.h)
         if length is not None and math.isfinite(length):
             self.sim.set_measured_length(length)
             self.used += 1

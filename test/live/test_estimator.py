@@ -8,6 +8,7 @@ engine retuned from a measured length (``tuning.source: measured``).
 import math
 
 from crane_absorber.errors import ParameterError
+from crane_absorber.live import estimator
 from crane_absorber.live import settings as table
 from crane_absorber.live.engine import LiveSim
 from crane_absorber.live.estimator import imu_angle, SwayEstimator
@@ -142,3 +143,17 @@ def test_a_measured_length_retunes_the_absorber_and_outlives_a_reset():
     assert node.target_geometry['arm_length'] == pytest.approx(at[20.0])
     with pytest.raises(ParameterError, match='measured length'):
         node.set_measured_length(math.nan)
+
+
+def test_a_length_retunes_only_from_a_record_of_enough_periods():
+    # 22 m: 0.1063 Hz; 0.5 s bins. Tight variance, but 32 bins (16 s, 1.7 periods) is too
+    # short to trust; 200 bins (100 s, 10.6 periods) is enough.
+    f = math.sqrt(9.81 / 22.0) / (2.0 * math.pi)
+    short = estimator.Estimate(f, 1e-10, 0.01, 1e-6, 22.0, 0.01, False, 32, 0.02)
+    assert estimator.usable_length(short, 0.5) is None
+    long = estimator.Estimate(f, 1e-10, 0.01, 1e-6, 22.0, 0.01, False, 200, 0.02)
+    assert estimator.usable_length(long, 0.5) == 22.0
+    loose = estimator.Estimate(f, 1e-10, 0.01, 1e-6, 22.0, 1.0, False, 200, 0.02)
+    assert estimator.usable_length(loose, 0.5) is None                 # sigma 1 m > 1 %
+    forced = estimator.Estimate(f, 1e-10, 0.01, 1e-6, 22.0, 0.01, True, 200, 0.02)
+    assert estimator.usable_length(forced, 0.5) is None

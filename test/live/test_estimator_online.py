@@ -76,7 +76,7 @@ def test_a_retune_by_measurement_recovers_the_reduction_that_the_cable_length_lo
         if tenth % 5:
             continue
         est.set_absorber(*estimator.absorber_coupling(model.rig.crane))   # what the model set
-        length = estimator.usable_length(est.estimate())
+        length = estimator.usable_length(est.estimate(), est.h)
         if length is None:
             continue
         lengths.append(length)
