@@ -11,15 +11,14 @@ The studies beyond the paper in both horizontal axes: wind from any heading, whi
 """
 
 import dataclasses
+from dataclasses import dataclass
 import math
+from typing import ClassVar
 
-from crane_absorber import execution
 from crane_absorber.model import case3_from_groups
 from crane_absorber.report import runs
 from crane_absorber.report.settings import DEG, Section
-from crane_absorber.spatial import integrate as spatial_integrate
-from crane_absorber.spatial import model as spatial_model
-from crane_absorber.studies import directional
+from crane_absorber.studies import directional, spatial_maps
 from crane_absorber.tuning.rules import corrected_gamma
 import numpy as np
 
@@ -96,45 +95,54 @@ def directional_section(settings, figures):
     return sec
 
 
+@dataclass(frozen=True)
+class WhirlPoints:
+    """
+    The whirling study's map builder: one crane under a horizontal side force along x.
+
+    Called with ``force_amplitude`` (N) and ``frequency_ratio`` (times ``omega``) it returns
+    ``(crane, force)``: ``force`` with that amplitude and frequency, horizontal.
+    """
+
+    crane: object
+    force: object
+    omega: float
+    case: ClassVar[str] = ''
+
+    def __call__(self, force_amplitude, frequency_ratio):
+        """Return ``(crane, force)`` of one point."""
+        return self.crane, dataclasses.replace(self.force, amplitude=float(force_amplitude),
+                                               frequency=float(frequency_ratio * self.omega),
+                                               direction='horizontal')
+
+
 def whirl_runs(configurations, forces, ratios, omega, periods, step, executor=None):
     """
     Integrate every configuration at every (force, frequency ratio); return the final swings.
 
-    Each run starts at rest with the out-of-plane angle :data:`WHIRL_DISTURBANCE` and is
-    forced along x (horizontal force). Returns ``{name: (along, lateral)}``, each of shape
-    (len(forces), len(ratios)): the largest |th1| and |ps1| over the last fifth of the run,
-    rad. One chunk per configuration (:func:`whirl_chunk`) on ``executor`` (default: here);
-    the chunks are the same batches wherever they run, so the result does not depend on it.
+    Each configuration is a nonlinear spatial map (:mod:`crane_absorber.studies.
+    spatial_maps`) over the frequency ratio and the force (:class:`WhirlPoints`), its points
+    started at rest with the out-of-plane angle :data:`WHIRL_DISTURBANCE` and forced along x
+    for ``periods`` periods of the lowest forcing frequency (the map's pacer), at about
+    ``step`` s a step (a whole number of steps per shortest period). Returns ``{name:
+    (along, lateral)}``, each of shape (len(forces), len(ratios)): the payload's swing along
+    x and along y over each point's last fifth of ``periods`` of its own forcing period
+    (the map's ``payload_x``, ``payload_y``: the crests of th1 and the asin of the cable
+    direction's y component), rad. The map's chunks on ``executor`` (default: here); the
+    result does not depend on it.
     """
-    names = list(configurations)
-    chunks = [execution.Chunk((crane, force, extra, tuple(forces), tuple(ratios), omega,
-                               periods, step), size=len(forces) * len(ratios),
-                              start=k * len(forces) * len(ratios))
-              for k, (crane, force, extra) in enumerate(configurations[n] for n in names)]
-    results = execution.run(whirl_chunk, chunks, executor=executor, label='whirling',
-                            where=lambda index, chunk, point: names[index])
-    return dict(zip(names, results))
-
-
-def whirl_chunk(crane, force, extra, forces, ratios, omega, periods, step):
-    """
-    Return (along, lateral) of one configuration over forces x ratios (see :func:`whirl_runs`).
-
-    A pure function of its inputs: the chunk of the whirling study that travels to a worker.
-    """
-    batch = [spatial_model.make_params(
-             crane, dataclasses.replace(force, amplitude=float(f), frequency=float(r * omega),
-                                        direction='horizontal'), **extra)
-             for f in forces for r in ratios]
-    params = spatial_model.stack_params(batch)
-    x0 = np.zeros((len(batch), 8))
-    x0[:, 1] = WHIRL_DISTURBANCE
-    span = periods * 2.0 * math.pi / (min(ratios) * omega)
-    t, x = spatial_integrate.integrate_batch(params, x0, span, step, record_every=5)
-    last = t >= 0.8 * t[-1]
-    shape = (len(forces), len(ratios))
-    return (np.max(np.abs(x[last, :, 0]), axis=0).reshape(shape),
-            np.max(np.abs(x[last, :, 1]), axis=0).reshape(shape))
+    steps = max(1, round(2.0 * math.pi / (max(ratios) * omega) / step))
+    result = {}
+    for name, (crane, force, extra) in configurations.items():
+        fixed = {key: float(value) for key, value in extra.items()}
+        swing = spatial_maps.spatial_map(
+            WhirlPoints(crane, force, omega), ('frequency_ratio', list(ratios)),
+            ('force_amplitude', list(forces)), fixed, method='nonlinear', baseline=False,
+            periods_settle=0.8 * periods, periods_measure=0.2 * periods,
+            steps_per_period=steps, executor=executor, start='rest',
+            lateral_start=WHIRL_DISTURBANCE)
+        result[name] = (np.asarray(swing.payload_x), np.asarray(swing.payload_y))
+    return result
 
 
 def whirling_section(settings, figures):

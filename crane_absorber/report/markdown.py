@@ -311,10 +311,14 @@ def whirling_text(sec):
              'The payload forced in one plane (a horizontal force along x, at the frequency '
              'ratios below times sqrt(g / l)), started at rest with an out-of-plane angle of '
              f'{d["disturbance"]:g} rad, integrated nonlinearly for {d["periods"]} periods of '
-             f'the lowest forcing frequency (the spatial batch RK4, step {d["step"]:g} s). '
-             'Each cell: '
-             'the final in-plane swing in degrees and, in brackets, the final lateral swing '
-             'over the in-plane one (0: the swing stays in its plane; about 1: a whirl).', '',
+             'the lowest forcing frequency (a nonlinear spatial map, '
+             '`crane_absorber.studies.spatial_maps`: the spatial steady engine, step about '
+             f'{d["step"]:g} s). Each cell: the in-plane swing in degrees (the crest of the '
+             'cable angle th1) and, in brackets, the lateral swing over the in-plane one (the '
+             "lateral swing: the asin of the cable direction's y component cos th1 sin ps1, "
+             "the excursion along y over the cable length), both the largest over each run's "
+             'last fifth of its periods (0: the swing stays in its plane; about 1: a whirl).',
+             '',
              f'| configuration | force, N | {ratios} |', '|---|---|' + '---|' * len(d['ratios'])]
     for r in d['rows']:
         cells = ' | '.join(f'{a:.1f} ({q:.2f})' for a, q in zip(r['along_deg'],
