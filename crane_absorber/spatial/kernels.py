@@ -14,10 +14,10 @@ these are generated the same way from the spatial ones, so no equation is writte
   threads over blocks of cranes (:func:`crane_absorber.spatial.integrate.integrate_batch`
   without a per-step callback: the settling of the steady engine, the whirling study). Each
   crane's arithmetic is its own, so the result does not depend on the threads; the checks
-  for divergence fall on the numpy batch's steps, so it reports the same crane and state;
-- :func:`steady_kernel`: the same batch with the steady engine's peak tracking
-  (:func:`crane_absorber.spatial.steady.steady_amplitudes`: the largest swing angles at every
-  step and on the Hermite interpolant between steps, as the numpy tracker takes them).
+  for divergence fall on the numpy batch's steps, so it reports the same crane and state.
+
+The steady engine's kernel (the settling and the peaks of a batch, vectorised over tiles of
+cranes) is :mod:`crane_absorber.spatial.vector`'s.
 
 The generator reads the source of those functions (and of every function of their module they
 call) and rewrites it for numba: the ``sin``/``cos`` arguments go (the float path's are
@@ -122,80 +122,6 @@ def batch(lo, hi, x0, fields, t0, h, n, record_every, check_every, max_rate, out
         if record_every == 0:
             for c in range(8):
                 out[0, i, c] = x[c]
-"""
-
-_STEADY = """
-
-@njit(cache=True, nogil=True)
-def swing_angle(th, ps):
-    # As crane_absorber.spatial.steady.swing_angle, operation for operation.
-    st = sin(th)
-    ct = cos(th)
-    side = ct * sin(ps)
-    return atan2(sqrt(st * st + side * side), ct * cos(ps))
-
-
-@njit(cache=True, nogil=True)
-def magnitudes(q0, q1, q2, q3, on2, spherical):
-    # (payload, absorber, second absorber) swing magnitudes, as the numpy tracker's.
-    hub = swing_angle(q0, q1)
-    if spherical:
-        body = swing_angle(q2, q3)
-        if on2:
-            return body, hub, 0.0
-        return hub, body, 0.0
-    return hub, fabs(q2), fabs(q3)
-
-
-@njit(cache=True, nogil=True)
-def steady(lo, hi, x0, fields, start, on2, spherical, t0, h, n, check_every, max_rate, basis,
-           span, peaks, bad_step, bad_state):
-    # Cranes lo..hi-1 through n steps of h from t0, the largest swing magnitudes tracked from
-    # each crane's start (at every step and at the inner points of the cubic Hermite
-    # interpolant between two steps, span s apart, as crane_absorber.spatial.steady's
-    # tracker); checked as batch().
-    inner = basis.shape[1]
-    for i in range(lo, hi):
-        p = ({fields})
-        x = (x0[i, 0], x0[i, 1], x0[i, 2], x0[i, 3], x0[i, 4], x0[i, 5], x0[i, 6], x0[i, 7])
-        body2 = on2[i]
-        first = start[i]
-        m0 = 0.0
-        m1 = 0.0
-        m2 = 0.0
-        for k in range(n):
-            old = x
-            x = rk4_floats(t0 + k * h, x, h, p)
-            done = k + 1
-            t = t0 + done * h
-            if t >= first - 1e-9 * max(1.0, fabs(t)):
-                a, b, c = magnitudes(x[0], x[1], x[2], x[3], body2, spherical)
-                m0 = max(m0, a)
-                m1 = max(m1, b)
-                m2 = max(m2, c)
-                if k > 0:
-                    for s in range(inner):
-                        g0 = basis[0, s]
-                        g1 = basis[1, s] * span
-                        g2 = basis[2, s]
-                        g3 = basis[3, s] * span
-                        a, b, c = magnitudes(
-                            g0 * old[0] + g1 * old[4] + g2 * x[0] + g3 * x[4],
-                            g0 * old[1] + g1 * old[5] + g2 * x[1] + g3 * x[5],
-                            g0 * old[2] + g1 * old[6] + g2 * x[2] + g3 * x[6],
-                            g0 * old[3] + g1 * old[7] + g2 * x[3] + g3 * x[7],
-                            body2, spherical)
-                        m0 = max(m0, a)
-                        m1 = max(m1, b)
-                        m2 = max(m2, c)
-            if (done % check_every == 0 or done == n) and diverged(x, max_rate):
-                bad_step[i] = done
-                for c in range(8):
-                    bad_state[i, c] = x[c]
-                break
-        peaks[i, 0] = m0
-        peaks[i, 1] = m1
-        peaks[i, 2] = m2
 """
 
 _TRIG_ARGS = ('sin', 'cos')
@@ -529,19 +455,6 @@ def batch_source():
 def batch_kernel():
     """Return the compiled crane batch kernel (compiled or loaded on first use)."""
     return kernels.load(batch_source(), 'spatial_batch').batch
-
-
-@functools.lru_cache(maxsize=None)
-def steady_source():
-    """Return the generated source of the steady engine's kernel (settled cranes' peaks)."""
-    fields = ', '.join(f'fields[i, {k}]' for k in range(len(_fields())))
-    return crane_source() + _CHECK + _STEADY.format(fields=fields)
-
-
-@functools.lru_cache(maxsize=None)
-def steady_kernel():
-    """Return the compiled steady-peaks kernel (compiled or loaded on first use)."""
-    return kernels.load(steady_source(), 'spatial_steady').steady
 
 
 @functools.lru_cache(maxsize=None)
