@@ -118,7 +118,12 @@ def test_a_geometry_change_publishes_the_new_urdf_once_the_masses_are_at_rest(
     assert result.successful, result.reason
     (result,) = ros.set_parameters('/crane_absorber', **{'absorber.damping': 150.0})
     assert result.successful, result.reason
-    ros.spin_for(1.0)
+    # The hoist arrives first (on a loaded machine it takes longer than a second of wall
+    # time): a retune while the cable still moves follows it grid point by grid point,
+    # each a new geometry at rest, each published.
+    assert ros.spin_until(lambda: abs(node.sim.telemetry().cable_length - 19.5) < 1e-6
+                          and not node.sim.geometry_moving)
+    ros.spin_for(0.5)
     assert len(early) == 1 and node._description.published == 1
     first = early[0].data
     (result,) = ros.set_parameters('/crane_absorber', **change)
