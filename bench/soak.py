@@ -295,6 +295,23 @@ class Foxglove:
         self.client.subscribe(*sorted(self.client.channels()))
         self.subscribed = time.monotonic()
 
+    def wait_heard(self, probe, node):
+        """
+        Before the stop, spin until every subscribed channel has sent a message.
+
+        A short soak (seconds of wall time) can reach its duration before the first message
+        of a slow channel arrives; at most :data:`FOXGLOVE_STALE` s, then :meth:`at_stop`
+        reports what stayed silent.
+        """
+        if self.client is None or self.failed:
+            return
+        deadline = time.monotonic() + FOXGLOVE_STALE
+        topics = list(self.client.subscriptions.values())
+        while time.monotonic() < deadline and node.poll() is None:
+            if all(self.client.latest(t) is not None for t in topics):
+                return
+            probe.spin(0.05)
+
     def at_stop(self, run):
         """Take the client's figures just before the SIGINT; failures into ``run``."""
         if self.failed:
@@ -365,6 +382,8 @@ def soak(args, record_dir, work_dir):
                                     f'simulated time in {now - started:.0f} s of wall time '
                                     f'(wanted {args.sim_duration:g} s): stopped')
                 break
+        if foxglove is not None and node.poll() is None:
+            foxglove.wait_heard(probe, node)
         if node.poll() is None:
             sample(run, node.pid, started, diagnostics.sim_time)
             run.cpu = cpu_seconds(node.pid)
