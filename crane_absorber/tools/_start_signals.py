@@ -32,7 +32,7 @@ def start_line(signum):
     return f'[{NAME}] {signal.Signals(signum).name} during start-up: stopped'
 
 
-def _flush():
+def flush_output():
     """Flush Python's and C's stdout and stderr (the exit skips the interpreter's teardown)."""
     for stream in (sys.stdout, sys.stderr):
         try:
@@ -95,7 +95,7 @@ class StartSignals:
                 os.unlink(path)
             except OSError:
                 pass
-        _flush()
+        flush_output()
         os._exit(0)
 
     def _handle(self, signum, frame):
@@ -171,5 +171,5 @@ def install_for_sim(argv=None):
     return None
 
 
-__all__ = ['SIGNALS', 'StartSignals', 'current', 'install', 'install_for_sim', 'program',
-           'start_line']
+__all__ = ['SIGNALS', 'StartSignals', 'current', 'flush_output', 'install', 'install_for_sim',
+           'program', 'start_line']

@@ -432,17 +432,7 @@ def run(argv=None):
 
 def leave(status):
     """Flush stdout and stderr (Python's and C's stdio), then ``os._exit(status)``."""
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (AttributeError, OSError, ValueError):
-            pass
-    try:
-        import ctypes
-
-        ctypes.CDLL(None).fflush(None)
-    except (AttributeError, OSError):
-        pass
+    _start_signals.flush_output()
     os._exit(status)
 
 
